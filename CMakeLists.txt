@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.25)
+project(batchtex VERSION 0.1.0 DESCRIPTION "SIMD batch texture sampler" LANGUAGES CXX)
+
+option(BATCHTEX_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(BATCHTEX_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(BATCHTEX_BUILD_TOOLS "Build the batchtex command" ${PROJECT_IS_TOP_LEVEL})
+option(BATCHTEX_WERROR "Treat warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(OpenImageIO CONFIG REQUIRED)
+include(cmake/batchtexOIIOFix.cmake)
+find_package(TBB CONFIG REQUIRED)
+
+# Warnings for our own targets only; never -march=native, never -ffast-math.
+add_library(batchtex_warnings INTERFACE)
+target_compile_options(batchtex_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       $<$<BOOL:${BATCHTEX_WERROR}>:-Werror>)
+
+add_library(batchtex
+  src/types.cpp
+  src/sampler.cpp
+  src/plan/footprint.cpp
+  src/image/color.cpp
+  src/image/io.cpp
+  src/image/metrics.cpp
+  src/image/request_file.cpp
+  src/image/pyramid.cpp
+  src/reference/texel.cpp
+  src/reference/point.cpp
+  src/reference/bilinear.cpp
+  src/reference/bicubic.cpp
+  src/reference/trilinear.cpp
+  src/reference/aniso.cpp
+  src/reference/ewa.cpp
+  src/reference/truth.cpp
+  src/scene/ground_plane.cpp
+)
+add_library(batchtex::batchtex ALIAS batchtex)
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/batchtex/version.h @ONLY)
+target_compile_features(batchtex PUBLIC cxx_std_17)
+target_include_directories(batchtex
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(batchtex PRIVATE OpenImageIO::OpenImageIO TBB::tbb $<BUILD_INTERFACE:batchtex_warnings>)
+set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# The reference is the oracle: no FMA contraction, so it gives the same bits everywhere.
+set_source_files_properties(src/reference/texel.cpp src/reference/point.cpp
+  src/reference/bilinear.cpp src/reference/bicubic.cpp src/reference/trilinear.cpp
+  src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/plan/footprint.cpp
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+
+# Install and package config: find_package(batchtex) then batchtex::batchtex.
+install(TARGETS batchtex EXPORT batchtexTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/batchtex DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_BINARY_DIR}/include/batchtex/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/batchtex)
+install(EXPORT batchtexTargets NAMESPACE batchtex::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
+configure_package_config_file(cmake/batchtexConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/batchtexConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/batchtexConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/batchtexConfig.cmake ${PROJECT_BINARY_DIR}/batchtexConfigVersion.cmake
+  cmake/batchtexOIIOFix.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
+
+if(BATCHTEX_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+if(BATCHTEX_BUILD_TESTS)
+  include(CTest)
+  add_subdirectory(tests)
+endif()
+if(BATCHTEX_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,16 @@
+# Debian 12's OpenImageIO config lists /usr/include/opencv4 among its include directories
+# even when OpenCV is not installed, and CMake refuses a missing path. Drop missing ones.
+if(TARGET OpenImageIO::OpenImageIO)
+  foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+    get_target_property(_dirs OpenImageIO::OpenImageIO ${_prop})
+    if(_dirs)
+      set(_kept "")
+      foreach(_d IN LISTS _dirs)
+        if(EXISTS "${_d}" OR _d MATCHES "^\\$<")
+          list(APPEND _kept "${_d}")
+        endif()
+      endforeach()
+      set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${_prop} "${_kept}")
+    endif()
+  endforeach()
+endif()

@@ -1,0 +1,12 @@
+// batchtex: the whole public API.
+#pragma once
+
+#include "batchtex/footprint.h"
+#include "batchtex/image.h"
+#include "batchtex/metrics.h"
+#include "batchtex/requests.h"
+#include "batchtex/sampler.h"
+#include "batchtex/scene.h"
+#include "batchtex/truth.h"
+#include "batchtex/types.h"
+#include "batchtex/version.h"

@@ -1,0 +1,89 @@
+// batchtex: float images, mip pyramids and loading them from files.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "batchtex/types.h"
+
+namespace batchtex {
+
+/// A float image, texels interleaved (row-major, channel fastest), row 0 at the top.
+struct Image {
+    int width = 0;
+    int height = 0;
+    int nchannels = 0;
+    std::vector<float> texels;
+
+    Image() = default;
+    Image(int w, int h, int nc) : width(w), height(h), nchannels(nc), texels(size_t(w) * h * nc) {}
+    float* texel(int x, int y) { return texels.data() + (size_t(y) * width + x) * nchannels; }
+    const float* texel(int x, int y) const {
+        return texels.data() + (size_t(y) * width + x) * nchannels;
+    }
+};
+
+/// A mip pyramid. Level 0 is the finest. Each level keeps its real size: a level of
+/// w x h is followed by max(1, w/2) x max(1, h/2) (rounding down, as OpenEXR and maketx do),
+/// down to 1x1. Level l is treated as nominally 2^l times coarser than level 0 when the
+/// level of detail is chosen; its texel coordinates use its real size.
+class MipPyramid {
+public:
+    MipPyramid() = default;
+    /// Builds the levels from a base image (see build_next_level).
+    explicit MipPyramid(Image base);
+    /// Takes ready-made levels (from a .tx or mipmapped EXR); completes the chain to 1x1
+    /// if it stops early. Throws Error if the sizes are not a valid chain.
+    static MipPyramid from_levels(std::vector<Image> levels);
+
+    int nlevels() const noexcept { return int(levels_.size()); }
+    int nchannels() const noexcept { return levels_.empty() ? 0 : levels_[0].nchannels; }
+    int width(int l = 0) const noexcept { return levels_[l].width; }
+    int height(int l = 0) const noexcept { return levels_[l].height; }
+    const Image& level(int l) const noexcept { return levels_[l]; }
+    /// Mean of every channel of level 0 (double-accumulated).
+    std::vector<double> mean() const;
+    /// Bytes of texel storage over all levels.
+    size_t bytes() const noexcept;
+
+private:
+    std::vector<Image> levels_;
+};
+
+/// The next (coarser) level: each axis of size n > 1 becomes m = n/2 (rounded down), and
+/// output texel i is the exact area average of the input over [i*n/m, (i+1)*n/m): a
+/// 2-tap box for even n, a 3-tap weighted box for odd n. Every input texel's weights sum to
+/// m/n, so the level's mean equals the input's mean exactly (up to float rounding).
+Image build_next_level(const Image& in);
+
+/// How texel values are decoded on load.
+struct LoadOptions {
+    /// 8- and 16-bit integer data tagged sRGB (or untagged 8-bit, as PNG and JPEG usually
+    /// are) is decoded to linear light; the alpha channel never is. false keeps raw values.
+    bool linearize_srgb = true;
+    /// Use the file's own mip levels when it has them (.tx, mipmapped EXR).
+    bool use_file_mips = true;
+    /// Cap on the texel bytes (as float) the loader allocates; a larger file is an Error.
+    size_t max_bytes = size_t(8) << 30;
+};
+
+/// Loads a texture from any file OIIO reads (PNG, JPEG, EXR, HDR, TIFF, .tx), 1 to 4
+/// channels (channels past 4 are dropped). Throws Error naming the file and the reason.
+MipPyramid load_texture(const std::string& filename, const LoadOptions& opt = {});
+
+/// Loads only the top-level image (no pyramid), with the same rules.
+Image load_image(const std::string& filename, const LoadOptions& opt = {});
+
+/// Writes an image; the format follows the extension. Float formats (.exr, .hdr) get the
+/// values as they are; 8-bit formats (.png, .jpg) get them sRGB-encoded and clamped.
+/// channel_names, if given, names the channels (EXR). Throws Error on failure.
+void write_image(const std::string& filename, const Image& img,
+                 const std::vector<std::string>& channel_names = {});
+
+/// sRGB transfer functions (IEC 61966-2-1).
+float srgb_to_linear(float v) noexcept;
+float linear_to_srgb(float v) noexcept;
+
+}  // namespace batchtex

@@ -1,0 +1,27 @@
+// batchtex: batched texture lookups.
+#pragma once
+
+#include "batchtex/image.h"
+#include "batchtex/types.h"
+
+namespace batchtex {
+
+/// Samples a batch: result is float[nchannels][req.n] (channel c of request i at
+/// result[c * req.n + i]). Channels past the texture's get opt.fill.
+///
+/// Hard inputs have one documented result on every path:
+/// - s or t NaN or +-Inf: no position, every channel is opt.fill.
+/// - a NaN derivative counts as 0, +-Inf or |d| > kMaxDerivative as +-kMaxDerivative.
+/// - zero Jacobian: magnification (bilinear on level 0 for trilinear and aniso; a
+///   Gaussian of 0.5 texel on level 0 for ewa).
+/// - periodic and mirror coordinates are reduced exactly before they are scaled, so
+///   s = 1e7 is s = 0; clamp and black coordinates are clamped to [-2, 3].
+/// threads: 0 = all cores. The result does not depend on the thread count.
+void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+            int nchannels, float* result, int threads = 0);
+
+/// One request through the scalar reference of opt.filter; out has tex.nchannels() floats.
+void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,
+                      float dsdx, float dtdx, float dsdy, float dtdy, float* out) noexcept;
+
+}  // namespace batchtex

@@ -1,0 +1,70 @@
+// batchtex: enums, options and request spans shared by every part of the library.
+#pragma once
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace batchtex {
+
+/// Every error the library reports (bad file, bad option, bad request shape).
+/// The message names what is wrong: the file, the key, the value.
+class Error : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+/// Wrap modes, per axis, with OIIO's names.
+enum class Wrap { Black, Clamp, Periodic, Mirror };
+
+/// Filters. point and bilinear and bicubic look up one level (the nearest to the
+/// footprint's level of detail, or level 0 with mipmap = false); trilinear blends two
+/// levels; aniso probes along the ellipse's major axis; ewa is the elliptical Gaussian.
+enum class Filter { Point, Bilinear, Bicubic, Trilinear, Aniso, EWA };
+
+/// Footprint size used for the level of detail (the four norms of the lecture notes).
+/// All are scaled so that a Jacobian k*I gives size k:
+///   max_abs: max |entry|;  rms: sqrt((|Jx|^2 + |Jy|^2) / 2);
+///   det: sqrt(|det J|);    svd: the largest singular value.
+enum class LevelNorm { MaxAbs, Rms, Det, Svd };
+
+/// Options of a lookup (OIIO's TextureOpt, trimmed to what batchtex filters use).
+struct TextureOpt {
+    Filter filter = Filter::Trilinear;
+    LevelNorm norm = LevelNorm::Rms;  ///< for point, bilinear, bicubic, trilinear
+    float lod_bias = 0.0f;            ///< added to log2(footprint size)
+    float anisotropic = 16.0f;        ///< max anisotropy (aniso probes, ewa eccentricity)
+    Wrap swrap = Wrap::Periodic;
+    Wrap twrap = Wrap::Periodic;
+    bool mipmap = true;   ///< false: point, bilinear and bicubic always use level 0
+    float fill = 0.0f;    ///< value of channels past the texture's, and of invalid requests
+};
+
+/// A batch of requests as structure-of-arrays spans (OIIO/OSL names). s, t are in
+/// [0,1] per texture repeat, t = 0 at the top scanline; derivatives are per pixel step.
+struct SampleRequests {
+    const float* s = nullptr;
+    const float* t = nullptr;
+    const float* dsdx = nullptr;
+    const float* dtdx = nullptr;
+    const float* dsdy = nullptr;
+    const float* dtdy = nullptr;
+    size_t n = 0;
+};
+
+// Names, as used on the command line and in files. parse_* throw Error naming the value.
+const char* wrap_name(Wrap w) noexcept;
+const char* filter_name(Filter f) noexcept;
+const char* norm_name(LevelNorm n) noexcept;
+Wrap parse_wrap(std::string_view name);  ///< also accepts pbrt's "repeat"
+Filter parse_filter(std::string_view name);
+LevelNorm parse_norm(std::string_view name);
+
+constexpr Filter kAllFilters[] = {Filter::Point,     Filter::Bilinear, Filter::Bicubic,
+                                  Filter::Trilinear, Filter::Aniso,    Filter::EWA};
+constexpr Wrap kAllWraps[] = {Wrap::Black, Wrap::Clamp, Wrap::Periodic, Wrap::Mirror};
+constexpr LevelNorm kAllNorms[] = {LevelNorm::MaxAbs, LevelNorm::Rms, LevelNorm::Det,
+                                   LevelNorm::Svd};
+
+}  // namespace batchtex

@@ -1,0 +1,95 @@
+// EWA: the elliptical Gaussian of Greene and Heckbert, on mip levels.
+// - Footprint covariance in level-0 texels: Sigma = 0.25 J J^T (a sigma = 0.5 px Gaussian
+//   pixel filter), its minor axis raised to major / max_anisotropy keeping the orientation
+//   (eigen clamp). At level l it is Sigma / 4^l + 0.25 I: a 0.5-texel reconstruction
+//   Gaussian keeps at least one texel under any footprint.
+// - Level: lod = log2(minor semi-axis) + bias, so the minor semi-axis is 1-2 texels of
+//   level floor(lod); the result blends that level and the next by frac(lod).
+// - Weight exp(-q/2), q = x^T Sigma^-1 x, cut at q/2 < kEwaCutoff, normalised by the sum
+//   of weights (black wrap texels count with value 0).
+// - Texels are visited row by row over the exact span of the cut ellipse; semi-axes are
+//   capped (kEwaMaxAxis, kEwaMaxAxisTop) so no input makes the loop run away.
+#include <algorithm>
+#include <cmath>
+
+#include "batchtex/footprint.h"
+#include "reference/reference.h"
+
+namespace batchtex::reference {
+
+namespace {
+
+// One EWA pass on a level; s, t already reduced. major/minor are semi-axes in level-0
+// texels along (du, dv) and its perpendicular.
+void ewa_level(const MipPyramid& tex, int level, float s, float t, double major, double minor,
+               double du, double dv, const TextureOpt& opt, float* out) {
+    const Image& lv = tex.level(level);
+    const int nc = lv.nchannels;
+    const double scale = std::ldexp(1.0, -level);
+    const double cap = level == tex.nlevels() - 1 ? kEwaMaxAxisTop : kEwaMaxAxis;
+    const double a1 = std::min(major * scale, cap), a2 = std::min(minor * scale, cap);
+    // Covariance: 0.25 (a1^2 e1 e1^T + a2^2 e2 e2^T) + 0.25 I, with e1 = (du, dv).
+    const double l1 = 0.25 * a1 * a1, l2 = 0.25 * a2 * a2;
+    // The level's real size differs from the nominal 2^-l scale (75 -> 37): rescale.
+    const double rx = double(lv.width) / tex.width() / scale;
+    const double ry = double(lv.height) / tex.height() / scale;
+    const double suu = rx * rx * (l1 * du * du + l2 * dv * dv) + 0.25;
+    const double svv = ry * ry * (l1 * dv * dv + l2 * du * du) + 0.25;
+    const double suv = rx * ry * (l1 - l2) * du * dv;
+    const double det = suu * svv - suv * suv;
+    // Inverse covariance: q = a x^2 + 2 b x y + c y^2.
+    const double ia = svv / det, ib = -suv / det, ic = suu / det;
+    const double qmax = 2.0 * kEwaCutoff;
+
+    const double uc = double(s) * lv.width - 0.5, vc = double(t) * lv.height - 0.5;
+    const double ext_v = std::sqrt(qmax * svv);
+    const int y0 = int(std::ceil(vc - ext_v)), y1 = int(std::floor(vc + ext_v));
+    double acc[4] = {0, 0, 0, 0}, wsum = 0;
+    for (int y = y0; y <= y1; ++y) {
+        // Span of the row: a x^2 + 2 b y x + c y^2 < qmax.
+        const double dy = y - vc;
+        const double disc = ib * ib * dy * dy - ia * (ic * dy * dy - qmax);
+        if (disc <= 0) continue;
+        const double root = std::sqrt(disc);
+        const int x0 = int(std::ceil(uc + (-ib * dy - root) / ia));
+        const int x1 = int(std::floor(uc + (-ib * dy + root) / ia));
+        const int yi = wrap_index(y, lv.height, opt.twrap);
+        for (int x = x0; x <= x1; ++x) {
+            const double dx = x - uc;
+            const double q = ia * dx * dx + 2 * ib * dx * dy + ic * dy * dy;
+            const double w = std::exp(-0.5 * q);
+            wsum += w;
+            const int xi = wrap_index(x, lv.width, opt.swrap);
+            if (xi < 0 || yi < 0) continue;
+            const float* texel = lv.texel(xi, yi);
+            for (int c = 0; c < nc; ++c) acc[c] += w * texel[c];
+        }
+    }
+    // Sigma >= 0.25 I, so the texel nearest the centre has q <= 2 < 2 kEwaCutoff: it is
+    // always visited and wsum >= e^-1.
+    for (int c = 0; c < nc; ++c) out[c] = float(acc[c] / wsum);
+}
+
+}  // namespace
+
+void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+    const int nc = tex.nchannels();
+    const FootprintEllipse e = footprint_ellipse(
+        texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height()));
+    const double major = e.major;
+    const double minor = std::max<double>(e.minor, major / max_anisotropy(opt));
+    const float lod = std::clamp(float(std::log2(std::max<double>(minor, kMinFootprint))) +
+                                     opt.lod_bias,
+                                 0.0f, float(tex.nlevels() - 1));
+    const int l0 = int(std::floor(lod));
+    const float f = lod - float(l0);
+    const float s = reduce_coord(r.s, opt.swrap), t = reduce_coord(r.t, opt.twrap);
+    ewa_level(tex, l0, s, t, major, minor, e.dir_u, e.dir_v, opt, out);
+    if (f > 0.0f && l0 + 1 < tex.nlevels()) {
+        float hi[4];
+        ewa_level(tex, l0 + 1, s, t, major, minor, e.dir_u, e.dir_v, opt, hi);
+        for (int c = 0; c < nc; ++c) out[c] = (1 - f) * out[c] + f * hi[c];
+    }
+}
+
+}  // namespace batchtex::reference

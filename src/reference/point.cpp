@@ -1,0 +1,16 @@
+// Point: the texel under (s, t) on the nearest level.
+#include <cmath>
+
+#include "reference/reference.h"
+
+namespace batchtex::reference {
+
+void point(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+    const Image& lv = tex.level(nearest_level(tex, opt, r));
+    const int x = int(std::floor(reduce_coord(r.s, opt.swrap) * lv.width));
+    const int y = int(std::floor(reduce_coord(r.t, opt.twrap) * lv.height));
+    for (int c = 0; c < lv.nchannels; ++c) out[c] = 0.0f;
+    add_texel(lv, x, y, opt, 1.0f, out);
+}
+
+}  // namespace batchtex::reference

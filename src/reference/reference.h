@@ -1,0 +1,61 @@
+// Scalar reference filters: plain, one request at a time, obviously right. The SIMD
+// kernels are tested against these. Built with -ffp-contract=off.
+#pragma once
+
+#include "batchtex/image.h"
+#include "batchtex/types.h"
+
+namespace batchtex::reference {
+
+/// Coordinates of clamp and black axes are clamped to [-kFarCoord, 1 + kFarCoord]: past
+/// it every small footprint sees the edge (clamp) or nothing (black) anyway.
+constexpr float kFarCoord = 2.0f;
+
+/// aniso's probe span along the major axis, in pixel steps: sqrt(3) makes n equal-weight
+/// probes have the second moment of the sigma = 0.5 px Gaussian the truth uses.
+constexpr float kAnisoSpan = 1.7320508f;
+
+/// EWA's Gaussian is cut where its exponent reaches kEwaCutoff (e^-4: 1.8% of the mass).
+constexpr double kEwaCutoff = 4.0;
+/// Caps on EWA's semi-axes in texels of the level (bounds the texel loop for any input
+/// and option): at any level, and at the coarsest (1x1) level.
+constexpr double kEwaMaxAxis = 128.0;
+constexpr double kEwaMaxAxisTop = 4.0;
+/// Largest max anisotropy an option may ask for.
+constexpr float kMaxAnisotropy = 64.0f;
+
+struct Request {
+    float s, t, dsdx, dtdx, dsdy, dtdy;
+};
+
+/// Reduces a coordinate for its wrap mode before it is scaled to texels: periodic to
+/// [0, 1], mirror to [0, 1] by reflection (both exact in float), clamp and black to
+/// [-kFarCoord, 1 + kFarCoord].
+float reduce_coord(float s, Wrap w) noexcept;
+/// Texel index i wrapped into [0, n), or -1 when it lies outside under black wrap.
+int wrap_index(int i, int n, Wrap w) noexcept;
+/// max anisotropy from the option, in [1, kMaxAnisotropy] (NaN gives 1).
+float max_anisotropy(const TextureOpt& opt) noexcept;
+
+/// Accumulates w * texel(x, y) of a level into acc[0..nc) (black wrap outside adds
+/// nothing). A zero weight adds nothing even for a NaN texel.
+void add_texel(const Image& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept;
+
+/// Bilinear lookup on one level (s, t not yet reduced). out[0..nc).
+void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,
+                 float* out) noexcept;
+/// Trilinear lookup at a fractional level of detail (clamped to the pyramid).
+void trilinear_at(const MipPyramid& tex, float lod, float s, float t, const TextureOpt& opt,
+                  float* out) noexcept;
+/// The level point, bilinear and bicubic use: the nearest to the level of detail.
+int nearest_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
+
+// The filters. out has tex.nchannels() floats; the request's s, t are finite.
+void point(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+void bilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+
+}  // namespace batchtex::reference

@@ -1,0 +1,83 @@
+// Texel access under the wrap modes, and the level lookups the filters share.
+#include <algorithm>
+#include <cmath>
+
+#include "batchtex/footprint.h"
+#include "reference/reference.h"
+
+namespace batchtex::reference {
+
+float reduce_coord(float s, Wrap w) noexcept {
+    switch (w) {
+        case Wrap::Periodic: return s - std::floor(s);
+        case Wrap::Mirror: {
+            const float m = s - 2.0f * std::floor(0.5f * s);  // [0, 2]
+            return m > 1.0f ? 2.0f - m : m;
+        }
+        case Wrap::Clamp:
+        case Wrap::Black: return std::clamp(s, -kFarCoord, 1.0f + kFarCoord);
+    }
+    return s;
+}
+
+int wrap_index(int i, int n, Wrap w) noexcept {
+    switch (w) {
+        case Wrap::Black: return (i >= 0 && i < n) ? i : -1;
+        case Wrap::Clamp: return std::clamp(i, 0, n - 1);
+        case Wrap::Periodic: return ((i % n) + n) % n;
+        case Wrap::Mirror: {
+            const int m = ((i % (2 * n)) + 2 * n) % (2 * n);
+            return m < n ? m : 2 * n - 1 - m;
+        }
+    }
+    return 0;
+}
+
+float max_anisotropy(const TextureOpt& opt) noexcept {
+    return opt.anisotropic >= 1.0f ? std::min(opt.anisotropic, kMaxAnisotropy) : 1.0f;
+}
+
+void add_texel(const Image& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept {
+    if (w == 0.0f) return;
+    const int xi = wrap_index(x, lv.width, opt.swrap), yi = wrap_index(y, lv.height, opt.twrap);
+    if (xi < 0 || yi < 0) return;
+    const float* texel = lv.texel(xi, yi);
+    for (int c = 0; c < lv.nchannels; ++c) acc[c] += w * texel[c];
+}
+
+void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,
+                 float* out) noexcept {
+    const Image& lv = tex.level(level);
+    const float u = reduce_coord(s, opt.swrap) * lv.width - 0.5f;
+    const float v = reduce_coord(t, opt.twrap) * lv.height - 0.5f;
+    const float u0 = std::floor(u), v0 = std::floor(v);
+    const float fu = u - u0, fv = v - v0;
+    const int x = int(u0), y = int(v0);
+    for (int c = 0; c < lv.nchannels; ++c) out[c] = 0.0f;
+    add_texel(lv, x, y, opt, (1 - fu) * (1 - fv), out);
+    add_texel(lv, x + 1, y, opt, fu * (1 - fv), out);
+    add_texel(lv, x, y + 1, opt, (1 - fu) * fv, out);
+    add_texel(lv, x + 1, y + 1, opt, fu * fv, out);
+}
+
+void trilinear_at(const MipPyramid& tex, float lod, float s, float t, const TextureOpt& opt,
+                  float* out) noexcept {
+    lod = std::clamp(lod, 0.0f, float(tex.nlevels() - 1));
+    const int l0 = int(std::floor(lod));
+    const float f = lod - float(l0);
+    bilinear_at(tex, l0, s, t, opt, out);
+    if (f > 0.0f && l0 + 1 < tex.nlevels()) {
+        float hi[4];
+        bilinear_at(tex, l0 + 1, s, t, opt, hi);
+        for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - f) * out[c] + f * hi[c];
+    }
+}
+
+int nearest_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept {
+    if (!opt.mipmap) return 0;
+    const Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
+    const float lod = level_of_detail(j, opt.norm, opt.lod_bias);
+    return int(std::clamp(std::floor(lod + 0.5f), 0.0f, float(tex.nlevels() - 1)));
+}
+
+}  // namespace batchtex::reference

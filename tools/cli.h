@@ -1,0 +1,55 @@
+// The batchtex command: argument parsing and helpers shared by the subcommands.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "batchtex/types.h"
+
+namespace batchtex::cli {
+
+/// Options given as "--name value" or "-n value" (one dash or two), flags as "--name",
+/// and positional arguments. Unknown options are an Error naming them.
+class Args {
+public:
+    /// value_opts take a value, flag_opts do not (names without dashes).
+    Args(const std::vector<std::string>& argv, const std::vector<std::string>& value_opts,
+         const std::vector<std::string>& flag_opts);
+    bool has(const std::string& name) const { return values_.count(name) > 0; }
+    std::string get(const std::string& name, const std::string& def) const;
+    int get_int(const std::string& name, int def) const;
+    double get_double(const std::string& name, double def) const;
+    const std::vector<std::string>& positional() const { return positional_; }
+
+private:
+    std::map<std::string, std::string> values_;
+    std::vector<std::string> positional_;
+};
+
+/// Median of repeated timings of fn(), in seconds.
+template <class Fn>
+double median_seconds(int repeat, Fn&& fn) {
+    std::vector<double> t;
+    for (int i = 0; i < std::max(1, repeat); ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        fn();
+        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(t.begin(), t.end());
+    const size_t m = t.size() / 2;
+    return t.size() % 2 ? t[m] : 0.5 * (t[m - 1] + t[m]);
+}
+
+/// The code path the sampler runs (reported with every timing).
+const char* code_path();
+
+int cmd_sample(const std::vector<std::string>& argv);
+int cmd_render(const std::vector<std::string>& argv);
+int cmd_truth(const std::vector<std::string>& argv);
+int cmd_report(const std::vector<std::string>& argv);
+int cmd_requests(const std::vector<std::string>& argv);
+
+}  // namespace batchtex::cli

@@ -1,0 +1,55 @@
+// batchtex: the command-line tool.
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "batchtex/version.h"
+#include "cli.h"
+
+namespace {
+
+const char* kUsage = R"(batchtex %s: batch texture sampling with known error and cost
+
+usage: batchtex COMMAND [options]
+
+commands:
+  report     render the built-in ground plane with every filter and print the error
+             (vs the supersampled truth) and time table; writes images to -o DIR
+  render     render the ground plane with one filter: -o FILE.exr (and FILE.png)
+  truth      render the supersampled Gaussian truth of the ground plane: -o FILE.exr
+  sample     TEXTURE REQUESTS.exr -o RESULT.exr: run a request file through a filter
+  requests   write the ground plane's requests as a request file: -o REQUESTS.exr
+
+Run 'batchtex COMMAND --help' for a command's options.
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    using namespace batchtex::cli;
+    if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+        std::printf(kUsage, BATCHTEX_VERSION_STRING);
+        return argc < 2 ? 1 : 0;
+    }
+    if (!std::strcmp(argv[1], "--version")) {
+        std::printf("batchtex %s\n", BATCHTEX_VERSION_STRING);
+        return 0;
+    }
+    const std::string cmd = argv[1];
+    const std::vector<std::string> rest(argv + 2, argv + argc);
+    try {
+        if (cmd == "sample") return cmd_sample(rest);
+        if (cmd == "render") return cmd_render(rest);
+        if (cmd == "truth") return cmd_truth(rest);
+        if (cmd == "report") return cmd_report(rest);
+        if (cmd == "requests") return cmd_requests(rest);
+        std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
+                     cmd.c_str());
+    } catch (const std::exception& e) {
+        std::string line;
+        for (int i = 0; i < argc; ++i) line += std::string(i ? " " : "") + argv[i];
+        std::fprintf(stderr, "batchtex ERROR: %s\n  in: %s\n", e.what(), line.c_str());
+    }
+    return 1;
+}

@@ -1,0 +1,40 @@
+// Texture options on the command line, shared by the subcommands.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "batchtex/types.h"
+#include "cli.h"
+
+namespace batchtex::cli {
+
+inline const char* kTextureOptionsHelp =
+    "  --filter NAME    point|bilinear|bicubic|trilinear|aniso|ewa (default trilinear)\n"
+    "  --wrap MODE      black|clamp|periodic|mirror for both axes (default periodic),\n"
+    "                   or --swrap / --twrap per axis\n"
+    "  --norm NAME      level-of-detail norm max_abs|rms|det|svd (default rms)\n"
+    "  --lodbias B      added to the level of detail (default 0)\n"
+    "  --anisotropic A  max anisotropy, 1..64 (default 16)\n"
+    "  --nomip          point, bilinear, bicubic use level 0 only\n";
+
+inline std::vector<std::string> with_texture_options(std::vector<std::string> v) {
+    for (const char* o : {"filter", "wrap", "swrap", "twrap", "norm", "lodbias", "anisotropic"})
+        v.push_back(o);
+    return v;
+}
+
+inline TextureOpt texture_options(const Args& a) {
+    TextureOpt o;
+    o.filter = parse_filter(a.get("filter", "trilinear"));
+    o.swrap = o.twrap = parse_wrap(a.get("wrap", "periodic"));
+    if (a.has("swrap")) o.swrap = parse_wrap(a.get("swrap", ""));
+    if (a.has("twrap")) o.twrap = parse_wrap(a.get("twrap", ""));
+    o.norm = parse_norm(a.get("norm", "rms"));
+    o.lod_bias = float(a.get_double("lodbias", 0.0));
+    o.anisotropic = float(a.get_double("anisotropic", 16.0));
+    o.mipmap = !a.has("nomip");
+    return o;
+}
+
+}  // namespace batchtex::cli
