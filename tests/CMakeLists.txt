@@ -1,1 +1,25 @@
+find_package(doctest CONFIG REQUIRED)
+include(/usr/lib/cmake/doctest/doctest.cmake OPTIONAL RESULT_VARIABLE _doctest_module)
+if(NOT _doctest_module)
+  include(doctest)
+endif()
+find_program(BATCHTEX_MAKETX maketx REQUIRED)
 
+add_executable(batchtex_tests
+  test_main.cpp
+  footprint_test.cpp
+  pyramid_test.cpp
+  filter_test.cpp
+  hard_input_test.cpp
+  scene_test.cpp
+  io_test.cpp
+)
+target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
+  OpenImageIO::OpenImageIO batchtex_warnings)
+target_include_directories(batchtex_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(batchtex_tests PRIVATE
+  BATCHTEX_MAKETX="${BATCHTEX_MAKETX}"
+  BATCHTEX_CLI="$<TARGET_FILE:batchtex_cli>"
+  BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+doctest_discover_tests(batchtex_tests)

@@ -5,8 +5,9 @@
 //   Gaussian keeps at least one texel under any footprint.
 // - Level: lod = log2(minor semi-axis) + bias, so the minor semi-axis is 1-2 texels of
 //   level floor(lod); the result blends that level and the next by frac(lod).
-// - Weight exp(-q/2), q = x^T Sigma^-1 x, cut at q/2 < kEwaCutoff, normalised by the sum
-//   of weights (black wrap texels count with value 0).
+// - Weight exp(-q/2) - exp(-kEwaCutoff), q = x^T Sigma^-1 x, zero past q/2 = kEwaCutoff
+//   (the offset makes the weight reach 0 continuously at the cut, as pbrt's table does),
+//   normalised by the sum of weights (black wrap texels count with value 0).
 // - Texels are visited row by row over the exact span of the cut ellipse; semi-axes are
 //   capped (kEwaMaxAxis, kEwaMaxAxisTop) so no input makes the loop run away.
 #include <algorithm>
@@ -40,6 +41,7 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
     // Inverse covariance: q = a x^2 + 2 b x y + c y^2.
     const double ia = svv / det, ib = -suv / det, ic = suu / det;
     const double qmax = 2.0 * kEwaCutoff;
+    const double kEdgeWeight = std::exp(-kEwaCutoff);
 
     const double uc = double(s) * lv.width - 0.5, vc = double(t) * lv.height - 0.5;
     const double ext_v = std::sqrt(qmax * svv);
@@ -57,7 +59,7 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
         for (int x = x0; x <= x1; ++x) {
             const double dx = x - uc;
             const double q = ia * dx * dx + 2 * ib * dx * dy + ic * dy * dy;
-            const double w = std::exp(-0.5 * q);
+            const double w = std::max(0.0, std::exp(-0.5 * q) - kEdgeWeight);
             wsum += w;
             const int xi = wrap_index(x, lv.width, opt.swrap);
             if (xi < 0 || yi < 0) continue;
@@ -66,7 +68,7 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
         }
     }
     // Sigma >= 0.25 I, so the texel nearest the centre has q <= 2 < 2 kEwaCutoff: it is
-    // always visited and wsum >= e^-1.
+    // always visited and wsum >= e^-1 - e^-4.
     for (int c = 0; c < nc; ++c) out[c] = float(acc[c] / wsum);
 }
 

@@ -1,0 +1,256 @@
+// Properties of the scalar reference filters, through the public batch API.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "reference/reference.h"
+#include "test_util.h"
+
+using namespace batchtex;
+
+namespace {
+
+struct Footprint4 {
+    float dsdx, dtdx, dsdy, dtdy;
+};
+
+// A random footprint: log-uniform size (in s, t units), anisotropy up to max_aniso,
+// random orientation.
+Footprint4 random_footprint(test::Rng& rng, double smin, double smax, double max_aniso) {
+    const double major = rng.log_uniform(smin, smax);
+    const double minor = major / rng.log_uniform(1.0, max_aniso);
+    const double a = rng.uniform(0, 6.283185307);
+    const double c = std::cos(a), s = std::sin(a);
+    // Columns: major along (c, s), minor along (-s, c); randomly swapped.
+    Footprint4 f{float(major * c), float(major * s), float(-minor * s), float(minor * c)};
+    if (rng.uniform() < 0.5) f = {f.dsdy, f.dtdy, f.dsdx, f.dtdx};
+    return f;
+}
+
+TextureOpt opt_for(Filter f, Wrap w) {
+    TextureOpt o;
+    o.filter = f;
+    o.swrap = o.twrap = w;
+    return o;
+}
+
+}  // namespace
+
+TEST_CASE("filters: a constant texture gives the constant for any footprint") {
+    const float value[4] = {0.25f, 0.5f, 0.75f, 1.0f};
+    for (auto [w, h] : {std::pair{64, 64}, {37, 100}, {1, 1}, {1, 9}}) {
+        const MipPyramid tex(test::constant_image(w, h, 4, value));
+        test::Rng rng(uint64_t(w) * 31 + h);
+        for (Filter f : kAllFilters)
+            for (Wrap wrap : {Wrap::Clamp, Wrap::Periodic, Wrap::Mirror}) {
+                const std::string fname = filter_name(f);
+                INFO(fname);
+                const std::string wname = wrap_name(wrap);
+                INFO(wname);
+                const TextureOpt opt = opt_for(f, wrap);
+                for (int it = 0; it < 300; ++it) {
+                    const Footprint4 fp = random_footprint(rng, 1e-6, 10.0, 1e4);
+                    const float s = float(rng.uniform(-3, 4)), t = float(rng.uniform(-3, 4));
+                    const auto r = test::sample1(tex, opt, s, t, fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
+                    for (int c = 0; c < 4; ++c) REQUIRE(r[c] == doctest::Approx(value[c]).epsilon(1e-5));
+                }
+            }
+    }
+}
+
+TEST_CASE("filters: black wrap keeps the constant inside, away from the border") {
+    const float value[1] = {0.5f};
+    const MipPyramid tex(test::constant_image(256, 256, 1, value));
+    test::Rng rng(5);
+    for (Filter f : kAllFilters) {
+        const std::string fname = filter_name(f);
+                INFO(fname);
+        for (int it = 0; it < 200; ++it) {
+            // Footprint at most ~1/64 of the texture, centre at least 1/4 from the edge.
+            const Footprint4 fp = random_footprint(rng, 1e-5, 1.0 / 256, 4);
+            const float s = float(rng.uniform(0.25, 0.75)), t = float(rng.uniform(0.25, 0.75));
+            const auto r = test::sample1(tex, opt_for(f, Wrap::Black), s, t, fp.dsdx, fp.dtdx,
+                                         fp.dsdy, fp.dtdy);
+            REQUIRE(r[0] == doctest::Approx(0.5).epsilon(1e-5));
+        }
+    }
+}
+
+TEST_CASE("filters: bilinear, bicubic and point reproduce texel values at texel centres") {
+    const MipPyramid tex(test::random_image(37, 20, 3, 9));
+    const Image& base = tex.level(0);
+    for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Bicubic, Filter::Trilinear,
+                     Filter::Aniso})
+        for (Wrap wrap : kAllWraps) {
+            const std::string fname = filter_name(f);
+                INFO(fname);
+            const std::string wname = wrap_name(wrap);
+                INFO(wname);
+            for (int y = 0; y < base.height; ++y)
+                for (int x = 0; x < base.width; ++x) {
+                    const float s = (x + 0.5f) / base.width, t = (y + 0.5f) / base.height;
+                    const auto r = test::sample1(tex, opt_for(f, wrap), s, t, 0, 0, 0, 0);
+                    // Absolute 1e-5: u = s * w - 0.5 rounds, so a neighbour can get a weight ~1e-6.
+                    for (int c = 0; c < 3; ++c) REQUIRE(r[c] == doctest::Approx(base.texel(x, y)[c]).epsilon(1e-5).scale(1.0));
+                }
+        }
+}
+
+TEST_CASE("filters: trilinear at an integer level equals bilinear on that level") {
+    const MipPyramid tex(test::random_image(128, 64, 2, 4));
+    test::Rng rng(3);
+    for (int level = 0; level < tex.nlevels(); ++level) {
+        CAPTURE(level);
+        // J = 2^level I in level-0 texels: lod is exactly `level` under every norm.
+        const float k = std::ldexp(1.0f, level);
+        for (LevelNorm norm : kAllNorms) {
+            TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
+            tri.norm = norm;
+            for (int it = 0; it < 50; ++it) {
+                const float s = float(rng.uniform()), t = float(rng.uniform());
+                const auto r = test::sample1(tex, tri, s, t, k / 128, 0, 0, k / 64);
+                float expect[4];
+                reference::bilinear_at(tex, level, s, t, tri, expect);
+                for (int c = 0; c < 2; ++c) REQUIRE(r[c] == expect[c]);
+            }
+        }
+    }
+}
+
+TEST_CASE("filters: magnified requests reduce to bilinear on level 0") {
+    const MipPyramid tex(test::random_image(50, 50, 4, 8));
+    test::Rng rng(12);
+    for (int it = 0; it < 200; ++it) {
+        const float s = float(rng.uniform(-1, 2)), t = float(rng.uniform(-1, 2));
+        const Footprint4 fp = random_footprint(rng, 1e-7, 0.5 / 50, 3);
+        TextureOpt bil = opt_for(Filter::Bilinear, Wrap::Mirror);
+        bil.mipmap = false;
+        const auto expect = test::sample1(tex, bil, s, t, 0, 0, 0, 0);
+        for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::Bilinear}) {
+            const std::string fname = filter_name(f);
+                INFO(fname);
+            const auto r = test::sample1(tex, opt_for(f, Wrap::Mirror), s, t, fp.dsdx, fp.dtdx,
+                                         fp.dsdy, fp.dtdy);
+            for (int c = 0; c < 4; ++c) REQUIRE(r[c] == expect[c]);
+        }
+    }
+}
+
+TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe") {
+    const MipPyramid tex(test::random_image(64, 64, 3, 21));
+    test::Rng rng(2);
+    for (int it = 0; it < 200; ++it) {
+        const float s = float(rng.uniform()), t = float(rng.uniform());
+        const float k = float(rng.log_uniform(1e-3, 1.0));
+        const auto a = test::sample1(tex, opt_for(Filter::Aniso, Wrap::Periodic), s, t, k, 0, 0, k);
+        TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
+        tri.norm = LevelNorm::Svd;
+        const auto b = test::sample1(tex, tri, s, t, k, 0, 0, k);
+        for (int c = 0; c < 3; ++c) REQUIRE(a[c] == doctest::Approx(b[c]).epsilon(1e-6));
+    }
+}
+
+TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian convolution") {
+    const int n = 64;
+    const MipPyramid tex(test::random_image(n, n, 1, 33));
+    test::Rng rng(4);
+    for (int level = 0; level < 4; ++level) {
+        CAPTURE(level);
+        const Image& lv = tex.level(level);
+        const float k = std::ldexp(1.0f, level);  // lod exactly `level`: one EWA pass
+        // Covariance at the level: 0.25 (k / 2^level)^2 + 0.25 = 0.5 texel^2.
+        const double var = 0.5;
+        for (int it = 0; it < 40; ++it) {
+            const float s = float(rng.uniform()), t = float(rng.uniform());
+            const double uc = double(s) * lv.width - 0.5, vc = double(t) * lv.height - 0.5;
+            double cut = 0, cut_w = 0, full = 0, full_w = 0;
+            for (int y = int(vc) - 12; y <= int(vc) + 12; ++y)
+                for (int x = int(uc) - 12; x <= int(uc) + 12; ++x) {
+                    const double d2 = (x - uc) * (x - uc) + (y - vc) * (y - vc);
+                    const double w = std::exp(-0.5 * d2 / var);
+                    const double w_cut = std::max(0.0, w - std::exp(-reference::kEwaCutoff));
+                    const float v = lv.texel(((x % lv.width) + lv.width) % lv.width,
+                                             ((y % lv.height) + lv.height) % lv.height)[0];
+                    full += w * v;
+                    full_w += w;
+                    cut += w_cut * v, cut_w += w_cut;
+                }
+            const auto r = test::sample1(tex, opt_for(Filter::EWA, Wrap::Periodic), s, t, k / n, 0,
+                                         0, k / n);
+            // Same Gaussian, same cut (less its edge value): equal to float rounding.
+            REQUIRE(r[0] == doctest::Approx(cut / cut_w).epsilon(1e-5));
+            // The untruncated Gaussian: the cut changes the weights by at most ~5% of the mass.
+            REQUIRE(std::abs(r[0] - full / full_w) < 0.02);
+        }
+    }
+}
+
+TEST_CASE("filters: wrap modes at and beyond the borders") {
+    const MipPyramid tex(test::random_image(16, 8, 2, 17));
+    const Image& base = tex.level(0);
+    // Coordinates that are exact in float, so s + 1 and -s are exact too.
+    const float coords[] = {0.0f, 0.03125f, 0.5f, 0.96875f, 0.25f + 1.0f / 64};
+    const float fp[4] = {0.01f, 0.002f, -0.003f, 0.02f};
+    for (Filter f : kAllFilters) {
+        const std::string fname = filter_name(f);
+                INFO(fname);
+        for (float s : coords)
+            for (float t : coords) {
+                CAPTURE(s);
+                CAPTURE(t);
+                auto at = [&](Wrap w, float ss, float tt) {
+                    return test::sample1(tex, opt_for(f, w), ss, tt, fp[0], fp[1], fp[2], fp[3]);
+                };
+                const auto p = at(Wrap::Periodic, s, t);
+                const auto p1 = at(Wrap::Periodic, s + 1, t - 3);
+                const auto p2 = at(Wrap::Periodic, s - 2, t + 5);
+                const auto m = at(Wrap::Mirror, s, t);
+                const auto m1 = at(Wrap::Mirror, -s, 2 - t);
+                const auto m2 = at(Wrap::Mirror, s + 2, -t - 4);
+                for (int c = 0; c < 2; ++c) {
+                    CHECK(p1[c] == doctest::Approx(p[c]).epsilon(1e-6));
+                    CHECK(p2[c] == doctest::Approx(p[c]).epsilon(1e-6));
+                    CHECK(m1[c] == doctest::Approx(m[c]).epsilon(1e-6));
+                    CHECK(m2[c] == doctest::Approx(m[c]).epsilon(1e-6));
+                }
+            }
+    }
+    // Clamp: far outside is the edge texel; black: far outside is 0, at the edge half of it.
+    TextureOpt bil = opt_for(Filter::Bilinear, Wrap::Clamp);
+    const float t = (3 + 0.5f) / 8;
+    for (float s : {-0.5f, -1e3f, -1e7f}) {
+        const auto r = test::sample1(tex, bil, s, t, 0, 0, 0, 0);
+        CHECK(r[0] == doctest::Approx(base.texel(0, 3)[0]));
+    }
+    for (float s : {1.5f, 1e3f, 1e7f}) {
+        const auto r = test::sample1(tex, bil, s, t, 0, 0, 0, 0);
+        CHECK(r[1] == doctest::Approx(base.texel(15, 3)[1]));
+    }
+    bil.swrap = bil.twrap = Wrap::Black;
+    CHECK(test::sample1(tex, bil, -0.5f, t, 0, 0, 0, 0)[0] == 0.0f);
+    CHECK(test::sample1(tex, bil, 1e7f, t, 0, 0, 0, 0)[0] == 0.0f);
+    CHECK(test::sample1(tex, bil, 0.0f, t, 0, 0, 0, 0)[0] == doctest::Approx(0.5 * base.texel(0, 3)[0]));
+    // Mixed per-axis wrap: periodic in s, black in t.
+    TextureOpt mixed = opt_for(Filter::Bilinear, Wrap::Periodic);
+    mixed.twrap = Wrap::Black;
+    CHECK(test::sample1(tex, mixed, 1.5f + 1.0f / 32, -0.5f, 0, 0, 0, 0)[0] == 0.0f);
+    CHECK(test::sample1(tex, mixed, 1.0f + 1.0f / 32, t, 0, 0, 0, 0)[0] ==
+          doctest::Approx(base.texel(0, 3)[0]));
+}
+
+TEST_CASE("filters: results stay within the texture's range (no negative lobes)") {
+    const MipPyramid tex(test::random_image(40, 30, 1, 77));
+    test::Rng rng(8);
+    for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
+        for (Wrap w : kAllWraps) {
+            const std::string fname = filter_name(f);
+                INFO(fname);
+            for (int it = 0; it < 300; ++it) {
+                const Footprint4 fp = random_footprint(rng, 1e-4, 2.0, 100);
+                const auto r = test::sample1(tex, opt_for(f, w), float(rng.uniform(-1, 2)),
+                                             float(rng.uniform(-1, 2)), fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
+                REQUIRE(r[0] >= 0.0f);
+                REQUIRE(r[0] <= 1.0f);
+            }
+        }
+}

@@ -1,0 +1,211 @@
+// Hard inputs: each has one documented result (see include/batchtex/sampler.h), on every
+// filter and wrap mode, and none crashes or returns a non-finite value where the input
+// allows a finite one.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "test_util.h"
+
+using namespace batchtex;
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+struct Req {
+    float s, t, dsdx, dtdx, dsdy, dtdy;
+};
+
+std::vector<float> run(const MipPyramid& tex, Filter f, Wrap w, const Req& r) {
+    TextureOpt o;
+    o.filter = f;
+    o.swrap = o.twrap = w;
+    o.fill = -1.0f;  // distinguishable from any texel
+    return test::sample1(tex, o, r.s, r.t, r.dsdx, r.dtdx, r.dsdy, r.dtdy);
+}
+
+bool all_finite(const std::vector<float>& v) {
+    for (float x : v)
+        if (!std::isfinite(x)) return false;
+    return true;
+}
+
+const Req kNormal{0.3f, 0.6f, 0.004f, 0.001f, -0.002f, 0.005f};
+
+}  // namespace
+
+TEST_CASE("hard inputs: a non-finite s or t gives the fill value") {
+    const MipPyramid tex(test::random_image(32, 16, 3, 1));
+    const Req rows[] = {{kNaN, 0.5f, 0.01f, 0, 0, 0.01f},  {0.5f, kNaN, 0.01f, 0, 0, 0.01f},
+                        {kInf, 0.5f, 0.01f, 0, 0, 0.01f},  {-kInf, 0.5f, 0.01f, 0, 0, 0.01f},
+                        {0.5f, kInf, 0.01f, 0, 0, 0.01f},  {0.5f, -kInf, 0, 0, 0, 0},
+                        {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN}, {kInf, -kInf, kInf, kInf, kInf, kInf}};
+    for (Filter f : kAllFilters)
+        for (Wrap w : kAllWraps)
+            for (const Req& r : rows) {
+                const std::string fname = filter_name(f);
+                INFO(fname);
+                const std::string wname = wrap_name(w);
+                INFO(wname);
+                for (float v : run(tex, f, w, r)) REQUIRE(v == -1.0f);
+            }
+}
+
+TEST_CASE("hard inputs: NaN derivatives count as 0, infinite ones as the clamp") {
+    const MipPyramid tex(test::random_image(32, 16, 3, 2));
+    for (Filter f : kAllFilters)
+        for (Wrap w : kAllWraps) {
+            const std::string fname = filter_name(f);
+                INFO(fname);
+            const std::string wname = wrap_name(w);
+                INFO(wname);
+            Req nan_row = kNormal, zero_row = kNormal;
+            nan_row.dtdx = kNaN;
+            zero_row.dtdx = 0;
+            CHECK(run(tex, f, w, nan_row) == run(tex, f, w, zero_row));
+            Req inf_row = kNormal, max_row = kNormal;
+            inf_row.dsdy = -kInf;
+            max_row.dsdy = -kMaxDerivative;
+            const auto a = run(tex, f, w, inf_row);
+            CHECK(all_finite(a));
+            CHECK(a == run(tex, f, w, max_row));
+            Req huge = kNormal;
+            huge.dsdy = -1e30f;
+            CHECK(run(tex, f, w, huge) == a);
+            Req denorm = kNormal;
+            denorm.dsdx = denorm.dtdx = denorm.dsdy = denorm.dtdy = 1e-42f;
+            CHECK(all_finite(run(tex, f, w, denorm)));
+        }
+}
+
+TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results") {
+    const MipPyramid tex(test::random_image(64, 64, 1, 3));
+    const Req rows[] = {
+        {0.4f, 0.4f, 0, 0, 0, 0},                         // all zero
+        {0.4f, 0.4f, 0.01f, 0.01f, 0.02f, 0.02f},         // rank 1, diagonal
+        {0.4f, 0.4f, 0.05f, 0, 0, 0},                     // rank 1, axis-aligned
+        {0.4f, 0.4f, 0.1f, 0, 0, 1e-7f},                  // eccentricity 1e6, axis-aligned
+        {0.4f, 0.4f, 0.07f, 0.07f, -0.7e-7f, 0.7e-7f},    // eccentricity 1e6, diagonal
+        {0.4f, 0.4f, 1e-30f, 0, 0, 1e-30f},               // footprint 1e-30
+        {0.4f, 0.4f, 1e6f, 0, 0, 1e6f},                   // footprint 1e6 (clamped to 1e4)
+    };
+    for (Filter f : kAllFilters)
+        for (Wrap w : kAllWraps)
+            for (const Req& r : rows) {
+                const std::string fname = filter_name(f);
+                INFO(fname);
+                const std::string wname = wrap_name(w);
+                INFO(wname);
+                CAPTURE(r.dsdx);
+                const auto v = run(tex, f, w, r);
+                REQUIRE(all_finite(v));
+                // Catmull-Rom may overshoot [0, 1] by up to 1/8 of a step per axis.
+                const float slack = f == Filter::Bicubic ? 0.3f : 1e-6f;
+                REQUIRE(v[0] >= -slack);
+                REQUIRE(v[0] <= 1 + slack);
+            }
+}
+
+TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image") {
+    const MipPyramid tex(test::random_image(48, 40, 2, 4));
+    test::Rng rng(6);
+    for (Filter f : kAllFilters) {
+        const std::string fname = filter_name(f);
+                INFO(fname);
+        for (int it = 0; it < 100; ++it) {
+            Req r{float(rng.uniform()), float(rng.uniform()), float(rng.uniform(-0.1, 0.1)),
+                  float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1)),
+                  float(rng.uniform(-0.1, 0.1))};
+            // Swapping x and y flips the sign of det J and leaves the footprint the same.
+            const Req swapped{r.s, r.t, r.dsdy, r.dtdy, r.dsdx, r.dtdx};
+            REQUIRE(run(tex, f, Wrap::Periodic, r) == run(tex, f, Wrap::Periodic, swapped));
+        }
+    }
+}
+
+TEST_CASE("hard inputs: a footprint wider than the texture gives the mean (periodic)") {
+    const MipPyramid tex(test::random_image(64, 32, 3, 5));
+    const std::vector<double> mean = tex.mean();
+    const Req rows[] = {{0.3f, 0.7f, 3, 0, 0, 3},          {0.3f, 0.7f, 1e30f, 0, 0, 1e30f},
+                        {0.3f, 0.7f, 50, 50, -50, 50},     {0.3f, 0.7f, kInf, kInf, kInf, kInf},
+                        {0.3f, 0.7f, 1e4f, 0, 0, 1e-3f}};  // long and thin, but long past the size
+    for (Filter f : kAllFilters)
+        for (const Req& r : rows) {
+            const std::string fname = filter_name(f);
+                INFO(fname);
+            CAPTURE(r.dsdx);
+            const auto v = run(tex, f, Wrap::Periodic, r);
+            for (int c = 0; c < 3; ++c) REQUIRE(v[c] == doctest::Approx(mean[c]).epsilon(1e-5));
+        }
+}
+
+TEST_CASE("hard inputs: huge coordinates reduce exactly") {
+    const MipPyramid tex(test::random_image(32, 32, 2, 6));
+    for (Filter f : kAllFilters) {
+        const std::string fname = filter_name(f);
+                INFO(fname);
+        const Req origin{0.0f, 0.25f, 0.01f, 0, 0, 0.01f};
+        for (float big : {1e7f, -1e7f, 3e9f, -3e9f, 1e30f}) {
+            CAPTURE(big);
+            Req r = origin;
+            r.s = big;  // an integer in float: periodic and mirror see s = 0
+            CHECK(run(tex, f, Wrap::Periodic, r) == run(tex, f, Wrap::Periodic, origin));
+            CHECK(run(tex, f, Wrap::Mirror, r) == run(tex, f, Wrap::Mirror, origin));
+            Req edge = origin;
+            edge.s = big > 0 ? 3.0f : -2.0f;  // clamp and black clamp to [-2, 3]
+            CHECK(run(tex, f, Wrap::Clamp, r) == run(tex, f, Wrap::Clamp, edge));
+            for (float v : run(tex, f, Wrap::Black, r)) CHECK(v == 0.0f);
+        }
+    }
+}
+
+TEST_CASE("hard inputs: 1x1, 1xN and Nx1 textures") {
+    const float value[2] = {0.2f, 0.9f};
+    const MipPyramid one(test::constant_image(1, 1, 2, value));
+    const MipPyramid row(test::random_image(17, 1, 1, 7));
+    const MipPyramid col(test::random_image(1, 23, 1, 8));
+    test::Rng rng(9);
+    for (Filter f : kAllFilters)
+        for (Wrap w : {Wrap::Clamp, Wrap::Periodic, Wrap::Mirror}) {
+            const std::string fname = filter_name(f);
+                INFO(fname);
+            const std::string wname = wrap_name(w);
+                INFO(wname);
+            for (int it = 0; it < 100; ++it) {
+                const float k = float(rng.log_uniform(1e-6, 10));
+                const Req r{float(rng.uniform(-2, 3)), float(rng.uniform(-2, 3)), k,
+                            float(rng.uniform(-k, k)), 0, k * float(rng.uniform(0.01, 1))};
+                const auto v = run(one, f, w, r);
+                REQUIRE(v[0] == doctest::Approx(0.2f));
+                REQUIRE(v[1] == doctest::Approx(0.9f));
+                const auto a = run(row, f, w, r);
+                const auto b = run(col, f, w, r);
+                REQUIRE(all_finite(a));
+                REQUIRE(all_finite(b));
+                // Constant along the axis of size 1: t does not matter for a row.
+                Req r2 = r;
+                r2.t = r.t + 0.37f;
+                // EWA's cut Gaussian is not separable, and it is summed over discrete rows that all
+                // hold the same texels: moving t reweighs them by up to ~1% of the contrast.
+                const double tol = f == Filter::EWA ? 1e-2 : 1e-5;
+                REQUIRE(run(row, f, w, r2)[0] == doctest::Approx(a[0]).epsilon(tol).scale(1.0));
+            }
+        }
+}
+
+TEST_CASE("hard inputs: the texture's last texel on odd-sized levels is reachable and in bounds") {
+    const MipPyramid tex(test::random_image(75, 37, 1, 10));
+    for (int level = 0; level < tex.nlevels(); ++level) {
+        const Image& lv = tex.level(level);
+        const float k = std::ldexp(1.0f, level);
+        TextureOpt o;
+        o.filter = Filter::Point;
+        o.swrap = o.twrap = Wrap::Clamp;
+        const float s = (lv.width - 0.5f) / lv.width, t = (lv.height - 0.5f) / lv.height;
+        const auto v = test::sample1(tex, o, s, t, k / 75, 0, 0, k / 37);
+        CHECK(v[0] == lv.texel(lv.width - 1, lv.height - 1)[0]);
+    }
+}
