@@ -23,3 +23,11 @@ target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 doctest_discover_tests(batchtex_tests)
+
+# Install the build, then build and run a find_package(batchtex) consumer against it.
+add_test(NAME batchtex_install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBATCHTEX_BUILD_DIR=${PROJECT_BINARY_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -DCONFIG=$<CONFIG>
+          "-DGENERATOR=${CMAKE_GENERATOR}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(batchtex_install_consumer PROPERTIES LABELS install TIMEOUT 600)

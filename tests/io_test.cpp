@@ -141,9 +141,11 @@ void check_same_texels(const Image& a, const Image& b) {
     CHECK(bad == 0);
 }
 
-// A 300x200 random float EXR; maketx makes `out` from it.
+// Writes a 300x200 random float EXR next to `out` and runs maketx on it to make `out`;
+// returns the source's path.
 std::string make_maketx_texture(const std::string& out) {
-    const std::string src = test::tmp_path("io_maketx_src.exr");
+    // Each test case has its own source file: ctest may run them in parallel.
+    const std::string src = out + ".src.exr";
     write_image(src, test::random_image(300, 200, 3, 1234));
     const std::string cmd = q(BATCHTEX_MAKETX) + " " + q(src) + " -o " + q(out) + " >/dev/null 2>&1";
     REQUIRE_MESSAGE(run(cmd) == 0, cmd);
@@ -228,13 +230,10 @@ TEST_CASE("io: RGBA PNG decodes colour to linear and keeps alpha raw") {
     }
 }
 
-// KNOWN BUG (may_fail until src/image/io.cpp is fixed): OIIO's PNG reader associates
-// alpha by default (in the encoded values, not in linear light) and the loader then
-// sRGB-decodes those premultiplied values, so a semi-transparent texel's colour is
-// neither the file's colour decoded (straight) nor that times alpha (premultiplied).
-// Either of those two conventions passes, as long as it is the same for every texel.
-TEST_CASE("io: semi-transparent PNG colour is straight or linear-premultiplied" *
-          doctest::may_fail()) {
+// OIIO's PNG reader associates alpha by default (in the encoded values, not in linear
+// light); the loader asks for straight colour so the sRGB decode sees the file's values.
+// Either convention would pass, as long as it is the same for every texel.
+TEST_CASE("io: semi-transparent PNG colour is straight or linear-premultiplied") {
     const std::string path = test::tmp_path("io_srgba_semi.png");
     const int w = 8, h = 8, nc = 4;
     std::vector<uint8_t> px(size_t(w) * h * nc);
@@ -266,6 +265,44 @@ TEST_CASE("io: semi-transparent PNG colour is straight or linear-premultiplied" 
                                           << " of " << w * h * 3 << "; texel 0 is "
                                           << img.texels[0] << ", file " << int(px[0])
                                           << " alpha " << int(px[3]));
+    }
+}
+
+// OIIO's PNG writer would take the colour as premultiplied and divide it by alpha;
+// write_image marks it straight.
+TEST_CASE("io: write_image RGBA PNG with alpha < 1 stores and reloads the colour") {
+    const std::string path = test::tmp_path("io_write_semi.png");
+    Image img(3, 1, 4);
+    const float colour[3] = {0.05f, 0.2f, 0.5f};
+    for (int x = 0; x < 3; ++x) {
+        for (int c = 0; c < 3; ++c) img.texel(x, 0)[c] = colour[c] * (x + 1) / 3.0f;
+        img.texel(x, 0)[3] = 0.5f;
+    }
+    write_image(path, img);
+
+    // The file's bytes, as stored (no alpha association on read).
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(path, &config);
+    REQUIRE(in);
+    std::vector<uint8_t> bytes(3 * 4);
+    REQUIRE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, bytes.data()));
+    int straight = 0, divided = 0;
+    for (int x = 0; x < 3; ++x)
+        for (int c = 0; c < 3; ++c) {
+            const float v = img.texel(x, 0)[c];
+            const int b = bytes[x * 4 + c];
+            straight += std::abs(b - int(std::lround(255 * linear_to_srgb(v)))) <= 1;
+            divided += std::abs(b - int(std::lround(255 * linear_to_srgb(v / 0.5f)))) <= 1;
+        }
+    CHECK_MESSAGE((straight == 9 || divided == 9), "file bytes " << int(bytes[0]) << " "
+                                                                 << int(bytes[1]) << " "
+                                                                 << int(bytes[2]));
+    const Image back = load_image(path);
+    REQUIRE(back.texels.size() == img.texels.size());
+    for (size_t i = 0; i < img.texels.size(); ++i) {
+        CAPTURE(i);
+        CHECK(back.texels[i] == doctest::Approx(img.texels[i]).epsilon(0.02));
     }
 }
 

@@ -62,6 +62,7 @@ Image build_next_level(const Image& in);
 struct LoadOptions {
     /// 8- and 16-bit integer data tagged sRGB (or untagged 8-bit, as PNG and JPEG usually
     /// are) is decoded to linear light; the alpha channel never is. false keeps raw values.
+    /// Colour is read as stored (straight alpha, not premultiplied).
     bool linearize_srgb = true;
     /// Use the file's own mip levels when it has them (.tx, mipmapped EXR).
     bool use_file_mips = true;

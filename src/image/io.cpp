@@ -45,9 +45,13 @@ struct OpenedInput {
     bool srgb = false;
 };
 
-OpenedInput open_input(const std::string& filename, const LoadOptions& opt) {
+OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool pyramid) {
     OpenedInput r;
-    r.in = OIIO::ImageInput::open(filename);
+    // Straight (unassociated) alpha as stored: OIIO would premultiply 8-bit PNG colour by
+    // alpha before the sRGB decode, which is wrong in both orders.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    r.in = OIIO::ImageInput::open(filename, &config);
     if (!r.in) fail(filename, oiio_error(nullptr));
     r.spec = r.in->spec();
     const OIIO::ImageSpec& s = r.spec;
@@ -61,11 +65,12 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt) {
                            " exceeds the limit of " + std::to_string(kMaxDimension) + " per axis");
     r.nchannels = std::min(s.nchannels, 4);
     // A pyramid adds a third to the base level; check before allocating anything.
-    const double bytes = double(s.width) * s.height * r.nchannels * sizeof(float) * 4.0 / 3.0;
+    const double bytes =
+        double(s.width) * s.height * r.nchannels * sizeof(float) * (pyramid ? 4.0 / 3.0 : 1.0);
     if (bytes > double(opt.max_bytes))
-        fail(filename, "it needs " + std::to_string(size_t(bytes) >> 20) +
-                           " MiB as float texels, over the loader's cap of " +
-                           std::to_string(opt.max_bytes >> 20) + " MiB");
+        fail(filename, "it needs " + std::to_string(size_t(bytes)) +
+                           " bytes as float texels, over the loader's cap of " +
+                           std::to_string(opt.max_bytes) + " bytes (LoadOptions::max_bytes)");
     r.srgb = opt.linearize_srgb && is_srgb(s);
     return r;
 }
@@ -91,12 +96,12 @@ Image read_level(OpenedInput& f, const std::string& filename, int miplevel) {
 }  // namespace
 
 Image load_image(const std::string& filename, const LoadOptions& opt) {
-    OpenedInput f = open_input(filename, opt);
+    OpenedInput f = open_input(filename, opt, false);
     return read_level(f, filename, 0);
 }
 
 MipPyramid load_texture(const std::string& filename, const LoadOptions& opt) {
-    OpenedInput f = open_input(filename, opt);
+    OpenedInput f = open_input(filename, opt, true);
     std::vector<Image> levels;
     levels.push_back(read_level(f, filename, 0));
     if (opt.use_file_mips)
@@ -128,6 +133,7 @@ void write_image(const std::string& filename, const Image& img,
             buf[i] = std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;
         }
         spec.attribute("oiio:ColorSpace", "sRGB");
+        spec.attribute("oiio:UnassociatedAlpha", 1);  // colour is straight, as given
         data = buf.data();
     }
     if (!out->open(filename, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, data) ||

@@ -1,7 +1,8 @@
 // Aniso: GPU-style probes (the D3D 11.3 rule, as Dr.Jit and SwiftShader do it).
 // - Ellipse from the singular values of J in level-0 texels; minor axis raised to
 //   major / max_anisotropy (the eccentricity cap).
-// - lod = log2(minor) + bias; n = ceil(major / 2^lod) probes, 1..max_anisotropy.
+// - lod = log2(minor) + bias; n = ceil(major / 2^lod) probes, 1..max_anisotropy
+//   (fpm::aniso_plan, shared with the kernels).
 // - Probes at ((i + 0.5) / n - 0.5) * kAnisoSpan pixel steps along the major axis, equal
 //   weights, each a trilinear lookup at lod. The span is sqrt(3) pixel steps, not D3D's 1,
 //   so the probe set has the variance of the sigma = 0.5 px Gaussian pixel filter.
@@ -9,6 +10,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+#include "plan/footprint_math.h"
 #include "reference/reference.h"
 
 namespace batchtex::reference {
@@ -17,14 +19,10 @@ void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float
     const int w = tex.width(), h = tex.height(), nc = tex.nchannels();
     const FootprintEllipse e =
         footprint_ellipse(texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, w, h));
-    const float max_aniso = max_anisotropy(opt);
-    const float minor = std::max({e.minor, e.major / max_aniso, kMinFootprint});
-    const float lod = std::clamp(std::log2(minor) + opt.lod_bias, 0.0f, float(tex.nlevels() - 1));
-
-    // Probe count: how many level-lod texels the major axis spans (the nudge keeps an exact
-    // fit from adding a probe).
-    const float cover = e.major / std::exp2(lod);
-    const int n = int(std::clamp(std::ceil(cover * (1.0f - 1e-5f)), 1.0f, std::floor(max_aniso)));
+    float lod, nprobes;
+    fpm::aniso_plan(fpm::Ellipse<float>{e.major, e.minor, e.dir_u, e.dir_v}, max_anisotropy(opt),
+                    opt.lod_bias, std::exp2(opt.lod_bias), tex.nlevels(), lod, nprobes);
+    const int n = int(nprobes);
 
     // Major axis in s, t units, scaled to the probe span.
     const float span_s = e.dir_u * e.major * kAnisoSpan / float(w);

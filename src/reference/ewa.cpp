@@ -14,6 +14,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+#include "plan/footprint_math.h"
 #include "reference/reference.h"
 
 namespace batchtex::reference {
@@ -78,13 +79,12 @@ void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* 
     const int nc = tex.nchannels();
     const FootprintEllipse e = footprint_ellipse(
         texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height()));
-    const double major = e.major;
-    const double minor = std::max<double>(e.minor, major / max_anisotropy(opt));
-    const float lod = std::clamp(float(std::log2(std::max<double>(minor, kMinFootprint))) +
-                                     opt.lod_bias,
-                                 0.0f, float(tex.nlevels() - 1));
-    const int l0 = int(std::floor(lod));
-    const float f = lod - float(l0);
+    const fpm::Ellipse<float> fe{e.major, e.minor, e.dir_u, e.dir_v};
+    const float minor_c = fpm::ewa_minor(fe, max_anisotropy(opt));
+    float level, f;
+    fpm::split_level(fpm::level_of_detail(minor_c, opt.lod_bias), tex.nlevels(), level, f);
+    const int l0 = int(level);
+    const double major = e.major, minor = minor_c;
     const float s = reduce_coord(r.s, opt.swrap), t = reduce_coord(r.t, opt.twrap);
     ewa_level(tex, l0, s, t, major, minor, e.dir_u, e.dir_v, opt, out);
     if (f > 0.0f && l0 + 1 < tex.nlevels()) {

@@ -3,22 +3,12 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+#include "plan/footprint_math.h"
 #include "reference/reference.h"
 
 namespace batchtex::reference {
 
-float reduce_coord(float s, Wrap w) noexcept {
-    switch (w) {
-        case Wrap::Periodic: return s - std::floor(s);
-        case Wrap::Mirror: {
-            const float m = s - 2.0f * std::floor(0.5f * s);  // [0, 2]
-            return m > 1.0f ? 2.0f - m : m;
-        }
-        case Wrap::Clamp:
-        case Wrap::Black: return std::clamp(s, -kFarCoord, 1.0f + kFarCoord);
-    }
-    return s;
-}
+float reduce_coord(float s, Wrap w) noexcept { return fpm::reduce_coord(s, w, kFarCoord); }
 
 int wrap_index(int i, int n, Wrap w) noexcept {
     switch (w) {
@@ -62,9 +52,9 @@ void bilinear_at(const MipPyramid& tex, int level, float s, float t, const Textu
 
 void trilinear_at(const MipPyramid& tex, float lod, float s, float t, const TextureOpt& opt,
                   float* out) noexcept {
-    lod = std::clamp(lod, 0.0f, float(tex.nlevels() - 1));
-    const int l0 = int(std::floor(lod));
-    const float f = lod - float(l0);
+    float level, f;
+    fpm::split_level(lod, tex.nlevels(), level, f);
+    const int l0 = int(level);
     bilinear_at(tex, l0, s, t, opt, out);
     if (f > 0.0f && l0 + 1 < tex.nlevels()) {
         float hi[4];
@@ -76,8 +66,7 @@ void trilinear_at(const MipPyramid& tex, float lod, float s, float t, const Text
 int nearest_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept {
     if (!opt.mipmap) return 0;
     const Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
-    const float lod = level_of_detail(j, opt.norm, opt.lod_bias);
-    return int(std::clamp(std::floor(lod + 0.5f), 0.0f, float(tex.nlevels() - 1)));
+    return int(fpm::nearest_level(level_of_detail(j, opt.norm, opt.lod_bias), tex.nlevels()));
 }
 
 }  // namespace batchtex::reference

@@ -1,0 +1,183 @@
+// Footprint decisions as one generic source. T is float (the scalar reference and the
+// public footprint functions) or an xsimd batch of floats (the kernels; they add the batch
+// overloads of select/as_int/as_float/to_float before including this). Only +, -, *, /,
+// sqrt, min, max, floor, ceil, select and bit casts are used, and every TU that includes
+// it is built with -ffp-contract=off: the same request gives the same bits on every path,
+// so the level, blend weight and probe count never differ between reference and SIMD.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "batchtex/footprint.h"
+
+namespace batchtex::fpm {
+// Internal linkage: per-ISA TUs must not share (merge) instantiations (A9 #1).
+namespace {
+
+/// Jacobian entries are scaled by the largest before squaring; a largest entry below this
+/// is taken as this (1/x of a denormal would overflow).
+constexpr float kTinyEntry = 1e-30f;
+
+// Scalar overloads; the kernels' simd-inl.h adds the batch ones.
+inline float select(bool m, float a, float b) { return m ? a : b; }
+inline int32_t as_int(float x) {
+    int32_t i;
+    std::memcpy(&i, &x, 4);
+    return i;
+}
+inline float as_float(int32_t i) {
+    float x;
+    std::memcpy(&x, &i, 4);
+    return x;
+}
+inline float to_float(int32_t i) { return float(i); }
+using std::abs;
+using std::ceil;
+using std::floor;
+using std::max;
+using std::min;
+using std::sqrt;
+
+/// log2 of a positive normal float: exponent plus 2/ln2 atanh((m-1)/(m+1)) on
+/// m in [sqrt(1/2), sqrt(2)). Error < 1e-9 (series tail), exact for powers of two.
+template <class T>
+T log2_pos(T x) {
+    using I = decltype(as_int(x));
+    const I bits = as_int(x);
+    const I e = (bits >> 23) - I(127);
+    T m = as_float((bits & I(0x007fffff)) | I(0x3f800000));  // [1, 2)
+    const auto big = m > T(1.41421356f);
+    m = select(big, m * T(0.5f), m);
+    const T ef = to_float(e) + select(big, T(1.0f), T(0.0f));
+    const T z = (m - T(1.0f)) / (m + T(1.0f)), z2 = z * z;
+    // 2/ln2 * (z + z^3/3 + z^5/5 + z^7/7 + z^9/9)
+    const T c1 = T(2.8853900817779268f), c3 = T(0.9617966939259756f), c5 = T(0.5770780163555853f),
+            c7 = T(0.4121985831111324f), c9 = T(0.3205988979753252f);
+    return ef + z * (c1 + z2 * (c3 + z2 * (c5 + z2 * (c7 + z2 * c9))));
+}
+
+/// NaN -> 0, then clamped to +-kMaxDerivative.
+template <class T>
+T sanitize_derivative(T d) {
+    const T k = T(kMaxDerivative);
+    return select(d != d, T(0.0f), min(max(d, -k), k));
+}
+
+/// Footprint size under a norm (uniform over a batch), J in texels.
+template <class T>
+T footprint_size(T ux, T vx, T uy, T vy, LevelNorm norm);
+
+/// Singular values (major >= minor >= 0) of J and the unit major direction (du, dv).
+template <class T>
+struct Ellipse {
+    T major, minor, du, dv;
+};
+
+template <class T>
+Ellipse<T> ellipse(T ux, T vx, T uy, T vy) {
+    // Work relative to the largest entry: entries reach ~1e11 and their 4th powers would
+    // overflow float.
+    // (Floored at kTinyEntry so that 1/scale stays finite for denormal entries.)
+    const T entry = max(max(abs(ux), abs(vx)), max(abs(uy), abs(vy)));
+    const auto zero = entry == T(0.0f);
+    const T scale = max(entry, T(kTinyEntry)), inv = T(1.0f) / scale;
+    ux = ux * inv, vx = vx * inv, uy = uy * inv, vy = vy * inv;
+    // Eigen-decompose J J^T = [[a, b], [b, d]].
+    const T a = ux * ux + uy * uy, b = ux * vx + uy * vy, d = vx * vx + vy * vy;
+    const T mid = T(0.5f) * (a + d), half = T(0.5f) * (a - d);
+    const T disc = sqrt(half * half + b * b);
+    const T l1 = mid + disc;
+    const T major = sqrt(l1);
+    // minor = |det| / major: no cancellation where mid - disc would have it.
+    const T minor = min(abs(ux * vy - uy * vx) / select(zero, T(1.0f), major), major);
+    // Eigenvector of l1, from the better-conditioned row.
+    const auto a_small = a < d;
+    const T eu = select(a_small, b, l1 - d), ev = select(a_small, l1 - a, b);
+    const T len = sqrt(eu * eu + ev * ev);
+    const auto directed = (disc > T(1e-6f) * l1) & (len > T(0.0f));
+    const T safe_len = select(directed, len, T(1.0f));
+    return {select(zero, T(0.0f), major * scale), select(zero, T(0.0f), minor * scale),
+            select(directed, eu / safe_len, T(1.0f)), select(directed, ev / safe_len, T(0.0f))};
+}
+
+template <class T>
+T footprint_size(T ux, T vx, T uy, T vy, LevelNorm norm) {
+    switch (norm) {
+        case LevelNorm::MaxAbs: return max(max(abs(ux), abs(vx)), max(abs(uy), abs(vy)));
+        case LevelNorm::Rms: {
+            // Relative to the largest entry, so the squares cannot overflow; summed in pairs
+            // so that swapping x and y gives the same bits.
+            const T scale = max(max(max(abs(ux), abs(vx)), max(abs(uy), abs(vy))), T(kTinyEntry));
+            const T inv = T(1.0f) / scale;
+            const T x = ux * inv, y = vx * inv, z = uy * inv, w = vy * inv;
+            return scale * sqrt(T(0.5f) * ((x * x + y * y) + (z * z + w * w)));
+        }
+        case LevelNorm::Det: {
+            const T scale = max(max(max(abs(ux), abs(vx)), max(abs(uy), abs(vy))), T(kTinyEntry));
+            const T inv = T(1.0f) / scale;
+            return scale * sqrt(abs((ux * inv) * (vy * inv) - (uy * inv) * (vx * inv)));
+        }
+        case LevelNorm::Svd: return ellipse(ux, vx, uy, vy).major;
+    }
+    return T(0.0f);
+}
+
+/// log2(max(size, kMinFootprint)) + bias.
+template <class T>
+T level_of_detail(T size, float bias) {
+    return log2_pos(max(size, T(kMinFootprint))) + T(bias);
+}
+
+/// The level point, bilinear and bicubic use: round to nearest, clamped to the pyramid.
+template <class T>
+T nearest_level(T lod, int nlevels) {
+    return min(max(floor(lod + T(0.5f)), T(0.0f)), T(float(nlevels - 1)));
+}
+
+/// A level of detail clamped to the pyramid: the lower level and the blend toward the next.
+template <class T>
+void split_level(T lod, int nlevels, T& level, T& frac) {
+    const T c = min(max(lod, T(0.0f)), T(float(nlevels - 1)));
+    level = floor(c);
+    frac = c - level;
+}
+
+/// Aniso decisions: the probes' level of detail and their count (see src/reference/aniso.cpp).
+/// exp2_bias = 2^bias, computed once per batch.
+template <class T>
+void aniso_plan(const Ellipse<T>& e, float max_aniso, float bias, float exp2_bias, int nlevels,
+                T& lod, T& nprobes) {
+    const T minor = max(max(e.minor, e.major / T(max_aniso)), T(kMinFootprint));
+    lod = min(max(log2_pos(minor) + T(bias), T(0.0f)), T(float(nlevels - 1)));
+    // The probes' texel size at lod, as a product (no per-lane exp2).
+    const T texel = min(max(minor * T(exp2_bias), T(1.0f)), T(std::ldexp(1.0f, nlevels - 1)));
+    const T cover = e.major / texel;
+    nprobes = min(max(ceil(cover * T(1.0f - 1e-5f)), T(1.0f)), T(std::floor(max_aniso)));
+}
+
+/// EWA's minor semi-axis after the eccentricity cap, and its level of detail.
+template <class T>
+T ewa_minor(const Ellipse<T>& e, float max_aniso) {
+    return max(e.minor, e.major / T(max_aniso));
+}
+
+/// Coordinate reduction for a wrap mode (see reference::reduce_coord).
+template <class T>
+T reduce_coord(T s, Wrap w, float far_coord) {
+    switch (w) {
+        case Wrap::Periodic: return s - floor(s);
+        case Wrap::Mirror: {
+            const T m = s - T(2.0f) * floor(T(0.5f) * s);
+            return select(m > T(1.0f), T(2.0f) - m, m);
+        }
+        case Wrap::Clamp:
+        case Wrap::Black: return min(max(s, T(-far_coord)), T(1.0f + far_coord));
+    }
+    return s;
+}
+
+}  // namespace
+}  // namespace batchtex::fpm
