@@ -78,7 +78,7 @@ TEST_CASE("filters: black wrap keeps the constant inside, away from the border")
 
 TEST_CASE("filters: bilinear, bicubic and point reproduce texel values at texel centres") {
     const MipPyramid tex(test::random_image(37, 20, 3, 9));
-    const Image& base = tex.level(0);
+    const ImageView base = tex.level(0);
     for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Bicubic, Filter::Trilinear,
                      Filter::Aniso})
         for (Wrap wrap : kAllWraps) {
@@ -156,7 +156,7 @@ TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian conv
     test::Rng rng(4);
     for (int level = 0; level < 4; ++level) {
         CAPTURE(level);
-        const Image& lv = tex.level(level);
+        const ImageView lv = tex.level(level);
         const float k = std::ldexp(1.0f, level);  // lod exactly `level`: one EWA pass
         // Covariance at the level: 0.25 (k / 2^level)^2 + 0.25 = 0.5 texel^2.
         const double var = 0.5;
@@ -187,7 +187,7 @@ TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian conv
 
 TEST_CASE("filters: wrap modes at and beyond the borders") {
     const MipPyramid tex(test::random_image(16, 8, 2, 17));
-    const Image& base = tex.level(0);
+    const ImageView base = tex.level(0);
     // Coordinates that are exact in float, so s + 1 and -s are exact too.
     const float coords[] = {0.0f, 0.03125f, 0.5f, 0.96875f, 0.25f + 1.0f / 64};
     const float fp[4] = {0.01f, 0.002f, -0.003f, 0.02f};

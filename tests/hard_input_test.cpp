@@ -199,7 +199,7 @@ TEST_CASE("hard inputs: 1x1, 1xN and Nx1 textures") {
 TEST_CASE("hard inputs: the texture's last texel on odd-sized levels is reachable and in bounds") {
     const MipPyramid tex(test::random_image(75, 37, 1, 10));
     for (int level = 0; level < tex.nlevels(); ++level) {
-        const Image& lv = tex.level(level);
+        const ImageView lv = tex.level(level);
         const float k = std::ldexp(1.0f, level);
         TextureOpt o;
         o.filter = Filter::Point;

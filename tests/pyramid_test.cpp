@@ -66,7 +66,7 @@ TEST_CASE("pyramid: from_levels keeps given levels, completes the chain, rejects
     const Image given1 = levels[1];
     const MipPyramid p = MipPyramid::from_levels(levels);
     REQUIRE(p.nlevels() == 4);  // 8x4 4x2 2x1 1x1
-    CHECK(p.level(1).texels == given1.texels);
+    CHECK(Image(p.level(1)).texels == given1.texels);
     CHECK(p.width(3) == 1);
     CHECK_THROWS_AS(MipPyramid::from_levels({test::random_image(8, 4, 1, 1), test::random_image(3, 2, 1, 2)}),
                     Error);

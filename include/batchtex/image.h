@@ -10,6 +10,8 @@
 
 namespace batchtex {
 
+struct ImageView;
+
 /// A float image, texels interleaved (row-major, channel fastest), row 0 at the top.
 struct Image {
     int width = 0;
@@ -19,44 +21,80 @@ struct Image {
 
     Image() = default;
     Image(int w, int h, int nc) : width(w), height(h), nchannels(nc), texels(size_t(w) * h * nc) {}
+    Image(const ImageView& v);  ///< a copy
     float* texel(int x, int y) { return texels.data() + (size_t(y) * width + x) * nchannels; }
     const float* texel(int x, int y) const {
         return texels.data() + (size_t(y) * width + x) * nchannels;
     }
+    ImageView view() const;
 };
+
+/// A read-only view of float texels laid out as in Image.
+struct ImageView {
+    int width = 0;
+    int height = 0;
+    int nchannels = 0;
+    const float* data = nullptr;
+    const float* texel(int x, int y) const { return data + (size_t(y) * width + x) * nchannels; }
+    size_t size() const { return size_t(width) * height * nchannels; }
+};
+
+inline Image::Image(const ImageView& v)
+    : width(v.width), height(v.height), nchannels(v.nchannels), texels(v.data, v.data + v.size()) {}
+inline ImageView Image::view() const { return {width, height, nchannels, texels.data()}; }
 
 /// A mip pyramid. Level 0 is the finest. Each level keeps its real size: a level of
 /// w x h is followed by max(1, w/2) x max(1, h/2) (rounding down, as OpenEXR and maketx do),
 /// down to 1x1. Level l is treated as nominally 2^l times coarser than level 0 when the
 /// level of detail is chosen; its texel coordinates use its real size.
+/// All levels live in one buffer, back to back, with the texture's own channel count and
+/// kTailPadding zero floats after the last texel (so a kernel may load 4 floats at any
+/// texel of a 1-, 2- or 3-channel texture).
 class MipPyramid {
 public:
+    static constexpr int kTailPadding = 3;
+
     MipPyramid() = default;
     /// Builds the levels from a base image (see build_next_level).
-    explicit MipPyramid(Image base);
+    explicit MipPyramid(const Image& base);
     /// Takes ready-made levels (from a .tx or mipmapped EXR); completes the chain to 1x1
     /// if it stops early. Throws Error if the sizes are not a valid chain.
-    static MipPyramid from_levels(std::vector<Image> levels);
+    static MipPyramid from_levels(const std::vector<Image>& levels);
 
     int nlevels() const noexcept { return int(levels_.size()); }
-    int nchannels() const noexcept { return levels_.empty() ? 0 : levels_[0].nchannels; }
+    int nchannels() const noexcept { return nchannels_; }
     int width(int l = 0) const noexcept { return levels_[l].width; }
     int height(int l = 0) const noexcept { return levels_[l].height; }
-    const Image& level(int l) const noexcept { return levels_[l]; }
+    ImageView level(int l) const noexcept {
+        return {levels_[l].width, levels_[l].height, nchannels_, data_.data() + levels_[l].offset};
+    }
+    /// Offset of level l's first texel in data(), in floats.
+    size_t level_offset(int l) const noexcept { return levels_[l].offset; }
+    /// Every level's texels, back to back, then kTailPadding zeros.
+    const float* data() const noexcept { return data_.data(); }
     /// Mean of every channel of level 0 (double-accumulated).
     std::vector<double> mean() const;
     /// Bytes of texel storage over all levels.
-    size_t bytes() const noexcept;
+    size_t bytes() const noexcept { return data_.size() * sizeof(float); }
 
 private:
-    std::vector<Image> levels_;
+    struct Level {
+        int width, height;
+        size_t offset;
+    };
+    // Lays out levels of these sizes (the first is the base) and returns their storage.
+    void allocate(int width, int height, int nchannels);
+    std::vector<Level> levels_;
+    std::vector<float> data_;
+    int nchannels_ = 0;
 };
 
 /// The next (coarser) level: each axis of size n > 1 becomes m = n/2 (rounded down), and
 /// output texel i is the exact area average of the input over [i*n/m, (i+1)*n/m): a
 /// 2-tap box for even n, a 3-tap weighted box for odd n. Every input texel's weights sum to
 /// m/n, so the level's mean equals the input's mean exactly (up to float rounding).
-Image build_next_level(const Image& in);
+Image build_next_level(const ImageView& in);
+inline Image build_next_level(const Image& in) { return build_next_level(in.view()); }
 
 /// How texel values are decoded on load.
 struct LoadOptions {

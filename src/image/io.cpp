@@ -107,7 +107,7 @@ MipPyramid load_texture(const std::string& filename, const LoadOptions& opt) {
     if (opt.use_file_mips)
         for (int m = 1; f.in->seek_subimage(0, m); ++m) levels.push_back(read_level(f, filename, m));
     try {
-        return MipPyramid::from_levels(std::move(levels));
+        return MipPyramid::from_levels(levels);
     } catch (const Error& e) {
         fail(filename, e.what());
     }

@@ -33,8 +33,8 @@ Taps reduction_taps(int i, int n, int m) {
 }
 
 // Reduces one axis; the other is kept.
-Image reduce_x(const Image& in) {
-    if (in.width == 1) return in;
+Image reduce_x(const ImageView& in) {
+    if (in.width == 1) return Image(in);
     const int m = in.width / 2, nc = in.nchannels;
     Image out(m, in.height, nc);
     for (int i = 0; i < m; ++i) {
@@ -50,8 +50,8 @@ Image reduce_x(const Image& in) {
     return out;
 }
 
-Image reduce_y(const Image& in) {
-    if (in.height == 1) return in;
+Image reduce_y(const ImageView& in) {
+    if (in.height == 1) return Image(in);
     const int m = in.height / 2, nc = in.nchannels;
     Image out(in.width, m, nc);
     for (int i = 0; i < m; ++i) {
@@ -69,57 +69,71 @@ Image reduce_y(const Image& in) {
 
 }  // namespace
 
-Image build_next_level(const Image& in) { return reduce_y(reduce_x(in)); }
+Image build_next_level(const ImageView& in) { return reduce_y(reduce_x(in).view()); }
 
-MipPyramid::MipPyramid(Image base) {
-    if (base.width < 1 || base.height < 1 || base.nchannels < 1 || base.nchannels > 4)
+namespace {
+void check_base(int w, int h, int nc) {
+    if (w < 1 || h < 1 || nc < 1 || nc > 4)
         throw Error("MipPyramid: base image must be at least 1x1 with 1 to 4 channels (got " +
-                    std::to_string(base.width) + "x" + std::to_string(base.height) + "x" +
-                    std::to_string(base.nchannels) + ")");
-    levels_.push_back(std::move(base));
-    while (levels_.back().width > 1 || levels_.back().height > 1)
-        levels_.push_back(build_next_level(levels_.back()));
+                    std::to_string(w) + "x" + std::to_string(h) + "x" + std::to_string(nc) + ")");
+}
+}  // namespace
+
+void MipPyramid::allocate(int width, int height, int nchannels) {
+    nchannels_ = nchannels;
+    size_t offset = 0;
+    for (int w = width, h = height;; w = std::max(1, w / 2), h = std::max(1, h / 2)) {
+        levels_.push_back({w, h, offset});
+        offset += size_t(w) * h * nchannels;
+        if (w == 1 && h == 1) break;
+    }
+    data_.assign(offset + kTailPadding, 0.0f);
 }
 
-MipPyramid MipPyramid::from_levels(std::vector<Image> levels) {
-    if (levels.empty()) throw Error("MipPyramid: no levels");
-    MipPyramid p;
-    for (size_t l = 0; l < levels.size(); ++l) {
-        Image& lv = levels[l];
-        if (l == 0) {
-            if (lv.width < 1 || lv.height < 1 || lv.nchannels < 1 || lv.nchannels > 4)
-                throw Error("MipPyramid: level 0 must be at least 1x1 with 1 to 4 channels");
-        } else {
-            const Image& prev = p.levels_.back();
-            const int ew = std::max(1, prev.width / 2), eh = std::max(1, prev.height / 2);
-            if (prev.width == 1 && prev.height == 1) break;  // extra levels past 1x1
-            if (lv.width != ew || lv.height != eh || lv.nchannels != prev.nchannels)
-                throw Error("MipPyramid: level " + std::to_string(l) + " is " +
-                            std::to_string(lv.width) + "x" + std::to_string(lv.height) +
-                            ", expected " + std::to_string(ew) + "x" + std::to_string(eh) +
-                            " (each level halves, rounding down)");
-        }
-        p.levels_.push_back(std::move(lv));
+MipPyramid::MipPyramid(const Image& base) {
+    check_base(base.width, base.height, base.nchannels);
+    allocate(base.width, base.height, base.nchannels);
+    std::copy(base.texels.begin(), base.texels.end(), data_.begin());
+    for (int l = 1; l < nlevels(); ++l) {
+        const Image next = build_next_level(level(l - 1));
+        std::copy(next.texels.begin(), next.texels.end(), data_.begin() + levels_[l].offset);
     }
-    // Complete a chain that stops before 1x1.
-    while (p.levels_.back().width > 1 || p.levels_.back().height > 1)
-        p.levels_.push_back(build_next_level(p.levels_.back()));
+}
+
+MipPyramid MipPyramid::from_levels(const std::vector<Image>& levels) {
+    if (levels.empty()) throw Error("MipPyramid: no levels");
+    const Image& base = levels[0];
+    check_base(base.width, base.height, base.nchannels);
+    MipPyramid p;
+    p.allocate(base.width, base.height, base.nchannels);
+    for (int l = 0; l < p.nlevels(); ++l) {
+        float* dst = p.data_.data() + p.levels_[l].offset;
+        if (size_t(l) < levels.size()) {
+            const Image& lv = levels[l];
+            if (lv.width != p.width(l) || lv.height != p.height(l) || lv.nchannels != base.nchannels)
+                throw Error("MipPyramid: level " + std::to_string(l) + " is " +
+                            std::to_string(lv.width) + "x" + std::to_string(lv.height) + "x" +
+                            std::to_string(lv.nchannels) + ", expected " +
+                            std::to_string(p.width(l)) + "x" + std::to_string(p.height(l)) + "x" +
+                            std::to_string(base.nchannels) + " (each level halves, rounding down)");
+            std::copy(lv.texels.begin(), lv.texels.end(), dst);
+        } else {
+            // Complete a chain that stops before 1x1.
+            const Image next = build_next_level(p.level(l - 1));
+            std::copy(next.texels.begin(), next.texels.end(), dst);
+        }
+    }
+    // Levels past 1x1 in the input are ignored.
     return p;
 }
 
 std::vector<double> MipPyramid::mean() const {
     std::vector<double> m(nchannels(), 0.0);
     if (levels_.empty()) return m;
-    const Image& b = levels_[0];
-    for (size_t i = 0; i < b.texels.size(); ++i) m[i % b.nchannels] += b.texels[i];
+    const ImageView b = level(0);
+    for (size_t i = 0; i < b.size(); ++i) m[i % b.nchannels] += b.data[i];
     for (double& v : m) v /= double(b.width) * b.height;
     return m;
-}
-
-size_t MipPyramid::bytes() const noexcept {
-    size_t n = 0;
-    for (const Image& l : levels_) n += l.texels.size() * sizeof(float);
-    return n;
 }
 
 }  // namespace batchtex

@@ -18,7 +18,7 @@ void catmull_rom_weights(float f, float w[4]) {
 }  // namespace
 
 void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
-    const Image& lv = tex.level(nearest_level(tex, opt, r));
+    const ImageView lv = tex.level(nearest_level(tex, opt, r));
     const float u = reduce_coord(r.s, opt.swrap) * lv.width - 0.5f;
     const float v = reduce_coord(r.t, opt.twrap) * lv.height - 0.5f;
     const float u0 = std::floor(u), v0 = std::floor(v);

@@ -25,7 +25,7 @@ namespace {
 // texels along (du, dv) and its perpendicular.
 void ewa_level(const MipPyramid& tex, int level, float s, float t, double major, double minor,
                double du, double dv, const TextureOpt& opt, float* out) {
-    const Image& lv = tex.level(level);
+    const ImageView lv = tex.level(level);
     const int nc = lv.nchannels;
     const double scale = std::ldexp(1.0, -level);
     const double cap = level == tex.nlevels() - 1 ? kEwaMaxAxisTop : kEwaMaxAxis;

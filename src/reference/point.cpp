@@ -6,7 +6,7 @@
 namespace batchtex::reference {
 
 void point(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
-    const Image& lv = tex.level(nearest_level(tex, opt, r));
+    const ImageView lv = tex.level(nearest_level(tex, opt, r));
     const int x = int(std::floor(reduce_coord(r.s, opt.swrap) * lv.width));
     const int y = int(std::floor(reduce_coord(r.t, opt.twrap) * lv.height));
     for (int c = 0; c < lv.nchannels; ++c) out[c] = 0.0f;

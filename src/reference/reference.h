@@ -39,7 +39,7 @@ float max_anisotropy(const TextureOpt& opt) noexcept;
 
 /// Accumulates w * texel(x, y) of a level into acc[0..nc) (black wrap outside adds
 /// nothing). A zero weight adds nothing even for a NaN texel.
-void add_texel(const Image& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept;
+void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept;
 
 /// Bilinear lookup on one level (s, t not yet reduced). out[0..nc).
 void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,

@@ -27,7 +27,7 @@ float max_anisotropy(const TextureOpt& opt) noexcept {
     return opt.anisotropic >= 1.0f ? std::min(opt.anisotropic, kMaxAnisotropy) : 1.0f;
 }
 
-void add_texel(const Image& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept {
+void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept {
     if (w == 0.0f) return;
     const int xi = wrap_index(x, lv.width, opt.swrap), yi = wrap_index(y, lv.height, opt.twrap);
     if (xi < 0 || yi < 0) return;
@@ -37,7 +37,7 @@ void add_texel(const Image& lv, int x, int y, const TextureOpt& opt, float w, fl
 
 void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,
                  float* out) noexcept {
-    const Image& lv = tex.level(level);
+    const ImageView lv = tex.level(level);
     const float u = reduce_coord(s, opt.swrap) * lv.width - 0.5f;
     const float v = reduce_coord(t, opt.twrap) * lv.height - 0.5f;
     const float u0 = std::floor(u), v0 = std::floor(v);
