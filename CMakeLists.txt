@@ -25,6 +25,7 @@ target_compile_options(batchtex_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 
 add_library(batchtex
   src/types.cpp
+  src/dispatch.cpp
   src/sampler.cpp
   src/plan/footprint.cpp
   src/image/color.cpp
@@ -43,6 +44,35 @@ add_library(batchtex
   src/scene/ground_plane.cpp
 )
 add_library(batchtex::batchtex ALIAS batchtex)
+
+# The kernels: one source, one object library per ISA, each with its own flags and
+# namespace (embree style; xsimd 8.1 needs the flags for the whole TU).
+find_package(xsimd CONFIG REQUIRED)
+set(BATCHTEX_ISA_FLAGS_sse4 -msse4.2 -mpopcnt)
+set(BATCHTEX_ISA_ARCH_sse4 xsimd::sse4_2)
+set(BATCHTEX_ISA_FLAGS_avx2 -mavx2 -mfma -mf16c -mbmi -mbmi2 -mlzcnt)
+set(BATCHTEX_ISA_ARCH_avx2 "xsimd::fma3<xsimd::avx2>")
+set(BATCHTEX_ISA_FLAGS_avx512 -mavx512f -mavx512bw -mavx512dq -mavx512vl -mavx512cd -mavx2 -mfma
+    -mf16c -mbmi -mbmi2 -mlzcnt)
+set(BATCHTEX_ISA_ARCH_avx512 xsimd::avx512bw)
+# GCC 12's own AVX-512 headers trip -Wuninitialized on _mm512_undefined_ps (GCC PR 105593).
+set(BATCHTEX_ISA_WARN_avx512 -Wno-uninitialized -Wno-maybe-uninitialized)
+set(BATCHTEX_ISAS sse4 avx2 avx512)
+foreach(isa IN LISTS BATCHTEX_ISAS)
+  add_library(batchtex_kernels_${isa} OBJECT src/kernels/kernels_isa.cpp)
+  target_include_directories(batchtex_kernels_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/include
+                             ${PROJECT_BINARY_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(batchtex_kernels_${isa} PRIVATE xsimd batchtex_warnings)
+  target_compile_features(batchtex_kernels_${isa} PRIVATE cxx_std_17)
+  target_compile_definitions(batchtex_kernels_${isa} PRIVATE BATCHTEX_ISA_NS=${isa}
+                             "BATCHTEX_ARCH=${BATCHTEX_ISA_ARCH_${isa}}")
+  # -O2 even in Debug: xsimd is plain inline and crawls out of line. No FP contraction:
+  # the footprint decisions must give the reference's bits (FMA is explicit).
+  target_compile_options(batchtex_kernels_${isa} PRIVATE ${BATCHTEX_ISA_FLAGS_${isa}} -O2
+                         -ffp-contract=off ${BATCHTEX_ISA_WARN_${isa}})
+  set_target_properties(batchtex_kernels_${isa} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_sources(batchtex PRIVATE $<TARGET_OBJECTS:batchtex_kernels_${isa}>)
+endforeach()
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/batchtex/version.h @ONLY)
 target_compile_features(batchtex PUBLIC cxx_std_17)
 target_include_directories(batchtex

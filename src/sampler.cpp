@@ -7,11 +7,17 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <functional>
 #include <string>
 
+#include "kernels/kernel_args.h"
 #include "reference/reference.h"
 
 namespace batchtex {
+
+namespace detail {
+const KernelTable* kernel_table_for(Isa isa) noexcept;  // dispatch.cpp
+}
 
 namespace {
 
@@ -58,33 +64,82 @@ void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, flo
     run_one(reference_filter(o.filter), tex, o, {s, t, dsdx, dtdx, dsdy, dtdy}, out);
 }
 
+Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
+    const Isa isa = config.isa == Isa::Auto ? active_isa() : config.isa;
+    if (int(isa) > int(detected_isa()))
+        throw Error(std::string("ISA ") + isa_name(isa) + " is not supported by this CPU (best: " +
+                    isa_name(detected_isa()) + ")");
+    // Kernels address texels with 32-bit float offsets.
+    if (tex.bytes() / sizeof(float) >= (size_t(1) << 31) || tex.nlevels() > detail::kMaxLevels)
+        return Isa::Scalar;
+    return isa;
+}
+
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-            int nchannels, float* result, int threads) {
+            int nchannels, float* result, const SampleConfig& config) {
     check_options(opt);
     if (tex.nlevels() == 0) throw Error("sample: empty texture");
     if (nchannels < 1) throw Error("sample: nchannels must be at least 1");
+    const Isa isa = resolved_isa(tex, config);
     if (req.n == 0) return;
     if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
         throw Error("sample: a request or result array is null");
-    const FilterFn fn = reference_filter(opt.filter);
-    const int tex_nc = tex.nchannels();
-    auto body = [&](const tbb::blocked_range<size_t>& range) {
-        float texel[4];
-        for (size_t i = range.begin(); i != range.end(); ++i) {
-            run_one(fn, tex, opt,
-                    {req.s[i], req.t[i], req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i]},
-                    texel);
-            for (int c = 0; c < nchannels; ++c)
-                result[size_t(c) * req.n + i] = c < tex_nc ? texel[c] : opt.fill;
-        }
+
+    // One dispatch per call: a function over a range of requests.
+    std::function<void(size_t, size_t)> run_range;
+    detail::KernelArgs args;
+    if (const detail::KernelTable* table = detail::kernel_table_for(isa)) {
+        args.data = tex.data();
+        args.nlevels = tex.nlevels();
+        args.nchannels = tex.nchannels();
+        args.width0 = float(tex.width());
+        args.height0 = float(tex.height());
+        for (int l = 0; l < tex.nlevels(); ++l) args.level_offset[l] = int32_t(tex.level_offset(l));
+        args.filter = opt.filter;
+        args.norm = opt.norm;
+        args.swrap = opt.swrap;
+        args.twrap = opt.twrap;
+        args.mipmap = opt.mipmap;
+        args.hw_gather = config.hw_gather;
+        args.lod_bias = opt.lod_bias;
+        args.exp2_bias = std::exp2(opt.lod_bias);
+        args.max_aniso = reference::max_anisotropy(opt);
+        args.fill = opt.fill;
+        args.s = req.s, args.t = req.t, args.dsdx = req.dsdx, args.dtdx = req.dtdx;
+        args.dsdy = req.dsdy, args.dtdy = req.dtdy;
+        args.result = result;
+        args.n = req.n;
+        args.nchannels_out = nchannels;
+        const detail::KernelFn fn = table->run[int(opt.filter)];
+        run_range = [fn, &args](size_t b, size_t e) { fn(args, b, e); };
+    } else {
+        const FilterFn fn = reference_filter(opt.filter);
+        const int tex_nc = tex.nchannels();
+        run_range = [&, fn, tex_nc](size_t b, size_t e) {
+            float texel[4];
+            for (size_t i = b; i != e; ++i) {
+                run_one(fn, tex, opt,
+                        {req.s[i], req.t[i], req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i]},
+                        texel);
+                for (int c = 0; c < nchannels; ++c)
+                    result[size_t(c) * req.n + i] = c < tex_nc ? texel[c] : opt.fill;
+            }
+        };
+    }
+    // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
+    // has a tail, whatever the thread count.
+    const size_t nchunks = (req.n + kChunk - 1) / kChunk;
+    auto body = [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k != r.end(); ++k)
+            run_range(k * kChunk, std::min(req.n, (k + 1) * kChunk));
     };
-    const tbb::blocked_range<size_t> all(0, req.n, kChunk);
-    if (threads == 1 || req.n <= kChunk) {
-        body(all);
-    } else if (threads <= 0) {
+    const tbb::blocked_range<size_t> all(0, nchunks, 1);
+    if (config.threads == 1 || nchunks == 1) {
+        run_range(0, req.n);
+    } else if (config.threads <= 0) {
         tbb::parallel_for(all, body);
     } else {
-        tbb::task_arena arena(threads);
+        tbb::task_arena arena(config.threads);
         arena.execute([&] { tbb::parallel_for(all, body); });
     }
 }

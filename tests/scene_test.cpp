@@ -153,18 +153,18 @@ TEST_CASE("sample: results do not depend on thread count or batch split") {
         TextureOpt opt;
         opt.filter = f;
         std::vector<float> one(3 * n), two(3 * n), split(3 * n);
-        sample(tex, opt, req, 3, one.data(), 1);
-        sample(tex, opt, req, 3, two.data(), 2);
+        sample(tex, opt, req, 3, one.data(), SampleConfig{1});
+        sample(tex, opt, req, 3, two.data(), SampleConfig{2});
         CHECK(one == two);
         // Two halves of the batch, odd split.
         const size_t h = 7777;
         std::vector<float> a(3 * h), b(3 * (n - h));
         sample(tex, opt, {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), h}, 3,
-               a.data(), 0);
+               a.data());
         sample(tex, opt,
                {s.data() + h, t.data() + h, d[0].data() + h, d[1].data() + h, d[2].data() + h,
                 d[3].data() + h, n - h},
-               3, b.data(), 0);
+               3, b.data());
         for (int c = 0; c < 3; ++c) {
             std::copy(a.begin() + c * h, a.begin() + (c + 1) * h, split.begin() + c * n);
             std::copy(b.begin() + c * (n - h), b.begin() + (c + 1) * (n - h), split.begin() + c * n + h);

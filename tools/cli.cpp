@@ -67,6 +67,11 @@ double Args::get_double(const std::string& name, double def) const {
     return r;
 }
 
-const char* code_path() { return "scalar reference"; }
+std::string code_path(const MipPyramid& tex, const SampleConfig& config) {
+    const Isa isa = resolved_isa(tex, config);
+    if (isa == Isa::Scalar) return "scalar reference";
+    return std::string(isa_name(isa)) + " kernels (" +
+           (config.hw_gather && isa != Isa::SSE4 ? "gathers" : "loads") + ")";
+}
 
 }  // namespace batchtex::cli

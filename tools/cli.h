@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "batchtex/sampler.h"
 #include "batchtex/types.h"
 
 namespace batchtex::cli {
@@ -43,8 +44,9 @@ double median_seconds(int repeat, Fn&& fn) {
     return t.size() % 2 ? t[m] : 0.5 * (t[m - 1] + t[m]);
 }
 
-/// The code path the sampler runs (reported with every timing).
-const char* code_path();
+/// The code path a sampling config runs, e.g. "avx512 kernels (loads)" (reported with
+/// every timing).
+std::string code_path(const MipPyramid& tex, const SampleConfig& config);
 
 int cmd_sample(const std::vector<std::string>& argv);
 int cmd_render(const std::vector<std::string>& argv);

@@ -8,7 +8,8 @@
 namespace batchtex::cli {
 
 int cmd_sample(const std::vector<std::string>& argv) {
-    Args args(argv, with_texture_options({"o", "threads", "repeat"}), {"help", "h", "v", "raw", "nomip"});
+    Args args(argv, with_texture_options({"o", "threads", "repeat"}),
+              with_texture_flags({"help", "h", "v", "raw"}));
     if (args.has("help") || args.has("h") || args.positional().size() != 2 || !args.has("o")) {
         std::printf(
             "usage: batchtex sample TEXTURE REQUESTS.exr -o RESULT.exr [options]\n"
@@ -27,7 +28,7 @@ int cmd_sample(const std::vector<std::string>& argv) {
     const std::string& tex_file = args.positional()[0];
     const std::string& req_file = args.positional()[1];
     const TextureOpt opt = texture_options(args);
-    const int threads = args.get_int("threads", 0);
+    const SampleConfig config = sample_config(args, 0);
     const int repeat = args.get_int("repeat", 1);
     if (repeat < 1) throw Error("--repeat must be >= 1");
 
@@ -40,7 +41,8 @@ int cmd_sample(const std::vector<std::string>& argv) {
 
     const int nc = tex.nchannels();
     std::vector<float> result(size_t(nc) * req.size());
-    const double secs = median_seconds(repeat, [&] { sample(tex, opt, req.view(), nc, result.data(), threads); });
+    const double secs = median_seconds(repeat, [&] { sample(tex, opt, req.view(), nc, result.data(), config);
+    });
 
     Image out(req.width, req.height, nc);
     for (size_t i = 0; i < req.size(); ++i)
@@ -48,7 +50,7 @@ int cmd_sample(const std::vector<std::string>& argv) {
     if (verbose) std::printf("Writing %s\n", args.get("o", "").c_str());
     write_image(args.get("o", ""), out);
     std::printf("requests: %zu  filter: %s  threads: %d  path: %s\n", req.size(),
-                filter_name(opt.filter), threads, code_path());
+                filter_name(opt.filter), config.threads, code_path(tex, config).c_str());
     std::printf("ns/sample: %.2f\n", secs * 1e9 / double(std::max<size_t>(1, req.size())));
     return 0;
 }

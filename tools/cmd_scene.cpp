@@ -66,11 +66,11 @@ void make_dir(const std::string& d) {
 
 // Renders the scene's hit pixels with a filter; returns the image and the sampling time.
 Image render_with(const GroundPlane& scene, const MipPyramid& tex, const RequestArrays& hits,
-                  const TextureOpt& opt, int threads, int repeat, double* seconds) {
+                  const TextureOpt& opt, const SampleConfig& config, int repeat, double* seconds) {
     const int nc = tex.nchannels();
     std::vector<float> result(size_t(nc) * hits.size());
     const double t =
-        median_seconds(repeat, [&] { sample(tex, opt, hits.view(), nc, result.data(), threads); });
+        median_seconds(repeat, [&] { sample(tex, opt, hits.view(), nc, result.data(), config); });
     if (seconds) *seconds = t;
     return compose_image(hits, result.data(), nc, scene.background());
 }
@@ -103,7 +103,7 @@ Image cached_truth(const GroundPlane& scene, const MipPyramid& tex, const TruthO
 
 int cmd_render(const std::vector<std::string>& argv) {
     Args args(argv, with_scene_options(with_texture_options({"o", "threads"})),
-              {"help", "h", "nomip"});
+              with_texture_flags({"help", "h"}));
     if (args.has("help") || args.has("h") || !args.has("o")) {
         std::printf("usage: batchtex render -o FILE.exr [options]  (also writes FILE.png)\n%s%s"
                     "  --threads N      0 = all cores (default)\n",
@@ -115,7 +115,7 @@ int cmd_render(const std::vector<std::string>& argv) {
     const RequestArrays hits = compact_hits(scene.requests());
     double secs = 0;
     const Image img =
-        render_with(scene, tex, hits, texture_options(args), args.get_int("threads", 0), 1, &secs);
+        render_with(scene, tex, hits, texture_options(args), sample_config(args, 0), 1, &secs);
     const std::string out = args.get("o", "");
     write_image(out, img);
     write_image(stem(out) + ".png", img);
@@ -159,7 +159,7 @@ int cmd_requests(const std::vector<std::string>& argv) {
 int cmd_report(const std::vector<std::string>& argv) {
     Args args(argv,
               with_scene_options(with_texture_options({"o", "threads", "samples", "seed", "repeat"})),
-              {"help", "h", "q", "nomip"});
+              with_texture_flags({"help", "h", "q"}));
     if (args.has("help") || args.has("h")) {
         std::printf(
             "usage: batchtex report [-o DIR] [options]\n"
@@ -177,7 +177,7 @@ int cmd_report(const std::vector<std::string>& argv) {
     }
     const bool quiet = args.has("q");
     const std::string dir = args.get("o", "batchtex-report");
-    const int threads = args.get_int("threads", 1);
+    const SampleConfig config = sample_config(args, 1);
     const int repeat = args.get_int("repeat", 5);
     if (repeat < 1) throw Error("--repeat must be >= 1");
     make_dir(dir);
@@ -201,20 +201,22 @@ int cmd_report(const std::vector<std::string>& argv) {
                 tex.nlevels());
     std::printf("truth: %d subsamples/pixel, Gaussian sigma %.2f px, radius %.2f px\n", topt.samples,
                 topt.sigma, topt.radius);
-    std::printf("timing: median of %d runs, %d thread(s), path: %s\n\n", repeat, threads, code_path());
+    std::printf("timing: median of %d runs, %d thread(s), path: %s\n\n", repeat, config.threads,
+                code_path(tex, config).c_str());
     std::printf("%-10s %12s %10s %8s %9s\n", "filter", "ns/sample", "RMSE", "PSNR", "max err");
     for (Filter f : kAllFilters) {
         TextureOpt opt = base;
         opt.filter = f;
         double secs = 0;
-        const Image img = render_with(scene, tex, hits, opt, threads, repeat, &secs);
+        const Image img = render_with(scene, tex, hits, opt, config, repeat, &secs);
         const ErrorStats e = compare_images(img, truth, 3, all.hit.data());
         const double ns = secs * 1e9 / double(hits.size());
         std::printf("%-10s %12.1f %10.5f %8.2f %9.4f\n", filter_name(f), ns, e.rmse, e.psnr, e.max_abs);
         std::fflush(stdout);
         char settings[96];
-        std::snprintf(settings, sizeof settings, "norm=%s aniso=%g wrap=%s", norm_name(opt.norm),
-                      opt.anisotropic, wrap_name(opt.swrap));
+        std::snprintf(settings, sizeof settings, "norm=%s aniso=%g wrap=%s isa=%s threads=%d",
+                      norm_name(opt.norm), opt.anisotropic, wrap_name(opt.swrap),
+                      isa_name(resolved_isa(tex, config)), config.threads);
         std::fprintf(csv, "groundplane,%s,%s,%.3f,%.6f,%.3f,%.6f,batchtex\n", filter_name(f), settings,
                      ns, e.rmse, e.psnr, e.max_abs);
         write_image(dir + "/" + filter_name(f) + ".exr", img);

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "batchtex/sampler.h"
 #include "batchtex/types.h"
 #include "cli.h"
 
@@ -16,10 +17,13 @@ inline const char* kTextureOptionsHelp =
     "  --norm NAME      level-of-detail norm max_abs|rms|det|svd (default rms)\n"
     "  --lodbias B      added to the level of detail (default 0)\n"
     "  --anisotropic A  max anisotropy, 1..64 (default 16)\n"
-    "  --nomip          point, bilinear, bicubic use level 0 only\n";
+    "  --nomip          point, bilinear, bicubic use level 0 only\n"
+    "  --isa NAME       auto|scalar|sse4|avx2|avx512 (default auto: the best this CPU has,\n"
+    "                   or BATCHTEX_ISA if lower)\n"
+    "  --gather         fetch texels with hardware gathers instead of loads\n";
 
 inline std::vector<std::string> with_texture_options(std::vector<std::string> v) {
-    for (const char* o : {"filter", "wrap", "swrap", "twrap", "norm", "lodbias", "anisotropic"})
+    for (const char* o : {"filter", "wrap", "swrap", "twrap", "norm", "lodbias", "anisotropic", "isa"})
         v.push_back(o);
     return v;
 }
@@ -35,6 +39,20 @@ inline TextureOpt texture_options(const Args& a) {
     o.anisotropic = float(a.get_double("anisotropic", 16.0));
     o.mipmap = !a.has("nomip");
     return o;
+}
+
+/// Flags that go with the texture options.
+inline std::vector<std::string> with_texture_flags(std::vector<std::string> v) {
+    for (const char* o : {"nomip", "gather"}) v.push_back(o);
+    return v;
+}
+
+inline SampleConfig sample_config(const Args& a, int default_threads) {
+    SampleConfig c;
+    c.threads = a.get_int("threads", default_threads);
+    c.isa = parse_isa(a.get("isa", "auto"));
+    c.hw_gather = a.has("gather");
+    return c;
 }
 
 }  // namespace batchtex::cli

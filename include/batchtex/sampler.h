@@ -2,6 +2,7 @@
 #pragma once
 
 #include "batchtex/image.h"
+#include "batchtex/isa.h"
 #include "batchtex/types.h"
 
 namespace batchtex {
@@ -16,9 +17,21 @@ namespace batchtex {
 ///   Gaussian of 0.5 texel on level 0 for ewa).
 /// - periodic and mirror coordinates are reduced exactly before they are scaled, so
 ///   s = 1e7 is s = 0; clamp and black coordinates are clamped to [-2, 3].
-/// threads: 0 = all cores. The result does not depend on the thread count.
+/// How a batch runs (never what it computes: results do not depend on any of these,
+/// except that the SIMD paths differ from the scalar reference within the tolerances
+/// tests/kernel_test.cpp states).
+struct SampleConfig {
+    int threads = 0;       ///< 0 = all cores
+    Isa isa = Isa::Auto;   ///< Auto = active_isa(); an ISA the CPU lacks is an Error
+    bool hw_gather = false;  ///< fetch texels with hardware gathers (AVX2, AVX-512) instead of loads
+};
+
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-            int nchannels, float* result, int threads = 0);
+            int nchannels, float* result, const SampleConfig& config = {});
+
+/// The ISA a call with this config runs (Auto resolved; Scalar when the texture is too
+/// large for the kernels' 32-bit offsets).
+Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config);
 
 /// One request through the scalar reference of opt.filter; out has tex.nchannels() floats.
 void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,

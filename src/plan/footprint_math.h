@@ -1,6 +1,6 @@
 // Footprint decisions as one generic source. T is float (the scalar reference and the
-// public footprint functions) or an xsimd batch of floats (the kernels; they add the batch
-// overloads of select/as_int/as_float/to_float before including this). Only +, -, *, /,
+// public footprint functions) or an xsimd batch of floats (the kernels, which specialise
+// BitOps for batches). Only +, -, *, /,
 // sqrt, min, max, floor, ceil, select and bit casts are used, and every TU that includes
 // it is built with -ffp-contract=off: the same request gives the same bits on every path,
 // so the level, blend weight and probe count never differ between reference and SIMD.
@@ -21,19 +21,26 @@ namespace {
 /// is taken as this (1/x of a denormal would overflow).
 constexpr float kTinyEntry = 1e-30f;
 
-// Scalar overloads; the kernels' simd-inl.h adds the batch ones.
+// Bit casts and int -> float for the scalar path; the kernels' simd-inl.h specialises
+// BitOps for xsimd batches. select() for batches comes from xsimd by ADL.
+template <class T>
+struct BitOps;
+template <>
+struct BitOps<float> {
+    using Int = int32_t;
+    static Int as_int(float x) {
+        Int i;
+        std::memcpy(&i, &x, 4);
+        return i;
+    }
+    static float as_float(Int i) {
+        float x;
+        std::memcpy(&x, &i, 4);
+        return x;
+    }
+    static float to_float(Int i) { return float(i); }
+};
 inline float select(bool m, float a, float b) { return m ? a : b; }
-inline int32_t as_int(float x) {
-    int32_t i;
-    std::memcpy(&i, &x, 4);
-    return i;
-}
-inline float as_float(int32_t i) {
-    float x;
-    std::memcpy(&x, &i, 4);
-    return x;
-}
-inline float to_float(int32_t i) { return float(i); }
 using std::abs;
 using std::ceil;
 using std::floor;
@@ -45,13 +52,14 @@ using std::sqrt;
 /// m in [sqrt(1/2), sqrt(2)). Error < 1e-9 (series tail), exact for powers of two.
 template <class T>
 T log2_pos(T x) {
-    using I = decltype(as_int(x));
-    const I bits = as_int(x);
+    using Ops = BitOps<T>;
+    using I = typename Ops::Int;
+    const I bits = Ops::as_int(x);
     const I e = (bits >> 23) - I(127);
-    T m = as_float((bits & I(0x007fffff)) | I(0x3f800000));  // [1, 2)
+    T m = Ops::as_float((bits & I(0x007fffff)) | I(0x3f800000));  // [1, 2)
     const auto big = m > T(1.41421356f);
     m = select(big, m * T(0.5f), m);
-    const T ef = to_float(e) + select(big, T(1.0f), T(0.0f));
+    const T ef = Ops::to_float(e) + select(big, T(1.0f), T(0.0f));
     const T z = (m - T(1.0f)) / (m + T(1.0f)), z2 = z * z;
     // 2/ln2 * (z + z^3/3 + z^5/5 + z^7/7 + z^9/9)
     const T c1 = T(2.8853900817779268f), c3 = T(0.9617966939259756f), c5 = T(0.5770780163555853f),

@@ -1,0 +1,307 @@
+// The SIMD filters: one template source, compiled once per ISA (kernels_isa.cpp). Each
+// mirrors its scalar reference in src/reference/ operation for operation; the footprint
+// decisions come from the same generic code (plan/footprint_math.h), so level, blend and
+// probe choices are identical, and only FMA in the texel sums makes results differ
+// (within the tolerances tests/kernel_test.cpp states).
+#pragma once
+
+#include "kernels/kernel_args.h"
+#include "kernels/simd-inl.h"
+#include "reference/reference.h"
+
+namespace batchtex::detail::BATCHTEX_ISA_NS {
+namespace {
+
+struct Rgba {
+    F c[4];
+};
+
+inline Rgba zero4() { return {{F(0.0f), F(0.0f), F(0.0f), F(0.0f)}}; }
+
+inline int max_lane(const F& v) {
+    alignas(64) float x[W];
+    v.store_aligned(x);
+    float m = x[0];
+    for (int k = 1; k < W; ++k) m = x[k] > m ? x[k] : m;
+    return int(m);
+}
+
+/// A lane's level: its index, real size and first texel in the buffer.
+struct LevelGeo {
+    I level;
+    F w, h;
+    I wi, base;
+};
+
+inline LevelGeo level_geo(const KernelArgs& a, const F& level) {
+    const I l = xsimd::to_int(level);
+    const F w = level_size(a.width0, l), h = level_size(a.height0, l);
+    return {l, w, h, xsimd::to_int(w), lookup(a.level_offset, l)};
+}
+
+/// Offset in floats of wrapped texel (xi, yi) of a lane's level.
+inline I texel_offset(const KernelArgs& a, const LevelGeo& g, const F& xi, const F& yi) {
+    return g.base + (xsimd::to_int(yi) * g.wi + xsimd::to_int(xi)) * I(a.nchannels);
+}
+
+/// acc += w * texel, where w != 0 (a zero weight adds nothing, even for a NaN texel).
+inline void add_weighted(const KernelArgs& a, const I& off, const F& w, Rgba& acc) {
+    F t[4];
+    fetch4(a.data, off, a.hw_gather, t[0], t[1], t[2], t[3]);
+    const M use = w != F(0.0f);
+    for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(use, xsimd::fma(w, t[c], acc.c[c]), acc.c[c]);
+}
+
+/// Bilinear lookup on each lane's level; s, t not yet reduced.
+inline Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t) {
+    const F u = fpm::reduce_coord(s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
+    const F v = fpm::reduce_coord(t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
+    const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
+    const F fu = u - u0, fv = v - v0;
+    M in_x0(true), in_x1(true), in_y0(true), in_y1(true);
+    const F x0 = wrap_index(u0, g.w, a.swrap, in_x0), x1 = wrap_index(u0 + F(1.0f), g.w, a.swrap, in_x1);
+    const F y0 = wrap_index(v0, g.h, a.twrap, in_y0), y1 = wrap_index(v0 + F(1.0f), g.h, a.twrap, in_y1);
+    const F one(1.0f), zero(0.0f);
+    Rgba acc = zero4();
+    add_weighted(a, texel_offset(a, g, x0, y0), xsimd::select(in_x0 & in_y0, (one - fu) * (one - fv), zero), acc);
+    add_weighted(a, texel_offset(a, g, x1, y0), xsimd::select(in_x1 & in_y0, fu * (one - fv), zero), acc);
+    add_weighted(a, texel_offset(a, g, x0, y1), xsimd::select(in_x0 & in_y1, (one - fu) * fv, zero), acc);
+    add_weighted(a, texel_offset(a, g, x1, y1), xsimd::select(in_x1 & in_y1, fu * fv, zero), acc);
+    return acc;
+}
+
+/// (1 - f) lo + f hi, as the reference blends levels.
+inline Rgba blend(const Rgba& lo, const Rgba& hi, const F& f) {
+    Rgba r;
+    for (int c = 0; c < 4; ++c) r.c[c] = (F(1.0f) - f) * lo.c[c] + f * hi.c[c];
+    return r;
+}
+
+inline Rgba trilinear_at(const KernelArgs& a, const F& lod, const F& s, const F& t) {
+    F level, f;
+    fpm::split_level(lod, a.nlevels, level, f);
+    const Rgba lo = bilinear_at(a, level_geo(a, level), s, t);
+    if (!xsimd::any(f > F(0.0f))) return lo;
+    const F next = xsimd::min(level + F(1.0f), F(float(a.nlevels - 1)));
+    return blend(lo, bilinear_at(a, level_geo(a, next), s, t), f);
+}
+
+/// A block of requests after the checks every filter shares.
+struct Block {
+    F s, t;
+    F ux, vx, uy, vy;  ///< Jacobian in level-0 texels
+    M valid;           ///< s and t finite
+};
+
+inline Block load_block(const KernelArgs& a, const float* s, const float* t, const float* dsdx,
+                        const float* dtdx, const float* dsdy, const float* dtdy) {
+    Block b;
+    const F fs = F::load_unaligned(s), ft = F::load_unaligned(t);
+    b.valid = ((fs - fs) == F(0.0f)) & ((ft - ft) == F(0.0f));  // NaN and +-Inf fail
+    b.s = xsimd::select(b.valid, fs, F(0.5f));
+    b.t = xsimd::select(b.valid, ft, F(0.5f));
+    b.ux = fpm::sanitize_derivative(F::load_unaligned(dsdx)) * F(a.width0);
+    b.vx = fpm::sanitize_derivative(F::load_unaligned(dtdx)) * F(a.height0);
+    b.uy = fpm::sanitize_derivative(F::load_unaligned(dsdy)) * F(a.width0);
+    b.vy = fpm::sanitize_derivative(F::load_unaligned(dtdy)) * F(a.height0);
+    return b;
+}
+
+inline F nearest_level(const KernelArgs& a, const Block& b) {
+    if (!a.mipmap) return F(0.0f);
+    const F size = fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm);
+    return fpm::nearest_level(fpm::level_of_detail(size, a.lod_bias), a.nlevels);
+}
+
+// The filters (see the matching file in src/reference/ for each one's definition).
+
+inline Rgba point_block(const KernelArgs& a, const Block& b) {
+    const LevelGeo g = level_geo(a, nearest_level(a, b));
+    const F x = xsimd::floor(fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord) * g.w);
+    const F y = xsimd::floor(fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord) * g.h);
+    M inside(true);
+    const F xi = wrap_index(x, g.w, a.swrap, inside), yi = wrap_index(y, g.h, a.twrap, inside);
+    Rgba acc = zero4();
+    add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(inside, F(1.0f), F(0.0f)), acc);
+    return acc;
+}
+
+inline Rgba bilinear_block(const KernelArgs& a, const Block& b) {
+    return bilinear_at(a, level_geo(a, nearest_level(a, b)), b.s, b.t);
+}
+
+inline void catmull_rom_weights(const F& f, F w[4]) {
+    const F f2 = f * f, f3 = f2 * f, h(0.5f);
+    w[0] = h * (-f3 + F(2.0f) * f2 - f);
+    w[1] = h * (F(3.0f) * f3 - F(5.0f) * f2 + F(2.0f));
+    w[2] = h * (F(-3.0f) * f3 + F(4.0f) * f2 + f);
+    w[3] = h * (f3 - f2);
+}
+
+inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
+    const LevelGeo g = level_geo(a, nearest_level(a, b));
+    const F u = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
+    const F v = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
+    const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
+    F wu[4], wv[4], xs[4], ys[4];
+    M inx[4], iny[4];
+    catmull_rom_weights(u - u0, wu);
+    catmull_rom_weights(v - v0, wv);
+    for (int k = 0; k < 4; ++k) {
+        inx[k] = iny[k] = M(true);
+        xs[k] = wrap_index(u0 + F(float(k - 1)), g.w, a.swrap, inx[k]);
+        ys[k] = wrap_index(v0 + F(float(k - 1)), g.h, a.twrap, iny[k]);
+    }
+    Rgba acc = zero4();
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i)
+            add_weighted(a, texel_offset(a, g, xs[i], ys[j]),
+                         xsimd::select(inx[i] & iny[j], wu[i] * wv[j], F(0.0f)), acc);
+    return acc;
+}
+
+inline Rgba trilinear_block(const KernelArgs& a, const Block& b) {
+    const F size = fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm);
+    return trilinear_at(a, fpm::level_of_detail(size, a.lod_bias), b.s, b.t);
+}
+
+inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
+    const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
+    F lod, n;
+    fpm::aniso_plan(e, a.max_aniso, a.lod_bias, a.exp2_bias, a.nlevels, lod, n);
+    const F span_s = e.du * e.major * F(reference::kAnisoSpan) / F(a.width0);
+    const F span_t = e.dv * e.major * F(reference::kAnisoSpan) / F(a.height0);
+    const F s = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord);
+    const F t = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord);
+    Rgba acc = zero4();
+    const int nmax = max_lane(n);
+    for (int i = 0; i < nmax; ++i) {
+        const F fi = F(float(i));
+        const M active = fi < n;
+        const F x = (fi + F(0.5f)) / n - F(0.5f);
+        const Rgba p = trilinear_at(a, lod, s + x * span_s, t + x * span_t);
+        for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(active, acc.c[c] + p.c[c], acc.c[c]);
+    }
+    for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / n;
+    return acc;
+}
+
+/// One EWA pass on each lane's level (see reference::ewa_level).
+inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, const F& major,
+                   const F& minor, const F& du, const F& dv) {
+    const LevelGeo g = level_geo(a, level);
+    const F scale = exp2_neg(g.level);
+    const F cap = xsimd::select(level == F(float(a.nlevels - 1)), F(float(reference::kEwaMaxAxisTop)),
+                                F(float(reference::kEwaMaxAxis)));
+    const F a1 = xsimd::min(major * scale, cap), a2 = xsimd::min(minor * scale, cap);
+    const F l1 = F(0.25f) * a1 * a1, l2 = F(0.25f) * a2 * a2;
+    const F rx = g.w / F(a.width0) / scale, ry = g.h / F(a.height0) / scale;
+    const F suu = rx * rx * (l1 * du * du + l2 * dv * dv) + F(0.25f);
+    const F svv = ry * ry * (l1 * dv * dv + l2 * du * du) + F(0.25f);
+    const F suv = rx * ry * (l1 - l2) * du * dv;
+    const F det = suu * svv - suv * suv;
+    const F ia = svv / det, ib = -suv / det, ic = suu / det;
+    const F qmax(float(2.0 * reference::kEwaCutoff));
+    const F edge(float(std::exp(-reference::kEwaCutoff)));
+
+    const F uc = s * g.w - F(0.5f), vc = t * g.h - F(0.5f);
+    const F ext_v = xsimd::sqrt(qmax * svv);
+    const F y0 = xsimd::ceil(vc - ext_v), y1 = xsimd::floor(vc + ext_v);
+    Rgba acc = zero4();
+    F wsum(0.0f);
+    const int rows = max_lane(y1 - y0 + F(1.0f));
+    for (int r = 0; r < rows; ++r) {
+        const F y = y0 + F(float(r));
+        const F dy = y - vc;
+        const F disc = ib * ib * dy * dy - ia * (ic * dy * dy - qmax);
+        const M row_active = (y <= y1) & (disc > F(0.0f));
+        const F root = xsimd::sqrt(xsimd::max(disc, F(0.0f)));
+        const F x0 = xsimd::ceil(uc + (-ib * dy - root) / ia);
+        const F x1 = xsimd::floor(uc + (-ib * dy + root) / ia);
+        const int cols = max_lane(xsimd::select(row_active, x1 - x0 + F(1.0f), F(0.0f)));
+        M in_y(true);
+        const F yi = wrap_index(y, g.h, a.twrap, in_y);
+        for (int k = 0; k < cols; ++k) {
+            const F x = x0 + F(float(k));
+            const F dx = x - uc;
+            const F q = ia * dx * dx + F(2.0f) * ib * dx * dy + ic * dy * dy;
+            const F w = xsimd::select(row_active & (x <= x1),
+                                      xsimd::max(xsimd::exp(F(-0.5f) * q) - edge, F(0.0f)), F(0.0f));
+            wsum = wsum + w;
+            M inside = in_y;
+            const F xi = wrap_index(x, g.w, a.swrap, inside);
+            add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(inside, w, F(0.0f)), acc);
+        }
+    }
+    for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / wsum;
+    return acc;
+}
+
+inline Rgba ewa_block(const KernelArgs& a, const Block& b) {
+    const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
+    const F minor = fpm::ewa_minor(e, a.max_aniso);
+    F level, f;
+    fpm::split_level(fpm::level_of_detail(minor, a.lod_bias), a.nlevels, level, f);
+    const F s = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord);
+    const F t = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord);
+    const Rgba lo = ewa_at(a, level, s, t, e.major, minor, e.du, e.dv);
+    if (!xsimd::any(f > F(0.0f))) return lo;
+    const F next = xsimd::min(level + F(1.0f), F(float(a.nlevels - 1)));
+    return blend(lo, ewa_at(a, next, s, t, e.major, minor, e.du, e.dv), f);
+}
+
+template <Filter Fl>
+inline Rgba filter_block(const KernelArgs& a, const Block& b) {
+    if constexpr (Fl == Filter::Point) return point_block(a, b);
+    if constexpr (Fl == Filter::Bilinear) return bilinear_block(a, b);
+    if constexpr (Fl == Filter::Bicubic) return bicubic_block(a, b);
+    if constexpr (Fl == Filter::Trilinear) return trilinear_block(a, b);
+    if constexpr (Fl == Filter::Aniso) return aniso_block(a, b);
+    if constexpr (Fl == Filter::EWA) return ewa_block(a, b);
+}
+
+/// Requests [i, i + W) through the filter, results to out[c] + 0 .. W.
+template <Filter Fl>
+inline void run_block(const KernelArgs& a, const float* s, const float* t, const float* dsdx,
+                      const float* dtdx, const float* dsdy, const float* dtdy, float* const out[],
+                      size_t stride) {
+    const Block b = load_block(a, s, t, dsdx, dtdx, dsdy, dtdy);
+    const Rgba r = filter_block<Fl>(a, b);
+    const F fill(a.fill);
+    for (int c = 0; c < a.nchannels_out; ++c) {
+        const F v = c < a.nchannels ? xsimd::select(b.valid, r.c[c], fill) : fill;
+        v.store_unaligned(out[0] + c * stride);
+    }
+}
+
+/// The table entry: full blocks in place; the tail through the same block function on a
+/// padded copy (s = t = 0.5, zero derivatives), its first r results copied back.
+template <Filter Fl>
+void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
+    size_t i = begin;
+    for (; i + W <= end; i += W) {
+        float* out[1] = {a.result + i};
+        run_block<Fl>(a, a.s + i, a.t + i, a.dsdx + i, a.dtdx + i, a.dsdy + i, a.dtdy + i, out, a.n);
+    }
+    if (i == end) return;
+    const size_t r = end - i;
+    alignas(64) float in[6][W];
+    const float* src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
+    for (int k = 0; k < 6; ++k)
+        for (int j = 0; j < W; ++j) in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
+    // Room for up to 64 output channels of the tail; more are written lane by lane.
+    constexpr int kTailChannels = 64;
+    alignas(64) float tail[kTailChannels * W];
+    const int nc = a.nchannels_out < kTailChannels ? a.nchannels_out : kTailChannels;
+    KernelArgs ta = a;
+    ta.nchannels_out = nc;
+    float* out[1] = {tail};
+    run_block<Fl>(ta, in[0], in[1], in[2], in[3], in[4], in[5], out, W);
+    for (int c = 0; c < nc; ++c)
+        for (size_t j = 0; j < r; ++j) a.result[c * a.n + i + j] = tail[c * W + j];
+    for (int c = nc; c < a.nchannels_out; ++c)
+        for (size_t j = 0; j < r; ++j) a.result[c * a.n + i + j] = a.fill;
+}
+
+}  // namespace
+}  // namespace batchtex::detail::BATCHTEX_ISA_NS

@@ -1,0 +1,57 @@
+// What a kernel needs, as plain data (no xsimd type: this header is shared by the
+// baseline dispatch code and every per-ISA TU).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "batchtex/types.h"
+
+namespace batchtex::detail {
+
+/// A pyramid of up to kMaxLevels levels (a 2^31-texel-wide texture has 32).
+constexpr int kMaxLevels = 32;
+
+struct KernelArgs {
+    // Texture: every level back to back in one buffer (MipPyramid::data()).
+    const float* data = nullptr;
+    int nlevels = 0;
+    int nchannels = 0;  ///< texel stride in floats (1..4)
+    float width0 = 0, height0 = 0;
+    int32_t level_offset[kMaxLevels] = {};  ///< in floats; the kernel path needs < 2^31
+    // Options, resolved once per call.
+    Filter filter = Filter::Trilinear;
+    LevelNorm norm = LevelNorm::Rms;
+    Wrap swrap = Wrap::Periodic, twrap = Wrap::Periodic;
+    bool mipmap = true;
+    bool hw_gather = false;  ///< fetch texels with hardware gathers instead of loads
+    float lod_bias = 0, exp2_bias = 1, max_aniso = 16, fill = 0;
+    // Requests and results (float[nchannels_out][n]).
+    const float *s = nullptr, *t = nullptr, *dsdx = nullptr, *dtdx = nullptr, *dsdy = nullptr,
+                *dtdy = nullptr;
+    float* result = nullptr;
+    size_t n = 0;
+    int nchannels_out = 0;
+};
+
+/// Runs requests [begin, end) of args through one filter.
+using KernelFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noexcept;
+
+/// One ISA's kernels, indexed by Filter.
+struct KernelTable {
+    KernelFn run[6];
+    int lanes;
+};
+
+// The per-ISA tables (src/kernels/kernels_isa.cpp, built once per ISA).
+namespace sse4 {
+const KernelTable& kernel_table() noexcept;
+}
+namespace avx2 {
+const KernelTable& kernel_table() noexcept;
+}
+namespace avx512 {
+const KernelTable& kernel_table() noexcept;
+}
+
+}  // namespace batchtex::detail
