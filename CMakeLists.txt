@@ -23,7 +23,9 @@ add_library(batchtex_warnings INTERFACE)
 target_compile_options(batchtex_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        $<$<BOOL:${BATCHTEX_WERROR}>:-Werror>)
 
-add_library(batchtex
+# Baseline code (no ISA flags) as an object library, so its objects can be checked
+# against the per-ISA ones (tests/CMakeLists.txt, check_isa_objects).
+add_library(batchtex_core OBJECT
   src/types.cpp
   src/dispatch.cpp
   src/sampler.cpp
@@ -43,6 +45,15 @@ add_library(batchtex
   src/reference/truth.cpp
   src/scene/ground_plane.cpp
 )
+target_compile_features(batchtex_core PUBLIC cxx_std_17)
+target_include_directories(batchtex_core
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb batchtex_warnings)
+set_target_properties(batchtex_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(batchtex $<TARGET_OBJECTS:batchtex_core>)
 add_library(batchtex::batchtex ALIAS batchtex)
 
 # The kernels: one source, one object library per ISA, each with its own flags and
@@ -77,9 +88,8 @@ configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/batchtex/version
 target_compile_features(batchtex PUBLIC cxx_std_17)
 target_include_directories(batchtex
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-         $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(batchtex PRIVATE OpenImageIO::OpenImageIO TBB::tbb $<BUILD_INTERFACE:batchtex_warnings>)
+         $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(batchtex PRIVATE OpenImageIO::OpenImageIO TBB::tbb)
 set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # The reference is the oracle: no FMA contraction, so it gives the same bits everywhere.

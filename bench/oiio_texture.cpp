@@ -1,14 +1,14 @@
 // batchtex bench: the OpenImageIO 2.4 TextureSystem adapter (see oiio_texture.h).
 #include "oiio_texture.h"
 
+#include <algorithm>
+#include <sstream>
+#include <vector>
+
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/texture.h>
-
-#include <algorithm>
-#include <sstream>
-#include <vector>
 
 namespace batchtex::bench {
 
@@ -21,10 +21,14 @@ std::string trimmed(std::string e) {
 
 OIIO::TextureOpt::Wrap oiio_wrap(Wrap w) {
     switch (w) {
-        case Wrap::Black: return OIIO::TextureOpt::WrapBlack;
-        case Wrap::Clamp: return OIIO::TextureOpt::WrapClamp;
-        case Wrap::Periodic: return OIIO::TextureOpt::WrapPeriodic;
-        case Wrap::Mirror: return OIIO::TextureOpt::WrapMirror;
+        case Wrap::Black:
+            return OIIO::TextureOpt::WrapBlack;
+        case Wrap::Clamp:
+            return OIIO::TextureOpt::WrapClamp;
+        case Wrap::Periodic:
+            return OIIO::TextureOpt::WrapPeriodic;
+        case Wrap::Mirror:
+            return OIIO::TextureOpt::WrapMirror;
     }
     throw Error("unknown wrap mode " + std::to_string(int(w)));
 }
@@ -39,12 +43,18 @@ struct ModeOptions {
 ModeOptions mode_options(OiioMode mode) {
     using T = OIIO::TextureOpt;
     switch (mode) {
-        case OiioMode::ClosestNoMip: return {T::MipModeNoMIP, T::InterpClosest, 16};
-        case OiioMode::BilinearNoMip: return {T::MipModeNoMIP, T::InterpBilinear, 16};
-        case OiioMode::BilinearOneLevel: return {T::MipModeOneLevel, T::InterpBilinear, 16};
-        case OiioMode::BicubicOneLevel: return {T::MipModeOneLevel, T::InterpBicubic, 16};
-        case OiioMode::Trilinear: return {T::MipModeTrilinear, T::InterpBilinear, 16};
-        case OiioMode::Aniso: return {T::MipModeAniso, T::InterpBilinear, 16};
+        case OiioMode::ClosestNoMip:
+            return {T::MipModeNoMIP, T::InterpClosest, 16};
+        case OiioMode::BilinearNoMip:
+            return {T::MipModeNoMIP, T::InterpBilinear, 16};
+        case OiioMode::BilinearOneLevel:
+            return {T::MipModeOneLevel, T::InterpBilinear, 16};
+        case OiioMode::BicubicOneLevel:
+            return {T::MipModeOneLevel, T::InterpBicubic, 16};
+        case OiioMode::Trilinear:
+            return {T::MipModeTrilinear, T::InterpBilinear, 16};
+        case OiioMode::Aniso:
+            return {T::MipModeAniso, T::InterpBilinear, 16};
         case OiioMode::OiioDefault: {
             const T d;  // OIIO's own defaults
             return {d.mipmode, d.interpmode, d.anisotropic};
@@ -63,13 +73,20 @@ void check_request(const SampleRequests& req, int nchannels, const float* result
 
 const char* oiio_mode_name(OiioMode mode) noexcept {
     switch (mode) {
-        case OiioMode::ClosestNoMip: return "closest_nomip";
-        case OiioMode::BilinearNoMip: return "bilinear_nomip";
-        case OiioMode::BilinearOneLevel: return "bilinear_onelevel";
-        case OiioMode::BicubicOneLevel: return "bicubic_onelevel";
-        case OiioMode::Trilinear: return "trilinear";
-        case OiioMode::Aniso: return "aniso16";
-        case OiioMode::OiioDefault: return "oiio_default";
+        case OiioMode::ClosestNoMip:
+            return "closest_nomip";
+        case OiioMode::BilinearNoMip:
+            return "bilinear_nomip";
+        case OiioMode::BilinearOneLevel:
+            return "bilinear_onelevel";
+        case OiioMode::BicubicOneLevel:
+            return "bicubic_onelevel";
+        case OiioMode::Trilinear:
+            return "trilinear";
+        case OiioMode::Aniso:
+            return "aniso16";
+        case OiioMode::OiioDefault:
+            return "oiio_default";
     }
     return "?";
 }
@@ -129,7 +146,9 @@ OiioTexture::OiioTexture(const std::string& tx_file, Wrap swrap, Wrap twrap)
 
 OiioTexture::~OiioTexture() = default;
 
-std::string OiioTexture::stats(int level) const { return impl_->ts->getstats(level); }
+std::string OiioTexture::stats(int level) const {
+    return impl_->ts->getstats(level);
+}
 
 void OiioTexture::sample(OiioMode mode, const SampleRequests& req, int nchannels,
                          float* result) const {
@@ -197,8 +216,8 @@ void OiioTexture::sample_batched(OiioMode mode, const SampleRequests& req, int n
             }
             const OIIO::Tex::RunMask mask =
                 lanes == W ? OIIO::Tex::RunMaskOn : (OIIO::Tex::RunMask(1) << lanes) - 1;
-            ok &= m.ts->texture(m.handle, m.perthread, opt, mask, in[0], in[1], in[2], in[3],
-                                in[4], in[5], nc, out);
+            ok &= m.ts->texture(m.handle, m.perthread, opt, mask, in[0], in[1], in[2], in[3], in[4],
+                                in[5], nc, out);
             for (int c = 0; c < nc; ++c)
                 std::copy_n(out + c * W, lanes, result + size_t(c0 + c) * n + i0);
         }
@@ -211,8 +230,8 @@ void write_tx(const Image& img, const std::string& path, Wrap swrap, Wrap twrap)
         throw Error("cannot write texture '" + path + "': " + why);
     };
     if (img.width < 1 || img.height < 1 || img.nchannels < 1)
-        fail("empty image (" + std::to_string(img.width) + "x" + std::to_string(img.height) +
-             ", " + std::to_string(img.nchannels) + " channels)");
+        fail("empty image (" + std::to_string(img.width) + "x" + std::to_string(img.height) + ", " +
+             std::to_string(img.nchannels) + " channels)");
     if (img.texels.size() != size_t(img.width) * img.height * img.nchannels)
         fail("texel array size does not match the image size");
 

@@ -59,7 +59,7 @@ const char* oiio_mode_name(OiioMode mode) noexcept;
 /// (each then has its own cache). The cache is sized to hold the whole file, but tiles are
 /// read lazily: run one untimed pass before timing.
 class OiioTexture {
-public:
+  public:
     /// Opens tx_file (any file OIIO reads; an untiled or unmipped one is tiled 64x64 and
     /// mipmapped by the cache on the fly, with OIIO's own filter). swrap and twrap override
     /// the file's "wrapmodes" metadata. Throws Error with OIIO's message on failure.
@@ -89,7 +89,7 @@ public:
     /// misses, file I/O), level 1 to 5 as TextureSystem::getstats.
     std::string stats(int level = 1) const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
     int nchannels_ = 0, width_ = 0, height_ = 0, nlevels_ = 0;

@@ -13,6 +13,7 @@ add_executable(batchtex_tests
   hard_input_test.cpp
   scene_test.cpp
   io_test.cpp
+  kernel_test.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)
@@ -23,6 +24,24 @@ target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 doctest_discover_tests(batchtex_tests)
+
+# The whole suite again on every code path (simdjson style): BATCHTEX_ISA lowers the ISA
+# that Auto picks, so the property tests run on the scalar reference and on each kernel.
+foreach(isa scalar sse4 avx2 avx512)
+  add_test(NAME batchtex_tests_isa_${isa} COMMAND batchtex_tests)
+  set_tests_properties(batchtex_tests_isa_${isa} PROPERTIES ENVIRONMENT BATCHTEX_ISA=${isa}
+                       LABELS per_isa)
+endforeach()
+
+# No inline or template code compiled with ISA flags may be shared with other code.
+set(_isa_objects "")
+foreach(isa IN LISTS BATCHTEX_ISAS)
+  list(APPEND _isa_objects $<TARGET_OBJECTS:batchtex_kernels_${isa}>)
+endforeach()
+add_test(NAME batchtex_isa_symbol_guard
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DBASELINE=$<TARGET_OBJECTS:batchtex_core>"
+          "-DISA_OBJECTS=${_isa_objects}" -P ${PROJECT_SOURCE_DIR}/cmake/check_isa_objects.cmake)
+set_tests_properties(batchtex_isa_symbol_guard PROPERTIES LABELS guard)
 
 # Install the build, then build and run a find_package(batchtex) consumer against it.
 add_test(NAME batchtex_install_consumer

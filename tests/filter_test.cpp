@@ -111,7 +111,8 @@ TEST_CASE("filters: trilinear at an integer level equals bilinear on that level"
                 const auto r = test::sample1(tex, tri, s, t, k / 128, 0, 0, k / 64);
                 float expect[4];
                 reference::bilinear_at(tex, level, s, t, tri, expect);
-                for (int c = 0; c < 2; ++c) REQUIRE(r[c] == expect[c]);
+                // Equal on the scalar path; within FMA rounding on the kernels.
+                for (int c = 0; c < 2; ++c) REQUIRE(r[c] == doctest::Approx(expect[c]).epsilon(1e-6));
             }
         }
     }

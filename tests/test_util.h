@@ -45,7 +45,7 @@ inline std::vector<float> sample1(const MipPyramid& tex, const TextureOpt& opt, 
                                   float dsdx, float dtdx, float dsdy, float dtdy) {
     std::vector<float> out(tex.nchannels());
     SampleRequests r{&s, &t, &dsdx, &dtdx, &dsdy, &dtdy, 1};
-    sample(tex, opt, r, tex.nchannels(), out.data(), SampleConfig{1, Isa::Scalar});
+    sample(tex, opt, r, tex.nchannels(), out.data(), SampleConfig{1, active_isa()});
     return out;
 }
 

@@ -71,7 +71,8 @@ T log2_pos(T x) {
 template <class T>
 T sanitize_derivative(T d) {
     const T k = T(kMaxDerivative);
-    return select(d != d, T(0.0f), min(max(d, -k), k));
+    // d == d, not d != d: xsimd 8.1 compares != as ordered on AVX, false for NaN.
+    return select(d == d, min(max(d, -k), k), T(0.0f));
 }
 
 /// Footprint size under a norm (uniform over a batch), J in texels.

@@ -15,7 +15,7 @@ int main() {
     const batchtex::SampleRequests req{&s, &t, &dsdx, &dtdx, &dsdy, &dtdy, 1};
     batchtex::TextureOpt opt;  // trilinear, periodic
     std::vector<float> result(4, -1.0f);
-    batchtex::sample(tex, opt, req, 4, result.data(), 1);
+    batchtex::sample(tex, opt, req, 4, result.data(), batchtex::SampleConfig{1});
 
     int bad = 0;
     for (int c = 0; c < 4; ++c)

@@ -1,0 +1,267 @@
+// Every SIMD ISA the machine has against the scalar reference, filter by filter.
+//
+// Tolerances. The footprint decisions (level, blend weight, probe count, texel range)
+// come from one generic source and agree bit for bit. What differs is the arithmetic of
+// the texel sums: FMA in the kernels, and for ewa float sums and xsimd's exp against the
+// reference's double sums and std::exp. Hence:
+//   point                      : bit-exact
+//   bilinear, bicubic, trilinear, aniso : |simd - ref| <= 4e-6 * (1 + |ref|)
+//   ewa                        : |simd - ref| <= 2e-5 * (1 + |ref|)
+// for texels in [0, 1].
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+
+#include "test_util.h"
+
+using namespace batchtex;
+
+namespace {
+
+float tolerance(Filter f) {
+    switch (f) {
+        case Filter::Point: return 0.0f;
+        case Filter::EWA: return 2e-5f;
+        default: return 4e-6f;
+    }
+}
+
+struct Requests {
+    std::vector<float> s, t, d[4];
+    SampleRequests view() const {
+        return {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
+    }
+};
+
+// Every footprint class: magnified, isotropic, anisotropic up to 1e3:1, at any angle; a few
+// exact zeros; coordinates inside and well outside [0, 1].
+Requests random_requests(size_t n, uint64_t seed) {
+    test::Rng rng(seed);
+    Requests r;
+    r.s.resize(n);
+    r.t.resize(n);
+    for (auto& v : r.d) v.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        r.s[i] = float(rng.uniform(-2, 3));
+        r.t[i] = float(rng.uniform(-2, 3));
+        const double major = rng.log_uniform(1e-5, 3.0);
+        const double minor = major / rng.log_uniform(1.0, 1e3);
+        const double a = rng.uniform(0, 6.283185307);
+        const double c = std::cos(a), sn = std::sin(a);
+        float d[4] = {float(major * c), float(major * sn), float(-minor * sn), float(minor * c)};
+        if (rng.uniform() < 0.02) d[0] = d[1] = d[2] = d[3] = 0;
+        for (int k = 0; k < 4; ++k) r.d[k][i] = d[k];
+    }
+    return r;
+}
+
+std::vector<float> run(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                       Isa isa, int nc, bool gather = false, int threads = 1) {
+    std::vector<float> out(size_t(nc) * req.n);
+    SampleConfig cfg;
+    cfg.threads = threads;
+    cfg.isa = isa;
+    cfg.hw_gather = gather;
+    sample(tex, opt, req, nc, out.data(), cfg);
+    return out;
+}
+
+// Largest |a - b| / (1 + |b|), and where (NaN anywhere counts as infinite unless both are).
+struct Diff {
+    double worst = 0;
+    size_t at = 0;
+};
+Diff compare(const std::vector<float>& a, const std::vector<float>& b) {
+    Diff d;
+    for (size_t i = 0; i < a.size(); ++i) {
+        if (std::isnan(a[i]) && std::isnan(b[i])) continue;
+        double e = std::abs(double(a[i]) - b[i]) / (1.0 + std::abs(double(b[i])));
+        if (!(e == e)) e = std::numeric_limits<double>::infinity();
+        if (e > d.worst) d.worst = e, d.at = i;
+    }
+    return d;
+}
+
+std::vector<Isa> simd_isas() {
+    std::vector<Isa> v;
+    for (Isa i : supported_isas())
+        if (i != Isa::Scalar) v.push_back(i);
+    return v;
+}
+
+}  // namespace
+
+TEST_CASE("kernels: every ISA matches the scalar reference, every filter and wrap") {
+    const MipPyramid tex(test::random_image(160, 96, 4, 1));
+    const MipPyramid tex3(test::random_image(75, 37, 3, 2));  // odd sizes, 3 channels
+    const Requests req = random_requests(6000, 3);
+    for (Isa isa : simd_isas())
+        for (Filter f : kAllFilters)
+            for (Wrap w : kAllWraps) {
+                const std::string iname = isa_name(isa), fname = filter_name(f), wname = wrap_name(w);
+                INFO(iname);
+                INFO(fname);
+                INFO(wname);
+                TextureOpt opt;
+                opt.filter = f;
+                opt.swrap = w;
+                opt.twrap = w == Wrap::Black ? Wrap::Mirror : w;  // and one mixed pair
+                for (const MipPyramid* t : {&tex, &tex3}) {
+                    const int nc = t->nchannels();
+                    const Diff d = compare(run(*t, opt, req.view(), isa, nc),
+                                           run(*t, opt, req.view(), Isa::Scalar, nc));
+                    const size_t i = d.at % req.s.size();
+                    INFO("request " << i << ": s " << req.s[i] << " t " << req.t[i] << " d "
+                                    << req.d[0][i] << " " << req.d[1][i] << " " << req.d[2][i]
+                                    << " " << req.d[3][i]);
+                    CHECK(d.worst <= tolerance(f));
+                }
+            }
+}
+
+TEST_CASE("kernels: sizes 1, 7, W-1, W+1, 1023, 100000 and channel counts agree") {
+    const MipPyramid tex(test::random_image(64, 64, 2, 4));
+    const Requests req = random_requests(100000, 5);
+    for (Isa isa : simd_isas())
+        for (Filter f : {Filter::Point, Filter::Trilinear, Filter::Aniso, Filter::EWA})
+            for (size_t n : {size_t(1), size_t(7), size_t(3), size_t(5), size_t(9), size_t(15),
+                             size_t(17), size_t(1023), size_t(100000)}) {
+                if (f == Filter::EWA && n == 100000) continue;  // the reference takes a while
+                const std::string iname = isa_name(isa), fname = filter_name(f);
+                INFO(iname);
+                INFO(fname);
+                CAPTURE(n);
+                TextureOpt opt;
+                opt.filter = f;
+                opt.fill = 0.125f;
+                SampleRequests v = req.view();
+                v.n = n;
+                for (int nc : {1, 2, 5}) {  // fewer, equal, more channels than the texture
+                    CAPTURE(nc);
+                    const auto simd = run(tex, opt, v, isa, nc);
+                    const auto ref = run(tex, opt, v, Isa::Scalar, nc);
+                    CHECK(compare(simd, ref).worst <= tolerance(f));
+                    if (nc == 5)
+                        for (size_t i = 2 * n; i < 5 * n; ++i) REQUIRE(simd[i] == 0.125f);
+                }
+            }
+}
+
+TEST_CASE("kernels: hard inputs give the reference's documented result on every ISA") {
+    const float kInf = std::numeric_limits<float>::infinity(), kNaN = std::nanf("");
+    const MipPyramid tex(test::random_image(32, 16, 3, 6));
+    const MipPyramid one(test::random_image(1, 1, 3, 7));
+    const MipPyramid row(test::random_image(17, 1, 3, 8));
+    Requests r;
+    auto add = [&](float s, float t, float a, float b, float c, float d) {
+        r.s.push_back(s), r.t.push_back(t);
+        r.d[0].push_back(a), r.d[1].push_back(b), r.d[2].push_back(c), r.d[3].push_back(d);
+    };
+    for (float bad : {kNaN, kInf, -kInf}) {
+        add(bad, 0.5f, 0.01f, 0, 0, 0.01f);
+        add(0.5f, bad, 0.01f, 0, 0, 0.01f);
+        for (int k = 0; k < 4; ++k) {
+            float d[4] = {0.01f, 0.002f, -0.001f, 0.02f};
+            d[k] = bad;
+            add(0.3f, 0.6f, d[0], d[1], d[2], d[3]);
+        }
+    }
+    add(0.3f, 0.6f, 0, 0, 0, 0);                          // zero Jacobian
+    add(0.3f, 0.6f, 0.01f, 0.01f, 0.02f, 0.02f);          // rank 1
+    add(0.3f, 0.6f, 0.1f, 0, 0, 1e-7f);                   // eccentricity 1e6
+    add(0.3f, 0.6f, 0.07f, 0.07f, -0.7e-7f, 0.7e-7f);     // diagonal, 1e6
+    add(0.3f, 0.6f, 1e-30f, 0, 0, 1e-30f);                // tiny
+    add(0.3f, 0.6f, 1e30f, 0, 0, 1e30f);                  // huge
+    add(0.3f, 0.6f, 1e-42f, 1e-42f, 1e-42f, 1e-42f);      // denormal
+    add(0.3f, 0.6f, -0.01f, 0.003f, 0.002f, 0.01f);       // negative determinant
+    for (float big : {1e7f, -1e7f, 3e9f, -3e9f, 1e30f}) add(big, 0.25f, 0.01f, 0, 0, 0.01f);
+    add((31 + 0.5f) / 32, (15 + 0.5f) / 16, 0, 0, 0, 0);  // last texel
+    add(0.0f, 0.0f, 0.03125f, 0, 0, 0.0625f);             // texel corner, level boundary
+    for (Isa isa : simd_isas())
+        for (Filter f : kAllFilters)
+            for (Wrap w : kAllWraps)
+                for (const MipPyramid* t : {&tex, &one, &row}) {
+                    const std::string iname = isa_name(isa), fname = filter_name(f), wname = wrap_name(w);
+                    INFO(iname);
+                    INFO(fname);
+                    INFO(wname);
+                    TextureOpt opt;
+                    opt.filter = f;
+                    opt.swrap = opt.twrap = w;
+                    opt.fill = -1;
+                    const auto simd = run(*t, opt, r.view(), isa, 3);
+                    const auto ref = run(*t, opt, r.view(), Isa::Scalar, 3);
+                    const Diff d = compare(simd, ref);
+                    CAPTURE(d.at % r.s.size());
+                    CHECK(d.worst <= tolerance(f));
+                    for (float v : simd) CHECK(std::isfinite(v));
+                }
+}
+
+TEST_CASE("kernels: hardware gathers give the same bits as loads") {
+    const MipPyramid tex(test::random_image(100, 60, 4, 9));
+    const Requests req = random_requests(3000, 10);
+    for (Isa isa : simd_isas())
+        for (Filter f : kAllFilters) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname);
+            INFO(fname);
+            TextureOpt opt;
+            opt.filter = f;
+            CHECK(run(tex, opt, req.view(), isa, 4, true) == run(tex, opt, req.view(), isa, 4, false));
+        }
+}
+
+TEST_CASE("kernels: results do not depend on thread count") {
+    const MipPyramid tex(test::random_image(128, 128, 4, 11));
+    const Requests req = random_requests(50000, 12);
+    for (Isa isa : simd_isas())
+        for (Filter f : {Filter::Bilinear, Filter::Aniso, Filter::EWA}) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname);
+            INFO(fname);
+            TextureOpt opt;
+            opt.filter = f;
+            const auto one = run(tex, opt, req.view(), isa, 4, false, 1);
+            CHECK(one == run(tex, opt, req.view(), isa, 4, false, 2));
+            CHECK(one == run(tex, opt, req.view(), isa, 4, false, 0));
+        }
+}
+
+TEST_CASE("isa: the forced ISA is the one that runs; detection matches /proc/cpuinfo") {
+    const MipPyramid tex(test::random_image(4, 4, 1, 1));
+    for (Isa isa : supported_isas()) CHECK(resolved_isa(tex, SampleConfig{0, isa}) == isa);
+    CHECK(resolved_isa(tex, SampleConfig{}) == active_isa());
+    if (const char* env = std::getenv("BATCHTEX_ISA")) {
+        const std::string name = env;
+        INFO("BATCHTEX_ISA=" << name);
+        const Isa forced = parse_isa(name);
+        if (int(forced) <= int(detected_isa())) CHECK(active_isa() == forced);
+    } else {
+        CHECK(active_isa() == detected_isa());
+    }
+    // Above what the CPU has is an error, not a silent fallback.
+    if (detected_isa() != Isa::AVX512) {
+        CHECK_THROWS_AS(sample(tex, TextureOpt{}, SampleRequests{}, 1, nullptr, SampleConfig{0, Isa::AVX512}),
+                        Error);
+    }
+    std::FILE* f = std::fopen("/proc/cpuinfo", "r");
+    if (f) {
+        std::string flags;
+        char line[4096];
+        while (std::fgets(line, sizeof line, f))
+            if (std::string(line).rfind("flags", 0) == 0) {
+                flags = line;
+                break;
+            }
+        std::fclose(f);
+        auto has = [&](const char* flag) { return flags.find(std::string(" ") + flag) != std::string::npos; };
+        const bool avx512 = has("avx512f") && has("avx512bw") && has("avx512dq") && has("avx512vl") &&
+                            has("avx512cd");
+        const bool avx2 = has("avx2") && has("fma");
+        const Isa expect = avx512 && avx2 ? Isa::AVX512 : avx2 ? Isa::AVX2 : has("sse4_2") ? Isa::SSE4 : Isa::Scalar;
+        CHECK(detected_isa() == expect);
+    }
+}
