@@ -1,6 +1,8 @@
 // Helpers shared by the tests: textures, random requests, one-request sampling.
 #pragma once
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -49,8 +51,9 @@ inline std::vector<float> sample1(const MipPyramid& tex, const TextureOpt& opt, 
     return out;
 }
 
+/// A scratch file name unique to this process: ctest runs the suite several times at once.
 inline std::string tmp_path(const std::string& name) {
-    return std::string(BATCHTEX_TEST_TMP) + "/" + name;
+    return std::string(BATCHTEX_TEST_TMP) + "/" + std::to_string(::getpid()) + "_" + name;
 }
 
 }  // namespace batchtex::test
