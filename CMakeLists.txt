@@ -30,6 +30,7 @@ add_library(batchtex_core OBJECT
   src/dispatch.cpp
   src/sampler.cpp
   src/plan/footprint.cpp
+  src/plan/planner.cpp
   src/image/color.cpp
   src/image/io.cpp
   src/image/metrics.cpp
@@ -95,7 +96,7 @@ set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
 # The reference is the oracle: no FMA contraction, so it gives the same bits everywhere.
 set_source_files_properties(src/reference/texel.cpp src/reference/point.cpp
   src/reference/bilinear.cpp src/reference/bicubic.cpp src/reference/trilinear.cpp
-  src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/plan/footprint.cpp
+  src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/plan/footprint.cpp src/plan/planner.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # Install and package config: find_package(batchtex) then batchtex::batchtex.

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "batchtex/isa.h"
-#include "kernels/kernel_args.h"
+#include "kernels/kernel_table.h"
 
 namespace batchtex {
 
@@ -61,7 +61,6 @@ std::vector<Isa> supported_isas() {
 
 namespace detail {
 
-/// The kernel table of a SIMD ISA the CPU supports (null for Scalar).
 const KernelTable* kernel_table_for(Isa isa) noexcept {
     switch (isa) {
         case Isa::SSE4: return &sse4::kernel_table();

@@ -6,18 +6,16 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
-#include <functional>
 #include <string>
+#include <vector>
 
-#include "kernels/kernel_args.h"
+#include "kernels/kernel_table.h"
+#include "plan/planner.h"
 #include "reference/reference.h"
 
 namespace batchtex {
-
-namespace detail {
-const KernelTable* kernel_table_for(Isa isa) noexcept;  // dispatch.cpp
-}
 
 namespace {
 
@@ -75,6 +73,113 @@ Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
     return isa;
 }
 
+namespace {
+
+// Runs requests [begin, end) of `in` through one filter with options `o`, writing
+// out[c * stride + i]: the kernels of one ISA, or the scalar reference.
+class Runner {
+public:
+    Runner(const MipPyramid& tex, const SampleConfig& config, Isa isa, int nchannels)
+        : tex_(tex), table_(detail::kernel_table_for(isa)), nchannels_(nchannels) {
+        args_.data = tex.data();
+        args_.nlevels = tex.nlevels();
+        args_.nchannels = tex.nchannels();
+        args_.width0 = float(tex.width());
+        args_.height0 = float(tex.height());
+        for (int l = 0; l < tex.nlevels(); ++l) args_.level_offset[l] = int32_t(tex.level_offset(l));
+        args_.hw_gather = config.hw_gather;
+        args_.nchannels_out = nchannels;
+    }
+
+    void run(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end, float* out,
+             size_t stride) const {
+        if (table_) {
+            detail::KernelArgs a = args_;
+            a.filter = o.filter;
+            a.norm = o.norm;
+            a.swrap = o.swrap;
+            a.twrap = o.twrap;
+            a.mipmap = o.mipmap;
+            a.lod_bias = o.lod_bias;
+            a.exp2_bias = std::exp2(o.lod_bias);
+            a.max_aniso = reference::max_anisotropy(o);
+            a.fill = o.fill;
+            a.s = in.s, a.t = in.t, a.dsdx = in.dsdx, a.dtdx = in.dtdx, a.dsdy = in.dsdy,
+            a.dtdy = in.dtdy;
+            a.result = out;
+            a.n = stride;
+            table_->run[int(o.filter)](a, begin, end);
+            return;
+        }
+        const FilterFn fn = reference_filter(o.filter);
+        const int tex_nc = tex_.nchannels();
+        float texel[4];
+        for (size_t i = begin; i != end; ++i) {
+            run_one(fn, tex_, o, {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]},
+                    texel);
+            for (int c = 0; c < nchannels_; ++c) out[size_t(c) * stride + i] = c < tex_nc ? texel[c] : o.fill;
+        }
+    }
+
+    /// SIMD width of the kernels (1 for the reference).
+    int lanes() const { return table_ ? table_->lanes : 1; }
+
+private:
+    const MipPyramid& tex_;
+    const detail::KernelTable* table_;
+    detail::KernelArgs args_;
+    int nchannels_;
+};
+
+// Per-thread scratch of the planner: one chunk's sorted requests and results.
+struct PlanScratch {
+    std::vector<uint8_t> bucket;
+    std::vector<uint32_t> order;
+    std::vector<float> in[6];
+    std::vector<float> out;
+};
+
+// Plans one chunk: classify, sort by bucket, run each bucket (bucket 0 = magnified under
+// auto: bilinear on level 0), scatter back to the caller's order.
+void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& opt,
+                 const SampleRequests& req, size_t begin, size_t end, float* result, int nchannels,
+                 bool force) {
+    thread_local PlanScratch sc;
+    const size_t m = end - begin;
+    sc.bucket.resize(m);
+    sc.order.resize(m);
+    for (auto& v : sc.in) v.resize(m);
+    sc.out.resize(size_t(nchannels) * m);
+    plan::classify(opt, tex.width(), tex.height(), req.dsdx + begin, req.dtdx + begin,
+                   req.dsdy + begin, req.dtdy + begin, m, sc.bucket.data());
+    // Nothing to route and the blocks already similar: run in place (Plan::On sorts anyway).
+    const bool routed = std::find(sc.bucket.begin(), sc.bucket.end(), uint8_t(0)) != sc.bucket.end();
+    if (!routed && !force && !plan::sort_pays(sc.bucket.data(), m, runner.lanes())) {
+        runner.run(opt, req, begin, end, result, req.n);
+        return;
+    }
+    uint32_t start[plan::kBuckets + 1];
+    plan::sort_by_bucket(sc.bucket.data(), m, sc.order.data(), start);
+    const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
+    for (int k = 0; k < 6; ++k)
+        for (size_t j = 0; j < m; ++j) sc.in[k][j] = src[k][begin + sc.order[j]];
+    const SampleRequests sorted{sc.in[0].data(), sc.in[1].data(), sc.in[2].data(),
+                                sc.in[3].data(), sc.in[4].data(), sc.in[5].data(), m};
+    TextureOpt magnified = opt;
+    magnified.filter = Filter::Bilinear;
+    magnified.mipmap = false;
+    for (int b = 0; b < plan::kBuckets; ++b)
+        if (start[b] < start[b + 1])
+            runner.run(b == 0 ? magnified : opt, sorted, start[b], start[b + 1], sc.out.data(), m);
+    for (int c = 0; c < nchannels; ++c) {
+        float* dst = result + size_t(c) * req.n + begin;
+        const float* from = sc.out.data() + size_t(c) * m;
+        for (size_t j = 0; j < m; ++j) dst[sc.order[j]] = from[j];
+    }
+}
+
+}  // namespace
+
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
             int nchannels, float* result, const SampleConfig& config) {
     check_options(opt);
@@ -85,47 +190,18 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
         throw Error("sample: a request or result array is null");
 
-    // One dispatch per call: a function over a range of requests.
-    std::function<void(size_t, size_t)> run_range;
-    detail::KernelArgs args;
-    if (const detail::KernelTable* table = detail::kernel_table_for(isa)) {
-        args.data = tex.data();
-        args.nlevels = tex.nlevels();
-        args.nchannels = tex.nchannels();
-        args.width0 = float(tex.width());
-        args.height0 = float(tex.height());
-        for (int l = 0; l < tex.nlevels(); ++l) args.level_offset[l] = int32_t(tex.level_offset(l));
-        args.filter = opt.filter;
-        args.norm = opt.norm;
-        args.swrap = opt.swrap;
-        args.twrap = opt.twrap;
-        args.mipmap = opt.mipmap;
-        args.hw_gather = config.hw_gather;
-        args.lod_bias = opt.lod_bias;
-        args.exp2_bias = std::exp2(opt.lod_bias);
-        args.max_aniso = reference::max_anisotropy(opt);
-        args.fill = opt.fill;
-        args.s = req.s, args.t = req.t, args.dsdx = req.dsdx, args.dtdx = req.dtdx;
-        args.dsdy = req.dsdy, args.dtdy = req.dtdy;
-        args.result = result;
-        args.n = req.n;
-        args.nchannels_out = nchannels;
-        const detail::KernelFn fn = table->run[int(opt.filter)];
-        run_range = [fn, &args](size_t b, size_t e) { fn(args, b, e); };
-    } else {
-        const FilterFn fn = reference_filter(opt.filter);
-        const int tex_nc = tex.nchannels();
-        run_range = [&, fn, tex_nc](size_t b, size_t e) {
-            float texel[4];
-            for (size_t i = b; i != e; ++i) {
-                run_one(fn, tex, opt,
-                        {req.s[i], req.t[i], req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i]},
-                        texel);
-                for (int c = 0; c < nchannels; ++c)
-                    result[size_t(c) * req.n + i] = c < tex_nc ? texel[c] : opt.fill;
-            }
-        };
-    }
+    // One dispatch per call: the runner holds the ISA's table.
+    const Runner runner(tex, config, isa, nchannels);
+    // auto routes per request, so it always plans.
+    const bool planned = opt.auto_filter ||
+                         config.plan == SampleConfig::Plan::On ||
+                         (config.plan == SampleConfig::Plan::Auto && plan::plan_pays(opt));
+    auto run_range = [&](size_t b, size_t e) {
+        if (planned)
+            run_planned(runner, tex, opt, req, b, e, result, nchannels,
+                        config.plan == SampleConfig::Plan::On);
+        else runner.run(opt, req, b, e, result, req.n);
+    };
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.
     const size_t nchunks = (req.n + kChunk - 1) / kChunk;
@@ -135,7 +211,7 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     };
     const tbb::blocked_range<size_t> all(0, nchunks, 1);
     if (config.threads == 1 || nchunks == 1) {
-        run_range(0, req.n);
+        for (size_t k = 0; k < nchunks; ++k) run_range(k * kChunk, std::min(req.n, (k + 1) * kChunk));
     } else if (config.threads <= 0) {
         tbb::parallel_for(all, body);
     } else {

@@ -265,3 +265,69 @@ TEST_CASE("isa: the forced ISA is the one that runs; detection matches /proc/cpu
         CHECK(detected_isa() == expect);
     }
 }
+
+TEST_CASE("planner: sorting never changes a result, on every path") {
+    const MipPyramid tex(test::random_image(128, 96, 4, 13));
+    const Requests req = random_requests(20000, 14);
+    std::vector<Isa> isas = supported_isas();
+    for (Isa isa : isas)
+        for (Filter f : kAllFilters) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname);
+            INFO(fname);
+            TextureOpt opt;
+            opt.filter = f;
+            std::vector<float> on(4 * req.s.size()), off(4 * req.s.size());
+            SampleConfig c;
+            c.isa = isa;
+            c.plan = SampleConfig::Plan::On;
+            sample(tex, opt, req.view(), 4, on.data(), c);
+            c.plan = SampleConfig::Plan::Off;
+            sample(tex, opt, req.view(), 4, off.data(), c);
+            CHECK(on == off);
+        }
+}
+
+TEST_CASE("planner: auto is exact for trilinear and aniso; ewa's 2x-magnified requests take bilinear") {
+    const MipPyramid tex(test::random_image(64, 64, 4, 15));
+    const Requests req = random_requests(20000, 16);
+    const size_t n = req.s.size();
+    for (Isa isa : supported_isas()) {
+        const std::string iname = isa_name(isa);
+        INFO(iname);
+        SampleConfig c;
+        c.isa = isa;
+        for (Filter f : {Filter::Trilinear, Filter::Aniso}) {
+            TextureOpt opt;
+            opt.filter = f;
+            std::vector<float> exact(4 * n), routed(4 * n);
+            sample(tex, opt, req.view(), 4, exact.data(), c);
+            opt.auto_filter = true;
+            sample(tex, opt, req.view(), 4, routed.data(), c);
+            CHECK(exact == routed);
+        }
+        TextureOpt ewa;
+        ewa.filter = Filter::EWA;
+        TextureOpt bil;
+        bil.filter = Filter::Bilinear;
+        bil.mipmap = false;
+        std::vector<float> e(4 * n), b(4 * n), a(4 * n);
+        sample(tex, ewa, req.view(), 4, e.data(), c);
+        sample(tex, bil, req.view(), 4, b.data(), c);
+        ewa.auto_filter = true;
+        sample(tex, ewa, req.view(), 4, a.data(), c);
+        size_t magnified = 0;
+        for (size_t i = 0; i < n; ++i) {
+            const FootprintEllipse fe = footprint_ellipse(
+                texel_jacobian(req.d[0][i], req.d[1][i], req.d[2][i], req.d[3][i], 64, 64));
+            // Away from the boundary (major = 0.5 texel for ewa), where the planner's closed
+            // form and the ellipse could disagree.
+            if (std::abs(fe.major - 0.5f) < 1e-3f) continue;
+            const bool mag = fe.major < 0.5f;
+            magnified += mag;
+            for (int ch = 0; ch < 4; ++ch)
+                REQUIRE(a[ch * n + i] == (mag ? b[ch * n + i] : e[ch * n + i]));
+        }
+        CHECK(magnified > 1000);
+    }
+}

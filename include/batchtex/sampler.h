@@ -24,6 +24,10 @@ struct SampleConfig {
     int threads = 0;       ///< 0 = all cores
     Isa isa = Isa::Auto;   ///< Auto = active_isa(); an ISA the CPU lacks is an Error
     bool hw_gather = false;  ///< fetch texels with hardware gathers (AVX2, AVX-512) instead of loads
+    /// Sort each chunk of requests by footprint class and cost before the kernels run,
+    /// and scatter the results back: Auto does it where it pays (aniso, ewa, and auto
+    /// routing), On always, Off never. It never changes a result.
+    enum class Plan { Auto, On, Off } plan = Plan::Auto;
 };
 
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,

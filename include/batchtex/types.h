@@ -39,6 +39,12 @@ struct TextureOpt {
     Wrap twrap = Wrap::Periodic;
     bool mipmap = true;   ///< false: point, bilinear and bicubic always use level 0
     float fill = 0.0f;    ///< value of channels past the texture's, and of invalid requests
+    /// "auto": route each request to the cheapest filter that meets `filter`'s quality.
+    /// Magnified requests (the footprint within one level-0 texel) under trilinear, aniso
+    /// or ewa take bilinear on level 0: the same result for trilinear and aniso, and for
+    /// ewa bilinear instead of a 0.5-texel Gaussian blur of the texels (only with
+    /// lod_bias <= 0). Other requests run `filter` unchanged.
+    bool auto_filter = false;
 };
 
 /// A batch of requests as structure-of-arrays spans (OIIO/OSL names). s, t are in

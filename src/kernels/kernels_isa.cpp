@@ -5,11 +5,24 @@
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
+namespace {
+void fetch_sum(const float* data, const int32_t* offsets, size_t count, bool hw_gather,
+               float* out) noexcept {
+    F acc[4] = {F(0.0f), F(0.0f), F(0.0f), F(0.0f)};
+    for (size_t i = 0; i + W <= count; i += W) {
+        F t[4];
+        fetch4(data, I::load_unaligned(offsets + i), hw_gather, t[0], t[1], t[2], t[3]);
+        for (int c = 0; c < 4; ++c) acc[c] = acc[c] + t[c];
+    }
+    for (int c = 0; c < 4; ++c) out[c] = xsimd::hadd(acc[c]);
+}
+}  // namespace
+
 const KernelTable& kernel_table() noexcept {
     static constexpr KernelTable kTable{{&run<Filter::Point>, &run<Filter::Bilinear>,
                                          &run<Filter::Bicubic>, &run<Filter::Trilinear>,
                                          &run<Filter::Aniso>, &run<Filter::EWA>},
-                                        W};
+                                        &fetch_sum, W};
     return kTable;
 }
 

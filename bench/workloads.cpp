@@ -1,0 +1,97 @@
+#include "workloads.h"
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "oiio_texture.h"
+
+namespace batchtex::bench {
+
+namespace {
+
+bool exists(const std::string& f) {
+    struct stat st;
+    return ::stat(f.c_str(), &st) == 0;
+}
+
+std::string tx_for(const Image& img, const std::string& dir, const std::string& stem) {
+    const std::string path = dir + "/" + stem + ".tx";
+    if (!exists(path)) write_tx(img, path, Wrap::Periodic, Wrap::Periodic);
+    return path;
+}
+
+uint64_t splitmix(uint64_t& x) {
+    uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+double uniform(uint64_t& x) { return double(splitmix(x) >> 11) * 0x1.0p-53; }
+
+}  // namespace
+
+Workload ground_plane_workload(int texture_size, const std::string& dir) {
+    GroundPlane::Params p;
+    p.texture_size = texture_size;
+    p.checks = 32 * texture_size / 1024;  // same look as the default scene
+    p.line_width = 2 * texture_size / 1024;
+    Workload w;
+    auto scene = std::make_shared<GroundPlane>(p);
+    w.name = "ground" + std::to_string(texture_size);
+    w.tex = std::make_shared<MipPyramid>(scene->texture());
+    w.tx_path = tx_for(scene->texture(), dir, "checker" + std::to_string(texture_size));
+    w.pixels = scene->requests();
+    w.req = compact_hits(w.pixels);
+    TruthOptions topt;
+    char name[64];
+    uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : truth_key(scene->key(), topt)) h = (h ^ c) * 1099511628211ull;
+    std::snprintf(name, sizeof name, "/truth-%016llx.exr", static_cast<unsigned long long>(h));
+    const std::string truth_file = dir + name;
+    if (exists(truth_file)) {
+        w.truth = std::make_shared<Image>(load_image(truth_file, LoadOptions{false, false}));
+    } else {
+        std::fprintf(stderr, "bench: rendering the %s truth once (cached in %s)\n", w.name.c_str(),
+                     truth_file.c_str());
+        w.truth = std::make_shared<Image>(render_truth(*scene, *w.tex, topt));
+        write_image(truth_file, *w.truth);
+    }
+    w.scene = scene;
+    return w;
+}
+
+Workload random_workload(int texture_size, size_t n, const std::string& dir) {
+    Workload w;
+    w.name = "random" + std::to_string(texture_size);
+    const Image img = checkerboard_texture(texture_size, 32 * texture_size / 1024 + 1, 2);
+    w.tex = std::make_shared<MipPyramid>(img);
+    w.tx_path = tx_for(img, dir, "random-checker" + std::to_string(texture_size));
+    RequestArrays& r = w.req;
+    r.width = int(n);
+    r.height = 1;
+    for (auto* v : {&r.s, &r.t, &r.dsdx, &r.dtdx, &r.dsdy, &r.dtdy}) v->resize(n);
+    r.hit.assign(n, 1);
+    uint64_t x = 12345;
+    for (size_t i = 0; i < n; ++i) {
+        r.s[i] = float(uniform(x));
+        r.t[i] = float(uniform(x));
+        const double major = 1e-4 * std::pow(1e3, uniform(x));
+        const double minor = major / std::pow(64.0, uniform(x));
+        const double a = 6.283185307179586 * uniform(x);
+        r.dsdx[i] = float(major * std::cos(a));
+        r.dtdx[i] = float(major * std::sin(a));
+        r.dsdy[i] = float(-minor * std::sin(a));
+        r.dtdy[i] = float(minor * std::cos(a));
+    }
+    return w;
+}
+
+double ground_plane_rmse(const Workload& w, const float* result) {
+    const Image img = compose_image(w.req, result, 4, w.scene->background());
+    return compare_images(img, *w.truth, 3, w.pixels.hit.data()).rmse;
+}
+
+}  // namespace batchtex::bench

@@ -1,0 +1,34 @@
+// Benchmark workloads: a texture, its .tx twin for OIIO, and a request set.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "batchtex/batchtex.h"
+
+namespace batchtex::bench {
+
+struct Workload {
+    std::string name;
+    std::shared_ptr<const MipPyramid> tex;
+    std::string tx_path;  ///< the same base image as a maketx-style .tx (for OIIO)
+    RequestArrays req;    ///< compact: only requests that hit something
+    // Ground-plane workloads only: what an image of the results is compared against.
+    std::shared_ptr<const GroundPlane> scene;
+    std::shared_ptr<const Image> truth;
+    RequestArrays pixels;  ///< the full grid (for the hit mask)
+};
+
+/// The ground plane (640 x 400) on a texture_size^2 RGBA float checkerboard, with its
+/// truth (512 subsamples, cached in dir).
+Workload ground_plane_workload(int texture_size, const std::string& dir);
+
+/// n random requests on a size^2 RGBA float checkerboard: s, t uniform in [0, 1); the
+/// major axis log-uniform in [1e-4, 1e-1] (s, t units), anisotropy log-uniform in [1, 64],
+/// random orientation.
+Workload random_workload(int texture_size, size_t n, const std::string& dir);
+
+/// RMSE of results (float[4][n] of a ground-plane workload) against its truth, RGB.
+double ground_plane_rmse(const Workload& w, const float* result);
+
+}  // namespace batchtex::bench

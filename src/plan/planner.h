@@ -1,0 +1,45 @@
+// The planner: per request, a footprint class and a cost bucket, so that the lanes of one
+// SIMD batch do similar work (the slowest lane sets a batch's cost) and, under `auto`,
+// magnified requests take the cheap filter.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "batchtex/types.h"
+
+namespace batchtex::plan {
+
+/// Bucket 0: a magnified request under auto, served by bilinear on level 0 (footprint
+/// within one level-0 texel for trilinear and aniso, within kEwaRouteMajor for ewa). Buckets 1..kBuckets-1: the requested filter, by rising cost.
+constexpr int kBuckets = 8;
+
+/// Under auto, ewa's requests with major semi-axis at most this many level-0 texels take
+/// bilinear on level 0.
+constexpr double kEwaRouteMajor = 0.5;
+
+/// Sorting a chunk pays when its blocks' dearest lanes cost this much more than sorted
+/// blocks would (sorting costs about as much as that in gathers and scatters).
+constexpr double kSortGain = 1.5;
+
+/// Whether planning pays for this filter: only where lanes' work varies (aniso probes,
+/// ewa texel loops) or auto can route requests to a cheaper filter. Measured in
+/// bench/bench_sample.cpp (plan vs noplan).
+bool plan_pays(const TextureOpt& opt) noexcept;
+
+/// The bucket of each request in [0, n): from the closed-form singular values of J in
+/// level-0 texels (sigma1^2 + sigma2^2 = |J|^2, sigma1 sigma2 = |det J|).
+void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
+              const float* dtdx, const float* dsdy, const float* dtdy, size_t n,
+              uint8_t* bucket) noexcept;
+
+/// Whether sorting this chunk (its buckets in caller order) pays for SIMD blocks of
+/// `lanes` requests: false for the scalar path (lanes = 1).
+bool sort_pays(const uint8_t* bucket, size_t n, int lanes) noexcept;
+
+/// A stable counting sort of [0, n) by bucket: order[k] is the k-th request, and
+/// start[b] .. start[b + 1] the range of bucket b in it.
+void sort_by_bucket(const uint8_t* bucket, size_t n, uint32_t* order,
+                    uint32_t start[kBuckets + 1]) noexcept;
+
+}  // namespace batchtex::plan
