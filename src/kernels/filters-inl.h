@@ -16,7 +16,7 @@ struct Rgba {
     F c[4];
 };
 
-inline Rgba zero4() { return {{F(0.0f), F(0.0f), F(0.0f), F(0.0f)}}; }
+BATCHTEX_HOT Rgba zero4() { return {{F(0.0f), F(0.0f), F(0.0f), F(0.0f)}}; }
 
 inline int max_lane(const F& v) {
     alignas(64) float x[W];
@@ -33,57 +33,139 @@ struct LevelGeo {
     I wi, base;
 };
 
-inline LevelGeo level_geo(const KernelArgs& a, const F& level) {
+BATCHTEX_HOT LevelGeo level_geo(const KernelArgs& a, const F& level) {
     const I l = xsimd::to_int(level);
     const F w = level_size(a.width0, l), h = level_size(a.height0, l);
     return {l, w, h, xsimd::to_int(w), lookup(a.level_offset, l)};
 }
 
 /// Offset in floats of wrapped texel (xi, yi) of a lane's level.
-inline I texel_offset(const KernelArgs& a, const LevelGeo& g, const F& xi, const F& yi) {
+BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const F& xi, const F& yi) {
     return g.base + (xsimd::to_int(yi) * g.wi + xsimd::to_int(xi)) * I(a.nchannels);
 }
+BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const I& xi, const I& yi) {
+    return g.base + (yi * g.wi + xi) * I(a.nchannels);
+}
+
+BATCHTEX_HOT M to_fmask(const MI& m) { return xsimd::bool_cast(m); }
 
 /// acc += w * texel, where w != 0 (a zero weight adds nothing, even for a NaN texel).
-inline void add_weighted(const KernelArgs& a, const I& off, const F& w, Rgba& acc) {
+BATCHTEX_HOT void add_weighted(const KernelArgs& a, const I& off, const F& w, Rgba& acc) {
     F t[4];
     fetch4(a.data, off, a.hw_gather, t[0], t[1], t[2], t[3]);
     const M use = w != F(0.0f);
-    for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(use, xsimd::fma(w, t[c], acc.c[c]), acc.c[c]);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(use, fmadd(w, t[c], acc.c[c]), acc.c[c]);
+}
+
+/// Two texel sums of one row's adjacent texels, kept in pair layout (see pair_layout):
+/// the first texels' sum and the second texels' sum of every lane, as add_weighted would
+/// give them in two accumulators. fold() adds the two.
+struct PairAcc {
+    F c[4], d[4];
+};
+
+BATCHTEX_HOT PairAcc zero_pairs() {
+    PairAcc p;
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) p.c[k] = p.d[k] = F(0.0f);
+    return p;
+}
+
+/// acc += (wa * texel(off), wb * texel(off + 1 texel)), each where its weight != 0. RGBA
+/// only, and texel x + 1 must lie in the same row.
+BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const F& wb, PairAcc& acc) {
+    F tc[4], td[4], wc, wd;
+    fetch_pair4(a.data, off, tc, td);
+    pair_layout(wa, wb, wc, wd);
+    const M uc = wc != F(0.0f), ud = wd != F(0.0f);
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
+        acc.c[k] = xsimd::select(uc, fmadd(wc, tc[k], acc.c[k]), acc.c[k]);
+        acc.d[k] = xsimd::select(ud, fmadd(wd, td[k], acc.d[k]), acc.d[k]);
+    }
+}
+
+/// first + second per lane, in lane order.
+BATCHTEX_HOT Rgba fold(const PairAcc& p) {
+    Rgba r;
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
+        F x, y;
+        pair_layout(p.c[k], p.d[k], x, y);
+        r.c[k] = x + y;
+    }
+    return r;
+}
+
+BATCHTEX_HOT Rgba add4(const Rgba& x, const Rgba& y) {
+    Rgba r;
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = x.c[c] + y.c[c];
+    return r;
+}
+
+/// Whether a block may take the paired path: RGBA texels, loads (hardware gathers take
+/// the general path, which gives the same bits), and x1 the texel after x0 in every lane.
+BATCHTEX_HOT bool pairs_ok(const KernelArgs& a, const I& x0, const I& x1) {
+    return kPairFetch && a.nchannels == 4 && !a.hw_gather && xsimd::all(x1 == x0 + I(1));
 }
 
 /// Bilinear lookup on each lane's level; s, t not yet reduced.
-inline Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t) {
+// Summed as (column x0 taps) + (column x1 taps) on both paths, so the paired and the
+// general path give the same bits for a lane whatever the rest of the block does.
+BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t) {
     const F u = fpm::reduce_coord(s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
     const F v = fpm::reduce_coord(t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
     const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
     const F fu = u - u0, fv = v - v0;
-    M in_x0(true), in_x1(true), in_y0(true), in_y1(true);
-    const F x0 = wrap_index(u0, g.w, a.swrap, in_x0), x1 = wrap_index(u0 + F(1.0f), g.w, a.swrap, in_x1);
-    const F y0 = wrap_index(v0, g.h, a.twrap, in_y0), y1 = wrap_index(v0 + F(1.0f), g.h, a.twrap, in_y1);
+    const I iu = xsimd::to_int(u0), iv = xsimd::to_int(v0);
+    const I hi = xsimd::to_int(g.h);
+    MI in_x0(true), in_x1(true), in_y0(true), in_y1(true);
+    const I x0 = wrap_near(iu, g.wi, a.swrap, in_x0), x1 = wrap_near(iu + I(1), g.wi, a.swrap, in_x1);
+    const I y0 = wrap_near(iv, hi, a.twrap, in_y0), y1 = wrap_near(iv + I(1), hi, a.twrap, in_y1);
     const F one(1.0f), zero(0.0f);
-    Rgba acc = zero4();
-    add_weighted(a, texel_offset(a, g, x0, y0), xsimd::select(in_x0 & in_y0, (one - fu) * (one - fv), zero), acc);
-    add_weighted(a, texel_offset(a, g, x1, y0), xsimd::select(in_x1 & in_y0, fu * (one - fv), zero), acc);
-    add_weighted(a, texel_offset(a, g, x0, y1), xsimd::select(in_x0 & in_y1, (one - fu) * fv, zero), acc);
-    add_weighted(a, texel_offset(a, g, x1, y1), xsimd::select(in_x1 & in_y1, fu * fv, zero), acc);
-    return acc;
+    const F w00 = xsimd::select(to_fmask(in_x0 & in_y0), (one - fu) * (one - fv), zero);
+    const F w10 = xsimd::select(to_fmask(in_x1 & in_y0), fu * (one - fv), zero);
+    const F w01 = xsimd::select(to_fmask(in_x0 & in_y1), (one - fu) * fv, zero);
+    const F w11 = xsimd::select(to_fmask(in_x1 & in_y1), fu * fv, zero);
+    if (pairs_ok(a, x0, x1)) {
+        PairAcc p = zero_pairs();
+        add_pair(a, texel_offset(a, g, x0, y0), w00, w10, p);
+        add_pair(a, texel_offset(a, g, x0, y1), w01, w11, p);
+        return fold(p);
+    }
+    Rgba c0 = zero4(), c1 = zero4();
+    add_weighted(a, texel_offset(a, g, x0, y0), w00, c0);
+    add_weighted(a, texel_offset(a, g, x0, y1), w01, c0);
+    add_weighted(a, texel_offset(a, g, x1, y0), w10, c1);
+    add_weighted(a, texel_offset(a, g, x1, y1), w11, c1);
+    return add4(c0, c1);
 }
 
 /// (1 - f) lo + f hi, as the reference blends levels.
-inline Rgba blend(const Rgba& lo, const Rgba& hi, const F& f) {
+BATCHTEX_HOT Rgba blend(const Rgba& lo, const Rgba& hi, const F& f) {
     Rgba r;
-    for (int c = 0; c < 4; ++c) r.c[c] = (F(1.0f) - f) * lo.c[c] + f * hi.c[c];
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = (F(1.0f) - f) * lo.c[c] + f * hi.c[c];
     return r;
 }
 
-inline Rgba trilinear_at(const KernelArgs& a, const F& lod, const F& s, const F& t) {
-    F level, f;
-    fpm::split_level(lod, a.nlevels, level, f);
-    const Rgba lo = bilinear_at(a, level_geo(a, level), s, t);
-    if (!xsimd::any(f > F(0.0f))) return lo;
-    const F next = xsimd::min(level + F(1.0f), F(float(a.nlevels - 1)));
-    return blend(lo, bilinear_at(a, level_geo(a, next), s, t), f);
+/// Trilinear's two levels for a level of detail (their geometry computed once).
+struct TriLevels {
+    F f;
+    LevelGeo lo, hi;
+    bool blend;  ///< some lane has f > 0
+};
+
+inline TriLevels tri_levels(const KernelArgs& a, const F& lod) {
+    TriLevels r;
+    F level;
+    fpm::split_level(lod, a.nlevels, level, r.f);
+    r.lo = level_geo(a, level);
+    r.blend = xsimd::any(r.f > F(0.0f));
+    if (r.blend) r.hi = level_geo(a, xsimd::min(level + F(1.0f), F(float(a.nlevels - 1))));
+    return r;
+}
+
+BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F& s, const F& t) {
+    const Rgba lo = bilinear_at(a, l.lo, s, t);
+    if (!l.blend) return lo;
+    return blend(lo, bilinear_at(a, l.hi, s, t), l.f);
 }
 
 /// A block of requests after the checks every filter shares.
@@ -119,10 +201,11 @@ inline Rgba point_block(const KernelArgs& a, const Block& b) {
     const LevelGeo g = level_geo(a, nearest_level(a, b));
     const F x = xsimd::floor(fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord) * g.w);
     const F y = xsimd::floor(fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord) * g.h);
-    M inside(true);
-    const F xi = wrap_index(x, g.w, a.swrap, inside), yi = wrap_index(y, g.h, a.twrap, inside);
+    MI inside(true);
+    const I xi = wrap_near(xsimd::to_int(x), g.wi, a.swrap, inside);
+    const I yi = wrap_near(xsimd::to_int(y), xsimd::to_int(g.h), a.twrap, inside);
     Rgba acc = zero4();
-    add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(inside, F(1.0f), F(0.0f)), acc);
+    add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(to_fmask(inside), F(1.0f), F(0.0f)), acc);
     return acc;
 }
 
@@ -143,26 +226,28 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
     const F u = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
     const F v = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
     const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
-    F wu[4], wv[4], xs[4], ys[4];
-    M inx[4], iny[4];
+    F wu[4], wv[4];
+    I xs[4], ys[4];
+    MI inx[4], iny[4];
     catmull_rom_weights(u - u0, wu);
     catmull_rom_weights(v - v0, wv);
-    for (int k = 0; k < 4; ++k) {
-        inx[k] = iny[k] = M(true);
-        xs[k] = wrap_index(u0 + F(float(k - 1)), g.w, a.swrap, inx[k]);
-        ys[k] = wrap_index(v0 + F(float(k - 1)), g.h, a.twrap, iny[k]);
+    const I iu = xsimd::to_int(u0), iv = xsimd::to_int(v0), hi = xsimd::to_int(g.h);
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
+        inx[k] = iny[k] = MI(true);
+        xs[k] = wrap_near(iu + I(k - 1), g.wi, a.swrap, inx[k]);
+        ys[k] = wrap_near(iv + I(k - 1), hi, a.twrap, iny[k]);
     }
     Rgba acc = zero4();
-    for (int j = 0; j < 4; ++j)
-        for (int i = 0; i < 4; ++i)
+    BATCHTEX_UNROLL for (int j = 0; j < 4; ++j)
+        BATCHTEX_UNROLL for (int i = 0; i < 4; ++i)
             add_weighted(a, texel_offset(a, g, xs[i], ys[j]),
-                         xsimd::select(inx[i] & iny[j], wu[i] * wv[j], F(0.0f)), acc);
+                         xsimd::select(to_fmask(inx[i] & iny[j]), wu[i] * wv[j], F(0.0f)), acc);
     return acc;
 }
 
 inline Rgba trilinear_block(const KernelArgs& a, const Block& b) {
     const F size = fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm);
-    return trilinear_at(a, fpm::level_of_detail(size, a.lod_bias), b.s, b.t);
+    return trilinear_at(a, tri_levels(a, fpm::level_of_detail(size, a.lod_bias)), b.s, b.t);
 }
 
 inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
@@ -173,18 +258,54 @@ inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
     const F span_t = e.dv * e.major * F(reference::kAnisoSpan) / F(a.height0);
     const F s = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord);
     const F t = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord);
+    const TriLevels levels = tri_levels(a, lod);
     Rgba acc = zero4();
     const int nmax = max_lane(n);
     for (int i = 0; i < nmax; ++i) {
         const F fi = F(float(i));
         const M active = fi < n;
         const F x = (fi + F(0.5f)) / n - F(0.5f);
-        const Rgba p = trilinear_at(a, lod, s + x * span_s, t + x * span_t);
-        for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(active, acc.c[c] + p.c[c], acc.c[c]);
+        const Rgba p = trilinear_at(a, levels, s + x * span_s, t + x * span_t);
+        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(active, acc.c[c] + p.c[c], acc.c[c]);
     }
-    for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / n;
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / n;
     return acc;
 }
+
+/// EWA's texel columns x0, x0 + 1, ... of a row, wrapped: the first with wrap_index, the
+/// rest by stepping (periodic: i, mirror: i mod 2n, clamp and black: the raw index).
+struct EwaColumns {
+    Wrap w;
+    I i, n;
+    BATCHTEX_HOT EwaColumns(const F& x0, const LevelGeo& g, Wrap wrap) : w(wrap), n(g.wi) {
+        M unused(true);
+        switch (w) {
+            case Wrap::Periodic: i = xsimd::to_int(wrap_index(x0, g.w, Wrap::Periodic, unused)); break;
+            case Wrap::Mirror: {
+                const F n2 = g.w + g.w;
+                i = xsimd::to_int(x0 - n2 * xsimd::floor(x0 / n2));
+                break;
+            }
+            default: i = xsimd::to_int(x0); break;
+        }
+    }
+    BATCHTEX_HOT void step() {
+        i = i + I(1);
+        if (w == Wrap::Periodic) i = xsimd::select(i == n, I(0), i);
+        if (w == Wrap::Mirror) i = xsimd::select(i == n + n, I(0), i);
+    }
+    BATCHTEX_HOT I index(M& inside) const {
+        switch (w) {
+            case Wrap::Periodic: return i;
+            case Wrap::Mirror: return xsimd::select(i < n, i, n + n - I(1) - i);
+            case Wrap::Black:
+                inside = inside & to_fmask((i >= I(0)) & (i < n));
+                [[fallthrough]];
+            case Wrap::Clamp: return xsimd::min(xsimd::max(i, I(0)), n - I(1));
+        }
+        return i;
+    }
+};
 
 /// One EWA pass on each lane's level (see reference::ewa_level).
 inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, const F& major,
@@ -221,19 +342,26 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
         const int cols = max_lane(xsimd::select(row_active, x1 - x0 + F(1.0f), F(0.0f)));
         M in_y(true);
         const F yi = wrap_index(y, g.h, a.twrap, in_y);
-        for (int k = 0; k < cols; ++k) {
+        if (cols <= 0) continue;
+        const I row = g.base + xsimd::to_int(yi) * g.wi * I(a.nchannels);
+        const F b2 = F(2.0f) * ib, cyy = ic * dy * dy;
+        // Column indices step by one from x0: wrapped once with the general wrap, then
+        // incrementally (exactly reference::wrap_index for every x).
+        EwaColumns col(x0, g, a.swrap);
+        for (int k = 0; k < cols; ++k, col.step()) {
             const F x = x0 + F(float(k));
             const F dx = x - uc;
-            const F q = ia * dx * dx + F(2.0f) * ib * dx * dy + ic * dy * dy;
+            const F q = ia * dx * dx + b2 * dx * dy + cyy;
             const F w = xsimd::select(row_active & (x <= x1),
-                                      xsimd::max(xsimd::exp(F(-0.5f) * q) - edge, F(0.0f)), F(0.0f));
+                                      xsimd::max(exp_fast(F(-0.5f) * q) - edge, F(0.0f)), F(0.0f));
+            if (!xsimd::any(w != F(0.0f))) continue;  // adds nothing anywhere
             wsum = wsum + w;
             M inside = in_y;
-            const F xi = wrap_index(x, g.w, a.swrap, inside);
-            add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(inside, w, F(0.0f)), acc);
+            const I xi = col.index(inside);
+            add_weighted(a, row + xi * I(a.nchannels), xsimd::select(inside, w, F(0.0f)), acc);
         }
     }
-    for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / wsum;
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / wsum;
     return acc;
 }
 
@@ -261,8 +389,10 @@ inline Rgba filter_block(const KernelArgs& a, const Block& b) {
 }
 
 /// Requests [i, i + W) through the filter, results to out[c] + 0 .. W.
+// flatten: everything it calls (the footprint math too) is inlined into it, so that no
+// batch goes through memory between helpers. Inlining changes no result bits.
 template <Filter Fl>
-inline void run_block(const KernelArgs& a, const float* s, const float* t, const float* dsdx,
+__attribute__((flatten)) inline void run_block(const KernelArgs& a, const float* s, const float* t, const float* dsdx,
                       const float* dtdx, const float* dsdy, const float* dtdy, float* const out[],
                       size_t stride) {
     const Block b = load_block(a, s, t, dsdx, dtdx, dsdy, dtdy);

@@ -25,6 +25,15 @@ struct BitOps<xsimd::batch<float, A>> {
 }  // namespace
 }  // namespace batchtex::fpm
 
+// Forced inlining for the hot helpers: at -O2 GCC keeps them out of line and spills the
+// batch arrays they pass through memory. (A macro, not a symbol: nothing is shared.)
+#ifndef BATCHTEX_HOT
+#define BATCHTEX_HOT inline __attribute__((always_inline))
+#endif
+#ifndef BATCHTEX_UNROLL
+#define BATCHTEX_UNROLL _Pragma("GCC unroll 16")
+#endif
+
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 namespace {
 
@@ -36,11 +45,24 @@ constexpr int W = int(F::size);
 
 inline F bits_to_float(const I& i) { return xsimd::bitwise_cast<F>(i); }
 
+/// x * y + z, fused where the ISA has FMA (xsimd 8.1 computes it unfused on AVX-512).
+template <class A>
+BATCHTEX_HOT xsimd::batch<float, A> fmadd(const xsimd::batch<float, A>& x, const xsimd::batch<float, A>& y,
+                                          const xsimd::batch<float, A>& z) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
+        return _mm512_fmadd_ps(x, y, z);
+    } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+        return _mm256_fmadd_ps(x, y, z);
+    } else {
+        return x * y + z;
+    }
+}
+
 /// Texels of 4 floats at data + off[lane] for every lane, transposed to channel batches
 /// (c0 .. c3). Loads + transpose, or 4 hardware gathers (AVX2, AVX-512) when asked.
 // (Templates on the arch so that if constexpr discards the other ISAs' intrinsics.)
 template <class A>
-inline void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool hw_gather,
+BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool hw_gather,
                    xsimd::batch<float, A>& c0, xsimd::batch<float, A>& c1,
                    xsimd::batch<float, A>& c2, xsimd::batch<float, A>& c3) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
@@ -56,7 +78,7 @@ inline void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool 
         off.store_aligned(o);
         // z_j holds the texels of lanes j, j+4, j+8, j+12 in its four 128-bit blocks.
         __m512 z[4];
-        for (int j = 0; j < 4; ++j) {
+        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) {
             __m512 v = _mm512_castps128_ps512(_mm_loadu_ps(data + o[j]));
             v = _mm512_insertf32x4(v, _mm_loadu_ps(data + o[j + 4]), 1);
             v = _mm512_insertf32x4(v, _mm_loadu_ps(data + o[j + 8]), 2);
@@ -81,7 +103,7 @@ inline void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool 
         alignas(32) int32_t o[8];
         off.store_aligned(o);
         __m256 y[4];
-        for (int j = 0; j < 4; ++j)
+        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j)
             y[j] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(data + o[j])),
                                         _mm_loadu_ps(data + o[j + 4]), 1);
         const __m256 t0 = _mm256_unpacklo_ps(y[0], y[1]), t1 = _mm256_unpacklo_ps(y[2], y[3]);
@@ -101,16 +123,109 @@ inline void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool 
     }
 }
 
+/// Whether this ISA has the paired fetch below (two adjacent RGBA texels per lane with one
+/// 256-bit load each).
+constexpr bool kPairFetch = std::is_base_of<xsimd::avx512f, Arch>::value ||
+                            std::is_base_of<xsimd::avx2, Arch>::value;
+
+/// The "pair layout" of two lane batches a, b (the layout fetch_pair4 produces):
+///   AVX-512: lc = [a0-3, b0-3, a8-11, b8-11], ld = [a4-7, b4-7, a12-15, b12-15]
+///   AVX2:    lc = [a0-3, b0-3],               ld = [a4-7, b4-7]
+/// Applied to two pair-layout accumulators (lc, ld) it gives back lane order: lc holds the
+/// first texels' part and ld the second texels' part of every lane.
+template <class A>
+BATCHTEX_HOT void pair_layout(const xsimd::batch<float, A>& a, const xsimd::batch<float, A>& b,
+                        xsimd::batch<float, A>& lc, xsimd::batch<float, A>& ld) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
+        const __m512i ic = _mm512_setr_epi32(0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27);
+        const __m512i id = _mm512_setr_epi32(4, 5, 6, 7, 20, 21, 22, 23, 12, 13, 14, 15, 28, 29, 30, 31);
+        lc = _mm512_permutex2var_ps(a, ic, b);
+        ld = _mm512_permutex2var_ps(a, id, b);
+    } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+        lc = _mm256_permute2f128_ps(a, b, 0x20);
+        ld = _mm256_permute2f128_ps(a, b, 0x31);
+    } else {
+        lc = a, ld = b;
+    }
+}
+
+/// The texel pairs at data + off[lane] (texel x and x + 1 of one row: 8 floats), in pair
+/// layout: channel c of the first texels with the second texels' in c[] and d[] as
+/// pair_layout(first_c, second_c) would place them. One 256-bit load per lane.
+template <class A>
+BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>& off,
+                        xsimd::batch<float, A> c[4], xsimd::batch<float, A> d[4]) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
+        alignas(64) int32_t o[16];
+        off.store_aligned(o);
+        // z[j] = [pair of lane j | pair of lane j + 8], z[j + 4] likewise for lanes j + 4, j + 12.
+        __m512 z[8];
+        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) {
+            z[j] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(data + o[j])),
+                                      _mm256_loadu_ps(data + o[j + 8]), 1);
+            z[j + 4] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(data + o[j + 4])),
+                                          _mm256_loadu_ps(data + o[j + 12]), 1);
+        }
+        BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
+            const __m512* y = z + 4 * h;
+            const __m512 t0 = _mm512_unpacklo_ps(y[0], y[1]), t1 = _mm512_unpacklo_ps(y[2], y[3]);
+            const __m512 t2 = _mm512_unpackhi_ps(y[0], y[1]), t3 = _mm512_unpackhi_ps(y[2], y[3]);
+            xsimd::batch<float, A>* r = h == 0 ? c : d;
+            r[0] = _mm512_shuffle_ps(t0, t1, 0x44);
+            r[1] = _mm512_shuffle_ps(t0, t1, 0xEE);
+            r[2] = _mm512_shuffle_ps(t2, t3, 0x44);
+            r[3] = _mm512_shuffle_ps(t2, t3, 0xEE);
+        }
+    } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+        alignas(32) int32_t o[8];
+        off.store_aligned(o);
+        __m256 y[8];
+        BATCHTEX_UNROLL for (int j = 0; j < 8; ++j) y[j] = _mm256_loadu_ps(data + o[j]);
+        BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
+            const __m256* q = y + 4 * h;
+            const __m256 t0 = _mm256_unpacklo_ps(q[0], q[1]), t1 = _mm256_unpacklo_ps(q[2], q[3]);
+            const __m256 t2 = _mm256_unpackhi_ps(q[0], q[1]), t3 = _mm256_unpackhi_ps(q[2], q[3]);
+            xsimd::batch<float, A>* r = h == 0 ? c : d;
+            r[0] = _mm256_shuffle_ps(t0, t1, 0x44);
+            r[1] = _mm256_shuffle_ps(t0, t1, 0xEE);
+            r[2] = _mm256_shuffle_ps(t2, t3, 0x44);
+            r[3] = _mm256_shuffle_ps(t2, t3, 0xEE);
+        }
+    } else {
+        fetch4(data, off, false, c[0], c[1], c[2], c[3]);
+        fetch4(data, off + 4, false, d[0], d[1], d[2], d[3]);
+    }
+}
+
+/// e^x for x <= ~1 (EWA's weights): Cody-Waite reduction by ln 2 and a degree-6 Taylor
+/// polynomial on |r| <= ln2 / 2, relative error < 2e-7 (xsimd::exp is exact to an ulp but
+/// several times slower). x is raised to -87 so 2^n stays normal; e^-87 is far below the
+/// weights' cut.
+BATCHTEX_HOT F exp_fast(const F& x0) {
+    const F x = xsimd::max(x0, F(-87.0f));
+    const F n = xsimd::nearbyint(x * F(1.44269504f));
+    F r = fmadd(n, F(-0.693359375f), x);
+    r = fmadd(n, F(2.12194440e-4f), r);
+    F p(1.0f / 720.0f);
+    p = fmadd(p, r, F(1.0f / 120.0f));
+    p = fmadd(p, r, F(1.0f / 24.0f));
+    p = fmadd(p, r, F(1.0f / 6.0f));
+    p = fmadd(p, r, F(0.5f));
+    p = fmadd(p, r, F(1.0f));
+    p = fmadd(p, r, F(1.0f));
+    return p * bits_to_float((xsimd::to_int(n) + I(127)) << 23);
+}
+
 /// table[idx[lane]] for a table of kMaxLevels int32 (idx in range).
 template <class A>
-inline xsimd::batch<int32_t, A> lookup(const int32_t* table, const xsimd::batch<int32_t, A>& idx) {
+BATCHTEX_HOT xsimd::batch<int32_t, A> lookup(const int32_t* table, const xsimd::batch<int32_t, A>& idx) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         const __m512i lo = _mm512_loadu_si512(table), hi = _mm512_loadu_si512(table + 16);
         return _mm512_permutex2var_epi32(lo, idx, hi);
     } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
         const __m256i ix = idx;
         __m256i r = _mm256_permutevar8x32_epi32(_mm256_loadu_si256((const __m256i*)table), ix);
-        for (int k = 1; k < 4; ++k) {
+        BATCHTEX_UNROLL for (int k = 1; k < 4; ++k) {
             const __m256i part =
                 _mm256_permutevar8x32_epi32(_mm256_loadu_si256((const __m256i*)(table + 8 * k)), ix);
             const __m256i in_part = _mm256_cmpeq_epi32(_mm256_srli_epi32(ix, 3), _mm256_set1_epi32(k));
@@ -126,17 +241,47 @@ inline xsimd::batch<int32_t, A> lookup(const int32_t* table, const xsimd::batch<
 }
 
 /// 2^-level for integer-valued levels 0..126 (exact).
-inline F exp2_neg(const I& level) { return bits_to_float((I(127) - level) << 23); }
+BATCHTEX_HOT F exp2_neg(const I& level) { return bits_to_float((I(127) - level) << 23); }
 
 /// A level's real size along one axis: max(1, floor(size0 / 2^level)), exact.
-inline F level_size(float size0, const I& level) {
+BATCHTEX_HOT F level_size(float size0, const I& level) {
     return xsimd::max(xsimd::floor(F(size0) * exp2_neg(level)), F(1.0f));
+}
+
+using MI = xsimd::batch_bool<int32_t, Arch>;
+
+/// Integer texel index i wrapped into [0, n) (n per lane) for the near range that
+/// point, bilinear and bicubic indices have after coordinate reduction: exactly
+/// reference::wrap_index for periodic and mirror i in [-2n, 3n) (two conditional
+/// add/sub steps of the period), and for any i under clamp and black. `inside` as in
+/// wrap_index.
+BATCHTEX_HOT I wrap_near(const I& i, const I& n, Wrap w, MI& inside) {
+    const I zero(0);
+    auto periodic = [&](const I& p) {
+        I r = i;
+        BATCHTEX_UNROLL for (int k = 0; k < 2; ++k) {
+            r = xsimd::select(r >= p, r - p, r);
+            r = xsimd::select(r < zero, r + p, r);
+        }
+        return r;
+    };
+    switch (w) {
+        case Wrap::Periodic: return periodic(n);
+        case Wrap::Mirror: {
+            const I n2 = n + n;
+            const I m = periodic(n2);
+            return xsimd::select(m < n, m, n2 - I(1) - m);
+        }
+        case Wrap::Black: inside = inside & (i >= zero) & (i < n); [[fallthrough]];
+        case Wrap::Clamp: return xsimd::min(xsimd::max(i, zero), n - I(1));
+    }
+    return i;
 }
 
 /// Integer-valued texel index i wrapped into [0, n) (n per lane), as float; `inside` is
 /// cleared where black wrap puts it outside (the index is then clamped, so a load stays
 /// in bounds). Exact for |i| < 2^22 (reduced coordinates keep them far below).
-inline F wrap_index(const F& i, const F& n, Wrap w, M& inside) {
+BATCHTEX_HOT F wrap_index(const F& i, const F& n, Wrap w, M& inside) {
     switch (w) {
         case Wrap::Periodic: return i - n * xsimd::floor(i / n);
         case Wrap::Mirror: {
