@@ -150,8 +150,22 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     sc.order.resize(m);
     for (auto& v : sc.in) v.resize(m);
     sc.out.resize(size_t(nchannels) * m);
-    plan::classify(opt, tex.width(), tex.height(), req.dsdx + begin, req.dtdx + begin,
-                   req.dsdy + begin, req.dtdy + begin, m, sc.bucket.data());
+    auto classify = [&](size_t count) {
+        plan::classify(opt, tex.width(), tex.height(), req.dsdx + begin, req.dtdx + begin,
+                       req.dsdy + begin, req.dtdy + begin, count, sc.bucket.data());
+    };
+    // Without routing, sorting is only for divergent blocks: a probe of the first blocks
+    // decides before the whole chunk is classified (classifying costs ~5 ns a request,
+    // a quarter of an aniso lookup on coherent requests that would not be sorted).
+    if (!opt.auto_filter && !force) {
+        const size_t probe = std::min(m, plan::kProbeBlocks * size_t(runner.lanes()));
+        classify(probe);
+        if (!plan::sort_pays(sc.bucket.data(), probe, runner.lanes())) {
+            runner.run(opt, req, begin, end, result, req.n);
+            return;
+        }
+    }
+    classify(m);
     // Nothing to route and the blocks already similar: run in place (Plan::On sorts anyway).
     const bool routed = std::find(sc.bucket.begin(), sc.bucket.end(), uint8_t(0)) != sc.bucket.end();
     if (!routed && !force && !plan::sort_pays(sc.bucket.data(), m, runner.lanes())) {

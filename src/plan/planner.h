@@ -22,6 +22,10 @@ constexpr double kEwaRouteMajor = 0.5;
 /// blocks would (sorting costs about as much as that in gathers and scatters).
 constexpr double kSortGain = 1.5;
 
+/// SIMD blocks at the start of a chunk that are classified first, to decide whether the
+/// rest needs it.
+constexpr size_t kProbeBlocks = 8;
+
 /// Whether planning pays for this filter: only where lanes' work varies (aniso probes,
 /// ewa texel loops) or auto can route requests to a cheaper filter. Measured in
 /// bench/bench_sample.cpp (plan vs noplan).
