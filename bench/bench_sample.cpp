@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -128,6 +129,64 @@ void bm_roofline(benchmark::State& st, const Workload* w, Isa isa, bool gather) 
     set_rate(st, w->req.size());
 }
 
+// Hard inputs: one request set per kind, timed like a normal one (the bound on their cost
+// lives here, not in a timed test).
+struct HardKind {
+    const char* name;
+    float s, t, dsdx, dtdx, dsdy, dtdy;  // NaN s/t = random position
+};
+const float kQ = std::numeric_limits<float>::quiet_NaN(), kI = std::numeric_limits<float>::infinity();
+const HardKind kHardKinds[] = {
+    {"normal", kQ, kQ, 2e-3f, 5e-4f, -5e-4f, 2e-3f},
+    {"normal_16to1", kQ, kQ, 3.2e-2f, 0, 0, 2e-3f},  // the dearest footprint max_aniso allows
+    {"nan_s", std::nanf("1"), 0.5f, 2e-3f, 0, 0, 2e-3f},
+    {"inf_t", 0.5f, kI, 2e-3f, 0, 0, 2e-3f},
+    {"nan_derivs", kQ, kQ, kQ, kQ, kQ, kQ},
+    {"inf_derivs", kQ, kQ, kI, kI, -kI, kI},
+    {"zero_jacobian", kQ, kQ, 0, 0, 0, 0},
+    {"rank1", kQ, kQ, 2e-3f, 2e-3f, 4e-3f, 4e-3f},
+    {"ecc_1e6", kQ, kQ, 0.1f, 0, 0, 1e-7f},
+    {"ecc_1e6_diag", kQ, kQ, 0.07f, 0.07f, -7e-8f, 7e-8f},
+    {"footprint_1e-30", kQ, kQ, 1e-30f, 0, 0, 1e-30f},
+    {"footprint_1e30", kQ, kQ, 1e30f, 0, 0, 1e30f},
+    {"s_1e7", 1e7f, kQ, 2e-3f, 0, 0, 2e-3f},
+    {"s_3e9", 3e9f, kQ, 2e-3f, 0, 0, 2e-3f},
+};
+
+RequestArrays hard_requests(const HardKind& k, size_t n) {
+    RequestArrays r;
+    r.width = int(n);
+    r.height = 1;
+    uint64_t x = 99;
+    auto u = [&x] {
+        uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        return float(double((z ^ (z >> 31)) >> 11) * 0x1.0p-53);
+    };
+    for (size_t i = 0; i < n; ++i) {
+        // A NaN coordinate in the table means "random", except for the nan_s kind itself.
+        const bool keep_s = !std::strcmp(k.name, "nan_s");
+        r.s.push_back(std::isnan(k.s) && !keep_s ? u() : k.s);
+        r.t.push_back(std::isnan(k.t) ? u() : k.t);
+        r.dsdx.push_back(k.dsdx), r.dtdx.push_back(k.dtdx), r.dsdy.push_back(k.dsdy), r.dtdy.push_back(k.dtdy);
+    }
+    r.hit.assign(n, 1);
+    return r;
+}
+
+void bm_hard(benchmark::State& st, const Workload* w, const RequestArrays* req, Filter f, Isa isa) {
+    TextureOpt opt;
+    opt.filter = f;
+    const SampleConfig cfg{1, isa};
+    std::vector<float> out(4 * req->size());
+    for (auto _ : st) {
+        sample(*w->tex, opt, req->view(), 4, out.data(), cfg);
+        benchmark::ClobberMemory();
+    }
+    set_rate(st, req->size());
+}
+
 const char* impl_name(Isa isa, bool gather) {
     static std::string s;
     s = std::string(isa_name(isa)) + (gather ? "+gather" : "");
@@ -202,6 +261,20 @@ void print_summary(const std::vector<Workload>& workloads, const std::vector<Isa
                 if (m.ns > 0) std::printf("  %s %s", impl_name(i, g), fmt(m.ns, "%.2f").c_str());
             }
         std::printf(" ns/sample\n");
+        if (w.name == "ground2048") {
+            std::printf("hard inputs (ns/sample, and the ratio to a normal request; 16384 each):\n");
+            for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA})
+                for (Isa i : {Isa::Scalar, isas.back()}) {
+                    const std::string base = std::string("hard/") + filter_name(f) + "/" + isa_name(i) + "/";
+                    const double normal = g_results[base + "normal"].ns;
+                    std::printf("  %s %s:", filter_name(f), isa_name(i));
+                    for (const HardKind& k : kHardKinds) {
+                        const double ns = g_results[base + k.name].ns;
+                        std::printf(" %s %s (%s)", k.name, fmt(ns).c_str(), fmt(ns / normal, "%.2fx").c_str());
+                    }
+                    std::printf("\n");
+                }
+        }
         std::printf("OIIO, every mode:");
         for (OiioMode m : kAllOiioModes) {
             const Measured r = g_results["oiio/" + w.name + "/" + oiio_mode_name(m)];
@@ -290,6 +363,17 @@ int main(int argc, char** argv) {
                     ->Unit(benchmark::kMillisecond);
             }
     }
+    // Hard inputs on the ground plane's texture.
+    static std::vector<RequestArrays> hard;
+    for (const HardKind& k : kHardKinds) hard.push_back(hard_requests(k, 16384));
+    for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA})
+        for (Isa i : {Isa::Scalar, isas.back()})
+            for (size_t k = 0; k < hard.size(); ++k)
+                benchmark::RegisterBenchmark((std::string("hard/") + filter_name(f) + "/" + isa_name(i) + "/" +
+                                              kHardKinds[k].name)
+                                                 .c_str(),
+                                             bm_hard, &workloads[0], &hard[k], f, i)
+                    ->Unit(benchmark::kMicrosecond);
     CollectingReporter reporter;
     benchmark::RunSpecifiedBenchmarks(&reporter);
     print_summary(workloads, isas);
