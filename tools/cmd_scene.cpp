@@ -1,5 +1,6 @@
 // The ground-plane subcommands: render, truth, report, requests.
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -37,7 +38,7 @@ TruthOptions truth_options(const Args& a) {
     t.samples = a.get_int("samples", t.samples);
     t.seed = uint64_t(a.get_int("seed", int(t.seed)));
     t.threads = a.get_int("threads", 0);
-    t.progress = !a.has("q");
+    t.progress = !a.has("q") && ::isatty(2);
     return t;
 }
 
@@ -188,7 +189,7 @@ int cmd_report(const std::vector<std::string>& argv) {
     const RequestArrays hits = compact_hits(all);
     TruthOptions topt = truth_options(args);
     topt.threads = 0;  // the truth always uses every core
-    topt.progress = !quiet;
+    topt.progress = !quiet && ::isatty(2);
     const Image truth = cached_truth(scene, tex, topt, dir, quiet);
     write_image(dir + "/truth.png", truth);
 
@@ -204,23 +205,36 @@ int cmd_report(const std::vector<std::string>& argv) {
     std::printf("timing: median of %d runs, %d thread(s), path: %s\n\n", repeat, config.threads,
                 code_path(tex, config).c_str());
     std::printf("%-10s %12s %10s %8s %9s\n", "filter", "ns/sample", "RMSE", "PSNR", "max err");
+    // Every filter, then auto (ewa's quality, each request the cheapest filter that meets it).
+    std::vector<TextureOpt> runs;
     for (Filter f : kAllFilters) {
         TextureOpt opt = base;
         opt.filter = f;
+        opt.auto_filter = false;
+        runs.push_back(opt);
+    }
+    TextureOpt auto_opt = base;
+    auto_opt.filter = Filter::EWA;
+    auto_opt.auto_filter = true;
+    runs.push_back(auto_opt);
+    for (const TextureOpt& opt : runs) {
+        const std::string name = opt.auto_filter ? std::string("auto:") + filter_name(opt.filter)
+                                                 : std::string(filter_name(opt.filter));
         double secs = 0;
         const Image img = render_with(scene, tex, hits, opt, config, repeat, &secs);
         const ErrorStats e = compare_images(img, truth, 3, all.hit.data());
         const double ns = secs * 1e9 / double(hits.size());
-        std::printf("%-10s %12.1f %10.5f %8.2f %9.4f\n", filter_name(f), ns, e.rmse, e.psnr, e.max_abs);
+        std::printf("%-10s %12.1f %10.5f %8.2f %9.4f\n", name.c_str(), ns, e.rmse, e.psnr, e.max_abs);
         std::fflush(stdout);
         char settings[96];
         std::snprintf(settings, sizeof settings, "norm=%s aniso=%g wrap=%s isa=%s threads=%d",
                       norm_name(opt.norm), opt.anisotropic, wrap_name(opt.swrap),
                       isa_name(resolved_isa(tex, config)), config.threads);
-        std::fprintf(csv, "groundplane,%s,%s,%.3f,%.6f,%.3f,%.6f,batchtex\n", filter_name(f), settings,
+        std::fprintf(csv, "groundplane,%s,%s,%.3f,%.6f,%.3f,%.6f,batchtex\n", name.c_str(), settings,
                      ns, e.rmse, e.psnr, e.max_abs);
-        write_image(dir + "/" + filter_name(f) + ".exr", img);
-        write_image(dir + "/" + filter_name(f) + ".png", img);
+        const std::string file = opt.auto_filter ? "auto" : name;
+        write_image(dir + "/" + file + ".exr", img);
+        write_image(dir + "/" + file + ".png", img);
     }
     std::fclose(csv);
     if (!quiet) std::printf("\nwrote %s/{truth,<filter>}.png, <filter>.exr, report.csv\n", dir.c_str());
