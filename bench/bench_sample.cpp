@@ -52,11 +52,11 @@ public:
 void set_rate(benchmark::State& st, size_t n) { st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n)); }
 
 void bm_batchtex(benchmark::State& st, const Workload* w, Filter f, Isa isa, bool gather, int threads,
-                 SampleConfig::Plan plan, bool auto_filter) {
+                 SampleConfig::Plan plan, bool auto_filter, bool locality) {
     TextureOpt opt;
     opt.filter = f;
     opt.auto_filter = auto_filter;
-    const SampleConfig cfg{threads, isa, gather, plan};
+    const SampleConfig cfg{threads, isa, gather, plan, locality};
     const size_t n = w->req.size();
     std::vector<float> out(4 * n);
     sample(*w->tex, opt, w->req.view(), 4, out.data(), cfg);  // warm caches, fault pages
@@ -241,14 +241,17 @@ void print_summary(const std::vector<Workload>& workloads, const std::vector<Isa
                         o.rmse >= 0 ? fmt(o.rmse, "%.5f").c_str() : "-");
         }
         std::printf("planner (%s, 1 thread), time relative to never sorting (--plan off): always sorting\n"
-                    "  (on), the default (auto: sorts a chunk only where it pays), and the auto filter:\n",
+                    "  (on), also by position (on+locality), the default (auto: sorts a chunk only where it\n"
+                    "  pays), and the auto filter:\n",
                     isa_name(best));
         for (Filter f : kAllFilters) {
             const std::string base = "sample/" + w.name + "/" + filter_name(f) + "/" + isa_name(best);
             const Measured plain = g_results[base + "+noplan/threads:1"], plan = g_results[base + "+plan/threads:1"],
                            dflt = g_results[base + "/threads:1"], au = g_results[base + "+auto/threads:1"];
-            std::printf("  %-9s off %s ns  on %s  auto %s", filter_name(f), fmt(plain.ns).c_str(),
-                        fmt(plan.ns / plain.ns, "%.2fx").c_str(), fmt(dflt.ns / plain.ns, "%.2fx").c_str());
+            const Measured loc = g_results[base + "+locality/threads:1"];
+            std::printf("  %-9s off %s ns  on %s  on+locality %s  auto %s", filter_name(f), fmt(plain.ns).c_str(),
+                        fmt(plan.ns / plain.ns, "%.2fx").c_str(), fmt(loc.ns / plain.ns, "%.2fx").c_str(),
+                        fmt(dflt.ns / plain.ns, "%.2fx").c_str());
             if (au.ns > 0)
                 std::printf("  filter auto %s (%s ns, RMSE %s)", fmt(au.ns / plain.ns, "%.2fx").c_str(), fmt(au.ns).c_str(),
                             au.rmse >= 0 ? fmt(au.rmse, "%.5f").c_str() : "-");
@@ -320,32 +323,35 @@ int main(int argc, char** argv) {
             using Plan = SampleConfig::Plan;
             const Plan off = Plan::Auto;  // the default: plans only where it pays
             benchmark::RegisterBenchmark((base + "scalar/threads:1").c_str(), bm_batchtex, &w, f,
-                                         Isa::Scalar, false, 1, off, false)
+                                         Isa::Scalar, false, 1, off, false, false)
                 ->Unit(benchmark::kMillisecond);
             for (Isa i : isas) {
                 benchmark::RegisterBenchmark((base + isa_name(i) + "/threads:1").c_str(), bm_batchtex, &w,
-                                             f, i, false, 1, off, false)
+                                             f, i, false, 1, off, false, false)
                     ->Unit(benchmark::kMillisecond);
                 if (i != Isa::SSE4)
                     benchmark::RegisterBenchmark((base + isa_name(i) + "+gather/threads:1").c_str(),
-                                                 bm_batchtex, &w, f, i, true, 1, off, false)
+                                                 bm_batchtex, &w, f, i, true, 1, off, false, false)
                         ->Unit(benchmark::kMillisecond);
             }
             const Isa best = isas.back();
             benchmark::RegisterBenchmark((base + isa_name(best) + "/threads:2").c_str(), bm_batchtex,
-                                         &w, f, best, false, 2, off, false)
+                                         &w, f, best, false, 2, off, false, false)
                 ->UseRealTime()
                 ->Unit(benchmark::kMillisecond);
             // What sorting by footprint cost buys and costs, and what auto routing saves.
             benchmark::RegisterBenchmark((base + isa_name(best) + "+plan/threads:1").c_str(), bm_batchtex,
-                                         &w, f, best, false, 1, Plan::On, false)
+                                         &w, f, best, false, 1, Plan::On, false, false)
                 ->Unit(benchmark::kMillisecond);
             benchmark::RegisterBenchmark((base + isa_name(best) + "+noplan/threads:1").c_str(), bm_batchtex,
-                                         &w, f, best, false, 1, Plan::Off, false)
+                                         &w, f, best, false, 1, Plan::Off, false, false)
+                ->Unit(benchmark::kMillisecond);
+            benchmark::RegisterBenchmark((base + isa_name(best) + "+locality/threads:1").c_str(), bm_batchtex,
+                                         &w, f, best, false, 1, Plan::On, false, true)
                 ->Unit(benchmark::kMillisecond);
             if (f == Filter::EWA || f == Filter::Aniso)
                 benchmark::RegisterBenchmark((base + isa_name(best) + "+auto/threads:1").c_str(),
-                                             bm_batchtex, &w, f, best, false, 1, Plan::Auto, true)
+                                             bm_batchtex, &w, f, best, false, 1, Plan::Auto, true, false)
                     ->Unit(benchmark::kMillisecond);
         }
         for (OiioMode m : kAllOiioModes)

@@ -134,7 +134,7 @@ private:
 // Per-thread scratch of the planner: one chunk's sorted requests and results.
 struct PlanScratch {
     std::vector<uint8_t> bucket;
-    std::vector<uint32_t> order;
+    std::vector<uint32_t> order, scratch;
     std::vector<float> in[6];
     std::vector<float> out;
 };
@@ -143,7 +143,7 @@ struct PlanScratch {
 // auto: bilinear on level 0), scatter back to the caller's order.
 void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& opt,
                  const SampleRequests& req, size_t begin, size_t end, float* result, int nchannels,
-                 bool force) {
+                 bool force, bool locality) {
     thread_local PlanScratch sc;
     const size_t m = end - begin;
     sc.bucket.resize(m);
@@ -173,7 +173,13 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
         return;
     }
     uint32_t start[plan::kBuckets + 1];
-    plan::sort_by_bucket(sc.bucket.data(), m, sc.order.data(), start);
+    if (locality) {
+        sc.scratch.resize(m);
+        plan::sort_by_bucket_and_locality(sc.bucket.data(), req.s + begin, req.t + begin, m,
+                                          sc.order.data(), sc.scratch.data(), start);
+    } else {
+        plan::sort_by_bucket(sc.bucket.data(), m, sc.order.data(), start);
+    }
     const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
     for (int k = 0; k < 6; ++k)
         for (size_t j = 0; j < m; ++j) sc.in[k][j] = src[k][begin + sc.order[j]];
@@ -210,10 +216,13 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     const bool planned = opt.auto_filter ||
                          config.plan == SampleConfig::Plan::On ||
                          (config.plan == SampleConfig::Plan::Auto && plan::plan_pays(opt));
+    // Position order within a cost bucket paid only for ewa (bench "+locality").
+    const bool locality = config.locality ||
+                          (config.plan == SampleConfig::Plan::Auto && opt.filter == Filter::EWA);
     auto run_range = [&](size_t b, size_t e) {
         if (planned)
             run_planned(runner, tex, opt, req, b, e, result, nchannels,
-                        config.plan == SampleConfig::Plan::On);
+                        config.plan == SampleConfig::Plan::On, locality);
         else runner.run(opt, req, b, e, result, req.n);
     };
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one

@@ -285,6 +285,10 @@ TEST_CASE("planner: sorting never changes a result, on every path") {
             c.plan = SampleConfig::Plan::Off;
             sample(tex, opt, req.view(), 4, off.data(), c);
             CHECK(on == off);
+            c.plan = SampleConfig::Plan::On;
+            c.locality = true;
+            sample(tex, opt, req.view(), 4, on.data(), c);
+            CHECK(on == off);
         }
 }
 

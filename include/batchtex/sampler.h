@@ -28,6 +28,11 @@ struct SampleConfig {
     /// and scatter the results back: Auto does it where it pays (aniso, ewa, and auto
     /// routing), On always, Off never. It never changes a result.
     enum class Plan { Auto, On, Off } plan = Plan::Auto;
+    /// Where a chunk is sorted, also order each cost bucket by position (Morton order on a
+    /// 64 x 64 grid) for cache reuse. Plan::Auto does it for ewa only, where the benchmark
+    /// ("+locality") shows it paying (0.82x -> 0.72x of unsorted on random requests); for
+    /// the other filters it cost more than it saved. true: for every sorted chunk.
+    bool locality = false;
 };
 
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "batchtex/footprint.h"
 #include "plan/footprint_math.h"
@@ -77,6 +78,52 @@ void sort_by_bucket(const uint8_t* bucket, size_t n, uint32_t* order,
     uint32_t next[kBuckets];
     std::copy(start, start + kBuckets, next);
     for (size_t i = 0; i < n; ++i) order[next[bucket[i]]++] = uint32_t(i);
+}
+
+}  // namespace batchtex::plan
+
+namespace batchtex::plan {
+
+namespace {
+// Spreads the low 6 bits of x to the even bits (Morton order of a 64 x 64 grid).
+uint32_t spread6(uint32_t x) {
+    x &= 0x3f;
+    x = (x | (x << 4)) & 0x30f;
+    x = (x | (x << 2)) & 0x1333;
+    return (x | (x << 1)) & 0x1555;
+}
+uint32_t cell(float v) {
+    const float f = v - std::floor(v);  // the position within a repeat; NaN lands in cell 0
+    return f >= 0.0f && f < 1.0f ? uint32_t(f * 64.0f) : 0u;
+}
+}  // namespace
+
+void sort_by_bucket_and_locality(const uint8_t* bucket, const float* s, const float* t, size_t n,
+                                 uint32_t* order, uint32_t* scratch,
+                                 uint32_t start[kBuckets + 1]) noexcept {
+    // Key: bucket (3 bits) above the Morton cell (12 bits), kept in the top of `order`'s
+    // companion: keys first go to scratch, then an LSD radix sort in two 8-bit passes.
+    uint32_t count_lo[256] = {}, count_hi[256] = {}, c[kBuckets] = {};
+    for (size_t i = 0; i < n; ++i) {
+        const uint32_t k = uint32_t(bucket[i]) << 12 | spread6(cell(s[i])) | spread6(cell(t[i])) << 1;
+        scratch[i] = k;
+        ++count_lo[k & 0xff];
+        ++count_hi[k >> 8];
+        ++c[bucket[i]];
+    }
+    uint32_t sum = 0;
+    for (uint32_t& x : count_lo) sum += x, x = sum - x;
+    sum = 0;
+    for (uint32_t& x : count_hi) sum += x, x = sum - x;
+    // Pass 1 by the low byte into order; pass 2 by the high byte back, stable.
+    for (size_t i = 0; i < n; ++i) order[count_lo[scratch[i] & 0xff]++] = uint32_t(i);
+    std::vector<uint32_t> tmp(order, order + n);
+    for (size_t j = 0; j < n; ++j) {
+        const uint32_t i = tmp[j];
+        order[count_hi[scratch[i] >> 8]++] = i;
+    }
+    start[0] = 0;
+    for (int b = 0; b < kBuckets; ++b) start[b + 1] = start[b] + c[b];
 }
 
 }  // namespace batchtex::plan

@@ -46,4 +46,10 @@ bool sort_pays(const uint8_t* bucket, size_t n, int lanes) noexcept;
 void sort_by_bucket(const uint8_t* bucket, size_t n, uint32_t* order,
                     uint32_t start[kBuckets + 1]) noexcept;
 
+/// The same, and within a bucket in Morton order of the requests' position on a 64 x 64
+/// grid of the texture (for cache reuse). scratch has room for n entries.
+void sort_by_bucket_and_locality(const uint8_t* bucket, const float* s, const float* t, size_t n,
+                                 uint32_t* order, uint32_t* scratch,
+                                 uint32_t start[kBuckets + 1]) noexcept;
+
 }  // namespace batchtex::plan
