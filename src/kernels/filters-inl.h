@@ -260,15 +260,21 @@ inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
     const F t = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord);
     const TriLevels levels = tri_levels(a, lod);
     Rgba acc = zero4();
+    F wsum(0.0f);
     const int nmax = max_lane(n);
     for (int i = 0; i < nmax; ++i) {
         const F fi = F(float(i));
         const M active = fi < n;
         const F x = (fi + F(0.5f)) / n - F(0.5f);
         const Rgba p = trilinear_at(a, levels, s + x * span_s, t + x * span_t);
-        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(active, acc.c[c] + p.c[c], acc.c[c]);
+        const F d = x * F(reference::kAnisoSpan);
+        const F wt = xsimd::select(active, exp_fast(F(-2.0f) * d * d), F(0.0f));
+        wsum = wsum + wt;
+        // Lanes past their probe count add nothing (their probe may hold a NaN texel).
+        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c)
+            acc.c[c] = xsimd::select(active, fmadd(wt, p.c[c], acc.c[c]), acc.c[c]);
     }
-    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / n;
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / wsum;
     return acc;
 }
 

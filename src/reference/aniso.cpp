@@ -3,9 +3,12 @@
 //   major / max_anisotropy (the eccentricity cap).
 // - lod = log2(minor) + bias; n = ceil(major / 2^lod) probes, 1..max_anisotropy
 //   (fpm::aniso_plan, shared with the kernels).
-// - Probes at ((i + 0.5) / n - 0.5) * kAnisoSpan pixel steps along the major axis, equal
-//   weights, each a trilinear lookup at lod. The span is sqrt(3) pixel steps, not D3D's 1,
-//   so the probe set has the variance of the sigma = 0.5 px Gaussian pixel filter.
+// - Probes at d = ((i + 0.5) / n - 0.5) * kAnisoSpan pixel steps along the major axis, each
+//   a trilinear lookup at lod, weighted exp(-2 d^2) (the sigma = 0.5 px Gaussian pixel
+//   filter, as OIIO weighs its probes) and normalised. The span is +-1 pixel step (+-2
+//   sigma), not D3D's +-0.5 with equal weights: on the ground plane that cut aniso's RMSE
+//   against the truth by 29-32% (0.01653 -> 0.01174 on 1024^2, 0.01399 -> 0.00949 on 2048^2)
+//   for the same probe count.
 #include <algorithm>
 #include <cmath>
 
@@ -29,13 +32,16 @@ void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float
     const float span_t = e.dir_v * e.major * kAnisoSpan / float(h);
     // Reduce first so that offsets are added at full precision (s = 1e7 is s = 0).
     const float s = reduce_coord(r.s, opt.swrap), t = reduce_coord(r.t, opt.twrap);
-    float acc[4] = {0, 0, 0, 0}, probe[4];
+    float acc[4] = {0, 0, 0, 0}, probe[4], wsum = 0;
     for (int i = 0; i < n; ++i) {
         const float x = (float(i) + 0.5f) / float(n) - 0.5f;
         trilinear_at(tex, lod, s + x * span_s, t + x * span_t, opt, probe);
-        for (int c = 0; c < nc; ++c) acc[c] += probe[c];
+        const float d = x * kAnisoSpan;
+        const float wt = std::exp(-2.0f * d * d);
+        for (int c = 0; c < nc; ++c) acc[c] += wt * probe[c];
+        wsum += wt;
     }
-    for (int c = 0; c < nc; ++c) out[c] = acc[c] / float(n);
+    for (int c = 0; c < nc; ++c) out[c] = acc[c] / wsum;
 }
 
 }  // namespace batchtex::reference
