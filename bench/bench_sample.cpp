@@ -20,6 +20,7 @@
 #include "batchtex/batchtex.h"
 #include "kernels/kernel_table.h"
 #include "oiio_texture.h"
+#include "reference/rng.h"
 #include "workloads.h"
 
 using namespace batchtex;
@@ -157,13 +158,8 @@ RequestArrays hard_requests(const HardKind& k, size_t n) {
     RequestArrays r;
     r.width = int(n);
     r.height = 1;
-    uint64_t x = 99;
-    auto u = [&x] {
-        uint64_t z = (x += 0x9e3779b97f4a7c15ull);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-        return float(double((z ^ (z >> 31)) >> 11) * 0x1.0p-53);
-    };
+    SplitMix64 rng{99};
+    auto u = [&rng] { return float(rng.uniform()); };
     for (size_t i = 0; i < n; ++i) {
         // A NaN coordinate in the table means "random", except for the nan_s kind itself.
         const bool keep_s = !std::strcmp(k.name, "nan_s");

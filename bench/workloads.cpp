@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "oiio_texture.h"
+#include "reference/rng.h"
 
 namespace batchtex::bench {
 
@@ -21,15 +22,6 @@ std::string tx_for(const Image& img, const std::string& dir, const std::string& 
     if (!exists(path)) write_tx(img, path, Wrap::Periodic, Wrap::Periodic);
     return path;
 }
-
-uint64_t splitmix(uint64_t& x) {
-    uint64_t z = (x += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
-
-double uniform(uint64_t& x) { return double(splitmix(x) >> 11) * 0x1.0p-53; }
 
 }  // namespace
 
@@ -74,13 +66,13 @@ Workload random_workload(int texture_size, size_t n, const std::string& dir) {
     r.height = 1;
     for (auto* v : {&r.s, &r.t, &r.dsdx, &r.dtdx, &r.dsdy, &r.dtdy}) v->resize(n);
     r.hit.assign(n, 1);
-    uint64_t x = 12345;
+    SplitMix64 rng{12345};
     for (size_t i = 0; i < n; ++i) {
-        r.s[i] = float(uniform(x));
-        r.t[i] = float(uniform(x));
-        const double major = 1e-4 * std::pow(1e3, uniform(x));
-        const double minor = major / std::pow(64.0, uniform(x));
-        const double a = 6.283185307179586 * uniform(x);
+        r.s[i] = float(rng.uniform());
+        r.t[i] = float(rng.uniform());
+        const double major = 1e-4 * std::pow(1e3, rng.uniform());
+        const double minor = major / std::pow(64.0, rng.uniform());
+        const double a = 6.283185307179586 * rng.uniform();
         r.dsdx[i] = float(major * std::cos(a));
         r.dtdx[i] = float(major * std::sin(a));
         r.dsdy[i] = float(-minor * std::sin(a));

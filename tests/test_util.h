@@ -9,20 +9,14 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
+#include "reference/rng.h"
 
 namespace batchtex::test {
 
-/// Deterministic generator (splitmix64) for fixed-seed test inputs.
-struct Rng {
-    uint64_t state;
-    explicit Rng(uint64_t seed) : state(seed) {}
-    uint64_t next() {
-        uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-        return z ^ (z >> 31);
-    }
-    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
+/// Deterministic generator for fixed-seed test inputs.
+struct Rng : SplitMix64 {
+    explicit Rng(uint64_t seed) : SplitMix64{seed} {}
+    using SplitMix64::uniform;
     double uniform(double a, double b) { return a + (b - a) * uniform(); }
     /// log-uniform in [a, b], a > 0
     double log_uniform(double a, double b) { return a * std::exp(std::log(b / a) * uniform()); }

@@ -11,24 +11,13 @@
 #include <cstdio>
 
 #include "reference/reference.h"
+#include "reference/rng.h"
 
 namespace batchtex {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// splitmix64: a tiny, well-mixed generator; one stream per pixel.
-struct Rng {
-    uint64_t state;
-    uint64_t next() {
-        uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-        return z ^ (z >> 31);
-    }
-    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
-};
 
 // Shirley-Chiu concentric map of [0,1)^2 onto the unit disc (keeps stratification).
 void concentric_disc(double u, double v, double& x, double& y) {
@@ -82,7 +71,7 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
     auto render_rows = [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y != rows.end(); ++y) {
             for (int x = 0; x < w; ++x) {
-                Rng rng{opt.seed * 0x632be59bd9b4e019ull + uint64_t(y) * w + x};
+                SplitMix64 rng{opt.seed * 0x632be59bd9b4e019ull + uint64_t(y) * w + x};  // a stream per pixel
                 double acc[4] = {0, 0, 0, 0}, wsum = 0;
                 for (int j = 0; j < ny; ++j)
                     for (int i = 0; i < nx; ++i) {
