@@ -5,11 +5,18 @@ option(BATCHTEX_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(BATCHTEX_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(BATCHTEX_BUILD_TOOLS "Build the batchtex command" ${PROJECT_IS_TOP_LEVEL})
 option(BATCHTEX_WERROR "Treat warnings as errors" OFF)
+set(BATCHTEX_SANITIZE "" CACHE STRING "Build everything with these sanitizers, e.g. address,undefined or thread")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(BATCHTEX_SANITIZE)
+  # A whole-build choice for our own test runs (never set for a library consumer).
+  add_compile_options(-fsanitize=${BATCHTEX_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${BATCHTEX_SANITIZE})
+endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
