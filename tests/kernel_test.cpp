@@ -230,7 +230,7 @@ TEST_CASE("kernels: results do not depend on thread count") {
         }
 }
 
-TEST_CASE("isa: the forced ISA is the one that runs; detection matches /proc/cpuinfo") {
+TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc/cpuinfo") {
     const MipPyramid tex(test::random_image(4, 4, 1, 1));
     for (Isa isa : supported_isas()) CHECK(resolved_isa(tex, SampleConfig{0, isa}) == isa);
     CHECK(resolved_isa(tex, SampleConfig{}) == active_isa());
@@ -292,7 +292,7 @@ TEST_CASE("planner: sorting never changes a result, on every path") {
         }
 }
 
-TEST_CASE("planner: auto is exact for trilinear and aniso; ewa's 2x-magnified requests take bilinear") {
+TEST_CASE("planner: auto is exact for trilinear and aniso, and ewa's 2x-magnified requests take bilinear") {
     const MipPyramid tex(test::random_image(64, 64, 4, 15));
     const Requests req = random_requests(20000, 16);
     const size_t n = req.s.size();

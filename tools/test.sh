@@ -1,10 +1,26 @@
 #!/usr/bin/env bash
-# Builds batchtex (Release) with its tests and runs them all through ctest.
+# Builds batchtex (Release, -Werror) with its tests and runs them all through ctest; then
+# the whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer (every ISA's
+# kernels included). BATCHTEX_SKIP_SANITIZERS=1 skips the second stage.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bash "$root/tools/install-deps.sh"
+jobs=$(nproc)
+
 build="$root/build-test"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DBATCHTEX_WERROR=ON
-cmake --build "$build" -j"$(nproc)"
-cd "$build"
-ctest --output-on-failure -j"$(nproc)"
+cmake --build "$build" -j"$jobs"
+(cd "$build" && ctest --output-on-failure -j"$jobs")
+
+if [ "${BATCHTEX_SKIP_SANITIZERS:-0}" != 1 ]; then
+  echo "== the suite again under ASan + UBSan"
+  asan="$root/build-asan"
+  cmake -S "$root" -B "$asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBATCHTEX_WERROR=ON \
+        -DBATCHTEX_SANITIZE=address,undefined -DBATCHTEX_BUILD_BENCH=OFF
+  cmake --build "$asan" -j"$jobs"
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+  export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  export LSAN_OPTIONS="suppressions=$root/tests/lsan.supp"
+  # The install test builds a consumer without sanitizers: it ran in the first stage.
+  (cd "$asan" && ctest --output-on-failure -j"$jobs" -E batchtex_install_consumer)
+fi
