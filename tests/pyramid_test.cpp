@@ -44,7 +44,7 @@ TEST_CASE("pyramid: every level's mean equals the base mean (odd and even sizes)
     }
 }
 
-TEST_CASE("pyramid: even sizes are an exact 2x2 box; odd sizes weight by overlap") {
+TEST_CASE("pyramid: even sizes are an exact 2x2 box, odd sizes weight by overlap") {
     Image img(4, 2, 1);
     img.texels = {1, 2, 3, 4, 5, 6, 7, 8};
     Image next = build_next_level(img);

@@ -82,7 +82,7 @@ TEST_CASE("scene: requests agree with the exact mapping") {
         }
 }
 
-TEST_CASE("truth: deterministic per seed, independent of threads; a constant stays constant") {
+TEST_CASE("truth: deterministic per seed, independent of threads, a constant stays constant") {
     const GroundPlane scene = small_scene();
     const MipPyramid tex(scene.texture());
     TruthOptions o;
@@ -110,7 +110,7 @@ TEST_CASE("truth: deterministic per seed, independent of threads; a constant sta
     CHECK_THROWS_AS(render_truth(scene, tex, TruthOptions{0}), Error);
 }
 
-TEST_CASE("truth: filters converge toward it; ewa is closest on the ground plane") {
+TEST_CASE("truth: filters converge toward it, ewa is closest on the ground plane") {
     const GroundPlane scene = small_scene();
     const MipPyramid tex(scene.texture());
     TruthOptions o;
@@ -173,7 +173,7 @@ TEST_CASE("sample: results do not depend on thread count or batch split") {
     }
 }
 
-TEST_CASE("sample: channels past the texture's get fill; bad options and arrays are errors") {
+TEST_CASE("sample: channels past the texture's get fill, bad options and arrays are errors") {
     const MipPyramid tex(test::random_image(8, 8, 2, 4));
     float s = 0.5f, t = 0.5f, z = 0.0f;
     float out[4];
@@ -198,7 +198,7 @@ TEST_CASE("sample: channels past the texture's get fill; bad options and arrays 
     sample(tex, opt, {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, 0}, 2, nullptr);  // n = 0: no-op
 }
 
-TEST_CASE("names: parse and print round trip; unknown names are errors naming the value") {
+TEST_CASE("names: parse and print round trip, unknown names are errors naming the value") {
     for (Filter f : kAllFilters) CHECK(parse_filter(filter_name(f)) == f);
     for (Wrap w : kAllWraps) CHECK(parse_wrap(wrap_name(w)) == w);
     for (LevelNorm n : kAllNorms) CHECK(parse_norm(norm_name(n)) == n);
