@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <thread>
 
 #include "test_util.h"
 
@@ -224,4 +225,36 @@ TEST_CASE("metrics: compare_images on known images") {
     CHECK(e.rmse == 0.0);
     CHECK(std::isinf(e.psnr));
     CHECK_THROWS_AS(compare_images(a, Image(3, 1, 1), 1), Error);
+}
+
+TEST_CASE("sample: many caller threads at once on one texture give the single-threaded result") {
+    const MipPyramid tex(test::random_image(128, 128, 4, 21));
+    test::Rng rng(22);
+    const size_t n = 30000;
+    std::vector<float> s(n), t(n), d[4];
+    for (auto& v : d) v.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        s[i] = float(rng.uniform(-1, 2));
+        t[i] = float(rng.uniform(-1, 2));
+        const double major = rng.log_uniform(1e-4, 0.1), minor = major / rng.log_uniform(1, 64);
+        const double a = rng.uniform(0, 6.283185307);
+        d[0][i] = float(major * std::cos(a)), d[1][i] = float(major * std::sin(a));
+        d[2][i] = float(-minor * std::sin(a)), d[3][i] = float(minor * std::cos(a));
+    }
+    const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), n};
+    for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
+        const std::string fname = filter_name(f);
+        INFO(fname);
+        TextureOpt opt;
+        opt.filter = f;
+        opt.auto_filter = f == Filter::EWA;  // the planner's per-thread scratch in use
+        std::vector<float> expect(4 * n);
+        sample(tex, opt, req, 4, expect.data(), SampleConfig{1});
+        std::vector<std::vector<float>> got(6, std::vector<float>(4 * n));
+        std::vector<std::thread> callers;
+        for (int k = 0; k < 6; ++k)
+            callers.emplace_back([&, k] { sample(tex, opt, req, 4, got[k].data(), SampleConfig{k % 2 ? 0 : 1}); });
+        for (auto& c : callers) c.join();
+        for (const auto& g : got) CHECK(g == expect);
+    }
 }
