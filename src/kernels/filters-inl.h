@@ -30,13 +30,21 @@ inline int max_lane(const F& v) {
 struct LevelGeo {
     I level;
     F w, h;
-    I wi, base;
+    I wi, hi, base;
 };
 
 BATCHTEX_HOT LevelGeo level_geo(const KernelArgs& a, const F& level) {
     const I l = xsimd::to_int(level);
     const F w = level_size(a.width0, l), h = level_size(a.height0, l);
-    return {l, w, h, xsimd::to_int(w), lookup(a.level_offset, l)};
+    return {l, w, h, xsimd::to_int(w), xsimd::to_int(h), lookup(a.level_offset, l)};
+}
+
+/// The level above g's (clamped to the top): each size halved, at least 1, as the
+/// pyramid builds them, so exactly level_geo of the next level. (The top level is 1x1.)
+BATCHTEX_HOT LevelGeo next_level_geo(const KernelArgs& a, const LevelGeo& g) {
+    const I l = xsimd::min(g.level + I(1), I(a.nlevels - 1));
+    const I wi = xsimd::max(g.wi >> 1, I(1)), hi = xsimd::max(g.hi >> 1, I(1));
+    return {l, xsimd::to_float(wi), xsimd::to_float(hi), wi, hi, lookup(a.level_offset, l)};
 }
 
 /// Offset in floats of wrapped texel (xi, yi) of a lane's level.
@@ -100,41 +108,91 @@ BATCHTEX_HOT Rgba add4(const Rgba& x, const Rgba& y) {
     return r;
 }
 
+/// Columns (or rows) i and i + 1 wrapped into [0, n), for i = floor(c * n - 0.5) of a
+/// coordinate c reduced by fpm::reduce_coord: exactly wrap_near. Periodic and mirror
+/// coordinates reduce into [0, 1], so i lies in [-1, n - 1]: one conditional step for
+/// periodic, and mirror is clamp there.
+BATCHTEX_HOT void wrap_pair(const I& i, const I& n, Wrap w, I& i0, I& i1, MI& in0, MI& in1) {
+    switch (w) {
+        case Wrap::Periodic: {
+            const I j = i + I(1);
+            i0 = xsimd::select(i < I(0), i + n, i);
+            i1 = xsimd::select(j == n, I(0), j);
+            return;
+        }
+        case Wrap::Mirror:
+            i0 = xsimd::max(i, I(0));
+            i1 = xsimd::min(i + I(1), n - I(1));
+            return;
+        default:
+            i0 = wrap_near(i, n, w, in0);
+            i1 = wrap_near(i + I(1), n, w, in1);
+    }
+}
+
+/// A bilinear lookup's taps: columns x0, x1 and rows y0, y1 (wrapped) and their weights
+/// (zero outside a black edge).
+struct BilinearTaps {
+    I x0, x1, y0, y1;
+    F w00, w10, w01, w11;
+};
+
+/// The taps on each lane's level; s, t not yet reduced. With `scale` (trilinear's level
+/// weight) every weight is multiplied by it.
+BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t,
+                                        const F* scale) {
+    const F u = fpm::reduce_coord(s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
+    const F v = fpm::reduce_coord(t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
+    const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
+    const F fu = u - u0, fv = v - v0;
+    BilinearTaps k;
+    MI in_x0(true), in_x1(true), in_y0(true), in_y1(true);
+    wrap_pair(xsimd::to_int(u0), g.wi, a.swrap, k.x0, k.x1, in_x0, in_x1);
+    wrap_pair(xsimd::to_int(v0), g.hi, a.twrap, k.y0, k.y1, in_y0, in_y1);
+    const F one(1.0f), zero(0.0f);
+    F wv0 = one - fv, wv1 = fv;
+    if (scale) wv0 = wv0 * *scale, wv1 = wv1 * *scale;
+    k.w00 = xsimd::select(to_fmask(in_x0 & in_y0), (one - fu) * wv0, zero);
+    k.w10 = xsimd::select(to_fmask(in_x1 & in_y0), fu * wv0, zero);
+    k.w01 = xsimd::select(to_fmask(in_x0 & in_y1), (one - fu) * wv1, zero);
+    k.w11 = xsimd::select(to_fmask(in_x1 & in_y1), fu * wv1, zero);
+    return k;
+}
+
+BATCHTEX_HOT MI pairs_adjacent(const BilinearTaps& k) { return k.x1 == k.x0 + I(1); }
+
 /// Whether a block may take the paired path: RGBA texels, loads (hardware gathers take
 /// the general path, which gives the same bits), and x1 the texel after x0 in every lane.
-BATCHTEX_HOT bool pairs_ok(const KernelArgs& a, const I& x0, const I& x1) {
-    return kPairFetch && a.nchannels == 4 && !a.hw_gather && xsimd::all(x1 == x0 + I(1));
+BATCHTEX_HOT bool pairs_ok(const KernelArgs& a, const MI& adjacent) {
+    return kPairFetch && a.nchannels == 4 && !a.hw_gather && xsimd::all(adjacent);
+}
+
+BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k, PairAcc& p) {
+    add_pair(a, texel_offset(a, g, k.x0, k.y0), k.w00, k.w10, p);
+    add_pair(a, texel_offset(a, g, k.x0, k.y1), k.w01, k.w11, p);
+}
+
+/// Column x0's taps to c0, column x1's to c1.
+BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k, Rgba& c0,
+                           Rgba& c1) {
+    add_weighted(a, texel_offset(a, g, k.x0, k.y0), k.w00, c0);
+    add_weighted(a, texel_offset(a, g, k.x0, k.y1), k.w01, c0);
+    add_weighted(a, texel_offset(a, g, k.x1, k.y0), k.w10, c1);
+    add_weighted(a, texel_offset(a, g, k.x1, k.y1), k.w11, c1);
 }
 
 /// Bilinear lookup on each lane's level; s, t not yet reduced.
 // Summed as (column x0 taps) + (column x1 taps) on both paths, so the paired and the
 // general path give the same bits for a lane whatever the rest of the block does.
 BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t) {
-    const F u = fpm::reduce_coord(s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
-    const F v = fpm::reduce_coord(t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
-    const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
-    const F fu = u - u0, fv = v - v0;
-    const I iu = xsimd::to_int(u0), iv = xsimd::to_int(v0);
-    const I hi = xsimd::to_int(g.h);
-    MI in_x0(true), in_x1(true), in_y0(true), in_y1(true);
-    const I x0 = wrap_near(iu, g.wi, a.swrap, in_x0), x1 = wrap_near(iu + I(1), g.wi, a.swrap, in_x1);
-    const I y0 = wrap_near(iv, hi, a.twrap, in_y0), y1 = wrap_near(iv + I(1), hi, a.twrap, in_y1);
-    const F one(1.0f), zero(0.0f);
-    const F w00 = xsimd::select(to_fmask(in_x0 & in_y0), (one - fu) * (one - fv), zero);
-    const F w10 = xsimd::select(to_fmask(in_x1 & in_y0), fu * (one - fv), zero);
-    const F w01 = xsimd::select(to_fmask(in_x0 & in_y1), (one - fu) * fv, zero);
-    const F w11 = xsimd::select(to_fmask(in_x1 & in_y1), fu * fv, zero);
-    if (pairs_ok(a, x0, x1)) {
+    const BilinearTaps k = bilinear_taps(a, g, s, t, nullptr);
+    if (pairs_ok(a, pairs_adjacent(k))) {
         PairAcc p = zero_pairs();
-        add_pair(a, texel_offset(a, g, x0, y0), w00, w10, p);
-        add_pair(a, texel_offset(a, g, x0, y1), w01, w11, p);
+        add_taps(a, g, k, p);
         return fold(p);
     }
     Rgba c0 = zero4(), c1 = zero4();
-    add_weighted(a, texel_offset(a, g, x0, y0), w00, c0);
-    add_weighted(a, texel_offset(a, g, x0, y1), w01, c0);
-    add_weighted(a, texel_offset(a, g, x1, y0), w10, c1);
-    add_weighted(a, texel_offset(a, g, x1, y1), w11, c1);
+    add_taps(a, g, k, c0, c1);
     return add4(c0, c1);
 }
 
@@ -158,14 +216,28 @@ inline TriLevels tri_levels(const KernelArgs& a, const F& lod) {
     fpm::split_level(lod, a.nlevels, level, r.f);
     r.lo = level_geo(a, level);
     r.blend = xsimd::any(r.f > F(0.0f));
-    if (r.blend) r.hi = level_geo(a, xsimd::min(level + F(1.0f), F(float(a.nlevels - 1))));
+    if (r.blend) r.hi = next_level_geo(a, r.lo);
     return r;
 }
 
+/// Both levels' taps in one sum, the blend weights folded into the tap weights: where
+/// f = 0 the lower level's weights are bilinear's bits and the upper level's are zero, so
+/// such a lane gets bilinear's result whatever the rest of the block does.
 BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F& s, const F& t) {
-    const Rgba lo = bilinear_at(a, l.lo, s, t);
-    if (!l.blend) return lo;
-    return blend(lo, bilinear_at(a, l.hi, s, t), l.f);
+    if (!l.blend) return bilinear_at(a, l.lo, s, t);
+    const F f0 = F(1.0f) - l.f;
+    const BilinearTaps lo = bilinear_taps(a, l.lo, s, t, &f0);
+    const BilinearTaps hi = bilinear_taps(a, l.hi, s, t, &l.f);
+    if (pairs_ok(a, pairs_adjacent(lo) & pairs_adjacent(hi))) {
+        PairAcc p = zero_pairs();
+        add_taps(a, l.lo, lo, p);
+        add_taps(a, l.hi, hi, p);
+        return fold(p);
+    }
+    Rgba c0 = zero4(), c1 = zero4();
+    add_taps(a, l.lo, lo, c0, c1);
+    add_taps(a, l.hi, hi, c0, c1);
+    return add4(c0, c1);
 }
 
 /// A block of requests after the checks every filter shares.
@@ -203,14 +275,10 @@ inline Rgba point_block(const KernelArgs& a, const Block& b) {
     const F y = xsimd::floor(fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord) * g.h);
     MI inside(true);
     const I xi = wrap_near(xsimd::to_int(x), g.wi, a.swrap, inside);
-    const I yi = wrap_near(xsimd::to_int(y), xsimd::to_int(g.h), a.twrap, inside);
+    const I yi = wrap_near(xsimd::to_int(y), g.hi, a.twrap, inside);
     Rgba acc = zero4();
     add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(to_fmask(inside), F(1.0f), F(0.0f)), acc);
     return acc;
-}
-
-inline Rgba bilinear_block(const KernelArgs& a, const Block& b) {
-    return bilinear_at(a, level_geo(a, nearest_level(a, b)), b.s, b.t);
 }
 
 inline void catmull_rom_weights(const F& f, F w[4]) {
@@ -231,7 +299,7 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
     MI inx[4], iny[4];
     catmull_rom_weights(u - u0, wu);
     catmull_rom_weights(v - v0, wv);
-    const I iu = xsimd::to_int(u0), iv = xsimd::to_int(v0), hi = xsimd::to_int(g.h);
+    const I iu = xsimd::to_int(u0), iv = xsimd::to_int(v0), hi = g.hi;
     BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
         inx[k] = iny[k] = MI(true);
         xs[k] = wrap_near(iu + I(k - 1), g.wi, a.swrap, inx[k]);
@@ -243,11 +311,6 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
             add_weighted(a, texel_offset(a, g, xs[i], ys[j]),
                          xsimd::select(to_fmask(inx[i] & iny[j]), wu[i] * wv[j], F(0.0f)), acc);
     return acc;
-}
-
-inline Rgba trilinear_block(const KernelArgs& a, const Block& b) {
-    const F size = fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm);
-    return trilinear_at(a, tri_levels(a, fpm::level_of_detail(size, a.lod_bias)), b.s, b.t);
 }
 
 inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
@@ -387,54 +450,85 @@ inline Rgba ewa_block(const KernelArgs& a, const Block& b) {
 template <Filter Fl>
 inline Rgba filter_block(const KernelArgs& a, const Block& b) {
     if constexpr (Fl == Filter::Point) return point_block(a, b);
-    if constexpr (Fl == Filter::Bilinear) return bilinear_block(a, b);
     if constexpr (Fl == Filter::Bicubic) return bicubic_block(a, b);
-    if constexpr (Fl == Filter::Trilinear) return trilinear_block(a, b);
     if constexpr (Fl == Filter::Aniso) return aniso_block(a, b);
     if constexpr (Fl == Filter::EWA) return ewa_block(a, b);
 }
 
-/// Requests [i, i + W) through the filter, results to out[c] + 0 .. W.
-// flatten: everything it calls (the footprint math too) is inlined into it, so that no
-// batch goes through memory between helpers. Inlining changes no result bits.
+/// How many blocks run_block interleaves: the filters with a long footprint chain (size,
+/// log2, level geometry) before their first texel load plan every block of a group before
+/// fetching any, so that the out-of-order core overlaps one block's chain with another's
+/// loads.
 template <Filter Fl>
-__attribute__((flatten)) inline void run_block(const KernelArgs& a, const float* s, const float* t, const float* dsdx,
-                      const float* dtdx, const float* dsdy, const float* dtdy, float* const out[],
-                      size_t stride) {
-    const Block b = load_block(a, s, t, dsdx, dtdx, dsdy, dtdy);
-    const Rgba r = filter_block<Fl>(a, b);
+constexpr int kGroup = Fl == Filter::Bilinear || Fl == Filter::Trilinear ? 2 : 1;
+
+/// Trilinear in two steps: the levels (plan), then the lookup.
+inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
+    const F size = fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm);
+    return tri_levels(a, fpm::level_of_detail(size, a.lod_bias));
+}
+
+BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r, float* out, size_t stride) {
     const F fill(a.fill);
     for (int c = 0; c < a.nchannels_out; ++c) {
         const F v = c < a.nchannels ? xsimd::select(b.valid, r.c[c], fill) : fill;
-        v.store_unaligned(out[0] + c * stride);
+        v.store_unaligned(out + c * stride);
     }
 }
 
-/// The table entry: full blocks in place; the tail through the same block function on a
-/// padded copy (s = t = 0.5, zero derivatives), its first r results copied back.
+/// Requests [i, i + kGroup * W) through the filter (in[k] + i for the six inputs), results
+/// to out + c * stride + 0 .. kGroup * W.
+// flatten: everything it calls (the footprint math too) is inlined into it, so that no
+// batch goes through memory between helpers. Inlining changes no result bits.
+template <Filter Fl>
+__attribute__((flatten)) inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
+                                               float* out, size_t stride) {
+    constexpr int G = kGroup<Fl>;
+    Block b[G];
+    BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+        const size_t k = i + size_t(g) * W;
+        b[g] = load_block(a, in[0] + k, in[1] + k, in[2] + k, in[3] + k, in[4] + k, in[5] + k);
+    }
+    if constexpr (Fl == Filter::Bilinear) {
+        LevelGeo l[G];
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = level_geo(a, nearest_level(a, b[g]));
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g)
+            store_block(a, b[g], bilinear_at(a, l[g], b[g].s, b[g].t), out + g * W, stride);
+    } else if constexpr (Fl == Filter::Trilinear) {
+        TriLevels l[G];
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = trilinear_plan(a, b[g]);
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g)
+            store_block(a, b[g], trilinear_at(a, l[g], b[g].s, b[g].t), out + g * W, stride);
+    } else {
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g)
+            store_block(a, b[g], filter_block<Fl>(a, b[g]), out + g * W, stride);
+    }
+}
+
+/// The table entry: full groups of blocks in place; the tail through the same block
+/// function on a padded copy (s = t = 0.5, zero derivatives), its first r results copied
+/// back.
 template <Filter Fl>
 void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
+    constexpr int L = kGroup<Fl> * W;  // lanes per run_block
+    const float* const src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
     size_t i = begin;
-    for (; i + W <= end; i += W) {
-        float* out[1] = {a.result + i};
-        run_block<Fl>(a, a.s + i, a.t + i, a.dsdx + i, a.dtdx + i, a.dsdy + i, a.dtdy + i, out, a.n);
-    }
+    for (; i + L <= end; i += L) run_block<Fl>(a, src, i, a.result + i, a.n);
     if (i == end) return;
     const size_t r = end - i;
-    alignas(64) float in[6][W];
-    const float* src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
+    alignas(64) float in[6][L];
     for (int k = 0; k < 6; ++k)
-        for (int j = 0; j < W; ++j) in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
+        for (int j = 0; j < L; ++j) in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
+    const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
     // Room for up to 64 output channels of the tail; more are written lane by lane.
     constexpr int kTailChannels = 64;
-    alignas(64) float tail[kTailChannels * W];
+    alignas(64) float tail[kTailChannels * L];
     const int nc = a.nchannels_out < kTailChannels ? a.nchannels_out : kTailChannels;
     KernelArgs ta = a;
     ta.nchannels_out = nc;
-    float* out[1] = {tail};
-    run_block<Fl>(ta, in[0], in[1], in[2], in[3], in[4], in[5], out, W);
+    run_block<Fl>(ta, tin, 0, tail, L);
     for (int c = 0; c < nc; ++c)
-        for (size_t j = 0; j < r; ++j) a.result[c * a.n + i + j] = tail[c * W + j];
+        for (size_t j = 0; j < r; ++j) a.result[c * a.n + i + j] = tail[c * L + j];
     for (int c = nc; c < a.nchannels_out; ++c)
         for (size_t j = 0; j < r; ++j) a.result[c * a.n + i + j] = a.fill;
 }

@@ -6,6 +6,7 @@
 #include <immintrin.h>
 #include <xsimd/xsimd.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -58,6 +59,35 @@ BATCHTEX_HOT xsimd::batch<float, A> fmadd(const xsimd::batch<float, A>& x, const
     }
 }
 
+/// The lanes of off (non-negative) as scalars, two per 64-bit extract: GCC's own lane by
+/// lane extraction takes about twice the vector shuffles, which compete with the
+/// arithmetic for the vector ports (the halves split on the scalar ones).
+template <class A, size_t N>
+BATCHTEX_HOT void lane_offsets(const xsimd::batch<int32_t, A>& off, size_t (&o)[N]) {
+    static_assert(N == xsimd::batch<int32_t, A>::size, "one per lane");
+    __m128i q[N / 4];
+    if constexpr (N == 16) {
+        const __m512i v = off;
+        q[0] = _mm512_castsi512_si128(v);
+        q[1] = _mm512_extracti32x4_epi32(v, 1);
+        q[2] = _mm512_extracti32x4_epi32(v, 2);
+        q[3] = _mm512_extracti32x4_epi32(v, 3);
+    } else if constexpr (N == 8) {
+        const __m256i v = off;
+        q[0] = _mm256_castsi256_si128(v);
+        q[1] = _mm256_extracti128_si256(v, 1);
+    } else {
+        q[0] = off;
+    }
+    BATCHTEX_UNROLL for (size_t k = 0; k < N / 4; ++k) {
+        const uint64_t lo = uint64_t(_mm_cvtsi128_si64(q[k])), hi = uint64_t(_mm_extract_epi64(q[k], 1));
+        o[4 * k] = size_t(uint32_t(lo));
+        o[4 * k + 1] = size_t(lo >> 32);
+        o[4 * k + 2] = size_t(uint32_t(hi));
+        o[4 * k + 3] = size_t(hi >> 32);
+    }
+}
+
 /// Texels of 4 floats at data + off[lane] for every lane, transposed to channel batches
 /// (c0 .. c3). Loads + transpose, or 4 hardware gathers (AVX2, AVX-512) when asked.
 // (Templates on the arch so that if constexpr discards the other ISAs' intrinsics.)
@@ -74,8 +104,8 @@ BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off,
             c3 = _mm512_i32gather_ps(_mm512_add_epi32(o, _mm512_set1_epi32(3)), data, 4);
             return;
         }
-        alignas(64) int32_t o[16];
-        off.store_aligned(o);
+        size_t o[16];
+        lane_offsets(off, o);
         // z_j holds the texels of lanes j, j+4, j+8, j+12 in its four 128-bit blocks.
         __m512 z[4];
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) {
@@ -100,8 +130,8 @@ BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off,
             c3 = _mm256_i32gather_ps(data, _mm256_add_epi32(o, _mm256_set1_epi32(3)), 4);
             return;
         }
-        alignas(32) int32_t o[8];
-        off.store_aligned(o);
+        size_t o[8];
+        lane_offsets(off, o);
         __m256 y[4];
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j)
             y[j] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(data + o[j])),
@@ -156,8 +186,8 @@ template <class A>
 BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>& off,
                         xsimd::batch<float, A> c[4], xsimd::batch<float, A> d[4]) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
-        alignas(64) int32_t o[16];
-        off.store_aligned(o);
+        size_t o[16];
+        lane_offsets(off, o);
         // z[j] = [pair of lane j | pair of lane j + 8], z[j + 4] likewise for lanes j + 4, j + 12.
         __m512 z[8];
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) {
@@ -177,8 +207,8 @@ BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>&
             r[3] = _mm512_shuffle_ps(t2, t3, 0xEE);
         }
     } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
-        alignas(32) int32_t o[8];
-        off.store_aligned(o);
+        size_t o[8];
+        lane_offsets(off, o);
         __m256 y[8];
         BATCHTEX_UNROLL for (int j = 0; j < 8; ++j) y[j] = _mm256_loadu_ps(data + o[j]);
         BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
