@@ -18,7 +18,8 @@ if [ "${BATCHTEX_SKIP_SANITIZERS:-0}" != 1 ]; then
   cmake -S "$root" -B "$asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBATCHTEX_WERROR=ON \
         -DBATCHTEX_SANITIZE=address,undefined -DBATCHTEX_BUILD_BENCH=OFF
   cmake --build "$asan" -j"$jobs"
-  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+  # Full unwinding on malloc, so that the suppression can see the leak's OIIO frame.
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
   export LSAN_OPTIONS="suppressions=$root/tests/lsan.supp"
   # The install test builds a consumer without sanitizers: it ran in the first stage.
