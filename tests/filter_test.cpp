@@ -10,23 +10,6 @@ using namespace batchtex;
 
 namespace {
 
-struct Footprint4 {
-    float dsdx, dtdx, dsdy, dtdy;
-};
-
-// A random footprint: log-uniform size (in s, t units), anisotropy up to max_aniso,
-// random orientation.
-Footprint4 random_footprint(test::Rng& rng, double smin, double smax, double max_aniso) {
-    const double major = rng.log_uniform(smin, smax);
-    const double minor = major / rng.log_uniform(1.0, max_aniso);
-    const double a = rng.uniform(0, 6.283185307);
-    const double c = std::cos(a), s = std::sin(a);
-    // Columns: major along (c, s), minor along (-s, c); randomly swapped.
-    Footprint4 f{float(major * c), float(major * s), float(-minor * s), float(minor * c)};
-    if (rng.uniform() < 0.5) f = {f.dsdy, f.dtdy, f.dsdx, f.dtdx};
-    return f;
-}
-
 TextureOpt opt_for(Filter f, Wrap w) {
     TextureOpt o;
     o.filter = f;
@@ -49,7 +32,7 @@ TEST_CASE("filters: a constant texture gives the constant for any footprint") {
                 INFO(wname);
                 const TextureOpt opt = opt_for(f, wrap);
                 for (int it = 0; it < 300; ++it) {
-                    const Footprint4 fp = random_footprint(rng, 1e-6, 10.0, 1e4);
+                    const test::Footprint4 fp = test::random_footprint(rng, 1e-6, 10.0, 1e4);
                     const float s = float(rng.uniform(-3, 4)), t = float(rng.uniform(-3, 4));
                     const auto r = test::sample1(tex, opt, s, t, fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
                     for (int c = 0; c < 4; ++c) REQUIRE(r[c] == doctest::Approx(value[c]).epsilon(1e-5));
@@ -67,7 +50,7 @@ TEST_CASE("filters: black wrap keeps the constant inside, away from the border")
                 INFO(fname);
         for (int it = 0; it < 200; ++it) {
             // Footprint at most ~1/64 of the texture, centre at least 1/4 from the edge.
-            const Footprint4 fp = random_footprint(rng, 1e-5, 1.0 / 256, 4);
+            const test::Footprint4 fp = test::random_footprint(rng, 1e-5, 1.0 / 256, 4);
             const float s = float(rng.uniform(0.25, 0.75)), t = float(rng.uniform(0.25, 0.75));
             const auto r = test::sample1(tex, opt_for(f, Wrap::Black), s, t, fp.dsdx, fp.dtdx,
                                          fp.dsdy, fp.dtdy);
@@ -123,7 +106,7 @@ TEST_CASE("filters: magnified requests reduce to bilinear on level 0") {
     test::Rng rng(12);
     for (int it = 0; it < 200; ++it) {
         const float s = float(rng.uniform(-1, 2)), t = float(rng.uniform(-1, 2));
-        const Footprint4 fp = random_footprint(rng, 1e-7, 0.5 / 50, 3);
+        const test::Footprint4 fp = test::random_footprint(rng, 1e-7, 0.5 / 50, 3);
         TextureOpt bil = opt_for(Filter::Bilinear, Wrap::Mirror);
         bil.mipmap = false;
         const auto expect = test::sample1(tex, bil, s, t, 0, 0, 0, 0);
@@ -247,7 +230,7 @@ TEST_CASE("filters: results stay within the texture's range (no negative lobes)"
             const std::string fname = filter_name(f);
                 INFO(fname);
             for (int it = 0; it < 300; ++it) {
-                const Footprint4 fp = random_footprint(rng, 1e-4, 2.0, 100);
+                const test::Footprint4 fp = test::random_footprint(rng, 1e-4, 2.0, 100);
                 const auto r = test::sample1(tex, opt_for(f, w), float(rng.uniform(-1, 2)),
                                              float(rng.uniform(-1, 2)), fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
                 REQUIRE(r[0] >= 0.0f);

@@ -46,11 +46,8 @@ Requests random_requests(size_t n, uint64_t seed) {
     for (size_t i = 0; i < n; ++i) {
         r.s[i] = float(rng.uniform(-2, 3));
         r.t[i] = float(rng.uniform(-2, 3));
-        const double major = rng.log_uniform(1e-5, 3.0);
-        const double minor = major / rng.log_uniform(1.0, 1e3);
-        const double a = rng.uniform(0, 6.283185307);
-        const double c = std::cos(a), sn = std::sin(a);
-        float d[4] = {float(major * c), float(major * sn), float(-minor * sn), float(minor * c)};
+        const test::Footprint4 f = test::random_footprint(rng, 1e-5, 3.0, 1e3);
+        float d[4] = {f.dsdx, f.dtdx, f.dsdy, f.dtdy};
         if (rng.uniform() < 0.02) d[0] = d[1] = d[2] = d[3] = 0;
         for (int k = 0; k < 4; ++k) r.d[k][i] = d[k];
     }

@@ -236,10 +236,8 @@ TEST_CASE("sample: many caller threads at once on one texture give the single-th
     for (size_t i = 0; i < n; ++i) {
         s[i] = float(rng.uniform(-1, 2));
         t[i] = float(rng.uniform(-1, 2));
-        const double major = rng.log_uniform(1e-4, 0.1), minor = major / rng.log_uniform(1, 64);
-        const double a = rng.uniform(0, 6.283185307);
-        d[0][i] = float(major * std::cos(a)), d[1][i] = float(major * std::sin(a));
-        d[2][i] = float(-minor * std::sin(a)), d[3][i] = float(minor * std::cos(a));
+        const test::Footprint4 f = test::random_footprint(rng, 1e-4, 0.1, 64);
+        d[0][i] = f.dsdx, d[1][i] = f.dtdx, d[2][i] = f.dsdy, d[3][i] = f.dtdy;
     }
     const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), n};
     for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA}) {

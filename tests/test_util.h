@@ -22,6 +22,24 @@ struct Rng : SplitMix64 {
     double log_uniform(double a, double b) { return a * std::exp(std::log(b / a) * uniform()); }
 };
 
+/// The four derivatives of one request.
+struct Footprint4 {
+    float dsdx, dtdx, dsdy, dtdy;
+};
+
+/// A random footprint: log-uniform major axis in [smin, smax] (s, t units), anisotropy
+/// log-uniform in [1, max_aniso], random orientation, x and y randomly swapped (so the
+/// determinant takes both signs).
+inline Footprint4 random_footprint(Rng& rng, double smin, double smax, double max_aniso) {
+    const double major = rng.log_uniform(smin, smax);
+    const double minor = major / rng.log_uniform(1.0, max_aniso);
+    const double a = rng.uniform(0, 6.283185307);
+    const double c = std::cos(a), s = std::sin(a);
+    Footprint4 f{float(major * c), float(major * s), float(-minor * s), float(minor * c)};
+    if (rng.uniform() < 0.5) f = {f.dsdy, f.dtdy, f.dsdx, f.dtdx};
+    return f;
+}
+
 /// An image of uniform random texels in [0, 1).
 inline Image random_image(int w, int h, int nc, uint64_t seed) {
     Image img(w, h, nc);
