@@ -30,8 +30,9 @@ struct SampleConfig {
     enum class Plan { Auto, On, Off } plan = Plan::Auto;
     /// Where a chunk is sorted, also order each cost bucket by position (Morton order on a
     /// 64 x 64 grid) for cache reuse. Plan::Auto does it for ewa only, where the benchmark
-    /// ("+locality") shows it paying (0.82x -> 0.72x of unsorted on random requests); for
-    /// the other filters it cost more than it saved. true: for every sorted chunk.
+    /// ("+locality") shows it paying (0.93x -> 0.86x of unsorted on random 256^2, 0.76x ->
+    /// 0.75x on random 2048^2); for the other filters it cost more than it saved.
+    /// true: for every sorted chunk.
     bool locality = false;
 };
 
