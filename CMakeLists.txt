@@ -52,6 +52,7 @@ add_library(batchtex_core OBJECT
   src/reference/ewa.cpp
   src/reference/truth.cpp
   src/scene/ground_plane.cpp
+  src/env/envmap.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core
@@ -77,8 +78,12 @@ set(BATCHTEX_ISA_ARCH_avx512 xsimd::avx512bw)
 # GCC 12's own AVX-512 headers trip -Wuninitialized on _mm512_undefined_ps (GCC PR 105593).
 set(BATCHTEX_ISA_WARN_avx512 -Wno-uninitialized -Wno-maybe-uninitialized)
 set(BATCHTEX_ISAS sse4 avx2 avx512)
+# Every source compiled once per ISA (each includes its *-inl.h templates).
+set(BATCHTEX_KERNEL_SOURCES
+  src/kernels/kernels_isa.cpp
+)
 foreach(isa IN LISTS BATCHTEX_ISAS)
-  add_library(batchtex_kernels_${isa} OBJECT src/kernels/kernels_isa.cpp)
+  add_library(batchtex_kernels_${isa} OBJECT ${BATCHTEX_KERNEL_SOURCES})
   target_include_directories(batchtex_kernels_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/include
                              ${PROJECT_BINARY_DIR}/include ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(batchtex_kernels_${isa} PRIVATE xsimd batchtex_warnings)

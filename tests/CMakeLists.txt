@@ -14,6 +14,7 @@ add_executable(batchtex_tests
   scene_test.cpp
   io_test.cpp
   kernel_test.cpp
+  direction_test.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)

@@ -1,6 +1,8 @@
 // batchtex: the whole public API.
 #pragma once
 
+#include "batchtex/direction.h"
+#include "batchtex/envmap.h"
 #include "batchtex/footprint.h"
 #include "batchtex/image.h"
 #include "batchtex/metrics.h"
