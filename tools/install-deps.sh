@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages batchtex builds with, if any is missing. Run as root.
 set -euo pipefail
 packages=(g++ cmake make libxsimd-dev libopenimageio-dev openimageio-tools libopenexr-dev
-          libimath-dev libtbb-dev doctest-dev libbenchmark-dev)
+          libimath-dev libtbb-dev doctest-dev libbenchmark-dev nlohmann-json3-dev gnuplot-nox)
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
