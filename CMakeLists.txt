@@ -42,6 +42,9 @@ add_library(batchtex_core OBJECT
   src/image/io.cpp
   src/image/metrics.cpp
   src/image/request_file.cpp
+  src/image/hdr_merge.cpp
+  src/image/response_curve.cpp
+  src/image/hdr_synthetic.cpp
   src/image/pyramid.cpp
   src/reference/texel.cpp
   src/reference/point.cpp

@@ -4,6 +4,7 @@
 #include "batchtex/direction.h"
 #include "batchtex/envmap.h"
 #include "batchtex/footprint.h"
+#include "batchtex/hdr_merge.h"
 #include "batchtex/image.h"
 #include "batchtex/metrics.h"
 #include "batchtex/requests.h"
