@@ -28,7 +28,8 @@ const char* kHelp =
     "                     exposure, 4 = no trusted exposure between the two (bits OR-ed over\n"
     "                     the channels; 0 = measured)\n"
     "  --smoothness L     Debevec's lambda, normalised to the data (default 300)\n"
-    "  --dark F           noise floor, a fraction of the largest code (default 0.01)\n"
+    "  --dark F           noise floor, a fraction of the largest code (default 0.05, or\n"
+    "                     0.005 with --linear)\n"
     "  --saturation F     saturation level, a fraction of the largest code (default 0.99)\n"
     "  --demo             merge a built-in synthetic bracket (a sky with a sun 1e5 x the mean,\n"
     "                     7 exposures 2 stops apart through a known response with noise);\n"
@@ -65,8 +66,10 @@ HdrMergeOptions merge_options(const Args& a) {
     o.saturation_level = a.get_double("saturation", o.saturation_level);
     if (!(o.smoothness >= 0) || !std::isfinite(o.smoothness))
         throw Error("--smoothness: " + a.get("smoothness", "") + " is not a number >= 0");
-    if (!(o.dark_level >= 0 && o.dark_level < o.saturation_level && o.saturation_level <= 1))
-        throw Error("--dark " + std::to_string(o.dark_level) + " and --saturation " +
+    if (a.has("dark") && !(o.dark_level >= 0))
+        throw Error("--dark: " + a.get("dark", "") + " is not a number >= 0");
+    if (!(dark_level_of(o) < o.saturation_level && o.saturation_level <= 1))
+        throw Error("--dark " + std::to_string(dark_level_of(o)) + " and --saturation " +
                     std::to_string(o.saturation_level) + " must satisfy 0 <= dark < saturation <= 1");
     return o;
 }
@@ -94,7 +97,7 @@ void print_report(const std::vector<Exposure>& stack, const std::vector<std::str
         std::printf("  %-36s %-22s %s\n", stack[i].name.c_str(), time_text(stack[i].time).c_str(),
                     from[i].c_str());
     const ResponseCurve& c = r.curve;
-    const double lo = o.dark_level * c.max_code, hi = o.saturation_level * c.max_code;
+    const double lo = dark_level_of(o) * c.max_code, hi = o.saturation_level * c.max_code;
     if (c.linear) {
         std::printf("response: linear (--linear), g(z) = ln(z / %.0f)\n", c.mid_code());
     } else {
@@ -232,7 +235,7 @@ int cmd_hdrmerge(const std::vector<std::string>& argv) {
     } else {
         for (size_t i = 0; i < stack.size(); ++i) {
             if (stack[i].time == 0)
-                throw Error("'" + files[i] + "' has no EXIF ExposureTime: give every image's time "
+                throw Error("'" + files[i] + "' has no usable EXIF ExposureTime: give every image's time "
                             "with --times T1,T2,...");
             from[i] = "EXIF";
         }

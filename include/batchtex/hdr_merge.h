@@ -60,12 +60,23 @@ struct HdrMergeOptions {
     /// fall between knots and are fitted and evaluated by linear interpolation.
     int knots = 256;
     /// Codes at or below dark_level x max_code are under the noise floor, codes at or
-    /// above saturation_level x max_code saturated: both get weight 0.
-    double dark_level = 0.01;
+    /// above saturation_level x max_code saturated: both get weight 0. After a camera's
+    /// tone curve the noise of the lowest codes is many codes wide (the curve is steepest
+    /// there), hence a floor at 5% of full scale (code 12.75 of 255) for a recovered
+    /// response: with 1% the synthetic bracket's response error at code 16 grows from
+    /// 0.012 to 0.19 (ln units). Linear data has no tone curve to stretch its noise: 0.5%.
+    /// A negative value means that choice (see dark_level_of).
+    double dark_level = -1;
     double saturation_level = 0.99;
     /// Pixel locations taken per (exposure, knot) bin for the fit; 0 = default (2).
     int samples_per_bin = 0;
 };
+
+/// The dark level in use: opt.dark_level, or if negative 0.05 (recovered response) or
+/// 0.005 (linear).
+inline double dark_level_of(const HdrMergeOptions& opt) noexcept {
+    return opt.dark_level >= 0 ? opt.dark_level : (opt.linear ? 0.005 : 0.05);
+}
 
 /// The trust weight of a code: a hat rising from 0 at the noise floor to 1 half way to
 /// saturation and back to 0 at saturation (0 outside).
@@ -138,6 +149,10 @@ struct SyntheticBracketOptions {
     double read_noise = 1e-4;  ///< sensor noise (fraction of full well), before the response
     double shot_noise = 1e-5;  ///< variance per unit signal
     bool linear = false;       ///< linear response instead of the filmic-like curve
+    /// A near-black slot in the ground (1e-7). With read_noise well under the dark level it
+    /// stays under the noise floor in every exposure; with more noise its noise codes rise
+    /// above the floor and are (rightly) taken as measurements of noise.
+    bool dark_slot = false;
     uint64_t seed = 1;
 };
 
@@ -152,7 +167,7 @@ struct SyntheticBracket {
     static double inverse_response(int c, double v, bool linear) noexcept;
 };
 
-/// A sky (gradient, clouds, a dark ground with a near-black slot) with a sun disc sun x the
+/// A sky (gradient, clouds, a dark ground, optionally a near-black slot) with a sun disc sun x the
 /// mean and its glow, photographed through a per-channel filmic-like response with sensor
 /// noise and quantisation (fixed seed).
 SyntheticBracket make_synthetic_bracket(const SyntheticBracketOptions& opt = {});

@@ -126,9 +126,8 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
     if (stack.size() < 2)
         throw Error("an HDR merge needs at least 2 exposures, got " + std::to_string(stack.size()) +
                     (stack.empty() ? "" : " ('" + stack[0].name + "')"));
-    if (!(opt.dark_level >= 0 && opt.dark_level < opt.saturation_level &&
-          opt.saturation_level <= 1))
-        throw Error("dark level " + fmt_g(opt.dark_level) + " and saturation level " +
+    if (!(dark_level_of(opt) < opt.saturation_level && opt.saturation_level <= 1))
+        throw Error("dark level " + fmt_g(dark_level_of(opt)) + " and saturation level " +
                     fmt_g(opt.saturation_level) + " must satisfy 0 <= dark < saturation <= 1");
     const Exposure& e0 = stack[0];
     for (const Exposure& e : stack) {
@@ -150,7 +149,7 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
                         e0.name + "' is " + std::to_string(e0.bits) + "-bit");
         if (e.time == 0)
             throw Error("exposure '" + e.name +
-                        "' has no exposure time (no EXIF ExposureTime; give --times)");
+                        "' has no exposure time (no usable EXIF ExposureTime; give --times)");
         if (!(e.time > 0) || !std::isfinite(e.time))
             throw Error("exposure '" + e.name + "' has exposure time " + fmt_g(e.time) +
                         "; times must be positive");
@@ -191,7 +190,7 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
         w[z] = exposure_weight(z, max_code, opt);
         for (int c = 0; c < nc; ++c) g[size_t(c) * (max_code + 1) + z] = r.curve.eval(c, z);
     }
-    const double lo = opt.dark_level * max_code, hi = opt.saturation_level * max_code;
+    const double lo = dark_level_of(opt) * max_code, hi = opt.saturation_level * max_code;
     std::vector<double> lnt(J);
     for (int j = 0; j < J; ++j) lnt[j] = std::log(sorted[j]->time);
     std::vector<double> g_lo(nc), g_hi(nc);

@@ -65,21 +65,21 @@ SyntheticBracket make_synthetic_bracket(const SyntheticBracketOptions& opt) {
                 const double soil[3] = {1.2, 1.0, 0.7};
                 for (int c = 0; c < 3; ++c) t[c] = float(shade * soil[c]);
                 // A near-black slot (a cave mouth): under every exposure's noise floor.
-                if (u > 0.1 && u < 0.16 && down > 0.5 && down < 0.8)
+                if (opt.dark_slot && u > 0.1 && u < 0.16 && down > 0.5 && down < 0.8)
                     for (int c = 0; c < 3; ++c) t[c] = 1e-7f;
             }
         }
     double mean = 0;
     for (float v : r.radiance.texels) mean += v;
     mean /= double(r.radiance.texels.size());
-    // The sun (opt.sun x the mean) and its glow, which the short exposures resolve.
+    // The sun (opt.sun x the mean) and its glow in the sky, which the short exposures resolve.
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
             const double d = std::hypot(x + 0.5 - sun_x, y + 0.5 - sun_y);
             float* t = r.radiance.texel(x, y);
             for (int c = 0; c < 3; ++c) {
                 if (d <= sun_r) t[c] = float(opt.sun * mean * (c == 2 ? 0.9 : 1.0));
-                else t[c] += float(mean * (2000.0 * std::exp(-(d - sun_r) / 2.5) +
+                else if (y < horizon) t[c] += float(mean * (2000.0 * std::exp(-(d - sun_r) / 2.5) +
                                            30.0 / (1 + (d / 8) * (d / 8))));
             }
         }
@@ -116,7 +116,7 @@ HdrAccuracy evaluate_synthetic_merge(const SyntheticBracket& truth, const HdrMer
         throw Error("evaluate_synthetic_merge: the merge does not match the truth's shape");
     const double mid = m.curve.mid_code();
     // The curve over the codes the merge trusts (weight >= 0.1), sampled at 1024 codes.
-    const double lo = opt.dark_level * max_code, hi = opt.saturation_level * max_code;
+    const double lo = dark_level_of(opt) * max_code, hi = opt.saturation_level * max_code;
     const double hm = 0.5 * (lo + hi);
     a.curve_code_lo = lo + 0.1 * (hm - lo);
     a.curve_code_hi = hi - 0.1 * (hi - hm);

@@ -12,7 +12,7 @@
 namespace batchtex {
 
 double exposure_weight(double code, int max_code, const HdrMergeOptions& opt) noexcept {
-    const double lo = opt.dark_level * max_code, hi = opt.saturation_level * max_code;
+    const double lo = dark_level_of(opt) * max_code, hi = opt.saturation_level * max_code;
     if (!(code > lo && code < hi)) return 0.0;
     const double mid = 0.5 * (lo + hi);
     return code <= mid ? (code - lo) / (mid - lo) : (hi - code) / (hi - mid);
