@@ -11,6 +11,7 @@ add_executable(batchtex_tests
   pyramid_test.cpp
   filter_test.cpp
   hard_input_test.cpp
+  hard_input_table_test.cpp
   scene_test.cpp
   io_test.cpp
   kernel_test.cpp
@@ -22,7 +23,8 @@ target_include_directories(batchtex_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_MAKETX="${BATCHTEX_MAKETX}"
   BATCHTEX_CLI="$<TARGET_FILE:batchtex_cli>"
-  BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  BATCHTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 doctest_discover_tests(batchtex_tests)
 

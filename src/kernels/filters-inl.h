@@ -196,10 +196,14 @@ BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s
     return add4(c0, c1);
 }
 
-/// (1 - f) lo + f hi, as the reference blends levels.
+/// (1 - f) lo + f hi, as the reference blends levels; lo itself where f = 0 (the reference
+/// skips the next level there, and 0 * hi would turn an Inf or NaN texel of the next level,
+/// or of a lane the block computed it for, into NaN).
 BATCHTEX_HOT Rgba blend(const Rgba& lo, const Rgba& hi, const F& f) {
     Rgba r;
-    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = (F(1.0f) - f) * lo.c[c] + f * hi.c[c];
+    const M use = f > F(0.0f);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c)
+        r.c[c] = xsimd::select(use, (F(1.0f) - f) * lo.c[c] + f * hi.c[c], lo.c[c]);
     return r;
 }
 
