@@ -4,3 +4,5 @@ target_link_libraries(batchtex_bench PRIVATE batchtex::batchtex benchmark::bench
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
 # The roofline probe calls the kernel tables directly.
 target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# The hard/ cases run the hard-input table the tests check (tests/hard_inputs_table.h).
+target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

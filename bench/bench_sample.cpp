@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
+#include "hard_inputs_table.h"
 #include "kernels/kernel_table.h"
 #include "oiio_texture.h"
 #include "reference/rng.h"
@@ -130,57 +131,77 @@ void bm_roofline(benchmark::State& st, const Workload* w, Isa isa, bool gather) 
     set_rate(st, w->req.size());
 }
 
-// Hard inputs: one request set per kind, timed like a normal one (the bound on their cost
-// lives here, not in a timed test).
-struct HardKind {
-    const char* name;
-    float s, t, dsdx, dtdx, dsdy, dtdy;  // NaN s/t = random position
-};
-const float kQ = std::numeric_limits<float>::quiet_NaN(), kI = std::numeric_limits<float>::infinity();
-const HardKind kHardKinds[] = {
-    {"normal", kQ, kQ, 2e-3f, 5e-4f, -5e-4f, 2e-3f},
-    {"normal_16to1", kQ, kQ, 3.2e-2f, 0, 0, 2e-3f},  // the dearest footprint max_aniso allows
-    {"nan_s", std::nanf("1"), 0.5f, 2e-3f, 0, 0, 2e-3f},
-    {"inf_t", 0.5f, kI, 2e-3f, 0, 0, 2e-3f},
-    {"nan_derivs", kQ, kQ, kQ, kQ, kQ, kQ},
-    {"inf_derivs", kQ, kQ, kI, kI, -kI, kI},
-    {"zero_jacobian", kQ, kQ, 0, 0, 0, 0},
-    {"rank1", kQ, kQ, 2e-3f, 2e-3f, 4e-3f, 4e-3f},
-    {"ecc_1e6", kQ, kQ, 0.1f, 0, 0, 1e-7f},
-    {"ecc_1e6_diag", kQ, kQ, 0.07f, 0.07f, -7e-8f, 7e-8f},
-    {"footprint_1e-30", kQ, kQ, 1e-30f, 0, 0, 1e-30f},
-    {"footprint_1e30", kQ, kQ, 1e30f, 0, 0, 1e30f},
-    {"s_1e7", 1e7f, kQ, 2e-3f, 0, 0, 2e-3f},
-    {"s_3e9", 3e9f, kQ, 2e-3f, 0, 0, 2e-3f},
+// Hard inputs: every row of the hard-input table (tests/hard_inputs_table.h), 16384 copies
+// of its request on its texture, timed like a normal one. The bound on each row's cost
+// relative to the table's `normal` row lives here, not in a timed test.
+constexpr size_t kHardCopies = 16384;
+
+struct HardCase {
+    const hard::Row* row;
+    std::shared_ptr<const MipPyramid> tex;
+    RequestArrays req;
 };
 
-RequestArrays hard_requests(const HardKind& k, size_t n) {
-    RequestArrays r;
-    r.width = int(n);
-    r.height = 1;
-    SplitMix64 rng{99};
-    auto u = [&rng] { return float(rng.uniform()); };
-    for (size_t i = 0; i < n; ++i) {
-        // A NaN coordinate in the table means "random", except for the nan_s kind itself.
-        const bool keep_s = !std::strcmp(k.name, "nan_s");
-        r.s.push_back(std::isnan(k.s) && !keep_s ? u() : k.s);
-        r.t.push_back(std::isnan(k.t) ? u() : k.t);
-        r.dsdx.push_back(k.dsdx), r.dtdx.push_back(k.dtdx), r.dsdy.push_back(k.dsdy), r.dtdy.push_back(k.dtdy);
+std::vector<HardCase> hard_cases() {
+    std::map<hard::Tex, std::shared_ptr<const MipPyramid>> textures;
+    std::vector<HardCase> cases;
+    for (const hard::Row& row : hard::rows()) {
+        auto& tex = textures[row.tex];
+        if (!tex) tex = std::make_shared<const MipPyramid>(hard::make_texture(row.tex));
+        const hard::Req q = hard::resolve(row.r, *tex);
+        HardCase c{&row, tex, {}};
+        c.req.width = int(kHardCopies);
+        c.req.height = 1;
+        c.req.s.assign(kHardCopies, q.s), c.req.t.assign(kHardCopies, q.t);
+        c.req.dsdx.assign(kHardCopies, q.dsdx), c.req.dtdx.assign(kHardCopies, q.dtdx);
+        c.req.dsdy.assign(kHardCopies, q.dsdy), c.req.dtdy.assign(kHardCopies, q.dtdy);
+        c.req.hit.assign(kHardCopies, 1);
+        cases.push_back(std::move(c));
     }
-    r.hit.assign(n, 1);
-    return r;
+    return cases;
 }
 
-void bm_hard(benchmark::State& st, const Workload* w, const RequestArrays* req, Filter f, Isa isa) {
+void bm_hard(benchmark::State& st, const HardCase* c, Filter f, Isa isa) {
     TextureOpt opt;
     opt.filter = f;
+    opt.fill = hard::kFill;
     const SampleConfig cfg{1, isa};
-    std::vector<float> out(4 * req->size());
+    const int nc = c->tex->nchannels();
+    std::vector<float> out(size_t(nc) * c->req.size());
     for (auto _ : st) {
-        sample(*w->tex, opt, req->view(), 4, out.data(), cfg);
+        sample(*c->tex, opt, c->req.view(), nc, out.data(), cfg);
         benchmark::ClobberMemory();
     }
-    set_rate(st, req->size());
+    set_rate(st, c->req.size());
+}
+
+std::string hard_name(const hard::Row& r, Filter f, Isa isa) {
+    return std::string("hard/") + r.name + "/" + filter_name(f) + "/" + isa_name(isa);
+}
+
+// Each row's worst ratio to the normal row (same filter and path) against its bound.
+void print_hard_summary(Isa best) {
+    if (g_results.find(hard_name(hard::rows()[0], Filter::Point, Isa::Scalar)) == g_results.end()) return;
+    std::printf("\nhard inputs: ns/sample relative to the `normal` row (same filter, same path), worst over\n"
+                "filters on scalar and %s, against the row's cost bound (docs/hard-inputs.md):\n",
+                isa_name(best));
+    int over = 0;
+    for (const hard::Row& r : hard::rows()) {
+        double worst = 0;
+        std::string at;
+        for (Filter f : kAllFilters)
+            for (Isa i : {Isa::Scalar, best}) {
+                const double ns = g_results[hard_name(r, f, i)].ns;
+                const double normal = g_results[hard_name(hard::rows()[0], f, i)].ns;
+                if (ns > 0 && normal > 0 && ns / normal > worst)
+                    worst = ns / normal, at = std::string(filter_name(f)) + "/" + isa_name(i);
+            }
+        const bool ok = worst <= r.cost_bound;
+        over += !ok;
+        std::printf("  %-22s %6.2fx (%s)  bound %.1fx%s\n", r.name, worst, at.c_str(), double(r.cost_bound),
+                    ok ? "" : "  OVER");
+    }
+    std::printf("  %d of %zu rows over their bound\n", over, hard::rows().size());
 }
 
 const char* impl_name(Isa isa, bool gather) {
@@ -260,20 +281,6 @@ void print_summary(const std::vector<Workload>& workloads, const std::vector<Isa
                 if (m.ns > 0) std::printf("  %s %s", impl_name(i, g), fmt(m.ns, "%.2f").c_str());
             }
         std::printf(" ns/sample\n");
-        if (w.name == "ground2048") {
-            std::printf("hard inputs (ns/sample, and the ratio to a normal request; 16384 each):\n");
-            for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA})
-                for (Isa i : {Isa::Scalar, isas.back()}) {
-                    const std::string base = std::string("hard/") + filter_name(f) + "/" + isa_name(i) + "/";
-                    const double normal = g_results[base + "normal"].ns;
-                    std::printf("  %s %s:", filter_name(f), isa_name(i));
-                    for (const HardKind& k : kHardKinds) {
-                        const double ns = g_results[base + k.name].ns;
-                        std::printf(" %s %s (%s)", k.name, fmt(ns).c_str(), fmt(ns / normal, "%.2fx").c_str());
-                    }
-                    std::printf("\n");
-                }
-        }
         std::printf("OIIO, every mode:");
         for (OiioMode m : kAllOiioModes) {
             const Measured r = g_results["oiio/" + w.name + "/" + oiio_mode_name(m)];
@@ -300,14 +307,25 @@ int main(int argc, char** argv) {
     int bargc = int(args.size());
     benchmark::Initialize(&bargc, args.data());
 
+    // --benchmark_filter=^hard/ runs only the hard-input table: skip building the big workloads.
+    bool hard_only = false;
+    for (char* a : args) {
+        const std::string arg = a;
+        if (arg.rfind("--benchmark_filter=", 0) == 0) {
+            const std::string f = arg.substr(19);
+            hard_only = f.rfind("^hard/", 0) == 0 || f.rfind("hard/", 0) == 0;
+        }
+    }
     std::vector<Workload> workloads;
-    try {
-        workloads.push_back(ground_plane_workload(2048, dir));
-        workloads.push_back(random_workload(2048, 1000000, dir));
-        workloads.push_back(random_workload(256, 1000000, dir));
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "batchtex_bench: %s\n", e.what());
-        return 1;
+    if (!hard_only) {
+        try {
+            workloads.push_back(ground_plane_workload(2048, dir));
+            workloads.push_back(random_workload(2048, 1000000, dir));
+            workloads.push_back(random_workload(256, 1000000, dir));
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "batchtex_bench: %s\n", e.what());
+            return 1;
+        }
     }
     std::vector<Isa> isas;
     for (Isa i : supported_isas())
@@ -365,20 +383,17 @@ int main(int argc, char** argv) {
                     ->Unit(benchmark::kMillisecond);
             }
     }
-    // Hard inputs on the ground plane's texture.
-    static std::vector<RequestArrays> hard;
-    for (const HardKind& k : kHardKinds) hard.push_back(hard_requests(k, 16384));
-    for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA})
-        for (Isa i : {Isa::Scalar, isas.back()})
-            for (size_t k = 0; k < hard.size(); ++k)
-                benchmark::RegisterBenchmark((std::string("hard/") + filter_name(f) + "/" + isa_name(i) + "/" +
-                                              kHardKinds[k].name)
-                                                 .c_str(),
-                                             bm_hard, &workloads[0], &hard[k], f, i)
+    // Hard inputs: every row of the table, every filter, scalar and the best ISA.
+    static const std::vector<HardCase> hard = hard_cases();
+    for (const HardCase& c : hard)
+        for (Filter f : kAllFilters)
+            for (Isa i : {Isa::Scalar, isas.back()})
+                benchmark::RegisterBenchmark(hard_name(*c.row, f, i).c_str(), bm_hard, &c, f, i)
                     ->Unit(benchmark::kMicrosecond);
     CollectingReporter reporter;
     benchmark::RunSpecifiedBenchmarks(&reporter);
     print_summary(workloads, isas);
+    print_hard_summary(isas.back());
     benchmark::Shutdown();
     return 0;
 }

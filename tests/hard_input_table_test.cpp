@@ -168,7 +168,7 @@ std::string doc_page() {
       << "`batchtex_bench --benchmark_filter='^hard/'`, which prints each ratio against its bound. It is a\n"
       << "benchmark figure, not a timed test.\n\n"
       << "Textures: 64x48 RGB random; 75x37 grey (odd levels 75x37 37x18 18x9 9x4 4x2 2x1 1x1); 1x1 (0.2, 0.9);\n"
-      << "1x23 and 17x1 grey; the 64x48 one with texel (40, 30) NaN or +Inf in every channel.\n\n"
+      << "1x23, 17x1 and 4096x1 grey; the 64x48 one with texel (40, 30) NaN or +Inf in every channel.\n\n"
       << "| # | name | texture | input | result | cost bound |\n|---|---|---|---|---|---|\n";
     int i = 0;
     for (const Row& r : table) {
@@ -259,7 +259,8 @@ TEST_CASE("hard inputs: docs/hard-inputs.md is generated from the table") {
         std::ofstream(path, std::ios::binary) << page;
         MESSAGE("wrote " << path);
     }
-    CHECK_MESSAGE(read_file(path) == page, path << " is out of date: run BATCHTEX_UPDATE_DOCS=1 "
+    const bool in_sync = read_file(path) == page;
+    CHECK_MESSAGE(in_sync, path << " is out of date: run BATCHTEX_UPDATE_DOCS=1 "
                                                 << "batchtex_tests -tc='hard inputs: docs*'");
 }
 

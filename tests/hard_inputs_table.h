@@ -29,6 +29,7 @@ enum class Tex {
     One,       ///< 1x1, 2 channels (0.2, 0.9)
     Column,    ///< 1x23 grey (1 wide, N tall)
     Row,       ///< 17x1 grey (N wide, 1 tall)
+    Wide,      ///< 4096x1 grey: 12 levels whose height is already 1 (a 1-D lookup table)
     NaNTexel,  ///< Random with texel (40, 30) NaN in every channel
     InfTexel,  ///< Random with texel (40, 30) +Inf in every channel
 };
@@ -40,6 +41,7 @@ inline const char* tex_name(Tex t) {
         case Tex::One: return "1x1";
         case Tex::Column: return "1x23";
         case Tex::Row: return "17x1";
+        case Tex::Wide: return "4096x1";
         case Tex::NaNTexel: return "64x48, NaN texel";
         case Tex::InfTexel: return "64x48, +Inf texel";
     }
@@ -66,6 +68,7 @@ inline MipPyramid make_texture(Tex t) {
         }
         case Tex::Column: return MipPyramid(random_texels(1, 23, 1, 8));
         case Tex::Row: return MipPyramid(random_texels(17, 1, 1, 7));
+        case Tex::Wide: return MipPyramid(random_texels(4096, 1, 1, 11));
         case Tex::NaNTexel:
         case Tex::InfTexel: {
             Image img = random_texels(64, 48, 3, 1);
@@ -316,6 +319,11 @@ inline const std::vector<Row>& rows() {
                            : f == Filter::EWA ? Outcome{Expect::InRange} : Outcome{Expect::Same, kNormal}),
      "the same as the normal request (black: in [0, max]; ewa: in range)", 1.0f},
     {"row_ecc", "eccentricity 1e6 along the row", Tex::Row, {0.3f, 0.6f, 0.1f, 0, 0, 1e-7f},
+     BATCHTEX_EXPECT(return {w == Wrap::Black ? Expect::InRange0 : Expect::InRange}), "finite, in range (black: in [0, max])", 1.0f},
+    {"wide_huge", "footprint 1e30", Tex::Wide, {0.3f, 0.6f, 1e30f, 0, 0, 1e30f},
+     BATCHTEX_EXPECT(return mean_or_black(w)),
+     "the texture's mean (black: in [0, max]); ewa caps the extent along the 1-texel axis as on the 1x1 level", 1.0f},
+    {"wide_thin", "footprint 0.5 along s, 1e-3 along t", Tex::Wide, {0.3f, 0.6f, 0.5f, 0, 0, 1e-3f},
      BATCHTEX_EXPECT(return {w == Wrap::Black ? Expect::InRange0 : Expect::InRange}), "finite, in range (black: in [0, max])", 1.0f},
     // Textures holding NaN or Inf texels
     {"nan_texel_far", "a normal request far from the NaN texel", Tex::NaNTexel, kNormal,

@@ -390,9 +390,17 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
     const F a1 = xsimd::min(major * scale, cap), a2 = xsimd::min(minor * scale, cap);
     const F l1 = F(0.25f) * a1 * a1, l2 = F(0.25f) * a2 * a2;
     const F rx = g.w / F(a.width0) / scale, ry = g.h / F(a.height0) / scale;
-    const F suu = rx * rx * (l1 * du * du + l2 * dv * dv) + F(0.25f);
-    const F svv = ry * ry * (l1 * dv * dv + l2 * du * du) + F(0.25f);
-    const F suv = rx * ry * (l1 - l2) * du * dv;
+    F suu = rx * rx * (l1 * du * du + l2 * dv * dv) + F(0.25f);
+    F svv = ry * ry * (l1 * dv * dv + l2 * du * du) + F(0.25f);
+    F suv = rx * ry * (l1 - l2) * du * dv;
+    // An axis already 1 texel across (rx or ry > 1): its extent capped as on the 1x1 level,
+    // as the reference does.
+    const F vmax(float(0.25 * reference::kEwaMaxAxisTop * reference::kEwaMaxAxisTop + 0.25));
+    const auto cu = (rx > F(1.0f)) & (suu > vmax), cv = (ry > F(1.0f)) & (svv > vmax);
+    suv = xsimd::select(cu, suv * xsimd::sqrt(vmax / suu), suv);
+    suu = xsimd::select(cu, vmax, suu);
+    suv = xsimd::select(cv, suv * xsimd::sqrt(vmax / svv), suv);
+    svv = xsimd::select(cv, vmax, svv);
     const F det = suu * svv - suv * suv;
     const F ia = svv / det, ib = -suv / det, ic = suu / det;
     const F qmax(float(2.0 * reference::kEwaCutoff));

@@ -35,9 +35,23 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
     // The level's real size differs from the nominal 2^-l scale (75 -> 37): rescale.
     const double rx = double(lv.width) / tex.width() / scale;
     const double ry = double(lv.height) / tex.height() / scale;
-    const double suu = rx * rx * (l1 * du * du + l2 * dv * dv) + 0.25;
-    const double svv = ry * ry * (l1 * dv * dv + l2 * du * du) + 0.25;
-    const double suv = rx * ry * (l1 - l2) * du * dv;
+    double suu = rx * rx * (l1 * du * du + l2 * dv * dv) + 0.25;
+    double svv = ry * ry * (l1 * dv * dv + l2 * du * du) + 0.25;
+    double suv = rx * ry * (l1 - l2) * du * dv;
+    // An axis that has reached 1 texel while the other has not (the top levels of a
+    // 4096x1 texture) has rx or ry up to 2^level, and its span would grow with the
+    // texture's aspect ratio (10^5 rows a request). On such an axis (rx > 1 exactly when
+    // the level is 1 texel across) the extent is capped as on the 1x1 level, by scaling
+    // that axis (S -> D S D: the ellipse stays an ellipse).
+    const double vmax = 0.25 * kEwaMaxAxisTop * kEwaMaxAxisTop + 0.25;
+    if (rx > 1.0 && suu > vmax) {
+        suv *= std::sqrt(vmax / suu);
+        suu = vmax;
+    }
+    if (ry > 1.0 && svv > vmax) {
+        suv *= std::sqrt(vmax / svv);
+        svv = vmax;
+    }
     const double det = suu * svv - suv * suv;
     // Inverse covariance: q = a x^2 + 2 b x y + c y^2.
     const double ia = svv / det, ib = -suv / det, ic = suu / det;
