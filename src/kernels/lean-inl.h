@@ -1,0 +1,157 @@
+// LEAN's lobe, NDF, projected area and BRDF on SIMD batches: one template source compiled
+// once per ISA (lean_isa.cpp). Every function mirrors src/reference/lean.cpp operation for
+// operation (no FMA, the TU is built with -ffp-contract=off), except exp (exp_fast, relative
+// error < 2e-7) and erfc (xsimd's); tests/lean_test.cpp states the tolerance.
+#pragma once
+
+#include "kernels/lean_kernels.h"
+#include "kernels/simd-inl.h"
+#include "reference/lean.h"
+
+namespace batchtex::detail::BATCHTEX_ISA_NS {
+namespace {
+
+constexpr float kLeanInv2Pi = 0.159154943091895335769f;
+constexpr float kLeanInvSqrt2 = 0.707106781186547524401f;
+constexpr float kLeanInvSqrt2Pi = 0.398942280401432677940f;
+
+struct LobeB {
+    F bx, by, sxx, syy, sxy;
+};
+
+BATCHTEX_HOT M finite_mask(const F& x) { return (x - x) == F(0.0f); }  // NaN, +-Inf fail
+
+BATCHTEX_HOT LobeB lobe_finish(const F& bx, const F& by, const F& mxx, const F& myy, const F& mxy,
+                               const F& s0) {
+    const F zero(0.0f);
+    const F vxx = xsimd::max(mxx - bx * bx, zero) + s0;
+    const F vyy = xsimd::max(myy - by * by, zero) + s0;
+    const F lim = F(0.99f) * xsimd::sqrt(vxx * vyy);
+    const F cxy = xsimd::min(xsimd::max(mxy - bx * by, -lim), lim);
+    return {bx, by, vxx, vyy, cxy};
+}
+
+BATCHTEX_HOT F lobe_ndf(const LobeB& b, const F& hx, const F& hy, const F& hz) {
+    const M valid = (hz > F(0.0f)) & finite_mask(hx) & finite_mask(hy) & finite_mask(hz);
+    const F one(1.0f);
+    const F hzs = xsimd::select(valid, hz, one);
+    const F inv = one / hzs;
+    const F dx = xsimd::select(valid, hx, F(0.0f)) * inv - b.bx;
+    const F dy = xsimd::select(valid, hy, F(0.0f)) * inv - b.by;
+    const F det = xsimd::max(b.sxx * b.syy - b.sxy * b.sxy, F(1e-20f));
+    const F q = ((dx * dx) * b.syy - ((F(2.0f) * dx) * dy) * b.sxy + (dy * dy) * b.sxx) / det;
+    const F e = F(-0.5f) * q;
+    const M keep = valid & (e >= F(reference::kLeanMinExponent));
+    const F p22 = exp_fast(e) * (F(kLeanInv2Pi) / xsimd::sqrt(det));
+    const F len2 = hx * hx + hy * hy + hz * hz;
+    const F c2 = (hz * hz) / len2;
+    return xsimd::select(keep, p22 / (c2 * c2), F(0.0f));
+}
+
+BATCHTEX_HOT F lobe_area(const LobeB& b, const F& wx, const F& wy, const F& wz) {
+    const F mu = (wz + wx * b.bx) + wy * b.by;
+    const F s2 = ((wx * wx) * b.sxx + ((F(2.0f) * wx) * wy) * b.sxy) + (wy * wy) * b.syy;
+    const F s = xsimd::sqrt(xsimd::max(s2, F(1e-30f)));
+    const F r = mu / s;
+    const F cdf = F(0.5f) * xsimd::erfc(-r * F(kLeanInvSqrt2));
+    const F pdf = exp_fast(xsimd::max(F(-0.5f) * (r * r), F(reference::kLeanMinExponent))) *
+                  F(kLeanInvSqrt2Pi);
+    return mu * cdf + s * pdf;
+}
+
+BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0) {
+    const F zero(0.0f), one(1.0f);
+    M valid = (l[2] > zero) & (v[2] > zero);
+    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid = valid & finite_mask(l[k]) & finite_mask(v[k]);
+    // Invalid lanes compute on a harmless (0, 0, 1) pair and are zeroed at the end.
+    F lv[3], vv[3];
+    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) {
+        lv[k] = xsimd::select(valid, l[k], k == 2 ? one : zero);
+        vv[k] = xsimd::select(valid, v[k], k == 2 ? one : zero);
+    }
+    const F il = one / xsimd::sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]);
+    const F iv = one / xsimd::sqrt(vv[0] * vv[0] + vv[1] * vv[1] + vv[2] * vv[2]);
+    const F lx = lv[0] * il, ly = lv[1] * il, lz = lv[2] * il;
+    const F vx = vv[0] * iv, vy = vv[1] * iv, vz = vv[2] * iv;
+    F hx = lx + vx, hy = ly + vy, hz = lz + vz;
+    const F ih = one / xsimd::sqrt(hx * hx + hy * hy + hz * hz);
+    hx = hx * ih, hy = hy * ih, hz = hz * ih;
+    const F vh = vx * hx + vy * hy + vz * hz;
+    const F d = lobe_ndf(b, hx, hy, hz);
+    const F c = xsimd::max(one - vh, zero);
+    const F c2 = c * c;
+    const F fr = f0 + (one - f0) * (c2 * c2 * c);
+    const F gl = lz / xsimd::max(lobe_area(b, lx, ly, lz), lz);
+    const F gv = vz / xsimd::max(lobe_area(b, vx, vy, vz), vz);
+    const F f = fr * d * gl * gv / (F(4.0f) * lz * vz);
+    return xsimd::select(valid, f, zero);
+}
+
+/// Runs block(in, out) over n lanes of nin input and nout output streams; the tail goes
+/// through the same block on a padded copy (pad[k] fills input k's unused lanes).
+template <int NIn, int NOut, class Block>
+BATCHTEX_HOT void lean_run(const float* const (&in)[NIn], const float (&pad)[NIn], float* const (&out)[NOut],
+                           size_t n, Block&& block) {
+    size_t i = 0;
+    for (; i + W <= n; i += W) {
+        F x[NIn], y[NOut];
+        BATCHTEX_UNROLL for (int k = 0; k < NIn; ++k) x[k] = F::load_unaligned(in[k] + i);
+        block(x, y);
+        BATCHTEX_UNROLL for (int k = 0; k < NOut; ++k) y[k].store_unaligned(out[k] + i);
+    }
+    if (i == n) return;
+    const size_t r = n - i;
+    alignas(64) float tin[NIn][W], tout[NOut][W];
+    for (int k = 0; k < NIn; ++k)
+        for (int j = 0; j < W; ++j) tin[k][j] = size_t(j) < r ? in[k][i + j] : pad[k];
+    F x[NIn], y[NOut];
+    for (int k = 0; k < NIn; ++k) x[k] = F::load_aligned(tin[k]);
+    block(x, y);
+    for (int k = 0; k < NOut; ++k) {
+        y[k].store_aligned(tout[k]);
+        for (size_t j = 0; j < r; ++j) out[k][i + j] = tout[k][j];
+    }
+}
+
+void lean_finish_kernel(float* lobes, size_t n, float s0) noexcept {
+    float* const p[5] = {lobes, lobes + n, lobes + 2 * n, lobes + 3 * n, lobes + 4 * n};
+    const float* const in[5] = {p[0], p[1], p[2], p[3], p[4]};
+    const float pad[5] = {0, 0, 0, 0, 0};
+    const F fs0(s0);
+    lean_run<5, 5>(in, pad, p, n, [&](const F (&x)[5], F (&y)[5]) {
+        const LobeB b = lobe_finish(x[0], x[1], x[2], x[3], x[4], fs0);
+        y[0] = b.bx, y[1] = b.by, y[2] = b.sxx, y[3] = b.syy, y[4] = b.sxy;
+    });
+}
+
+void lean_ndf_kernel(const LeanKernelArgs& a) noexcept {
+    const float* const in[8] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax, a.ay, a.az};
+    const float pad[8] = {0, 0, 1, 1, 0, 0, 0, 1};
+    float* const out[1] = {a.out};
+    lean_run<8, 1>(in, pad, out, a.n, [](const F (&x)[8], F (&y)[1]) {
+        y[0] = lobe_ndf({x[0], x[1], x[2], x[3], x[4]}, x[5], x[6], x[7]);
+    });
+}
+
+void lean_area_kernel(const LeanKernelArgs& a) noexcept {
+    const float* const in[8] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax, a.ay, a.az};
+    const float pad[8] = {0, 0, 1, 1, 0, 0, 0, 1};
+    float* const out[1] = {a.out};
+    lean_run<8, 1>(in, pad, out, a.n, [](const F (&x)[8], F (&y)[1]) {
+        y[0] = lobe_area({x[0], x[1], x[2], x[3], x[4]}, x[5], x[6], x[7]);
+    });
+}
+
+void lean_brdf_kernel(const LeanKernelArgs& a) noexcept {
+    const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax, a.ay, a.az, a.vx, a.vy, a.vz};
+    const float pad[11] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1};
+    float* const out[1] = {a.out};
+    const F f0(a.f0);
+    lean_run<11, 1>(in, pad, out, a.n, [&](const F (&x)[11], F (&y)[1]) {
+        const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
+        y[0] = lobe_brdf({x[0], x[1], x[2], x[3], x[4]}, l, v, f0);
+    });
+}
+
+}  // namespace
+}  // namespace batchtex::detail::BATCHTEX_ISA_NS

@@ -1,0 +1,37 @@
+// The LEAN kernels' interface, as plain data (shared by the baseline dispatch in
+// src/lean/ and the per-ISA TUs src/kernels/lean_isa.cpp).
+#pragma once
+
+#include <cstddef>
+
+namespace batchtex::detail {
+
+/// Lobe channels (float[n] each) and the directions the evaluators read.
+struct LeanKernelArgs {
+    const float *bx = nullptr, *by = nullptr, *sxx = nullptr, *syy = nullptr, *sxy = nullptr;
+    const float *ax = nullptr, *ay = nullptr, *az = nullptr;  ///< h (ndf), w (area) or l (brdf)
+    const float *vx = nullptr, *vy = nullptr, *vz = nullptr;  ///< v (brdf)
+    float f0 = 0;
+    float* out = nullptr;
+    size_t n = 0;
+};
+
+struct LeanKernelTable {
+    /// In place over float[5][n]: (Bx, By, Mxx, Myy, Mxy) -> (Bx, By, vxx, vyy, cxy).
+    void (*finish)(float* lobes, size_t n, float s0) noexcept;
+    void (*ndf)(const LeanKernelArgs& a) noexcept;
+    void (*area)(const LeanKernelArgs& a) noexcept;
+    void (*brdf)(const LeanKernelArgs& a) noexcept;
+};
+
+namespace sse4 {
+const LeanKernelTable& lean_kernel_table() noexcept;
+}
+namespace avx2 {
+const LeanKernelTable& lean_kernel_table() noexcept;
+}
+namespace avx512 {
+const LeanKernelTable& lean_kernel_table() noexcept;
+}
+
+}  // namespace batchtex::detail
