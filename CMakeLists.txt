@@ -55,6 +55,7 @@ add_library(batchtex_core OBJECT
   src/env/envmap.cpp
   src/reference/lean.cpp
   src/lean/lean_map.cpp
+  src/lean/lean_scene.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core

@@ -6,10 +6,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <limits>
 #include <vector>
 
 #include "batchtex/lean.h"
+#include "batchtex/lean_scene.h"
 #include "reference/lean.h"
 #include "test_util.h"
 
@@ -705,4 +710,61 @@ TEST_CASE("lean 8- and 16-bit normal-map files decode without sRGB") {
         CHECK(worst < (bits == 8 ? 2e-2 : 1e-4));
         std::remove(file.c_str());
     }
+}
+
+namespace {
+LeanSceneParams small_scene() {
+    LeanSceneParams p;
+    p.plane.width = 96;
+    p.plane.height = 60;
+    p.samples = 16;
+    p.repeat = 1;
+    return p;
+}
+}  // namespace
+
+TEST_CASE("lean scene beats naive filtered normals and its truth is deterministic") {
+    const Image normals = procedural_bump_normals(128);
+    LeanSceneParams p = small_scene();
+    p.truth_threads = 1;
+    const LeanSceneResult a = render_lean_scene(normals, p);
+    p.truth_threads = 2;
+    p.config.isa = Isa::Scalar;
+    const LeanSceneResult b = render_lean_scene(normals, p);
+    CHECK(a.pixels > 0);
+    CHECK(a.truth.texels == b.truth.texels);  // whatever the thread count
+    MESSAGE("rmse naive " << a.naive_rmse << ", lean " << a.lean_rmse);
+    CHECK(std::isfinite(a.lean_rmse));
+    CHECK(a.lean_rmse < 0.7 * a.naive_rmse);
+    // The SIMD path's images agree with the scalar reference's (BRDF tolerance 1e-5 and
+    // the filters' own).
+    double worst = 0, peak = 0;
+    for (size_t i = 0; i < a.lean.texels.size(); ++i) {
+        worst = std::max(worst, double(std::abs(a.lean.texels[i] - b.lean.texels[i])));
+        peak = std::max(peak, double(b.lean.texels[i]));
+    }
+    CHECK(worst <= 1e-4 * peak);
+    for (float v : a.lean.texels) CHECK(std::isfinite(v));
+}
+
+TEST_CASE("lean CLI writes lean.csv with naive and lean rows") {
+    // (One run: starting the tool takes about a second on a loaded machine. Bad files are
+    // tested through the library, which the tool reports as batchtex ERROR, exit 1.)
+    namespace fs = std::filesystem;
+    const std::string dir = test::tmp_path("lean_cli");
+    fs::remove_all(dir);
+    const std::string cmd = std::string("'") + BATCHTEX_CLI + "' lean -o '" + dir +
+                            "' --width 48 --height 32 --samples 4 --size 64 --repeat 1 --filter trilinear -q";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    std::ifstream in(dir + "/lean.csv");
+    std::string header, naive, lean;
+    std::getline(in, header);
+    std::getline(in, naive);
+    std::getline(in, lean);
+    CHECK(header == "method,ns_per_sample,rmse");
+    CHECK(naive.rfind("naive,", 0) == 0);
+    CHECK(lean.rfind("lean,", 0) == 0);
+    for (const char* f : {"naive.exr", "lean.png", "truth.exr", "naive_error.png", "lean_error.exr"})
+        CHECK(fs::exists(dir + "/" + f));
+    fs::remove_all(dir);
 }

@@ -204,6 +204,11 @@ void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, fl
 double lean_variance_error_bound(int bits, double sc, double max_slope);
 double lean_max_specular_power(int bits, double sc = 1.0);
 
+/// Loads a normal-map file (level 0, never sRGB-linearised) and decodes it: Auto takes
+/// Unorm for integer files and Signed for float ones. Throws Error naming the file.
+Image load_normal_map(const std::string& filename, NormalEncoding encoding = NormalEncoding::Auto,
+                      bool flip_y = false);
+
 /// Decodes a loaded normal-map image by encoding: Unorm maps 2v - 1; Signed keeps v.
 /// (Exposed so callers can build naive filtered-normal textures from the same decode.)
 Image decode_normals(const Image& raw, NormalEncoding encoding, bool flip_y);

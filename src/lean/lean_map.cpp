@@ -112,22 +112,32 @@ LeanMap LeanMap::from_normals(const Image& normals, const LeanOptions& opt) {
     return m;
 }
 
-LeanMap LeanMap::load(const std::string& filename, const LeanOptions& opt) {
-    LeanOptions o = opt;
-    if (o.encoding == NormalEncoding::Auto) {
+Image load_normal_map(const std::string& filename, NormalEncoding encoding, bool flip_y) {
+    if (encoding == NormalEncoding::Auto) {
         auto in = OIIO::ImageInput::open(filename);
         if (!in) throw Error("cannot load '" + filename + "': " + OIIO::geterror());
         const OIIO::TypeDesc f = in->spec().format;
-        o.encoding = (f == OIIO::TypeDesc::FLOAT || f == OIIO::TypeDesc::HALF || f == OIIO::TypeDesc::DOUBLE)
-                         ? NormalEncoding::Signed
-                         : NormalEncoding::Unorm;
+        encoding = (f == OIIO::TypeDesc::FLOAT || f == OIIO::TypeDesc::HALF || f == OIIO::TypeDesc::DOUBLE)
+                       ? NormalEncoding::Signed
+                       : NormalEncoding::Unorm;
     }
     LoadOptions lo;
     lo.linearize_srgb = false;  // normals are data, never colour
     lo.use_file_mips = false;
     const Image raw = load_image(filename, lo);
+    if (raw.nchannels < 2)
+        throw Error("cannot load '" + filename + "' as a normal map: it has " + std::to_string(raw.nchannels) +
+                    " channel (2 to 4 needed)");
+    return decode_normals(raw, encoding, flip_y);
+}
+
+LeanMap LeanMap::load(const std::string& filename, const LeanOptions& opt) {
+    LeanOptions o = opt;
+    o.encoding = NormalEncoding::Signed;
+    o.flip_y = false;
+    const Image n = load_normal_map(filename, opt.encoding, opt.flip_y);
     try {
-        return from_normals(raw, o);
+        return from_normals(n, o);
     } catch (const Error& e) {
         throw Error("cannot load '" + filename + "' as a normal map: " + e.what());
     }

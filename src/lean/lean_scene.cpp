@@ -1,0 +1,287 @@
+// The LEAN scene: naive filtered normals vs LEAN vs a supersampled truth on the ground plane.
+#include "batchtex/lean_scene.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "batchtex/metrics.h"
+#include "reference/lean.h"
+#include "reference/reference.h"
+#include "reference/rng.h"
+
+namespace batchtex {
+
+namespace {
+
+constexpr double kPi2 = 6.283185307179586;
+
+// Runs fn(begin, end) over [0, n) in chunks, on `threads` threads (0 = all, 1 = here).
+template <class Fn>
+void chunked(size_t n, int threads, Fn&& fn) {
+    constexpr size_t kChunk = 4096;
+    const size_t nchunks = (n + kChunk - 1) / kChunk;
+    auto body = [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k != r.end(); ++k) fn(k * kChunk, std::min(n, (k + 1) * kChunk));
+    };
+    const tbb::blocked_range<size_t> all(0, nchunks, 1);
+    if (threads == 1 || nchunks <= 1) body(all);
+    else if (threads <= 0) tbb::parallel_for(all, body);
+    else {
+        tbb::task_arena arena(threads);
+        arena.execute([&] { tbb::parallel_for(all, body); });
+    }
+}
+
+template <class Fn>
+double median_time(int repeat, Fn&& fn) {
+    std::vector<double> t;
+    for (int i = 0; i < std::max(1, repeat); ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        fn();
+        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(t.begin(), t.end());
+    const size_t m = t.size() / 2;
+    return t.size() % 2 ? t[m] : 0.5 * (t[m - 1] + t[m]);
+}
+
+// Shirley-Chiu concentric map of [0,1)^2 onto the unit disc (as src/reference/truth.cpp).
+void concentric_disc(double u, double v, double& x, double& y) {
+    const double a = 2 * u - 1, b = 2 * v - 1;
+    if (a == 0 && b == 0) {
+        x = y = 0;
+        return;
+    }
+    double r, phi;
+    if (std::abs(a) > std::abs(b)) {
+        r = a;
+        phi = (kPi2 / 8) * (b / a);
+    } else {
+        r = b;
+        phi = (kPi2 / 4) - (kPi2 / 8) * (a / b);
+    }
+    x = r * std::cos(phi);
+    y = r * std::sin(phi);
+}
+
+// Unit normals after the build's clamps (NaN -> flat, nz >= kLeanMinNz), 3 channels.
+Image clean_normals(const Image& n) {
+    Image out(n.width, n.height, 3);
+    for (int y = 0; y < n.height; ++y)
+        for (int x = 0; x < n.width; ++x) {
+            const float* t = n.texel(x, y);
+            const float z = n.nchannels >= 3 ? t[2] : std::sqrt(std::max(0.0f, 1 - t[0] * t[0] - t[1] * t[1]));
+            float lobe[5];
+            lean_lobe_of_normal(t[0], t[1], z, 0.0f, lobe);
+            const float inv = 1.0f / std::sqrt(lobe[0] * lobe[0] + lobe[1] * lobe[1] + 1.0f);
+            float* o = out.texel(x, y);
+            o[0] = lobe[0] * inv, o[1] = lobe[1] * inv, o[2] = inv;
+        }
+    return out;
+}
+
+// View direction (tangent frame, toward the camera) at a point of the plane given by its
+// unreduced (s, t).
+void view_dir(const GroundPlane& g, double s, double t, double v[3]) {
+    const double x = -s * g.period(), y = -t * g.period(), z = g.params().camera_height;
+    const double inv = 1 / std::sqrt(x * x + y * y + z * z);
+    v[0] = x * inv, v[1] = y * inv, v[2] = z * inv;
+}
+
+Image grey(const Image& one) {
+    Image out(one.width, one.height, 3);
+    for (size_t i = 0; i < one.texels.size(); ++i)
+        for (int c = 0; c < 3; ++c) out.texels[3 * i + c] = one.texels[i];
+    return out;
+}
+
+Image abs_diff(const Image& a, const Image& b) {
+    Image d = a;
+    for (size_t i = 0; i < d.texels.size(); ++i) d.texels[i] = std::abs(a.texels[i] - b.texels[i]);
+    return d;
+}
+
+}  // namespace
+
+Image procedural_bump_normals(int size, uint64_t seed) {
+    if (size < 16) throw Error("procedural_bump_normals: size must be >= 16 (got " + std::to_string(size) + ")");
+    struct Wave {
+        double fx, fy, slope, phase;  // integer cycles per texture; slope amplitude
+    };
+    std::vector<Wave> waves;
+    SplitMix64 rng{seed};
+    // Ridges along s (their crests run along t): the anisotropic part.
+    waves.push_back({double(size / 12), double(size / 128), 0.35, 0.3});
+    waves.push_back({double(size / 20), -double(size / 256), 0.2, 1.7});
+    // Random waves, wavelengths 8 to 32 texels.
+    for (int k = 0; k < 8; ++k) {
+        const double wl = 8 * std::pow(4.0, rng.uniform());
+        const double a = kPi2 * rng.uniform();
+        waves.push_back({std::round(size / wl * std::cos(a)), std::round(size / wl * std::sin(a)), 0.15,
+                         kPi2 * rng.uniform()});
+    }
+    Image img(size, size, 3);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            // Height h = sum A sin(2 pi (fx x + fy y) / size + phase) at the texel centre;
+            // slope amplitude A 2 pi |f| / size = w.slope. Normal ~ (-dh/dx, -dh/dy, 1).
+            double gx = 0, gy = 0;
+            for (const Wave& w : waves) {
+                const double f = std::hypot(w.fx, w.fy);
+                if (f == 0) continue;
+                const double ph = kPi2 * (w.fx * (x + 0.5) + w.fy * (y + 0.5)) / size + w.phase;
+                const double c = w.slope * std::cos(ph) / f;
+                gx += c * w.fx, gy += c * w.fy;
+            }
+            const double inv = 1 / std::sqrt(gx * gx + gy * gy + 1);
+            float* o = img.texel(x, y);
+            o[0] = float(-gx * inv), o[1] = float(-gy * inv), o[2] = float(inv);
+        }
+    return img;
+}
+
+LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p) {
+    if (normals.width < 1 || normals.height < 1) throw Error("lean scene: empty normal map");
+    if (p.samples < 1) throw Error("lean scene: samples must be >= 1");
+    if (p.repeat < 1) throw Error("lean scene: repeat must be >= 1");
+    GroundPlane::Params gp = p.plane;
+    gp.texture_size = normals.width;
+    const GroundPlane scene(gp);
+    LeanOptions lo;
+    lo.base_roughness = p.base_roughness;
+    lo.encoding = NormalEncoding::Signed;
+    const LeanMap map = LeanMap::from_normals(normals, lo);
+    const float s0 = map.base_variance();
+    const MipPyramid npyr(clean_normals(normals));
+
+    double l[3] = {p.light_dir[0], p.light_dir[2], p.light_dir[1]};  // world -> tangent
+    const double ll = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+    if (!(ll > 0) || !(l[2] > 0)) throw Error("lean scene: the light must be above the plane");
+    for (double& c : l) c /= ll;
+    const float lzE = float(l[2]) * p.irradiance;
+
+    const RequestArrays hits = compact_hits(scene.requests());
+    const size_t n = hits.size();
+    std::vector<float> lx(n, float(l[0])), ly(n, float(l[1])), lz(n, float(l[2]));
+    std::vector<float> vx(n), vy(n), vz(n);
+    for (size_t i = 0; i < n; ++i) {
+        const size_t px = hits.pixel[i];
+        double s, t, v[3];
+        scene.map(double(px % size_t(gp.width)) + 0.5, double(px / size_t(gp.width)) + 0.5, s, t);
+        view_dir(scene, s, t, v);
+        vx[i] = float(v[0]), vy[i] = float(v[1]), vz[i] = float(v[2]);
+    }
+    const SampleRequests req = hits.view();
+    const int threads = p.config.threads;
+
+    LeanSceneResult r;
+    r.pixels = n;
+    std::vector<float> f(n), nbuf(3 * n);
+    LeanLobes lobes;
+    auto shade = [&] {
+        chunked(n, threads, [&](size_t b, size_t e) {
+            const LeanLobesView sub{lobes.channel(0) + b, lobes.channel(1) + b, lobes.channel(2) + b,
+                                    lobes.channel(3) + b, lobes.channel(4) + b, e - b};
+            lean_brdf(sub, {lx.data() + b, ly.data() + b, lz.data() + b, e - b},
+                      {vx.data() + b, vy.data() + b, vz.data() + b, e - b}, p.f0, f.data() + b, p.config.isa);
+        });
+    };
+    auto to_image = [&] {
+        std::vector<float> rad(n);
+        for (size_t i = 0; i < n; ++i) rad[i] = f[i] * lzE;
+        return grey(compose_image(hits, rad.data(), 1, {0.0f}));
+    };
+
+    // (a) naive: filtered normals, renormalised, the base lobe.
+    lobes.resize(n);
+    r.naive_ns = median_time(p.repeat, [&] {
+        sample(npyr, p.opt, req, 3, nbuf.data(), p.config);
+        chunked(n, threads, [&](size_t b, size_t e) {
+            float lobe[5];
+            for (size_t i = b; i < e; ++i) {
+                lean_lobe_of_normal(nbuf[i], nbuf[n + i], nbuf[2 * n + i], s0, lobe);
+                for (int c = 0; c < 5; ++c) lobes.channel(c)[i] = lobe[c];
+            }
+        });
+        shade();
+    }) * 1e9 / double(std::max<size_t>(n, 1));
+    r.naive = to_image();
+
+    // (b) LEAN.
+    r.lean_ns = median_time(p.repeat, [&] {
+        map.lookup(p.opt, req, lobes, p.config);
+        shade();
+    }) * 1e9 / double(std::max<size_t>(n, 1));
+    r.lean = to_image();
+
+    // (c) truth: each subsample shaded with the base-level normal at the exact mapping.
+    const int w = gp.width, h = gp.height;
+    Image truth(w, h, 1);
+    int nx = int(std::sqrt(double(p.samples)));
+    while (nx > 1 && p.samples % nx != 0) --nx;
+    const int ny = p.samples / nx;
+    constexpr double kSigma = 0.5, kRadius = 1.5;
+    TextureOpt topt;
+    topt.swrap = topt.twrap = Wrap::Periodic;
+    const float lf[3] = {float(l[0]), float(l[1]), float(l[2])};
+    std::atomic<int> rows_done{0};
+    auto rows = [&](const tbb::blocked_range<int>& rr) {
+        for (int y = rr.begin(); y != rr.end(); ++y) {
+            for (int x = 0; x < w; ++x) {
+                SplitMix64 rng{p.seed * 0x632be59bd9b4e019ull + uint64_t(y) * w + x};
+                double acc = 0, wsum = 0;
+                for (int j = 0; j < ny; ++j)
+                    for (int i = 0; i < nx; ++i) {
+                        double dx, dy;
+                        concentric_disc((i + rng.uniform()) / nx, (j + rng.uniform()) / ny, dx, dy);
+                        dx *= kRadius, dy *= kRadius;
+                        const double wt = std::exp(-(dx * dx + dy * dy) / (2 * kSigma * kSigma));
+                        wsum += wt;
+                        double s, t;
+                        if (!scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) continue;
+                        float nn[3], lobe[5];
+                        reference::bilinear_at(npyr, 0, float(s - std::floor(s)), float(t - std::floor(t)), topt, nn);
+                        lean_lobe_of_normal(nn[0], nn[1], nn[2], s0, lobe);
+                        double v[3];
+                        view_dir(scene, s, t, v);
+                        const float vf[3] = {float(v[0]), float(v[1]), float(v[2])};
+                        const reference::LeanLobe b{lobe[0], lobe[1], lobe[2], lobe[3], lobe[4]};
+                        acc += wt * double(reference::lean_brdf(b, lf, vf, p.f0)) * lzE;
+                    }
+                truth.texel(x, y)[0] = float(acc / wsum);
+            }
+            const int done = ++rows_done;
+            if (p.progress && (done % 8 == 0 || done == h)) {
+                const int bar = 40 * done / h;
+                std::fprintf(stderr, "\rlean truth: [%.*s%*s] %3d%%", bar, "########################################",
+                             40 - bar, "", 100 * done / h);
+                if (done == h) std::fputc('\n', stderr);
+            }
+        }
+    };
+    const tbb::blocked_range<int> all(0, h, 1);
+    if (p.truth_threads == 1) rows(all);
+    else if (p.truth_threads <= 0) tbb::parallel_for(all, rows);
+    else {
+        tbb::task_arena arena(p.truth_threads);
+        arena.execute([&] { tbb::parallel_for(all, rows); });
+    }
+    r.truth = grey(truth);
+
+    std::vector<unsigned char> mask(size_t(w) * h, 0);
+    for (size_t i = 0; i < n; ++i) mask[hits.pixel[i]] = 1;
+    r.naive_rmse = compare_images(r.naive, r.truth, 1, mask.data()).rmse;
+    r.lean_rmse = compare_images(r.lean, r.truth, 1, mask.data()).rmse;
+    r.naive_error = abs_diff(r.naive, r.truth);
+    r.lean_error = abs_diff(r.lean, r.truth);
+    return r;
+}
+
+}  // namespace batchtex
