@@ -22,6 +22,8 @@ commands:
   requests   write the ground plane's requests as a request file: -o REQUESTS.exr
   hdrmerge   IMG1 IMG2 ... -o OUT.exr: merge a bracket of exposures into a linear HDR
              image (Debevec & Malik response recovery); --demo -o DIR for a built-in one
+  lean       [NORMALMAP] -o DIR: naive filtered normals vs LEAN vs truth on a shiny
+             bumpy ground plane; images and DIR/lean.csv
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -47,6 +49,7 @@ int main(int argc, char** argv) {
         if (cmd == "report") return cmd_report(rest);
         if (cmd == "requests") return cmd_requests(rest);
         if (cmd == "hdrmerge") return cmd_hdrmerge(rest);
+        if (cmd == "lean") return cmd_lean(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {
