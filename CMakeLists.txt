@@ -53,6 +53,8 @@ add_library(batchtex_core OBJECT
   src/reference/truth.cpp
   src/scene/ground_plane.cpp
   src/env/envmap.cpp
+  src/env/env_io.cpp
+  src/env/env_convert.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core

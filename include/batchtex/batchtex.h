@@ -2,6 +2,8 @@
 #pragma once
 
 #include "batchtex/direction.h"
+#include "batchtex/env_convert.h"
+#include "batchtex/env_layouts.h"
 #include "batchtex/envmap.h"
 #include "batchtex/footprint.h"
 #include "batchtex/image.h"

@@ -3,14 +3,28 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "batchtex/direction.h"
 #include "batchtex/image.h"
+#include "batchtex/sampler.h"
+#include "batchtex/types.h"
 
 namespace batchtex {
 
 enum class EnvLayout { LatLong, Cube };
+
+/// A batch of lookups by direction, as structure-of-arrays spans (OIIO's environment(R,
+/// dRdx, dRdy)). Directions need not be unit length; the differentials are those of the
+/// same (unnormalised) vectors per pixel step in x and in y. Null differential arrays
+/// count as zero (a magnified lookup: bilinear on level 0).
+struct EnvRequests {
+    const float* dir[3] = {};  ///< x, y, z of each direction
+    const float* ddx[3] = {};  ///< dD/dx
+    const float* ddy[3] = {};  ///< dD/dy
+    size_t n = 0;
+};
 
 /// An environment map: one pyramid (lat-long, any width x height) or six (cube faces
 /// +x, -x, +y, -y, +z, -z, square and all the same size), each with the map's channels
@@ -31,9 +45,52 @@ public:
     int width() const noexcept { return faces_.empty() ? 0 : faces_[0].width(); }
     int height() const noexcept { return faces_.empty() ? 0 : faces_[0].height(); }
 
+    /// Filtered lookup by direction: result is float[nchannels][req.n] as sample() gives.
+    /// Each direction and its differentials become a footprint on the map through the exact
+    /// Jacobian of the mapping, which then goes through sample() with opt's filter (opt's
+    /// wrap modes are ignored: the layout sets them).
+    /// - lat-long: s periodic, t clamped (a footprint over a pole sees the top or bottom
+    ///   row repeated, which for a smooth map is the pole's value). ds/dD grows as
+    ///   1/sin(theta) toward the poles; |dsdx|, |dsdy| are clamped to 0.5 (half the map:
+    ///   a footprint that wide covers every azimuth anyway), and a direction on the pole
+    ///   axis itself gets dsdx = 0.5 where its differential is not zero. That is for aniso
+    ///   and ewa, which follow the stretched footprint. The isotropic filters (point,
+    ///   bilinear, bicubic, trilinear) get the s-derivatives times sin(theta) instead: their
+    ///   level of detail then follows the footprint's size on the sphere (as at the
+    ///   equator) rather than blurring the polar rows by the 1/sin(theta) stretch; rows near
+    ///   a pole are nearly one direction, so the lesser filtering in s there costs little.
+    /// - cube: the direction's face (direction.h's tie rule) is looked up on a padded copy
+    ///   of that face whose border (cube_border() texels, 1/8 of the face, at least 2) is
+    ///   the neighbouring faces reprojected onto the face's plane (bilinear in the
+    ///   neighbour). Bilinear, trilinear, aniso and ewa therefore filter across cube edges
+    ///   and corners with the neighbours' texels, up to a footprint reach of the border;
+    ///   beyond it the padded face is clamped. The padded faces are built on the first
+    ///   lookup (thread-safe) and share nothing with face(f).
+    /// - an invalid direction (NaN, Inf, zero) gives opt.fill in every channel.
+    void lookup(const TextureOpt& opt, const EnvRequests& req, int nchannels, float* result,
+                const SampleConfig& config = {}) const;
+
+    /// Resampled copies in the other layout: each output texel's direction and its
+    /// differentials (one output texel step) go through lookup() with opt (ewa or aniso
+    /// recommended; the footprint is the output texel's). Throws Error for a size < 1.
+    EnvMap to_cube(int n, const TextureOpt& opt, const SampleConfig& config = {}) const;
+    EnvMap to_latlong(int width, int height, const TextureOpt& opt,
+                      const SampleConfig& config = {}) const;
+
+    /// Level-0 image of face f (or the lat-long image), without the pyramid.
+    Image face_image(int f) const { return Image(faces_[f].level(0)); }
+    /// Border of the padded cube faces that lookup() filters, in level-0 texels.
+    int cube_border() const noexcept;
+    /// The padded face f that cube lookups use (size n + 2 cube_border()); built on demand.
+    const MipPyramid& padded_face(int f) const;
+    /// Total power of channel c: sum of texel x its exact solid angle (double).
+    double power(int c) const;
+
 private:
+    struct Padded;
     EnvLayout layout_ = EnvLayout::LatLong;
     std::vector<MipPyramid> faces_;
+    std::shared_ptr<Padded> padded_;
 };
 
 const char* env_layout_name(EnvLayout l) noexcept;

@@ -1,9 +1,20 @@
-// EnvMap construction.
+// EnvMap: construction, filtered lookup by direction, layout conversion, power.
 #include "batchtex/envmap.h"
 
+#include <algorithm>
+#include <cmath>
+#include <mutex>
 #include <string>
 
+#include "env/env_footprint.h"
+
 namespace batchtex {
+
+// The padded cube faces of lookup(), built once on first use.
+struct EnvMap::Padded {
+    std::once_flag once;
+    std::vector<MipPyramid> faces;
+};
 
 EnvMap EnvMap::from_latlong(const Image& img) {
     if (img.width < 1 || img.height < 1 || img.nchannels < 1)
@@ -11,6 +22,7 @@ EnvMap EnvMap::from_latlong(const Image& img) {
     EnvMap m;
     m.layout_ = EnvLayout::LatLong;
     m.faces_.emplace_back(img);
+    m.padded_ = std::make_shared<Padded>();
     return m;
 }
 
@@ -33,11 +45,263 @@ EnvMap EnvMap::from_cube(const std::array<Image, 6>& faces) {
     EnvMap m;
     m.layout_ = EnvLayout::Cube;
     for (const Image& im : faces) m.faces_.emplace_back(im);
+    m.padded_ = std::make_shared<Padded>();
     return m;
 }
 
 const char* env_layout_name(EnvLayout l) noexcept {
     return l == EnvLayout::Cube ? "cube" : "latlong";
+}
+
+int EnvMap::cube_border() const noexcept {
+    return layout_ == EnvLayout::Cube ? std::max(2, (width() + 7) / 8) : 0;
+}
+
+namespace {
+
+// Bilinear on level 0 of one face at face coordinates (s, t), clamped to the face.
+void face_bilinear(const ImageView& im, double s, double t, float* out) {
+    const int n = im.width, nc = im.nchannels;
+    const double x = std::clamp(s * n - 0.5, 0.0, double(n - 1));
+    const double y = std::clamp(t * n - 0.5, 0.0, double(n - 1));
+    const int x0 = std::min(int(x), n - 1), y0 = std::min(int(y), n - 1);
+    const int x1 = std::min(x0 + 1, n - 1), y1 = std::min(y0 + 1, n - 1);
+    const double fx = x - x0, fy = y - y0;
+    for (int c = 0; c < nc; ++c) {
+        const double a = im.texel(x0, y0)[c] * (1 - fx) + im.texel(x1, y0)[c] * fx;
+        const double b = im.texel(x0, y1)[c] * (1 - fx) + im.texel(x1, y1)[c] * fx;
+        out[c] = float(a * (1 - fy) + b * fy);
+    }
+}
+
+}  // namespace
+
+const MipPyramid& EnvMap::padded_face(int f) const {
+    std::call_once(padded_->once, [this] {
+        if (layout_ != EnvLayout::Cube) return;
+        const int n = width(), nc = nchannels(), b = cube_border(), p = n + 2 * b;
+        for (int f2 = 0; f2 < 6; ++f2) {
+            const ImageView src = faces_[f2].level(0);
+            Image img(p, p, nc);
+            for (int j = 0; j < p; ++j)
+                for (int i = 0; i < p; ++i) {
+                    const int fi = i - b, fj = j - b;
+                    if (fi >= 0 && fi < n && fj >= 0 && fj < n) {
+                        std::copy_n(src.texel(fi, fj), nc, img.texel(i, j));
+                        continue;
+                    }
+                    // The face's plane extended past its edge: the direction through this
+                    // texel centre, looked up on the face it really lands on.
+                    double d[3], s, t;
+                    cube_to_direction(f2, (fi + 0.5) / n, (fj + 0.5) / n, d);
+                    const int g = direction_to_cube(d[0], d[1], d[2], s, t);
+                    face_bilinear(faces_[g].level(0), s, t, img.texel(i, j));
+                }
+            padded_->faces.emplace_back(img);
+        }
+    });
+    return layout_ == EnvLayout::Cube ? padded_->faces[f] : faces_[f];
+}
+
+void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchannels,
+                    float* result, const SampleConfig& config) const {
+    if (faces_.empty()) throw Error("EnvMap::lookup: empty environment map");
+    if (!req.dir[0] || !req.dir[1] || !req.dir[2])
+        throw Error("EnvMap::lookup: direction arrays missing");
+    const size_t n = req.n;
+    TextureOpt opt = opt_in;
+    auto fetch = [&](size_t i, double d[3], double dx[3], double dy[3]) {
+        for (int k = 0; k < 3; ++k) {
+            d[k] = req.dir[k][i];
+            dx[k] = req.ddx[k] ? req.ddx[k][i] : 0.0;
+            dy[k] = req.ddy[k] ? req.ddy[k][i] : 0.0;
+        }
+        return valid_direction(d[0], d[1], d[2]);
+    };
+    std::vector<float> q(6 * n);
+    float* s = q.data();
+    float* t = s + n;
+    float* dsdx = t + n;
+    float* dtdx = dsdx + n;
+    float* dsdy = dtdx + n;
+    float* dtdy = dsdy + n;
+    auto store = [&](size_t k, const env::MapCoord& c) {
+        s[k] = float(c.s);
+        t[k] = float(c.t);
+        dsdx[k] = float(c.dsdx);
+        dtdx[k] = float(c.dtdx);
+        dsdy[k] = float(c.dsdy);
+        dtdy[k] = float(c.dtdy);
+    };
+    if (layout_ == EnvLayout::LatLong) {
+        opt.swrap = Wrap::Periodic;
+        opt.twrap = Wrap::Clamp;
+        const bool iso = opt.filter != Filter::Aniso && opt.filter != Filter::EWA;
+        for (size_t i = 0; i < n; ++i) {
+            double d[3], dx[3], dy[3];
+            if (!fetch(i, d, dx, dy)) {  // NaN s: sample() gives the fill
+                store(i, {NAN, NAN, 0, 0, 0, 0});
+                continue;
+            }
+            store(i, env::latlong_footprint(d, dx, dy, iso));
+        }
+        SampleRequests r{s, t, dsdx, dtdx, dsdy, dtdy, n};
+        sample(faces_[0], opt, r, nchannels, result, config);
+        return;
+    }
+    // Cube: requests grouped by face (stable), each group through its padded face.
+    opt.swrap = opt.twrap = Wrap::Clamp;
+    const int fn = width(), b = cube_border();
+    const double scale = double(fn) / (fn + 2 * b), off = double(b) / (fn + 2 * b);
+    std::vector<int> face(n);
+    std::array<size_t, 7> start{};
+    std::vector<env::MapCoord> coord(n);
+    for (size_t i = 0; i < n; ++i) {
+        double d[3], dx[3], dy[3];
+        face[i] = fetch(i, d, dx, dy) ? env::cube_footprint(d, dx, dy, coord[i]) : 6;
+        ++start[face[i]];
+    }
+    size_t acc = 0;
+    for (int f = 0; f < 7; ++f) {
+        const size_t c = start[f];
+        start[f] = acc;
+        acc += c;
+    }
+    std::vector<size_t> order(n);
+    std::array<size_t, 7> pos = start;
+    for (size_t i = 0; i < n; ++i) order[pos[face[i]]++] = i;
+    for (size_t k = 0; k < n; ++k) {
+        const size_t i = order[k];
+        if (face[i] == 6) continue;
+        const env::MapCoord& c = coord[i];
+        store(k, {c.s * scale + off, c.t * scale + off, c.dsdx * scale, c.dtdx * scale,
+                  c.dsdy * scale, c.dtdy * scale});
+    }
+    std::vector<float> tmp;
+    for (int f = 0; f <= 6; ++f) {
+        const size_t b0 = start[f], m = (f < 6 ? start[f + 1] : n) - b0;
+        if (m == 0) continue;
+        if (f == 6) {
+            for (size_t k = b0; k < b0 + m; ++k)
+                for (int ch = 0; ch < nchannels; ++ch) result[ch * n + order[k]] = opt.fill;
+            continue;
+        }
+        tmp.resize(size_t(nchannels) * m);
+        SampleRequests r{s + b0, t + b0, dsdx + b0, dtdx + b0, dsdy + b0, dtdy + b0, m};
+        sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
+        for (size_t k = 0; k < m; ++k)
+            for (int ch = 0; ch < nchannels; ++ch)
+                result[ch * n + order[b0 + k]] = tmp[ch * m + k];
+    }
+}
+
+namespace {
+
+// Directions and differentials of every output texel, one texel step each way, and the
+// result turned back into an interleaved image.
+struct DirectionBatch {
+    std::vector<float> v[9];
+    explicit DirectionBatch(size_t n) {
+        for (auto& a : v) a.resize(n);
+    }
+    void set(size_t i, const double d[3], const double dx[3], const double dy[3]) {
+        for (int k = 0; k < 3; ++k) {
+            v[k][i] = float(d[k]);
+            v[3 + k][i] = float(dx[k]);
+            v[6 + k][i] = float(dy[k]);
+        }
+    }
+    EnvRequests requests() const {
+        EnvRequests r;
+        for (int k = 0; k < 3; ++k) {
+            r.dir[k] = v[k].data();
+            r.ddx[k] = v[3 + k].data();
+            r.ddy[k] = v[6 + k].data();
+        }
+        r.n = v[0].size();
+        return r;
+    }
+};
+
+void to_interleaved(const std::vector<float>& planar, size_t offset, size_t n, int nc,
+                    Image& img) {
+    for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
+        for (int c = 0; c < nc; ++c) img.texels[i * nc + c] = planar[c * n + offset + i];
+}
+
+}  // namespace
+
+EnvMap EnvMap::to_cube(int n, const TextureOpt& opt, const SampleConfig& config) const {
+    if (n < 1) throw Error("cube face size must be >= 1, got " + std::to_string(n));
+    const size_t per = size_t(n) * n;
+    DirectionBatch batch(6 * per);
+    for (int f = 0; f < 6; ++f)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                // cube_to_direction is linear in (s, t): a texel step is an exact difference.
+                double d[3], d1[3], d2[3], dx[3], dy[3];
+                const double s = (i + 0.5) / n, t = (j + 0.5) / n;
+                cube_to_direction(f, s, t, d);
+                cube_to_direction(f, s + 1.0 / n, t, d1);
+                cube_to_direction(f, s, t + 1.0 / n, d2);
+                for (int k = 0; k < 3; ++k) {
+                    dx[k] = d1[k] - d[k];
+                    dy[k] = d2[k] - d[k];
+                }
+                batch.set(f * per + size_t(j) * n + i, d, dx, dy);
+            }
+    const int nc = nchannels();
+    std::vector<float> out(size_t(nc) * 6 * per);
+    lookup(opt, batch.requests(), nc, out.data(), config);
+    std::array<Image, 6> faces;
+    for (int f = 0; f < 6; ++f) {
+        faces[f] = Image(n, n, nc);
+        to_interleaved(out, f * per, 6 * per, nc, faces[f]);
+    }
+    return from_cube(faces);
+}
+
+EnvMap EnvMap::to_latlong(int w, int h, const TextureOpt& opt, const SampleConfig& config) const {
+    if (w < 1 || h < 1)
+        throw Error("lat-long size must be at least 1x1, got " + std::to_string(w) + "x" +
+                    std::to_string(h));
+    const size_t npix = size_t(w) * h;
+    DirectionBatch batch(npix);
+    for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i) {
+            // d = (sin th sin ph, cos th, -sin th cos ph), th = pi t, ph = 2 pi s: the
+            // exact derivatives times one texel (1/w in s, 1/h in t).
+            const double s = (i + 0.5) / w, t = (j + 0.5) / h;
+            const double th = kPi * t, ph = 2 * kPi * s;
+            const double st = std::sin(th), ct = std::cos(th), sp = std::sin(ph), cp = std::cos(ph);
+            const double d[3] = {st * sp, ct, -st * cp};
+            const double ks = 2 * kPi / w, kt = kPi / h;
+            const double dx[3] = {st * cp * ks, 0, st * sp * ks};
+            const double dy[3] = {ct * sp * kt, -st * kt, -ct * cp * kt};
+            batch.set(size_t(j) * w + i, d, dx, dy);
+        }
+    const int nc = nchannels();
+    std::vector<float> out(size_t(nc) * npix);
+    lookup(opt, batch.requests(), nc, out.data(), config);
+    Image img(w, h, nc);
+    to_interleaved(out, 0, npix, nc, img);
+    return from_latlong(img);
+}
+
+double EnvMap::power(int c) const {
+    double sum = 0;
+    if (faces_.empty() || c < 0 || c >= nchannels()) return 0;
+    for (int f = 0; f < nfaces(); ++f) {
+        const ImageView im = faces_[f].level(0);
+        for (int j = 0; j < im.height; ++j)
+            for (int i = 0; i < im.width; ++i) {
+                const double omega = layout_ == EnvLayout::Cube
+                                         ? cube_texel_solid_angle(i, j, im.width)
+                                         : latlong_pixel_solid_angle(j, im.width, im.height);
+                sum += double(im.texel(i, j)[c]) * omega;
+            }
+    }
+    return sum;
 }
 
 }  // namespace batchtex

@@ -1,0 +1,454 @@
+// Environment maps: filtered lookup by direction (footprints, constant and smooth maps,
+// seams and poles, lat-long against cube), and the cube layouts on disk.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "batchtex/batchtex.h"
+#include "env/env_footprint.h"
+#include "env_test_util.h"
+
+using namespace batchtex;
+using namespace batchtex::test;
+
+namespace {
+
+double angle_between(const double a[3], const double b[3]) {
+    const double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    const double cr[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                          a[0] * b[1] - a[1] * b[0]};
+    return std::atan2(std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), dot);
+}
+
+// The largest difference between 4-neighbour texels inside any face (or the lat-long
+// image, without the seam), over every channel.
+double max_inner_step(const EnvMap& m) {
+    double mx = 0;
+    for (int f = 0; f < m.nfaces(); ++f) {
+        const ImageView im = m.face(f).level(0);
+        for (int j = 0; j < im.height; ++j)
+            for (int i = 0; i < im.width; ++i)
+                for (int c = 0; c < im.nchannels; ++c) {
+                    if (i + 1 < im.width)
+                        mx = std::max(mx, double(std::fabs(im.texel(i + 1, j)[c] - im.texel(i, j)[c])));
+                    if (j + 1 < im.height)
+                        mx = std::max(mx, double(std::fabs(im.texel(i, j + 1)[c] - im.texel(i, j)[c])));
+                }
+    }
+    return mx;
+}
+
+}  // namespace
+
+TEST_CASE("env map: footprint Jacobians match finite differences of the mappings") {
+    Rng rng(11);
+    int checked_ll = 0, checked_cube = 0;
+    for (int it = 0; it < 4000; ++it) {
+        double d[3], dx[3], dy[3];
+        random_direction(rng, d);
+        const double scale = rng.log_uniform(0.1, 10);
+        for (double& c : d) c *= scale;  // need not be unit length
+        for (int k = 0; k < 3; ++k) {
+            dx[k] = rng.uniform(-1, 1) * 1e-2 * scale;
+            dy[k] = rng.uniform(-1, 1) * 1e-2 * scale;
+        }
+        const double h = 1e-5;
+        auto fd = [&](const double* w, auto map, double& ds, double& dt) {
+            double p[3], m[3], sp = 0, tp = 0, sm = 0, tm = 0;
+            for (int k = 0; k < 3; ++k) p[k] = d[k] + h * w[k], m[k] = d[k] - h * w[k];
+            map(p, sp, tp);
+            map(m, sm, tm);
+            ds = (sp - sm) / (2 * h);
+            dt = (tp - tm) / (2 * h);
+        };
+        const env::MapCoord c = env::latlong_footprint(d, dx, dy);
+        if (c.s > 0.01 && c.s < 0.99 && c.t > 0.02 && c.t < 0.98) {
+            auto ll = [](const double* p, double& s, double& t) {
+                direction_to_latlong(p[0], p[1], p[2], s, t);
+            };
+            double ds, dt;
+            fd(dx, ll, ds, dt);
+            CHECK(c.dsdx == doctest::Approx(ds).epsilon(1e-5).scale(1e-3));
+            CHECK(c.dtdx == doctest::Approx(dt).epsilon(1e-5).scale(1e-3));
+            fd(dy, ll, ds, dt);
+            CHECK(c.dsdy == doctest::Approx(ds).epsilon(1e-5).scale(1e-3));
+            CHECK(c.dtdy == doctest::Approx(dt).epsilon(1e-5).scale(1e-3));
+            ++checked_ll;
+        }
+        env::MapCoord q;
+        const int face = env::cube_footprint(d, dx, dy, q);
+        if (q.s > 0.01 && q.s < 0.99 && q.t > 0.01 && q.t < 0.99) {
+            auto cube = [face](const double* p, double& s, double& t) {
+                CHECK(direction_to_cube(p[0], p[1], p[2], s, t) == face);
+            };
+            double ds, dt;
+            fd(dx, cube, ds, dt);
+            CHECK(q.dsdx == doctest::Approx(ds).epsilon(1e-5).scale(1e-3));
+            CHECK(q.dtdx == doctest::Approx(dt).epsilon(1e-5).scale(1e-3));
+            fd(dy, cube, ds, dt);
+            CHECK(q.dsdy == doctest::Approx(ds).epsilon(1e-5).scale(1e-3));
+            CHECK(q.dtdy == doctest::Approx(dt).epsilon(1e-5).scale(1e-3));
+            ++checked_cube;
+        }
+    }
+    CHECK(checked_ll > 3000);
+    CHECK(checked_cube > 3000);
+    // The pole: every azimuth, |ds| clamped.
+    const double pole[3] = {0, 2, 0}, dx[3] = {0.01, 0, 0}, dy[3] = {0, 0, 0.01};
+    const env::MapCoord c = env::latlong_footprint(pole, dx, dy);
+    CHECK(c.dsdx == env::kMaxLatlongDs);
+    CHECK(c.dtdx == doctest::Approx(0.01 / (2 * kPi)));
+    const double near_pole[3] = {1e-6, 1, 0};
+    const env::MapCoord c2 = env::latlong_footprint(near_pole, dx, dy);
+    CHECK(std::fabs(c2.dsdy) <= env::kMaxLatlongDs);
+    CHECK(std::isfinite(c2.dtdx));
+}
+
+TEST_CASE("env map: constant map gives the constant for every filter and layout") {
+    const float value[3] = {0.25f, 0.5f, 2.0f};
+    const EnvMap maps[] = {EnvMap::from_latlong(constant_image(64, 32, 3, value)),
+                           EnvMap::from_latlong(constant_image(7, 1, 3, value)),
+                           EnvMap::from_cube({constant_image(16, 16, 3, value),
+                                              constant_image(16, 16, 3, value),
+                                              constant_image(16, 16, 3, value),
+                                              constant_image(16, 16, 3, value),
+                                              constant_image(16, 16, 3, value),
+                                              constant_image(16, 16, 3, value)})};
+    Rng rng(5);
+    DirBatch b;
+    for (int i = 0; i < 600; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        if (i < 20) d[0] = 0, d[1] = i % 2 ? 1 : -1, d[2] = 0;  // the poles
+        if (i >= 20 && i < 40) d[0] = 1e-7 * (i - 30), d[1] = 0.3, d[2] = -1;  // the seam
+        if (i >= 40 && i < 60) d[0] = 1, d[1] = 1, d[2] = (i - 50) * 0.1;  // cube edges
+        b.add_random(rng, d, rng.log_uniform(1e-4, 0.8), 20);
+    }
+    for (const EnvMap& m : maps)
+        for (Filter f : kEnvFilters) {
+            CAPTURE(std::string(env_layout_name(m.layout())));
+            CAPTURE(m.width());
+            CAPTURE(std::string(filter_name(f)));
+            const std::vector<float> out = env_lookup(m, opt_of(f), b);
+            const size_t n = b.size();
+            for (int c = 0; c < 3; ++c)
+                for (size_t i = 0; i < n; ++i) {
+                    CAPTURE(i);
+                    REQUIRE(out[c * n + i] == doctest::Approx(value[c]).epsilon(1e-5));
+                }
+        }
+}
+
+TEST_CASE("env map: invalid directions give the fill value") {
+    const EnvMap maps[] = {latlong_of(32, 16, smooth_env), cube_of(8, smooth_env)};
+    DirBatch b;
+    const double zero[3] = {0, 0, 0}, nan3[3] = {NAN, 0, 1}, inf3[3] = {0, INFINITY, 0},
+                 ok[3] = {0, 0, 1}, dnan[3] = {NAN, NAN, NAN};
+    b.add(zero, zero, zero);
+    b.add(nan3, zero, zero);
+    b.add(inf3, zero, zero);
+    b.add(ok, dnan, zero);  // NaN differential: counts as 0 (sample()'s rule)
+    TextureOpt o = opt_of(Filter::EWA);
+    o.fill = -7;
+    for (const EnvMap& m : maps) {
+        const std::vector<float> out = env_lookup(m, o, b, 4);
+        for (int c = 0; c < 4; ++c)
+            for (int i = 0; i < 3; ++i) CHECK(out[c * 4 + i] == -7.0f);
+        float expect[3];
+        smooth_env(ok, expect);
+        for (int c = 0; c < 3; ++c) CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
+        CHECK(out[3 * 4 + 3] == -7.0f);  // a channel past the map's
+    }
+}
+
+TEST_CASE("env map: lookups of a map made from a function of direction match it") {
+    const EnvMap maps[] = {latlong_of(256, 128, smooth_env), cube_of(64, smooth_env)};
+    Rng rng(17);
+    DirBatch b;
+    for (int i = 0; i < 2000; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        // Footprints up to about a texel: the filters' blur stays below the tolerance.
+        b.add_random(rng, d, rng.log_uniform(1e-4, 0.02), 4);
+    }
+    for (const EnvMap& m : maps)
+        for (Filter f : kEnvFilters) {
+            CAPTURE(std::string(env_layout_name(m.layout())));
+            CAPTURE(std::string(filter_name(f)));
+            const std::vector<float> out = env_lookup(m, opt_of(f), b);
+            const size_t n = b.size();
+            double worst = 0;
+            for (size_t i = 0; i < n; ++i) {
+                double d[3] = {b.v[0][i], b.v[1][i], b.v[2][i]};
+                float expect[3];
+                smooth_env(d, expect);
+                for (int c = 0; c < 3; ++c)
+                    worst = std::max(worst, double(std::fabs(out[c * n + i] - expect[c])));
+            }
+            // Values are 0.2..2.3 and a texel step up to ~0.05; measured worst about 1.2e-3.
+            CHECK(worst < 0.005);
+        }
+}
+
+TEST_CASE("env map: no seam at cube edges and corners, at the lat-long seam, at the poles") {
+    const EnvMap cube = cube_of(32, smooth_env);
+    const EnvMap ll = latlong_of(128, 64, smooth_env);
+    const double step_cube = max_inner_step(cube), step_ll = max_inner_step(ll);
+    Rng rng(23);
+    // Pairs of directions 1e-5 rad apart on either side of a cube edge, corner or the seam.
+    DirBatch cb, lb;
+    for (int i = 0; i < 400; ++i) {
+        double d[3];
+        const int axis = i % 3, other = (axis + 1) % 3, third = (axis + 2) % 3;
+        d[axis] = rng.uniform() < 0.5 ? 1 : -1;
+        d[other] = rng.uniform() < 0.5 ? 1 : -1;
+        d[third] = i % 10 == 0 ? d[other] : rng.uniform(-1, 1);  // every 10th: a corner
+        double e1[3] = {d[0], d[1], d[2]}, e2[3] = {d[0], d[1], d[2]};
+        e1[axis] *= 1 + 1e-5;
+        e2[other] *= 1 + 1e-5;
+        const double size = rng.log_uniform(1e-4, 0.1);
+        Rng r1 = rng, r2 = rng;
+        cb.add_random(r1, e1, size, 4);
+        cb.add_random(r2, e2, size, 4);
+        rng.uniform();
+        // Lat-long seam (-z side, s = 0 / 1) at a random height.
+        const double y = rng.uniform(-0.95, 0.95), r = std::sqrt(1 - y * y);
+        const double l1[3] = {1e-5 * r, y, -r}, l2[3] = {-1e-5 * r, y, -r};
+        Rng r3 = rng, r4 = rng;
+        lb.add_random(r3, l1, size, 4);
+        lb.add_random(r4, l2, size, 4);
+        rng.uniform();
+    }
+    for (Filter f : kEnvFilters) {
+        CAPTURE(std::string(filter_name(f)));
+        double jump_cube = 0, jump_ll = 0;
+        const std::vector<float> oc = env_lookup(cube, opt_of(f), cb);
+        const std::vector<float> ol = env_lookup(ll, opt_of(f), lb);
+        for (size_t i = 0; i < cb.size(); i += 2)
+            for (int c = 0; c < 3; ++c) {
+                jump_cube = std::max(jump_cube, double(std::fabs(oc[c * cb.size() + i] -
+                                                                 oc[c * cb.size() + i + 1])));
+                jump_ll = std::max(jump_ll, double(std::fabs(ol[c * lb.size() + i] -
+                                                             ol[c * lb.size() + i + 1])));
+            }
+        MESSAGE(std::string(filter_name(f)) << ": cube edge jump " << jump_cube << " (inner texel step "
+                               << step_cube << "), lat-long seam jump " << jump_ll);
+        // Across an edge the value moves less than a tenth of one texel step inside a face
+        // (clamping per face would jump by about half a step).
+        CHECK(jump_cube < 0.1 * step_cube);
+        CHECK(jump_ll < 1e-3 * step_ll);
+    }
+    // Around the pole every azimuth gives about the pole's value.
+    for (double sign : {1.0, -1.0}) {
+        DirBatch pb;
+        for (int i = 0; i < 64; ++i) {
+            const double a = 2 * kPi * i / 64, e = 1e-3;
+            const double d[3] = {e * std::cos(a), sign, e * std::sin(a)};
+            pb.add_random(rng, d, 0.02, 2);
+        }
+        const double pole[3] = {0, sign, 0};
+        float expect[3];
+        smooth_env(pole, expect);
+        for (Filter f : kEnvFilters) {
+            const std::vector<float> out = env_lookup(ll, opt_of(f), pb);
+            CAPTURE(std::string(filter_name(f)));
+            CAPTURE(sign);
+            for (int c = 0; c < 3; ++c)
+                for (size_t i = 0; i < pb.size(); ++i)
+                    CHECK(out[c * pb.size() + i] == doctest::Approx(expect[c]).epsilon(0.02));
+        }
+    }
+}
+
+TEST_CASE("env map: lat-long and cube lookups of the same environment agree") {
+    const EnvMap ll = latlong_of(256, 128, smooth_env);
+    const EnvMap cube = cube_of(64, smooth_env);
+    Rng rng(29);
+    DirBatch b;
+    for (int i = 0; i < 2000; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        b.add_random(rng, d, rng.log_uniform(1e-3, 0.2), 8);
+    }
+    for (Filter f : kEnvFilters) {
+        CAPTURE(std::string(filter_name(f)));
+        const std::vector<float> a = env_lookup(ll, opt_of(f), b), c = env_lookup(cube, opt_of(f), b);
+        double se = 0, worst = 0;
+        for (size_t i = 0; i < a.size(); ++i) {
+            se += double(a[i] - c[i]) * (a[i] - c[i]);
+            worst = std::max(worst, double(std::fabs(a[i] - c[i])));
+        }
+        const double rmse = std::sqrt(se / a.size());
+        MESSAGE(std::string(filter_name(f)) << ": lat-long vs cube RMSE " << rmse << ", max " << worst);
+        CHECK(rmse < 0.01);
+        // The isotropic filters blur the footprint's major axis in map space, which is
+        // not the same region on the sphere for the two layouts (RMSE stays small).
+        CHECK(worst < (f == Filter::Aniso || f == Filter::EWA ? 0.04 : 0.06));
+    }
+}
+
+TEST_CASE("env map: padded cube faces hold the face and its reprojected neighbours") {
+    const EnvMap cube = cube_of(16, smooth_env);
+    const int b = cube.cube_border();
+    CHECK(b == 2);
+    for (int f = 0; f < 6; ++f) {
+        const ImageView p = cube.padded_face(f).level(0), face = cube.face(f).level(0);
+        REQUIRE(p.width == 16 + 2 * b);
+        for (int j = 0; j < p.height; ++j)
+            for (int i = 0; i < p.width; ++i) {
+                const bool inside = i >= b && i < 16 + b && j >= b && j < 16 + b;
+                double d[3];
+                cube_to_direction(f, (i - b + 0.5) / 16, (j - b + 0.5) / 16, d);
+                float expect[3];
+                smooth_env(d, expect);
+                for (int c = 0; c < 3; ++c) {
+                    if (inside) CHECK(p.texel(i, j)[c] == face.texel(i - b, j - b)[c]);
+                    else CHECK(p.texel(i, j)[c] == doctest::Approx(expect[c]).epsilon(0.03));
+                }
+            }
+    }
+}
+
+TEST_CASE("env map: conversions inside the library keep a smooth environment") {
+    const EnvMap ll = latlong_of(128, 64, smooth_env);
+    const TextureOpt o = opt_of(Filter::EWA);
+    const EnvMap cube = ll.to_cube(32, o);
+    CHECK(cube.layout() == EnvLayout::Cube);
+    CHECK(cube.width() == 32);
+    const EnvMap back = cube.to_latlong(128, 64, o);
+    const EnvMap direct = cube_of(32, smooth_env);
+    double worst = 0, worst_back = 0;
+    for (int f = 0; f < 6; ++f) {
+        const Image a = cube.face_image(f), b = direct.face_image(f);
+        for (size_t i = 0; i < a.texels.size(); ++i)
+            worst = std::max(worst, double(std::fabs(a.texels[i] - b.texels[i])));
+    }
+    const Image a = back.face_image(0), b = ll.face_image(0);
+    for (size_t i = 0; i < a.texels.size(); ++i)
+        worst_back = std::max(worst_back, double(std::fabs(a.texels[i] - b.texels[i])));
+    MESSAGE("lat-long -> cube max error " << worst << ", -> lat-long " << worst_back);
+    CHECK(worst < 0.05);
+    CHECK(worst_back < 0.08);
+    for (int c = 0; c < 3; ++c) {
+        CHECK(cube.power(c) == doctest::Approx(ll.power(c)).epsilon(0.005));
+        CHECK(back.power(c) == doctest::Approx(ll.power(c)).epsilon(0.005));
+    }
+    CHECK_THROWS_AS(ll.to_cube(0, o), Error);
+    CHECK_THROWS_AS(ll.to_latlong(4, 0, o), Error);
+}
+
+// ---------------------------------------------------------------------------------------
+// Files
+
+TEST_CASE("env io: every cube layout writes and loads back the same faces") {
+    // Distinct random faces (4 channels), so a swapped, flipped or rotated face shows.
+    std::array<Image, 6> faces;
+    for (int f = 0; f < 6; ++f) faces[f] = random_image(8, 8, 4, 100 + f);
+    EnvImage env;
+    env.format = EnvFormat::HCross;
+    env.map = EnvMap::from_cube(faces);
+    const struct { EnvFormat fmt; const char* name; int w, h; } forms[] = {
+        {EnvFormat::CubeFiles, "cube_%.exr", 8, 8}, {EnvFormat::HCross, "hcross.exr", 32, 24},
+        {EnvFormat::VCross, "vcross.exr", 24, 32}, {EnvFormat::HStrip, "hstrip.exr", 48, 8},
+        {EnvFormat::VStrip, "vstrip.exr", 8, 48}};
+    for (const auto& form : forms) {
+        CAPTURE(form.name);
+        const std::string path = tmp_path(form.name);
+        write_env(path, env, form.fmt);
+        if (form.fmt != EnvFormat::CubeFiles) {
+            const Image packed = load_image(path);
+            CHECK(packed.width == form.w);
+            CHECK(packed.height == form.h);
+        }
+        for (EnvFormat given : {EnvFormat::Auto, form.fmt}) {
+            const EnvImage back = load_env(path, given);
+            CHECK(back.format == form.fmt);
+            REQUIRE(back.map.layout() == EnvLayout::Cube);
+            for (int f = 0; f < 6; ++f) CHECK(back.map.face_image(f).texels == faces[f].texels);
+            CHECK(load_envmap(path, given).width() == 8);
+        }
+    }
+    // pack / unpack agree without files too, and the empty cells are black.
+    const Image cross = pack_cube(env.map, EnvFormat::HCross);
+    CHECK(cross.texel(0, 0)[0] == 0.0f);
+    CHECK(cross.texel(31, 23)[3] == 0.0f);
+    const std::array<Image, 6> un = unpack_cube(cross, EnvFormat::HCross, "x");
+    for (int f = 0; f < 6; ++f) CHECK(un[f].texels == faces[f].texels);
+}
+
+TEST_CASE("env io: cross layouts put cube-edge neighbours next to each other") {
+    // Every pair of adjacent pixels of a cross that both hold a face must be about one
+    // texel apart on the sphere (a swapped or wrongly turned face puts far directions
+    // side by side).
+    const int n = 8;
+    for (EnvFormat fmt : {EnvFormat::HCross, EnvFormat::VCross}) {
+        CAPTURE(env_format_name(fmt));
+        std::array<Image, 6> faces;
+        for (int f = 0; f < 6; ++f) {
+            faces[f] = Image(n, n, 4);
+            for (int j = 0; j < n; ++j)
+                for (int i = 0; i < n; ++i) {
+                    double d[3];
+                    cube_to_direction(f, (i + 0.5) / n, (j + 0.5) / n, d);
+                    float* t = faces[f].texel(i, j);
+                    t[0] = float(d[0]), t[1] = float(d[1]), t[2] = float(d[2]), t[3] = 1;
+                }
+        }
+        const Image img = pack_cube(EnvMap::from_cube(faces), fmt);
+        int pairs = 0;
+        for (int j = 0; j < img.height; ++j)
+            for (int i = 0; i < img.width; ++i)
+                for (int k = 0; k < 2; ++k) {
+                    const int i2 = i + (k == 0), j2 = j + (k == 1);
+                    if (i2 >= img.width || j2 >= img.height) continue;
+                    const float* a = img.texel(i, j);
+                    const float* b = img.texel(i2, j2);
+                    if (a[3] == 0 || b[3] == 0) continue;
+                    const double da[3] = {a[0], a[1], a[2]}, db[3] = {b[0], b[1], b[2]};
+                    CHECK(angle_between(da, db) < 1.6 * (kPi / 2) / n);
+                    ++pairs;
+                }
+        CHECK(pairs == 6 * 2 * n * (n - 1) + 5 * n);  // inside the faces + the 5 cross edges
+    }
+}
+
+TEST_CASE("env io: bad files and sizes give errors naming the file and the problem") {
+    const std::string missing = tmp_path("no_such_env.exr");
+    CHECK_THROWS_WITH_AS(load_env(missing), doctest::Contains("no_such_env.exr"), Error);
+    const std::string square = tmp_path("square_env.exr");
+    write_image(square, random_image(16, 16, 3, 1));
+    CHECK_THROWS_WITH_AS(load_env(square), doctest::Contains("square"), Error);
+    CHECK(load_env(square, EnvFormat::LatLong).map.width() == 16);
+    CHECK(load_env(square, EnvFormat::MirrorBall).disc.width() == 16);
+    const std::string odd = tmp_path("odd_cross.exr");
+    write_image(odd, random_image(33, 24, 3, 2));
+    CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("33x24"), Error);
+    CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("odd_cross.exr"), Error);
+    CHECK_THROWS_AS(load_env(odd, EnvFormat::Angular), Error);  // not square
+    CHECK(load_env(odd).format == EnvFormat::LatLong);  // any other aspect: lat-long
+    // Six files: one missing, one of another size.
+    std::array<Image, 6> faces;
+    for (int f = 0; f < 6; ++f) faces[f] = random_image(4, 4, 3, 10 + f);
+    EnvImage env;
+    env.format = EnvFormat::CubeFiles;
+    env.map = EnvMap::from_cube(faces);
+    const std::string pattern = tmp_path("bad_%.exr");
+    write_env(pattern, env);
+    write_image(tmp_path("bad_ny.exr"), random_image(8, 8, 3, 3));
+    CHECK_THROWS_WITH_AS(load_env(pattern), doctest::Contains("bad_ny.exr"), Error);
+    std::remove(tmp_path("bad_pz.exr").c_str());
+    write_image(tmp_path("bad_ny.exr"), random_image(4, 4, 3, 3));
+    CHECK_THROWS_WITH_AS(load_env(pattern), doctest::Contains("bad_pz.exr"), Error);
+    write_image(tmp_path("bad_pz.exr"), random_image(4, 2, 3, 3));
+    CHECK_THROWS_WITH_AS(load_env(pattern), doctest::Contains("square"), Error);
+    CHECK_THROWS_WITH_AS(load_env(tmp_path("nopattern.exr"), EnvFormat::CubeFiles),
+                         doctest::Contains("'%'"), Error);
+    // Writing a layout the map is not in, and unknown names.
+    EnvImage ll;
+    ll.map = EnvMap::from_latlong(random_image(8, 4, 3, 4));
+    CHECK_THROWS_AS(write_env(tmp_path("x.exr"), ll, EnvFormat::HCross), Error);
+    CHECK_THROWS_WITH_AS(parse_env_format("octahedral"), doctest::Contains("octahedral"), Error);
+    CHECK(parse_env_format("vstrip") == EnvFormat::VStrip);
+}
