@@ -16,6 +16,7 @@ add_executable(batchtex_tests
   kernel_test.cpp
   direction_test.cpp
   env_map_test.cpp
+  env_convert_test.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)

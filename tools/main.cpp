@@ -20,6 +20,8 @@ commands:
   truth      render the supersampled Gaussian truth of the ground plane: -o FILE.exr
   sample     TEXTURE REQUESTS.exr -o RESULT.exr: run a request file through a filter
   requests   write the ground plane's requests as a request file: -o REQUESTS.exr
+  envconvert IN -o OUT --to LAYOUT: environment maps between lat-long, cube (six
+             files, crosses, strips), mirror ball, sphere map and angular map
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -44,6 +46,7 @@ int main(int argc, char** argv) {
         if (cmd == "truth") return cmd_truth(rest);
         if (cmd == "report") return cmd_report(rest);
         if (cmd == "requests") return cmd_requests(rest);
+        if (cmd == "envconvert") return cmd_envconvert(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {

@@ -82,12 +82,14 @@ std::array<Image, 6> unpack_cube(const Image& img, EnvFormat fmt, const std::str
 /// N = H from a lat-long H, 2n from a cube n.
 int default_env_size(const EnvImage& in, EnvFormat to);
 
-/// Resamples `in` to layout `to` (size: lat-long width, height = width / 2; cube face;
-/// disc diameter; <= 0: default_env_size). Every output texel's direction and its
-/// differentials (central differences of the exact output mapping, one output texel
-/// step) go through in.lookup() with opt. Disc pixels outside the disc are 0.
+/// Resamples `in` to layout `to` (size: lat-long width; cube face; disc diameter; <= 0:
+/// default_env_size; latlong_height <= 0: width / 2). Every output texel's direction and
+/// its differentials (central differences of the exact output mapping, one output texel
+/// step) go through in.lookup() with opt. Disc pixels outside the disc are 0, except a
+/// ring of 3 pixels past the rim, which holds the rim's value (so partial rim pixels and
+/// footprints reaching past the rim see the rim's radiance, not black).
 EnvImage convert_env(const EnvImage& in, EnvFormat to, int size, const TextureOpt& opt,
-                     const SampleConfig& config = {});
+                     const SampleConfig& config = {}, int latlong_height = 0);
 
 /// Differences between two environments of the same layout and size.
 struct EnvDifference {

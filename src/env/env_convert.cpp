@@ -196,16 +196,15 @@ int default_env_size(const EnvImage& in, EnvFormat to) {
 }
 
 EnvImage convert_env(const EnvImage& in, EnvFormat to, int size, const TextureOpt& opt,
-                     const SampleConfig& config) {
+                     const SampleConfig& config, int latlong_height) {
     if (to == EnvFormat::Auto) throw Error("convert_env: give the output layout");
     if (size <= 0) size = default_env_size(in, to);
     int nfaces = 1, w = size, h = size;
-    if (to == EnvFormat::LatLong) h = std::max(1, size / 2);
+    if (to == EnvFormat::LatLong) h = latlong_height > 0 ? latlong_height : std::max(1, size / 2);
     if (is_cube_format(to)) nfaces = 6;
     const size_t per = size_t(w) * h, npix = per * nfaces;
     std::vector<float> v[9];
     for (auto& a : v) a.resize(npix);
-    std::vector<unsigned char> inside(npix, 1);
     const double eps = 1e-3;  // central-difference step, in output texels
     for (int f = 0; f < nfaces; ++f)
         for (int j = 0; j < h; ++j)
@@ -214,8 +213,19 @@ EnvImage convert_env(const EnvImage& in, EnvFormat to, int size, const TextureOp
                 const double u = (i + 0.5) / w, vv = (j + 0.5) / h;
                 double d[3], a[3], b[3], dd[2][3];
                 if (!layout_direction(to, f, u, vv, d)) {
-                    inside[k] = 0;
-                    for (int m = 0; m < 3; ++m) v[m][k] = 0;  // invalid: filled with 0
+                    // Outside the disc. A ring of 3 pixels past the rim takes the rim's
+                    // value (the direction at the same azimuth on the rim, no footprint),
+                    // so that rim pixels only partly inside the disc, and footprints that
+                    // reach past the rim, see the rim's radiance instead of black. The
+                    // rest is invalid: filled with 0.
+                    const double x = 2 * u - 1, y = 1 - 2 * vv, r = std::sqrt(x * x + y * y);
+                    const bool ring = r < 1 + 3.0 * 2 / w;
+                    for (int m = 0; m < 9; ++m) v[m][k] = 0;
+                    if (ring) {
+                        const double kr = (1 - 1e-12) / r;
+                        if (layout_direction(to, f, (x * kr + 1) / 2, (1 - y * kr) / 2, d))
+                            for (int m = 0; m < 3; ++m) v[m][k] = float(d[m]);
+                    }
                     continue;
                 }
                 for (int axis = 0; axis < 2; ++axis) {
