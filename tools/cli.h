@@ -54,5 +54,6 @@ int cmd_truth(const std::vector<std::string>& argv);
 int cmd_report(const std::vector<std::string>& argv);
 int cmd_requests(const std::vector<std::string>& argv);
 int cmd_envconvert(const std::vector<std::string>& argv);
+int cmd_envsky(const std::vector<std::string>& argv);
 
 }  // namespace batchtex::cli

@@ -22,6 +22,7 @@ commands:
   requests   write the ground plane's requests as a request file: -o REQUESTS.exr
   envconvert IN -o OUT --to LAYOUT: environment maps between lat-long, cube (six
              files, crosses, strips), mirror ball, sphere map and angular map
+  envsky     -o SKY.exr: a synthetic HDR lat-long sky with a sun
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -47,6 +48,7 @@ int main(int argc, char** argv) {
         if (cmd == "report") return cmd_report(rest);
         if (cmd == "requests") return cmd_requests(rest);
         if (cmd == "envconvert") return cmd_envconvert(rest);
+        if (cmd == "envsky") return cmd_envsky(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {
