@@ -59,6 +59,8 @@ add_library(batchtex_core OBJECT
   src/reference/lean.cpp
   src/lean/lean_map.cpp
   src/lean/lean_scene.cpp
+  src/env/env_io.cpp
+  src/env/env_convert.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core

@@ -18,6 +18,8 @@ add_executable(batchtex_tests
   direction_test.cpp
   hdr_merge_test.cpp
   lean_test.cpp
+  env_map_test.cpp
+  env_convert_test.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)

@@ -5,6 +5,8 @@ add_executable(batchtex_cli
   cmd_scene.cpp
   cmd_hdrmerge.cpp
   cmd_lean.cpp
+  cmd_envconvert.cpp
+  cmd_envsky.cpp
 )
 set_target_properties(batchtex_cli PROPERTIES OUTPUT_NAME batchtex)
 target_link_libraries(batchtex_cli PRIVATE batchtex::batchtex batchtex_warnings)

@@ -24,6 +24,9 @@ commands:
              image (Debevec & Malik response recovery); --demo -o DIR for a built-in one
   lean       [NORMALMAP] -o DIR: naive filtered normals vs LEAN vs truth on a shiny
              bumpy ground plane; images and DIR/lean.csv
+  envconvert IN -o OUT --to LAYOUT: environment maps between lat-long, cube (six
+             files, crosses, strips), mirror ball, sphere map and angular map
+  envsky     -o SKY.exr: a synthetic HDR lat-long sky with a sun
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -50,6 +53,8 @@ int main(int argc, char** argv) {
         if (cmd == "requests") return cmd_requests(rest);
         if (cmd == "hdrmerge") return cmd_hdrmerge(rest);
         if (cmd == "lean") return cmd_lean(rest);
+        if (cmd == "envconvert") return cmd_envconvert(rest);
+        if (cmd == "envsky") return cmd_envsky(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {
