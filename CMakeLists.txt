@@ -53,6 +53,8 @@ add_library(batchtex_core OBJECT
   src/reference/truth.cpp
   src/scene/ground_plane.cpp
   src/env/envmap.cpp
+  src/env/env_distribution.cpp
+  src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core
@@ -81,6 +83,7 @@ set(BATCHTEX_ISAS sse4 avx2 avx512)
 # Every source compiled once per ISA (each includes its *-inl.h templates).
 set(BATCHTEX_KERNEL_SOURCES
   src/kernels/kernels_isa.cpp
+  src/kernels/env_isa.cpp
 )
 foreach(isa IN LISTS BATCHTEX_ISAS)
   add_library(batchtex_kernels_${isa} OBJECT ${BATCHTEX_KERNEL_SOURCES})
@@ -109,6 +112,7 @@ set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
 set_source_files_properties(src/reference/texel.cpp src/reference/point.cpp
   src/reference/bilinear.cpp src/reference/bicubic.cpp src/reference/trilinear.cpp
   src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/plan/footprint.cpp src/plan/planner.cpp
+  src/reference/env_sample.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # Install and package config: find_package(batchtex) then batchtex::batchtex.

@@ -15,6 +15,7 @@ add_executable(batchtex_tests
   io_test.cpp
   kernel_test.cpp
   direction_test.cpp
+  env_sample_test.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)

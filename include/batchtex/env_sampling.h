@@ -1,0 +1,147 @@
+// batchtex: importance sampling of environment maps (lat-long or cube, direction.h's
+// convention). A distribution over the map's level-0 pixels proportional to
+//     weight_i = Y_i * solid_angle_i
+// (Y = Rec.709 luminance 0.2126 r + 0.7152 g + 0.0722 b of channels 0..2; channel 0 for a
+// 1- or 2-channel map; solid angle exact, latlong_pixel_solid_angle / cube_texel_solid_angle,
+// in double), with a point uniform in solid angle inside the chosen pixel. The density in
+// solid angle is therefore piecewise constant,
+//     pdf(w) = Y_i / sum_j (Y_j * solid_angle_j)      for w in pixel i,
+// the same for both methods, and the returned radiance is the pixel's level-0 texel
+// (nearest, matching the pdf: for a grey map L / pdf is the same for every sample).
+//
+// Sanitisation (the texels themselves are never changed, only the weights):
+//  - a NaN in channels 0..2 -> weight 0 (counted in nan)
+//  - +Inf in a channel -> that channel counts as the largest finite float (counted in inf),
+//    so an infinite pixel takes essentially all the samples; -Inf is a negative value
+//  - luminance < 0 -> weight 0 (counted in negative)
+//  - no positive weight at all (black map) -> weight_i = solid_angle_i, i.e. uniform over the
+//    sphere, pdf 1 / (4 pi); stats().black says so (the caller should give such a light a
+//    selection probability of 0).
+// A pixel of weight 0 is never sampled (whatever the uniforms) and its pdf is exactly 0.
+//
+// pdf() is the solid-angle pdf of this map alone: the caller multiplies by its own
+// light-selection probability for MIS.
+//
+// Pixel indices: lat-long row * width + col; cube face * n * n + row * n + col (faces in
+// direction.h's order, row 0 at a face's top).
+//
+// Uniforms: four 32-bit words per sample, SoA, each uniform over [0, 2^32):
+//   u0  the pixel: alias method index (u0 * n) >> 32 (64-bit product);  cdf: the row
+//   u1  alias method keep/alias coin (keep when u1 < threshold);         cdf: the column
+//   u2, u3  the point in the pixel: (u >> 8) * 2^-24 in [0, 1), azimuth and cos(theta)
+//          (lat-long) or the two face axes (cube)
+// The coin comes from its own word, so a table of 2^24 or more entries is not biased.
+//
+// All const methods are thread-safe (the tables are read-only after construction).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string_view>
+
+#include "batchtex/envmap.h"
+#include "batchtex/isa.h"
+
+namespace batchtex {
+
+enum class EnvSampleMethod { Alias, Cdf };
+const char* env_method_name(EnvSampleMethod m) noexcept;
+/// "alias" or "cdf"; throws Error naming any other.
+EnvSampleMethod parse_env_method(std::string_view name);
+
+/// What the build found in the map (see the sanitisation rules above).
+struct EnvBuildStats {
+    size_t pixels = 0;
+    size_t nan = 0;       ///< pixels with a NaN in channels 0..2 (weight 0)
+    size_t inf = 0;       ///< pixels with +Inf in channels 0..2 (clamped to FLT_MAX for the weight)
+    size_t negative = 0;  ///< pixels with luminance < 0 (weight 0)
+    size_t zero = 0;      ///< pixels of weight 0, for any reason (including the above)
+    bool black = false;   ///< no positive weight: uniform over solid angle instead
+    /// sum_i Y_i * solid_angle_i of the sanitised map (the integral of Y over the sphere).
+    double integral = 0;
+};
+
+/// Inputs of sample(): n samples, four uniform words each (see above). All non-null.
+struct EnvSampleInput {
+    const uint32_t* u0 = nullptr;
+    const uint32_t* u1 = nullptr;
+    const uint32_t* u2 = nullptr;
+    const uint32_t* u3 = nullptr;
+    size_t n = 0;
+};
+
+/// Outputs of sample(), SoA, n entries each. dx, dy, dz (a unit direction) and pdf are
+/// required; r, g, b (the pixel's level-0 radiance) and pixel may be null (not written).
+struct EnvSampleOutput {
+    float* dx = nullptr;
+    float* dy = nullptr;
+    float* dz = nullptr;
+    float* pdf = nullptr;
+    float* r = nullptr;
+    float* g = nullptr;
+    float* b = nullptr;
+    uint32_t* pixel = nullptr;
+};
+
+struct EnvSampleConfig {
+    EnvSampleMethod method = EnvSampleMethod::Alias;
+    int threads = 0;      ///< 0 = all cores
+    Isa isa = Isa::Auto;  ///< Auto = active_isa(); an ISA the CPU lacks is an Error
+};
+
+/// The sampling tables of one environment map, with its own copy of the level-0 radiance
+/// (the EnvMap need not outlive it). 24 bytes per pixel for an RGB map: the alias entry
+/// (8), the pdf (4), the radiance (12); plus 8 per pixel for the cdf method's tables.
+class EnvDistribution {
+public:
+    /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
+    /// pixels.
+    explicit EnvDistribution(const EnvMap& map);
+    ~EnvDistribution();
+    EnvDistribution(EnvDistribution&&) noexcept;
+    EnvDistribution& operator=(EnvDistribution&&) noexcept;
+
+    const EnvBuildStats& stats() const noexcept;
+    EnvLayout layout() const noexcept;
+    /// Number of pixels (alias table entries).
+    uint32_t size() const noexcept;
+
+    /// Draws in.n samples. Results do not depend on threads, batch size or method of
+    /// dispatch, except that each ISA's vector trigonometry rounds differently from the
+    /// scalar reference (direction within 2e-6, the pixel and pdf the same).
+    void sample(const EnvSampleInput& in, const EnvSampleOutput& out,
+                const EnvSampleConfig& config = {}) const;
+    /// The solid-angle pdf at each direction (need not be normalised); 0 for an invalid
+    /// direction (non-finite or zero) and in pixels of weight 0. For a direction returned by
+    /// sample() on the same ISA it is exactly the pdf sample() returned.
+    void pdf(const float* dx, const float* dy, const float* dz, size_t n, float* pdf,
+             const EnvSampleConfig& config = {}) const;
+
+    // Per-pixel queries (scalar, for tests and tools).
+    /// The pixel a valid direction falls in (the lookup pdf() uses on the scalar path).
+    uint32_t pixel_of(float x, float y, float z) const noexcept;
+    /// The direction of the point (su, sv) in [0, 1)^2 of a pixel (the warp sample() uses).
+    void pixel_direction(uint32_t pixel, double su, double sv, double d[3]) const noexcept;
+    /// p_i = weight_i / sum of weights (double), and the pixel's solid angle.
+    double pixel_probability(uint32_t pixel) const noexcept;
+    double pixel_solid_angle(uint32_t pixel) const noexcept;
+    /// The stored pdf of a pixel (what sample() and pdf() return for it).
+    float pixel_pdf(uint32_t pixel) const noexcept;
+    /// Alias table entry i: keep i when u1 < threshold, else take alias.
+    uint32_t alias_threshold(uint32_t i) const noexcept;
+    uint32_t alias_of(uint32_t i) const noexcept;
+
+    struct Impl;
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+/// The alias method's pick from two words: index (u0 * n) >> 32, and whether to keep it
+/// (u1 < threshold). Exposed so tests can check the split directly.
+inline uint32_t alias_index(uint32_t u0, uint32_t n) noexcept {
+    return uint32_t((uint64_t(u0) * n) >> 32);
+}
+
+}  // namespace batchtex

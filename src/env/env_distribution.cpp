@@ -1,0 +1,330 @@
+// EnvDistribution: the tables (built in double), and one dispatch per call to the scalar
+// reference or an ISA's kernels, oneTBB over fixed chunks.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "batchtex/env_sampling.h"
+#include "env/env_tables.h"
+#include "kernels/env_kernels.h"
+#include "reference/env_sample.h"
+
+namespace batchtex {
+
+const char* env_method_name(EnvSampleMethod m) noexcept {
+    return m == EnvSampleMethod::Cdf ? "cdf" : "alias";
+}
+
+EnvSampleMethod parse_env_method(std::string_view name) {
+    if (name == "alias") return EnvSampleMethod::Alias;
+    if (name == "cdf") return EnvSampleMethod::Cdf;
+    throw Error("unknown sampling method '" + std::string(name) + "' (expected alias or cdf)");
+}
+
+namespace detail {
+const EnvKernels* env_kernels_for(Isa isa) noexcept {
+    switch (isa) {
+        case Isa::SSE4: return &sse4::env_kernels();
+        case Isa::AVX2: return &avx2::env_kernels();
+        case Isa::AVX512: return &avx512::env_kernels();
+        default: return nullptr;
+    }
+}
+}  // namespace detail
+
+struct EnvDistribution::Impl {
+    EnvBuildStats stats;
+    std::vector<uint32_t> alias;  // threshold, alias per pixel
+    std::vector<float> pdf;
+    std::vector<double> prob, solid_angle;
+    std::vector<float> rows, cols, radiance;
+    std::vector<double> row_cdf, col_cdf;
+    detail::EnvTables t;
+};
+
+namespace {
+
+constexpr size_t kChunk = 4096;  // a multiple of every SIMD width
+
+// Weight of one pixel (luminance, sanitised), counting what it found.
+double pixel_luminance(const float* p, int nc, EnvBuildStats& st) {
+    double c[3];
+    bool nan = false, inf = false;
+    for (int k = 0; k < 3; ++k) {
+        const float v = p[nc >= 3 ? k : 0];
+        if (std::isnan(v)) nan = true;
+        if (v == INFINITY) inf = true;
+        c[k] = v == INFINITY ? double(FLT_MAX) : double(v);
+    }
+    if (nan) {
+        ++st.nan;
+        return 0;
+    }
+    if (inf) ++st.inf;
+    const double y = nc >= 3 ? 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2] : c[0];
+    if (y < 0) {
+        ++st.negative;
+        return 0;
+    }
+    return y;  // (-Inf in one channel, +Inf in another: -inf + inf cannot occur, clamped)
+}
+
+// Walker/Vose alias table in double from unnormalised weights (the robust recipe: scale by
+// n / sum, update the large entry as (large + small) - 1, leftovers keep themselves).
+void build_alias(const std::vector<double>& w, double sum, std::vector<uint32_t>& table) {
+    const size_t n = w.size();
+    table.assign(2 * n, 0);
+    std::vector<double> scaled(n);
+    std::vector<uint32_t> small, large;
+    size_t heaviest = 0;
+    for (size_t i = 0; i < n; ++i) {
+        scaled[i] = w[i] * (double(n) / sum);
+        (scaled[i] < 1 ? small : large).push_back(uint32_t(i));
+        if (w[i] > w[heaviest]) heaviest = i;
+        table[2 * i] = UINT32_MAX;  // full threshold, alias = self
+        table[2 * i + 1] = uint32_t(i);
+    }
+    while (!small.empty() && !large.empty()) {
+        const uint32_t l = small.back(), g = large.back();
+        small.pop_back();
+        // Keep probability as a 32-bit threshold (u1 < thr): 0 for weight 0, never 2^32.
+        const double q = std::ldexp(scaled[l], 32);
+        table[2 * size_t(l)] = q >= 4294967295.0 ? UINT32_MAX : uint32_t(std::nearbyint(q));
+        table[2 * size_t(l) + 1] = g;
+        scaled[g] = (scaled[g] + scaled[l]) - 1;
+        if (scaled[g] < 1) {
+            large.pop_back();
+            small.push_back(g);
+        }
+    }
+    // Leftovers (rounding): they keep themselves; one of weight 0 (cannot happen with a
+    // double build, but never let it be returned) goes to the heaviest pixel.
+    for (uint32_t l : small)
+        if (w[l] == 0) table[2 * size_t(l)] = 0, table[2 * size_t(l) + 1] = uint32_t(heaviest);
+}
+
+// A cdf over bins of weight w (double, cumulative), 0 .. 1 exactly at the ends.
+void build_cdf(const double* w, size_t bins, double* cdf) {
+    cdf[0] = 0;
+    for (size_t i = 0; i < bins; ++i) cdf[i + 1] = cdf[i] + w[i];
+    const double total = cdf[bins];
+    for (size_t i = 1; i <= bins; ++i) cdf[i] = total > 0 ? cdf[i] / total : double(i) / bins;
+    cdf[bins] = 1;
+    // A bin of weight 0 must stay empty after the division.
+    for (size_t i = 0; i < bins; ++i)
+        if (w[i] == 0) cdf[i + 1] = cdf[i];
+    cdf[bins] = 1;
+}
+
+}  // namespace
+
+EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Impl>()) {
+    Impl& m = *impl_;
+    detail::EnvTables& t = m.t;
+    if (map.nfaces() == 0 || map.width() < 1 || map.height() < 1)
+        throw Error("environment sampling: empty map");
+    t.cube = map.layout() == EnvLayout::Cube;
+    const uint64_t w = uint64_t(map.width()), h = uint64_t(map.height());
+    const uint64_t n = t.cube ? 6 * w * w : w * h;
+    if (n >= (uint64_t(1) << 31))
+        throw Error("environment sampling: map of " + std::to_string(n) +
+                    " pixels (at most 2^31 - 1)");
+    t.n = uint32_t(n);
+    t.width = uint32_t(w);
+    t.height = t.cube ? uint32_t(6 * w) : uint32_t(h);
+    const int nc = map.nchannels();
+    t.rad_channels = nc >= 3 ? 3 : 1;
+    m.radiance.resize(size_t(n) * t.rad_channels);
+
+    // Weights = luminance x exact solid angle, in double.
+    EnvBuildStats& st = m.stats;
+    st.pixels = n;
+    std::vector<double> lum(n), weight(n);
+    m.solid_angle.resize(n);
+    for (uint32_t row = 0; row < t.height; ++row) {
+        const float* src = t.cube ? map.face(int(row / w)).level(0).texel(0, int(row % w))
+                                  : map.face(0).level(0).texel(0, int(row));
+        for (uint32_t col = 0; col < t.width; ++col) {
+            const size_t k = size_t(row) * w + col;
+            m.solid_angle[k] = t.cube ? cube_texel_solid_angle(int(col), int(row % w), int(w))
+                                      : latlong_pixel_solid_angle(int(row), int(w), int(h));
+            const float* p = src + size_t(col) * nc;
+            lum[k] = pixel_luminance(p, nc, st);
+            for (int c = 0; c < t.rad_channels; ++c) m.radiance[k * t.rad_channels + c] = p[c];
+        }
+    }
+    // Compensated (Neumaier) sum: a sun next to a dim sky must not stall the additions.
+    auto compensated_sum = [](const std::vector<double>& v) {
+        double s = 0, c = 0;
+        for (double x : v) {
+            const double tt = s + x;
+            c += std::fabs(s) >= std::fabs(x) ? (s - tt) + x : (x - tt) + s;
+            s = tt;
+        }
+        return s + c;
+    };
+    for (size_t k = 0; k < n; ++k) weight[k] = lum[k] * m.solid_angle[k];
+    double sum = compensated_sum(weight);
+    if (!(sum > 0) || !std::isfinite(sum)) {
+        // Black (or, with +Inf clamped, impossible overflow): uniform over solid angle.
+        st.black = !(sum > 0);
+        for (size_t k = 0; k < n; ++k) lum[k] = 1, weight[k] = m.solid_angle[k];
+        sum = compensated_sum(weight);
+    }
+    st.integral = st.black ? 0 : sum;
+    m.prob.resize(n);
+    m.pdf.resize(n);
+    for (size_t k = 0; k < n; ++k) {
+        if (weight[k] == 0) ++st.zero;
+        m.prob[k] = weight[k] / sum;
+        m.pdf[k] = float(lum[k] / sum);
+    }
+    build_alias(weight, sum, m.alias);
+
+    // CDF method: marginal over rows, conditional per row (both in double).
+    std::vector<double> row_w(t.height);
+    m.col_cdf.resize(size_t(t.height) * (t.width + 1));
+    for (uint32_t row = 0; row < t.height; ++row) {
+        const double* wr = weight.data() + size_t(row) * t.width;
+        double s = 0;
+        for (uint32_t col = 0; col < t.width; ++col) s += wr[col];
+        row_w[row] = s;
+        build_cdf(wr, t.width, m.col_cdf.data() + size_t(row) * (t.width + 1));
+    }
+    m.row_cdf.resize(t.height + 1);
+    build_cdf(row_w.data(), t.height, m.row_cdf.data());
+
+    // Lat-long warp tables (floats from double).
+    if (!t.cube) {
+        t.dphi = 2 * kPi / double(w);
+        m.rows.resize(2 * size_t(h));
+        for (uint32_t row = 0; row < h; ++row) {
+            const double half0 = 0.5 * kPi * row / double(h), half1 = 0.5 * kPi * (row + 1) / double(h);
+            double e0, e1;
+            if (2 * row + 1 <= h) {
+                e0 = 2 * std::sin(half0) * std::sin(half0), e1 = 2 * std::sin(half1) * std::sin(half1);
+            } else {
+                e0 = 2 * std::cos(half0) * std::cos(half0), e1 = 2 * std::cos(half1) * std::cos(half1);
+            }
+            m.rows[2 * row] = float(e0);
+            m.rows[2 * row + 1] = float(e1 - e0);
+        }
+        m.cols.resize(2 * size_t(w));
+        for (uint32_t col = 0; col < w; ++col) {
+            const double phi = t.dphi * (col + 0.5);
+            m.cols[2 * col] = float(std::sin(phi));
+            m.cols[2 * col + 1] = float(std::cos(phi));
+        }
+    }
+    t.radiance = m.radiance.data();
+    t.alias = m.alias.data();
+    t.pdf = m.pdf.data();
+    t.rows = m.rows.data();
+    t.cols = m.cols.data();
+    t.row_cdf = m.row_cdf.data();
+    t.col_cdf = m.col_cdf.data();
+}
+
+EnvDistribution::~EnvDistribution() = default;
+EnvDistribution::EnvDistribution(EnvDistribution&&) noexcept = default;
+EnvDistribution& EnvDistribution::operator=(EnvDistribution&&) noexcept = default;
+
+const EnvBuildStats& EnvDistribution::stats() const noexcept { return impl_->stats; }
+EnvLayout EnvDistribution::layout() const noexcept {
+    return impl_->t.cube ? EnvLayout::Cube : EnvLayout::LatLong;
+}
+uint32_t EnvDistribution::size() const noexcept { return impl_->t.n; }
+
+namespace {
+
+// The ISA a call runs: the kernels cover lat-long maps with the alias method; cube maps
+// and the cdf method run the scalar reference.
+Isa resolve(const detail::EnvTables& t, const EnvSampleConfig& c, bool sampling) {
+    Isa isa = c.isa == Isa::Auto ? active_isa() : c.isa;
+    if (int(isa) > int(detected_isa()))
+        throw Error(std::string("environment sampling: ISA ") + isa_name(isa) +
+                    " is not supported by this CPU");
+    if (t.cube || (sampling && c.method == EnvSampleMethod::Cdf)) return Isa::Scalar;
+    // 32-bit gather offsets: radiance offsets 3 k must fit.
+    if (uint64_t(t.n) * uint64_t(t.rad_channels) >= (uint64_t(1) << 31)) return Isa::Scalar;
+    return isa;
+}
+
+template <class Fn>
+void parallel_chunks(size_t n, int threads, Fn&& run) {
+    const size_t nchunks = (n + kChunk - 1) / kChunk;
+    auto body = [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k != r.end(); ++k) run(k * kChunk, std::min(n, (k + 1) * kChunk));
+    };
+    const tbb::blocked_range<size_t> all(0, nchunks, 1);
+    if (threads == 1 || nchunks <= 1) {
+        for (size_t k = 0; k < nchunks; ++k) run(k * kChunk, std::min(n, (k + 1) * kChunk));
+    } else if (threads <= 0) {
+        tbb::parallel_for(all, body);
+    } else {
+        tbb::task_arena arena(threads);
+        arena.execute([&] { tbb::parallel_for(all, body); });
+    }
+}
+
+}  // namespace
+
+void EnvDistribution::sample(const EnvSampleInput& in, const EnvSampleOutput& out,
+                             const EnvSampleConfig& config) const {
+    const detail::EnvTables& t = impl_->t;
+    const Isa isa = resolve(t, config, true);
+    if (in.n == 0) return;
+    if (!in.u0 || !in.u1 || !in.u2 || !in.u3)
+        throw Error("envsample: a uniform array (u0..u3) is null");
+    if (!out.dx || !out.dy || !out.dz || !out.pdf)
+        throw Error("envsample: an output array (dx, dy, dz, pdf) is null");
+    const detail::EnvKernels* kern = detail::env_kernels_for(isa);
+    const bool cdf = config.method == EnvSampleMethod::Cdf;
+    parallel_chunks(in.n, config.threads, [&](size_t b, size_t e) {
+        if (kern) return kern->sample(t, in, out, b, e);
+        for (size_t i = b; i < e; ++i) {
+            const reference::EnvSampleOne s =
+                reference::env_sample(t, cdf, in.u0[i], in.u1[i], in.u2[i], in.u3[i]);
+            out.dx[i] = s.d[0], out.dy[i] = s.d[1], out.dz[i] = s.d[2], out.pdf[i] = s.pdf;
+            if (out.r) out.r[i] = s.rgb[0];
+            if (out.g) out.g[i] = s.rgb[1];
+            if (out.b) out.b[i] = s.rgb[2];
+            if (out.pixel) out.pixel[i] = s.pixel;
+        }
+    });
+}
+
+void EnvDistribution::pdf(const float* dx, const float* dy, const float* dz, size_t n, float* pdf,
+                          const EnvSampleConfig& config) const {
+    const detail::EnvTables& t = impl_->t;
+    const Isa isa = resolve(t, config, false);
+    if (n == 0) return;
+    if (!dx || !dy || !dz || !pdf) throw Error("envpdf: a direction or pdf array is null");
+    const detail::EnvKernels* kern = detail::env_kernels_for(isa);
+    parallel_chunks(n, config.threads, [&](size_t b, size_t e) {
+        if (kern) return kern->pdf(t, dx, dy, dz, pdf, b, e);
+        for (size_t i = b; i < e; ++i) pdf[i] = reference::env_pdf(t, dx[i], dy[i], dz[i]);
+    });
+}
+
+uint32_t EnvDistribution::pixel_of(float x, float y, float z) const noexcept {
+    return reference::env_pixel_of(impl_->t, x, y, z);
+}
+void EnvDistribution::pixel_direction(uint32_t pixel, double su, double sv, double d[3]) const noexcept {
+    reference::env_pixel_direction(impl_->t, pixel, su, sv, d);
+}
+double EnvDistribution::pixel_probability(uint32_t pixel) const noexcept { return impl_->prob[pixel]; }
+double EnvDistribution::pixel_solid_angle(uint32_t pixel) const noexcept {
+    return impl_->solid_angle[pixel];
+}
+float EnvDistribution::pixel_pdf(uint32_t pixel) const noexcept { return impl_->pdf[pixel]; }
+uint32_t EnvDistribution::alias_threshold(uint32_t i) const noexcept { return impl_->alias[2 * size_t(i)]; }
+uint32_t EnvDistribution::alias_of(uint32_t i) const noexcept { return impl_->alias[2 * size_t(i) + 1]; }
+
+}  // namespace batchtex

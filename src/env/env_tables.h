@@ -1,0 +1,38 @@
+// The read-only tables of an EnvDistribution as the reference and the kernels see them:
+// plain pointers and sizes (no xsimd, no std containers).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace batchtex::detail {
+
+struct EnvTables {
+    bool cube = false;
+    /// Pixels, and the grid they form: a lat-long map is height rows of width; a cube is
+    /// 6 n rows of n (face-major: row = face * n + face row), so index = row * width + col.
+    uint32_t n = 0;
+    uint32_t width = 0;
+    uint32_t height = 0;
+    /// Alias table: 2 words per pixel, threshold then alias.
+    const uint32_t* alias = nullptr;
+    /// pdf in solid angle per pixel (0 exactly for a pixel of weight 0).
+    const float* pdf = nullptr;
+    /// Lat-long rows, 2 floats each: e0 and de, with e = e0 + de * v the distance from the
+    /// nearer pole in cos(theta): cos(theta) = sgn (1 - e), sgn = +1 for rows with
+    /// 2 row + 1 <= height (north, and the equator row of an odd height) else -1.
+    const float* rows = nullptr;
+    /// Lat-long columns, 2 floats each: sin and cos of the centre azimuth (col + 0.5) dphi.
+    const float* cols = nullptr;
+    double dphi = 0;  ///< 2 pi / width
+    /// CDF method: the marginal over rows (height + 1 doubles, 0 .. 1 exactly) and the
+    /// conditional of each row (width + 1 doubles per row, 0 .. 1 exactly; a row of zero
+    /// weight is never chosen).
+    const double* row_cdf = nullptr;
+    const double* col_cdf = nullptr;
+    /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map.
+    const float* radiance = nullptr;
+    int rad_channels = 3;
+};
+
+}  // namespace batchtex::detail

@@ -1,0 +1,14 @@
+// Environment sampling kernels, built once per ISA like kernels_isa.cpp (BATCHTEX_ISA_NS,
+// BATCHTEX_ARCH). The table is constant-initialised: nothing runs at load time.
+#include <cstring>
+
+#include "kernels/env-inl.h"
+
+namespace batchtex::detail::BATCHTEX_ISA_NS {
+
+const EnvKernels& env_kernels() noexcept {
+    static constexpr EnvKernels kTable{&sample_range, &pdf_range, &sincos_range, &atan2_range, W};
+    return kTable;
+}
+
+}  // namespace batchtex::detail::BATCHTEX_ISA_NS

@@ -1,0 +1,706 @@
+// Environment-map importance sampling (env_sampling.h): chi-square goodness of fit against
+// an independently computed pdf, exact table reconstruction, sample/pdf consistency,
+// adversarial uniforms, zero variance, the index/coin split, and SIMD vs the reference.
+// Set BATCHTEX_TEST_VERBOSE=1 to print every chi-square p-value.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "batchtex/env_sampling.h"
+#include "kernels/env_kernels.h"
+#include "test_util.h"
+
+using namespace batchtex;
+
+namespace {
+
+// Names as strings (doctest's INFO prints a const char* as a pointer).
+std::string nm(Isa i) { return isa_name(i); }
+std::string nm(EnvSampleMethod m) { return env_method_name(m); }
+std::string nm(EnvLayout l) { return env_layout_name(l); }
+
+// ---- maps -------------------------------------------------------------------------------
+
+Image sky_image(int w, int h, double sun_factor) {
+    Image img(w, h, 3);
+    double sum = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const double up = 1 - (y + 0.5) / h;  // 1 at the top
+            float* p = img.texel(x, y);
+            p[0] = float(0.1 + 0.6 * up), p[1] = float(0.2 + 0.6 * up), p[2] = float(0.4 + 0.6 * up);
+            sum += p[1];
+        }
+    if (sun_factor > 0) {
+        float* s = img.texel(w * 3 / 10, h / 4);
+        s[0] = s[1] = s[2] = float(sun_factor * sum / (double(w) * h));
+    }
+    return img;
+}
+
+Image one_lit_image(int w, int h, int x, int y) {
+    Image img(w, h, 3);
+    float* p = img.texel(x, y);
+    p[0] = 1, p[1] = 2, p[2] = 3;
+    return img;
+}
+
+// Random positives with NaN, negative, -Inf and +Inf pixels (one +Inf: it takes the mass).
+Image bad_image(int w, int h, bool with_inf) {
+    Image img = test::random_image(w, h, 3, 99);
+    img.texel(1, 1)[0] = NAN;
+    img.texel(5, 2)[1] = -3;
+    img.texel(6, 2)[2] = -INFINITY;
+    img.texel(9, 5)[0] = NAN, img.texel(9, 5)[1] = NAN;
+    for (int x = 0; x < w; ++x) img.texel(x, h - 1)[0] = -1, img.texel(x, h - 1)[1] = -1;
+    if (with_inf) img.texel(3, 4)[1] = INFINITY;
+    return img;
+}
+
+EnvMap cube_map(int n, uint64_t seed) {
+    std::array<Image, 6> faces;
+    test::Rng rng(seed);
+    for (int f = 0; f < 6; ++f) {
+        faces[f] = Image(n, n, 3);
+        for (float& v : faces[f].texels) v = float(0.5 + rng.uniform() * (f + 1));
+    }
+    return EnvMap::from_cube(faces);
+}
+
+// The luminance the distribution must use, computed here on its own (the documented policy).
+double test_luminance(const float* p, int nc) {
+    double c[3];
+    for (int k = 0; k < 3; ++k) {
+        const float v = p[nc >= 3 ? k : 0];
+        if (std::isnan(v)) return 0;
+        c[k] = v == INFINITY ? double(FLT_MAX) : v;
+    }
+    const double y = nc >= 3 ? 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2] : c[0];
+    return y > 0 ? y : 0;
+}
+
+// Pixel probabilities of a lat-long map from first principles: Y x (dphi (cos t0 - cos t1)).
+std::vector<double> latlong_probabilities(const Image& img) {
+    std::vector<double> p(size_t(img.width) * img.height);
+    double sum = 0;
+    for (int y = 0; y < img.height; ++y) {
+        const double band = (2 * kPi / img.width) *
+                            (std::cos(kPi * y / img.height) - std::cos(kPi * (y + 1) / img.height));
+        for (int x = 0; x < img.width; ++x) {
+            p[size_t(y) * img.width + x] = test_luminance(img.texel(x, y), img.nchannels) * band;
+            sum += p[size_t(y) * img.width + x];
+        }
+    }
+    for (double& v : p) v /= sum;
+    return p;
+}
+
+// ---- uniforms ---------------------------------------------------------------------------
+
+struct Words {
+    std::vector<uint32_t> u[4];
+    explicit Words(size_t n, uint64_t seed) {
+        test::Rng rng(seed);
+        for (auto& v : u) v.resize(n);
+        for (size_t i = 0; i < n; ++i)
+            for (auto& v : u) v[i] = uint32_t(rng.next() >> 32);
+    }
+    Words() = default;
+    size_t size() const { return u[0].size(); }
+    void push(uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
+        u[0].push_back(a), u[1].push_back(b), u[2].push_back(c), u[3].push_back(d);
+    }
+    EnvSampleInput input() const { return {u[0].data(), u[1].data(), u[2].data(), u[3].data(), size()}; }
+};
+
+struct Samples {
+    std::vector<float> dx, dy, dz, pdf, r, g, b;
+    std::vector<uint32_t> pixel;
+    explicit Samples(size_t n) : dx(n), dy(n), dz(n), pdf(n), r(n), g(n), b(n), pixel(n) {}
+    EnvSampleOutput output() {
+        return {dx.data(), dy.data(), dz.data(), pdf.data(), r.data(), g.data(), b.data(), pixel.data()};
+    }
+};
+
+Samples draw(const EnvDistribution& dist, const Words& w, EnvSampleMethod m, Isa isa = Isa::Auto,
+             int threads = 0) {
+    Samples s(w.size());
+    dist.sample(w.input(), s.output(), EnvSampleConfig{m, threads, isa});
+    return s;
+}
+
+// ---- chi-square -------------------------------------------------------------------------
+
+// Regularised upper incomplete gamma Q(a, x) (series below a + 1, continued fraction above).
+double gamma_q(double a, double x) {
+    if (x <= 0) return 1;
+    const double lg = std::lgamma(a);
+    if (x < a + 1) {
+        double sum = 1 / a, term = sum;
+        for (int n = 1; n < 100000; ++n) {
+            term *= x / (a + n);
+            sum += term;
+            if (std::fabs(term) < std::fabs(sum) * 1e-15) break;
+        }
+        return 1 - sum * std::exp(-x + a * std::log(x) - lg);
+    }
+    double b = x + 1 - a, c = 1e300, d = 1 / b, h = d;
+    for (int i = 1; i < 100000; ++i) {
+        const double an = -i * (i - a);
+        b += 2;
+        d = an * d + b;
+        if (std::fabs(d) < 1e-300) d = 1e-300;
+        c = b + an / c;
+        if (std::fabs(c) < 1e-300) c = 1e-300;
+        d = 1 / d;
+        const double del = d * c;
+        h *= del;
+        if (std::fabs(del - 1) < 1e-15) break;
+    }
+    return std::exp(-x + a * std::log(x) - lg) * h;
+}
+
+// Every chi-square test in this file (maps x seeds x methods), for the Sidak correction.
+constexpr int kChi2Tests = 8 * 3 * 2;
+const double kAlpha = 1 - std::pow(1 - 0.01, 1.0 / kChi2Tests);
+
+// The grid: nphi x ncos cells equal in solid angle, phi offset so no pixel edge (and not
+// the seam) falls on a grid line.
+constexpr int kNPhi = 101, kNCos = 51;
+constexpr double kPhi0 = 0.37;
+
+int grid_cell(float x, float y, float z) {
+    const double len = std::sqrt(double(x) * x + double(y) * y + double(z) * z);
+    double phi = std::atan2(double(x), -double(z)) - kPhi0;
+    phi -= 2 * kPi * std::floor(phi / (2 * kPi));
+    const int a = std::min(kNPhi - 1, int(phi / (2 * kPi) * kNPhi));
+    const int b = std::clamp(int((y / len + 1) / 2 * kNCos), 0, kNCos - 1);
+    return b * kNPhi + a;
+}
+
+// Length of [a0, a1] inside [b0, b1].
+double overlap(double a0, double a1, double b0, double b1) {
+    return std::max(0.0, std::min(a1, b1) - std::max(a0, b0));
+}
+
+// Expected cell probabilities of a lat-long map, exactly: each pixel is a rectangle in
+// (phi, cos theta) with a uniform density over it.
+std::vector<double> latlong_expected(const Image& img) {
+    const std::vector<double> p = latlong_probabilities(img);
+    const int w = img.width, h = img.height;
+    const double dphi = 2 * kPi / w, cell_phi = 2 * kPi / kNPhi;
+    // fphi[a][col]: the fraction of column col inside grid column a (phi shifted by kPhi0).
+    std::vector<double> fphi(size_t(kNPhi) * w, 0), fcos(size_t(kNCos) * h, 0);
+    for (int a = 0; a < kNPhi; ++a)
+        for (int col = 0; col < w; ++col) {
+            const double c0 = kPhi0 + a * cell_phi, c1 = c0 + cell_phi;
+            double o = 0;
+            for (int wrap = -1; wrap <= 1; ++wrap)
+                o += overlap(col * dphi + wrap * 2 * kPi, (col + 1) * dphi + wrap * 2 * kPi, c0, c1);
+            fphi[size_t(a) * w + col] = o / dphi;
+        }
+    for (int b = 0; b < kNCos; ++b)
+        for (int row = 0; row < h; ++row) {
+            const double lo = std::cos(kPi * (row + 1) / h), hi = std::cos(kPi * row / h);
+            fcos[size_t(b) * h + row] = overlap(lo, hi, -1 + 2.0 * b / kNCos, -1 + 2.0 * (b + 1) / kNCos) / (hi - lo);
+        }
+    std::vector<double> rowsum(size_t(h) * kNPhi, 0), e(size_t(kNPhi) * kNCos, 0);
+    for (int row = 0; row < h; ++row)
+        for (int a = 0; a < kNPhi; ++a)
+            for (int col = 0; col < w; ++col)
+                rowsum[size_t(row) * kNPhi + a] += p[size_t(row) * w + col] * fphi[size_t(a) * w + col];
+    for (int b = 0; b < kNCos; ++b)
+        for (int row = 0; row < h; ++row)
+            if (fcos[size_t(b) * h + row] > 0)
+                for (int a = 0; a < kNPhi; ++a)
+                    e[size_t(b) * kNPhi + a] += fcos[size_t(b) * h + row] * rowsum[size_t(row) * kNPhi + a];
+    return e;
+}
+
+// Expected cell probabilities of a cube map by quadrature (ires^2 midpoints per cell) of the
+// pdf computed here: Y / sum(Y solid angle), texel by direction.h's face table.
+std::vector<double> cube_expected(const EnvMap& map, int ires) {
+    const int n = map.width();
+    std::vector<double> y(size_t(6) * n * n);
+    double sum = 0;
+    for (int f = 0; f < 6; ++f)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                const double l = test_luminance(map.face(f).level(0).texel(i, j), map.nchannels());
+                y[(size_t(f) * n + j) * n + i] = l;
+                sum += l * cube_texel_solid_angle(i, j, n);
+            }
+    std::vector<double> e(size_t(kNPhi) * kNCos, 0);
+    const double cell_phi = 2 * kPi / kNPhi, cell_cos = 2.0 / kNCos;
+    const double da = cell_phi * cell_cos / (ires * ires);
+    for (int b = 0; b < kNCos; ++b)
+        for (int a = 0; a < kNPhi; ++a) {
+            double acc = 0;
+            for (int qb = 0; qb < ires; ++qb)
+                for (int qa = 0; qa < ires; ++qa) {
+                    const double phi = kPhi0 + (a + (qa + 0.5) / ires) * cell_phi;
+                    const double c = -1 + (b + (qb + 0.5) / ires) * cell_cos, s = std::sqrt(1 - c * c);
+                    double fs, ft;
+                    const int f = direction_to_cube(s * std::sin(phi), c, -s * std::cos(phi), fs, ft);
+                    const int i = std::clamp(int(fs * n), 0, n - 1), j = std::clamp(int(ft * n), 0, n - 1);
+                    acc += y[(size_t(f) * n + j) * n + i];
+                }
+            e[size_t(b) * kNPhi + a] = acc * da / sum;
+        }
+    return e;
+}
+
+// Pearson chi-square of the samples against expected cell probabilities; cells expected
+// below 5 pooled; any sample in a cell of expectation exactly 0 fails. Returns the p-value
+// (0 on a zero-cell hit).
+double chi2_pvalue(const Samples& s, const std::vector<double>& prob, const char* what) {
+    const size_t n = s.dx.size();
+    std::vector<double> obs(prob.size(), 0);
+    size_t zero_hits = 0;
+    for (size_t i = 0; i < n; ++i) obs[size_t(grid_cell(s.dx[i], s.dy[i], s.dz[i]))] += 1;
+    double chi2 = 0, pooled_obs = 0, pooled_exp = 0;
+    int cells = 0;
+    for (size_t c = 0; c < prob.size(); ++c) {
+        const double e = prob[c] * double(n);
+        if (prob[c] == 0) {
+            zero_hits += size_t(obs[c]);
+            continue;
+        }
+        if (e < 5) {
+            pooled_obs += obs[c], pooled_exp += e;
+            continue;
+        }
+        chi2 += (obs[c] - e) * (obs[c] - e) / e;
+        ++cells;
+    }
+    if (pooled_exp > 0) {
+        chi2 += (pooled_obs - pooled_exp) * (pooled_obs - pooled_exp) / pooled_exp;
+        ++cells;
+    }
+    const double p = cells > 1 ? gamma_q(0.5 * (cells - 1), 0.5 * chi2) : 1.0;
+    if (std::getenv("BATCHTEX_TEST_VERBOSE"))
+        std::printf("chi2 %-34s cells %5d  chi2 %10.2f  p %.4f  zero-cell hits %zu\n", what, cells, chi2,
+                    p, zero_hits);
+    INFO(std::string(what) << ": chi2 " << chi2 << " over " << cells << " cells, zero-cell hits " << zero_hits);
+    CHECK(zero_hits == 0);
+    return zero_hits ? 0.0 : p;
+}
+
+void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* name, size_t n) {
+    const EnvDistribution dist(map);
+    for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf})
+        for (uint64_t seed : {1, 2, 3}) {
+            const Samples s = draw(dist, Words(n, seed * 7919 + uint64_t(m)), m);
+            const std::string what = std::string(name) + " " + env_method_name(m) + " seed " +
+                                     std::to_string(seed);
+            const double p = chi2_pvalue(s, prob, what.c_str());
+            INFO(what << ": p " << p << ", Sidak alpha " << kAlpha);
+            CHECK(p > kAlpha);
+        }
+}
+
+constexpr size_t kChi2N = 400000;
+
+}  // namespace
+
+// ---- goodness of fit --------------------------------------------------------------------
+
+TEST_CASE("envsample: chi-square constant map") {
+    const float one[3] = {1, 1, 1};
+    const Image img = test::constant_image(32, 16, 3, one);
+    chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "constant 32x16", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square one lit pixel") {
+    const Image img = one_lit_image(16, 8, 5, 2);
+    chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "one lit pixel 16x8", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square sky with a sun 1e5 x the mean") {
+    const Image img = sky_image(64, 32, 1e5);
+    chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "sky+sun 64x32", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square NaN and negative pixels") {
+    const Image no_inf = bad_image(16, 8, false);
+    chi2_all(EnvMap::from_latlong(no_inf), latlong_expected(no_inf), "NaN+negative 16x8", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square NaN, negative and Inf pixels") {
+    const Image inf = bad_image(16, 8, true);
+    chi2_all(EnvMap::from_latlong(inf), latlong_expected(inf), "NaN+negative+Inf 16x8", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square 1xN map") {
+    const Image tall = test::random_image(1, 12, 3, 5);
+    chi2_all(EnvMap::from_latlong(tall), latlong_expected(tall), "1x12", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square Nx1 map") {
+    const Image wide = test::random_image(12, 1, 3, 6);
+    chi2_all(EnvMap::from_latlong(wide), latlong_expected(wide), "12x1", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square cube map") {
+    const EnvMap map = cube_map(6, 17);
+    chi2_all(map, cube_expected(map, 24), "cube 6x6x6", kChi2N / 4);
+}
+
+// ---- deterministic checks ---------------------------------------------------------------
+
+TEST_CASE("envsample: alias table reproduces every pixel probability") {
+    for (const Image& img : {sky_image(64, 32, 1e5), bad_image(16, 8, false), test::random_image(37, 19, 3, 4),
+                             one_lit_image(9, 7, 0, 6)}) {
+        const EnvDistribution dist(EnvMap::from_latlong(img));
+        const std::vector<double> p = latlong_probabilities(img);
+        const uint32_t n = dist.size();
+        REQUIRE(n == p.size());
+        std::vector<double> rec(n, 0);
+        std::vector<int> terms(n, 1);
+        double solid = 0;
+        for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t a = dist.alias_of(i);
+            REQUIRE(a < n);
+            const double keep = a == i ? 1.0 : dist.alias_threshold(i) * 0x1.0p-32;
+            rec[i] += keep;
+            rec[a] += 1 - keep;
+            ++terms[a];
+            solid += dist.pixel_solid_angle(i);
+            if (p[i] == 0) {
+                CHECK(dist.alias_threshold(i) == 0);  // never kept
+                CHECK(dist.pixel_pdf(i) == 0.0f);
+            }
+        }
+        CHECK(std::fabs(solid - 4 * kPi) < 1e-12);
+        for (uint32_t i = 0; i < n; ++i) {
+            INFO("pixel " << i << " p " << p[i] << " reconstructed " << rec[i] / n);
+            // Each threshold is rounded to 2^-32; the double build adds ~1e-15 relative.
+            CHECK(std::fabs(rec[i] / n - p[i]) <= terms[i] * 0x1.0p-32 / n + 1e-12 * p[i]);
+            CHECK(dist.pixel_probability(i) == doctest::Approx(p[i]).epsilon(1e-12));
+            CHECK(double(dist.pixel_pdf(i)) ==
+                  doctest::Approx(p[i] / dist.pixel_solid_angle(i)).epsilon(1e-6));
+        }
+    }
+}
+
+TEST_CASE("envsample: build diagnostics and the black map") {
+    const EnvDistribution bad(EnvMap::from_latlong(bad_image(16, 8, true)));
+    CHECK(bad.stats().pixels == 128);
+    CHECK(bad.stats().nan == 2);
+    CHECK(bad.stats().inf == 1);
+    CHECK(bad.stats().negative == 2 + 16);
+    CHECK(bad.stats().zero == 2 + 2 + 16);
+    CHECK_FALSE(bad.stats().black);
+
+    const Image black(8, 4, 3);
+    const EnvDistribution dist(EnvMap::from_latlong(black));
+    CHECK(dist.stats().black);
+    CHECK(dist.stats().integral == 0);
+    const Words w(4096, 3);
+    const Samples s = draw(dist, w, EnvSampleMethod::Alias);
+    for (size_t i = 0; i < w.size(); ++i) {
+        CHECK(s.pdf[i] == doctest::Approx(1 / (4 * kPi)).epsilon(1e-6));
+        CHECK(s.r[i] == 0.0f);
+    }
+    std::vector<float> pdf(w.size());
+    dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data());
+    for (size_t i = 0; i < w.size(); ++i) CHECK(pdf[i] == s.pdf[i]);
+    const EnvMap empty;
+    CHECK_THROWS_AS(EnvDistribution{empty}, Error);
+}
+
+TEST_CASE("envsample: the pdf integrates to 1 over the sphere") {
+    const EnvMap maps[] = {EnvMap::from_latlong(sky_image(64, 32, 100)),
+                           EnvMap::from_latlong(bad_image(16, 8, false)),
+                           EnvMap::from_latlong(test::random_image(1, 7, 3, 2)), cube_map(8, 3)};
+    for (const EnvMap& map : maps) {
+        const EnvDistribution dist(map);
+        // Midpoints of an equal-solid-angle (phi, cos theta) grid.
+        const int nphi = 1536, ncos = 768;
+        std::vector<float> x, y, z;
+        for (int b = 0; b < ncos; ++b)
+            for (int a = 0; a < nphi; ++a) {
+                const double c = -1 + 2 * (b + 0.5) / ncos, s = std::sqrt(1 - c * c), phi = 2 * kPi * (a + 0.5) / nphi;
+                x.push_back(float(s * std::sin(phi))), y.push_back(float(c)), z.push_back(float(-s * std::cos(phi)));
+            }
+        std::vector<float> pdf(x.size());
+        dist.pdf(x.data(), y.data(), z.data(), x.size(), pdf.data());
+        double integral = 0;
+        for (float p : pdf) integral += p;
+        integral *= 4 * kPi / double(x.size());
+        INFO(nm(map.layout()) << " " << map.width() << "x" << map.height());
+        CHECK(integral == doctest::Approx(1).epsilon(2e-3));
+    }
+}
+
+TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
+    const EnvMap maps[] = {EnvMap::from_latlong(sky_image(256, 128, 1e5)),
+                           EnvMap::from_latlong(bad_image(16, 8, false)),
+                           EnvMap::from_latlong(one_lit_image(16, 8, 0, 0)), cube_map(8, 5)};
+    for (const EnvMap& map : maps) {
+        const EnvDistribution dist(map);
+        for (Isa isa : supported_isas())
+            for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+                const Words w(50000, 11);
+                const Samples s = draw(dist, w, m, isa);
+                std::vector<float> pdf(w.size());
+                dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data(), EnvSampleConfig{m, 0, isa});
+                size_t scalar_moved = 0, unequal = 0, zero = 0, not_pixel = 0, not_unit = 0;
+                for (size_t i = 0; i < w.size(); ++i) {
+                    unequal += pdf[i] != s.pdf[i];
+                    zero += !(s.pdf[i] > 0.0f);
+                    not_pixel += dist.pixel_pdf(s.pixel[i]) != s.pdf[i];
+                    const double len = std::sqrt(double(s.dx[i]) * s.dx[i] + double(s.dy[i]) * s.dy[i] +
+                                                 double(s.dz[i]) * s.dz[i]);
+                    not_unit += !(std::fabs(len - 1) < 1e-6);
+                    if (dist.pixel_of(s.dx[i], s.dy[i], s.dz[i]) != s.pixel[i]) ++scalar_moved;
+                }
+                INFO(nm(isa) << " " << nm(m) << " on " << nm(map.layout()) << " " << map.width());
+                CHECK(unequal == 0);
+                CHECK(zero == 0);
+                CHECK(not_pixel == 0);
+                CHECK(not_unit == 0);
+                // The scalar path checks with this very lookup; a SIMD lookup may round the
+                // other way only for points within ~1e-7 of a pixel edge.
+                INFO(nm(isa) << " " << nm(m) << ": " << scalar_moved << " differ");
+                if (isa == Isa::Scalar || map.layout() == EnvLayout::Cube ||
+                    m == EnvSampleMethod::Cdf)
+                    CHECK(scalar_moved == 0);
+                else
+                    CHECK(scalar_moved <= w.size() / 10000);
+            }
+    }
+}
+
+TEST_CASE("envsample: pixel to direction to pixel round trip") {
+    const EnvMap maps[] = {EnvMap::from_latlong(test::random_image(64, 32, 3, 1)),
+                           EnvMap::from_latlong(test::random_image(1, 9, 3, 1)),
+                           EnvMap::from_latlong(test::random_image(9, 1, 3, 1)),
+                           EnvMap::from_latlong(test::random_image(3, 2, 3, 1)), cube_map(16, 2)};
+    test::Rng rng(3);
+    for (const EnvMap& map : maps) {
+        const EnvDistribution dist(map);
+        for (uint32_t k = 0; k < dist.size(); ++k)
+            for (int rep = 0; rep < 4; ++rep) {
+                const double su = rep == 0 ? 0.5 : rng.uniform(0.01, 0.99);
+                const double sv = rep == 0 ? 0.5 : rng.uniform(0.01, 0.99);
+                double d[3];
+                dist.pixel_direction(k, su, sv, d);
+                INFO(nm(map.layout()) << " pixel " << k << " at " << su << ", " << sv);
+                REQUIRE(dist.pixel_of(float(d[0]), float(d[1]), float(d[2])) == k);
+            }
+    }
+}
+
+TEST_CASE("envsample: adversarial uniforms never pick a zero-weight pixel") {
+    // Mostly zero: a lit checkerboard of columns, one lit pixel, and NaN/negative pixels.
+    Image checker(24, 12, 3);
+    for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 24; x += 3) checker.texel(x, y)[1] = float(1 + y);
+    const Image maps[] = {checker, one_lit_image(16, 8, 7, 3), one_lit_image(16, 8, 0, 0),
+                          one_lit_image(16, 8, 15, 7), bad_image(16, 8, false)};
+    for (const Image& img : maps) {
+        const EnvDistribution dist(EnvMap::from_latlong(img));
+        const uint32_t n = dist.size();
+        std::vector<uint32_t> edges = {0, 1, 2, UINT32_MAX, UINT32_MAX - 1, 0x80000000u, 0x7FFFFFFFu};
+        // Index bin edges: the first word of each index, and its neighbours.
+        for (uint32_t i = 1; i < n; ++i) {
+            const uint32_t lo = uint32_t(((uint64_t(i) << 32) + n - 1) / n);
+            for (int d = -2; d <= 1; ++d) edges.push_back(lo + uint32_t(d));
+        }
+        // CDF bin edges: cumulative probabilities of rows and of pixels in row order.
+        double cum = 0;
+        for (uint32_t i = 0; i < n; ++i) {
+            cum += dist.pixel_probability(i);
+            const uint32_t e = uint32_t(std::min(4294967295.0, std::ldexp(cum, 32)));
+            for (int d = -2; d <= 2; ++d) edges.push_back(e + uint32_t(d));
+        }
+        std::vector<uint32_t> coins = {0, 1, UINT32_MAX, UINT32_MAX - 1};
+        for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t t = dist.alias_threshold(i);
+            for (int d = -1; d <= 1; ++d) coins.push_back(t + uint32_t(d));
+        }
+        Words w;
+        for (size_t e = 0; e < edges.size(); ++e)
+            for (size_t c = 0; c < 8; ++c) {
+                const size_t ci = (e * 8 + c) % coins.size();
+                w.push(edges[e], coins[ci], edges[(e + c) % edges.size()], coins[(ci * 7) % coins.size()]);
+            }
+        for (uint32_t c : coins) w.push(0, c, 0, UINT32_MAX), w.push(UINT32_MAX, c, UINT32_MAX, 0);
+        // A 2^16 sweep of u0 with a few coins.
+        for (uint32_t a = 0; a < 65536; ++a) w.push(a << 16 | a, coins[a % coins.size()], a * 2654435761u, ~a);
+        for (Isa isa : supported_isas())
+            for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+                const Samples s = draw(dist, w, m, isa);
+                size_t bad = 0;
+                for (size_t i = 0; i < w.size(); ++i)
+                    if (!(dist.pixel_probability(s.pixel[i]) > 0) || !(s.pdf[i] > 0)) ++bad;
+                INFO(nm(isa) << " " << nm(m) << " on " << img.width << "x" << img.height);
+                CHECK(bad == 0);
+            }
+    }
+}
+
+TEST_CASE("envsample: zero variance on a grey map") {
+    // Radiance is the pixel's texel and pdf is proportional to its luminance: L / pdf is the
+    // integral for every sample (r = g = b so Y = r).
+    Image img = test::random_image(48, 24, 1, 8);
+    for (size_t i = 0; i < img.texels.size(); i += 5) img.texels[i] *= 100;  // high dynamic range
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    const double integral = dist.stats().integral;
+    for (Isa isa : supported_isas())
+        for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+            const Samples s = draw(dist, Words(20000, 4), m, isa);
+            double worst = 0;
+            for (size_t i = 0; i < s.pdf.size(); ++i) {
+                CHECK(s.r[i] == s.g[i]);
+                worst = std::max(worst, std::fabs(double(s.r[i]) / s.pdf[i] / integral - 1));
+            }
+            INFO(nm(isa) << " " << nm(m));
+            CHECK(worst < 1e-6);  // float pdf rounding only
+        }
+}
+
+TEST_CASE("envsample: the index and the coin come from separate words (2^24+ entries)") {
+    // Every index of a large table gets floor or ceil(2^32 / n) of the u0 words: the first
+    // word of index i is ceil(i 2^32 / n), and the coin word is never touched.
+    for (uint32_t n : {(1u << 24) + 1, (1u << 25) - 1, 8192u * 2048u + 7, 3u * (1u << 23)}) {
+        const uint64_t fl = (uint64_t(1) << 32) / n;
+        test::Rng rng(n);
+        for (int rep = 0; rep < 2000; ++rep) {
+            const uint32_t i = 1 + uint32_t(rng.next() % (n - 2));
+            const uint64_t lo = ((uint64_t(i) << 32) + n - 1) / n, hi = ((uint64_t(i + 1) << 32) + n - 1) / n;
+            REQUIRE(alias_index(uint32_t(lo), n) == i);
+            REQUIRE(alias_index(uint32_t(lo - 1), n) == i - 1);
+            REQUIRE(alias_index(uint32_t(hi - 1), n) == i);
+            REQUIRE((hi - lo == fl || hi - lo == fl + 1));
+        }
+        CHECK(alias_index(0, n) == 0);
+        CHECK(alias_index(UINT32_MAX, n) == n - 1);
+    }
+    // With one float for both, a 2^23-entry table would leave the coin 1 bit; here a
+    // threshold of 1/3 keeps exactly the words below it, whatever the index.
+    Image img(4096, 2, 1);  // the kernels' mulhi on a non-power-of-two table, vs the reference
+    for (size_t i = 0; i < img.texels.size(); ++i) img.texels[i] = float(1 + i % 3);
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    Words w;
+    for (uint32_t k = 0; k < 8192; ++k) {
+        const uint32_t lo = uint32_t(((uint64_t(k) << 32) + 8191) / 8192);
+        w.push(lo, dist.alias_threshold(k), 1, 2);
+        w.push(lo - 1, dist.alias_threshold(k) - 1, 3, 4);
+    }
+    const Samples ref = draw(dist, w, EnvSampleMethod::Alias, Isa::Scalar);
+    for (Isa isa : supported_isas()) {
+        const Samples s = draw(dist, w, EnvSampleMethod::Alias, isa);
+        for (size_t i = 0; i < w.size(); ++i) REQUIRE(s.pixel[i] == ref.pixel[i]);
+    }
+}
+
+TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
+    const EnvMap maps[] = {EnvMap::from_latlong(sky_image(1024, 512, 1e5)),
+                           EnvMap::from_latlong(bad_image(16, 8, true)),
+                           EnvMap::from_latlong(test::random_image(1, 12, 1, 3)),
+                           EnvMap::from_latlong(test::random_image(12, 1, 2, 3)),
+                           EnvMap::from_latlong(test::random_image(3, 2, 4, 3))};
+    for (const EnvMap& map : maps) {
+        const EnvDistribution dist(map);
+        Words w(50001, 21);  // odd: a tail
+        for (uint32_t a : {0u, 1u, UINT32_MAX}) w.push(a, a, a, a);
+        const Samples ref = draw(dist, w, EnvSampleMethod::Alias, Isa::Scalar, 1);
+        // Random directions (and invalid ones) for pdf().
+        test::Rng rng(5);
+        std::vector<float> x, y, z;
+        for (int i = 0; i < 20000; ++i)
+            x.push_back(float(rng.uniform(-2, 2))), y.push_back(float(rng.uniform(-2, 2))), z.push_back(float(rng.uniform(-2, 2)));
+        for (float v : {0.0f, NAN, INFINITY, 1e30f, -1e-30f})
+            x.push_back(v), y.push_back(v == 1e30f ? 1e30f : 0.0f), z.push_back(v == -1e-30f ? 1e-30f : 0.0f);
+        x.insert(x.end(), ref.dx.begin(), ref.dx.end());
+        y.insert(y.end(), ref.dy.begin(), ref.dy.end());
+        z.insert(z.end(), ref.dz.begin(), ref.dz.end());
+        std::vector<float> pref(x.size());
+        dist.pdf(x.data(), y.data(), z.data(), x.size(), pref.data(), EnvSampleConfig{EnvSampleMethod::Alias, 1, Isa::Scalar});
+        for (Isa isa : supported_isas()) {
+            const Samples s = draw(dist, w, EnvSampleMethod::Alias, isa, 2);
+            size_t far = 0;
+            double worst = 0;
+            for (size_t i = 0; i < w.size(); ++i) {
+                INFO(nm(isa) << " sample " << i);
+                REQUIRE(s.pixel[i] == ref.pixel[i]);
+                REQUIRE(s.pdf[i] == ref.pdf[i]);
+                REQUIRE((s.r[i] == ref.r[i] || (std::isnan(s.r[i]) && std::isnan(ref.r[i]))));
+                REQUIRE((s.b[i] == ref.b[i] || (std::isnan(s.b[i]) && std::isnan(ref.b[i]))));
+                const double e = std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
+                                           std::fabs(s.dz[i] - ref.dz[i])});
+                if (e > 2e-6) ++far;  // one path moved the point to the pixel centre
+                else worst = std::max(worst, e);
+            }
+            INFO(nm(isa) << ": worst direction error " << worst << ", " << far << " moved");
+            CHECK(far <= w.size() / 10000);
+            std::vector<float> p(x.size());
+            dist.pdf(x.data(), y.data(), z.data(), x.size(), p.data(), EnvSampleConfig{EnvSampleMethod::Alias, 2, isa});
+            size_t differ = 0;
+            for (size_t i = 0; i < x.size(); ++i) {
+                if (p[i] != pref[i]) ++differ;
+                if (!valid_direction(x[i], y[i], z[i])) REQUIRE(p[i] == 0.0f);
+            }
+            CHECK(differ <= x.size() / 10000);  // directions within rounding of a pixel edge
+        }
+    }
+}
+
+TEST_CASE("envsample: vector sin, cos and atan2 accuracy on every ISA") {
+    std::vector<float> x, s(200001), c(200001), ya, xa, r;
+    for (int i = 0; i <= 200000; ++i) x.push_back(float(-kPi + 2 * kPi * i / 200000));
+    test::Rng rng(9);
+    for (int i = 0; i < 200000; ++i) {
+        const double a = rng.uniform(-kPi, kPi), m = rng.log_uniform(1e-20, 1e20);
+        ya.push_back(float(m * std::sin(a))), xa.push_back(float(m * std::cos(a)));
+    }
+    for (float v : {0.0f, -0.0f, 1.0f, -1.0f})
+        for (float u : {0.0f, -0.0f, 1.0f, -1.0f}) ya.push_back(v), xa.push_back(u);
+    r.resize(ya.size());
+    for (Isa isa : supported_isas()) {
+        const detail::EnvKernels* k = detail::env_kernels_for(isa);
+        if (!k) continue;
+        k->sincos(x.data(), s.data(), c.data(), x.size());
+        double es = 0, ec = 0, ea = 0;
+        for (size_t i = 0; i < x.size(); ++i) {
+            es = std::max(es, std::fabs(s[i] - std::sin(double(x[i]))));
+            ec = std::max(ec, std::fabs(c[i] - std::cos(double(x[i]))));
+        }
+        k->atan2(ya.data(), xa.data(), r.data(), ya.size());
+        for (size_t i = 0; i < ya.size(); ++i) {
+            const double d = std::fabs(r[i] - std::atan2(double(ya[i]), double(xa[i])));
+            ea = std::max(ea, d);
+        }
+        INFO(nm(isa) << ": sin " << es << " cos " << ec << " atan2 " << ea);
+        CHECK(es < 2e-7);
+        CHECK(ec < 2e-7);
+        CHECK(ea < 4e-7);
+    }
+}
+
+TEST_CASE("envsample: results do not depend on threads and bad calls throw") {
+    const EnvDistribution dist(EnvMap::from_latlong(sky_image(128, 64, 1e5)));
+    const Words w(30000, 2);
+    for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+        const Samples a = draw(dist, w, m, Isa::Auto, 1), b = draw(dist, w, m, Isa::Auto, 2);
+        CHECK(a.dx == b.dx);
+        CHECK(a.dz == b.dz);
+        CHECK(a.pixel == b.pixel);
+    }
+    Samples s(1);
+    EnvSampleInput in = w.input();
+    in.u2 = nullptr;
+    CHECK_THROWS_AS(dist.sample(in, s.output()), Error);
+    EnvSampleOutput out = s.output();
+    out.pdf = nullptr;
+    CHECK_THROWS_AS(dist.sample(w.input(), out), Error);
+    CHECK_THROWS_AS(parse_env_method("walker"), Error);
+    CHECK(parse_env_method("cdf") == EnvSampleMethod::Cdf);
+}
