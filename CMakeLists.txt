@@ -24,6 +24,7 @@ include(CMakePackageConfigHelpers)
 find_package(OpenImageIO CONFIG REQUIRED)
 include(cmake/batchtexOIIOFix.cmake)
 find_package(TBB CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)  # scene files (header-only, private)
 
 # Warnings for our own targets only; never -march=native, never -ffast-math.
 add_library(batchtex_warnings INTERFACE)
@@ -52,6 +53,13 @@ add_library(batchtex_core OBJECT
   src/reference/ewa.cpp
   src/reference/truth.cpp
   src/scene/ground_plane.cpp
+  src/scene/geometry.cpp
+  src/scene/plane.cpp
+  src/scene/sphere.cpp
+  src/scene/screen_quad.cpp
+  src/scene/procedural.cpp
+  src/scene/scene_file.cpp
+  src/scene/scene_run.cpp
   src/env/envmap.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
@@ -59,7 +67,8 @@ target_include_directories(batchtex_core
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb batchtex_warnings)
+target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb nlohmann_json::nlohmann_json
+  batchtex_warnings)
 set_target_properties(batchtex_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(batchtex $<TARGET_OBJECTS:batchtex_core>)
@@ -128,6 +137,13 @@ install(FILES ${PROJECT_BINARY_DIR}/batchtexConfig.cmake ${PROJECT_BINARY_DIR}/b
   cmake/batchtexOIIOFix.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
 
+if(BATCHTEX_BUILD_TOOLS OR BATCHTEX_BUILD_BENCH)
+  # The OIIO TextureSystem adapter, one copy for the benchmark and `batchtex report --compare oiio`.
+  add_library(batchtex_oiio_texture STATIC bench/oiio_texture.cpp)
+  target_include_directories(batchtex_oiio_texture PUBLIC ${PROJECT_SOURCE_DIR}/bench)
+  target_link_libraries(batchtex_oiio_texture PUBLIC batchtex::batchtex
+    PRIVATE OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
+endif()
 if(BATCHTEX_BUILD_TOOLS)
   add_subdirectory(tools)
 endif()

@@ -9,6 +9,8 @@
 #include "batchtex/requests.h"
 #include "batchtex/sampler.h"
 #include "batchtex/scene.h"
+#include "batchtex/scene_file.h"
+#include "batchtex/scene_run.h"
 #include "batchtex/truth.h"
 #include "batchtex/types.h"
 #include "batchtex/version.h"
