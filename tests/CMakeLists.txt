@@ -15,6 +15,8 @@ add_executable(batchtex_tests
   io_test.cpp
   kernel_test.cpp
   direction_test.cpp
+  scene_file_test.cpp
+  report_test.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)
@@ -22,7 +24,8 @@ target_include_directories(batchtex_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_MAKETX="${BATCHTEX_MAKETX}"
   BATCHTEX_CLI="$<TARGET_FILE:batchtex_cli>"
-  BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  BATCHTEX_SCENES_DIR="${PROJECT_SOURCE_DIR}/tools/scenes")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 doctest_discover_tests(batchtex_tests)
 

@@ -1,0 +1,167 @@
+// The scene runner behind `batchtex report`: only the stages a scene calls for, the truth
+// cache, the error split and the Pareto front.
+#include <doctest/doctest.h>
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "test_util.h"
+
+using namespace batchtex;
+
+namespace {
+
+SceneDesc small_scene() {
+    SceneDesc sc = parse_scene(R"({
+      "image": {"width": 64, "height": 40},
+      "geometry": {"type": "infinite_plane", "magnification": 2},
+      "texture": {"type": "checker", "size": 128, "checks": 8, "line_width": 1},
+      "truth": {"samples": 16},
+      "timing": {"repeat": 1},
+      "runs": ["bilinear", "ewa"]
+    })", "small.json");
+    return sc;
+}
+
+std::string fresh_dir(const char* name) {
+    const std::string d = std::string(BATCHTEX_TEST_TMP) + "/" + name;
+    ::mkdir(d.c_str(), 0755);
+    return d;
+}
+
+}  // namespace
+
+TEST_CASE("scene_run: a scene without normal map or environment builds neither") {
+    SceneRecord rec;
+    const PreparedScene sc(small_scene(), rec);
+    CHECK(!rec.moment_maps_built);
+    CHECK(!rec.env_distribution_built);
+    CHECK(rec.has("load"));
+    CHECK(rec.has("pyramid"));
+    CHECK(rec.has("requests"));
+    CHECK(!rec.has("moment maps"));
+    CHECK(!rec.has("env distribution"));
+    CHECK(!rec.has("truth"));  // not asked for yet
+    CHECK(rec.rows.empty());   // nothing sampled yet
+    CHECK(sc.hits().size() == sc.all().hit_count());
+    CHECK(sc.hits().size() > 0);
+    // A scene with a normal map or environment is refused while the build lacks them.
+    SceneParseOptions allow;
+    allow.allow_unsupported = true;
+    SceneDesc lean = parse_scene(R"({"geometry": {"type": "infinite_plane"}, "texture": {"type": "checker"},
+                                     "normal_map": {"type": "bumps"}})", "lean.json", allow);
+    if (!lean_supported()) CHECK_THROWS_WITH_AS(PreparedScene(lean, rec), doctest::Contains("not supported yet"), Error);
+}
+
+TEST_CASE("scene_run: only the rows asked for are sampled, each with its stages") {
+    SceneRecord rec;
+    const SceneDesc desc = small_scene();
+    const PreparedScene sc(desc, rec);
+    const Image truth = scene_truth(sc, "", false, rec);
+    CHECK(rec.truth_rendered);
+    for (const RunSpec& r : desc.runs) run_batchtex(sc, truth, r, 1, false, rec);
+    REQUIRE(rec.rows.size() == 2);
+    CHECK(rec.rows[0] == "batchtex bilinear");
+    CHECK(rec.rows[1] == "batchtex ewa");
+    CHECK(rec.has("sampling"));
+    CHECK(rec.has("shading"));
+    CHECK(rec.has("planning"));  // ewa is planned; bilinear is not
+}
+
+TEST_CASE("scene_run: the truth cache hits for the same scene and misses for a changed one") {
+    const std::string dir = fresh_dir("truth_cache");
+    SceneDesc desc = small_scene();
+    desc.truth_seed = 12345;  // a key no other test uses
+    auto truth_of = [&](const SceneDesc& d, SceneRecord& rec) {
+        const PreparedScene sc(d, rec);
+        std::remove(truth_cache_file(sc, dir).c_str());  // start each key fresh below
+        return sc.truth_key();
+    };
+    SceneRecord r0;
+    const std::string key = truth_of(desc, r0);
+
+    SceneRecord r1, r2;
+    const PreparedScene sc1(desc, r1);
+    const Image a = scene_truth(sc1, dir, false, r1);
+    CHECK(r1.truth_rendered);
+    CHECK(!r1.truth_cached);
+    const PreparedScene sc2(desc, r2);
+    const Image b = scene_truth(sc2, dir, false, r2);
+    CHECK(r2.truth_cached);
+    CHECK(!r2.truth_rendered);
+    CHECK(a.texels == b.texels);
+
+    // A changed camera, texture, wrap or truth setting is another key: rendered again.
+    SceneDesc moved = desc;
+    moved.camera.pitch_deg = 25;
+    SceneDesc retextured = desc;
+    retextured.texture.checks = 4;
+    SceneDesc rewrapped = desc;
+    rewrapped.swrap = Wrap::Mirror;
+    SceneDesc resampled = desc;
+    resampled.truth_samples = 8;
+    for (const SceneDesc& d : {moved, retextured, rewrapped, resampled}) {
+        SceneRecord r;
+        CHECK(truth_of(d, r) != key);
+        const PreparedScene sc(d, r);
+        const Image c = scene_truth(sc, dir, false, r);
+        CHECK(r.truth_rendered);
+        CHECK(c.texels != a.texels);
+    }
+    // A cache file of the wrong size is rendered again, not trusted.
+    SceneRecord r3;
+    const PreparedScene sc3(desc, r3);
+    write_image(truth_cache_file(sc3, dir), Image(3, 3, 4));
+    scene_truth(sc3, dir, false, r3);
+    CHECK(r3.truth_rendered);
+}
+
+TEST_CASE("scene_run: the error split covers every hit once and agrees with the total") {
+    SceneRecord rec;
+    const PreparedScene sc(small_scene(), rec);
+    const Image truth = scene_truth(sc, "", false, rec);
+    RunSpec run;
+    run.opt.filter = Filter::Point;
+    const RowResult row = run_batchtex(sc, truth, run, 1, false, rec);
+    const ErrorBreakdown& e = row.error;
+    size_t by_class = 0, by_band = 0;
+    double sum2_class = 0, sum2_band = 0;
+    for (const ErrorStats& s : e.by_class) by_class += s.pixels, sum2_class += s.rmse * s.rmse * double(s.pixels);
+    for (const ErrorStats& s : e.by_band) by_band += s.pixels, sum2_band += s.rmse * s.rmse * double(s.pixels);
+    CHECK(by_class == e.all.pixels);
+    CHECK(by_band == e.all.pixels);
+    const double total2 = e.all.rmse * e.all.rmse * double(e.all.pixels);
+    CHECK(sum2_class == doctest::Approx(total2).epsilon(1e-9));
+    CHECK(sum2_band == doctest::Approx(total2).epsilon(1e-9));
+    // The plane holds magnified pixels near the camera and anisotropic ones far away.
+    CHECK(e.by_class[0].pixels > 0);
+    CHECK(e.by_class[2].pixels > 0);
+    CHECK(sc.band_limit(0) <= sc.band_limit(1));
+    CHECK(sc.band_limit(1) <= sc.band_limit(2));
+    CHECK(row.ns_per_sample > 0);
+}
+
+TEST_CASE("scene_run: the Pareto front and the dominance check") {
+    auto row = [](const char* engine, const char* label, double ns, double rmse) {
+        RowResult r;
+        r.engine = engine;
+        r.label = label;
+        r.ns_per_sample = ns;
+        r.error.all.rmse = rmse;
+        return r;
+    };
+    std::vector<RowResult> rows = {row("batchtex", "a", 1, 0.1), row("batchtex", "b", 2, 0.05),
+                                   row("batchtex", "c", 3, 0.07),  // dominated by b
+                                   row("batchtex", "d", 10, 0.01), row("oiio", "x", 5, 0.05),
+                                   row("oiio", "y", 50, 0.005)};
+    const std::vector<size_t> front = pareto_front(rows, "batchtex");
+    CHECK(front == std::vector<size_t>{0, 1, 3});
+    CHECK(pareto_front(rows, "oiio") == std::vector<size_t>{4, 5});
+    // x is dominated by b (faster, as wrong); y by nothing (d is faster but more wrong).
+    CHECK(undominated_rows(rows, "batchtex", "oiio") == std::vector<size_t>{5});
+    rows.push_back(row("batchtex", "e", 40, 0.004));
+    CHECK(undominated_rows(rows, "batchtex", "oiio").empty());
+}
