@@ -14,8 +14,10 @@ const char* kUsage = R"(batchtex %s: batch texture sampling with known error and
 usage: batchtex COMMAND [options]
 
 commands:
-  report     render the built-in ground plane with every filter and print the error
-             (vs the supersampled truth) and time table; writes images to -o DIR
+  report     [SCENE.json] render a scene (default: the built-in ground plane) with every
+             filter and setting it asks for; print ns/sample and the error against the
+             supersampled truth; write report.md, report.csv, a Pareto plot, heatmaps and
+             index.html to -o DIR (--compare oiio adds OIIO TextureSystem's modes)
   render     render the ground plane with one filter: -o FILE.exr (and FILE.png)
   truth      render the supersampled Gaussian truth of the ground plane: -o FILE.exr
   sample     TEXTURE REQUESTS.exr -o RESULT.exr: run a request file through a filter

@@ -83,8 +83,12 @@ std::string machine_description() {
     std::string cpu = read_first("/proc/cpuinfo", "model name");
     std::string os = read_first("/etc/os-release", "PRETTY_NAME");
     const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
+    // The load average: timings on a shared machine are only as good as its idleness.
+    std::string load;
+    std::ifstream("/proc/loadavg") >> load;
     return (cpu.empty() ? std::string("unknown CPU") : cpu) + ", " + std::to_string(cores) +
-           " cores, " + (os.empty() ? std::string("unknown OS") : os);
+           " cores, " + (os.empty() ? std::string("unknown OS") : os) +
+           (load.empty() ? std::string() : ", load average " + load + " at the start");
 }
 
 std::string row_slug(const RowResult& r) {
