@@ -21,6 +21,8 @@ add_executable(batchtex_tests
   env_map_test.cpp
   env_convert_test.cpp
   env_sample_test.cpp
+  scene_file_test.cpp
+  report_test.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)
@@ -30,6 +32,7 @@ target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_CLI="$<TARGET_FILE:batchtex_cli>"
   BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   BATCHTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  BATCHTEX_SCENES_DIR="${PROJECT_SOURCE_DIR}/tools/scenes")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 doctest_discover_tests(batchtex_tests)
 
