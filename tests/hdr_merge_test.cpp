@@ -139,6 +139,63 @@ TEST_CASE("hdrmerge recovers a 16-bit bracket's response and radiance") {
     check_classification(b, m, o);
 }
 
+TEST_CASE("hdrmerge recovered response costs little over the true one") {
+    const SyntheticBracket b = make_synthetic_bracket();
+    const HdrMergeOptions o;
+    const HdrMergeResult m = merge_exposures(b.exposures, o);
+    const HdrMergeResult mt = merge_exposures(b.exposures, b.true_curve(), o);
+    const HdrAccuracy a = evaluate_synthetic_merge(b, m, o), at = evaluate_synthetic_merge(b, mt, o);
+    INFO("recovered median " << a.radiance_median << " p99 " << a.radiance_p99 << ", true median "
+                             << at.radiance_median << " p99 " << at.radiance_p99);
+    // Measured: 0.706% vs 0.687% median, 3.98% vs 3.91% p99.
+    CHECK(at.curve_max_error < 1e-9);
+    CHECK(a.radiance_median < at.radiance_median + 0.002);
+    CHECK(a.radiance_p99 < at.radiance_p99 + 0.005);
+    CHECK(m.mask.texels == mt.mask.texels);
+}
+
+TEST_CASE("hdrmerge response CSV round trip and reuse") {
+    SyntheticBracketOptions so;
+    so.width = 96;
+    so.height = 48;
+    for (int bits : {8, 16}) {
+        so.bits = bits;
+        const SyntheticBracket b = make_synthetic_bracket(so);
+        const HdrMergeResult m = merge_exposures(b.exposures);
+        const std::string csv = test::tmp_path("hdr_curve_" + std::to_string(bits) + ".csv");
+        write_response_csv(csv, m.curve);
+        const ResponseCurve back = read_response_csv(csv);
+        CHECK(back.knots == m.curve.knots);
+        CHECK(back.max_code == m.curve.max_code);
+        CHECK(back.nchannels == 3);
+        const HdrMergeResult m2 = merge_exposures(b.exposures, back);
+        size_t off = 0;
+        for (size_t i = 0; i < m.radiance.texels.size(); ++i)
+            off += std::abs(m2.radiance.texels[i] - m.radiance.texels[i]) >
+                   1e-5f * m.radiance.texels[i];
+        CHECK(off == 0);
+        CHECK(m2.mask.texels == m.mask.texels);
+    }
+    // A curve for another code range or channel count does not fit.
+    so.bits = 8;
+    const SyntheticBracket b8 = make_synthetic_bracket(so);
+    so.bits = 16;
+    const SyntheticBracket b16 = make_synthetic_bracket(so);
+    CHECK(contains(error_of([&] { merge_exposures(b16.exposures, b8.true_curve()); }),
+                   "does not fit"));
+    // Broken files name the file and line.
+    const std::string bad = test::tmp_path("hdr_bad_curve.csv");
+    {
+        std::ofstream f(bad);
+        f << "code,g_0\n0,-inf\n1,abc\n";
+    }
+    const std::string e = error_of([&] { read_response_csv(bad); });
+    CHECK(contains(e, bad));
+    CHECK(contains(e, "line 3"));
+    CHECK(contains(error_of([&] { read_response_csv(test::tmp_path("hdr_no_curve.csv")); }),
+                   "hdr_no_curve.csv"));
+}
+
 TEST_CASE("hdrmerge with a linear response skips the recovery") {
     SyntheticBracketOptions so;
     so.bits = 16;
@@ -333,36 +390,39 @@ TEST_CASE("hdrmerge command: times from EXIF or --times, and its errors") {
         for (const std::string& f : in) c += " " + q(f);
         return c + " -o " + q(out) + " " + extra + " >" + q(so_path) + " 2>" + q(se_path);
     };
-    fs::remove(out);
-    // EXIF times, listed out of order: sorted, merged, curve and mask written.
+    // Three runs (each start of the command costs ~0.3 s of loading OIIO).
+    // Missing times: an untimed file among EXIF-timed ones, no --times.
     {
-        const std::string c = cmd({files[2], files[0], files[1]}, "--curve " + q(csv) + " --mask " + q(mask));
-        REQUIRE_MESSAGE(run(c) == 0, c << "\n" << read_text(se_path));
-        const std::string text = read_text(so_path);
-        CHECK(contains(text, "EXIF"));
-        CHECK(contains(text, "saturated in every exposure"));
-        const Image merged = load_image(out, LoadOptions{false, false});
-        CHECK(merged.width == 64);
-        const std::string curve = read_text(csv);
-        CHECK(std::count(curve.begin(), curve.end(), '\n') == 257);
-        CHECK(fs::exists(mask));
-    }
-    // Untimed files: --times needed, with the right count.
-    {
-        CHECK(run(cmd(untimed, "")) == 1);
+        CHECK(run(cmd({files[0], untimed[1], files[2]}, "")) == 1);
         const std::string e = read_text(se_path);
-        CHECK(contains(e, untimed[0]));
+        CHECK(contains(e, untimed[1]));
         CHECK(contains(e, "--times"));
     }
+    // --times must give one time per image.
     {
         CHECK(run(cmd(untimed, "--times 1/512,1/128")) == 1);
         CHECK(contains(read_text(se_path), "--times gives 2 time(s) for 3 images"));
     }
+    // --times (out of order, as the files are): sorted, merged, curve and mask written.
     {
         fs::remove(out);
-        const std::string c = cmd(untimed, "--times 1/512,1/128,1/32");
+        const std::string c = cmd({untimed[2], untimed[0], untimed[1]},
+                                  "--times 1/32,1/512,1/128 --curve " + q(csv) + " --mask " + q(mask));
         REQUIRE_MESSAGE(run(c) == 0, c << "\n" << read_text(se_path));
-        CHECK(contains(read_text(so_path), "--times"));
-        CHECK(fs::exists(out));
+        const std::string text = read_text(so_path);
+        CHECK(contains(text, "--times"));
+        CHECK(contains(text, "saturated in every exposure"));
+        const Image merged = load_image(out, LoadOptions{false, false});
+        CHECK(merged.width == 64);
+        // The same as the library's merge of the same stack.
+        const HdrMergeResult m = merge_exposures(
+            std::vector<Exposure>(b.exposures.begin(), b.exposures.begin() + 3));
+        size_t off = 0;
+        for (size_t i = 0; i < merged.texels.size(); ++i)
+            off += std::abs(merged.texels[i] - m.radiance.texels[i]) > 1e-6f * m.radiance.texels[i];
+        CHECK(off == 0);
+        const std::string curve = read_text(csv);
+        CHECK(std::count(curve.begin(), curve.end(), '\n') == 257);
+        CHECK(fs::exists(mask));
     }
 }

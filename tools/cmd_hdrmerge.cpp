@@ -24,6 +24,8 @@ const char* kHelp =
     "                     order given; they override EXIF ExposureTime (default: EXIF)\n"
     "  --linear           the data is linear (RAW-like): no response recovery\n"
     "  --curve FILE.csv   write the response: code, then g = ln(relative exposure) per channel\n"
+    "  --response FILE    merge with this response (a --curve file from another bracket of\n"
+    "                     the same camera) instead of recovering one\n"
     "  --mask FILE        write the mask: 1 = saturated in every exposure, 2 = dark in every\n"
     "                     exposure, 4 = no trusted exposure between the two (bits OR-ed over\n"
     "                     the channels; 0 = measured)\n"
@@ -101,6 +103,9 @@ void print_report(const std::vector<Exposure>& stack, const std::vector<std::str
     if (c.linear) {
         std::printf("response: linear (--linear), g(z) = ln(z / %.0f)\n", c.mid_code());
     } else {
+        if (c.samples == 0)
+            std::printf("response: given (--response), %d knots\n", c.knots);
+        else
         std::printf("response: Debevec & Malik 1997, %d knots, %zu sample locations per channel, "
                     "smoothness %g; scale g(%.0f) = 0\n",
                     c.knots, c.samples, o.smoothness, c.mid_code());
@@ -116,6 +121,18 @@ void print_report(const std::vector<Exposure>& stack, const std::vector<std::str
             std::printf("  %-8d", ch);
             for (double f : q) std::printf("  %+9.4f", c.eval(ch, std::round(f * c.max_code)));
             std::printf("  %-11.3f %.4f\n", power_slope(c, ch, o), c.rms_residual[ch]);
+        }
+        // A camera response rises with the code; a fit that does not is not trustworthy.
+        for (int ch = 0; ch < c.nchannels; ++ch) {
+            int bad = 0;
+            for (int s = 0; s < 255; ++s) {
+                const double z0 = lo + (hi - lo) * s / 255.0, z1 = lo + (hi - lo) * (s + 1) / 255.0;
+                bad += c.eval(ch, z1) <= c.eval(ch, z0);
+            }
+            if (bad)
+                std::printf("  WARNING: channel %d's curve falls in %d of 255 steps of the trusted "
+                            "codes: try a larger --smoothness or more exposures\n",
+                            ch, bad);
         }
     }
     const double npix = double(e0.width) * e0.height;
@@ -191,6 +208,12 @@ int run_demo(const Args& a, HdrMergeOptions o) {
                 "some exposure trusted (%zu texels none did)\n",
                 100 * acc.radiance_median, 100 * acc.radiance_p99, 100 * acc.radiance_max,
                 acc.texels_compared, acc.texels_untrusted);
+    // The same stack merged through the true response: the error left is the sensor noise.
+    const HdrMergeResult rt = merge_exposures(stack, truth.true_curve(), o);
+    const HdrAccuracy at = evaluate_synthetic_merge(truth, rt, o);
+    std::printf("  radiance with the true response instead: median %.3f%%, p99 %.3f%%, max %.3f%% "
+                "(the sensor noise's share)\n",
+                100 * at.radiance_median, 100 * at.radiance_p99, 100 * at.radiance_max);
     std::printf("wrote %s/{exposure_0..%zu.tif, merged.exr, truth.exr (same scale), mask.exr, "
                 "curve.csv}\n",
                 dir.c_str(), truth.exposures.size() - 1);
@@ -200,7 +223,8 @@ int run_demo(const Args& a, HdrMergeOptions o) {
 }  // namespace
 
 int cmd_hdrmerge(const std::vector<std::string>& argv) {
-    Args a(argv, {"o", "times", "curve", "mask", "smoothness", "dark", "saturation", "bits"},
+    Args a(argv,
+           {"o", "times", "curve", "response", "mask", "smoothness", "dark", "saturation", "bits"},
            {"help", "h", "linear", "demo"});
     if (a.has("help") || a.has("h") || !a.has("o")) {
         std::printf("%s", kHelp);
@@ -240,7 +264,9 @@ int cmd_hdrmerge(const std::vector<std::string>& argv) {
             from[i] = "EXIF";
         }
     }
-    const HdrMergeResult r = merge_exposures(stack, o);
+    const HdrMergeResult r = a.has("response")
+                                 ? merge_exposures(stack, read_response_csv(a.get("response", "")), o)
+                                 : merge_exposures(stack, o);
     print_report(stack, from, r, o);
     write_outputs(a, r, a.get("o", ""));
     return 0;

@@ -110,8 +110,13 @@ struct ResponseCurve {
 ResponseCurve recover_response(const std::vector<const Exposure*>& sorted,
                                const HdrMergeOptions& opt);
 
-/// Writes a curve as CSV: "code,g_0,g_1,..." one row per knot (g in ln units).
+/// Writes a curve as CSV: "code,g_0,g_1,..." one row per knot (g in ln units; a linear
+/// curve as 256 rows, -inf at code 0).
 void write_response_csv(const std::string& filename, const ResponseCurve& curve);
+
+/// Reads a curve written by write_response_csv: knots = rows (evenly spaced codes from 0),
+/// max_code = the last row's code (255 or 65535). Throws Error naming the file and line.
+ResponseCurve read_response_csv(const std::string& filename);
 
 /// Mask bits (OR-ed over a pixel's channels).
 constexpr int kHdrSaturated = 1;  ///< saturated in every exposure (the sun)
@@ -135,6 +140,12 @@ struct HdrMergeResult {
 ///   dark: (z / dark code) x exp(g(dark code)) / t_longest, z the longest exposure's code;
 ///   gap: the geometric mean of the two bounds its exposures give.
 HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMergeOptions& opt = {});
+
+/// The same with a known response (recovered once from another bracket of the camera, or
+/// read with read_response_csv) instead of recovering one; it must have the stack's
+/// channel count and code range. opt.linear only selects the default dark level.
+HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const ResponseCurve& curve,
+                               const HdrMergeOptions& opt = {});
 
 // A synthetic bracket with a known answer, for the tests and `batchtex hdrmerge --demo`.
 
@@ -165,6 +176,10 @@ struct SyntheticBracket {
     static double response(int c, double x, bool linear) noexcept;
     /// Its inverse on [0, 1].
     static double inverse_response(int c, double v, bool linear) noexcept;
+    /// The true response tabulated at `knots` knots (0: 256 for 8-bit, 4096 for 16-bit),
+    /// g = 0 at its own middle knot: merging with it shows how much of the radiance error
+    /// is the sensor noise rather than the recovered response.
+    ResponseCurve true_curve(int knots = 0) const;
 };
 
 /// A sky (gradient, clouds, a dark ground, optionally a near-black slot) with a sun disc sun x the

@@ -122,7 +122,10 @@ double parse_exposure_time(const std::string& text) {
     return v;
 }
 
-HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMergeOptions& opt) {
+namespace {
+
+HdrMergeResult merge_impl(const std::vector<Exposure>& stack, const HdrMergeOptions& opt,
+                          const ResponseCurve* known) {
     if (stack.size() < 2)
         throw Error("an HDR merge needs at least 2 exposures, got " + std::to_string(stack.size()) +
                     (stack.empty() ? "" : " ('" + stack[0].name + "')"));
@@ -172,7 +175,15 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
                         "' have the same exposure time (" + fmt_g(sorted[j - 1]->time) + " and " +
                         fmt_g(sorted[j]->time) + " s, within 0.1%)");
 
-    if (opt.linear) {
+    if (known) {
+        if (known->nchannels != e0.nchannels || known->max_code != e0.max_code() ||
+            (!known->linear && int(known->g.size()) != known->knots * known->nchannels))
+            throw Error("the response curve (" + std::to_string(known->nchannels) +
+                        " channels, codes 0.." + std::to_string(known->max_code) +
+                        ") does not fit the stack (" + std::to_string(e0.nchannels) +
+                        " channels, codes 0.." + std::to_string(e0.max_code()) + ")");
+        r.curve = *known;
+    } else if (opt.linear) {
         r.curve.nchannels = e0.nchannels;
         r.curve.knots = opt.knots;
         r.curve.max_code = e0.max_code();
@@ -246,6 +257,17 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
         if (flags & kHdrGap) ++r.gap_pixels;
     }
     return r;
+}
+
+}  // namespace
+
+HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMergeOptions& opt) {
+    return merge_impl(stack, opt, nullptr);
+}
+
+HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const ResponseCurve& curve,
+                               const HdrMergeOptions& opt) {
+    return merge_impl(stack, opt, &curve);
 }
 
 }  // namespace batchtex

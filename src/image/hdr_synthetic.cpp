@@ -36,6 +36,26 @@ double SyntheticBracket::inverse_response(int c, double v, bool linear) noexcept
     return kShoulder * y / (1 + kShoulder - y);
 }
 
+ResponseCurve SyntheticBracket::true_curve(int knots) const {
+    ResponseCurve c;
+    c.nchannels = radiance.nchannels;
+    c.knots = knots > 0 ? knots : (max_code == 255 ? 256 : 4096);
+    c.max_code = max_code;
+    c.linear = linear;
+    c.rms_residual.assign(c.nchannels, 0.0);
+    if (linear) return c;
+    c.g.resize(size_t(c.nchannels) * c.knots);
+    for (int ch = 0; ch < c.nchannels; ++ch) {
+        const double g_mid = std::log(inverse_response(ch, c.mid_code() / max_code, false));
+        for (int k = 0; k < c.knots; ++k) {
+            // Code 0 is -inf; its value only matters below the noise floor.
+            const double z = std::max(c.knot_code(k), 0.25);
+            c.g[size_t(ch) * c.knots + k] = std::log(inverse_response(ch, z / max_code, false)) - g_mid;
+        }
+    }
+    return c;
+}
+
 SyntheticBracket make_synthetic_bracket(const SyntheticBracketOptions& opt) {
     if (opt.width < 8 || opt.height < 8 || opt.count < 2 || (opt.bits != 8 && opt.bits != 16))
         throw Error("synthetic bracket: bad options (size >= 8x8, count >= 2, bits 8 or 16)");

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <limits>
 #include <memory>
 
@@ -281,6 +283,66 @@ void write_response_csv(const std::string& filename, const ResponseCurve& curve)
         std::fprintf(f.get(), "\n");
     }
     if (std::fflush(f.get()) != 0) throw Error("cannot write response curve '" + filename + "'");
+}
+
+ResponseCurve read_response_csv(const std::string& filename) {
+    std::ifstream f(filename);
+    if (!f) throw Error("cannot read response curve '" + filename + "'");
+    auto fail = [&](int line, const std::string& why) {
+        return Error("response curve '" + filename + "' line " + std::to_string(line) + ": " + why);
+    };
+    std::string line;
+    if (!std::getline(f, line) || line.rfind("code,", 0) != 0)
+        throw fail(1, "expected the header 'code,g_0,...'");
+    const int nc = int(std::count(line.begin(), line.end(), ','));
+    if (nc < 1 || nc > 4) throw fail(1, "expected 1 to 4 channels, got " + std::to_string(nc));
+    std::vector<double> codes;
+    std::vector<std::vector<double>> g(nc);
+    for (int ln = 2; std::getline(f, line); ++ln) {
+        if (line.empty()) continue;
+        std::stringstream ss(line);
+        std::string cell;
+        std::vector<double> v;
+        while (std::getline(ss, cell, ',')) {
+            if (cell == "-inf") {
+                v.push_back(-HUGE_VAL);
+                continue;
+            }
+            size_t pos = 0;
+            double x = 0;
+            try {
+                x = std::stod(cell, &pos);
+            } catch (...) {
+                pos = 0;
+            }
+            if (pos != cell.size() || cell.empty() || !std::isfinite(x))
+                throw fail(ln, "'" + cell + "' is not a number");
+            v.push_back(x);
+        }
+        if (int(v.size()) != nc + 1)
+            throw fail(ln, std::to_string(v.size()) + " values, expected " + std::to_string(nc + 1));
+        codes.push_back(v[0]);
+        for (int c = 0; c < nc; ++c) g[c].push_back(v[c + 1]);
+    }
+    const int K = int(codes.size());
+    if (K < 16 || K > 4096) throw fail(K + 1, std::to_string(K) + " rows, expected 16 to 4096");
+    const double max_code = codes.back();
+    if (max_code != 255 && max_code != 65535)
+        throw fail(K + 1, "the last code is " + std::to_string(max_code) + ", expected 255 or 65535");
+    for (int k = 0; k < K; ++k)
+        if (std::abs(codes[k] - double(k) * max_code / (K - 1)) > 0.01)
+            throw fail(k + 2, "codes must be evenly spaced from 0 to " + std::to_string(int(max_code)));
+    ResponseCurve curve;
+    curve.nchannels = nc;
+    curve.knots = K;
+    curve.max_code = int(max_code);
+    curve.rms_residual.assign(nc, 0.0);
+    for (int c = 0; c < nc; ++c) {
+        for (int k = 1; k < K; ++k)
+            if (!std::isfinite(g[c][k])) throw fail(k + 2, "only code 0 may be -inf");
+        curve.g.insert(curve.g.end(), g[c].begin(), g[c].end());
+    }
+    return curve;
 }
 
 }  // namespace batchtex
