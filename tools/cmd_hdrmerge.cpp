@@ -98,6 +98,25 @@ void print_report(const std::vector<Exposure>& stack, const std::vector<std::str
     for (int i : r.order)
         std::printf("  %-36s %-22s %s\n", stack[i].name.c_str(), time_text(stack[i].time).c_str(),
                     from[i].c_str());
+    // The merge takes the time as the only exposure control (a bracket varies the shutter).
+    for (const Exposure& e : stack) {
+        if (e.fnumber > 0 && e0.fnumber > 0 && std::abs(e.fnumber - e0.fnumber) > 0.01 * e0.fnumber)
+            std::printf("  WARNING: '%s' was shot at f/%g but '%s' at f/%g: the merge assumes only "
+                        "the exposure time changes\n",
+                        e.name.c_str(), e.fnumber, e0.name.c_str(), e0.fnumber);
+        if (e.iso > 0 && e0.iso > 0 && e.iso != e0.iso)
+            std::printf("  WARNING: '%s' was shot at ISO %g but '%s' at ISO %g: the merge assumes "
+                        "only the exposure time changes\n",
+                        e.name.c_str(), e.iso, e0.name.c_str(), e0.iso);
+    }
+    uint16_t top = 0;
+    for (const Exposure& e : stack)
+        for (uint16_t z : e.codes) top = std::max(top, z);
+    if (e0.bits == 16 && top < 16384)
+        std::printf("  WARNING: the largest code in the stack is %d of 65535: if the data is 10-, "
+                    "12- or 14-bit in a 16-bit file, --dark and --saturation are fractions of "
+                    "65535 and must be set for it\n",
+                    int(top));
     const ResponseCurve& c = r.curve;
     const double lo = dark_level_of(o) * c.max_code, hi = o.saturation_level * c.max_code;
     if (c.linear) {

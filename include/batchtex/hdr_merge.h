@@ -25,6 +25,8 @@ struct Exposure {
     int bits = 8;                 ///< 8 or 16
     std::vector<uint16_t> codes;  ///< interleaved, row 0 at the top
     double time = 0;              ///< exposure time in seconds; 0 = unknown
+    double fnumber = 0;           ///< EXIF FNumber, 0 = unknown (not used by the merge)
+    double iso = 0;               ///< EXIF ISOSpeedRatings, 0 = unknown (not used either)
     std::string name;             ///< file name (or a label), used in messages
 
     int max_code() const noexcept { return bits == 16 ? 65535 : 255; }
@@ -63,8 +65,8 @@ struct HdrMergeOptions {
     /// above saturation_level x max_code saturated: both get weight 0. After a camera's
     /// tone curve the noise of the lowest codes is many codes wide (the curve is steepest
     /// there), hence a floor at 5% of full scale (code 12.75 of 255) for a recovered
-    /// response: with 1% the synthetic bracket's response error at code 16 grows from
-    /// 0.012 to 0.19 (ln units). Linear data has no tone curve to stretch its noise: 0.5%.
+    /// response: with 1% the synthetic bracket's largest response error is 0.19 ln units
+    /// (at the low codes), with 5% 0.0115. Linear data has no tone curve to stretch its noise: 0.5%.
     /// A negative value means that choice (see dark_level_of).
     double dark_level = -1;
     double saturation_level = 0.99;

@@ -76,6 +76,10 @@ Exposure load_exposure(const std::string& filename) {
             e.codes[p * e.nchannels + c] = all[p * spec.nchannels + keep[c]];
     const float t = spec.get_float_attribute("ExposureTime", 0.0f);
     e.time = std::isfinite(t) && t > 0 ? double(t) : 0.0;
+    const float fn = spec.get_float_attribute("FNumber", 0.0f);
+    e.fnumber = std::isfinite(fn) && fn > 0 ? double(fn) : 0.0;
+    const int iso = spec.get_int_attribute("Exif:ISOSpeedRatings", 0);
+    e.iso = iso > 0 ? double(iso) : 0.0;
     return e;
 }
 
