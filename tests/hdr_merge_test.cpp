@@ -276,6 +276,20 @@ TEST_CASE("hdrmerge exposure files keep their codes and EXIF ExposureTime") {
             CHECK(load_exposure(f).time == 0);
         }
     }
+    // An alpha channel is not a measurement of light: dropped, the colour codes kept.
+    {
+        Exposure rgba;
+        rgba.width = 5, rgba.height = 3, rgba.nchannels = 4, rgba.bits = 8, rgba.time = 0.5;
+        for (int i = 0; i < 5 * 3 * 4; ++i) rgba.codes.push_back(uint16_t((i * 37) % 256));
+        const std::string f = test::tmp_path("hdr_rgba.png");
+        write_exposure(f, rgba);
+        const Exposure e = load_exposure(f);
+        REQUIRE(e.nchannels == 3);
+        bool same = true;
+        for (int p = 0; p < 15; ++p)
+            for (int c = 0; c < 3; ++c) same &= e.codes[p * 3 + c] == rgba.codes[p * 4 + c];
+        CHECK(same);
+    }
     // JPEG: lossy codes, but the time survives. (OIIO 2.4.7's JPEG writer stores times
     // under 1 s as x/0, which read back as inf: that is taken as no time, hence 2 s here.)
     so.bits = 8;

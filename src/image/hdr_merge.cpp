@@ -31,7 +31,10 @@ Exposure load_exposure(const std::string& filename) {
     auto fail = [&](const std::string& why) -> Error {
         return Error("cannot load exposure '" + filename + "': " + why);
     };
-    auto in = OIIO::ImageInput::open(filename);
+    // Codes as stored: OIIO would otherwise premultiply colour by alpha (PNG, TIFF).
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(filename, &config);
     if (!in) throw fail(oiio_error(OIIO::geterror()));
     const OIIO::ImageSpec spec = in->spec();
     if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1) throw fail("empty image");
@@ -89,6 +92,7 @@ void write_exposure(const std::string& filename, const Exposure& e) {
     const OIIO::TypeDesc fmt = e.bits == 16 ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8;
     OIIO::ImageSpec spec(e.width, e.height, e.nchannels, fmt);
     if (e.time > 0) spec.attribute("ExposureTime", float(e.time));
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // the codes as given, never divided by alpha
     bool ok = out->open(filename, spec);
     if (ok && e.bits == 16) {
         ok = out->write_image(OIIO::TypeDesc::UINT16, e.codes.data());
