@@ -1,6 +1,8 @@
 // Bracketed exposures: loading their integer codes, checking a stack, merging it into a
 // linear radiance image through a recovered (or linear) response.
 #include <OpenImageIO/imageio.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -220,8 +222,8 @@ HdrMergeResult merge_impl(const std::vector<Exposure>& stack, const HdrMergeOpti
 
     r.radiance = Image(e0.width, e0.height, nc);
     r.mask = Image(e0.width, e0.height, 1);
-    const size_t npix = size_t(e0.width) * e0.height;
-    for (size_t p = 0; p < npix; ++p) {
+    // Every pixel on its own: rows in parallel give the same bits as one thread.
+    auto merge_pixel = [&](size_t p) {
         int flags = 0;
         for (int c = 0; c < nc; ++c) {
             const size_t i = p * nc + c;
@@ -260,6 +262,13 @@ HdrMergeResult merge_impl(const std::vector<Exposure>& stack, const HdrMergeOpti
             r.radiance.texels[i] = float(std::min(v, 3.0e38));
         }
         r.mask.texels[p] = float(flags);
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, e0.height), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < e0.width; ++x) merge_pixel(size_t(y) * e0.width + x);
+    });
+    for (float f : r.mask.texels) {
+        const int flags = int(f);
         if (flags & kHdrSaturated) ++r.saturated_pixels;
         if (flags & kHdrDark) ++r.dark_pixels;
         if (flags & kHdrGap) ++r.gap_pixels;
