@@ -380,7 +380,7 @@ TEST_CASE("hdrmerge bad stacks give an Error naming the file and value") {
     CHECK(contains(error_of([&] { parse_exposure_time("1/"); }), "'1/'"));
 }
 
-TEST_CASE("hdrmerge command: times from EXIF or --times, and its errors") {
+TEST_CASE("hdrmerge command: --times, missing times and a wrong count of times") {
     namespace fs = std::filesystem;
     SyntheticBracketOptions so;
     so.width = 64;
