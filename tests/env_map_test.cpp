@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <thread>
 
 #include "batchtex/batchtex.h"
 #include "env/env_footprint.h"
@@ -451,4 +452,64 @@ TEST_CASE("env io: bad files and sizes give errors naming the file and the probl
     CHECK_THROWS_AS(write_env(tmp_path("x.exr"), ll, EnvFormat::HCross), Error);
     CHECK_THROWS_WITH_AS(parse_env_format("octahedral"), doctest::Contains("octahedral"), Error);
     CHECK(parse_env_format("vstrip") == EnvFormat::VStrip);
+}
+
+TEST_CASE("env map: huge, infinite and NaN differentials stay inside the map's range") {
+    const EnvMap maps[] = {latlong_of(64, 32, smooth_env), cube_of(16, smooth_env)};
+    Rng rng(31);
+    DirBatch b;
+    const double bad[] = {INFINITY, -INFINITY, NAN, 1e30, -1e30, 1e-30, 0};
+    for (int i = 0; i < 300; ++i) {
+        double d[3], dx[3], dy[3];
+        random_direction(rng, d);
+        if (i % 50 == 0) d[0] = 0, d[1] = 1, d[2] = 0;  // on the pole axis
+        for (int k = 0; k < 3; ++k) {
+            dx[k] = bad[size_t(rng.uniform() * 7)];
+            dy[k] = rng.uniform() < 0.5 ? bad[size_t(rng.uniform() * 7)] : rng.uniform(-0.1, 0.1);
+        }
+        b.add(d, dx, dy);
+    }
+    for (const EnvMap& m : maps) {
+        float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+        for (int f = 0; f < m.nfaces(); ++f) {
+            const Image im = m.face_image(f);
+            for (size_t i = 0; i < im.texels.size(); ++i) {
+                lo[i % 3] = std::min(lo[i % 3], im.texels[i]);
+                hi[i % 3] = std::max(hi[i % 3], im.texels[i]);
+            }
+        }
+        for (Filter f : kEnvFilters) {
+            CAPTURE(std::string(env_layout_name(m.layout())));
+            CAPTURE(std::string(filter_name(f)));
+            const std::vector<float> out = env_lookup(m, opt_of(f), b);
+            for (int c = 0; c < 3; ++c)
+                for (size_t i = 0; i < b.size(); ++i) {
+                    const float v = out[c * b.size() + i];
+                    REQUIRE(std::isfinite(v));
+                    CHECK(v >= lo[c] - 1e-4f);
+                    CHECK(v <= hi[c] + 1e-4f);
+                }
+        }
+    }
+}
+
+TEST_CASE("env map: cube lookups from several threads at once build the padding once") {
+    const EnvMap cube = cube_of(16, smooth_env);
+    Rng rng(37);
+    DirBatch b;
+    for (int i = 0; i < 500; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        b.add_random(rng, d, 0.05, 4);
+    }
+    std::vector<float> out[4];
+    std::vector<std::thread> threads;
+    for (auto& o : out)
+        threads.emplace_back([&cube, &b, &o] { o = env_lookup(cube, opt_of(Filter::EWA), b); });
+    for (auto& t : threads) t.join();
+    for (auto& o : out) CHECK(o == out[0]);
+    // A copy shares the (immutable) padded faces and gives the same results.
+    const EnvMap copy = cube;
+    CHECK(&copy.padded_face(3) == &cube.padded_face(3));
+    CHECK(env_lookup(copy, opt_of(Filter::EWA), b) == out[0]);
 }
