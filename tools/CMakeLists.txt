@@ -1,4 +1,4 @@
-add_executable(batchtex_cli main.cpp cli.cpp cmd_sample.cpp cmd_scene.cpp cmd_envconvert.cpp cmd_envsky.cpp)
+add_executable(batchtex_cli main.cpp cli.cpp cmd_sample.cpp cmd_scene.cpp cmd_envconvert.cpp cmd_envsky.cpp cmd_envview.cpp)
 set_target_properties(batchtex_cli PROPERTIES OUTPUT_NAME batchtex)
 target_link_libraries(batchtex_cli PRIVATE batchtex::batchtex batchtex_warnings)
 install(TARGETS batchtex_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

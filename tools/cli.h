@@ -55,5 +55,6 @@ int cmd_report(const std::vector<std::string>& argv);
 int cmd_requests(const std::vector<std::string>& argv);
 int cmd_envconvert(const std::vector<std::string>& argv);
 int cmd_envsky(const std::vector<std::string>& argv);
+int cmd_envview(const std::vector<std::string>& argv);
 
 }  // namespace batchtex::cli

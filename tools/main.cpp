@@ -23,6 +23,8 @@ commands:
   envconvert IN -o OUT --to LAYOUT: environment maps between lat-long, cube (six
              files, crosses, strips), mirror ball, sphere map and angular map
   envsky     -o SKY.exr: a synthetic HDR lat-long sky with a sun
+  envview    MAP -o VIEW.exr: a pinhole camera's view of an environment map (filtered
+             lookup by direction with the camera's ray differentials)
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
         if (cmd == "requests") return cmd_requests(rest);
         if (cmd == "envconvert") return cmd_envconvert(rest);
         if (cmd == "envsky") return cmd_envsky(rest);
+        if (cmd == "envview") return cmd_envview(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {
