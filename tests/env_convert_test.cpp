@@ -1,14 +1,15 @@
 // Environment layout conversions: the disc mappings, round trips between layouts with
 // their error and power bounds, seam continuity of the results, and the envconvert command.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 
+#include <doctest/doctest.h>
+
 #include "batchtex/batchtex.h"
+
 #include "env_test_util.h"
 
 using namespace batchtex;
@@ -101,7 +102,8 @@ TEST_CASE("env convert: disc mappings round trip direction -> image -> direction
         const bool ina = mirrorball_to_direction(u, v, a), inb = spheremap_to_direction(u, v, b);
         CHECK(ina == inb);
         if (ina)
-            for (int k = 0; k < 3; ++k) CHECK(a[k] == doctest::Approx(b[k]).epsilon(1e-12).scale(1));
+            for (int k = 0; k < 3; ++k)
+                CHECK(a[k] == doctest::Approx(b[k]).epsilon(1e-12).scale(1));
     }
     // The angular map's radius is the angle from +z over pi.
     double d[3];
@@ -119,7 +121,8 @@ TEST_CASE("env convert: a constant disc image holds 4 pi times its value") {
             e.format = m.fmt;
             e.disc = MipPyramid(constant_image(n, n, 3, value));
             for (int c = 0; c < 3; ++c)
-                CHECK(e.power(c) == doctest::Approx(4 * kPi * value[c]).epsilon(n == 7 ? 2e-3 : 1e-4));
+                CHECK(e.power(c) ==
+                      doctest::Approx(4 * kPi * value[c]).epsilon(n == 7 ? 2e-3 : 1e-4));
         }
 }
 
@@ -131,7 +134,10 @@ TEST_CASE("env convert: lat-long -> X -> lat-long round trips within the stated 
     // of sum(radiance x exact solid angle), one way (in vs X) and round trip.
     const EnvImage ll = smooth_latlong(128, 64);
     TextureOpt o = opt_of(Filter::EWA);
-    const struct { EnvFormat fmt; double rel_all, rel_front, power; } cases[] = {
+    const struct {
+        EnvFormat fmt;
+        double rel_all, rel_front, power;
+    } cases[] = {
         // measured (g++ 12 Release): hcross 0.0014 / 0.0014 / 5e-5, mirror ball and
         // sphere map 0.0067 / 0.0029 / 6.5e-4, angular 0.0050 / 0.0044 / 6.2e-4
         {EnvFormat::HCross, 0.003, 0.003, 5e-4},
@@ -146,9 +152,10 @@ TEST_CASE("env convert: lat-long -> X -> lat-long round trips within the stated 
         const EnvDifference all = compare_env(ll, back);
         const EnvDifference front = compare_env(ll, back, kPi * 150 / 180);
         const double p1 = power_change(ll, x), p2 = power_change(ll, back);
-        MESSAGE(std::string(env_format_name(c.fmt)) << ": rel RMSE " << all.rel_rmse << " (without -z cone "
-                                       << front.rel_rmse << "), max " << all.max_abs
-                                       << ", power change one way " << p1 << ", round trip " << p2);
+        MESSAGE(std::string(env_format_name(c.fmt))
+                << ": rel RMSE " << all.rel_rmse << " (without -z cone " << front.rel_rmse
+                << "), max " << all.max_abs << ", power change one way " << p1 << ", round trip "
+                << p2);
         CHECK(all.rel_rmse < c.rel_all);
         CHECK(front.rel_rmse < c.rel_front);
         CHECK(p1 < c.power);
@@ -165,19 +172,22 @@ TEST_CASE("env convert: X -> lat-long -> X round trips") {
     EnvImage cube;
     cube.format = EnvFormat::HCross;
     cube.map = cube_of(32, smooth_env);
-    const EnvImage c2 = convert_env(convert_env(cube, EnvFormat::LatLong, 0, o), EnvFormat::HCross, 32, o);
+    const EnvImage c2 =
+        convert_env(convert_env(cube, EnvFormat::LatLong, 0, o), EnvFormat::HCross, 32, o);
     const EnvDifference dc = compare_env(cube, c2);
-    MESSAGE("cube -> lat-long -> cube: rel RMSE " << dc.rel_rmse << ", power " << power_change(cube, c2));
-    CHECK(dc.rel_rmse < 0.003);  // measured 0.0014
+    MESSAGE("cube -> lat-long -> cube: rel RMSE " << dc.rel_rmse << ", power "
+                                                  << power_change(cube, c2));
+    CHECK(dc.rel_rmse < 0.003);            // measured 0.0014
     CHECK(power_change(cube, c2) < 5e-4);  // measured 4e-5
     for (const DiscMapping& m : kDiscs) {
         CAPTURE(std::string(m.name));
         const EnvImage disc = convert_env(smooth_latlong(256, 128), m.fmt, 64, o);
         const EnvImage d2 = convert_env(convert_env(disc, EnvFormat::LatLong, 0, o), m.fmt, 64, o);
         const EnvDifference dd = compare_env(disc, d2, kPi * 150 / 180);
-        MESSAGE(std::string(m.name) << " -> lat-long -> " << m.name << ": rel RMSE (without -z cone) "
-                       << dd.rel_rmse << ", power " << power_change(disc, d2));
-        CHECK(dd.rel_rmse < 0.008);  // measured 0.0030 (mirror ball), 0.0043 (angular)
+        MESSAGE(std::string(m.name)
+                << " -> lat-long -> " << m.name << ": rel RMSE (without -z cone) " << dd.rel_rmse
+                << ", power " << power_change(disc, d2));
+        CHECK(dd.rel_rmse < 0.008);             // measured 0.0030 (mirror ball), 0.0043 (angular)
         CHECK(power_change(disc, d2) < 0.003);  // measured 0.0012, 0.0006
     }
 }
@@ -207,7 +217,8 @@ TEST_CASE("env convert: no seam at cube edges or the lat-long seam after convers
                     CHECK(g != f);
                     const int gi = std::min(n - 1, int(s * n)), gj = std::min(n - 1, int(t * n));
                     const float* b = cube.map.face(g).level(0).texel(gi, gj);
-                    for (int c = 0; c < 3; ++c) across = std::max(across, double(std::fabs(a[c] - b[c])));
+                    for (int c = 0; c < 3; ++c)
+                        across = std::max(across, double(std::fabs(a[c] - b[c])));
                 }
     }
     MESSAGE("cube: largest step across an edge " << across << ", inside a face " << inner);
@@ -220,9 +231,11 @@ TEST_CASE("env convert: no seam at cube edges or the lat-long seam after convers
     double seam = 0, inner_ll = 0;
     for (int j = 0; j < im.height; ++j)
         for (int c = 0; c < 3; ++c) {
-            seam = std::max(seam, double(std::fabs(im.texel(0, j)[c] - im.texel(im.width - 1, j)[c])));
+            seam =
+                std::max(seam, double(std::fabs(im.texel(0, j)[c] - im.texel(im.width - 1, j)[c])));
             for (int i = 0; i + 1 < im.width; ++i)
-                inner_ll = std::max(inner_ll, double(std::fabs(im.texel(i, j)[c] - im.texel(i + 1, j)[c])));
+                inner_ll = std::max(inner_ll,
+                                    double(std::fabs(im.texel(i, j)[c] - im.texel(i + 1, j)[c])));
         }
     MESSAGE("lat-long: step across the seam " << seam << ", inside " << inner_ll);
     CHECK(seam <= inner_ll);

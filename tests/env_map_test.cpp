@@ -1,13 +1,14 @@
 // Environment maps: filtered lookup by direction (footprints, constant and smooth maps,
 // seams and poles, lat-long against cube), and the cube layouts on disk.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <thread>
 
+#include <doctest/doctest.h>
+
 #include "batchtex/batchtex.h"
+
 #include "env/env_footprint.h"
 #include "env_test_util.h"
 
@@ -33,9 +34,11 @@ double max_inner_step(const EnvMap& m) {
             for (int i = 0; i < im.width; ++i)
                 for (int c = 0; c < im.nchannels; ++c) {
                     if (i + 1 < im.width)
-                        mx = std::max(mx, double(std::fabs(im.texel(i + 1, j)[c] - im.texel(i, j)[c])));
+                        mx = std::max(mx,
+                                      double(std::fabs(im.texel(i + 1, j)[c] - im.texel(i, j)[c])));
                     if (j + 1 < im.height)
-                        mx = std::max(mx, double(std::fabs(im.texel(i, j + 1)[c] - im.texel(i, j)[c])));
+                        mx = std::max(mx,
+                                      double(std::fabs(im.texel(i, j + 1)[c] - im.texel(i, j)[c])));
                 }
     }
     return mx;
@@ -109,22 +112,20 @@ TEST_CASE("env map: footprint Jacobians match finite differences of the mappings
 
 TEST_CASE("env map: constant map gives the constant for every filter and layout") {
     const float value[3] = {0.25f, 0.5f, 2.0f};
-    const EnvMap maps[] = {EnvMap::from_latlong(constant_image(64, 32, 3, value)),
-                           EnvMap::from_latlong(constant_image(7, 1, 3, value)),
-                           EnvMap::from_cube({constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value)})};
+    const EnvMap maps[] = {
+        EnvMap::from_latlong(constant_image(64, 32, 3, value)),
+        EnvMap::from_latlong(constant_image(7, 1, 3, value)),
+        EnvMap::from_cube({constant_image(16, 16, 3, value), constant_image(16, 16, 3, value),
+                           constant_image(16, 16, 3, value), constant_image(16, 16, 3, value),
+                           constant_image(16, 16, 3, value), constant_image(16, 16, 3, value)})};
     Rng rng(5);
     DirBatch b;
     for (int i = 0; i < 600; ++i) {
         double d[3];
         random_direction(rng, d);
-        if (i < 20) d[0] = 0, d[1] = i % 2 ? 1 : -1, d[2] = 0;  // the poles
+        if (i < 20) d[0] = 0, d[1] = i % 2 ? 1 : -1, d[2] = 0;                 // the poles
         if (i >= 20 && i < 40) d[0] = 1e-7 * (i - 30), d[1] = 0.3, d[2] = -1;  // the seam
-        if (i >= 40 && i < 60) d[0] = 1, d[1] = 1, d[2] = (i - 50) * 0.1;  // cube edges
+        if (i >= 40 && i < 60) d[0] = 1, d[1] = 1, d[2] = (i - 50) * 0.1;      // cube edges
         b.add_random(rng, d, rng.log_uniform(1e-4, 0.8), 20);
     }
     for (const EnvMap& m : maps)
@@ -159,7 +160,8 @@ TEST_CASE("env map: invalid directions give the fill value") {
             for (int i = 0; i < 3; ++i) CHECK(out[c * 4 + i] == -7.0f);
         float expect[3];
         smooth_env(ok, expect);
-        for (int c = 0; c < 3; ++c) CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
+        for (int c = 0; c < 3; ++c)
+            CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
         CHECK(out[3 * 4 + 3] == -7.0f);  // a channel past the map's
     }
 }
@@ -229,13 +231,15 @@ TEST_CASE("env map: no seam at cube edges and corners, at the lat-long seam, at 
         const std::vector<float> ol = env_lookup(ll, opt_of(f), lb);
         for (size_t i = 0; i < cb.size(); i += 2)
             for (int c = 0; c < 3; ++c) {
-                jump_cube = std::max(jump_cube, double(std::fabs(oc[c * cb.size() + i] -
-                                                                 oc[c * cb.size() + i + 1])));
-                jump_ll = std::max(jump_ll, double(std::fabs(ol[c * lb.size() + i] -
-                                                             ol[c * lb.size() + i + 1])));
+                jump_cube =
+                    std::max(jump_cube,
+                             double(std::fabs(oc[c * cb.size() + i] - oc[c * cb.size() + i + 1])));
+                jump_ll = std::max(
+                    jump_ll, double(std::fabs(ol[c * lb.size() + i] - ol[c * lb.size() + i + 1])));
             }
-        MESSAGE(std::string(filter_name(f)) << ": cube edge jump " << jump_cube << " (inner texel step "
-                               << step_cube << "), lat-long seam jump " << jump_ll);
+        MESSAGE(std::string(filter_name(f))
+                << ": cube edge jump " << jump_cube << " (inner texel step " << step_cube
+                << "), lat-long seam jump " << jump_ll);
         // Across an edge the value moves less than a tenth of one texel step inside a face
         // (clamping per face would jump by about half a step).
         CHECK(jump_cube < 0.1 * step_cube);
@@ -275,14 +279,16 @@ TEST_CASE("env map: lat-long and cube lookups of the same environment agree") {
     }
     for (Filter f : kEnvFilters) {
         CAPTURE(std::string(filter_name(f)));
-        const std::vector<float> a = env_lookup(ll, opt_of(f), b), c = env_lookup(cube, opt_of(f), b);
+        const std::vector<float> a = env_lookup(ll, opt_of(f), b),
+                                 c = env_lookup(cube, opt_of(f), b);
         double se = 0, worst = 0;
         for (size_t i = 0; i < a.size(); ++i) {
             se += double(a[i] - c[i]) * (a[i] - c[i]);
             worst = std::max(worst, double(std::fabs(a[i] - c[i])));
         }
         const double rmse = std::sqrt(se / a.size());
-        MESSAGE(std::string(filter_name(f)) << ": lat-long vs cube RMSE " << rmse << ", max " << worst);
+        MESSAGE(std::string(filter_name(f))
+                << ": lat-long vs cube RMSE " << rmse << ", max " << worst);
         CHECK(rmse < 0.01);
         // The isotropic filters blur the footprint's major axis in map space, which is
         // not the same region on the sphere for the two layouts (RMSE stays small).
@@ -305,8 +311,10 @@ TEST_CASE("env map: padded cube faces hold the face and its reprojected neighbou
                 float expect[3];
                 smooth_env(d, expect);
                 for (int c = 0; c < 3; ++c) {
-                    if (inside) CHECK(p.texel(i, j)[c] == face.texel(i - b, j - b)[c]);
-                    else CHECK(p.texel(i, j)[c] == doctest::Approx(expect[c]).epsilon(0.03));
+                    if (inside)
+                        CHECK(p.texel(i, j)[c] == face.texel(i - b, j - b)[c]);
+                    else
+                        CHECK(p.texel(i, j)[c] == doctest::Approx(expect[c]).epsilon(0.03));
                 }
             }
     }
@@ -350,10 +358,15 @@ TEST_CASE("env io: every cube layout writes and loads back the same faces") {
     EnvImage env;
     env.format = EnvFormat::HCross;
     env.map = EnvMap::from_cube(faces);
-    const struct { EnvFormat fmt; const char* name; int w, h; } forms[] = {
-        {EnvFormat::CubeFiles, "cube_%.exr", 8, 8}, {EnvFormat::HCross, "hcross.exr", 32, 24},
-        {EnvFormat::VCross, "vcross.exr", 24, 32}, {EnvFormat::HStrip, "hstrip.exr", 48, 8},
-        {EnvFormat::VStrip, "vstrip.exr", 8, 48}};
+    const struct {
+        EnvFormat fmt;
+        const char* name;
+        int w, h;
+    } forms[] = {{EnvFormat::CubeFiles, "cube_%.exr", 8, 8},
+                 {EnvFormat::HCross, "hcross.exr", 32, 24},
+                 {EnvFormat::VCross, "vcross.exr", 24, 32},
+                 {EnvFormat::HStrip, "hstrip.exr", 48, 8},
+                 {EnvFormat::VStrip, "vstrip.exr", 8, 48}};
     for (const auto& form : forms) {
         CAPTURE(form.name);
         const std::string path = tmp_path(form.name);
@@ -426,9 +439,10 @@ TEST_CASE("env io: bad files and sizes give errors naming the file and the probl
     const std::string odd = tmp_path("odd_cross.exr");
     write_image(odd, random_image(33, 24, 3, 2));
     CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("33x24"), Error);
-    CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("odd_cross.exr"), Error);
+    CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("odd_cross.exr"),
+                         Error);
     CHECK_THROWS_AS(load_env(odd, EnvFormat::Angular), Error);  // not square
-    CHECK(load_env(odd).format == EnvFormat::LatLong);  // any other aspect: lat-long
+    CHECK(load_env(odd).format == EnvFormat::LatLong);          // any other aspect: lat-long
     // Six files: one missing, one of another size.
     std::array<Image, 6> faces;
     for (int f = 0; f < 6; ++f) faces[f] = random_image(4, 4, 3, 10 + f);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
+
 #include "test_util.h"
 
 namespace batchtex::test {
@@ -52,7 +53,9 @@ inline std::array<Image, 6> cube_faces_of(int n, const EnvFn& fn, int nc = 3) {
     return faces;
 }
 
-inline EnvMap cube_of(int n, const EnvFn& fn) { return EnvMap::from_cube(cube_faces_of(n, fn)); }
+inline EnvMap cube_of(int n, const EnvFn& fn) {
+    return EnvMap::from_cube(cube_faces_of(n, fn));
+}
 
 /// A uniformly distributed random unit direction.
 inline void random_direction(Rng& rng, double d[3]) {

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "batchtex/batchtex.h"
+
 #include "cli.h"
 #include "options.h"
 
@@ -12,8 +13,10 @@ namespace {
 
 std::string describe(const EnvImage& e) {
     std::string s = env_format_name(e.format);
-    if (e.is_disc()) return s + " " + std::to_string(e.disc.width()) + "x" + std::to_string(e.disc.width());
-    if (e.map.layout() == EnvLayout::Cube) return s + ", faces " + std::to_string(e.map.width()) + "x" + std::to_string(e.map.width());
+    if (e.is_disc())
+        return s + " " + std::to_string(e.disc.width()) + "x" + std::to_string(e.disc.width());
+    if (e.map.layout() == EnvLayout::Cube)
+        return s + ", faces " + std::to_string(e.map.width()) + "x" + std::to_string(e.map.width());
     return s + " " + std::to_string(e.map.width()) + "x" + std::to_string(e.map.height());
 }
 
@@ -73,12 +76,14 @@ int cmd_envconvert(const std::vector<std::string>& argv) {
     if (!args.has("filter")) opt.filter = Filter::EWA;
     const SampleConfig config = sample_config(args, 0);
     const int size = args.get_int("size", 0);
-    if (args.has("size") && size < 1) throw Error("--size must be >= 1, got " + std::to_string(size));
+    if (args.has("size") && size < 1)
+        throw Error("--size must be >= 1, got " + std::to_string(size));
     LoadOptions lo;
     lo.linearize_srgb = !args.has("raw");
 
     const EnvImage in = load_env(in_file, from, lo);
-    std::printf("in:  %s, %d channels (%s)\n", describe(in).c_str(), in.nchannels(), in_file.c_str());
+    std::printf("in:  %s, %d channels (%s)\n", describe(in).c_str(), in.nchannels(),
+                in_file.c_str());
     const EnvImage out = convert_env(in, to, size, opt, config);
     write_env(out_file, out, to);
     std::printf("out: %s, filter %s (%s)\n", describe(out).c_str(), filter_name(opt.filter),
@@ -86,18 +91,24 @@ int cmd_envconvert(const std::vector<std::string>& argv) {
     print_power("conversion", in, out);
     if (args.has("roundtrip")) {
         int back_size, back_h = 0;
-        if (in.is_disc()) back_size = in.disc.width();
-        else if (in.map.layout() == EnvLayout::Cube) back_size = in.map.width();
-        else back_size = in.map.width(), back_h = in.map.height();
+        if (in.is_disc())
+            back_size = in.disc.width();
+        else if (in.map.layout() == EnvLayout::Cube)
+            back_size = in.map.width();
+        else
+            back_size = in.map.width(), back_h = in.map.height();
         const EnvImage back = convert_env(out, in.format, back_size, opt, config, back_h);
         const EnvDifference d = compare_env(in, back);
-        std::printf("round trip %s -> %s -> %s: RMSE %.6g (relative %.4f%% of the mean %.6g), max %.6g\n",
-                    env_format_name(in.format), env_format_name(to), env_format_name(in.format),
-                    d.rmse, 100 * d.rel_rmse, d.mean, d.max_abs);
+        std::printf(
+            "round trip %s -> %s -> %s: RMSE %.6g (relative %.4f%% of the mean %.6g), max %.6g\n",
+            env_format_name(in.format), env_format_name(to), env_format_name(in.format), d.rmse,
+            100 * d.rel_rmse, d.mean, d.max_abs);
         if (in.is_disc() || out.is_disc()) {
             const EnvDifference f = compare_env(in, back, kPi * 150 / 180);
-            std::printf("round trip without the 30-degree cone around -z (disc rim): RMSE %.6g "
-                        "(relative %.4f%%)\n", f.rmse, 100 * f.rel_rmse);
+            std::printf(
+                "round trip without the 30-degree cone around -z (disc rim): RMSE %.6g "
+                "(relative %.4f%%)\n",
+                f.rmse, 100 * f.rel_rmse);
         }
         print_power("round trip", in, back);
     }

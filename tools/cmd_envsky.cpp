@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "batchtex/batchtex.h"
+
 #include "cli.h"
 
 namespace batchtex::cli {
@@ -21,7 +22,8 @@ int cmd_envsky(const std::vector<std::string>& argv) {
     const int w = args.get_int("size", 1024), h = std::max(1, w / 2);
     if (w < 2) throw Error("--size must be >= 2");
     const double ratio = args.get_double("sun", 1e4), deg = args.get_double("sun-size", 2);
-    if (!(ratio >= 0) || !(deg > 0 && deg < 180)) throw Error("--sun must be >= 0 and --sun-size in (0, 180)");
+    if (!(ratio >= 0) || !(deg > 0 && deg < 180))
+        throw Error("--sun must be >= 0 and --sun-size in (0, 180)");
     const double sl = std::sqrt(0.3 * 0.3 + 0.6 * 0.6 + 0.5 * 0.5);
     const double sun[3] = {0.3 / sl, 0.6 / sl, 0.5 / sl};
     const double cos_sun = std::cos(deg * kPi / 360);

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "batchtex/batchtex.h"
+
 #include "cli.h"
 #include "options.h"
 
@@ -35,8 +36,9 @@ void cross(const double a[3], const double b[3], double c[3]) {
 }  // namespace
 
 int cmd_envview(const std::vector<std::string>& argv) {
-    Args args(argv, with_texture_options({"o", "from", "width", "height", "fov", "look", "up",
-                                          "threads", "repeat"}),
+    Args args(argv,
+              with_texture_options(
+                  {"o", "from", "width", "height", "fov", "look", "up", "threads", "repeat"}),
               with_texture_flags({"help", "h", "raw"}));
     if (args.has("help") || args.has("h") || args.positional().size() != 1 || !args.has("o")) {
         std::printf(
@@ -58,15 +60,15 @@ int cmd_envview(const std::vector<std::string>& argv) {
     const int w = args.get_int("width", 640), h = args.get_int("height", 480);
     if (w < 1 || h < 1) throw Error("--width and --height must be >= 1");
     const double fov = args.get_double("fov", 90);
-    if (!(fov >= 1 && fov <= 179)) throw Error("--fov must be in [1, 179], got " + args.get("fov", ""));
+    if (!(fov >= 1 && fov <= 179))
+        throw Error("--fov must be in [1, 179], got " + args.get("fov", ""));
     double fwd[3] = {0, 0, 1}, up[3] = {0, 1, 0}, right[3], cup[3];
     if (args.has("look")) parse_vec("look", args.get("look", ""), fwd);
     if (args.has("up")) parse_vec("up", args.get("up", ""), up);
     normalize(fwd);
     cross(up, fwd, right);  // right-handed, +y up: looking along +z, +x is to the left
     for (double& c : right) c = -c;
-    if (!valid_direction(right[0], right[1], right[2]))
-        throw Error("--up is parallel to --look");
+    if (!valid_direction(right[0], right[1], right[2])) throw Error("--up is parallel to --look");
     normalize(right);
     cross(right, fwd, cup);  // the camera's up, orthogonal to both
     TextureOpt opt = texture_options(args);
@@ -76,7 +78,8 @@ int cmd_envview(const std::vector<std::string>& argv) {
     if (repeat < 1) throw Error("--repeat must be >= 1");
     LoadOptions lo;
     lo.linearize_srgb = !args.has("raw");
-    const EnvImage env = load_env(args.positional()[0], parse_env_format(args.get("from", "auto")), lo);
+    const EnvImage env =
+        load_env(args.positional()[0], parse_env_format(args.get("from", "auto")), lo);
 
     // Ray through pixel (i, j): fwd + a right + b up with a, b on the image plane at
     // distance 1; one pixel step is an exact, constant differential.
@@ -103,7 +106,8 @@ int cmd_envview(const std::vector<std::string>& argv) {
     req.n = n;
     const int nc = env.nchannels();
     std::vector<float> out(size_t(nc) * n);
-    const double secs = median_seconds(repeat, [&] { env.lookup(opt, req, nc, out.data(), config); });
+    const double secs =
+        median_seconds(repeat, [&] { env.lookup(opt, req, nc, out.data(), config); });
     Image img(w, h, nc);
     for (size_t k = 0; k < n; ++k)
         for (int c = 0; c < nc; ++c) img.texels[k * nc + c] = out[c * n + k];

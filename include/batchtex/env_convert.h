@@ -24,7 +24,16 @@
 namespace batchtex {
 
 enum class EnvFormat {
-    Auto, LatLong, CubeFiles, HCross, VCross, HStrip, VStrip, MirrorBall, SphereMap, Angular
+    Auto,
+    LatLong,
+    CubeFiles,
+    HCross,
+    VCross,
+    HStrip,
+    VStrip,
+    MirrorBall,
+    SphereMap,
+    Angular
 };
 
 const char* env_format_name(EnvFormat f) noexcept;
@@ -36,8 +45,8 @@ bool is_disc_format(EnvFormat f) noexcept;
 /// An environment in any layout: an EnvMap (lat-long or cube) or a disc image.
 struct EnvImage {
     EnvFormat format = EnvFormat::LatLong;  ///< LatLong, a cube format, or a disc format
-    EnvMap map;       ///< lat-long and cube formats
-    MipPyramid disc;  ///< disc formats (square)
+    EnvMap map;                             ///< lat-long and cube formats
+    MipPyramid disc;                        ///< disc formats (square)
 
     bool is_disc() const noexcept { return is_disc_format(format); }
     int nchannels() const noexcept { return is_disc() ? disc.nchannels() : map.nchannels(); }

@@ -30,7 +30,7 @@ struct EnvRequests {
 /// +x, -x, +y, -y, +z, -z, square and all the same size), each with the map's channels
 /// (1 to 4; radiance is channels 0..2, a 1- or 2-channel map is grey).
 class EnvMap {
-public:
+  public:
     EnvMap() = default;
     /// Throws Error for an empty image.
     static EnvMap from_latlong(const Image& img);
@@ -86,7 +86,7 @@ public:
     /// Total power of channel c: sum of texel x its exact solid angle (double).
     double power(int c) const;
 
-private:
+  private:
     struct Padded;
     EnvLayout layout_ = EnvLayout::LatLong;
     std::vector<MipPyramid> faces_;

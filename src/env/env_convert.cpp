@@ -1,11 +1,14 @@
 // Resampling between environment layouts, disc lookups, power and comparison.
+#include "batchtex/env_convert.h"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <string>
 
-#include "batchtex/env_convert.h"
 #include "batchtex/env_layouts.h"
+
+#include "env/env_parallel.h"
 
 namespace batchtex {
 
@@ -13,17 +16,26 @@ namespace {
 
 bool disc_to_direction(EnvFormat f, double u, double v, double d[3]) {
     switch (f) {
-        case EnvFormat::MirrorBall: return mirrorball_to_direction(u, v, d);
-        case EnvFormat::SphereMap: return spheremap_to_direction(u, v, d);
-        default: return angular_to_direction(u, v, d);
+        case EnvFormat::MirrorBall:
+            return mirrorball_to_direction(u, v, d);
+        case EnvFormat::SphereMap:
+            return spheremap_to_direction(u, v, d);
+        default:
+            return angular_to_direction(u, v, d);
     }
 }
 
 void direction_to_disc(EnvFormat f, const double d[3], double& u, double& v) {
     switch (f) {
-        case EnvFormat::MirrorBall: direction_to_mirrorball(d[0], d[1], d[2], u, v); break;
-        case EnvFormat::SphereMap: direction_to_spheremap(d[0], d[1], d[2], u, v); break;
-        default: direction_to_angular(d[0], d[1], d[2], u, v); break;
+        case EnvFormat::MirrorBall:
+            direction_to_mirrorball(d[0], d[1], d[2], u, v);
+            break;
+        case EnvFormat::SphereMap:
+            direction_to_spheremap(d[0], d[1], d[2], u, v);
+            break;
+        default:
+            direction_to_angular(d[0], d[1], d[2], u, v);
+            break;
     }
 }
 
@@ -73,10 +85,15 @@ void for_each_texel(const EnvImage& env, const std::function<void(const Texel&)>
         const ImageView im = env.disc.level(0);
         for (int j = 0; j < im.height; ++j)
             for (int i = 0; i < im.width; ++i) {
-                Texel t{0, i, j, im.texel(i, j), disc_pixel_solid_angle(env.format, i, j, im.width),
-                        {0, 0, 0}, false};
-                t.has_dir = disc_to_direction(env.format, (i + 0.5) / im.width,
-                                              (j + 0.5) / im.height, t.d);
+                Texel t{0,
+                        i,
+                        j,
+                        im.texel(i, j),
+                        disc_pixel_solid_angle(env.format, i, j, im.width),
+                        {0, 0, 0},
+                        false};
+                t.has_dir =
+                    disc_to_direction(env.format, (i + 0.5) / im.width, (j + 0.5) / im.height, t.d);
                 fn(t);
             }
         return;
@@ -129,43 +146,45 @@ void EnvImage::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nc, 
     std::vector<float> q(6 * n);
     float* c[6];
     for (int k = 0; k < 6; ++k) c[k] = q.data() + k * n;
-    for (size_t i = 0; i < n; ++i) {
-        double d[3], dx[3], dy[3];
-        for (int k = 0; k < 3; ++k) {
-            d[k] = req.dir[k][i];
-            dx[k] = req.ddx[k] ? req.ddx[k][i] : 0.0;
-            dy[k] = req.ddy[k] ? req.ddy[k][i] : 0.0;
-        }
-        if (!valid_direction(d[0], d[1], d[2])) {
-            c[0][i] = c[1][i] = NAN;
-            c[2][i] = c[3][i] = c[4][i] = c[5][i] = 0;
-            continue;
-        }
-        double u, v;
-        direction_to_disc(format, d, u, v);
-        c[0][i] = float(u);
-        c[1][i] = float(v);
-        const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        // Central differences of the exact mapping along each differential, at a step of
-        // about 1e-4 radians.
-        auto diff = [&](const double* w, float& du, float& dv) {
-            const double wl = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-            du = dv = 0;
-            if (!(wl > 0) || !std::isfinite(wl)) return;
-            const double e = 1e-4 * len / wl;
-            double p[3], m[3], up, vp, um, vm;
+    env::parallel_chunks(n, config, [&](size_t b0, size_t e0) {
+        for (size_t i = b0; i < e0; ++i) {
+            double d[3], dx[3], dy[3];
             for (int k = 0; k < 3; ++k) {
-                p[k] = d[k] + e * w[k];
-                m[k] = d[k] - e * w[k];
+                d[k] = req.dir[k][i];
+                dx[k] = req.ddx[k] ? req.ddx[k][i] : 0.0;
+                dy[k] = req.ddy[k] ? req.ddy[k][i] : 0.0;
             }
-            direction_to_disc(format, p, up, vp);
-            direction_to_disc(format, m, um, vm);
-            du = float((up - um) / (2 * e));
-            dv = float((vp - vm) / (2 * e));
-        };
-        diff(dx, c[2][i], c[3][i]);
-        diff(dy, c[4][i], c[5][i]);
-    }
+            if (!valid_direction(d[0], d[1], d[2])) {
+                c[0][i] = c[1][i] = NAN;
+                c[2][i] = c[3][i] = c[4][i] = c[5][i] = 0;
+                continue;
+            }
+            double u, v;
+            direction_to_disc(format, d, u, v);
+            c[0][i] = float(u);
+            c[1][i] = float(v);
+            const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            // Central differences of the exact mapping along each differential, at a step of
+            // about 1e-4 radians.
+            auto diff = [&](const double* w, float& du, float& dv) {
+                const double wl = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+                du = dv = 0;
+                if (!(wl > 0) || !std::isfinite(wl)) return;
+                const double e = 1e-4 * len / wl;
+                double p[3], m[3], up, vp, um, vm;
+                for (int k = 0; k < 3; ++k) {
+                    p[k] = d[k] + e * w[k];
+                    m[k] = d[k] - e * w[k];
+                }
+                direction_to_disc(format, p, up, vp);
+                direction_to_disc(format, m, um, vm);
+                du = float((up - um) / (2 * e));
+                dv = float((vp - vm) / (2 * e));
+            };
+            diff(dx, c[2][i], c[3][i]);
+            diff(dy, c[4][i], c[5][i]);
+        }
+    });
     SampleRequests r{c[0], c[1], c[2], c[3], c[4], c[5], n};
     sample(disc, opt, r, nc, result, config);
 }
@@ -258,8 +277,7 @@ EnvImage convert_env(const EnvImage& in, EnvFormat to, int size, const TextureOp
     std::vector<Image> imgs(nfaces, Image(w, h, nc));
     for (int f = 0; f < nfaces; ++f)
         for (size_t p = 0; p < per; ++p)
-            for (int c = 0; c < nc; ++c)
-                imgs[f].texels[p * nc + c] = out[c * npix + f * per + p];
+            for (int c = 0; c < nc; ++c) imgs[f].texels[p * nc + c] = out[c * npix + f * per + p];
     EnvImage res;
     res.format = to;
     if (to == EnvFormat::LatLong) {
@@ -275,11 +293,11 @@ EnvImage convert_env(const EnvImage& in, EnvFormat to, int size, const TextureOp
 }
 
 EnvDifference compare_env(const EnvImage& a, const EnvImage& b, double max_angle) {
-    const bool same = a.is_disc() == b.is_disc() && a.nchannels() == b.nchannels() &&
-                      (a.is_disc() ? a.format == b.format && a.disc.width() == b.disc.width()
-                                   : a.map.layout() == b.map.layout() &&
-                                         a.map.width() == b.map.width() &&
-                                         a.map.height() == b.map.height());
+    const bool same =
+        a.is_disc() == b.is_disc() && a.nchannels() == b.nchannels() &&
+        (a.is_disc() ? a.format == b.format && a.disc.width() == b.disc.width()
+                     : a.map.layout() == b.map.layout() && a.map.width() == b.map.width() &&
+                           a.map.height() == b.map.height());
     if (!same) throw Error("compare_env: the two environments differ in layout or size");
     // b's texels in the same order as a's.
     std::vector<const float*> bv;

@@ -33,7 +33,9 @@ inline MapCoord latlong_footprint(const double d[3], const double ddx[3], const 
     if (rho <= 1e-9 * std::sqrt(len2)) {
         // On the pole axis: azimuth is undefined; the footprint covers every azimuth near
         // the pole, and its polar extent is the differential's length off the axis.
-        auto polar = [&](const double* v) { return std::hypot(v[0], v[2]) / (kPi * std::sqrt(len2)); };
+        auto polar = [&](const double* v) {
+            return std::hypot(v[0], v[2]) / (kPi * std::sqrt(len2));
+        };
         const double px = polar(ddx), py = polar(ddy);
         c.dsdx = px > 0 && !isotropic ? kMaxLatlongDs : 0;
         c.dsdy = 0;

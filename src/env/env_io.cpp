@@ -14,10 +14,10 @@ struct FormatName {
     const char* name;
 };
 constexpr FormatName kFormats[] = {
-    {EnvFormat::Auto, "auto"},         {EnvFormat::LatLong, "latlong"},
-    {EnvFormat::CubeFiles, "cube"},    {EnvFormat::HCross, "hcross"},
-    {EnvFormat::VCross, "vcross"},     {EnvFormat::HStrip, "hstrip"},
-    {EnvFormat::VStrip, "vstrip"},     {EnvFormat::MirrorBall, "mirrorball"},
+    {EnvFormat::Auto, "auto"},           {EnvFormat::LatLong, "latlong"},
+    {EnvFormat::CubeFiles, "cube"},      {EnvFormat::HCross, "hcross"},
+    {EnvFormat::VCross, "vcross"},       {EnvFormat::HStrip, "hstrip"},
+    {EnvFormat::VStrip, "vstrip"},       {EnvFormat::MirrorBall, "mirrorball"},
     {EnvFormat::SphereMap, "spheremap"}, {EnvFormat::Angular, "angular"},
 };
 
@@ -34,7 +34,9 @@ CubeLayout cube_layout(EnvFormat fmt) {
         case EnvFormat::HCross:
             return {4, 3, {{2, 1}, {0, 1}, {1, 0}, {1, 2}, {1, 1}, {3, 1}}, {}};
         case EnvFormat::VCross:
-            return {3, 4, {{2, 1}, {0, 1}, {1, 0}, {1, 2}, {1, 1}, {1, 3}},
+            return {3,
+                    4,
+                    {{2, 1}, {0, 1}, {1, 0}, {1, 2}, {1, 1}, {1, 3}},
                     {false, false, false, false, false, true}};
         case EnvFormat::HStrip:
             return {6, 1, {{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}}, {}};
@@ -56,7 +58,9 @@ std::string face_file(const std::string& pattern, int f) {
     return pattern.substr(0, p) + kFaceTag[f] + pattern.substr(p + 1);
 }
 
-std::string size_str(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+std::string size_str(int w, int h) {
+    return std::to_string(w) + "x" + std::to_string(h);
+}
 
 }  // namespace
 
@@ -126,8 +130,8 @@ std::array<Image, 6> unpack_cube(const Image& img, EnvFormat fmt, const std::str
         for (int j = 0; j < n; ++j)
             for (int i = 0; i < n; ++i) {
                 const int si = L.rot180[f] ? n - 1 - i : i, sj = L.rot180[f] ? n - 1 - j : j;
-                std::copy_n(img.texel(L.cell[f][0] * n + i, L.cell[f][1] * n + j),
-                            img.nchannels, faces[f].texel(si, sj));
+                std::copy_n(img.texel(L.cell[f][0] * n + i, L.cell[f][1] * n + j), img.nchannels,
+                            faces[f].texel(si, sj));
             }
     }
     return faces;
@@ -145,14 +149,13 @@ EnvImage load_env(const std::string& filename, EnvFormat fmt, const LoadOptions&
             if (faces[f].width != faces[f].height)
                 throw Error("cube face '" + file + "' is " +
                             size_str(faces[f].width, faces[f].height) + ": faces must be square");
-            if (f > 0 && (faces[f].width != faces[0].width ||
-                          faces[f].nchannels != faces[0].nchannels))
-                throw Error("cube face '" + file + "' is " +
-                            size_str(faces[f].width, faces[f].height) + " with " +
-                            std::to_string(faces[f].nchannels) + " channels, but '" +
-                            face_file(filename, 0) + "' is " +
-                            size_str(faces[0].width, faces[0].height) + " with " +
-                            std::to_string(faces[0].nchannels));
+            if (f > 0 &&
+                (faces[f].width != faces[0].width || faces[f].nchannels != faces[0].nchannels))
+                throw Error(
+                    "cube face '" + file + "' is " + size_str(faces[f].width, faces[f].height) +
+                    " with " + std::to_string(faces[f].nchannels) + " channels, but '" +
+                    face_file(filename, 0) + "' is " + size_str(faces[0].width, faces[0].height) +
+                    " with " + std::to_string(faces[0].nchannels));
         }
         env.format = fmt;
         env.map = EnvMap::from_cube(faces);
@@ -167,9 +170,8 @@ EnvImage load_env(const std::string& filename, EnvFormat fmt, const LoadOptions&
         env.map = EnvMap::from_cube(unpack_cube(img, fmt, filename));
     } else {
         if (img.width != img.height)
-            throw Error("cannot load '" + filename + "' as " + env_format_name(fmt) +
-                        ": it is " + size_str(img.width, img.height) +
-                        ", a disc layout needs a square image");
+            throw Error("cannot load '" + filename + "' as " + env_format_name(fmt) + ": it is " +
+                        size_str(img.width, img.height) + ", a disc layout needs a square image");
         env.disc = MipPyramid(img);
     }
     return env;

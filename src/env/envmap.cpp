@@ -7,6 +7,7 @@
 #include <string>
 
 #include "env/env_footprint.h"
+#include "env/env_parallel.h"
 
 namespace batchtex {
 
@@ -103,8 +104,8 @@ const MipPyramid& EnvMap::padded_face(int f) const {
     return layout_ == EnvLayout::Cube ? padded_->faces[f] : faces_[f];
 }
 
-void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchannels,
-                    float* result, const SampleConfig& config) const {
+void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchannels, float* result,
+                    const SampleConfig& config) const {
     if (faces_.empty()) throw Error("EnvMap::lookup: empty environment map");
     if (!req.dir[0] || !req.dir[1] || !req.dir[2])
         throw Error("EnvMap::lookup: direction arrays missing");
@@ -137,14 +138,16 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         opt.swrap = Wrap::Periodic;
         opt.twrap = Wrap::Clamp;
         const bool iso = opt.filter != Filter::Aniso && opt.filter != Filter::EWA;
-        for (size_t i = 0; i < n; ++i) {
-            double d[3], dx[3], dy[3];
-            if (!fetch(i, d, dx, dy)) {  // NaN s: sample() gives the fill
-                store(i, {NAN, NAN, 0, 0, 0, 0});
-                continue;
+        env::parallel_chunks(n, config, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                double d[3], dx[3], dy[3];
+                if (!fetch(i, d, dx, dy)) {  // NaN s: sample() gives the fill
+                    store(i, {NAN, NAN, 0, 0, 0, 0});
+                    continue;
+                }
+                store(i, env::latlong_footprint(d, dx, dy, iso));
             }
-            store(i, env::latlong_footprint(d, dx, dy, iso));
-        }
+        });
         SampleRequests r{s, t, dsdx, dtdx, dsdy, dtdy, n};
         sample(faces_[0], opt, r, nchannels, result, config);
         return;
@@ -156,11 +159,13 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     std::vector<int> face(n);
     std::array<size_t, 7> start{};
     std::vector<env::MapCoord> coord(n);
-    for (size_t i = 0; i < n; ++i) {
-        double d[3], dx[3], dy[3];
-        face[i] = fetch(i, d, dx, dy) ? env::cube_footprint(d, dx, dy, coord[i]) : 6;
-        ++start[face[i]];
-    }
+    env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
+        for (size_t i = b0; i < e; ++i) {
+            double d[3], dx[3], dy[3];
+            face[i] = fetch(i, d, dx, dy) ? env::cube_footprint(d, dx, dy, coord[i]) : 6;
+        }
+    });
+    for (size_t i = 0; i < n; ++i) ++start[face[i]];
     size_t acc = 0;
     for (int f = 0; f < 7; ++f) {
         const size_t c = start[f];
@@ -170,13 +175,15 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     std::vector<size_t> order(n);
     std::array<size_t, 7> pos = start;
     for (size_t i = 0; i < n; ++i) order[pos[face[i]]++] = i;
-    for (size_t k = 0; k < n; ++k) {
-        const size_t i = order[k];
-        if (face[i] == 6) continue;
-        const env::MapCoord& c = coord[i];
-        store(k, {c.s * scale + off, c.t * scale + off, c.dsdx * scale, c.dtdx * scale,
-                  c.dsdy * scale, c.dtdy * scale});
-    }
+    env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
+        for (size_t k = b0; k < e; ++k) {
+            const size_t i = order[k];
+            if (face[i] == 6) continue;
+            const env::MapCoord& c = coord[i];
+            store(k, {c.s * scale + off, c.t * scale + off, c.dsdx * scale, c.dtdx * scale,
+                      c.dsdy * scale, c.dtdy * scale});
+        }
+    });
     std::vector<float> tmp;
     for (int f = 0; f <= 6; ++f) {
         const size_t b0 = start[f], m = (f < 6 ? start[f + 1] : n) - b0;
@@ -190,8 +197,7 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         SampleRequests r{s + b0, t + b0, dsdx + b0, dtdx + b0, dsdy + b0, dtdy + b0, m};
         sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
         for (size_t k = 0; k < m; ++k)
-            for (int ch = 0; ch < nchannels; ++ch)
-                result[ch * n + order[b0 + k]] = tmp[ch * m + k];
+            for (int ch = 0; ch < nchannels; ++ch) result[ch * n + order[b0 + k]] = tmp[ch * m + k];
     }
 }
 
@@ -223,8 +229,7 @@ struct DirectionBatch {
     }
 };
 
-void to_interleaved(const std::vector<float>& planar, size_t offset, size_t n, int nc,
-                    Image& img) {
+void to_interleaved(const std::vector<float>& planar, size_t offset, size_t n, int nc, Image& img) {
     for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
         for (int c = 0; c < nc; ++c) img.texels[i * nc + c] = planar[c * n + offset + i];
 }
