@@ -117,7 +117,9 @@ TEST_CASE("env map: constant map gives the constant for every filter and layout"
         EnvMap::from_latlong(constant_image(7, 1, 3, value)),
         EnvMap::from_cube({constant_image(16, 16, 3, value), constant_image(16, 16, 3, value),
                            constant_image(16, 16, 3, value), constant_image(16, 16, 3, value),
-                           constant_image(16, 16, 3, value), constant_image(16, 16, 3, value)})};
+                           constant_image(16, 16, 3, value), constant_image(16, 16, 3, value)}),
+        EnvMap::from_cube(
+            cube_faces_of(1, [&](const double*, float* v) { std::copy_n(value, 3, v); }))};
     Rng rng(5);
     DirBatch b;
     for (int i = 0; i < 600; ++i) {
@@ -526,4 +528,6 @@ TEST_CASE("env map: cube lookups from several threads at once build the padding 
     const EnvMap copy = cube;
     CHECK(&copy.padded_face(3) == &cube.padded_face(3));
     CHECK(env_lookup(copy, opt_of(Filter::EWA), b) == out[0]);
+    CHECK_THROWS_AS(EnvMap().padded_face(0), Error);
+    CHECK_THROWS_AS(cube.padded_face(6), Error);
 }

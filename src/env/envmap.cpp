@@ -78,6 +78,8 @@ void face_bilinear(const ImageView& im, double s, double t, float* out) {
 }  // namespace
 
 const MipPyramid& EnvMap::padded_face(int f) const {
+    if (!padded_ || f < 0 || f >= nfaces())
+        throw Error("EnvMap::padded_face: no face " + std::to_string(f) + " in this map");
     std::call_once(padded_->once, [this] {
         if (layout_ != EnvLayout::Cube) return;
         const int n = width(), nc = nchannels(), b = cube_border(), p = n + 2 * b;
