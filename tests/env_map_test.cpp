@@ -202,50 +202,60 @@ TEST_CASE("env map: no seam at cube edges and corners, at the lat-long seam, at 
     const EnvMap ll = latlong_of(128, 64, smooth_env);
     const double step_cube = max_inner_step(cube), step_ll = max_inner_step(ll);
     Rng rng(23);
-    // Pairs of directions 1e-5 rad apart on either side of a cube edge, corner or the seam.
-    DirBatch cb, lb;
-    for (int i = 0; i < 400; ++i) {
-        double d[3];
-        const int axis = i % 3, other = (axis + 1) % 3, third = (axis + 2) % 3;
-        d[axis] = rng.uniform() < 0.5 ? 1 : -1;
-        d[other] = rng.uniform() < 0.5 ? 1 : -1;
-        d[third] = i % 10 == 0 ? d[other] : rng.uniform(-1, 1);  // every 10th: a corner
-        double e1[3] = {d[0], d[1], d[2]}, e2[3] = {d[0], d[1], d[2]};
-        e1[axis] *= 1 + 1e-5;
-        e2[other] *= 1 + 1e-5;
-        const double size = rng.log_uniform(1e-4, 0.1);
-        Rng r1 = rng, r2 = rng;
-        cb.add_random(r1, e1, size, 4);
-        cb.add_random(r2, e2, size, 4);
-        rng.uniform();
-        // Lat-long seam (-z side, s = 0 / 1) at a random height.
-        const double y = rng.uniform(-0.95, 0.95), r = std::sqrt(1 - y * y);
-        const double l1[3] = {1e-5 * r, y, -r}, l2[3] = {-1e-5 * r, y, -r};
-        Rng r3 = rng, r4 = rng;
-        lb.add_random(r3, l1, size, 4);
-        lb.add_random(r4, l2, size, 4);
-        rng.uniform();
-    }
-    for (Filter f : kEnvFilters) {
-        CAPTURE(std::string(filter_name(f)));
-        double jump_cube = 0, jump_ll = 0;
-        const std::vector<float> oc = env_lookup(cube, opt_of(f), cb);
-        const std::vector<float> ol = env_lookup(ll, opt_of(f), lb);
-        for (size_t i = 0; i < cb.size(); i += 2)
-            for (int c = 0; c < 3; ++c) {
-                jump_cube =
-                    std::max(jump_cube,
-                             double(std::fabs(oc[c * cb.size() + i] - oc[c * cb.size() + i + 1])));
-                jump_ll = std::max(
-                    jump_ll, double(std::fabs(ol[c * lb.size() + i] - ol[c * lb.size() + i + 1])));
-            }
-        MESSAGE(std::string(filter_name(f))
-                << ": cube edge jump " << jump_cube << " (inner texel step " << step_cube
-                << "), lat-long seam jump " << jump_ll);
-        // Across an edge the value moves less than a tenth of one texel step inside a face
-        // (clamping per face would jump by about half a step).
-        CHECK(jump_cube < 0.1 * step_cube);
-        CHECK(jump_ll < 1e-3 * step_ll);
+    // Footprints up to 0.1 rad (2 texels of the 32^2 cube, within the padding's reach), and
+    // 0.1 to 0.6 rad (up to 12 texels: past the padding at the levels such footprints use,
+    // where the blend of faces keeps the result continuous).
+    const struct { double lo, hi; } ranges[] = {{1e-4, 0.1}, {0.1, 0.6}};
+    for (const auto& range : ranges) {
+        // Pairs of directions 1e-5 rad apart on either side of a cube edge, corner or the
+        // seam.
+        DirBatch cb, lb;
+        for (int i = 0; i < 400; ++i) {
+            double d[3];
+            const int axis = i % 3, other = (axis + 1) % 3, third = (axis + 2) % 3;
+            d[axis] = rng.uniform() < 0.5 ? 1 : -1;
+            d[other] = rng.uniform() < 0.5 ? 1 : -1;
+            d[third] = i % 10 == 0 ? d[other] : rng.uniform(-1, 1);  // every 10th: a corner
+            double e1[3] = {d[0], d[1], d[2]}, e2[3] = {d[0], d[1], d[2]};
+            e1[axis] *= 1 + 1e-5;
+            e2[other] *= 1 + 1e-5;
+            const double size = rng.log_uniform(range.lo, range.hi);
+            Rng r1 = rng, r2 = rng;
+            cb.add_random(r1, e1, size, 4);
+            cb.add_random(r2, e2, size, 4);
+            rng.uniform();
+            // Lat-long seam (-z side, s = 0 / 1) at a random height.
+            const double y = rng.uniform(-0.95, 0.95), r = std::sqrt(1 - y * y);
+            const double l1[3] = {1e-5 * r, y, -r}, l2[3] = {-1e-5 * r, y, -r};
+            Rng r3 = rng, r4 = rng;
+            lb.add_random(r3, l1, size, 4);
+            lb.add_random(r4, l2, size, 4);
+            rng.uniform();
+        }
+        for (Filter f : kEnvFilters) {
+            CAPTURE(std::string(filter_name(f)));
+            CAPTURE(range.hi);
+            double jump_cube = 0, jump_ll = 0;
+            const std::vector<float> oc = env_lookup(cube, opt_of(f), cb);
+            const std::vector<float> ol = env_lookup(ll, opt_of(f), lb);
+            const size_t nc = cb.size(), nl = lb.size();
+            for (size_t i = 0; i < nc; i += 2)
+                for (int c = 0; c < 3; ++c) {
+                    jump_cube =
+                        std::max(jump_cube, double(std::fabs(oc[c * nc + i] - oc[c * nc + i + 1])));
+                    jump_ll =
+                        std::max(jump_ll, double(std::fabs(ol[c * nl + i] - ol[c * nl + i + 1])));
+                }
+            MESSAGE(std::string(filter_name(f))
+                    << ", footprints " << range.lo << ".." << range.hi << " rad: cube edge jump "
+                    << jump_cube << " (inner texel step " << step_cube << "), lat-long seam jump "
+                    << jump_ll);
+            // Measured ~7e-6 (the 1e-5 rad offset and float rounding) for every footprint;
+            // the padding alone (before the blend) jumped by 0.05 steps for the small
+            // footprints and by 1.3 to 3 steps for the large ones.
+            CHECK(jump_cube < 1e-3 * step_cube);
+            CHECK(jump_ll < 1e-3 * step_ll);
+        }
     }
     // Around the pole every azimuth gives about the pole's value.
     for (double sign : {1.0, -1.0}) {
@@ -296,6 +306,29 @@ TEST_CASE("env map: lat-long and cube lookups of the same environment agree") {
         // not the same region on the sphere for the two layouts (RMSE stays small).
         CHECK(worst < (f == Filter::Aniso || f == Filter::EWA ? 0.04 : 0.06));
     }
+}
+
+TEST_CASE("env map: cube lookups blend faces only near edges, equally on an edge") {
+    int faces[3];
+    double w[3];
+    const double zero[3] = {0, 0, 0}, small[3] = {0, 1e-3, 0}, big[3] = {0, 0.2, 0};
+    const double centre[3] = {0.1, 0.2, 1}, edge[3] = {1, 0.3, 1}, corner[3] = {-1, 1, 1};
+    CHECK(env::cube_blend_faces(centre, big, big, faces, w) == 1);
+    CHECK(faces[0] == 4);
+    CHECK(env::cube_blend_faces(edge, zero, zero, faces, w) == 1);  // no footprint
+    REQUIRE(env::cube_blend_faces(edge, small, zero, faces, w) == 2);
+    CHECK(faces[0] == 4);  // the tie rule's face first
+    CHECK(faces[1] == 0);
+    CHECK(w[1] == w[0]);
+    REQUIRE(env::cube_blend_faces(corner, big, big, faces, w) == 3);
+    CHECK(faces[1] == 1);
+    CHECK(faces[2] == 2);
+    CHECK(w[1] == 1.0);
+    // Just inside +z, beyond the blend margin of a small footprint: +z alone.
+    const double inside[3] = {0.99, 0.3, 1};
+    CHECK(env::cube_blend_faces(inside, small, small, faces, w) == 1);
+    const double nan3[3] = {NAN, 0, 0};
+    CHECK(env::cube_blend_faces(edge, nan3, small, faces, w) == 1);
 }
 
 TEST_CASE("env map: padded cube faces hold the face and its reprojected neighbours") {

@@ -62,10 +62,14 @@ class EnvMap {
     /// - cube: the direction's face (direction.h's tie rule) is looked up on a padded copy
     ///   of that face whose border (cube_border() texels, 1/8 of the face, at least 2) is
     ///   the neighbouring faces reprojected onto the face's plane (bilinear in the
-    ///   neighbour). Bilinear, trilinear, aniso and ewa therefore filter across cube edges
-    ///   and corners with the neighbours' texels, up to a footprint reach of the border;
-    ///   beyond it the padded face is clamped. The padded faces are built on the first
-    ///   lookup (thread-safe) and share nothing with face(f).
+    ///   neighbour), so the filters cross cube edges and corners with the neighbours'
+    ///   texels. Near an edge, within a margin that grows with the footprint (2x its radius
+    ///   in |d_axis|/|d| units, at most 0.25), the lookup is also done on the neighbouring
+    ///   face(s), each on its own plane, and the results blended with smooth weights that
+    ///   are equal on the edge: the result is continuous across edges and corners for any
+    ///   footprint, including those wider than the padding (whose levels are clamped at
+    ///   the padded border). The padded faces are built on the first lookup (thread-safe)
+    ///   and share nothing with face(f).
     /// - an invalid direction (NaN, Inf, zero) gives opt.fill in every channel.
     void lookup(const TextureOpt& opt, const EnvRequests& req, int nchannels, float* result,
                 const SampleConfig& config = {}) const;

@@ -57,11 +57,12 @@ inline MapCoord latlong_footprint(const double d[3], const double ddx[3], const 
     return c;
 }
 
-/// Cube: the face and its (s, t) = (sc / m + 1) / 2, (tc / m + 1) / 2 with m = |ma|:
+/// Cube: (s, t) = (sc / m + 1) / 2, (tc / m + 1) / 2 on a given face, with m = ma as
+/// signed for that face (the direction must be in the face's open half space, m > 0; off
+/// the face the coordinates continue on its plane), and
 ///   ds = (dsc m - sc dm) / (2 m^2), dt likewise.
-inline int cube_footprint(const double d[3], const double ddx[3], const double ddy[3],
-                          MapCoord& c) noexcept {
-    const int face = direction_to_cube(d[0], d[1], d[2], c.s, c.t);
+inline void cube_footprint_on(int face, const double d[3], const double ddx[3], const double ddy[3],
+                              MapCoord& c) noexcept {
     // (sc, tc, ma) as linear functions of the direction: index and sign per face.
     static constexpr int kAxis[6][3] = {{2, 1, 0}, {2, 1, 0}, {0, 2, 1},
                                         {0, 2, 1}, {0, 1, 2}, {0, 1, 2}};
@@ -70,6 +71,9 @@ inline int cube_footprint(const double d[3], const double ddx[3], const double d
     const int* ax = kAxis[face];
     const double* sg = kSign[face];
     const double sc = sg[0] * d[ax[0]], tc = sg[1] * d[ax[1]], m = sg[2] * d[ax[2]];
+    const double inv = 0.5 / m;  // direction_to_cube's arithmetic
+    c.s = sc * inv + 0.5;
+    c.t = tc * inv + 0.5;
     auto deriv = [&](const double* v, double& dsv, double& dtv) {
         const double dsc = sg[0] * v[ax[0]], dtc = sg[1] * v[ax[1]], dm = sg[2] * v[ax[2]];
         dsv = (dsc * m - sc * dm) / (2 * m * m);
@@ -77,7 +81,52 @@ inline int cube_footprint(const double d[3], const double ddx[3], const double d
     };
     deriv(ddx, c.dsdx, c.dtdx);
     deriv(ddy, c.dsdy, c.dtdy);
+}
+
+/// The direction's own face (direction.h's tie rule) and its footprint there.
+inline int cube_footprint(const double d[3], const double ddx[3], const double ddy[3],
+                          MapCoord& c) noexcept {
+    const int face = cube_face(d[0], d[1], d[2]);
+    cube_footprint_on(face, d, ddx, ddy, c);
     return face;
+}
+
+/// Largest blend margin of cube lookups (in |d_axis| / |d| units): with it every blended
+/// face keeps m >= 1/sqrt(3) - 0.25 > 0.3, so its plane coordinates stay in [-1.2, 2.2].
+constexpr double kMaxCubeBlend = 0.25;
+/// Blend margin per unit footprint radius (radians per pixel step).
+constexpr double kCubeBlendReach = 2.0;
+
+/// The faces a cube lookup blends and their weights (not normalised), primary first:
+/// the faces of the direction's (up to) three half spaces whose axis component
+/// m_f = |d_f| / |d| is within delta = min(kMaxCubeBlend, kCubeBlendReach * radius) of the
+/// largest, weighted by smoothstep(1 - (m_max - m_f) / delta). The weights are continuous
+/// in the direction and equal on a cube edge, so the blended result has no seam whatever
+/// the footprint. Returns the count (1 when the footprint is zero or invalid).
+inline int cube_blend_faces(const double d[3], const double ddx[3], const double ddy[3],
+                            int faces[3], double w[3]) noexcept {
+    const int primary = cube_face(d[0], d[1], d[2]);
+    faces[0] = primary;
+    w[0] = 1;
+    const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double rx = std::sqrt(ddx[0] * ddx[0] + ddx[1] * ddx[1] + ddx[2] * ddx[2]);
+    const double ry = std::sqrt(ddy[0] * ddy[0] + ddy[1] * ddy[1] + ddy[2] * ddy[2]);
+    double radius = std::max(rx, ry) / len;  // NaN when a differential is NaN
+    if (!(radius > 0)) return 1;
+    const double delta = std::min(kMaxCubeBlend, kCubeBlendReach * radius);
+    const double mmax = std::fabs(d[primary / 2]) / len;
+    int count = 1;
+    for (int a = 0; a < 3; ++a) {
+        if (a == primary / 2) continue;
+        const double m = std::fabs(d[a]) / len;
+        const double u = 1 - (mmax - m) / delta;
+        if (!(u > 0) || d[a] == 0) continue;
+        const double tt = std::min(1.0, u);
+        faces[count] = 2 * a + (d[a] < 0 ? 1 : 0);
+        w[count] = tt * tt * (3 - 2 * tt);
+        ++count;
+    }
+    return count;
 }
 
 }  // namespace batchtex::env

@@ -121,7 +121,7 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         }
         return valid_direction(d[0], d[1], d[2]);
     };
-    std::vector<float> q(6 * n);
+    std::vector<float> q(layout_ == EnvLayout::LatLong ? 6 * n : 0);
     float* s = q.data();
     float* t = s + n;
     float* dsdx = t + n;
@@ -154,52 +154,80 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         sample(faces_[0], opt, r, nchannels, result, config);
         return;
     }
-    // Cube: requests grouped by face (stable), each group through its padded face.
+    // Cube: each request becomes up to three weighted face lookups (cube_blend_faces:
+    // one away from edges), grouped by face (stable), each group through its padded face,
+    // and the weighted results summed in face order (deterministic).
     opt.swrap = opt.twrap = Wrap::Clamp;
     const int fn = width(), b = cube_border();
     const double scale = double(fn) / (fn + 2 * b), off = double(b) / (fn + 2 * b);
-    std::vector<int> face(n);
-    std::array<size_t, 7> start{};
-    std::vector<env::MapCoord> coord(n);
+    constexpr int kNone = 6;
+    std::vector<signed char> slot_face(3 * n, kNone);
+    std::vector<double> slot_w(3 * n, 0);
+    std::vector<env::MapCoord> coord(3 * n);
+    std::vector<unsigned char> valid(n);
     env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
         for (size_t i = b0; i < e; ++i) {
             double d[3], dx[3], dy[3];
-            face[i] = fetch(i, d, dx, dy) ? env::cube_footprint(d, dx, dy, coord[i]) : 6;
+            valid[i] = fetch(i, d, dx, dy);
+            if (!valid[i]) continue;
+            int faces[3];
+            double w[3];
+            const int count = env::cube_blend_faces(d, dx, dy, faces, w);
+            const double sum = w[0] + (count > 1 ? w[1] : 0) + (count > 2 ? w[2] : 0);
+            for (int k = 0; k < count; ++k) {
+                slot_face[3 * i + k] = static_cast<signed char>(faces[k]);
+                slot_w[3 * i + k] = count == 1 ? 1.0 : w[k] / sum;
+                env::cube_footprint_on(faces[k], d, dx, dy, coord[3 * i + k]);
+            }
         }
     });
-    for (size_t i = 0; i < n; ++i) ++start[face[i]];
+    std::array<size_t, 7> start{};
+    for (size_t k = 0; k < 3 * n; ++k) ++start[slot_face[k]];
+    const size_t nslots = 3 * n - start[kNone];
     size_t acc = 0;
     for (int f = 0; f < 7; ++f) {
         const size_t c = start[f];
         start[f] = acc;
         acc += c;
     }
-    std::vector<size_t> order(n);
+    std::vector<size_t> order(nslots);
     std::array<size_t, 7> pos = start;
-    for (size_t i = 0; i < n; ++i) order[pos[face[i]]++] = i;
-    env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
+    for (size_t k = 0; k < 3 * n; ++k)
+        if (slot_face[k] != kNone) order[pos[slot_face[k]]++] = k;
+    std::vector<float> cq(6 * std::max<size_t>(nslots, 1));
+    float* cs = cq.data();
+    float* ct = cs + nslots;
+    float* cdsdx = ct + nslots;
+    float* cdtdx = cdsdx + nslots;
+    float* cdsdy = cdtdx + nslots;
+    float* cdtdy = cdsdy + nslots;
+    env::parallel_chunks(nslots, config, [&](size_t b0, size_t e) {
         for (size_t k = b0; k < e; ++k) {
-            const size_t i = order[k];
-            if (face[i] == 6) continue;
-            const env::MapCoord& c = coord[i];
-            store(k, {c.s * scale + off, c.t * scale + off, c.dsdx * scale, c.dtdx * scale,
-                      c.dsdy * scale, c.dtdy * scale});
+            const env::MapCoord& c = coord[order[k]];
+            cs[k] = float(c.s * scale + off);
+            ct[k] = float(c.t * scale + off);
+            cdsdx[k] = float(c.dsdx * scale);
+            cdtdx[k] = float(c.dtdx * scale);
+            cdsdy[k] = float(c.dsdy * scale);
+            cdtdy[k] = float(c.dtdy * scale);
         }
     });
+    for (size_t i = 0; i < n; ++i)
+        for (int ch = 0; ch < nchannels; ++ch) result[ch * n + i] = valid[i] ? 0.0f : opt.fill;
     std::vector<float> tmp;
-    for (int f = 0; f <= 6; ++f) {
-        const size_t b0 = start[f], m = (f < 6 ? start[f + 1] : n) - b0;
+    for (int f = 0; f < 6; ++f) {
+        const size_t b0 = start[f], m = start[f + 1] - b0;
         if (m == 0) continue;
-        if (f == 6) {
-            for (size_t k = b0; k < b0 + m; ++k)
-                for (int ch = 0; ch < nchannels; ++ch) result[ch * n + order[k]] = opt.fill;
-            continue;
-        }
         tmp.resize(size_t(nchannels) * m);
-        SampleRequests r{s + b0, t + b0, dsdx + b0, dtdx + b0, dsdy + b0, dtdy + b0, m};
+        SampleRequests r{cs + b0, ct + b0, cdsdx + b0, cdtdx + b0, cdsdy + b0, cdtdy + b0, m};
         sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
-        for (size_t k = 0; k < m; ++k)
-            for (int ch = 0; ch < nchannels; ++ch) result[ch * n + order[b0 + k]] = tmp[ch * m + k];
+        for (size_t k = 0; k < m; ++k) {
+            const size_t slot = order[b0 + k], i = slot / 3;
+            const float w = float(slot_w[slot]);
+            for (int ch = 0; ch < nchannels; ++ch) {
+                result[ch * n + i] += w * tmp[ch * m + k];  // w = 1 exactly when alone
+            }
+        }
     }
 }
 
