@@ -258,3 +258,46 @@ TEST_CASE("env convert: envconvert command converts and reports the round trip")
     CHECK(cube.map.layout() == EnvLayout::Cube);
     CHECK(cube.map.width() == 16);
 }
+
+TEST_CASE("env convert: disc lookups give a constant and match a function of direction") {
+    Rng rng(43);
+    DirBatch b;
+    for (int i = 0; i < 1500; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        if (d[2] < -0.85) continue;  // leave out the rim region around -z
+        b.add_random(rng, d, rng.log_uniform(1e-4, 0.01), 4);
+    }
+    const float value[3] = {0.5f, 1.5f, 3.0f};
+    const int n = 256;
+    for (const DiscMapping& m : kDiscs) {
+        EnvImage cst, fn;
+        cst.format = fn.format = m.fmt;
+        cst.disc = MipPyramid(constant_image(n, n, 3, value));
+        Image img(n, n, 3);
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                double d[3];
+                if (m.from((i + 0.5) / n, (j + 0.5) / n, d)) smooth_env(d, img.texel(i, j));
+            }
+        fn.disc = MipPyramid(img);
+        for (Filter f : kEnvFilters) {
+            CAPTURE(std::string(m.name));
+            CAPTURE(std::string(filter_name(f)));
+            std::vector<float> a(3 * b.size()), c(3 * b.size());
+            cst.lookup(opt_of(f), b.requests(), 3, a.data(), SampleConfig{1, active_isa()});
+            fn.lookup(opt_of(f), b.requests(), 3, c.data(), SampleConfig{1, active_isa()});
+            double worst = 0;
+            for (size_t i = 0; i < b.size(); ++i) {
+                const double d[3] = {b.v[0][i], b.v[1][i], b.v[2][i]};
+                float expect[3];
+                smooth_env(d, expect);
+                for (int ch = 0; ch < 3; ++ch) {
+                    CHECK(a[ch * b.size() + i] == doctest::Approx(value[ch]).epsilon(1e-5));
+                    worst = std::max(worst, double(std::fabs(c[ch * b.size() + i] - expect[ch])));
+                }
+            }
+            CHECK(worst < 0.005);  // measured 4e-4 to 1.2e-3
+        }
+    }
+}
