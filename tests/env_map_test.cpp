@@ -165,7 +165,14 @@ TEST_CASE("env map: invalid directions give the fill value") {
         for (int c = 0; c < 3; ++c)
             CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
         CHECK(out[3 * 4 + 3] == -7.0f);  // a channel past the map's
+        DirBatch empty;
+        CHECK(env_lookup(m, o, empty).empty());
     }
+    EnvRequests missing;
+    missing.n = 1;
+    float r[3];
+    CHECK_THROWS_AS(maps[0].lookup(o, missing, 3, r), Error);
+    CHECK_THROWS_AS(EnvMap().lookup(o, missing, 3, r), Error);
 }
 
 TEST_CASE("env map: lookups of a map made from a function of direction match it") {

@@ -138,6 +138,7 @@ void EnvImage::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nc, 
         map.lookup(opt_in, req, nc, result, config);
         return;
     }
+    if (req.n == 0) return;
     if (!req.dir[0] || !req.dir[1] || !req.dir[2])
         throw Error("EnvImage::lookup: direction arrays missing");
     TextureOpt opt = opt_in;

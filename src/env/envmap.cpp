@@ -109,6 +109,7 @@ const MipPyramid& EnvMap::padded_face(int f) const {
 void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchannels, float* result,
                     const SampleConfig& config) const {
     if (faces_.empty()) throw Error("EnvMap::lookup: empty environment map");
+    if (req.n == 0) return;
     if (!req.dir[0] || !req.dir[1] || !req.dir[2])
         throw Error("EnvMap::lookup: direction arrays missing");
     const size_t n = req.n;
