@@ -26,9 +26,14 @@ constexpr double kMaxLatlongDs = 0.5;
 inline MapCoord latlong_footprint(const double d[3], const double ddx[3], const double ddy[3],
                                   bool isotropic = false) noexcept {
     MapCoord c;
-    direction_to_latlong(d[0], d[1], d[2], c.s, c.t);
     const double rho2 = d[0] * d[0] + d[2] * d[2], rho = std::sqrt(rho2);
     const double len2 = rho2 + d[1] * d[1];
+    // direction_to_latlong in float: s and t go to the kernels as float anyway, and float
+    // atan2 is about 3x cheaper than double (within 2 ulp of the double result).
+    float s, t;
+    direction_to_latlong(float(d[0]), float(d[1]), float(d[2]), s, t);
+    c.s = s;
+    c.t = t;
     auto clamp_ds = [](double v) { return std::clamp(v, -kMaxLatlongDs, kMaxLatlongDs); };
     if (rho <= 1e-9 * std::sqrt(len2)) {
         // On the pole axis: azimuth is undefined; the footprint covers every azimuth near

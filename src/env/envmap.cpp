@@ -122,8 +122,9 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         }
         return valid_direction(d[0], d[1], d[2]);
     };
-    std::vector<float> q(layout_ == EnvLayout::LatLong ? 6 * n : 0);
-    float* s = q.data();
+    // Uninitialised: every entry is written before sample() reads it.
+    std::unique_ptr<float[]> q(new float[layout_ == EnvLayout::LatLong ? 6 * n : 1]);
+    float* s = q.get();
     float* t = s + n;
     float* dsdx = t + n;
     float* dtdx = dsdx + n;
@@ -162,23 +163,20 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     const int fn = width(), b = cube_border();
     const double scale = double(fn) / (fn + 2 * b), off = double(b) / (fn + 2 * b);
     constexpr int kNone = 6;
+    // Pass 1: each request's faces and normalised weights (3 slots per request).
     std::vector<signed char> slot_face(3 * n, kNone);
-    std::vector<double> slot_w(3 * n, 0);
-    std::vector<env::MapCoord> coord(3 * n);
-    std::vector<unsigned char> valid(n);
+    std::vector<float> slot_w(3 * n, 0);
     env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
         for (size_t i = b0; i < e; ++i) {
             double d[3], dx[3], dy[3];
-            valid[i] = fetch(i, d, dx, dy);
-            if (!valid[i]) continue;
+            if (!fetch(i, d, dx, dy)) continue;
             int faces[3];
             double w[3];
             const int count = env::cube_blend_faces(d, dx, dy, faces, w);
             const double sum = w[0] + (count > 1 ? w[1] : 0) + (count > 2 ? w[2] : 0);
             for (int k = 0; k < count; ++k) {
                 slot_face[3 * i + k] = static_cast<signed char>(faces[k]);
-                slot_w[3 * i + k] = count == 1 ? 1.0 : w[k] / sum;
-                env::cube_footprint_on(faces[k], d, dx, dy, coord[3 * i + k]);
+                slot_w[3 * i + k] = count == 1 ? 1.0f : float(w[k] / sum);
             }
         }
     });
@@ -195,8 +193,9 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     std::array<size_t, 7> pos = start;
     for (size_t k = 0; k < 3 * n; ++k)
         if (slot_face[k] != kNone) order[pos[slot_face[k]]++] = k;
-    std::vector<float> cq(6 * std::max<size_t>(nslots, 1));
-    float* cs = cq.data();
+    // Pass 2: each slot's footprint on its face, written in face order.
+    std::unique_ptr<float[]> cq(new float[6 * std::max<size_t>(nslots, 1)]);
+    float* cs = cq.get();
     float* ct = cs + nslots;
     float* cdsdx = ct + nslots;
     float* cdtdx = cdsdx + nslots;
@@ -204,7 +203,11 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     float* cdtdy = cdsdy + nslots;
     env::parallel_chunks(nslots, config, [&](size_t b0, size_t e) {
         for (size_t k = b0; k < e; ++k) {
-            const env::MapCoord& c = coord[order[k]];
+            const size_t slot = order[k];
+            double d[3], dx[3], dy[3];
+            fetch(slot / 3, d, dx, dy);
+            env::MapCoord c;
+            env::cube_footprint_on(slot_face[slot], d, dx, dy, c);
             cs[k] = float(c.s * scale + off);
             ct[k] = float(c.t * scale + off);
             cdsdx[k] = float(c.dsdx * scale);
@@ -214,7 +217,8 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         }
     });
     for (size_t i = 0; i < n; ++i)
-        for (int ch = 0; ch < nchannels; ++ch) result[ch * n + i] = valid[i] ? 0.0f : opt.fill;
+        for (int ch = 0; ch < nchannels; ++ch)
+            result[ch * n + i] = slot_face[3 * i] != kNone ? 0.0f : opt.fill;
     std::vector<float> tmp;
     for (int f = 0; f < 6; ++f) {
         const size_t b0 = start[f], m = start[f + 1] - b0;
@@ -224,7 +228,7 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
         for (size_t k = 0; k < m; ++k) {
             const size_t slot = order[b0 + k], i = slot / 3;
-            const float w = float(slot_w[slot]);
+            const float w = slot_w[slot];
             for (int ch = 0; ch < nchannels; ++ch) {
                 result[ch * n + i] += w * tmp[ch * m + k];  // w = 1 exactly when alone
             }
