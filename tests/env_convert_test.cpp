@@ -185,8 +185,8 @@ TEST_CASE("env convert: X -> lat-long -> X round trips") {
         const EnvImage d2 = convert_env(convert_env(disc, EnvFormat::LatLong, 0, o), m.fmt, 64, o);
         const EnvDifference dd = compare_env(disc, d2, kPi * 150 / 180);
         MESSAGE(std::string(m.name)
-                << " -> lat-long -> " << m.name << ": rel RMSE (without -z cone) " << dd.rel_rmse
-                << ", power " << power_change(disc, d2));
+                << " -> lat-long -> " << std::string(m.name) << ": rel RMSE (without -z cone) "
+                << dd.rel_rmse << ", power " << power_change(disc, d2));
         CHECK(dd.rel_rmse < 0.008);             // measured 0.0030 (mirror ball), 0.0043 (angular)
         CHECK(power_change(disc, d2) < 0.003);  // measured 0.0012, 0.0006
     }
