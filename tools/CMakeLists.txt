@@ -7,6 +7,7 @@ add_executable(batchtex_cli
   cmd_lean.cpp
   cmd_envconvert.cpp
   cmd_envsky.cpp
+  cmd_envview.cpp
   cmd_report.cpp
   report_out.cpp
 )
