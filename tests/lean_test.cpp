@@ -385,28 +385,35 @@ TEST_CASE("lean NDF integrates to one and the projected area matches quadrature"
 }
 
 TEST_CASE("lean white furnace stays at or below one") {
-    // f0 = 1: the integral of f(l, v) lz over the hemisphere of l is at most 1 for every
-    // lobe and view (single scattering with Smith masking of the lobe's exact projected
-    // area), and close to 1 for a smooth centred lobe seen from above.
+    // f0 = 1: the integral of f(l, v) lz over the hemisphere of l. Smith (masking by the
+    // lobe's exact projected area) keeps it <= 1 for every lobe and view; V-cavity does for
+    // centred lobes (and stays <= 2 for tilted ones). A smooth centred lobe seen from
+    // above keeps nearly all its energy.
     const float lobes_in[][5] = {{0, 0, 0.02f, 0.02f, 0},
+                                 {0, 0, 0.03f, 0.12f, 0.04f},
                                  {0.4f, -0.2f, 0.04f, 0.06f, 0.01f},
                                  {-0.5f, 0.3f, 0.15f, 0.05f, -0.04f}};
     const float views[][3] = {{0, 0, 1}, {0.7f, 0, 0.714f}, {0.2f, -0.95f, 0.24f}, {-0.99f, 0, 0.141f}};
     const HemiGrid grid(512, 512);
     std::vector<float> f(grid.size());
-    for (const auto& li : lobes_in) {
-        const LeanLobes lobes = repeated_lobe(li, grid.size());
-        for (const auto& v : views) {
-            CAPTURE(li[0]);
-            CAPTURE(v[0]);
-            std::vector<float> vx(grid.size(), v[0]), vy(grid.size(), v[1]), vz(grid.size(), v[2]);
-            lean_brdf(lobes.view(), grid.view(), {vx.data(), vy.data(), vz.data(), vx.size()}, 1.0f, f.data());
-            const double e = grid.integrate(f, [&](size_t k) { return grid.z[k]; });
-            CHECK(e <= 1.0 + 2e-3);
-            CHECK(e > 0);
-            if (li[0] == 0 && v[2] == 1) CHECK(e > 0.97);
+    for (LeanMasking masking : {LeanMasking::Smith, LeanMasking::VCavity})
+        for (const auto& li : lobes_in) {
+            const LeanLobes lobes = repeated_lobe(li, grid.size());
+            const bool centred = li[0] == 0 && li[1] == 0;
+            for (const auto& v : views) {
+                CAPTURE(std::string(lean_masking_name(masking)));
+                CAPTURE(li[0]);
+                CAPTURE(li[3]);
+                CAPTURE(v[0]);
+                std::vector<float> vx(grid.size(), v[0]), vy(grid.size(), v[1]), vz(grid.size(), v[2]);
+                lean_brdf(lobes.view(), grid.view(), {vx.data(), vy.data(), vz.data(), vx.size()},
+                          LeanBrdf{1.0f, masking}, f.data());
+                const double e = grid.integrate(f, [&](size_t k) { return grid.z[k]; });
+                CHECK(e <= (masking == LeanMasking::Smith || centred ? 1.0 + 2e-3 : 2.0));
+                CHECK(e > 0);
+                if (li[2] == 0.02f && v[2] == 1) CHECK(e > 0.97);
+            }
         }
-    }
 }
 
 TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates the covariance") {
@@ -515,7 +522,9 @@ TEST_CASE("lean SIMD lobe NDF area and BRDF match the scalar reference on every 
     std::vector<float> d_ref(n), a_ref(n), f_ref(n);
     lean_ndf(ref.view(), l, d_ref.data(), Isa::Scalar);
     lean_projected_area(ref.view(), w, a_ref.data(), Isa::Scalar);
-    lean_brdf(ref.view(), l, v, 0.04f, f_ref.data(), Isa::Scalar);
+    lean_brdf(ref.view(), l, v, LeanBrdf{0.04f, LeanMasking::Smith}, f_ref.data(), Isa::Scalar);
+    std::vector<float> fv_ref(n);
+    lean_brdf(ref.view(), l, v, LeanBrdf{0.04f, LeanMasking::VCavity}, fv_ref.data(), Isa::Scalar);
     CHECK(d_ref[5] == 0.0f);
     CHECK(f_ref[5] == 0.0f);
     CHECK(f_ref[6] == 0.0f);
@@ -523,6 +532,7 @@ TEST_CASE("lean SIMD lobe NDF area and BRDF match the scalar reference on every 
     for (size_t i = 0; i < n; ++i) {
         CHECK(std::isfinite(d_ref[i]));
         CHECK(std::isfinite(f_ref[i]));
+        CHECK(std::isfinite(fv_ref[i]));
         CHECK(ref.channel(2)[i] * ref.channel(3)[i] - ref.channel(4)[i] * ref.channel(4)[i] > 0);
     }
     for (Isa isa : supported_isas()) {
@@ -530,14 +540,15 @@ TEST_CASE("lean SIMD lobe NDF area and BRDF match the scalar reference on every 
         LeanLobes lob = raw;
         lean_finish_lobes(lob, 5e-7f, isa);
         CHECK(lob.data == ref.data);
-        std::vector<float> d(n), a(n), f(n);
+        std::vector<float> d(n), a(n), f(n), fv(n);
         lean_ndf(ref.view(), l, d.data(), isa);
         lean_projected_area(ref.view(), w, a.data(), isa);
-        lean_brdf(ref.view(), l, v, 0.04f, f.data(), isa);
-        double worst[3] = {0, 0, 0};
+        lean_brdf(ref.view(), l, v, LeanBrdf{0.04f, LeanMasking::Smith}, f.data(), isa);
+        lean_brdf(ref.view(), l, v, LeanBrdf{0.04f, LeanMasking::VCavity}, fv.data(), isa);
+        double worst[4] = {0, 0, 0, 0};
         for (size_t i = 0; i < n; ++i) {
-            const float got[3] = {d[i], a[i], f[i]}, want[3] = {d_ref[i], a_ref[i], f_ref[i]};
-            for (int k = 0; k < 3; ++k) {
+            const float got[4] = {d[i], a[i], f[i], fv[i]}, want[4] = {d_ref[i], a_ref[i], f_ref[i], fv_ref[i]};
+            for (int k = 0; k < 4; ++k) {
                 const double err = std::abs(double(got[k]) - want[k]);
                 // A(w) is compared on max(A, wz), what the masking uses: where A << wz the
                 // closed form cancels (mu Phi + s phi, both tiny) and G1 = 1 either way.
@@ -552,7 +563,7 @@ TEST_CASE("lean SIMD lobe NDF area and BRDF match the scalar reference on every 
             }
         }
         MESSAGE(std::string(isa_name(isa)) << ": worst relative error ndf " << worst[0] << ", area " << worst[1]
-                              << ", brdf " << worst[2]);
+                              << ", brdf smith " << worst[2] << ", vcavity " << worst[3]);
     }
 }
 
@@ -638,7 +649,8 @@ TEST_CASE("lean hard inputs have their documented results") {
         CHECK_THROWS_AS(LeanMap::from_normals(n).quantised_copy(12), Error);
         LeanLobes one = one_lobe(0, 0, 1, 1, 0);
         float x = 0, y = 0, z = 1, f;
-        CHECK_THROWS_AS(lean_brdf(one.view(), {&x, &y, &z, 1}, {&x, &y, &z, 1}, 1.5f, &f), Error);
+        CHECK_THROWS_AS(lean_brdf(one.view(), {&x, &y, &z, 1}, {&x, &y, &z, 1}, LeanBrdf{1.5f}, &f), Error);
+        CHECK_THROWS_WITH_AS(parse_lean_masking("ggx"), doctest::Contains("ggx"), Error);
         CHECK_THROWS_AS(lean_ndf(one.view(), {&x, &y, &z, 2}, &f), Error);
     }
 }

@@ -35,6 +35,8 @@ const char* kLeanHelp =
     "  --repeat N          timing runs, median reported (default 3)\n"
     "  --roughness A       base Beckmann alpha (default 0.05)\n"
     "  --f0 F              Schlick reflectance at normal incidence (default 0.9)\n"
+    "  --masking M         vcavity|smith: the BRDF's G (default vcavity: lobe-independent,\n"
+    "                      so f is linear in the NDF as LEAN's filtering assumes)\n"
     "  --irradiance E      light irradiance (default 0.25)\n"
     "  --size N            procedural map size (default 512)\n"
     "  --encoding E        auto|unorm|signed (default auto)\n"
@@ -59,7 +61,7 @@ NormalEncoding parse_encoding(const std::string& e) {
 int cmd_lean(const std::vector<std::string>& argv) {
     Args args(argv,
               {"o", "filter", "isa", "threads", "truth-threads", "samples", "seed", "repeat", "roughness", "f0",
-               "irradiance", "size", "encoding", "width", "height", "magnification"},
+               "irradiance", "masking", "size", "encoding", "width", "height", "magnification"},
               {"help", "h", "q", "flip-y"});
     if (args.has("help") || args.has("h") || !args.has("o") || args.positional().size() > 1) {
         std::printf("%s", kLeanHelp);
@@ -81,6 +83,7 @@ int cmd_lean(const std::vector<std::string>& argv) {
     p.f0 = float(args.get_double("f0", 0.9));
     if (!(p.f0 >= 0 && p.f0 <= 1)) throw Error("--f0 must be in [0, 1]");
     p.irradiance = float(args.get_double("irradiance", 0.25));
+    p.masking = parse_lean_masking(args.get("masking", "vcavity"));
     p.plane.width = args.get_int("width", p.plane.width);
     p.plane.height = args.get_int("height", p.plane.height);
     p.plane.magnification = args.get_double("magnification", p.plane.magnification);
@@ -116,10 +119,10 @@ int cmd_lean(const std::vector<std::string>& argv) {
     std::fclose(csv);
     if (!quiet) {
         std::printf("%s on the ground plane %dx%d, %zu shaded pixels, filter %s, %s, %d thread(s);\n"
-                    "truth %d subsamples per pixel; alpha %.3g, f0 %.3g\n",
+                    "truth %d subsamples per pixel; alpha %.3g, f0 %.3g, masking %s\n",
                     source.c_str(), p.plane.width, p.plane.height, r.pixels, filter_name(p.opt.filter),
                     isa_name(p.config.isa == Isa::Auto ? active_isa() : p.config.isa), p.config.threads,
-                    p.samples, double(p.base_roughness), double(p.f0));
+                    p.samples, double(p.base_roughness), double(p.f0), lean_masking_name(p.masking));
         std::printf("%-8s %14s %12s\n", "method", "ns/sample", "rmse");
         std::printf("%-8s %14.2f %12.6f\n", "naive", r.naive_ns, r.naive_rmse);
         std::printf("%-8s %14.2f %12.6f\n", "lean", r.lean_ns, r.lean_rmse);

@@ -41,9 +41,16 @@
 //
 // BRDF (single-scattering microfacet, Cook-Torrance form) for unit-or-not l, v with
 // lz, vz > 0 (else 0), h = (l + v) / |l + v|:
-//     f(l, v) = F(v.h) D(h) G1(l) G1(v) / (4 lz vz)
+//     f(l, v) = F(v.h) D(h) G(l, v) / (4 lz vz)
 //     F(c) = f0 + (1 - f0) (1 - c)^5                                   (Schlick)
-//     G1(w) = wz / max(A(w), wz)                                        (Smith)
+// and G by LeanMasking:
+//   Smith:   G = G1(l) G1(v),  G1(w) = wz / max(A(w), wz)
+//   VCavity: G = min(1, 2 hz vz / (v.h), 2 hz lz / (v.h))  (Cook-Torrance, w.r.t. the
+//            geometric z): independent of the lobe, so f is linear in D and a mixture of
+//            per-normal shadings is exactly the shading of the mixed NDF, which is what
+//            LEAN's filtering assumes (the scene's default). Its furnace is <= 1 for
+//            centred lobes; a lobe whose mean is tilted can reach up to 2.
+// Smith's A(w):
 //     A(w) = integral of max(0, w.m) D(m) d omega_m = mu Phi(mu / s) + s phi(mu / s),
 //            mu = wz + wx Bx + wy By,  s^2 = wx^2 vxx + 2 wx wy cxy + wy^2 vyy,
 // with Phi, phi the standard normal cdf and pdf: A is the exact projected area of the
@@ -191,9 +198,20 @@ void lean_lobe_of_normal(float nx, float ny, float nz, float s0, float out[5]) n
 /// equal lobes.n. isa: Auto = active_isa(), Scalar = the reference.
 void lean_ndf(const LeanLobesView& lobes, const DirectionsView& h, float* d, Isa isa = Isa::Auto);
 
-/// f(l, v) for each lobe and pair of directions (the BRDF above), Schlick f0.
+/// The BRDF's masking-shadowing term (see above).
+enum class LeanMasking { Smith, VCavity };
+
+struct LeanBrdf {
+    float f0 = 0.04f;  ///< Schlick reflectance at normal incidence, in [0, 1]
+    LeanMasking masking = LeanMasking::Smith;
+};
+
+const char* lean_masking_name(LeanMasking m) noexcept;  ///< "smith", "vcavity"
+LeanMasking parse_lean_masking(const std::string& name);  ///< throws Error naming it
+
+/// f(l, v) for each lobe and pair of directions (the BRDF above).
 void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
-               float f0, float* f, Isa isa = Isa::Auto);
+               const LeanBrdf& brdf, float* f, Isa isa = Isa::Auto);
 
 /// A(w) of each lobe for direction w: the projected area of its microfacets (see above).
 void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, float* a,

@@ -2,7 +2,7 @@
 // directional light, rendered with naive filtered normals, with LEAN, and as a supersampled
 // truth, with the error and time of each (batchtex lean; a scene for batchtex report).
 //
-// Shading (every method the same BRDF, lean.h's f(l, v) with Schlick f0): radiance
+// Shading (every method the same BRDF, lean.h's f(l, v): Schlick f0, p.masking): radiance
 // L = E f(l, v) lz for a light of irradiance E from direction l (tangent frame x = +s,
 // y = +t, z = up; world (X, Y, Z) of GroundPlane maps to (X, Z, Y)), viewed from the
 // camera (v from the exact point of the pixel centre). Points that miss the plane are 0.
@@ -31,6 +31,8 @@ struct LeanSceneParams {
     GroundPlane::Params plane;  ///< texture_size is set to the normal map's width
     float base_roughness = 0.05f;
     float f0 = 0.9f;  ///< a shiny metal
+    /// VCavity: f linear in D, so the truth's per-normal shadings mix as LEAN's NDF does.
+    LeanMasking masking = LeanMasking::VCavity;
     double light_dir[3] = {0.0, 0.25, 1.0};  ///< world, toward the light (normalised)
     float irradiance = 0.25f;
     TextureOpt opt = [] {

@@ -59,7 +59,7 @@ BATCHTEX_HOT F lobe_area(const LobeB& b, const F& wx, const F& wy, const F& wz) 
     return mu * cdf + s * pdf;
 }
 
-BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0) {
+BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0, bool vcavity) {
     const F zero(0.0f), one(1.0f);
     M valid = (l[2] > zero) & (v[2] > zero);
     BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid = valid & finite_mask(l[k]) & finite_mask(v[k]);
@@ -81,9 +81,16 @@ BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const
     const F c = xsimd::max(one - vh, zero);
     const F c2 = c * c;
     const F fr = f0 + (one - f0) * (c2 * c2 * c);
-    const F gl = lz / xsimd::max(lobe_area(b, lx, ly, lz), lz);
-    const F gv = vz / xsimd::max(lobe_area(b, vx, vy, vz), vz);
-    const F f = fr * d * gl * gv / (F(4.0f) * lz * vz);
+    F g;
+    if (vcavity) {
+        const F h2 = F(2.0f) * hz;
+        g = xsimd::min(one, xsimd::min((h2 * vz) / vh, (h2 * lz) / vh));
+    } else {
+        const F gl = lz / xsimd::max(lobe_area(b, lx, ly, lz), lz);
+        const F gv = vz / xsimd::max(lobe_area(b, vx, vy, vz), vz);
+        g = gl * gv;
+    }
+    const F f = fr * d * g / (F(4.0f) * lz * vz);
     return xsimd::select(valid, f, zero);
 }
 
@@ -149,7 +156,7 @@ void lean_brdf_kernel(const LeanKernelArgs& a) noexcept {
     const F f0(a.f0);
     lean_run<11, 1>(in, pad, out, a.n, [&](const F (&x)[11], F (&y)[1]) {
         const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
-        y[0] = lobe_brdf({x[0], x[1], x[2], x[3], x[4]}, l, v, f0);
+        y[0] = lobe_brdf({x[0], x[1], x[2], x[3], x[4]}, l, v, f0, a.vcavity);
     });
 }
 

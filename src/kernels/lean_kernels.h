@@ -12,6 +12,7 @@ struct LeanKernelArgs {
     const float *ax = nullptr, *ay = nullptr, *az = nullptr;  ///< h (ndf), w (area) or l (brdf)
     const float *vx = nullptr, *vy = nullptr, *vz = nullptr;  ///< v (brdf)
     float f0 = 0;
+    bool vcavity = false;  ///< brdf: Cook-Torrance's G instead of Smith's
     float* out = nullptr;
     size_t n = 0;
 };

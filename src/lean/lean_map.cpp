@@ -253,8 +253,18 @@ void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, fl
         a[i] = reference::lean_projected_area(lobe_at(lobes, i), w.x[i], w.y[i], w.z[i]);
 }
 
-void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v, float f0,
+const char* lean_masking_name(LeanMasking m) noexcept { return m == LeanMasking::VCavity ? "vcavity" : "smith"; }
+
+LeanMasking parse_lean_masking(const std::string& name) {
+    if (name == "smith") return LeanMasking::Smith;
+    if (name == "vcavity") return LeanMasking::VCavity;
+    throw Error("unknown LEAN masking '" + name + "' (expected smith or vcavity)");
+}
+
+void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v, const LeanBrdf& brdf,
                float* f, Isa isa) {
+    const float f0 = brdf.f0;
+    const bool vcavity = brdf.masking == LeanMasking::VCavity;
     check_lobes(lobes, "lean_brdf");
     check_dirs(l, lobes.n, "lean_brdf", "l");
     check_dirs(v, lobes.n, "lean_brdf", "v");
@@ -264,12 +274,13 @@ void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const Direct
         detail::LeanKernelArgs k = kernel_args(lobes, l, f);
         k.vx = v.x, k.vy = v.y, k.vz = v.z;
         k.f0 = f0;
+        k.vcavity = vcavity;
         t->brdf(k);
         return;
     }
     for (size_t i = 0; i < lobes.n; ++i) {
         const float lv[3] = {l.x[i], l.y[i], l.z[i]}, vv[3] = {v.x[i], v.y[i], v.z[i]};
-        f[i] = reference::lean_brdf(lobe_at(lobes, i), lv, vv, f0);
+        f[i] = reference::lean_brdf(lobe_at(lobes, i), lv, vv, f0, vcavity);
     }
 }
 

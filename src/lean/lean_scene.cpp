@@ -190,7 +190,8 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
             const LeanLobesView sub{lobes.channel(0) + b, lobes.channel(1) + b, lobes.channel(2) + b,
                                     lobes.channel(3) + b, lobes.channel(4) + b, e - b};
             lean_brdf(sub, {lx.data() + b, ly.data() + b, lz.data() + b, e - b},
-                      {vx.data() + b, vy.data() + b, vz.data() + b, e - b}, p.f0, f.data() + b, p.config.isa);
+                      {vx.data() + b, vy.data() + b, vz.data() + b, e - b}, LeanBrdf{p.f0, p.masking}, f.data() + b,
+                      p.config.isa);
         });
     };
     auto to_image = [&] {
@@ -231,6 +232,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     TextureOpt topt;
     topt.swrap = topt.twrap = Wrap::Periodic;
     const float lf[3] = {float(l[0]), float(l[1]), float(l[2])};
+    const bool vcavity = p.masking == LeanMasking::VCavity;
     std::atomic<int> rows_done{0};
     auto rows = [&](const tbb::blocked_range<int>& rr) {
         for (int y = rr.begin(); y != rr.end(); ++y) {
@@ -253,7 +255,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
                         view_dir(scene, s, t, v);
                         const float vf[3] = {float(v[0]), float(v[1]), float(v[2])};
                         const reference::LeanLobe b{lobe[0], lobe[1], lobe[2], lobe[3], lobe[4]};
-                        acc += wt * double(reference::lean_brdf(b, lf, vf, p.f0)) * lzE;
+                        acc += wt * double(reference::lean_brdf(b, lf, vf, p.f0, vcavity)) * lzE;
                     }
                 truth.texel(x, y)[0] = float(acc / wsum);
             }

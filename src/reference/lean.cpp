@@ -56,7 +56,7 @@ float lean_projected_area(const LeanLobe& b, float wx, float wy, float wz) noexc
     return mu * cdf + s * pdf;
 }
 
-float lean_brdf(const LeanLobe& b, const float l[3], const float v[3], float f0) noexcept {
+float lean_brdf(const LeanLobe& b, const float l[3], const float v[3], float f0, bool vcavity) noexcept {
     if (!(l[2] > 0.0f) || !(v[2] > 0.0f) || !finite3(l[0], l[1], l[2]) || !finite3(v[0], v[1], v[2]))
         return 0.0f;
     const float il = 1.0f / std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
@@ -71,9 +71,15 @@ float lean_brdf(const LeanLobe& b, const float l[3], const float v[3], float f0)
     const float c = std::max(1.0f - vh, 0.0f);
     const float c2 = c * c;
     const float fr = f0 + (1.0f - f0) * (c2 * c2 * c);
-    const float gl = lz / std::max(lean_projected_area(b, lx, ly, lz), lz);
-    const float gv = vz / std::max(lean_projected_area(b, vx, vy, vz), vz);
-    return fr * d * gl * gv / (4.0f * lz * vz);
+    float g;
+    if (vcavity) {
+        g = std::min(1.0f, std::min(((2.0f * hz) * vz) / vh, ((2.0f * hz) * lz) / vh));
+    } else {
+        const float gl = lz / std::max(lean_projected_area(b, lx, ly, lz), lz);
+        const float gv = vz / std::max(lean_projected_area(b, vx, vy, vz), vz);
+        g = gl * gv;
+    }
+    return fr * d * g / (4.0f * lz * vz);
 }
 
 }  // namespace batchtex::reference

@@ -16,8 +16,8 @@ LeanLobe lean_finish(float bx, float by, float mxx, float myy, float mxy, float 
 float lean_ndf(const LeanLobe& lobe, float hx, float hy, float hz) noexcept;
 /// A(w) for a unit w with wz > 0.
 float lean_projected_area(const LeanLobe& lobe, float wx, float wy, float wz) noexcept;
-/// f(l, v); 0 unless lz, vz > 0 and both finite.
-float lean_brdf(const LeanLobe& lobe, const float l[3], const float v[3], float f0) noexcept;
+/// f(l, v); 0 unless lz, vz > 0 and both finite. vcavity: Cook-Torrance's G, else Smith.
+float lean_brdf(const LeanLobe& lobe, const float l[3], const float v[3], float f0, bool vcavity) noexcept;
 
 /// The exponent floor of the NDF's Gaussian: exp(-q/2) >= e^kLeanMinExponent.
 constexpr float kLeanMinExponent = -87.0f;
