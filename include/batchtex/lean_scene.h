@@ -15,7 +15,9 @@
 //          exact scene mapping, with its own view vector; TBB over rows, deterministic for
 //          a seed whatever the thread count.
 // ns_per_sample times the whole per-pixel work of a method (texture lookups, lobe and
-// BRDF; view vectors precomputed), median of `repeat` runs on config's threads and ISA.
+// BRDF; view vectors precomputed), median of `repeat` runs on config's threads and ISA:
+// the calling thread's CPU time with config.threads = 1 (the default; robust to other load
+// on a shared machine), wall time otherwise.
 #pragma once
 
 #include <cstdint>

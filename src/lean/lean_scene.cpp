@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "batchtex/metrics.h"
 #include "reference/lean.h"
@@ -39,13 +40,24 @@ void chunked(size_t n, int threads, Fn&& fn) {
     }
 }
 
+// Median seconds of fn() over `repeat` runs: the calling thread's CPU time when the work
+// runs on this thread only (threads == 1: robust to other load on a shared machine),
+// wall time otherwise.
 template <class Fn>
-double median_time(int repeat, Fn&& fn) {
+double median_time(int repeat, bool thread_cpu, Fn&& fn) {
+    auto now = [&] {
+        if (thread_cpu) {
+            timespec ts;
+            ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+            return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+        }
+        return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    };
     std::vector<double> t;
     for (int i = 0; i < std::max(1, repeat); ++i) {
-        const auto t0 = std::chrono::steady_clock::now();
+        const double t0 = now();
         fn();
-        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        t.push_back(now() - t0);
     }
     std::sort(t.begin(), t.end());
     const size_t m = t.size() / 2;
@@ -202,7 +214,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
 
     // (a) naive: filtered normals, renormalised, the base lobe.
     lobes.resize(n);
-    r.naive_ns = median_time(p.repeat, [&] {
+    r.naive_ns = median_time(p.repeat, threads == 1, [&] {
         sample(npyr, p.opt, req, 3, nbuf.data(), p.config);
         chunked(n, threads, [&](size_t b, size_t e) {
             float lobe[5];
@@ -216,7 +228,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     r.naive = to_image();
 
     // (b) LEAN.
-    r.lean_ns = median_time(p.repeat, [&] {
+    r.lean_ns = median_time(p.repeat, threads == 1, [&] {
         map.lookup(p.opt, req, lobes, p.config);
         shade();
     }) * 1e9 / double(std::max<size_t>(n, 1));

@@ -1,0 +1,123 @@
+// LEAN benchmarks: the lobe lookup (two pyramids through sample() plus the lobe) against
+// the naive normal-map lookup on the LEAN scene's requests, and the NDF and BRDF kernels
+// per ISA against the scalar reference. Items are requests (one lobe or one BRDF value).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "batchtex/lean.h"
+#include "batchtex/lean_scene.h"
+#include "reference/rng.h"
+
+using namespace batchtex;
+
+namespace {
+
+struct LeanBenchData {
+    LeanMap map;
+    MipPyramid normals;
+    RequestArrays req;
+    LeanLobes lobes;
+    std::vector<float> d[6];
+};
+
+const LeanBenchData& data() {
+    static const LeanBenchData kData = [] {
+        LeanBenchData b;
+        const Image n = procedural_bump_normals(512);
+        b.map = LeanMap::from_normals(n, {0.05f});
+        b.normals = MipPyramid(n);
+        GroundPlane::Params p;
+        p.texture_size = 512;
+        b.req = compact_hits(GroundPlane(p).requests());
+        // Random lobes and directions for the evaluators.
+        const size_t m = 1 << 16;
+        SplitMix64 rng{7};
+        b.lobes.resize(m);
+        for (size_t i = 0; i < m; ++i) {
+            const float bx = float(rng.uniform() - 0.5), by = float(rng.uniform() - 0.5);
+            const float v = float(0.01 + 0.1 * rng.uniform());
+            const float in[5] = {bx, by, v + bx * bx, v + by * by, bx * by};
+            for (int c = 0; c < 5; ++c) b.lobes.channel(c)[i] = in[c];
+        }
+        lean_finish_lobes(b.lobes, 1e-3f, Isa::Scalar);
+        for (auto& d : b.d) d.resize(m);
+        for (size_t i = 0; i < m; ++i)
+            for (int k = 0; k < 2; ++k) {
+                const double z = 0.05 + 0.95 * rng.uniform(), ph = 6.283185307 * rng.uniform();
+                const double r = std::sqrt(1 - z * z);
+                b.d[3 * k][i] = float(r * std::cos(ph));
+                b.d[3 * k + 1][i] = float(r * std::sin(ph));
+                b.d[3 * k + 2][i] = float(z);
+            }
+        return b;
+    }();
+    return kData;
+}
+
+void set_rate(benchmark::State& st, size_t n) { st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n)); }
+
+void bm_lookup(benchmark::State& st, Filter f, Isa isa, bool lean) {
+    const LeanBenchData& b = data();
+    TextureOpt opt;
+    opt.filter = f;
+    SampleConfig c;
+    c.threads = 1;
+    c.isa = isa;
+    LeanLobes lobes;
+    std::vector<float> out(3 * b.req.size());
+    for (auto _ : st) {
+        if (lean) b.map.lookup(opt, b.req.view(), lobes, c);
+        else sample(b.normals, opt, b.req.view(), 3, out.data(), c);
+        benchmark::ClobberMemory();
+    }
+    set_rate(st, b.req.size());
+}
+
+void bm_brdf(benchmark::State& st, Isa isa, LeanMasking m) {
+    const LeanBenchData& b = data();
+    const size_t n = b.lobes.n;
+    std::vector<float> f(n);
+    const DirectionsView l{b.d[0].data(), b.d[1].data(), b.d[2].data(), n};
+    const DirectionsView v{b.d[3].data(), b.d[4].data(), b.d[5].data(), n};
+    for (auto _ : st) {
+        lean_brdf(b.lobes.view(), l, v, LeanBrdf{0.9f, m}, f.data(), isa);
+        benchmark::ClobberMemory();
+    }
+    set_rate(st, n);
+}
+
+void bm_ndf(benchmark::State& st, Isa isa) {
+    const LeanBenchData& b = data();
+    const size_t n = b.lobes.n;
+    std::vector<float> d(n);
+    const DirectionsView h{b.d[0].data(), b.d[1].data(), b.d[2].data(), n};
+    for (auto _ : st) {
+        lean_ndf(b.lobes.view(), h, d.data(), isa);
+        benchmark::ClobberMemory();
+    }
+    set_rate(st, n);
+}
+
+const int kRegistered = [] {
+    for (Isa isa : supported_isas()) {
+        const std::string in = isa_name(isa);
+        for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
+            benchmark::RegisterBenchmark(("lean/lookup/" + std::string(filter_name(f)) + "/" + in).c_str(),
+                                         bm_lookup, f, isa, true)->Unit(benchmark::kMillisecond);
+            benchmark::RegisterBenchmark(("lean/naive_lookup/" + std::string(filter_name(f)) + "/" + in).c_str(),
+                                         bm_lookup, f, isa, false)->Unit(benchmark::kMillisecond);
+        }
+        benchmark::RegisterBenchmark(("lean/ndf/" + in).c_str(), bm_ndf, isa)->Unit(benchmark::kMicrosecond);
+        for (LeanMasking m : {LeanMasking::Smith, LeanMasking::VCavity})
+            benchmark::RegisterBenchmark(("lean/brdf_" + std::string(lean_masking_name(m)) + "/" + in).c_str(),
+                                         bm_brdf, isa, m)->Unit(benchmark::kMicrosecond);
+    }
+    return 0;
+}();
+
+}  // namespace
+
+BENCHMARK_MAIN();
