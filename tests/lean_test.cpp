@@ -567,6 +567,45 @@ TEST_CASE("lean SIMD lobe NDF area and BRDF match the scalar reference on every 
     }
 }
 
+TEST_CASE("lean lobes of single normals match on every ISA and the double path") {
+    // The batched float path (naive shading's) is bit-identical on every ISA (same
+    // operations, correctly rounded sqrt and division) and within 4e-6 relative of
+    // lean_lobe_of_normal's double arithmetic; grazing, reversed, zero and NaN normals
+    // clamp or go flat the same way.
+    const size_t n = 517;
+    Rng rng(13);
+    std::vector<float> x(n), y(n), z(n);
+    for (size_t i = 0; i < n; ++i) {
+        x[i] = float(rng.uniform(-1, 1)), y[i] = float(rng.uniform(-1, 1)), z[i] = float(rng.uniform(-0.3, 1.5));
+    }
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    x[0] = 0, y[0] = 0, z[0] = -1;  // reversed, no azimuth
+    x[1] = 0, y[1] = 0, z[1] = 0;   // zero length
+    x[2] = nan;
+    y[3] = std::numeric_limits<float>::infinity();
+    x[4] = 1, y[4] = 0, z[4] = 0;  // grazing
+    const DirectionsView nv{x.data(), y.data(), z.data(), n};
+    LeanLobes ref;
+    lean_lobes_from_normals(nv, 0.01f, ref, Isa::Scalar);
+    for (Isa isa : supported_isas()) {
+        CAPTURE(std::string(isa_name(isa)));
+        LeanLobes got;
+        lean_lobes_from_normals(nv, 0.01f, got, isa);
+        CHECK(got.data == ref.data);
+    }
+    for (size_t i = 0; i < n; ++i) {
+        CAPTURE(i);
+        float d[5];
+        lean_lobe_of_normal(x[i], y[i], z[i], 0.01f, d);
+        for (int c = 0; c < 5; ++c)
+            CHECK(std::abs(ref.channel(c)[i] - d[c]) <= 4e-6f * (std::abs(d[c]) + 1e-3f));
+    }
+    CHECK(ref.channel(0)[1] == 0);
+    CHECK(ref.channel(0)[2] == 0);
+    CHECK(ref.channel(1)[3] == 0);
+    CHECK(ref.channel(0)[0] == doctest::Approx(std::sqrt(1 - kLeanMinNz * kLeanMinNz) / kLeanMinNz));
+}
+
 TEST_CASE("lean hard inputs have their documented results") {
     SUBCASE("a flat map is the base Beckmann lobe at every level and filter") {
         const float up[3] = {0, 0, 1};

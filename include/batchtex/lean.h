@@ -194,6 +194,11 @@ void lean_finish_lobes(LeanLobes& lobes, float s0, Isa isa = Isa::Auto);
 /// variance s0: B its slope, Sigma = s0 I. What LEAN gives at level 0.
 void lean_lobe_of_normal(float nx, float ny, float nz, float s0, float out[5]) noexcept;
 
+/// Lobes of single normals in batches (what naive normal-map shading uses: each filtered
+/// normal renormalised and shaded as B its slope, Sigma = s0 I). Float arithmetic, so it
+/// agrees with lean_lobe_of_normal (double) to float rounding. out is resized to n.
+void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes& out, Isa isa = Isa::Auto);
+
 /// D(h) for each lobe and half vector (the NDF above). d has lobes.n floats; h.n must
 /// equal lobes.n. isa: Auto = active_isa(), Scalar = the reference.
 void lean_ndf(const LeanLobesView& lobes, const DirectionsView& h, float* d, Isa isa = Isa::Auto);

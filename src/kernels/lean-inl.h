@@ -4,6 +4,8 @@
 // error < 2e-7) and erfc (xsimd's); tests/lean_test.cpp states the tolerance.
 #pragma once
 
+#include <cmath>
+
 #include "kernels/lean_kernels.h"
 #include "kernels/simd-inl.h"
 #include "reference/lean.h"
@@ -128,6 +130,35 @@ void lean_finish_kernel(float* lobes, size_t n, float s0) noexcept {
     lean_run<5, 5>(in, pad, p, n, [&](const F (&x)[5], F (&y)[5]) {
         const LobeB b = lobe_finish(x[0], x[1], x[2], x[3], x[4], fs0);
         y[0] = b.bx, y[1] = b.by, y[2] = b.sxx, y[3] = b.syy, y[4] = b.sxy;
+    });
+}
+
+void lean_from_normals_kernel(const LeanKernelArgs& a) noexcept {
+    const float* const in[3] = {a.ax, a.ay, a.az};
+    const float pad[3] = {0, 0, 1};
+    float* const out[5] = {a.out, a.out + a.n, a.out + 2 * a.n, a.out + 3 * a.n, a.out + 4 * a.n};
+    const F s0(a.f0), min_nz(a.min_nz), sxy(std::sqrt(1.0f - a.min_nz * a.min_nz));
+    lean_run<3, 5>(in, pad, out, a.n, [&](const F (&x)[3], F (&y)[5]) {
+        const F zero(0.0f), one(1.0f);
+        const F len2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+        const M valid = (len2 > zero) & finite_mask(len2);
+        const F inv = one / xsimd::sqrt(xsimd::select(valid, len2, one));
+        F nx = x[0] * inv, ny = x[1] * inv, nz = x[2] * inv;
+        const M graze = valid & !(nz >= min_nz);
+        const F r2 = nx * nx + ny * ny;
+        const M has_xy = r2 > zero;
+        const F k = sxy / xsimd::sqrt(xsimd::select(has_xy, r2, one));
+        nx = xsimd::select(graze, xsimd::select(has_xy, nx * k, sxy), nx);
+        ny = xsimd::select(graze, xsimd::select(has_xy, ny * k, zero), ny);
+        nz = xsimd::select(graze, min_nz, nz);
+        nx = xsimd::select(valid, nx, zero);
+        ny = xsimd::select(valid, ny, zero);
+        nz = xsimd::select(valid, nz, one);
+        y[0] = nx / nz;
+        y[1] = ny / nz;
+        y[2] = s0;
+        y[3] = s0;
+        y[4] = zero;
     });
 }
 

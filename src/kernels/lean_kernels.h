@@ -12,7 +12,8 @@ struct LeanKernelArgs {
     const float *ax = nullptr, *ay = nullptr, *az = nullptr;  ///< h (ndf), w (area) or l (brdf)
     const float *vx = nullptr, *vy = nullptr, *vz = nullptr;  ///< v (brdf)
     float f0 = 0;
-    bool vcavity = false;  ///< brdf: Cook-Torrance's G instead of Smith's
+    bool vcavity = false;
+    float min_nz = 0;     ///< from_normals  ///< brdf: Cook-Torrance's G instead of Smith's
     float* out = nullptr;
     size_t n = 0;
 };
@@ -20,6 +21,8 @@ struct LeanKernelArgs {
 struct LeanKernelTable {
     /// In place over float[5][n]: (Bx, By, Mxx, Myy, Mxy) -> (Bx, By, vxx, vyy, cxy).
     void (*finish)(float* lobes, size_t n, float s0) noexcept;
+    /// float[5][n] lobes from normals (ax, ay, az of a), base variance a.f0, nz >= a.min_nz.
+    void (*from_normals)(const LeanKernelArgs& a) noexcept;
     void (*ndf)(const LeanKernelArgs& a) noexcept;
     void (*area)(const LeanKernelArgs& a) noexcept;
     void (*brdf)(const LeanKernelArgs& a) noexcept;

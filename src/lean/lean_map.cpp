@@ -230,6 +230,27 @@ detail::LeanKernelArgs kernel_args(const LeanLobesView& b, const DirectionsView&
 
 }  // namespace
 
+void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes& out, Isa isa) {
+    check_dirs(normals, normals.n, "lean_lobes_from_normals", "normals");
+    out.resize(normals.n);
+    if (const auto* t = lean_table(isa)) {
+        detail::LeanKernelArgs k;
+        k.ax = normals.x, k.ay = normals.y, k.az = normals.z;
+        k.f0 = s0;
+        k.min_nz = kLeanMinNz;
+        k.out = out.data.data();
+        k.n = normals.n;
+        t->from_normals(k);
+        return;
+    }
+    for (size_t i = 0; i < normals.n; ++i) {
+        const reference::LeanLobe b =
+            reference::lean_lobe_from_normal(normals.x[i], normals.y[i], normals.z[i], s0, kLeanMinNz);
+        out.channel(0)[i] = b.bx, out.channel(1)[i] = b.by, out.channel(2)[i] = b.sxx;
+        out.channel(3)[i] = b.syy, out.channel(4)[i] = b.sxy;
+    }
+}
+
 void lean_ndf(const LeanLobesView& lobes, const DirectionsView& h, float* d, Isa isa) {
     check_lobes(lobes, "lean_ndf");
     check_dirs(h, lobes.n, "lean_ndf", "h");

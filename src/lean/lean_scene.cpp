@@ -213,16 +213,9 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     };
 
     // (a) naive: filtered normals, renormalised, the base lobe.
-    lobes.resize(n);
     r.naive_ns = median_time(p.repeat, threads == 1, [&] {
         sample(npyr, p.opt, req, 3, nbuf.data(), p.config);
-        chunked(n, threads, [&](size_t b, size_t e) {
-            float lobe[5];
-            for (size_t i = b; i < e; ++i) {
-                lean_lobe_of_normal(nbuf[i], nbuf[n + i], nbuf[2 * n + i], s0, lobe);
-                for (int c = 0; c < 5; ++c) lobes.channel(c)[i] = lobe[c];
-            }
-        });
+        lean_lobes_from_normals({nbuf.data(), nbuf.data() + n, nbuf.data() + 2 * n, n}, s0, lobes, p.config.isa);
         shade();
     }) * 1e9 / double(std::max<size_t>(n, 1));
     r.naive = to_image();

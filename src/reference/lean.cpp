@@ -31,6 +31,27 @@ LeanLobe lean_finish(float bx, float by, float mxx, float myy, float mxy, float 
     return {bx, by, vxx, vyy, cxy};
 }
 
+LeanLobe lean_lobe_from_normal(float x, float y, float z, float s0, float min_nz) noexcept {
+    const float len2 = x * x + y * y + z * z;
+    float nx = 0.0f, ny = 0.0f, nz = 1.0f;
+    if (len2 > 0.0f && std::isfinite(len2)) {
+        const float inv = 1.0f / std::sqrt(len2);
+        nx = x * inv, ny = y * inv, nz = z * inv;
+        if (!(nz >= min_nz)) {
+            const float r2 = nx * nx + ny * ny;
+            const float sxy = std::sqrt(1.0f - min_nz * min_nz);
+            if (r2 > 0.0f) {
+                const float k = sxy / std::sqrt(r2);
+                nx = nx * k, ny = ny * k;
+            } else {
+                nx = sxy, ny = 0.0f;
+            }
+            nz = min_nz;
+        }
+    }
+    return {nx / nz, ny / nz, s0, s0, 0.0f};
+}
+
 float lean_ndf(const LeanLobe& b, float hx, float hy, float hz) noexcept {
     if (!(hz > 0.0f) || !finite3(hx, hy, hz)) return 0.0f;
     const float inv = 1.0f / hz;

@@ -19,6 +19,10 @@ float lean_projected_area(const LeanLobe& lobe, float wx, float wy, float wz) no
 /// f(l, v); 0 unless lz, vz > 0 and both finite. vcavity: Cook-Torrance's G, else Smith.
 float lean_brdf(const LeanLobe& lobe, const float l[3], const float v[3], float f0, bool vcavity) noexcept;
 
+/// The lobe of one normal in float (normalised; nz clamped to min_nz keeping the azimuth;
+/// non-finite or zero -> flat): (Bx, By, s0, s0, 0).
+LeanLobe lean_lobe_from_normal(float x, float y, float z, float s0, float min_nz) noexcept;
+
 /// The exponent floor of the NDF's Gaussian: exp(-q/2) >= e^kLeanMinExponent.
 constexpr float kLeanMinExponent = -87.0f;
 
