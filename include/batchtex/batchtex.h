@@ -5,6 +5,8 @@
 #include "batchtex/envmap.h"
 #include "batchtex/footprint.h"
 #include "batchtex/image.h"
+#include "batchtex/lean.h"
+#include "batchtex/lean_scene.h"
 #include "batchtex/metrics.h"
 #include "batchtex/requests.h"
 #include "batchtex/sampler.h"

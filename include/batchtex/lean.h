@@ -25,9 +25,9 @@
 //     vxx = max(Mxx - Bx^2, 0) + s0,   vyy = max(Myy - By^2, 0) + s0
 //     cxy = clamp(Mxy - Bx By, -0.99 sqrt(vxx vyy), +0.99 sqrt(vxx vyy))
 //     Sigma = [[vxx, cxy], [cxy, vyy]],  mean slope B
-// (float cancellation can make Mxx - Bx^2 slightly negative: it is clamped to 0; the
-// correlation is kept within +-0.99 as dj_brdf does, so det Sigma >= 0.0199 s0^2 > 0 and
-// a flat map stays finite: Sigma = s0 I.)
+// (float cancellation, quantised storage or bicubic's negative weights can make
+// Mxx - Bx^2 negative: it is clamped to 0; the correlation is kept within +-0.99 as
+// dj_brdf does, so det Sigma >= 0.0199 s0^2 > 0 and a flat map stays finite: Sigma = s0 I.)
 //
 // NDF (the slope-space Gaussian P22 of the errata, normalised, with the slope-to-half-vector
 // Jacobian): for a half vector h (any length, hz > 0), x = (hx / hz, hy / hz), d = x - B,
