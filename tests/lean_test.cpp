@@ -686,6 +686,10 @@ TEST_CASE("lean hard inputs have their documented results") {
         CHECK_THROWS_WITH_AS(LeanMap::load("/nonexistent/normals.png"), doctest::Contains("/nonexistent/normals.png"),
                              Error);
         CHECK_THROWS_AS(LeanMap::from_normals(n).quantised_copy(12), Error);
+        const LeanMap empty;
+        CHECK(empty.width() == 0);
+        LeanLobes none;
+        CHECK_THROWS_WITH_AS(empty.lookup(TextureOpt{}, SampleRequests{}, none), doctest::Contains("empty"), Error);
         LeanLobes one = one_lobe(0, 0, 1, 1, 0);
         float x = 0, y = 0, z = 1, f;
         CHECK_THROWS_AS(lean_brdf(one.view(), {&x, &y, &z, 1}, {&x, &y, &z, 1}, LeanBrdf{1.5f}, &f), Error);

@@ -167,8 +167,8 @@ public:
     /// The smallest power of two >= max |Bx|, |By| over the map (at least 1): the sc of
     /// quantised storage.
     float slope_scale() const noexcept { return scale_; }
-    int width() const noexcept { return moments_.width(); }
-    int height() const noexcept { return moments_.height(); }
+    int width() const noexcept { return moments_.nlevels() ? moments_.width() : 0; }  ///< 0 when empty
+    int height() const noexcept { return moments_.nlevels() ? moments_.height() : 0; }
 
     /// A copy whose every level's texels are rounded to `bits`-bit storage (8 or 16) as
     /// the header describes (each level rounded on its own, as a file's mips would be).
