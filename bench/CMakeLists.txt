@@ -6,3 +6,8 @@ target_link_libraries(batchtex_bench PRIVATE batchtex::batchtex batchtex_oiio_te
 target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # The hard/ cases run the hard-input table the tests check (tests/hard_inputs_table.h).
 target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# LEAN: lobe lookups and the NDF/BRDF kernels (a separate executable: no workload files).
+add_executable(batchtex_bench_lean bench_lean.cpp)
+target_link_libraries(batchtex_bench_lean PRIVATE batchtex::batchtex benchmark::benchmark batchtex_warnings)
+target_include_directories(batchtex_bench_lean PRIVATE ${PROJECT_SOURCE_DIR}/src)

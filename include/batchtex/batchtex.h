@@ -8,6 +8,8 @@
 #include "batchtex/footprint.h"
 #include "batchtex/hdr_merge.h"
 #include "batchtex/image.h"
+#include "batchtex/lean.h"
+#include "batchtex/lean_scene.h"
 #include "batchtex/metrics.h"
 #include "batchtex/requests.h"
 #include "batchtex/sampler.h"

@@ -25,9 +25,9 @@
 //     vxx = max(Mxx - Bx^2, 0) + s0,   vyy = max(Myy - By^2, 0) + s0
 //     cxy = clamp(Mxy - Bx By, -0.99 sqrt(vxx vyy), +0.99 sqrt(vxx vyy))
 //     Sigma = [[vxx, cxy], [cxy, vyy]],  mean slope B
-// (float cancellation can make Mxx - Bx^2 slightly negative: it is clamped to 0; the
-// correlation is kept within +-0.99 as dj_brdf does, so det Sigma >= 0.0199 s0^2 > 0 and
-// a flat map stays finite: Sigma = s0 I.)
+// (float cancellation, quantised storage or bicubic's negative weights can make
+// Mxx - Bx^2 negative: it is clamped to 0; the correlation is kept within +-0.99 as
+// dj_brdf does, so det Sigma >= 0.0199 s0^2 > 0 and a flat map stays finite: Sigma = s0 I.)
 //
 // NDF (the slope-space Gaussian P22 of the errata, normalised, with the slope-to-half-vector
 // Jacobian): for a half vector h (any length, hz > 0), x = (hx / hz, hy / hz), d = x - B,
@@ -41,9 +41,16 @@
 //
 // BRDF (single-scattering microfacet, Cook-Torrance form) for unit-or-not l, v with
 // lz, vz > 0 (else 0), h = (l + v) / |l + v|:
-//     f(l, v) = F(v.h) D(h) G1(l) G1(v) / (4 lz vz)
+//     f(l, v) = F(v.h) D(h) G(l, v) / (4 lz vz)
 //     F(c) = f0 + (1 - f0) (1 - c)^5                                   (Schlick)
-//     G1(w) = wz / max(A(w), wz)                                        (Smith)
+// and G by LeanMasking:
+//   Smith:   G = G1(l) G1(v),  G1(w) = wz / max(A(w), wz)
+//   VCavity: G = min(1, 2 hz vz / (v.h), 2 hz lz / (v.h))  (Cook-Torrance, w.r.t. the
+//            geometric z): independent of the lobe, so f is linear in D and a mixture of
+//            per-normal shadings is exactly the shading of the mixed NDF, which is what
+//            LEAN's filtering assumes (the scene's default). Its furnace is <= 1 for
+//            centred lobes; a lobe whose mean is tilted can reach up to 2.
+// Smith's A(w):
 //     A(w) = integral of max(0, w.m) D(m) d omega_m = mu Phi(mu / s) + s phi(mu / s),
 //            mu = wz + wx Bx + wy By,  s^2 = wx^2 vxx + 2 wx wy cxy + wy^2 vyy,
 // with Phi, phi the standard normal cdf and pdf: A is the exact projected area of the
@@ -160,8 +167,8 @@ public:
     /// The smallest power of two >= max |Bx|, |By| over the map (at least 1): the sc of
     /// quantised storage.
     float slope_scale() const noexcept { return scale_; }
-    int width() const noexcept { return moments_.width(); }
-    int height() const noexcept { return moments_.height(); }
+    int width() const noexcept { return moments_.nlevels() ? moments_.width() : 0; }  ///< 0 when empty
+    int height() const noexcept { return moments_.nlevels() ? moments_.height() : 0; }
 
     /// A copy whose every level's texels are rounded to `bits`-bit storage (8 or 16) as
     /// the header describes (each level rounded on its own, as a file's mips would be).
@@ -187,13 +194,29 @@ void lean_finish_lobes(LeanLobes& lobes, float s0, Isa isa = Isa::Auto);
 /// variance s0: B its slope, Sigma = s0 I. What LEAN gives at level 0.
 void lean_lobe_of_normal(float nx, float ny, float nz, float s0, float out[5]) noexcept;
 
+/// Lobes of single normals in batches (what naive normal-map shading uses: each filtered
+/// normal renormalised and shaded as B its slope, Sigma = s0 I). Float arithmetic, so it
+/// agrees with lean_lobe_of_normal (double) to float rounding. out is resized to n.
+void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes& out, Isa isa = Isa::Auto);
+
 /// D(h) for each lobe and half vector (the NDF above). d has lobes.n floats; h.n must
 /// equal lobes.n. isa: Auto = active_isa(), Scalar = the reference.
 void lean_ndf(const LeanLobesView& lobes, const DirectionsView& h, float* d, Isa isa = Isa::Auto);
 
-/// f(l, v) for each lobe and pair of directions (the BRDF above), Schlick f0.
+/// The BRDF's masking-shadowing term (see above).
+enum class LeanMasking { Smith, VCavity };
+
+struct LeanBrdf {
+    float f0 = 0.04f;  ///< Schlick reflectance at normal incidence, in [0, 1]
+    LeanMasking masking = LeanMasking::Smith;
+};
+
+const char* lean_masking_name(LeanMasking m) noexcept;  ///< "smith", "vcavity"
+LeanMasking parse_lean_masking(const std::string& name);  ///< throws Error naming it
+
+/// f(l, v) for each lobe and pair of directions (the BRDF above).
 void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
-               float f0, float* f, Isa isa = Isa::Auto);
+               const LeanBrdf& brdf, float* f, Isa isa = Isa::Auto);
 
 /// A(w) of each lobe for direction w: the projected area of its microfacets (see above).
 void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, float* a,

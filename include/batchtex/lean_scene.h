@@ -2,7 +2,7 @@
 // directional light, rendered with naive filtered normals, with LEAN, and as a supersampled
 // truth, with the error and time of each (batchtex lean; a scene for batchtex report).
 //
-// Shading (every method the same BRDF, lean.h's f(l, v) with Schlick f0): radiance
+// Shading (every method the same BRDF, lean.h's f(l, v): Schlick f0, p.masking): radiance
 // L = E f(l, v) lz for a light of irradiance E from direction l (tangent frame x = +s,
 // y = +t, z = up; world (X, Y, Z) of GroundPlane maps to (X, Z, Y)), viewed from the
 // camera (v from the exact point of the pixel centre). Points that miss the plane are 0.
@@ -15,7 +15,9 @@
 //          exact scene mapping, with its own view vector; TBB over rows, deterministic for
 //          a seed whatever the thread count.
 // ns_per_sample times the whole per-pixel work of a method (texture lookups, lobe and
-// BRDF; view vectors precomputed), median of `repeat` runs on config's threads and ISA.
+// BRDF; view vectors precomputed), median of `repeat` runs on config's threads and ISA:
+// the calling thread's CPU time with config.threads = 1 (the default; robust to other load
+// on a shared machine), wall time otherwise.
 #pragma once
 
 #include <cstdint>
@@ -31,6 +33,8 @@ struct LeanSceneParams {
     GroundPlane::Params plane;  ///< texture_size is set to the normal map's width
     float base_roughness = 0.05f;
     float f0 = 0.9f;  ///< a shiny metal
+    /// VCavity: f linear in D, so the truth's per-normal shadings mix as LEAN's NDF does.
+    LeanMasking masking = LeanMasking::VCavity;
     double light_dir[3] = {0.0, 0.25, 1.0};  ///< world, toward the light (normalised)
     float irradiance = 0.25f;
     TextureOpt opt = [] {
