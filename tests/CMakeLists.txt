@@ -16,6 +16,10 @@ add_executable(batchtex_tests
   io_test.cpp
   kernel_test.cpp
   direction_test.cpp
+  fuzz_replay_test.cpp
+  bad_file_test.cpp
+  fuzz/fuzz_sample.cpp
+  fuzz/fuzz_image.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)
@@ -24,9 +28,19 @@ target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_MAKETX="${BATCHTEX_MAKETX}"
   BATCHTEX_CLI="$<TARGET_FILE:batchtex_cli>"
   BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
-  BATCHTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  BATCHTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BATCHTEX_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 doctest_discover_tests(batchtex_tests)
+
+# Many threads on one sampler (and environment distribution) at once: its own small binary,
+# so that the ThreadSanitizer stage of tools/test.sh builds only this. The other stages
+# run it through ctest too.
+add_executable(batchtex_tsan_tests test_main.cpp concurrency_test.cpp)
+target_link_libraries(batchtex_tsan_tests PRIVATE batchtex::batchtex doctest::doctest batchtex_warnings)
+target_include_directories(batchtex_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(batchtex_tsan_tests PRIVATE BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+add_test(NAME batchtex_tsan_tests COMMAND batchtex_tsan_tests)
 
 # The whole suite again on every code path (simdjson style): BATCHTEX_ISA lowers the ISA
 # that Auto picks, so the property tests run on the scalar reference and on each kernel.

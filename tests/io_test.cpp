@@ -542,8 +542,8 @@ TEST_CASE("io: max_bytes smaller than the image gives an Error naming the cap") 
         CHECK(contains(e, path));
         CHECK(contains(e, "cap"));
     }
-    // A cap the image fits in loads it.
-    opt.max_bytes = size_t(2) << 20;
+    // A cap the texture fits in loads it (load_texture holds level 0 and the pyramid).
+    opt.max_bytes = size_t(4) << 20;
     CHECK(load_texture(path, opt).width() == 256);
 }
 

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
 
 #include "batchtex/image.h"
 
@@ -38,39 +41,111 @@ bool is_srgb(const OIIO::ImageSpec& spec) {
     return cs == "srgb" || cs == "srgb_texture" || cs.find("srgb") == 0;
 }
 
+// libpng allocates a chunk's declared length before it reads it: a 362-byte PNG whose tEXt
+// chunk claims 1.7 GB made OIIO's open() allocate 1.8 GB and take 15 s (found by the image
+// fuzz target). So a PNG's chunk lengths are checked against the file's size first.
+void check_png_chunks(const std::string& filename) {
+    std::FILE* f = std::fopen(filename.c_str(), "rb");
+    if (!f) return;  // OIIO reports it
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> close(f, &std::fclose);
+    unsigned char sig[8];
+    if (std::fread(sig, 1, 8, f) != 8 || std::memcmp(sig, "\x89PNG\r\n\x1a\n", 8) != 0) return;
+    if (std::fseek(f, 0, SEEK_END) != 0) return;
+    const long size = std::ftell(f);
+    long pos = 8;
+    while (pos + 8 <= size) {
+        unsigned char h[8];
+        if (std::fseek(f, pos, SEEK_SET) != 0 || std::fread(h, 1, 8, f) != 8) return;
+        const uint32_t len = uint32_t(h[0]) << 24 | uint32_t(h[1]) << 16 | uint32_t(h[2]) << 8 | h[3];
+        const std::string type(reinterpret_cast<const char*>(h + 4), 4);
+        if (double(pos) + 12.0 + len > double(size))
+            fail(filename, "corrupt PNG: chunk '" + type + "' at byte " + std::to_string(pos) + " declares " +
+                               std::to_string(len) + " bytes, past the end of the file (" + std::to_string(size) +
+                               " bytes)");
+        if (type == "IEND") return;
+        pos += 12 + long(len);
+    }
+}
+
 struct OpenedInput {
     std::unique_ptr<OIIO::ImageInput> in;
     OIIO::ImageSpec spec;
     int nchannels = 0;
+    int nlevels = 1;  ///< file mip levels that will be read
     bool srgb = false;
 };
 
+std::string size_str(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+// Float texel bytes of a w x h image and of the whole chain from w x h down to 1x1 (the
+// MipPyramid's storage), in double so that no declared size can overflow.
+double image_bytes(int w, int h, int nc) { return double(w) * h * nc * sizeof(float); }
+double chain_bytes(int w, int h, int nc) {
+    double b = 0;
+    for (;; w = std::max(1, w / 2), h = std::max(1, h / 2)) {
+        b += image_bytes(w, h, nc);
+        if (w == 1 && h == 1) return b + MipPyramid::kTailPadding * sizeof(float);
+    }
+}
+
+// Everything the loader will allocate is known from the headers: check it all against
+// the cap before any texel is read. pyramid: load_texture, which holds the levels it reads
+// and the pyramid it builds from them at once.
 OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool pyramid) {
     OpenedInput r;
     // Straight (unassociated) alpha as stored: OIIO would premultiply 8-bit PNG colour by
     // alpha before the sRGB decode, which is wrong in both orders.
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
+    check_png_chunks(filename);
     r.in = OIIO::ImageInput::open(filename, &config);
     if (!r.in) fail(filename, oiio_error(nullptr));
     r.spec = r.in->spec();
     const OIIO::ImageSpec& s = r.spec;
     if (s.width < 1 || s.height < 1 || s.nchannels < 1)
-        fail(filename, "empty image (" + std::to_string(s.width) + "x" +
-                           std::to_string(s.height) + ", " + std::to_string(s.nchannels) +
+        fail(filename, "empty image (" + size_str(s.width, s.height) + ", " + std::to_string(s.nchannels) +
                            " channels)");
     if (s.depth > 1) fail(filename, "volume textures are not supported");
     if (s.width > kMaxDimension || s.height > kMaxDimension)
-        fail(filename, "size " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-                           " exceeds the limit of " + std::to_string(kMaxDimension) + " per axis");
+        fail(filename, "size " + size_str(s.width, s.height) + " exceeds the limit of " +
+                           std::to_string(kMaxDimension) + " per axis");
     r.nchannels = std::min(s.nchannels, 4);
-    // A pyramid adds a third to the base level; check before allocating anything.
-    const double bytes =
-        double(s.width) * s.height * r.nchannels * sizeof(float) * (pyramid ? 4.0 / 3.0 : 1.0);
-    if (bytes > double(opt.max_bytes))
-        fail(filename, "it needs " + std::to_string(size_t(bytes)) +
-                           " bytes as float texels, over the loader's cap of " +
-                           std::to_string(opt.max_bytes) + " bytes (LoadOptions::max_bytes)");
+    auto over_cap = [&](double bytes, const std::string& what) {
+        if (bytes > double(opt.max_bytes))
+            fail(filename, what + " needs " + std::to_string(size_t(bytes)) +
+                               " bytes, over the loader's cap of " + std::to_string(opt.max_bytes) +
+                               " bytes (LoadOptions::max_bytes)");
+    };
+    // OIIO decodes a scanline or a tile at a time in the file's own format and channels.
+    const double chunk = s.tile_width > 0
+        ? double(s.tile_width) * std::max(1, s.tile_height) * std::max(1, s.tile_depth) * s.pixel_bytes(true)
+        : double(s.width) * s.pixel_bytes(true);
+    over_cap(chunk, "a " + std::string(s.tile_width > 0 ? "tile" : "scanline") + " of " +
+                        std::to_string(s.nchannels) + " channels");
+    double bytes = image_bytes(s.width, s.height, r.nchannels);
+    if (pyramid) {
+        // The file's own mip levels must be the chain's sizes (checked here, before any is
+        // allocated); they are read, then copied into the pyramid.
+        if (opt.use_file_mips) {
+            int w = s.width, h = s.height;
+            for (int m = 1; r.in->seek_subimage(0, m); ++m) {
+                w = std::max(1, w / 2), h = std::max(1, h / 2);
+                const OIIO::ImageSpec& ls = r.in->spec();
+                if (ls.width != w || ls.height != h)
+                    fail(filename, "mip level " + std::to_string(m) + " is " + size_str(ls.width, ls.height) +
+                                       ", expected " + size_str(w, h) + " (each level halves, rounding down)");
+                if (ls.nchannels < r.nchannels)
+                    fail(filename, "mip level " + std::to_string(m) + " has " + std::to_string(ls.nchannels) +
+                                       " channels, level 0 has " + std::to_string(s.nchannels));
+                bytes += image_bytes(w, h, r.nchannels);
+                r.nlevels = m + 1;
+                if (w == 1 && h == 1) break;
+            }
+        }
+        bytes += chain_bytes(s.width, s.height, r.nchannels);
+    }
+    over_cap(bytes, pyramid ? "the texture (levels as read, plus the pyramid, as float)"
+                            : "the image (as float texels)");
     r.srgb = opt.linearize_srgb && is_srgb(s);
     return r;
 }
@@ -104,12 +179,13 @@ MipPyramid load_texture(const std::string& filename, const LoadOptions& opt) {
     OpenedInput f = open_input(filename, opt, true);
     std::vector<Image> levels;
     levels.push_back(read_level(f, filename, 0));
-    if (opt.use_file_mips)
-        for (int m = 1; f.in->seek_subimage(0, m); ++m) levels.push_back(read_level(f, filename, m));
+    for (int m = 1; m < f.nlevels; ++m) levels.push_back(read_level(f, filename, m));
     try {
         return MipPyramid::from_levels(levels);
     } catch (const Error& e) {
         fail(filename, e.what());
+    } catch (const std::bad_alloc&) {
+        fail(filename, "out of memory building the pyramid");
     }
 }
 

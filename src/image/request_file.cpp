@@ -22,6 +22,14 @@ RequestArrays read_request_file(const std::string& filename) {
             throw Error("cannot read requests '" + filename + "': no channel named '" +
                         kRequestChannels[k] + "' (a request file needs s, t, dsdx, dtdx, dsdy, dtdy)");
         chan[k] = int(it - spec.channelnames.begin());
+        if (std::find(it + 1, spec.channelnames.end(), kRequestChannels[k]) != spec.channelnames.end())
+            throw Error("cannot read requests '" + filename + "': two channels are named '" +
+                        kRequestChannels[k] + "'");
+        // Coordinates and derivatives quantised to 8 or 16 bits would be silently wrong.
+        const OIIO::TypeDesc type = spec.channelformat(chan[k]);
+        if (type != OIIO::TypeDesc::FLOAT && type != OIIO::TypeDesc::HALF && type != OIIO::TypeDesc::DOUBLE)
+            throw Error("cannot read requests '" + filename + "': channel '" + kRequestChannels[k] +
+                        "' holds " + type.c_str() + " values, expected float (or half)");
     }
     const double bytes = double(spec.width) * spec.height * spec.nchannels * sizeof(float);
     if (spec.width < 1 || spec.height < 1 || bytes > double(size_t(8) << 30))

@@ -1,0 +1,27 @@
+// Fuzz targets' entry functions. Each takes one input and returns "" when every documented
+// invariant holds, else what broke. libFuzzer calls them through fuzz_main.cpp (built with
+// clang, -DBATCHTEX_FUZZ=ON), and tests/fuzz_replay_test.cpp replays the checked-in corpus
+// and regression inputs through them in the normal test suite (any compiler).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace batchtex::fuzz {
+
+/// Bytes -> a small texture, options, a config and up to 64 requests; sample() on the
+/// scalar path and every ISA. Invariants: only bad options throw (an Error); non-finite s
+/// or t give fill; channels past the texture's give fill; for finite texels every other
+/// result is finite and within the texels' range (bicubic: 0.5 of the range wider); every
+/// ISA matches the scalar reference within the kernels' tolerance; the planner never
+/// changes a bit.
+std::string sample_input(const uint8_t* data, size_t size);
+
+/// Byte 0 picks an extension and load options, the rest is the file: load_image and
+/// load_texture under LoadOptions::max_bytes = 1 MiB. Invariants: a result or a
+/// batchtex::Error naming the file (nothing else thrown, no crash); results within the cap
+/// and well-formed.
+std::string image_input(const uint8_t* data, size_t size);
+
+}  // namespace batchtex::fuzz
