@@ -45,6 +45,7 @@ add_library(batchtex_core OBJECT
   src/plan/planner.cpp
   src/image/color.cpp
   src/image/io.cpp
+  src/image/file_check.cpp
   src/image/metrics.cpp
   src/image/request_file.cpp
   src/image/pyramid.cpp

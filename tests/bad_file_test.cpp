@@ -130,6 +130,22 @@ TEST_CASE("bad files: a PNG chunk declaring 1.7 GB is refused before libpng allo
     CHECK_MESSAGE(contains(e, "chunk 'tEXt' at byte 33 declares 1775154688 bytes"), e);
 }
 
+TEST_CASE("bad files: an EXR attribute declaring more bytes than the file is refused before OpenEXR reads it") {
+    // Found by the image fuzz target: OpenEXR allocates an attribute of unknown type at its
+    // declared size.
+    const std::string path = test::tmp_path("bad_attr.exr");
+    write_image(path, test::random_image(4, 4, 3, 6));
+    std::string bytes = read_bytes(path);
+    const std::string key = std::string("dataWindow\0box2i\0", 17);
+    const size_t at = bytes.find(key);
+    REQUIRE(at != std::string::npos);
+    const int32_t huge = 2000000000;
+    bytes.replace(at + key.size(), 4, reinterpret_cast<const char*>(&huge), 4);
+    write_bytes(path, bytes);
+    const std::string e = check_refused(path);
+    CHECK_MESSAGE(contains(e, "attribute 'dataWindow' (box2i) declares 2000000000 bytes"), e);
+}
+
 TEST_CASE("bad files: an EXR whose data window claims 100000x100000 is refused") {
     const std::string path = test::tmp_path("bad_huge.exr");
     write_image(path, test::random_image(4, 4, 3, 5));

@@ -3,6 +3,8 @@
 set -euo pipefail
 packages=(g++ cmake make libxsimd-dev libopenimageio-dev openimageio-tools libopenexr-dev
           libimath-dev libtbb-dev doctest-dev libbenchmark-dev)
+# tools/fuzz.sh (the fuzz stage of tools/test.sh): clang-14 with libFuzzer and its sanitizers.
+packages+=(clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

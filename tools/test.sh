@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Builds batchtex (Release, -Werror) with its tests and runs them all through ctest; then
 # the whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer (every ISA's
-# kernels included). BATCHTEX_SKIP_SANITIZERS=1 skips the second stage.
+# kernels included); then a short libFuzzer run of every fuzz target (tools/fuzz.sh,
+# BATCHTEX_FUZZ_SECONDS each, default 45); then the many-threads test under
+# ThreadSanitizer. BATCHTEX_SKIP_SANITIZERS=1 skips the ASan and TSan stages,
+# BATCHTEX_SKIP_FUZZ=1 the fuzz stage.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bash "$root/tools/install-deps.sh"
@@ -24,4 +27,20 @@ if [ "${BATCHTEX_SKIP_SANITIZERS:-0}" != 1 ]; then
   export LSAN_OPTIONS="suppressions=$root/tests/lsan.supp"
   # The install test builds a consumer without sanitizers: it ran in the first stage.
   (cd "$asan" && ctest --output-on-failure -j"$jobs" -E batchtex_install_consumer)
+fi
+
+if [ "${BATCHTEX_SKIP_FUZZ:-0}" != 1 ]; then
+  echo "== fuzz targets, ${BATCHTEX_FUZZ_SECONDS:-45} s each (clang-14, ASan + UBSan)"
+  bash "$root/tools/fuzz.sh" "${BATCHTEX_FUZZ_SECONDS:-45}"
+fi
+
+if [ "${BATCHTEX_SKIP_SANITIZERS:-0}" != 1 ]; then
+  echo "== many threads on one sampler under ThreadSanitizer"
+  tsan="$root/build-tsan"
+  cmake -S "$root" -B "$tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBATCHTEX_WERROR=ON \
+        -DBATCHTEX_SANITIZE=thread -DBATCHTEX_BUILD_BENCH=OFF
+  # Only the concurrency tests' binary (and the library): the rest ran under ASan.
+  cmake --build "$tsan" -j"$jobs" --target batchtex_tsan_tests
+  TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/tsan.supp" \
+    "$tsan/tests/batchtex_tsan_tests"
 fi

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "batchtex/image.h"
+#include "image/file_check.h"
 
 namespace batchtex {
 
@@ -41,32 +42,6 @@ bool is_srgb(const OIIO::ImageSpec& spec) {
     return cs == "srgb" || cs == "srgb_texture" || cs.find("srgb") == 0;
 }
 
-// libpng allocates a chunk's declared length before it reads it: a 362-byte PNG whose tEXt
-// chunk claims 1.7 GB made OIIO's open() allocate 1.8 GB and take 15 s (found by the image
-// fuzz target). So a PNG's chunk lengths are checked against the file's size first.
-void check_png_chunks(const std::string& filename) {
-    std::FILE* f = std::fopen(filename.c_str(), "rb");
-    if (!f) return;  // OIIO reports it
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> close(f, &std::fclose);
-    unsigned char sig[8];
-    if (std::fread(sig, 1, 8, f) != 8 || std::memcmp(sig, "\x89PNG\r\n\x1a\n", 8) != 0) return;
-    if (std::fseek(f, 0, SEEK_END) != 0) return;
-    const long size = std::ftell(f);
-    long pos = 8;
-    while (pos + 8 <= size) {
-        unsigned char h[8];
-        if (std::fseek(f, pos, SEEK_SET) != 0 || std::fread(h, 1, 8, f) != 8) return;
-        const uint32_t len = uint32_t(h[0]) << 24 | uint32_t(h[1]) << 16 | uint32_t(h[2]) << 8 | h[3];
-        const std::string type(reinterpret_cast<const char*>(h + 4), 4);
-        if (double(pos) + 12.0 + len > double(size))
-            fail(filename, "corrupt PNG: chunk '" + type + "' at byte " + std::to_string(pos) + " declares " +
-                               std::to_string(len) + " bytes, past the end of the file (" + std::to_string(size) +
-                               " bytes)");
-        if (type == "IEND") return;
-        pos += 12 + long(len);
-    }
-}
-
 struct OpenedInput {
     std::unique_ptr<OIIO::ImageInput> in;
     OIIO::ImageSpec spec;
@@ -97,7 +72,7 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
     // alpha before the sRGB decode, which is wrong in both orders.
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
-    check_png_chunks(filename);
+    detail::check_file_headers(filename);
     r.in = OIIO::ImageInput::open(filename, &config);
     if (!r.in) fail(filename, oiio_error(nullptr));
     r.spec = r.in->spec();

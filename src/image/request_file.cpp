@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "batchtex/requests.h"
+#include "image/file_check.h"
 
 namespace batchtex {
 
@@ -12,6 +13,7 @@ size_t RequestArrays::hit_count() const {
 }
 
 RequestArrays read_request_file(const std::string& filename) {
+    detail::check_file_headers(filename);
     auto in = OIIO::ImageInput::open(filename);
     if (!in) throw Error("cannot read requests '" + filename + "': " + OIIO::geterror());
     const OIIO::ImageSpec spec = in->spec();
