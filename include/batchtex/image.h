@@ -104,7 +104,11 @@ struct LoadOptions {
     bool linearize_srgb = true;
     /// Use the file's own mip levels when it has them (.tx, mipmapped EXR).
     bool use_file_mips = true;
-    /// Cap on the texel bytes (as float) the loader allocates; a larger file is an Error.
+    /// Cap on the float texel bytes the loader holds at once, checked from the file's
+    /// headers before any texel is read; past it, an Error naming the file and the bytes.
+    /// load_image: the image (w * h * channels * 4). load_texture: the levels it reads
+    /// (level 0, and the file's own mip levels) plus the whole pyramid built from them.
+    /// OIIO's own buffer of one scanline or tile, in the file's format, must fit it too.
     size_t max_bytes = size_t(8) << 30;
 };
 
