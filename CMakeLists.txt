@@ -29,6 +29,7 @@ include(CMakePackageConfigHelpers)
 find_package(OpenImageIO CONFIG REQUIRED)
 include(cmake/batchtexOIIOFix.cmake)
 find_package(TBB CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)  # scene files (header-only, private)
 
 # Warnings for our own targets only; never -march=native, never -ffast-math.
 add_library(batchtex_warnings INTERFACE)
@@ -48,6 +49,9 @@ add_library(batchtex_core OBJECT
   src/image/file_check.cpp
   src/image/metrics.cpp
   src/image/request_file.cpp
+  src/image/hdr_merge.cpp
+  src/image/response_curve.cpp
+  src/image/hdr_synthetic.cpp
   src/image/pyramid.cpp
   src/reference/texel.cpp
   src/reference/point.cpp
@@ -58,14 +62,29 @@ add_library(batchtex_core OBJECT
   src/reference/ewa.cpp
   src/reference/truth.cpp
   src/scene/ground_plane.cpp
+  src/scene/geometry.cpp
+  src/scene/plane.cpp
+  src/scene/sphere.cpp
+  src/scene/screen_quad.cpp
+  src/scene/procedural.cpp
+  src/scene/scene_file.cpp
+  src/scene/scene_run.cpp
   src/env/envmap.cpp
+  src/reference/lean.cpp
+  src/lean/lean_map.cpp
+  src/lean/lean_scene.cpp
+  src/env/env_io.cpp
+  src/env/env_convert.cpp
+  src/env/env_distribution.cpp
+  src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb batchtex_warnings)
+target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb nlohmann_json::nlohmann_json
+  batchtex_warnings)
 set_target_properties(batchtex_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(batchtex $<TARGET_OBJECTS:batchtex_core>)
@@ -87,6 +106,8 @@ set(BATCHTEX_ISAS sse4 avx2 avx512)
 # Every source compiled once per ISA (each includes its *-inl.h templates).
 set(BATCHTEX_KERNEL_SOURCES
   src/kernels/kernels_isa.cpp
+  src/kernels/lean_isa.cpp
+  src/kernels/env_isa.cpp
 )
 foreach(isa IN LISTS BATCHTEX_ISAS)
   add_library(batchtex_kernels_${isa} OBJECT ${BATCHTEX_KERNEL_SOURCES})
@@ -115,6 +136,8 @@ set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
 set_source_files_properties(src/reference/texel.cpp src/reference/point.cpp
   src/reference/bilinear.cpp src/reference/bicubic.cpp src/reference/trilinear.cpp
   src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/plan/footprint.cpp src/plan/planner.cpp
+  src/reference/lean.cpp
+  src/reference/env_sample.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # Install and package config: find_package(batchtex) then batchtex::batchtex.
@@ -134,6 +157,13 @@ install(FILES ${PROJECT_BINARY_DIR}/batchtexConfig.cmake ${PROJECT_BINARY_DIR}/b
   cmake/batchtexOIIOFix.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
 
+if(BATCHTEX_BUILD_TOOLS OR BATCHTEX_BUILD_BENCH)
+  # The OIIO TextureSystem adapter, one copy for the benchmark and `batchtex report --compare oiio`.
+  add_library(batchtex_oiio_texture STATIC bench/oiio_texture.cpp)
+  target_include_directories(batchtex_oiio_texture PUBLIC ${PROJECT_SOURCE_DIR}/bench)
+  target_link_libraries(batchtex_oiio_texture PUBLIC batchtex::batchtex
+    PRIVATE OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
+endif()
 if(BATCHTEX_BUILD_TOOLS)
   add_subdirectory(tools)
 endif()

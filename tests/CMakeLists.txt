@@ -16,6 +16,13 @@ add_executable(batchtex_tests
   io_test.cpp
   kernel_test.cpp
   direction_test.cpp
+  hdr_merge_test.cpp
+  lean_test.cpp
+  env_map_test.cpp
+  env_convert_test.cpp
+  env_sample_test.cpp
+  scene_file_test.cpp
+  report_test.cpp
   fuzz_replay_test.cpp
   bad_file_test.cpp
   fuzz/fuzz_sample.cpp
@@ -29,7 +36,8 @@ target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_CLI="$<TARGET_FILE:batchtex_cli>"
   BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   BATCHTEX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  BATCHTEX_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz")
+  BATCHTEX_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz"
+  BATCHTEX_SCENES_DIR="${PROJECT_SOURCE_DIR}/tools/scenes")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 doctest_discover_tests(batchtex_tests)
 

@@ -14,12 +14,21 @@ const char* kUsage = R"(batchtex %s: batch texture sampling with known error and
 usage: batchtex COMMAND [options]
 
 commands:
-  report     render the built-in ground plane with every filter and print the error
-             (vs the supersampled truth) and time table; writes images to -o DIR
+  report     [SCENE.json] render a scene (default: the built-in ground plane) with every
+             filter and setting it asks for; print ns/sample and the error against the
+             supersampled truth; write report.md, report.csv, a Pareto plot, heatmaps and
+             index.html to -o DIR (--compare oiio adds OIIO TextureSystem's modes)
   render     render the ground plane with one filter: -o FILE.exr (and FILE.png)
   truth      render the supersampled Gaussian truth of the ground plane: -o FILE.exr
   sample     TEXTURE REQUESTS.exr -o RESULT.exr: run a request file through a filter
   requests   write the ground plane's requests as a request file: -o REQUESTS.exr
+  hdrmerge   IMG1 IMG2 ... -o OUT.exr: merge a bracket of exposures into a linear HDR
+             image (Debevec & Malik response recovery); --demo -o DIR for a built-in one
+  lean       [NORMALMAP] -o DIR: naive filtered normals vs LEAN vs truth on a shiny
+             bumpy ground plane; images and DIR/lean.csv
+  envconvert IN -o OUT --to LAYOUT: environment maps between lat-long, cube (six
+             files, crosses, strips), mirror ball, sphere map and angular map
+  envsky     -o SKY.exr: a synthetic HDR lat-long sky with a sun
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -44,6 +53,10 @@ int main(int argc, char** argv) {
         if (cmd == "truth") return cmd_truth(rest);
         if (cmd == "report") return cmd_report(rest);
         if (cmd == "requests") return cmd_requests(rest);
+        if (cmd == "hdrmerge") return cmd_hdrmerge(rest);
+        if (cmd == "lean") return cmd_lean(rest);
+        if (cmd == "envconvert") return cmd_envconvert(rest);
+        if (cmd == "envsky") return cmd_envsky(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {
