@@ -27,6 +27,8 @@ add_executable(batchtex_tests
   bad_file_test.cpp
   fuzz/fuzz_sample.cpp
   fuzz/fuzz_image.cpp
+  fuzz/fuzz_scene.cpp
+  fuzz/fuzz_env.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)

@@ -1,4 +1,5 @@
-// Many threads on one sampler at once: one MipPyramid, eight caller threads each calling
+// Many threads on one sampler at once: one MipPyramid (and one EnvDistribution), eight
+// caller threads each calling
 // sample() with its own options, ISA, plan and thread count, all at the same time; every
 // result must be the single-threaded one bit for bit. The TSan stage of tools/test.sh runs
 // these cases (-tc='tsan*') under ThreadSanitizer; the other stages run them as well.
@@ -7,6 +8,7 @@
 #include <atomic>
 #include <thread>
 
+#include "batchtex/env_sampling.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -69,6 +71,53 @@ TEST_CASE("tsan: one pyramid, many threads with different options and ISAs give 
                 const Job& j = jobs[(i + size_t(c) * 3) % jobs.size()];
                 sample(tex, j.opt, req, 4, out.data(), j.cfg);
                 if (out != j.expect) mismatches.fetch_add(1);
+            }
+        });
+    for (auto& c : callers) c.join();
+    CHECK(mismatches.load() == 0);
+}
+
+TEST_CASE("tsan: one environment distribution, many threads sampling at once give the single-threaded results") {
+    Image img(64, 32, 3);
+    test::Rng rng(41);
+    for (float& v : img.texels) v = float(rng.uniform());
+    img.texel(10, 5)[0] = 50.0f;  // a bright pixel, so the tables are not uniform
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    const size_t n = 5000;
+    std::vector<uint32_t> u[4];
+    for (auto& v : u) {
+        v.resize(n);
+        for (uint32_t& w : v) w = uint32_t(rng.next());
+    }
+    const EnvSampleInput in{u[0].data(), u[1].data(), u[2].data(), u[3].data(), n};
+    struct EnvJob {
+        EnvSampleConfig cfg;
+        std::vector<float> dir, pdf, back;
+    };
+    const std::vector<Isa> isas = supported_isas();
+    std::vector<EnvJob> jobs;
+    for (size_t k = 0; k < 2 * isas.size(); ++k) {
+        EnvJob j;
+        j.cfg = {k % 2 ? EnvSampleMethod::Cdf : EnvSampleMethod::Alias, 1, isas[k / 2]};
+        j.dir.resize(3 * n), j.pdf.resize(n), j.back.resize(n);
+        dist.sample(in, {j.dir.data(), j.dir.data() + n, j.dir.data() + 2 * n, j.pdf.data()}, j.cfg);
+        dist.pdf(j.dir.data(), j.dir.data() + n, j.dir.data() + 2 * n, n, j.back.data(), j.cfg);
+        j.cfg.threads = k % 3 == 0 ? 2 : 1;
+        jobs.push_back(std::move(j));
+    }
+    constexpr int kThreads = 8;
+    std::atomic<int> mismatches{0}, ready{0};
+    std::vector<std::thread> callers;
+    for (int c = 0; c < kThreads; ++c)
+        callers.emplace_back([&, c] {
+            ready.fetch_add(1);
+            while (ready.load() < kThreads) std::this_thread::yield();
+            std::vector<float> dir(3 * n), pdf(n), back(n);
+            for (size_t i = 0; i < jobs.size(); ++i) {
+                const EnvJob& j = jobs[(i + size_t(c)) % jobs.size()];
+                dist.sample(in, {dir.data(), dir.data() + n, dir.data() + 2 * n, pdf.data()}, j.cfg);
+                dist.pdf(dir.data(), dir.data() + n, dir.data() + 2 * n, n, back.data(), j.cfg);
+                if (dir != j.dir || pdf != j.pdf || back != j.back) mismatches.fetch_add(1);
             }
         });
     for (auto& c : callers) c.join();

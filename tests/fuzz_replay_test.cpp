@@ -48,3 +48,11 @@ TEST_CASE("fuzz: the sample target's corpus and regressions replay cleanly") {
 TEST_CASE("fuzz: the image target's corpus and regressions replay cleanly") {
     CHECK(replay("image", &batchtex::fuzz::image_input) >= 4);
 }
+
+TEST_CASE("fuzz: the scene target's corpus and regressions replay cleanly") {
+    CHECK(replay("scene", &batchtex::fuzz::scene_input) >= 4);
+}
+
+TEST_CASE("fuzz: the env target's corpus and regressions replay cleanly") {
+    CHECK(replay("env", &batchtex::fuzz::env_input) >= 4);
+}

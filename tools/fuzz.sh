@@ -16,13 +16,13 @@ build="$root/build-fuzz"
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 cmake --preset fuzz -S "$root" "${launcher[@]}" >/dev/null
-cmake --build "$build" -j"$(nproc)" --target batchtex_fuzz_sample batchtex_fuzz_image
+cmake --build "$build" -j"$(nproc)" --target batchtex_fuzz_sample batchtex_fuzz_image batchtex_fuzz_scene batchtex_fuzz_env
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS="suppressions=$root/tests/lsan.supp"
 total=0
-for target in sample image; do
+for target in sample image scene env; do
   corpus="$build/corpus/$target"
   artifacts="$build/artifacts/$target"
   mkdir -p "$corpus" "$artifacts"

@@ -4,7 +4,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "BATCHTEX_FUZZ=ON needs clang (-DCMAKE_CXX_COMPILER=clang++-14): libFuzzer is clang's")
 endif()
-foreach(target sample image)
+foreach(target sample image scene env)
   add_executable(batchtex_fuzz_${target} fuzz_main.cpp fuzz_${target}.cpp)
   target_compile_definitions(batchtex_fuzz_${target} PRIVATE BATCHTEX_FUZZ_ENTRY=${target}_input)
   target_link_libraries(batchtex_fuzz_${target} PRIVATE batchtex::batchtex)

@@ -24,4 +24,16 @@ std::string sample_input(const uint8_t* data, size_t size);
 /// and well-formed.
 std::string image_input(const uint8_t* data, size_t size);
 
+/// Byte 0 bit 0 = SceneParseOptions::allow_unsupported, the rest a scene file's text:
+/// parse_scene. Invariants: a scene or a batchtex::Error whose message starts with the file
+/// name (nothing else thrown); a scene that parses parses again to the same key().
+std::string scene_input(const uint8_t* data, size_t size);
+
+/// Bytes -> a small lat-long or cube environment map (NaN, Inf, negative texels possible)
+/// and up to 64 samples' uniform words: EnvDistribution::sample and pdf, both methods, on
+/// the scalar path and every ISA. Invariants: unit directions; a positive finite pdf equal
+/// to the pixel's stored pdf and to pdf() of the direction; never a pixel of weight 0; the
+/// same pixel and pdf on every ISA.
+std::string env_input(const uint8_t* data, size_t size);
+
 }  // namespace batchtex::fuzz
