@@ -6,6 +6,7 @@ option(BATCHTEX_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(BATCHTEX_BUILD_TOOLS "Build the batchtex command" ${PROJECT_IS_TOP_LEVEL})
 option(BATCHTEX_WERROR "Treat warnings as errors" OFF)
 set(BATCHTEX_SANITIZE "" CACHE STRING "Build everything with these sanitizers, e.g. address,undefined or thread")
+option(BATCHTEX_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; preset fuzz)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -16,6 +17,10 @@ if(BATCHTEX_SANITIZE)
   # A whole-build choice for our own test runs (never set for a library consumer).
   add_compile_options(-fsanitize=${BATCHTEX_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${BATCHTEX_SANITIZE})
+endif()
+if(BATCHTEX_FUZZ)
+  # Coverage feedback for everything; only the fuzz executables link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 include(GNUInstallDirs)
@@ -41,6 +46,7 @@ add_library(batchtex_core OBJECT
   src/plan/planner.cpp
   src/image/color.cpp
   src/image/io.cpp
+  src/image/file_check.cpp
   src/image/metrics.cpp
   src/image/request_file.cpp
   src/image/hdr_merge.cpp
@@ -167,4 +173,7 @@ if(BATCHTEX_BUILD_TESTS)
 endif()
 if(BATCHTEX_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(BATCHTEX_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
