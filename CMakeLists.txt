@@ -54,6 +54,7 @@ add_library(batchtex_core OBJECT
   src/scene/ground_plane.cpp
   src/env/envmap.cpp
   src/env/env_distribution.cpp
+  src/env/builtin_sky.cpp
   src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)

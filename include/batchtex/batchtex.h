@@ -2,6 +2,7 @@
 #pragma once
 
 #include "batchtex/direction.h"
+#include "batchtex/env_sampling.h"
 #include "batchtex/envmap.h"
 #include "batchtex/footprint.h"
 #include "batchtex/image.h"

@@ -41,6 +41,7 @@
 #include <string_view>
 
 #include "batchtex/envmap.h"
+#include "batchtex/image.h"
 #include "batchtex/isa.h"
 
 namespace batchtex {
@@ -137,6 +138,12 @@ public:
 private:
     std::unique_ptr<Impl> impl_;
 };
+
+/// A procedural lat-long sky for the commands and benchmarks (width x height, RGB): a blue
+/// gradient above the horizon, grey ground below, and a sun of angular radius 0.5 degrees
+/// (at least the one pixel holding its centre; elevation 30 degrees, s = 0.3) whose
+/// radiance is 1e5 x the mean of the rest.
+Image builtin_sky(int width, int height);
 
 /// The alias method's pick from two words: index (u0 * n) >> 32, and whether to keep it
 /// (u1 < threshold). Exposed so tests can check the split directly.

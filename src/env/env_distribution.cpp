@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -185,7 +186,19 @@ EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Imp
         m.prob[k] = weight[k] / sum;
         m.pdf[k] = float(lum[k] / sum);
     }
-    build_alias(weight, sum, m.alias);
+    {
+        std::vector<uint32_t> two;
+        build_alias(weight, sum, two);
+        constexpr int kS = detail::EnvTables::kAliasStride;
+        m.alias.resize(size_t(n) * kS);
+        for (size_t k = 0; k < n; ++k) {
+            const uint32_t a = two[2 * k + 1];
+            m.alias[kS * k] = two[2 * k];
+            m.alias[kS * k + 1] = a;
+            std::memcpy(&m.alias[kS * k + 2], &m.pdf[k], 4);
+            std::memcpy(&m.alias[kS * k + 3], &m.pdf[a], 4);
+        }
+    }
 
     // CDF method: marginal over rows, conditional per row (both in double).
     std::vector<double> row_w(t.height);
@@ -251,8 +264,8 @@ Isa resolve(const detail::EnvTables& t, const EnvSampleConfig& c, bool sampling)
         throw Error(std::string("environment sampling: ISA ") + isa_name(isa) +
                     " is not supported by this CPU");
     if (t.cube || (sampling && c.method == EnvSampleMethod::Cdf)) return Isa::Scalar;
-    // 32-bit gather offsets: radiance offsets 3 k must fit.
-    if (uint64_t(t.n) * uint64_t(t.rad_channels) >= (uint64_t(1) << 31)) return Isa::Scalar;
+    // 32-bit gather offsets: radiance offsets 3 k and alias entries 4 k (in floats).
+    if (uint64_t(t.n) * 4 >= (uint64_t(1) << 31)) return Isa::Scalar;
     return isa;
 }
 
@@ -324,7 +337,11 @@ double EnvDistribution::pixel_solid_angle(uint32_t pixel) const noexcept {
     return impl_->solid_angle[pixel];
 }
 float EnvDistribution::pixel_pdf(uint32_t pixel) const noexcept { return impl_->pdf[pixel]; }
-uint32_t EnvDistribution::alias_threshold(uint32_t i) const noexcept { return impl_->alias[2 * size_t(i)]; }
-uint32_t EnvDistribution::alias_of(uint32_t i) const noexcept { return impl_->alias[2 * size_t(i) + 1]; }
+uint32_t EnvDistribution::alias_threshold(uint32_t i) const noexcept {
+    return impl_->alias[size_t(i) * detail::EnvTables::kAliasStride];
+}
+uint32_t EnvDistribution::alias_of(uint32_t i) const noexcept {
+    return impl_->alias[size_t(i) * detail::EnvTables::kAliasStride + 1];
+}
 
 }  // namespace batchtex

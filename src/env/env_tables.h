@@ -14,7 +14,10 @@ struct EnvTables {
     uint32_t n = 0;
     uint32_t width = 0;
     uint32_t height = 0;
-    /// Alias table: 2 words per pixel, threshold then alias.
+    /// Alias table: kAliasStride words per entry i: the threshold, the alias, and the pdf
+    /// bits of i and of the alias, so one sample touches one 16-byte entry (one cache line)
+    /// where a separate pdf table would cost a second random access.
+    static constexpr int kAliasStride = 4;
     const uint32_t* alias = nullptr;
     /// pdf in solid angle per pixel (0 exactly for a pixel of weight 0).
     const float* pdf = nullptr;

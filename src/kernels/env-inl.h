@@ -95,14 +95,15 @@ BATCHTEX_HOT void sincos_fast(const F& x, F& s_out, F& c_out) {
 }
 
 /// atan2(y, x) with std's signs and quadrants (zeros included): the ratio of the smaller
-/// to the larger magnitude, one reduction by pi/4 above tan(pi/8), and the Cephes atanf
-/// polynomial. Max error vs std::atan2: 2.5e-7 absolute (tests/env_sample_test.cpp).
+/// to the larger magnitude, reduced by pi/4 above tan(pi/8) (with one division either way:
+/// (mn - mx) / (mn + mx) is the reduced ratio), and the Cephes atanf polynomial. Max error
+/// vs std::atan2: 2.5e-7 absolute (tests/env_sample_test.cpp).
 BATCHTEX_HOT F atan2_fast(const F& y, const F& x) {
     const F ax = xsimd::abs(x), ay = xsimd::abs(y);
     const F mx = xsimd::max(ax, ay), mn = xsimd::min(ax, ay);
-    const F a = xsimd::select(mx > F(0.0f), mn / mx, F(0.0f));
-    const M big = a > F(0.414213562f);
-    const F z = xsimd::select(big, (a - F(1.0f)) / (a + F(1.0f)), a);
+    const M big = mn > F(0.414213562f) * mx;
+    const F num = xsimd::select(big, mn - mx, mn), den = xsimd::select(big, mn + mx, mx);
+    const F z = xsimd::select(den > F(0.0f), num / den, F(0.0f));
     const F z2 = z * z;
     F p = fmadd(F(8.05374449538e-2f), z2, F(-1.38776856032e-1f));
     p = fmadd(p, z2, F(1.99777106478e-1f));
@@ -137,10 +138,14 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     const I u0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[0]));
     const I u1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[1]));
     // Pick: index from u0, coin from u1 (separate words), then the entry's threshold and alias.
+    // One 16-byte entry: threshold, alias, and both pdfs (kAliasStride = 4 words), with
+    // one 128-bit load per lane and a transpose (faster than four gathers here).
     const I idx = mulhi_u32(u0, t.n);
-    const I thr = gather_i32<8>(t.alias, idx);
-    const I ali = gather_i32<8>(t.alias + 1, idx);
-    const I k = xsimd::select(less_u32(u1, thr), idx, ali);
+    F e_thr, e_ali, e_pi, e_pa;
+    fetch4(reinterpret_cast<const float*>(t.alias), idx << 2, false, e_thr, e_ali, e_pi, e_pa);
+    const MI keep = less_u32(u1, xsimd::bitwise_cast<I>(e_thr));
+    const I k = xsimd::select(keep, idx, xsimd::bitwise_cast<I>(e_ali));
+    const F pdf = xsimd::select(xsimd::bool_cast(keep), e_pi, e_pa);
     // Row and column of k: a float quotient (off by at most one for height < 2^20), fixed up.
     const I wi(int32_t(t.width));
     I row = xsimd::to_int(xsimd::to_float(k) * F(1.0f / float(t.width)));
@@ -177,7 +182,7 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     x.store_unaligned(o.dx);
     y.store_unaligned(o.dy);
     z.store_unaligned(o.dz);
-    gather_f32<4>(t.pdf, k).store_unaligned(o.pdf);
+    pdf.store_unaligned(o.pdf);
     if (o.pixel) k.store_unaligned(reinterpret_cast<int32_t*>(o.pixel));
     if (o.r || o.g || o.b) {
         const bool rgb = t.rad_channels == 3;
@@ -197,7 +202,14 @@ P* at(P* p, size_t i) { return p ? p + i : nullptr; }
 void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                   size_t begin, size_t end) noexcept {
     size_t i = begin;
+    // Large maps are bound by the random table reads: prefetch the entries kAhead samples
+    // ahead (the indices are known from u0 alone).
+    constexpr size_t kAhead = 8 * W;
+    const bool prefetch = size_t(t.n) * 16 > (size_t(1) << 20);
     for (; i + W <= end; i += W) {
+        if (prefetch && i + kAhead + W <= end)
+            for (size_t j = i + kAhead; j < i + kAhead + W; ++j)
+                __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) * EnvTables::kAliasStride);
         const uint32_t* const u[4] = {in.u0 + i, in.u1 + i, in.u2 + i, in.u3 + i};
         sample_block(t, u, {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i),
                             at(out.r, i), at(out.g, i), at(out.b, i), at(out.pixel, i)});

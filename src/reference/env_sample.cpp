@@ -12,7 +12,8 @@ using detail::EnvTables;
 
 uint32_t env_pick_alias(const EnvTables& t, uint32_t u0, uint32_t u1) noexcept {
     const uint32_t i = uint32_t((uint64_t(u0) * t.n) >> 32);
-    return u1 < t.alias[2 * size_t(i)] ? i : t.alias[2 * size_t(i) + 1];
+    const uint32_t* e = t.alias + size_t(i) * EnvTables::kAliasStride;
+    return u1 < e[0] ? i : e[1];
 }
 
 namespace {
