@@ -55,6 +55,7 @@ add_library(batchtex_core OBJECT
   src/env/envmap.cpp
   src/env/env_distribution.cpp
   src/env/builtin_sky.cpp
+  src/env/channel_file.cpp
   src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)

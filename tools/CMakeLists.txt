@@ -1,4 +1,6 @@
-add_executable(batchtex_cli main.cpp cli.cpp cmd_sample.cpp cmd_scene.cpp)
+add_executable(batchtex_cli main.cpp cli.cpp cmd_sample.cpp cmd_scene.cpp cmd_env.cpp)
+# cmd_env.cpp draws its uniforms from src/reference/rng.h.
+target_include_directories(batchtex_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 set_target_properties(batchtex_cli PROPERTIES OUTPUT_NAME batchtex)
 target_link_libraries(batchtex_cli PRIVATE batchtex::batchtex batchtex_warnings)
 install(TARGETS batchtex_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -53,5 +53,7 @@ int cmd_render(const std::vector<std::string>& argv);
 int cmd_truth(const std::vector<std::string>& argv);
 int cmd_report(const std::vector<std::string>& argv);
 int cmd_requests(const std::vector<std::string>& argv);
+int cmd_envsample(const std::vector<std::string>& argv);
+int cmd_envpdf(const std::vector<std::string>& argv);
 
 }  // namespace batchtex::cli

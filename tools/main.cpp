@@ -20,6 +20,9 @@ commands:
   truth      render the supersampled Gaussian truth of the ground plane: -o FILE.exr
   sample     TEXTURE REQUESTS.exr -o RESULT.exr: run a request file through a filter
   requests   write the ground plane's requests as a request file: -o REQUESTS.exr
+  envsample  [MAP] -n N -o SAMPLES.exr: importance-sample an environment map (dx, dy,
+             dz, pdf, r, g, b); --estimate compares estimators of irradiance
+  envpdf     MAP DIRECTIONS.exr -o PDF.exr: the sampling pdf at given directions
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -44,6 +47,8 @@ int main(int argc, char** argv) {
         if (cmd == "truth") return cmd_truth(rest);
         if (cmd == "report") return cmd_report(rest);
         if (cmd == "requests") return cmd_requests(rest);
+        if (cmd == "envsample") return cmd_envsample(rest);
+        if (cmd == "envpdf") return cmd_envpdf(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {

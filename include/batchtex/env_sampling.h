@@ -38,7 +38,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "batchtex/envmap.h"
 #include "batchtex/image.h"
@@ -144,6 +146,15 @@ private:
 /// (at least the one pixel holding its centre; elevation 30 degrees, s = 0.3) whose
 /// radiance is 1e5 x the mean of the rest.
 Image builtin_sky(int width, int height);
+
+/// Named float channels of an image file, one value per pixel (e.g. dx, dy, dz of a
+/// direction file); any other channels are ignored. Throws Error naming the file and the
+/// missing channel.
+struct ChannelArrays {
+    int width = 0, height = 0;
+    std::vector<std::vector<float>> channels;  ///< in the order asked for
+};
+ChannelArrays read_named_channels(const std::string& filename, const std::vector<std::string>& names);
 
 /// The alias method's pick from two words: index (u0 * n) >> 32, and whether to keep it
 /// (u1 < threshold). Exposed so tests can check the split directly.
