@@ -84,17 +84,23 @@ double test_luminance(const float* p, int nc) {
     return y > 0 ? y : 0;
 }
 
-// Pixel probabilities of a lat-long map from first principles: Y x (dphi (cos t0 - cos t1)).
-std::vector<double> latlong_probabilities(const Image& img) {
-    std::vector<double> p(size_t(img.width) * img.height);
+// Pixel probabilities of a lat-long map from first principles: Y x (dphi (cos t0 - cos t1));
+// compensated: max(Y - mean, 0) with mean = integral / 4 pi.
+std::vector<double> latlong_probabilities(const Image& img, bool compensated = false) {
+    std::vector<double> p(size_t(img.width) * img.height), y(p.size()), band(img.height);
     double sum = 0;
-    for (int y = 0; y < img.height; ++y) {
-        const double band = (2 * kPi / img.width) *
-                            (std::cos(kPi * y / img.height) - std::cos(kPi * (y + 1) / img.height));
+    for (int r = 0; r < img.height; ++r) {
+        band[r] = (2 * kPi / img.width) * (std::cos(kPi * r / img.height) - std::cos(kPi * (r + 1) / img.height));
         for (int x = 0; x < img.width; ++x) {
-            p[size_t(y) * img.width + x] = test_luminance(img.texel(x, y), img.nchannels) * band;
-            sum += p[size_t(y) * img.width + x];
+            y[size_t(r) * img.width + x] = test_luminance(img.texel(x, r), img.nchannels);
+            sum += y[size_t(r) * img.width + x] * band[r];
         }
+    }
+    const double mean = compensated ? sum / (4 * kPi) : 0;
+    sum = 0;
+    for (size_t k = 0; k < p.size(); ++k) {
+        p[k] = std::max(y[k] - mean, 0.0) * band[k / img.width];
+        sum += p[k];
     }
     for (double& v : p) v /= sum;
     return p;
@@ -166,7 +172,7 @@ double gamma_q(double a, double x) {
 }
 
 // Every chi-square test in this file (maps x seeds x methods), for the Sidak correction.
-constexpr int kChi2Tests = 8 * 3 * 2;
+constexpr int kChi2Tests = 9 * 3 * 2;
 const double kAlpha = 1 - std::pow(1 - 0.01, 1.0 / kChi2Tests);
 
 // The grid: nphi x ncos cells equal in solid angle, phi offset so no pixel edge (and not
@@ -190,8 +196,8 @@ double overlap(double a0, double a1, double b0, double b1) {
 
 // Expected cell probabilities of a lat-long map, exactly: each pixel is a rectangle in
 // (phi, cos theta) with a uniform density over it.
-std::vector<double> latlong_expected(const Image& img) {
-    const std::vector<double> p = latlong_probabilities(img);
+std::vector<double> latlong_expected(const Image& img, bool compensated = false) {
+    const std::vector<double> p = latlong_probabilities(img, compensated);
     const int w = img.width, h = img.height;
     const double dphi = 2 * kPi / w, cell_phi = 2 * kPi / kNPhi;
     // fphi[a][col]: the fraction of column col inside grid column a (phi shifted by kPhi0).
@@ -291,8 +297,10 @@ double chi2_pvalue(const Samples& s, const std::vector<double>& prob, const char
     return zero_hits ? 0.0 : p;
 }
 
-void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* name, size_t n) {
-    const EnvDistribution dist(map);
+void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* name, size_t n,
+              bool compensated = false) {
+    const EnvDistribution dist(map, EnvDistributionOptions{compensated});
+    CHECK(dist.stats().compensated == compensated);
     for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf})
         for (uint64_t seed : {1, 2, 3}) {
             const Samples s = draw(dist, Words(n, seed * 7919 + uint64_t(m)), m);
@@ -324,6 +332,35 @@ TEST_CASE("envsample: chi-square one lit pixel") {
 TEST_CASE("envsample: chi-square sky with a sun 1e5 x the mean") {
     const Image img = sky_image(64, 32, 1e5);
     chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "sky+sun 64x32", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square MIS-compensated sky") {
+    const Image img = sky_image(64, 32, 30);
+    chi2_all(EnvMap::from_latlong(img), latlong_expected(img, true), "compensated sky 64x32", kChi2N, true);
+}
+
+TEST_CASE("envsample: MIS compensation zeroes the pdf below the mean") {
+    const Image img = sky_image(64, 32, 30);
+    const EnvMap map = EnvMap::from_latlong(img);
+    const EnvDistribution plain(map), comp(map, EnvDistributionOptions{true});
+    REQUIRE(comp.stats().compensated);
+    CHECK(comp.stats().integral == plain.stats().integral);
+    const std::vector<double> p = latlong_probabilities(img, true);
+    size_t zeros = 0;
+    for (uint32_t k = 0; k < comp.size(); ++k) {
+        CHECK(comp.pixel_probability(k) == doctest::Approx(p[k]).epsilon(1e-12));
+        if (p[k] == 0) {
+            ++zeros;
+            CHECK(comp.pixel_pdf(k) == 0.0f);
+            CHECK(comp.alias_threshold(k) == 0);
+        }
+    }
+    CHECK(zeros > 0);
+    // A constant map has nothing above its mean: the plain distribution stays.
+    const float one[3] = {2, 2, 2};
+    const EnvDistribution flat(EnvMap::from_latlong(test::constant_image(8, 4, 3, one)), EnvDistributionOptions{true});
+    CHECK_FALSE(flat.stats().compensated);
+    CHECK(flat.pixel_pdf(5) == doctest::Approx(1 / (4 * kPi)).epsilon(1e-6));
 }
 
 TEST_CASE("envsample: chi-square NaN and negative pixels") {

@@ -216,7 +216,7 @@ void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleCon
 
 int cmd_envsample(const std::vector<std::string>& argv) {
     Args args(argv, {"n", "seed", "method", "threads", "isa", "o", "png", "repeat"},
-              {"help", "h", "estimate"});
+              {"help", "h", "estimate", "mis-compensation"});
     const bool help = args.has("help") || args.has("h");
     if (help || args.positional().size() > 1 || (!args.has("estimate") && (!args.has("o") || !args.has("n")))) {
         std::printf(
@@ -232,6 +232,8 @@ int cmd_envsample(const std::vector<std::string>& argv) {
             "  --isa NAME       auto|scalar|sse4|avx2|avx512 (default auto; cdf and cube maps run\n"
             "                   the scalar path)\n"
             "  --repeat R       time R runs, report the median (default 1)\n"
+            "  --mis-compensation  sample max(Y - mean, 0) (Karlik et al. 2019): for MIS with a\n"
+            "                   BSDF technique only; pdf 0 where Y <= the map's mean\n"
             "  --png FILE.png   the map with the first 20000 samples drawn over it (red)\n"
             "  --estimate       irradiance at 4 normals by uniform, cosine and env importance\n"
             "                   sampling: relative RMSE vs the exact sum, and time\n"
@@ -246,7 +248,7 @@ int cmd_envsample(const std::vector<std::string>& argv) {
 
     const EnvMap map = load_env_map(map_spec);
     const auto tb = std::chrono::steady_clock::now();
-    const EnvDistribution dist(map);
+    const EnvDistribution dist(map, EnvDistributionOptions{args.has("mis-compensation")});
     const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
     const EnvBuildStats& st = dist.stats();
     std::printf("map: %s  %s %dx%d x%d channels  build: %.1f ms\n", map_spec.c_str(),
@@ -277,7 +279,11 @@ int cmd_envsample(const std::vector<std::string>& argv) {
         std::printf("samples: %zu  method: %s  threads: %d\n", n, env_method_name(config.method), config.threads);
         std::printf("ns/sample: %.3f\n", secs * 1e9 / double(n));
     }
-    if (args.has("estimate")) estimate(map, dist, config, seed);
+    if (st.compensated) std::printf("MIS-compensated distribution (pdf 0 where Y <= the mean)\n");
+    if (args.has("estimate")) {
+        if (st.compensated) throw Error("--estimate: needs the plain distribution (no --mis-compensation)");
+        estimate(map, dist, config, seed);
+    }
     return 0;
 }
 

@@ -63,6 +63,19 @@ struct EnvBuildStats {
     bool black = false;   ///< no positive weight: uniform over solid angle instead
     /// sum_i Y_i * solid_angle_i of the sanitised map (the integral of Y over the sphere).
     double integral = 0;
+    /// The MIS-compensated distribution is in use (EnvDistributionOptions).
+    bool compensated = false;
+};
+
+/// MIS compensation (Karlik et al. 2019, "MIS compensation: optimizing sampling techniques
+/// in multiple importance sampling"): weights max(Y_i - mean, 0) x solid_angle_i, with
+/// mean the solid-angle-weighted mean luminance (integral / 4 pi), so that dim regions
+/// are left to the BSDF's technique. The pdf is then 0 wherever Y <= mean: use it only
+/// combined with a technique that covers those directions (MIS), never on its own. A
+/// map with no pixel above its mean (constant) keeps the plain distribution
+/// (stats().compensated says which).
+struct EnvDistributionOptions {
+    bool mis_compensation = false;
 };
 
 /// Inputs of sample(): n samples, four uniform words each (see above). All non-null.
@@ -100,7 +113,7 @@ class EnvDistribution {
 public:
     /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
     /// pixels.
-    explicit EnvDistribution(const EnvMap& map);
+    explicit EnvDistribution(const EnvMap& map, const EnvDistributionOptions& options = {});
     ~EnvDistribution();
     EnvDistribution(EnvDistribution&&) noexcept;
     EnvDistribution& operator=(EnvDistribution&&) noexcept;

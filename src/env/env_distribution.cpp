@@ -125,7 +125,8 @@ void build_cdf(const double* w, size_t bins, double* cdf) {
 
 }  // namespace
 
-EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Impl>()) {
+EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions& options)
+    : impl_(std::make_unique<Impl>()) {
     Impl& m = *impl_;
     detail::EnvTables& t = m.t;
     if (map.nfaces() == 0 || map.width() < 1 || map.height() < 1)
@@ -179,6 +180,21 @@ EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Imp
         sum = compensated_sum(weight);
     }
     st.integral = st.black ? 0 : sum;
+    if (options.mis_compensation && !st.black) {
+        double solid = 0;
+        for (double a : m.solid_angle) solid += a;
+        const double mean = sum / solid;
+        std::vector<double> lc(n), wc(n);
+        for (size_t k = 0; k < n; ++k) {
+            lc[k] = std::max(lum[k] - mean, 0.0);
+            wc[k] = lc[k] * m.solid_angle[k];
+        }
+        const double sc = compensated_sum(wc);
+        if (sc > 0) {
+            lum.swap(lc), weight.swap(wc), sum = sc;
+            st.compensated = true;
+        }
+    }
     m.prob.resize(n);
     m.pdf.resize(n);
     for (size_t k = 0; k < n; ++k) {
