@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
+#include "env/env_impl.h"
+#include "reference/env_sample.h"
 #include "reference/rng.h"
 
 using namespace batchtex;
@@ -81,6 +83,21 @@ void bm_env_pdf(benchmark::State& st, int width, Isa isa, int threads) {
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(kN));
 }
 
+// The pick alone (no point in the pixel), scalar: the alias table's one entry against the
+// cdf method's two binary searches, on the same map and words.
+void bm_env_pick(benchmark::State& st, int width, bool cdf) {
+    EnvBench& e = env_bench(width);
+    const detail::EnvTables& t = e.dist->impl().t;
+    for (auto _ : st) {
+        uint32_t acc = 0;
+        for (size_t i = 0; i < kN; ++i)
+            acc += cdf ? reference::env_pick_cdf(t, e.u[0][i], e.u[1][i])
+                       : reference::env_pick_alias(t, e.u[0][i], e.u[1][i]);
+        benchmark::DoNotOptimize(acc);
+    }
+    st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(kN));
+}
+
 void bm_env_build(benchmark::State& st, int width) {
     const EnvMap map = EnvMap::from_latlong(builtin_sky(width, width / 2));
     for (auto _ : st) {
@@ -120,6 +137,11 @@ const bool kRegistered = [] {
                 ->UseRealTime()
                 ->ComputeStatistics("min", min_of);
         }
+        for (bool cdf : {false, true})
+            benchmark::RegisterBenchmark(("env/pick/" + size + (cdf ? "/cdf" : "/alias") + "/scalar/threads:1").c_str(),
+                                         bm_env_pick, width, cdf)
+                ->UseRealTime()
+                ->ComputeStatistics("min", min_of);
         benchmark::RegisterBenchmark(("env/build/" + size).c_str(), bm_env_build, width)
             ->Unit(benchmark::kMillisecond);
     }

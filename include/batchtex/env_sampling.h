@@ -148,7 +148,9 @@ public:
     uint32_t alias_threshold(uint32_t i) const noexcept;
     uint32_t alias_of(uint32_t i) const noexcept;
 
-    struct Impl;
+    struct Impl;  ///< opaque (src/env/env_impl.h)
+    /// For the library's own tests and benchmarks.
+    const Impl& impl() const noexcept { return *impl_; }
 
 private:
     std::unique_ptr<Impl> impl_;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "batchtex/env_sampling.h"
+#include "env/env_impl.h"
 #include "env/env_tables.h"
 #include "kernels/env_kernels.h"
 #include "reference/env_sample.h"
@@ -38,16 +39,6 @@ const EnvKernels* env_kernels_for(Isa isa) noexcept {
     }
 }
 }  // namespace detail
-
-struct EnvDistribution::Impl {
-    EnvBuildStats stats;
-    std::vector<uint32_t> alias;  // threshold, alias per pixel
-    std::vector<float> pdf;
-    std::vector<double> prob, solid_angle;
-    std::vector<float> rows, cols, radiance;
-    std::vector<double> row_cdf, col_cdf;
-    detail::EnvTables t;
-};
 
 namespace {
 
@@ -142,7 +133,7 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
     t.height = t.cube ? uint32_t(6 * w) : uint32_t(h);
     const int nc = map.nchannels();
     t.rad_channels = nc >= 3 ? 3 : 1;
-    m.radiance.resize(size_t(n) * t.rad_channels);
+    m.radiance.resize(size_t(n) * t.rad_channels + 3);  // + 3: a 16-byte load at any pixel
 
     // Weights = luminance x exact solid angle, in double.
     EnvBuildStats& st = m.stats;
@@ -232,7 +223,7 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
     // Lat-long warp tables (floats from double).
     if (!t.cube) {
         t.dphi = 2 * kPi / double(w);
-        m.rows.resize(2 * size_t(h));
+        m.rows.assign(4 * size_t(h), 0.0f);
         for (uint32_t row = 0; row < h; ++row) {
             const double half0 = 0.5 * kPi * row / double(h), half1 = 0.5 * kPi * (row + 1) / double(h);
             double e0, e1;
@@ -241,14 +232,14 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
             } else {
                 e0 = 2 * std::cos(half0) * std::cos(half0), e1 = 2 * std::cos(half1) * std::cos(half1);
             }
-            m.rows[2 * row] = float(e0);
-            m.rows[2 * row + 1] = float(e1 - e0);
+            m.rows[4 * row] = float(e0);
+            m.rows[4 * row + 1] = float(e1 - e0);
         }
-        m.cols.resize(2 * size_t(w));
+        m.cols.assign(4 * size_t(w), 0.0f);
         for (uint32_t col = 0; col < w; ++col) {
             const double phi = t.dphi * (col + 0.5);
-            m.cols[2 * col] = float(std::sin(phi));
-            m.cols[2 * col + 1] = float(std::cos(phi));
+            m.cols[4 * col] = float(std::sin(phi));
+            m.cols[4 * col + 1] = float(std::cos(phi));
         }
     }
     t.radiance = m.radiance.data();

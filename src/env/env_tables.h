@@ -21,11 +21,12 @@ struct EnvTables {
     const uint32_t* alias = nullptr;
     /// pdf in solid angle per pixel (0 exactly for a pixel of weight 0).
     const float* pdf = nullptr;
-    /// Lat-long rows, 2 floats each: e0 and de, with e = e0 + de * v the distance from the
+    /// Lat-long rows, 4 floats each (e0, de, 0, 0: one 16-byte load per lane): e0 and de, with e = e0 + de * v the distance from the
     /// nearer pole in cos(theta): cos(theta) = sgn (1 - e), sgn = +1 for rows with
     /// 2 row + 1 <= height (north, and the equator row of an odd height) else -1.
     const float* rows = nullptr;
-    /// Lat-long columns, 2 floats each: sin and cos of the centre azimuth (col + 0.5) dphi.
+    /// Lat-long columns, 4 floats each: sin and cos of the centre azimuth (col + 0.5) dphi,
+    /// then 0, 0.
     const float* cols = nullptr;
     double dphi = 0;  ///< 2 pi / width
     /// CDF method: the marginal over rows (height + 1 doubles, 0 .. 1 exactly) and the
@@ -33,7 +34,8 @@ struct EnvTables {
     /// weight is never chosen).
     const double* row_cdf = nullptr;
     const double* col_cdf = nullptr;
-    /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map.
+    /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map;
+    /// 3 floats of padding after the last, so 4 floats can be loaded at any pixel.
     const float* radiance = nullptr;
     int rad_channels = 3;
 };

@@ -153,8 +153,9 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     const MI under = col < I(0), over = col >= wi;
     row = xsimd::select(under, row - I(1), xsimd::select(over, row + I(1), row));
     col = xsimd::select(under, col + wi, xsimd::select(over, col - wi, col));
-    const F e0 = gather_f32<8>(t.rows, row), de = gather_f32<8>(t.rows + 1, row);
-    const F sin_c = gather_f32<8>(t.cols, col), cos_c = gather_f32<8>(t.cols + 1, col);
+    F e0, de, sin_c, cos_c, unused;
+    fetch4(t.rows, row << 2, false, e0, de, unused, unused);
+    fetch4(t.cols, col << 2, false, sin_c, cos_c, unused, unused);
     const M north = xsimd::bool_cast(row + row + I(1) <= I(int32_t(t.height)));
     // The point: azimuth offset from the column's centre, e linear in v (uniform solid angle).
     const F su = word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2])));
@@ -186,10 +187,9 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     if (o.pixel) k.store_unaligned(reinterpret_cast<int32_t*>(o.pixel));
     if (o.r || o.g || o.b) {
         const bool rgb = t.rad_channels == 3;
-        const I off = rgb ? k * I(3) : k;
-        const F r = gather_f32<4>(t.radiance, off);
-        const F g = rgb ? gather_f32<4>(t.radiance, off + I(1)) : r;
-        const F b = rgb ? gather_f32<4>(t.radiance, off + I(2)) : r;
+        F r, g, b, pad;
+        fetch4(t.radiance, rgb ? k * I(3) : k, false, r, g, b, pad);
+        if (!rgb) g = r, b = r;
         if (o.r) r.store_unaligned(o.r);
         if (o.g) g.store_unaligned(o.g);
         if (o.b) b.store_unaligned(o.b);

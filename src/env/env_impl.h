@@ -1,0 +1,22 @@
+// EnvDistribution's tables (internal: for the library, its tests and benchmarks).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "batchtex/env_sampling.h"
+#include "env/env_tables.h"
+
+namespace batchtex {
+
+struct EnvDistribution::Impl {
+    EnvBuildStats stats;
+    std::vector<uint32_t> alias;  // kAliasStride words per pixel
+    std::vector<float> pdf;
+    std::vector<double> prob, solid_angle;
+    std::vector<float> rows, cols, radiance;
+    std::vector<double> row_cdf, col_cdf;
+    detail::EnvTables t;  // views of the above
+};
+
+}  // namespace batchtex
