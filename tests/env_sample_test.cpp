@@ -478,12 +478,16 @@ TEST_CASE("envsample: the pdf integrates to 1 over the sphere") {
 TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
     const EnvMap maps[] = {EnvMap::from_latlong(sky_image(256, 128, 1e5)),
                            EnvMap::from_latlong(bad_image(16, 8, false)),
-                           EnvMap::from_latlong(one_lit_image(16, 8, 0, 0)), cube_map(8, 5)};
+                           EnvMap::from_latlong(one_lit_image(16, 8, 0, 0)), cube_map(8, 5),
+                           EnvMap::from_latlong(test::random_image(2048, 1024, 1, 3))};
     for (const EnvMap& map : maps) {
         const EnvDistribution dist(map);
         for (Isa isa : supported_isas())
             for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
-                const Words w(50000, 11);
+                // The big map on the kernels only (the scalar path checks every point).
+                const bool big = map.width() == 2048;
+                if (big && (isa == Isa::Scalar || m == EnvSampleMethod::Cdf)) continue;
+                const Words w(big ? 400000 : 50000, 11);
                 const Samples s = draw(dist, w, m, isa);
                 std::vector<float> pdf(w.size());
                 dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data(), EnvSampleConfig{m, 0, isa});

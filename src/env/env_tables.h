@@ -29,6 +29,10 @@ struct EnvTables {
     /// then 0, 0.
     const float* cols = nullptr;
     double dphi = 0;  ///< 2 pi / width
+    /// Kernels: points with su in [edge_u, 1 - edge_u] and sv in [edge_v, 1 - edge_v] are
+    /// farther from the pixel's edges than the vector trig can err (bound in
+    /// env_distribution.cpp), so their lookup is known to give the pixel back.
+    float edge_u = 0.5f, edge_v = 0.5f;
     /// CDF method: the marginal over rows (height + 1 doubles, 0 .. 1 exactly) and the
     /// conditional of each row (width + 1 doubles per row, 0 .. 1 exactly; a row of zero
     /// weight is never chosen).

@@ -173,8 +173,12 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     F x, y, z;
     direction(sa, ca, sv, x, y, z);
     // A point rounded into the neighbour pixel goes to the centre (as the reference does).
-    const MI moved = pixel_of(t, x, y, z) != k;
-    if (xsimd::any(moved)) {
+    // Only a block with a point near a pixel edge can have one: the others skip the lookup.
+    const F lo_u(t.edge_u), hi_u(1.0f - t.edge_u), lo_v(t.edge_v), hi_v(1.0f - t.edge_v);
+    const M interior = (su >= lo_u) & (su <= hi_u) & (sv >= lo_v) & (sv <= hi_v);
+    if (xsimd::all(interior)) {
+        // (nothing to check)
+    } else if (const MI moved = pixel_of(t, x, y, z) != k; xsimd::any(moved)) {
         F cx, cy, cz;
         direction(F(0.0f), F(1.0f), F(0.5f), cx, cy, cz);
         const M m = xsimd::bool_cast(moved);
