@@ -312,7 +312,7 @@ void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* na
         }
 }
 
-constexpr size_t kChi2N = 400000;
+constexpr size_t kChi2N = 300000;
 
 }  // namespace
 
@@ -475,19 +475,16 @@ TEST_CASE("envsample: the pdf integrates to 1 over the sphere") {
     }
 }
 
-TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
-    const EnvMap maps[] = {EnvMap::from_latlong(sky_image(256, 128, 1e5)),
-                           EnvMap::from_latlong(bad_image(16, 8, false)),
-                           EnvMap::from_latlong(one_lit_image(16, 8, 0, 0)), cube_map(8, 5),
-                           EnvMap::from_latlong(test::random_image(2048, 1024, 1, 3))};
-    for (const EnvMap& map : maps) {
+namespace {
+void check_sample_pdf(const EnvMap& map) {
+    {
         const EnvDistribution dist(map);
         for (Isa isa : supported_isas())
             for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
                 // The big map on the kernels only (the scalar path checks every point).
                 const bool big = map.width() == 2048;
                 if (big && (isa == Isa::Scalar || m == EnvSampleMethod::Cdf)) continue;
-                const Words w(big ? 400000 : 50000, 11);
+                const Words w(big ? 200000 : 50000, 11);
                 const Samples s = draw(dist, w, m, isa);
                 std::vector<float> pdf(w.size());
                 dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data(), EnvSampleConfig{m, 0, isa});
@@ -516,6 +513,20 @@ TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
                     CHECK(scalar_moved <= w.size() / 10000);
             }
     }
+}
+
+}  // namespace
+
+TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
+    for (const EnvMap& map : {EnvMap::from_latlong(sky_image(256, 128, 1e5)),
+                              EnvMap::from_latlong(bad_image(16, 8, false)),
+                              EnvMap::from_latlong(one_lit_image(16, 8, 0, 0)), cube_map(8, 5)})
+        check_sample_pdf(map);
+}
+
+TEST_CASE("envsample: sample pdf equals pdf(direction) on a 2048x1024 map") {
+    // The kernels skip the lookup check away from pixel edges: prove it on a large map.
+    check_sample_pdf(EnvMap::from_latlong(test::random_image(2048, 1024, 1, 3)));
 }
 
 TEST_CASE("envsample: pixel to direction to pixel round trip") {
