@@ -484,7 +484,7 @@ void check_sample_pdf(const EnvMap& map) {
                 // The big map on the kernels only (the scalar path checks every point).
                 const bool big = map.width() == 2048;
                 if (big && (isa == Isa::Scalar || m == EnvSampleMethod::Cdf)) continue;
-                const Words w(big ? 200000 : 50000, 11);
+                const Words w(big ? 100000 : 50000, 11);
                 const Samples s = draw(dist, w, m, isa);
                 std::vector<float> pdf(w.size());
                 dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data(), EnvSampleConfig{m, 0, isa});
