@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
+#include <sys/wait.h>
 #include <vector>
 
 #include "batchtex/env_sampling.h"
@@ -755,4 +757,60 @@ TEST_CASE("envsample: results do not depend on threads and bad calls throw") {
     CHECK_THROWS_AS(dist.sample(w.input(), out), Error);
     CHECK_THROWS_AS(parse_env_method("walker"), Error);
     CHECK(parse_env_method("cdf") == EnvSampleMethod::Cdf);
+}
+
+// ---- the commands -----------------------------------------------------------------------
+
+namespace {
+int run_cli(const std::string& args, const std::string& out) {
+    const std::string cmd = std::string("'") + BATCHTEX_CLI + "' " + args + " >'" + out + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    return status == -1 || !WIFEXITED(status) ? -1 : WEXITSTATUS(status);
+}
+std::string slurp(const std::string& path) {
+    std::string s;
+    if (FILE* f = std::fopen(path.c_str(), "rb")) {
+        char buf[4096];
+        size_t k;
+        while ((k = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, k);
+        std::fclose(f);
+    }
+    return s;
+}
+}  // namespace
+
+TEST_CASE("envsample: the envsample and envpdf commands agree and follow the convention") {
+    // Lit only at the image centre: every sample looks along +z.
+    Image img(64, 32, 3);
+    for (int y = 15; y <= 16; ++y)
+        for (int x = 31; x <= 32; ++x) img.texel(x, y)[0] = img.texel(x, y)[1] = img.texel(x, y)[2] = 1;
+    const std::string map = test::tmp_path("env_centre.exr"), samples = test::tmp_path("env_samples.exr");
+    const std::string pdfs = test::tmp_path("env_pdf.exr"), log = test::tmp_path("env_cli.txt");
+    write_image(map, img);
+    int rc = run_cli("envsample '" + map + "' -n 3000 --seed 5 -o '" + samples + "'", log);
+    REQUIRE_MESSAGE(rc == 0, slurp(log));
+    CHECK(slurp(log).find("ns/sample: ") != std::string::npos);
+    const ChannelArrays s = read_named_channels(samples, {"dx", "dy", "dz", "pdf", "r", "g", "b"});
+    CHECK(s.width == 1024);
+    CHECK(s.height == 3);
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    for (size_t i = 0; i < size_t(s.width) * s.height; ++i) {
+        if (i >= 3000) {
+            REQUIRE(s.channels[3][i] == 0.0f);  // past N
+            continue;
+        }
+        REQUIRE(s.channels[2][i] > 0.99f);
+        REQUIRE(s.channels[3][i] == dist.pixel_pdf(dist.pixel_of(s.channels[0][i], s.channels[1][i], s.channels[2][i])));
+        REQUIRE(s.channels[4][i] == 1.0f);
+    }
+    rc = run_cli("envpdf '" + map + "' '" + samples + "' -o '" + pdfs + "'", log);
+    REQUIRE_MESSAGE(rc == 0, slurp(log));
+    const ChannelArrays p = read_named_channels(pdfs, {"pdf"});
+    REQUIRE(p.channels[0].size() == s.channels[3].size());
+    for (size_t i = 0; i < 3000; ++i) REQUIRE(p.channels[0][i] == s.channels[3][i]);
+    // Bad input names what is wrong.
+    CHECK(run_cli("envsample builtin:sky -n 10 -o '" + samples + "' --method walker", log) == 1);
+    CHECK(slurp(log).find("walker") != std::string::npos);
+    CHECK(run_cli("envpdf builtin:sky '" + map + "' -o '" + pdfs + "'", log) == 1);
+    CHECK(slurp(log).find("no channel named 'dx'") != std::string::npos);
 }
