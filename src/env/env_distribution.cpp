@@ -235,24 +235,18 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
             m.rows[4 * row] = float(e0);
             m.rows[4 * row + 1] = float(e1 - e0);
         }
-        // Error of the kernels' lookup of a sampled point, in pixels (sin/cos 1.2e-7,
-        // atan2 2.5e-7 rad, float rounding of the tables, of e and of s, t): azimuth
-        // < 2.2e-7 W, polar < 4e-7 H (and a margin of dv in v is at least dv / 2 pixel in
-        // theta, the pole rows included). Four times that, at least 2^-10.
+        // Error of the kernels' lookup of a sampled point, in pixels (col + u in float
+        // 6e-8 W, the azimuth 2.4e-7, sin/cos 1.2e-7, atan2 2.5e-7 rad, rounding of the row
+        // table, of e and of s, t): azimuth < 2.2e-7 W, polar < 4e-7 H; a margin dv in v
+        // is at least dv / 2 pixel in theta (pole rows included). Four times that, at
+        // least 2^-10.
         t.edge_u = float(std::min(0.25, std::max(0x1.0p-10, 4 * 2.2e-7 * double(w))));
         t.edge_v = float(std::min(0.25, std::max(0x1.0p-10, 2 * 4 * 4e-7 * double(h))));
-        m.cols.assign(4 * size_t(w), 0.0f);
-        for (uint32_t col = 0; col < w; ++col) {
-            const double phi = t.dphi * (col + 0.5);
-            m.cols[4 * col] = float(std::sin(phi));
-            m.cols[4 * col + 1] = float(std::cos(phi));
-        }
     }
     t.radiance = m.radiance.data();
     t.alias = m.alias.data();
     t.pdf = m.pdf.data();
     t.rows = m.rows.data();
-    t.cols = m.cols.data();
     t.row_cdf = m.row_cdf.data();
     t.col_cdf = m.col_cdf.data();
 }

@@ -14,7 +14,7 @@ struct EnvDistribution::Impl {
     std::vector<uint32_t> alias;  // kAliasStride words per pixel
     std::vector<float> pdf;
     std::vector<double> prob, solid_angle;
-    std::vector<float> rows, cols, radiance;
+    std::vector<float> rows, radiance;
     std::vector<double> row_cdf, col_cdf;
     detail::EnvTables t;  // views of the above
 };

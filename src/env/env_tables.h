@@ -25,9 +25,6 @@ struct EnvTables {
     /// nearer pole in cos(theta): cos(theta) = sgn (1 - e), sgn = +1 for rows with
     /// 2 row + 1 <= height (north, and the equator row of an odd height) else -1.
     const float* rows = nullptr;
-    /// Lat-long columns, 4 floats each: sin and cos of the centre azimuth (col + 0.5) dphi,
-    /// then 0, 0.
-    const float* cols = nullptr;
     double dphi = 0;  ///< 2 pi / width
     /// Kernels: points with su in [edge_u, 1 - edge_u] and sv in [edge_v, 1 - edge_v] are
     /// farther from the pixel's edges than the vector trig can err (bound in

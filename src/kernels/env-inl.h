@@ -153,25 +153,25 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     const MI under = col < I(0), over = col >= wi;
     row = xsimd::select(under, row - I(1), xsimd::select(over, row + I(1), row));
     col = xsimd::select(under, col + wi, xsimd::select(over, col - wi, col));
-    F e0, de, sin_c, cos_c, unused;
+    F e0, de, unused;
     fetch4(t.rows, row << 2, false, e0, de, unused, unused);
-    fetch4(t.cols, col << 2, false, sin_c, cos_c, unused, unused);
     const M north = xsimd::bool_cast(row + row + I(1) <= I(int32_t(t.height)));
     // The point: azimuth offset from the column's centre, e linear in v (uniform solid angle).
     const F su = word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2])));
     const F sv = word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3])));
-    F sa, ca;
-    sincos_fast((su - F(0.5f)) * F(float(t.dphi)), sa, ca);
-    auto direction = [&](const F& sin_a, const F& cos_a, const F& v, F& x, F& y, F& z) {
-        const F sin_p = fmadd(sin_c, cos_a, cos_c * sin_a), cos_p = fmadd(cos_c, cos_a, -(sin_c * sin_a));
-        const F e = fmadd(de, v, e0);
+    // The azimuth in float, shifted by pi into sincos_fast's range (sin and cos change sign).
+    const F colf = xsimd::to_float(col);
+    auto direction = [&](const F& pu, const F& pv, F& x, F& y, F& z) {
+        F sin_p, cos_p;
+        sincos_fast(fmadd(colf + pu, F(float(t.dphi)), F(-kPiF)), sin_p, cos_p);
+        const F e = fmadd(de, pv, e0);
         const F sin_t = xsimd::sqrt(xsimd::max(e * (F(2.0f) - e), F(0.0f)));
         y = xsimd::select(north, F(1.0f) - e, e - F(1.0f));
-        x = sin_t * sin_p;
-        z = -(sin_t * cos_p);
+        x = -(sin_t * sin_p);
+        z = sin_t * cos_p;
     };
     F x, y, z;
-    direction(sa, ca, sv, x, y, z);
+    direction(su, sv, x, y, z);
     // A point rounded into the neighbour pixel goes to the centre (as the reference does).
     // Only a block with a point near a pixel edge can have one: the others skip the lookup.
     const F lo_u(t.edge_u), hi_u(1.0f - t.edge_u), lo_v(t.edge_v), hi_v(1.0f - t.edge_v);
@@ -180,7 +180,7 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
         // (nothing to check)
     } else if (const MI moved = pixel_of(t, x, y, z) != k; xsimd::any(moved)) {
         F cx, cy, cz;
-        direction(F(0.0f), F(1.0f), F(0.5f), cx, cy, cz);
+        direction(F(0.5f), F(0.5f), cx, cy, cz);
         const M m = xsimd::bool_cast(moved);
         x = xsimd::select(m, cx, x), y = xsimd::select(m, cy, y), z = xsimd::select(m, cz, z);
     }
