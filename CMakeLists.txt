@@ -76,6 +76,8 @@ add_library(batchtex_core OBJECT
   src/env/env_io.cpp
   src/env/env_convert.cpp
   src/env/env_distribution.cpp
+  src/env/builtin_sky.cpp
+  src/env/channel_file.cpp
   src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)

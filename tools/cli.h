@@ -58,5 +58,7 @@ int cmd_lean(const std::vector<std::string>& argv);
 int cmd_envconvert(const std::vector<std::string>& argv);
 int cmd_envsky(const std::vector<std::string>& argv);
 int cmd_envview(const std::vector<std::string>& argv);
+int cmd_envsample(const std::vector<std::string>& argv);
+int cmd_envpdf(const std::vector<std::string>& argv);
 
 }  // namespace batchtex::cli

@@ -31,6 +31,9 @@ commands:
   envsky     -o SKY.exr: a synthetic HDR lat-long sky with a sun
   envview    MAP -o VIEW.exr: a pinhole camera's view of an environment map (filtered
              lookup by direction with the camera's ray differentials)
+  envsample  [MAP] -n N -o SAMPLES.exr: importance-sample an environment map (dx, dy,
+             dz, pdf, r, g, b); --estimate compares estimators of irradiance
+  envpdf     MAP DIRECTIONS.exr -o PDF.exr: the sampling pdf at given directions
 
 Run 'batchtex COMMAND --help' for a command's options.
 )";
@@ -60,6 +63,8 @@ int main(int argc, char** argv) {
         if (cmd == "envconvert") return cmd_envconvert(rest);
         if (cmd == "envsky") return cmd_envsky(rest);
         if (cmd == "envview") return cmd_envview(rest);
+        if (cmd == "envsample") return cmd_envsample(rest);
+        if (cmd == "envpdf") return cmd_envpdf(rest);
         std::fprintf(stderr, "batchtex ERROR: unknown command '%s' (try batchtex --help)\n",
                      cmd.c_str());
     } catch (const std::exception& e) {

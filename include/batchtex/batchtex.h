@@ -4,6 +4,7 @@
 #include "batchtex/direction.h"
 #include "batchtex/env_convert.h"
 #include "batchtex/env_layouts.h"
+#include "batchtex/env_sampling.h"
 #include "batchtex/envmap.h"
 #include "batchtex/footprint.h"
 #include "batchtex/hdr_merge.h"

@@ -38,9 +38,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "batchtex/envmap.h"
+#include "batchtex/image.h"
 #include "batchtex/isa.h"
 
 namespace batchtex {
@@ -60,6 +63,19 @@ struct EnvBuildStats {
     bool black = false;   ///< no positive weight: uniform over solid angle instead
     /// sum_i Y_i * solid_angle_i of the sanitised map (the integral of Y over the sphere).
     double integral = 0;
+    /// The MIS-compensated distribution is in use (EnvDistributionOptions).
+    bool compensated = false;
+};
+
+/// MIS compensation (Karlik et al. 2019, "MIS compensation: optimizing sampling techniques
+/// in multiple importance sampling"): weights max(Y_i - mean, 0) x solid_angle_i, with
+/// mean the solid-angle-weighted mean luminance (integral / 4 pi), so that dim regions
+/// are left to the BSDF's technique. The pdf is then 0 wherever Y <= mean: use it only
+/// combined with a technique that covers those directions (MIS), never on its own. A
+/// map with no pixel above its mean (constant) keeps the plain distribution
+/// (stats().compensated says which).
+struct EnvDistributionOptions {
+    bool mis_compensation = false;
 };
 
 /// Inputs of sample(): n samples, four uniform words each (see above). All non-null.
@@ -97,7 +113,7 @@ class EnvDistribution {
 public:
     /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
     /// pixels.
-    explicit EnvDistribution(const EnvMap& map);
+    explicit EnvDistribution(const EnvMap& map, const EnvDistributionOptions& options = {});
     ~EnvDistribution();
     EnvDistribution(EnvDistribution&&) noexcept;
     EnvDistribution& operator=(EnvDistribution&&) noexcept;
@@ -132,11 +148,28 @@ public:
     uint32_t alias_threshold(uint32_t i) const noexcept;
     uint32_t alias_of(uint32_t i) const noexcept;
 
-    struct Impl;
+    struct Impl;  ///< opaque (src/env/env_impl.h)
+    /// For the library's own tests and benchmarks.
+    const Impl& impl() const noexcept { return *impl_; }
 
 private:
     std::unique_ptr<Impl> impl_;
 };
+
+/// A procedural lat-long sky for the commands and benchmarks (width x height, RGB): a blue
+/// gradient above the horizon, grey ground below, and a sun of angular radius 0.5 degrees
+/// (at least the one pixel holding its centre; elevation 30 degrees, s = 0.3) whose
+/// radiance is 1e5 x the mean of the rest.
+Image builtin_sky(int width, int height);
+
+/// Named float channels of an image file, one value per pixel (e.g. dx, dy, dz of a
+/// direction file); any other channels are ignored. Throws Error naming the file and the
+/// missing channel.
+struct ChannelArrays {
+    int width = 0, height = 0;
+    std::vector<std::vector<float>> channels;  ///< in the order asked for
+};
+ChannelArrays read_named_channels(const std::string& filename, const std::vector<std::string>& names);
 
 /// The alias method's pick from two words: index (u0 * n) >> 32, and whether to keep it
 /// (u1 < threshold). Exposed so tests can check the split directly.

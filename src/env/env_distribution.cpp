@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
 #include "batchtex/env_sampling.h"
+#include "env/env_impl.h"
 #include "env/env_tables.h"
 #include "kernels/env_kernels.h"
 #include "reference/env_sample.h"
@@ -37,16 +39,6 @@ const EnvKernels* env_kernels_for(Isa isa) noexcept {
     }
 }
 }  // namespace detail
-
-struct EnvDistribution::Impl {
-    EnvBuildStats stats;
-    std::vector<uint32_t> alias;  // threshold, alias per pixel
-    std::vector<float> pdf;
-    std::vector<double> prob, solid_angle;
-    std::vector<float> rows, cols, radiance;
-    std::vector<double> row_cdf, col_cdf;
-    detail::EnvTables t;
-};
 
 namespace {
 
@@ -124,7 +116,8 @@ void build_cdf(const double* w, size_t bins, double* cdf) {
 
 }  // namespace
 
-EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Impl>()) {
+EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions& options)
+    : impl_(std::make_unique<Impl>()) {
     Impl& m = *impl_;
     detail::EnvTables& t = m.t;
     if (map.nfaces() == 0 || map.width() < 1 || map.height() < 1)
@@ -140,7 +133,7 @@ EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Imp
     t.height = t.cube ? uint32_t(6 * w) : uint32_t(h);
     const int nc = map.nchannels();
     t.rad_channels = nc >= 3 ? 3 : 1;
-    m.radiance.resize(size_t(n) * t.rad_channels);
+    m.radiance.resize(size_t(n) * t.rad_channels + 3);  // + 3: a 16-byte load at any pixel
 
     // Weights = luminance x exact solid angle, in double.
     EnvBuildStats& st = m.stats;
@@ -178,6 +171,21 @@ EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Imp
         sum = compensated_sum(weight);
     }
     st.integral = st.black ? 0 : sum;
+    if (options.mis_compensation && !st.black) {
+        double solid = 0;
+        for (double a : m.solid_angle) solid += a;
+        const double mean = sum / solid;
+        std::vector<double> lc(n), wc(n);
+        for (size_t k = 0; k < n; ++k) {
+            lc[k] = std::max(lum[k] - mean, 0.0);
+            wc[k] = lc[k] * m.solid_angle[k];
+        }
+        const double sc = compensated_sum(wc);
+        if (sc > 0) {
+            lum.swap(lc), weight.swap(wc), sum = sc;
+            st.compensated = true;
+        }
+    }
     m.prob.resize(n);
     m.pdf.resize(n);
     for (size_t k = 0; k < n; ++k) {
@@ -185,7 +193,19 @@ EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Imp
         m.prob[k] = weight[k] / sum;
         m.pdf[k] = float(lum[k] / sum);
     }
-    build_alias(weight, sum, m.alias);
+    {
+        std::vector<uint32_t> two;
+        build_alias(weight, sum, two);
+        constexpr int kS = detail::EnvTables::kAliasStride;
+        m.alias.resize(size_t(n) * kS);
+        for (size_t k = 0; k < n; ++k) {
+            const uint32_t a = two[2 * k + 1];
+            m.alias[kS * k] = two[2 * k];
+            m.alias[kS * k + 1] = a;
+            std::memcpy(&m.alias[kS * k + 2], &m.pdf[k], 4);
+            std::memcpy(&m.alias[kS * k + 3], &m.pdf[a], 4);
+        }
+    }
 
     // CDF method: marginal over rows, conditional per row (both in double).
     std::vector<double> row_w(t.height);
@@ -203,7 +223,7 @@ EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Imp
     // Lat-long warp tables (floats from double).
     if (!t.cube) {
         t.dphi = 2 * kPi / double(w);
-        m.rows.resize(2 * size_t(h));
+        m.rows.assign(4 * size_t(h), 0.0f);
         for (uint32_t row = 0; row < h; ++row) {
             const double half0 = 0.5 * kPi * row / double(h), half1 = 0.5 * kPi * (row + 1) / double(h);
             double e0, e1;
@@ -212,21 +232,21 @@ EnvDistribution::EnvDistribution(const EnvMap& map) : impl_(std::make_unique<Imp
             } else {
                 e0 = 2 * std::cos(half0) * std::cos(half0), e1 = 2 * std::cos(half1) * std::cos(half1);
             }
-            m.rows[2 * row] = float(e0);
-            m.rows[2 * row + 1] = float(e1 - e0);
+            m.rows[4 * row] = float(e0);
+            m.rows[4 * row + 1] = float(e1 - e0);
         }
-        m.cols.resize(2 * size_t(w));
-        for (uint32_t col = 0; col < w; ++col) {
-            const double phi = t.dphi * (col + 0.5);
-            m.cols[2 * col] = float(std::sin(phi));
-            m.cols[2 * col + 1] = float(std::cos(phi));
-        }
+        // Error of the kernels' lookup of a sampled point, in pixels (col + u in float
+        // 6e-8 W, the azimuth 2.4e-7, sin/cos 1.2e-7, atan2 2.5e-7 rad, rounding of the row
+        // table, of e and of s, t): azimuth < 2.2e-7 W, polar < 4e-7 H; a margin dv in v
+        // is at least dv / 2 pixel in theta (pole rows included). Four times that, at
+        // least 2^-10.
+        t.edge_u = float(std::min(0.25, std::max(0x1.0p-10, 4 * 2.2e-7 * double(w))));
+        t.edge_v = float(std::min(0.25, std::max(0x1.0p-10, 2 * 4 * 4e-7 * double(h))));
     }
     t.radiance = m.radiance.data();
     t.alias = m.alias.data();
     t.pdf = m.pdf.data();
     t.rows = m.rows.data();
-    t.cols = m.cols.data();
     t.row_cdf = m.row_cdf.data();
     t.col_cdf = m.col_cdf.data();
 }
@@ -251,8 +271,8 @@ Isa resolve(const detail::EnvTables& t, const EnvSampleConfig& c, bool sampling)
         throw Error(std::string("environment sampling: ISA ") + isa_name(isa) +
                     " is not supported by this CPU");
     if (t.cube || (sampling && c.method == EnvSampleMethod::Cdf)) return Isa::Scalar;
-    // 32-bit gather offsets: radiance offsets 3 k must fit.
-    if (uint64_t(t.n) * uint64_t(t.rad_channels) >= (uint64_t(1) << 31)) return Isa::Scalar;
+    // 32-bit gather offsets: radiance offsets 3 k and alias entries 4 k (in floats).
+    if (uint64_t(t.n) * 4 >= (uint64_t(1) << 31)) return Isa::Scalar;
     return isa;
 }
 
@@ -324,7 +344,11 @@ double EnvDistribution::pixel_solid_angle(uint32_t pixel) const noexcept {
     return impl_->solid_angle[pixel];
 }
 float EnvDistribution::pixel_pdf(uint32_t pixel) const noexcept { return impl_->pdf[pixel]; }
-uint32_t EnvDistribution::alias_threshold(uint32_t i) const noexcept { return impl_->alias[2 * size_t(i)]; }
-uint32_t EnvDistribution::alias_of(uint32_t i) const noexcept { return impl_->alias[2 * size_t(i) + 1]; }
+uint32_t EnvDistribution::alias_threshold(uint32_t i) const noexcept {
+    return impl_->alias[size_t(i) * detail::EnvTables::kAliasStride];
+}
+uint32_t EnvDistribution::alias_of(uint32_t i) const noexcept {
+    return impl_->alias[size_t(i) * detail::EnvTables::kAliasStride + 1];
+}
 
 }  // namespace batchtex

@@ -14,23 +14,29 @@ struct EnvTables {
     uint32_t n = 0;
     uint32_t width = 0;
     uint32_t height = 0;
-    /// Alias table: 2 words per pixel, threshold then alias.
+    /// Alias table: kAliasStride words per entry i: the threshold, the alias, and the pdf
+    /// bits of i and of the alias, so one sample touches one 16-byte entry (one cache line)
+    /// where a separate pdf table would cost a second random access.
+    static constexpr int kAliasStride = 4;
     const uint32_t* alias = nullptr;
     /// pdf in solid angle per pixel (0 exactly for a pixel of weight 0).
     const float* pdf = nullptr;
-    /// Lat-long rows, 2 floats each: e0 and de, with e = e0 + de * v the distance from the
+    /// Lat-long rows, 4 floats each (e0, de, 0, 0: one 16-byte load per lane): e0 and de, with e = e0 + de * v the distance from the
     /// nearer pole in cos(theta): cos(theta) = sgn (1 - e), sgn = +1 for rows with
     /// 2 row + 1 <= height (north, and the equator row of an odd height) else -1.
     const float* rows = nullptr;
-    /// Lat-long columns, 2 floats each: sin and cos of the centre azimuth (col + 0.5) dphi.
-    const float* cols = nullptr;
     double dphi = 0;  ///< 2 pi / width
+    /// Kernels: points with su in [edge_u, 1 - edge_u] and sv in [edge_v, 1 - edge_v] are
+    /// farther from the pixel's edges than the vector trig can err (bound in
+    /// env_distribution.cpp), so their lookup is known to give the pixel back.
+    float edge_u = 0.5f, edge_v = 0.5f;
     /// CDF method: the marginal over rows (height + 1 doubles, 0 .. 1 exactly) and the
     /// conditional of each row (width + 1 doubles per row, 0 .. 1 exactly; a row of zero
     /// weight is never chosen).
     const double* row_cdf = nullptr;
     const double* col_cdf = nullptr;
-    /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map.
+    /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map;
+    /// 3 floats of padding after the last, so 4 floats can be loaded at any pixel.
     const float* radiance = nullptr;
     int rad_channels = 3;
 };

@@ -95,14 +95,15 @@ BATCHTEX_HOT void sincos_fast(const F& x, F& s_out, F& c_out) {
 }
 
 /// atan2(y, x) with std's signs and quadrants (zeros included): the ratio of the smaller
-/// to the larger magnitude, one reduction by pi/4 above tan(pi/8), and the Cephes atanf
-/// polynomial. Max error vs std::atan2: 2.5e-7 absolute (tests/env_sample_test.cpp).
+/// to the larger magnitude, reduced by pi/4 above tan(pi/8) (with one division either way:
+/// (mn - mx) / (mn + mx) is the reduced ratio), and the Cephes atanf polynomial. Max error
+/// vs std::atan2: 2.5e-7 absolute (tests/env_sample_test.cpp).
 BATCHTEX_HOT F atan2_fast(const F& y, const F& x) {
     const F ax = xsimd::abs(x), ay = xsimd::abs(y);
     const F mx = xsimd::max(ax, ay), mn = xsimd::min(ax, ay);
-    const F a = xsimd::select(mx > F(0.0f), mn / mx, F(0.0f));
-    const M big = a > F(0.414213562f);
-    const F z = xsimd::select(big, (a - F(1.0f)) / (a + F(1.0f)), a);
+    const M big = mn > F(0.414213562f) * mx;
+    const F num = xsimd::select(big, mn - mx, mn), den = xsimd::select(big, mn + mx, mx);
+    const F z = xsimd::select(den > F(0.0f), num / den, F(0.0f));
     const F z2 = z * z;
     F p = fmadd(F(8.05374449538e-2f), z2, F(-1.38776856032e-1f));
     p = fmadd(p, z2, F(1.99777106478e-1f));
@@ -137,10 +138,14 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     const I u0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[0]));
     const I u1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[1]));
     // Pick: index from u0, coin from u1 (separate words), then the entry's threshold and alias.
+    // One 16-byte entry: threshold, alias, and both pdfs (kAliasStride = 4 words), with
+    // one 128-bit load per lane and a transpose (faster than four gathers here).
     const I idx = mulhi_u32(u0, t.n);
-    const I thr = gather_i32<8>(t.alias, idx);
-    const I ali = gather_i32<8>(t.alias + 1, idx);
-    const I k = xsimd::select(less_u32(u1, thr), idx, ali);
+    F e_thr, e_ali, e_pi, e_pa;
+    fetch4(reinterpret_cast<const float*>(t.alias), idx << 2, false, e_thr, e_ali, e_pi, e_pa);
+    const MI keep = less_u32(u1, xsimd::bitwise_cast<I>(e_thr));
+    const I k = xsimd::select(keep, idx, xsimd::bitwise_cast<I>(e_ali));
+    const F pdf = xsimd::select(xsimd::bool_cast(keep), e_pi, e_pa);
     // Row and column of k: a float quotient (off by at most one for height < 2^20), fixed up.
     const I wi(int32_t(t.width));
     I row = xsimd::to_int(xsimd::to_float(k) * F(1.0f / float(t.width)));
@@ -148,43 +153,47 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     const MI under = col < I(0), over = col >= wi;
     row = xsimd::select(under, row - I(1), xsimd::select(over, row + I(1), row));
     col = xsimd::select(under, col + wi, xsimd::select(over, col - wi, col));
-    const F e0 = gather_f32<8>(t.rows, row), de = gather_f32<8>(t.rows + 1, row);
-    const F sin_c = gather_f32<8>(t.cols, col), cos_c = gather_f32<8>(t.cols + 1, col);
+    F e0, de, unused;
+    fetch4(t.rows, row << 2, false, e0, de, unused, unused);
     const M north = xsimd::bool_cast(row + row + I(1) <= I(int32_t(t.height)));
     // The point: azimuth offset from the column's centre, e linear in v (uniform solid angle).
     const F su = word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2])));
     const F sv = word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3])));
-    F sa, ca;
-    sincos_fast((su - F(0.5f)) * F(float(t.dphi)), sa, ca);
-    auto direction = [&](const F& sin_a, const F& cos_a, const F& v, F& x, F& y, F& z) {
-        const F sin_p = fmadd(sin_c, cos_a, cos_c * sin_a), cos_p = fmadd(cos_c, cos_a, -(sin_c * sin_a));
-        const F e = fmadd(de, v, e0);
+    // The azimuth in float, shifted by pi into sincos_fast's range (sin and cos change sign).
+    const F colf = xsimd::to_float(col);
+    auto direction = [&](const F& pu, const F& pv, F& x, F& y, F& z) {
+        F sin_p, cos_p;
+        sincos_fast(fmadd(colf + pu, F(float(t.dphi)), F(-kPiF)), sin_p, cos_p);
+        const F e = fmadd(de, pv, e0);
         const F sin_t = xsimd::sqrt(xsimd::max(e * (F(2.0f) - e), F(0.0f)));
         y = xsimd::select(north, F(1.0f) - e, e - F(1.0f));
-        x = sin_t * sin_p;
-        z = -(sin_t * cos_p);
+        x = -(sin_t * sin_p);
+        z = sin_t * cos_p;
     };
     F x, y, z;
-    direction(sa, ca, sv, x, y, z);
+    direction(su, sv, x, y, z);
     // A point rounded into the neighbour pixel goes to the centre (as the reference does).
-    const MI moved = pixel_of(t, x, y, z) != k;
-    if (xsimd::any(moved)) {
+    // Only a block with a point near a pixel edge can have one: the others skip the lookup.
+    const F lo_u(t.edge_u), hi_u(1.0f - t.edge_u), lo_v(t.edge_v), hi_v(1.0f - t.edge_v);
+    const M interior = (su >= lo_u) & (su <= hi_u) & (sv >= lo_v) & (sv <= hi_v);
+    if (xsimd::all(interior)) {
+        // (nothing to check)
+    } else if (const MI moved = pixel_of(t, x, y, z) != k; xsimd::any(moved)) {
         F cx, cy, cz;
-        direction(F(0.0f), F(1.0f), F(0.5f), cx, cy, cz);
+        direction(F(0.5f), F(0.5f), cx, cy, cz);
         const M m = xsimd::bool_cast(moved);
         x = xsimd::select(m, cx, x), y = xsimd::select(m, cy, y), z = xsimd::select(m, cz, z);
     }
     x.store_unaligned(o.dx);
     y.store_unaligned(o.dy);
     z.store_unaligned(o.dz);
-    gather_f32<4>(t.pdf, k).store_unaligned(o.pdf);
+    pdf.store_unaligned(o.pdf);
     if (o.pixel) k.store_unaligned(reinterpret_cast<int32_t*>(o.pixel));
     if (o.r || o.g || o.b) {
         const bool rgb = t.rad_channels == 3;
-        const I off = rgb ? k * I(3) : k;
-        const F r = gather_f32<4>(t.radiance, off);
-        const F g = rgb ? gather_f32<4>(t.radiance, off + I(1)) : r;
-        const F b = rgb ? gather_f32<4>(t.radiance, off + I(2)) : r;
+        F r, g, b, pad;
+        fetch4(t.radiance, rgb ? k * I(3) : k, false, r, g, b, pad);
+        if (!rgb) g = r, b = r;
         if (o.r) r.store_unaligned(o.r);
         if (o.g) g.store_unaligned(o.g);
         if (o.b) b.store_unaligned(o.b);
@@ -197,7 +206,14 @@ P* at(P* p, size_t i) { return p ? p + i : nullptr; }
 void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                   size_t begin, size_t end) noexcept {
     size_t i = begin;
+    // Large maps are bound by the random table reads: prefetch the entries kAhead samples
+    // ahead (the indices are known from u0 alone).
+    constexpr size_t kAhead = 8 * W;
+    const bool prefetch = size_t(t.n) * 16 > (size_t(1) << 20);
     for (; i + W <= end; i += W) {
+        if (prefetch && i + kAhead + W <= end)
+            for (size_t j = i + kAhead; j < i + kAhead + W; ++j)
+                __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) * EnvTables::kAliasStride);
         const uint32_t* const u[4] = {in.u0 + i, in.u1 + i, in.u2 + i, in.u3 + i};
         sample_block(t, u, {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i),
                             at(out.r, i), at(out.g, i), at(out.b, i), at(out.pixel, i)});
