@@ -157,20 +157,25 @@ TEST_CASE("scene_file: errors name the file, the line, the key path and the valu
 
 TEST_CASE("scene_file: normal maps and environments are validated, and refused until supported") {
     const std::string lean = std::string(kMinimal).substr(0, std::string(kMinimal).size() - 1) +
-                             ",\n \"normal_map\": {\"type\": \"bumps\", \"frequency\": 8}}";
+                             ",\n \"normal_map\": {\"type\": \"bumps\", \"seed\": 8}}";
     SceneParseOptions allow;
     allow.allow_unsupported = true;
     const SceneDesc sc = parse_scene(lean, "l.json", allow);
     REQUIRE(sc.normal_map);
-    CHECK(sc.normal_map->frequency == 8);
+    CHECK(sc.normal_map->seed == 8);
     if (!lean_supported()) {
         const std::string e = error_of(lean);
         CHECK(e.find("x.json:2: normal_map") != std::string::npos);
         CHECK(e.find("not supported yet") != std::string::npos);
     }
     const std::string env = std::string(kMinimal).substr(0, std::string(kMinimal).size() - 1) +
-                            ", \"environment\": {\"type\": \"sky\", \"layout\": \"octahedral\"}}";
-    CHECK(error_of(env, allow).find("environment.layout: 'octahedral'") != std::string::npos);
+                            ", \"environment\": {\"type\": \"octahedral\"}}";
+    CHECK(error_of(env, allow).find("environment.type: 'octahedral'") != std::string::npos);
+    // LEAN runs on the ground plane only.
+    const std::string sphere_lean = R"({"geometry": {"type": "sphere"}, "texture": {"type": "checker"},
+        "normal_map": {"type": "bumps"}})";
+    CHECK(error_of(sphere_lean, allow).find("normal_map: LEAN shading runs on the ground plane") !=
+          std::string::npos);
     const std::string bad_nm = std::string(kMinimal).substr(0, std::string(kMinimal).size() - 1) +
                                ", \"normal_map\": {\"type\": \"bumps\", \"roughnes\": 0.1}}";
     CHECK(error_of(bad_nm, allow).find("normal_map.roughnes: unknown key") != std::string::npos);

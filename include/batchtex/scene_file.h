@@ -74,24 +74,30 @@ struct TextureDesc {
     bool linearize_srgb = true;
 };
 
-/// LEAN shading (issue 5). Parsed and validated; sampled only where the build has LEAN.
+/// LEAN shading (issue 5): the bumps filter into roughness. The LEAN scene is the ground
+/// plane (geometry infinite_plane, camera given by height and pitch) under a directional
+/// light; its rows are each run's filter with naive filtered normals and with LEAN.
 struct NormalMapDesc {
     std::string type = "bumps";  ///< "bumps" (procedural height field) or "file"
-    std::string path;
-    int size = 512;
-    double frequency = 16.0;  ///< bumps per texture side
-    double amplitude = 0.05;  ///< height, in texture units
-    double roughness = 0.2;   ///< Beckmann base roughness
-    std::array<double, 3> light_direction{0.3, 1.0, -0.5};
+    std::string path;            ///< file: a normal map (Unorm integer or Signed float)
+    bool flip_y = false;         ///< file: green points up (OpenGL style)
+    int size = 512;              ///< bumps: texels per side
+    uint64_t seed = 1;           ///< bumps
+    double roughness = 0.05;     ///< Beckmann base roughness alpha
+    double f0 = 0.9;             ///< Schlick reflectance at normal incidence
+    std::array<double, 3> light_direction{0.0, 0.25, 1.0};  ///< world, toward the light
+    double irradiance = 0.25;
 };
 
-/// Image-based lighting (issue 4). Parsed and validated; used where the build has env maps.
+/// Image-based lighting (issue 4): the environment is the background (filtered lookups
+/// by direction) and lights the geometry through importance sampling.
 struct EnvironmentDesc {
-    std::string type = "sky";  ///< "sky" (procedural sun and sky) or "file"
-    std::string path;
-    std::string layout = "latlong";  ///< "latlong" or "cube"
-    int width = 512;                 ///< procedural lat-long width (height = width / 2)
-    int samples = 16;                ///< importance-sampled lighting samples per pixel
+    std::string type = "sky";  ///< "sky" (procedural: gradient, ground, sun) or "file"
+    std::string path;          ///< file: a lat-long or cube map
+    int width = 512;           ///< sky: lat-long width (height = width / 2)
+    double sun = 1e3;          ///< sky: sun radiance over the sky's mean
+    double sun_size_deg = 2;   ///< sky: sun diameter
+    int samples = 16;          ///< importance-sampled light samples per pixel
     double intensity = 1.0;
 };
 

@@ -28,11 +28,13 @@
 //   texture_options  { wrap: "periodic" | swrap: ..., twrap: ... }
 //                      (black | clamp | periodic | mirror)
 //   background       [r, g, b] or [r, g, b, a]  (default: the texture's mean)
-//   normal_map       { type: "bumps" | "file", path, size: 512, frequency: 16,
-//                      amplitude: 0.05, roughness: 0.2, light_direction: [0.3, 1, -0.5] }
-//                      LEAN shading (issue 5)
-//   environment      { type: "sky" | "file", path, layout: "latlong" | "cube",
-//                      width: 512, samples: 16, intensity: 1 }
+//   normal_map       { type: "bumps" (size: 512, seed: 1) | "file" (path, flip_y: false),
+//                      roughness: 0.05, f0: 0.9, light_direction: [0, 0.25, 1] (toward
+//                      the light, y > 0), irradiance: 0.25 }
+//                      LEAN shading (issue 5); only on an infinite_plane seen by a pitch
+//                      camera at [0, h, 0]
+//   environment      { type: "sky" (width: 512, sun: 1000, sun_size_deg: 2) | "file"
+//                      (path: a lat-long or cube map), samples: 16, intensity: 1 }
 //                      image-based lighting (issue 4)
 //   truth            { samples: 512, seed: 1 }
 //   timing           { repeat: 5 }   timing runs per row; the median is reported
@@ -384,15 +386,18 @@ void read_normal_map(Obj o, NormalMapDesc& n, const std::string& file) {
         const std::string p = o.required_string("path");
         n.path = resolve(file, p);
         if (!exists(n.path)) o.fail("path", "'" + p + "': no such file (looked for " + n.path + ")");
+        n.flip_y = o.boolean("flip_y", n.flip_y);
     } else if (n.type == "bumps") {
-        n.size = o.integer("size", n.size, 4, 16384);
-        n.frequency = o.number("frequency", n.frequency, 1e-3, 1e4);
-        n.amplitude = o.number("amplitude", n.amplitude, 0, 1e3);
+        n.size = o.integer("size", n.size, 8, 16384);
+        n.seed = uint64_t(o.integer("seed", 1, 0, 1 << 30));
     } else {
         o.fail("type", "'" + n.type + "' is not a normal-map type (bumps, file)");
     }
-    n.roughness = o.number("roughness", n.roughness, 1e-4, 10);
+    n.roughness = o.number("roughness", n.roughness, 0, 10);
+    n.f0 = o.number("f0", n.f0, 0, 1);
     n.light_direction = o.vec<3>("light_direction", n.light_direction);
+    if (!(n.light_direction[1] > 0)) o.fail("light_direction", "must point above the plane (y > 0)");
+    n.irradiance = o.number("irradiance", n.irradiance, 0, 1e9);
     o.finish("normal_map type " + n.type);
 }
 
@@ -404,12 +409,11 @@ void read_environment(Obj o, EnvironmentDesc& e, const std::string& file) {
         if (!exists(e.path)) o.fail("path", "'" + p + "': no such file (looked for " + e.path + ")");
     } else if (e.type == "sky") {
         e.width = o.integer("width", e.width, 8, 16384);
+        e.sun = o.number("sun", e.sun, 0, 1e9);
+        e.sun_size_deg = o.number("sun_size_deg", e.sun_size_deg, 0.01, 179);
     } else {
         o.fail("type", "'" + e.type + "' is not an environment type (sky, file)");
     }
-    e.layout = o.string("layout", e.layout);
-    if (e.layout != "latlong" && e.layout != "cube")
-        o.fail("layout", "'" + e.layout + "' is not one of latlong, cube");
     e.samples = o.integer("samples", e.samples, 1, 65536);
     e.intensity = o.number("intensity", e.intensity, 0, 1e9);
     o.finish("environment type " + e.type);
@@ -542,11 +546,13 @@ std::string SceneDesc::key() const {
     k["wrap"] = {wrap_name(swrap), wrap_name(twrap)};
     k["background"] = background;
     if (normal_map)
-        k["normal_map"] = {normal_map->type, normal_map->path, normal_map->size, normal_map->frequency,
-                           normal_map->amplitude, normal_map->roughness, normal_map->light_direction};
+        k["normal_map"] = {normal_map->type, normal_map->path, normal_map->flip_y, normal_map->size,
+                           normal_map->seed, normal_map->roughness, normal_map->f0,
+                           normal_map->light_direction, normal_map->irradiance};
     if (environment)
-        k["environment"] = {environment->type, environment->path, environment->layout,
-                            environment->width, environment->samples, environment->intensity};
+        k["environment"] = {environment->type,  environment->path,         environment->width,
+                            environment->sun,   environment->sun_size_deg, environment->samples,
+                            environment->intensity};
     k["truth"] = {truth_samples, truth_seed};
     return k.dump();
 }
@@ -607,6 +613,11 @@ SceneDesc parse_scene(const std::string& text, const std::string& file,
     if (o.has("normal_map")) {
         sc.normal_map.emplace();
         read_normal_map(Obj(ctx, o.at("normal_map"), "normal_map"), *sc.normal_map, file);
+        const CameraDesc& c = sc.camera;
+        if (sc.geometry.type != GeometryType::InfinitePlane || c.look_at || c.yaw_deg != 0 ||
+            c.position[0] != 0 || c.position[2] != 0)
+            o.fail("normal_map", "LEAN shading runs on the ground plane: geometry.type "
+                                 "infinite_plane, camera at [0, h, 0] given by pitch_deg (no look_at, yaw 0)");
         if (!lean_supported() && !popt.allow_unsupported)
             o.fail("normal_map", "LEAN normal-map shading is not supported yet in this build (issue 5)");
     }
