@@ -7,6 +7,9 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -78,6 +81,10 @@ std::vector<float> error_map(const Image& img, const Image& truth, int nc) {
 }
 
 }  // namespace
+
+// One row's image and heatmap (defined after write_images).
+static void write_row_images(const Report& rep, const RowResult& r, const std::vector<float>& map,
+                             float scale);
 
 std::string machine_description() {
     std::string cpu = read_first("/proc/cpuinfo", "model name");
@@ -229,13 +236,37 @@ void write_images(const Report& rep) {
         scale = p995[p995.size() / 2];
     }
     if (!(scale > 0)) scale = 1;
-    for (size_t i = 0; i < rep.rows.size(); ++i) {
-        const RowResult& r = rep.rows[i];
+    // PNG encoding dominates: the rows go to every core, each file written by one thread.
+    std::atomic<size_t> next{0};
+    std::mutex fail_mutex;
+    std::string failure;
+    auto worker = [&] {
+        for (size_t i; (i = next++) < rep.rows.size();) {
+            try {
+                write_row_images(rep, rep.rows[i], maps[i], scale);
+            } catch (const std::exception& e) {
+                std::lock_guard<std::mutex> lock(fail_mutex);
+                if (failure.empty()) failure = e.what();
+            }
+        }
+    };
+    std::vector<std::thread> pool;
+    const unsigned nt = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
+    for (unsigned t = 1; t < nt; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+    if (!failure.empty()) throw Error(failure);
+    std::ofstream(rep.dir + "/heat-scale.txt") << scale << "\n";
+}
+
+static void write_row_images(const Report& rep, const RowResult& r, const std::vector<float>& map,
+                             float scale) {
+    {
         const std::string slug = row_slug(r);
         write_image(rep.dir + "/" + slug + ".png", r.image);
         const int w = r.image.width, h = r.image.height;
         OIIO::ImageBuf err(OIIO::ImageSpec(w, h, 1, OIIO::TypeDesc::FLOAT));
-        std::vector<float> v = maps[i];
+        std::vector<float> v = map;
         for (float& x : v) x = std::min(1.0f, x / scale);
         err.set_pixels(err.roi(), OIIO::TypeDesc::FLOAT, v.data());
         // OIIO's named maps hold display (sRGB-encoded) values, as matplotlib's do: they
@@ -246,7 +277,6 @@ void write_images(const Report& rep) {
         if (heat.has_error() || !heat.write(f, OIIO::TypeDesc::UINT8))
             throw Error("cannot write heatmap '" + f + "': " + heat.geterror());
     }
-    std::ofstream(rep.dir + "/heat-scale.txt") << scale << "\n";
 }
 
 void write_plot(Report& rep) {
