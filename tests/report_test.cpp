@@ -56,6 +56,18 @@ TEST_CASE("scene_run: a scene without normal map or environment builds neither")
     if (!lean_supported()) CHECK_THROWS_WITH_AS(PreparedScene(lean, rec), doctest::Contains("not supported yet"), Error);
 }
 
+TEST_CASE("scene_run: a scene that sees nothing, or a camera inside the sphere, is an error naming the file") {
+    SceneRecord rec;
+    const SceneDesc up = parse_scene(R"({"camera": {"pitch_deg": -30},
+        "geometry": {"type": "infinite_plane", "period": 1}, "texture": {"type": "checker", "size": 16}})",
+                                     "up.json");
+    CHECK_THROWS_WITH_AS(PreparedScene(up, rec), doctest::Contains("up.json: no pixel sees"), Error);
+    const SceneDesc inside = parse_scene(R"({"camera": {"position": [0, 1, 0]},
+        "geometry": {"type": "sphere", "center": [0, 1, 0], "radius": 3}, "texture": {"type": "checker", "size": 16}})",
+                                         "in.json");
+    CHECK_THROWS_WITH_AS(PreparedScene(inside, rec), doctest::Contains("in.json: camera.position"), Error);
+}
+
 TEST_CASE("scene_run: only the rows asked for are sampled, each with its stages") {
     SceneRecord rec;
     const SceneDesc desc = small_scene();

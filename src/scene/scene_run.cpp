@@ -105,7 +105,12 @@ PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec) : impl_(st
     m.texel_hash = fnv1a(l0.data, l0.size() * sizeof(float));
 
     t0 = Clock::now();
-    m.mapping = make_geometry(desc, m.tex.width(), m.tex.height());
+    const std::string where = desc.file.empty() ? std::string("scene ") + desc.name : desc.file;
+    try {
+        m.mapping = make_geometry(desc, m.tex.width(), m.tex.height());
+    } catch (const Error& e) {
+        throw Error(where + ": " + e.what());
+    }
     std::vector<float> bg = desc.background;
     if (bg.empty())
         for (double v : m.tex.mean()) bg.push_back(float(v));
@@ -113,6 +118,9 @@ PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec) : impl_(st
     m.mapping->set_background(bg);
     m.all = m.mapping->requests(desc.swrap, desc.twrap);
     m.hits = compact_hits(m.all);
+    if (m.hits.size() == 0)
+        throw Error(where + ": no pixel sees the " + geometry_name(desc.geometry.type) +
+                    " (check camera and geometry)");
 
     // Footprint classes and distance bands of the hits (for the error split).
     const size_t n = m.hits.size();
