@@ -177,3 +177,63 @@ TEST_CASE("scene_run: the Pareto front and the dominance check") {
     rows.push_back(row("batchtex", "e", 40, 0.004));
     CHECK(undominated_rows(rows, "batchtex", "oiio").empty());
 }
+
+TEST_CASE("scene_run: batchtex report writes every output, one csv row per filter and setting") {
+    const std::string dir = fresh_dir("report_cli");
+    const std::string scene = dir + "/tiny.json";
+    {
+        std::FILE* f = std::fopen(scene.c_str(), "w");
+        REQUIRE(f);
+        std::fputs(R"({"image": {"width": 48, "height": 32},
+          "geometry": {"type": "infinite_plane", "magnification": 2},
+          "texture": {"type": "checker", "size": 64, "checks": 8},
+          "truth": {"samples": 8}, "timing": {"repeat": 1},
+          "runs": ["bilinear", {"filter": "aniso", "anisotropic": 4}]})",
+                   f);
+        std::fclose(f);
+    }
+    const std::string out = dir + "/out";
+    const std::string cmd = std::string(BATCHTEX_CLI) + " report " + scene + " -o " + out +
+                            " --compare oiio -q > " + dir + "/stdout.txt 2>&1";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    auto read = [](const std::string& f) {
+        std::FILE* fp = std::fopen(f.c_str(), "r");
+        std::string s;
+        if (!fp) return s;
+        char buf[4096];
+        for (size_t n; (n = std::fread(buf, 1, sizeof buf, fp)) > 0;) s.append(buf, n);
+        std::fclose(fp);
+        return s;
+    };
+    const std::string csv = read(out + "/report.csv");
+    REQUIRE(!csv.empty());
+    CHECK(csv.rfind("scene,filter,settings,ns_per_sample,rmse,psnr,max_abs,engine", 0) == 0);
+    size_t lines = 0, oiio = 0, batchtex = 0;
+    for (size_t p = 0; (p = csv.find('\n', p)) != std::string::npos; ++p) ++lines;
+    for (size_t p = 0; (p = csv.find(",oiio,", p)) != std::string::npos; ++p) ++oiio;
+    for (size_t p = 0; (p = csv.find(",batchtex,", p)) != std::string::npos; ++p) ++batchtex;
+    CHECK(lines == 1 + 2 + 7);  // header, the two runs, OIIO's seven modes
+    CHECK(batchtex == 2);
+    CHECK(oiio == 7);
+    CHECK(csv.find("tiny,aniso a=4,") != std::string::npos);
+    const std::string md = read(out + "/report.md");
+    CHECK(md.find("| batchtex | bilinear |") != std::string::npos);
+    CHECK(md.find("Pareto dominance") != std::string::npos);
+    CHECK(md.find("not built: LEAN moment maps (no normal_map)") != std::string::npos);
+    const std::string html = read(out + "/index.html");
+    CHECK(html.find("heat-batchtex-aniso_a4.png") != std::string::npos);
+    for (const char* f : {"truth.png", "batchtex-bilinear.png", "heat-batchtex-bilinear.png",
+                          "oiio-trilinear.png", "pareto.dat", "pareto.gp"}) {
+        INFO(f);
+        CHECK(!read(out + "/" + f).empty());
+    }
+    // The plot exists exactly when gnuplot does; otherwise the report says why.
+    if (std::system("command -v gnuplot > /dev/null 2>&1") == 0) CHECK(!read(out + "/pareto.png").empty());
+    else CHECK(md.find("No Pareto plot: gnuplot is not installed") != std::string::npos);
+    // No progress bars in a file, even without -q (stderr is not a terminal).
+    const std::string cmd2 = std::string(BATCHTEX_CLI) + " report " + scene + " -o " + out + " > " +
+                             dir + "/stdout2.txt 2> " + dir + "/stderr2.txt";
+    REQUIRE(std::system(cmd2.c_str()) == 0);
+    CHECK(read(dir + "/stderr2.txt").find('#') == std::string::npos);
+    CHECK(read(dir + "/stdout2.txt").find("truth: 8 subsamples/pixel (cached)") != std::string::npos);
+}

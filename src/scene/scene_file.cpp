@@ -685,6 +685,7 @@ SceneDesc builtin_scene() {
     {"filter": "trilinear", "norm": "svd"},
     {"filter": "aniso", "anisotropic": 4},
     {"filter": "ewa", "anisotropic": 4},
+    {"filter": "aniso", "isa": "sse4"},
     {"filter": "ewa", "threads": 2}
   ]
 })";
