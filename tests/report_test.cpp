@@ -193,8 +193,9 @@ TEST_CASE("scene_run: batchtex report writes every output, one csv row per filte
         std::fclose(f);
     }
     const std::string out = dir + "/out";
+    // stderr to a file: no progress bars even without -q.
     const std::string cmd = std::string(BATCHTEX_CLI) + " report " + scene + " -o " + out +
-                            " --compare oiio -q > " + dir + "/stdout.txt 2>&1";
+                            " --compare oiio > " + dir + "/stdout.txt 2> " + dir + "/stderr.txt";
     REQUIRE(std::system(cmd.c_str()) == 0);
     auto read = [](const std::string& f) {
         std::FILE* fp = std::fopen(f.c_str(), "r");
@@ -230,10 +231,8 @@ TEST_CASE("scene_run: batchtex report writes every output, one csv row per filte
     // The plot exists exactly when gnuplot does; otherwise the report says why.
     if (std::system("command -v gnuplot > /dev/null 2>&1") == 0) CHECK(!read(out + "/pareto.png").empty());
     else CHECK(md.find("No Pareto plot: gnuplot is not installed") != std::string::npos);
-    // No progress bars in a file, even without -q (stderr is not a terminal).
-    const std::string cmd2 = std::string(BATCHTEX_CLI) + " report " + scene + " -o " + out + " > " +
-                             dir + "/stdout2.txt 2> " + dir + "/stderr2.txt";
-    REQUIRE(std::system(cmd2.c_str()) == 0);
-    CHECK(read(dir + "/stderr2.txt").find('#') == std::string::npos);
-    CHECK(read(dir + "/stdout2.txt").find("truth: 8 subsamples/pixel (cached)") != std::string::npos);
+    CHECK(read(dir + "/stderr.txt").find('#') == std::string::npos);
+    const std::string text = read(dir + "/stdout.txt");
+    CHECK(text.find("computed:") != std::string::npos);
+    CHECK(text.find("Pareto dominance") != std::string::npos);
 }

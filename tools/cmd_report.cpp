@@ -35,8 +35,13 @@ void add_oiio_rows(const PreparedScene& sc, const Image& truth, const std::strin
     char name[64];
     std::snprintf(name, sizeof name, "/oiio-%016llx.tx", static_cast<unsigned long long>(h));
     const std::string tx = dir + name;
-    if (!file_exists(tx)) bench::write_tx(Image(sc.texture().level(0)), tx, d.swrap, d.twrap);
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool cached = file_exists(tx);
+    if (!cached) bench::write_tx(Image(sc.texture().level(0)), tx, d.swrap, d.twrap);
     const bench::OiioTexture oiio(tx, d.swrap, d.twrap);
+    rep.record.add("oiio setup",
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                   (cached ? "cached " : "wrote ") + tx + ", opened in a private TextureSystem");
     const int nc = sc.texture().nchannels();
     for (bench::OiioMode mode : bench::kAllOiioModes) {
         rep.rows.push_back(run_row(

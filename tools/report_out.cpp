@@ -148,7 +148,7 @@ std::string stages_text(const Report& rep) {
     std::ostringstream o;
     // The pipeline's order, whatever order the stages ran in.
     const char* order[] = {"load", "pyramid", "moment maps", "env distribution", "requests", "truth",
-                           "planning", "sampling", "shading", "output"};
+                           "oiio setup", "planning", "sampling", "shading", "output"};
     std::vector<StageTime> st = rep.record.stages;
     auto rank = [&](const std::string& n) {
         for (size_t i = 0; i < std::size(order); ++i)
