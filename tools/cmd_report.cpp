@@ -48,7 +48,7 @@ void add_oiio_rows(const PreparedScene& sc, const Image& truth, const std::strin
             sc, truth, "oiio", bench::oiio_mode_name(mode),
             "OIIO 2.4 TextureSystem, per-point texture(), 1 thread, maketx-style .tx",
             [&](const SampleRequests& req, float* result) { oiio.sample(mode, req, nc, result); },
-            d.repeat, progress, rep.record));
+            d.repeat, progress, rep.record, /*one_thread=*/true));
     }
 }
 
@@ -117,7 +117,8 @@ int cmd_report(const std::vector<std::string>& argv) {
                 desc.name.c_str(), desc.width, desc.height, geometry_name(desc.geometry.type),
                 sc.hits().size(), texture_type_name(desc.texture.type), sc.texture().width(),
                 sc.texture().height(), sc.texture().nchannels(), sc.texture().nlevels());
-    std::printf("truth: %d subsamples/pixel (%s); timing: median of %d runs; machine: %s\n\n",
+    std::printf("truth: %d subsamples/pixel (%s); timing: median of %d runs (thread CPU time; wall time "
+                "for rows on more threads); machine: %s\n\n",
                 desc.truth_samples, rep.record.truth_cached ? "cached" : "rendered", desc.repeat,
                 rep.machine.c_str());
     std::fflush(stdout);

@@ -107,9 +107,11 @@ using SampleFn = std::function<void(const SampleRequests& req, float* result)>;
 
 /// One row: fn runs once untimed (warm-up), then `repeat` timed runs, the median taken;
 /// its image (shaded) is scored against the truth. Records sampling and shading.
+/// one_thread: fn runs on the calling thread only, so it is timed by the thread's CPU time
+/// (robust to other load on a shared machine); otherwise by wall time.
 RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string& engine,
                   const std::string& label, const std::string& settings, const SampleFn& fn,
-                  int repeat, bool progress, SceneRecord& rec);
+                  int repeat, bool progress, SceneRecord& rec, bool one_thread);
 
 /// A batchtex row for a run; also records the planner's classification time (planning),
 /// for runs the planner plans.

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "batchtex/footprint.h"
 #include "batchtex/sampler.h"
@@ -22,6 +23,14 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The calling thread's CPU time: for work that runs on this thread only, it does not count
+// the time other processes of a shared machine hold the core.
+double thread_cpu_seconds() {
+    timespec ts;
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 uint64_t fnv1a(const void* data, size_t bytes, uint64_t h = 1469598103934665603ull) {
@@ -234,7 +243,7 @@ ErrorBreakdown score(const PreparedScene& sc, const Image& img, const Image& tru
 
 RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string& engine,
                   const std::string& label, const std::string& settings, const SampleFn& fn,
-                  int repeat, bool progress, SceneRecord& rec) {
+                  int repeat, bool progress, SceneRecord& rec, bool one_thread) {
     const RequestArrays& hits = sc.hits();
     const int nc = sc.texture().nchannels();
     std::vector<float> result(size_t(nc) * hits.size());
@@ -245,9 +254,15 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
     std::vector<double> times;
     for (int r = 0; r < repeat; ++r) {
         if (progress) progress_bar("timing", engine + " " + label, r, repeat);
-        const auto t1 = Clock::now();
-        fn(req, result.data());
-        times.push_back(since(t1));
+        if (one_thread) {
+            const double c0 = thread_cpu_seconds();
+            fn(req, result.data());
+            times.push_back(thread_cpu_seconds() - c0);
+        } else {
+            const auto t1 = Clock::now();
+            fn(req, result.data());
+            times.push_back(since(t1));
+        }
     }
     if (progress) progress_bar("timing", engine + " " + label, repeat, repeat);
     rec.add("sampling", since(t0),
@@ -292,7 +307,7 @@ RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpe
                    [&](const SampleRequests& req, float* result) {
                        sample(tex, opt, req, nc, result, config);
                    },
-                   repeat, progress, rec);
+                   repeat, progress, rec, run.threads == 1);
 }
 
 std::vector<size_t> pareto_front(const std::vector<RowResult>& rows, const std::string& engine) {
