@@ -60,6 +60,7 @@ add_library(batchtex_core OBJECT
   src/scene/procedural.cpp
   src/scene/scene_file.cpp
   src/scene/scene_run.cpp
+  src/scene/scene_lean.cpp
   src/env/envmap.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)

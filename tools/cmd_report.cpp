@@ -110,24 +110,37 @@ int cmd_report(const std::vector<std::string>& argv) {
     rep.machine = machine_description();
     const PreparedScene sc(desc, rep.record);
     rep.scene = &sc;
-    const Image truth = scene_truth(sc, dir, progress, rep.record);
-    rep.truth = &truth;
+    // A scene with a normal map is shaded (LEAN rows against a shading truth); any other
+    // scene's rows are its texture lookups against the texture truth.
+    const bool lean = bool(desc.normal_map);
+    Image truth;
+    if (!lean) truth = scene_truth(sc, dir, progress, rep.record);
 
-    std::printf("scene %s: %dx%d, %s, %zu textured pixels, texture %s %dx%d (%d ch, %d levels)\n",
+    std::printf("scene %s: %dx%d, %s, %zu textured pixels, texture %s %dx%d (%d ch, %d levels)%s\n",
                 desc.name.c_str(), desc.width, desc.height, geometry_name(desc.geometry.type),
                 sc.hits().size(), texture_type_name(desc.texture.type), sc.texture().width(),
-                sc.texture().height(), sc.texture().nchannels(), sc.texture().nlevels());
+                sc.texture().height(), sc.texture().nchannels(), sc.texture().nlevels(),
+                lean ? ", LEAN-shaded normal map" : "");
     std::printf("truth: %d subsamples/pixel (%s); timing: median of %d runs (thread CPU time; wall time "
                 "for rows on more threads); machine: %s\n\n",
-                desc.truth_samples, rep.record.truth_cached ? "cached" : "rendered", desc.repeat,
-                rep.machine.c_str());
+                desc.truth_samples, lean ? "shading truth, rendered per run" : rep.record.truth_cached ? "cached" : "rendered",
+                desc.repeat, rep.machine.c_str());
     std::fflush(stdout);
 
-    for (const RunSpec& run : desc.runs)
-        rep.rows.push_back(run_batchtex(sc, truth, run, desc.repeat, progress, rep.record));
-    if (compare == "oiio") add_oiio_rows(sc, truth, dir, progress, rep);
+    if (lean) {
+        LeanRows lr = run_lean_rows(sc, desc.repeat, progress, rep.record);
+        rep.rows = std::move(lr.rows);
+        truth = std::move(lr.truth);
+        if (compare == "oiio")
+            std::printf("(--compare oiio: OIIO has no LEAN shading; no OIIO rows for this scene)\n");
+    } else {
+        for (const RunSpec& run : desc.runs)
+            rep.rows.push_back(run_batchtex(sc, truth, run, desc.repeat, progress, rep.record));
+        if (compare == "oiio") add_oiio_rows(sc, truth, dir, progress, rep);
+    }
+    rep.truth = &truth;
 
-    if (compare == "oiio") {
+    if (compare == "oiio" && !lean) {
         const std::vector<size_t> left = undominated_rows(rep.rows, "batchtex", "oiio");
         if (left.empty()) {
             rep.dominance = "Pareto dominance holds: for every OIIO mode some batchtex row is faster "

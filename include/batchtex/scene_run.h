@@ -118,6 +118,16 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
 RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpec& run, int repeat,
                        bool progress, SceneRecord& rec);
 
+/// The rows of a scene with a normal map (LEAN, issue 5): for each run, "naive FILTER"
+/// (filtered normals, renormalised) and "lean FILTER" (LEAN moment maps), scored against a
+/// supersampled truth of the shading, which `truth` holds. Builds the moment maps
+/// (rec.moment_maps_built). Throws Error where the build has no LEAN.
+struct LeanRows {
+    std::vector<RowResult> rows;
+    Image truth;
+};
+LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, SceneRecord& rec);
+
 /// Indices of the rows of `engine` ("" = every row) on their Pareto front of (time,
 /// RMSE): no other such row is at most as slow and at most as wrong and better in one.
 /// Sorted by time.

@@ -474,7 +474,6 @@ std::string line_col(const std::string& text, size_t byte) {
 
 }  // namespace
 
-bool lean_supported() noexcept { return false; }
 bool environment_supported() noexcept { return false; }
 
 const char* geometry_name(GeometryType g) noexcept {
@@ -615,9 +614,10 @@ SceneDesc parse_scene(const std::string& text, const std::string& file,
         read_normal_map(Obj(ctx, o.at("normal_map"), "normal_map"), *sc.normal_map, file);
         const CameraDesc& c = sc.camera;
         if (sc.geometry.type != GeometryType::InfinitePlane || c.look_at || c.yaw_deg != 0 ||
-            c.position[0] != 0 || c.position[2] != 0)
+            c.position[0] != 0 || c.position[2] != 0 || sc.geometry.period > 0)
             o.fail("normal_map", "LEAN shading runs on the ground plane: geometry.type "
-                                 "infinite_plane, camera at [0, h, 0] given by pitch_deg (no look_at, yaw 0)");
+                                 "infinite_plane scaled by magnification, camera at [0, h, 0] given by "
+                                 "pitch_deg (no look_at, yaw 0)");
         if (!lean_supported() && !popt.allow_unsupported)
             o.fail("normal_map", "LEAN normal-map shading is not supported yet in this build (issue 5)");
     }
