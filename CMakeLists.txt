@@ -61,6 +61,7 @@ add_library(batchtex_core OBJECT
   src/scene/scene_file.cpp
   src/scene/scene_run.cpp
   src/scene/scene_lean.cpp
+  src/scene/scene_ibl.cpp
   src/env/envmap.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)

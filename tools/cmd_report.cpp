@@ -112,18 +112,22 @@ int cmd_report(const std::vector<std::string>& argv) {
     rep.scene = &sc;
     // A scene with a normal map is shaded (LEAN rows against a shading truth); any other
     // scene's rows are its texture lookups against the texture truth.
-    const bool lean = bool(desc.normal_map);
+    const bool lean = bool(desc.normal_map), ibl = bool(desc.environment);
+    if (lean && ibl) throw Error(desc.file + ": a scene has either a normal_map or an environment, not both (yet)");
     Image truth;
-    if (!lean) truth = scene_truth(sc, dir, progress, rep.record);
+    if (!lean && !ibl) truth = scene_truth(sc, dir, progress, rep.record);
 
     std::printf("scene %s: %dx%d, %s, %zu textured pixels, texture %s %dx%d (%d ch, %d levels)%s\n",
                 desc.name.c_str(), desc.width, desc.height, geometry_name(desc.geometry.type),
                 sc.hits().size(), texture_type_name(desc.texture.type), sc.texture().width(),
                 sc.texture().height(), sc.texture().nchannels(), sc.texture().nlevels(),
-                lean ? ", LEAN-shaded normal map" : "");
+                lean ? ", LEAN-shaded normal map" : ibl ? ", lit by its environment" : "");
     std::printf("truth: %d subsamples/pixel (%s); timing: median of %d runs (thread CPU time; wall time "
                 "for rows on more threads); machine: %s\n\n",
-                desc.truth_samples, lean ? "shading truth, rendered per run" : rep.record.truth_cached ? "cached" : "rendered",
+                desc.truth_samples,
+                lean  ? "shading truth, rendered per run"
+                : ibl ? "albedo and background truths, rendered"
+                : rep.record.truth_cached ? "cached" : "rendered",
                 desc.repeat, rep.machine.c_str());
     std::fflush(stdout);
 
@@ -133,6 +137,12 @@ int cmd_report(const std::vector<std::string>& argv) {
         truth = std::move(lr.truth);
         if (compare == "oiio")
             std::printf("(--compare oiio: OIIO has no LEAN shading; no OIIO rows for this scene)\n");
+    } else if (ibl) {
+        IblRows ir = run_ibl_rows(sc, progress, rep.record);
+        rep.rows = std::move(ir.rows);
+        truth = std::move(ir.truth);
+        if (compare == "oiio")
+            std::printf("(--compare oiio: not for lit scenes; no OIIO rows for this scene)\n");
     } else {
         for (const RunSpec& run : desc.runs)
             rep.rows.push_back(run_batchtex(sc, truth, run, desc.repeat, progress, rep.record));
@@ -140,7 +150,7 @@ int cmd_report(const std::vector<std::string>& argv) {
     }
     rep.truth = &truth;
 
-    if (compare == "oiio" && !lean) {
+    if (compare == "oiio" && !lean && !ibl) {
         const std::vector<size_t> left = undominated_rows(rep.rows, "batchtex", "oiio");
         if (left.empty()) {
             rep.dominance = "Pareto dominance holds: for every OIIO mode some batchtex row is faster "

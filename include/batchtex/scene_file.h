@@ -174,6 +174,12 @@ public:
     virtual bool derivatives(double x, double y, double d[4]) const = 0;
     /// Distance from the camera to the surface point (world units); false if it misses.
     virtual bool distance(double x, double y, double& dist) const = 0;
+    /// Unit surface normal (world, facing the camera) at an image point; false if it
+    /// misses or the geometry has none (the screen quad).
+    virtual bool normal(double x, double y, double n[3]) const = 0;
+    /// The camera ray direction (world, not normalised) through an image point and its
+    /// derivatives per pixel step in x and y; false for the screen quad.
+    virtual bool ray(double x, double y, double dir[3], double ddx[3], double ddy[3]) const = 0;
 
     /// Requests at every pixel centre; a periodic (mirror) axis reduced to [0, 1) ([0, 2))
     /// in double, so the float keeps its precision far from the origin.
@@ -195,6 +201,10 @@ MipPyramid make_texture(const SceneDesc& scene);
 
 /// A procedural texture's level 0 (Error for a file texture).
 Image procedural_texture(const TextureDesc& t);
+/// A procedural sun-and-sky lat-long environment (RGB, width x width/2): a blue gradient
+/// above the horizon, a patterned ground below, a sun disc of sun_size_deg whose radiance
+/// is about `sun` times the sky's mean.
+Image sky_environment(int width, double sun, double sun_size_deg);
 /// Procedural textures, RGBA float, size x size.
 Image zone_plate_texture(int size, double max_frequency);
 Image noise_texture(int size, double band_lo, double band_hi, int waves, uint64_t seed);

@@ -128,6 +128,19 @@ struct LeanRows {
 };
 LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, SceneRecord& rec);
 
+/// The rows of a scene with an environment (IBL, issue 4): for each run, "ibl FILTER": the
+/// background is the environment looked up by camera ray with the run's filter, the
+/// geometry is Lambertian with the texture (same filter) as albedo, lit by irradiance from
+/// `environment.samples` importance samples per pixel. The truth (`truth`): the albedo
+/// truth and the background truth of the supersampled renderer, the albedo lit by a
+/// reference irradiance of 32x the samples at the pixel centre. Builds the environment's
+/// distribution (rec.env_distribution_built). Throws Error where the build has no env maps.
+struct IblRows {
+    std::vector<RowResult> rows;
+    Image truth;
+};
+IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec);
+
 /// Indices of the rows of `engine` ("" = every row) on their Pareto front of (time,
 /// RMSE): no other such row is at most as slow and at most as wrong and better in one.
 /// Sorted by time.

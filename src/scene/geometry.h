@@ -56,6 +56,19 @@ public:
         double s, t;
         return self().eval(x, y, s, t, dist);
     }
+    bool normal(double x, double y, double n[3]) const override { return self().normal_at(x, y, n); }
+    bool ray(double x, double y, double dir[3], double ddx[3], double ddy[3]) const override {
+        const Camera* cam = self().camera();
+        if (!cam) return false;
+        const Vec3<double> d = cam->dir(x, y);
+        const double kx = 2.0 / cam->width * cam->tan_half * cam->aspect;
+        const double ky = -2.0 / cam->height * cam->tan_half;
+        const double v[3][3] = {{d.x, d.y, d.z},
+                                {kx * cam->right.x, kx * cam->right.y, kx * cam->right.z},
+                                {ky * cam->up.x, ky * cam->up.y, ky * cam->up.z}};
+        for (int k = 0; k < 3; ++k) dir[k] = v[0][k], ddx[k] = v[1][k], ddy[k] = v[2][k];
+        return true;
+    }
 
 private:
     const G& self() const { return static_cast<const G&>(*this); }

@@ -58,6 +58,16 @@ public:
         return true;
     }
 
+    bool normal_at(double x, double y, double n[3]) const {
+        double s, t, dist;
+        if (!eval(x, y, s, t, dist)) return false;
+        // The side the camera is on.
+        const double k = dot(cam_.pos - origin_, normal_) >= 0 ? 1.0 : -1.0;
+        n[0] = k * normal_.x, n[1] = k * normal_.y, n[2] = k * normal_.z;
+        return true;
+    }
+    const Camera* camera() const { return &cam_; }
+
 private:
     Camera cam_;
     Vec3<double> origin_, normal_, axis_s_, axis_t_;

@@ -1,5 +1,6 @@
 // Procedural textures of scene files (zone plate, band-limited noise) and the texture
 // a scene asks for.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -66,6 +67,42 @@ Image noise_texture(int size, double band_lo, double band_hi, int waves, uint64_
         for (size_t i = 0; i < acc.size(); ++i) img.texels[i * 4 + c] = float(0.5 + k * acc[i]);
     }
     for (size_t i = 0; i < acc.size(); ++i) img.texels[i * 4 + 3] = 1.0f;
+    return img;
+}
+
+Image sky_environment(int width, double sun, double sun_size_deg) {
+    if (width < 2) throw Error("sky_environment: width must be >= 2");
+    if (!(sun >= 0) || !(sun_size_deg > 0 && sun_size_deg < 180))
+        throw Error("sky_environment: sun must be >= 0 and sun_size_deg in (0, 180)");
+    const int height = std::max(1, width / 2);
+    // The sun behind the camera's left shoulder (scenes look along +z), so the lit side faces it.
+    const double sl = std::sqrt(0.45 * 0.45 + 0.55 * 0.55 + 0.7 * 0.7);
+    const double sd[3] = {-0.45 / sl, 0.55 / sl, -0.7 / sl};
+    const double cos_sun = std::cos(0.5 * sun_size_deg * kPi / 180);
+    Image img(width, height, 3);
+    for (int j = 0; j < height; ++j)
+        for (int i = 0; i < width; ++i) {
+            double d[3];
+            latlong_to_direction((i + 0.5) / width, (j + 0.5) / height, d);
+            float* p = img.texel(i, j);
+            if (d[1] >= 0) {  // sky: pale at the horizon, deeper blue at the zenith
+                const double k = std::sqrt(d[1]);
+                p[0] = float(0.55 - 0.35 * k);
+                p[1] = float(0.65 - 0.25 * k);
+                p[2] = float(0.85 - 0.05 * k);
+            } else {  // ground: a brown field with a soft pattern
+                const double g = 0.18 + 0.06 * std::sin(14 * d[0]) * std::sin(14 * d[2]);
+                p[0] = float(g * 1.1);
+                p[1] = float(g * 0.9);
+                p[2] = float(g * 0.6);
+            }
+            if (d[0] * sd[0] + d[1] * sd[1] + d[2] * sd[2] > cos_sun) {
+                // About sun x the sky's mean radiance (the sky averages about 0.45).
+                p[0] += float(0.45 * sun);
+                p[1] += float(0.43 * sun);
+                p[2] += float(0.38 * sun);
+            }
+        }
     return img;
 }
 

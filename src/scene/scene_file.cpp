@@ -474,7 +474,6 @@ std::string line_col(const std::string& text, size_t byte) {
 
 }  // namespace
 
-bool environment_supported() noexcept { return false; }
 
 const char* geometry_name(GeometryType g) noexcept {
     switch (g) {

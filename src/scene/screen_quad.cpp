@@ -32,6 +32,9 @@ public:
         return true;
     }
 
+    bool normal_at(double, double, double*) const { return false; }
+    const Camera* camera() const { return nullptr; }
+
 private:
     double ks_ = 1, kt_ = 1, c_ = 1, sn_ = 0, s0_ = 0.5, t0_ = 0.5;
 };

@@ -23,6 +23,18 @@ public:
 
     template <class T>
     bool eval(const T& x, const T& y, T& s, T& t, T& dist) const {
+        T n[3];
+        return hit(x, y, s, t, dist, n);
+    }
+    bool normal_at(double x, double y, double n[3]) const {
+        double s, t, dist;
+        return hit(x, y, s, t, dist, n);
+    }
+    const Camera* camera() const { return &cam_; }
+
+private:
+    template <class T>
+    bool hit(const T& x, const T& y, T& s, T& t, T& dist, T n[3]) const {
         const Vec3<T> d = cam_.dir(x, y);
         const Vec3<double> oc = cam_.pos - center_;
         const T a = dot(d, d);
@@ -41,10 +53,10 @@ public:
         s = phi * (rep_s_ / (2 * kPi));
         t = theta * (rep_t_ / kPi);
         dist = lambda * sqrt(a);
+        n[0] = nx, n[1] = ny, n[2] = nz;
         return true;
     }
 
-private:
     Camera cam_;
     Vec3<double> center_;
     double radius_ = 1, rep_s_ = 1, rep_t_ = 1;
