@@ -43,6 +43,9 @@ add_library(batchtex_core OBJECT
   src/image/io.cpp
   src/image/metrics.cpp
   src/image/request_file.cpp
+  src/image/hdr_merge.cpp
+  src/image/response_curve.cpp
+  src/image/hdr_synthetic.cpp
   src/image/pyramid.cpp
   src/reference/texel.cpp
   src/reference/point.cpp
@@ -63,6 +66,13 @@ add_library(batchtex_core OBJECT
   src/scene/scene_lean.cpp
   src/scene/scene_ibl.cpp
   src/env/envmap.cpp
+  src/reference/lean.cpp
+  src/lean/lean_map.cpp
+  src/lean/lean_scene.cpp
+  src/env/env_io.cpp
+  src/env/env_convert.cpp
+  src/env/env_distribution.cpp
+  src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core
@@ -92,6 +102,8 @@ set(BATCHTEX_ISAS sse4 avx2 avx512)
 # Every source compiled once per ISA (each includes its *-inl.h templates).
 set(BATCHTEX_KERNEL_SOURCES
   src/kernels/kernels_isa.cpp
+  src/kernels/lean_isa.cpp
+  src/kernels/env_isa.cpp
 )
 foreach(isa IN LISTS BATCHTEX_ISAS)
   add_library(batchtex_kernels_${isa} OBJECT ${BATCHTEX_KERNEL_SOURCES})
@@ -120,6 +132,8 @@ set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
 set_source_files_properties(src/reference/texel.cpp src/reference/point.cpp
   src/reference/bilinear.cpp src/reference/bicubic.cpp src/reference/trilinear.cpp
   src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/plan/footprint.cpp src/plan/planner.cpp
+  src/reference/lean.cpp
+  src/reference/env_sample.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # Install and package config: find_package(batchtex) then batchtex::batchtex.

@@ -2,8 +2,11 @@
 #pragma once
 
 #include "batchtex/direction.h"
+#include "batchtex/env_convert.h"
+#include "batchtex/env_layouts.h"
 #include "batchtex/envmap.h"
 #include "batchtex/footprint.h"
+#include "batchtex/hdr_merge.h"
 #include "batchtex/image.h"
 #include "batchtex/metrics.h"
 #include "batchtex/requests.h"
