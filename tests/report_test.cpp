@@ -48,12 +48,46 @@ TEST_CASE("scene_run: a scene without normal map or environment builds neither")
     CHECK(rec.rows.empty());   // nothing sampled yet
     CHECK(sc.hits().size() == sc.all().hit_count());
     CHECK(sc.hits().size() > 0);
-    // A scene with a normal map or environment is refused while the build lacks them.
-    SceneParseOptions allow;
-    allow.allow_unsupported = true;
-    SceneDesc lean = parse_scene(R"({"geometry": {"type": "infinite_plane"}, "texture": {"type": "checker"},
-                                     "normal_map": {"type": "bumps"}})", "lean.json", allow);
-    if (!lean_supported()) CHECK_THROWS_WITH_AS(PreparedScene(lean, rec), doctest::Contains("not supported yet"), Error);
+}
+
+TEST_CASE("scene_run: a normal map builds moment maps, an environment its distribution, each only its own") {
+    SceneRecord rl;
+    const SceneDesc lean = parse_scene(R"({"image": {"width": 40, "height": 24},
+        "geometry": {"type": "infinite_plane", "magnification": 2},
+        "texture": {"type": "checker", "size": 32, "checks": 4},
+        "normal_map": {"type": "bumps", "size": 32}, "truth": {"samples": 4}, "runs": ["trilinear"]})",
+                                       "lean.json");
+    const PreparedScene sl(lean, rl);
+    CHECK(!rl.moment_maps_built);  // not before the LEAN rows ask for them
+    const LeanRows lr = run_lean_rows(sl, 1, false, rl);
+    CHECK(rl.moment_maps_built);
+    CHECK(!rl.env_distribution_built);
+    CHECK(rl.has("moment maps"));
+    CHECK(!rl.has("env distribution"));
+    REQUIRE(lr.rows.size() == 2);
+    CHECK(lr.rows[0].label == "naive trilinear");
+    CHECK(lr.rows[1].label == "lean trilinear");
+    CHECK(lr.truth.width == 40);
+    CHECK(std::isfinite(lr.rows[1].error.all.rmse));
+
+    SceneRecord re;
+    const SceneDesc ibl = parse_scene(R"({"image": {"width": 32, "height": 32},
+        "camera": {"position": [0, 1, 0], "look_at": [0, 1, 4]},
+        "geometry": {"type": "sphere", "center": [0, 1, 4], "radius": 1},
+        "texture": {"type": "checker", "size": 32, "checks": 4},
+        "environment": {"type": "sky", "width": 32, "samples": 2}, "truth": {"samples": 4},
+        "timing": {"repeat": 1}, "runs": ["bilinear", "ewa"]})",
+                                      "ibl.json");
+    const PreparedScene se(ibl, re);
+    const IblRows ir = run_ibl_rows(se, false, re);
+    CHECK(re.env_distribution_built);
+    CHECK(!re.moment_maps_built);
+    CHECK(re.has("env distribution"));
+    CHECK(!re.has("moment maps"));
+    REQUIRE(ir.rows.size() == 2);
+    CHECK(re.rows == std::vector<std::string>{"batchtex ibl bilinear", "batchtex ibl ewa"});
+    CHECK(ir.truth.width == 32);
+    CHECK(std::isfinite(ir.rows[1].error.all.rmse));
 }
 
 TEST_CASE("scene_run: a scene that sees nothing, or a camera inside the sphere, is an error naming the file") {

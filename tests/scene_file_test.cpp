@@ -155,7 +155,7 @@ TEST_CASE("scene_file: errors name the file, the line, the key path and the valu
     }
 }
 
-TEST_CASE("scene_file: normal maps and environments are validated, and refused until supported") {
+TEST_CASE("scene_file: normal maps and environments are validated key by key") {
     const std::string lean = std::string(kMinimal).substr(0, std::string(kMinimal).size() - 1) +
                              ",\n \"normal_map\": {\"type\": \"bumps\", \"seed\": 8}}";
     SceneParseOptions allow;

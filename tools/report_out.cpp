@@ -147,8 +147,9 @@ std::string rows_table_markdown(const Report& rep) {
 std::string stages_text(const Report& rep) {
     std::ostringstream o;
     // The pipeline's order, whatever order the stages ran in.
-    const char* order[] = {"load", "pyramid", "moment maps", "env distribution", "requests", "truth",
-                           "oiio setup", "planning", "sampling", "shading", "output"};
+    const char* order[] = {"load",     "pyramid",    "normal map", "moment maps", "env load",
+                           "env distribution", "requests", "truth", "oiio setup", "planning",
+                           "lighting", "sampling", "lean scene", "shading", "output"};
     std::vector<StageTime> st = rep.record.stages;
     auto rank = [&](const std::string& n) {
         for (size_t i = 0; i < std::size(order); ++i)
@@ -158,7 +159,7 @@ std::string stages_text(const Report& rep) {
     std::stable_sort(st.begin(), st.end(),
                      [&](const StageTime& a, const StageTime& b) { return rank(a.name) < rank(b.name); });
     for (const StageTime& s : st)
-        o << "  " << s.name << std::string(s.name.size() < 10 ? 10 - s.name.size() : 1, ' ')
+        o << "  " << s.name << std::string(s.name.size() < 17 ? 17 - s.name.size() : 1, ' ')
           << fmt("%8.3f s", s.seconds) << (s.detail.empty() ? "" : "  " + s.detail) << "\n";
     const SceneDesc& d = rep.scene->desc();
     if (!rep.record.moment_maps_built)

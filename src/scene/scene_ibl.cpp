@@ -1,33 +1,24 @@
 // The IBL rows of a scene with an environment (issue 4): the environment is the
 // background, looked up by direction with each run's filter, and lights the geometry
 // (Lambertian, albedo from the texture with the same filter) through importance-sampled
-// irradiance. Built on env_sampling.h (EnvDistribution) and EnvMap::lookup where the build
-// has them; elsewhere environment_supported() is false and such scene files are refused.
+// irradiance, through env_sampling.h (EnvDistribution) and EnvMap::lookup.
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <ctime>
 
-#include "batchtex/scene_run.h"
-
-#if __has_include("batchtex/env_sampling.h") && __has_include("batchtex/env_convert.h")
 #include "batchtex/direction.h"
 #include "batchtex/env_sampling.h"
 #include "batchtex/envmap.h"
+#include "batchtex/scene_run.h"
 #include "batchtex/sampler.h"
 #include "batchtex/truth.h"
 #include "reference/rng.h"
-#define BATCHTEX_SCENE_HAS_ENV 1
-#else
-#define BATCHTEX_SCENE_HAS_ENV 0
-#endif
 
 namespace batchtex {
 
-bool environment_supported() noexcept { return BATCHTEX_SCENE_HAS_ENV != 0; }
-
-#if BATCHTEX_SCENE_HAS_ENV
+bool environment_supported() noexcept { return true; }
 
 namespace {
 
@@ -229,13 +220,5 @@ IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec) {
     }
     return out;
 }
-
-#else
-
-IblRows run_ibl_rows(const PreparedScene& sc, bool, SceneRecord&) {
-    throw Error(sc.desc().file + ": environment: image-based lighting is not supported yet in this build");
-}
-
-#endif
 
 }  // namespace batchtex

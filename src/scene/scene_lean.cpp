@@ -1,24 +1,15 @@
 // The LEAN rows of a scene with a normal map: each run's filter on naive filtered normals
-// and through LEAN moment maps, against a supersampled truth of the shading. Built on
-// lean_scene.h (issue 5) where the build has it; elsewhere lean_supported() is false and
-// scene files with a normal_map are refused.
+// and through LEAN moment maps, against a supersampled truth of the shading, through
+// lean_scene.h (issue 5).
 #include <chrono>
 
-#include "batchtex/scene_run.h"
-
-#if __has_include("batchtex/lean_scene.h")
 #include "batchtex/lean.h"
 #include "batchtex/lean_scene.h"
-#define BATCHTEX_SCENE_HAS_LEAN 1
-#else
-#define BATCHTEX_SCENE_HAS_LEAN 0
-#endif
+#include "batchtex/scene_run.h"
 
 namespace batchtex {
 
-bool lean_supported() noexcept { return BATCHTEX_SCENE_HAS_LEAN != 0; }
-
-#if BATCHTEX_SCENE_HAS_LEAN
+bool lean_supported() noexcept { return true; }
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -84,13 +75,5 @@ LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, Scene
     }
     return out;
 }
-
-#else
-
-LeanRows run_lean_rows(const PreparedScene& sc, int, bool, SceneRecord&) {
-    throw Error(sc.desc().file + ": normal_map: LEAN shading is not supported yet in this build");
-}
-
-#endif
 
 }  // namespace batchtex
