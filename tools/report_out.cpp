@@ -201,7 +201,12 @@ void write_markdown(const Report& rep, const std::string& file) {
         << rep.scene->texture().nlevels() << " levels), wrap " << wrap_name(d.swrap) << "/"
         << wrap_name(d.twrap) << "\n"
         << "- textured pixels: " << rep.scene->hits().size() << "\n"
-        << "- truth: " << d.truth_samples << " jittered subsamples per pixel, Gaussian sigma 0.5 px, radius 1.5 px\n"
+        << "- truth: " << d.truth_samples << " jittered subsamples per pixel, Gaussian sigma 0.5 px, radius 1.5 px"
+        << (d.normal_map    ? " (the LEAN scene's shading truth: base-level normals shaded per subsample)"
+            : d.environment ? " (albedo and env-background truths; the albedo lit by a reference irradiance of "
+                              "32x the samples at each pixel centre)"
+                            : "")
+        << "\n"
         << "- timing: median of " << d.repeat << " runs after one warm-up, in process; one-thread rows "
            "by the thread's CPU time (robust to other load on a shared machine), rows on more "
            "threads (t=N) by wall time\n"
