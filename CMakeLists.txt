@@ -69,6 +69,8 @@ add_library(batchtex_core OBJECT
   src/scene/procedural.cpp
   src/scene/scene_file.cpp
   src/scene/scene_run.cpp
+  src/scene/scene_lean.cpp
+  src/scene/scene_ibl.cpp
   src/env/envmap.cpp
   src/reference/lean.cpp
   src/lean/lean_map.cpp

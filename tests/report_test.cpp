@@ -48,12 +48,58 @@ TEST_CASE("scene_run: a scene without normal map or environment builds neither")
     CHECK(rec.rows.empty());   // nothing sampled yet
     CHECK(sc.hits().size() == sc.all().hit_count());
     CHECK(sc.hits().size() > 0);
-    // A scene with a normal map or environment is refused while the build lacks them.
-    SceneParseOptions allow;
-    allow.allow_unsupported = true;
-    SceneDesc lean = parse_scene(R"({"geometry": {"type": "infinite_plane"}, "texture": {"type": "checker"},
-                                     "normal_map": {"type": "bumps"}})", "lean.json", allow);
-    if (!lean_supported()) CHECK_THROWS_WITH_AS(PreparedScene(lean, rec), doctest::Contains("not supported yet"), Error);
+}
+
+TEST_CASE("scene_run: a normal map builds moment maps, an environment its distribution, each only its own") {
+    SceneRecord rl;
+    const SceneDesc lean = parse_scene(R"({"image": {"width": 40, "height": 24},
+        "geometry": {"type": "infinite_plane", "magnification": 2},
+        "texture": {"type": "checker", "size": 32, "checks": 4},
+        "normal_map": {"type": "bumps", "size": 32}, "truth": {"samples": 4}, "runs": ["trilinear"]})",
+                                       "lean.json");
+    const PreparedScene sl(lean, rl);
+    CHECK(!rl.moment_maps_built);  // not before the LEAN rows ask for them
+    const LeanRows lr = run_lean_rows(sl, 1, false, rl);
+    CHECK(rl.moment_maps_built);
+    CHECK(!rl.env_distribution_built);
+    CHECK(rl.has("moment maps"));
+    CHECK(!rl.has("env distribution"));
+    REQUIRE(lr.rows.size() == 2);
+    CHECK(lr.rows[0].label == "naive trilinear");
+    CHECK(lr.rows[1].label == "lean trilinear");
+    CHECK(lr.truth.width == 40);
+    CHECK(std::isfinite(lr.rows[1].error.all.rmse));
+
+    SceneRecord re;
+    const SceneDesc ibl = parse_scene(R"({"image": {"width": 32, "height": 32},
+        "camera": {"position": [0, 1, 0], "look_at": [0, 1, 4]},
+        "geometry": {"type": "sphere", "center": [0, 1, 4], "radius": 1},
+        "texture": {"type": "checker", "size": 32, "checks": 4},
+        "environment": {"type": "sky", "width": 32, "samples": 2}, "truth": {"samples": 4},
+        "timing": {"repeat": 1}, "runs": ["bilinear", "ewa"]})",
+                                      "ibl.json");
+    const PreparedScene se(ibl, re);
+    const IblRows ir = run_ibl_rows(se, false, re);
+    CHECK(re.env_distribution_built);
+    CHECK(!re.moment_maps_built);
+    CHECK(re.has("env distribution"));
+    CHECK(!re.has("moment maps"));
+    REQUIRE(ir.rows.size() == 2);
+    CHECK(re.rows == std::vector<std::string>{"batchtex ibl bilinear", "batchtex ibl ewa"});
+    CHECK(ir.truth.width == 32);
+    CHECK(std::isfinite(ir.rows[1].error.all.rmse));
+}
+
+TEST_CASE("scene_run: a scene that sees nothing, or a camera inside the sphere, is an error naming the file") {
+    SceneRecord rec;
+    const SceneDesc up = parse_scene(R"({"camera": {"pitch_deg": -30},
+        "geometry": {"type": "infinite_plane", "period": 1}, "texture": {"type": "checker", "size": 16}})",
+                                     "up.json");
+    CHECK_THROWS_WITH_AS(PreparedScene(up, rec), doctest::Contains("up.json: no pixel sees"), Error);
+    const SceneDesc inside = parse_scene(R"({"camera": {"position": [0, 1, 0]},
+        "geometry": {"type": "sphere", "center": [0, 1, 0], "radius": 3}, "texture": {"type": "checker", "size": 16}})",
+                                         "in.json");
+    CHECK_THROWS_WITH_AS(PreparedScene(inside, rec), doctest::Contains("in.json: camera.position"), Error);
 }
 
 TEST_CASE("scene_run: only the rows asked for are sampled, each with its stages") {
@@ -164,4 +210,63 @@ TEST_CASE("scene_run: the Pareto front and the dominance check") {
     CHECK(undominated_rows(rows, "batchtex", "oiio") == std::vector<size_t>{5});
     rows.push_back(row("batchtex", "e", 40, 0.004));
     CHECK(undominated_rows(rows, "batchtex", "oiio").empty());
+}
+
+TEST_CASE("scene_run: batchtex report writes every output, one csv row per filter and setting") {
+    const std::string dir = fresh_dir("report_cli");
+    const std::string scene = dir + "/tiny.json";
+    {
+        std::FILE* f = std::fopen(scene.c_str(), "w");
+        REQUIRE(f);
+        std::fputs(R"({"image": {"width": 48, "height": 32},
+          "geometry": {"type": "infinite_plane", "magnification": 2},
+          "texture": {"type": "checker", "size": 64, "checks": 8},
+          "truth": {"samples": 8}, "timing": {"repeat": 1},
+          "runs": ["bilinear", {"filter": "aniso", "anisotropic": 4}]})",
+                   f);
+        std::fclose(f);
+    }
+    const std::string out = dir + "/out";
+    // stderr to a file: no progress bars even without -q.
+    const std::string cmd = std::string(BATCHTEX_CLI) + " report " + scene + " -o " + out +
+                            " --compare oiio > " + dir + "/stdout.txt 2> " + dir + "/stderr.txt";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    auto read = [](const std::string& f) {
+        std::FILE* fp = std::fopen(f.c_str(), "r");
+        std::string s;
+        if (!fp) return s;
+        char buf[4096];
+        for (size_t n; (n = std::fread(buf, 1, sizeof buf, fp)) > 0;) s.append(buf, n);
+        std::fclose(fp);
+        return s;
+    };
+    const std::string csv = read(out + "/report.csv");
+    REQUIRE(!csv.empty());
+    CHECK(csv.rfind("scene,filter,settings,ns_per_sample,rmse,psnr,max_abs,engine", 0) == 0);
+    size_t lines = 0, oiio = 0, batchtex = 0;
+    for (size_t p = 0; (p = csv.find('\n', p)) != std::string::npos; ++p) ++lines;
+    for (size_t p = 0; (p = csv.find(",oiio,", p)) != std::string::npos; ++p) ++oiio;
+    for (size_t p = 0; (p = csv.find(",batchtex,", p)) != std::string::npos; ++p) ++batchtex;
+    CHECK(lines == 1 + 2 + 7);  // header, the two runs, OIIO's seven modes
+    CHECK(batchtex == 2);
+    CHECK(oiio == 7);
+    CHECK(csv.find("tiny,aniso a=4,") != std::string::npos);
+    const std::string md = read(out + "/report.md");
+    CHECK(md.find("| batchtex | bilinear |") != std::string::npos);
+    CHECK(md.find("Pareto dominance") != std::string::npos);
+    CHECK(md.find("not built: LEAN moment maps (no normal_map)") != std::string::npos);
+    const std::string html = read(out + "/index.html");
+    CHECK(html.find("heat-batchtex-aniso_a4.png") != std::string::npos);
+    for (const char* f : {"truth.png", "batchtex-bilinear.png", "heat-batchtex-bilinear.png",
+                          "oiio-trilinear.png", "pareto.dat", "pareto.gp"}) {
+        INFO(f);
+        CHECK(!read(out + "/" + f).empty());
+    }
+    // The plot exists exactly when gnuplot does; otherwise the report says why.
+    if (std::system("command -v gnuplot > /dev/null 2>&1") == 0) CHECK(!read(out + "/pareto.png").empty());
+    else CHECK(md.find("No Pareto plot: gnuplot is not installed") != std::string::npos);
+    CHECK(read(dir + "/stderr.txt").find('#') == std::string::npos);
+    const std::string text = read(dir + "/stdout.txt");
+    CHECK(text.find("computed:") != std::string::npos);
+    CHECK(text.find("Pareto dominance") != std::string::npos);
 }

@@ -35,15 +35,20 @@ void add_oiio_rows(const PreparedScene& sc, const Image& truth, const std::strin
     char name[64];
     std::snprintf(name, sizeof name, "/oiio-%016llx.tx", static_cast<unsigned long long>(h));
     const std::string tx = dir + name;
-    if (!file_exists(tx)) bench::write_tx(Image(sc.texture().level(0)), tx, d.swrap, d.twrap);
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool cached = file_exists(tx);
+    if (!cached) bench::write_tx(Image(sc.texture().level(0)), tx, d.swrap, d.twrap);
     const bench::OiioTexture oiio(tx, d.swrap, d.twrap);
+    rep.record.add("oiio setup",
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                   (cached ? "cached " : "wrote ") + tx + ", opened in a private TextureSystem");
     const int nc = sc.texture().nchannels();
     for (bench::OiioMode mode : bench::kAllOiioModes) {
         rep.rows.push_back(run_row(
             sc, truth, "oiio", bench::oiio_mode_name(mode),
             "OIIO 2.4 TextureSystem, per-point texture(), 1 thread, maketx-style .tx",
             [&](const SampleRequests& req, float* result) { oiio.sample(mode, req, nc, result); },
-            d.repeat, progress, rep.record));
+            d.repeat, progress, rep.record, /*one_thread=*/true));
     }
 }
 
@@ -105,23 +110,47 @@ int cmd_report(const std::vector<std::string>& argv) {
     rep.machine = machine_description();
     const PreparedScene sc(desc, rep.record);
     rep.scene = &sc;
-    const Image truth = scene_truth(sc, dir, progress, rep.record);
-    rep.truth = &truth;
+    // A scene with a normal map is shaded (LEAN rows against a shading truth); any other
+    // scene's rows are its texture lookups against the texture truth.
+    const bool lean = bool(desc.normal_map), ibl = bool(desc.environment);
+    if (lean && ibl) throw Error(desc.file + ": a scene has either a normal_map or an environment, not both (yet)");
+    Image truth;
+    if (!lean && !ibl) truth = scene_truth(sc, dir, progress, rep.record);
 
-    std::printf("scene %s: %dx%d, %s, %zu textured pixels, texture %s %dx%d (%d ch, %d levels)\n",
+    std::printf("scene %s: %dx%d, %s, %zu textured pixels, texture %s %dx%d (%d ch, %d levels)%s\n",
                 desc.name.c_str(), desc.width, desc.height, geometry_name(desc.geometry.type),
                 sc.hits().size(), texture_type_name(desc.texture.type), sc.texture().width(),
-                sc.texture().height(), sc.texture().nchannels(), sc.texture().nlevels());
-    std::printf("truth: %d subsamples/pixel (%s); timing: median of %d runs; machine: %s\n\n",
-                desc.truth_samples, rep.record.truth_cached ? "cached" : "rendered", desc.repeat,
-                rep.machine.c_str());
+                sc.texture().height(), sc.texture().nchannels(), sc.texture().nlevels(),
+                lean ? ", LEAN-shaded normal map" : ibl ? ", lit by its environment" : "");
+    std::printf("truth: %d subsamples/pixel (%s); timing: median of %d runs (thread CPU time; wall time "
+                "for rows on more threads); machine: %s\n\n",
+                desc.truth_samples,
+                lean  ? "shading truth, rendered per run"
+                : ibl ? "albedo and background truths, rendered"
+                : rep.record.truth_cached ? "cached" : "rendered",
+                desc.repeat, rep.machine.c_str());
     std::fflush(stdout);
 
-    for (const RunSpec& run : desc.runs)
-        rep.rows.push_back(run_batchtex(sc, truth, run, desc.repeat, progress, rep.record));
-    if (compare == "oiio") add_oiio_rows(sc, truth, dir, progress, rep);
+    if (lean) {
+        LeanRows lr = run_lean_rows(sc, desc.repeat, progress, rep.record);
+        rep.rows = std::move(lr.rows);
+        truth = std::move(lr.truth);
+        if (compare == "oiio")
+            std::printf("(--compare oiio: OIIO has no LEAN shading; no OIIO rows for this scene)\n");
+    } else if (ibl) {
+        IblRows ir = run_ibl_rows(sc, progress, rep.record);
+        rep.rows = std::move(ir.rows);
+        truth = std::move(ir.truth);
+        if (compare == "oiio")
+            std::printf("(--compare oiio: not for lit scenes; no OIIO rows for this scene)\n");
+    } else {
+        for (const RunSpec& run : desc.runs)
+            rep.rows.push_back(run_batchtex(sc, truth, run, desc.repeat, progress, rep.record));
+        if (compare == "oiio") add_oiio_rows(sc, truth, dir, progress, rep);
+    }
+    rep.truth = &truth;
 
-    if (compare == "oiio") {
+    if (compare == "oiio" && !lean && !ibl) {
         const std::vector<size_t> left = undominated_rows(rep.rows, "batchtex", "oiio");
         if (left.empty()) {
             rep.dominance = "Pareto dominance holds: for every OIIO mode some batchtex row is faster "

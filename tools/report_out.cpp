@@ -7,6 +7,9 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -79,6 +82,10 @@ std::vector<float> error_map(const Image& img, const Image& truth, int nc) {
 
 }  // namespace
 
+// One row's image and heatmap (defined after write_images).
+static void write_row_images(const Report& rep, const RowResult& r, const std::vector<float>& map,
+                             float scale);
+
 std::string machine_description() {
     std::string cpu = read_first("/proc/cpuinfo", "model name");
     std::string os = read_first("/etc/os-release", "PRETTY_NAME");
@@ -140,8 +147,9 @@ std::string rows_table_markdown(const Report& rep) {
 std::string stages_text(const Report& rep) {
     std::ostringstream o;
     // The pipeline's order, whatever order the stages ran in.
-    const char* order[] = {"load", "pyramid", "moment maps", "env distribution", "requests", "truth",
-                           "planning", "sampling", "shading", "output"};
+    const char* order[] = {"load",     "pyramid",    "normal map", "moment maps", "env load",
+                           "env distribution", "requests", "truth", "oiio setup", "planning",
+                           "lighting", "sampling", "lean scene", "shading", "output"};
     std::vector<StageTime> st = rep.record.stages;
     auto rank = [&](const std::string& n) {
         for (size_t i = 0; i < std::size(order); ++i)
@@ -151,7 +159,7 @@ std::string stages_text(const Report& rep) {
     std::stable_sort(st.begin(), st.end(),
                      [&](const StageTime& a, const StageTime& b) { return rank(a.name) < rank(b.name); });
     for (const StageTime& s : st)
-        o << "  " << s.name << std::string(s.name.size() < 10 ? 10 - s.name.size() : 1, ' ')
+        o << "  " << s.name << std::string(s.name.size() < 17 ? 17 - s.name.size() : 1, ' ')
           << fmt("%8.3f s", s.seconds) << (s.detail.empty() ? "" : "  " + s.detail) << "\n";
     const SceneDesc& d = rep.scene->desc();
     if (!rep.record.moment_maps_built)
@@ -193,8 +201,15 @@ void write_markdown(const Report& rep, const std::string& file) {
         << rep.scene->texture().nlevels() << " levels), wrap " << wrap_name(d.swrap) << "/"
         << wrap_name(d.twrap) << "\n"
         << "- textured pixels: " << rep.scene->hits().size() << "\n"
-        << "- truth: " << d.truth_samples << " jittered subsamples per pixel, Gaussian sigma 0.5 px, radius 1.5 px\n"
-        << "- timing: median of " << d.repeat << " runs after one warm-up, in process\n"
+        << "- truth: " << d.truth_samples << " jittered subsamples per pixel, Gaussian sigma 0.5 px, radius 1.5 px"
+        << (d.normal_map    ? " (the LEAN scene's shading truth: base-level normals shaded per subsample)"
+            : d.environment ? " (albedo and env-background truths; the albedo lit by a reference irradiance of "
+                              "32x the samples at each pixel centre)"
+                            : "")
+        << "\n"
+        << "- timing: median of " << d.repeat << " runs after one warm-up, in process; one-thread rows "
+           "by the thread's CPU time (robust to other load on a shared machine), rows on more "
+           "threads (t=N) by wall time\n"
         << "- machine: " << rep.machine << "\n"
         << "- footprint classes: magnified = major semi-axis <= 1 texel, anisotropic = major > 4 minor, "
            "isotropic = the rest; "
@@ -229,13 +244,37 @@ void write_images(const Report& rep) {
         scale = p995[p995.size() / 2];
     }
     if (!(scale > 0)) scale = 1;
-    for (size_t i = 0; i < rep.rows.size(); ++i) {
-        const RowResult& r = rep.rows[i];
+    // PNG encoding dominates: the rows go to every core, each file written by one thread.
+    std::atomic<size_t> next{0};
+    std::mutex fail_mutex;
+    std::string failure;
+    auto worker = [&] {
+        for (size_t i; (i = next++) < rep.rows.size();) {
+            try {
+                write_row_images(rep, rep.rows[i], maps[i], scale);
+            } catch (const std::exception& e) {
+                std::lock_guard<std::mutex> lock(fail_mutex);
+                if (failure.empty()) failure = e.what();
+            }
+        }
+    };
+    std::vector<std::thread> pool;
+    const unsigned nt = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
+    for (unsigned t = 1; t < nt; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+    if (!failure.empty()) throw Error(failure);
+    std::ofstream(rep.dir + "/heat-scale.txt") << scale << "\n";
+}
+
+static void write_row_images(const Report& rep, const RowResult& r, const std::vector<float>& map,
+                             float scale) {
+    {
         const std::string slug = row_slug(r);
         write_image(rep.dir + "/" + slug + ".png", r.image);
         const int w = r.image.width, h = r.image.height;
         OIIO::ImageBuf err(OIIO::ImageSpec(w, h, 1, OIIO::TypeDesc::FLOAT));
-        std::vector<float> v = maps[i];
+        std::vector<float> v = map;
         for (float& x : v) x = std::min(1.0f, x / scale);
         err.set_pixels(err.roi(), OIIO::TypeDesc::FLOAT, v.data());
         // OIIO's named maps hold display (sRGB-encoded) values, as matplotlib's do: they
@@ -246,7 +285,6 @@ void write_images(const Report& rep) {
         if (heat.has_error() || !heat.write(f, OIIO::TypeDesc::UINT8))
             throw Error("cannot write heatmap '" + f + "': " + heat.geterror());
     }
-    std::ofstream(rep.dir + "/heat-scale.txt") << scale << "\n";
 }
 
 void write_plot(Report& rep) {
