@@ -1,8 +1,11 @@
 find_package(benchmark CONFIG REQUIRED)
-add_executable(batchtex_bench bench_sample.cpp workloads.cpp bench_env_lookup.cpp)
+add_executable(batchtex_bench
+  bench_sample.cpp
+  workloads.cpp
+  bench_env.cpp
+  bench_env_lookup.cpp
+)
 target_link_libraries(batchtex_bench PRIVATE batchtex::batchtex batchtex_oiio_texture benchmark::benchmark
-add_executable(batchtex_bench bench_sample.cpp workloads.cpp oiio_texture.cpp bench_env.cpp)
-target_link_libraries(batchtex_bench PRIVATE batchtex::batchtex benchmark::benchmark
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
 # The roofline probe calls the kernel tables directly.
 target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -3,25 +3,17 @@ add_executable(batchtex_cli
   cli.cpp
   cmd_sample.cpp
   cmd_scene.cpp
+  cmd_report.cpp
+  report_out.cpp
   cmd_hdrmerge.cpp
   cmd_lean.cpp
   cmd_envconvert.cpp
   cmd_envsky.cpp
   cmd_envview.cpp
-  cmd_report.cpp
-  report_out.cpp
-  cmd_env.cpp)
-  #
   cmd_env.cpp
-  draws
-  its
-  uniforms
-  from
-  src/reference/rng.h.
-  target_include_directories(batchtex_cli
-  PRIVATE
-  ${PROJECT_SOURCE_DIR}/src
 )
+# cmd_env.cpp draws its uniforms from src/reference/rng.h.
+target_include_directories(batchtex_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 set_target_properties(batchtex_cli PROPERTIES OUTPUT_NAME batchtex)
 target_link_libraries(batchtex_cli PRIVATE batchtex::batchtex batchtex_oiio_texture
   OpenImageIO::OpenImageIO batchtex_warnings)
