@@ -79,7 +79,8 @@ TEST_CASE("scene_run: a normal map builds moment maps, an environment its distri
         "timing": {"repeat": 1}, "runs": ["bilinear", "ewa"]})",
                                       "ibl.json");
     const PreparedScene se(ibl, re);
-    const IblRows ir = run_ibl_rows(se, false, re);
+    const std::string dir = fresh_dir("ibl_cache");
+    const IblRows ir = run_ibl_rows(se, dir, false, re);
     CHECK(re.env_distribution_built);
     CHECK(!re.moment_maps_built);
     CHECK(re.has("env distribution"));
@@ -88,6 +89,12 @@ TEST_CASE("scene_run: a normal map builds moment maps, an environment its distri
     CHECK(re.rows == std::vector<std::string>{"batchtex ibl bilinear", "batchtex ibl ewa"});
     CHECK(ir.truth.width == 32);
     CHECK(std::isfinite(ir.rows[1].error.all.rmse));
+    // The second run reads the cached truth (or the first did, from an earlier test run);
+    // both see the same truth.
+    SceneRecord re2;
+    const IblRows ir2 = run_ibl_rows(se, dir, false, re2);
+    CHECK(re2.truth_cached);
+    CHECK(ir2.truth.texels == ir.truth.texels);
 }
 
 TEST_CASE("scene_run: a scene that sees nothing, or a camera inside the sphere, is an error naming the file") {

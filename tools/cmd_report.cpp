@@ -126,7 +126,7 @@ int cmd_report(const std::vector<std::string>& argv) {
                 "for rows on more threads); machine: %s\n\n",
                 desc.truth_samples,
                 lean  ? "shading truth, rendered per run"
-                : ibl ? "albedo and background truths, rendered"
+                : ibl ? "albedo and background truths"
                 : rep.record.truth_cached ? "cached" : "rendered",
                 desc.repeat, rep.machine.c_str());
     std::fflush(stdout);
@@ -138,7 +138,7 @@ int cmd_report(const std::vector<std::string>& argv) {
         if (compare == "oiio")
             std::printf("(--compare oiio: OIIO has no LEAN shading; no OIIO rows for this scene)\n");
     } else if (ibl) {
-        IblRows ir = run_ibl_rows(sc, progress, rep.record);
+        IblRows ir = run_ibl_rows(sc, dir, progress, rep.record);
         rep.rows = std::move(ir.rows);
         truth = std::move(ir.truth);
         if (compare == "oiio")

@@ -134,12 +134,14 @@ LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, Scene
 /// `environment.samples` importance samples per pixel. The truth (`truth`): the albedo
 /// truth and the background truth of the supersampled renderer, the albedo lit by a
 /// reference irradiance of 32x the samples at the pixel centre. Builds the environment's
-/// distribution (rec.env_distribution_built). Throws Error where the build has no env maps.
+/// distribution (rec.env_distribution_built). The truth is cached in cache_dir (as
+/// scene_truth does, keyed also by the environment's texels; "" = no cache).
 struct IblRows {
     std::vector<RowResult> rows;
     Image truth;
 };
-IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec);
+IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool progress,
+                     SceneRecord& rec);
 
 /// Indices of the rows of `engine` ("" = every row) on their Pareto front of (time,
 /// RMSE): no other such row is at most as slow and at most as wrong and better in one.

@@ -6,7 +6,11 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <ctime>
+
+#include <sys/stat.h>
 
 #include "batchtex/direction.h"
 #include "batchtex/env_sampling.h"
@@ -85,7 +89,8 @@ void irradiance(const EnvDistribution& dist, const std::vector<std::array<double
 
 }  // namespace
 
-IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec) {
+IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool progress,
+                     SceneRecord& rec) {
     const SceneDesc& d = sc.desc();
     if (!d.environment) throw Error("run_ibl_rows: the scene has no environment");
     const EnvironmentDesc& ed = *d.environment;
@@ -118,8 +123,6 @@ IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec) {
     std::vector<float> e, e_ref;
     irradiance(dist, normals, ed.samples, d.truth_seed, ed.intensity, e);
     rec.add("lighting", since(t0), std::to_string(ed.samples) + " importance samples per pixel");
-    t0 = Clock::now();
-    irradiance(dist, normals, 32 * ed.samples, d.truth_seed + 1, ed.intensity, e_ref);
     std::vector<size_t> miss;
     std::vector<float> rd[3], rdx[3], rdy[3];
     for (size_t p = 0; p < all.size(); ++p) {
@@ -137,7 +140,36 @@ IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec) {
     // The truth: the albedo truth (background 0) lit by the reference irradiance at the
     // pixel centre, plus the background truth (the env through the same truth renderer).
     IblRows out;
-    {
+    // The truth, cached under a hash of the scene's truth key and the environment's texels.
+    t0 = Clock::now();
+    std::string cache_file;
+    if (!cache_dir.empty()) {
+        uint64_t h = 1469598103934665603ull;
+        const std::string key = sc.truth_key() + " ibl-truth-v1";
+        for (unsigned char c : key) h = (h ^ c) * 1099511628211ull;
+        for (float v : img.texels) {
+            uint32_t b;
+            std::memcpy(&b, &v, 4);
+            for (int k = 0; k < 4; ++k) h = (h ^ ((b >> (8 * k)) & 0xff)) * 1099511628211ull;
+        }
+        char name[48];
+        std::snprintf(name, sizeof name, "/ibl-truth-%016llx.exr", static_cast<unsigned long long>(h));
+        cache_file = cache_dir + name;
+        struct stat st;
+        if (::stat(cache_file.c_str(), &st) == 0) {
+            try {
+                Image c = load_image(cache_file, LoadOptions{false, false});
+                if (c.width == all.width && c.height == all.height && c.nchannels == 3) out.truth = std::move(c);
+            } catch (const Error&) {
+                // rendered again below
+            }
+        }
+    }
+    if (out.truth.width) {
+        rec.truth_cached = true;
+        rec.add("truth", since(t0), "from the cache " + cache_file);
+    } else {
+        irradiance(dist, normals, 32 * ed.samples, d.truth_seed + 1, ed.intensity, e_ref);
         TruthOptions topt;
         topt.samples = d.truth_samples;
         topt.seed = d.truth_seed;
@@ -161,10 +193,13 @@ IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec) {
                     albedo.texels[p * albedo.nchannels + std::min(c, albedo.nchannels - 1)] *
                     float(e_ref[3 * i + c] / kPi);
         }
+        if (!cache_file.empty()) write_image(cache_file, out.truth);
+        rec.truth_rendered = true;
+        rec.add("truth", since(t0), "albedo and background truths (" + std::to_string(d.truth_samples) +
+                                        " subsamples/pixel), reference irradiance (" +
+                                        std::to_string(32 * ed.samples) + " samples/pixel)" +
+                                        (cache_file.empty() ? "" : ", cached as " + cache_file));
     }
-    rec.add("truth", since(t0), "albedo and background truths (" + std::to_string(d.truth_samples) +
-                                    " subsamples/pixel), reference irradiance (" +
-                                    std::to_string(32 * ed.samples) + " samples/pixel)");
 
     const int nc = sc.texture().nchannels(), enc = env.nchannels();
     std::vector<float> albedo(size_t(nc) * hits.size()), bgres(size_t(enc) * miss.size());
