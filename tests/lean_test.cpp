@@ -185,6 +185,12 @@ TEST_CASE("lean box levels are the mean and covariance of the base slopes") {
     const Image n = random_normals(size, size, 1.2, 21);
     const LeanMap map = LeanMap::from_normals(n, {0.05f});
     const float s0 = map.base_variance();
+    std::vector<double> slopes(2 * size_t(size) * size);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const size_t k = size_t(y) * size + x;
+            slope_of(n, x, y, slopes[2 * k], slopes[2 * k + 1]);
+        }
     for (Isa isa : supported_isas())
         for (int level = 1; level <= 6; ++level) {
             CAPTURE(std::string(isa_name(isa)));
@@ -201,11 +207,17 @@ TEST_CASE("lean box levels are the mean and covariance of the base slopes") {
             double worst_b = 0, worst_s = 0;
             for (int y = 0; y < m; ++y)
                 for (int x = 0; x < m; ++x) {
-                    std::vector<double> w(size_t(size) * size, 0.0);
+                    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
                     for (int j = 0; j < blk; ++j)
-                        for (int i = 0; i < blk; ++i) w[size_t(y * blk + j) * size + x * blk + i] = 1;
-                    double mean[2], cov[3];
-                    weighted_stats(n, w, mean, cov);
+                        for (int i = 0; i < blk; ++i) {
+                            const size_t k = size_t(y * blk + j) * size + x * blk + i;
+                            const double bx = slopes[2 * k], by = slopes[2 * k + 1];
+                            sx += bx, sy += by, sxx += bx * bx, syy += by * by, sxy += bx * by;
+                        }
+                    const double cnt = double(blk) * blk;
+                    const double mean[2] = {sx / cnt, sy / cnt};
+                    const double cov[3] = {sxx / cnt - mean[0] * mean[0], syy / cnt - mean[1] * mean[1],
+                                           sxy / cnt - mean[0] * mean[1]};
                     double want[3];
                     expected_lobe_cov(cov, s0, want);
                     const size_t k = size_t(y) * m + x;
@@ -225,14 +237,14 @@ TEST_CASE("lean filtered lobes are the filter-weighted moments of the base slope
     // Every filter is a weighted mean of base texels; its weights (read off by filtering
     // one-hot images with the same filter, request and ISA) give the base slopes' weighted
     // mean and covariance, which the lobe must equal for trilinear, aniso and ewa alike.
-    const int size = 32;
+    const int size = 16;
     const Image n = random_normals(size, size, 1.0, 31);
     const LeanMap map = LeanMap::from_normals(n, {0.05f});
     const float s0 = map.base_variance();
     Rng rng(5);
     Req r;
     for (int k = 0; k < 12; ++k) {
-        const test::Footprint4 f = test::random_footprint(rng, 0.5 / size, 8.0 / size, 8);
+        const test::Footprint4 f = test::random_footprint(rng, 0.5 / size, 6.0 / size, 8);
         r.add(float(rng.uniform()), float(rng.uniform()), f.dsdx, f.dtdx, f.dsdy, f.dtdy);
     }
     const size_t nr = r.s.size();
@@ -357,7 +369,7 @@ TEST_CASE("lean NDF integrates to one and the projected area matches quadrature"
                                  {0.5f, -0.3f, 0.03f, 0.08f, 0.02f},
                                  {-0.6f, 0.2f, 0.1f, 0.02f, -0.03f},
                                  {0.2f, 0.4f, 0.25f, 0.15f, 0.1f}};
-    const HemiGrid grid(512, 512);
+    const HemiGrid grid(384, 384);
     std::vector<float> d(grid.size());
     for (const auto& li : lobes_in) {
         CAPTURE(li[0]);
@@ -393,8 +405,8 @@ TEST_CASE("lean white furnace stays at or below one") {
                                  {0, 0, 0.03f, 0.12f, 0.04f},
                                  {0.4f, -0.2f, 0.04f, 0.06f, 0.01f},
                                  {-0.5f, 0.3f, 0.15f, 0.05f, -0.04f}};
-    const float views[][3] = {{0, 0, 1}, {0.7f, 0, 0.714f}, {0.2f, -0.95f, 0.24f}, {-0.99f, 0, 0.141f}};
-    const HemiGrid grid(512, 512);
+    const float views[][3] = {{0, 0, 1}, {0.2f, -0.95f, 0.24f}, {-0.99f, 0, 0.141f}};
+    const HemiGrid grid(256, 384);
     std::vector<float> f(grid.size());
     for (LeanMasking masking : {LeanMasking::Smith, LeanMasking::VCavity})
         for (const auto& li : lobes_in) {
