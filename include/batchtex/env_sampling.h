@@ -107,8 +107,9 @@ struct EnvSampleConfig {
 };
 
 /// The sampling tables of one environment map, with its own copy of the level-0 radiance
-/// (the EnvMap need not outlive it). 24 bytes per pixel for an RGB map: the alias entry
-/// (8), the pdf (4), the radiance (12); plus 8 per pixel for the cdf method's tables.
+/// (the EnvMap need not outlive it). 56 bytes per pixel for an RGB map: the alias entry
+/// (16: threshold, alias, both pdfs), the pdf (4), the radiance (12), the cdf method's
+/// conditional (8), and each pixel's probability and solid angle in double (16).
 class EnvDistribution {
 public:
     /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
