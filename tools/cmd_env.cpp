@@ -299,12 +299,13 @@ int cmd_envpdf(const std::vector<std::string>& argv) {
             "                   (0 for invalid directions and pixels of weight 0)\n");
         return help ? 0 : 1;
     }
+    const EnvSampleConfig config = env_config(args);
+    // The directions first: a bad file is reported before the map is built.
+    const ChannelArrays dirs = read_named_channels(args.positional()[1], {"dx", "dy", "dz"});
     const EnvMap map = load_env_map(args.positional()[0]);
     const EnvDistribution dist(map);
-    const ChannelArrays dirs = read_named_channels(args.positional()[1], {"dx", "dy", "dz"});
     const size_t n = size_t(dirs.width) * dirs.height;
     Image out(dirs.width, dirs.height, 1);
-    const EnvSampleConfig config = env_config(args);
     const auto t0 = std::chrono::steady_clock::now();
     dist.pdf(dirs.channels[0].data(), dirs.channels[1].data(), dirs.channels[2].data(), n, out.texels.data(), config);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
