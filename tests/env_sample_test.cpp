@@ -808,9 +808,7 @@ TEST_CASE("envsample: the envsample and envpdf commands agree and follow the con
     const ChannelArrays p = read_named_channels(pdfs, {"pdf"});
     REQUIRE(p.channels[0].size() == s.channels[3].size());
     for (size_t i = 0; i < 3000; ++i) REQUIRE(p.channels[0][i] == s.channels[3][i]);
-    // Bad input names what is wrong.
-    CHECK(run_cli("envsample builtin:sky -n 10 -o '" + samples + "' --method walker", log) == 1);
-    CHECK(slurp(log).find("walker") != std::string::npos);
+    // Bad input names what is wrong (the bad --method is covered by parse_env_method).
     CHECK(run_cli("envpdf builtin:sky '" + map + "' -o '" + pdfs + "'", log) == 1);
     CHECK(slurp(log).find("no channel named 'dx'") != std::string::npos);
 }
