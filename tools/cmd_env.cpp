@@ -20,9 +20,10 @@ constexpr const char* kBuiltinSky = "builtin:sky";
 
 // The one place a map is loaded (a file loader for cube crosses and strips can replace it):
 // "builtin:sky" (or nothing) is the procedural sky, anything else a lat-long image file.
-EnvMap load_env_map(const std::string& spec) {
+// Any layout load_envmap reads (--from, else from the name and aspect ratio), or the sky.
+EnvMap load_env_map(const std::string& spec, const Args& a) {
     if (spec.empty() || spec == kBuiltinSky) return EnvMap::from_latlong(builtin_sky(1024, 512));
-    return EnvMap::from_latlong(load_image(spec));
+    return load_envmap(spec, parse_env_format(a.get("from", "auto")));
 }
 
 EnvSampleConfig env_config(const Args& a) {
@@ -215,14 +216,18 @@ void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleCon
 }  // namespace
 
 int cmd_envsample(const std::vector<std::string>& argv) {
-    Args args(argv, {"n", "seed", "method", "threads", "isa", "o", "png", "repeat"},
+    Args args(argv, {"n", "seed", "method", "threads", "isa", "o", "png", "repeat", "from"},
               {"help", "h", "estimate", "mis-compensation"});
     const bool help = args.has("help") || args.has("h");
     if (help || args.positional().size() > 1 || (!args.has("estimate") && (!args.has("o") || !args.has("n")))) {
         std::printf(
             "usage: batchtex envsample [MAP] -n N -o SAMPLES.exr [options]\n"
-            "  MAP              a lat-long image OIIO reads (EXR, HDR, ...), or builtin:sky (the\n"
-            "                   default: a 1024x512 procedural sky with a sun 1e5 x the mean)\n"
+            "  MAP              an environment map OIIO reads (EXR, HDR, ...): lat-long, a cube\n"
+            "                   (six files with %% in the name, a cross or a strip), or a disc\n"
+            "                   layout (resampled to lat-long); or builtin:sky (the default: a\n"
+            "                   1024x512 procedural sky with a sun 1e5 x the mean)\n"
+            "  --from LAYOUT    the map's layout, as for envconvert (default: from the name and\n"
+            "                   the aspect ratio)\n"
             "  -n N             samples, one per output pixel (1024 wide, ceil(N / 1024) high;\n"
             "                   pixels past N have pdf 0)\n"
             "  -o SAMPLES.exr   float channels dx, dy, dz, pdf (solid angle), r, g, b\n"
@@ -246,7 +251,7 @@ int cmd_envsample(const std::vector<std::string>& argv) {
     const int repeat = args.get_int("repeat", 1);
     if (repeat < 1) throw Error("--repeat must be >= 1");
 
-    const EnvMap map = load_env_map(map_spec);
+    const EnvMap map = load_env_map(map_spec, args);
     const auto tb = std::chrono::steady_clock::now();
     const EnvDistribution dist(map, EnvDistributionOptions{args.has("mis-compensation")});
     const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
@@ -288,12 +293,12 @@ int cmd_envsample(const std::vector<std::string>& argv) {
 }
 
 int cmd_envpdf(const std::vector<std::string>& argv) {
-    Args args(argv, {"o", "threads", "isa"}, {"help", "h"});
+    Args args(argv, {"o", "threads", "isa", "from"}, {"help", "h"});
     const bool help = args.has("help") || args.has("h");
     if (help || args.positional().size() != 2 || !args.has("o")) {
         std::printf(
             "usage: batchtex envpdf MAP DIRECTIONS.exr -o PDF.exr [--threads T] [--isa NAME]\n"
-            "  MAP              a lat-long image, or builtin:sky (as for envsample)\n"
+            "  MAP              an environment map, or builtin:sky (as for envsample; --from)\n"
             "  DIRECTIONS.exr   float channels dx, dy, dz (found by name; need not be unit)\n"
             "  -o PDF.exr       channel pdf: the solid-angle pdf of envsample at each direction\n"
             "                   (0 for invalid directions and pixels of weight 0)\n");
@@ -302,7 +307,7 @@ int cmd_envpdf(const std::vector<std::string>& argv) {
     const EnvSampleConfig config = env_config(args);
     // The directions first: a bad file is reported before the map is built.
     const ChannelArrays dirs = read_named_channels(args.positional()[1], {"dx", "dy", "dz"});
-    const EnvMap map = load_env_map(args.positional()[0]);
+    const EnvMap map = load_env_map(args.positional()[0], args);
     const EnvDistribution dist(map);
     const size_t n = size_t(dirs.width) * dirs.height;
     Image out(dirs.width, dirs.height, 1);
