@@ -61,6 +61,7 @@ add_library(batchtex_core OBJECT
   src/reference/aniso.cpp
   src/reference/ewa.cpp
   src/reference/truth.cpp
+  src/reference/pixel_filter.cpp
   src/scene/ground_plane.cpp
   src/scene/geometry.cpp
   src/scene/plane.cpp
@@ -139,7 +140,7 @@ set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
 # The reference is the oracle: no FMA contraction, so it gives the same bits everywhere.
 set_source_files_properties(src/reference/texel.cpp src/reference/point.cpp
   src/reference/bilinear.cpp src/reference/bicubic.cpp src/reference/trilinear.cpp
-  src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/plan/footprint.cpp src/plan/planner.cpp
+  src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/reference/pixel_filter.cpp src/plan/footprint.cpp src/plan/planner.cpp
   src/reference/lean.cpp
   src/reference/env_sample.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -15,7 +15,7 @@
 #include "batchtex/metrics.h"
 #include "reference/lean.h"
 #include "reference/reference.h"
-#include "reference/rng.h"
+#include "reference/pixel_filter.h"
 
 namespace batchtex {
 
@@ -62,25 +62,6 @@ double median_time(int repeat, bool thread_cpu, Fn&& fn) {
     std::sort(t.begin(), t.end());
     const size_t m = t.size() / 2;
     return t.size() % 2 ? t[m] : 0.5 * (t[m - 1] + t[m]);
-}
-
-// Shirley-Chiu concentric map of [0,1)^2 onto the unit disc (as src/reference/truth.cpp).
-void concentric_disc(double u, double v, double& x, double& y) {
-    const double a = 2 * u - 1, b = 2 * v - 1;
-    if (a == 0 && b == 0) {
-        x = y = 0;
-        return;
-    }
-    double r, phi;
-    if (std::abs(a) > std::abs(b)) {
-        r = a;
-        phi = (kPi2 / 8) * (b / a);
-    } else {
-        r = b;
-        phi = (kPi2 / 4) - (kPi2 / 8) * (a / b);
-    }
-    x = r * std::cos(phi);
-    y = r * std::sin(phi);
 }
 
 // Unit normals after the build's clamps (NaN -> flat, nz >= kLeanMinNz), 3 channels.
@@ -230,9 +211,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     // (c) truth: each subsample shaded with the base-level normal at the exact mapping.
     const int w = gp.width, h = gp.height;
     Image truth(w, h, 1);
-    int nx = int(std::sqrt(double(p.samples)));
-    while (nx > 1 && p.samples % nx != 0) --nx;
-    const int ny = p.samples / nx;
+    const reference::Strata strata(p.samples);
     constexpr double kSigma = 0.5, kRadius = 1.5;
     TextureOpt topt;
     topt.swrap = topt.twrap = Wrap::Periodic;
@@ -242,17 +221,11 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     auto rows = [&](const tbb::blocked_range<int>& rr) {
         for (int y = rr.begin(); y != rr.end(); ++y) {
             for (int x = 0; x < w; ++x) {
-                SplitMix64 rng{p.seed * 0x632be59bd9b4e019ull + uint64_t(y) * w + x};
-                double acc = 0, wsum = 0;
-                for (int j = 0; j < ny; ++j)
-                    for (int i = 0; i < nx; ++i) {
-                        double dx, dy;
-                        concentric_disc((i + rng.uniform()) / nx, (j + rng.uniform()) / ny, dx, dy);
-                        dx *= kRadius, dy *= kRadius;
-                        const double wt = std::exp(-(dx * dx + dy * dy) / (2 * kSigma * kSigma));
-                        wsum += wt;
+                double acc = 0;
+                const double wsum = reference::for_each_subsample(
+                    strata, p.seed, x, y, w, kSigma, kRadius, [&](double dx, double dy, double wt) {
                         double s, t;
-                        if (!scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) continue;
+                        if (!scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) return;
                         float nn[3], lobe[5];
                         reference::bilinear_at(npyr, 0, float(s - std::floor(s)), float(t - std::floor(t)), topt, nn);
                         lean_lobe_of_normal(nn[0], nn[1], nn[2], s0, lobe);
@@ -261,16 +234,11 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
                         const float vf[3] = {float(v[0]), float(v[1]), float(v[2])};
                         const reference::LeanLobe b{lobe[0], lobe[1], lobe[2], lobe[3], lobe[4]};
                         acc += wt * double(reference::lean_brdf(b, lf, vf, p.f0, vcavity)) * lzE;
-                    }
+                    });
                 truth.texel(x, y)[0] = float(acc / wsum);
             }
             const int done = ++rows_done;
-            if (p.progress && (done % 8 == 0 || done == h)) {
-                const int bar = 40 * done / h;
-                std::fprintf(stderr, "\rlean truth: [%.*s%*s] %3d%%", bar, "########################################",
-                             40 - bar, "", 100 * done / h);
-                if (done == h) std::fputc('\n', stderr);
-            }
+            if (p.progress) reference::print_row_progress("lean truth", done, h);
         }
     };
     const tbb::blocked_range<int> all(0, h, 1);

@@ -11,39 +11,13 @@
 #include <cstdio>
 
 #include "reference/reference.h"
-#include "reference/rng.h"
+#include "reference/pixel_filter.h"
 
 namespace batchtex {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// Shirley-Chiu concentric map of [0,1)^2 onto the unit disc (keeps stratification).
-void concentric_disc(double u, double v, double& x, double& y) {
-    const double a = 2 * u - 1, b = 2 * v - 1;
-    if (a == 0 && b == 0) {
-        x = y = 0;
-        return;
-    }
-    double r, phi;
-    if (std::abs(a) > std::abs(b)) {
-        r = a;
-        phi = (kPi / 4) * (b / a);
-    } else {
-        r = b;
-        phi = (kPi / 2) - (kPi / 4) * (a / b);
-    }
-    x = r * std::cos(phi);
-    y = r * std::sin(phi);
-}
-
-// Strata grid nx * ny = samples with nx the largest divisor <= sqrt(samples).
-void strata(int samples, int& nx, int& ny) {
-    nx = int(std::sqrt(double(samples)));
-    while (nx > 1 && samples % nx != 0) --nx;
-    ny = samples / nx;
-}
 
 }  // namespace
 
@@ -61,8 +35,7 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
     const int w = scene.width(), h = scene.height(), nc = tex.nchannels();
     const std::vector<float>& bg = scene.background();
     Image out(w, h, nc);
-    int nx, ny;
-    strata(opt.samples, nx, ny);
+    const reference::Strata strata(opt.samples);
     TextureOpt topt;
     topt.swrap = opt.swrap;
     topt.twrap = opt.twrap;
@@ -71,15 +44,9 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
     auto render_rows = [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y != rows.end(); ++y) {
             for (int x = 0; x < w; ++x) {
-                SplitMix64 rng{opt.seed * 0x632be59bd9b4e019ull + uint64_t(y) * w + x};  // a stream per pixel
-                double acc[4] = {0, 0, 0, 0}, wsum = 0;
-                for (int j = 0; j < ny; ++j)
-                    for (int i = 0; i < nx; ++i) {
-                        double dx, dy;
-                        concentric_disc((i + rng.uniform()) / nx, (j + rng.uniform()) / ny, dx, dy);
-                        dx *= opt.radius;
-                        dy *= opt.radius;
-                        const double wt = std::exp(-(dx * dx + dy * dy) / (2 * opt.sigma * opt.sigma));
+                double acc[4] = {0, 0, 0, 0};
+                const double wsum = reference::for_each_subsample(
+                    strata, opt.seed, x, y, w, opt.sigma, opt.radius, [&](double dx, double dy, double wt) {
                         double s, t;
                         float v[4];
                         if (scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) {
@@ -91,18 +58,11 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
                             for (int c = 0; c < nc; ++c) v[c] = c < int(bg.size()) ? bg[c] : 0.0f;
                         }
                         for (int c = 0; c < nc; ++c) acc[c] += wt * v[c];
-                        wsum += wt;
-                    }
+                    });
                 for (int c = 0; c < nc; ++c) out.texel(x, y)[c] = float(acc[c] / wsum);
             }
             const int done = ++rows_done;
-            if (opt.progress && (done % 8 == 0 || done == h)) {
-                const int bar = 40 * done / h;
-                std::fprintf(stderr, "\rtruth: [%.*s%*s] %3d%%", bar,
-                             "########################################", 40 - bar, "",
-                             100 * done / h);
-                if (done == h) std::fputc('\n', stderr);
-            }
+            if (opt.progress) reference::print_row_progress("truth", done, h);
         }
     };
     const tbb::blocked_range<int> all(0, h, 1);
