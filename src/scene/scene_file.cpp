@@ -140,7 +140,12 @@ std::map<std::string, int> index_lines(const std::string& text) {
         } else if (c == '"') {
             i = skip_string(i);
         } else {
-            while (i < n && !std::strchr(",}] \t\r\n/", text[i])) ++i;
+            // A bare value (number, literal or junk) up to a delimiter. strchr finds the
+            // terminating NUL too, so a NUL byte is not a delimiter; and a value always
+            // advances (a lone '/' is not a comment): both looped forever (scene fuzz target).
+            const size_t start = i;
+            while (i < n && (text[i] == '\0' || !std::strchr(",}] \t\r\n/", text[i]))) ++i;
+            if (i == start) ++i;
         }
     }
     return lines;
