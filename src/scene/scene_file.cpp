@@ -123,7 +123,14 @@ std::map<std::string, int> index_lines(const std::string& text) {
         }
         if (!st.empty() && st.back().obj && st.back().expect_key && c == '"') {
             const size_t e = skip_string(i);
-            st.back().key = json::parse(text.substr(i, e - i)).get<std::string>();
+            // Best effort: this scanner only maps keys to lines, and where it reads a key
+            // that the JSON parser reads otherwise (e.g. a quote inside a comment), the raw
+            // text will do (a json::exception here escaped parse_scene: scene fuzz target).
+            try {
+                st.back().key = json::parse(text.substr(i, e - i)).get<std::string>();
+            } catch (const json::exception&) {
+                st.back().key = text.substr(i, e - i);
+            }
             st.back().expect_key = false;
             lines.emplace(path(), line);
             i = e;
