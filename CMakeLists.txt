@@ -69,6 +69,8 @@ add_library(batchtex_core OBJECT
   src/scene/procedural.cpp
   src/scene/scene_file.cpp
   src/scene/scene_run.cpp
+  src/scene/scene_lean.cpp
+  src/scene/scene_ibl.cpp
   src/env/envmap.cpp
   src/reference/lean.cpp
   src/lean/lean_map.cpp
@@ -76,6 +78,8 @@ add_library(batchtex_core OBJECT
   src/env/env_io.cpp
   src/env/env_convert.cpp
   src/env/env_distribution.cpp
+  src/env/builtin_sky.cpp
+  src/env/channel_file.cpp
   src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)

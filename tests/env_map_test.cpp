@@ -1,12 +1,14 @@
 // Environment maps: filtered lookup by direction (footprints, constant and smooth maps,
 // seams and poles, lat-long against cube), and the cube layouts on disk.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <thread>
+
+#include <doctest/doctest.h>
 
 #include "batchtex/batchtex.h"
+
 #include "env/env_footprint.h"
 #include "env_test_util.h"
 
@@ -32,9 +34,11 @@ double max_inner_step(const EnvMap& m) {
             for (int i = 0; i < im.width; ++i)
                 for (int c = 0; c < im.nchannels; ++c) {
                     if (i + 1 < im.width)
-                        mx = std::max(mx, double(std::fabs(im.texel(i + 1, j)[c] - im.texel(i, j)[c])));
+                        mx = std::max(mx,
+                                      double(std::fabs(im.texel(i + 1, j)[c] - im.texel(i, j)[c])));
                     if (j + 1 < im.height)
-                        mx = std::max(mx, double(std::fabs(im.texel(i, j + 1)[c] - im.texel(i, j)[c])));
+                        mx = std::max(mx,
+                                      double(std::fabs(im.texel(i, j + 1)[c] - im.texel(i, j)[c])));
                 }
     }
     return mx;
@@ -108,22 +112,22 @@ TEST_CASE("env map: footprint Jacobians match finite differences of the mappings
 
 TEST_CASE("env map: constant map gives the constant for every filter and layout") {
     const float value[3] = {0.25f, 0.5f, 2.0f};
-    const EnvMap maps[] = {EnvMap::from_latlong(constant_image(64, 32, 3, value)),
-                           EnvMap::from_latlong(constant_image(7, 1, 3, value)),
-                           EnvMap::from_cube({constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value),
-                                              constant_image(16, 16, 3, value)})};
+    const EnvMap maps[] = {
+        EnvMap::from_latlong(constant_image(64, 32, 3, value)),
+        EnvMap::from_latlong(constant_image(7, 1, 3, value)),
+        EnvMap::from_cube({constant_image(16, 16, 3, value), constant_image(16, 16, 3, value),
+                           constant_image(16, 16, 3, value), constant_image(16, 16, 3, value),
+                           constant_image(16, 16, 3, value), constant_image(16, 16, 3, value)}),
+        EnvMap::from_cube(
+            cube_faces_of(1, [&](const double*, float* v) { std::copy_n(value, 3, v); }))};
     Rng rng(5);
     DirBatch b;
     for (int i = 0; i < 600; ++i) {
         double d[3];
         random_direction(rng, d);
-        if (i < 20) d[0] = 0, d[1] = i % 2 ? 1 : -1, d[2] = 0;  // the poles
+        if (i < 20) d[0] = 0, d[1] = i % 2 ? 1 : -1, d[2] = 0;                 // the poles
         if (i >= 20 && i < 40) d[0] = 1e-7 * (i - 30), d[1] = 0.3, d[2] = -1;  // the seam
-        if (i >= 40 && i < 60) d[0] = 1, d[1] = 1, d[2] = (i - 50) * 0.1;  // cube edges
+        if (i >= 40 && i < 60) d[0] = 1, d[1] = 1, d[2] = (i - 50) * 0.1;      // cube edges
         b.add_random(rng, d, rng.log_uniform(1e-4, 0.8), 20);
     }
     for (const EnvMap& m : maps)
@@ -158,9 +162,17 @@ TEST_CASE("env map: invalid directions give the fill value") {
             for (int i = 0; i < 3; ++i) CHECK(out[c * 4 + i] == -7.0f);
         float expect[3];
         smooth_env(ok, expect);
-        for (int c = 0; c < 3; ++c) CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
+        for (int c = 0; c < 3; ++c)
+            CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
         CHECK(out[3 * 4 + 3] == -7.0f);  // a channel past the map's
+        DirBatch empty;
+        CHECK(env_lookup(m, o, empty).empty());
     }
+    EnvRequests missing;
+    missing.n = 1;
+    float r[3];
+    CHECK_THROWS_AS(maps[0].lookup(o, missing, 3, r), Error);
+    CHECK_THROWS_AS(EnvMap().lookup(o, missing, 3, r), Error);
 }
 
 TEST_CASE("env map: lookups of a map made from a function of direction match it") {
@@ -197,48 +209,60 @@ TEST_CASE("env map: no seam at cube edges and corners, at the lat-long seam, at 
     const EnvMap ll = latlong_of(128, 64, smooth_env);
     const double step_cube = max_inner_step(cube), step_ll = max_inner_step(ll);
     Rng rng(23);
-    // Pairs of directions 1e-5 rad apart on either side of a cube edge, corner or the seam.
-    DirBatch cb, lb;
-    for (int i = 0; i < 400; ++i) {
-        double d[3];
-        const int axis = i % 3, other = (axis + 1) % 3, third = (axis + 2) % 3;
-        d[axis] = rng.uniform() < 0.5 ? 1 : -1;
-        d[other] = rng.uniform() < 0.5 ? 1 : -1;
-        d[third] = i % 10 == 0 ? d[other] : rng.uniform(-1, 1);  // every 10th: a corner
-        double e1[3] = {d[0], d[1], d[2]}, e2[3] = {d[0], d[1], d[2]};
-        e1[axis] *= 1 + 1e-5;
-        e2[other] *= 1 + 1e-5;
-        const double size = rng.log_uniform(1e-4, 0.1);
-        Rng r1 = rng, r2 = rng;
-        cb.add_random(r1, e1, size, 4);
-        cb.add_random(r2, e2, size, 4);
-        rng.uniform();
-        // Lat-long seam (-z side, s = 0 / 1) at a random height.
-        const double y = rng.uniform(-0.95, 0.95), r = std::sqrt(1 - y * y);
-        const double l1[3] = {1e-5 * r, y, -r}, l2[3] = {-1e-5 * r, y, -r};
-        Rng r3 = rng, r4 = rng;
-        lb.add_random(r3, l1, size, 4);
-        lb.add_random(r4, l2, size, 4);
-        rng.uniform();
-    }
-    for (Filter f : kEnvFilters) {
-        CAPTURE(std::string(filter_name(f)));
-        double jump_cube = 0, jump_ll = 0;
-        const std::vector<float> oc = env_lookup(cube, opt_of(f), cb);
-        const std::vector<float> ol = env_lookup(ll, opt_of(f), lb);
-        for (size_t i = 0; i < cb.size(); i += 2)
-            for (int c = 0; c < 3; ++c) {
-                jump_cube = std::max(jump_cube, double(std::fabs(oc[c * cb.size() + i] -
-                                                                 oc[c * cb.size() + i + 1])));
-                jump_ll = std::max(jump_ll, double(std::fabs(ol[c * lb.size() + i] -
-                                                             ol[c * lb.size() + i + 1])));
-            }
-        MESSAGE(std::string(filter_name(f)) << ": cube edge jump " << jump_cube << " (inner texel step "
-                               << step_cube << "), lat-long seam jump " << jump_ll);
-        // Across an edge the value moves less than a tenth of one texel step inside a face
-        // (clamping per face would jump by about half a step).
-        CHECK(jump_cube < 0.1 * step_cube);
-        CHECK(jump_ll < 1e-3 * step_ll);
+    // Footprints up to 0.1 rad (2 texels of the 32^2 cube, within the padding's reach), and
+    // 0.1 to 0.6 rad (up to 12 texels: past the padding at the levels such footprints use,
+    // where the blend of faces keeps the result continuous).
+    const struct { double lo, hi; } ranges[] = {{1e-4, 0.1}, {0.1, 0.6}};
+    for (const auto& range : ranges) {
+        // Pairs of directions 1e-5 rad apart on either side of a cube edge, corner or the
+        // seam.
+        DirBatch cb, lb;
+        for (int i = 0; i < 400; ++i) {
+            double d[3];
+            const int axis = i % 3, other = (axis + 1) % 3, third = (axis + 2) % 3;
+            d[axis] = rng.uniform() < 0.5 ? 1 : -1;
+            d[other] = rng.uniform() < 0.5 ? 1 : -1;
+            d[third] = i % 10 == 0 ? d[other] : rng.uniform(-1, 1);  // every 10th: a corner
+            double e1[3] = {d[0], d[1], d[2]}, e2[3] = {d[0], d[1], d[2]};
+            e1[axis] *= 1 + 1e-5;
+            e2[other] *= 1 + 1e-5;
+            const double size = rng.log_uniform(range.lo, range.hi);
+            Rng r1 = rng, r2 = rng;
+            cb.add_random(r1, e1, size, 4);
+            cb.add_random(r2, e2, size, 4);
+            rng.uniform();
+            // Lat-long seam (-z side, s = 0 / 1) at a random height.
+            const double y = rng.uniform(-0.95, 0.95), r = std::sqrt(1 - y * y);
+            const double l1[3] = {1e-5 * r, y, -r}, l2[3] = {-1e-5 * r, y, -r};
+            Rng r3 = rng, r4 = rng;
+            lb.add_random(r3, l1, size, 4);
+            lb.add_random(r4, l2, size, 4);
+            rng.uniform();
+        }
+        for (Filter f : kEnvFilters) {
+            CAPTURE(std::string(filter_name(f)));
+            CAPTURE(range.hi);
+            double jump_cube = 0, jump_ll = 0;
+            const std::vector<float> oc = env_lookup(cube, opt_of(f), cb);
+            const std::vector<float> ol = env_lookup(ll, opt_of(f), lb);
+            const size_t nc = cb.size(), nl = lb.size();
+            for (size_t i = 0; i < nc; i += 2)
+                for (int c = 0; c < 3; ++c) {
+                    jump_cube =
+                        std::max(jump_cube, double(std::fabs(oc[c * nc + i] - oc[c * nc + i + 1])));
+                    jump_ll =
+                        std::max(jump_ll, double(std::fabs(ol[c * nl + i] - ol[c * nl + i + 1])));
+                }
+            MESSAGE(std::string(filter_name(f))
+                    << ", footprints " << range.lo << ".." << range.hi << " rad: cube edge jump "
+                    << jump_cube << " (inner texel step " << step_cube << "), lat-long seam jump "
+                    << jump_ll);
+            // Measured ~7e-6 (the 1e-5 rad offset and float rounding) for every footprint;
+            // the padding alone (before the blend) jumped by 0.05 steps for the small
+            // footprints and by 1.3 to 3 steps for the large ones.
+            CHECK(jump_cube < 1e-3 * step_cube);
+            CHECK(jump_ll < 1e-3 * step_ll);
+        }
     }
     // Around the pole every azimuth gives about the pole's value.
     for (double sign : {1.0, -1.0}) {
@@ -274,19 +298,44 @@ TEST_CASE("env map: lat-long and cube lookups of the same environment agree") {
     }
     for (Filter f : kEnvFilters) {
         CAPTURE(std::string(filter_name(f)));
-        const std::vector<float> a = env_lookup(ll, opt_of(f), b), c = env_lookup(cube, opt_of(f), b);
+        const std::vector<float> a = env_lookup(ll, opt_of(f), b),
+                                 c = env_lookup(cube, opt_of(f), b);
         double se = 0, worst = 0;
         for (size_t i = 0; i < a.size(); ++i) {
             se += double(a[i] - c[i]) * (a[i] - c[i]);
             worst = std::max(worst, double(std::fabs(a[i] - c[i])));
         }
         const double rmse = std::sqrt(se / a.size());
-        MESSAGE(std::string(filter_name(f)) << ": lat-long vs cube RMSE " << rmse << ", max " << worst);
+        MESSAGE(std::string(filter_name(f))
+                << ": lat-long vs cube RMSE " << rmse << ", max " << worst);
         CHECK(rmse < 0.01);
         // The isotropic filters blur the footprint's major axis in map space, which is
         // not the same region on the sphere for the two layouts (RMSE stays small).
         CHECK(worst < (f == Filter::Aniso || f == Filter::EWA ? 0.04 : 0.06));
     }
+}
+
+TEST_CASE("env map: cube lookups blend faces only near edges, equally on an edge") {
+    int faces[3];
+    double w[3];
+    const double zero[3] = {0, 0, 0}, small[3] = {0, 1e-3, 0}, big[3] = {0, 0.2, 0};
+    const double centre[3] = {0.1, 0.2, 1}, edge[3] = {1, 0.3, 1}, corner[3] = {-1, 1, 1};
+    CHECK(env::cube_blend_faces(centre, big, big, faces, w) == 1);
+    CHECK(faces[0] == 4);
+    CHECK(env::cube_blend_faces(edge, zero, zero, faces, w) == 1);  // no footprint
+    REQUIRE(env::cube_blend_faces(edge, small, zero, faces, w) == 2);
+    CHECK(faces[0] == 4);  // the tie rule's face first
+    CHECK(faces[1] == 0);
+    CHECK(w[1] == w[0]);
+    REQUIRE(env::cube_blend_faces(corner, big, big, faces, w) == 3);
+    CHECK(faces[1] == 1);
+    CHECK(faces[2] == 2);
+    CHECK(w[1] == 1.0);
+    // Just inside +z, beyond the blend margin of a small footprint: +z alone.
+    const double inside[3] = {0.99, 0.3, 1};
+    CHECK(env::cube_blend_faces(inside, small, small, faces, w) == 1);
+    const double nan3[3] = {NAN, 0, 0};
+    CHECK(env::cube_blend_faces(edge, nan3, small, faces, w) == 1);
 }
 
 TEST_CASE("env map: padded cube faces hold the face and its reprojected neighbours") {
@@ -304,8 +353,10 @@ TEST_CASE("env map: padded cube faces hold the face and its reprojected neighbou
                 float expect[3];
                 smooth_env(d, expect);
                 for (int c = 0; c < 3; ++c) {
-                    if (inside) CHECK(p.texel(i, j)[c] == face.texel(i - b, j - b)[c]);
-                    else CHECK(p.texel(i, j)[c] == doctest::Approx(expect[c]).epsilon(0.03));
+                    if (inside)
+                        CHECK(p.texel(i, j)[c] == face.texel(i - b, j - b)[c]);
+                    else
+                        CHECK(p.texel(i, j)[c] == doctest::Approx(expect[c]).epsilon(0.03));
                 }
             }
     }
@@ -349,10 +400,15 @@ TEST_CASE("env io: every cube layout writes and loads back the same faces") {
     EnvImage env;
     env.format = EnvFormat::HCross;
     env.map = EnvMap::from_cube(faces);
-    const struct { EnvFormat fmt; const char* name; int w, h; } forms[] = {
-        {EnvFormat::CubeFiles, "cube_%.exr", 8, 8}, {EnvFormat::HCross, "hcross.exr", 32, 24},
-        {EnvFormat::VCross, "vcross.exr", 24, 32}, {EnvFormat::HStrip, "hstrip.exr", 48, 8},
-        {EnvFormat::VStrip, "vstrip.exr", 8, 48}};
+    const struct {
+        EnvFormat fmt;
+        const char* name;
+        int w, h;
+    } forms[] = {{EnvFormat::CubeFiles, "cube_%.exr", 8, 8},
+                 {EnvFormat::HCross, "hcross.exr", 32, 24},
+                 {EnvFormat::VCross, "vcross.exr", 24, 32},
+                 {EnvFormat::HStrip, "hstrip.exr", 48, 8},
+                 {EnvFormat::VStrip, "vstrip.exr", 8, 48}};
     for (const auto& form : forms) {
         CAPTURE(form.name);
         const std::string path = tmp_path(form.name);
@@ -425,9 +481,10 @@ TEST_CASE("env io: bad files and sizes give errors naming the file and the probl
     const std::string odd = tmp_path("odd_cross.exr");
     write_image(odd, random_image(33, 24, 3, 2));
     CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("33x24"), Error);
-    CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("odd_cross.exr"), Error);
+    CHECK_THROWS_WITH_AS(load_env(odd, EnvFormat::HCross), doctest::Contains("odd_cross.exr"),
+                         Error);
     CHECK_THROWS_AS(load_env(odd, EnvFormat::Angular), Error);  // not square
-    CHECK(load_env(odd).format == EnvFormat::LatLong);  // any other aspect: lat-long
+    CHECK(load_env(odd).format == EnvFormat::LatLong);          // any other aspect: lat-long
     // Six files: one missing, one of another size.
     std::array<Image, 6> faces;
     for (int f = 0; f < 6; ++f) faces[f] = random_image(4, 4, 3, 10 + f);
@@ -451,4 +508,66 @@ TEST_CASE("env io: bad files and sizes give errors naming the file and the probl
     CHECK_THROWS_AS(write_env(tmp_path("x.exr"), ll, EnvFormat::HCross), Error);
     CHECK_THROWS_WITH_AS(parse_env_format("octahedral"), doctest::Contains("octahedral"), Error);
     CHECK(parse_env_format("vstrip") == EnvFormat::VStrip);
+}
+
+TEST_CASE("env map: huge, infinite and NaN differentials stay inside the map's range") {
+    const EnvMap maps[] = {latlong_of(64, 32, smooth_env), cube_of(16, smooth_env)};
+    Rng rng(31);
+    DirBatch b;
+    const double bad[] = {INFINITY, -INFINITY, NAN, 1e30, -1e30, 1e-30, 0};
+    for (int i = 0; i < 300; ++i) {
+        double d[3], dx[3], dy[3];
+        random_direction(rng, d);
+        if (i % 50 == 0) d[0] = 0, d[1] = 1, d[2] = 0;  // on the pole axis
+        for (int k = 0; k < 3; ++k) {
+            dx[k] = bad[size_t(rng.uniform() * 7)];
+            dy[k] = rng.uniform() < 0.5 ? bad[size_t(rng.uniform() * 7)] : rng.uniform(-0.1, 0.1);
+        }
+        b.add(d, dx, dy);
+    }
+    for (const EnvMap& m : maps) {
+        float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+        for (int f = 0; f < m.nfaces(); ++f) {
+            const Image im = m.face_image(f);
+            for (size_t i = 0; i < im.texels.size(); ++i) {
+                lo[i % 3] = std::min(lo[i % 3], im.texels[i]);
+                hi[i % 3] = std::max(hi[i % 3], im.texels[i]);
+            }
+        }
+        for (Filter f : kEnvFilters) {
+            CAPTURE(std::string(env_layout_name(m.layout())));
+            CAPTURE(std::string(filter_name(f)));
+            const std::vector<float> out = env_lookup(m, opt_of(f), b);
+            for (int c = 0; c < 3; ++c)
+                for (size_t i = 0; i < b.size(); ++i) {
+                    const float v = out[c * b.size() + i];
+                    REQUIRE(std::isfinite(v));
+                    CHECK(v >= lo[c] - 1e-4f);
+                    CHECK(v <= hi[c] + 1e-4f);
+                }
+        }
+    }
+}
+
+TEST_CASE("env map: cube lookups from several threads at once build the padding once") {
+    const EnvMap cube = cube_of(16, smooth_env);
+    Rng rng(37);
+    DirBatch b;
+    for (int i = 0; i < 500; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        b.add_random(rng, d, 0.05, 4);
+    }
+    std::vector<float> out[4];
+    std::vector<std::thread> threads;
+    for (auto& o : out)
+        threads.emplace_back([&cube, &b, &o] { o = env_lookup(cube, opt_of(Filter::EWA), b); });
+    for (auto& t : threads) t.join();
+    for (auto& o : out) CHECK(o == out[0]);
+    // A copy shares the (immutable) padded faces and gives the same results.
+    const EnvMap copy = cube;
+    CHECK(&copy.padded_face(3) == &cube.padded_face(3));
+    CHECK(env_lookup(copy, opt_of(Filter::EWA), b) == out[0]);
+    CHECK_THROWS_AS(EnvMap().padded_face(0), Error);
+    CHECK_THROWS_AS(cube.padded_face(6), Error);
 }

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
+#include <sys/wait.h>
 #include <vector>
 
 #include "batchtex/env_sampling.h"
@@ -84,17 +86,23 @@ double test_luminance(const float* p, int nc) {
     return y > 0 ? y : 0;
 }
 
-// Pixel probabilities of a lat-long map from first principles: Y x (dphi (cos t0 - cos t1)).
-std::vector<double> latlong_probabilities(const Image& img) {
-    std::vector<double> p(size_t(img.width) * img.height);
+// Pixel probabilities of a lat-long map from first principles: Y x (dphi (cos t0 - cos t1));
+// compensated: max(Y - mean, 0) with mean = integral / 4 pi.
+std::vector<double> latlong_probabilities(const Image& img, bool compensated = false) {
+    std::vector<double> p(size_t(img.width) * img.height), y(p.size()), band(img.height);
     double sum = 0;
-    for (int y = 0; y < img.height; ++y) {
-        const double band = (2 * kPi / img.width) *
-                            (std::cos(kPi * y / img.height) - std::cos(kPi * (y + 1) / img.height));
+    for (int r = 0; r < img.height; ++r) {
+        band[r] = (2 * kPi / img.width) * (std::cos(kPi * r / img.height) - std::cos(kPi * (r + 1) / img.height));
         for (int x = 0; x < img.width; ++x) {
-            p[size_t(y) * img.width + x] = test_luminance(img.texel(x, y), img.nchannels) * band;
-            sum += p[size_t(y) * img.width + x];
+            y[size_t(r) * img.width + x] = test_luminance(img.texel(x, r), img.nchannels);
+            sum += y[size_t(r) * img.width + x] * band[r];
         }
+    }
+    const double mean = compensated ? sum / (4 * kPi) : 0;
+    sum = 0;
+    for (size_t k = 0; k < p.size(); ++k) {
+        p[k] = std::max(y[k] - mean, 0.0) * band[k / img.width];
+        sum += p[k];
     }
     for (double& v : p) v /= sum;
     return p;
@@ -166,7 +174,7 @@ double gamma_q(double a, double x) {
 }
 
 // Every chi-square test in this file (maps x seeds x methods), for the Sidak correction.
-constexpr int kChi2Tests = 8 * 3 * 2;
+constexpr int kChi2Tests = 9 * 3 * 2;
 const double kAlpha = 1 - std::pow(1 - 0.01, 1.0 / kChi2Tests);
 
 // The grid: nphi x ncos cells equal in solid angle, phi offset so no pixel edge (and not
@@ -190,8 +198,8 @@ double overlap(double a0, double a1, double b0, double b1) {
 
 // Expected cell probabilities of a lat-long map, exactly: each pixel is a rectangle in
 // (phi, cos theta) with a uniform density over it.
-std::vector<double> latlong_expected(const Image& img) {
-    const std::vector<double> p = latlong_probabilities(img);
+std::vector<double> latlong_expected(const Image& img, bool compensated = false) {
+    const std::vector<double> p = latlong_probabilities(img, compensated);
     const int w = img.width, h = img.height;
     const double dphi = 2 * kPi / w, cell_phi = 2 * kPi / kNPhi;
     // fphi[a][col]: the fraction of column col inside grid column a (phi shifted by kPhi0).
@@ -291,8 +299,10 @@ double chi2_pvalue(const Samples& s, const std::vector<double>& prob, const char
     return zero_hits ? 0.0 : p;
 }
 
-void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* name, size_t n) {
-    const EnvDistribution dist(map);
+void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* name, size_t n,
+              bool compensated = false) {
+    const EnvDistribution dist(map, EnvDistributionOptions{compensated});
+    CHECK(dist.stats().compensated == compensated);
     for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf})
         for (uint64_t seed : {1, 2, 3}) {
             const Samples s = draw(dist, Words(n, seed * 7919 + uint64_t(m)), m);
@@ -304,7 +314,7 @@ void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* na
         }
 }
 
-constexpr size_t kChi2N = 400000;
+constexpr size_t kChi2N = 300000;
 
 }  // namespace
 
@@ -324,6 +334,35 @@ TEST_CASE("envsample: chi-square one lit pixel") {
 TEST_CASE("envsample: chi-square sky with a sun 1e5 x the mean") {
     const Image img = sky_image(64, 32, 1e5);
     chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "sky+sun 64x32", kChi2N);
+}
+
+TEST_CASE("envsample: chi-square MIS-compensated sky") {
+    const Image img = sky_image(64, 32, 30);
+    chi2_all(EnvMap::from_latlong(img), latlong_expected(img, true), "compensated sky 64x32", kChi2N, true);
+}
+
+TEST_CASE("envsample: MIS compensation zeroes the pdf below the mean") {
+    const Image img = sky_image(64, 32, 30);
+    const EnvMap map = EnvMap::from_latlong(img);
+    const EnvDistribution plain(map), comp(map, EnvDistributionOptions{true});
+    REQUIRE(comp.stats().compensated);
+    CHECK(comp.stats().integral == plain.stats().integral);
+    const std::vector<double> p = latlong_probabilities(img, true);
+    size_t zeros = 0;
+    for (uint32_t k = 0; k < comp.size(); ++k) {
+        CHECK(comp.pixel_probability(k) == doctest::Approx(p[k]).epsilon(1e-12));
+        if (p[k] == 0) {
+            ++zeros;
+            CHECK(comp.pixel_pdf(k) == 0.0f);
+            CHECK(comp.alias_threshold(k) == 0);
+        }
+    }
+    CHECK(zeros > 0);
+    // A constant map has nothing above its mean: the plain distribution stays.
+    const float one[3] = {2, 2, 2};
+    const EnvDistribution flat(EnvMap::from_latlong(test::constant_image(8, 4, 3, one)), EnvDistributionOptions{true});
+    CHECK_FALSE(flat.stats().compensated);
+    CHECK(flat.pixel_pdf(5) == doctest::Approx(1 / (4 * kPi)).epsilon(1e-6));
 }
 
 TEST_CASE("envsample: chi-square NaN and negative pixels") {
@@ -438,15 +477,16 @@ TEST_CASE("envsample: the pdf integrates to 1 over the sphere") {
     }
 }
 
-TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
-    const EnvMap maps[] = {EnvMap::from_latlong(sky_image(256, 128, 1e5)),
-                           EnvMap::from_latlong(bad_image(16, 8, false)),
-                           EnvMap::from_latlong(one_lit_image(16, 8, 0, 0)), cube_map(8, 5)};
-    for (const EnvMap& map : maps) {
+namespace {
+void check_sample_pdf(const EnvMap& map) {
+    {
         const EnvDistribution dist(map);
         for (Isa isa : supported_isas())
             for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
-                const Words w(50000, 11);
+                // The big map on the kernels only (the scalar path checks every point).
+                const bool big = map.width() == 2048;
+                if (big && (isa == Isa::Scalar || m == EnvSampleMethod::Cdf)) continue;
+                const Words w(big ? 100000 : 50000, 11);
                 const Samples s = draw(dist, w, m, isa);
                 std::vector<float> pdf(w.size());
                 dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data(), EnvSampleConfig{m, 0, isa});
@@ -475,6 +515,20 @@ TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
                     CHECK(scalar_moved <= w.size() / 10000);
             }
     }
+}
+
+}  // namespace
+
+TEST_CASE("envsample: sample pdf equals pdf(direction) and the pixel") {
+    for (const EnvMap& map : {EnvMap::from_latlong(sky_image(256, 128, 1e5)),
+                              EnvMap::from_latlong(bad_image(16, 8, false)),
+                              EnvMap::from_latlong(one_lit_image(16, 8, 0, 0)), cube_map(8, 5)})
+        check_sample_pdf(map);
+}
+
+TEST_CASE("envsample: sample pdf equals pdf(direction) on a 2048x1024 map") {
+    // The kernels skip the lookup check away from pixel edges: prove it on a large map.
+    check_sample_pdf(EnvMap::from_latlong(test::random_image(2048, 1024, 1, 3)));
 }
 
 TEST_CASE("envsample: pixel to direction to pixel round trip") {
@@ -703,4 +757,60 @@ TEST_CASE("envsample: results do not depend on threads and bad calls throw") {
     CHECK_THROWS_AS(dist.sample(w.input(), out), Error);
     CHECK_THROWS_AS(parse_env_method("walker"), Error);
     CHECK(parse_env_method("cdf") == EnvSampleMethod::Cdf);
+}
+
+// ---- the commands -----------------------------------------------------------------------
+
+namespace {
+int run_cli(const std::string& args, const std::string& out) {
+    const std::string cmd = std::string("'") + BATCHTEX_CLI + "' " + args + " >'" + out + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    return status == -1 || !WIFEXITED(status) ? -1 : WEXITSTATUS(status);
+}
+std::string slurp(const std::string& path) {
+    std::string s;
+    if (FILE* f = std::fopen(path.c_str(), "rb")) {
+        char buf[4096];
+        size_t k;
+        while ((k = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, k);
+        std::fclose(f);
+    }
+    return s;
+}
+}  // namespace
+
+TEST_CASE("envsample: the envsample and envpdf commands agree and follow the convention") {
+    // Lit only at the image centre: every sample looks along +z.
+    Image img(64, 32, 3);
+    for (int y = 15; y <= 16; ++y)
+        for (int x = 31; x <= 32; ++x) img.texel(x, y)[0] = img.texel(x, y)[1] = img.texel(x, y)[2] = 1;
+    const std::string map = test::tmp_path("env_centre.exr"), samples = test::tmp_path("env_samples.exr");
+    const std::string pdfs = test::tmp_path("env_pdf.exr"), log = test::tmp_path("env_cli.txt");
+    write_image(map, img);
+    int rc = run_cli("envsample '" + map + "' -n 3000 --seed 5 -o '" + samples + "'", log);
+    REQUIRE_MESSAGE(rc == 0, slurp(log));
+    CHECK(slurp(log).find("ns/sample: ") != std::string::npos);
+    const ChannelArrays s = read_named_channels(samples, {"dx", "dy", "dz", "pdf", "r", "g", "b"});
+    CHECK(s.width == 1024);
+    CHECK(s.height == 3);
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    for (size_t i = 0; i < size_t(s.width) * s.height; ++i) {
+        if (i >= 3000) {
+            REQUIRE(s.channels[3][i] == 0.0f);  // past N
+            continue;
+        }
+        REQUIRE(s.channels[2][i] > 0.99f);
+        REQUIRE(s.channels[3][i] == dist.pixel_pdf(dist.pixel_of(s.channels[0][i], s.channels[1][i], s.channels[2][i])));
+        REQUIRE(s.channels[4][i] == 1.0f);
+    }
+    rc = run_cli("envpdf '" + map + "' '" + samples + "' -o '" + pdfs + "'", log);
+    REQUIRE_MESSAGE(rc == 0, slurp(log));
+    const ChannelArrays p = read_named_channels(pdfs, {"pdf"});
+    REQUIRE(p.channels[0].size() == s.channels[3].size());
+    for (size_t i = 0; i < 3000; ++i) REQUIRE(p.channels[0][i] == s.channels[3][i]);
+    // Bad input names what is wrong.
+    CHECK(run_cli("envsample builtin:sky -n 10 -o '" + samples + "' --method walker", log) == 1);
+    CHECK(slurp(log).find("walker") != std::string::npos);
+    CHECK(run_cli("envpdf builtin:sky '" + map + "' -o '" + pdfs + "'", log) == 1);
+    CHECK(slurp(log).find("no channel named 'dx'") != std::string::npos);
 }

@@ -30,7 +30,7 @@ struct EnvRequests {
 /// +x, -x, +y, -y, +z, -z, square and all the same size), each with the map's channels
 /// (1 to 4; radiance is channels 0..2, a 1- or 2-channel map is grey).
 class EnvMap {
-public:
+  public:
     EnvMap() = default;
     /// Throws Error for an empty image.
     static EnvMap from_latlong(const Image& img);
@@ -62,10 +62,14 @@ public:
     /// - cube: the direction's face (direction.h's tie rule) is looked up on a padded copy
     ///   of that face whose border (cube_border() texels, 1/8 of the face, at least 2) is
     ///   the neighbouring faces reprojected onto the face's plane (bilinear in the
-    ///   neighbour). Bilinear, trilinear, aniso and ewa therefore filter across cube edges
-    ///   and corners with the neighbours' texels, up to a footprint reach of the border;
-    ///   beyond it the padded face is clamped. The padded faces are built on the first
-    ///   lookup (thread-safe) and share nothing with face(f).
+    ///   neighbour), so the filters cross cube edges and corners with the neighbours'
+    ///   texels. Near an edge, within a margin that grows with the footprint (2x its radius
+    ///   in |d_axis|/|d| units, at most 0.25), the lookup is also done on the neighbouring
+    ///   face(s), each on its own plane, and the results blended with smooth weights that
+    ///   are equal on the edge: the result is continuous across edges and corners for any
+    ///   footprint, including those wider than the padding (whose levels are clamped at
+    ///   the padded border). The padded faces are built on the first lookup (thread-safe)
+    ///   and share nothing with face(f).
     /// - an invalid direction (NaN, Inf, zero) gives opt.fill in every channel.
     void lookup(const TextureOpt& opt, const EnvRequests& req, int nchannels, float* result,
                 const SampleConfig& config = {}) const;
@@ -86,7 +90,7 @@ public:
     /// Total power of channel c: sum of texel x its exact solid angle (double).
     double power(int c) const;
 
-private:
+  private:
     struct Padded;
     EnvLayout layout_ = EnvLayout::LatLong;
     std::vector<MipPyramid> faces_;

@@ -74,24 +74,30 @@ struct TextureDesc {
     bool linearize_srgb = true;
 };
 
-/// LEAN shading (issue 5). Parsed and validated; sampled only where the build has LEAN.
+/// LEAN shading (issue 5): the bumps filter into roughness. The LEAN scene is the ground
+/// plane (geometry infinite_plane, camera given by height and pitch) under a directional
+/// light; its rows are each run's filter with naive filtered normals and with LEAN.
 struct NormalMapDesc {
     std::string type = "bumps";  ///< "bumps" (procedural height field) or "file"
-    std::string path;
-    int size = 512;
-    double frequency = 16.0;  ///< bumps per texture side
-    double amplitude = 0.05;  ///< height, in texture units
-    double roughness = 0.2;   ///< Beckmann base roughness
-    std::array<double, 3> light_direction{0.3, 1.0, -0.5};
+    std::string path;            ///< file: a normal map (Unorm integer or Signed float)
+    bool flip_y = false;         ///< file: green points up (OpenGL style)
+    int size = 512;              ///< bumps: texels per side
+    uint64_t seed = 1;           ///< bumps
+    double roughness = 0.05;     ///< Beckmann base roughness alpha
+    double f0 = 0.9;             ///< Schlick reflectance at normal incidence
+    std::array<double, 3> light_direction{0.0, 0.25, 1.0};  ///< world, toward the light
+    double irradiance = 0.25;
 };
 
-/// Image-based lighting (issue 4). Parsed and validated; used where the build has env maps.
+/// Image-based lighting (issue 4): the environment is the background (filtered lookups
+/// by direction) and lights the geometry through importance sampling.
 struct EnvironmentDesc {
-    std::string type = "sky";  ///< "sky" (procedural sun and sky) or "file"
-    std::string path;
-    std::string layout = "latlong";  ///< "latlong" or "cube"
-    int width = 512;                 ///< procedural lat-long width (height = width / 2)
-    int samples = 16;                ///< importance-sampled lighting samples per pixel
+    std::string type = "sky";  ///< "sky" (procedural: gradient, ground, sun) or "file"
+    std::string path;          ///< file: a lat-long or cube map
+    int width = 512;           ///< sky: lat-long width (height = width / 2)
+    double sun = 1e3;          ///< sky: sun radiance over the sky's mean
+    double sun_size_deg = 2;   ///< sky: sun diameter
+    int samples = 16;          ///< importance-sampled light samples per pixel
     double intensity = 1.0;
 };
 
@@ -168,6 +174,12 @@ public:
     virtual bool derivatives(double x, double y, double d[4]) const = 0;
     /// Distance from the camera to the surface point (world units); false if it misses.
     virtual bool distance(double x, double y, double& dist) const = 0;
+    /// Unit surface normal (world, facing the camera) at an image point; false if it
+    /// misses or the geometry has none (the screen quad).
+    virtual bool normal(double x, double y, double n[3]) const = 0;
+    /// The camera ray direction (world, not normalised) through an image point and its
+    /// derivatives per pixel step in x and y; false for the screen quad.
+    virtual bool ray(double x, double y, double dir[3], double ddx[3], double ddy[3]) const = 0;
 
     /// Requests at every pixel centre; a periodic (mirror) axis reduced to [0, 1) ([0, 2))
     /// in double, so the float keeps its precision far from the origin.
@@ -189,6 +201,10 @@ MipPyramid make_texture(const SceneDesc& scene);
 
 /// A procedural texture's level 0 (Error for a file texture).
 Image procedural_texture(const TextureDesc& t);
+/// A procedural sun-and-sky lat-long environment (RGB, width x width/2): a blue gradient
+/// above the horizon, a patterned ground below, a sun disc of sun_size_deg whose radiance
+/// is about `sun` times the sky's mean.
+Image sky_environment(int width, double sun, double sun_size_deg);
 /// Procedural textures, RGBA float, size x size.
 Image zone_plate_texture(int size, double max_frequency);
 Image noise_texture(int size, double band_lo, double band_hi, int waves, uint64_t seed);

@@ -107,14 +107,39 @@ using SampleFn = std::function<void(const SampleRequests& req, float* result)>;
 
 /// One row: fn runs once untimed (warm-up), then `repeat` timed runs, the median taken;
 /// its image (shaded) is scored against the truth. Records sampling and shading.
+/// one_thread: fn runs on the calling thread only, so it is timed by the thread's CPU time
+/// (robust to other load on a shared machine); otherwise by wall time.
 RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string& engine,
                   const std::string& label, const std::string& settings, const SampleFn& fn,
-                  int repeat, bool progress, SceneRecord& rec);
+                  int repeat, bool progress, SceneRecord& rec, bool one_thread);
 
 /// A batchtex row for a run; also records the planner's classification time (planning),
 /// for runs the planner plans.
 RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpec& run, int repeat,
                        bool progress, SceneRecord& rec);
+
+/// The rows of a scene with a normal map (LEAN, issue 5): for each run, "naive FILTER"
+/// (filtered normals, renormalised) and "lean FILTER" (LEAN moment maps), scored against a
+/// supersampled truth of the shading, which `truth` holds. Builds the moment maps
+/// (rec.moment_maps_built). Throws Error where the build has no LEAN.
+struct LeanRows {
+    std::vector<RowResult> rows;
+    Image truth;
+};
+LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, SceneRecord& rec);
+
+/// The rows of a scene with an environment (IBL, issue 4): for each run, "ibl FILTER": the
+/// background is the environment looked up by camera ray with the run's filter, the
+/// geometry is Lambertian with the texture (same filter) as albedo, lit by irradiance from
+/// `environment.samples` importance samples per pixel. The truth (`truth`): the albedo
+/// truth and the background truth of the supersampled renderer, the albedo lit by a
+/// reference irradiance of 32x the samples at the pixel centre. Builds the environment's
+/// distribution (rec.env_distribution_built). Throws Error where the build has no env maps.
+struct IblRows {
+    std::vector<RowResult> rows;
+    Image truth;
+};
+IblRows run_ibl_rows(const PreparedScene& sc, bool progress, SceneRecord& rec);
 
 /// Indices of the rows of `engine` ("" = every row) on their Pareto front of (time,
 /// RMSE): no other such row is at most as slow and at most as wrong and better in one.

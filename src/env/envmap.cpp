@@ -7,6 +7,7 @@
 #include <string>
 
 #include "env/env_footprint.h"
+#include "env/env_parallel.h"
 
 namespace batchtex {
 
@@ -77,6 +78,8 @@ void face_bilinear(const ImageView& im, double s, double t, float* out) {
 }  // namespace
 
 const MipPyramid& EnvMap::padded_face(int f) const {
+    if (!padded_ || f < 0 || f >= nfaces())
+        throw Error("EnvMap::padded_face: no face " + std::to_string(f) + " in this map");
     std::call_once(padded_->once, [this] {
         if (layout_ != EnvLayout::Cube) return;
         const int n = width(), nc = nchannels(), b = cube_border(), p = n + 2 * b;
@@ -103,9 +106,10 @@ const MipPyramid& EnvMap::padded_face(int f) const {
     return layout_ == EnvLayout::Cube ? padded_->faces[f] : faces_[f];
 }
 
-void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchannels,
-                    float* result, const SampleConfig& config) const {
+void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchannels, float* result,
+                    const SampleConfig& config) const {
     if (faces_.empty()) throw Error("EnvMap::lookup: empty environment map");
+    if (req.n == 0) return;
     if (!req.dir[0] || !req.dir[1] || !req.dir[2])
         throw Error("EnvMap::lookup: direction arrays missing");
     const size_t n = req.n;
@@ -118,8 +122,9 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         }
         return valid_direction(d[0], d[1], d[2]);
     };
-    std::vector<float> q(6 * n);
-    float* s = q.data();
+    // Uninitialised: every entry is written before sample() reads it.
+    std::unique_ptr<float[]> q(new float[layout_ == EnvLayout::LatLong ? 6 * n : 1]);
+    float* s = q.get();
     float* t = s + n;
     float* dsdx = t + n;
     float* dtdx = dsdx + n;
@@ -137,61 +142,97 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         opt.swrap = Wrap::Periodic;
         opt.twrap = Wrap::Clamp;
         const bool iso = opt.filter != Filter::Aniso && opt.filter != Filter::EWA;
-        for (size_t i = 0; i < n; ++i) {
-            double d[3], dx[3], dy[3];
-            if (!fetch(i, d, dx, dy)) {  // NaN s: sample() gives the fill
-                store(i, {NAN, NAN, 0, 0, 0, 0});
-                continue;
+        env::parallel_chunks(n, config, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                double d[3], dx[3], dy[3];
+                if (!fetch(i, d, dx, dy)) {  // NaN s: sample() gives the fill
+                    store(i, {NAN, NAN, 0, 0, 0, 0});
+                    continue;
+                }
+                store(i, env::latlong_footprint(d, dx, dy, iso));
             }
-            store(i, env::latlong_footprint(d, dx, dy, iso));
-        }
+        });
         SampleRequests r{s, t, dsdx, dtdx, dsdy, dtdy, n};
         sample(faces_[0], opt, r, nchannels, result, config);
         return;
     }
-    // Cube: requests grouped by face (stable), each group through its padded face.
+    // Cube: each request becomes up to three weighted face lookups (cube_blend_faces:
+    // one away from edges), grouped by face (stable), each group through its padded face,
+    // and the weighted results summed in face order (deterministic).
     opt.swrap = opt.twrap = Wrap::Clamp;
     const int fn = width(), b = cube_border();
     const double scale = double(fn) / (fn + 2 * b), off = double(b) / (fn + 2 * b);
-    std::vector<int> face(n);
+    constexpr int kNone = 6;
+    // Pass 1: each request's faces and normalised weights (3 slots per request).
+    std::vector<signed char> slot_face(3 * n, kNone);
+    std::vector<float> slot_w(3 * n, 0);
+    env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
+        for (size_t i = b0; i < e; ++i) {
+            double d[3], dx[3], dy[3];
+            if (!fetch(i, d, dx, dy)) continue;
+            int faces[3];
+            double w[3];
+            const int count = env::cube_blend_faces(d, dx, dy, faces, w);
+            const double sum = w[0] + (count > 1 ? w[1] : 0) + (count > 2 ? w[2] : 0);
+            for (int k = 0; k < count; ++k) {
+                slot_face[3 * i + k] = static_cast<signed char>(faces[k]);
+                slot_w[3 * i + k] = count == 1 ? 1.0f : float(w[k] / sum);
+            }
+        }
+    });
     std::array<size_t, 7> start{};
-    std::vector<env::MapCoord> coord(n);
-    for (size_t i = 0; i < n; ++i) {
-        double d[3], dx[3], dy[3];
-        face[i] = fetch(i, d, dx, dy) ? env::cube_footprint(d, dx, dy, coord[i]) : 6;
-        ++start[face[i]];
-    }
+    for (size_t k = 0; k < 3 * n; ++k) ++start[slot_face[k]];
+    const size_t nslots = 3 * n - start[kNone];
     size_t acc = 0;
     for (int f = 0; f < 7; ++f) {
         const size_t c = start[f];
         start[f] = acc;
         acc += c;
     }
-    std::vector<size_t> order(n);
+    std::vector<size_t> order(nslots);
     std::array<size_t, 7> pos = start;
-    for (size_t i = 0; i < n; ++i) order[pos[face[i]]++] = i;
-    for (size_t k = 0; k < n; ++k) {
-        const size_t i = order[k];
-        if (face[i] == 6) continue;
-        const env::MapCoord& c = coord[i];
-        store(k, {c.s * scale + off, c.t * scale + off, c.dsdx * scale, c.dtdx * scale,
-                  c.dsdy * scale, c.dtdy * scale});
-    }
-    std::vector<float> tmp;
-    for (int f = 0; f <= 6; ++f) {
-        const size_t b0 = start[f], m = (f < 6 ? start[f + 1] : n) - b0;
-        if (m == 0) continue;
-        if (f == 6) {
-            for (size_t k = b0; k < b0 + m; ++k)
-                for (int ch = 0; ch < nchannels; ++ch) result[ch * n + order[k]] = opt.fill;
-            continue;
+    for (size_t k = 0; k < 3 * n; ++k)
+        if (slot_face[k] != kNone) order[pos[slot_face[k]]++] = k;
+    // Pass 2: each slot's footprint on its face, written in face order.
+    std::unique_ptr<float[]> cq(new float[6 * std::max<size_t>(nslots, 1)]);
+    float* cs = cq.get();
+    float* ct = cs + nslots;
+    float* cdsdx = ct + nslots;
+    float* cdtdx = cdsdx + nslots;
+    float* cdsdy = cdtdx + nslots;
+    float* cdtdy = cdsdy + nslots;
+    env::parallel_chunks(nslots, config, [&](size_t b0, size_t e) {
+        for (size_t k = b0; k < e; ++k) {
+            const size_t slot = order[k];
+            double d[3], dx[3], dy[3];
+            fetch(slot / 3, d, dx, dy);
+            env::MapCoord c;
+            env::cube_footprint_on(slot_face[slot], d, dx, dy, c);
+            cs[k] = float(c.s * scale + off);
+            ct[k] = float(c.t * scale + off);
+            cdsdx[k] = float(c.dsdx * scale);
+            cdtdx[k] = float(c.dtdx * scale);
+            cdsdy[k] = float(c.dsdy * scale);
+            cdtdy[k] = float(c.dtdy * scale);
         }
+    });
+    for (size_t i = 0; i < n; ++i)
+        for (int ch = 0; ch < nchannels; ++ch)
+            result[ch * n + i] = slot_face[3 * i] != kNone ? 0.0f : opt.fill;
+    std::vector<float> tmp;
+    for (int f = 0; f < 6; ++f) {
+        const size_t b0 = start[f], m = start[f + 1] - b0;
+        if (m == 0) continue;
         tmp.resize(size_t(nchannels) * m);
-        SampleRequests r{s + b0, t + b0, dsdx + b0, dtdx + b0, dsdy + b0, dtdy + b0, m};
+        SampleRequests r{cs + b0, ct + b0, cdsdx + b0, cdtdx + b0, cdsdy + b0, cdtdy + b0, m};
         sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
-        for (size_t k = 0; k < m; ++k)
-            for (int ch = 0; ch < nchannels; ++ch)
-                result[ch * n + order[b0 + k]] = tmp[ch * m + k];
+        for (size_t k = 0; k < m; ++k) {
+            const size_t slot = order[b0 + k], i = slot / 3;
+            const float w = slot_w[slot];
+            for (int ch = 0; ch < nchannels; ++ch) {
+                result[ch * n + i] += w * tmp[ch * m + k];  // w = 1 exactly when alone
+            }
+        }
     }
 }
 
@@ -223,8 +264,7 @@ struct DirectionBatch {
     }
 };
 
-void to_interleaved(const std::vector<float>& planar, size_t offset, size_t n, int nc,
-                    Image& img) {
+void to_interleaved(const std::vector<float>& planar, size_t offset, size_t n, int nc, Image& img) {
     for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
         for (int c = 0; c < nc; ++c) img.texels[i * nc + c] = planar[c * n + offset + i];
 }

@@ -1,6 +1,8 @@
 // Bracketed exposures: loading their integer codes, checking a stack, merging it into a
 // linear radiance image through a recovered (or linear) response.
 #include <OpenImageIO/imageio.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -31,7 +33,10 @@ Exposure load_exposure(const std::string& filename) {
     auto fail = [&](const std::string& why) -> Error {
         return Error("cannot load exposure '" + filename + "': " + why);
     };
-    auto in = OIIO::ImageInput::open(filename);
+    // Codes as stored: OIIO would otherwise premultiply colour by alpha (PNG, TIFF).
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(filename, &config);
     if (!in) throw fail(oiio_error(OIIO::geterror()));
     const OIIO::ImageSpec spec = in->spec();
     if (spec.width < 1 || spec.height < 1 || spec.nchannels < 1) throw fail("empty image");
@@ -76,6 +81,10 @@ Exposure load_exposure(const std::string& filename) {
             e.codes[p * e.nchannels + c] = all[p * spec.nchannels + keep[c]];
     const float t = spec.get_float_attribute("ExposureTime", 0.0f);
     e.time = std::isfinite(t) && t > 0 ? double(t) : 0.0;
+    const float fn = spec.get_float_attribute("FNumber", 0.0f);
+    e.fnumber = std::isfinite(fn) && fn > 0 ? double(fn) : 0.0;
+    const int iso = spec.get_int_attribute("Exif:ISOSpeedRatings", 0);
+    e.iso = iso > 0 ? double(iso) : 0.0;
     return e;
 }
 
@@ -85,6 +94,7 @@ void write_exposure(const std::string& filename, const Exposure& e) {
     const OIIO::TypeDesc fmt = e.bits == 16 ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8;
     OIIO::ImageSpec spec(e.width, e.height, e.nchannels, fmt);
     if (e.time > 0) spec.attribute("ExposureTime", float(e.time));
+    spec.attribute("oiio:UnassociatedAlpha", 1);  // the codes as given, never divided by alpha
     bool ok = out->open(filename, spec);
     if (ok && e.bits == 16) {
         ok = out->write_image(OIIO::TypeDesc::UINT16, e.codes.data());
@@ -122,7 +132,10 @@ double parse_exposure_time(const std::string& text) {
     return v;
 }
 
-HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMergeOptions& opt) {
+namespace {
+
+HdrMergeResult merge_impl(const std::vector<Exposure>& stack, const HdrMergeOptions& opt,
+                          const ResponseCurve* known) {
     if (stack.size() < 2)
         throw Error("an HDR merge needs at least 2 exposures, got " + std::to_string(stack.size()) +
                     (stack.empty() ? "" : " ('" + stack[0].name + "')"));
@@ -172,7 +185,15 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
                         "' have the same exposure time (" + fmt_g(sorted[j - 1]->time) + " and " +
                         fmt_g(sorted[j]->time) + " s, within 0.1%)");
 
-    if (opt.linear) {
+    if (known) {
+        if (known->nchannels != e0.nchannels || known->max_code != e0.max_code() ||
+            (!known->linear && int(known->g.size()) != known->knots * known->nchannels))
+            throw Error("the response curve (" + std::to_string(known->nchannels) +
+                        " channels, codes 0.." + std::to_string(known->max_code) +
+                        ") does not fit the stack (" + std::to_string(e0.nchannels) +
+                        " channels, codes 0.." + std::to_string(e0.max_code()) + ")");
+        r.curve = *known;
+    } else if (opt.linear) {
         r.curve.nchannels = e0.nchannels;
         r.curve.knots = opt.knots;
         r.curve.max_code = e0.max_code();
@@ -201,8 +222,8 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
 
     r.radiance = Image(e0.width, e0.height, nc);
     r.mask = Image(e0.width, e0.height, 1);
-    const size_t npix = size_t(e0.width) * e0.height;
-    for (size_t p = 0; p < npix; ++p) {
+    // Every pixel on its own: rows in parallel give the same bits as one thread.
+    auto merge_pixel = [&](size_t p) {
         int flags = 0;
         for (int c = 0; c < nc; ++c) {
             const size_t i = p * nc + c;
@@ -241,11 +262,29 @@ HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMerg
             r.radiance.texels[i] = float(std::min(v, 3.0e38));
         }
         r.mask.texels[p] = float(flags);
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, e0.height), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < e0.width; ++x) merge_pixel(size_t(y) * e0.width + x);
+    });
+    for (float f : r.mask.texels) {
+        const int flags = int(f);
         if (flags & kHdrSaturated) ++r.saturated_pixels;
         if (flags & kHdrDark) ++r.dark_pixels;
         if (flags & kHdrGap) ++r.gap_pixels;
     }
     return r;
+}
+
+}  // namespace
+
+HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMergeOptions& opt) {
+    return merge_impl(stack, opt, nullptr);
+}
+
+HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const ResponseCurve& curve,
+                               const HdrMergeOptions& opt) {
+    return merge_impl(stack, opt, &curve);
 }
 
 }  // namespace batchtex

@@ -4,6 +4,8 @@
 // error < 2e-7) and erfc (xsimd's); tests/lean_test.cpp states the tolerance.
 #pragma once
 
+#include <cmath>
+
 #include "kernels/lean_kernels.h"
 #include "kernels/simd-inl.h"
 #include "reference/lean.h"
@@ -59,7 +61,7 @@ BATCHTEX_HOT F lobe_area(const LobeB& b, const F& wx, const F& wy, const F& wz) 
     return mu * cdf + s * pdf;
 }
 
-BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0) {
+BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0, bool vcavity) {
     const F zero(0.0f), one(1.0f);
     M valid = (l[2] > zero) & (v[2] > zero);
     BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid = valid & finite_mask(l[k]) & finite_mask(v[k]);
@@ -81,9 +83,16 @@ BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const
     const F c = xsimd::max(one - vh, zero);
     const F c2 = c * c;
     const F fr = f0 + (one - f0) * (c2 * c2 * c);
-    const F gl = lz / xsimd::max(lobe_area(b, lx, ly, lz), lz);
-    const F gv = vz / xsimd::max(lobe_area(b, vx, vy, vz), vz);
-    const F f = fr * d * gl * gv / (F(4.0f) * lz * vz);
+    F g;
+    if (vcavity) {
+        const F h2 = F(2.0f) * hz;
+        g = xsimd::min(one, xsimd::min((h2 * vz) / vh, (h2 * lz) / vh));
+    } else {
+        const F gl = lz / xsimd::max(lobe_area(b, lx, ly, lz), lz);
+        const F gv = vz / xsimd::max(lobe_area(b, vx, vy, vz), vz);
+        g = gl * gv;
+    }
+    const F f = fr * d * g / (F(4.0f) * lz * vz);
     return xsimd::select(valid, f, zero);
 }
 
@@ -124,6 +133,35 @@ void lean_finish_kernel(float* lobes, size_t n, float s0) noexcept {
     });
 }
 
+void lean_from_normals_kernel(const LeanKernelArgs& a) noexcept {
+    const float* const in[3] = {a.ax, a.ay, a.az};
+    const float pad[3] = {0, 0, 1};
+    float* const out[5] = {a.out, a.out + a.n, a.out + 2 * a.n, a.out + 3 * a.n, a.out + 4 * a.n};
+    const F s0(a.f0), min_nz(a.min_nz), sxy(std::sqrt(1.0f - a.min_nz * a.min_nz));
+    lean_run<3, 5>(in, pad, out, a.n, [&](const F (&x)[3], F (&y)[5]) {
+        const F zero(0.0f), one(1.0f);
+        const F len2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+        const M valid = (len2 > zero) & finite_mask(len2);
+        const F inv = one / xsimd::sqrt(xsimd::select(valid, len2, one));
+        F nx = x[0] * inv, ny = x[1] * inv, nz = x[2] * inv;
+        const M graze = valid & !(nz >= min_nz);
+        const F r2 = nx * nx + ny * ny;
+        const M has_xy = r2 > zero;
+        const F k = sxy / xsimd::sqrt(xsimd::select(has_xy, r2, one));
+        nx = xsimd::select(graze, xsimd::select(has_xy, nx * k, sxy), nx);
+        ny = xsimd::select(graze, xsimd::select(has_xy, ny * k, zero), ny);
+        nz = xsimd::select(graze, min_nz, nz);
+        nx = xsimd::select(valid, nx, zero);
+        ny = xsimd::select(valid, ny, zero);
+        nz = xsimd::select(valid, nz, one);
+        y[0] = nx / nz;
+        y[1] = ny / nz;
+        y[2] = s0;
+        y[3] = s0;
+        y[4] = zero;
+    });
+}
+
 void lean_ndf_kernel(const LeanKernelArgs& a) noexcept {
     const float* const in[8] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax, a.ay, a.az};
     const float pad[8] = {0, 0, 1, 1, 0, 0, 0, 1};
@@ -149,7 +187,7 @@ void lean_brdf_kernel(const LeanKernelArgs& a) noexcept {
     const F f0(a.f0);
     lean_run<11, 1>(in, pad, out, a.n, [&](const F (&x)[11], F (&y)[1]) {
         const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
-        y[0] = lobe_brdf({x[0], x[1], x[2], x[3], x[4]}, l, v, f0);
+        y[0] = lobe_brdf({x[0], x[1], x[2], x[3], x[4]}, l, v, f0, a.vcavity);
     });
 }
 

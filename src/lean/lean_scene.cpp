@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "batchtex/metrics.h"
 #include "reference/lean.h"
@@ -39,13 +40,24 @@ void chunked(size_t n, int threads, Fn&& fn) {
     }
 }
 
+// Median seconds of fn() over `repeat` runs: the calling thread's CPU time when the work
+// runs on this thread only (threads == 1: robust to other load on a shared machine),
+// wall time otherwise.
 template <class Fn>
-double median_time(int repeat, Fn&& fn) {
+double median_time(int repeat, bool thread_cpu, Fn&& fn) {
+    auto now = [&] {
+        if (thread_cpu) {
+            timespec ts;
+            ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+            return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+        }
+        return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    };
     std::vector<double> t;
     for (int i = 0; i < std::max(1, repeat); ++i) {
-        const auto t0 = std::chrono::steady_clock::now();
+        const double t0 = now();
         fn();
-        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        t.push_back(now() - t0);
     }
     std::sort(t.begin(), t.end());
     const size_t m = t.size() / 2;
@@ -190,7 +202,8 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
             const LeanLobesView sub{lobes.channel(0) + b, lobes.channel(1) + b, lobes.channel(2) + b,
                                     lobes.channel(3) + b, lobes.channel(4) + b, e - b};
             lean_brdf(sub, {lx.data() + b, ly.data() + b, lz.data() + b, e - b},
-                      {vx.data() + b, vy.data() + b, vz.data() + b, e - b}, p.f0, f.data() + b, p.config.isa);
+                      {vx.data() + b, vy.data() + b, vz.data() + b, e - b}, LeanBrdf{p.f0, p.masking}, f.data() + b,
+                      p.config.isa);
         });
     };
     auto to_image = [&] {
@@ -200,22 +213,15 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     };
 
     // (a) naive: filtered normals, renormalised, the base lobe.
-    lobes.resize(n);
-    r.naive_ns = median_time(p.repeat, [&] {
+    r.naive_ns = median_time(p.repeat, threads == 1, [&] {
         sample(npyr, p.opt, req, 3, nbuf.data(), p.config);
-        chunked(n, threads, [&](size_t b, size_t e) {
-            float lobe[5];
-            for (size_t i = b; i < e; ++i) {
-                lean_lobe_of_normal(nbuf[i], nbuf[n + i], nbuf[2 * n + i], s0, lobe);
-                for (int c = 0; c < 5; ++c) lobes.channel(c)[i] = lobe[c];
-            }
-        });
+        lean_lobes_from_normals({nbuf.data(), nbuf.data() + n, nbuf.data() + 2 * n, n}, s0, lobes, p.config.isa);
         shade();
     }) * 1e9 / double(std::max<size_t>(n, 1));
     r.naive = to_image();
 
     // (b) LEAN.
-    r.lean_ns = median_time(p.repeat, [&] {
+    r.lean_ns = median_time(p.repeat, threads == 1, [&] {
         map.lookup(p.opt, req, lobes, p.config);
         shade();
     }) * 1e9 / double(std::max<size_t>(n, 1));
@@ -231,6 +237,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     TextureOpt topt;
     topt.swrap = topt.twrap = Wrap::Periodic;
     const float lf[3] = {float(l[0]), float(l[1]), float(l[2])};
+    const bool vcavity = p.masking == LeanMasking::VCavity;
     std::atomic<int> rows_done{0};
     auto rows = [&](const tbb::blocked_range<int>& rr) {
         for (int y = rr.begin(); y != rr.end(); ++y) {
@@ -253,7 +260,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
                         view_dir(scene, s, t, v);
                         const float vf[3] = {float(v[0]), float(v[1]), float(v[2])};
                         const reference::LeanLobe b{lobe[0], lobe[1], lobe[2], lobe[3], lobe[4]};
-                        acc += wt * double(reference::lean_brdf(b, lf, vf, p.f0)) * lzE;
+                        acc += wt * double(reference::lean_brdf(b, lf, vf, p.f0, vcavity)) * lzE;
                     }
                 truth.texel(x, y)[0] = float(acc / wsum);
             }
