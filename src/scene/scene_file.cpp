@@ -125,7 +125,14 @@ std::map<std::string, int> index_lines(const std::string& text) {
         }
         if (!st.empty() && st.back().obj && st.back().expect_key && c == '"') {
             const size_t e = skip_string(i);
-            st.back().key = json::parse(text.substr(i, e - i)).get<std::string>();
+            // Best effort: this scanner only maps keys to lines, and where it reads a key
+            // that the JSON parser reads otherwise (e.g. a quote inside a comment), the raw
+            // text will do (a json::exception here escaped parse_scene: scene fuzz target).
+            try {
+                st.back().key = json::parse(text.substr(i, e - i)).get<std::string>();
+            } catch (const json::exception&) {
+                st.back().key = text.substr(i, e - i);
+            }
             st.back().expect_key = false;
             lines.emplace(path(), line);
             i = e;
@@ -142,7 +149,12 @@ std::map<std::string, int> index_lines(const std::string& text) {
         } else if (c == '"') {
             i = skip_string(i);
         } else {
-            while (i < n && !std::strchr(",}] \t\r\n/", text[i])) ++i;
+            // A bare value (number, literal or junk) up to a delimiter. strchr finds the
+            // terminating NUL too, so a NUL byte is not a delimiter; and a value always
+            // advances (a lone '/' is not a comment): both looped forever (scene fuzz target).
+            const size_t start = i;
+            while (i < n && (text[i] == '\0' || !std::strchr(",}] \t\r\n/", text[i]))) ++i;
+            if (i == start) ++i;
         }
     }
     return lines;
