@@ -183,7 +183,7 @@ std::string hard_name(const hard::Row& r, Filter f, Isa isa) {
 void print_hard_summary(Isa best) {
     if (g_results.find(hard_name(hard::rows()[0], Filter::Point, Isa::Scalar)) == g_results.end()) return;
     std::printf("\nhard inputs: ns/sample relative to the `normal` row (same filter, same path), worst over\n"
-                "filters on scalar and %s, against the row's cost bound (docs/hard-inputs.md):\n",
+                "filters on scalar and %s, against the row's cost bound (tests/hard_inputs.md):\n",
                 isa_name(best));
     int over = 0;
     for (const hard::Row& r : hard::rows()) {

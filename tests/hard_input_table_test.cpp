@@ -151,7 +151,7 @@ std::string doc_page() {
     const auto& table = rows();
     const size_t npaths = 4;  // scalar, sse4, avx2, avx512 (the CI machine's; fewer on a CPU without them)
     o << "# Hard inputs\n\n"
-      << "<!-- Generated from tests/hard_inputs_table.h by the test \"hard inputs: docs/hard-inputs.md is\n"
+      << "<!-- Generated from tests/hard_inputs_table.h by the test \"hard inputs: tests/hard_inputs.md is\n"
       << "     generated from the table\"; regenerate with BATCHTEX_UPDATE_DOCS=1 batchtex_tests -tc='hard inputs: docs*'. -->\n\n"
       << "Every row is one request with one documented result. `tests/hard_input_table_test.cpp` runs each\n"
       << "row on every filter (" << std::size(kAllFilters) << "), wrap mode (" << std::size(kAllWraps)
@@ -255,8 +255,8 @@ TEST_CASE("hard inputs: every row of the table on every filter, wrap mode and pa
     CHECK(failures.empty());
 }
 
-TEST_CASE("hard inputs: docs/hard-inputs.md is generated from the table") {
-    const std::string path = std::string(BATCHTEX_SOURCE_DIR) + "/docs/hard-inputs.md";
+TEST_CASE("hard inputs: tests/hard_inputs.md is generated from the table") {
+    const std::string path = std::string(BATCHTEX_SOURCE_DIR) + "/tests/hard_inputs.md";
     const std::string page = doc_page();
     if (const char* u = std::getenv("BATCHTEX_UPDATE_DOCS"); u && std::string(u) == "1") {
         std::ofstream(path, std::ios::binary) << page;

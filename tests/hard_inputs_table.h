@@ -1,6 +1,6 @@
 // The hard-input table: one row per hard input, each with its one documented result and a
 // bound on its cost. It is the test data (tests/hard_input_test.cpp runs every row on every
-// filter, wrap mode, ISA and the scalar path), the doc (docs/hard-inputs.md is generated
+// filter, wrap mode, ISA and the scalar path), the doc (tests/hard_inputs.md is generated
 // from it, and a test fails when the page is out of date) and the benchmark's workload
 // (bench/bench_sample.cpp, hard/ cases, one per row). Header-only, no test framework.
 #pragma once
