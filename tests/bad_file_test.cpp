@@ -19,24 +19,10 @@
 
 namespace fs = std::filesystem;
 using namespace batchtex;
+using namespace batchtex::test;
 
 namespace {
 
-template <class Fn>
-std::string error_of(Fn&& fn) {
-    try {
-        fn();
-    } catch (const Error& e) {
-        return e.what();
-    } catch (const std::exception& e) {
-        FAIL_CHECK("not a batchtex::Error: " << e.what());
-        return {};
-    }
-    FAIL_CHECK("no exception");
-    return {};
-}
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 std::string read_bytes(const std::string& path) {
     std::ifstream f(path, std::ios::binary);
@@ -81,11 +67,6 @@ std::string check_refused(const std::string& path, const LoadOptions& opt = {}) 
     const std::string e2 = error_of([&] { load_texture(path, opt); });
     CHECK_MESSAGE(contains(e2, path), e2);
     return e2;
-}
-
-int run(const std::string& cmd) {
-    const int status = std::system(cmd.c_str());
-    return status == -1 || !WIFEXITED(status) ? -1 : WEXITSTATUS(status);
 }
 
 std::string make_tx(const std::string& name, int w, int h) {

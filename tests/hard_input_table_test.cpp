@@ -4,7 +4,7 @@
 // Each row runs inside a batch: once between two normal requests and once among the other
 // rows of its texture, so a hard lane never leaks into its neighbours. Every path must give
 // the row's documented result, and the SIMD paths the scalar reference's result within the
-// tolerance of tests/kernel_test.cpp (point bit-exact; ewa 2e-5, the others 4e-6, times
+// tolerance of test::kernel_tolerance (point bit-exact; ewa 2e-5, the others 4e-6, times
 // 1 + |ref|; NaN where the reference is NaN, +-Inf where it is +-Inf).
 #include <doctest/doctest.h>
 
@@ -16,19 +16,13 @@
 #include <vector>
 
 #include "hard_inputs_table.h"
+#include "test_util.h"
 
 using namespace batchtex;
 using namespace batchtex::hard;
 
 namespace {
 
-float tolerance(Filter f) {
-    switch (f) {
-        case Filter::Point: return 0.0f;
-        case Filter::EWA: return 2e-5f;
-        default: return 4e-6f;
-    }
-}
 
 bool close(float a, float ref, float tol) {
     if (std::isnan(ref)) return std::isnan(a);
@@ -91,7 +85,7 @@ Range texel_range(const MipPyramid& tex) {
 // Checks got against the row's outcome; "" when it holds, else what is wrong.
 std::string check_outcome(const Outcome& e, Filter f, const std::vector<float>& got, const MipPyramid& tex,
                           const Req& r, const std::vector<float>& like) {
-    const float tol = tolerance(f);
+    const float tol = test::kernel_tolerance(f);
     const Range range = texel_range(tex);
     for (size_t c = 0; c < got.size(); ++c) {
         const float v = got[c];
@@ -241,7 +235,7 @@ TEST_CASE("hard inputs: every row of the table on every filter, wrap mode and pa
                             ref.push_back(a);
                         } else {
                             for (size_t c = 0; c < a.size(); ++c)
-                                if (!close(a[c], ref[k][c], tolerance(f)))
+                                if (!close(a[c], ref[k][c], test::kernel_tolerance(f)))
                                     failures.push_back(where + "differs from the scalar reference: " + show(a) +
                                                        " vs " + show(ref[k]));
                         }

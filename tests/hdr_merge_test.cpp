@@ -15,34 +15,10 @@
 #include "test_util.h"
 
 using namespace batchtex;
+using namespace batchtex::test;
 
 namespace {
 
-std::string error_of(const std::function<void()>& fn) {
-    try {
-        fn();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "";
-}
-
-bool contains(const std::string& s, const std::string& part) {
-    return s.find(part) != std::string::npos;
-}
-
-std::string read_text(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
-
-int run(const std::string& cmd) {
-    const int status = std::system(cmd.c_str());
-    if (status == -1 || !WIFEXITED(status)) return -1;
-    return WEXITSTATUS(status);
-}
-
-std::string q(const std::string& s) { return "'" + s + "'"; }
 
 // The tolerances every simulated bracket must meet (8 or 16 bits, recovered response).
 // Measured with the defaults: curve max 0.012 / rms 0.003 ln units, radiance median 0.71%,

@@ -19,6 +19,7 @@
 
 namespace fs = std::filesystem;
 using namespace batchtex;
+using namespace batchtex::test;
 
 namespace {
 
@@ -66,26 +67,6 @@ std::vector<Image> oiio_levels(const std::string& path) {
     return levels;
 }
 
-// The message of the batchtex::Error fn throws ("" and a failed check if it throws
-// nothing or something else).
-template <class Fn>
-std::string error_of(Fn&& fn) {
-    try {
-        fn();
-    } catch (const Error& e) {
-        return e.what();
-    } catch (const std::exception& e) {
-        FAIL_CHECK("not a batchtex::Error: " << e.what());
-        return {};
-    }
-    FAIL_CHECK("no exception");
-    return {};
-}
-
-bool contains(const std::string& s, const std::string& part) {
-    return s.find(part) != std::string::npos;
-}
-
 // Both loaders throw an Error naming the file.
 void check_load_error(const std::string& path) {
     const std::string e1 = error_of([&] { load_image(path); });
@@ -100,19 +81,6 @@ void write_bytes(const std::string& path, const std::string& bytes) {
     REQUIRE(f.good());
 }
 
-std::string read_text(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
-
-// Runs a shell command; its exit code (-1 if it did not exit normally).
-int run(const std::string& cmd) {
-    const int status = std::system(cmd.c_str());
-    if (status == -1 || !WIFEXITED(status)) return -1;
-    return WEXITSTATUS(status);
-}
-
-std::string q(const std::string& s) { return "'" + s + "'"; }
 
 RequestArrays random_requests(int w, int h, uint64_t seed) {
     test::Rng rng(seed);

@@ -20,13 +20,6 @@ using namespace batchtex;
 
 namespace {
 
-float tolerance(Filter f) {
-    switch (f) {
-        case Filter::Point: return 0.0f;
-        case Filter::EWA: return 2e-5f;
-        default: return 4e-6f;
-    }
-}
 
 struct Requests {
     std::vector<float> s, t, d[4];
@@ -113,7 +106,7 @@ TEST_CASE("kernels: every ISA matches the scalar reference, every filter and wra
                     INFO("request " << i << ": s " << req.s[i] << " t " << req.t[i] << " d "
                                     << req.d[0][i] << " " << req.d[1][i] << " " << req.d[2][i]
                                     << " " << req.d[3][i]);
-                    CHECK(d.worst <= tolerance(f));
+                    CHECK(d.worst <= test::kernel_tolerance(f));
                 }
             }
 }
@@ -139,7 +132,7 @@ TEST_CASE("kernels: sizes 1, 7, W-1, W+1, 1023, 100000 and channel counts agree"
                     CAPTURE(nc);
                     const auto simd = run(tex, opt, v, isa, nc);
                     const auto ref = run(tex, opt, v, Isa::Scalar, nc);
-                    CHECK(compare(simd, ref).worst <= tolerance(f));
+                    CHECK(compare(simd, ref).worst <= test::kernel_tolerance(f));
                     if (nc == 5)
                         for (size_t i = 2 * n; i < 5 * n; ++i) REQUIRE(simd[i] == 0.125f);
                 }
@@ -192,7 +185,7 @@ TEST_CASE("kernels: hard inputs give the reference's documented result on every 
                     const auto ref = run(*t, opt, r.view(), Isa::Scalar, 3);
                     const Diff d = compare(simd, ref);
                     CAPTURE(d.at % r.s.size());
-                    CHECK(d.worst <= tolerance(f));
+                    CHECK(d.worst <= test::kernel_tolerance(f));
                     for (float v : simd) CHECK(std::isfinite(v));
                 }
 }

@@ -1,10 +1,15 @@
 // Helpers shared by the tests: textures, random requests, one-request sampling.
 #pragma once
 
+#include <doctest/doctest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -66,6 +71,50 @@ inline std::vector<float> sample1(const MipPyramid& tex, const TextureOpt& opt, 
 /// A scratch file name unique to this process: ctest runs the suite several times at once.
 inline std::string tmp_path(const std::string& name) {
     return std::string(BATCHTEX_TEST_TMP) + "/" + std::to_string(::getpid()) + "_" + name;
+}
+
+/// The message of the batchtex::Error fn throws ("" and a failed check if it throws
+/// nothing or something else).
+template <class Fn>
+std::string error_of(Fn&& fn) {
+    try {
+        fn();
+    } catch (const Error& e) {
+        return e.what();
+    } catch (const std::exception& e) {
+        FAIL_CHECK("not a batchtex::Error: " << e.what());
+        return {};
+    }
+    FAIL_CHECK("no exception");
+    return {};
+}
+
+inline bool contains(const std::string& s, const std::string& part) {
+    return s.find(part) != std::string::npos;
+}
+
+inline std::string read_text(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+/// Runs a shell command; its exit code (-1 if it did not exit normally).
+inline int run(const std::string& cmd) {
+    const int status = std::system(cmd.c_str());
+    if (status == -1 || !WIFEXITED(status)) return -1;
+    return WEXITSTATUS(status);
+}
+
+/// A path quoted for the shell.
+inline std::string q(const std::string& s) { return "'" + s + "'"; }
+
+/// The kernels' stated tolerance against the scalar reference, relative to 1 + |ref|.
+inline float kernel_tolerance(Filter f) {
+    switch (f) {
+        case Filter::Point: return 0.0f;
+        case Filter::EWA: return 2e-5f;
+        default: return 4e-6f;
+    }
 }
 
 }  // namespace batchtex::test
