@@ -15,6 +15,16 @@ using namespace batchtex;
 
 namespace {
 
+// Under ThreadSanitizer the calls stay on their caller threads: Debian's oneTBB is not
+// instrumented, so TSan cannot see a TBB worker's hand-over back to the caller and reports
+// the caller's later free of memory a worker read, without a libtbb frame to suppress
+// (2 runs in 10 failed that way). The other stages split calls over TBB workers as well.
+#ifdef __SANITIZE_THREAD__
+constexpr bool kSplitOverTbb = false;
+#else
+constexpr bool kSplitOverTbb = true;
+#endif
+
 struct Job {
     TextureOpt opt;
     SampleConfig cfg;
@@ -53,7 +63,7 @@ TEST_CASE("tsan: one pyramid, many threads with different options and ISAs give 
             j.cfg.threads = 1;
             j.expect.resize(4 * n);
             sample(tex, j.opt, req, 4, j.expect.data(), j.cfg);
-            j.cfg.threads = k % 3 == 0 ? 2 : 1;  // some calls also split over TBB workers
+            j.cfg.threads = kSplitOverTbb && k % 3 == 0 ? 2 : 1;  // some also split over TBB
             jobs.push_back(std::move(j));
             ++k;
         }
@@ -102,7 +112,7 @@ TEST_CASE("tsan: one environment distribution, many threads sampling at once giv
         j.dir.resize(3 * n), j.pdf.resize(n), j.back.resize(n);
         dist.sample(in, {j.dir.data(), j.dir.data() + n, j.dir.data() + 2 * n, j.pdf.data()}, j.cfg);
         dist.pdf(j.dir.data(), j.dir.data() + n, j.dir.data() + 2 * n, n, j.back.data(), j.cfg);
-        j.cfg.threads = k % 3 == 0 ? 2 : 1;
+        j.cfg.threads = kSplitOverTbb && k % 3 == 0 ? 2 : 1;
         jobs.push_back(std::move(j));
     }
     constexpr int kThreads = 8;
