@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "scene/pixel_requests.h"
+
 namespace batchtex {
 
 namespace scene {
@@ -36,37 +38,7 @@ Camera Camera::from(const CameraDesc& c, int width, int height) {
 }  // namespace scene
 
 RequestArrays GeometryMapping::requests(Wrap swrap, Wrap twrap) const {
-    auto reduce = [](double v, Wrap w) {
-        if (w == Wrap::Periodic) return v - std::floor(v);
-        if (w == Wrap::Mirror) return v - 2.0 * std::floor(0.5 * v);
-        return v;
-    };
-    RequestArrays r;
-    r.width = width_;
-    r.height = height_;
-    const size_t n = size_t(width_) * height_;
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    r.s.assign(n, nan);
-    r.t.assign(n, nan);
-    r.dsdx.assign(n, 0);
-    r.dtdx.assign(n, 0);
-    r.dsdy.assign(n, 0);
-    r.dtdy.assign(n, 0);
-    r.hit.assign(n, 0);
-    for (int y = 0; y < height_; ++y)
-        for (int x = 0; x < width_; ++x) {
-            const size_t i = size_t(y) * width_ + x;
-            double s, t, d[4];
-            if (!map(x + 0.5, y + 0.5, s, t) || !derivatives(x + 0.5, y + 0.5, d)) continue;
-            r.s[i] = float(reduce(s, swrap));
-            r.t[i] = float(reduce(t, twrap));
-            r.dsdx[i] = float(d[0]);
-            r.dtdx[i] = float(d[1]);
-            r.dsdy[i] = float(d[2]);
-            r.dtdy[i] = float(d[3]);
-            r.hit[i] = 1;
-        }
-    return r;
+    return scene::pixel_requests(*this, swrap, twrap);
 }
 
 std::unique_ptr<GeometryMapping> make_geometry(const SceneDesc& scene, int tex_w, int tex_h) {

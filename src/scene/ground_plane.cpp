@@ -6,6 +6,7 @@
 
 #include "batchtex/footprint.h"
 #include "batchtex/scene.h"
+#include "scene/pixel_requests.h"
 
 namespace batchtex {
 
@@ -136,32 +137,7 @@ bool GroundPlane::derivatives(double x, double y, double d[4]) const {
 }
 
 RequestArrays GroundPlane::requests() const {
-    RequestArrays r;
-    r.width = p_.width;
-    r.height = p_.height;
-    const size_t n = size_t(p_.width) * p_.height;
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    r.s.assign(n, nan);
-    r.t.assign(n, nan);
-    r.dsdx.assign(n, 0);
-    r.dtdx.assign(n, 0);
-    r.dsdy.assign(n, 0);
-    r.dtdy.assign(n, 0);
-    r.hit.assign(n, 0);
-    for (int y = 0; y < p_.height; ++y)
-        for (int x = 0; x < p_.width; ++x) {
-            const size_t i = size_t(y) * p_.width + x;
-            double s, t, d[4];
-            if (!map(x + 0.5, y + 0.5, s, t) || !derivatives(x + 0.5, y + 0.5, d)) continue;
-            r.s[i] = float(s - std::floor(s));
-            r.t[i] = float(t - std::floor(t));
-            r.dsdx[i] = float(d[0]);
-            r.dtdx[i] = float(d[1]);
-            r.dsdy[i] = float(d[2]);
-            r.dtdy[i] = float(d[3]);
-            r.hit[i] = 1;
-        }
-    return r;
+    return scene::pixel_requests(*this, Wrap::Periodic, Wrap::Periodic);
 }
 
 std::string GroundPlane::key() const {
