@@ -19,18 +19,9 @@ constexpr size_t kN = 1 << 16;
 
 struct EnvWorkload {
     EnvMap ll, cube;
-    std::vector<float> v[9];   // directions and differentials
+    EnvRequestArrays dirs{kN};  // directions and differentials
     std::vector<float> st[6];  // the same lookups as lat-long requests
-    EnvRequests req() const {
-        EnvRequests r;
-        for (int k = 0; k < 3; ++k) {
-            r.dir[k] = v[k].data();
-            r.ddx[k] = v[3 + k].data();
-            r.ddy[k] = v[6 + k].data();
-        }
-        r.n = kN;
-        return r;
-    }
+    EnvRequests req() const { return dirs.view(); }
 };
 
 const EnvWorkload& workload() {
@@ -44,7 +35,6 @@ const EnvWorkload& workload() {
         o.filter = Filter::Bilinear;
         e.cube = e.ll.to_cube(256, o);
         (void)e.cube.padded_face(0);  // build the padding outside the timing
-        for (auto& a : e.v) a.resize(kN);
         for (auto& a : e.st) a.resize(kN);
         // Random directions, each with a footprint of about one lat-long texel (random
         // orientation, anisotropy up to 4).
@@ -60,9 +50,9 @@ const EnvWorkload& workload() {
                                  d[0] * a[1] - d[1] * a[0]};
             const double size = 2 * kPi / 1024, minor = size / (1 + 3 * rng.uniform());
             for (int k = 0; k < 3; ++k) {
-                e.v[k][i] = float(d[k]);
-                e.v[3 + k][i] = float(size * a[k]);
-                e.v[6 + k][i] = float(minor * b[k]);
+                e.dirs.v[k][i] = float(d[k]);
+                e.dirs.v[3 + k][i] = float(size * a[k]);
+                e.dirs.v[6 + k][i] = float(minor * b[k]);
             }
             double s, t;
             direction_to_latlong(d[0], d[1], d[2], s, t);

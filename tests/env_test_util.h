@@ -67,15 +67,7 @@ inline void random_direction(Rng& rng, double d[3]) {
 }
 
 /// A batch of direction requests stored in SoA vectors.
-struct DirBatch {
-    std::vector<float> v[9];
-    void add(const double d[3], const double dx[3], const double dy[3]) {
-        for (int k = 0; k < 3; ++k) {
-            v[k].push_back(float(d[k]));
-            v[3 + k].push_back(float(dx[k]));
-            v[6 + k].push_back(float(dy[k]));
-        }
-    }
+struct DirBatch : EnvRequestArrays {
     /// d with two random differentials perpendicular to it of length about `size`
     /// (radians), anisotropy up to `aniso`.
     void add_random(Rng& rng, const double d[3], double size, double aniso) {
@@ -94,17 +86,7 @@ struct DirBatch {
         }
         add(d, dx, dy);
     }
-    size_t size() const { return v[0].size(); }
-    EnvRequests requests() const {
-        EnvRequests r;
-        for (int k = 0; k < 3; ++k) {
-            r.dir[k] = v[k].data();
-            r.ddx[k] = v[3 + k].data();
-            r.ddy[k] = v[6 + k].data();
-        }
-        r.n = size();
-        return r;
-    }
+    EnvRequests requests() const { return view(); }
 };
 
 /// lookup() of a batch with the active ISA; float[nc][n].

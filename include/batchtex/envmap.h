@@ -26,6 +26,41 @@ struct EnvRequests {
     size_t n = 0;
 };
 
+/// Direction requests that own their arrays (as RequestArrays does for textures): dir,
+/// ddx, ddy in planes 0..2, 3..5, 6..8.
+struct EnvRequestArrays {
+    std::vector<float> v[9];
+    EnvRequestArrays() = default;
+    explicit EnvRequestArrays(size_t n) {
+        for (auto& a : v) a.resize(n);
+    }
+    size_t size() const noexcept { return v[0].size(); }
+    void set(size_t i, const double d[3], const double dx[3], const double dy[3]) noexcept {
+        for (int k = 0; k < 3; ++k) {
+            v[k][i] = float(d[k]);
+            v[3 + k][i] = float(dx[k]);
+            v[6 + k][i] = float(dy[k]);
+        }
+    }
+    void add(const double d[3], const double dx[3], const double dy[3]) {
+        for (int k = 0; k < 3; ++k) {
+            v[k].push_back(float(d[k]));
+            v[3 + k].push_back(float(dx[k]));
+            v[6 + k].push_back(float(dy[k]));
+        }
+    }
+    EnvRequests view() const noexcept {
+        EnvRequests r;
+        for (int k = 0; k < 3; ++k) {
+            r.dir[k] = v[k].data();
+            r.ddx[k] = v[3 + k].data();
+            r.ddy[k] = v[6 + k].data();
+        }
+        r.n = size();
+        return r;
+    }
+};
+
 /// An environment map: one pyramid (lat-long, any width x height) or six (cube faces
 /// +x, -x, +y, -y, +z, -z, square and all the same size), each with the map's channels
 /// (1 to 4; radiance is channels 0..2, a 1- or 2-channel map is grey).

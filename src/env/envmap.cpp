@@ -238,31 +238,7 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
 
 namespace {
 
-// Directions and differentials of every output texel, one texel step each way, and the
-// result turned back into an interleaved image.
-struct DirectionBatch {
-    std::vector<float> v[9];
-    explicit DirectionBatch(size_t n) {
-        for (auto& a : v) a.resize(n);
-    }
-    void set(size_t i, const double d[3], const double dx[3], const double dy[3]) {
-        for (int k = 0; k < 3; ++k) {
-            v[k][i] = float(d[k]);
-            v[3 + k][i] = float(dx[k]);
-            v[6 + k][i] = float(dy[k]);
-        }
-    }
-    EnvRequests requests() const {
-        EnvRequests r;
-        for (int k = 0; k < 3; ++k) {
-            r.dir[k] = v[k].data();
-            r.ddx[k] = v[3 + k].data();
-            r.ddy[k] = v[6 + k].data();
-        }
-        r.n = v[0].size();
-        return r;
-    }
-};
+// The result of a batch turned back into an interleaved image.
 
 void to_interleaved(const std::vector<float>& planar, size_t offset, size_t n, int nc, Image& img) {
     for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
@@ -274,7 +250,7 @@ void to_interleaved(const std::vector<float>& planar, size_t offset, size_t n, i
 EnvMap EnvMap::to_cube(int n, const TextureOpt& opt, const SampleConfig& config) const {
     if (n < 1) throw Error("cube face size must be >= 1, got " + std::to_string(n));
     const size_t per = size_t(n) * n;
-    DirectionBatch batch(6 * per);
+    EnvRequestArrays batch(6 * per);
     for (int f = 0; f < 6; ++f)
         for (int j = 0; j < n; ++j)
             for (int i = 0; i < n; ++i) {
@@ -292,7 +268,7 @@ EnvMap EnvMap::to_cube(int n, const TextureOpt& opt, const SampleConfig& config)
             }
     const int nc = nchannels();
     std::vector<float> out(size_t(nc) * 6 * per);
-    lookup(opt, batch.requests(), nc, out.data(), config);
+    lookup(opt, batch.view(), nc, out.data(), config);
     std::array<Image, 6> faces;
     for (int f = 0; f < 6; ++f) {
         faces[f] = Image(n, n, nc);
@@ -306,7 +282,7 @@ EnvMap EnvMap::to_latlong(int w, int h, const TextureOpt& opt, const SampleConfi
         throw Error("lat-long size must be at least 1x1, got " + std::to_string(w) + "x" +
                     std::to_string(h));
     const size_t npix = size_t(w) * h;
-    DirectionBatch batch(npix);
+    EnvRequestArrays batch(npix);
     for (int j = 0; j < h; ++j)
         for (int i = 0; i < w; ++i) {
             // d = (sin th sin ph, cos th, -sin th cos ph), th = pi t, ph = 2 pi s: the
@@ -322,7 +298,7 @@ EnvMap EnvMap::to_latlong(int w, int h, const TextureOpt& opt, const SampleConfi
         }
     const int nc = nchannels();
     std::vector<float> out(size_t(nc) * npix);
-    lookup(opt, batch.requests(), nc, out.data(), config);
+    lookup(opt, batch.view(), nc, out.data(), config);
     Image img(w, h, nc);
     to_interleaved(out, 0, npix, nc, img);
     return from_latlong(img);
