@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "batchtex/env_sampling.h"
+#include "env/env_impl.h"
 #include "kernels/env_kernels.h"
 #include "test_util.h"
 
@@ -505,14 +506,10 @@ void check_sample_pdf(const EnvMap& map) {
                 CHECK(zero == 0);
                 CHECK(not_pixel == 0);
                 CHECK(not_unit == 0);
-                // The scalar path checks with this very lookup; a SIMD lookup may round the
-                // other way only for points within ~1e-7 of a pixel edge.
+                // The guard band keeps every point (SIMD ones too) farther from its pixel's
+                // edges than rounding: the scalar lookup finds the pixel.
                 INFO(nm(isa) << " " << nm(m) << ": " << scalar_moved << " differ");
-                if (isa == Isa::Scalar || map.layout() == EnvLayout::Cube ||
-                    m == EnvSampleMethod::Cdf)
-                    CHECK(scalar_moved == 0);
-                else
-                    CHECK(scalar_moved <= w.size() / 10000);
+                CHECK(scalar_moved == 0);
             }
     }
 }
@@ -690,11 +687,11 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
                 REQUIRE((s.b[i] == ref.b[i] || (std::isnan(s.b[i]) && std::isnan(ref.b[i]))));
                 const double e = std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
                                            std::fabs(s.dz[i] - ref.dz[i])});
-                if (e > 2e-6) ++far;  // one path moved the point to the pixel centre
-                else worst = std::max(worst, e);
+                if (e > 2e-6) ++far;  // the stated bound (one path moved the point)
+                worst = std::max(worst, e);
             }
-            INFO(nm(isa) << ": worst direction error " << worst << ", " << far << " moved");
-            CHECK(far <= w.size() / 10000);
+            INFO(nm(isa) << ": worst direction error " << worst << ", " << far << " beyond 2e-6");
+            CHECK(far == 0);
             std::vector<float> p(x.size());
             dist.pdf(x.data(), y.data(), z.data(), x.size(), p.data(), EnvSampleConfig{EnvSampleMethod::Alias, 2, isa});
             size_t differ = 0;
@@ -703,6 +700,69 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
                 if (!valid_direction(x[i], y[i], z[i])) REQUIRE(p[i] == 0.0f);
             }
             CHECK(differ <= x.size() / 10000);  // directions within rounding of a pixel edge
+        }
+    }
+}
+
+TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction on every ISA") {
+    // The fuzz findings (tests/fuzz/regressions/env): all-ones words on a 12x6 map put the
+    // point at the pixel's corner by the seam and the pole, where the float warp rounded
+    // into the neighbour (the SIMD path moved it to the centre, 19 degrees from the
+    // reference's) and the SIMD pdf() found the neighbour of the reference's cdf sample.
+    const EnvMap maps[] = {EnvMap::from_latlong(test::random_image(12, 6, 3, 41)),
+                           EnvMap::from_latlong(test::random_image(3, 2, 3, 42)),
+                           EnvMap::from_latlong(test::random_image(7, 3, 1, 43)),
+                           EnvMap::from_latlong(test::random_image(1, 5, 3, 44)),
+                           EnvMap::from_latlong(test::random_image(5, 1, 3, 45)),
+                           EnvMap::from_latlong(test::random_image(24, 12, 3, 46)), cube_map(3, 47)};
+    for (const EnvMap& map : maps) {
+        const EnvDistribution dist(map);
+        const detail::EnvTables& t = dist.impl().t;
+        const uint32_t n = dist.size();
+        // In-pixel words: the extremes, the top 24-bit steps, and the guard band's edges.
+        std::vector<uint32_t> in_pixel = {0u, 1u, 255u, 256u, 0x7FFFFFFFu, 0x80000000u,
+                                          0xFFFFFEFFu, 0xFFFFFF00u, UINT32_MAX};
+        for (float b : {t.lo_u, t.hi_u, t.lo_v, t.hi_v}) {
+            const uint32_t e = uint32_t(std::min(4294967295.0, std::ldexp(double(b), 32)));
+            for (int d : {-512, -256, 0, 256, 512}) in_pixel.push_back(e + uint32_t(d));
+        }
+        // Pick words: the first and last word of each alias index (for cdf: rows and
+        // columns across the range, 0 and all ones included), with the extreme coins.
+        Words w;
+        for (uint32_t k = 0; k < n; ++k) {
+            const uint32_t first = uint32_t(((uint64_t(k) << 32) + n - 1) / n);
+            const uint32_t last = uint32_t((((uint64_t(k) + 1) << 32) + n - 1) / n - 1);
+            for (uint32_t a : {first, last})
+                for (uint32_t c : {0u, 0x80000000u, UINT32_MAX})
+                    for (uint32_t u2 : in_pixel)
+                        for (uint32_t u3 : in_pixel) w.push(a, c == 0x80000000u ? a : c, u2, u3);
+        }
+        for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+            const Samples ref = draw(dist, w, m, Isa::Scalar, 1);
+            for (Isa isa : supported_isas()) {
+                const Samples s = isa == Isa::Scalar ? ref : draw(dist, w, m, isa, 1);
+                std::vector<float> back(w.size());
+                dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), back.data(), EnvSampleConfig{m, 1, isa});
+                size_t pdf_differs = 0, not_pixel = 0, moved = 0, far = 0, not_ref = 0;
+                double worst = 0;
+                for (size_t i = 0; i < w.size(); ++i) {
+                    pdf_differs += back[i] != s.pdf[i];
+                    not_pixel += dist.pixel_pdf(s.pixel[i]) != s.pdf[i];
+                    moved += dist.pixel_of(s.dx[i], s.dy[i], s.dz[i]) != s.pixel[i];
+                    not_ref += s.pixel[i] != ref.pixel[i] || s.pdf[i] != ref.pdf[i];
+                    const double e = std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
+                                               std::fabs(s.dz[i] - ref.dz[i])});
+                    far += !(e <= 2e-6);
+                    worst = std::max(worst, e);
+                }
+                INFO(nm(isa) << " " << nm(m) << " on " << nm(map.layout()) << " " << map.width() << "x"
+                             << map.height() << ", " << w.size() << " samples: worst direction error " << worst);
+                CHECK(pdf_differs == 0);  // pdf(sample direction) == sample pdf, exactly
+                CHECK(not_pixel == 0);
+                CHECK(moved == 0);  // the direction's pixel is the one returned
+                CHECK(not_ref == 0);
+                CHECK(far == 0);  // within the stated 2e-6 of the reference
+            }
         }
     }
 }

@@ -232,16 +232,27 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
             } else {
                 e0 = 2 * std::cos(half0) * std::cos(half0), e1 = 2 * std::cos(half1) * std::cos(half1);
             }
-            m.rows[4 * row] = float(e0);
-            m.rows[4 * row + 1] = float(e1 - e0);
+            // (ea, eb) >= 0 (env_tables.h): from the top edge in the north, the bottom in the south.
+            const bool north = 2 * row + 1 <= h;
+            m.rows[4 * row] = float(north ? e0 : e1);
+            m.rows[4 * row + 1] = float(north ? e1 - e0 : e0 - e1);
         }
-        // Error of the kernels' lookup of a sampled point, in pixels (col + u in float
-        // 6e-8 W, the azimuth 2.4e-7, sin/cos 1.2e-7, atan2 2.5e-7 rad, rounding of the row
-        // table, of e and of s, t): azimuth < 2.2e-7 W, polar < 4e-7 H; a margin dv in v
-        // is at least dv / 2 pixel in theta (pole rows included). Four times that, at
-        // least 2^-10.
-        t.edge_u = float(std::min(0.25, std::max(0x1.0p-10, 4 * 2.2e-7 * double(w))));
-        t.edge_v = float(std::min(0.25, std::max(0x1.0p-10, 2 * 4 * 4e-7 * double(h))));
+        // Error of the kernels' warp plus lookup of a sampled point, in pixels, summed
+        // worst case (each float rounding 2^-24 relative): azimuth: col + u (6e-8 W), the
+        // product with float(dphi) (1.2e-7 W), the shift by float(pi) and its rounding
+        // (3.3e-8 W), sin/cos 1.2e-7 (2.7e-8 W), x and z (1.3e-8 W), atan2 2.5e-7 rad
+        // (4e-8 W), the scale by 1 / 2 pi, the wrap and s * W (2.4e-7 W): < 5.5e-7 W.
+        // Polar: e = e0 + de v (8e-8 H), h and y (4e-8 H), atan2 (8e-8 H), the scale by
+        // 1 / pi and t * H (1.8e-7 H): < 4e-7 H, and a margin dv in v is at least dv / 2
+        // pixel in theta (pole rows included). The guard band (clamp of su, sv) is about
+        // four times that; the kernels' quick interior test at least 2^-10 on top.
+        // (The reference's point is exact up to its float rounding, so its lookup by the
+        // kernels' pdf() errs less than this.)
+        const double mu = std::min(0.25, 2e-6 * double(w)), mv = std::min(0.25, 2 * 4 * 4e-7 * double(h));
+        t.lo_u = float(mu), t.hi_u = float(1 - mu);
+        t.lo_v = float(mv), t.hi_v = float(1 - mv);
+        t.edge_u = float(std::max(0x1.0p-10, mu));
+        t.edge_v = float(std::max(0x1.0p-10, mv));
     }
     t.radiance = m.radiance.data();
     t.alias = m.alias.data();

@@ -21,14 +21,26 @@ struct EnvTables {
     const uint32_t* alias = nullptr;
     /// pdf in solid angle per pixel (0 exactly for a pixel of weight 0).
     const float* pdf = nullptr;
-    /// Lat-long rows, 4 floats each (e0, de, 0, 0: one 16-byte load per lane): e0 and de, with e = e0 + de * v the distance from the
-    /// nearer pole in cos(theta): cos(theta) = sgn (1 - e), sgn = +1 for rows with
-    /// 2 row + 1 <= height (north, and the equator row of an odd height) else -1.
+    /// Lat-long rows, 4 floats each (ea, eb, 0, 0: one 16-byte load per lane), with
+    /// e = ea + eb * w the distance from the nearer pole in cos(theta): cos(theta) =
+    /// sgn (1 - e), sgn = +1 for rows with 2 row + 1 <= height (north, and the equator row
+    /// of an odd height) else -1. North rows: ea = e(top edge), w = v; south rows:
+    /// ea = e(bottom edge), w = 1 - v. Both ea and eb are >= 0, so e never comes from a
+    /// cancellation (e0 - e0 v at the south pole lost the relative precision that the
+    /// pole's tiny sin(theta) = sqrt(e (2 - e)) needs without a fused multiply-add).
     const float* rows = nullptr;
     double dphi = 0;  ///< 2 pi / width
-    /// Kernels: points with su in [edge_u, 1 - edge_u] and sv in [edge_v, 1 - edge_v] are
-    /// farther from the pixel's edges than the vector trig can err (bound in
-    /// env_distribution.cpp), so their lookup is known to give the pixel back.
+    /// Lat-long guard band: the in-pixel uniforms su, sv are clamped (in float, the same
+    /// in the reference and every kernel) to [lo_u, hi_u] x [lo_v, hi_v], a margin larger
+    /// than what the float warp of the kernels plus the float lookup of pdf() can err
+    /// (bound in env_distribution.cpp). A point is then never within rounding of its
+    /// pixel's edge, so every lookup (double reference, each ISA's vector trig) finds the
+    /// pixel, and the reference and the kernels never disagree about moving a point. Cube
+    /// maps: [0, 1] (no clamp; they run the reference only, sample and pdf alike).
+    float lo_u = 0.0f, hi_u = 1.0f, lo_v = 0.0f, hi_v = 1.0f;
+    /// Kernels: points with su in [edge_u, 1 - edge_u] and sv in [edge_v, 1 - edge_v]
+    /// (edge >= the guard margin, at least 2^-10) skip the lookup check; the others still
+    /// run it, as a safety net that the guard band keeps from firing.
     float edge_u = 0.5f, edge_v = 0.5f;
     /// CDF method: the marginal over rows (height + 1 doubles, 0 .. 1 exactly) and the
     /// conditional of each row (width + 1 doubles per row, 0 .. 1 exactly; a row of zero

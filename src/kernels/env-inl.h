@@ -153,18 +153,25 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     const MI under = col < I(0), over = col >= wi;
     row = xsimd::select(under, row - I(1), xsimd::select(over, row + I(1), row));
     col = xsimd::select(under, col + wi, xsimd::select(over, col - wi, col));
-    F e0, de, unused;
-    fetch4(t.rows, row << 2, false, e0, de, unused, unused);
+    F ea, eb, unused;
+    fetch4(t.rows, row << 2, false, ea, eb, unused, unused);
     const M north = xsimd::bool_cast(row + row + I(1) <= I(int32_t(t.height)));
-    // The point: azimuth offset from the column's centre, e linear in v (uniform solid angle).
-    const F su = word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2])));
-    const F sv = word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3])));
+    // The point: azimuth offset from the column's start, e linear in v (uniform solid angle).
+    // Clamped into the guard band (env_tables.h) exactly as the reference does, so that no
+    // point is within the trig's error of its pixel's edge.
+    const F su = xsimd::min(xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2]))),
+                                       F(t.lo_u)), F(t.hi_u));
+    const F sv = xsimd::min(xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3]))),
+                                       F(t.lo_v)), F(t.hi_v));
     // The azimuth in float, shifted by pi into sincos_fast's range (sin and cos change sign).
     const F colf = xsimd::to_float(col);
     auto direction = [&](const F& pu, const F& pv, F& x, F& y, F& z) {
         F sin_p, cos_p;
         sincos_fast(fmadd(colf + pu, F(float(t.dphi)), F(-kPiF)), sin_p, cos_p);
-        const F e = fmadd(de, pv, e0);
+        // e from the row's pole-side edge (env_tables.h): a sum of non-negative terms, so
+        // it keeps its relative precision next to the south pole too (1 - pv is exact
+        // there: pv >= 1/2).
+        const F e = fmadd(eb, xsimd::select(north, pv, F(1.0f) - pv), ea);
         const F sin_t = xsimd::sqrt(xsimd::max(e * (F(2.0f) - e), F(0.0f)));
         y = xsimd::select(north, F(1.0f) - e, e - F(1.0f));
         x = -(sin_t * sin_p);
@@ -172,8 +179,9 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     };
     F x, y, z;
     direction(su, sv, x, y, z);
-    // A point rounded into the neighbour pixel goes to the centre (as the reference does).
-    // Only a block with a point near a pixel edge can have one: the others skip the lookup.
+    // A point rounded into the neighbour pixel goes to the centre (as the reference does):
+    // a safety net the guard band keeps from firing. Blocks whose points are all farther
+    // from the edges than edge_u, edge_v skip the lookup.
     const F lo_u(t.edge_u), hi_u(1.0f - t.edge_u), lo_v(t.edge_v), hi_v(1.0f - t.edge_v);
     const M interior = (su >= lo_u) & (su <= hi_u) & (sv >= lo_v) & (sv <= hi_v);
     if (xsimd::all(interior)) {

@@ -78,7 +78,8 @@ void latlong_pixel_direction(const EnvTables& t, uint32_t k, double su, double s
     } else {
         e0 = 2 * std::cos(half0) * std::cos(half0), e1 = 2 * std::cos(half1) * std::cos(half1);
     }
-    const double e = e0 + (e1 - e0) * sv;
+    // From the row's pole-side edge (a sum of non-negative terms, as the kernels do it).
+    const double e = north ? e0 + (e1 - e0) * sv : e1 + (e0 - e1) * (1 - sv);
     const double cos_t = north ? 1 - e : e - 1;
     const double sin_t = std::sqrt(std::max(0.0, e * (2 - e)));
     d[0] = sin_t * std::sin(phi);
@@ -118,11 +119,15 @@ EnvSampleOne env_sample(const EnvTables& t, bool cdf, uint32_t u0, uint32_t u1, 
                         uint32_t u3) noexcept {
     EnvSampleOne r;
     const uint32_t k = cdf ? env_pick_cdf(t, u0, u1) : env_pick_alias(t, u0, u1);
+    // The point, inside the guard band (env_tables.h; in float, as the kernels do it).
+    const float su = std::min(std::max(word_to_unit(u2), t.lo_u), t.hi_u);
+    const float sv = std::min(std::max(word_to_unit(u3), t.lo_v), t.hi_v);
     double d[3];
-    env_pixel_direction(t, k, word_to_unit(u2), word_to_unit(u3), d);
+    env_pixel_direction(t, k, su, sv, d);
     for (int q = 0; q < 3; ++q) r.d[q] = float(d[q]);
     if (env_pixel_of(t, r.d[0], r.d[1], r.d[2]) != k) {
-        // Rounded across the pixel's edge: the centre (a measure-zero change of the density).
+        // Rounded across the pixel's edge (only a cube map's point can: lat-long points keep
+        // the guard band): the centre (a measure-zero change of the density).
         env_pixel_direction(t, k, 0.5, 0.5, d);
         for (int q = 0; q < 3; ++q) r.d[q] = float(d[q]);
     }

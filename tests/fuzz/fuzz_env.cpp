@@ -2,6 +2,7 @@
 // bytes, or raw floats: NaN, Inf and negative pixels included) and up to 64 samples' four
 // uniform words (any bits), through EnvDistribution::sample and pdf on the scalar path and
 // every ISA, with both methods.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -73,7 +74,7 @@ std::string env_input(const uint8_t* data, size_t size) {
     const EnvSampleInput input{u[0].data(), u[1].data(), u[2].data(), u[3].data(), n};
     for (EnvSampleMethod method : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
         std::vector<uint32_t> ref_pixel;
-        std::vector<float> ref_pdf;
+        std::vector<float> ref_pdf, ref_d[3];
         for (Isa isa : supported_isas()) {
             std::vector<float> dx(n), dy(n), dz(n), pdf(n), r(n), g(n), b(n), back(n);
             std::vector<uint32_t> pixel(n);
@@ -90,15 +91,17 @@ std::string env_input(const uint8_t* data, size_t size) {
                 if (!(pdf[i] > 0.0f) || !std::isfinite(pdf[i])) return where + "pdf not positive and finite";
                 if (pdf[i] != dist->pixel_pdf(pixel[i])) return where + "pdf is not the pixel's";
                 if (dist->pixel_probability(pixel[i]) <= 0.0) return where + "sampled a pixel of weight 0";
-                // Open finding (tests/fuzz/open/README.md): on the SIMD paths the sampled point
-                // can land across its pixel's edge, so pdf() finds the neighbour. Checked on
-                // the scalar path until that is fixed (then for every ISA).
-                if (isa == Isa::Scalar && back[i] != pdf[i])
-                    return where + "pdf() of the sampled direction differs from sample()'s";
+                if (back[i] != pdf[i]) return where + "pdf() of the sampled direction differs from sample()'s";
                 if (!ref_pixel.empty() && (pixel[i] != ref_pixel[i] || pdf[i] != ref_pdf[i]))
                     return where + "pixel or pdf differs from the scalar path";
+                // The stated bound (env_sampling.h): the SIMD direction within 2e-6 of the
+                // reference's, component-wise.
+                if (!ref_pixel.empty() &&
+                    !(std::max({std::abs(dx[i] - ref_d[0][i]), std::abs(dy[i] - ref_d[1][i]),
+                                std::abs(dz[i] - ref_d[2][i])}) <= 2e-6f))
+                    return where + "direction more than 2e-6 from the scalar path's";
             }
-            if (isa == Isa::Scalar) ref_pixel = pixel, ref_pdf = pdf;
+            if (isa == Isa::Scalar) ref_pixel = pixel, ref_pdf = pdf, ref_d[0] = dx, ref_d[1] = dy, ref_d[2] = dz;
         }
     }
     return {};
