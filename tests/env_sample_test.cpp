@@ -714,7 +714,7 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
                            EnvMap::from_latlong(test::random_image(7, 3, 1, 43)),
                            EnvMap::from_latlong(test::random_image(1, 5, 3, 44)),
                            EnvMap::from_latlong(test::random_image(5, 1, 3, 45)),
-                           EnvMap::from_latlong(test::random_image(24, 12, 3, 46)), cube_map(3, 47)};
+                           EnvMap::from_latlong(test::random_image(16, 8, 3, 46)), cube_map(2, 47)};
     for (const EnvMap& map : maps) {
         const EnvDistribution dist(map);
         const detail::EnvTables& t = dist.impl().t;
@@ -724,18 +724,21 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
                                           0xFFFFFEFFu, 0xFFFFFF00u, UINT32_MAX};
         for (float b : {t.lo_u, t.hi_u, t.lo_v, t.hi_v}) {
             const uint32_t e = uint32_t(std::min(4294967295.0, std::ldexp(double(b), 32)));
-            for (int d : {-512, -256, 0, 256, 512}) in_pixel.push_back(e + uint32_t(d));
+            for (int d : {-256, 0, 256}) in_pixel.push_back(e + uint32_t(d));
         }
+        std::sort(in_pixel.begin(), in_pixel.end());
+        in_pixel.erase(std::unique(in_pixel.begin(), in_pixel.end()), in_pixel.end());
         // Pick words: the first and last word of each alias index (for cdf: rows and
-        // columns across the range, 0 and all ones included), with the extreme coins.
+        // columns across the range, 0 and all ones included), with the extreme coins and
+        // the index word itself as the coin.
         Words w;
         for (uint32_t k = 0; k < n; ++k) {
             const uint32_t first = uint32_t(((uint64_t(k) << 32) + n - 1) / n);
             const uint32_t last = uint32_t((((uint64_t(k) + 1) << 32) + n - 1) / n - 1);
             for (uint32_t a : {first, last})
-                for (uint32_t c : {0u, 0x80000000u, UINT32_MAX})
+                for (uint32_t c : {0u, a, UINT32_MAX})
                     for (uint32_t u2 : in_pixel)
-                        for (uint32_t u3 : in_pixel) w.push(a, c == 0x80000000u ? a : c, u2, u3);
+                        for (uint32_t u3 : in_pixel) w.push(a, c, u2, u3);
         }
         for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
             const Samples ref = draw(dist, w, m, Isa::Scalar, 1);

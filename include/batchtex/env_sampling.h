@@ -30,11 +30,11 @@
 //   u1  alias method keep/alias coin (keep when u1 < threshold);         cdf: the column
 //   u2, u3  the point in the pixel: (u >> 8) * 2^-24 in [0, 1), azimuth and cos(theta)
 //          (lat-long) or the two face axes (cube). On a lat-long map each is clamped to
-//          [m, 1 - m], a guard band of m = 2e-6 width for the azimuth and 3.2e-6 height
-//          for theta (at most 0.25), about four times what float rounding can move a point:
-//          so no point lies within rounding of its pixel's edge, where the scalar and the
-//          vector lookups could disagree. (The band's points move at most m inside the
-//          pixel; the pixel, its probability and the pdf are unchanged.)
+//          a guard band [m, 1 - m]: m = 2e-6 x width for the azimuth, 3.2e-6 x height
+//          for theta (each at most 0.25), about four times what float rounding can move a
+//          point, so no point lies within rounding of its pixel's edge, where the scalar
+//          and the vector lookups could disagree. (Points in the band move by at most m
+//          of a pixel, inside it; the pixel, its probability and the pdf are unchanged.)
 // The coin comes from its own word, so a table of 2^24 or more entries is not biased.
 //
 // All const methods are thread-safe (the tables are read-only after construction).
