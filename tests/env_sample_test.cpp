@@ -714,7 +714,11 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
                            EnvMap::from_latlong(test::random_image(7, 3, 1, 43)),
                            EnvMap::from_latlong(test::random_image(1, 5, 3, 44)),
                            EnvMap::from_latlong(test::random_image(5, 1, 3, 45)),
-                           EnvMap::from_latlong(test::random_image(16, 8, 3, 46)), cube_map(2, 47)};
+                           EnvMap::from_latlong(test::random_image(8, 4, 3, 46)),
+                           // Wide and tall: the guard band at its widest (the error bound
+                           // grows with the size), on a sample of the pixels.
+                           EnvMap::from_latlong(test::random_image(4096, 4, 1, 48)),
+                           EnvMap::from_latlong(test::random_image(4, 2048, 1, 49)), cube_map(2, 47)};
     for (const EnvMap& map : maps) {
         const EnvDistribution dist(map);
         const detail::EnvTables& t = dist.impl().t;
@@ -732,7 +736,8 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
         // columns across the range, 0 and all ones included), with the extreme coins and
         // the index word itself as the coin.
         Words w;
-        for (uint32_t k = 0; k < n; ++k) {
+        const uint32_t step = n > 1024 ? n / 41 : 1;
+        for (uint32_t k = 0; k < n; k = k + step < n || k == n - 1 ? k + step : n - 1) {
             const uint32_t first = uint32_t(((uint64_t(k) << 32) + n - 1) / n);
             const uint32_t last = uint32_t((((uint64_t(k) + 1) << 32) + n - 1) / n - 1);
             for (uint32_t a : {first, last})
