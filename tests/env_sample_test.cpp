@@ -775,6 +775,32 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
     }
 }
 
+TEST_CASE("envsample: a pixel whose float pdf underflows next to an infinite one is never sampled") {
+    // Fuzz finding (tests/fuzz/regressions/env/cdf_pdf_underflow_next_to_inf): the cdf
+    // method's u1 = 0 took the first column of positive double weight, whose float pdf was 0.
+    Image img(8, 4, 3);
+    for (float& v : img.texels) v = 1e-30f;
+    img.texel(5, 2)[1] = INFINITY;
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    CHECK(dist.stats().inf == 1);
+    CHECK(dist.stats().zero == dist.size() - 1);
+    for (uint32_t k = 0; k < dist.size(); ++k) {
+        INFO("pixel " << k);
+        CHECK((dist.pixel_pdf(k) > 0.0f) == (dist.pixel_probability(k) > 0.0));
+    }
+    Words w;
+    for (uint32_t a = 0; a < 4096; ++a)
+        for (uint32_t c : {0u, 1u, 0x80000000u, UINT32_MAX}) w.push(a << 20 | a, c, a * 2654435761u, c);
+    for (Isa isa : supported_isas())
+        for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+            const Samples s = draw(dist, w, m, isa);
+            size_t bad = 0;
+            for (size_t i = 0; i < w.size(); ++i) bad += !(s.pdf[i] > 0.0f) || s.pixel[i] != 5 + 2 * 8;
+            INFO(nm(isa) << " " << nm(m));
+            CHECK(bad == 0);
+        }
+}
+
 TEST_CASE("envsample: vector sin, cos and atan2 accuracy on every ISA") {
     std::vector<float> x, s(200001), c(200001), ya, xa, r;
     for (int i = 0; i <= 200000; ++i) x.push_back(float(-kPi + 2 * kPi * i / 200000));

@@ -14,6 +14,8 @@
 //  - +Inf in a channel -> that channel counts as the largest finite float (counted in inf),
 //    so an infinite pixel takes essentially all the samples; -Inf is a negative value
 //  - luminance < 0 -> weight 0 (counted in negative)
+//  - a positive weight whose pdf rounds to 0 in float (Y_i below 2^-149 of the integral,
+//    e.g. next to an infinite pixel) -> weight 0 (counted in zero)
 //  - no positive weight at all (black map) -> weight_i = solid_angle_i, i.e. uniform over the
 //    sphere, pdf 1 / (4 pi); stats().black says so (the caller should give such a light a
 //    selection probability of 0).

@@ -189,9 +189,14 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
     m.prob.resize(n);
     m.pdf.resize(n);
     for (size_t k = 0; k < n; ++k) {
+        m.pdf[k] = float(lum[k] / sum);
+        // A pixel whose float pdf underflows to 0 (next to a huge one: +Inf clamped to
+        // FLT_MAX) must not be sampled either (the cdf method's u = 0 finds the first bin
+        // of any positive weight): weight 0. What it takes off the sum is below double
+        // rounding (weight / sum < 2^-149 x 4 pi).
+        if (weight[k] > 0 && !(m.pdf[k] > 0.0f)) weight[k] = 0, lum[k] = 0, m.pdf[k] = 0.0f;
         if (weight[k] == 0) ++st.zero;
         m.prob[k] = weight[k] / sum;
-        m.pdf[k] = float(lum[k] / sum);
     }
     {
         std::vector<uint32_t> two;
