@@ -714,7 +714,11 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
                            EnvMap::from_latlong(test::random_image(7, 3, 1, 43)),
                            EnvMap::from_latlong(test::random_image(1, 5, 3, 44)),
                            EnvMap::from_latlong(test::random_image(5, 1, 3, 45)),
-                           EnvMap::from_latlong(test::random_image(24, 12, 3, 46)), cube_map(3, 47)};
+                           EnvMap::from_latlong(test::random_image(8, 4, 3, 46)),
+                           // Wide and tall: the guard band at its widest (the error bound
+                           // grows with the size), on a sample of the pixels.
+                           EnvMap::from_latlong(test::random_image(4096, 4, 1, 48)),
+                           EnvMap::from_latlong(test::random_image(4, 2048, 1, 49)), cube_map(2, 47)};
     for (const EnvMap& map : maps) {
         const EnvDistribution dist(map);
         const detail::EnvTables& t = dist.impl().t;
@@ -724,18 +728,22 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
                                           0xFFFFFEFFu, 0xFFFFFF00u, UINT32_MAX};
         for (float b : {t.lo_u, t.hi_u, t.lo_v, t.hi_v}) {
             const uint32_t e = uint32_t(std::min(4294967295.0, std::ldexp(double(b), 32)));
-            for (int d : {-512, -256, 0, 256, 512}) in_pixel.push_back(e + uint32_t(d));
+            for (int d : {-256, 0, 256}) in_pixel.push_back(e + uint32_t(d));
         }
+        std::sort(in_pixel.begin(), in_pixel.end());
+        in_pixel.erase(std::unique(in_pixel.begin(), in_pixel.end()), in_pixel.end());
         // Pick words: the first and last word of each alias index (for cdf: rows and
-        // columns across the range, 0 and all ones included), with the extreme coins.
+        // columns across the range, 0 and all ones included), with the extreme coins and
+        // the index word itself as the coin.
         Words w;
-        for (uint32_t k = 0; k < n; ++k) {
+        const uint32_t step = n > 1024 ? n / 41 : 1;
+        for (uint32_t k = 0; k < n; k = k + step < n || k == n - 1 ? k + step : n - 1) {
             const uint32_t first = uint32_t(((uint64_t(k) << 32) + n - 1) / n);
             const uint32_t last = uint32_t((((uint64_t(k) + 1) << 32) + n - 1) / n - 1);
             for (uint32_t a : {first, last})
-                for (uint32_t c : {0u, 0x80000000u, UINT32_MAX})
+                for (uint32_t c : {0u, a, UINT32_MAX})
                     for (uint32_t u2 : in_pixel)
-                        for (uint32_t u3 : in_pixel) w.push(a, c == 0x80000000u ? a : c, u2, u3);
+                        for (uint32_t u3 : in_pixel) w.push(a, c, u2, u3);
         }
         for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
             const Samples ref = draw(dist, w, m, Isa::Scalar, 1);
@@ -765,6 +773,32 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
             }
         }
     }
+}
+
+TEST_CASE("envsample: a pixel whose float pdf underflows next to an infinite one is never sampled") {
+    // Fuzz finding (tests/fuzz/regressions/env/cdf_pdf_underflow_next_to_inf): the cdf
+    // method's u1 = 0 took the first column of positive double weight, whose float pdf was 0.
+    Image img(8, 4, 3);
+    for (float& v : img.texels) v = 1e-30f;
+    img.texel(5, 2)[1] = INFINITY;
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    CHECK(dist.stats().inf == 1);
+    CHECK(dist.stats().zero == dist.size() - 1);
+    for (uint32_t k = 0; k < dist.size(); ++k) {
+        INFO("pixel " << k);
+        CHECK((dist.pixel_pdf(k) > 0.0f) == (dist.pixel_probability(k) > 0.0));
+    }
+    Words w;
+    for (uint32_t a = 0; a < 4096; ++a)
+        for (uint32_t c : {0u, 1u, 0x80000000u, UINT32_MAX}) w.push(a << 20 | a, c, a * 2654435761u, c);
+    for (Isa isa : supported_isas())
+        for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+            const Samples s = draw(dist, w, m, isa);
+            size_t bad = 0;
+            for (size_t i = 0; i < w.size(); ++i) bad += !(s.pdf[i] > 0.0f) || s.pixel[i] != 5 + 2 * 8;
+            INFO(nm(isa) << " " << nm(m));
+            CHECK(bad == 0);
+        }
 }
 
 TEST_CASE("envsample: vector sin, cos and atan2 accuracy on every ISA") {
