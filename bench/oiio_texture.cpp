@@ -2,11 +2,13 @@
 #include "oiio_texture.h"
 
 #include <algorithm>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imagecache.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/texture.h>
 
@@ -100,7 +102,22 @@ struct OiioTexture::Impl {
 
     ~Impl() {
         if (perthread) ts->destroy_thread_info(perthread);
-        if (ts) OIIO::TextureSystem::destroy(ts);
+        if (ts) release(ts);
+    }
+    // OIIO 2.4.7's TextureSystem::destroy deletes the implementation through the
+    // interface's sized delete (184 bytes allocated, 1 freed), which AddressSanitizer
+    // aborts on. Under ASan a system is closed and parked, still reachable, instead.
+    static void release(OIIO::TextureSystem* t) {
+#ifdef __SANITIZE_ADDRESS__
+        t->invalidate_all(true);
+        t->imagecache()->close_all();
+        static std::mutex m;
+        static std::vector<OIIO::TextureSystem*> parked;
+        std::lock_guard<std::mutex> lock(m);
+        parked.push_back(t);
+#else
+        OIIO::TextureSystem::destroy(t);
+#endif
     }
     [[noreturn]] void fail(const std::string& what) const {
         throw Error("OIIO TextureSystem: " + what + ": " + trimmed(ts ? ts->geterror() : ""));
