@@ -111,10 +111,11 @@ struct OiioTexture::Impl {
 #ifdef __SANITIZE_ADDRESS__
         t->invalidate_all(true);
         t->imagecache()->close_all();
+        // Never destroyed, so LeakSanitizer's check at exit still finds them reachable.
         static std::mutex m;
-        static std::vector<OIIO::TextureSystem*> parked;
+        static auto* parked = new std::vector<OIIO::TextureSystem*>;
         std::lock_guard<std::mutex> lock(m);
-        parked.push_back(t);
+        parked->push_back(t);
 #else
         OIIO::TextureSystem::destroy(t);
 #endif
