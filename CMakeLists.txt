@@ -14,8 +14,12 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 if(BATCHTEX_SANITIZE)
-  # A whole-build choice for our own test runs (never set for a library consumer).
-  add_compile_options(-fsanitize=${BATCHTEX_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # A whole-build choice for our own test runs (never set for a library consumer). -O1 and
+  # line tables only (-g1): a report needs function, file and line, not variables, and
+  # full debug info on the flattened kernels cost minutes per object (GCC's variable
+  # tracking gives up and retries). The kernels keep their own -O2.
+  add_compile_options(-fsanitize=${BATCHTEX_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
+                      -O1 -g1)
   add_link_options(-fsanitize=${BATCHTEX_SANITIZE})
 endif()
 if(BATCHTEX_FUZZ)
@@ -121,7 +125,8 @@ foreach(isa IN LISTS BATCHTEX_ISAS)
   target_link_libraries(batchtex_kernels_${isa} PRIVATE xsimd batchtex_warnings)
   target_compile_features(batchtex_kernels_${isa} PRIVATE cxx_std_17)
   target_compile_definitions(batchtex_kernels_${isa} PRIVATE BATCHTEX_ISA_NS=${isa}
-                             "BATCHTEX_ARCH=${BATCHTEX_ISA_ARCH_${isa}}")
+                             "BATCHTEX_ARCH=${BATCHTEX_ISA_ARCH_${isa}}"
+                             $<$<BOOL:${BATCHTEX_SANITIZE}>:BATCHTEX_NO_FORCED_INLINE>)
   # -O2 even in Debug: xsimd is plain inline and crawls out of line. No FP contraction:
   # the footprint decisions must give the reference's bits (FMA is explicit).
   target_compile_options(batchtex_kernels_${isa} PRIVATE ${BATCHTEX_ISA_FLAGS_${isa}} -O2

@@ -1,12 +1,10 @@
 find_package(doctest CONFIG REQUIRED)
-include(/usr/lib/cmake/doctest/doctest.cmake OPTIONAL RESULT_VARIABLE _doctest_module)
-if(NOT _doctest_module)
-  include(doctest)
-endif()
 find_program(BATCHTEX_MAKETX maketx REQUIRED)
 
-add_executable(batchtex_tests
-  test_main.cpp
+# Every *_test.cpp of the main suite. Each becomes one ctest shard (a process per file, not
+# per test case: a process start costs about 0.3 s of CPU, mostly loading OIIO, and 176
+# cases paid it 176 times).
+set(BATCHTEX_TEST_SOURCES
   footprint_test.cpp
   pyramid_test.cpp
   filter_test.cpp
@@ -25,14 +23,25 @@ add_executable(batchtex_tests
   report_test.cpp
   fuzz_replay_test.cpp
   bad_file_test.cpp
+)
+# doctest's main, compiled once for both test binaries.
+add_library(batchtex_test_main OBJECT test_main.cpp)
+target_link_libraries(batchtex_test_main PRIVATE doctest::doctest batchtex::batchtex batchtex_warnings)
+
+add_executable(batchtex_tests
+  ${BATCHTEX_TEST_SOURCES}
   fuzz/fuzz_sample.cpp
   fuzz/fuzz_image.cpp
   fuzz/fuzz_scene.cpp
   fuzz/fuzz_env.cpp
 )
-target_link_libraries(batchtex_tests PRIVATE batchtex::batchtex doctest::doctest
+target_link_libraries(batchtex_tests PRIVATE batchtex_test_main batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)
 target_include_directories(batchtex_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# The headers every test file parses, parsed once.
+target_precompile_headers(batchtex_tests PRIVATE
+  <OpenImageIO/imageio.h> <algorithm> <filesystem> <fstream> <sstream> <string> <vector>
+  "${CMAKE_CURRENT_SOURCE_DIR}/test_util.h")
 target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_MAKETX="${BATCHTEX_MAKETX}"
   BATCHTEX_CLI="$<TARGET_FILE:batchtex_cli>"
@@ -41,23 +50,42 @@ target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz"
   BATCHTEX_SCENES_DIR="${PROJECT_SOURCE_DIR}/tools/scenes")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
-doctest_discover_tests(batchtex_tests)
+
+# Test cases in the doctest suite "full" are the full-size statistical tests (more samples,
+# bigger maps): opt-in, `ctest -L full`. Every other run excludes them.
+set(_skip_full -tse=full)
+foreach(src IN LISTS BATCHTEX_TEST_SOURCES)
+  get_filename_component(stem ${src} NAME_WE)
+  add_test(NAME batchtex_tests.${stem} COMMAND batchtex_tests -sf=*/${src} ${_skip_full})
+  set_tests_properties(batchtex_tests.${stem} PROPERTIES LABELS suite TIMEOUT 1200)
+endforeach()
+# A test case outside the listed files would otherwise never run.
+add_test(NAME batchtex_tests.unlisted COMMAND batchtex_tests -sfe=*_test.cpp)
+set_tests_properties(batchtex_tests.unlisted PROPERTIES LABELS suite)
+add_test(NAME batchtex_tests.full COMMAND batchtex_tests -ts=full)
+set_tests_properties(batchtex_tests.full PROPERTIES LABELS full TIMEOUT 3600)
 
 # Many threads on one sampler (and environment distribution) at once: its own small binary,
 # so that the ThreadSanitizer stage of tools/test.sh builds only this. The other stages
 # run it through ctest too.
-add_executable(batchtex_tsan_tests test_main.cpp concurrency_test.cpp)
-target_link_libraries(batchtex_tsan_tests PRIVATE batchtex::batchtex doctest::doctest batchtex_warnings)
+add_executable(batchtex_tsan_tests concurrency_test.cpp)
+target_link_libraries(batchtex_tsan_tests PRIVATE batchtex_test_main batchtex::batchtex doctest::doctest
+  batchtex_warnings)
 target_include_directories(batchtex_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(batchtex_tsan_tests PRIVATE BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 add_test(NAME batchtex_tsan_tests COMMAND batchtex_tsan_tests)
+set_tests_properties(batchtex_tsan_tests PROPERTIES LABELS suite)
 
-# The whole suite again on every code path (simdjson style): BATCHTEX_ISA lowers the ISA
-# that Auto picks, so the property tests run on the scalar reference and on each kernel.
+# The test cases whose result depends on the ISA that Auto resolves to (doctest suite
+# "isa": they sample with the default config and do not loop over supported_isas()
+# themselves) run again with BATCHTEX_ISA forced to each lower path, simdjson style. A
+# forced ISA at or above the CPU's best repeats the default run, so the binary skips it
+# (exit 77, BATCHTEX_TEST_SKIP_BEST).
 foreach(isa scalar sse4 avx2 avx512)
-  add_test(NAME batchtex_tests_isa_${isa} COMMAND batchtex_tests)
-  set_tests_properties(batchtex_tests_isa_${isa} PROPERTIES ENVIRONMENT BATCHTEX_ISA=${isa}
-                       LABELS per_isa)
+  add_test(NAME batchtex_tests_isa_${isa} COMMAND batchtex_tests -ts=isa ${_skip_full})
+  set_tests_properties(batchtex_tests_isa_${isa} PROPERTIES
+    ENVIRONMENT "BATCHTEX_ISA=${isa};BATCHTEX_TEST_SKIP_BEST=1" SKIP_RETURN_CODE 77
+    LABELS per_isa TIMEOUT 1200)
 endforeach()
 
 # No inline or template code compiled with ISA flags may be shared with other code.

@@ -321,23 +321,23 @@ constexpr size_t kChi2N = 300000;
 
 // ---- goodness of fit --------------------------------------------------------------------
 
-TEST_CASE("envsample: chi-square constant map") {
+TEST_CASE("envsample: chi-square constant map" * doctest::test_suite("isa")) {
     const float one[3] = {1, 1, 1};
     const Image img = test::constant_image(32, 16, 3, one);
     chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "constant 32x16", kChi2N);
 }
 
-TEST_CASE("envsample: chi-square one lit pixel") {
+TEST_CASE("envsample: chi-square one lit pixel" * doctest::test_suite("isa")) {
     const Image img = one_lit_image(16, 8, 5, 2);
     chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "one lit pixel 16x8", kChi2N);
 }
 
-TEST_CASE("envsample: chi-square sky with a sun 1e5 x the mean") {
+TEST_CASE("envsample: chi-square sky with a sun 1e5 x the mean" * doctest::test_suite("isa")) {
     const Image img = sky_image(64, 32, 1e5);
     chi2_all(EnvMap::from_latlong(img), latlong_expected(img), "sky+sun 64x32", kChi2N);
 }
 
-TEST_CASE("envsample: chi-square MIS-compensated sky") {
+TEST_CASE("envsample: chi-square MIS-compensated sky" * doctest::test_suite("isa")) {
     const Image img = sky_image(64, 32, 30);
     chi2_all(EnvMap::from_latlong(img), latlong_expected(img, true), "compensated sky 64x32", kChi2N, true);
 }
@@ -366,27 +366,27 @@ TEST_CASE("envsample: MIS compensation zeroes the pdf below the mean") {
     CHECK(flat.pixel_pdf(5) == doctest::Approx(1 / (4 * kPi)).epsilon(1e-6));
 }
 
-TEST_CASE("envsample: chi-square NaN and negative pixels") {
+TEST_CASE("envsample: chi-square NaN and negative pixels" * doctest::test_suite("isa")) {
     const Image no_inf = bad_image(16, 8, false);
     chi2_all(EnvMap::from_latlong(no_inf), latlong_expected(no_inf), "NaN+negative 16x8", kChi2N);
 }
 
-TEST_CASE("envsample: chi-square NaN, negative and Inf pixels") {
+TEST_CASE("envsample: chi-square NaN, negative and Inf pixels" * doctest::test_suite("isa")) {
     const Image inf = bad_image(16, 8, true);
     chi2_all(EnvMap::from_latlong(inf), latlong_expected(inf), "NaN+negative+Inf 16x8", kChi2N);
 }
 
-TEST_CASE("envsample: chi-square 1xN map") {
+TEST_CASE("envsample: chi-square 1xN map" * doctest::test_suite("isa")) {
     const Image tall = test::random_image(1, 12, 3, 5);
     chi2_all(EnvMap::from_latlong(tall), latlong_expected(tall), "1x12", kChi2N);
 }
 
-TEST_CASE("envsample: chi-square Nx1 map") {
+TEST_CASE("envsample: chi-square Nx1 map" * doctest::test_suite("isa")) {
     const Image wide = test::random_image(12, 1, 3, 6);
     chi2_all(EnvMap::from_latlong(wide), latlong_expected(wide), "12x1", kChi2N);
 }
 
-TEST_CASE("envsample: chi-square cube map") {
+TEST_CASE("envsample: chi-square cube map" * doctest::test_suite("isa")) {
     const EnvMap map = cube_map(6, 17);
     chi2_all(map, cube_expected(map, 24), "cube 6x6x6", kChi2N / 4);
 }
@@ -428,7 +428,7 @@ TEST_CASE("envsample: alias table reproduces every pixel probability") {
     }
 }
 
-TEST_CASE("envsample: build diagnostics and the black map") {
+TEST_CASE("envsample: build diagnostics and the black map" * doctest::test_suite("isa")) {
     const EnvDistribution bad(EnvMap::from_latlong(bad_image(16, 8, true)));
     CHECK(bad.stats().pixels == 128);
     CHECK(bad.stats().nan == 2);
@@ -454,7 +454,7 @@ TEST_CASE("envsample: build diagnostics and the black map") {
     CHECK_THROWS_AS(EnvDistribution{empty}, Error);
 }
 
-TEST_CASE("envsample: the pdf integrates to 1 over the sphere") {
+TEST_CASE("envsample: the pdf integrates to 1 over the sphere" * doctest::test_suite("isa")) {
     const EnvMap maps[] = {EnvMap::from_latlong(sky_image(64, 32, 100)),
                            EnvMap::from_latlong(bad_image(16, 8, false)),
                            EnvMap::from_latlong(test::random_image(1, 7, 3, 2)), cube_map(8, 3)};
@@ -833,7 +833,7 @@ TEST_CASE("envsample: vector sin, cos and atan2 accuracy on every ISA") {
     }
 }
 
-TEST_CASE("envsample: results do not depend on threads and bad calls throw") {
+TEST_CASE("envsample: results do not depend on threads and bad calls throw" * doctest::test_suite("isa")) {
     const EnvDistribution dist(EnvMap::from_latlong(sky_image(128, 64, 1e5)));
     const Words w(30000, 2);
     for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {

@@ -19,7 +19,7 @@ TextureOpt opt_for(Filter f, Wrap w) {
 
 }  // namespace
 
-TEST_CASE("filters: a constant texture gives the constant for any footprint") {
+TEST_CASE("filters: a constant texture gives the constant for any footprint" * doctest::test_suite("isa")) {
     const float value[4] = {0.25f, 0.5f, 0.75f, 1.0f};
     for (auto [w, h] : {std::pair{64, 64}, {37, 100}, {1, 1}, {1, 9}}) {
         const MipPyramid tex(test::constant_image(w, h, 4, value));
@@ -41,7 +41,7 @@ TEST_CASE("filters: a constant texture gives the constant for any footprint") {
     }
 }
 
-TEST_CASE("filters: black wrap keeps the constant inside, away from the border") {
+TEST_CASE("filters: black wrap keeps the constant inside, away from the border" * doctest::test_suite("isa")) {
     const float value[1] = {0.5f};
     const MipPyramid tex(test::constant_image(256, 256, 1, value));
     test::Rng rng(5);
@@ -59,7 +59,7 @@ TEST_CASE("filters: black wrap keeps the constant inside, away from the border")
     }
 }
 
-TEST_CASE("filters: bilinear, bicubic and point reproduce texel values at texel centres") {
+TEST_CASE("filters: bilinear, bicubic and point reproduce texel values at texel centres" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(37, 20, 3, 9));
     const ImageView base = tex.level(0);
     for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Bicubic, Filter::Trilinear,
@@ -79,7 +79,7 @@ TEST_CASE("filters: bilinear, bicubic and point reproduce texel values at texel 
         }
 }
 
-TEST_CASE("filters: trilinear at an integer level equals bilinear on that level") {
+TEST_CASE("filters: trilinear at an integer level equals bilinear on that level" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(128, 64, 2, 4));
     test::Rng rng(3);
     for (int level = 0; level < tex.nlevels(); ++level) {
@@ -101,7 +101,7 @@ TEST_CASE("filters: trilinear at an integer level equals bilinear on that level"
     }
 }
 
-TEST_CASE("filters: magnified requests reduce to bilinear on level 0") {
+TEST_CASE("filters: magnified requests reduce to bilinear on level 0" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(50, 50, 4, 8));
     test::Rng rng(12);
     for (int it = 0; it < 200; ++it) {
@@ -120,7 +120,7 @@ TEST_CASE("filters: magnified requests reduce to bilinear on level 0") {
     }
 }
 
-TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe") {
+TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(64, 64, 3, 21));
     test::Rng rng(2);
     for (int it = 0; it < 200; ++it) {
@@ -134,7 +134,7 @@ TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe") {
     }
 }
 
-TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian convolution") {
+TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian convolution" * doctest::test_suite("isa")) {
     const int n = 64;
     const MipPyramid tex(test::random_image(n, n, 1, 33));
     test::Rng rng(4);
@@ -169,7 +169,7 @@ TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian conv
     }
 }
 
-TEST_CASE("filters: wrap modes at and beyond the borders") {
+TEST_CASE("filters: wrap modes at and beyond the borders" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(16, 8, 2, 17));
     const ImageView base = tex.level(0);
     // Coordinates that are exact in float, so s + 1 and -s are exact too.
@@ -222,7 +222,7 @@ TEST_CASE("filters: wrap modes at and beyond the borders") {
           doctest::Approx(base.texel(0, 3)[0]));
 }
 
-TEST_CASE("filters: results stay within the texture's range (no negative lobes)") {
+TEST_CASE("filters: results stay within the texture's range (no negative lobes)" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(40, 30, 1, 77));
     test::Rng rng(8);
     for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})

@@ -37,7 +37,7 @@ const Req kNormal{0.3f, 0.6f, 0.004f, 0.001f, -0.002f, 0.005f};
 
 }  // namespace
 
-TEST_CASE("hard inputs: a non-finite s or t gives the fill value") {
+TEST_CASE("hard inputs: a non-finite s or t gives the fill value" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(32, 16, 3, 1));
     const Req rows[] = {{kNaN, 0.5f, 0.01f, 0, 0, 0.01f},  {0.5f, kNaN, 0.01f, 0, 0, 0.01f},
                         {kInf, 0.5f, 0.01f, 0, 0, 0.01f},  {-kInf, 0.5f, 0.01f, 0, 0, 0.01f},
@@ -54,7 +54,7 @@ TEST_CASE("hard inputs: a non-finite s or t gives the fill value") {
             }
 }
 
-TEST_CASE("hard inputs: NaN derivatives count as 0, infinite ones as the clamp") {
+TEST_CASE("hard inputs: NaN derivatives count as 0, infinite ones as the clamp" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(32, 16, 3, 2));
     for (Filter f : kAllFilters)
         for (Wrap w : kAllWraps) {
@@ -81,7 +81,7 @@ TEST_CASE("hard inputs: NaN derivatives count as 0, infinite ones as the clamp")
         }
 }
 
-TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results") {
+TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(64, 64, 1, 3));
     const Req rows[] = {
         {0.4f, 0.4f, 0, 0, 0, 0},                         // all zero
@@ -109,7 +109,7 @@ TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results") {
             }
 }
 
-TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image") {
+TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(48, 40, 2, 4));
     test::Rng rng(6);
     for (Filter f : kAllFilters) {
@@ -126,7 +126,7 @@ TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image"
     }
 }
 
-TEST_CASE("hard inputs: a footprint wider than the texture gives the mean (periodic)") {
+TEST_CASE("hard inputs: a footprint wider than the texture gives the mean (periodic)" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(64, 32, 3, 5));
     const std::vector<double> mean = tex.mean();
     const Req rows[] = {{0.3f, 0.7f, 3, 0, 0, 3},          {0.3f, 0.7f, 1e30f, 0, 0, 1e30f},
@@ -142,7 +142,7 @@ TEST_CASE("hard inputs: a footprint wider than the texture gives the mean (perio
         }
 }
 
-TEST_CASE("hard inputs: huge coordinates reduce exactly") {
+TEST_CASE("hard inputs: huge coordinates reduce exactly" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(32, 32, 2, 6));
     for (Filter f : kAllFilters) {
         const std::string fname = filter_name(f);
@@ -162,7 +162,7 @@ TEST_CASE("hard inputs: huge coordinates reduce exactly") {
     }
 }
 
-TEST_CASE("hard inputs: 1x1, 1xN and Nx1 textures") {
+TEST_CASE("hard inputs: 1x1, 1xN and Nx1 textures" * doctest::test_suite("isa")) {
     const float value[2] = {0.2f, 0.9f};
     const MipPyramid one(test::constant_image(1, 1, 2, value));
     const MipPyramid row(test::random_image(17, 1, 1, 7));
@@ -196,7 +196,7 @@ TEST_CASE("hard inputs: 1x1, 1xN and Nx1 textures") {
         }
 }
 
-TEST_CASE("hard inputs: the texture's last texel on odd-sized levels is reachable and in bounds") {
+TEST_CASE("hard inputs: the texture's last texel on odd-sized levels is reachable and in bounds" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(75, 37, 1, 10));
     for (int level = 0; level < tex.nlevels(); ++level) {
         const ImageView lv = tex.level(level);

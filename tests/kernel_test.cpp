@@ -220,7 +220,7 @@ TEST_CASE("kernels: results do not depend on thread count") {
         }
 }
 
-TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc/cpuinfo") {
+TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc/cpuinfo" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(4, 4, 1, 1));
     for (Isa isa : supported_isas()) CHECK(resolved_isa(tex, SampleConfig{0, isa}) == isa);
     CHECK(resolved_isa(tex, SampleConfig{}) == active_isa());

@@ -327,7 +327,7 @@ double slope_chi2(const Image& n, const LeanMap& map, uint64_t seed) {
 
 }  // namespace
 
-TEST_CASE("lean base slope histogram matches the coarse NDF") {
+TEST_CASE("lean base slope histogram matches the coarse NDF" * doctest::test_suite("isa")) {
     // A Gaussian slope field: every texel's slope from N(mu, C). LEAN's coarsest lobe must
     // fit the histogram of the 4096 base slopes: chi-square below the 0.999 quantile of 63
     // degrees of freedom (103.5; fitting mean and covariance only lowers the statistic).
@@ -362,7 +362,7 @@ TEST_CASE("lean base slope histogram matches the coarse NDF") {
     CHECK(chi_v > 103.5);
 }
 
-TEST_CASE("lean NDF integrates to one and the projected area matches quadrature") {
+TEST_CASE("lean NDF integrates to one and the projected area matches quadrature" * doctest::test_suite("isa")) {
     // Quadrature over the hemisphere in (theta, phi), not in slope space, so the
     // slope-to-half-vector Jacobian (1 / cos^4 in D, cos^3 in d omega) is what is tested.
     const float lobes_in[][5] = {{0, 0, 0.02f, 0.02f, 0},
@@ -396,7 +396,7 @@ TEST_CASE("lean NDF integrates to one and the projected area matches quadrature"
     }
 }
 
-TEST_CASE("lean white furnace stays at or below one") {
+TEST_CASE("lean white furnace stays at or below one" * doctest::test_suite("isa")) {
     // f0 = 1: the integral of f(l, v) lz over the hemisphere of l. Smith (masking by the
     // lobe's exact projected area) keeps it <= 1 for every lobe and view; V-cavity does for
     // centred lobes (and stays <= 2 for tilted ones). A smooth centred lobe seen from
@@ -428,7 +428,7 @@ TEST_CASE("lean white furnace stays at or below one") {
         }
 }
 
-TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates the covariance") {
+TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates the covariance" * doctest::test_suite("isa")) {
     const int size = 32;
     const Image n = random_normals(size, size, 1.0, 51);
     // R(x', y') = rot(N(y', W - 1 - x')), rot(vx, vy) = (-vy, vx): the image and its
@@ -618,7 +618,7 @@ TEST_CASE("lean lobes of single normals match on every ISA and the double path")
     CHECK(ref.channel(0)[0] == doctest::Approx(std::sqrt(1 - kLeanMinNz * kLeanMinNz) / kLeanMinNz));
 }
 
-TEST_CASE("lean hard inputs have their documented results") {
+TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite("isa")) {
     SUBCASE("a flat map is the base Beckmann lobe at every level and filter") {
         const float up[3] = {0, 0, 1};
         const LeanMap map = LeanMap::from_normals(test::constant_image(16, 16, 3, up), {0.05f});
@@ -710,7 +710,7 @@ TEST_CASE("lean hard inputs have their documented results") {
     }
 }
 
-TEST_CASE("lean quantised storage keeps the covariance error within its bound") {
+TEST_CASE("lean quantised storage keeps the covariance error within its bound" * doctest::test_suite("isa")) {
     // |B| <= 1 (sc = 1): every level's lobe from 8- and 16-bit storage differs from the
     // float one by at most lean_variance_error_bound, and the bound is not vacuous (the
     // observed worst case reaches a good part of it).
@@ -790,7 +790,7 @@ LeanSceneParams small_scene() {
 }
 }  // namespace
 
-TEST_CASE("lean scene beats naive filtered normals and its truth is deterministic") {
+TEST_CASE("lean scene beats naive filtered normals and its truth is deterministic" * doctest::test_suite("isa")) {
     const Image normals = procedural_bump_normals(128);
     LeanSceneParams p = small_scene();
     p.truth_threads = 1;

@@ -136,7 +136,7 @@ TEST_CASE("truth: filters converge toward it, ewa is closest on the ground plane
     CHECK(rmse[1] > rmse[2]);
 }
 
-TEST_CASE("sample: results do not depend on thread count or batch split") {
+TEST_CASE("sample: results do not depend on thread count or batch split" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(200, 120, 3, 3));
     test::Rng rng(3);
     const size_t n = 20000;
@@ -174,7 +174,7 @@ TEST_CASE("sample: results do not depend on thread count or batch split") {
     }
 }
 
-TEST_CASE("sample: channels past the texture's get fill, bad options and arrays are errors") {
+TEST_CASE("sample: channels past the texture's get fill, bad options and arrays are errors" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(8, 8, 2, 4));
     float s = 0.5f, t = 0.5f, z = 0.0f;
     float out[4];

@@ -493,7 +493,7 @@ BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r
 // flatten: everything it calls (the footprint math too) is inlined into it, so that no
 // batch goes through memory between helpers. Inlining changes no result bits.
 template <Filter Fl>
-__attribute__((flatten)) inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
+BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
                                                float* out, size_t stride) {
     constexpr int G = kGroup<Fl>;
     Block b[G];

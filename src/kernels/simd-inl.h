@@ -28,11 +28,17 @@ struct BitOps<xsimd::batch<float, A>> {
 
 // Forced inlining for the hot helpers: at -O2 GCC keeps them out of line and spills the
 // batch arrays they pass through memory. (A macro, not a symbol: nothing is shared.)
-#ifndef BATCHTEX_HOT
+// Sanitizer builds define BATCHTEX_NO_FORCED_INLINE: instrumented, the flattened and
+// unrolled blocks took GCC over ten minutes per kernel object. Inlining and unrolling
+// change no result bits (no FP contraction; FMA is explicit), only speed.
+#ifdef BATCHTEX_NO_FORCED_INLINE
+#define BATCHTEX_HOT inline
+#define BATCHTEX_UNROLL
+#define BATCHTEX_FLATTEN
+#else
 #define BATCHTEX_HOT inline __attribute__((always_inline))
-#endif
-#ifndef BATCHTEX_UNROLL
 #define BATCHTEX_UNROLL _Pragma("GCC unroll 16")
+#define BATCHTEX_FLATTEN __attribute__((flatten))
 #endif
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
