@@ -8,10 +8,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
 #include "kernels/kernel_table.h"
+#include "plan/footprint_math.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
 
@@ -87,6 +89,14 @@ public:
         args_.width0 = float(tex.width());
         args_.height0 = float(tex.height());
         for (int l = 0; l < tex.nlevels(); ++l) args_.level_offset[l] = int32_t(tex.level_offset(l));
+        for (int l = 0; l < detail::kMaxLevels; ++l) {
+            const float ks = fpm::level_scale(tex.width(), l, tex.nlevels()),
+                        kt = fpm::level_scale(tex.height(), l, tex.nlevels());
+            std::memcpy(&args_.level_scale_s[l], &ks, 4);
+            std::memcpy(&args_.level_scale_t[l], &kt, 4);
+        }
+        args_.real_levels = !fpm::nominal_levels(tex.width(), tex.nlevels()) ||
+                            !fpm::nominal_levels(tex.height(), tex.nlevels());
         args_.hw_gather = config.hw_gather;
         args_.nchannels_out = nchannels;
     }

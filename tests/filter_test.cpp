@@ -182,15 +182,17 @@ TEST_CASE("filters: wrap modes at and beyond the borders") {
             for (float t : coords) {
                 CAPTURE(s);
                 CAPTURE(t);
-                auto at = [&](Wrap w, float ss, float tt) {
-                    return test::sample1(tex, opt_for(f, w), ss, tt, fp[0], fp[1], fp[2], fp[3]);
+                // ks, kt: the sign of the s- and t-derivatives (a mirror image flips them).
+                auto at = [&](Wrap w, float ss, float tt, float ks = 1, float kt = 1) {
+                    return test::sample1(tex, opt_for(f, w), ss, tt, ks * fp[0], kt * fp[1], ks * fp[2],
+                                         kt * fp[3]);
                 };
                 const auto p = at(Wrap::Periodic, s, t);
                 const auto p1 = at(Wrap::Periodic, s + 1, t - 3);
                 const auto p2 = at(Wrap::Periodic, s - 2, t + 5);
                 const auto m = at(Wrap::Mirror, s, t);
-                const auto m1 = at(Wrap::Mirror, -s, 2 - t);
-                const auto m2 = at(Wrap::Mirror, s + 2, -t - 4);
+                const auto m1 = at(Wrap::Mirror, -s, 2 - t, -1, -1);
+                const auto m2 = at(Wrap::Mirror, s + 2, -t - 4, 1, -1);
                 for (int c = 0; c < 2; ++c) {
                     CHECK(p1[c] == doctest::Approx(p[c]).epsilon(1e-6));
                     CHECK(p2[c] == doctest::Approx(p[c]).epsilon(1e-6));
@@ -237,4 +239,241 @@ TEST_CASE("filters: results stay within the texture's range (no negative lobes)"
                 REQUIRE(r[0] <= 1.0f);
             }
         }
+}
+
+namespace {
+
+// Requests as SoA arrays, run in one batch on one ISA.
+struct Batch {
+    std::vector<float> s, t, d[4];
+    void add(float ss, float tt, float a, float b, float c, float e) {
+        s.push_back(ss), t.push_back(tt);
+        d[0].push_back(a), d[1].push_back(b), d[2].push_back(c), d[3].push_back(e);
+    }
+    SampleRequests view() const {
+        return {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
+    }
+};
+
+std::vector<float> run_batch(const MipPyramid& tex, const TextureOpt& opt, const Batch& b, Isa isa) {
+    std::vector<float> out(size_t(tex.nchannels()) * b.s.size());
+    sample(tex, opt, b.view(), tex.nchannels(), out.data(), SampleConfig{1, isa});
+    return out;
+}
+
+// A coordinate in [0, 1) on a 2^-20 grid, so that its mirror images 2 - s and -s are exact.
+float grid_coord(test::Rng& rng) { return std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20); }
+
+}  // namespace
+
+TEST_CASE("filters: under mirror wrap a request equals its mirror images in s and t and both") {
+    // White noise on an odd-sized texture; rotated footprints up to 16:1 and up to half the
+    // texture long, so that aniso's probes and ewa's ellipse reach across tile edges.
+    const MipPyramid tex(test::random_image(45, 29, 4, 41));
+    test::Rng rng(43);
+    Batch orig, img_s, img_t, img_st;
+    for (int i = 0; i < 400; ++i) {
+        const float s = grid_coord(rng), t = grid_coord(rng);
+        const test::Footprint4 f = test::random_footprint(rng, 1e-3, 0.5, 16);
+        // The mirror image about s = 1 (tile 1) or s = 0 (tile -1): s-derivatives negate.
+        const float ms = i % 2 ? 2.0f - s : -s, mt = i % 3 ? 2.0f - t : -t;
+        orig.add(s, t, f.dsdx, f.dtdx, f.dsdy, f.dtdy);
+        img_s.add(ms, t, -f.dsdx, f.dtdx, -f.dsdy, f.dtdy);
+        img_t.add(s, mt, f.dsdx, -f.dtdx, f.dsdy, -f.dtdy);
+        img_st.add(ms, mt, -f.dsdx, -f.dtdx, -f.dsdy, -f.dtdy);
+    }
+    const std::pair<Wrap, Wrap> wraps[] = {
+        {Wrap::Mirror, Wrap::Mirror}, {Wrap::Mirror, Wrap::Periodic}, {Wrap::Clamp, Wrap::Mirror}};
+    for (Isa isa : supported_isas())
+        for (Filter f : kAllFilters)
+            for (auto [sw, tw] : wraps) {
+                const std::string iname = isa_name(isa), fname = filter_name(f), sname = wrap_name(sw),
+                                  tname = wrap_name(tw);
+                INFO(iname << " " << fname << " " << sname << "/" << tname);
+                TextureOpt opt = opt_for(f, sw);
+                opt.twrap = tw;
+                const auto a = run_batch(tex, opt, orig, isa);
+                std::vector<const Batch*> images;
+                if (sw == Wrap::Mirror) images.push_back(&img_s);
+                if (tw == Wrap::Mirror) images.push_back(&img_t);
+                if (sw == Wrap::Mirror && tw == Wrap::Mirror) images.push_back(&img_st);
+                for (const Batch* m : images) {
+                    const auto b = run_batch(tex, opt, *m, isa);
+                    double worst = 0;
+                    size_t at = 0;
+                    for (size_t k = 0; k < a.size(); ++k)
+                        if (std::abs(double(a[k]) - b[k]) > worst) worst = std::abs(double(a[k]) - b[k]), at = k;
+                    const size_t i = at % orig.s.size();
+                    INFO("image " << (m == &img_s ? "s" : m == &img_t ? "t" : "st") << ", request " << i
+                                  << ": s " << orig.s[i] << " t " << orig.t[i] << " d " << orig.d[0][i]
+                                  << " " << orig.d[1][i] << " " << orig.d[2][i] << " " << orig.d[3][i]);
+                    // Texels in [0, 1): a few float roundings (the reductions are exact, so
+                    // in practice the bits agree).
+                    CHECK(worst <= 1e-6);
+                }
+            }
+}
+
+TEST_CASE("filters: mirror wrap reflects a rotated footprint (stripes along it stay dark)") {
+    // Texel (x, y) of 64^2 is 0.5 + 0.5 cos(2 pi (x + y) / 8); the footprint 12 texels long
+    // along the stripes and 1 across, centred on a dark one (texel (30, 30)): aniso and ewa
+    // stay near the stripe's value, in tile 0 and in its mirror image in tile 1 alike.
+    // Unreflected, the mirror image lies across the stripes and gives their mean, 0.5.
+    const int n = 64;
+    Image img(n, n, 1);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+            img.texel(x, y)[0] = float(0.5 + 0.5 * std::cos(2 * 3.14159265358979 * (x + y) / 8.0));
+    const MipPyramid tex(img);
+    const float s = 30.5f / n, t = 30.5f / n;
+    const float k = 12.0f / std::sqrt(2.0f) / n, m = 1.0f / std::sqrt(2.0f) / n;
+    for (Isa isa : supported_isas())
+        for (Filter f : {Filter::Aniso, Filter::EWA}) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname << " " << fname);
+            TextureOpt opt = opt_for(f, Wrap::Mirror);
+            Batch b;
+            b.add(s, t, k, -k, m, m);
+            b.add(2 - s, t, -k, -k, -m, m);
+            const auto r = run_batch(tex, opt, b, isa);
+            MESSAGE(iname << " " << fname << ": tile 0 " << r[0] << ", mirror image in tile 1 " << r[1]);
+            CHECK(r[0] < 0.2f);
+            CHECK(r[1] == doctest::Approx(r[0]).epsilon(1e-6));
+        }
+}
+
+namespace {
+
+// A pyramid of a random base whose level `hi` is all ones and every other level all zeros:
+// a filter's result is then its weight on level `hi`.
+MipPyramid indicator_pyramid(int w, int h, int hi) {
+    const MipPyramid p(test::random_image(w, h, 1, 1));
+    std::vector<Image> levels;
+    for (int l = 0; l < p.nlevels(); ++l) {
+        Image lv(p.level(l));
+        for (float& v : lv.texels) v = l == hi ? 1.0f : 0.0f;
+        levels.push_back(lv);
+    }
+    return MipPyramid::from_levels(levels);
+}
+
+}  // namespace
+
+TEST_CASE("filters: a footprint of one real texel of level l takes level l alone (npot sizes)") {
+    // Levels have their real sizes (255 -> 127 -> 63 ...), so a footprint of exactly one
+    // level-l texel along each axis, n0 / n_l level-0 texels, must give level l, not a
+    // blend with l + 1 by the nominal 2^l. Every ISA and the reference.
+    for (auto [w, h] : {std::pair{255, 255}, {257, 257}, {300, 37}, {1, 300}}) {
+        CAPTURE(w);
+        CAPTURE(h);
+        const MipPyramid tex(test::random_image(w, h, 1, uint64_t(w) * 7 + h));
+        test::Rng rng(uint64_t(w) + h);
+        for (int level = 1; level + 1 < tex.nlevels(); ++level) {
+            CAPTURE(level);
+            const ImageView lv = tex.level(level);
+            // dsdx = 1 / w_l: one level-l texel. An axis one texel across below the top
+            // level keeps doubling from its last level with more texels (fpm::level_scale),
+            // as a power of two's does.
+            auto texel_size = [&](int n0) {
+                int n = n0, m = 0, prev = n0;
+                while (m < level && n > 1) prev = n, n /= 2, ++m;
+                if (n > 1) return double(n0) / n;
+                return m == 0 ? std::ldexp(1.0, level) : std::ldexp(double(n0) / prev, level - m + 1);
+            };
+            const float dsdx = float(texel_size(w) / w), dtdy = float(texel_size(h) / h);
+            const bool square = w == h;
+            for (Isa isa : supported_isas()) {
+                const std::string iname = isa_name(isa);
+                INFO(iname);
+                for (int it = 0; it < 8; ++it) {
+                    const float s = float(rng.uniform()), t = float(rng.uniform());
+                    float expect[1];
+                    reference::bilinear_at(tex, level, s, t, opt_for(Filter::Bilinear, Wrap::Periodic), expect);
+                    for (LevelNorm norm : kAllNorms) {
+                        TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
+                        tri.norm = norm;
+                        Batch b;
+                        b.add(s, t, dsdx, 0, 0, dtdy);
+                        CHECK(run_batch(tex, tri, b, isa)[0] == doctest::Approx(expect[0]).epsilon(1e-5));
+                    }
+                    // aniso of an isotropic footprint is one probe at the centre.
+                    if (square) {
+                        Batch b;
+                        b.add(s, t, dsdx, 0, 0, dtdy);
+                        CHECK(run_batch(tex, opt_for(Filter::Aniso, Wrap::Periodic), b, isa)[0] ==
+                              doctest::Approx(expect[0]).epsilon(1e-5));
+                    }
+                    // ewa on level l alone: the Gaussian of variance 0.5 texel^2 there
+                    // (0.25 for the footprint, 0.25 for reconstruction), cut at kEwaCutoff.
+                    if (w > 1) {
+                        const double uc = double(s) * lv.width - 0.5, vc = double(t) * lv.height - 0.5;
+                        double acc = 0, wsum = 0;
+                        for (int y = int(std::floor(vc)) - 4; y <= int(std::floor(vc)) + 5; ++y)
+                            for (int x = int(std::floor(uc)) - 4; x <= int(std::floor(uc)) + 5; ++x) {
+                                const double d2 = (x - uc) * (x - uc) + (y - vc) * (y - vc);
+                                const double wt = std::max(0.0, std::exp(-d2) - std::exp(-reference::kEwaCutoff));
+                                acc += wt * lv.texel(((x % lv.width) + lv.width) % lv.width,
+                                                     ((y % lv.height) + lv.height) % lv.height)[0];
+                                wsum += wt;
+                            }
+                        Batch b;
+                        b.add(s, t, dsdx, 0, 0, dtdy);
+                        CHECK(run_batch(tex, opt_for(Filter::EWA, Wrap::Periodic), b, isa)[0] ==
+                              doctest::Approx(acc / wsum).epsilon(5e-5));
+                    }
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("filters: the blend toward a level follows the real texel sizes (255^2, 100 texels)") {
+    // An isotropic footprint of 100 level-0 texels on 255^2: levels 6 (3x3, texels of 85)
+    // and 7 (1x1, 255). Interpolating log texel size, level 7's weight is
+    // log(100 / 85) / log(255 / 85); the nominal 2^l would give log2(100) - 6 = 0.64.
+    const int n = 255;
+    const MipPyramid tex = indicator_pyramid(n, n, 7);
+    REQUIRE(tex.nlevels() == 8);
+    const double t6 = double(n) / tex.width(6), t7 = double(n) / tex.width(7);
+    const double expect = std::log(100.0 / t6) / std::log(t7 / t6);
+    const float d = 100.0f / n;
+    for (Isa isa : supported_isas())
+        for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname << " " << fname);
+            Batch b;
+            b.add(0.3f, 0.6f, d, 0, 0, d);
+            CHECK(run_batch(tex, opt_for(f, Wrap::Periodic), b, isa)[0] == doctest::Approx(expect).epsilon(1e-4));
+        }
+}
+
+TEST_CASE("filters: power-of-two textures keep the nominal level choice, bit for bit") {
+    // The real level sizes are the nominal 2^-l ones there (fpm::level_scale is 1), so
+    // trilinear is the blend of floor(lod) and the next by frac(lod) of the public
+    // level_of_detail, exactly as before real sizes were used.
+    for (auto [w, h] : {std::pair{256, 256}, {256, 32}, {1, 64}}) {
+        CAPTURE(w);
+        CAPTURE(h);
+        const MipPyramid tex(test::random_image(w, h, 2, 5));
+        test::Rng rng(uint64_t(w) * 3 + h);
+        for (int it = 0; it < 300; ++it) {
+            const float s = float(rng.uniform(-1, 2)), t = float(rng.uniform(-1, 2));
+            const test::Footprint4 fp = test::random_footprint(rng, 1e-4, 2.0, 64);
+            for (LevelNorm norm : kAllNorms) {
+                TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
+                tri.norm = norm;
+                const Jacobian j = texel_jacobian(fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy, w, h);
+                const float lod = std::min(std::max(level_of_detail(j, norm, 0.0f), 0.0f),
+                                           float(tex.nlevels() - 1));
+                const float level = std::floor(lod);
+                float expect[2];
+                reference::trilinear_at(tex, int(level), lod - level, s, t, tri, expect);
+                Batch b;
+                b.add(s, t, fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
+                const auto r = run_batch(tex, tri, b, Isa::Scalar);
+                REQUIRE(r[0] == expect[0]);
+                REQUIRE(r[1] == expect[1]);
+            }
+        }
+    }
 }

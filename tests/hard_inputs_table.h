@@ -128,11 +128,17 @@ inline float exact_derivative(int level, int n) {
 // fills them in.
 constexpr float kTexelCentre = -7777.0f;
 
-/// Texel (x, y)'s centre on `level` with a footprint of exactly 2^level texels.
+/// Texel (x, y)'s centre on `level` with a footprint of exactly one texel of that level,
+/// at its real size: 2^level level-0 texels where the level has its nominal size, else
+/// n0 / n_level (levels are chosen by their real sizes; every row's level has more than one
+/// texel along an axis, or is level 0).
 inline Req texel_centre(const MipPyramid& tex, int level, int x, int y) {
     const ImageView lv = tex.level(level);
-    return {(x + 0.5f) / float(lv.width), (y + 0.5f) / float(lv.height),
-            exact_derivative(level, tex.width()), 0.0f, 0.0f, exact_derivative(level, tex.height())};
+    auto one_texel = [&](int n0, int n) {
+        return std::ldexp(double(n), level) == n0 ? exact_derivative(level, n0) : 1.0f / float(n);
+    };
+    return {(x + 0.5f) / float(lv.width), (y + 0.5f) / float(lv.height), one_texel(tex.width(), lv.width),
+            0.0f, 0.0f, one_texel(tex.height(), lv.height)};
 }
 
 /// The request a row runs: the row's own, except texel-centre rows, which are stored as

@@ -34,7 +34,8 @@ constexpr float kMinFootprint = 1.0e-20f;
 float level_of_detail(const Jacobian& j, LevelNorm norm, float bias) noexcept;
 
 /// The image of the unit pixel disc: an ellipse with semi-axes major >= minor >= 0 (the
-/// singular values of J, computed in double) and the unit direction (dir_u, dir_v) of the
+/// singular values of J, computed in float on J divided by its largest entry, so that no
+/// square overflows; the same code as every filter's) and the unit direction (dir_u, dir_v) of the
 /// major axis in texel space. A zero or isotropic Jacobian gives direction (1, 0).
 struct FootprintEllipse {
     float major = 0, minor = 0;

@@ -45,8 +45,9 @@ inline ImageView Image::view() const { return {width, height, nchannels, texels.
 
 /// A mip pyramid. Level 0 is the finest. Each level keeps its real size: a level of
 /// w x h is followed by max(1, w/2) x max(1, h/2) (rounding down, as OpenEXR and maketx do),
-/// down to 1x1. Level l is treated as nominally 2^l times coarser than level 0 when the
-/// level of detail is chosen; its texel coordinates use its real size.
+/// down to 1x1. Trilinear, aniso and ewa choose levels by these real sizes, per axis (a
+/// 255-texel axis has 127, 63, ..., 1: texels up to 2x the nominal 2^l); point, bilinear
+/// and bicubic take the nominal nearest level. Texel coordinates use the real size.
 /// All levels live in one buffer, back to back, with the texture's own channel count and
 /// kTailPadding zero floats after the last texel (so a kernel may load 4 floats at any
 /// texel of a 1-, 2- or 3-channel texture).

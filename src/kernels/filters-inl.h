@@ -207,6 +207,27 @@ BATCHTEX_HOT Rgba blend(const Rgba& lo, const Rgba& hi, const F& f) {
     return r;
 }
 
+/// A block of requests after the checks every filter shares.
+struct Block {
+    F s, t;
+    F ux, vx, uy, vy;  ///< Jacobian in level-0 texels
+    M valid;           ///< s and t finite
+};
+
+inline Block load_block(const KernelArgs& a, const float* s, const float* t, const float* dsdx,
+                        const float* dtdx, const float* dsdy, const float* dtdy) {
+    Block b;
+    const F fs = F::load_unaligned(s), ft = F::load_unaligned(t);
+    b.valid = ((fs - fs) == F(0.0f)) & ((ft - ft) == F(0.0f));  // NaN and +-Inf fail
+    b.s = xsimd::select(b.valid, fs, F(0.5f));
+    b.t = xsimd::select(b.valid, ft, F(0.5f));
+    b.ux = fpm::sanitize_derivative(F::load_unaligned(dsdx)) * F(a.width0);
+    b.vx = fpm::sanitize_derivative(F::load_unaligned(dtdx)) * F(a.height0);
+    b.uy = fpm::sanitize_derivative(F::load_unaligned(dsdy)) * F(a.width0);
+    b.vy = fpm::sanitize_derivative(F::load_unaligned(dtdy)) * F(a.height0);
+    return b;
+}
+
 /// Trilinear's two levels for a level of detail (their geometry computed once).
 struct TriLevels {
     F f;
@@ -214,14 +235,31 @@ struct TriLevels {
     bool blend;  ///< some lane has f > 0
 };
 
-inline TriLevels tri_levels(const KernelArgs& a, const F& lod) {
+inline TriLevels tri_levels_at(const KernelArgs& a, const F& level, const F& f) {
     TriLevels r;
-    F level;
-    fpm::split_level(lod, a.nlevels, level, r.f);
+    r.f = f;
     r.lo = level_geo(a, level);
     r.blend = xsimd::any(r.f > F(0.0f));
     if (r.blend) r.hi = next_level_geo(a, r.lo);
     return r;
+}
+
+/// A lane's level and blend from the real level sizes (reference::split_real_level):
+/// lod_at(ux, vx, uy, vy) is the footprint's level of detail for a Jacobian in nominal
+/// texels. A texture whose levels all have their nominal sizes skips the per-level scaling
+/// (the same bits, see fpm::split_real_level).
+template <class LodAt>
+BATCHTEX_HOT void split_real_level(const KernelArgs& a, const Block& b, LodAt&& lod_at, F& level, F& f) {
+    const F lod0 = lod_at(b.ux, b.vx, b.uy, b.vy);
+    if (!a.real_levels) {
+        fpm::split_level(lod0, a.nlevels, level, f);
+        return;
+    }
+    fpm::split_real_level(lod0, a.nlevels, [&](const F& l) {
+        const I li = xsimd::to_int(l);
+        const F ks = bits_to_float(lookup(a.level_scale_s, li)), kt = bits_to_float(lookup(a.level_scale_t, li));
+        return lod_at(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
+    }, level, f);
 }
 
 /// Both levels' taps in one sum, the blend weights folded into the tap weights: where
@@ -242,27 +280,6 @@ BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F&
     add_taps(a, l.lo, lo, c0, c1);
     add_taps(a, l.hi, hi, c0, c1);
     return add4(c0, c1);
-}
-
-/// A block of requests after the checks every filter shares.
-struct Block {
-    F s, t;
-    F ux, vx, uy, vy;  ///< Jacobian in level-0 texels
-    M valid;           ///< s and t finite
-};
-
-inline Block load_block(const KernelArgs& a, const float* s, const float* t, const float* dsdx,
-                        const float* dtdx, const float* dsdy, const float* dtdy) {
-    Block b;
-    const F fs = F::load_unaligned(s), ft = F::load_unaligned(t);
-    b.valid = ((fs - fs) == F(0.0f)) & ((ft - ft) == F(0.0f));  // NaN and +-Inf fail
-    b.s = xsimd::select(b.valid, fs, F(0.5f));
-    b.t = xsimd::select(b.valid, ft, F(0.5f));
-    b.ux = fpm::sanitize_derivative(F::load_unaligned(dsdx)) * F(a.width0);
-    b.vx = fpm::sanitize_derivative(F::load_unaligned(dtdx)) * F(a.height0);
-    b.uy = fpm::sanitize_derivative(F::load_unaligned(dsdy)) * F(a.width0);
-    b.vy = fpm::sanitize_derivative(F::load_unaligned(dtdy)) * F(a.height0);
-    return b;
 }
 
 inline F nearest_level(const KernelArgs& a, const Block& b) {
@@ -317,15 +334,39 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
     return acc;
 }
 
-inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
+/// The block reduced for the wrap modes, its footprints reflected with their centres
+/// (fpm::reduce_request), for the filters whose footprint has a direction.
+BATCHTEX_HOT Block reduce_block(const KernelArgs& a, Block b) {
+    fpm::reduce_request(b.s, b.t, b.ux, b.vx, b.uy, b.vy, a.swrap, a.twrap, reference::kFarCoord);
+    return b;
+}
+
+/// aniso's and ewa's level of detail for a Jacobian (fpm::minor_lod).
+struct MinorLod {
+    float max_aniso, bias;
+    BATCHTEX_HOT F operator()(const F& ux, const F& vx, const F& uy, const F& vy) const {
+        return fpm::minor_lod(fpm::ellipse(ux, vx, uy, vy), max_aniso, bias);
+    }
+};
+
+inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
+    const Block b = reduce_block(a, in);
     const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
-    F lod, n;
-    fpm::aniso_plan(e, a.max_aniso, a.lod_bias, a.exp2_bias, a.nlevels, lod, n);
+    F level, f;
+    split_real_level(a, b, MinorLod{a.max_aniso, a.lod_bias}, level, f);
+    // The count from J in the chosen level's texels (reference::aniso).
+    fpm::Ellipse<F> el = e;
+    if (a.real_levels) {
+        const I li = xsimd::to_int(level);
+        const F ks = bits_to_float(lookup(a.level_scale_s, li)), kt = bits_to_float(lookup(a.level_scale_t, li));
+        el = fpm::ellipse(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
+    }
+    F lod_unused, n;
+    fpm::aniso_plan(el, a.max_aniso, a.lod_bias, a.exp2_bias, a.nlevels, lod_unused, n);
     const F span_s = e.du * e.major * F(reference::kAnisoSpan) / F(a.width0);
     const F span_t = e.dv * e.major * F(reference::kAnisoSpan) / F(a.height0);
-    const F s = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord);
-    const F t = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord);
-    const TriLevels levels = tri_levels(a, lod);
+    const F s = b.s, t = b.t;
+    const TriLevels levels = tri_levels_at(a, level, f);
     Rgba acc = zero4();
     F wsum(0.0f);
     const int nmax = max_lane(n);
@@ -446,13 +487,13 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
     return acc;
 }
 
-inline Rgba ewa_block(const KernelArgs& a, const Block& b) {
+inline Rgba ewa_block(const KernelArgs& a, const Block& in) {
+    const Block b = reduce_block(a, in);
     const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
     const F minor = fpm::ewa_minor(e, a.max_aniso);
     F level, f;
-    fpm::split_level(fpm::level_of_detail(minor, a.lod_bias), a.nlevels, level, f);
-    const F s = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord);
-    const F t = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord);
+    split_real_level(a, b, MinorLod{a.max_aniso, a.lod_bias}, level, f);
+    const F s = b.s, t = b.t;
     const Rgba lo = ewa_at(a, level, s, t, e.major, minor, e.du, e.dv);
     if (!xsimd::any(f > F(0.0f))) return lo;
     const F next = xsimd::min(level + F(1.0f), F(float(a.nlevels - 1)));
@@ -476,8 +517,11 @@ constexpr int kGroup = Fl == Filter::Bilinear || Fl == Filter::Trilinear ? 2 : 1
 
 /// Trilinear in two steps: the levels (plan), then the lookup.
 inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
-    const F size = fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm);
-    return tri_levels(a, fpm::level_of_detail(size, a.lod_bias));
+    F level, f;
+    split_real_level(a, b, [&](const F& ux, const F& vx, const F& uy, const F& vy) {
+        return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
+    }, level, f);
+    return tri_levels_at(a, level, f);
 }
 
 BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r, float* out, size_t stride) {

@@ -19,6 +19,10 @@ struct KernelArgs {
     int nchannels = 0;  ///< texel stride in floats (1..4)
     float width0 = 0, height0 = 0;
     int32_t level_offset[kMaxLevels] = {};  ///< in floats; the kernel path needs < 2^31
+    /// fpm::level_scale of each level along s and t, as float bits (a table lookup), and
+    /// whether any differs from 1 (else the nominal level choice gives the same bits).
+    int32_t level_scale_s[kMaxLevels] = {}, level_scale_t[kMaxLevels] = {};
+    bool real_levels = false;
     // Options, resolved once per call.
     Filter filter = Filter::Trilinear;
     LevelNorm norm = LevelNorm::Rms;

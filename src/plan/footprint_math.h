@@ -167,25 +167,109 @@ void aniso_plan(const Ellipse<T>& e, float max_aniso, float bias, float exp2_bia
     nprobes = min(max(ceil(cover * T(1.0f - 1e-5f)), T(1.0f)), T(std::floor(max_aniso)));
 }
 
+/// aniso's and ewa's level of detail: that of the minor semi-axis after the eccentricity
+/// cap (as aniso_plan and ewa_minor + level_of_detail compute it, bit for bit).
+template <class T>
+T minor_lod(const Ellipse<T>& e, float max_aniso, float bias) {
+    return log2_pos(max(max(e.minor, e.major / T(max_aniso)), T(kMinFootprint))) + T(bias);
+}
+
 /// EWA's minor semi-axis after the eccentricity cap, and its level of detail.
 template <class T>
 T ewa_minor(const Ellipse<T>& e, float max_aniso) {
     return max(e.minor, e.major / T(max_aniso));
 }
 
-/// Coordinate reduction for a wrap mode (see reference::reduce_coord).
+/// Coordinate reduction for a wrap mode (see reference::reduce_coord). Mirror reduces |s|
+/// (mirror wrap is symmetric about 0), so that every step is exact in float: |s| - 2k by
+/// Sterbenz for k >= 1, then 2 - m for m in (1, 2).
 template <class T>
 T reduce_coord(T s, Wrap w, float far_coord) {
     switch (w) {
         case Wrap::Periodic: return s - floor(s);
         case Wrap::Mirror: {
-            const T m = s - T(2.0f) * floor(T(0.5f) * s);
+            const T a = abs(s);
+            const T m = a - T(2.0f) * floor(T(0.5f) * a);
             return select(m > T(1.0f), T(2.0f) - m, m);
         }
         case Wrap::Clamp:
         case Wrap::Black: return min(max(s, T(-far_coord)), T(1.0f + far_coord));
     }
     return s;
+}
+
+/// The slope (+1 or -1) of reduce_coord at s: -1 where mirror wrap reflects s (an odd tile
+/// of |s|, or s < 0 in an even one), +1 otherwise and for every other wrap.
+template <class T>
+T reduce_slope(T s, Wrap w) {
+    if (w != Wrap::Mirror) return T(1.0f);
+    const T a = abs(s);
+    const T m = a - T(2.0f) * floor(T(0.5f) * a);
+    const T sign = select(s < T(0.0f), T(-1.0f), T(1.0f));
+    return select(m > T(1.0f), -sign, sign);
+}
+
+/// A request reduced for its wrap modes, its footprint with it: where mirror wrap reflects
+/// s (t), the u (v) row of J changes sign, so that a footprint that is oriented (aniso's
+/// probe line, ewa's ellipse) is reflected together with its centre. Multiplying by +-1 is
+/// exact, so a request and its mirror image reduce to the same bits.
+template <class T>
+void reduce_request(T& s, T& t, T& ux, T& vx, T& uy, T& vy, Wrap sw, Wrap tw, float far_coord) {
+    if (sw == Wrap::Mirror) {
+        const T k = reduce_slope(s, sw);
+        ux = ux * k, uy = uy * k;
+    }
+    if (tw == Wrap::Mirror) {
+        const T k = reduce_slope(t, tw);
+        vx = vx * k, vy = vy * k;
+    }
+    s = reduce_coord(s, sw, far_coord);
+    t = reduce_coord(t, tw, far_coord);
+}
+
+/// Nominal over real texel size of level l (of nlevels) along an axis of n0 texels:
+/// n_l 2^l / n0, where n_l = max(1, floor(n0 / 2^l)) is the level's real size (the pyramid
+/// halves rounding down), in (1/2, 1] and exactly 1 for a power of two. A footprint of E
+/// level-0 texels covers E * level_scale / 2^l texels of level l. An axis that is one
+/// texel across before the top level keeps the scale of its last level with more texels
+/// (1 for an axis one texel wide from level 0): from there every level is the whole axis
+/// along it, so it asks for coarser levels no more than it did (its texels taken as
+/// doubling on, as a power of two's do), and the other axis goes on choosing the levels.
+/// At the top level (1x1) an axis that gets there last has its real size, the whole axis.
+inline float level_scale(int n0, int l, int nlevels) {
+    int m = 0, n = n0, prev = n0;
+    while (m < l && n > 1) prev = n, n /= 2, ++m;
+    if (n == 1 && m > 0 && m < nlevels - 1) n = prev, --m;  // one texel before the top
+    return float(std::ldexp(double(n), m) / double(n0));
+}
+
+/// Whether every level of an n0-texel axis has its nominal size (level_scale 1 throughout).
+inline bool nominal_levels(int n0, int nlevels) {
+    for (int l = 0; l < nlevels; ++l)
+        if (level_scale(n0, l, nlevels) != 1.0f) return false;
+    return true;
+}
+
+/// The lower level and the blend toward the next from the real level sizes. lod0 is the
+/// level of detail in nominal terms (as level_of_detail gives it) and lod_at(L), for
+/// integer-valued L, the same footprint's level of detail with its axes scaled by level
+/// L's level_scale (so lod_at(0) == lod0, and lod0 - 1 < lod_at(L) <= lod0). The chosen
+/// level l is the one whose real texels the footprint fits: lod_at(l) >= l > lod_at(l + 1) - 1,
+/// and the blend interpolates lod_at(.) - level linearly between l and l + 1. With
+/// nominal sizes this is split_level, bit for bit.
+template <class T, class LodAt>
+void split_real_level(T lod0, int nlevels, LodAt&& lod_at, T& level, T& frac) {
+    const T top = T(float(nlevels - 1));
+    const T L = floor(min(max(lod0, T(0.0f)), top));
+    const T at_L = lod_at(L);
+    // lod_at(L) > lod0 - 1: the answer is L, or L - 1 where L's real texels are too coarse.
+    const auto down = (at_L < L) & (L > T(0.0f));
+    level = select(down, L - T(1.0f), L);
+    const T other = lod_at(select(down, L - T(1.0f), min(L + T(1.0f), top)));
+    const T lo = select(down, other, at_L), hi = select(down, at_L, other);
+    // (lo - l) / ((lo - l) - (hi - l - 1)), written so that lo == hi gives lo - l exactly.
+    const T f = (lo - level) / (T(1.0f) + (lo - hi));
+    frac = select(level >= top, T(0.0f), min(max(f, T(0.0f)), T(1.0f)));
 }
 
 }  // namespace

@@ -4,7 +4,9 @@
 //   (eigen clamp). At level l it is Sigma / 4^l + 0.25 I: a 0.5-texel reconstruction
 //   Gaussian keeps at least one texel under any footprint.
 // - Level: lod = log2(minor semi-axis) + bias, so the minor semi-axis is 1-2 texels of
-//   level floor(lod); the result blends that level and the next by frac(lod).
+//   level floor(lod); the result blends that level and the next by frac(lod). Levels are
+//   measured in their real texels, per axis (split_real_level).
+// - Under mirror wrap the footprint is reflected with its centre (reduce_request).
 // - Weight exp(-q/2) - exp(-kEwaCutoff), q = x^T Sigma^-1 x, zero past q/2 = kEwaCutoff
 //   (the offset makes the weight reach 0 continuously at the cut, as pbrt's table does),
 //   normalised by the sum of weights (black wrap texels count with value 0).
@@ -91,15 +93,22 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
 
 void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
     const int nc = tex.nchannels();
-    const FootprintEllipse e = footprint_ellipse(
-        texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height()));
+    // The footprint reflected with its centre under mirror wrap (see aniso).
+    float s = r.s, t = r.t;
+    Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
+    reduce_request(s, t, j, opt);
+    const FootprintEllipse e = footprint_ellipse(j);
     const fpm::Ellipse<float> fe{e.major, e.minor, e.dir_u, e.dir_v};
-    const float minor_c = fpm::ewa_minor(fe, max_anisotropy(opt));
-    float level, f;
-    fpm::split_level(fpm::level_of_detail(minor_c, opt.lod_bias), tex.nlevels(), level, f);
-    const int l0 = int(level);
+    const float max_aniso = max_anisotropy(opt);
+    const float minor_c = fpm::ewa_minor(fe, max_aniso);
+    int l0;
+    float f;
+    split_real_level(tex, j, [&](const Jacobian& k) {
+        const FootprintEllipse ek = footprint_ellipse(k);
+        return fpm::minor_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v}, max_aniso,
+                              opt.lod_bias);
+    }, l0, f);
     const double major = e.major, minor = minor_c;
-    const float s = reduce_coord(r.s, opt.swrap), t = reduce_coord(r.t, opt.twrap);
     ewa_level(tex, l0, s, t, major, minor, e.dir_u, e.dir_v, opt, out);
     if (f > 0.0f && l0 + 1 < tex.nlevels()) {
         float hi[4];

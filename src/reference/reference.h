@@ -2,8 +2,10 @@
 // kernels are tested against these. Built with -ffp-contract=off.
 #pragma once
 
+#include "batchtex/footprint.h"
 #include "batchtex/image.h"
 #include "batchtex/types.h"
+#include "plan/footprint_math.h"
 
 namespace batchtex::reference {
 
@@ -29,9 +31,18 @@ struct Request {
 };
 
 /// Reduces a coordinate for its wrap mode before it is scaled to texels: periodic to
-/// [0, 1], mirror to [0, 1] by reflection (both exact in float), clamp and black to
+/// [0, 1], mirror to [0, 1] by reflection (exact in float), clamp and black to
 /// [-kFarCoord, 1 + kFarCoord].
 float reduce_coord(float s, Wrap w) noexcept;
+/// Reduces a request's s, t and reflects its Jacobian with them (fpm::reduce_request):
+/// what aniso and ewa, whose footprints have a direction, start from.
+void reduce_request(float& s, float& t, Jacobian& j, const TextureOpt& opt) noexcept;
+/// The lower level and the blend toward the next for a footprint, from the pyramid's
+/// real level sizes (fpm::split_real_level); lod_at(j) is the footprint's level of detail
+/// for a Jacobian j in nominal texels.
+template <class LodAt>
+void split_real_level(const MipPyramid& tex, const Jacobian& j, LodAt&& lod_at, int& level,
+                      float& frac) noexcept;
 /// Texel index i wrapped into [0, n), or -1 when it lies outside under black wrap.
 int wrap_index(int i, int n, Wrap w) noexcept;
 /// max anisotropy from the option, in [1, kMaxAnisotropy] (NaN gives 1).
@@ -44,9 +55,9 @@ void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w
 /// Bilinear lookup on one level (s, t not yet reduced). out[0..nc).
 void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,
                  float* out) noexcept;
-/// Trilinear lookup at a fractional level of detail (clamped to the pyramid).
-void trilinear_at(const MipPyramid& tex, float lod, float s, float t, const TextureOpt& opt,
-                  float* out) noexcept;
+/// Trilinear lookup: bilinear on `level`, blended by frac toward the next level.
+void trilinear_at(const MipPyramid& tex, int level, float frac, float s, float t,
+                  const TextureOpt& opt, float* out) noexcept;
 /// The level point, bilinear and bicubic use: the nearest to the level of detail.
 int nearest_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
 
@@ -57,5 +68,18 @@ void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, flo
 void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
 void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
 void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+
+template <class LodAt>
+void split_real_level(const MipPyramid& tex, const Jacobian& j, LodAt&& lod_at, int& level,
+                      float& frac) noexcept {
+    const int w = tex.width(), h = tex.height();
+    float l;
+    fpm::split_real_level(lod_at(j), tex.nlevels(), [&](float L) {
+        const float kx = fpm::level_scale(w, int(L), tex.nlevels()),
+                    ky = fpm::level_scale(h, int(L), tex.nlevels());
+        return lod_at(Jacobian{j.ux * kx, j.vx * ky, j.uy * kx, j.vy * ky});
+    }, l, frac);
+    level = int(l);
+}
 
 }  // namespace batchtex::reference

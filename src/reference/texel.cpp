@@ -10,6 +10,10 @@ namespace batchtex::reference {
 
 float reduce_coord(float s, Wrap w) noexcept { return fpm::reduce_coord(s, w, kFarCoord); }
 
+void reduce_request(float& s, float& t, Jacobian& j, const TextureOpt& opt) noexcept {
+    fpm::reduce_request(s, t, j.ux, j.vx, j.uy, j.vy, opt.swrap, opt.twrap, kFarCoord);
+}
+
 int wrap_index(int i, int n, Wrap w) noexcept {
     switch (w) {
         case Wrap::Black: return (i >= 0 && i < n) ? i : -1;
@@ -50,16 +54,13 @@ void bilinear_at(const MipPyramid& tex, int level, float s, float t, const Textu
     add_texel(lv, x + 1, y + 1, opt, fu * fv, out);
 }
 
-void trilinear_at(const MipPyramid& tex, float lod, float s, float t, const TextureOpt& opt,
-                  float* out) noexcept {
-    float level, f;
-    fpm::split_level(lod, tex.nlevels(), level, f);
-    const int l0 = int(level);
-    bilinear_at(tex, l0, s, t, opt, out);
-    if (f > 0.0f && l0 + 1 < tex.nlevels()) {
+void trilinear_at(const MipPyramid& tex, int level, float frac, float s, float t,
+                  const TextureOpt& opt, float* out) noexcept {
+    bilinear_at(tex, level, s, t, opt, out);
+    if (frac > 0.0f && level + 1 < tex.nlevels()) {
         float hi[4];
-        bilinear_at(tex, l0 + 1, s, t, opt, hi);
-        for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - f) * out[c] + f * hi[c];
+        bilinear_at(tex, level + 1, s, t, opt, hi);
+        for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - frac) * out[c] + frac * hi[c];
     }
 }
 

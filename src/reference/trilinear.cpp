@@ -1,5 +1,7 @@
 // Trilinear: bilinear on the two levels around the level of detail, blended linearly in
-// lod (from level 0 up: no jump at lod = 1). lod <= 0 is bilinear on level 0.
+// lod (from level 0 up: no jump at lod = 1). lod <= 0 is bilinear on level 0. The levels
+// are chosen with their real sizes (a 255-texel axis has 127, 63, ..., 1: texels up to 2x
+// the nominal 2^l), per axis: split_real_level.
 #include "batchtex/footprint.h"
 #include "reference/reference.h"
 
@@ -7,7 +9,11 @@ namespace batchtex::reference {
 
 void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
     const Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
-    trilinear_at(tex, level_of_detail(j, opt.norm, opt.lod_bias), r.s, r.t, opt, out);
+    int level;
+    float frac;
+    split_real_level(tex, j, [&](const Jacobian& k) { return level_of_detail(k, opt.norm, opt.lod_bias); },
+                     level, frac);
+    trilinear_at(tex, level, frac, r.s, r.t, opt, out);
 }
 
 }  // namespace batchtex::reference
