@@ -835,3 +835,43 @@ TEST_CASE("lean CLI writes lean.csv with naive and lean rows") {
         CHECK(fs::exists(dir + "/" + f));
     fs::remove_all(dir);
 }
+
+TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and ewa, every ISA)") {
+    // LEAN's moments go through sample(), so a lookup in an odd mirror tile filters along
+    // the mirrored footprint as the texture filters do. Random unit normals on 45x29.
+    Image n(45, 29, 3);
+    test::Rng rng(71);
+    for (size_t i = 0; i < n.texels.size(); i += 3) {
+        const double x = rng.uniform(-0.6, 0.6), y = rng.uniform(-0.6, 0.6);
+        n.texels[i] = float(x), n.texels[i + 1] = float(y), n.texels[i + 2] = float(std::sqrt(1 - x * x - y * y));
+    }
+    const LeanMap map = LeanMap::from_normals(n, {0.1f});
+    const int count = 200;
+    std::vector<float> s(2 * count), t(2 * count), d[4];
+    for (auto& v : d) v.resize(2 * count);
+    for (int i = 0; i < count; ++i) {
+        const test::Footprint4 f = test::random_footprint(rng, 1e-3, 0.5, 16);
+        s[i] = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
+        t[i] = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
+        d[0][i] = f.dsdx, d[1][i] = f.dtdx, d[2][i] = f.dsdy, d[3][i] = f.dtdy;
+        // The image about s = 1: s' = 2 - s, s-derivatives negated.
+        s[count + i] = 2 - s[i], t[count + i] = t[i];
+        d[0][count + i] = -f.dsdx, d[1][count + i] = f.dtdx, d[2][count + i] = -f.dsdy, d[3][count + i] = f.dtdy;
+    }
+    const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
+    for (Isa isa : supported_isas())
+        for (Filter f : {Filter::Aniso, Filter::EWA}) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname << " " << fname);
+            TextureOpt opt;
+            opt.filter = f;
+            opt.swrap = opt.twrap = Wrap::Mirror;
+            LeanLobes lobes;
+            map.lookup(opt, req, lobes, SampleConfig{1, isa});
+            double worst = 0;
+            for (int c = 0; c < 5; ++c)
+                for (int i = 0; i < count; ++i)
+                    worst = std::max(worst, double(std::abs(lobes.channel(c)[i] - lobes.channel(c)[count + i])));
+            CHECK(worst <= 1e-6);
+        }
+}
