@@ -53,7 +53,7 @@ struct GeometryDesc {
     std::array<double, 2> quad_center{0.5, 0.5};
 };
 
-enum class TextureType { Checker, ZonePlate, Noise, File };
+enum class TextureType { Checker, ZonePlate, Noise, WhiteNoise, File };
 
 struct TextureDesc {
     TextureType type = TextureType::Checker;
@@ -68,7 +68,9 @@ struct TextureDesc {
     // [band[0], band[1]] cycles per texture side (so it tiles), random phases.
     std::array<double, 2> band{4.0, 64.0};
     int waves = 48;
-    uint64_t seed = 1;
+    uint64_t seed = 1;  ///< noise and white_noise
+    // white_noise: every texel's R, G, B independent and uniform in [0, 1) (power up to the
+    // texel Nyquist limit, where probe spacing and level choice show their aliasing).
     // file (resolved against the scene file's folder)
     std::string path;
     bool linearize_srgb = true;
@@ -208,5 +210,6 @@ Image sky_environment(int width, double sun, double sun_size_deg);
 /// Procedural textures, RGBA float, size x size.
 Image zone_plate_texture(int size, double max_frequency);
 Image noise_texture(int size, double band_lo, double band_hi, int waves, uint64_t seed);
+Image white_noise_texture(int size, uint64_t seed);
 
 }  // namespace batchtex

@@ -1,4 +1,4 @@
-// Procedural textures of scene files (zone plate, band-limited noise) and the texture
+// Procedural textures of scene files (zone plate, band-limited and white noise) and the texture
 // a scene asks for.
 #include <algorithm>
 #include <cmath>
@@ -70,6 +70,17 @@ Image noise_texture(int size, double band_lo, double band_hi, int waves, uint64_
     return img;
 }
 
+Image white_noise_texture(int size, uint64_t seed) {
+    if (size < 2) throw Error("white_noise_texture: size must be >= 2");
+    SplitMix64 rng{seed * 0x9e3779b97f4a7c15ull + 11};
+    Image img(size, size, 4);
+    for (size_t i = 0; i < img.texels.size(); i += 4) {
+        for (int c = 0; c < 3; ++c) img.texels[i + c] = float(rng.uniform());
+        img.texels[i + 3] = 1.0f;
+    }
+    return img;
+}
+
 Image sky_environment(int width, double sun, double sun_size_deg) {
     if (width < 2) throw Error("sky_environment: width must be >= 2");
     if (!(sun >= 0) || !(sun_size_deg > 0 && sun_size_deg < 180))
@@ -114,6 +125,8 @@ Image procedural_texture(const TextureDesc& t) {
             return zone_plate_texture(t.size, t.max_frequency);
         case TextureType::Noise:
             return noise_texture(t.size, t.band[0], t.band[1], t.waves, t.seed);
+        case TextureType::WhiteNoise:
+            return white_noise_texture(t.size, t.seed);
         case TextureType::File:
             break;
     }

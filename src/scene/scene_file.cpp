@@ -23,6 +23,8 @@
 //                                      the middle of each edge)
 //                        "noise"       size: 512, band: [4, 64] (cycles per side),
 //                                      waves: 48, seed: 1
+//                        "white_noise" size: 512, seed: 1 (each texel's R, G, B
+//                                      uniform in [0, 1), independent)
 //                        "file"        path: REQUIRED (relative to the scene file),
 //                                      linearize_srgb: true }
 //   texture_options  { wrap: "periodic" | swrap: ..., twrap: ... }
@@ -380,6 +382,10 @@ void read_texture(Obj o, TextureDesc& t, const std::string& file) {
                                std::to_string(t.size / 2));
         t.waves = o.integer("waves", 48, 1, 4096);
         t.seed = uint64_t(o.integer("seed", 1, 0, 1 << 30));
+    } else if (type == "white_noise") {
+        t.type = TextureType::WhiteNoise;
+        t.size = o.integer("size", 512, 2, 16384);
+        t.seed = uint64_t(o.integer("seed", 1, 0, 1 << 30));
     } else if (type == "file") {
         t.type = TextureType::File;
         const std::string p = o.required_string("path");
@@ -387,7 +393,7 @@ void read_texture(Obj o, TextureDesc& t, const std::string& file) {
         if (!exists(t.path)) o.fail("path", "'" + p + "': no such file (looked for " + t.path + ")");
         t.linearize_srgb = o.boolean("linearize_srgb", true);
     } else {
-        o.fail("type", "'" + type + "' is not a texture type (checker, zone_plate, noise, file)");
+        o.fail("type", "'" + type + "' is not a texture type (checker, zone_plate, noise, white_noise, file)");
     }
     o.finish("texture type " + type);
 }
@@ -502,6 +508,7 @@ const char* texture_type_name(TextureType t) noexcept {
         case TextureType::Checker: return "checker";
         case TextureType::ZonePlate: return "zone_plate";
         case TextureType::Noise: return "noise";
+        case TextureType::WhiteNoise: return "white_noise";
         case TextureType::File: return "file";
     }
     return "?";
