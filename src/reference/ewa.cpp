@@ -7,7 +7,13 @@
 //   level floor(lod); the result blends that level and the next by frac(lod).
 // - Weight exp(-q/2) - exp(-kEwaCutoff), q = x^T Sigma^-1 x, zero past q/2 = kEwaCutoff
 //   (the offset makes the weight reach 0 continuously at the cut, as pbrt's table does),
-//   normalised by the sum of weights (black wrap texels count with value 0).
+//   normalised by the sum of weights (black wrap texels count with value 0). The cut
+//   drops 1.8% of the Gaussian's mass and the offset another 7.3%; the weight's variance
+//   is (1 - (1 + c + c^2/2) e^-c) / (1 - (1 + c) e^-c) = 0.839 of Sigma's (c = 4), so the
+//   effective filter is a Gaussian-like bump of about 0.92 x the nominal sigma (0.46 px,
+//   0.46 texel reconstruction). Scaling Sigma by 1 / 0.839 to make it the nominal 0.5 px
+//   was measured against the truth and lost on every scene (RMSE 0.0069 -> 0.0104 on the
+//   ground plane, 0.0177 -> 0.0314 on white noise): the sharper filter stays.
 // - Texels are visited row by row over the exact span of the cut ellipse; semi-axes are
 //   capped (kEwaMaxAxis, kEwaMaxAxisTop) so no input makes the loop run away.
 #include <algorithm>
