@@ -238,3 +238,103 @@ TEST_CASE("filters: results stay within the texture's range (no negative lobes)"
             }
         }
 }
+
+namespace {
+
+// One request on one ISA (Scalar is the reference).
+float sample_on(Isa isa, const MipPyramid& tex, const TextureOpt& opt, float s, float t,
+                float dsdx, float dtdx, float dsdy, float dtdy) {
+    std::vector<float> out(tex.nchannels());
+    SampleRequests r{&s, &t, &dsdx, &dtdx, &dsdy, &dtdy, 1};
+    sample(tex, opt, r, tex.nchannels(), out.data(), SampleConfig{1, isa});
+    return out[0];
+}
+
+// An n x n one-channel texture of columns: texel (x, y) = pattern[x % pattern size].
+Image column_image(int n, const std::vector<float>& pattern) {
+    Image img(n, n, 1);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) img.texel(x, y)[0] = pattern[size_t(x) % pattern.size()];
+    return img;
+}
+
+}  // namespace
+
+TEST_CASE("filters: aniso's probes are at most one texel apart, so Nyquist columns average out") {
+    // Alternating +-1 columns sit at level 0's Nyquist limit; along a footprint of major
+    // axis 8 texels the truth's Gaussian (sigma 4 texels) leaves ~0 of them. Probes two
+    // texels apart all hit columns of one sign and gave -1 .. 1 as s moved.
+    const int n = 256;
+    const MipPyramid alt(column_image(n, {1.0f, -1.0f}));
+    // Columns of period 4 are level 1's Nyquist limit (level 1 alternates +-1). With
+    // lod_bias -2 on J = diag(32, 4) the probes' level comes from the probe budget (at most
+    // 2 max_anisotropy probes one texel apart: level 1), not from the bias (level 0, where
+    // 16 probes were 4 texels apart and passed these columns at full amplitude).
+    const MipPyramid alt4(column_image(n, {1.0f, 1.0f, -1.0f, -1.0f}));
+    TextureOpt opt = opt_for(Filter::Aniso, Wrap::Periodic);
+    TextureOpt biased = opt;
+    biased.lod_bias = -2.0f;
+    for (Isa isa : supported_isas()) {
+        const std::string iname = isa_name(isa);
+        INFO(iname);
+        for (int q = 0; q < 16; ++q) {
+            CAPTURE(q);
+            const float s = (100.0f + 0.25f * float(q)) / n, t = 0.37f;
+            CHECK(std::abs(sample_on(isa, alt, opt, s, t, 8.0f / n, 0, 0, 0.5f / n)) < 0.02f);
+            CHECK(std::abs(sample_on(isa, alt4, biased, s, t, 32.0f / n, 0, 0, 4.0f / n)) < 0.02f);
+        }
+    }
+}
+
+TEST_CASE("filters: on white noise aniso is close to the Gaussian truth at every angle") {
+    // The truth of a request: level 0 under the Gaussian pixel filter, i.e. texels weighted
+    // by a Gaussian of covariance 0.25 J J^T (sigma 0.5 px) plus the bilinear tent's 1/6
+    // texel^2. Footprints 16 x 2 texels at random angles. White noise has as much power at
+    // the probe level's Nyquist limit as anywhere: probes two texels apart let it through
+    // (aniso's RMSE was 0.99x trilinear's); one texel apart they remove it (0.57x).
+    const int n = 128;
+    const MipPyramid tex(test::random_image(n, n, 1, 91));
+    const ImageView l0 = tex.level(0);
+    test::Rng rng(17);
+    const TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
+    const TextureOpt an = opt_for(Filter::Aniso, Wrap::Periodic);
+    std::vector<Isa> isas = supported_isas();
+    std::vector<double> err_aniso(isas.size(), 0.0);
+    double err_tri = 0;
+    const int count = 120;
+    for (int it = 0; it < count; ++it) {
+        const double a = rng.uniform(0, 6.283185307), c = std::cos(a), sn = std::sin(a);
+        // J in texels: major 16 along (c, sn), minor 2 across.
+        const double ux = 16 * c, vx = 16 * sn, uy = -2 * sn, vy = 2 * c;
+        const float s = float(rng.uniform()), t = float(rng.uniform());
+        const double suu = 0.25 * (ux * ux + uy * uy) + 1.0 / 6, svv = 0.25 * (vx * vx + vy * vy) + 1.0 / 6;
+        const double suv = 0.25 * (ux * vx + uy * vy), det = suu * svv - suv * suv;
+        const double uc = double(s) * n - 0.5, vc = double(t) * n - 0.5;
+        double acc = 0, wsum = 0;
+        for (int y = int(vc) - 30; y <= int(vc) + 30; ++y)
+            for (int x = int(uc) - 30; x <= int(uc) + 30; ++x) {
+                const double dx = x - uc, dy = y - vc;
+                const double q = (svv * dx * dx - 2 * suv * dx * dy + suu * dy * dy) / det;
+                const double w = std::exp(-0.5 * q);
+                acc += w * l0.texel(((x % n) + n) % n, ((y % n) + n) % n)[0];
+                wsum += w;
+            }
+        const double truth = acc / wsum;
+        const float d[4] = {float(ux / n), float(vx / n), float(uy / n), float(vy / n)};
+        const double e = sample_on(Isa::Scalar, tex, tri, s, t, d[0], d[1], d[2], d[3]) - truth;
+        err_tri += e * e;
+        for (size_t k = 0; k < isas.size(); ++k) {
+            const double ea = sample_on(isas[k], tex, an, s, t, d[0], d[1], d[2], d[3]) - truth;
+            err_aniso[k] += ea * ea;
+        }
+    }
+    const double rmse_tri = std::sqrt(err_tri / count);
+    for (size_t k = 0; k < isas.size(); ++k) {
+        const std::string iname = isa_name(isas[k]);
+        INFO(iname);
+        const double rmse = std::sqrt(err_aniso[k] / count);
+        CAPTURE(rmse);
+        CAPTURE(rmse_tri);
+        CHECK(rmse < 0.7 * rmse_tri);
+    }
+}

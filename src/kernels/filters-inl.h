@@ -319,10 +319,10 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
 
 inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
     const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
-    F lod, n;
-    fpm::aniso_plan(e, a.max_aniso, a.lod_bias, a.exp2_bias, a.nlevels, lod, n);
-    const F span_s = e.du * e.major * F(reference::kAnisoSpan) / F(a.width0);
-    const F span_t = e.dv * e.major * F(reference::kAnisoSpan) / F(a.height0);
+    F lod, n, span;
+    fpm::aniso_plan(e, a.max_aniso, a.exp2_bias, a.nlevels, lod, n, span);
+    const F span_s = e.du * e.major * span / F(a.width0);
+    const F span_t = e.dv * e.major * span / F(a.height0);
     const F s = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord);
     const F t = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord);
     const TriLevels levels = tri_levels(a, lod);
@@ -334,8 +334,7 @@ inline Rgba aniso_block(const KernelArgs& a, const Block& b) {
         const M active = fi < n;
         const F x = (fi + F(0.5f)) / n - F(0.5f);
         const Rgba p = trilinear_at(a, levels, s + x * span_s, t + x * span_t);
-        const F d = x * F(reference::kAnisoSpan);
-        const F wt = xsimd::select(active, exp_fast(F(-2.0f) * d * d), F(0.0f));
+        const F wt = xsimd::select(active, exp_fast(F(-8.0f) * x * x), F(0.0f));
         wsum = wsum + wt;
         // Lanes past their probe count add nothing (their probe may hold a NaN texel).
         BATCHTEX_UNROLL for (int c = 0; c < 4; ++c)

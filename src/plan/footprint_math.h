@@ -154,17 +154,35 @@ void split_level(T lod, int nlevels, T& level, T& frac) {
     frac = c - level;
 }
 
-/// Aniso decisions: the probes' level of detail and their count (see src/reference/aniso.cpp).
-/// exp2_bias = 2^bias, computed once per batch.
+/// Aniso's probe span along the major axis, in pixel steps, for a footprint much longer
+/// than a probe texel: +-2 sigma of the sigma = 0.5 px Gaussian pixel filter.
+constexpr float kAnisoSpan = 2.0f;
+
+/// Aniso's largest probe count for a max anisotropy: kAnisoSpan probes per unit of it, so
+/// a footprint at the eccentricity cap gets probes one texel apart at lod_bias = 0.
+inline float aniso_max_probes(float max_aniso) { return kAnisoSpan * std::floor(max_aniso); }
+
+/// Aniso decisions (see src/reference/aniso.cpp): the probes' level of detail, their count
+/// and their span along the major axis in pixel steps. exp2_bias = 2^bias, computed once per
+/// batch.
+// The probes' texel size is the minor axis under the bias, raised where even the largest
+// count could not keep the probes one texel apart (a negative bias sharpens only that far).
+// The span: a trilinear probe blurs by 0.5 of its texel (box prefilter and tent), which along
+// the major axis is 0.5 / cover px; the probes add the rest of the 0.5 px Gaussian,
+// sigma = 0.5 sqrt(1 - 1 / cover^2) px, over +-2 sigma. So an isotropic footprint is one
+// probe (trilinear), and n = ceil(span * cover) keeps neighbours at most one texel apart.
 template <class T>
-void aniso_plan(const Ellipse<T>& e, float max_aniso, float bias, float exp2_bias, int nlevels,
-                T& lod, T& nprobes) {
+void aniso_plan(const Ellipse<T>& e, float max_aniso, float exp2_bias, int nlevels, T& lod,
+                T& nprobes, T& span) {
+    const float nmax = aniso_max_probes(max_aniso);
     const T minor = max(max(e.minor, e.major / T(max_aniso)), T(kMinFootprint));
-    lod = min(max(log2_pos(minor) + T(bias), T(0.0f)), T(float(nlevels - 1)));
-    // The probes' texel size at lod, as a product (no per-lane exp2).
-    const T texel = min(max(minor * T(exp2_bias), T(1.0f)), T(std::ldexp(1.0f, nlevels - 1)));
+    const T size = max(minor * T(exp2_bias), e.major * T(kAnisoSpan / nmax));
+    lod = min(max(log2_pos(size), T(0.0f)), T(float(nlevels - 1)));
+    const T texel = min(max(size, T(1.0f)), T(std::ldexp(1.0f, nlevels - 1)));
     const T cover = e.major / texel;
-    nprobes = min(max(ceil(cover * T(1.0f - 1e-5f)), T(1.0f)), T(std::floor(max_aniso)));
+    // 1 / cover^2 is +Inf for cover = 0 (a zero footprint): span 0, one probe.
+    span = T(kAnisoSpan) * sqrt(max(T(1.0f) - T(1.0f) / (cover * cover), T(0.0f)));
+    nprobes = min(max(ceil(span * cover * T(1.0f - 1e-5f)), T(1.0f)), T(nmax));
 }
 
 /// EWA's minor semi-axis after the eccentricity cap, and its level of detail.

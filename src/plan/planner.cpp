@@ -27,6 +27,9 @@ void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
     const bool route = opt.auto_filter && opt.lod_bias <= 0.0f &&
                        (opt.filter == Filter::Trilinear || opt.filter == Filter::Aniso ||
                         opt.filter == Filter::EWA);
+    // aniso's probes are one texel of the level apart: a bias of -1 doubles their count
+    // (until fpm::aniso_max_probes raises the level).
+    const double probe_scale = opt.filter == Filter::Aniso ? std::exp2(-double(opt.lod_bias)) : 1.0;
     const double route_major2 = opt.filter == Filter::EWA ? kEwaRouteMajor * kEwaRouteMajor : 1.0;
     for (size_t i = 0; i < n; ++i) {
         const double ux = fpm::sanitize_derivative(dsdx[i]) * w, vx = fpm::sanitize_derivative(dtdx[i]) * h;
@@ -40,10 +43,11 @@ void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
             bucket[i] = 0;
             continue;
         }
-        // Work grows with the clamped eccentricity e = major / minor (aniso's probe count,
-        // ewa's ellipse length in texels of its level); |J|^2 / det = e + 1/e is within 2x
-        // of it. Bucket 1 + floor(log2), from the exponent bits.
-        const double ecc = det > 0 ? std::min(fro / det, max_aniso) : max_aniso;
+        // Work grows with the clamped eccentricity e = major / minor (aniso's probe count is
+        // about 2 e, times 2^-bias up to its cap; ewa's ellipse length in texels of its
+        // level); |J|^2 / det = e + 1/e is within 2x of it. Bucket 1 + floor(log2), from
+        // the exponent bits.
+        const double ecc = det > 0 ? std::clamp(fro / det * probe_scale, 1.0, max_aniso) : max_aniso;
         uint64_t bits;
         std::memcpy(&bits, &ecc, 8);
         const int e = int((bits >> 52) & 0x7ff) - 1023;  // ecc >= 1: e >= 0

@@ -1,14 +1,21 @@
-// Aniso: GPU-style probes (the D3D 11.3 rule, as Dr.Jit and SwiftShader do it).
+// Aniso: probes along the ellipse's major axis, each a trilinear lookup.
 // - Ellipse from the singular values of J in level-0 texels; minor axis raised to
 //   major / max_anisotropy (the eccentricity cap).
-// - lod = log2(minor) + bias; n = ceil(major / 2^lod) probes, 1..max_anisotropy
-//   (fpm::aniso_plan, shared with the kernels).
-// - Probes at d = ((i + 0.5) / n - 0.5) * kAnisoSpan pixel steps along the major axis, each
-//   a trilinear lookup at lod, weighted exp(-2 d^2) (the sigma = 0.5 px Gaussian pixel
-//   filter, as OIIO weighs its probes) and normalised. The span is +-1 pixel step (+-2
-//   sigma), not D3D's +-0.5 with equal weights: on the ground plane that cut aniso's RMSE
-//   against the truth by 29-32% (0.01653 -> 0.01174 on 1024^2, 0.01399 -> 0.00949 on 2048^2)
-//   for the same probe count.
+// - The probes' texel size is the minor axis times 2^bias (lod = its log2), raised where
+//   needed so that at most fpm::aniso_max_probes (2 max_anisotropy) probes lie at most
+//   one texel of it apart; cover = major / that size.
+// - n = ceil(span * cover) probes at d = ((i + 0.5) / n - 0.5) * span pixel steps along the
+//   major axis, span = kAnisoSpan sqrt(1 - 1 / cover^2) (+-1 px for long footprints), so
+//   neighbours are at most one probe texel apart and content at the probe level's Nyquist
+//   limit averages out instead of aliasing (probes two texels apart passed it at full
+//   amplitude). An isotropic footprint is one probe: trilinear.
+// - Weights exp(-8 x^2), x = d / span in (-1/2, 1/2): a Gaussian of sigma = span / 4 =
+//   0.5 sqrt(1 - 1 / cover^2) px truncated at +-2 sigma, normalised. With the probe's own
+//   blur (0.5 texel: 0.5 / cover px along the major axis) the variances add up to the
+//   0.5 px Gaussian pixel filter of the truth (less the truncation: the cut Gaussian's
+//   standard deviation is 0.88 sigma). OIIO weighs its 2 aspect - 1 probes exp(-2 x^2)
+//   over a wider line (sigma about 0.8-1 px).
+// (fpm::aniso_plan holds these decisions, shared with the kernels.)
 #include <algorithm>
 #include <cmath>
 
@@ -22,22 +29,21 @@ void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float
     const int w = tex.width(), h = tex.height(), nc = tex.nchannels();
     const FootprintEllipse e =
         footprint_ellipse(texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, w, h));
-    float lod, nprobes;
+    float lod, nprobes, span;
     fpm::aniso_plan(fpm::Ellipse<float>{e.major, e.minor, e.dir_u, e.dir_v}, max_anisotropy(opt),
-                    opt.lod_bias, std::exp2(opt.lod_bias), tex.nlevels(), lod, nprobes);
+                    std::exp2(opt.lod_bias), tex.nlevels(), lod, nprobes, span);
     const int n = int(nprobes);
 
     // Major axis in s, t units, scaled to the probe span.
-    const float span_s = e.dir_u * e.major * kAnisoSpan / float(w);
-    const float span_t = e.dir_v * e.major * kAnisoSpan / float(h);
+    const float span_s = e.dir_u * e.major * span / float(w);
+    const float span_t = e.dir_v * e.major * span / float(h);
     // Reduce first so that offsets are added at full precision (s = 1e7 is s = 0).
     const float s = reduce_coord(r.s, opt.swrap), t = reduce_coord(r.t, opt.twrap);
     float acc[4] = {0, 0, 0, 0}, probe[4], wsum = 0;
     for (int i = 0; i < n; ++i) {
         const float x = (float(i) + 0.5f) / float(n) - 0.5f;
         trilinear_at(tex, lod, s + x * span_s, t + x * span_t, opt, probe);
-        const float d = x * kAnisoSpan;
-        const float wt = std::exp(-2.0f * d * d);
+        const float wt = std::exp(-8.0f * x * x);
         for (int c = 0; c < nc; ++c) acc[c] += wt * probe[c];
         wsum += wt;
     }

@@ -11,12 +11,9 @@ namespace batchtex::reference {
 /// it every small footprint sees the edge (clamp) or nothing (black) anyway.
 constexpr float kFarCoord = 2.0f;
 
-/// aniso's probe span along the major axis, in pixel steps (+-1 step: +-2 sigma of the
-/// 0.5 px Gaussian pixel filter the probes' weights follow).
-constexpr float kAnisoSpan = 2.0f;
-
 /// EWA's Gaussian is cut where its exponent reaches kEwaCutoff (e^-4: 1.8% of the mass).
 constexpr double kEwaCutoff = 4.0;
+
 /// Caps on EWA's semi-axes in texels of the level (bounds the texel loop for any input
 /// and option): at any level, and at the coarsest (1x1) level.
 constexpr double kEwaMaxAxis = 128.0;
