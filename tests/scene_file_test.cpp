@@ -185,14 +185,17 @@ TEST_CASE("scene_file: every shipped scene parses, and the ground plane is the b
     SceneParseOptions allow;
     allow.allow_unsupported = true;
     const std::vector<std::string> files = shipped_scenes();
-    CHECK(files.size() >= 6);
-    bool have_lean = false, have_env = false;
+    CHECK(files.size() >= 8);
+    bool have_lean = false, have_env = false, have_white_noise = false, have_mirror = false;
     for (const std::string& f : files) {
         INFO(f);
         SceneDesc sc;
         CHECK_NOTHROW(sc = load_scene(f, allow));
         have_lean |= bool(sc.normal_map);
         have_env |= bool(sc.environment);
+        have_white_noise |= sc.texture.type == TextureType::WhiteNoise;
+        have_mirror |= sc.swrap == Wrap::Mirror && sc.twrap == Wrap::Mirror &&
+                       sc.geometry.texture_rotation_deg != 0;
         if ((sc.normal_map && !lean_supported()) || (sc.environment && !environment_supported())) {
             try {
                 load_scene(f);
@@ -206,6 +209,8 @@ TEST_CASE("scene_file: every shipped scene parses, and the ground plane is the b
     }
     CHECK(have_lean);
     CHECK(have_env);
+    CHECK(have_white_noise);  // broadband content, where probe spacing shows
+    CHECK(have_mirror);       // rotated footprints across mirrored tiles
     const SceneDesc file = load_scene(std::string(BATCHTEX_SCENES_DIR) + "/ground_plane.json");
     const SceneDesc builtin = builtin_scene();
     CHECK(file.key() == builtin.key());
@@ -297,4 +302,20 @@ TEST_CASE("scene_file: the procedural textures are what they say") {
     CHECK(noise_texture(128, 2, 20, 16, 4).texels != n.texels);
     CHECK_THROWS_AS(noise_texture(64, 2, 40, 16, 3), Error);  // past Nyquist
     CHECK_THROWS_AS(zone_plate_texture(1, 0.5), Error);
+    // White noise: texels in [0, 1), mean 1/2, variance 1/12, neighbours uncorrelated.
+    const Image wn = white_noise_texture(128, 5);
+    double sum = 0, sum2 = 0, lag = 0;
+    const size_t count = size_t(128) * 128;
+    for (int y = 0; y < 128; ++y)
+        for (int x = 0; x < 128; ++x) {
+            const double v = wn.texel(x, y)[1] - 0.5;
+            CHECK((wn.texel(x, y)[1] >= 0.0f && wn.texel(x, y)[1] < 1.0f));
+            sum += v, sum2 += v * v, lag += v * (wn.texel((x + 1) % 128, y)[1] - 0.5);
+        }
+    CHECK(std::abs(sum / count) < 0.01);
+    CHECK(sum2 / count == doctest::Approx(1.0 / 12).epsilon(0.05));
+    CHECK(std::abs(lag / count) < 0.05 / 12);  // correlation under 0.05
+    CHECK(wn.texel(3, 7)[3] == 1.0f);
+    CHECK(white_noise_texture(128, 5).texels == wn.texels);
+    CHECK(white_noise_texture(128, 6).texels != wn.texels);
 }
