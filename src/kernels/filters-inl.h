@@ -341,7 +341,7 @@ BATCHTEX_HOT Block reduce_block(const KernelArgs& a, Block b) {
     return b;
 }
 
-/// aniso's and ewa's level of detail for a Jacobian (fpm::minor_lod).
+/// ewa's level of detail for a Jacobian (fpm::minor_lod).
 struct MinorLod {
     float max_aniso, bias;
     BATCHTEX_HOT F operator()(const F& ux, const F& vx, const F& uy, const F& vy) const {
@@ -349,22 +349,30 @@ struct MinorLod {
     }
 };
 
+/// aniso's level of detail for a Jacobian (fpm::aniso_lod).
+struct AnisoLod {
+    float max_aniso, exp2_bias;
+    BATCHTEX_HOT F operator()(const F& ux, const F& vx, const F& uy, const F& vy) const {
+        return fpm::aniso_lod(fpm::ellipse(ux, vx, uy, vy), max_aniso, exp2_bias);
+    }
+};
+
 inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
     const Block b = reduce_block(a, in);
     const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
     F level, f;
-    split_real_level(a, b, MinorLod{a.max_aniso, a.lod_bias}, level, f);
-    // The count from J in the chosen level's texels (reference::aniso).
+    split_real_level(a, b, AnisoLod{a.max_aniso, a.exp2_bias}, level, f);
+    // The count and span from J in the chosen level's texels (reference::aniso).
     fpm::Ellipse<F> el = e;
     if (a.real_levels) {
         const I li = xsimd::to_int(level);
         const F ks = bits_to_float(lookup(a.level_scale_s, li)), kt = bits_to_float(lookup(a.level_scale_t, li));
         el = fpm::ellipse(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
     }
-    F lod_unused, n;
-    fpm::aniso_plan(el, a.max_aniso, a.lod_bias, a.exp2_bias, a.nlevels, lod_unused, n);
-    const F span_s = e.du * e.major * F(reference::kAnisoSpan) / F(a.width0);
-    const F span_t = e.dv * e.major * F(reference::kAnisoSpan) / F(a.height0);
+    F lod_unused, n, span;
+    fpm::aniso_plan(el, a.max_aniso, a.exp2_bias, a.nlevels, lod_unused, n, span);
+    const F span_s = e.du * e.major * span / F(a.width0);
+    const F span_t = e.dv * e.major * span / F(a.height0);
     const F s = b.s, t = b.t;
     const TriLevels levels = tri_levels_at(a, level, f);
     Rgba acc = zero4();
@@ -375,8 +383,7 @@ inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
         const M active = fi < n;
         const F x = (fi + F(0.5f)) / n - F(0.5f);
         const Rgba p = trilinear_at(a, levels, s + x * span_s, t + x * span_t);
-        const F d = x * F(reference::kAnisoSpan);
-        const F wt = xsimd::select(active, exp_fast(F(-2.0f) * d * d), F(0.0f));
+        const F wt = xsimd::select(active, exp_fast(F(-8.0f) * x * x), F(0.0f));
         wsum = wsum + wt;
         // Lanes past their probe count add nothing (their probe may hold a NaN texel).
         BATCHTEX_UNROLL for (int c = 0; c < 4; ++c)
