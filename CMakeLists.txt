@@ -43,6 +43,7 @@ target_compile_options(batchtex_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 # Baseline code (no ISA flags) as an object library, so its objects can be checked
 # against the per-ISA ones (tests/CMakeLists.txt, check_isa_objects).
 add_library(batchtex_core OBJECT
+  src/base/isa_check.cpp
   src/types.cpp
   src/dispatch.cpp
   src/sampler.cpp

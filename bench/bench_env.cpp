@@ -17,7 +17,7 @@
 #include "batchtex/batchtex.h"
 #include "env/env_impl.h"
 #include "reference/env_sample.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 using namespace batchtex;
 

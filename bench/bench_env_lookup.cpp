@@ -9,7 +9,7 @@
 
 #include "batchtex/batchtex.h"
 
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace {
 

@@ -9,7 +9,7 @@
 
 #include "batchtex/lean.h"
 #include "batchtex/lean_scene.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 using namespace batchtex;
 

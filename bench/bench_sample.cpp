@@ -21,7 +21,7 @@
 #include "hard_inputs_table.h"
 #include "kernels/kernel_table.h"
 #include "oiio_texture.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 #include "workloads.h"
 
 using namespace batchtex;

@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "oiio_texture.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace batchtex::bench {
 

@@ -2,18 +2,16 @@
 // through the filter, writes float[nchannels][n].
 #include "batchtex/sampler.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
 
+#include "base/footprint_math.h"
+#include "base/isa_check.h"
+#include "base/parallel.h"
 #include "kernels/kernel_table.h"
-#include "plan/footprint_math.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
 
@@ -65,10 +63,7 @@ void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, flo
 }
 
 Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
-    const Isa isa = config.isa == Isa::Auto ? active_isa() : config.isa;
-    if (int(isa) > int(detected_isa()))
-        throw Error(std::string("ISA ") + isa_name(isa) + " is not supported by this CPU (best: " +
-                    isa_name(detected_isa()) + ")");
+    const Isa isa = base::checked_isa(config.isa);
     // Kernels address texels with 32-bit float offsets.
     if (tex.bytes() / sizeof(float) >= (size_t(1) << 31) || tex.nlevels() > detail::kMaxLevels)
         return Isa::Scalar;
@@ -237,20 +232,7 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     };
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.
-    const size_t nchunks = (req.n + kChunk - 1) / kChunk;
-    auto body = [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t k = r.begin(); k != r.end(); ++k)
-            run_range(k * kChunk, std::min(req.n, (k + 1) * kChunk));
-    };
-    const tbb::blocked_range<size_t> all(0, nchunks, 1);
-    if (config.threads == 1 || nchunks == 1) {
-        for (size_t k = 0; k < nchunks; ++k) run_range(k * kChunk, std::min(req.n, (k + 1) * kChunk));
-    } else if (config.threads <= 0) {
-        tbb::parallel_for(all, body);
-    } else {
-        tbb::task_arena arena(config.threads);
-        arena.execute([&] { tbb::parallel_for(all, body); });
-    }
+    base::parallel_chunks(req.n, kChunk, config.threads, run_range);
 }
 
 }  // namespace batchtex

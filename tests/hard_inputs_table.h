@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace batchtex::hard {
 

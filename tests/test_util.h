@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace batchtex::test {
 

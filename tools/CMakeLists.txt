@@ -12,7 +12,7 @@ add_executable(batchtex_cli
   cmd_envview.cpp
   cmd_env.cpp
 )
-# cmd_env.cpp draws its uniforms from src/reference/rng.h.
+# The timer (cli.h) and cmd_env.cpp's uniforms come from src/base/.
 target_include_directories(batchtex_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 set_target_properties(batchtex_cli PROPERTIES OUTPUT_NAME batchtex)
 target_link_libraries(batchtex_cli PRIVATE batchtex::batchtex batchtex_oiio_texture

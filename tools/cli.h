@@ -1,12 +1,11 @@
 // The batchtex command: argument parsing and helpers shared by the subcommands.
 #pragma once
 
-#include <algorithm>
-#include <chrono>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "base/timer.h"
 #include "batchtex/sampler.h"
 #include "batchtex/types.h"
 
@@ -30,18 +29,10 @@ private:
     std::vector<std::string> positional_;
 };
 
-/// Median of repeated timings of fn(), in seconds.
+/// Median of repeated timings of fn(), in seconds of wall time.
 template <class Fn>
 double median_seconds(int repeat, Fn&& fn) {
-    std::vector<double> t;
-    for (int i = 0; i < std::max(1, repeat); ++i) {
-        const auto t0 = std::chrono::steady_clock::now();
-        fn();
-        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    }
-    std::sort(t.begin(), t.end());
-    const size_t m = t.size() / 2;
-    return t.size() % 2 ? t[m] : 0.5 * (t[m - 1] + t[m]);
+    return base::median_seconds(repeat, false, fn);
 }
 
 /// The code path a sampling config runs, e.g. "avx512 kernels (loads)" (reported with

@@ -10,7 +10,7 @@
 
 #include "batchtex/batchtex.h"
 #include "cli.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace batchtex::cli {
 

@@ -1,9 +1,5 @@
 // EnvDistribution: the tables (built in double), and one dispatch per call to the scalar
 // reference or an ISA's kernels, oneTBB over fixed chunks.
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
@@ -11,9 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "base/env_tables.h"
+#include "base/isa_check.h"
+#include "base/parallel.h"
 #include "batchtex/env_sampling.h"
 #include "env/env_impl.h"
-#include "env/env_tables.h"
 #include "kernels/env_kernels.h"
 #include "reference/env_sample.h"
 
@@ -282,31 +280,11 @@ namespace {
 // The ISA a call runs: the kernels cover lat-long maps with the alias method; cube maps
 // and the cdf method run the scalar reference.
 Isa resolve(const detail::EnvTables& t, const EnvSampleConfig& c, bool sampling) {
-    Isa isa = c.isa == Isa::Auto ? active_isa() : c.isa;
-    if (int(isa) > int(detected_isa()))
-        throw Error(std::string("environment sampling: ISA ") + isa_name(isa) +
-                    " is not supported by this CPU");
+    const Isa isa = base::checked_isa(c.isa, "environment sampling: ");
     if (t.cube || (sampling && c.method == EnvSampleMethod::Cdf)) return Isa::Scalar;
     // 32-bit gather offsets: radiance offsets 3 k and alias entries 4 k (in floats).
     if (uint64_t(t.n) * 4 >= (uint64_t(1) << 31)) return Isa::Scalar;
     return isa;
-}
-
-template <class Fn>
-void parallel_chunks(size_t n, int threads, Fn&& run) {
-    const size_t nchunks = (n + kChunk - 1) / kChunk;
-    auto body = [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t k = r.begin(); k != r.end(); ++k) run(k * kChunk, std::min(n, (k + 1) * kChunk));
-    };
-    const tbb::blocked_range<size_t> all(0, nchunks, 1);
-    if (threads == 1 || nchunks <= 1) {
-        for (size_t k = 0; k < nchunks; ++k) run(k * kChunk, std::min(n, (k + 1) * kChunk));
-    } else if (threads <= 0) {
-        tbb::parallel_for(all, body);
-    } else {
-        tbb::task_arena arena(threads);
-        arena.execute([&] { tbb::parallel_for(all, body); });
-    }
 }
 
 }  // namespace
@@ -322,7 +300,7 @@ void EnvDistribution::sample(const EnvSampleInput& in, const EnvSampleOutput& ou
         throw Error("envsample: an output array (dx, dy, dz, pdf) is null");
     const detail::EnvKernels* kern = detail::env_kernels_for(isa);
     const bool cdf = config.method == EnvSampleMethod::Cdf;
-    parallel_chunks(in.n, config.threads, [&](size_t b, size_t e) {
+    base::parallel_chunks(in.n, kChunk, config.threads, [&](size_t b, size_t e) {
         if (kern) return kern->sample(t, in, out, b, e);
         for (size_t i = b; i < e; ++i) {
             const reference::EnvSampleOne s =
@@ -343,7 +321,7 @@ void EnvDistribution::pdf(const float* dx, const float* dy, const float* dz, siz
     if (n == 0) return;
     if (!dx || !dy || !dz || !pdf) throw Error("envpdf: a direction or pdf array is null");
     const detail::EnvKernels* kern = detail::env_kernels_for(isa);
-    parallel_chunks(n, config.threads, [&](size_t b, size_t e) {
+    base::parallel_chunks(n, kChunk, config.threads, [&](size_t b, size_t e) {
         if (kern) return kern->pdf(t, dx, dy, dz, pdf, b, e);
         for (size_t i = b; i < e; ++i) pdf[i] = reference::env_pdf(t, dx[i], dy[i], dz[i]);
     });

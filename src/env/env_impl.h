@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "batchtex/env_sampling.h"
-#include "env/env_tables.h"
+#include "base/env_tables.h"
 
 namespace batchtex {
 

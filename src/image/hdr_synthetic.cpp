@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "batchtex/hdr_merge.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace batchtex {
 

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "env/env_tables.h"
+#include "base/env_tables.h"
 #include "kernels/env_kernels.h"
 #include "kernels/simd-inl.h"
 

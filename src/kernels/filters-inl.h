@@ -1,6 +1,6 @@
 // The SIMD filters: one template source, compiled once per ISA (kernels_isa.cpp). Each
 // mirrors its scalar reference in src/reference/ operation for operation; the footprint
-// decisions come from the same generic code (plan/footprint_math.h), so level, blend and
+// decisions come from the same generic code (base/footprint_math.h), so level, blend and
 // probe choices are identical, and only FMA in the texel sums makes results differ
 // (within the tolerances tests/kernel_test.cpp states).
 #pragma once

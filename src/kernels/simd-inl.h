@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <type_traits>
 
-#include "plan/footprint_math.h"
+#include "base/footprint_math.h"
 
 namespace batchtex::fpm {
 namespace {

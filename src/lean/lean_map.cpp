@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "base/isa_check.h"
 #include "batchtex/lean.h"
 #include "kernels/lean_kernels.h"
 #include "reference/lean.h"
@@ -15,10 +16,7 @@ namespace batchtex {
 namespace {
 
 const detail::LeanKernelTable* lean_table(Isa isa) {
-    const Isa r = isa == Isa::Auto ? active_isa() : isa;
-    if (int(r) > int(detected_isa()))
-        throw Error(std::string("ISA ") + isa_name(r) + " is not supported by this CPU (best: " +
-                    isa_name(detected_isa()) + ")");
+    const Isa r = base::checked_isa(isa);
     switch (r) {
         case Isa::SSE4: return &detail::sse4::lean_kernel_table();
         case Isa::AVX2: return &detail::avx2::lean_kernel_table();

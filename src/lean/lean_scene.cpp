@@ -1,17 +1,13 @@
 // The LEAN scene: naive filtered normals vs LEAN vs a supersampled truth on the ground plane.
 #include "batchtex/lean_scene.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 
+#include "base/parallel.h"
+#include "base/timer.h"
 #include "batchtex/metrics.h"
 #include "reference/lean.h"
 #include "reference/reference.h"
@@ -22,47 +18,6 @@ namespace batchtex {
 namespace {
 
 constexpr double kPi2 = 6.283185307179586;
-
-// Runs fn(begin, end) over [0, n) in chunks, on `threads` threads (0 = all, 1 = here).
-template <class Fn>
-void chunked(size_t n, int threads, Fn&& fn) {
-    constexpr size_t kChunk = 4096;
-    const size_t nchunks = (n + kChunk - 1) / kChunk;
-    auto body = [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t k = r.begin(); k != r.end(); ++k) fn(k * kChunk, std::min(n, (k + 1) * kChunk));
-    };
-    const tbb::blocked_range<size_t> all(0, nchunks, 1);
-    if (threads == 1 || nchunks <= 1) body(all);
-    else if (threads <= 0) tbb::parallel_for(all, body);
-    else {
-        tbb::task_arena arena(threads);
-        arena.execute([&] { tbb::parallel_for(all, body); });
-    }
-}
-
-// Median seconds of fn() over `repeat` runs: the calling thread's CPU time when the work
-// runs on this thread only (threads == 1: robust to other load on a shared machine),
-// wall time otherwise.
-template <class Fn>
-double median_time(int repeat, bool thread_cpu, Fn&& fn) {
-    auto now = [&] {
-        if (thread_cpu) {
-            timespec ts;
-            ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-            return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-        }
-        return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-    };
-    std::vector<double> t;
-    for (int i = 0; i < std::max(1, repeat); ++i) {
-        const double t0 = now();
-        fn();
-        t.push_back(now() - t0);
-    }
-    std::sort(t.begin(), t.end());
-    const size_t m = t.size() / 2;
-    return t.size() % 2 ? t[m] : 0.5 * (t[m - 1] + t[m]);
-}
 
 // Unit normals after the build's clamps (NaN -> flat, nz >= kLeanMinNz), 3 channels.
 Image clean_normals(const Image& n) {
@@ -179,7 +134,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     std::vector<float> f(n), nbuf(3 * n);
     LeanLobes lobes;
     auto shade = [&] {
-        chunked(n, threads, [&](size_t b, size_t e) {
+        base::parallel_chunks(n, 4096, threads, [&](size_t b, size_t e) {
             const LeanLobesView sub{lobes.channel(0) + b, lobes.channel(1) + b, lobes.channel(2) + b,
                                     lobes.channel(3) + b, lobes.channel(4) + b, e - b};
             lean_brdf(sub, {lx.data() + b, ly.data() + b, lz.data() + b, e - b},
@@ -194,7 +149,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     };
 
     // (a) naive: filtered normals, renormalised, the base lobe.
-    r.naive_ns = median_time(p.repeat, threads == 1, [&] {
+    r.naive_ns = base::median_seconds(p.repeat, threads == 1, [&] {
         sample(npyr, p.opt, req, 3, nbuf.data(), p.config);
         lean_lobes_from_normals({nbuf.data(), nbuf.data() + n, nbuf.data() + 2 * n, n}, s0, lobes, p.config.isa);
         shade();
@@ -202,7 +157,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     r.naive = to_image();
 
     // (b) LEAN.
-    r.lean_ns = median_time(p.repeat, threads == 1, [&] {
+    r.lean_ns = base::median_seconds(p.repeat, threads == 1, [&] {
         map.lookup(p.opt, req, lobes, p.config);
         shade();
     }) * 1e9 / double(std::max<size_t>(n, 1));
@@ -218,8 +173,8 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     const float lf[3] = {float(l[0]), float(l[1]), float(l[2])};
     const bool vcavity = p.masking == LeanMasking::VCavity;
     std::atomic<int> rows_done{0};
-    auto rows = [&](const tbb::blocked_range<int>& rr) {
-        for (int y = rr.begin(); y != rr.end(); ++y) {
+    auto rows = [&](size_t y0, size_t y1) {
+        for (int y = int(y0); y != int(y1); ++y) {
             for (int x = 0; x < w; ++x) {
                 double acc = 0;
                 const double wsum = reference::for_each_subsample(
@@ -241,13 +196,7 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
             if (p.progress) reference::print_row_progress("lean truth", done, h);
         }
     };
-    const tbb::blocked_range<int> all(0, h, 1);
-    if (p.truth_threads == 1) rows(all);
-    else if (p.truth_threads <= 0) tbb::parallel_for(all, rows);
-    else {
-        tbb::task_arena arena(p.truth_threads);
-        arena.execute([&] { tbb::parallel_for(all, rows); });
-    }
+    base::parallel_chunks(size_t(h), 1, p.truth_threads, rows);  // one row per chunk
     r.truth = grey(truth);
 
     std::vector<unsigned char> mask(size_t(w) * h, 0);

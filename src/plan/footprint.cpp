@@ -2,7 +2,7 @@
 // caller computes here is exactly what every filter path decides.
 #include "batchtex/footprint.h"
 
-#include "plan/footprint_math.h"
+#include "base/footprint_math.h"
 
 namespace batchtex {
 

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "batchtex/footprint.h"
-#include "plan/footprint_math.h"
+#include "base/footprint_math.h"
 
 namespace batchtex::plan {
 

@@ -24,7 +24,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
-#include "plan/footprint_math.h"
+#include "base/footprint_math.h"
 #include "reference/reference.h"
 
 namespace batchtex::reference {

@@ -4,7 +4,7 @@
 
 #include <cstdint>
 
-#include "env/env_tables.h"
+#include "base/env_tables.h"
 
 namespace batchtex::reference {
 

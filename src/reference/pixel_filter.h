@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace batchtex::reference {
 

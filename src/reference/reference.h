@@ -5,7 +5,7 @@
 #include "batchtex/footprint.h"
 #include "batchtex/image.h"
 #include "batchtex/types.h"
-#include "plan/footprint_math.h"
+#include "base/footprint_math.h"
 
 namespace batchtex::reference {
 

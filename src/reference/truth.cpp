@@ -1,17 +1,14 @@
 // The supersampled Gaussian truth.
 #include "batchtex/truth.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 
-#include "reference/reference.h"
+#include "base/parallel.h"
 #include "reference/pixel_filter.h"
+#include "reference/reference.h"
 
 namespace batchtex {
 
@@ -41,8 +38,8 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
     topt.twrap = opt.twrap;
     std::atomic<int> rows_done{0};
 
-    auto render_rows = [&](const tbb::blocked_range<int>& rows) {
-        for (int y = rows.begin(); y != rows.end(); ++y) {
+    auto render_rows = [&](size_t y0, size_t y1) {
+        for (int y = int(y0); y != int(y1); ++y) {
             for (int x = 0; x < w; ++x) {
                 double acc[4] = {0, 0, 0, 0};
                 const double wsum = reference::for_each_subsample(
@@ -65,15 +62,7 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
             if (opt.progress) reference::print_row_progress("truth", done, h);
         }
     };
-    const tbb::blocked_range<int> all(0, h, 1);
-    if (opt.threads == 1) {
-        render_rows(all);
-    } else if (opt.threads <= 0) {
-        tbb::parallel_for(all, render_rows);
-    } else {
-        tbb::task_arena arena(opt.threads);
-        arena.execute([&] { tbb::parallel_for(all, render_rows); });
-    }
+    base::parallel_chunks(size_t(h), 1, opt.threads, render_rows);  // one row per chunk
     return out;
 }
 

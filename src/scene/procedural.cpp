@@ -6,7 +6,7 @@
 
 #include "batchtex/direction.h"
 #include "batchtex/scene_file.h"
-#include "reference/rng.h"
+#include "base/rng.h"
 
 namespace batchtex {
 

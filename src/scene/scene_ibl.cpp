@@ -8,17 +8,17 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
 
 #include <sys/stat.h>
 
+#include "base/rng.h"
+#include "base/timer.h"
 #include "batchtex/direction.h"
 #include "batchtex/env_sampling.h"
 #include "batchtex/envmap.h"
 #include "batchtex/scene_run.h"
 #include "batchtex/sampler.h"
 #include "batchtex/truth.h"
-#include "reference/rng.h"
 
 namespace batchtex {
 
@@ -217,19 +217,15 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
         std::vector<double> times;
         for (int r = 0; r < d.repeat; ++r) {
             // One-thread rows by the thread's CPU time, as run_row times them.
-            timespec c0, c1;
             const auto t1 = Clock::now();
-            ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+            const double c0 = base::thread_cpu_seconds();
             lookups();
-            ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
-            times.push_back(run.threads == 1 ? double(c1.tv_sec - c0.tv_sec) + 1e-9 * double(c1.tv_nsec - c0.tv_nsec)
-                                             : since(t1));
+            const double c1 = base::thread_cpu_seconds();
+            times.push_back(run.threads == 1 ? c1 - c0 : since(t1));
         }
         rec.add("sampling", since(ts), "per row: texture lookups at the hits and env lookups at the misses, 1 warm-up + " +
                                            std::to_string(d.repeat) + " timed runs");
-        std::sort(times.begin(), times.end());
-        const double med = times.size() % 2 ? times[times.size() / 2]
-                                             : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
+        const double med = base::median(times);
         t0 = Clock::now();
         RowResult row;
         row.engine = "batchtex";

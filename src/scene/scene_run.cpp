@@ -8,8 +8,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 
+#include "base/timer.h"
 #include "batchtex/footprint.h"
 #include "batchtex/sampler.h"
 #include "batchtex/truth.h"
@@ -23,14 +23,6 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// The calling thread's CPU time: for work that runs on this thread only, it does not count
-// the time other processes of a shared machine hold the core.
-double thread_cpu_seconds() {
-    timespec ts;
-    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 uint64_t fnv1a(const void* data, size_t bytes, uint64_t h = 1469598103934665603ull) {
@@ -255,9 +247,9 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
     for (int r = 0; r < repeat; ++r) {
         if (progress) progress_bar("timing", engine + " " + label, r, repeat);
         if (one_thread) {
-            const double c0 = thread_cpu_seconds();
+            const double c0 = base::thread_cpu_seconds();
             fn(req, result.data());
-            times.push_back(thread_cpu_seconds() - c0);
+            times.push_back(base::thread_cpu_seconds() - c0);
         } else {
             const auto t1 = Clock::now();
             fn(req, result.data());
@@ -268,9 +260,7 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
     rec.add("sampling", since(t0),
             std::to_string(rec.rows.size() + 1) + " rows, each 1 warm-up + " + std::to_string(repeat) +
                 " timed runs over " + std::to_string(hits.size()) + " requests");
-    std::sort(times.begin(), times.end());
-    const size_t mid = times.size() / 2;
-    const double median = times.size() % 2 ? times[mid] : 0.5 * (times[mid - 1] + times[mid]);
+    const double median = base::median(times);
 
     t0 = Clock::now();
     RowResult row;
