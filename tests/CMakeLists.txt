@@ -98,6 +98,11 @@ add_test(NAME batchtex_isa_symbol_guard
           "-DISA_OBJECTS=${_isa_objects}" -P ${PROJECT_SOURCE_DIR}/cmake/check_isa_objects.cmake)
 set_tests_properties(batchtex_isa_symbol_guard PROPERTIES LABELS guard)
 
+# No #include points up the layer table of docs/architecture.md.
+add_test(NAME batchtex_layering_guard
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(batchtex_layering_guard PROPERTIES LABELS guard)
+
 # Install the build, then build and run a find_package(batchtex) consumer against it.
 add_test(NAME batchtex_install_consumer
   COMMAND ${CMAKE_COMMAND} -DBATCHTEX_BUILD_DIR=${PROJECT_BINARY_DIR}
