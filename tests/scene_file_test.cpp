@@ -14,9 +14,9 @@ using namespace batchtex;
 
 namespace {
 
-std::string error_of(const std::string& text, const SceneParseOptions& opt = {}) {
+std::string error_of(const std::string& text) {
     try {
-        parse_scene(text, "x.json", opt);
+        parse_scene(text, "x.json");
     } catch (const Error& e) {
         return e.what();
     }
@@ -158,54 +158,35 @@ TEST_CASE("scene_file: errors name the file, the line, the key path and the valu
 TEST_CASE("scene_file: normal maps and environments are validated key by key") {
     const std::string lean = std::string(kMinimal).substr(0, std::string(kMinimal).size() - 1) +
                              ",\n \"normal_map\": {\"type\": \"bumps\", \"seed\": 8}}";
-    SceneParseOptions allow;
-    allow.allow_unsupported = true;
-    const SceneDesc sc = parse_scene(lean, "l.json", allow);
+    const SceneDesc sc = parse_scene(lean, "l.json");
     REQUIRE(sc.normal_map);
     CHECK(sc.normal_map->seed == 8);
-    if (!lean_supported()) {
-        const std::string e = error_of(lean);
-        CHECK(e.find("x.json:2: normal_map") != std::string::npos);
-        CHECK(e.find("not supported yet") != std::string::npos);
-    }
     const std::string env = std::string(kMinimal).substr(0, std::string(kMinimal).size() - 1) +
                             ", \"environment\": {\"type\": \"octahedral\"}}";
-    CHECK(error_of(env, allow).find("environment.type: 'octahedral'") != std::string::npos);
+    CHECK(error_of(env).find("environment.type: 'octahedral'") != std::string::npos);
     // LEAN runs on the ground plane only.
     const std::string sphere_lean = R"({"geometry": {"type": "sphere"}, "texture": {"type": "checker"},
         "normal_map": {"type": "bumps"}})";
-    CHECK(error_of(sphere_lean, allow).find("normal_map: LEAN shading runs on the ground plane") !=
+    CHECK(error_of(sphere_lean).find("normal_map: LEAN shading runs on the ground plane") !=
           std::string::npos);
     const std::string bad_nm = std::string(kMinimal).substr(0, std::string(kMinimal).size() - 1) +
                                ", \"normal_map\": {\"type\": \"bumps\", \"roughnes\": 0.1}}";
-    CHECK(error_of(bad_nm, allow).find("normal_map.roughnes: unknown key") != std::string::npos);
+    CHECK(error_of(bad_nm).find("normal_map.roughnes: unknown key") != std::string::npos);
 }
 
 TEST_CASE("scene_file: every shipped scene parses, and the ground plane is the built-in one") {
-    SceneParseOptions allow;
-    allow.allow_unsupported = true;
     const std::vector<std::string> files = shipped_scenes();
     CHECK(files.size() >= 8);
     bool have_lean = false, have_env = false, have_white_noise = false, have_mirror = false;
     for (const std::string& f : files) {
         INFO(f);
         SceneDesc sc;
-        CHECK_NOTHROW(sc = load_scene(f, allow));
+        CHECK_NOTHROW(sc = load_scene(f));
         have_lean |= bool(sc.normal_map);
         have_env |= bool(sc.environment);
         have_white_noise |= sc.texture.type == TextureType::WhiteNoise;
         have_mirror |= sc.swrap == Wrap::Mirror && sc.twrap == Wrap::Mirror &&
                        sc.geometry.texture_rotation_deg != 0;
-        if ((sc.normal_map && !lean_supported()) || (sc.environment && !environment_supported())) {
-            try {
-                load_scene(f);
-                FAIL("an unsupported scene parsed");
-            } catch (const Error& e) {
-                CHECK(std::string(e.what()).find("not supported yet") != std::string::npos);
-            }
-        } else {
-            CHECK_NOTHROW(load_scene(f));
-        }
     }
     CHECK(have_lean);
     CHECK(have_env);

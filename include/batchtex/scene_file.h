@@ -136,28 +136,17 @@ struct SceneDesc {
     std::string key() const;
 };
 
-struct SceneParseOptions {
-    /// Accept normal_map and environment even where the build cannot shade them yet (to
-    /// check a file's schema); otherwise such a scene is an Error saying "not supported yet".
-    bool allow_unsupported = false;
-};
-
 /// Parses and validates a scene. Throws Error "FILE:LINE: KEY: what is wrong" naming the
 /// key path (e.g. runs[2].filter), the bad value and the line. `file` names the text in
 /// messages and is where relative texture paths are resolved from.
-SceneDesc parse_scene(const std::string& text, const std::string& file,
-                      const SceneParseOptions& opt = {});
+SceneDesc parse_scene(const std::string& text, const std::string& file);
 /// Reads and parses a scene file.
-SceneDesc load_scene(const std::string& path, const SceneParseOptions& opt = {});
+SceneDesc load_scene(const std::string& path);
 /// The built-in ground plane of the lecture notes (tools/scenes/ground_plane.json is the
 /// same scene).
 SceneDesc builtin_scene();
 /// The default rows: every filter with default settings, then auto:ewa.
 std::vector<RunSpec> default_runs();
-
-/// Whether this build can shade LEAN normal maps / environments.
-bool lean_supported() noexcept;
-bool environment_supported() noexcept;
 
 const char* geometry_name(GeometryType g) noexcept;
 const char* texture_type_name(TextureType t) noexcept;

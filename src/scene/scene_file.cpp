@@ -574,8 +574,7 @@ std::string SceneDesc::key() const {
     return k.dump();
 }
 
-SceneDesc parse_scene(const std::string& text, const std::string& file,
-                      const SceneParseOptions& popt) {
+SceneDesc parse_scene(const std::string& text, const std::string& file) {
     json root;
     try {
         root = json::parse(text, nullptr, true, /*ignore_comments=*/true);
@@ -636,16 +635,10 @@ SceneDesc parse_scene(const std::string& text, const std::string& file,
             o.fail("normal_map", "LEAN shading runs on the ground plane: geometry.type "
                                  "infinite_plane scaled by magnification, camera at [0, h, 0] given by "
                                  "pitch_deg (no look_at, yaw 0)");
-        if (!lean_supported() && !popt.allow_unsupported)
-            o.fail("normal_map", "LEAN normal-map shading is not supported yet in this build (issue 5)");
     }
     if (o.has("environment")) {
         sc.environment.emplace();
         read_environment(Obj(ctx, o.at("environment"), "environment"), *sc.environment, file);
-        if (!environment_supported() && !popt.allow_unsupported)
-            o.fail("environment",
-                   "image-based lighting from an environment is not supported yet in this build "
-                   "(issue 4)");
     }
     if (o.has("truth")) {
         Obj tr(ctx, o.at("truth"), "truth");
@@ -678,13 +671,13 @@ SceneDesc parse_scene(const std::string& text, const std::string& file,
     return sc;
 }
 
-SceneDesc load_scene(const std::string& path, const SceneParseOptions& opt) {
+SceneDesc load_scene(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw Error("cannot open scene file '" + path + "'");
     std::ostringstream ss;
     ss << in.rdbuf();
     if (in.bad()) throw Error("cannot read scene file '" + path + "'");
-    return parse_scene(ss.str(), path, opt);
+    return parse_scene(ss.str(), path);
 }
 
 SceneDesc builtin_scene() {

@@ -22,8 +22,6 @@
 
 namespace batchtex {
 
-bool environment_supported() noexcept { return true; }
-
 namespace {
 
 using Clock = std::chrono::steady_clock;

@@ -9,8 +9,6 @@
 
 namespace batchtex {
 
-bool lean_supported() noexcept { return true; }
-
 namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }

@@ -82,11 +82,6 @@ struct PreparedScene::Impl {
 PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec) : impl_(std::make_unique<Impl>()) {
     Impl& m = *impl_;
     m.desc = desc;
-    if (desc.normal_map && !lean_supported())
-        throw Error(desc.file + ": normal_map: LEAN shading is not supported yet in this build");
-    if (desc.environment && !environment_supported())
-        throw Error(desc.file + ": environment: image-based lighting is not supported yet in this build");
-
     const TextureDesc& td = desc.texture;
     auto t0 = Clock::now();
     if (td.type == TextureType::File) {

@@ -1,5 +1,6 @@
 // Fuzz target: arbitrary bytes as a scene file (JSON) into parse_scene.
-// Byte 0 bit 0: SceneParseOptions::allow_unsupported; the rest is the text.
+// Byte 0 is skipped (it once chose a parse option; the corpus keeps its layout); the rest
+// is the text.
 #include <cstring>
 
 #include "batchtex/scene_file.h"
@@ -9,13 +10,11 @@ namespace batchtex::fuzz {
 
 std::string scene_input(const uint8_t* data, size_t size) {
     if (size == 0) return {};
-    SceneParseOptions opt;
-    opt.allow_unsupported = data[0] & 1;
     const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
     const std::string file = "fuzz_scene.json";
     std::string key;
     try {
-        key = parse_scene(text, file, opt).key();
+        key = parse_scene(text, file).key();
     } catch (const Error& e) {
         if (std::strncmp(e.what(), file.c_str(), file.size()) != 0)
             return std::string("Error does not start with the file's name: ") + e.what();
@@ -25,7 +24,7 @@ std::string scene_input(const uint8_t* data, size_t size) {
     }
     // A scene that parses parses again to the same scene.
     try {
-        if (parse_scene(text, file, opt).key() != key) return "parsing twice gave two scenes";
+        if (parse_scene(text, file).key() != key) return "parsing twice gave two scenes";
     } catch (const std::exception& e) {
         return std::string("the second parse threw: ") + e.what();
     }

@@ -24,7 +24,7 @@ std::string sample_input(const uint8_t* data, size_t size);
 /// and well-formed.
 std::string image_input(const uint8_t* data, size_t size);
 
-/// Byte 0 bit 0 = SceneParseOptions::allow_unsupported, the rest a scene file's text:
+/// Byte 0 skipped (the corpus keeps its layout), the rest a scene file's text:
 /// parse_scene. Invariants: a scene or a batchtex::Error whose message starts with the file
 /// name (nothing else thrown); a scene that parses parses again to the same key().
 std::string scene_input(const uint8_t* data, size_t size);
