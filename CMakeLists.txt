@@ -47,8 +47,6 @@ add_library(batchtex_core OBJECT
   src/types.cpp
   src/dispatch.cpp
   src/sampler.cpp
-  src/plan/footprint.cpp
-  src/plan/planner.cpp
   src/image/color.cpp
   src/image/io.cpp
   src/image/file_check.cpp
@@ -58,15 +56,6 @@ add_library(batchtex_core OBJECT
   src/image/response_curve.cpp
   src/image/hdr_synthetic.cpp
   src/image/pyramid.cpp
-  src/reference/texel.cpp
-  src/reference/point.cpp
-  src/reference/bilinear.cpp
-  src/reference/bicubic.cpp
-  src/reference/trilinear.cpp
-  src/reference/aniso.cpp
-  src/reference/ewa.cpp
-  src/reference/truth.cpp
-  src/reference/pixel_filter.cpp
   src/scene/ground_plane.cpp
   src/scene/geometry.cpp
   src/scene/plane.cpp
@@ -78,7 +67,6 @@ add_library(batchtex_core OBJECT
   src/scene/scene_lean.cpp
   src/scene/scene_ibl.cpp
   src/env/envmap.cpp
-  src/reference/lean.cpp
   src/lean/lean_map.cpp
   src/lean/lean_scene.cpp
   src/env/env_io.cpp
@@ -86,7 +74,6 @@ add_library(batchtex_core OBJECT
   src/env/env_distribution.cpp
   src/env/builtin_sky.cpp
   src/env/channel_file.cpp
-  src/reference/env_sample.cpp
 )
 target_compile_features(batchtex_core PUBLIC cxx_std_17)
 target_include_directories(batchtex_core
@@ -97,7 +84,41 @@ target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb nl
   batchtex_warnings)
 set_target_properties(batchtex_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(batchtex $<TARGET_OBJECTS:batchtex_core>)
+# The scalar reference is the oracle: no FP contraction, so it gives the same bits
+# everywhere; with it the planner and the public footprint functions, whose decisions must
+# match the reference's. Every src/reference/*.cpp belongs here (checked below).
+set(BATCHTEX_REFERENCE_SOURCES
+  src/reference/texel.cpp
+  src/reference/point.cpp
+  src/reference/bilinear.cpp
+  src/reference/bicubic.cpp
+  src/reference/trilinear.cpp
+  src/reference/aniso.cpp
+  src/reference/ewa.cpp
+  src/reference/truth.cpp
+  src/reference/pixel_filter.cpp
+  src/reference/lean.cpp
+  src/reference/env_sample.cpp
+  src/plan/footprint.cpp
+  src/plan/planner.cpp
+)
+file(GLOB _reference_files RELATIVE ${PROJECT_SOURCE_DIR} CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/reference/*.cpp)
+foreach(f IN LISTS _reference_files)
+  if(NOT f IN_LIST BATCHTEX_REFERENCE_SOURCES)
+    message(FATAL_ERROR "${f}: add it to BATCHTEX_REFERENCE_SOURCES (the reference is built with -ffp-contract=off)")
+  endif()
+endforeach()
+add_library(batchtex_reference OBJECT ${BATCHTEX_REFERENCE_SOURCES})
+target_compile_features(batchtex_reference PUBLIC cxx_std_17)
+target_include_directories(batchtex_reference
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(batchtex_reference PRIVATE TBB::tbb batchtex_warnings)
+target_compile_options(batchtex_reference PRIVATE -ffp-contract=off)
+set_target_properties(batchtex_reference PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(batchtex $<TARGET_OBJECTS:batchtex_core> $<TARGET_OBJECTS:batchtex_reference>)
 add_library(batchtex::batchtex ALIAS batchtex)
 
 # The kernels: one source, one object library per ISA, each with its own flags and
@@ -143,13 +164,6 @@ target_include_directories(batchtex
 target_link_libraries(batchtex PRIVATE OpenImageIO::OpenImageIO TBB::tbb)
 set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-# The reference is the oracle: no FMA contraction, so it gives the same bits everywhere.
-set_source_files_properties(src/reference/texel.cpp src/reference/point.cpp
-  src/reference/bilinear.cpp src/reference/bicubic.cpp src/reference/trilinear.cpp
-  src/reference/aniso.cpp src/reference/ewa.cpp src/reference/truth.cpp src/reference/pixel_filter.cpp src/plan/footprint.cpp src/plan/planner.cpp
-  src/reference/lean.cpp
-  src/reference/env_sample.cpp
-  PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # Install and package config: find_package(batchtex) then batchtex::batchtex.
 install(TARGETS batchtex EXPORT batchtexTargets

@@ -94,7 +94,7 @@ foreach(isa IN LISTS BATCHTEX_ISAS)
   list(APPEND _isa_objects $<TARGET_OBJECTS:batchtex_kernels_${isa}>)
 endforeach()
 add_test(NAME batchtex_isa_symbol_guard
-  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DBASELINE=$<TARGET_OBJECTS:batchtex_core>"
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DBASELINE=$<TARGET_OBJECTS:batchtex_core>;$<TARGET_OBJECTS:batchtex_reference>"
           "-DISA_OBJECTS=${_isa_objects}" -P ${PROJECT_SOURCE_DIR}/cmake/check_isa_objects.cmake)
 set_tests_properties(batchtex_isa_symbol_guard PROPERTIES LABELS guard)
 
