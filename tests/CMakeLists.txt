@@ -51,8 +51,8 @@ target_compile_definitions(batchtex_tests PRIVATE
   BATCHTEX_SCENES_DIR="${PROJECT_SOURCE_DIR}/tools/scenes")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
-# Test cases in the doctest suite "full" are the full-size statistical tests (more samples,
-# bigger maps): opt-in, `ctest -L full`. Every other run excludes them.
+# The full-size statistical tests (more seeds and samples, doctest suite "full" or
+# test::full_size()): opt-in, `ctest -L full`. Every other run excludes them.
 set(_skip_full -tse=full)
 foreach(src IN LISTS BATCHTEX_TEST_SOURCES)
   get_filename_component(stem ${src} NAME_WE)
@@ -62,8 +62,9 @@ endforeach()
 # A test case outside the listed files would otherwise never run.
 add_test(NAME batchtex_tests.unlisted COMMAND batchtex_tests -sfe=*_test.cpp)
 set_tests_properties(batchtex_tests.unlisted PROPERTIES LABELS suite)
-add_test(NAME batchtex_tests.full COMMAND batchtex_tests -ts=full)
-set_tests_properties(batchtex_tests.full PROPERTIES LABELS full TIMEOUT 3600)
+add_test(NAME batchtex_tests.full COMMAND batchtex_tests -sf=*/env_sample_test.cpp)
+set_tests_properties(batchtex_tests.full PROPERTIES LABELS full TIMEOUT 3600
+  ENVIRONMENT BATCHTEX_TEST_FULL=1)
 
 # Many threads on one sampler (and environment distribution) at once: its own small binary,
 # so that the ThreadSanitizer stage of tools/test.sh builds only this. The other stages

@@ -174,8 +174,13 @@ double gamma_q(double a, double x) {
     return std::exp(-x + a * std::log(x) - lg) * h;
 }
 
+// Seeds per map and method: one in the default runs (each test's power is that of its
+// sample count, not of repeats), three in the full-size run (BATCHTEX_TEST_FULL, ctest -L
+// full), which repeats every fit with independent words.
+const std::vector<uint64_t> kChi2Seeds =
+    test::full_size() ? std::vector<uint64_t>{1, 2, 3} : std::vector<uint64_t>{1};
 // Every chi-square test in this file (maps x seeds x methods), for the Sidak correction.
-constexpr int kChi2Tests = 9 * 3 * 2;
+const int kChi2Tests = 9 * int(kChi2Seeds.size()) * 2;
 const double kAlpha = 1 - std::pow(1 - 0.01, 1.0 / kChi2Tests);
 
 // The grid: nphi x ncos cells equal in solid angle, phi offset so no pixel edge (and not
@@ -305,7 +310,7 @@ void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* na
     const EnvDistribution dist(map, EnvDistributionOptions{compensated});
     CHECK(dist.stats().compensated == compensated);
     for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf})
-        for (uint64_t seed : {1, 2, 3}) {
+        for (uint64_t seed : kChi2Seeds) {
             const Samples s = draw(dist, Words(n, seed * 7919 + uint64_t(m)), m);
             const std::string what = std::string(name) + " " + env_method_name(m) + " seed " +
                                      std::to_string(seed);

@@ -18,6 +18,13 @@
 
 namespace batchtex::test {
 
+/// True in the opt-in full-size run (ctest -L full sets BATCHTEX_TEST_FULL=1): statistical
+/// tests then repeat with more seeds or samples.
+inline bool full_size() {
+    const char* v = std::getenv("BATCHTEX_TEST_FULL");
+    return v && std::string(v) == "1";
+}
+
 /// Deterministic generator for fixed-seed test inputs.
 struct Rng : SplitMix64 {
     explicit Rng(uint64_t seed) : SplitMix64{seed} {}
