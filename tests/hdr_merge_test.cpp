@@ -130,6 +130,28 @@ TEST_CASE("hdrmerge recovered response costs little over the true one") {
     CHECK(m.mask.texels == mt.mask.texels);
 }
 
+TEST_CASE("hdrmerge smoothness means the same at every knot count") {
+    // The smoothness term penalises the curvature g'' per unit of the code range, so one
+    // --smoothness fits the same curve whatever the knot spacing (the second difference of
+    // the knots alone scales as 1 / K^2, its square as K^-4). 8-bit bracket, default options.
+    // Measured max |g - g_true|: 0.0130, 0.0115, 0.0114 (0.44, 0.0115, 0.069 with the
+    // prior unscaled).
+    const SyntheticBracket b = make_synthetic_bracket();
+    for (int knots : {64, 256, 1024}) {
+        HdrMergeOptions o;
+        o.knots = knots;
+        const HdrMergeResult m = merge_exposures(b.exposures, o);
+        REQUIRE(m.curve.knots == knots);
+        const HdrAccuracy a = evaluate_synthetic_merge(b, m, o);
+        INFO(knots << " knots: curve max " << a.curve_max_error << " rms " << a.curve_rms_error
+                   << ", radiance median " << a.radiance_median << " p99 " << a.radiance_p99);
+        CHECK(a.curve_max_error < 0.02);
+        CHECK(a.curve_rms_error < 0.005);
+        CHECK(a.radiance_median < 0.01);
+        CHECK(a.radiance_p99 < 0.05);
+    }
+}
+
 TEST_CASE("hdrmerge response CSV round trip and reuse") {
     SyntheticBracketOptions so;
     so.width = 96;

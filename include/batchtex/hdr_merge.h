@@ -51,9 +51,11 @@ struct HdrMergeOptions {
     /// The response is known to be linear (RAW-like data): code z at time t means radiance
     /// z / (mid_code * t), mid_code as in ResponseCurve; no recovery.
     bool linear = false;
-    /// Debevec's lambda, normalised so that it does not depend on the number of samples:
-    /// the smoothness term's total weight is smoothness x the data term's total weight,
-    /// spread over the knots (so 1 weighs one knot's curvature like one knot's data).
+    /// Debevec's lambda, normalised so that it does not depend on the number of samples
+    /// or of knots: the smoothness term's total weight is smoothness x the data term's
+    /// total weight, spread over the knots (so 1 weighs one knot's curvature like one
+    /// knot's data), with the curvature measured as the second difference over 1/255 of
+    /// the code range (the default 256 knots' spacing) whatever `knots` is.
     /// Brackets in equal steps leave g free up to a wave of the step's period (Debevec's
     /// equations only link codes a step apart): the smoothness term is what fixes it, so
     /// the default is strong.

@@ -212,6 +212,13 @@ ResponseCurve recover_response(const std::vector<const Exposure*>& stack,
                         "overlapping exposures (or use --linear for linear data)");
         // Smoothness rows sqrt(lambda') h(z_k) (g[k-1] - 2 g[k] + g[k+1]), h the hat over the
         // whole code range (Debevec's weighting), so the untrusted end codes are extrapolated.
+        // The second difference is g'' times the knot spacing squared, so it is rescaled to
+        // the spacing of 256 knots (1/255 of the code range): ((K - 1) / 255)^2 on the
+        // difference, its 4th power on lambda. The curvature then costs the same at any K
+        // (unscaled, the prior's weight went as K^-4: on the synthetic bracket max
+        // |g - g_true| was 0.44 at 64 knots and 0.069 at 1024 against 0.011 at 256).
+        constexpr double kRefIntervals = 255;
+        const double per_ref = double(K - 1) / kRefIntervals;
         double hat_mass = 0;
         std::vector<double> hat(K);
         for (int k = 0; k < K; ++k) {
@@ -219,7 +226,7 @@ ResponseCurve recover_response(const std::vector<const Exposure*>& stack,
             hat[k] = 2 * std::min(u, 1 - u);
             if (k > 0 && k < K - 1) hat_mass += hat[k] * hat[k];
         }
-        const double lambda = opt.smoothness * data_mass / hat_mass;
+        const double lambda = opt.smoothness * data_mass / hat_mass * (per_ref * per_ref) * (per_ref * per_ref);
         for (int k = 1; k < K - 1; ++k) {
             const double s = lambda * hat[k] * hat[k];
             const int kk[3] = {k - 1, k, k + 1};
