@@ -1,6 +1,7 @@
 // Environment-map importance sampling (env_sampling.h): chi-square goodness of fit against
 // an independently computed pdf, exact table reconstruction, sample/pdf consistency,
-// adversarial uniforms, zero variance, the index/coin split, and SIMD vs the reference.
+// adversarial uniforms, zero variance, the index/coin split and the exact pmf it gives over
+// all 2^64 words, and SIMD vs the reference.
 // Set BATCHTEX_TEST_VERBOSE=1 to print every chi-square p-value.
 #include <doctest/doctest.h>
 
@@ -16,6 +17,7 @@
 #include "batchtex/env_sampling.h"
 #include "env/env_impl.h"
 #include "kernels/env_kernels.h"
+#include "reference/env_sample.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -141,6 +143,21 @@ Samples draw(const EnvDistribution& dist, const Words& w, EnvSampleMethod m, Isa
     Samples s(w.size());
     dist.sample(w.input(), s.output(), EnvSampleConfig{m, threads, isa});
     return s;
+}
+
+// ---- exact word counts ------------------------------------------------------------------
+
+__extension__ typedef unsigned __int128 U128;
+
+// The 64-bit word X = u0 * 2^32 + u1 of the alias method, and back.
+U128 word_of(uint32_t u0, uint32_t u1) { return U128(u0) << 32 | u1; }
+void push_word(Words& w, U128 x, uint32_t u2, uint32_t u3) { w.push(uint32_t(x >> 32), uint32_t(x), u2, u3); }
+
+// Where a correct split enters index i with a coin of at least c (0 <= c < 2^32): the
+// first X with X n >= i 2^64 + c 2^32, ceil((i 2^64 + c 2^32) / n) (2^64 for i = n).
+U128 first_word(uint64_t i, uint64_t c, uint32_t n) {
+    const U128 num = (U128(i) << 64) + (U128(c) << 32);
+    return (num + n - 1) / n;
 }
 
 // ---- chi-square -------------------------------------------------------------------------
@@ -559,11 +576,12 @@ TEST_CASE("envsample: adversarial uniforms never pick a zero-weight pixel") {
         const EnvDistribution dist(EnvMap::from_latlong(img));
         const uint32_t n = dist.size();
         std::vector<uint32_t> edges = {0, 1, 2, UINT32_MAX, UINT32_MAX - 1, 0x80000000u, 0x7FFFFFFFu};
-        // Index bin edges: the first word of each index, and its neighbours.
-        for (uint32_t i = 1; i < n; ++i) {
-            const uint32_t lo = uint32_t(((uint64_t(i) << 32) + n - 1) / n);
-            for (int d = -2; d <= 1; ++d) edges.push_back(lo + uint32_t(d));
-        }
+        // Alias index edges: the first 64-bit word of each index and where its coin crosses
+        // the threshold, and their neighbours (u0:u1 together).
+        std::vector<U128> alias_words;
+        for (uint32_t i = 0; i < n; ++i)
+            for (U128 x : {first_word(i, 0, n), first_word(i, dist.alias_threshold(i), n)})
+                for (int d = -2; d <= 1; ++d) alias_words.push_back(x + U128(int64_t(d)));
         // CDF bin edges: cumulative probabilities of rows and of pixels in row order.
         double cum = 0;
         for (uint32_t i = 0; i < n; ++i) {
@@ -583,6 +601,8 @@ TEST_CASE("envsample: adversarial uniforms never pick a zero-weight pixel") {
                 w.push(edges[e], coins[ci], edges[(e + c) % edges.size()], coins[(ci * 7) % coins.size()]);
             }
         for (uint32_t c : coins) w.push(0, c, 0, UINT32_MAX), w.push(UINT32_MAX, c, UINT32_MAX, 0);
+        for (size_t e = 0; e < alias_words.size(); ++e)  // (2^64 and -1 wrap to the far end)
+            push_word(w, alias_words[e], edges[e % edges.size()], coins[e % coins.size()]);
         // A 2^16 sweep of u0 with a few coins.
         for (uint32_t a = 0; a < 65536; ++a) w.push(a << 16 | a, coins[a % coins.size()], a * 2654435761u, ~a);
         for (Isa isa : supported_isas())
@@ -617,39 +637,169 @@ TEST_CASE("envsample: zero variance on a grey map") {
         }
 }
 
-TEST_CASE("envsample: the index and the coin come from separate words (2^24+ entries)") {
-    // Every index of a large table gets floor or ceil(2^32 / n) of the u0 words: the first
-    // word of index i is ceil(i 2^32 / n), and the coin word is never touched.
-    for (uint32_t n : {(1u << 24) + 1, (1u << 25) - 1, 8192u * 2048u + 7, 3u * (1u << 23)}) {
-        const uint64_t fl = (uint64_t(1) << 32) / n;
+TEST_CASE("envsample: the alias split gives every index the same share of the 64-bit words") {
+    // Index i owns the words [ceil(i 2^64 / n), ceil((i + 1) 2^64 / n)): floor or ceil of
+    // 2^64 / n of them, so no index is off by more than n / 2^64 relative, on tables of up
+    // to 2^31 - 1 entries (a 32-bit index was off by up to n / 2^32: 1.5% at 16000x8000).
+    // Within an index the coin rises from 0 to 2^32 - 1, crossing each c at
+    // ceil((i 2^64 + c 2^32) / n): a threshold keeps its share to 2^-64, whatever n.
+    for (uint32_t n : {3u, 1000003u, (1u << 24) + 1, (1u << 25) - 1, 2412u * 1206u, 8000u * 4000u,
+                       16000u * 8000u, 0x7FFFFFFFu}) {
+        INFO("n " << n);
+        const U128 full = U128(1) << 64;
+        const uint64_t fl = uint64_t(full / n);
         test::Rng rng(n);
         for (int rep = 0; rep < 2000; ++rep) {
             const uint32_t i = 1 + uint32_t(rng.next() % (n - 2));
-            const uint64_t lo = ((uint64_t(i) << 32) + n - 1) / n, hi = ((uint64_t(i + 1) << 32) + n - 1) / n;
-            REQUIRE(alias_index(uint32_t(lo), n) == i);
-            REQUIRE(alias_index(uint32_t(lo - 1), n) == i - 1);
-            REQUIRE(alias_index(uint32_t(hi - 1), n) == i);
+            const U128 lo = first_word(i, 0, n), hi = first_word(uint64_t(i) + 1, 0, n);
+            const AliasSplit at_lo = alias_split(uint32_t(lo >> 32), uint32_t(lo), n);
+            const AliasSplit before = alias_split(uint32_t((lo - 1) >> 32), uint32_t(lo - 1), n);
+            const AliasSplit at_hi = alias_split(uint32_t((hi - 1) >> 32), uint32_t(hi - 1), n);
+            REQUIRE(at_lo.index == i);
+            REQUIRE(at_lo.coin == 0);  // the first word's fraction is below n < 2^32
+            REQUIRE(before.index == i - 1);
+            REQUIRE(before.coin == UINT32_MAX);
+            REQUIRE(at_hi.index == i);
             REQUIRE((hi - lo == fl || hi - lo == fl + 1));
+            // A coin c: the words below its crossing have coin < c, the rest >= c.
+            const uint32_t c = uint32_t(rng.next() >> 32);
+            const U128 x = first_word(i, c, n);
+            REQUIRE(x >= lo);
+            REQUIRE(x <= hi);
+            if (x > lo) REQUIRE(alias_split(uint32_t((x - 1) >> 32), uint32_t(x - 1), n).coin < c);
+            if (x < hi) {
+                const AliasSplit a = alias_split(uint32_t(x >> 32), uint32_t(x), n);
+                REQUIRE(a.index == i);
+                REQUIRE(a.coin >= c);
+            }
         }
-        CHECK(alias_index(0, n) == 0);
-        CHECK(alias_index(UINT32_MAX, n) == n - 1);
+        CHECK(alias_split(0, 0, n).index == 0);
+        CHECK(alias_split(UINT32_MAX, UINT32_MAX, n).index == n - 1);
+        CHECK(alias_split(UINT32_MAX, UINT32_MAX, n).coin == UINT32_MAX);
     }
-    // With one float for both, a 2^23-entry table would leave the coin 1 bit; here a
-    // threshold of 1/3 keeps exactly the words below it, whatever the index.
-    Image img(4096, 2, 1);  // the kernels' mulhi on a non-power-of-two table, vs the reference
+    // The kernels' split of the same words (their 32 x 32 -> 64 products and the carry of
+    // u0 n + (u1 n >> 32)) on a non-power-of-two table, against the reference: the words
+    // at both ends of every index and of its kept part.
+    Image img(4097, 3, 1);
     for (size_t i = 0; i < img.texels.size(); ++i) img.texels[i] = float(1 + i % 3);
     const EnvDistribution dist(EnvMap::from_latlong(img));
+    const uint32_t n = dist.size();
     Words w;
-    for (uint32_t k = 0; k < 8192; ++k) {
-        const uint32_t lo = uint32_t(((uint64_t(k) << 32) + 8191) / 8192);
-        w.push(lo, dist.alias_threshold(k), 1, 2);
-        w.push(lo - 1, dist.alias_threshold(k) - 1, 3, 4);
+    for (uint32_t k = 0; k < n; ++k) {
+        const U128 lo = first_word(k, 0, n), hi = first_word(uint64_t(k) + 1, 0, n);
+        const U128 b = first_word(k, dist.alias_threshold(k), n);
+        for (U128 x : {lo, hi - 1, b - (b > lo), b - (b == hi)}) push_word(w, x, 1, 2);
     }
     const Samples ref = draw(dist, w, EnvSampleMethod::Alias, Isa::Scalar);
     for (Isa isa : supported_isas()) {
         const Samples s = draw(dist, w, EnvSampleMethod::Alias, isa);
+        INFO(nm(isa));
         for (size_t i = 0; i < w.size(); ++i) REQUIRE(s.pixel[i] == ref.pixel[i]);
     }
+}
+
+TEST_CASE("envsample: the alias index over all 2^64 words of a 2412x1206 table, counted exactly") {
+    // 2^32 mod n is n / 2 here (n = 2908872): a 32-bit index gave half the entries 1476
+    // words of 2^32 and half 1477, 6.8e-4 apart, which 10^8 samples see (a chi-square over
+    // two cells, the entries sampled too often and the others: 3.4 sigma, p 7e-4; on a map
+    // of equal weights, but every 97th pixel random and every 9973rd 300 x the rest, the
+    // pixels' pmf was off by up to 3.4e-4 relative, 3.3 sigma). Counted exactly instead,
+    // with no sampling noise, on the reference's pick over a table of n entries that all
+    // keep themselves (so the pick is the index): index i must own exactly the words
+    // [ceil(i 2^64 / n), ceil((i + 1) 2^64 / n)), floor or ceil of 2^64 / n of them.
+    const uint32_t n = 2412u * 1206u;
+    std::vector<uint32_t> identity(size_t(n) * detail::EnvTables::kAliasStride, 0);
+    for (uint32_t i = 0; i < n; ++i) identity[size_t(i) * detail::EnvTables::kAliasStride] = UINT32_MAX,
+                                     identity[size_t(i) * detail::EnvTables::kAliasStride + 1] = i;
+    detail::EnvTables t;
+    t.n = n;
+    t.alias = identity.data();
+    auto pick = [&](U128 x) { return reference::env_pick_alias(t, uint32_t(x >> 32), uint32_t(x)); };
+    size_t wrong = 0;
+    U128 a = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const U128 next = first_word(uint64_t(i) + 1, 0, n);
+        wrong += pick(a) != i;
+        wrong += pick(next - 1) != i;
+        a = next;
+    }
+    INFO(wrong << " of " << 2 * size_t(n) << " first and last words of an index picked another one");
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("envsample: the alias method's exact pmf over all 2^64 words is the pdf (1001x500)") {
+    // The whole pick on a real table, counted exactly: entry i owns the words [A_i, A_i+1),
+    // A_i = ceil(i 2^64 / n), keeps i below B_i (the first word whose coin reaches its
+    // threshold) and takes its alias from B_i on. The pick is checked at both ends of both
+    // parts of every entry (the reference; every ISA on every 13th entry), and the pmf
+    // these counts give must be pdf x solid angle to float rounding (2^-24), plus the
+    // thresholds' rounding to 2^-32 of an entry (a 32-bit index was off by up to
+    // n / 2^32 = 1.2e-4, relative). Equal weights, but every 97th pixel random and
+    // every 9973rd 300 x the rest, so that there are aliases of every kind.
+    constexpr int kW = 1001, kH = 500;
+    Image img(kW, kH, 1);
+    test::Rng rng(77);
+    for (int y = 0; y < kH; ++y) {
+        const double omega = latlong_pixel_solid_angle(y, kW, kH);
+        for (int x = 0; x < kW; ++x) {
+            const size_t k = size_t(y) * kW + x;
+            const double w = k % 9973 == 0 ? 300.0 : k % 97 == 0 ? 2 * rng.uniform() : 1.0;
+            img.texel(x, y)[0] = float(w / omega);
+        }
+    }
+    const EnvDistribution dist(EnvMap::from_latlong(img));
+    const detail::EnvTables& t = dist.impl().t;
+    const uint32_t n = dist.size();
+    REQUIRE(n == uint32_t(kW) * kH);
+    std::vector<double> count(n, 0.0);
+    std::vector<uint32_t> terms(n, 1);
+    Words w;
+    std::vector<uint32_t> want;
+    size_t wrong = 0;
+    // A_i = Q_i + (R_i > 0) with i 2^64 = Q_i n + R_i, stepped by 2^64 = q n + r.
+    const U128 full = U128(1) << 64;
+    const U128 q = full / n;
+    const uint64_t r = uint64_t(full % n);
+    U128 qi = 0;
+    uint64_t ri = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const U128 a = qi + (ri > 0);
+        const U128 qn = qi + q + (ri + r >= n);
+        const uint64_t rn = (ri + r) % n;
+        const U128 a_next = qn + (rn > 0);
+        const uint32_t thr = dist.alias_threshold(i), ali = dist.alias_of(i);
+        const uint64_t num = ri + (uint64_t(thr) << 32);  // < 2^64
+        const U128 b = qi + (num + n - 1) / n;
+        count[i] += double(b - a);
+        count[ali] += double(a_next - b);
+        terms[ali] += ali != i;
+        auto check = [&](U128 x, uint32_t k) {
+            wrong += reference::env_pick_alias(t, uint32_t(x >> 32), uint32_t(x)) != k;
+            if (i % 13 == 0) push_word(w, x, uint32_t(x) * 2654435761u, uint32_t(x >> 32)), want.push_back(k);
+        };
+        if (b > a) check(a, i), check(b - 1, i);
+        if (a_next > b) check(b, ali), check(a_next - 1, ali);
+        qi = qn, ri = rn;
+    }
+    REQUIRE(qi + (ri > 0) == full);
+    CHECK(wrong == 0);
+    for (Isa isa : supported_isas()) {
+        const Samples s = draw(dist, w, EnvSampleMethod::Alias, isa);
+        size_t differ = 0;
+        for (size_t i = 0; i < w.size(); ++i) differ += s.pixel[i] != want[i];
+        INFO(nm(isa) << ": " << differ << " of " << w.size() << " boundary words picked another pixel");
+        CHECK(differ == 0);
+    }
+    size_t bad = 0;
+    double worst = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+        const double p = count[k] * 0x1.0p-64, want_p = double(dist.pixel_pdf(k)) * dist.pixel_solid_angle(k);
+        const double tol = 0x1.0p-23 * want_p + terms[k] * 0x1.0p-32 / n;
+        bad += !(std::fabs(p - want_p) <= tol);
+        if (want_p > 0) worst = std::max(worst, std::fabs(p / want_p - 1));
+    }
+    INFO("worst relative error of the sampled pmf " << worst << ", " << bad << " of " << n << " pixels off");
+    CHECK(bad == 0);
 }
 
 TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
@@ -732,18 +882,20 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
         }
         std::sort(in_pixel.begin(), in_pixel.end());
         in_pixel.erase(std::unique(in_pixel.begin(), in_pixel.end()), in_pixel.end());
-        // Pick words: the first and last word of each alias index (for cdf: rows and
-        // columns across the range, 0 and all ones included), with the extreme coins and
-        // the index word itself as the coin.
+        // Pick words: the first and last 64-bit word u0:u1 of each alias index and the two
+        // either side of its coin's threshold (all zeros and all ones included); for cdf
+        // the first and last u0 of the index with u1 = 0 and all ones too (rows and columns
+        // across the range).
         Words w;
         const uint32_t step = n > 1024 ? n / 41 : 1;
         for (uint32_t k = 0; k < n; k = k + step < n || k == n - 1 ? k + step : n - 1) {
-            const uint32_t first = uint32_t(((uint64_t(k) << 32) + n - 1) / n);
-            const uint32_t last = uint32_t((((uint64_t(k) + 1) << 32) + n - 1) / n - 1);
-            for (uint32_t a : {first, last})
-                for (uint32_t c : {0u, a, UINT32_MAX})
-                    for (uint32_t u2 : in_pixel)
-                        for (uint32_t u3 : in_pixel) w.push(a, c, u2, u3);
+            const U128 first = first_word(k, 0, n), end = first_word(uint64_t(k) + 1, 0, n);
+            const U128 b = first_word(k, dist.alias_threshold(k), n);
+            const U128 picks[6] = {first, end - 1, b - (b > first), b - (b == end),
+                                   word_of(uint32_t(first >> 32), 0), word_of(uint32_t((end - 1) >> 32), UINT32_MAX)};
+            for (U128 x : picks)
+                for (uint32_t u2 : in_pixel)
+                    for (uint32_t u3 : in_pixel) push_word(w, x, u2, u3);
         }
         for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
             const Samples ref = draw(dist, w, m, Isa::Scalar, 1);

@@ -28,8 +28,14 @@
 // direction.h's order, row 0 at a face's top).
 //
 // Uniforms: four 32-bit words per sample, SoA, each uniform over [0, 2^32):
-//   u0  the pixel: alias method index (u0 * n) >> 32 (64-bit product);  cdf: the row
-//   u1  alias method keep/alias coin (keep when u1 < threshold);         cdf: the column
+//   u0, u1  alias method: the 64-bit word X = u0 * 2^32 + u1 times n (alias_split below):
+//          the index is X n >> 64, the coin the next 32 bits (keep when coin < threshold).
+//          Every index gets floor or ceil(2^64 / n) of the 2^64 words (relative error
+//          below n / 2^64 < 2^-33, under the pdf's float rounding), and within an index the
+//          coin is uniform to 2^-64 (a 32-bit index alone gave floor or ceil(2^32 / n)
+//          words: on an 8000x4000 map 0.6% too many for some pixels, 0.16% too few for
+//          the others, which pdf() does not see).
+//          cdf method: u0 the row, u1 the column (each word * 2^-32 on its cdf).
 //   u2, u3  the point in the pixel: (u >> 8) * 2^-24 in [0, 1), azimuth and cos(theta)
 //          (lat-long) or the two face axes (cube). On a lat-long map each is clamped to
 //          a guard band [m, 1 - m]: m = 2e-6 x width for the azimuth, 3.2e-6 x height
@@ -37,7 +43,8 @@
 //          point, so no point lies within rounding of its pixel's edge, where the scalar
 //          and the vector lookups could disagree. (Points in the band move by at most m
 //          of a pixel, inside it; the pixel, its probability and the pdf are unchanged.)
-// The coin comes from its own word, so a table of 2^24 or more entries is not biased.
+// The coin has 32 bits of its own whatever n, so a table of 2^24 or more entries is not
+// biased (one float for both would leave it 24 - log2 n bits).
 //
 // All const methods are thread-safe (the tables are read-only after construction).
 #pragma once
@@ -152,7 +159,7 @@ public:
     double pixel_solid_angle(uint32_t pixel) const noexcept;
     /// The stored pdf of a pixel (what sample() and pdf() return for it).
     float pixel_pdf(uint32_t pixel) const noexcept;
-    /// Alias table entry i: keep i when u1 < threshold, else take alias.
+    /// Alias table entry i: keep i when the coin (alias_split) < threshold, else take alias.
     uint32_t alias_threshold(uint32_t i) const noexcept;
     uint32_t alias_of(uint32_t i) const noexcept;
 
@@ -179,10 +186,17 @@ struct ChannelArrays {
 };
 ChannelArrays read_named_channels(const std::string& filename, const std::vector<std::string>& names);
 
-/// The alias method's pick from two words: index (u0 * n) >> 32, and whether to keep it
-/// (u1 < threshold). Exposed so tests can check the split directly.
-inline uint32_t alias_index(uint32_t u0, uint32_t n) noexcept {
-    return uint32_t((uint64_t(u0) * n) >> 32);
+/// The alias method's split of two words (the scalar definition the reference uses and
+/// the kernels follow; exposed so tests can check it directly): with X = u0 * 2^32 + u1,
+/// index = X n >> 64 (in [0, n)) and coin = bits 32..63 of X n; the entry is kept when
+/// coin < threshold. X n >> 32 = u0 n + (u1 n >> 32) < 2^64 for n < 2^32.
+struct AliasSplit {
+    uint32_t index;
+    uint32_t coin;
+};
+inline AliasSplit alias_split(uint32_t u0, uint32_t u1, uint32_t n) noexcept {
+    const uint64_t s = uint64_t(u0) * n + ((uint64_t(u1) * n) >> 32);
+    return {uint32_t(s >> 32), uint32_t(s)};
 }
 
 }  // namespace batchtex

@@ -85,7 +85,7 @@ void build_alias(const std::vector<double>& w, double sum, std::vector<uint32_t>
     while (!small.empty() && !large.empty()) {
         const uint32_t l = small.back(), g = large.back();
         small.pop_back();
-        // Keep probability as a 32-bit threshold (u1 < thr): 0 for weight 0, never 2^32.
+        // Keep probability as a 32-bit threshold (coin < thr): 0 for weight 0, never 2^32.
         const double q = std::ldexp(scaled[l], 32);
         table[2 * size_t(l)] = q >= 4294967295.0 ? UINT32_MAX : uint32_t(std::nearbyint(q));
         table[2 * size_t(l) + 1] = g;

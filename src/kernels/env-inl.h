@@ -37,24 +37,28 @@ BATCHTEX_HOT F gather_f32(const float* base, const I& idx) {
     return xsimd::bitwise_cast<F>(gather_i32<Scale>(base, idx));
 }
 
-/// The high 32 bits of the unsigned 64-bit products a * n (the alias index).
+/// The unsigned 64-bit products a * n per lane: high and low 32 bits.
 template <class A>
-BATCHTEX_HOT xsimd::batch<int32_t, A> mulhi_u32(const xsimd::batch<int32_t, A>& a, uint32_t n) {
+BATCHTEX_HOT void mul_u32_wide(const xsimd::batch<int32_t, A>& a, uint32_t n, xsimd::batch<int32_t, A>& hi,
+                               xsimd::batch<int32_t, A>& lo) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         const __m512i nv = _mm512_set1_epi32(int(n));
-        const __m512i even = _mm512_srli_epi64(_mm512_mul_epu32(a, nv), 32);
+        const __m512i even = _mm512_mul_epu32(a, nv);
         const __m512i odd = _mm512_mul_epu32(_mm512_srli_epi64(a, 32), nv);
-        return _mm512_mask_blend_epi32(__mmask16(0xAAAA), even, odd);
+        hi = _mm512_mask_blend_epi32(__mmask16(0xAAAA), _mm512_srli_epi64(even, 32), odd);
+        lo = _mm512_mask_blend_epi32(__mmask16(0xAAAA), even, _mm512_slli_epi64(odd, 32));
     } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
         const __m256i nv = _mm256_set1_epi32(int(n));
-        const __m256i even = _mm256_srli_epi64(_mm256_mul_epu32(a, nv), 32);
+        const __m256i even = _mm256_mul_epu32(a, nv);
         const __m256i odd = _mm256_mul_epu32(_mm256_srli_epi64(a, 32), nv);
-        return _mm256_blend_epi32(even, odd, 0xAA);
+        hi = _mm256_blend_epi32(_mm256_srli_epi64(even, 32), odd, 0xAA);
+        lo = _mm256_blend_epi32(even, _mm256_slli_epi64(odd, 32), 0xAA);
     } else {
         const __m128i nv = _mm_set1_epi32(int(n));
-        const __m128i even = _mm_srli_epi64(_mm_mul_epu32(a, nv), 32);
+        const __m128i even = _mm_mul_epu32(a, nv);
         const __m128i odd = _mm_mul_epu32(_mm_srli_epi64(a, 32), nv);
-        return _mm_blend_epi16(even, odd, 0xCC);
+        hi = _mm_blend_epi16(_mm_srli_epi64(even, 32), odd, 0xCC);
+        lo = _mm_blend_epi16(even, _mm_slli_epi64(odd, 32), 0xCC);
     }
 }
 
@@ -62,6 +66,16 @@ BATCHTEX_HOT xsimd::batch<int32_t, A> mulhi_u32(const xsimd::batch<int32_t, A>& 
 BATCHTEX_HOT MI less_u32(const I& a, const I& b) {
     const I flip(int32_t(0x80000000u));
     return (a ^ flip) < (b ^ flip);
+}
+
+/// alias_split (env_sampling.h) per lane: X n >> 32 = u0 n + (u1 n >> 32) as a 64-bit
+/// sum of 32-bit halves; index = its high word, coin = its low word.
+BATCHTEX_HOT void alias_split_lanes(const I& u0, const I& u1, uint32_t n, I& index, I& coin) {
+    I hi0, lo0, hi1, lo1;
+    mul_u32_wide(u0, n, hi0, lo0);
+    mul_u32_wide(u1, n, hi1, lo1);
+    coin = lo0 + hi1;  // wraps: the carry is coin < hi1
+    index = xsimd::select(less_u32(coin, hi1), hi0 + I(1), hi0);
 }
 
 /// |mag| with the sign of sgn (xsimd 8.1's bitwise_andnot swaps its operands between
@@ -137,13 +151,15 @@ BATCHTEX_HOT F word_to_unit(const I& u) {
 BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], const EnvSampleOutput& o) {
     const I u0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[0]));
     const I u1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[1]));
-    // Pick: index from u0, coin from u1 (separate words), then the entry's threshold and alias.
-    // One 16-byte entry: threshold, alias, and both pdfs (kAliasStride = 4 words), with
-    // one 128-bit load per lane and a transpose (faster than four gathers here).
-    const I idx = mulhi_u32(u0, t.n);
+    // Pick: index and coin from the 64-bit word u0:u1 (alias_split), then the entry's
+    // threshold and alias. One 16-byte entry: threshold, alias, and both pdfs
+    // (kAliasStride = 4 words), with one 128-bit load per lane and a transpose (faster
+    // than four gathers here).
+    I idx, coin;
+    alias_split_lanes(u0, u1, t.n, idx, coin);
     F e_thr, e_ali, e_pi, e_pa;
     fetch4(reinterpret_cast<const float*>(t.alias), idx << 2, false, e_thr, e_ali, e_pi, e_pa);
-    const MI keep = less_u32(u1, xsimd::bitwise_cast<I>(e_thr));
+    const MI keep = less_u32(coin, xsimd::bitwise_cast<I>(e_thr));
     const I k = xsimd::select(keep, idx, xsimd::bitwise_cast<I>(e_ali));
     const F pdf = xsimd::select(xsimd::bool_cast(keep), e_pi, e_pa);
     // Row and column of k: a float quotient (off by at most one for height < 2^20), fixed up.
@@ -215,13 +231,14 @@ void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleO
                   size_t begin, size_t end) noexcept {
     size_t i = begin;
     // Large maps are bound by the random table reads: prefetch the entries kAhead samples
-    // ahead (the indices are known from u0 alone).
+    // ahead (the indices are known from u0 and u1 alone).
     constexpr size_t kAhead = 8 * W;
     const bool prefetch = size_t(t.n) * 16 > (size_t(1) << 20);
     for (; i + W <= end; i += W) {
         if (prefetch && i + kAhead + W <= end)
             for (size_t j = i + kAhead; j < i + kAhead + W; ++j)
-                __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) * EnvTables::kAliasStride);
+                __builtin_prefetch(t.alias + size_t(alias_split(in.u0[j], in.u1[j], t.n).index) *
+                                                 EnvTables::kAliasStride);
         const uint32_t* const u[4] = {in.u0 + i, in.u1 + i, in.u2 + i, in.u3 + i};
         sample_block(t, u, {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i),
                             at(out.r, i), at(out.g, i), at(out.b, i), at(out.pixel, i)});

@@ -5,15 +5,16 @@
 #include <cmath>
 
 #include "batchtex/direction.h"
+#include "batchtex/env_sampling.h"
 
 namespace batchtex::reference {
 
 using detail::EnvTables;
 
 uint32_t env_pick_alias(const EnvTables& t, uint32_t u0, uint32_t u1) noexcept {
-    const uint32_t i = uint32_t((uint64_t(u0) * t.n) >> 32);
-    const uint32_t* e = t.alias + size_t(i) * EnvTables::kAliasStride;
-    return u1 < e[0] ? i : e[1];
+    const AliasSplit a = alias_split(u0, u1, t.n);
+    const uint32_t* e = t.alias + size_t(a.index) * EnvTables::kAliasStride;
+    return a.coin < e[0] ? a.index : e[1];
 }
 
 namespace {

@@ -8,7 +8,8 @@
 
 namespace batchtex::reference {
 
-/// Alias method pick: index (u0 * n) >> 32, kept when u1 < threshold, else its alias.
+/// Alias method pick: index and coin from alias_split (env_sampling.h), the index kept
+/// when coin < threshold, else its alias.
 uint32_t env_pick_alias(const detail::EnvTables& t, uint32_t u0, uint32_t u1) noexcept;
 /// CDF method pick: the row from u0 on the marginal, the column from u1 on that row's
 /// conditional (binary search for the first bin whose upper cdf exceeds u).
