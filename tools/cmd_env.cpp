@@ -1,5 +1,5 @@
 // batchtex envsample [MAP] -n N -o SAMPLES.exr   (and --estimate, --png)
-// batchtex envpdf MAP DIRECTIONS.exr -o PDF.exr
+// batchtex envpdf MAP DIRECTIONS.exr -o PDF.exr   (and --mis-compensation, as envsample)
 #include <algorithm>
 #include <cfloat>
 #include <chrono>
@@ -293,22 +293,30 @@ int cmd_envsample(const std::vector<std::string>& argv) {
 }
 
 int cmd_envpdf(const std::vector<std::string>& argv) {
-    Args args(argv, {"o", "threads", "isa", "from"}, {"help", "h"});
+    Args args(argv, {"o", "threads", "isa", "from", "method"}, {"help", "h", "mis-compensation"});
     const bool help = args.has("help") || args.has("h");
     if (help || args.positional().size() != 2 || !args.has("o")) {
         std::printf(
-            "usage: batchtex envpdf MAP DIRECTIONS.exr -o PDF.exr [--threads T] [--isa NAME]\n"
+            "usage: batchtex envpdf MAP DIRECTIONS.exr -o PDF.exr [options]\n"
             "  MAP              an environment map, or builtin:sky (as for envsample; --from)\n"
             "  DIRECTIONS.exr   float channels dx, dy, dz (found by name; need not be unit)\n"
-            "  -o PDF.exr       channel pdf: the solid-angle pdf of envsample at each direction\n"
-            "                   (0 for invalid directions and pixels of weight 0)\n");
+            "  -o PDF.exr       channel pdf: the solid-angle pdf of envsample with the same MAP,\n"
+            "                   --from and --mis-compensation at each direction (0 for invalid\n"
+            "                   directions and pixels of weight 0)\n"
+            "  --mis-compensation  the pdf of envsample --mis-compensation (0 where Y <= the\n"
+            "                   map's mean)\n"
+            "  --method M       alias|cdf: accepted so that envsample's options can be passed\n"
+            "                   as they are (both methods have the same pdf)\n"
+            "  --threads T      0 = all cores (default)\n"
+            "  --isa NAME       auto|scalar|sse4|avx2|avx512 (default auto)\n");
         return help ? 0 : 1;
     }
     const EnvSampleConfig config = env_config(args);
     // The directions first: a bad file is reported before the map is built.
     const ChannelArrays dirs = read_named_channels(args.positional()[1], {"dx", "dy", "dz"});
     const EnvMap map = load_env_map(args.positional()[0], args);
-    const EnvDistribution dist(map);
+    const EnvDistribution dist(map, EnvDistributionOptions{args.has("mis-compensation")});
+    if (dist.stats().compensated) std::printf("MIS-compensated distribution (pdf 0 where Y <= the mean)\n");
     const size_t n = size_t(dirs.width) * dirs.height;
     Image out(dirs.width, dirs.height, 1);
     const auto t0 = std::chrono::steady_clock::now();
