@@ -3,6 +3,7 @@
 // allows a finite one.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -102,11 +103,46 @@ TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results") {
                 CAPTURE(r.dsdx);
                 const auto v = run(tex, f, w, r);
                 REQUIRE(all_finite(v));
-                // Catmull-Rom may overshoot [0, 1] by up to 1/8 of a step per axis.
+                // Catmull-Rom can leave [0, 1] by up to 9/32 (reference/bicubic.cpp).
                 const float slack = f == Filter::Bicubic ? 0.3f : 1e-6f;
                 REQUIRE(v[0] >= -slack);
                 REQUIRE(v[0] <= 1 + slack);
             }
+}
+
+TEST_CASE("hard inputs: bicubic overshoots a step edge by 2/27 and any texels by at most 9/32") {
+    // The bounds reference/bicubic.cpp states (and the 0.3 slack above relies on), on every
+    // code path: a 0 -> 1 step along s, sampled finely across it, and the 4x4 pattern that
+    // puts 1 under every positive weight product at f = 1/2 in both axes.
+    Image step(16, 1, 1);
+    for (int x = 8; x < 16; ++x) step.texel(x, 0)[0] = 1;
+    Image worst(4, 4, 1);
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 4; ++x) worst.texel(x, y)[0] = float((x == 1 || x == 2) == (y == 1 || y == 2));
+    const MipPyramid step_tex(step), worst_tex(worst);
+    std::vector<float> s;
+    for (int i = 0; i < 16 * 600; ++i) s.push_back((i + 0.5f) / (16 * 600));
+    const std::vector<float> t(s.size(), 0.5f), zero(s.size(), 0.0f);
+    const SampleRequests req{s.data(), t.data(), zero.data(), zero.data(), zero.data(), zero.data(), s.size()};
+    TextureOpt o;
+    o.filter = Filter::Bicubic;
+    o.mipmap = false;
+    o.swrap = o.twrap = Wrap::Clamp;
+    for (Isa isa : supported_isas()) {
+        INFO(isa_name(isa));
+        std::vector<float> v(s.size());
+        sample(step_tex, o, req, 1, v.data(), SampleConfig{1, isa});
+        const float lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
+        CHECK(lo == doctest::Approx(-2.0 / 27).epsilon(1e-4));
+        CHECK(hi == doctest::Approx(1 + 2.0 / 27).epsilon(1e-4));
+        TextureOpt p = o;
+        p.swrap = p.twrap = Wrap::Periodic;
+        const float half = 0.5f;
+        float r = 0;
+        const SampleRequests one{&half, &half, zero.data(), zero.data(), zero.data(), zero.data(), 1};
+        sample(worst_tex, p, one, 1, &r, SampleConfig{1, isa});
+        CHECK(r == doctest::Approx(41.0 / 32).epsilon(1e-6));
+    }
 }
 
 TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image") {

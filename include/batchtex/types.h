@@ -40,10 +40,13 @@ struct TextureOpt {
     bool mipmap = true;   ///< false: point, bilinear and bicubic always use level 0
     float fill = 0.0f;    ///< value of channels past the texture's, and of invalid requests
     /// "auto": route each request to the cheapest filter that meets `filter`'s quality.
-    /// Magnified requests (the footprint within one level-0 texel) under trilinear, aniso
-    /// or ewa take bilinear on level 0: the same result for trilinear and aniso, and for
-    /// ewa bilinear instead of a 0.5-texel Gaussian blur of the texels (only with
-    /// lod_bias <= 0). Other requests run `filter` unchanged.
+    /// With lod_bias <= 0, a request whose footprint's major semi-axis (the largest
+    /// singular value of its Jacobian in level-0 texels, whatever `norm` is) is at most 1
+    /// texel under trilinear or aniso, or at most 0.5 texel (magnified 2x or more) under
+    /// ewa, takes bilinear on level 0: the same result for trilinear and aniso, and for
+    /// ewa bilinear instead of EWA's 0.5-texel reconstruction Gaussian. Requests with a
+    /// larger footprint, any request of point, bilinear or bicubic, and every request when
+    /// lod_bias > 0 run `filter` unchanged.
     bool auto_filter = false;
 };
 

@@ -1,6 +1,8 @@
 // Bicubic: the Catmull-Rom spline (interpolating, a = -0.5) over the 4x4 texels around
 // (s, t) on the nearest level. It reproduces texel values at texel centres and overshoots
-// a little at edges (it can leave [0, 1] by up to ~12.5% of a step).
+// at edges: by 2/27 (7.4%) of a step edge's height on each side (the weight f^2 (f - 1) / 2
+// at f = 2/3). The most texels in [0, 1] can give is 9/32 outside it (1/8 per axis:
+// 9/8 x 9/8 + 1/8 x 1/8 = 41/32 at f = 1/2, texels 1 where both weights have one sign).
 #include <cmath>
 
 #include "reference/reference.h"
