@@ -128,7 +128,11 @@ EnvSampleOne env_sample(const EnvTables& t, bool cdf, uint32_t u0, uint32_t u1, 
     for (int q = 0; q < 3; ++q) r.d[q] = float(d[q]);
     if (env_pixel_of(t, r.d[0], r.d[1], r.d[2]) != k) {
         // Rounded across the pixel's edge (only a cube map's point can: lat-long points keep
-        // the guard band): the centre (a measure-zero change of the density).
+        // the guard band): the centre. Not a measure-zero change: the points within float
+        // rounding of the edges move there (measured with random words: 2 samples in 4e5 at
+        // 256 texels a face, 7 at 1024; the band grows with the face), so the pixel, its
+        // probability and the pdf are unchanged, but inside the pixel that share of its
+        // samples sits at the centre instead of spread along the edges.
         env_pixel_direction(t, k, 0.5, 0.5, d);
         for (int q = 0; q < 3; ++q) r.d[q] = float(d[q]);
     }
