@@ -231,14 +231,14 @@ void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleO
                   size_t begin, size_t end) noexcept {
     size_t i = begin;
     // Large maps are bound by the random table reads: prefetch the entries kAhead samples
-    // ahead (the indices are known from u0 and u1 alone).
+    // ahead, from u0 alone: (u0 n) >> 32 is the index or the one before it (the carry of
+    // u1 n), an entry 16 bytes earlier, most often in the same cache line.
     constexpr size_t kAhead = 8 * W;
     const bool prefetch = size_t(t.n) * 16 > (size_t(1) << 20);
     for (; i + W <= end; i += W) {
         if (prefetch && i + kAhead + W <= end)
             for (size_t j = i + kAhead; j < i + kAhead + W; ++j)
-                __builtin_prefetch(t.alias + size_t(alias_split(in.u0[j], in.u1[j], t.n).index) *
-                                                 EnvTables::kAliasStride);
+                __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) * EnvTables::kAliasStride);
         const uint32_t* const u[4] = {in.u0 + i, in.u1 + i, in.u2 + i, in.u3 + i};
         sample_block(t, u, {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i),
                             at(out.r, i), at(out.g, i), at(out.b, i), at(out.pixel, i)});
