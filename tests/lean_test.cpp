@@ -327,7 +327,7 @@ double slope_chi2(const Image& n, const LeanMap& map, uint64_t seed) {
 
 }  // namespace
 
-TEST_CASE("lean base slope histogram matches the coarse NDF") {
+TEST_CASE("lean base slope histogram matches the coarse NDF" * doctest::test_suite("isa")) {
     // A Gaussian slope field: every texel's slope from N(mu, C). LEAN's coarsest lobe must
     // fit the histogram of the 4096 base slopes: chi-square below the 0.999 quantile of 63
     // degrees of freedom (103.5; fitting mean and covariance only lowers the statistic).
@@ -362,7 +362,7 @@ TEST_CASE("lean base slope histogram matches the coarse NDF") {
     CHECK(chi_v > 103.5);
 }
 
-TEST_CASE("lean NDF integrates to one and the projected area matches quadrature") {
+TEST_CASE("lean NDF integrates to one and the projected area matches quadrature" * doctest::test_suite("isa")) {
     // Quadrature over the hemisphere in (theta, phi), not in slope space, so the
     // slope-to-half-vector Jacobian (1 / cos^4 in D, cos^3 in d omega) is what is tested.
     const float lobes_in[][5] = {{0, 0, 0.02f, 0.02f, 0},
@@ -396,7 +396,7 @@ TEST_CASE("lean NDF integrates to one and the projected area matches quadrature"
     }
 }
 
-TEST_CASE("lean white furnace stays at or below one") {
+TEST_CASE("lean white furnace stays at or below one" * doctest::test_suite("isa")) {
     // f0 = 1: the integral of f(l, v) lz over the hemisphere of l. Smith (masking by the
     // lobe's exact projected area) keeps it <= 1 for every lobe and view; V-cavity does for
     // centred lobes (and stays <= 2 for tilted ones). A smooth centred lobe seen from
@@ -428,7 +428,7 @@ TEST_CASE("lean white furnace stays at or below one") {
         }
 }
 
-TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates the covariance") {
+TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates the covariance" * doctest::test_suite("isa")) {
     const int size = 32;
     const Image n = random_normals(size, size, 1.0, 51);
     // R(x', y') = rot(N(y', W - 1 - x')), rot(vx, vy) = (-vy, vx): the image and its
@@ -618,7 +618,7 @@ TEST_CASE("lean lobes of single normals match on every ISA and the double path")
     CHECK(ref.channel(0)[0] == doctest::Approx(std::sqrt(1 - kLeanMinNz * kLeanMinNz) / kLeanMinNz));
 }
 
-TEST_CASE("lean hard inputs have their documented results") {
+TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite("isa")) {
     SUBCASE("a flat map is the base Beckmann lobe at every level and filter") {
         const float up[3] = {0, 0, 1};
         const LeanMap map = LeanMap::from_normals(test::constant_image(16, 16, 3, up), {0.05f});
@@ -710,7 +710,7 @@ TEST_CASE("lean hard inputs have their documented results") {
     }
 }
 
-TEST_CASE("lean quantised storage keeps the covariance error within its bound") {
+TEST_CASE("lean quantised storage keeps the covariance error within its bound" * doctest::test_suite("isa")) {
     // |B| <= 1 (sc = 1): every level's lobe from 8- and 16-bit storage differs from the
     // float one by at most lean_variance_error_bound, and the bound is not vacuous (the
     // observed worst case reaches a good part of it).
@@ -790,7 +790,7 @@ LeanSceneParams small_scene() {
 }
 }  // namespace
 
-TEST_CASE("lean scene beats naive filtered normals and its truth is deterministic") {
+TEST_CASE("lean scene beats naive filtered normals and its truth is deterministic" * doctest::test_suite("isa")) {
     const Image normals = procedural_bump_normals(128);
     LeanSceneParams p = small_scene();
     p.truth_threads = 1;
@@ -834,4 +834,44 @@ TEST_CASE("lean CLI writes lean.csv with naive and lean rows") {
     for (const char* f : {"naive.exr", "lean.png", "truth.exr", "naive_error.png", "lean_error.exr"})
         CHECK(fs::exists(dir + "/" + f));
     fs::remove_all(dir);
+}
+
+TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and ewa, every ISA)") {
+    // LEAN's moments go through sample(), so a lookup in an odd mirror tile filters along
+    // the mirrored footprint as the texture filters do. Random unit normals on 45x29.
+    Image n(45, 29, 3);
+    test::Rng rng(71);
+    for (size_t i = 0; i < n.texels.size(); i += 3) {
+        const double x = rng.uniform(-0.6, 0.6), y = rng.uniform(-0.6, 0.6);
+        n.texels[i] = float(x), n.texels[i + 1] = float(y), n.texels[i + 2] = float(std::sqrt(1 - x * x - y * y));
+    }
+    const LeanMap map = LeanMap::from_normals(n, {0.1f});
+    const int count = 200;
+    std::vector<float> s(2 * count), t(2 * count), d[4];
+    for (auto& v : d) v.resize(2 * count);
+    for (int i = 0; i < count; ++i) {
+        const test::Footprint4 f = test::random_footprint(rng, 1e-3, 0.5, 16);
+        s[i] = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
+        t[i] = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
+        d[0][i] = f.dsdx, d[1][i] = f.dtdx, d[2][i] = f.dsdy, d[3][i] = f.dtdy;
+        // The image about s = 1: s' = 2 - s, s-derivatives negated.
+        s[count + i] = 2 - s[i], t[count + i] = t[i];
+        d[0][count + i] = -f.dsdx, d[1][count + i] = f.dtdx, d[2][count + i] = -f.dsdy, d[3][count + i] = f.dtdy;
+    }
+    const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
+    for (Isa isa : supported_isas())
+        for (Filter f : {Filter::Aniso, Filter::EWA}) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname << " " << fname);
+            TextureOpt opt;
+            opt.filter = f;
+            opt.swrap = opt.twrap = Wrap::Mirror;
+            LeanLobes lobes;
+            map.lookup(opt, req, lobes, SampleConfig{1, isa});
+            double worst = 0;
+            for (int c = 0; c < 5; ++c)
+                for (int i = 0; i < count; ++i)
+                    worst = std::max(worst, double(std::abs(lobes.channel(c)[i] - lobes.channel(c)[count + i])));
+            CHECK(worst <= 1e-6);
+        }
 }
