@@ -1060,39 +1060,34 @@ TEST_CASE("envsample: the envsample and envpdf commands agree and follow the con
 }
 
 TEST_CASE("envsample: envpdf gives envsample's pdf with and without --mis-compensation") {
-    // A gradient sky (no sun): compensation zeroes the pdf of the lower, dimmer half and
-    // raises the rest, so the two distributions' pdfs differ at most sampled directions.
+    // Without the option the test above checks it. With it, on a gradient sky (no sun):
+    // compensation zeroes the pdf of the lower, dimmer half and raises the rest, so the
+    // compensated pdfs differ from the plain ones at most sampled directions. (--method is
+    // accepted as envsample takes it; both methods have the same pdf.)
     const Image img = sky_image(64, 32, 0);
     const std::string map = test::tmp_path("env_sky_mis.exr"), log = test::tmp_path("env_cli_mis.txt");
+    const std::string samples = test::tmp_path("env_mis_samples.exr"), pdfs = test::tmp_path("env_mis_pdf.exr");
     write_image(map, img);
     const size_t n = 5000;
-    std::vector<float> pdf_of[2];
-    for (bool comp : {false, true}) {
-        INFO("--mis-compensation " << comp);
-        const std::string flag = comp ? " --mis-compensation" : "";
-        const std::string samples = test::tmp_path(std::string("env_mis_samples_") + (comp ? "on" : "off") + ".exr");
-        const std::string pdfs = test::tmp_path(std::string("env_mis_pdf_") + (comp ? "on" : "off") + ".exr");
-        int rc = run_cli("envsample '" + map + "' -n " + std::to_string(n) + " --seed 9" + flag + " -o '" + samples + "'", log);
-        REQUIRE_MESSAGE(rc == 0, slurp(log));
-        rc = run_cli("envpdf '" + map + "' '" + samples + "'" + flag + " --method cdf -o '" + pdfs + "'", log);
-        REQUIRE_MESSAGE(rc == 0, slurp(log));
-        const ChannelArrays s = read_named_channels(samples, {"dx", "dy", "dz", "pdf"});
-        const ChannelArrays p = read_named_channels(pdfs, {"pdf"});
-        REQUIRE(p.channels[0].size() == s.channels[3].size());
-        const EnvDistribution dist(EnvMap::from_latlong(img), EnvDistributionOptions{comp});
-        REQUIRE(dist.stats().compensated == comp);
-        size_t differ = 0, not_dist = 0;
-        for (size_t i = 0; i < n; ++i) {
-            REQUIRE(s.channels[3][i] > 0.0f);  // a sampled direction
-            differ += p.channels[0][i] != s.channels[3][i];
-            not_dist += s.channels[3][i] != dist.pixel_pdf(dist.pixel_of(s.channels[0][i], s.channels[1][i], s.channels[2][i]));
-        }
-        CHECK(differ == 0);
-        CHECK(not_dist == 0);
-        pdf_of[comp] = s.channels[3];
+    int rc = run_cli("envsample '" + map + "' -n " + std::to_string(n) + " --seed 9 --mis-compensation -o '" + samples + "'", log);
+    REQUIRE_MESSAGE(rc == 0, slurp(log));
+    rc = run_cli("envpdf '" + map + "' '" + samples + "' --mis-compensation --method cdf -o '" + pdfs + "'", log);
+    REQUIRE_MESSAGE(rc == 0, slurp(log));
+    const ChannelArrays s = read_named_channels(samples, {"dx", "dy", "dz", "pdf"});
+    const ChannelArrays p = read_named_channels(pdfs, {"pdf"});
+    REQUIRE(p.channels[0].size() == s.channels[3].size());
+    const EnvDistribution comp(EnvMap::from_latlong(img), EnvDistributionOptions{true});
+    const EnvDistribution plain(EnvMap::from_latlong(img));
+    REQUIRE(comp.stats().compensated);
+    size_t differ = 0, not_comp = 0, as_plain = 0;
+    for (size_t i = 0; i < n; ++i) {
+        REQUIRE(s.channels[3][i] > 0.0f);  // a sampled direction
+        differ += p.channels[0][i] != s.channels[3][i];
+        const uint32_t k = comp.pixel_of(s.channels[0][i], s.channels[1][i], s.channels[2][i]);
+        not_comp += s.channels[3][i] != comp.pixel_pdf(k);
+        as_plain += s.channels[3][i] == plain.pixel_pdf(k);
     }
-    // The options matter here: the two runs' pdfs (same seed) differ.
-    size_t changed = 0;
-    for (size_t i = 0; i < n; ++i) changed += pdf_of[0][i] != pdf_of[1][i];
-    CHECK(changed > n / 2);
+    CHECK(differ == 0);
+    CHECK(not_comp == 0);
+    CHECK(as_plain < n / 100);  // the option matters here
 }
