@@ -13,7 +13,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+set(_batchtex_sanitized OFF)
 if(BATCHTEX_SANITIZE)
+  set(_batchtex_sanitized ON)
   # A whole-build choice for our own test runs (never set for a library consumer). -O1 and
   # line tables only (-g1): a report needs function, file and line, not variables, and
   # full debug info on the flattened kernels cost minutes per object (GCC's variable
@@ -126,7 +128,7 @@ foreach(isa IN LISTS BATCHTEX_ISAS)
   target_compile_features(batchtex_kernels_${isa} PRIVATE cxx_std_17)
   target_compile_definitions(batchtex_kernels_${isa} PRIVATE BATCHTEX_ISA_NS=${isa}
                              "BATCHTEX_ARCH=${BATCHTEX_ISA_ARCH_${isa}}"
-                             $<$<BOOL:${BATCHTEX_SANITIZE}>:BATCHTEX_NO_FORCED_INLINE>)
+                             $<$<BOOL:${_batchtex_sanitized}>:BATCHTEX_NO_FORCED_INLINE>)
   # -O2 even in Debug: xsimd is plain inline and crawls out of line. No FP contraction:
   # the footprint decisions must give the reference's bits (FMA is explicit).
   target_compile_options(batchtex_kernels_${isa} PRIVATE ${BATCHTEX_ISA_FLAGS_${isa}} -O2
