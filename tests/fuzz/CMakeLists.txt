@@ -1,5 +1,5 @@
-# libFuzzer targets (clang only): cmake --preset fuzz && cmake --build --preset fuzz, then
-# tools/fuzz.sh SECONDS. The entry functions are also compiled into batchtex_tests, which
+# libFuzzer targets (clang only), built in the sanitizer build (cmake --preset asan &&
+# cmake --build --preset asan), run by tools/fuzz.sh SECONDS. The entry functions are also compiled into batchtex_tests, which
 # replays the checked-in corpora and regressions with any compiler.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "BATCHTEX_FUZZ=ON needs clang (-DCMAKE_CXX_COMPILER=clang++-14): libFuzzer is clang's")
