@@ -4,10 +4,17 @@
 # Usage: bash tools/run.sh [report options]   (default: -o batchtex-report --compare oiio)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-bash "$root/tools/install-deps.sh"
-build="$root/build-release"
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DBATCHTEX_BUILD_TESTS=OFF \
-      -DBATCHTEX_BUILD_BENCH=OFF > /dev/null
-cmake --build "$build" -j"$(nproc)" --target batchtex_cli > /dev/null
+cd "$root"
+echo "== run.sh: packages"
+bash tools/install-deps.sh
+# The command only (preset release): the first build takes a few minutes; make's
+# percentages show how far it is.
+echo "== run.sh: building the batchtex command in build-release"
+cmake --preset release -DBATCHTEX_BUILD_TESTS=OFF -DBATCHTEX_BUILD_BENCH=OFF > /dev/null
+status=0
+cmake --build --preset release -j"$(nproc)" --target batchtex_cli 2>&1 |
+  { grep --line-buffered -E '^\[ *[0-9]+%\]|error|warning' || true; } || status=$?
+if [ $status -ne 0 ]; then echo "run.sh: the build failed (exit $status)" >&2; exit $status; fi
 if [ $# -eq 0 ]; then set -- -o batchtex-report --compare oiio; fi
-exec "$build/tools/batchtex" report "$@"
+echo "== run.sh: batchtex report $*"
+exec build-release/tools/batchtex report "$@"
