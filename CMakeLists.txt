@@ -35,7 +35,9 @@ include(CMakePackageConfigHelpers)
 find_package(OpenImageIO CONFIG REQUIRED)
 include(cmake/batchtexOIIOFix.cmake)
 find_package(TBB CONFIG REQUIRED)
-find_package(nlohmann_json 3 CONFIG REQUIRED)  # scene files (header-only, private)
+if(BATCHTEX_BUILD_TOOLS OR BATCHTEX_BUILD_BENCH OR BATCHTEX_BUILD_TESTS)
+  find_package(nlohmann_json 3 CONFIG REQUIRED)  # scene files (the report harness only)
+endif()
 
 # Warnings for our own targets only; never -march=native, never -ffast-math.
 add_library(batchtex_warnings INTERFACE)
@@ -52,25 +54,13 @@ add_library(batchtex_core OBJECT
   src/image/color.cpp
   src/image/io.cpp
   src/image/file_check.cpp
-  src/image/metrics.cpp
   src/image/request_file.cpp
   src/image/hdr_merge.cpp
   src/image/response_curve.cpp
   src/image/hdr_synthetic.cpp
   src/image/pyramid.cpp
-  src/scene/ground_plane.cpp
-  src/scene/geometry.cpp
-  src/scene/plane.cpp
-  src/scene/sphere.cpp
-  src/scene/screen_quad.cpp
-  src/scene/procedural.cpp
-  src/scene/scene_file.cpp
-  src/scene/scene_run.cpp
-  src/scene/scene_lean.cpp
-  src/scene/scene_ibl.cpp
   src/env/envmap.cpp
   src/lean/lean_map.cpp
-  src/lean/lean_scene.cpp
   src/env/env_io.cpp
   src/env/env_convert.cpp
   src/env/env_distribution.cpp
@@ -82,8 +72,7 @@ target_include_directories(batchtex_core
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb nlohmann_json::nlohmann_json
-  batchtex_warnings)
+target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb batchtex_warnings)
 set_target_properties(batchtex_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The scalar reference is the oracle: no FP contraction, so it gives the same bits
@@ -97,8 +86,6 @@ set(BATCHTEX_REFERENCE_SOURCES
   src/reference/trilinear.cpp
   src/reference/aniso.cpp
   src/reference/ewa.cpp
-  src/reference/truth.cpp
-  src/reference/pixel_filter.cpp
   src/reference/lean.cpp
   src/reference/env_sample.cpp
   src/plan/footprint.cpp
@@ -184,6 +171,34 @@ install(FILES ${PROJECT_BINARY_DIR}/batchtexConfig.cmake ${PROJECT_BINARY_DIR}/b
   cmake/batchtexOIIOFix.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
 
+if(BATCHTEX_BUILD_TOOLS OR BATCHTEX_BUILD_BENCH OR BATCHTEX_BUILD_TESTS)
+  # The report harness: scenes, scene files, the scene runner, the truth, metrics, the LEAN
+  # scene. Not installed; the command, the benchmarks and the tests link it.
+  add_library(batchtex_report STATIC
+    tools/report/ground_plane.cpp
+    tools/report/geometry.cpp
+    tools/report/plane.cpp
+    tools/report/sphere.cpp
+    tools/report/screen_quad.cpp
+    tools/report/procedural.cpp
+    tools/report/scene_file.cpp
+    tools/report/scene_run.cpp
+    tools/report/scene_lean.cpp
+    tools/report/scene_ibl.cpp
+    tools/report/lean_scene.cpp
+    tools/report/metrics.cpp
+    tools/report/truth.cpp
+    tools/report/pixel_filter.cpp
+  )
+  target_include_directories(batchtex_report PUBLIC ${PROJECT_SOURCE_DIR}/tools
+    PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(batchtex_report PUBLIC batchtex::batchtex
+    PRIVATE TBB::tbb nlohmann_json::nlohmann_json batchtex_warnings)
+  set_target_properties(batchtex_report PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # The truth is an oracle like the reference: no FP contraction.
+  set_source_files_properties(tools/report/truth.cpp tools/report/pixel_filter.cpp
+    PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+endif()
 if(BATCHTEX_BUILD_TOOLS OR BATCHTEX_BUILD_BENCH)
   # The OIIO TextureSystem adapter, one copy for the benchmark and `batchtex report --compare oiio`.
   add_library(batchtex_oiio_texture STATIC bench/oiio_texture.cpp)

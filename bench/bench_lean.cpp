@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "batchtex/lean.h"
-#include "batchtex/lean_scene.h"
+#include "report/lean_scene.h"
 #include "base/rng.h"
 
 using namespace batchtex;

@@ -7,6 +7,8 @@
 
 #include "oiio_texture.h"
 #include "base/rng.h"
+#include "report/metrics.h"
+#include "report/truth.h"
 
 namespace batchtex::bench {
 

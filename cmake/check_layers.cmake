@@ -63,10 +63,11 @@ function(layer_of rel out)
 endfunction()
 
 # Where the build finds an include: beside the includer, then the include directories
-# the targets use (src/, include/, bench/ for the OIIO adapter, tests/ for the benchmarks'
-# hard-input table); "batchtex/..." not in the tree is a generated public header.
+# the targets use (src/, include/, tools/ for the report harness, bench/ for the OIIO
+# adapter, tests/ for the benchmarks' hard-input table); "batchtex/..." not in the tree is a
+# generated public header.
 function(resolve dir inc out)
-  foreach(base IN ITEMS "${dir}" src include bench tests)
+  foreach(base IN ITEMS "${dir}" src include tools bench tests)
     set(p "${base}/${inc}")
     cmake_path(NORMAL_PATH p)
     if(EXISTS "${SOURCE_DIR}/${p}" AND NOT IS_DIRECTORY "${SOURCE_DIR}/${p}")

@@ -35,7 +35,7 @@ add_executable(batchtex_tests
   fuzz/fuzz_scene.cpp
   fuzz/fuzz_env.cpp
 )
-target_link_libraries(batchtex_tests PRIVATE batchtex_test_main batchtex::batchtex doctest::doctest
+target_link_libraries(batchtex_tests PRIVATE batchtex_test_main batchtex_report batchtex::batchtex doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)
 target_include_directories(batchtex_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # The headers every test file parses, parsed once.
@@ -95,7 +95,7 @@ foreach(isa IN LISTS BATCHTEX_ISAS)
   list(APPEND _isa_objects $<TARGET_OBJECTS:batchtex_kernels_${isa}>)
 endforeach()
 add_test(NAME batchtex_isa_symbol_guard
-  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DBASELINE=$<TARGET_OBJECTS:batchtex_core>;$<TARGET_OBJECTS:batchtex_reference>"
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DBASELINE=$<TARGET_OBJECTS:batchtex_core>;$<TARGET_OBJECTS:batchtex_reference>;$<TARGET_OBJECTS:batchtex_report>"
           "-DISA_OBJECTS=${_isa_objects}" -P ${PROJECT_SOURCE_DIR}/cmake/check_isa_objects.cmake)
 set_tests_properties(batchtex_isa_symbol_guard PROPERTIES LABELS guard)
 

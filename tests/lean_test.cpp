@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "batchtex/lean.h"
-#include "batchtex/lean_scene.h"
+#include "report/lean_scene.h"
 #include "reference/lean.h"
 #include "test_util.h"
 

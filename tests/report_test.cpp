@@ -9,6 +9,10 @@
 #include <string>
 
 #include "test_util.h"
+#include "report/metrics.h"
+#include "report/scene_file.h"
+#include "report/scene_run.h"
+#include "report/truth.h"
 
 using namespace batchtex;
 

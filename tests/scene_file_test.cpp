@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "test_util.h"
+#include "report/scene.h"
+#include "report/scene_file.h"
 
 using namespace batchtex;
 

@@ -5,6 +5,9 @@
 #include <thread>
 
 #include "test_util.h"
+#include "report/metrics.h"
+#include "report/scene.h"
+#include "report/truth.h"
 
 using namespace batchtex;
 

@@ -8,7 +8,7 @@
 
 #include "batchtex/batchtex.h"
 #include "batchtex/lean.h"
-#include "batchtex/lean_scene.h"
+#include "report/lean_scene.h"
 #include "cli.h"
 
 namespace batchtex::cli {

@@ -6,6 +6,9 @@
 #include <cstdio>
 
 #include "batchtex/batchtex.h"
+#include "report/scene_file.h"
+#include "report/scene_run.h"
+#include "report/truth.h"
 #include "cli.h"
 #include "oiio_texture.h"
 #include "report_out.h"

@@ -7,6 +7,8 @@
 #include <fstream>
 
 #include "batchtex/batchtex.h"
+#include "report/scene.h"
+#include "report/truth.h"
 #include "cli.h"
 #include "options.h"
 

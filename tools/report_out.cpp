@@ -1,5 +1,8 @@
 // The files of `batchtex report`.
 #include "report_out.h"
+#include "report/metrics.h"
+#include "report/scene_file.h"
+#include "report/scene_run.h"
 
 #include <unistd.h>
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "batchtex/scene_run.h"
+#include "report/scene_run.h"
 
 namespace batchtex::cli {
 

@@ -3,7 +3,7 @@
 // is the text.
 #include <cstring>
 
-#include "batchtex/scene_file.h"
+#include "report/scene_file.h"
 #include "fuzz_targets.h"
 
 namespace batchtex::fuzz {

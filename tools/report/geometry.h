@@ -7,8 +7,8 @@
 #include <memory>
 
 #include "batchtex/direction.h"
-#include "batchtex/scene_file.h"
-#include "scene/dual.h"
+#include "report/scene_file.h"
+#include "report/dual.h"
 
 namespace batchtex::scene {
 

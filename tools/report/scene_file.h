@@ -1,7 +1,7 @@
 // batchtex: scene files. A scene is what the accuracy-vs-time report renders: a camera, an
 // image size, one geometry from a built-in set, a texture, the lookup options, optionally
 // a normal map (LEAN) and an environment (IBL), and the filter settings to compare.
-// The schema is documented at the top of src/scene/scene_file.cpp and in README.md.
+// The schema is documented at the top of tools/report/scene_file.cpp and in README.md.
 #pragma once
 
 #include <array>
@@ -13,7 +13,7 @@
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 #include "batchtex/requests.h"
-#include "batchtex/scene.h"
+#include "report/scene.h"
 #include "batchtex/types.h"
 
 namespace batchtex {

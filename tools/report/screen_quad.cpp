@@ -2,7 +2,7 @@
 // position, a uniform scale and turn; every pixel hits, all at distance 1.
 #include <cmath>
 
-#include "scene/geometry.h"
+#include "report/geometry.h"
 
 namespace batchtex::scene {
 

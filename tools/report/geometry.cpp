@@ -1,10 +1,10 @@
 // Scene geometries: the camera, the factory and the request grid they share.
-#include "scene/geometry.h"
+#include "report/geometry.h"
 
 #include <cmath>
 #include <limits>
 
-#include "scene/pixel_requests.h"
+#include "report/pixel_requests.h"
 
 namespace batchtex {
 

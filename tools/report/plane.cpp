@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
-#include "scene/geometry.h"
+#include "report/geometry.h"
 
 namespace batchtex::scene {
 

@@ -1,5 +1,5 @@
 // The supersampled Gaussian truth.
-#include "batchtex/truth.h"
+#include "report/truth.h"
 
 #include <algorithm>
 #include <atomic>
@@ -7,7 +7,7 @@
 #include <cstdio>
 
 #include "base/parallel.h"
-#include "reference/pixel_filter.h"
+#include "report/pixel_filter.h"
 #include "reference/reference.h"
 
 namespace batchtex {

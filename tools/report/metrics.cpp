@@ -1,4 +1,4 @@
-#include "batchtex/metrics.h"
+#include "report/metrics.h"
 
 #include <algorithm>
 #include <cmath>

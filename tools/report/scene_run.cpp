@@ -1,5 +1,5 @@
 // Running a scene: only the stages it calls for, each timed; rows timed and scored.
-#include "batchtex/scene_run.h"
+#include "report/scene_run.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -12,7 +12,7 @@
 #include "base/timer.h"
 #include "batchtex/footprint.h"
 #include "batchtex/sampler.h"
-#include "batchtex/truth.h"
+#include "report/truth.h"
 #include "plan/planner.h"
 
 namespace batchtex {

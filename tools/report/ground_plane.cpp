@@ -5,8 +5,8 @@
 #include <limits>
 
 #include "batchtex/footprint.h"
-#include "batchtex/scene.h"
-#include "scene/pixel_requests.h"
+#include "report/scene.h"
+#include "report/pixel_requests.h"
 
 namespace batchtex {
 

@@ -16,9 +16,9 @@
 #include "batchtex/direction.h"
 #include "batchtex/env_sampling.h"
 #include "batchtex/envmap.h"
-#include "batchtex/scene_run.h"
+#include "report/scene_run.h"
 #include "batchtex/sampler.h"
-#include "batchtex/truth.h"
+#include "report/truth.h"
 
 namespace batchtex {
 

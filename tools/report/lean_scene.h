@@ -10,7 +10,7 @@
 //          filter, renormalised, shaded as a single normal: B its slope, Sigma = s0 I.
 //   lean:  LeanMap::lookup() with the same filter and the lobe it returns.
 //   truth: per pixel, `samples` stratified points over the disc of radius 1.5 px,
-//          Gaussian weights (sigma 0.5 px: src/reference/truth.cpp's pixel filter), each
+//          Gaussian weights (sigma 0.5 px: tools/report/truth.cpp's pixel filter), each
 //          shaded with the base-level normal (bilinear on level 0, renormalised) at the
 //          exact scene mapping, with its own view vector; TBB over rows, deterministic for
 //          a seed whatever the thread count.
@@ -25,7 +25,7 @@
 #include "batchtex/image.h"
 #include "batchtex/lean.h"
 #include "batchtex/sampler.h"
-#include "batchtex/scene.h"
+#include "report/scene.h"
 
 namespace batchtex {
 

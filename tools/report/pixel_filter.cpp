@@ -1,5 +1,5 @@
 // The truth's pixel filter: the disc map and the progress bar.
-#include "reference/pixel_filter.h"
+#include "report/pixel_filter.h"
 
 #include <cstdio>
 

@@ -4,8 +4,8 @@
 #include <chrono>
 
 #include "batchtex/lean.h"
-#include "batchtex/lean_scene.h"
-#include "batchtex/scene_run.h"
+#include "report/lean_scene.h"
+#include "report/scene_run.h"
 
 namespace batchtex {
 

@@ -1,5 +1,5 @@
 // The LEAN scene: naive filtered normals vs LEAN vs a supersampled truth on the ground plane.
-#include "batchtex/lean_scene.h"
+#include "report/lean_scene.h"
 
 #include <algorithm>
 #include <atomic>
@@ -8,10 +8,10 @@
 
 #include "base/parallel.h"
 #include "base/timer.h"
-#include "batchtex/metrics.h"
+#include "report/metrics.h"
 #include "reference/lean.h"
 #include "reference/reference.h"
-#include "reference/pixel_filter.h"
+#include "report/pixel_filter.h"
 
 namespace batchtex {
 

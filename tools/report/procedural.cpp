@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "batchtex/direction.h"
-#include "batchtex/scene_file.h"
+#include "report/scene_file.h"
 #include "base/rng.h"
 
 namespace batchtex {

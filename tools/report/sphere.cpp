@@ -1,7 +1,7 @@
 // A textured sphere: latitude-longitude coordinates, the nearer intersection.
 #include <cmath>
 
-#include "scene/geometry.h"
+#include "report/geometry.h"
 
 namespace batchtex::scene {
 

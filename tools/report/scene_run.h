@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "batchtex/metrics.h"
-#include "batchtex/scene_file.h"
+#include "report/metrics.h"
+#include "report/scene_file.h"
 
 namespace batchtex {
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "batchtex/image.h"
-#include "batchtex/scene.h"
+#include "report/scene.h"
 
 namespace batchtex {
 

@@ -48,7 +48,7 @@
 // Errors read "FILE:LINE: KEY: what is wrong" with KEY a path such as runs[2].filter.
 // Syntax errors come from nlohmann's parser with its byte offset turned into a line and
 // column; semantic errors find their line in an index of every key path in the text.
-#include "batchtex/scene_file.h"
+#include "report/scene_file.h"
 
 #include <sys/stat.h>
 
