@@ -112,7 +112,7 @@ set(BATCHTEX_ISA_FLAGS_avx512 -mavx512f -mavx512bw -mavx512dq -mavx512vl -mavx51
     -mf16c -mbmi -mbmi2 -mlzcnt)
 set(BATCHTEX_ISA_ARCH_avx512 xsimd::avx512bw)
 # GCC 12's own AVX-512 headers trip -Wuninitialized on _mm512_undefined_ps (GCC PR 105593).
-set(BATCHTEX_ISA_WARN_avx512 -Wno-uninitialized -Wno-maybe-uninitialized)
+set(BATCHTEX_ISA_WARN_avx512 "$<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized;-Wno-maybe-uninitialized>")
 set(BATCHTEX_ISAS sse4 avx2 avx512)
 # Every source compiled once per ISA (each includes its *-inl.h templates).
 set(BATCHTEX_KERNEL_SOURCES

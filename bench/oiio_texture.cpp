@@ -12,6 +12,19 @@
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/texture.h>
 
+// AddressSanitizer's build flag: GCC defines __SANITIZE_ADDRESS__, clang 14 only answers
+// __has_feature.
+#if defined(__SANITIZE_ADDRESS__)
+#define BATCHTEX_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define BATCHTEX_UNDER_ASAN 1
+#endif
+#endif
+#ifndef BATCHTEX_UNDER_ASAN
+#define BATCHTEX_UNDER_ASAN 0
+#endif
+
 namespace batchtex::bench {
 
 namespace {
@@ -108,7 +121,7 @@ struct OiioTexture::Impl {
     // interface's sized delete (184 bytes allocated, 1 freed), which AddressSanitizer
     // aborts on. Under ASan a system is closed and parked, still reachable, instead.
     static void release(OIIO::TextureSystem* t) {
-#ifdef __SANITIZE_ADDRESS__
+#if BATCHTEX_UNDER_ASAN
         t->invalidate_all(true);
         t->imagecache()->close_all();
         // Never destroyed, so LeakSanitizer's check at exit still finds them reachable.

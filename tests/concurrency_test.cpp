@@ -19,8 +19,15 @@ namespace {
 // instrumented, so TSan cannot see a TBB worker's hand-over back to the caller and reports
 // the caller's later free of memory a worker read, without a libtbb frame to suppress
 // (2 runs in 10 failed that way). The other stages split calls over TBB workers as well.
-#ifdef __SANITIZE_THREAD__
+// (GCC defines __SANITIZE_THREAD__, clang 14 only answers __has_feature.)
+#if defined(__SANITIZE_THREAD__)
 constexpr bool kSplitOverTbb = false;
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+constexpr bool kSplitOverTbb = false;
+#else
+constexpr bool kSplitOverTbb = true;
+#endif
 #else
 constexpr bool kSplitOverTbb = true;
 #endif

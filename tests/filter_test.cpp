@@ -21,7 +21,8 @@ TextureOpt opt_for(Filter f, Wrap w) {
 
 TEST_CASE("filters: a constant texture gives the constant for any footprint" * doctest::test_suite("isa")) {
     const float value[4] = {0.25f, 0.5f, 0.75f, 1.0f};
-    for (auto [w, h] : {std::pair{64, 64}, {37, 100}, {1, 1}, {1, 9}}) {
+    for (const auto& wh : {std::pair{64, 64}, {37, 100}, {1, 1}, {1, 9}}) {
+        const int w = wh.first, h = wh.second;  // CAPTURE cannot take a structured binding
         const MipPyramid tex(test::constant_image(w, h, 4, value));
         test::Rng rng(uint64_t(w) * 31 + h);
         for (Filter f : kAllFilters)
@@ -363,7 +364,8 @@ TEST_CASE("filters: a footprint of one real texel of level l takes level l alone
     // Levels have their real sizes (255 -> 127 -> 63 ...), so a footprint of exactly one
     // level-l texel along each axis, n0 / n_l level-0 texels, must give level l, not a
     // blend with l + 1 by the nominal 2^l. Every ISA and the reference.
-    for (auto [w, h] : {std::pair{255, 255}, {257, 257}, {300, 37}, {1, 300}}) {
+    for (const auto& wh : {std::pair{255, 255}, {257, 257}, {300, 37}, {1, 300}}) {
+        const int w = wh.first, h = wh.second;  // CAPTURE cannot take a structured binding
         CAPTURE(w);
         CAPTURE(h);
         const MipPyramid tex(test::random_image(w, h, 1, uint64_t(w) * 7 + h));
@@ -451,7 +453,8 @@ TEST_CASE("filters: power-of-two textures keep the nominal level choice, bit for
     // The real level sizes are the nominal 2^-l ones there (fpm::level_scale is 1), so
     // trilinear is the blend of floor(lod) and the next by frac(lod) of the public
     // level_of_detail, exactly as before real sizes were used.
-    for (auto [w, h] : {std::pair{256, 256}, {256, 32}, {1, 64}}) {
+    for (const auto& wh : {std::pair{256, 256}, {256, 32}, {1, 64}}) {
+        const int w = wh.first, h = wh.second;  // CAPTURE cannot take a structured binding
         CAPTURE(w);
         CAPTURE(h);
         const MipPyramid tex(test::random_image(w, h, 2, 5));

@@ -30,7 +30,8 @@ TEST_CASE("pyramid: levels keep their real sizes, rounding down, to 1x1") {
 }
 
 TEST_CASE("pyramid: every level's mean equals the base mean (odd and even sizes)") {
-    for (auto [w, h] : {std::pair{300, 200}, {75, 37}, {257, 3}, {1, 99}, {64, 64}, {5, 7}}) {
+    for (const auto& wh : {std::pair{300, 200}, {75, 37}, {257, 3}, {1, 99}, {64, 64}, {5, 7}}) {
+        const int w = wh.first, h = wh.second;  // CAPTURE cannot take a structured binding
         CAPTURE(w);
         CAPTURE(h);
         const MipPyramid p(test::random_image(w, h, 4, uint64_t(w) * 1000 + h));

@@ -5,6 +5,8 @@ packages=(g++ cmake make libxsimd-dev libopenimageio-dev openimageio-tools libop
           libimath-dev libtbb-dev doctest-dev libbenchmark-dev nlohmann-json3-dev gnuplot-nox)
 # tools/fuzz.sh (the fuzz stage of tools/test.sh): clang-14 with libFuzzer and its sanitizers.
 packages+=(clang libclang-rt-14-dev)
+# The format check of the test suite (cmake/check_format.cmake).
+packages+=(clang-format)
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -15,12 +15,6 @@
 
 namespace batchtex {
 
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-}  // namespace
-
 std::string truth_key(const std::string& scene_key, const TruthOptions& opt) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "-truth-n%d-sg%g-r%g-seed%llu-%s-%s", opt.samples, opt.sigma,
