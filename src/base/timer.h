@@ -11,7 +11,8 @@ namespace batchtex::base {
 
 // Seconds on a monotonic wall clock (differences only).
 inline double wall_seconds() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
 // The calling thread's CPU time: for work that runs on this thread only, it does not count
