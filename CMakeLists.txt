@@ -163,6 +163,7 @@ install(EXPORT batchtexTargets NAMESPACE batchtex::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
 configure_package_config_file(cmake/batchtexConfig.cmake.in
   ${PROJECT_BINARY_DIR}/batchtexConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/batchtex)
+include(cmake/batchtexPkgConfig.cmake)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/batchtexConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/batchtexConfig.cmake ${PROJECT_BINARY_DIR}/batchtexConfigVersion.cmake

@@ -82,3 +82,12 @@ if(_exe STREQUAL "")
 endif()
 run_step("run" "${_exe}")
 message(STATUS "consumer test: ${_step_output}")
+
+# The same program through pkg-config (batchtex.pc), compiled by hand.
+find_program(_pkg_config NAMES pkg-config pkgconf REQUIRED)
+set(ENV{PKG_CONFIG_PATH} "${_prefix}/lib/pkgconfig:${_prefix}/lib/x86_64-linux-gnu/pkgconfig")
+run_step("pkg-config" "${_pkg_config}" --static --cflags --libs batchtex)
+string(STRIP "${_step_output}" _pc_flags)
+separate_arguments(_pc_flags UNIX_COMMAND "${_pc_flags}")
+run_step("pkg-config build" c++ "${_source}/main.cpp" -o "${WORK_DIR}/batchtex_consumer_pc" ${_pc_flags})
+run_step("pkg-config run" "${WORK_DIR}/batchtex_consumer_pc")
