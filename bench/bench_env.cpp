@@ -6,18 +6,19 @@
 // pixel), 2^20 samples per iteration.
 //
 //   batchtex_bench --benchmark_filter='^env/' --benchmark_min_time=0.2
-#include <benchmark/benchmark.h>
-
 #include <algorithm>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include <benchmark/benchmark.h>
+
 #include "batchtex/batchtex.h"
+
+#include "base/rng.h"
 #include "env/env_impl.h"
 #include "reference/env_sample.h"
-#include "base/rng.h"
 
 using namespace batchtex;
 
@@ -56,7 +57,8 @@ EnvBench& env_bench(int width) {
     return *slot;
 }
 
-void bm_env_sample(benchmark::State& st, int width, EnvSampleMethod m, Isa isa, int threads, bool rgb) {
+void bm_env_sample(benchmark::State& st, int width, EnvSampleMethod m, Isa isa, int threads,
+                   bool rgb) {
     EnvBench& e = env_bench(width);
     std::vector<float> dx(kN), dy(kN), dz(kN), pdf(kN);
     EnvSampleOutput out{dx.data(), dy.data(), dz.data(), pdf.data()};
@@ -109,7 +111,9 @@ void bm_env_build(benchmark::State& st, int width) {
 
 // The fastest of the repetitions as well: the machine is shared, and contention only
 // ever adds time.
-double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+double min_of(const std::vector<double>& v) {
+    return *std::min_element(v.begin(), v.end());
+}
 
 const bool kRegistered = [] {
     for (int width : {1024, 4096}) {
@@ -126,8 +130,9 @@ const bool kRegistered = [] {
                                              EnvSampleMethod::Alias, isa, threads, true)
                     ->UseRealTime()
                     ->ComputeStatistics("min", min_of);
-                benchmark::RegisterBenchmark(("env/pdf/" + size + "/" + isa_name(isa) + tail).c_str(),
-                                             bm_env_pdf, width, isa, threads)
+                benchmark::RegisterBenchmark(
+                    ("env/pdf/" + size + "/" + isa_name(isa) + tail).c_str(), bm_env_pdf, width,
+                    isa, threads)
                     ->UseRealTime()
                     ->ComputeStatistics("min", min_of);
             }
@@ -138,8 +143,9 @@ const bool kRegistered = [] {
                 ->ComputeStatistics("min", min_of);
         }
         for (bool cdf : {false, true})
-            benchmark::RegisterBenchmark(("env/pick/" + size + (cdf ? "/cdf" : "/alias") + "/scalar/threads:1").c_str(),
-                                         bm_env_pick, width, cdf)
+            benchmark::RegisterBenchmark(
+                ("env/pick/" + size + (cdf ? "/cdf" : "/alias") + "/scalar/threads:1").c_str(),
+                bm_env_pick, width, cdf)
                 ->UseRealTime()
                 ->ComputeStatistics("min", min_of);
         benchmark::RegisterBenchmark(("env/build/" + size).c_str(), bm_env_build, width)

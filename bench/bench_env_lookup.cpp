@@ -20,7 +20,7 @@ constexpr size_t kN = 1 << 16;
 struct EnvWorkload {
     EnvMap ll, cube;
     EnvRequestArrays dirs{kN};  // directions and differentials
-    std::vector<float> st[6];  // the same lookups as lat-long requests
+    std::vector<float> st[6];   // the same lookups as lat-long requests
     EnvRequests req() const { return dirs.view(); }
 };
 

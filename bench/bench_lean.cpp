@@ -1,15 +1,16 @@
 // LEAN benchmarks: the lobe lookup (two pyramids through sample() plus the lobe) against
 // the naive normal-map lookup on the LEAN scene's requests, and the NDF and BRDF kernels
 // per ISA against the scalar reference. Items are requests (one lobe or one BRDF value).
-#include <benchmark/benchmark.h>
-
 #include <cmath>
 #include <string>
 #include <vector>
 
+#include <benchmark/benchmark.h>
+
 #include "batchtex/lean.h"
-#include "report/lean_scene.h"
+
 #include "base/rng.h"
+#include "report/lean_scene.h"
 
 using namespace batchtex;
 
@@ -57,7 +58,9 @@ const LeanBenchData& data() {
     return kData;
 }
 
-void set_rate(benchmark::State& st, size_t n) { st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n)); }
+void set_rate(benchmark::State& st, size_t n) {
+    st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n));
+}
 
 void bm_lookup(benchmark::State& st, Filter f, Isa isa, bool lean) {
     const LeanBenchData& b = data();
@@ -69,8 +72,10 @@ void bm_lookup(benchmark::State& st, Filter f, Isa isa, bool lean) {
     LeanLobes lobes;
     std::vector<float> out(3 * b.req.size());
     for (auto _ : st) {
-        if (lean) b.map.lookup(opt, b.req.view(), lobes, c);
-        else sample(b.normals, opt, b.req.view(), 3, out.data(), c);
+        if (lean)
+            b.map.lookup(opt, b.req.view(), lobes, c);
+        else
+            sample(b.normals, opt, b.req.view(), 3, out.data(), c);
         benchmark::ClobberMemory();
     }
     set_rate(st, b.req.size());
@@ -105,15 +110,22 @@ const int kRegistered = [] {
     for (Isa isa : supported_isas()) {
         const std::string in = isa_name(isa);
         for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
-            benchmark::RegisterBenchmark(("lean/lookup/" + std::string(filter_name(f)) + "/" + in).c_str(),
-                                         bm_lookup, f, isa, true)->Unit(benchmark::kMillisecond);
-            benchmark::RegisterBenchmark(("lean/naive_lookup/" + std::string(filter_name(f)) + "/" + in).c_str(),
-                                         bm_lookup, f, isa, false)->Unit(benchmark::kMillisecond);
+            benchmark::RegisterBenchmark(
+                ("lean/lookup/" + std::string(filter_name(f)) + "/" + in).c_str(), bm_lookup, f,
+                isa, true)
+                ->Unit(benchmark::kMillisecond);
+            benchmark::RegisterBenchmark(
+                ("lean/naive_lookup/" + std::string(filter_name(f)) + "/" + in).c_str(), bm_lookup,
+                f, isa, false)
+                ->Unit(benchmark::kMillisecond);
         }
-        benchmark::RegisterBenchmark(("lean/ndf/" + in).c_str(), bm_ndf, isa)->Unit(benchmark::kMicrosecond);
+        benchmark::RegisterBenchmark(("lean/ndf/" + in).c_str(), bm_ndf, isa)
+            ->Unit(benchmark::kMicrosecond);
         for (LeanMasking m : {LeanMasking::Smith, LeanMasking::VCavity})
-            benchmark::RegisterBenchmark(("lean/brdf_" + std::string(lean_masking_name(m)) + "/" + in).c_str(),
-                                         bm_brdf, isa, m)->Unit(benchmark::kMicrosecond);
+            benchmark::RegisterBenchmark(
+                ("lean/brdf_" + std::string(lean_masking_name(m)) + "/" + in).c_str(), bm_brdf, isa,
+                m)
+                ->Unit(benchmark::kMicrosecond);
     }
     return 0;
 }();

@@ -5,9 +5,6 @@
 //
 //   batchtex_bench [--dir DIR] [google benchmark flags]
 // DIR caches the .tx files and the truth (default /tmp/batchtex-bench).
-#include <benchmark/benchmark.h>
-#include <sys/stat.h>
-
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -15,13 +12,17 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <sys/stat.h>
 #include <vector>
 
+#include <benchmark/benchmark.h>
+
 #include "batchtex/batchtex.h"
+
+#include "base/rng.h"
 #include "hard_inputs_table.h"
 #include "kernels/kernel_table.h"
 #include "oiio_texture.h"
-#include "base/rng.h"
 #include "workloads.h"
 
 using namespace batchtex;
@@ -36,13 +37,14 @@ struct Measured {
 std::map<std::string, Measured> g_results;
 
 class CollectingReporter : public benchmark::ConsoleReporter {
-public:
+  public:
     void ReportRuns(const std::vector<Run>& runs) override {
         for (const Run& r : runs) {
             if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
             Measured m;
             const auto items = r.counters.find("items_per_second");
-            if (items != r.counters.end() && items->second.value > 0) m.ns = 1e9 / items->second.value;
+            if (items != r.counters.end() && items->second.value > 0)
+                m.ns = 1e9 / items->second.value;
             const auto rmse = r.counters.find("rmse");
             if (rmse != r.counters.end()) m.rmse = rmse->second.value;
             g_results[r.benchmark_name()] = m;
@@ -51,10 +53,12 @@ public:
     }
 };
 
-void set_rate(benchmark::State& st, size_t n) { st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n)); }
+void set_rate(benchmark::State& st, size_t n) {
+    st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n));
+}
 
-void bm_batchtex(benchmark::State& st, const Workload* w, Filter f, Isa isa, bool gather, int threads,
-                 SampleConfig::Plan plan, bool auto_filter, bool locality) {
+void bm_batchtex(benchmark::State& st, const Workload* w, Filter f, Isa isa, bool gather,
+                 int threads, SampleConfig::Plan plan, bool auto_filter, bool locality) {
     TextureOpt opt;
     opt.filter = f;
     opt.auto_filter = auto_filter;
@@ -79,8 +83,10 @@ void bm_oiio(benchmark::State& st, const Workload* w, OiioMode mode, bool batche
     const size_t n = w->req.size();
     std::vector<float> out(4 * n);
     auto run = [&] {
-        if (batched) tex->sample_batched(mode, w->req.view(), 4, out.data());
-        else tex->sample(mode, w->req.view(), 4, out.data());
+        if (batched)
+            tex->sample_batched(mode, w->req.view(), 4, out.data());
+        else
+            tex->sample(mode, w->req.view(), 4, out.data());
     };
     run();  // reads the tiles into OIIO's cache
     for (auto _ : st) {
@@ -104,11 +110,13 @@ const std::vector<int32_t>& trilinear_offsets(const Workload* w) {
     for (size_t i = 0; i < w->req.size(); ++i) {
         const Jacobian j = texel_jacobian(w->req.dsdx[i], w->req.dtdx[i], w->req.dsdy[i],
                                           w->req.dtdy[i], tex.width(), tex.height());
-        const float lod = std::clamp(level_of_detail(j, LevelNorm::Rms, 0), 0.0f, float(tex.nlevels() - 1));
+        const float lod =
+            std::clamp(level_of_detail(j, LevelNorm::Rms, 0), 0.0f, float(tex.nlevels() - 1));
         const int l0 = int(lod), l1 = std::min(l0 + 1, tex.nlevels() - 1);
         for (int l : {l0, l1}) {
             const int lw = tex.width(l), lh = tex.height(l);
-            const float s = w->req.s[i] - std::floor(w->req.s[i]), t = w->req.t[i] - std::floor(w->req.t[i]);
+            const float s = w->req.s[i] - std::floor(w->req.s[i]),
+                        t = w->req.t[i] - std::floor(w->req.t[i]);
             const int x = int(std::floor(s * lw - 0.5f)), y = int(std::floor(t * lh - 0.5f));
             for (int dy = 0; dy < 2; ++dy)
                 for (int dx = 0; dx < 2; ++dx)
@@ -181,10 +189,13 @@ std::string hard_name(const hard::Row& r, Filter f, Isa isa) {
 
 // Each row's worst ratio to the normal row (same filter and path) against its bound.
 void print_hard_summary(Isa best) {
-    if (g_results.find(hard_name(hard::rows()[0], Filter::Point, Isa::Scalar)) == g_results.end()) return;
-    std::printf("\nhard inputs: ns/sample relative to the `normal` row (same filter, same path), worst over\n"
-                "filters on scalar and %s, against the row's cost bound (tests/hard_inputs.md):\n",
-                isa_name(best));
+    if (g_results.find(hard_name(hard::rows()[0], Filter::Point, Isa::Scalar)) == g_results.end())
+        return;
+    std::printf(
+        "\nhard inputs: ns/sample relative to the `normal` row (same filter, same path), worst "
+        "over\n"
+        "filters on scalar and %s, against the row's cost bound (tests/hard_inputs.md):\n",
+        isa_name(best));
     int over = 0;
     for (const hard::Row& r : hard::rows()) {
         double worst = 0;
@@ -198,8 +209,8 @@ void print_hard_summary(Isa best) {
             }
         const bool ok = worst <= r.cost_bound;
         over += !ok;
-        std::printf("  %-22s %6.2fx (%s)  bound %.1fx%s\n", r.name, worst, at.c_str(), double(r.cost_bound),
-                    ok ? "" : "  OVER");
+        std::printf("  %-22s %6.2fx (%s)  bound %.1fx%s\n", r.name, worst, at.c_str(),
+                    double(r.cost_bound), ok ? "" : "  OVER");
     }
     std::printf("  %d of %zu rows over their bound\n", over, hard::rows().size());
 }
@@ -213,11 +224,16 @@ const char* impl_name(Isa isa, bool gather) {
 // OIIO's closest equivalent of each batchtex filter.
 OiioMode oiio_equivalent(Filter f) {
     switch (f) {
-        case Filter::Point: return OiioMode::ClosestNoMip;
-        case Filter::Bilinear: return OiioMode::BilinearOneLevel;
-        case Filter::Bicubic: return OiioMode::BicubicOneLevel;
-        case Filter::Trilinear: return OiioMode::Trilinear;
-        default: return OiioMode::Aniso;
+        case Filter::Point:
+            return OiioMode::ClosestNoMip;
+        case Filter::Bilinear:
+            return OiioMode::BilinearOneLevel;
+        case Filter::Bicubic:
+            return OiioMode::BicubicOneLevel;
+        case Filter::Trilinear:
+            return OiioMode::Trilinear;
+        default:
+            return OiioMode::Aniso;
     }
 }
 
@@ -230,15 +246,17 @@ std::string fmt(double v, const char* f = "%.1f") {
 
 void print_summary(const std::vector<Workload>& workloads, const std::vector<Isa>& isas) {
     const Isa best = isas.back();
-    std::printf("\nSummary: ns/sample (lower is better), single thread unless noted; "
-                "RMSE vs the 512-sample Gaussian truth (ground plane only)\n");
+    std::printf(
+        "\nSummary: ns/sample (lower is better), single thread unless noted; "
+        "RMSE vs the 512-sample Gaussian truth (ground plane only)\n");
     for (const Workload& w : workloads) {
         std::printf("\n%s (%zu requests, %dx%d RGBA float)\n", w.name.c_str(), w.req.size(),
                     w.tex->width(), w.tex->height());
         std::printf("| filter | scalar |");
         for (Isa i : isas) std::printf(" %s |", isa_name(i));
-        std::printf(" %s 2T | OIIO mode | OIIO | OIIO / %s | %s / scalar | 2T / 1T | RMSE | OIIO RMSE |\n",
-                    isa_name(best), isa_name(best), isa_name(best));
+        std::printf(
+            " %s 2T | OIIO mode | OIIO | OIIO / %s | %s / scalar | 2T / 1T | RMSE | OIIO RMSE |\n",
+            isa_name(best), isa_name(best), isa_name(best));
         std::printf("|---|---|");
         for (size_t k = 0; k < isas.size(); ++k) std::printf("---|");
         std::printf("---|---|---|---|---|---|---|---|\n");
@@ -246,31 +264,39 @@ void print_summary(const std::vector<Workload>& workloads, const std::vector<Isa
             const std::string base = "sample/" + w.name + "/" + filter_name(f) + "/";
             const Measured sc = g_results[base + "scalar/threads:1"];
             std::printf("| %s | %s |", filter_name(f), fmt(sc.ns).c_str());
-            for (Isa i : isas) std::printf(" %s |", fmt(g_results[base + isa_name(i) + "/threads:1"].ns).c_str());
+            for (Isa i : isas)
+                std::printf(" %s |", fmt(g_results[base + isa_name(i) + "/threads:1"].ns).c_str());
             const Measured b1 = g_results[base + isa_name(best) + "/threads:1"];
             const Measured b2 = g_results[base + isa_name(best) + "/threads:2/real_time"];
             const OiioMode om = oiio_equivalent(f);
             const Measured o = g_results["oiio/" + w.name + "/" + oiio_mode_name(om)];
-            std::printf(" %s | %s | %s | %s | %s | %s | %s | %s |\n", fmt(b2.ns).c_str(), oiio_mode_name(om),
-                        fmt(o.ns).c_str(), fmt(o.ns / b1.ns, "%.1fx").c_str(),
+            std::printf(" %s | %s | %s | %s | %s | %s | %s | %s |\n", fmt(b2.ns).c_str(),
+                        oiio_mode_name(om), fmt(o.ns).c_str(), fmt(o.ns / b1.ns, "%.1fx").c_str(),
                         fmt(sc.ns / b1.ns, "%.1fx").c_str(), fmt(b1.ns / b2.ns, "%.2fx").c_str(),
                         b1.rmse >= 0 ? fmt(b1.rmse, "%.5f").c_str() : "-",
                         o.rmse >= 0 ? fmt(o.rmse, "%.5f").c_str() : "-");
         }
-        std::printf("planner (%s, 1 thread), time relative to never sorting (--plan off): always sorting\n"
-                    "  (on), also by position (on+locality), the default (auto: sorts a chunk only where it\n"
-                    "  pays), and the auto filter:\n",
-                    isa_name(best));
+        std::printf(
+            "planner (%s, 1 thread), time relative to never sorting (--plan off): always sorting\n"
+            "  (on), also by position (on+locality), the default (auto: sorts a chunk only where "
+            "it\n"
+            "  pays), and the auto filter:\n",
+            isa_name(best));
         for (Filter f : kAllFilters) {
-            const std::string base = "sample/" + w.name + "/" + filter_name(f) + "/" + isa_name(best);
-            const Measured plain = g_results[base + "+noplan/threads:1"], plan = g_results[base + "+plan/threads:1"],
-                           dflt = g_results[base + "/threads:1"], au = g_results[base + "+auto/threads:1"];
+            const std::string base =
+                "sample/" + w.name + "/" + filter_name(f) + "/" + isa_name(best);
+            const Measured plain = g_results[base + "+noplan/threads:1"],
+                           plan = g_results[base + "+plan/threads:1"],
+                           dflt = g_results[base + "/threads:1"],
+                           au = g_results[base + "+auto/threads:1"];
             const Measured loc = g_results[base + "+locality/threads:1"];
-            std::printf("  %-9s off %s ns  on %s  on+locality %s  auto %s", filter_name(f), fmt(plain.ns).c_str(),
-                        fmt(plan.ns / plain.ns, "%.2fx").c_str(), fmt(loc.ns / plain.ns, "%.2fx").c_str(),
+            std::printf("  %-9s off %s ns  on %s  on+locality %s  auto %s", filter_name(f),
+                        fmt(plain.ns).c_str(), fmt(plan.ns / plain.ns, "%.2fx").c_str(),
+                        fmt(loc.ns / plain.ns, "%.2fx").c_str(),
                         fmt(dflt.ns / plain.ns, "%.2fx").c_str());
             if (au.ns > 0)
-                std::printf("  filter auto %s (%s ns, RMSE %s)", fmt(au.ns / plain.ns, "%.2fx").c_str(), fmt(au.ns).c_str(),
+                std::printf("  filter auto %s (%s ns, RMSE %s)",
+                            fmt(au.ns / plain.ns, "%.2fx").c_str(), fmt(au.ns).c_str(),
                             au.rmse >= 0 ? fmt(au.rmse, "%.5f").c_str() : "-");
             std::printf("\n");
         }
@@ -340,8 +366,8 @@ int main(int argc, char** argv) {
                                          Isa::Scalar, false, 1, off, false, false)
                 ->Unit(benchmark::kMillisecond);
             for (Isa i : isas) {
-                benchmark::RegisterBenchmark((base + isa_name(i) + "/threads:1").c_str(), bm_batchtex, &w,
-                                             f, i, false, 1, off, false, false)
+                benchmark::RegisterBenchmark((base + isa_name(i) + "/threads:1").c_str(),
+                                             bm_batchtex, &w, f, i, false, 1, off, false, false)
                     ->Unit(benchmark::kMillisecond);
                 if (i != Isa::SSE4)
                     benchmark::RegisterBenchmark((base + isa_name(i) + "+gather/threads:1").c_str(),
@@ -349,31 +375,33 @@ int main(int argc, char** argv) {
                         ->Unit(benchmark::kMillisecond);
             }
             const Isa best = isas.back();
-            benchmark::RegisterBenchmark((base + isa_name(best) + "/threads:2").c_str(), bm_batchtex,
-                                         &w, f, best, false, 2, off, false, false)
+            benchmark::RegisterBenchmark((base + isa_name(best) + "/threads:2").c_str(),
+                                         bm_batchtex, &w, f, best, false, 2, off, false, false)
                 ->UseRealTime()
                 ->Unit(benchmark::kMillisecond);
             // What sorting by footprint cost buys and costs, and what auto routing saves.
-            benchmark::RegisterBenchmark((base + isa_name(best) + "+plan/threads:1").c_str(), bm_batchtex,
-                                         &w, f, best, false, 1, Plan::On, false, false)
+            benchmark::RegisterBenchmark((base + isa_name(best) + "+plan/threads:1").c_str(),
+                                         bm_batchtex, &w, f, best, false, 1, Plan::On, false, false)
                 ->Unit(benchmark::kMillisecond);
-            benchmark::RegisterBenchmark((base + isa_name(best) + "+noplan/threads:1").c_str(), bm_batchtex,
-                                         &w, f, best, false, 1, Plan::Off, false, false)
+            benchmark::RegisterBenchmark((base + isa_name(best) + "+noplan/threads:1").c_str(),
+                                         bm_batchtex, &w, f, best, false, 1, Plan::Off, false,
+                                         false)
                 ->Unit(benchmark::kMillisecond);
-            benchmark::RegisterBenchmark((base + isa_name(best) + "+locality/threads:1").c_str(), bm_batchtex,
-                                         &w, f, best, false, 1, Plan::On, false, true)
+            benchmark::RegisterBenchmark((base + isa_name(best) + "+locality/threads:1").c_str(),
+                                         bm_batchtex, &w, f, best, false, 1, Plan::On, false, true)
                 ->Unit(benchmark::kMillisecond);
             if (f == Filter::EWA || f == Filter::Aniso)
                 benchmark::RegisterBenchmark((base + isa_name(best) + "+auto/threads:1").c_str(),
-                                             bm_batchtex, &w, f, best, false, 1, Plan::Auto, true, false)
+                                             bm_batchtex, &w, f, best, false, 1, Plan::Auto, true,
+                                             false)
                     ->Unit(benchmark::kMillisecond);
         }
         for (OiioMode m : kAllOiioModes)
-            benchmark::RegisterBenchmark(("oiio/" + w.name + "/" + oiio_mode_name(m)).c_str(), bm_oiio, &w,
-                                         m, false)
+            benchmark::RegisterBenchmark(("oiio/" + w.name + "/" + oiio_mode_name(m)).c_str(),
+                                         bm_oiio, &w, m, false)
                 ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark(("oiio/" + w.name + "/trilinear/batched_api").c_str(), bm_oiio, &w,
-                                     OiioMode::Trilinear, true)
+        benchmark::RegisterBenchmark(("oiio/" + w.name + "/trilinear/batched_api").c_str(), bm_oiio,
+                                     &w, OiioMode::Trilinear, true)
             ->Unit(benchmark::kMillisecond);
         for (Isa i : isas)
             for (bool g : {false, true}) {

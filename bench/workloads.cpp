@@ -1,12 +1,11 @@
 #include "workloads.h"
 
-#include <sys/stat.h>
-
 #include <cmath>
 #include <cstdio>
+#include <sys/stat.h>
 
-#include "oiio_texture.h"
 #include "base/rng.h"
+#include "oiio_texture.h"
 #include "report/metrics.h"
 #include "report/truth.h"
 

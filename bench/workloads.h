@@ -5,6 +5,7 @@
 #include <string>
 
 #include "batchtex/batchtex.h"
+
 #include "report/scene.h"
 
 namespace batchtex::bench {

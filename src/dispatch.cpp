@@ -3,17 +3,23 @@
 #include <string>
 
 #include "batchtex/isa.h"
+
 #include "kernels/kernel_table.h"
 
 namespace batchtex {
 
 const char* isa_name(Isa isa) noexcept {
     switch (isa) {
-        case Isa::Auto: return "auto";
-        case Isa::Scalar: return "scalar";
-        case Isa::SSE4: return "sse4";
-        case Isa::AVX2: return "avx2";
-        case Isa::AVX512: return "avx512";
+        case Isa::Auto:
+            return "auto";
+        case Isa::Scalar:
+            return "scalar";
+        case Isa::SSE4:
+            return "sse4";
+        case Isa::AVX2:
+            return "avx2";
+        case Isa::AVX512:
+            return "avx512";
     }
     return "?";
 }
@@ -21,7 +27,8 @@ const char* isa_name(Isa isa) noexcept {
 Isa parse_isa(std::string_view name) {
     for (Isa i : {Isa::Auto, Isa::Scalar, Isa::SSE4, Isa::AVX2, Isa::AVX512})
         if (name == isa_name(i)) return i;
-    throw Error("unknown ISA '" + std::string(name) + "' (expected auto, scalar, sse4, avx2 or avx512)");
+    throw Error("unknown ISA '" + std::string(name) +
+                "' (expected auto, scalar, sse4, avx2 or avx512)");
 }
 
 Isa detected_isa() noexcept {
@@ -63,10 +70,14 @@ namespace detail {
 
 const KernelTable* kernel_table_for(Isa isa) noexcept {
     switch (isa) {
-        case Isa::SSE4: return &sse4::kernel_table();
-        case Isa::AVX2: return &avx2::kernel_table();
-        case Isa::AVX512: return &avx512::kernel_table();
-        default: return nullptr;
+        case Isa::SSE4:
+            return &sse4::kernel_table();
+        case Isa::AVX2:
+            return &avx2::kernel_table();
+        case Isa::AVX512:
+            return &avx512::kernel_table();
+        default:
+            return nullptr;
     }
 }
 

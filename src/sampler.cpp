@@ -23,7 +23,8 @@ constexpr size_t kChunk = 4096;
 
 void check_options(const TextureOpt& opt) {
     if (!std::isfinite(opt.lod_bias))
-        throw Error("TextureOpt: lod_bias must be finite (got " + std::to_string(opt.lod_bias) + ")");
+        throw Error("TextureOpt: lod_bias must be finite (got " + std::to_string(opt.lod_bias) +
+                    ")");
     if (!(opt.anisotropic >= 1.0f && opt.anisotropic <= reference::kMaxAnisotropy))
         throw Error("TextureOpt: anisotropic must be in [1, 64] (got " +
                     std::to_string(opt.anisotropic) + ")");
@@ -34,18 +35,24 @@ using FilterFn = void (*)(const MipPyramid&, const TextureOpt&, const reference:
 
 FilterFn reference_filter(Filter f) {
     switch (f) {
-        case Filter::Point: return &reference::point;
-        case Filter::Bilinear: return &reference::bilinear;
-        case Filter::Bicubic: return &reference::bicubic;
-        case Filter::Trilinear: return &reference::trilinear;
-        case Filter::Aniso: return &reference::aniso;
-        case Filter::EWA: return &reference::ewa;
+        case Filter::Point:
+            return &reference::point;
+        case Filter::Bilinear:
+            return &reference::bilinear;
+        case Filter::Bicubic:
+            return &reference::bicubic;
+        case Filter::Trilinear:
+            return &reference::trilinear;
+        case Filter::Aniso:
+            return &reference::aniso;
+        case Filter::EWA:
+            return &reference::ewa;
     }
     return &reference::bilinear;
 }
 
-void run_one(FilterFn fn, const MipPyramid& tex, const TextureOpt& opt,
-             const reference::Request& r, float* out) noexcept {
+void run_one(FilterFn fn, const MipPyramid& tex, const TextureOpt& opt, const reference::Request& r,
+             float* out) noexcept {
     if (!std::isfinite(r.s) || !std::isfinite(r.t)) {
         for (int c = 0; c < tex.nchannels(); ++c) out[c] = opt.fill;
         return;
@@ -75,7 +82,7 @@ namespace {
 // Runs requests [begin, end) of `in` through one filter with options `o`, writing
 // out[c * stride + i]: the kernels of one ISA, or the scalar reference.
 class Runner {
-public:
+  public:
     Runner(const MipPyramid& tex, const SampleConfig& config, Isa isa, int nchannels)
         : tex_(tex), table_(detail::kernel_table_for(isa)), nchannels_(nchannels) {
         args_.data = tex.data();
@@ -83,7 +90,8 @@ public:
         args_.nchannels = tex.nchannels();
         args_.width0 = float(tex.width());
         args_.height0 = float(tex.height());
-        for (int l = 0; l < tex.nlevels(); ++l) args_.level_offset[l] = int32_t(tex.level_offset(l));
+        for (int l = 0; l < tex.nlevels(); ++l)
+            args_.level_offset[l] = int32_t(tex.level_offset(l));
         for (int l = 0; l < detail::kMaxLevels; ++l) {
             const float ks = fpm::level_scale(tex.width(), l, tex.nlevels()),
                         kt = fpm::level_scale(tex.height(), l, tex.nlevels());
@@ -122,14 +130,15 @@ public:
         for (size_t i = begin; i != end; ++i) {
             run_one(fn, tex_, o, {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]},
                     texel);
-            for (int c = 0; c < nchannels_; ++c) out[size_t(c) * stride + i] = c < tex_nc ? texel[c] : o.fill;
+            for (int c = 0; c < nchannels_; ++c)
+                out[size_t(c) * stride + i] = c < tex_nc ? texel[c] : o.fill;
         }
     }
 
     /// SIMD width of the kernels (1 for the reference).
     int lanes() const { return table_ ? table_->lanes : 1; }
 
-private:
+  private:
     const MipPyramid& tex_;
     const detail::KernelTable* table_;
     detail::KernelArgs args_;
@@ -172,7 +181,8 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     }
     classify(m);
     // Nothing to route and the blocks already similar: run in place (Plan::On sorts anyway).
-    const bool routed = std::find(sc.bucket.begin(), sc.bucket.end(), uint8_t(0)) != sc.bucket.end();
+    const bool routed =
+        std::find(sc.bucket.begin(), sc.bucket.end(), uint8_t(0)) != sc.bucket.end();
     if (!routed && !force && !plan::sort_pays(sc.bucket.data(), m, runner.lanes())) {
         runner.run(opt, req, begin, end, result, req.n);
         return;
@@ -188,8 +198,13 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
     for (int k = 0; k < 6; ++k)
         for (size_t j = 0; j < m; ++j) sc.in[k][j] = src[k][begin + sc.order[j]];
-    const SampleRequests sorted{sc.in[0].data(), sc.in[1].data(), sc.in[2].data(),
-                                sc.in[3].data(), sc.in[4].data(), sc.in[5].data(), m};
+    const SampleRequests sorted{sc.in[0].data(),
+                                sc.in[1].data(),
+                                sc.in[2].data(),
+                                sc.in[3].data(),
+                                sc.in[4].data(),
+                                sc.in[5].data(),
+                                m};
     TextureOpt magnified = opt;
     magnified.filter = Filter::Bilinear;
     magnified.mipmap = false;
@@ -205,8 +220,8 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
 
 }  // namespace
 
-void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-            int nchannels, float* result, const SampleConfig& config) {
+void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
+            float* result, const SampleConfig& config) {
     check_options(opt);
     if (tex.nlevels() == 0) throw Error("sample: empty texture");
     if (nchannels < 1) throw Error("sample: nchannels must be at least 1");
@@ -218,17 +233,17 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     // One dispatch per call: the runner holds the ISA's table.
     const Runner runner(tex, config, isa, nchannels);
     // auto routes per request, so it always plans.
-    const bool planned = opt.auto_filter ||
-                         config.plan == SampleConfig::Plan::On ||
+    const bool planned = opt.auto_filter || config.plan == SampleConfig::Plan::On ||
                          (config.plan == SampleConfig::Plan::Auto && plan::plan_pays(opt));
     // Position order within a cost bucket paid only for ewa (bench "+locality").
-    const bool locality = config.locality ||
-                          (config.plan == SampleConfig::Plan::Auto && opt.filter == Filter::EWA);
+    const bool locality =
+        config.locality || (config.plan == SampleConfig::Plan::Auto && opt.filter == Filter::EWA);
     auto run_range = [&](size_t b, size_t e) {
         if (planned)
             run_planned(runner, tex, opt, req, b, e, result, nchannels,
                         config.plan == SampleConfig::Plan::On, locality);
-        else runner.run(opt, req, b, e, result, req.n);
+        else
+            runner.run(opt, req, b, e, result, req.n);
     };
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.

@@ -4,32 +4,46 @@ namespace batchtex {
 
 const char* wrap_name(Wrap w) noexcept {
     switch (w) {
-        case Wrap::Black: return "black";
-        case Wrap::Clamp: return "clamp";
-        case Wrap::Periodic: return "periodic";
-        case Wrap::Mirror: return "mirror";
+        case Wrap::Black:
+            return "black";
+        case Wrap::Clamp:
+            return "clamp";
+        case Wrap::Periodic:
+            return "periodic";
+        case Wrap::Mirror:
+            return "mirror";
     }
     return "?";
 }
 
 const char* filter_name(Filter f) noexcept {
     switch (f) {
-        case Filter::Point: return "point";
-        case Filter::Bilinear: return "bilinear";
-        case Filter::Bicubic: return "bicubic";
-        case Filter::Trilinear: return "trilinear";
-        case Filter::Aniso: return "aniso";
-        case Filter::EWA: return "ewa";
+        case Filter::Point:
+            return "point";
+        case Filter::Bilinear:
+            return "bilinear";
+        case Filter::Bicubic:
+            return "bicubic";
+        case Filter::Trilinear:
+            return "trilinear";
+        case Filter::Aniso:
+            return "aniso";
+        case Filter::EWA:
+            return "ewa";
     }
     return "?";
 }
 
 const char* norm_name(LevelNorm n) noexcept {
     switch (n) {
-        case LevelNorm::MaxAbs: return "max_abs";
-        case LevelNorm::Rms: return "rms";
-        case LevelNorm::Det: return "det";
-        case LevelNorm::Svd: return "svd";
+        case LevelNorm::MaxAbs:
+            return "max_abs";
+        case LevelNorm::Rms:
+            return "rms";
+        case LevelNorm::Det:
+            return "det";
+        case LevelNorm::Svd:
+            return "svd";
     }
     return "?";
 }

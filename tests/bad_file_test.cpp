@@ -3,17 +3,16 @@
 // corrupt and truncated .tx, mip chains of the wrong sizes, wrong extensions, and request
 // files whose channels hold the wrong type. Also the memory cap's exact boundary.
 // (tests/io_test.cpp covers missing, zero-length, truncated and garbage files.)
-#include <doctest/doctest.h>
-
-#include <OpenImageIO/imageio.h>
-#include <sys/wait.h>
-
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <sys/wait.h>
 #include <vector>
+
+#include <OpenImageIO/imageio.h>
+#include <doctest/doctest.h>
 
 #include "test_util.h"
 
@@ -22,7 +21,6 @@ using namespace batchtex;
 using namespace batchtex::test;
 
 namespace {
-
 
 std::string read_bytes(const std::string& path) {
     std::ifstream f(path, std::ios::binary);
@@ -57,7 +55,8 @@ std::string png_chunk(const std::string& type, const std::string& data) {
 std::string png_declaring(uint32_t w, uint32_t h) {
     std::string ihdr = be32(w) + be32(h) + std::string("\x08\x02\x00\x00\x00", 5);
     return std::string("\x89PNG\r\n\x1a\n", 8) + png_chunk("IHDR", ihdr) +
-           png_chunk("IDAT", std::string("\x78\x9c\x63\x00\x00\x00\x01\x00\x01", 9)) + png_chunk("IEND", "");
+           png_chunk("IDAT", std::string("\x78\x9c\x63\x00\x00\x00\x01\x00\x01", 9)) +
+           png_chunk("IEND", "");
 }
 
 // Both loaders refuse the file with an Error naming it; returns load_texture's message.
@@ -72,7 +71,8 @@ std::string check_refused(const std::string& path, const LoadOptions& opt = {}) 
 std::string make_tx(const std::string& name, int w, int h) {
     const std::string src = test::tmp_path(name + ".src.exr"), tx = test::tmp_path(name);
     write_image(src, test::random_image(w, h, 3, 77));
-    const std::string cmd = std::string("'") + BATCHTEX_MAKETX + "' '" + src + "' -o '" + tx + "' >/dev/null 2>&1";
+    const std::string cmd =
+        std::string("'") + BATCHTEX_MAKETX + "' '" + src + "' -o '" + tx + "' >/dev/null 2>&1";
     REQUIRE_MESSAGE(run(cmd) == 0, cmd);
     return tx;
 }
@@ -111,7 +111,9 @@ TEST_CASE("bad files: a PNG chunk declaring 1.7 GB is refused before libpng allo
     CHECK_MESSAGE(contains(e, "chunk 'tEXt' at byte 33 declares 1775154688 bytes"), e);
 }
 
-TEST_CASE("bad files: an EXR attribute declaring more bytes than the file is refused before OpenEXR reads it") {
+TEST_CASE(
+    "bad files: an EXR attribute declaring more bytes than the file is refused before OpenEXR "
+    "reads it") {
     // Found by the image fuzz target: OpenEXR allocates an attribute of unknown type at its
     // declared size.
     const std::string path = test::tmp_path("bad_attr.exr");
@@ -170,7 +172,8 @@ TEST_CASE("bad files: a corrupt or truncated .tx gives an Error naming it") {
     // checksum is never checked and such damage may load as wrong texels. The contract is
     // no crash (ASan stage) and, where the damage is detected, an Error naming the file.
     std::string corrupt = good;
-    for (size_t i = good.size() / 3; i < good.size() * 2 / 3; ++i) corrupt[i] = char(0xa5 ^ (i * 31));
+    for (size_t i = good.size() / 3; i < good.size() * 2 / 3; ++i)
+        corrupt[i] = char(0xa5 ^ (i * 31));
     const std::string path = test::tmp_path("bad_corrupt.tx");
     write_bytes(path, corrupt);
     try {
@@ -192,7 +195,9 @@ TEST_CASE("bad files: a corrupt or truncated .tx gives an Error naming it") {
 // Sets ImageWidth and ImageLength of the TIFF's IFD number `ifd` (little-endian, as
 // maketx writes) to w x h.
 void patch_tiff_size(std::string& b, int ifd, uint32_t w, uint32_t h) {
-    auto u16 = [&](size_t at) { return uint32_t(uint8_t(b[at])) | uint32_t(uint8_t(b[at + 1])) << 8; };
+    auto u16 = [&](size_t at) {
+        return uint32_t(uint8_t(b[at])) | uint32_t(uint8_t(b[at + 1])) << 8;
+    };
     auto u32 = [&](size_t at) { return u16(at) | u16(at + 2) << 16; };
     REQUIRE(b.substr(0, 2) == "II");
     size_t off = u32(4);
@@ -231,7 +236,8 @@ TEST_CASE("bad files: a .tx whose level 1 is larger than level 0 is refused befo
 
 TEST_CASE("bad files: an EXR named .png and an unknown extension") {
     const Image img = test::random_image(8, 8, 3, 3);
-    const std::string exr = test::tmp_path("bad_misnamed_src.exr"), png = test::tmp_path("bad_misnamed.png");
+    const std::string exr = test::tmp_path("bad_misnamed_src.exr"),
+                      png = test::tmp_path("bad_misnamed.png");
     write_image(exr, img);
     fs::copy_file(exr, png, fs::copy_options::overwrite_existing);
     // OIIO finds the format by content: the file loads as the EXR it is, or is an Error.
@@ -273,7 +279,8 @@ TEST_CASE("bad files: the memory cap is exact and checked before anything is rea
     // A wide 1-row texture's pyramid is twice its base, not the 4/3 of a square one.
     const std::string wide = test::tmp_path("bad_cap_wide.exr");
     write_image(wide, test::random_image(4096, 1, 1, 9));
-    const size_t wide_base = 4096 * 4, wide_chain = 8191 * 4 + MipPyramid::kTailPadding * sizeof(float);
+    const size_t wide_base = 4096 * 4,
+                 wide_chain = 8191 * 4 + MipPyramid::kTailPadding * sizeof(float);
     opt.max_bytes = wide_base + wide_base * 4 / 3;  // what a 4/3 estimate would have allowed
     CHECK(contains(error_of([&] { load_texture(wide, opt); }), "max_bytes"));
     opt.max_bytes = wide_base + wide_chain;
@@ -294,7 +301,7 @@ TEST_CASE("bad files: a request channel of the wrong type names the channel and 
         REQUIRE(out);
         OIIO::ImageSpec spec(4, 2, 6, OIIO::TypeDesc::FLOAT);
         spec.channelnames = {"s", "t", "dsdx", "dtdx", "dsdy", "dtdy"};
-        spec.channelformats = {OIIO::TypeDesc::UINT, OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::FLOAT,
+        spec.channelformats = {OIIO::TypeDesc::UINT,  OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::FLOAT,
                                OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::FLOAT};
         REQUIRE(out->open(path, spec));
         std::vector<float> px(4 * 2 * 6, 0.25f);
@@ -305,5 +312,4 @@ TEST_CASE("bad files: a request channel of the wrong type names the channel and 
     CHECK_MESSAGE(contains(e, path), e);
     CHECK_MESSAGE(contains(e, "channel 's'"), e);
     CHECK_MESSAGE(contains(e, "uint"), e);
-
 }

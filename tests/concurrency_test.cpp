@@ -3,12 +3,13 @@
 // sample() with its own options, ISA, plan and thread count, all at the same time; every
 // result must be the single-threaded one bit for bit. The TSan stage of tools/test.sh runs
 // these cases (-tc='tsan*') under ThreadSanitizer; the other stages run them as well.
-#include <doctest/doctest.h>
-
 #include <atomic>
 #include <thread>
 
+#include <doctest/doctest.h>
+
 #include "batchtex/env_sampling.h"
+
 #include "test_util.h"
 
 using namespace batchtex;
@@ -40,7 +41,9 @@ struct Job {
 
 }  // namespace
 
-TEST_CASE("tsan: one pyramid, many threads with different options and ISAs give the single-threaded results") {
+TEST_CASE(
+    "tsan: one pyramid, many threads with different options and ISAs give the single-threaded "
+    "results") {
     const MipPyramid tex(test::random_image(96, 80, 4, 31));
     test::Rng rng(32);
     const size_t n = 6000;  // two 4096-request chunks: TBB splits a call too
@@ -52,7 +55,8 @@ TEST_CASE("tsan: one pyramid, many threads with different options and ISAs give 
         const test::Footprint4 f = test::random_footprint(rng, 1e-4, 0.2, 64);
         d[0][i] = f.dsdx, d[1][i] = f.dtdx, d[2][i] = f.dsdy, d[3][i] = f.dtdy;
     }
-    const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), n};
+    const SampleRequests req{s.data(),    t.data(), d[0].data(), d[1].data(), d[2].data(),
+                             d[3].data(), n};
     const std::vector<Isa> isas = supported_isas();
     std::vector<Job> jobs;
     int k = 0;
@@ -94,7 +98,9 @@ TEST_CASE("tsan: one pyramid, many threads with different options and ISAs give 
     CHECK(mismatches.load() == 0);
 }
 
-TEST_CASE("tsan: one environment distribution, many threads sampling at once give the single-threaded results") {
+TEST_CASE(
+    "tsan: one environment distribution, many threads sampling at once give the single-threaded "
+    "results") {
     Image img(64, 32, 3);
     test::Rng rng(41);
     for (float& v : img.texels) v = float(rng.uniform());
@@ -117,7 +123,8 @@ TEST_CASE("tsan: one environment distribution, many threads sampling at once giv
         EnvJob j;
         j.cfg = {k % 2 ? EnvSampleMethod::Cdf : EnvSampleMethod::Alias, 1, isas[k / 2]};
         j.dir.resize(3 * n), j.pdf.resize(n), j.back.resize(n);
-        dist.sample(in, {j.dir.data(), j.dir.data() + n, j.dir.data() + 2 * n, j.pdf.data()}, j.cfg);
+        dist.sample(in, {j.dir.data(), j.dir.data() + n, j.dir.data() + 2 * n, j.pdf.data()},
+                    j.cfg);
         dist.pdf(j.dir.data(), j.dir.data() + n, j.dir.data() + 2 * n, n, j.back.data(), j.cfg);
         j.cfg.threads = kSplitOverTbb && k % 3 == 0 ? 2 : 1;
         jobs.push_back(std::move(j));
@@ -132,7 +139,8 @@ TEST_CASE("tsan: one environment distribution, many threads sampling at once giv
             std::vector<float> dir(3 * n), pdf(n), back(n);
             for (size_t i = 0; i < jobs.size(); ++i) {
                 const EnvJob& j = jobs[(i + size_t(c)) % jobs.size()];
-                dist.sample(in, {dir.data(), dir.data() + n, dir.data() + 2 * n, pdf.data()}, j.cfg);
+                dist.sample(in, {dir.data(), dir.data() + n, dir.data() + 2 * n, pdf.data()},
+                            j.cfg);
                 dist.pdf(dir.data(), dir.data() + n, dir.data() + 2 * n, n, back.data(), j.cfg);
                 if (dir != j.dir || pdf != j.pdf || back != j.back) mismatches.fetch_add(1);
             }

@@ -1,11 +1,13 @@
 // The direction convention (direction.h): round trips, the face table, the tie rule and
 // the solid angles.
-#include <doctest/doctest.h>
+#include "batchtex/direction.h"
 
 #include <cmath>
 
-#include "batchtex/direction.h"
+#include <doctest/doctest.h>
+
 #include "batchtex/envmap.h"
+
 #include "test_util.h"
 
 using namespace batchtex;
@@ -91,9 +93,13 @@ TEST_CASE("direction: cube ties go z over y over x, zero components count as pos
 TEST_CASE("direction: cross layout neighbours meet across cube edges") {
     // Right edge of +z meets the left edge of +x; top edge of +z meets the bottom of +y;
     // right edge of +x meets the left edge of -z; right edge of -z meets the left of -x.
-    const struct { int a; double sa, ta; int b; double sb, tb; } edges[] = {
-        {4, 1, 0.3, 0, 0, 0.3}, {4, 0.3, 0, 2, 0.3, 1}, {0, 1, 0.3, 5, 0, 0.3},
-        {5, 1, 0.3, 1, 0, 0.3}, {1, 1, 0.3, 4, 0, 0.3}, {4, 0.3, 1, 3, 0.3, 0}};
+    const struct {
+        int a;
+        double sa, ta;
+        int b;
+        double sb, tb;
+    } edges[] = {{4, 1, 0.3, 0, 0, 0.3}, {4, 0.3, 0, 2, 0.3, 1}, {0, 1, 0.3, 5, 0, 0.3},
+                 {5, 1, 0.3, 1, 0, 0.3}, {1, 1, 0.3, 4, 0, 0.3}, {4, 0.3, 1, 3, 0.3, 0}};
     for (const auto& e : edges) {
         double da[3], db[3];
         cube_to_direction(e.a, e.sa, e.ta, da);

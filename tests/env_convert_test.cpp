@@ -126,7 +126,8 @@ TEST_CASE("env convert: a constant disc image holds 4 pi times its value") {
         }
 }
 
-TEST_CASE("env convert: lat-long -> X -> lat-long round trips within the stated bounds" * doctest::test_suite("isa")) {
+TEST_CASE("env convert: lat-long -> X -> lat-long round trips within the stated bounds" *
+          doctest::test_suite("isa")) {
     // A smooth environment, 128 x 64, through each layout at its default size and back,
     // with the default filter (ewa). Error: solid-angle-weighted relative RMSE over the
     // sphere and, for the disc layouts, without the 30-degree cone around -z that their
@@ -192,7 +193,8 @@ TEST_CASE("env convert: X -> lat-long -> X round trips" * doctest::test_suite("i
     }
 }
 
-TEST_CASE("env convert: no seam at cube edges or the lat-long seam after conversion" * doctest::test_suite("isa")) {
+TEST_CASE("env convert: no seam at cube edges or the lat-long seam after conversion" *
+          doctest::test_suite("isa")) {
     TextureOpt o = opt_of(Filter::EWA);
     const EnvImage cube = convert_env(smooth_latlong(128, 64), EnvFormat::HCross, 32, o);
     const int n = 32;
@@ -259,7 +261,8 @@ TEST_CASE("env convert: envconvert command converts and reports the round trip")
     CHECK(cube.map.width() == 16);
 }
 
-TEST_CASE("env convert: disc lookups give a constant and match a function of direction" * doctest::test_suite("isa")) {
+TEST_CASE("env convert: disc lookups give a constant and match a function of direction" *
+          doctest::test_suite("isa")) {
     Rng rng(43);
     DirBatch b;
     for (int i = 0; i < 1500; ++i) {

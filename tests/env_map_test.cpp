@@ -110,7 +110,8 @@ TEST_CASE("env map: footprint Jacobians match finite differences of the mappings
     CHECK(std::isfinite(c2.dtdx));
 }
 
-TEST_CASE("env map: constant map gives the constant for every filter and layout" * doctest::test_suite("isa")) {
+TEST_CASE("env map: constant map gives the constant for every filter and layout" *
+          doctest::test_suite("isa")) {
     const float value[3] = {0.25f, 0.5f, 2.0f};
     const EnvMap maps[] = {
         EnvMap::from_latlong(constant_image(64, 32, 3, value)),
@@ -175,7 +176,8 @@ TEST_CASE("env map: invalid directions give the fill value" * doctest::test_suit
     CHECK_THROWS_AS(EnvMap().lookup(o, missing, 3, r), Error);
 }
 
-TEST_CASE("env map: lookups of a map made from a function of direction match it" * doctest::test_suite("isa")) {
+TEST_CASE("env map: lookups of a map made from a function of direction match it" *
+          doctest::test_suite("isa")) {
     const EnvMap maps[] = {latlong_of(256, 128, smooth_env), cube_of(64, smooth_env)};
     Rng rng(17);
     DirBatch b;
@@ -204,7 +206,8 @@ TEST_CASE("env map: lookups of a map made from a function of direction match it"
         }
 }
 
-TEST_CASE("env map: no seam at cube edges and corners, at the lat-long seam, at the poles" * doctest::test_suite("isa")) {
+TEST_CASE("env map: no seam at cube edges and corners, at the lat-long seam, at the poles" *
+          doctest::test_suite("isa")) {
     const EnvMap cube = cube_of(32, smooth_env);
     const EnvMap ll = latlong_of(128, 64, smooth_env);
     const double step_cube = max_inner_step(cube), step_ll = max_inner_step(ll);
@@ -286,7 +289,8 @@ TEST_CASE("env map: no seam at cube edges and corners, at the lat-long seam, at 
     }
 }
 
-TEST_CASE("env map: lat-long and cube lookups of the same environment agree" * doctest::test_suite("isa")) {
+TEST_CASE("env map: lat-long and cube lookups of the same environment agree" *
+          doctest::test_suite("isa")) {
     const EnvMap ll = latlong_of(256, 128, smooth_env);
     const EnvMap cube = cube_of(64, smooth_env);
     Rng rng(29);
@@ -362,7 +366,8 @@ TEST_CASE("env map: padded cube faces hold the face and its reprojected neighbou
     }
 }
 
-TEST_CASE("env map: conversions inside the library keep a smooth environment" * doctest::test_suite("isa")) {
+TEST_CASE("env map: conversions inside the library keep a smooth environment" *
+          doctest::test_suite("isa")) {
     const EnvMap ll = latlong_of(128, 64, smooth_env);
     const TextureOpt o = opt_of(Filter::EWA);
     const EnvMap cube = ll.to_cube(32, o);
@@ -510,7 +515,8 @@ TEST_CASE("env io: bad files and sizes give errors naming the file and the probl
     CHECK(parse_env_format("vstrip") == EnvFormat::VStrip);
 }
 
-TEST_CASE("env map: huge, infinite and NaN differentials stay inside the map's range" * doctest::test_suite("isa")) {
+TEST_CASE("env map: huge, infinite and NaN differentials stay inside the map's range" *
+          doctest::test_suite("isa")) {
     const EnvMap maps[] = {latlong_of(64, 32, smooth_env), cube_of(16, smooth_env)};
     Rng rng(31);
     DirBatch b;
@@ -549,7 +555,8 @@ TEST_CASE("env map: huge, infinite and NaN differentials stay inside the map's r
     }
 }
 
-TEST_CASE("env map: cube lookups from several threads at once build the padding once" * doctest::test_suite("isa")) {
+TEST_CASE("env map: cube lookups from several threads at once build the padding once" *
+          doctest::test_suite("isa")) {
     const EnvMap cube = cube_of(16, smooth_env);
     Rng rng(37);
     DirBatch b;

@@ -3,7 +3,7 @@
 // adversarial uniforms, zero variance, the index/coin split and the exact pmf it gives over
 // all 2^64 words, and SIMD vs the reference.
 // Set BATCHTEX_TEST_VERBOSE=1 to print every chi-square p-value.
-#include <doctest/doctest.h>
+#include "reference/env_sample.h"
 
 #include <algorithm>
 #include <cfloat>
@@ -14,10 +14,12 @@
 #include <sys/wait.h>
 #include <vector>
 
+#include <doctest/doctest.h>
+
 #include "batchtex/env_sampling.h"
+
 #include "env/env_impl.h"
 #include "kernels/env_kernels.h"
-#include "reference/env_sample.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -25,9 +27,15 @@ using namespace batchtex;
 namespace {
 
 // Names as strings (doctest's INFO prints a const char* as a pointer).
-std::string nm(Isa i) { return isa_name(i); }
-std::string nm(EnvSampleMethod m) { return env_method_name(m); }
-std::string nm(EnvLayout l) { return env_layout_name(l); }
+std::string nm(Isa i) {
+    return isa_name(i);
+}
+std::string nm(EnvSampleMethod m) {
+    return env_method_name(m);
+}
+std::string nm(EnvLayout l) {
+    return env_layout_name(l);
+}
 
 // ---- maps -------------------------------------------------------------------------------
 
@@ -38,7 +46,8 @@ Image sky_image(int w, int h, double sun_factor) {
         for (int x = 0; x < w; ++x) {
             const double up = 1 - (y + 0.5) / h;  // 1 at the top
             float* p = img.texel(x, y);
-            p[0] = float(0.1 + 0.6 * up), p[1] = float(0.2 + 0.6 * up), p[2] = float(0.4 + 0.6 * up);
+            p[0] = float(0.1 + 0.6 * up), p[1] = float(0.2 + 0.6 * up),
+            p[2] = float(0.4 + 0.6 * up);
             sum += p[1];
         }
     if (sun_factor > 0) {
@@ -95,7 +104,8 @@ std::vector<double> latlong_probabilities(const Image& img, bool compensated = f
     std::vector<double> p(size_t(img.width) * img.height), y(p.size()), band(img.height);
     double sum = 0;
     for (int r = 0; r < img.height; ++r) {
-        band[r] = (2 * kPi / img.width) * (std::cos(kPi * r / img.height) - std::cos(kPi * (r + 1) / img.height));
+        band[r] = (2 * kPi / img.width) *
+                  (std::cos(kPi * r / img.height) - std::cos(kPi * (r + 1) / img.height));
         for (int x = 0; x < img.width; ++x) {
             y[size_t(r) * img.width + x] = test_luminance(img.texel(x, r), img.nchannels);
             sum += y[size_t(r) * img.width + x] * band[r];
@@ -126,7 +136,9 @@ struct Words {
     void push(uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
         u[0].push_back(a), u[1].push_back(b), u[2].push_back(c), u[3].push_back(d);
     }
-    EnvSampleInput input() const { return {u[0].data(), u[1].data(), u[2].data(), u[3].data(), size()}; }
+    EnvSampleInput input() const {
+        return {u[0].data(), u[1].data(), u[2].data(), u[3].data(), size()};
+    }
 };
 
 struct Samples {
@@ -134,7 +146,8 @@ struct Samples {
     std::vector<uint32_t> pixel;
     explicit Samples(size_t n) : dx(n), dy(n), dz(n), pdf(n), r(n), g(n), b(n), pixel(n) {}
     EnvSampleOutput output() {
-        return {dx.data(), dy.data(), dz.data(), pdf.data(), r.data(), g.data(), b.data(), pixel.data()};
+        return {dx.data(), dy.data(), dz.data(), pdf.data(),
+                r.data(),  g.data(),  b.data(),  pixel.data()};
     }
 };
 
@@ -150,8 +163,12 @@ Samples draw(const EnvDistribution& dist, const Words& w, EnvSampleMethod m, Isa
 __extension__ typedef unsigned __int128 U128;
 
 // The 64-bit word X = u0 * 2^32 + u1 of the alias method, and back.
-U128 word_of(uint32_t u0, uint32_t u1) { return U128(u0) << 32 | u1; }
-void push_word(Words& w, U128 x, uint32_t u2, uint32_t u3) { w.push(uint32_t(x >> 32), uint32_t(x), u2, u3); }
+U128 word_of(uint32_t u0, uint32_t u1) {
+    return U128(u0) << 32 | u1;
+}
+void push_word(Words& w, U128 x, uint32_t u2, uint32_t u3) {
+    w.push(uint32_t(x >> 32), uint32_t(x), u2, u3);
+}
 
 // Where a correct split enters index i with a coin of at least c (0 <= c < 2^32): the
 // first X with X n >= i 2^64 + c 2^32, ceil((i 2^64 + c 2^32) / n) (2^64 for i = n).
@@ -232,24 +249,28 @@ std::vector<double> latlong_expected(const Image& img, bool compensated = false)
             const double c0 = kPhi0 + a * cell_phi, c1 = c0 + cell_phi;
             double o = 0;
             for (int wrap = -1; wrap <= 1; ++wrap)
-                o += overlap(col * dphi + wrap * 2 * kPi, (col + 1) * dphi + wrap * 2 * kPi, c0, c1);
+                o +=
+                    overlap(col * dphi + wrap * 2 * kPi, (col + 1) * dphi + wrap * 2 * kPi, c0, c1);
             fphi[size_t(a) * w + col] = o / dphi;
         }
     for (int b = 0; b < kNCos; ++b)
         for (int row = 0; row < h; ++row) {
             const double lo = std::cos(kPi * (row + 1) / h), hi = std::cos(kPi * row / h);
-            fcos[size_t(b) * h + row] = overlap(lo, hi, -1 + 2.0 * b / kNCos, -1 + 2.0 * (b + 1) / kNCos) / (hi - lo);
+            fcos[size_t(b) * h + row] =
+                overlap(lo, hi, -1 + 2.0 * b / kNCos, -1 + 2.0 * (b + 1) / kNCos) / (hi - lo);
         }
     std::vector<double> rowsum(size_t(h) * kNPhi, 0), e(size_t(kNPhi) * kNCos, 0);
     for (int row = 0; row < h; ++row)
         for (int a = 0; a < kNPhi; ++a)
             for (int col = 0; col < w; ++col)
-                rowsum[size_t(row) * kNPhi + a] += p[size_t(row) * w + col] * fphi[size_t(a) * w + col];
+                rowsum[size_t(row) * kNPhi + a] +=
+                    p[size_t(row) * w + col] * fphi[size_t(a) * w + col];
     for (int b = 0; b < kNCos; ++b)
         for (int row = 0; row < h; ++row)
             if (fcos[size_t(b) * h + row] > 0)
                 for (int a = 0; a < kNPhi; ++a)
-                    e[size_t(b) * kNPhi + a] += fcos[size_t(b) * h + row] * rowsum[size_t(row) * kNPhi + a];
+                    e[size_t(b) * kNPhi + a] +=
+                        fcos[size_t(b) * h + row] * rowsum[size_t(row) * kNPhi + a];
     return e;
 }
 
@@ -275,10 +296,13 @@ std::vector<double> cube_expected(const EnvMap& map, int ires) {
             for (int qb = 0; qb < ires; ++qb)
                 for (int qa = 0; qa < ires; ++qa) {
                     const double phi = kPhi0 + (a + (qa + 0.5) / ires) * cell_phi;
-                    const double c = -1 + (b + (qb + 0.5) / ires) * cell_cos, s = std::sqrt(1 - c * c);
+                    const double c = -1 + (b + (qb + 0.5) / ires) * cell_cos,
+                                 s = std::sqrt(1 - c * c);
                     double fs, ft;
-                    const int f = direction_to_cube(s * std::sin(phi), c, -s * std::cos(phi), fs, ft);
-                    const int i = std::clamp(int(fs * n), 0, n - 1), j = std::clamp(int(ft * n), 0, n - 1);
+                    const int f =
+                        direction_to_cube(s * std::sin(phi), c, -s * std::cos(phi), fs, ft);
+                    const int i = std::clamp(int(fs * n), 0, n - 1),
+                              j = std::clamp(int(ft * n), 0, n - 1);
                     acc += y[(size_t(f) * n + j) * n + i];
                 }
             e[size_t(b) * kNPhi + a] = acc * da / sum;
@@ -315,9 +339,10 @@ double chi2_pvalue(const Samples& s, const std::vector<double>& prob, const char
     }
     const double p = cells > 1 ? gamma_q(0.5 * (cells - 1), 0.5 * chi2) : 1.0;
     if (std::getenv("BATCHTEX_TEST_VERBOSE"))
-        std::printf("chi2 %-34s cells %5d  chi2 %10.2f  p %.4f  zero-cell hits %zu\n", what, cells, chi2,
-                    p, zero_hits);
-    INFO(std::string(what) << ": chi2 " << chi2 << " over " << cells << " cells, zero-cell hits " << zero_hits);
+        std::printf("chi2 %-34s cells %5d  chi2 %10.2f  p %.4f  zero-cell hits %zu\n", what, cells,
+                    chi2, p, zero_hits);
+    INFO(std::string(what) << ": chi2 " << chi2 << " over " << cells << " cells, zero-cell hits "
+                           << zero_hits);
     CHECK(zero_hits == 0);
     return zero_hits ? 0.0 : p;
 }
@@ -329,8 +354,8 @@ void chi2_all(const EnvMap& map, const std::vector<double>& prob, const char* na
     for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf})
         for (uint64_t seed : kChi2Seeds) {
             const Samples s = draw(dist, Words(n, seed * 7919 + uint64_t(m)), m);
-            const std::string what = std::string(name) + " " + env_method_name(m) + " seed " +
-                                     std::to_string(seed);
+            const std::string what =
+                std::string(name) + " " + env_method_name(m) + " seed " + std::to_string(seed);
             const double p = chi2_pvalue(s, prob, what.c_str());
             INFO(what << ": p " << p << ", Sidak alpha " << kAlpha);
             CHECK(p > kAlpha);
@@ -361,7 +386,8 @@ TEST_CASE("envsample: chi-square sky with a sun 1e5 x the mean" * doctest::test_
 
 TEST_CASE("envsample: chi-square MIS-compensated sky" * doctest::test_suite("isa")) {
     const Image img = sky_image(64, 32, 30);
-    chi2_all(EnvMap::from_latlong(img), latlong_expected(img, true), "compensated sky 64x32", kChi2N, true);
+    chi2_all(EnvMap::from_latlong(img), latlong_expected(img, true), "compensated sky 64x32",
+             kChi2N, true);
 }
 
 TEST_CASE("envsample: MIS compensation zeroes the pdf below the mean") {
@@ -383,7 +409,8 @@ TEST_CASE("envsample: MIS compensation zeroes the pdf below the mean") {
     CHECK(zeros > 0);
     // A constant map has nothing above its mean: the plain distribution stays.
     const float one[3] = {2, 2, 2};
-    const EnvDistribution flat(EnvMap::from_latlong(test::constant_image(8, 4, 3, one)), EnvDistributionOptions{true});
+    const EnvDistribution flat(EnvMap::from_latlong(test::constant_image(8, 4, 3, one)),
+                               EnvDistributionOptions{true});
     CHECK_FALSE(flat.stats().compensated);
     CHECK(flat.pixel_pdf(5) == doctest::Approx(1 / (4 * kPi)).epsilon(1e-6));
 }
@@ -416,8 +443,8 @@ TEST_CASE("envsample: chi-square cube map" * doctest::test_suite("isa")) {
 // ---- deterministic checks ---------------------------------------------------------------
 
 TEST_CASE("envsample: alias table reproduces every pixel probability") {
-    for (const Image& img : {sky_image(64, 32, 1e5), bad_image(16, 8, false), test::random_image(37, 19, 3, 4),
-                             one_lit_image(9, 7, 0, 6)}) {
+    for (const Image& img : {sky_image(64, 32, 1e5), bad_image(16, 8, false),
+                             test::random_image(37, 19, 3, 4), one_lit_image(9, 7, 0, 6)}) {
         const EnvDistribution dist(EnvMap::from_latlong(img));
         const std::vector<double> p = latlong_probabilities(img);
         const uint32_t n = dist.size();
@@ -487,8 +514,10 @@ TEST_CASE("envsample: the pdf integrates to 1 over the sphere" * doctest::test_s
         std::vector<float> x, y, z;
         for (int b = 0; b < ncos; ++b)
             for (int a = 0; a < nphi; ++a) {
-                const double c = -1 + 2 * (b + 0.5) / ncos, s = std::sqrt(1 - c * c), phi = 2 * kPi * (a + 0.5) / nphi;
-                x.push_back(float(s * std::sin(phi))), y.push_back(float(c)), z.push_back(float(-s * std::cos(phi)));
+                const double c = -1 + 2 * (b + 0.5) / ncos, s = std::sqrt(1 - c * c),
+                             phi = 2 * kPi * (a + 0.5) / nphi;
+                x.push_back(float(s * std::sin(phi))), y.push_back(float(c)),
+                    z.push_back(float(-s * std::cos(phi)));
             }
         std::vector<float> pdf(x.size());
         dist.pdf(x.data(), y.data(), z.data(), x.size(), pdf.data());
@@ -512,14 +541,16 @@ void check_sample_pdf(const EnvMap& map) {
                 const Words w(big ? 100000 : 50000, 11);
                 const Samples s = draw(dist, w, m, isa);
                 std::vector<float> pdf(w.size());
-                dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data(), EnvSampleConfig{m, 0, isa});
+                dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), pdf.data(),
+                         EnvSampleConfig{m, 0, isa});
                 size_t scalar_moved = 0, unequal = 0, zero = 0, not_pixel = 0, not_unit = 0;
                 for (size_t i = 0; i < w.size(); ++i) {
                     unequal += pdf[i] != s.pdf[i];
                     zero += !(s.pdf[i] > 0.0f);
                     not_pixel += dist.pixel_pdf(s.pixel[i]) != s.pdf[i];
-                    const double len = std::sqrt(double(s.dx[i]) * s.dx[i] + double(s.dy[i]) * s.dy[i] +
-                                                 double(s.dz[i]) * s.dz[i]);
+                    const double len =
+                        std::sqrt(double(s.dx[i]) * s.dx[i] + double(s.dy[i]) * s.dy[i] +
+                                  double(s.dz[i]) * s.dz[i]);
                     not_unit += !(std::fabs(len - 1) < 1e-6);
                     if (dist.pixel_of(s.dx[i], s.dy[i], s.dz[i]) != s.pixel[i]) ++scalar_moved;
                 }
@@ -580,7 +611,8 @@ TEST_CASE("envsample: adversarial uniforms never pick a zero-weight pixel") {
     for (const Image& img : maps) {
         const EnvDistribution dist(EnvMap::from_latlong(img));
         const uint32_t n = dist.size();
-        std::vector<uint32_t> edges = {0, 1, 2, UINT32_MAX, UINT32_MAX - 1, 0x80000000u, 0x7FFFFFFFu};
+        std::vector<uint32_t> edges = {0,           1,          2, UINT32_MAX, UINT32_MAX - 1,
+                                       0x80000000u, 0x7FFFFFFFu};
         // Alias index edges: the first 64-bit word of each index and where its coin crosses
         // the threshold, and their neighbours (u0:u1 together).
         std::vector<U128> alias_words;
@@ -603,13 +635,15 @@ TEST_CASE("envsample: adversarial uniforms never pick a zero-weight pixel") {
         for (size_t e = 0; e < edges.size(); ++e)
             for (size_t c = 0; c < 8; ++c) {
                 const size_t ci = (e * 8 + c) % coins.size();
-                w.push(edges[e], coins[ci], edges[(e + c) % edges.size()], coins[(ci * 7) % coins.size()]);
+                w.push(edges[e], coins[ci], edges[(e + c) % edges.size()],
+                       coins[(ci * 7) % coins.size()]);
             }
         for (uint32_t c : coins) w.push(0, c, 0, UINT32_MAX), w.push(UINT32_MAX, c, UINT32_MAX, 0);
         for (size_t e = 0; e < alias_words.size(); ++e)  // (2^64 and -1 wrap to the far end)
             push_word(w, alias_words[e], edges[e % edges.size()], coins[e % coins.size()]);
         // A 2^16 sweep of u0 with a few coins.
-        for (uint32_t a = 0; a < 65536; ++a) w.push(a << 16 | a, coins[a % coins.size()], a * 2654435761u, ~a);
+        for (uint32_t a = 0; a < 65536; ++a)
+            w.push(a << 16 | a, coins[a % coins.size()], a * 2654435761u, ~a);
         for (Isa isa : supported_isas())
             for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
                 const Samples s = draw(dist, w, m, isa);
@@ -714,12 +748,15 @@ TEST_CASE("envsample: the alias index over all 2^64 words of a 2412x1206 table, 
     // [ceil(i 2^64 / n), ceil((i + 1) 2^64 / n)), floor or ceil of 2^64 / n of them.
     const uint32_t n = 2412u * 1206u;
     std::vector<uint32_t> identity(size_t(n) * detail::EnvTables::kAliasStride, 0);
-    for (uint32_t i = 0; i < n; ++i) identity[size_t(i) * detail::EnvTables::kAliasStride] = UINT32_MAX,
-                                     identity[size_t(i) * detail::EnvTables::kAliasStride + 1] = i;
+    for (uint32_t i = 0; i < n; ++i)
+        identity[size_t(i) * detail::EnvTables::kAliasStride] = UINT32_MAX,
+                             identity[size_t(i) * detail::EnvTables::kAliasStride + 1] = i;
     detail::EnvTables t;
     t.n = n;
     t.alias = identity.data();
-    auto pick = [&](U128 x) { return reference::env_pick_alias(t, uint32_t(x >> 32), uint32_t(x)); };
+    auto pick = [&](U128 x) {
+        return reference::env_pick_alias(t, uint32_t(x >> 32), uint32_t(x));
+    };
     size_t wrong = 0;
     U128 a = 0;
     for (uint32_t i = 0; i < n; ++i) {
@@ -728,7 +765,8 @@ TEST_CASE("envsample: the alias index over all 2^64 words of a 2412x1206 table, 
         wrong += pick(next - 1) != i;
         a = next;
     }
-    INFO(wrong << " of " << 2 * size_t(n) << " first and last words of an index picked another one");
+    INFO(wrong << " of " << 2 * size_t(n)
+               << " first and last words of an index picked another one");
     CHECK(wrong == 0);
 }
 
@@ -780,7 +818,8 @@ TEST_CASE("envsample: the alias method's exact pmf over all 2^64 words is the pd
         terms[ali] += ali != i;
         auto check = [&](U128 x, uint32_t k) {
             wrong += reference::env_pick_alias(t, uint32_t(x >> 32), uint32_t(x)) != k;
-            if (i % 13 == 0) push_word(w, x, uint32_t(x) * 2654435761u, uint32_t(x >> 32)), want.push_back(k);
+            if (i % 13 == 0)
+                push_word(w, x, uint32_t(x) * 2654435761u, uint32_t(x >> 32)), want.push_back(k);
         };
         if (b > a) check(a, i), check(b - 1, i);
         if (a_next > b) check(b, ali), check(a_next - 1, ali);
@@ -792,18 +831,21 @@ TEST_CASE("envsample: the alias method's exact pmf over all 2^64 words is the pd
         const Samples s = draw(dist, w, EnvSampleMethod::Alias, isa);
         size_t differ = 0;
         for (size_t i = 0; i < w.size(); ++i) differ += s.pixel[i] != want[i];
-        INFO(nm(isa) << ": " << differ << " of " << w.size() << " boundary words picked another pixel");
+        INFO(nm(isa) << ": " << differ << " of " << w.size()
+                     << " boundary words picked another pixel");
         CHECK(differ == 0);
     }
     size_t bad = 0;
     double worst = 0;
     for (uint32_t k = 0; k < n; ++k) {
-        const double p = count[k] * 0x1.0p-64, want_p = double(dist.pixel_pdf(k)) * dist.pixel_solid_angle(k);
+        const double p = count[k] * 0x1.0p-64,
+                     want_p = double(dist.pixel_pdf(k)) * dist.pixel_solid_angle(k);
         const double tol = 0x1.0p-23 * want_p + terms[k] * 0x1.0p-32 / n;
         bad += !(std::fabs(p - want_p) <= tol);
         if (want_p > 0) worst = std::max(worst, std::fabs(p / want_p - 1));
     }
-    INFO("worst relative error of the sampled pmf " << worst << ", " << bad << " of " << n << " pixels off");
+    INFO("worst relative error of the sampled pmf " << worst << ", " << bad << " of " << n
+                                                    << " pixels off");
     CHECK(bad == 0);
 }
 
@@ -822,14 +864,17 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
         test::Rng rng(5);
         std::vector<float> x, y, z;
         for (int i = 0; i < 20000; ++i)
-            x.push_back(float(rng.uniform(-2, 2))), y.push_back(float(rng.uniform(-2, 2))), z.push_back(float(rng.uniform(-2, 2)));
+            x.push_back(float(rng.uniform(-2, 2))), y.push_back(float(rng.uniform(-2, 2))),
+                z.push_back(float(rng.uniform(-2, 2)));
         for (float v : {0.0f, NAN, INFINITY, 1e30f, -1e-30f})
-            x.push_back(v), y.push_back(v == 1e30f ? 1e30f : 0.0f), z.push_back(v == -1e-30f ? 1e-30f : 0.0f);
+            x.push_back(v), y.push_back(v == 1e30f ? 1e30f : 0.0f),
+                z.push_back(v == -1e-30f ? 1e-30f : 0.0f);
         x.insert(x.end(), ref.dx.begin(), ref.dx.end());
         y.insert(y.end(), ref.dy.begin(), ref.dy.end());
         z.insert(z.end(), ref.dz.begin(), ref.dz.end());
         std::vector<float> pref(x.size());
-        dist.pdf(x.data(), y.data(), z.data(), x.size(), pref.data(), EnvSampleConfig{EnvSampleMethod::Alias, 1, Isa::Scalar});
+        dist.pdf(x.data(), y.data(), z.data(), x.size(), pref.data(),
+                 EnvSampleConfig{EnvSampleMethod::Alias, 1, Isa::Scalar});
         for (Isa isa : supported_isas()) {
             const Samples s = draw(dist, w, EnvSampleMethod::Alias, isa, 2);
             size_t far = 0;
@@ -840,15 +885,17 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
                 REQUIRE(s.pdf[i] == ref.pdf[i]);
                 REQUIRE((s.r[i] == ref.r[i] || (std::isnan(s.r[i]) && std::isnan(ref.r[i]))));
                 REQUIRE((s.b[i] == ref.b[i] || (std::isnan(s.b[i]) && std::isnan(ref.b[i]))));
-                const double e = std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
-                                           std::fabs(s.dz[i] - ref.dz[i])});
+                const double e =
+                    std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
+                              std::fabs(s.dz[i] - ref.dz[i])});
                 if (e > 2e-6) ++far;  // the stated bound (one path moved the point)
                 worst = std::max(worst, e);
             }
             INFO(nm(isa) << ": worst direction error " << worst << ", " << far << " beyond 2e-6");
             CHECK(far == 0);
             std::vector<float> p(x.size());
-            dist.pdf(x.data(), y.data(), z.data(), x.size(), p.data(), EnvSampleConfig{EnvSampleMethod::Alias, 2, isa});
+            dist.pdf(x.data(), y.data(), z.data(), x.size(), p.data(),
+                     EnvSampleConfig{EnvSampleMethod::Alias, 2, isa});
             size_t differ = 0;
             for (size_t i = 0; i < x.size(); ++i) {
                 if (p[i] != pref[i]) ++differ;
@@ -873,14 +920,15 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
                            // Wide and tall: the guard band at its widest (the error bound
                            // grows with the size), on a sample of the pixels.
                            EnvMap::from_latlong(test::random_image(4096, 4, 1, 48)),
-                           EnvMap::from_latlong(test::random_image(4, 2048, 1, 49)), cube_map(2, 47)};
+                           EnvMap::from_latlong(test::random_image(4, 2048, 1, 49)),
+                           cube_map(2, 47)};
     for (const EnvMap& map : maps) {
         const EnvDistribution dist(map);
         const detail::EnvTables& t = dist.impl().t;
         const uint32_t n = dist.size();
         // In-pixel words: the extremes, the top 24-bit steps, and the guard band's edges.
-        std::vector<uint32_t> in_pixel = {0u, 1u, 255u, 256u, 0x7FFFFFFFu, 0x80000000u,
-                                          0xFFFFFEFFu, 0xFFFFFF00u, UINT32_MAX};
+        std::vector<uint32_t> in_pixel = {
+            0u, 1u, 255u, 256u, 0x7FFFFFFFu, 0x80000000u, 0xFFFFFEFFu, 0xFFFFFF00u, UINT32_MAX};
         for (float b : {t.lo_u, t.hi_u, t.lo_v, t.hi_v}) {
             const uint32_t e = uint32_t(std::min(4294967295.0, std::ldexp(double(b), 32)));
             for (int d : {-256, 0, 256}) in_pixel.push_back(e + uint32_t(d));
@@ -896,8 +944,12 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
         for (uint32_t k = 0; k < n; k = k + step < n || k == n - 1 ? k + step : n - 1) {
             const U128 first = first_word(k, 0, n), end = first_word(uint64_t(k) + 1, 0, n);
             const U128 b = first_word(k, dist.alias_threshold(k), n);
-            const U128 picks[6] = {first, end - 1, b - (b > first), b - (b == end),
-                                   word_of(uint32_t(first >> 32), 0), word_of(uint32_t((end - 1) >> 32), UINT32_MAX)};
+            const U128 picks[6] = {first,
+                                   end - 1,
+                                   b - (b > first),
+                                   b - (b == end),
+                                   word_of(uint32_t(first >> 32), 0),
+                                   word_of(uint32_t((end - 1) >> 32), UINT32_MAX)};
             for (U128 x : picks)
                 for (uint32_t u2 : in_pixel)
                     for (uint32_t u3 : in_pixel) push_word(w, x, u2, u3);
@@ -907,7 +959,8 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
             for (Isa isa : supported_isas()) {
                 const Samples s = isa == Isa::Scalar ? ref : draw(dist, w, m, isa, 1);
                 std::vector<float> back(w.size());
-                dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), back.data(), EnvSampleConfig{m, 1, isa});
+                dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), back.data(),
+                         EnvSampleConfig{m, 1, isa});
                 size_t pdf_differs = 0, not_pixel = 0, moved = 0, far = 0, not_ref = 0;
                 double worst = 0;
                 for (size_t i = 0; i < w.size(); ++i) {
@@ -915,13 +968,15 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
                     not_pixel += dist.pixel_pdf(s.pixel[i]) != s.pdf[i];
                     moved += dist.pixel_of(s.dx[i], s.dy[i], s.dz[i]) != s.pixel[i];
                     not_ref += s.pixel[i] != ref.pixel[i] || s.pdf[i] != ref.pdf[i];
-                    const double e = std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
-                                               std::fabs(s.dz[i] - ref.dz[i])});
+                    const double e =
+                        std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
+                                  std::fabs(s.dz[i] - ref.dz[i])});
                     far += !(e <= 2e-6);
                     worst = std::max(worst, e);
                 }
-                INFO(nm(isa) << " " << nm(m) << " on " << nm(map.layout()) << " " << map.width() << "x"
-                             << map.height() << ", " << w.size() << " samples: worst direction error " << worst);
+                INFO(nm(isa) << " " << nm(m) << " on " << nm(map.layout()) << " " << map.width()
+                             << "x" << map.height() << ", " << w.size()
+                             << " samples: worst direction error " << worst);
                 CHECK(pdf_differs == 0);  // pdf(sample direction) == sample pdf, exactly
                 CHECK(not_pixel == 0);
                 CHECK(moved == 0);  // the direction's pixel is the one returned
@@ -932,7 +987,8 @@ TEST_CASE("envsample: extreme and edge words keep the pixel, pdf and direction o
     }
 }
 
-TEST_CASE("envsample: a pixel whose float pdf underflows next to an infinite one is never sampled") {
+TEST_CASE(
+    "envsample: a pixel whose float pdf underflows next to an infinite one is never sampled") {
     // Fuzz finding (tests/fuzz/regressions/env/cdf_pdf_underflow_next_to_inf): the cdf
     // method's u1 = 0 took the first column of positive double weight, whose float pdf was 0.
     Image img(8, 4, 3);
@@ -947,12 +1003,14 @@ TEST_CASE("envsample: a pixel whose float pdf underflows next to an infinite one
     }
     Words w;
     for (uint32_t a = 0; a < 4096; ++a)
-        for (uint32_t c : {0u, 1u, 0x80000000u, UINT32_MAX}) w.push(a << 20 | a, c, a * 2654435761u, c);
+        for (uint32_t c : {0u, 1u, 0x80000000u, UINT32_MAX})
+            w.push(a << 20 | a, c, a * 2654435761u, c);
     for (Isa isa : supported_isas())
         for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
             const Samples s = draw(dist, w, m, isa);
             size_t bad = 0;
-            for (size_t i = 0; i < w.size(); ++i) bad += !(s.pdf[i] > 0.0f) || s.pixel[i] != 5 + 2 * 8;
+            for (size_t i = 0; i < w.size(); ++i)
+                bad += !(s.pdf[i] > 0.0f) || s.pixel[i] != 5 + 2 * 8;
             INFO(nm(isa) << " " << nm(m));
             CHECK(bad == 0);
         }
@@ -990,7 +1048,8 @@ TEST_CASE("envsample: vector sin, cos and atan2 accuracy on every ISA") {
     }
 }
 
-TEST_CASE("envsample: results do not depend on threads and bad calls throw" * doctest::test_suite("isa")) {
+TEST_CASE("envsample: results do not depend on threads and bad calls throw" *
+          doctest::test_suite("isa")) {
     const EnvDistribution dist(EnvMap::from_latlong(sky_image(128, 64, 1e5)));
     const Words w(30000, 2);
     for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
@@ -1034,8 +1093,10 @@ TEST_CASE("envsample: the envsample and envpdf commands agree and follow the con
     // Lit only at the image centre: every sample looks along +z.
     Image img(64, 32, 3);
     for (int y = 15; y <= 16; ++y)
-        for (int x = 31; x <= 32; ++x) img.texel(x, y)[0] = img.texel(x, y)[1] = img.texel(x, y)[2] = 1;
-    const std::string map = test::tmp_path("env_centre.exr"), samples = test::tmp_path("env_samples.exr");
+        for (int x = 31; x <= 32; ++x)
+            img.texel(x, y)[0] = img.texel(x, y)[1] = img.texel(x, y)[2] = 1;
+    const std::string map = test::tmp_path("env_centre.exr"),
+                      samples = test::tmp_path("env_samples.exr");
     const std::string pdfs = test::tmp_path("env_pdf.exr"), log = test::tmp_path("env_cli.txt");
     write_image(map, img);
     int rc = run_cli("envsample '" + map + "' -n 3000 --seed 5 -o '" + samples + "'", log);
@@ -1051,7 +1112,8 @@ TEST_CASE("envsample: the envsample and envpdf commands agree and follow the con
             continue;
         }
         REQUIRE(s.channels[2][i] > 0.99f);
-        REQUIRE(s.channels[3][i] == dist.pixel_pdf(dist.pixel_of(s.channels[0][i], s.channels[1][i], s.channels[2][i])));
+        REQUIRE(s.channels[3][i] == dist.pixel_pdf(dist.pixel_of(s.channels[0][i], s.channels[1][i],
+                                                                 s.channels[2][i])));
         REQUIRE(s.channels[4][i] == 1.0f);
     }
     rc = run_cli("envpdf '" + map + "' '" + samples + "' -o '" + pdfs + "'", log);
@@ -1070,13 +1132,19 @@ TEST_CASE("envsample: envpdf gives envsample's pdf with and without --mis-compen
     // compensated pdfs differ from the plain ones at most sampled directions. (--method is
     // accepted as envsample takes it; both methods have the same pdf.)
     const Image img = sky_image(64, 32, 0);
-    const std::string map = test::tmp_path("env_sky_mis.exr"), log = test::tmp_path("env_cli_mis.txt");
-    const std::string samples = test::tmp_path("env_mis_samples.exr"), pdfs = test::tmp_path("env_mis_pdf.exr");
+    const std::string map = test::tmp_path("env_sky_mis.exr"),
+                      log = test::tmp_path("env_cli_mis.txt");
+    const std::string samples = test::tmp_path("env_mis_samples.exr"),
+                      pdfs = test::tmp_path("env_mis_pdf.exr");
     write_image(map, img);
     const size_t n = 5000;
-    int rc = run_cli("envsample '" + map + "' -n " + std::to_string(n) + " --seed 9 --mis-compensation -o '" + samples + "'", log);
+    int rc = run_cli("envsample '" + map + "' -n " + std::to_string(n) +
+                         " --seed 9 --mis-compensation -o '" + samples + "'",
+                     log);
     REQUIRE_MESSAGE(rc == 0, slurp(log));
-    rc = run_cli("envpdf '" + map + "' '" + samples + "' --mis-compensation --method cdf -o '" + pdfs + "'", log);
+    rc = run_cli(
+        "envpdf '" + map + "' '" + samples + "' --mis-compensation --method cdf -o '" + pdfs + "'",
+        log);
     REQUIRE_MESSAGE(rc == 0, slurp(log));
     const ChannelArrays s = read_named_channels(samples, {"dx", "dy", "dz", "pdf"});
     const ChannelArrays p = read_named_channels(pdfs, {"pdf"});

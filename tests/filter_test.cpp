@@ -1,7 +1,7 @@
 // Properties of the scalar reference filters, through the public batch API.
-#include <doctest/doctest.h>
-
 #include <cmath>
+
+#include <doctest/doctest.h>
 
 #include "reference/reference.h"
 #include "test_util.h"
@@ -19,7 +19,8 @@ TextureOpt opt_for(Filter f, Wrap w) {
 
 }  // namespace
 
-TEST_CASE("filters: a constant texture gives the constant for any footprint" * doctest::test_suite("isa")) {
+TEST_CASE("filters: a constant texture gives the constant for any footprint" *
+          doctest::test_suite("isa")) {
     const float value[4] = {0.25f, 0.5f, 0.75f, 1.0f};
     for (const auto& wh : {std::pair{64, 64}, {37, 100}, {1, 1}, {1, 9}}) {
         const int w = wh.first, h = wh.second;  // CAPTURE cannot take a structured binding
@@ -35,20 +36,23 @@ TEST_CASE("filters: a constant texture gives the constant for any footprint" * d
                 for (int it = 0; it < 300; ++it) {
                     const test::Footprint4 fp = test::random_footprint(rng, 1e-6, 10.0, 1e4);
                     const float s = float(rng.uniform(-3, 4)), t = float(rng.uniform(-3, 4));
-                    const auto r = test::sample1(tex, opt, s, t, fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
-                    for (int c = 0; c < 4; ++c) REQUIRE(r[c] == doctest::Approx(value[c]).epsilon(1e-5));
+                    const auto r =
+                        test::sample1(tex, opt, s, t, fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
+                    for (int c = 0; c < 4; ++c)
+                        REQUIRE(r[c] == doctest::Approx(value[c]).epsilon(1e-5));
                 }
             }
     }
 }
 
-TEST_CASE("filters: black wrap keeps the constant inside, away from the border" * doctest::test_suite("isa")) {
+TEST_CASE("filters: black wrap keeps the constant inside, away from the border" *
+          doctest::test_suite("isa")) {
     const float value[1] = {0.5f};
     const MipPyramid tex(test::constant_image(256, 256, 1, value));
     test::Rng rng(5);
     for (Filter f : kAllFilters) {
         const std::string fname = filter_name(f);
-                INFO(fname);
+        INFO(fname);
         for (int it = 0; it < 200; ++it) {
             // Footprint at most ~1/64 of the texture, centre at least 1/4 from the edge.
             const test::Footprint4 fp = test::random_footprint(rng, 1e-5, 1.0 / 256, 4);
@@ -60,27 +64,31 @@ TEST_CASE("filters: black wrap keeps the constant inside, away from the border" 
     }
 }
 
-TEST_CASE("filters: bilinear, bicubic and point reproduce texel values at texel centres" * doctest::test_suite("isa")) {
+TEST_CASE("filters: bilinear, bicubic and point reproduce texel values at texel centres" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(37, 20, 3, 9));
     const ImageView base = tex.level(0);
-    for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Bicubic, Filter::Trilinear,
-                     Filter::Aniso})
+    for (Filter f :
+         {Filter::Point, Filter::Bilinear, Filter::Bicubic, Filter::Trilinear, Filter::Aniso})
         for (Wrap wrap : kAllWraps) {
             const std::string fname = filter_name(f);
-                INFO(fname);
+            INFO(fname);
             const std::string wname = wrap_name(wrap);
-                INFO(wname);
+            INFO(wname);
             for (int y = 0; y < base.height; ++y)
                 for (int x = 0; x < base.width; ++x) {
                     const float s = (x + 0.5f) / base.width, t = (y + 0.5f) / base.height;
                     const auto r = test::sample1(tex, opt_for(f, wrap), s, t, 0, 0, 0, 0);
                     // Absolute 1e-5: u = s * w - 0.5 rounds, so a neighbour can get a weight ~1e-6.
-                    for (int c = 0; c < 3; ++c) REQUIRE(r[c] == doctest::Approx(base.texel(x, y)[c]).epsilon(1e-5).scale(1.0));
+                    for (int c = 0; c < 3; ++c)
+                        REQUIRE(r[c] ==
+                                doctest::Approx(base.texel(x, y)[c]).epsilon(1e-5).scale(1.0));
                 }
         }
 }
 
-TEST_CASE("filters: trilinear at an integer level equals bilinear on that level" * doctest::test_suite("isa")) {
+TEST_CASE("filters: trilinear at an integer level equals bilinear on that level" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(128, 64, 2, 4));
     test::Rng rng(3);
     for (int level = 0; level < tex.nlevels(); ++level) {
@@ -96,13 +104,15 @@ TEST_CASE("filters: trilinear at an integer level equals bilinear on that level"
                 float expect[4];
                 reference::bilinear_at(tex, level, s, t, tri, expect);
                 // Equal on the scalar path; within FMA rounding on the kernels.
-                for (int c = 0; c < 2; ++c) REQUIRE(r[c] == doctest::Approx(expect[c]).epsilon(1e-6));
+                for (int c = 0; c < 2; ++c)
+                    REQUIRE(r[c] == doctest::Approx(expect[c]).epsilon(1e-6));
             }
         }
     }
 }
 
-TEST_CASE("filters: magnified requests reduce to bilinear on level 0" * doctest::test_suite("isa")) {
+TEST_CASE("filters: magnified requests reduce to bilinear on level 0" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(50, 50, 4, 8));
     test::Rng rng(12);
     for (int it = 0; it < 200; ++it) {
@@ -113,7 +123,7 @@ TEST_CASE("filters: magnified requests reduce to bilinear on level 0" * doctest:
         const auto expect = test::sample1(tex, bil, s, t, 0, 0, 0, 0);
         for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::Bilinear}) {
             const std::string fname = filter_name(f);
-                INFO(fname);
+            INFO(fname);
             const auto r = test::sample1(tex, opt_for(f, Wrap::Mirror), s, t, fp.dsdx, fp.dtdx,
                                          fp.dsdy, fp.dtdy);
             for (int c = 0; c < 4; ++c) REQUIRE(r[c] == expect[c]);
@@ -121,7 +131,8 @@ TEST_CASE("filters: magnified requests reduce to bilinear on level 0" * doctest:
     }
 }
 
-TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe" * doctest::test_suite("isa")) {
+TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(64, 64, 3, 21));
     test::Rng rng(2);
     for (int it = 0; it < 200; ++it) {
@@ -135,7 +146,8 @@ TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe" * do
     }
 }
 
-TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian convolution" * doctest::test_suite("isa")) {
+TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian convolution" *
+          doctest::test_suite("isa")) {
     const int n = 64;
     const MipPyramid tex(test::random_image(n, n, 1, 33));
     test::Rng rng(4);
@@ -160,8 +172,8 @@ TEST_CASE("filters: ewa of an isotropic footprint matches a direct Gaussian conv
                     full_w += w;
                     cut += w_cut * v, cut_w += w_cut;
                 }
-            const auto r = test::sample1(tex, opt_for(Filter::EWA, Wrap::Periodic), s, t, k / n, 0,
-                                         0, k / n);
+            const auto r =
+                test::sample1(tex, opt_for(Filter::EWA, Wrap::Periodic), s, t, k / n, 0, 0, k / n);
             // Same Gaussian, same cut (less its edge value): equal to float rounding.
             REQUIRE(r[0] == doctest::Approx(cut / cut_w).epsilon(1e-5));
             // The untruncated Gaussian: the cut changes the weights by at most ~5% of the mass.
@@ -178,15 +190,15 @@ TEST_CASE("filters: wrap modes at and beyond the borders" * doctest::test_suite(
     const float fp[4] = {0.01f, 0.002f, -0.003f, 0.02f};
     for (Filter f : kAllFilters) {
         const std::string fname = filter_name(f);
-                INFO(fname);
+        INFO(fname);
         for (float s : coords)
             for (float t : coords) {
                 CAPTURE(s);
                 CAPTURE(t);
                 // ks, kt: the sign of the s- and t-derivatives (a mirror image flips them).
                 auto at = [&](Wrap w, float ss, float tt, float ks = 1, float kt = 1) {
-                    return test::sample1(tex, opt_for(f, w), ss, tt, ks * fp[0], kt * fp[1], ks * fp[2],
-                                         kt * fp[3]);
+                    return test::sample1(tex, opt_for(f, w), ss, tt, ks * fp[0], kt * fp[1],
+                                         ks * fp[2], kt * fp[3]);
                 };
                 const auto p = at(Wrap::Periodic, s, t);
                 const auto p1 = at(Wrap::Periodic, s + 1, t - 3);
@@ -216,7 +228,8 @@ TEST_CASE("filters: wrap modes at and beyond the borders" * doctest::test_suite(
     bil.swrap = bil.twrap = Wrap::Black;
     CHECK(test::sample1(tex, bil, -0.5f, t, 0, 0, 0, 0)[0] == 0.0f);
     CHECK(test::sample1(tex, bil, 1e7f, t, 0, 0, 0, 0)[0] == 0.0f);
-    CHECK(test::sample1(tex, bil, 0.0f, t, 0, 0, 0, 0)[0] == doctest::Approx(0.5 * base.texel(0, 3)[0]));
+    CHECK(test::sample1(tex, bil, 0.0f, t, 0, 0, 0, 0)[0] ==
+          doctest::Approx(0.5 * base.texel(0, 3)[0]));
     // Mixed per-axis wrap: periodic in s, black in t.
     TextureOpt mixed = opt_for(Filter::Bilinear, Wrap::Periodic);
     mixed.twrap = Wrap::Black;
@@ -225,17 +238,20 @@ TEST_CASE("filters: wrap modes at and beyond the borders" * doctest::test_suite(
           doctest::Approx(base.texel(0, 3)[0]));
 }
 
-TEST_CASE("filters: results stay within the texture's range (no negative lobes)" * doctest::test_suite("isa")) {
+TEST_CASE("filters: results stay within the texture's range (no negative lobes)" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(40, 30, 1, 77));
     test::Rng rng(8);
-    for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
+    for (Filter f :
+         {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
         for (Wrap w : kAllWraps) {
             const std::string fname = filter_name(f);
-                INFO(fname);
+            INFO(fname);
             for (int it = 0; it < 300; ++it) {
                 const test::Footprint4 fp = test::random_footprint(rng, 1e-4, 2.0, 100);
-                const auto r = test::sample1(tex, opt_for(f, w), float(rng.uniform(-1, 2)),
-                                             float(rng.uniform(-1, 2)), fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
+                const auto r =
+                    test::sample1(tex, opt_for(f, w), float(rng.uniform(-1, 2)),
+                                  float(rng.uniform(-1, 2)), fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
                 REQUIRE(r[0] >= 0.0f);
                 REQUIRE(r[0] <= 1.0f);
             }
@@ -256,14 +272,17 @@ struct Batch {
     }
 };
 
-std::vector<float> run_batch(const MipPyramid& tex, const TextureOpt& opt, const Batch& b, Isa isa) {
+std::vector<float> run_batch(const MipPyramid& tex, const TextureOpt& opt, const Batch& b,
+                             Isa isa) {
     std::vector<float> out(size_t(tex.nchannels()) * b.s.size());
     sample(tex, opt, b.view(), tex.nchannels(), out.data(), SampleConfig{1, isa});
     return out;
 }
 
 // A coordinate in [0, 1) on a 2^-20 grid, so that its mirror images 2 - s and -s are exact.
-float grid_coord(test::Rng& rng) { return std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20); }
+float grid_coord(test::Rng& rng) {
+    return std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
+}
 
 }  // namespace
 
@@ -288,8 +307,8 @@ TEST_CASE("filters: under mirror wrap a request equals its mirror images in s an
     for (Isa isa : supported_isas())
         for (Filter f : kAllFilters)
             for (auto [sw, tw] : wraps) {
-                const std::string iname = isa_name(isa), fname = filter_name(f), sname = wrap_name(sw),
-                                  tname = wrap_name(tw);
+                const std::string iname = isa_name(isa), fname = filter_name(f),
+                                  sname = wrap_name(sw), tname = wrap_name(tw);
                 INFO(iname << " " << fname << " " << sname << "/" << tname);
                 TextureOpt opt = opt_for(f, sw);
                 opt.twrap = tw;
@@ -303,11 +322,15 @@ TEST_CASE("filters: under mirror wrap a request equals its mirror images in s an
                     double worst = 0;
                     size_t at = 0;
                     for (size_t k = 0; k < a.size(); ++k)
-                        if (std::abs(double(a[k]) - b[k]) > worst) worst = std::abs(double(a[k]) - b[k]), at = k;
+                        if (std::abs(double(a[k]) - b[k]) > worst)
+                            worst = std::abs(double(a[k]) - b[k]), at = k;
                     const size_t i = at % orig.s.size();
-                    INFO("image " << (m == &img_s ? "s" : m == &img_t ? "t" : "st") << ", request " << i
-                                  << ": s " << orig.s[i] << " t " << orig.t[i] << " d " << orig.d[0][i]
-                                  << " " << orig.d[1][i] << " " << orig.d[2][i] << " " << orig.d[3][i]);
+                    INFO("image " << (m == &img_s   ? "s"
+                                      : m == &img_t ? "t"
+                                                    : "st")
+                                  << ", request " << i << ": s " << orig.s[i] << " t " << orig.t[i]
+                                  << " d " << orig.d[0][i] << " " << orig.d[1][i] << " "
+                                  << orig.d[2][i] << " " << orig.d[3][i]);
                     // Texels in [0, 1): a few float roundings (the reductions are exact, so
                     // in practice the bits agree).
                     CHECK(worst <= 1e-6);
@@ -337,7 +360,8 @@ TEST_CASE("filters: mirror wrap reflects a rotated footprint (stripes along it s
             b.add(s, t, k, -k, m, m);
             b.add(2 - s, t, -k, -k, -m, m);
             const auto r = run_batch(tex, opt, b, isa);
-            MESSAGE(iname << " " << fname << ": tile 0 " << r[0] << ", mirror image in tile 1 " << r[1]);
+            MESSAGE(iname << " " << fname << ": tile 0 " << r[0] << ", mirror image in tile 1 "
+                          << r[1]);
             CHECK(r[0] < 0.2f);
             CHECK(r[1] == doctest::Approx(r[0]).epsilon(1e-6));
         }
@@ -380,7 +404,8 @@ TEST_CASE("filters: a footprint of one real texel of level l takes level l alone
                 int n = n0, m = 0, prev = n0;
                 while (m < level && n > 1) prev = n, n /= 2, ++m;
                 if (n > 1) return double(n0) / n;
-                return m == 0 ? std::ldexp(1.0, level) : std::ldexp(double(n0) / prev, level - m + 1);
+                return m == 0 ? std::ldexp(1.0, level)
+                              : std::ldexp(double(n0) / prev, level - m + 1);
             };
             const float dsdx = float(texel_size(w) / w), dtdy = float(texel_size(h) / h);
             const bool square = w == h;
@@ -390,13 +415,15 @@ TEST_CASE("filters: a footprint of one real texel of level l takes level l alone
                 for (int it = 0; it < 8; ++it) {
                     const float s = float(rng.uniform()), t = float(rng.uniform());
                     float expect[1];
-                    reference::bilinear_at(tex, level, s, t, opt_for(Filter::Bilinear, Wrap::Periodic), expect);
+                    reference::bilinear_at(tex, level, s, t,
+                                           opt_for(Filter::Bilinear, Wrap::Periodic), expect);
                     for (LevelNorm norm : kAllNorms) {
                         TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
                         tri.norm = norm;
                         Batch b;
                         b.add(s, t, dsdx, 0, 0, dtdy);
-                        CHECK(run_batch(tex, tri, b, isa)[0] == doctest::Approx(expect[0]).epsilon(1e-5));
+                        CHECK(run_batch(tex, tri, b, isa)[0] ==
+                              doctest::Approx(expect[0]).epsilon(1e-5));
                     }
                     // aniso of an isotropic footprint is one probe at the centre.
                     if (square) {
@@ -408,12 +435,15 @@ TEST_CASE("filters: a footprint of one real texel of level l takes level l alone
                     // ewa on level l alone: the Gaussian of variance 0.5 texel^2 there
                     // (0.25 for the footprint, 0.25 for reconstruction), cut at kEwaCutoff.
                     if (w > 1) {
-                        const double uc = double(s) * lv.width - 0.5, vc = double(t) * lv.height - 0.5;
+                        const double uc = double(s) * lv.width - 0.5,
+                                     vc = double(t) * lv.height - 0.5;
                         double acc = 0, wsum = 0;
                         for (int y = int(std::floor(vc)) - 4; y <= int(std::floor(vc)) + 5; ++y)
-                            for (int x = int(std::floor(uc)) - 4; x <= int(std::floor(uc)) + 5; ++x) {
+                            for (int x = int(std::floor(uc)) - 4; x <= int(std::floor(uc)) + 5;
+                                 ++x) {
                                 const double d2 = (x - uc) * (x - uc) + (y - vc) * (y - vc);
-                                const double wt = std::max(0.0, std::exp(-d2) - std::exp(-reference::kEwaCutoff));
+                                const double wt =
+                                    std::max(0.0, std::exp(-d2) - std::exp(-reference::kEwaCutoff));
                                 acc += wt * lv.texel(((x % lv.width) + lv.width) % lv.width,
                                                      ((y % lv.height) + lv.height) % lv.height)[0];
                                 wsum += wt;
@@ -445,7 +475,8 @@ TEST_CASE("filters: the blend toward a level follows the real texel sizes (255^2
             INFO(iname << " " << fname);
             Batch b;
             b.add(0.3f, 0.6f, d, 0, 0, d);
-            CHECK(run_batch(tex, opt_for(f, Wrap::Periodic), b, isa)[0] == doctest::Approx(expect).epsilon(1e-4));
+            CHECK(run_batch(tex, opt_for(f, Wrap::Periodic), b, isa)[0] ==
+                  doctest::Approx(expect).epsilon(1e-4));
         }
 }
 
@@ -484,8 +515,8 @@ TEST_CASE("filters: power-of-two textures keep the nominal level choice, bit for
 namespace {
 
 // One request on one ISA (Scalar is the reference).
-float sample_on(Isa isa, const MipPyramid& tex, const TextureOpt& opt, float s, float t,
-                float dsdx, float dtdx, float dsdy, float dtdy) {
+float sample_on(Isa isa, const MipPyramid& tex, const TextureOpt& opt, float s, float t, float dsdx,
+                float dtdx, float dsdy, float dtdy) {
     std::vector<float> out(tex.nchannels());
     SampleRequests r{&s, &t, &dsdx, &dtdx, &dsdy, &dtdy, 1};
     sample(tex, opt, r, tex.nchannels(), out.data(), SampleConfig{1, isa});
@@ -549,7 +580,8 @@ TEST_CASE("filters: on white noise aniso is close to the Gaussian truth at every
         // J in texels: major 16 along (c, sn), minor 2 across.
         const double ux = 16 * c, vx = 16 * sn, uy = -2 * sn, vy = 2 * c;
         const float s = float(rng.uniform()), t = float(rng.uniform());
-        const double suu = 0.25 * (ux * ux + uy * uy) + 1.0 / 6, svv = 0.25 * (vx * vx + vy * vy) + 1.0 / 6;
+        const double suu = 0.25 * (ux * ux + uy * uy) + 1.0 / 6,
+                     svv = 0.25 * (vx * vx + vy * vy) + 1.0 / 6;
         const double suv = 0.25 * (ux * vx + uy * vy), det = suu * svv - suv * suv;
         const double uc = double(s) * n - 0.5, vc = double(t) * n - 0.5;
         double acc = 0, wsum = 0;

@@ -1,6 +1,6 @@
-#include <doctest/doctest.h>
-
 #include <cmath>
+
+#include <doctest/doctest.h>
 
 #include "test_util.h"
 
@@ -11,7 +11,7 @@ TEST_CASE("footprint: every norm gives k for a Jacobian k*I") {
         const Jacobian j{k, 0, 0, k};
         for (LevelNorm n : kAllNorms) {
             const std::string nname = norm_name(n);
-                INFO(nname);
+            INFO(nname);
             CHECK(footprint_size(j, n) == doctest::Approx(k).epsilon(1e-6));
             CHECK(level_of_detail(j, n, 0.0f) == doctest::Approx(std::log2(k)).epsilon(1e-6));
         }
@@ -48,8 +48,8 @@ TEST_CASE("footprint: ellipse axes are the singular values, major direction maps
                          float(rng.uniform(-50, 50)), float(rng.uniform(-50, 50))};
         const FootprintEllipse e = footprint_ellipse(j);
         // Singular values from the closed form: s1^2 + s2^2 = |J|_F^2, s1 s2 = |det|.
-        const double fro = double(j.ux) * j.ux + double(j.vx) * j.vx + double(j.uy) * j.uy +
-                           double(j.vy) * j.vy;
+        const double fro =
+            double(j.ux) * j.ux + double(j.vx) * j.vx + double(j.uy) * j.uy + double(j.vy) * j.vy;
         const double det = std::abs(double(j.ux) * j.vy - double(j.uy) * j.vx);
         CHECK(double(e.major) * e.major + double(e.minor) * e.minor ==
               doctest::Approx(fro).epsilon(1e-5));

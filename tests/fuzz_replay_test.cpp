@@ -1,14 +1,14 @@
 // The fuzz targets' checked-in seed corpora and regression inputs (tests/fuzz/corpus/NAME,
 // tests/fuzz/regressions/NAME) through their entry functions, in every build of the suite
 // (g++ Release, ASan + UBSan, every BATCHTEX_ISA): a fixed crasher stays fixed.
-#include <doctest/doctest.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 #include <vector>
+
+#include <doctest/doctest.h>
 
 #include "fuzz/fuzz_targets.h"
 
@@ -30,8 +30,10 @@ size_t replay(const std::string& name, Entry entry) {
         std::sort(files.begin(), files.end());
         for (const fs::path& p : files) {
             std::ifstream f(p, std::ios::binary);
-            const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-            const std::string bad = entry(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+            const std::vector<char> bytes((std::istreambuf_iterator<char>(f)),
+                                          std::istreambuf_iterator<char>());
+            const std::string bad =
+                entry(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
             CHECK_MESSAGE(bad.empty(), p.string() << ": " << bad);
             ++count;
         }

@@ -1,11 +1,11 @@
 // Hard inputs: each has one documented result (see include/batchtex/sampler.h), on every
 // filter and wrap mode, and none crashes or returns a non-finite value where the input
 // allows a finite one.
-#include <doctest/doctest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include <doctest/doctest.h>
 
 #include "test_util.h"
 
@@ -40,10 +40,11 @@ const Req kNormal{0.3f, 0.6f, 0.004f, 0.001f, -0.002f, 0.005f};
 
 TEST_CASE("hard inputs: a non-finite s or t gives the fill value" * doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(32, 16, 3, 1));
-    const Req rows[] = {{kNaN, 0.5f, 0.01f, 0, 0, 0.01f},  {0.5f, kNaN, 0.01f, 0, 0, 0.01f},
-                        {kInf, 0.5f, 0.01f, 0, 0, 0.01f},  {-kInf, 0.5f, 0.01f, 0, 0, 0.01f},
-                        {0.5f, kInf, 0.01f, 0, 0, 0.01f},  {0.5f, -kInf, 0, 0, 0, 0},
-                        {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN}, {kInf, -kInf, kInf, kInf, kInf, kInf}};
+    const Req rows[] = {
+        {kNaN, 0.5f, 0.01f, 0, 0, 0.01f},     {0.5f, kNaN, 0.01f, 0, 0, 0.01f},
+        {kInf, 0.5f, 0.01f, 0, 0, 0.01f},     {-kInf, 0.5f, 0.01f, 0, 0, 0.01f},
+        {0.5f, kInf, 0.01f, 0, 0, 0.01f},     {0.5f, -kInf, 0, 0, 0, 0},
+        {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN}, {kInf, -kInf, kInf, kInf, kInf, kInf}};
     for (Filter f : kAllFilters)
         for (Wrap w : kAllWraps)
             for (const Req& r : rows) {
@@ -55,14 +56,15 @@ TEST_CASE("hard inputs: a non-finite s or t gives the fill value" * doctest::tes
             }
 }
 
-TEST_CASE("hard inputs: NaN derivatives count as 0, infinite ones as the clamp" * doctest::test_suite("isa")) {
+TEST_CASE("hard inputs: NaN derivatives count as 0, infinite ones as the clamp" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(32, 16, 3, 2));
     for (Filter f : kAllFilters)
         for (Wrap w : kAllWraps) {
             const std::string fname = filter_name(f);
-                INFO(fname);
+            INFO(fname);
             const std::string wname = wrap_name(w);
-                INFO(wname);
+            INFO(wname);
             Req nan_row = kNormal, zero_row = kNormal;
             nan_row.dtdx = kNaN;
             zero_row.dtdx = 0;
@@ -82,16 +84,17 @@ TEST_CASE("hard inputs: NaN derivatives count as 0, infinite ones as the clamp" 
         }
 }
 
-TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results" * doctest::test_suite("isa")) {
+TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(64, 64, 1, 3));
     const Req rows[] = {
-        {0.4f, 0.4f, 0, 0, 0, 0},                         // all zero
-        {0.4f, 0.4f, 0.01f, 0.01f, 0.02f, 0.02f},         // rank 1, diagonal
-        {0.4f, 0.4f, 0.05f, 0, 0, 0},                     // rank 1, axis-aligned
-        {0.4f, 0.4f, 0.1f, 0, 0, 1e-7f},                  // eccentricity 1e6, axis-aligned
-        {0.4f, 0.4f, 0.07f, 0.07f, -0.7e-7f, 0.7e-7f},    // eccentricity 1e6, diagonal
-        {0.4f, 0.4f, 1e-30f, 0, 0, 1e-30f},               // footprint 1e-30
-        {0.4f, 0.4f, 1e6f, 0, 0, 1e6f},                   // footprint 1e6 (clamped to 1e4)
+        {0.4f, 0.4f, 0, 0, 0, 0},                       // all zero
+        {0.4f, 0.4f, 0.01f, 0.01f, 0.02f, 0.02f},       // rank 1, diagonal
+        {0.4f, 0.4f, 0.05f, 0, 0, 0},                   // rank 1, axis-aligned
+        {0.4f, 0.4f, 0.1f, 0, 0, 1e-7f},                // eccentricity 1e6, axis-aligned
+        {0.4f, 0.4f, 0.07f, 0.07f, -0.7e-7f, 0.7e-7f},  // eccentricity 1e6, diagonal
+        {0.4f, 0.4f, 1e-30f, 0, 0, 1e-30f},             // footprint 1e-30
+        {0.4f, 0.4f, 1e6f, 0, 0, 1e6f},                 // footprint 1e6 (clamped to 1e4)
     };
     for (Filter f : kAllFilters)
         for (Wrap w : kAllWraps)
@@ -118,12 +121,14 @@ TEST_CASE("hard inputs: bicubic overshoots a step edge by 2/27 and any texels by
     for (int x = 8; x < 16; ++x) step.texel(x, 0)[0] = 1;
     Image worst(4, 4, 1);
     for (int y = 0; y < 4; ++y)
-        for (int x = 0; x < 4; ++x) worst.texel(x, y)[0] = float((x == 1 || x == 2) == (y == 1 || y == 2));
+        for (int x = 0; x < 4; ++x)
+            worst.texel(x, y)[0] = float((x == 1 || x == 2) == (y == 1 || y == 2));
     const MipPyramid step_tex(step), worst_tex(worst);
     std::vector<float> s;
     for (int i = 0; i < 16 * 600; ++i) s.push_back((i + 0.5f) / (16 * 600));
     const std::vector<float> t(s.size(), 0.5f), zero(s.size(), 0.0f);
-    const SampleRequests req{s.data(), t.data(), zero.data(), zero.data(), zero.data(), zero.data(), s.size()};
+    const SampleRequests req{s.data(),    t.data(),    zero.data(), zero.data(),
+                             zero.data(), zero.data(), s.size()};
     TextureOpt o;
     o.filter = Filter::Bicubic;
     o.mipmap = false;
@@ -132,29 +137,32 @@ TEST_CASE("hard inputs: bicubic overshoots a step edge by 2/27 and any texels by
         INFO(isa_name(isa));
         std::vector<float> v(s.size());
         sample(step_tex, o, req, 1, v.data(), SampleConfig{1, isa});
-        const float lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
+        const float lo = *std::min_element(v.begin(), v.end()),
+                    hi = *std::max_element(v.begin(), v.end());
         CHECK(lo == doctest::Approx(-2.0 / 27).epsilon(1e-4));
         CHECK(hi == doctest::Approx(1 + 2.0 / 27).epsilon(1e-4));
         TextureOpt p = o;
         p.swrap = p.twrap = Wrap::Periodic;
         const float half = 0.5f;
         float r = 0;
-        const SampleRequests one{&half, &half, zero.data(), zero.data(), zero.data(), zero.data(), 1};
+        const SampleRequests one{&half,       &half, zero.data(), zero.data(), zero.data(),
+                                 zero.data(), 1};
         sample(worst_tex, p, one, 1, &r, SampleConfig{1, isa});
         CHECK(r == doctest::Approx(41.0 / 32).epsilon(1e-6));
     }
 }
 
-TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image" * doctest::test_suite("isa")) {
+TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(48, 40, 2, 4));
     test::Rng rng(6);
     for (Filter f : kAllFilters) {
         const std::string fname = filter_name(f);
-                INFO(fname);
+        INFO(fname);
         for (int it = 0; it < 100; ++it) {
-            Req r{float(rng.uniform()), float(rng.uniform()), float(rng.uniform(-0.1, 0.1)),
+            Req r{float(rng.uniform()),          float(rng.uniform()),
                   float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1)),
-                  float(rng.uniform(-0.1, 0.1))};
+                  float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1))};
             // Swapping x and y flips the sign of det J and leaves the footprint the same.
             const Req swapped{r.s, r.t, r.dsdy, r.dtdy, r.dsdx, r.dtdx};
             REQUIRE(run(tex, f, Wrap::Periodic, r) == run(tex, f, Wrap::Periodic, swapped));
@@ -162,16 +170,19 @@ TEST_CASE("hard inputs: a negative-determinant Jacobian equals its mirror image"
     }
 }
 
-TEST_CASE("hard inputs: a footprint wider than the texture gives the mean (periodic)" * doctest::test_suite("isa")) {
+TEST_CASE("hard inputs: a footprint wider than the texture gives the mean (periodic)" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(64, 32, 3, 5));
     const std::vector<double> mean = tex.mean();
-    const Req rows[] = {{0.3f, 0.7f, 3, 0, 0, 3},          {0.3f, 0.7f, 1e30f, 0, 0, 1e30f},
-                        {0.3f, 0.7f, 50, 50, -50, 50},     {0.3f, 0.7f, kInf, kInf, kInf, kInf},
+    const Req rows[] = {{0.3f, 0.7f, 3, 0, 0, 3},
+                        {0.3f, 0.7f, 1e30f, 0, 0, 1e30f},
+                        {0.3f, 0.7f, 50, 50, -50, 50},
+                        {0.3f, 0.7f, kInf, kInf, kInf, kInf},
                         {0.3f, 0.7f, 1e4f, 0, 0, 1e-3f}};  // long and thin, but long past the size
     for (Filter f : kAllFilters)
         for (const Req& r : rows) {
             const std::string fname = filter_name(f);
-                INFO(fname);
+            INFO(fname);
             CAPTURE(r.dsdx);
             const auto v = run(tex, f, Wrap::Periodic, r);
             for (int c = 0; c < 3; ++c) REQUIRE(v[c] == doctest::Approx(mean[c]).epsilon(1e-5));
@@ -182,7 +193,7 @@ TEST_CASE("hard inputs: huge coordinates reduce exactly" * doctest::test_suite("
     const MipPyramid tex(test::random_image(32, 32, 2, 6));
     for (Filter f : kAllFilters) {
         const std::string fname = filter_name(f);
-                INFO(fname);
+        INFO(fname);
         const Req origin{0.0f, 0.25f, 0.01f, 0, 0, 0.01f};
         for (float big : {1e7f, -1e7f, 3e9f, -3e9f, 1e30f}) {
             CAPTURE(big);
@@ -207,13 +218,17 @@ TEST_CASE("hard inputs: 1x1, 1xN and Nx1 textures" * doctest::test_suite("isa"))
     for (Filter f : kAllFilters)
         for (Wrap w : {Wrap::Clamp, Wrap::Periodic, Wrap::Mirror}) {
             const std::string fname = filter_name(f);
-                INFO(fname);
+            INFO(fname);
             const std::string wname = wrap_name(w);
-                INFO(wname);
+            INFO(wname);
             for (int it = 0; it < 100; ++it) {
                 const float k = float(rng.log_uniform(1e-6, 10));
-                const Req r{float(rng.uniform(-2, 3)), float(rng.uniform(-2, 3)), k,
-                            float(rng.uniform(-k, k)), 0, k * float(rng.uniform(0.01, 1))};
+                const Req r{float(rng.uniform(-2, 3)),
+                            float(rng.uniform(-2, 3)),
+                            k,
+                            float(rng.uniform(-k, k)),
+                            0,
+                            k * float(rng.uniform(0.01, 1))};
                 const auto v = run(one, f, w, r);
                 REQUIRE(v[0] == doctest::Approx(0.2f));
                 REQUIRE(v[1] == doctest::Approx(0.9f));
@@ -232,7 +247,8 @@ TEST_CASE("hard inputs: 1x1, 1xN and Nx1 textures" * doctest::test_suite("isa"))
         }
 }
 
-TEST_CASE("hard inputs: the texture's last texel on odd-sized levels is reachable and in bounds" * doctest::test_suite("isa")) {
+TEST_CASE("hard inputs: the texture's last texel on odd-sized levels is reachable and in bounds" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(75, 37, 1, 10));
     for (int level = 0; level < tex.nlevels(); ++level) {
         const ImageView lv = tex.level(level);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
+
 #include "base/rng.h"
 
 namespace batchtex::hard {
@@ -36,14 +37,22 @@ enum class Tex {
 
 inline const char* tex_name(Tex t) {
     switch (t) {
-        case Tex::Random: return "64x48 RGB";
-        case Tex::Odd: return "75x37";
-        case Tex::One: return "1x1";
-        case Tex::Column: return "1x23";
-        case Tex::Row: return "17x1";
-        case Tex::Wide: return "4096x1";
-        case Tex::NaNTexel: return "64x48, NaN texel";
-        case Tex::InfTexel: return "64x48, +Inf texel";
+        case Tex::Random:
+            return "64x48 RGB";
+        case Tex::Odd:
+            return "75x37";
+        case Tex::One:
+            return "1x1";
+        case Tex::Column:
+            return "1x23";
+        case Tex::Row:
+            return "17x1";
+        case Tex::Wide:
+            return "4096x1";
+        case Tex::NaNTexel:
+            return "64x48, NaN texel";
+        case Tex::InfTexel:
+            return "64x48, +Inf texel";
     }
     return "?";
 }
@@ -59,20 +68,26 @@ constexpr int kBadX = 40, kBadY = 30;  // the NaN / Inf texel
 
 inline MipPyramid make_texture(Tex t) {
     switch (t) {
-        case Tex::Random: return MipPyramid(random_texels(64, 48, 3, 1));
-        case Tex::Odd: return MipPyramid(random_texels(75, 37, 1, 10));
+        case Tex::Random:
+            return MipPyramid(random_texels(64, 48, 3, 1));
+        case Tex::Odd:
+            return MipPyramid(random_texels(75, 37, 1, 10));
         case Tex::One: {
             Image img(1, 1, 2);
             img.texels = {0.2f, 0.9f};
             return MipPyramid(img);
         }
-        case Tex::Column: return MipPyramid(random_texels(1, 23, 1, 8));
-        case Tex::Row: return MipPyramid(random_texels(17, 1, 1, 7));
-        case Tex::Wide: return MipPyramid(random_texels(4096, 1, 1, 11));
+        case Tex::Column:
+            return MipPyramid(random_texels(1, 23, 1, 8));
+        case Tex::Row:
+            return MipPyramid(random_texels(17, 1, 1, 7));
+        case Tex::Wide:
+            return MipPyramid(random_texels(4096, 1, 1, 11));
         case Tex::NaNTexel:
         case Tex::InfTexel: {
             Image img = random_texels(64, 48, 3, 1);
-            for (int c = 0; c < 3; ++c) img.texel(kBadX, kBadY)[c] = t == Tex::NaNTexel ? kNaN : kInf;
+            for (int c = 0; c < 3; ++c)
+                img.texel(kBadX, kBadY)[c] = t == Tex::NaNTexel ? kNaN : kInf;
             return MipPyramid(img);
         }
     }
@@ -104,13 +119,13 @@ struct Outcome {
 };
 
 struct Row {
-    const char* name;    ///< id in the test and the benchmark (hard/NAME/...)
-    const char* input;   ///< the doc's description of the input
+    const char* name;   ///< id in the test and the benchmark (hard/NAME/...)
+    const char* input;  ///< the doc's description of the input
     Tex tex;
     Req r;
     Outcome (*expect)(Filter, Wrap);
     const char* result;  ///< the doc's statement of the expected result
-    float cost_bound;    ///< ns/sample relative to the `normal` row, any filter, scalar and best ISA
+    float cost_bound;  ///< ns/sample relative to the `normal` row, any filter, scalar and best ISA
 };
 
 /// A footprint of exactly 2^level texels per axis on a w x h level 0: derivatives d with
@@ -137,8 +152,12 @@ inline Req texel_centre(const MipPyramid& tex, int level, int x, int y) {
     auto one_texel = [&](int n0, int n) {
         return std::ldexp(double(n), level) == n0 ? exact_derivative(level, n0) : 1.0f / float(n);
     };
-    return {(x + 0.5f) / float(lv.width), (y + 0.5f) / float(lv.height), one_texel(tex.width(), lv.width),
-            0.0f, 0.0f, one_texel(tex.height(), lv.height)};
+    return {(x + 0.5f) / float(lv.width),
+            (y + 0.5f) / float(lv.height),
+            one_texel(tex.width(), lv.width),
+            0.0f,
+            0.0f,
+            one_texel(tex.height(), lv.height)};
 }
 
 /// The request a row runs: the row's own, except texel-centre rows, which are stored as
@@ -156,9 +175,16 @@ constexpr Req kNormal{0.3f, 0.6f, 0.03f, 0.01f, -0.01f, 0.04f};  // ~2 texels, 1
 // Expectations as captureless lambdas: each row states one rule, which may depend on the
 // filter (ewa's reconstruction blur never reproduces a texel) and the wrap mode (black
 // has nothing past the border).
-#define BATCHTEX_EXPECT(...) [](Filter f, Wrap w) -> Outcome { (void)f; (void)w; __VA_ARGS__; }
+#define BATCHTEX_EXPECT(...)          \
+    [](Filter f, Wrap w) -> Outcome { \
+        (void)f;                      \
+        (void)w;                      \
+        __VA_ARGS__;                  \
+    }
 
-inline Outcome mean_or_black(Wrap w) { return {w == Wrap::Black ? Expect::InRange0 : Expect::Mean}; }
+inline Outcome mean_or_black(Wrap w) {
+    return {w == Wrap::Black ? Expect::InRange0 : Expect::Mean};
+}
 inline Outcome texel_or_ewa(Filter f, int level) {
     return f == Filter::EWA ? Outcome{Expect::InRange} : Outcome{Expect::Texel, {}, level};
 }
@@ -166,9 +192,12 @@ inline Outcome texel_or_ewa(Filter f, int level) {
 /// clamp clamps it to [-2, 3] (`clamped`), black sees nothing.
 inline Outcome far_coord(Wrap w, const Req& reduced, const Req& clamped) {
     switch (w) {
-        case Wrap::Black: return {Expect::Zero};
-        case Wrap::Clamp: return {Expect::Same, clamped};
-        default: return {Expect::Same, reduced};
+        case Wrap::Black:
+            return {Expect::Zero};
+        case Wrap::Clamp:
+            return {Expect::Same, clamped};
+        default:
+            return {Expect::Same, reduced};
     }
 }
 

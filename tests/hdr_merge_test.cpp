@@ -1,8 +1,7 @@
 // HDR merge: simulated brackets with a known scene and response (make_synthetic_bracket:
 // a sky with a sun 1e5 x the mean, 7 exposures 2 stops apart, a per-channel filmic-like
 // curve, sensor noise, quantisation, fixed seed), exposure files, and every bad stack.
-#include <doctest/doctest.h>
-#include <sys/wait.h>
+#include "batchtex/hdr_merge.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,15 +9,16 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sys/wait.h>
 
-#include "batchtex/hdr_merge.h"
+#include <doctest/doctest.h>
+
 #include "test_util.h"
 
 using namespace batchtex;
 using namespace batchtex::test;
 
 namespace {
-
 
 // The tolerances every simulated bracket must meet (8 or 16 bits, recovered response).
 // Measured with the defaults: curve max 0.012 / rms 0.003 ln units, radiance median 0.71%,
@@ -54,7 +54,8 @@ void check_classification(const SyntheticBracket& b, const HdrMergeResult& m,
         for (int c = 0; c < nc; ++c) {
             const size_t i = p * nc + c;
             bool trusted = false;
-            for (const Exposure* e : sorted) trusted |= exposure_weight(e->codes[i], max_code, o) > 0;
+            for (const Exposure* e : sorted)
+                trusted |= exposure_weight(e->codes[i], max_code, o) > 0;
             const float v = m.radiance.texels[i];
             if (!std::isfinite(v) || v < 0) ++bad_values;
             const double x_min = b.radiance.texels[i] * t_min;  // sensor exposure, 1 saturates
@@ -68,7 +69,8 @@ void check_classification(const SyntheticBracket& b, const HdrMergeResult& m,
                 if (std::abs(v - want) > 1e-5 * want) ++bad_values;
             } else if (sorted.back()->codes[i] <= lo) {
                 flags |= kHdrDark;
-                if (v > std::exp(m.curve.eval(c, std::max(lo, 1.0))) / t_max * (1 + 1e-6)) ++bad_values;
+                if (v > std::exp(m.curve.eval(c, std::max(lo, 1.0))) / t_max * (1 + 1e-6))
+                    ++bad_values;
             } else {
                 flags |= kHdrGap;
             }
@@ -120,7 +122,8 @@ TEST_CASE("hdrmerge recovered response costs little over the true one") {
     const HdrMergeOptions o;
     const HdrMergeResult m = merge_exposures(b.exposures, o);
     const HdrMergeResult mt = merge_exposures(b.exposures, b.true_curve(), o);
-    const HdrAccuracy a = evaluate_synthetic_merge(b, m, o), at = evaluate_synthetic_merge(b, mt, o);
+    const HdrAccuracy a = evaluate_synthetic_merge(b, m, o),
+                      at = evaluate_synthetic_merge(b, mt, o);
     INFO("recovered median " << a.radiance_median << " p99 " << a.radiance_p99 << ", true median "
                              << at.radiance_median << " p99 " << at.radiance_p99);
     // Measured: 0.706% vs 0.687% median, 3.98% vs 3.91% p99.
@@ -396,7 +399,8 @@ TEST_CASE("hdrmerge command: --times, missing times and a wrong count of times")
     }
     const std::string out = test::tmp_path("hdr_cli.exr"), csv = test::tmp_path("hdr_cli.csv"),
                       mask = test::tmp_path("hdr_cli_mask.exr"),
-                      so_path = test::tmp_path("hdr_cli.out"), se_path = test::tmp_path("hdr_cli.err");
+                      so_path = test::tmp_path("hdr_cli.out"),
+                      se_path = test::tmp_path("hdr_cli.err");
     auto cmd = [&](const std::vector<std::string>& in, const std::string& extra) {
         std::string c = q(BATCHTEX_CLI) + " hdrmerge";
         for (const std::string& f : in) c += " " + q(f);
@@ -418,8 +422,9 @@ TEST_CASE("hdrmerge command: --times, missing times and a wrong count of times")
     // --times (out of order, as the files are): sorted, merged, curve and mask written.
     {
         fs::remove(out);
-        const std::string c = cmd({untimed[2], untimed[0], untimed[1]},
-                                  "--times 1/32,1/512,1/128 --curve " + q(csv) + " --mask " + q(mask));
+        const std::string c =
+            cmd({untimed[2], untimed[0], untimed[1]},
+                "--times 1/32,1/512,1/128 --curve " + q(csv) + " --mask " + q(mask));
         REQUIRE_MESSAGE(run(c) == 0, c << "\n" << read_text(se_path));
         const std::string text = read_text(so_path);
         CHECK(contains(text, "--times"));
@@ -427,8 +432,8 @@ TEST_CASE("hdrmerge command: --times, missing times and a wrong count of times")
         const Image merged = load_image(out, LoadOptions{false, false});
         CHECK(merged.width == 64);
         // The same as the library's merge of the same stack.
-        const HdrMergeResult m = merge_exposures(
-            std::vector<Exposure>(b.exposures.begin(), b.exposures.begin() + 3));
+        const HdrMergeResult m =
+            merge_exposures(std::vector<Exposure>(b.exposures.begin(), b.exposures.begin() + 3));
         size_t off = 0;
         for (size_t i = 0; i < merged.texels.size(); ++i)
             off += std::abs(merged.texels[i] - m.radiance.texels[i]) > 1e-6f * m.radiance.texels[i];

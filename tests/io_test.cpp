@@ -1,10 +1,5 @@
 // Image and request files through OpenImageIO, maketx-made mip levels, bad files, and the
 // batchtex command's sample subcommand.
-#include <doctest/doctest.h>
-#include <sys/wait.h>
-
-#include <OpenImageIO/imageio.h>
-
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -13,7 +8,11 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <sys/wait.h>
 #include <vector>
+
+#include <OpenImageIO/imageio.h>
+#include <doctest/doctest.h>
 
 #include "test_util.h"
 
@@ -81,7 +80,6 @@ void write_bytes(const std::string& path, const std::string& bytes) {
     REQUIRE(f.good());
 }
 
-
 RequestArrays random_requests(int w, int h, uint64_t seed) {
     test::Rng rng(seed);
     RequestArrays r;
@@ -115,7 +113,8 @@ std::string make_maketx_texture(const std::string& out) {
     // Each test case has its own source file: ctest may run them in parallel.
     const std::string src = out + ".src.exr";
     write_image(src, test::random_image(300, 200, 3, 1234));
-    const std::string cmd = q(BATCHTEX_MAKETX) + " " + q(src) + " -o " + q(out) + " >/dev/null 2>&1";
+    const std::string cmd =
+        q(BATCHTEX_MAKETX) + " " + q(src) + " -o " + q(out) + " >/dev/null 2>&1";
     REQUIRE_MESSAGE(run(cmd) == 0, cmd);
     return src;
 }
@@ -229,10 +228,9 @@ TEST_CASE("io: semi-transparent PNG colour is straight or linear-premultiplied")
                 premult += std::fabs(got - d * a) <= 1e-6f;
             }
         CHECK_MESSAGE((straight == w * h * 3 || premult == w * h * 3),
-                      "straight matches " << straight << ", premultiplied " << premult
-                                          << " of " << w * h * 3 << "; texel 0 is "
-                                          << img.texels[0] << ", file " << int(px[0])
-                                          << " alpha " << int(px[3]));
+                      "straight matches " << straight << ", premultiplied " << premult << " of "
+                                          << w * h * 3 << "; texel 0 is " << img.texels[0]
+                                          << ", file " << int(px[0]) << " alpha " << int(px[3]));
     }
 }
 
@@ -263,9 +261,8 @@ TEST_CASE("io: write_image RGBA PNG with alpha < 1 stores and reloads the colour
             straight += std::abs(b - int(std::lround(255 * linear_to_srgb(v)))) <= 1;
             divided += std::abs(b - int(std::lround(255 * linear_to_srgb(v / 0.5f)))) <= 1;
         }
-    CHECK_MESSAGE((straight == 9 || divided == 9), "file bytes " << int(bytes[0]) << " "
-                                                                 << int(bytes[1]) << " "
-                                                                 << int(bytes[2]));
+    CHECK_MESSAGE((straight == 9 || divided == 9),
+                  "file bytes " << int(bytes[0]) << " " << int(bytes[1]) << " " << int(bytes[2]));
     const Image back = load_image(path);
     REQUIRE(back.texels.size() == img.texels.size());
     for (size_t i = 0; i < img.texels.size(); ++i) {
@@ -307,7 +304,8 @@ TEST_CASE("io: write_image PNG round trip is within 8-bit sRGB quantisation") {
         const float v = img.texels[i];
         const float enc = linear_to_srgb(v);
         const float tol = std::fabs(srgb_to_linear(std::min(1.0f, enc + 0.5f / 255)) -
-                                    srgb_to_linear(std::max(0.0f, enc - 0.5f / 255))) + 1e-6f;
+                                    srgb_to_linear(std::max(0.0f, enc - 0.5f / 255))) +
+                          1e-6f;
         CHECK(std::fabs(back.texels[i] - v) <= tol);
     }
 }
@@ -599,8 +597,8 @@ TEST_CASE("io: CLI sample matches batchtex::sample") {
     fs::remove(out_path);
 
     const std::string cmd = q(BATCHTEX_CLI) + " sample " + q(tex_path) + " " + q(req_path) +
-                            " -o " + q(out_path) + " --filter bilinear >" + q(stdout_path) +
-                            " 2>" + q(stderr_path);
+                            " -o " + q(out_path) + " --filter bilinear >" + q(stdout_path) + " 2>" +
+                            q(stderr_path);
     const int rc = run(cmd);
     REQUIRE_MESSAGE(rc == 0, cmd << "\nstderr: " << read_text(stderr_path));
 

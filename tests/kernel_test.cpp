@@ -8,18 +8,17 @@
 //   bilinear, bicubic, trilinear, aniso : |simd - ref| <= 4e-6 * (1 + |ref|)
 //   ewa                        : |simd - ref| <= 2e-5 * (1 + |ref|)
 // for texels in [0, 1].
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+
+#include <doctest/doctest.h>
 
 #include "test_util.h"
 
 using namespace batchtex;
 
 namespace {
-
 
 struct Requests {
     std::vector<float> s, t, d[4];
@@ -90,7 +89,8 @@ TEST_CASE("kernels: every ISA matches the scalar reference, every filter and wra
     for (Isa isa : simd_isas())
         for (Filter f : kAllFilters)
             for (Wrap w : kAllWraps) {
-                const std::string iname = isa_name(isa), fname = filter_name(f), wname = wrap_name(w);
+                const std::string iname = isa_name(isa), fname = filter_name(f),
+                                  wname = wrap_name(w);
                 INFO(iname);
                 INFO(fname);
                 INFO(wname);
@@ -158,14 +158,14 @@ TEST_CASE("kernels: hard inputs give the reference's documented result on every 
             add(0.3f, 0.6f, d[0], d[1], d[2], d[3]);
         }
     }
-    add(0.3f, 0.6f, 0, 0, 0, 0);                          // zero Jacobian
-    add(0.3f, 0.6f, 0.01f, 0.01f, 0.02f, 0.02f);          // rank 1
-    add(0.3f, 0.6f, 0.1f, 0, 0, 1e-7f);                   // eccentricity 1e6
-    add(0.3f, 0.6f, 0.07f, 0.07f, -0.7e-7f, 0.7e-7f);     // diagonal, 1e6
-    add(0.3f, 0.6f, 1e-30f, 0, 0, 1e-30f);                // tiny
-    add(0.3f, 0.6f, 1e30f, 0, 0, 1e30f);                  // huge
-    add(0.3f, 0.6f, 1e-42f, 1e-42f, 1e-42f, 1e-42f);      // denormal
-    add(0.3f, 0.6f, -0.01f, 0.003f, 0.002f, 0.01f);       // negative determinant
+    add(0.3f, 0.6f, 0, 0, 0, 0);                       // zero Jacobian
+    add(0.3f, 0.6f, 0.01f, 0.01f, 0.02f, 0.02f);       // rank 1
+    add(0.3f, 0.6f, 0.1f, 0, 0, 1e-7f);                // eccentricity 1e6
+    add(0.3f, 0.6f, 0.07f, 0.07f, -0.7e-7f, 0.7e-7f);  // diagonal, 1e6
+    add(0.3f, 0.6f, 1e-30f, 0, 0, 1e-30f);             // tiny
+    add(0.3f, 0.6f, 1e30f, 0, 0, 1e30f);               // huge
+    add(0.3f, 0.6f, 1e-42f, 1e-42f, 1e-42f, 1e-42f);   // denormal
+    add(0.3f, 0.6f, -0.01f, 0.003f, 0.002f, 0.01f);    // negative determinant
     for (float big : {1e7f, -1e7f, 3e9f, -3e9f, 1e30f}) add(big, 0.25f, 0.01f, 0, 0, 0.01f);
     add((31 + 0.5f) / 32, (15 + 0.5f) / 16, 0, 0, 0, 0);  // last texel
     add(0.0f, 0.0f, 0.03125f, 0, 0, 0.0625f);             // texel corner, level boundary
@@ -173,7 +173,8 @@ TEST_CASE("kernels: hard inputs give the reference's documented result on every 
         for (Filter f : kAllFilters)
             for (Wrap w : kAllWraps)
                 for (const MipPyramid* t : {&tex, &one, &row}) {
-                    const std::string iname = isa_name(isa), fname = filter_name(f), wname = wrap_name(w);
+                    const std::string iname = isa_name(isa), fname = filter_name(f),
+                                      wname = wrap_name(w);
                     INFO(iname);
                     INFO(fname);
                     INFO(wname);
@@ -200,7 +201,8 @@ TEST_CASE("kernels: hardware gathers give the same bits as loads") {
             INFO(fname);
             TextureOpt opt;
             opt.filter = f;
-            CHECK(run(tex, opt, req.view(), isa, 4, true) == run(tex, opt, req.view(), isa, 4, false));
+            CHECK(run(tex, opt, req.view(), isa, 4, true) ==
+                  run(tex, opt, req.view(), isa, 4, false));
         }
 }
 
@@ -220,7 +222,8 @@ TEST_CASE("kernels: results do not depend on thread count") {
         }
 }
 
-TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc/cpuinfo" * doctest::test_suite("isa")) {
+TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc/cpuinfo" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(4, 4, 1, 1));
     for (Isa isa : supported_isas()) CHECK(resolved_isa(tex, SampleConfig{0, isa}) == isa);
     CHECK(resolved_isa(tex, SampleConfig{}) == active_isa());
@@ -234,8 +237,9 @@ TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc
     }
     // Above what the CPU has is an error, not a silent fallback.
     if (detected_isa() != Isa::AVX512) {
-        CHECK_THROWS_AS(sample(tex, TextureOpt{}, SampleRequests{}, 1, nullptr, SampleConfig{0, Isa::AVX512}),
-                        Error);
+        CHECK_THROWS_AS(
+            sample(tex, TextureOpt{}, SampleRequests{}, 1, nullptr, SampleConfig{0, Isa::AVX512}),
+            Error);
     }
     std::FILE* f = std::fopen("/proc/cpuinfo", "r");
     if (f) {
@@ -247,11 +251,16 @@ TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc
                 break;
             }
         std::fclose(f);
-        auto has = [&](const char* flag) { return flags.find(std::string(" ") + flag) != std::string::npos; };
-        const bool avx512 = has("avx512f") && has("avx512bw") && has("avx512dq") && has("avx512vl") &&
-                            has("avx512cd");
+        auto has = [&](const char* flag) {
+            return flags.find(std::string(" ") + flag) != std::string::npos;
+        };
+        const bool avx512 = has("avx512f") && has("avx512bw") && has("avx512dq") &&
+                            has("avx512vl") && has("avx512cd");
         const bool avx2 = has("avx2") && has("fma");
-        const Isa expect = avx512 && avx2 ? Isa::AVX512 : avx2 ? Isa::AVX2 : has("sse4_2") ? Isa::SSE4 : Isa::Scalar;
+        const Isa expect = avx512 && avx2  ? Isa::AVX512
+                           : avx2          ? Isa::AVX2
+                           : has("sse4_2") ? Isa::SSE4
+                                           : Isa::Scalar;
         CHECK(detected_isa() == expect);
     }
 }
@@ -282,7 +291,9 @@ TEST_CASE("planner: sorting never changes a result, on every path") {
         }
 }
 
-TEST_CASE("planner: auto is exact for trilinear and aniso, and ewa's 2x-magnified requests take bilinear") {
+TEST_CASE(
+    "planner: auto is exact for trilinear and aniso, and ewa's 2x-magnified requests take "
+    "bilinear") {
     const MipPyramid tex(test::random_image(64, 64, 4, 15));
     const Requests req = random_requests(20000, 16);
     const size_t n = req.s.size();

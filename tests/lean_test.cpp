@@ -1,7 +1,6 @@
 // LEAN mapping: moment identities, NDF normalisation and histogram fit, rotation, furnace,
 // storage precision, hard inputs, and SIMD against the scalar reference on every ISA.
-#include <OpenImageIO/imageio.h>
-#include <doctest/doctest.h>
+#include "batchtex/lean.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,13 +8,15 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <limits>
+#include <sstream>
 #include <vector>
 
-#include "batchtex/lean.h"
-#include "report/lean_scene.h"
+#include <OpenImageIO/imageio.h>
+#include <doctest/doctest.h>
+
 #include "reference/lean.h"
+#include "report/lean_scene.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -163,10 +164,12 @@ TEST_CASE("lean level 0 reproduces the unfiltered normal") {
             }
             // The lobe's NDF peaks at the normal's own half vector.
             for (size_t i = 0; i < r.s.size(); ++i) {
-                const LeanLobes one = one_lobe(lobes.channel(0)[i], lobes.channel(1)[i], lobes.channel(2)[i],
-                                               lobes.channel(3)[i], lobes.channel(4)[i]);
+                const LeanLobes one =
+                    one_lobe(lobes.channel(0)[i], lobes.channel(1)[i], lobes.channel(2)[i],
+                             lobes.channel(3)[i], lobes.channel(4)[i]);
                 const float* t = n.texel(tx[i], ty[i]);
-                float hx[2] = {t[0], t[0] + 0.05f}, hy[2] = {t[1], t[1] - 0.03f}, hz[2] = {t[2], t[2]};
+                float hx[2] = {t[0], t[0] + 0.05f}, hy[2] = {t[1], t[1] - 0.03f},
+                      hz[2] = {t[2], t[2]};
                 float d_peak, d_off;
                 lean_ndf(one.view(), {hx, hy, hz, 1}, &d_peak, isa);
                 lean_ndf(one.view(), {hx + 1, hy + 1, hz + 1, 1}, &d_off, isa);
@@ -174,7 +177,9 @@ TEST_CASE("lean level 0 reproduces the unfiltered normal") {
                 const double cos4 = std::pow(double(t[2]), 4);
                 CHECK(d_peak == doctest::Approx(1 / (2 * kPiD * s0) / cos4).epsilon(1e-5));
                 // P22 = D cos^4 peaks at the normal's slope (D itself leans outward by 1/cos^4).
-                auto c4 = [](float x, float y, float z) { return std::pow(z * z / (x * x + y * y + z * z), 2.0f); };
+                auto c4 = [](float x, float y, float z) {
+                    return std::pow(z * z / (x * x + y * y + z * z), 2.0f);
+                };
                 CHECK(d_off * c4(hx[1], hy[1], hz[1]) < d_peak * c4(hx[0], hy[0], hz[0]));
             }
         }
@@ -216,7 +221,8 @@ TEST_CASE("lean box levels are the mean and covariance of the base slopes") {
                         }
                     const double cnt = double(blk) * blk;
                     const double mean[2] = {sx / cnt, sy / cnt};
-                    const double cov[3] = {sxx / cnt - mean[0] * mean[0], syy / cnt - mean[1] * mean[1],
+                    const double cov[3] = {sxx / cnt - mean[0] * mean[0],
+                                           syy / cnt - mean[1] * mean[1],
                                            sxy / cnt - mean[0] * mean[1]};
                     double want[3];
                     expected_lobe_cov(cov, s0, want);
@@ -286,7 +292,9 @@ TEST_CASE("lean filtered lobes are the filter-weighted moments of the base slope
 
 namespace {
 
-double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+double normal_cdf(double x) {
+    return 0.5 * std::erfc(-x / std::sqrt(2.0));
+}
 
 // Pearson chi-square of one sample per base texel (drawn from that texel's lobe
 // N(B_i, s0 I)) against LEAN's coarsest lobe, on 8 x 8 bins of equal probability under
@@ -362,7 +370,8 @@ TEST_CASE("lean base slope histogram matches the coarse NDF" * doctest::test_sui
     CHECK(chi_v > 103.5);
 }
 
-TEST_CASE("lean NDF integrates to one and the projected area matches quadrature" * doctest::test_suite("isa")) {
+TEST_CASE("lean NDF integrates to one and the projected area matches quadrature" *
+          doctest::test_suite("isa")) {
     // Quadrature over the hemisphere in (theta, phi), not in slope space, so the
     // slope-to-half-vector Jacobian (1 / cos^4 in D, cos^3 in d omega) is what is tested.
     const float lobes_in[][5] = {{0, 0, 0.02f, 0.02f, 0},
@@ -378,7 +387,8 @@ TEST_CASE("lean NDF integrates to one and the projected area matches quadrature"
             CAPTURE(std::string(isa_name(isa)));
             lean_ndf(lobes.view(), grid.view(), d.data(), isa);
             // integral of D(h) cos(theta_h) d omega_h = 1
-            CHECK(grid.integrate(d, [&](size_t k) { return grid.z[k]; }) == doctest::Approx(1.0).epsilon(1e-3));
+            CHECK(grid.integrate(d, [&](size_t k) { return grid.z[k]; }) ==
+                  doctest::Approx(1.0).epsilon(1e-3));
         }
         // A(w) = integral of max(0, w.m) D(m) d omega_m, for a few w.
         lean_ndf(lobes.view(), grid.view(), d.data());
@@ -417,7 +427,8 @@ TEST_CASE("lean white furnace stays at or below one" * doctest::test_suite("isa"
                 CAPTURE(li[0]);
                 CAPTURE(li[3]);
                 CAPTURE(v[0]);
-                std::vector<float> vx(grid.size(), v[0]), vy(grid.size(), v[1]), vz(grid.size(), v[2]);
+                std::vector<float> vx(grid.size(), v[0]), vy(grid.size(), v[1]),
+                    vz(grid.size(), v[2]);
                 lean_brdf(lobes.view(), grid.view(), {vx.data(), vy.data(), vz.data(), vx.size()},
                           LeanBrdf{1.0f, masking}, f.data());
                 const double e = grid.integrate(f, [&](size_t k) { return grid.z[k]; });
@@ -428,7 +439,8 @@ TEST_CASE("lean white furnace stays at or below one" * doctest::test_suite("isa"
         }
 }
 
-TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates the covariance" * doctest::test_suite("isa")) {
+TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates the covariance" *
+          doctest::test_suite("isa")) {
     const int size = 32;
     const Image n = random_normals(size, size, 1.0, 51);
     // R(x', y') = rot(N(y', W - 1 - x')), rot(vx, vy) = (-vy, vx): the image and its
@@ -559,7 +571,8 @@ TEST_CASE("lean SIMD lobe NDF area and BRDF match the scalar reference on every 
         lean_brdf(ref.view(), l, v, LeanBrdf{0.04f, LeanMasking::VCavity}, fv.data(), isa);
         double worst[4] = {0, 0, 0, 0};
         for (size_t i = 0; i < n; ++i) {
-            const float got[4] = {d[i], a[i], f[i], fv[i]}, want[4] = {d_ref[i], a_ref[i], f_ref[i], fv_ref[i]};
+            const float got[4] = {d[i], a[i], f[i], fv[i]},
+                        want[4] = {d_ref[i], a_ref[i], f_ref[i], fv_ref[i]};
             for (int k = 0; k < 4; ++k) {
                 const double err = std::abs(double(got[k]) - want[k]);
                 // A(w) is compared on max(A, wz), what the masking uses: where A << wz the
@@ -574,8 +587,9 @@ TEST_CASE("lean SIMD lobe NDF area and BRDF match the scalar reference on every 
                 if (scale != 0) worst[k] = std::max(worst[k], err / scale);
             }
         }
-        MESSAGE(std::string(isa_name(isa)) << ": worst relative error ndf " << worst[0] << ", area " << worst[1]
-                              << ", brdf smith " << worst[2] << ", vcavity " << worst[3]);
+        MESSAGE(std::string(isa_name(isa))
+                << ": worst relative error ndf " << worst[0] << ", area " << worst[1]
+                << ", brdf smith " << worst[2] << ", vcavity " << worst[3]);
     }
 }
 
@@ -588,7 +602,8 @@ TEST_CASE("lean lobes of single normals match on every ISA and the double path")
     Rng rng(13);
     std::vector<float> x(n), y(n), z(n);
     for (size_t i = 0; i < n; ++i) {
-        x[i] = float(rng.uniform(-1, 1)), y[i] = float(rng.uniform(-1, 1)), z[i] = float(rng.uniform(-0.3, 1.5));
+        x[i] = float(rng.uniform(-1, 1)), y[i] = float(rng.uniform(-1, 1)),
+        z[i] = float(rng.uniform(-0.3, 1.5));
     }
     const float nan = std::numeric_limits<float>::quiet_NaN();
     x[0] = 0, y[0] = 0, z[0] = -1;  // reversed, no azimuth
@@ -615,7 +630,8 @@ TEST_CASE("lean lobes of single normals match on every ISA and the double path")
     CHECK(ref.channel(0)[1] == 0);
     CHECK(ref.channel(0)[2] == 0);
     CHECK(ref.channel(1)[3] == 0);
-    CHECK(ref.channel(0)[0] == doctest::Approx(std::sqrt(1 - kLeanMinNz * kLeanMinNz) / kLeanMinNz));
+    CHECK(ref.channel(0)[0] ==
+          doctest::Approx(std::sqrt(1 - kLeanMinNz * kLeanMinNz) / kLeanMinNz));
 }
 
 TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite("isa")) {
@@ -646,7 +662,8 @@ TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite
             float d;
             lean_ndf(one.view(), {&hx, &hy, &hz, 1}, &d);
             const double a2 = 0.05 * 0.05, t2 = std::tan(th) * std::tan(th);
-            CHECK(d == doctest::Approx(std::exp(-t2 / a2) / (kPiD * a2 * std::pow(std::cos(th), 4))).epsilon(1e-4));
+            CHECK(d == doctest::Approx(std::exp(-t2 / a2) / (kPiD * a2 * std::pow(std::cos(th), 4)))
+                           .epsilon(1e-4));
         }
     }
     SUBCASE("grazing, reversed, NaN and zero normals") {
@@ -663,7 +680,8 @@ TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite
         CHECK(l0.texel(0, 0)[1] == 0);
         // (0.3, -0.2) keeps its azimuth at the grazing limit.
         CHECK(l0.texel(1, 0)[0] / l0.texel(1, 0)[1] == doctest::Approx(-1.5).epsilon(1e-5));
-        CHECK(std::hypot(l0.texel(1, 0)[0], l0.texel(1, 0)[1]) == doctest::Approx(bmax).epsilon(1e-5));
+        CHECK(std::hypot(l0.texel(1, 0)[0], l0.texel(1, 0)[1]) ==
+              doctest::Approx(bmax).epsilon(1e-5));
         for (int x = 2; x < 4; ++x)
             for (int c = 0; c < 4; ++c) CHECK(l0.texel(x, 0)[c] == 0);
         for (int l = 0; l < map.moments().nlevels(); ++l)
@@ -695,22 +713,25 @@ TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite
         const float g[1] = {0.5f};
         CHECK_THROWS_WITH_AS(LeanMap::from_normals(test::constant_image(4, 4, 1, g)),
                              doctest::Contains("channels"), Error);
-        CHECK_THROWS_WITH_AS(LeanMap::load("/nonexistent/normals.png"), doctest::Contains("/nonexistent/normals.png"),
-                             Error);
+        CHECK_THROWS_WITH_AS(LeanMap::load("/nonexistent/normals.png"),
+                             doctest::Contains("/nonexistent/normals.png"), Error);
         CHECK_THROWS_AS(LeanMap::from_normals(n).quantised_copy(12), Error);
         const LeanMap empty;
         CHECK(empty.width() == 0);
         LeanLobes none;
-        CHECK_THROWS_WITH_AS(empty.lookup(TextureOpt{}, SampleRequests{}, none), doctest::Contains("empty"), Error);
+        CHECK_THROWS_WITH_AS(empty.lookup(TextureOpt{}, SampleRequests{}, none),
+                             doctest::Contains("empty"), Error);
         LeanLobes one = one_lobe(0, 0, 1, 1, 0);
         float x = 0, y = 0, z = 1, f;
-        CHECK_THROWS_AS(lean_brdf(one.view(), {&x, &y, &z, 1}, {&x, &y, &z, 1}, LeanBrdf{1.5f}, &f), Error);
+        CHECK_THROWS_AS(lean_brdf(one.view(), {&x, &y, &z, 1}, {&x, &y, &z, 1}, LeanBrdf{1.5f}, &f),
+                        Error);
         CHECK_THROWS_WITH_AS(parse_lean_masking("ggx"), doctest::Contains("ggx"), Error);
         CHECK_THROWS_AS(lean_ndf(one.view(), {&x, &y, &z, 2}, &f), Error);
     }
 }
 
-TEST_CASE("lean quantised storage keeps the covariance error within its bound" * doctest::test_suite("isa")) {
+TEST_CASE("lean quantised storage keeps the covariance error within its bound" *
+          doctest::test_suite("isa")) {
     // |B| <= 1 (sc = 1): every level's lobe from 8- and 16-bit storage differs from the
     // float one by at most lean_variance_error_bound, and the bound is not vacuous (the
     // observed worst case reaches a good part of it).
@@ -735,9 +756,11 @@ TEST_CASE("lean quantised storage keeps the covariance error within its bound" *
         q.lookup(opt, r.view(), got);
         double worst = 0;
         for (size_t i = 0; i < r.s.size(); ++i) {
-            const double bmax = std::max(std::abs(exact.channel(0)[i]), std::abs(exact.channel(1)[i]));
+            const double bmax =
+                std::max(std::abs(exact.channel(0)[i]), std::abs(exact.channel(1)[i]));
             // The lobe clamps (variance >= 0) only shrink an error.
-            const double bound = lean_variance_error_bound(bits, 1.0, std::min(1.0, bmax + 1e-3)) + 1e-7;
+            const double bound =
+                lean_variance_error_bound(bits, 1.0, std::min(1.0, bmax + 1e-3)) + 1e-7;
             for (int c = 2; c < 5; ++c) {
                 const double e = std::abs(double(got.channel(c)[i]) - exact.channel(c)[i]);
                 CHECK(e <= bound);
@@ -760,7 +783,8 @@ TEST_CASE("lean 8- and 16-bit normal-map files decode without sRGB") {
         {
             auto out = OIIO::ImageOutput::create(file);
             REQUIRE(out);
-            OIIO::ImageSpec spec(16, 16, 3, bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
+            OIIO::ImageSpec spec(16, 16, 3,
+                                 bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
             std::vector<float> enc(n.texels.size());
             for (size_t i = 0; i < enc.size(); ++i) enc[i] = 0.5f * n.texels[i] + 0.5f;
             REQUIRE(out->open(file, spec));
@@ -772,7 +796,8 @@ TEST_CASE("lean 8- and 16-bit normal-map files decode without sRGB") {
         const ImageView a = from_file.moments().level(0), b = exact.moments().level(0);
         double worst = 0;
         for (size_t i = 0; i < a.size(); i += 4)
-            for (int c = 0; c < 2; ++c) worst = std::max(worst, double(std::abs(a.data[i + c] - b.data[i + c])));
+            for (int c = 0; c < 2; ++c)
+                worst = std::max(worst, double(std::abs(a.data[i + c] - b.data[i + c])));
         // Slopes up to 0.8 from normals quantised to 2 / (2^bits - 1) per component.
         CHECK(worst < (bits == 8 ? 2e-2 : 1e-4));
         std::remove(file.c_str());
@@ -790,7 +815,8 @@ LeanSceneParams small_scene() {
 }
 }  // namespace
 
-TEST_CASE("lean scene beats naive filtered normals and its truth is deterministic" * doctest::test_suite("isa")) {
+TEST_CASE("lean scene beats naive filtered normals and its truth is deterministic" *
+          doctest::test_suite("isa")) {
     const Image normals = procedural_bump_normals(128);
     LeanSceneParams p = small_scene();
     p.truth_threads = 1;
@@ -820,8 +846,9 @@ TEST_CASE("lean CLI writes lean.csv with naive and lean rows") {
     namespace fs = std::filesystem;
     const std::string dir = test::tmp_path("lean_cli");
     fs::remove_all(dir);
-    const std::string cmd = std::string("'") + BATCHTEX_CLI + "' lean -o '" + dir +
-                            "' --width 48 --height 32 --samples 4 --size 64 --repeat 1 --filter trilinear -q";
+    const std::string cmd =
+        std::string("'") + BATCHTEX_CLI + "' lean -o '" + dir +
+        "' --width 48 --height 32 --samples 4 --size 64 --repeat 1 --filter trilinear -q";
     REQUIRE(std::system(cmd.c_str()) == 0);
     std::ifstream in(dir + "/lean.csv");
     std::string header, naive, lean;
@@ -831,7 +858,8 @@ TEST_CASE("lean CLI writes lean.csv with naive and lean rows") {
     CHECK(header == "method,ns_per_sample,rmse");
     CHECK(naive.rfind("naive,", 0) == 0);
     CHECK(lean.rfind("lean,", 0) == 0);
-    for (const char* f : {"naive.exr", "lean.png", "truth.exr", "naive_error.png", "lean_error.exr"})
+    for (const char* f :
+         {"naive.exr", "lean.png", "truth.exr", "naive_error.png", "lean_error.exr"})
         CHECK(fs::exists(dir + "/" + f));
     fs::remove_all(dir);
 }
@@ -843,7 +871,8 @@ TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and e
     test::Rng rng(71);
     for (size_t i = 0; i < n.texels.size(); i += 3) {
         const double x = rng.uniform(-0.6, 0.6), y = rng.uniform(-0.6, 0.6);
-        n.texels[i] = float(x), n.texels[i + 1] = float(y), n.texels[i + 2] = float(std::sqrt(1 - x * x - y * y));
+        n.texels[i] = float(x), n.texels[i + 1] = float(y),
+        n.texels[i + 2] = float(std::sqrt(1 - x * x - y * y));
     }
     const LeanMap map = LeanMap::from_normals(n, {0.1f});
     const int count = 200;
@@ -856,9 +885,11 @@ TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and e
         d[0][i] = f.dsdx, d[1][i] = f.dtdx, d[2][i] = f.dsdy, d[3][i] = f.dtdy;
         // The image about s = 1: s' = 2 - s, s-derivatives negated.
         s[count + i] = 2 - s[i], t[count + i] = t[i];
-        d[0][count + i] = -f.dsdx, d[1][count + i] = f.dtdx, d[2][count + i] = -f.dsdy, d[3][count + i] = f.dtdy;
+        d[0][count + i] = -f.dsdx, d[1][count + i] = f.dtdx, d[2][count + i] = -f.dsdy,
+                     d[3][count + i] = f.dtdy;
     }
-    const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
+    const SampleRequests req{s.data(),    t.data(),    d[0].data(), d[1].data(),
+                             d[2].data(), d[3].data(), s.size()};
     for (Isa isa : supported_isas())
         for (Filter f : {Filter::Aniso, Filter::EWA}) {
             const std::string iname = isa_name(isa), fname = filter_name(f);
@@ -871,7 +902,8 @@ TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and e
             double worst = 0;
             for (int c = 0; c < 5; ++c)
                 for (int i = 0; i < count; ++i)
-                    worst = std::max(worst, double(std::abs(lobes.channel(c)[i] - lobes.channel(c)[count + i])));
+                    worst = std::max(
+                        worst, double(std::abs(lobes.channel(c)[i] - lobes.channel(c)[count + i])));
             CHECK(worst <= 1e-6);
         }
 }

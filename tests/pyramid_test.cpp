@@ -69,10 +69,12 @@ TEST_CASE("pyramid: from_levels keeps given levels, completes the chain, rejects
     REQUIRE(p.nlevels() == 4);  // 8x4 4x2 2x1 1x1
     CHECK(Image(p.level(1)).texels == given1.texels);
     CHECK(p.width(3) == 1);
-    CHECK_THROWS_AS(MipPyramid::from_levels({test::random_image(8, 4, 1, 1), test::random_image(3, 2, 1, 2)}),
-                    Error);
-    CHECK_THROWS_AS(MipPyramid::from_levels({test::random_image(8, 4, 1, 1), test::random_image(4, 2, 3, 2)}),
-                    Error);
+    CHECK_THROWS_AS(
+        MipPyramid::from_levels({test::random_image(8, 4, 1, 1), test::random_image(3, 2, 1, 2)}),
+        Error);
+    CHECK_THROWS_AS(
+        MipPyramid::from_levels({test::random_image(8, 4, 1, 1), test::random_image(4, 2, 3, 2)}),
+        Error);
     CHECK_THROWS_AS(MipPyramid(Image(0, 4, 1)), Error);
     CHECK_THROWS_AS(MipPyramid(Image(2, 2, 5)), Error);
 }

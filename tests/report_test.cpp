@@ -1,18 +1,17 @@
 // The scene runner behind `batchtex report`: only the stages a scene calls for, the truth
 // cache, the error split and the Pareto front.
-#include <doctest/doctest.h>
-
-#include <sys/stat.h>
-
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <sys/stat.h>
 
-#include "test_util.h"
+#include <doctest/doctest.h>
+
 #include "report/metrics.h"
 #include "report/scene_file.h"
 #include "report/scene_run.h"
 #include "report/truth.h"
+#include "test_util.h"
 
 using namespace batchtex;
 
@@ -26,7 +25,8 @@ SceneDesc small_scene() {
       "truth": {"samples": 16},
       "timing": {"repeat": 1},
       "runs": ["bilinear", "ewa"]
-    })", "small.json");
+    })",
+                               "small.json");
     return sc;
 }
 
@@ -54,7 +54,9 @@ TEST_CASE("scene_run: a scene without normal map or environment builds neither")
     CHECK(sc.hits().size() > 0);
 }
 
-TEST_CASE("scene_run: a normal map builds moment maps, an environment its distribution, each only its own") {
+TEST_CASE(
+    "scene_run: a normal map builds moment maps, an environment its distribution, each only its "
+    "own") {
     SceneRecord rl;
     const SceneDesc lean = parse_scene(R"({"image": {"width": 40, "height": 24},
         "geometry": {"type": "infinite_plane", "magnification": 2},
@@ -101,16 +103,20 @@ TEST_CASE("scene_run: a normal map builds moment maps, an environment its distri
     CHECK(ir2.truth.texels == ir.truth.texels);
 }
 
-TEST_CASE("scene_run: a scene that sees nothing, or a camera inside the sphere, is an error naming the file") {
+TEST_CASE(
+    "scene_run: a scene that sees nothing, or a camera inside the sphere, is an error naming the "
+    "file") {
     SceneRecord rec;
     const SceneDesc up = parse_scene(R"({"camera": {"pitch_deg": -30},
         "geometry": {"type": "infinite_plane", "period": 1}, "texture": {"type": "checker", "size": 16}})",
                                      "up.json");
-    CHECK_THROWS_WITH_AS(PreparedScene(up, rec), doctest::Contains("up.json: no pixel sees"), Error);
+    CHECK_THROWS_WITH_AS(PreparedScene(up, rec), doctest::Contains("up.json: no pixel sees"),
+                         Error);
     const SceneDesc inside = parse_scene(R"({"camera": {"position": [0, 1, 0]},
         "geometry": {"type": "sphere", "center": [0, 1, 0], "radius": 3}, "texture": {"type": "checker", "size": 16}})",
                                          "in.json");
-    CHECK_THROWS_WITH_AS(PreparedScene(inside, rec), doctest::Contains("in.json: camera.position"), Error);
+    CHECK_THROWS_WITH_AS(PreparedScene(inside, rec), doctest::Contains("in.json: camera.position"),
+                         Error);
 }
 
 TEST_CASE("scene_run: only the rows asked for are sampled, each with its stages") {
@@ -186,8 +192,10 @@ TEST_CASE("scene_run: the error split covers every hit once and agrees with the 
     const ErrorBreakdown& e = row.error;
     size_t by_class = 0, by_band = 0;
     double sum2_class = 0, sum2_band = 0;
-    for (const ErrorStats& s : e.by_class) by_class += s.pixels, sum2_class += s.rmse * s.rmse * double(s.pixels);
-    for (const ErrorStats& s : e.by_band) by_band += s.pixels, sum2_band += s.rmse * s.rmse * double(s.pixels);
+    for (const ErrorStats& s : e.by_class)
+        by_class += s.pixels, sum2_class += s.rmse * s.rmse * double(s.pixels);
+    for (const ErrorStats& s : e.by_band)
+        by_band += s.pixels, sum2_band += s.rmse * s.rmse * double(s.pixels);
     CHECK(by_class == e.all.pixels);
     CHECK(by_band == e.all.pixels);
     const double total2 = e.all.rmse * e.all.rmse * double(e.all.pixels);
@@ -210,7 +218,7 @@ TEST_CASE("scene_run: the Pareto front and the dominance check") {
         r.error.all.rmse = rmse;
         return r;
     };
-    std::vector<RowResult> rows = {row("batchtex", "a", 1, 0.1), row("batchtex", "b", 2, 0.05),
+    std::vector<RowResult> rows = {row("batchtex", "a", 1, 0.1),   row("batchtex", "b", 2, 0.05),
                                    row("batchtex", "c", 3, 0.07),  // dominated by b
                                    row("batchtex", "d", 10, 0.01), row("oiio", "x", 5, 0.05),
                                    row("oiio", "y", 50, 0.005)};
@@ -274,8 +282,10 @@ TEST_CASE("scene_run: batchtex report writes every output, one csv row per filte
         CHECK(!read(out + "/" + f).empty());
     }
     // The plot exists exactly when gnuplot does; otherwise the report says why.
-    if (std::system("command -v gnuplot > /dev/null 2>&1") == 0) CHECK(!read(out + "/pareto.png").empty());
-    else CHECK(md.find("No Pareto plot: gnuplot is not installed") != std::string::npos);
+    if (std::system("command -v gnuplot > /dev/null 2>&1") == 0)
+        CHECK(!read(out + "/pareto.png").empty());
+    else
+        CHECK(md.find("No Pareto plot: gnuplot is not installed") != std::string::npos);
     CHECK(read(dir + "/stderr.txt").find('#') == std::string::npos);
     const std::string text = read(dir + "/stdout.txt");
     CHECK(text.find("computed:") != std::string::npos);

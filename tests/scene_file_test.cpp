@@ -1,16 +1,16 @@
 // Scene files: the parser on valid and invalid input, the shipped scenes, and the
 // geometries' exact mappings against finite differences.
-#include <doctest/doctest.h>
-
-#include <dirent.h>
+#include "report/scene_file.h"
 
 #include <cmath>
+#include <dirent.h>
 #include <string>
 #include <vector>
 
-#include "test_util.h"
+#include <doctest/doctest.h>
+
 #include "report/scene.h"
-#include "report/scene_file.h"
+#include "test_util.h"
 
 using namespace batchtex;
 
@@ -38,7 +38,8 @@ std::vector<std::string> shipped_scenes() {
     return files;
 }
 
-const char* kMinimal = R"({"geometry": {"type": "infinite_plane"}, "texture": {"type": "checker"}})";
+const char* kMinimal =
+    R"({"geometry": {"type": "infinite_plane"}, "texture": {"type": "checker"}})";
 
 }  // namespace
 
@@ -121,31 +122,41 @@ TEST_CASE("scene_file: errors name the file, the line, the key path and the valu
          " \"runs\": [\"bilinear\", \"nearest\"]}",
          {"x.json:2:", "runs[1]", "'nearest'"}},
         // Wrong type, out of range, wrong length.
-        {"{\"image\": {\"width\": \"640\"}, \"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}}",
+        {"{\"image\": {\"width\": \"640\"}, \"geometry\": {\"type\": \"infinite_plane\"}, "
+         "\"texture\": {\"type\": \"checker\"}}",
          {"x.json:1:", "image.width", "expected an integer", "\"640\""}},
         {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"},\n\n"
          " \"truth\": {\"samples\": 0}}",
          {"x.json:3:", "truth.samples", "0 is out of range"}},
-        {"{\"camera\": {\"position\": [0, 1]}, \"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}}",
+        {"{\"camera\": {\"position\": [0, 1]}, \"geometry\": {\"type\": \"infinite_plane\"}, "
+         "\"texture\": {\"type\": \"checker\"}}",
          {"camera.position", "array of 3 numbers"}},
-        {"{\"camera\": {\"position\": [0, \"a\", 1]}, \"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}}",
+        {"{\"camera\": {\"position\": [0, \"a\", 1]}, \"geometry\": {\"type\": "
+         "\"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}}",
          {"camera.position[1]", "finite number"}},
         // Missing and contradictory keys, bad enumerations, a missing file.
         {"{\"texture\": {\"type\": \"checker\"}}", {"missing required key 'geometry'"}},
-        {"{\"geometry\": {}, \"texture\": {\"type\": \"checker\"}}", {"geometry", "missing required key 'type'"}},
-        {"{\"geometry\": {\"type\": \"cube\"}, \"texture\": {\"type\": \"checker\"}}", {"geometry.type", "'cube'", "sphere"}},
-        {"{\"geometry\": {\"type\": \"sphere\", \"period\": 2}, \"texture\": {\"type\": \"checker\"}}",
+        {"{\"geometry\": {}, \"texture\": {\"type\": \"checker\"}}",
+         {"geometry", "missing required key 'type'"}},
+        {"{\"geometry\": {\"type\": \"cube\"}, \"texture\": {\"type\": \"checker\"}}",
+         {"geometry.type", "'cube'", "sphere"}},
+        {"{\"geometry\": {\"type\": \"sphere\", \"period\": 2}, \"texture\": {\"type\": "
+         "\"checker\"}}",
          {"geometry.period", "unknown key for geometry type sphere"}},
-        {"{\"camera\": {\"look_at\": [0, 0, 1], \"pitch_deg\": 10}, \"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}}",
+        {"{\"camera\": {\"look_at\": [0, 0, 1], \"pitch_deg\": 10}, \"geometry\": {\"type\": "
+         "\"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}}",
          {"camera.look_at", "not both"}},
         {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"},\n"
          " \"texture_options\": {\"wrap\": \"repeatt\"}}",
          {"x.json:2:", "texture_options.wrap", "'repeatt'", "periodic"}},
-        {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"file\", \"path\": \"nope.exr\"}}",
+        {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"file\", "
+         "\"path\": \"nope.exr\"}}",
          {"texture.path", "'nope.exr'", "no such file"}},
-        {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"noise\", \"size\": 64, \"band\": [4, 40]}}",
+        {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"noise\", "
+         "\"size\": 64, \"band\": [4, 40]}}",
          {"texture.band", "size / 2 = 32"}},
-        {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}, \"runs\": []}",
+        {"{\"geometry\": {\"type\": \"infinite_plane\"}, \"texture\": {\"type\": \"checker\"}, "
+         "\"runs\": []}",
          {"runs", "non-empty array"}},
         {"[1, 2]", {"x.json", "expected an object"}},
     };
@@ -167,7 +178,8 @@ TEST_CASE("scene_file: normal maps and environments are validated key by key") {
                             ", \"environment\": {\"type\": \"octahedral\"}}";
     CHECK(error_of(env).find("environment.type: 'octahedral'") != std::string::npos);
     // LEAN runs on the ground plane only.
-    const std::string sphere_lean = R"({"geometry": {"type": "sphere"}, "texture": {"type": "checker"},
+    const std::string sphere_lean =
+        R"({"geometry": {"type": "sphere"}, "texture": {"type": "checker"},
         "normal_map": {"type": "bumps"}})";
     CHECK(error_of(sphere_lean).find("normal_map: LEAN shading runs on the ground plane") !=
           std::string::npos);
@@ -198,9 +210,10 @@ TEST_CASE("scene_file: every shipped scene parses, and the ground plane is the b
     const SceneDesc builtin = builtin_scene();
     CHECK(file.key() == builtin.key());
     REQUIRE(file.runs.size() == builtin.runs.size());
-    for (size_t i = 0; i < file.runs.size(); ++i) CHECK(file.runs[i].label() == builtin.runs[i].label());
-    CHECK_THROWS_WITH_AS(load_scene("/nonexistent/scene.json"), doctest::Contains("/nonexistent/scene.json"),
-                         Error);
+    for (size_t i = 0; i < file.runs.size(); ++i)
+        CHECK(file.runs[i].label() == builtin.runs[i].label());
+    CHECK_THROWS_WITH_AS(load_scene("/nonexistent/scene.json"),
+                         doctest::Contains("/nonexistent/scene.json"), Error);
 }
 
 TEST_CASE("scene_file: the built-in plane geometry is the GroundPlane scene") {
@@ -218,7 +231,8 @@ TEST_CASE("scene_file: the built-in plane geometry is the GroundPlane scene") {
         CHECK(t1 == doctest::Approx(t0).epsilon(1e-9));
         REQUIRE(gp.derivatives(x, y, d0));
         REQUIRE(geo->derivatives(x, y, d1));
-        for (int k = 0; k < 4; ++k) CHECK(d1[k] == doctest::Approx(d0[k]).epsilon(1e-8).scale(1e-12));
+        for (int k = 0; k < 4; ++k)
+            CHECK(d1[k] == doctest::Approx(d0[k]).epsilon(1e-8).scale(1e-12));
     }
 }
 
@@ -230,14 +244,18 @@ TEST_CASE("scene_file: every geometry's derivatives match finite differences of 
     SceneDesc tilted = parse_scene(R"({"camera": {"position": [0, 1, 0], "look_at": [0.6, 1, 10]},
         "geometry": {"type": "tilted_plane", "point": [1, 0, 0], "normal": [-1, 0.1, 0.05],
                      "period": 3, "texture_rotation_deg": 45},
-        "texture": {"type": "checker"}})", "tilted");
+        "texture": {"type": "checker"}})",
+                                   "tilted");
     scenes.push_back(tilted);
-    SceneDesc sphere = parse_scene(R"({"camera": {"position": [0, 1.6, 0], "look_at": [0, 1, 4], "vfov_deg": 40},
+    SceneDesc sphere =
+        parse_scene(R"({"camera": {"position": [0, 1.6, 0], "look_at": [0, 1, 4], "vfov_deg": 40},
         "geometry": {"type": "sphere", "center": [0, 1, 4], "radius": 1.2, "repeats": [4, 2]},
-        "texture": {"type": "checker"}})", "sphere");
+        "texture": {"type": "checker"}})",
+                    "sphere");
     scenes.push_back(sphere);
     SceneDesc quad = parse_scene(R"({"geometry": {"type": "screen_quad", "texels_per_pixel": 2.5,
-        "texture_rotation_deg": 20}, "texture": {"type": "checker"}})", "quad");
+        "texture_rotation_deg": 20}, "texture": {"type": "checker"}})",
+                                 "quad");
     scenes.push_back(quad);
     for (const SceneDesc& sc : scenes) {
         INFO(geometry_name(sc.geometry.type));
@@ -257,7 +275,8 @@ TEST_CASE("scene_file: every geometry's derivatives match finite differences of 
             const double fd[4] = {(s1 - s0) / (2 * h), (t1 - t0) / (2 * h), (s3 - s2) / (2 * h),
                                   (t3 - t2) / (2 * h)};
             const double scale = std::abs(d[0]) + std::abs(d[1]) + std::abs(d[2]) + std::abs(d[3]);
-            for (int k = 0; k < 4; ++k) CHECK(fd[k] == doctest::Approx(d[k]).epsilon(1e-5).scale(scale));
+            for (int k = 0; k < 4; ++k)
+                CHECK(fd[k] == doctest::Approx(d[k]).epsilon(1e-5).scale(scale));
             double dist;
             CHECK(geo->distance(x, y, dist));
             CHECK(dist > 0);

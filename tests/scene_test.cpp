@@ -1,13 +1,14 @@
 // The ground-plane scene, the truth, and properties of the batch API itself.
-#include <doctest/doctest.h>
+#include "report/scene.h"
 
 #include <cmath>
 #include <thread>
 
-#include "test_util.h"
+#include <doctest/doctest.h>
+
 #include "report/metrics.h"
-#include "report/scene.h"
 #include "report/truth.h"
+#include "test_util.h"
 
 using namespace batchtex;
 
@@ -55,8 +56,8 @@ TEST_CASE("scene: the ground plane holds magnification, minification and anisotr
         }
         REQUIRE(req.s[i] >= 0.0f);
         REQUIRE(req.s[i] <= 1.0f);
-        const FootprintEllipse e = footprint_ellipse(
-            texel_jacobian(req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i], tex.width(), tex.height()));
+        const FootprintEllipse e = footprint_ellipse(texel_jacobian(
+            req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i], tex.width(), tex.height()));
         magnified += e.major < 1;
         minified += e.minor > 2;
         anisotropic += e.major > 8 * e.minor;
@@ -66,8 +67,8 @@ TEST_CASE("scene: the ground plane holds magnification, minification and anisotr
     CHECK(anisotropic > 1000);
     // One texel spans `magnification` pixels at the bottom centre.
     const size_t i = size_t(scene.height() - 1) * scene.width() + scene.width() / 2;
-    const FootprintEllipse e = footprint_ellipse(
-        texel_jacobian(req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i], tex.width(), tex.height()));
+    const FootprintEllipse e = footprint_ellipse(texel_jacobian(
+        req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i], tex.width(), tex.height()));
     CHECK(1.0 / e.major == doctest::Approx(scene.params().magnification).epsilon(0.01));
 }
 
@@ -108,7 +109,8 @@ TEST_CASE("truth: deterministic per seed, independent of threads, a constant sta
         for (int x = 0; x < d.width; ++x) {
             double s, t;
             if (!scene.map(x + 0.5, y + 0.5, s, t) || y < 30) continue;  // below the horizon
-            for (int ch = 0; ch < 3; ++ch) REQUIRE(d.texel(x, y)[ch] == doctest::Approx(value[ch]).epsilon(1e-5));
+            for (int ch = 0; ch < 3; ++ch)
+                REQUIRE(d.texel(x, y)[ch] == doctest::Approx(value[ch]).epsilon(1e-5));
         }
     CHECK(bg.size() == 4);
     CHECK_THROWS_AS(render_truth(scene, tex, TruthOptions{0}), Error);
@@ -128,8 +130,8 @@ TEST_CASE("truth: filters converge toward it, ewa is closest on the ground plane
         opt.filter = f;
         std::vector<float> res(4 * hits.size());
         sample(tex, opt, hits.view(), 4, res.data());
-        rmse.push_back(compare_images(compose_image(hits, res.data(), 4, scene.background()), truth, 3,
-                                      all.hit.data())
+        rmse.push_back(compare_images(compose_image(hits, res.data(), 4, scene.background()), truth,
+                                      3, all.hit.data())
                            .rmse);
     }
     CAPTURE(rmse[0]);
@@ -139,7 +141,8 @@ TEST_CASE("truth: filters converge toward it, ewa is closest on the ground plane
     CHECK(rmse[1] > rmse[2]);
 }
 
-TEST_CASE("sample: results do not depend on thread count or batch split" * doctest::test_suite("isa")) {
+TEST_CASE("sample: results do not depend on thread count or batch split" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(200, 120, 3, 3));
     test::Rng rng(3);
     const size_t n = 20000;
@@ -150,10 +153,11 @@ TEST_CASE("sample: results do not depend on thread count or batch split" * docte
         t[i] = float(rng.uniform(-1, 2));
         for (auto& v : d) v[i] = float(rng.uniform(-0.05, 0.05));
     }
-    const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), n};
+    const SampleRequests req{s.data(),    t.data(), d[0].data(), d[1].data(), d[2].data(),
+                             d[3].data(), n};
     for (Filter f : kAllFilters) {
         const std::string fname = filter_name(f);
-                INFO(fname);
+        INFO(fname);
         TextureOpt opt;
         opt.filter = f;
         std::vector<float> one(3 * n), two(3 * n), split(3 * n);
@@ -163,7 +167,8 @@ TEST_CASE("sample: results do not depend on thread count or batch split" * docte
         // Two halves of the batch, odd split.
         const size_t h = 7777;
         std::vector<float> a(3 * h), b(3 * (n - h));
-        sample(tex, opt, {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), h}, 3,
+        sample(tex, opt,
+               {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), h}, 3,
                a.data());
         sample(tex, opt,
                {s.data() + h, t.data() + h, d[0].data() + h, d[1].data() + h, d[2].data() + h,
@@ -171,13 +176,15 @@ TEST_CASE("sample: results do not depend on thread count or batch split" * docte
                3, b.data());
         for (int c = 0; c < 3; ++c) {
             std::copy(a.begin() + c * h, a.begin() + (c + 1) * h, split.begin() + c * n);
-            std::copy(b.begin() + c * (n - h), b.begin() + (c + 1) * (n - h), split.begin() + c * n + h);
+            std::copy(b.begin() + c * (n - h), b.begin() + (c + 1) * (n - h),
+                      split.begin() + c * n + h);
         }
         CHECK(one == split);
     }
 }
 
-TEST_CASE("sample: channels past the texture's get fill, bad options and arrays are errors" * doctest::test_suite("isa")) {
+TEST_CASE("sample: channels past the texture's get fill, bad options and arrays are errors" *
+          doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(8, 8, 2, 4));
     float s = 0.5f, t = 0.5f, z = 0.0f;
     float out[4];
@@ -199,7 +206,8 @@ TEST_CASE("sample: channels past the texture's get fill, bad options and arrays 
     CHECK_THROWS_AS(sample(tex, bad, {&s, &t, &z, &z, &z, &z, 1}, 2, out), Error);
     CHECK_THROWS_AS(sample(tex, opt, {&s, nullptr, &z, &z, &z, &z, 1}, 2, out), Error);
     CHECK_THROWS_AS(sample(tex, opt, {&s, &t, &z, &z, &z, &z, 1}, 0, out), Error);
-    sample(tex, opt, {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, 0}, 2, nullptr);  // n = 0: no-op
+    sample(tex, opt, {nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, 0}, 2,
+           nullptr);  // n = 0: no-op
 }
 
 TEST_CASE("names: parse and print round trip, unknown names are errors naming the value") {
@@ -242,7 +250,8 @@ TEST_CASE("sample: many caller threads at once on one texture give the single-th
         const test::Footprint4 f = test::random_footprint(rng, 1e-4, 0.1, 64);
         d[0][i] = f.dsdx, d[1][i] = f.dtdx, d[2][i] = f.dsdy, d[3][i] = f.dtdy;
     }
-    const SampleRequests req{s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), n};
+    const SampleRequests req{s.data(),    t.data(), d[0].data(), d[1].data(), d[2].data(),
+                             d[3].data(), n};
     for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
         const std::string fname = filter_name(f);
         INFO(fname);
@@ -254,7 +263,8 @@ TEST_CASE("sample: many caller threads at once on one texture give the single-th
         std::vector<std::vector<float>> got(6, std::vector<float>(4 * n));
         std::vector<std::thread> callers;
         for (int k = 0; k < 6; ++k)
-            callers.emplace_back([&, k] { sample(tex, opt, req, 4, got[k].data(), SampleConfig{k % 2 ? 0 : 1}); });
+            callers.emplace_back(
+                [&, k] { sample(tex, opt, req, 4, got[k].data(), SampleConfig{k % 2 ? 0 : 1}); });
         for (auto& c : callers) c.join();
         for (const auto& g : got) CHECK(g == expect);
     }

@@ -1,9 +1,9 @@
 // doctest's main, plus the skip rule of the per-ISA runs (tests/CMakeLists.txt).
 #define DOCTEST_CONFIG_IMPLEMENT
-#include <doctest/doctest.h>
-
 #include <cstdio>
 #include <cstdlib>
+
+#include <doctest/doctest.h>
 
 #include "batchtex/isa.h"
 #include "batchtex/types.h"
@@ -16,9 +16,10 @@ int main(int argc, char** argv) {
         try {
             const batchtex::Isa isa = batchtex::parse_isa(forced);
             if (isa == batchtex::Isa::Auto || int(isa) >= int(batchtex::detected_isa())) {
-                std::printf("skipped: BATCHTEX_ISA=%s is not below this CPU's best ISA (%s), "
-                            "which the default run covers\n",
-                            forced, batchtex::isa_name(batchtex::detected_isa()));
+                std::printf(
+                    "skipped: BATCHTEX_ISA=%s is not below this CPU's best ISA (%s), "
+                    "which the default run covers\n",
+                    forced, batchtex::isa_name(batchtex::detected_isa()));
                 return 77;
             }
         } catch (const batchtex::Error& e) {

@@ -1,19 +1,20 @@
 // Helpers shared by the tests: textures, random requests, one-request sampling.
 #pragma once
 
-#include <doctest/doctest.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <vector>
 
+#include <doctest/doctest.h>
+
 #include "batchtex/batchtex.h"
+
 #include "base/rng.h"
 
 namespace batchtex::test {
@@ -113,14 +114,19 @@ inline int run(const std::string& cmd) {
 }
 
 /// A path quoted for the shell.
-inline std::string q(const std::string& s) { return "'" + s + "'"; }
+inline std::string q(const std::string& s) {
+    return "'" + s + "'";
+}
 
 /// The kernels' stated tolerance against the scalar reference, relative to 1 + |ref|.
 inline float kernel_tolerance(Filter f) {
     switch (f) {
-        case Filter::Point: return 0.0f;
-        case Filter::EWA: return 2e-5f;
-        default: return 4e-6f;
+        case Filter::Point:
+            return 0.0f;
+        case Filter::EWA:
+            return 2e-5f;
+        default:
+            return 4e-6f;
     }
 }
 

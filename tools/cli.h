@@ -5,16 +5,17 @@
 #include <string>
 #include <vector>
 
-#include "base/timer.h"
 #include "batchtex/sampler.h"
 #include "batchtex/types.h"
+
+#include "base/timer.h"
 
 namespace batchtex::cli {
 
 /// Options given as "--name value" or "-n value" (one dash or two), flags as "--name",
 /// and positional arguments. Unknown options are an Error naming them.
 class Args {
-public:
+  public:
     /// value_opts take a value, flag_opts do not (names without dashes).
     Args(const std::vector<std::string>& argv, const std::vector<std::string>& value_opts,
          const std::vector<std::string>& flag_opts);
@@ -24,7 +25,7 @@ public:
     double get_double(const std::string& name, double def) const;
     const std::vector<std::string>& positional() const { return positional_; }
 
-private:
+  private:
     std::map<std::string, std::string> values_;
     std::vector<std::string> positional_;
 };

@@ -9,8 +9,9 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
-#include "cli.h"
+
 #include "base/rng.h"
+#include "cli.h"
 
 namespace batchtex::cli {
 
@@ -43,7 +44,8 @@ uint64_t get_seed(const Args& a) {
     } catch (const std::exception&) {
         pos = 0;
     }
-    if (pos != v.size() || v.empty()) throw Error("--seed: '" + v + "' is not a non-negative integer");
+    if (pos != v.size() || v.empty())
+        throw Error("--seed: '" + v + "' is not a non-negative integer");
     return s;
 }
 
@@ -62,7 +64,9 @@ struct Uniforms {
         for (size_t i = 0; i < n; ++i)
             for (auto& v : u) v[i] = uint32_t(rng.next() >> 32);
     }
-    EnvSampleInput input() const { return {u[0].data(), u[1].data(), u[2].data(), u[3].data(), u[0].size()}; }
+    EnvSampleInput input() const {
+        return {u[0].data(), u[1].data(), u[2].data(), u[3].data(), u[0].size()};
+    }
 };
 
 struct SampleArrays {
@@ -70,11 +74,14 @@ struct SampleArrays {
     std::vector<uint32_t> pixel;
     explicit SampleArrays(size_t n) : dx(n), dy(n), dz(n), pdf(n), r(n), g(n), b(n), pixel(n) {}
     EnvSampleOutput output() {
-        return {dx.data(), dy.data(), dz.data(), pdf.data(), r.data(), g.data(), b.data(), pixel.data()};
+        return {dx.data(), dy.data(), dz.data(), pdf.data(),
+                r.data(),  g.data(),  b.data(),  pixel.data()};
     }
 };
 
-double luminance(float r, float g, float b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
+double luminance(float r, float g, float b) {
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b;
+}
 
 // Level-0 luminance of the map's pixel k (distribution index order), sanitised as the
 // distribution does (NaN and negative -> 0).
@@ -82,23 +89,27 @@ double pixel_luminance(const EnvMap& map, uint32_t k) {
     const int w = map.width();
     const int row = int(k / uint32_t(w)), col = int(k % uint32_t(w));
     const int face = map.layout() == EnvLayout::Cube ? row / w : 0;
-    const float* p = map.face(face).level(0).texel(col, map.layout() == EnvLayout::Cube ? row % w : row);
+    const float* p =
+        map.face(face).level(0).texel(col, map.layout() == EnvLayout::Cube ? row % w : row);
     const int nc = map.nchannels();
     const double y = nc >= 3 ? luminance(p[0], p[1], p[2]) : p[0];
     return y > 0 ? std::min(y, double(FLT_MAX)) : 0.0;
 }
 
 // A PNG of the map (tone-mapped, at most 1024 wide) with the first samples as red dots.
-void write_sample_plot(const std::string& file, const EnvMap& map, const SampleArrays& s, size_t count) {
+void write_sample_plot(const std::string& file, const EnvMap& map, const SampleArrays& s,
+                       size_t count) {
     if (map.layout() != EnvLayout::LatLong) throw Error("--png: only lat-long maps are plotted");
     const ImageView v = map.face(0).level(0);
-    const int w = std::min(v.width, 1024), h = std::max(1, int(std::lround(double(v.height) * w / v.width)));
+    const int w = std::min(v.width, 1024),
+              h = std::max(1, int(std::lround(double(v.height) * w / v.width)));
     Image img(w, h, 3);
     std::vector<double> lum(size_t(w) * h);
     std::vector<double> sorted;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            const float* p = v.texel(std::min(v.width - 1, x * v.width / w), std::min(v.height - 1, y * v.height / h));
+            const float* p = v.texel(std::min(v.width - 1, x * v.width / w),
+                                     std::min(v.height - 1, y * v.height / h));
             float* o = img.texel(x, y);
             for (int c = 0; c < 3; ++c) o[c] = p[v.nchannels >= 3 ? c : 0];
             lum[size_t(y) * w + x] = std::max(0.0, luminance(o[0], o[1], o[2]));
@@ -121,12 +132,14 @@ void write_sample_plot(const std::string& file, const EnvMap& map, const SampleA
         o[0] = 1, o[1] = 0, o[2] = 0;
     }
     write_image(file, img);
-    std::printf("wrote %s (%zu samples over the map)\n", file.c_str(), std::min(count, s.dx.size()));
+    std::printf("wrote %s (%zu samples over the map)\n", file.c_str(),
+                std::min(count, s.dx.size()));
 }
 
 // Irradiance (of luminance) at a few normals by uniform sphere, cosine and env importance
 // sampling, against the exact sum over pixels: relative RMSE against time.
-void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleConfig& config, uint64_t seed) {
+void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleConfig& config,
+              uint64_t seed) {
     if (dist.stats().black) throw Error("--estimate: the map is black");
     const double integral = dist.stats().integral;
     const double normals[4][3] = {{0, 1, 0}, {1, 0, 0}, {0, 0, 1}, {0, -1, 0}};
@@ -146,10 +159,13 @@ void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleCon
             }
         }
     }
-    std::printf("estimator experiment: irradiance E(n) = integral of Y(w) max(0, n.w) dw at 4 normals\n");
-    std::printf("  reference (4x4 points per pixel): E(+y) %.6g  E(+x) %.6g  E(+z) %.6g  E(-y) %.6g\n",
-                ref[0], ref[1], ref[2], ref[3]);
-    std::printf("  relative RMSE over 256 independent estimates per normal, and time per estimate\n");
+    std::printf(
+        "estimator experiment: irradiance E(n) = integral of Y(w) max(0, n.w) dw at 4 normals\n");
+    std::printf(
+        "  reference (4x4 points per pixel): E(+y) %.6g  E(+x) %.6g  E(+z) %.6g  E(-y) %.6g\n",
+        ref[0], ref[1], ref[2], ref[3]);
+    std::printf(
+        "  relative RMSE over 256 independent estimates per normal, and time per estimate\n");
     std::printf("  %-8s %8s %14s %14s\n", "method", "samples", "rel. RMSE", "us/estimate");
     const int trials = 256;
     const char* names[3] = {"uniform", "cosine", "env-IS"};
@@ -165,8 +181,11 @@ void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleCon
                 if (method == 2) {
                     dist.sample(u.input(), s.output(), config);
                     for (size_t i = 0; i < n; ++i) {
-                        const double c = normals[m][0] * s.dx[i] + normals[m][1] * s.dy[i] + normals[m][2] * s.dz[i];
-                        f[i] = s.pdf[i] > 0 && c > 0 ? luminance(s.r[i], s.g[i], s.b[i]) * c / s.pdf[i] : 0;
+                        const double c = normals[m][0] * s.dx[i] + normals[m][1] * s.dy[i] +
+                                         normals[m][2] * s.dz[i];
+                        f[i] = s.pdf[i] > 0 && c > 0
+                                   ? luminance(s.r[i], s.g[i], s.b[i]) * c / s.pdf[i]
+                                   : 0;
                     }
                 } else {
                     // Directions, then Y(w) = pdf(w) * integral (the env pdf is Y / integral).
@@ -182,19 +201,25 @@ void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleCon
                         } else {  // cosine about the normal: a frame from n
                             const double r = std::sqrt(a), z = std::sqrt(std::max(0.0, 1 - a));
                             const double* nn = normals[m];
-                            const double t1[3] = {std::fabs(nn[0]) > 0.5 ? 0.0 : 1.0, std::fabs(nn[0]) > 0.5 ? 1.0 : 0.0, 0};
-                            double bx[3] = {nn[1] * t1[2] - nn[2] * t1[1], nn[2] * t1[0] - nn[0] * t1[2],
+                            const double t1[3] = {std::fabs(nn[0]) > 0.5 ? 0.0 : 1.0,
+                                                  std::fabs(nn[0]) > 0.5 ? 1.0 : 0.0, 0};
+                            double bx[3] = {nn[1] * t1[2] - nn[2] * t1[1],
+                                            nn[2] * t1[0] - nn[0] * t1[2],
                                             nn[0] * t1[1] - nn[1] * t1[0]};
-                            const double bl = std::sqrt(bx[0] * bx[0] + bx[1] * bx[1] + bx[2] * bx[2]);
+                            const double bl =
+                                std::sqrt(bx[0] * bx[0] + bx[1] * bx[1] + bx[2] * bx[2]);
                             for (double& q : bx) q /= bl;
-                            const double by[3] = {nn[1] * bx[2] - nn[2] * bx[1], nn[2] * bx[0] - nn[0] * bx[2],
+                            const double by[3] = {nn[1] * bx[2] - nn[2] * bx[1],
+                                                  nn[2] * bx[0] - nn[0] * bx[2],
                                                   nn[0] * bx[1] - nn[1] * bx[0]};
                             for (int q = 0; q < 3; ++q)
-                                d[q] = r * std::cos(phi) * bx[q] + r * std::sin(phi) * by[q] + z * nn[q];
+                                d[q] = r * std::cos(phi) * bx[q] + r * std::sin(phi) * by[q] +
+                                       z * nn[q];
                             pdf = z / kPi;
                         }
                         s.dx[i] = float(d[0]), s.dy[i] = float(d[1]), s.dz[i] = float(d[2]);
-                        const double c = normals[m][0] * d[0] + normals[m][1] * d[1] + normals[m][2] * d[2];
+                        const double c =
+                            normals[m][0] * d[0] + normals[m][1] * d[1] + normals[m][2] * d[2];
                         weight[i] = c > 0 && pdf > 0 ? c / pdf : 0;
                     }
                     dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), n, s.pdf.data(), config);
@@ -206,10 +231,11 @@ void estimate(const EnvMap& map, const EnvDistribution& dist, const EnvSampleCon
                     e /= double(spp);
                     sq += (e - ref[m]) * (e - ref[m]) / (ref[m] * ref[m]);
                 }
-                secs += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                secs +=
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             }
-            std::printf("  %-8s %8zu %14.4g %14.3f\n", names[method], spp, std::sqrt(sq / (4.0 * trials)),
-                        secs * 1e6 / (4.0 * trials));
+            std::printf("  %-8s %8zu %14.4g %14.3f\n", names[method], spp,
+                        std::sqrt(sq / (4.0 * trials)), secs * 1e6 / (4.0 * trials));
         }
 }
 
@@ -219,7 +245,8 @@ int cmd_envsample(const std::vector<std::string>& argv) {
     Args args(argv, {"n", "seed", "method", "threads", "isa", "o", "png", "repeat", "from"},
               {"help", "h", "estimate", "mis-compensation"});
     const bool help = args.has("help") || args.has("h");
-    if (help || args.positional().size() > 1 || (!args.has("estimate") && (!args.has("o") || !args.has("n")))) {
+    if (help || args.positional().size() > 1 ||
+        (!args.has("estimate") && (!args.has("o") || !args.has("n")))) {
         std::printf(
             "usage: batchtex envsample [MAP] -n N -o SAMPLES.exr [options]\n"
             "  MAP              an environment map OIIO reads (EXR, HDR, ...): lat-long, a cube\n"
@@ -254,12 +281,15 @@ int cmd_envsample(const std::vector<std::string>& argv) {
     const EnvMap map = load_env_map(map_spec, args);
     const auto tb = std::chrono::steady_clock::now();
     const EnvDistribution dist(map, EnvDistributionOptions{args.has("mis-compensation")});
-    const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+    const double build =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
     const EnvBuildStats& st = dist.stats();
     std::printf("map: %s  %s %dx%d x%d channels  build: %.1f ms\n", map_spec.c_str(),
-                env_layout_name(map.layout()), map.width(), map.height(), map.nchannels(), build * 1e3);
-    std::printf("pixels: %zu  weight 0: %zu (NaN %zu, negative %zu)  +Inf clamped: %zu%s\n", st.pixels,
-                st.zero, st.nan, st.negative, st.inf, st.black ? "  BLACK: uniform over the sphere" : "");
+                env_layout_name(map.layout()), map.width(), map.height(), map.nchannels(),
+                build * 1e3);
+    std::printf("pixels: %zu  weight 0: %zu (NaN %zu, negative %zu)  +Inf clamped: %zu%s\n",
+                st.pixels, st.zero, st.nan, st.negative, st.inf,
+                st.black ? "  BLACK: uniform over the sphere" : "");
 
     if (args.has("n") || args.has("o")) {
         const size_t n = get_count(args);
@@ -269,7 +299,8 @@ int cmd_envsample(const std::vector<std::string>& argv) {
         EnvSampleInput warm = u.input();
         warm.n = std::min<size_t>(n, 65536);
         dist.sample(warm, s.output(), config);
-        const double secs = median_seconds(repeat, [&] { dist.sample(u.input(), s.output(), config); });
+        const double secs =
+            median_seconds(repeat, [&] { dist.sample(u.input(), s.output(), config); });
         if (args.has("o")) {
             const int w = int(std::min<size_t>(n, 1024)), h = int((n + w - 1) / w);
             Image out(w, h, 7);
@@ -281,12 +312,14 @@ int cmd_envsample(const std::vector<std::string>& argv) {
             write_image(args.get("o", ""), out, {"dx", "dy", "dz", "pdf", "r", "g", "b"});
         }
         if (args.has("png")) write_sample_plot(args.get("png", ""), map, s, 20000);
-        std::printf("samples: %zu  method: %s  threads: %d\n", n, env_method_name(config.method), config.threads);
+        std::printf("samples: %zu  method: %s  threads: %d\n", n, env_method_name(config.method),
+                    config.threads);
         std::printf("ns/sample: %.3f\n", secs * 1e9 / double(n));
     }
     if (st.compensated) std::printf("MIS-compensated distribution (pdf 0 where Y <= the mean)\n");
     if (args.has("estimate")) {
-        if (st.compensated) throw Error("--estimate: needs the plain distribution (no --mis-compensation)");
+        if (st.compensated)
+            throw Error("--estimate: needs the plain distribution (no --mis-compensation)");
         estimate(map, dist, config, seed);
     }
     return 0;
@@ -316,14 +349,18 @@ int cmd_envpdf(const std::vector<std::string>& argv) {
     const ChannelArrays dirs = read_named_channels(args.positional()[1], {"dx", "dy", "dz"});
     const EnvMap map = load_env_map(args.positional()[0], args);
     const EnvDistribution dist(map, EnvDistributionOptions{args.has("mis-compensation")});
-    if (dist.stats().compensated) std::printf("MIS-compensated distribution (pdf 0 where Y <= the mean)\n");
+    if (dist.stats().compensated)
+        std::printf("MIS-compensated distribution (pdf 0 where Y <= the mean)\n");
     const size_t n = size_t(dirs.width) * dirs.height;
     Image out(dirs.width, dirs.height, 1);
     const auto t0 = std::chrono::steady_clock::now();
-    dist.pdf(dirs.channels[0].data(), dirs.channels[1].data(), dirs.channels[2].data(), n, out.texels.data(), config);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    dist.pdf(dirs.channels[0].data(), dirs.channels[1].data(), dirs.channels[2].data(), n,
+             out.texels.data(), config);
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     write_image(args.get("o", ""), out, {"pdf"});
-    std::printf("directions: %zu  ns/direction: %.3f\n", n, secs * 1e9 / double(std::max<size_t>(n, 1)));
+    std::printf("directions: %zu  ns/direction: %.3f\n", n,
+                secs * 1e9 / double(std::max<size_t>(n, 1)));
     return 0;
 }
 

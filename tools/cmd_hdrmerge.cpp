@@ -1,11 +1,11 @@
 // batchtex hdrmerge: a bracketed exposure stack -> a linear HDR image.
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sys/stat.h>
 
 #include "batchtex/hdr_merge.h"
+
 #include "cli.h"
 
 namespace batchtex::cli {
@@ -72,7 +72,8 @@ HdrMergeOptions merge_options(const Args& a) {
         throw Error("--dark: " + a.get("dark", "") + " is not a number >= 0");
     if (!(dark_level_of(o) < o.saturation_level && o.saturation_level <= 1))
         throw Error("--dark " + std::to_string(dark_level_of(o)) + " and --saturation " +
-                    std::to_string(o.saturation_level) + " must satisfy 0 <= dark < saturation <= 1");
+                    std::to_string(o.saturation_level) +
+                    " must satisfy 0 <= dark < saturation <= 1");
     return o;
 }
 
@@ -101,22 +102,25 @@ void print_report(const std::vector<Exposure>& stack, const std::vector<std::str
     // The merge takes the time as the only exposure control (a bracket varies the shutter).
     for (const Exposure& e : stack) {
         if (e.fnumber > 0 && e0.fnumber > 0 && std::abs(e.fnumber - e0.fnumber) > 0.01 * e0.fnumber)
-            std::printf("  WARNING: '%s' was shot at f/%g but '%s' at f/%g: the merge assumes only "
-                        "the exposure time changes\n",
-                        e.name.c_str(), e.fnumber, e0.name.c_str(), e0.fnumber);
+            std::printf(
+                "  WARNING: '%s' was shot at f/%g but '%s' at f/%g: the merge assumes only "
+                "the exposure time changes\n",
+                e.name.c_str(), e.fnumber, e0.name.c_str(), e0.fnumber);
         if (e.iso > 0 && e0.iso > 0 && e.iso != e0.iso)
-            std::printf("  WARNING: '%s' was shot at ISO %g but '%s' at ISO %g: the merge assumes "
-                        "only the exposure time changes\n",
-                        e.name.c_str(), e.iso, e0.name.c_str(), e0.iso);
+            std::printf(
+                "  WARNING: '%s' was shot at ISO %g but '%s' at ISO %g: the merge assumes "
+                "only the exposure time changes\n",
+                e.name.c_str(), e.iso, e0.name.c_str(), e0.iso);
     }
     uint16_t top = 0;
     for (const Exposure& e : stack)
         for (uint16_t z : e.codes) top = std::max(top, z);
     if (e0.bits == 16 && top < 16384)
-        std::printf("  WARNING: the largest code in the stack is %d of 65535: if the data is 10-, "
-                    "12- or 14-bit in a 16-bit file, --dark and --saturation are fractions of "
-                    "65535 and must be set for it\n",
-                    int(top));
+        std::printf(
+            "  WARNING: the largest code in the stack is %d of 65535: if the data is 10-, "
+            "12- or 14-bit in a 16-bit file, --dark and --saturation are fractions of "
+            "65535 and must be set for it\n",
+            int(top));
     const ResponseCurve& c = r.curve;
     const double lo = dark_level_of(o) * c.max_code, hi = o.saturation_level * c.max_code;
     if (c.linear) {
@@ -125,9 +129,10 @@ void print_report(const std::vector<Exposure>& stack, const std::vector<std::str
         if (c.samples == 0)
             std::printf("response: given (--response), %d knots\n", c.knots);
         else
-        std::printf("response: Debevec & Malik 1997, %d knots, %zu sample locations per channel, "
-                    "smoothness %g; scale g(%.0f) = 0\n",
-                    c.knots, c.samples, o.smoothness, c.mid_code());
+            std::printf(
+                "response: Debevec & Malik 1997, %d knots, %zu sample locations per channel, "
+                "smoothness %g; scale g(%.0f) = 0\n",
+                c.knots, c.samples, o.smoothness, c.mid_code());
         const double q[4] = {0.0625, 0.25, 0.75, 0.9375};
         std::printf("  %-8s", "channel");
         for (double f : q) {
@@ -149,20 +154,24 @@ void print_report(const std::vector<Exposure>& stack, const std::vector<std::str
                 bad += c.eval(ch, z1) <= c.eval(ch, z0);
             }
             if (bad)
-                std::printf("  WARNING: channel %d's curve falls in %d of 255 steps of the trusted "
-                            "codes: try a larger --smoothness or more exposures\n",
-                            ch, bad);
+                std::printf(
+                    "  WARNING: channel %d's curve falls in %d of 255 steps of the trusted "
+                    "codes: try a larger --smoothness or more exposures\n",
+                    ch, bad);
         }
     }
     const double npix = double(e0.width) * e0.height;
-    std::printf("trusted codes: (%.2f, %.2f), hat weight peaking at %.2f\n", lo, hi, 0.5 * (lo + hi));
-    std::printf("saturated in every exposure: %zu pixel(s) (%.3f%%), given exp(g(%.2f)) / %s s "
-                "(a lower bound)\n",
-                r.saturated_pixels, 100.0 * r.saturated_pixels / npix, hi,
-                time_text(r.times.front()).c_str());
-    std::printf("dark in every exposure: %zu pixel(s) (%.3f%%), given a ramp below "
-                "exp(g(%.2f)) / %s s\n",
-                r.dark_pixels, 100.0 * r.dark_pixels / npix, lo, time_text(r.times.back()).c_str());
+    std::printf("trusted codes: (%.2f, %.2f), hat weight peaking at %.2f\n", lo, hi,
+                0.5 * (lo + hi));
+    std::printf(
+        "saturated in every exposure: %zu pixel(s) (%.3f%%), given exp(g(%.2f)) / %s s "
+        "(a lower bound)\n",
+        r.saturated_pixels, 100.0 * r.saturated_pixels / npix, hi,
+        time_text(r.times.front()).c_str());
+    std::printf(
+        "dark in every exposure: %zu pixel(s) (%.3f%%), given a ramp below "
+        "exp(g(%.2f)) / %s s\n",
+        r.dark_pixels, 100.0 * r.dark_pixels / npix, lo, time_text(r.times.back()).c_str());
     std::printf("no trusted exposure (dark in one, saturated in the next): %zu pixel(s)\n",
                 r.gap_pixels);
 }
@@ -189,7 +198,8 @@ int run_demo(const Args& a, HdrMergeOptions o) {
     }
     SyntheticBracketOptions so;
     so.bits = a.get_int("bits", 8);
-    if (so.bits != 8 && so.bits != 16) throw Error("--bits: " + a.get("bits", "") + " is not 8 or 16");
+    if (so.bits != 8 && so.bits != 16)
+        throw Error("--bits: " + a.get("bits", "") + " is not 8 or 16");
     so.linear = o.linear;
     const SyntheticBracket truth = make_synthetic_bracket(so);
     // Through files, as a user's photographs would come: codes and EXIF ExposureTime.
@@ -220,22 +230,26 @@ int run_demo(const Args& a, HdrMergeOptions o) {
                 truth.linear ? "linear" : "filmic-like per-channel gamma 2.2/2.0/2.4", so.bits,
                 static_cast<unsigned long long>(so.seed));
     if (!r.curve.linear)
-        std::printf("  response: max |g - g_true| %.4f, rms %.4f (ln units) over codes %.0f..%.0f\n",
-                    acc.curve_max_error, acc.curve_rms_error, std::ceil(acc.curve_code_lo),
-                    std::floor(acc.curve_code_hi));
-    std::printf("  radiance: relative error median %.3f%%, p99 %.3f%%, max %.3f%% over %zu texels "
-                "some exposure trusted (%zu texels none did)\n",
-                100 * acc.radiance_median, 100 * acc.radiance_p99, 100 * acc.radiance_max,
-                acc.texels_compared, acc.texels_untrusted);
+        std::printf(
+            "  response: max |g - g_true| %.4f, rms %.4f (ln units) over codes %.0f..%.0f\n",
+            acc.curve_max_error, acc.curve_rms_error, std::ceil(acc.curve_code_lo),
+            std::floor(acc.curve_code_hi));
+    std::printf(
+        "  radiance: relative error median %.3f%%, p99 %.3f%%, max %.3f%% over %zu texels "
+        "some exposure trusted (%zu texels none did)\n",
+        100 * acc.radiance_median, 100 * acc.radiance_p99, 100 * acc.radiance_max,
+        acc.texels_compared, acc.texels_untrusted);
     // The same stack merged through the true response: the error left is the sensor noise.
     const HdrMergeResult rt = merge_exposures(stack, truth.true_curve(), o);
     const HdrAccuracy at = evaluate_synthetic_merge(truth, rt, o);
-    std::printf("  radiance with the true response instead: median %.3f%%, p99 %.3f%%, max %.3f%% "
-                "(the sensor noise's share)\n",
-                100 * at.radiance_median, 100 * at.radiance_p99, 100 * at.radiance_max);
-    std::printf("wrote %s/{exposure_0..%zu.tif, merged.exr, truth.exr (same scale), mask.exr, "
-                "curve.csv}\n",
-                dir.c_str(), truth.exposures.size() - 1);
+    std::printf(
+        "  radiance with the true response instead: median %.3f%%, p99 %.3f%%, max %.3f%% "
+        "(the sensor noise's share)\n",
+        100 * at.radiance_median, 100 * at.radiance_p99, 100 * at.radiance_max);
+    std::printf(
+        "wrote %s/{exposure_0..%zu.tif, merged.exr, truth.exr (same scale), mask.exr, "
+        "curve.csv}\n",
+        dir.c_str(), truth.exposures.size() - 1);
     return 0;
 }
 
@@ -278,14 +292,15 @@ int cmd_hdrmerge(const std::vector<std::string>& argv) {
     } else {
         for (size_t i = 0; i < stack.size(); ++i) {
             if (stack[i].time == 0)
-                throw Error("'" + files[i] + "' has no usable EXIF ExposureTime: give every image's time "
+                throw Error("'" + files[i] +
+                            "' has no usable EXIF ExposureTime: give every image's time "
                             "with --times T1,T2,...");
             from[i] = "EXIF";
         }
     }
-    const HdrMergeResult r = a.has("response")
-                                 ? merge_exposures(stack, read_response_csv(a.get("response", "")), o)
-                                 : merge_exposures(stack, o);
+    const HdrMergeResult r =
+        a.has("response") ? merge_exposures(stack, read_response_csv(a.get("response", "")), o)
+                          : merge_exposures(stack, o);
     print_report(stack, from, r, o);
     write_outputs(a, r, a.get("o", ""));
     return 0;

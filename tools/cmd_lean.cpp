@@ -1,15 +1,15 @@
 // batchtex lean: naive filtered normals vs LEAN vs the supersampled truth on a shiny,
 // bumpy ground plane; images, and lean.csv with the error and time of each.
+#include <cstdio>
+#include <string>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cstdio>
-#include <string>
-
 #include "batchtex/batchtex.h"
 #include "batchtex/lean.h"
-#include "report/lean_scene.h"
+
 #include "cli.h"
+#include "report/lean_scene.h"
 
 namespace batchtex::cli {
 
@@ -59,17 +59,19 @@ NormalEncoding parse_encoding(const std::string& e) {
 }  // namespace
 
 int cmd_lean(const std::vector<std::string>& argv) {
-    Args args(argv,
-              {"o", "filter", "isa", "threads", "truth-threads", "samples", "seed", "repeat", "roughness", "f0",
-               "irradiance", "masking", "size", "encoding", "width", "height", "magnification"},
-              {"help", "h", "q", "flip-y"});
+    Args args(
+        argv,
+        {"o", "filter", "isa", "threads", "truth-threads", "samples", "seed", "repeat", "roughness",
+         "f0", "irradiance", "masking", "size", "encoding", "width", "height", "magnification"},
+        {"help", "h", "q", "flip-y"});
     if (args.has("help") || args.has("h") || !args.has("o") || args.positional().size() > 1) {
         std::printf("%s", kLeanHelp);
         return args.has("help") || args.has("h") ? 0 : 1;
     }
     const bool quiet = args.has("q");
     const std::string dir = args.get("o", "");
-    if (::mkdir(dir.c_str(), 0755) != 0 && !exists(dir)) throw Error("cannot create directory '" + dir + "'");
+    if (::mkdir(dir.c_str(), 0755) != 0 && !exists(dir))
+        throw Error("cannot create directory '" + dir + "'");
 
     LeanSceneParams p;
     p.opt.filter = parse_filter(args.get("filter", "ewa"));
@@ -97,7 +99,8 @@ int cmd_lean(const std::vector<std::string>& argv) {
         source = "procedural bump map " + std::to_string(size) + "x" + std::to_string(size);
     } else {
         source = args.positional()[0];
-        normals = load_normal_map(source, parse_encoding(args.get("encoding", "auto")), args.has("flip-y"));
+        normals = load_normal_map(source, parse_encoding(args.get("encoding", "auto")),
+                                  args.has("flip-y"));
     }
     const LeanSceneResult r = render_lean_scene(normals, p);
 
@@ -118,11 +121,12 @@ int cmd_lean(const std::vector<std::string>& argv) {
     std::fprintf(csv, "lean,%.3f,%.6g\n", r.lean_ns, r.lean_rmse);
     std::fclose(csv);
     if (!quiet) {
-        std::printf("%s on the ground plane %dx%d, %zu shaded pixels, filter %s, %s, %d thread(s);\n"
-                    "truth %d subsamples per pixel; alpha %.3g, f0 %.3g, masking %s\n",
-                    source.c_str(), p.plane.width, p.plane.height, r.pixels, filter_name(p.opt.filter),
-                    isa_name(p.config.isa == Isa::Auto ? active_isa() : p.config.isa), p.config.threads,
-                    p.samples, double(p.base_roughness), double(p.f0), lean_masking_name(p.masking));
+        std::printf(
+            "%s on the ground plane %dx%d, %zu shaded pixels, filter %s, %s, %d thread(s);\n"
+            "truth %d subsamples per pixel; alpha %.3g, f0 %.3g, masking %s\n",
+            source.c_str(), p.plane.width, p.plane.height, r.pixels, filter_name(p.opt.filter),
+            isa_name(p.config.isa == Isa::Auto ? active_isa() : p.config.isa), p.config.threads,
+            p.samples, double(p.base_roughness), double(p.f0), lean_masking_name(p.masking));
         std::printf("%-8s %14s %12s\n", "method", "ns/sample", "rmse");
         std::printf("%-8s %14.2f %12.6f\n", "naive", r.naive_ns, r.naive_rmse);
         std::printf("%-8s %14.2f %12.6f\n", "lean", r.lean_ns, r.lean_rmse);

@@ -1,16 +1,16 @@
 // batchtex report [SCENE.json] [-o DIR] [--compare oiio] [-q]: every filter and setting a
 // scene asks for, timed and scored against the supersampled truth.
+#include <cstdio>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cstdio>
-
 #include "batchtex/batchtex.h"
+
+#include "cli.h"
+#include "oiio_texture.h"
 #include "report/scene_file.h"
 #include "report/scene_run.h"
 #include "report/truth.h"
-#include "cli.h"
-#include "oiio_texture.h"
 #include "report_out.h"
 
 namespace batchtex::cli {
@@ -29,8 +29,8 @@ void make_dir(const std::string& d) {
 
 // The OIIO TextureSystem modes as rows: the same requests, one thread, the same texels
 // written as a maketx-style .tx (cached in the output folder under the texel hash).
-void add_oiio_rows(const PreparedScene& sc, const Image& truth, const std::string& dir, bool progress,
-                   Report& rep) {
+void add_oiio_rows(const PreparedScene& sc, const Image& truth, const std::string& dir,
+                   bool progress, Report& rep) {
     const SceneDesc& d = sc.desc();
     const std::string key = sc.truth_key();
     uint64_t h = 1469598103934665603ull;
@@ -67,7 +67,8 @@ int cmd_report(const std::vector<std::string>& argv) {
             "usage: batchtex report [SCENE.json] [-o DIR] [--compare oiio] [-q] [options]\n"
             "  Renders a scene (default: the built-in ground plane) with every filter and setting\n"
             "  it asks for, times each (ns/sample, median of repeated runs) and scores it against\n"
-            "  the supersampled Gaussian truth (RMSE, PSNR, max error, and RMSE by footprint class\n"
+            "  the supersampled Gaussian truth (RMSE, PSNR, max error, and RMSE by footprint "
+            "class\n"
             "  and distance band). Writes DIR/report.md, report.csv, pareto.png, index.html, each\n"
             "  row's image and error heatmap; the truth is cached in DIR by a hash of the scene.\n"
             "  Scene files: tools/scenes/*.json, schema in README.md.\n"
@@ -94,7 +95,8 @@ int cmd_report(const std::vector<std::string>& argv) {
     desc.height = args.get_int("height", desc.height);
     if (desc.width < 1 || desc.height < 1) throw Error("--width and --height must be >= 1");
     if (args.has("texsize")) {
-        if (desc.texture.type == TextureType::File) throw Error("--texsize: the scene's texture is a file");
+        if (desc.texture.type == TextureType::File)
+            throw Error("--texsize: the scene's texture is a file");
         desc.texture.size = args.get_int("texsize", desc.texture.size);
     }
     desc.geometry.magnification = args.get_double("magnification", desc.geometry.magnification);
@@ -116,7 +118,9 @@ int cmd_report(const std::vector<std::string>& argv) {
     // A scene with a normal map is shaded (LEAN rows against a shading truth); any other
     // scene's rows are its texture lookups against the texture truth.
     const bool lean = bool(desc.normal_map), ibl = bool(desc.environment);
-    if (lean && ibl) throw Error(desc.file + ": a scene has either a normal_map or an environment, not both (yet)");
+    if (lean && ibl)
+        throw Error(desc.file +
+                    ": a scene has either a normal_map or an environment, not both (yet)");
     Image truth;
     if (!lean && !ibl) truth = scene_truth(sc, dir, progress, rep.record);
 
@@ -124,14 +128,18 @@ int cmd_report(const std::vector<std::string>& argv) {
                 desc.name.c_str(), desc.width, desc.height, geometry_name(desc.geometry.type),
                 sc.hits().size(), texture_type_name(desc.texture.type), sc.texture().width(),
                 sc.texture().height(), sc.texture().nchannels(), sc.texture().nlevels(),
-                lean ? ", LEAN-shaded normal map" : ibl ? ", lit by its environment" : "");
-    std::printf("truth: %d subsamples/pixel (%s); timing: median of %d runs (thread CPU time; wall time "
-                "for rows on more threads); machine: %s\n\n",
-                desc.truth_samples,
-                lean  ? "shading truth, rendered per run"
-                : ibl ? "albedo and background truths"
-                : rep.record.truth_cached ? "cached" : "rendered",
-                desc.repeat, rep.machine.c_str());
+                lean  ? ", LEAN-shaded normal map"
+                : ibl ? ", lit by its environment"
+                      : "");
+    std::printf(
+        "truth: %d subsamples/pixel (%s); timing: median of %d runs (thread CPU time; wall time "
+        "for rows on more threads); machine: %s\n\n",
+        desc.truth_samples,
+        lean                      ? "shading truth, rendered per run"
+        : ibl                     ? "albedo and background truths"
+        : rep.record.truth_cached ? "cached"
+                                  : "rendered",
+        desc.repeat, rep.machine.c_str());
     std::fflush(stdout);
 
     if (lean) {
@@ -139,7 +147,8 @@ int cmd_report(const std::vector<std::string>& argv) {
         rep.rows = std::move(lr.rows);
         truth = std::move(lr.truth);
         if (compare == "oiio")
-            std::printf("(--compare oiio: OIIO has no LEAN shading; no OIIO rows for this scene)\n");
+            std::printf(
+                "(--compare oiio: OIIO has no LEAN shading; no OIIO rows for this scene)\n");
     } else if (ibl) {
         IblRows ir = run_ibl_rows(sc, dir, progress, rep.record);
         rep.rows = std::move(ir.rows);
@@ -156,11 +165,13 @@ int cmd_report(const std::vector<std::string>& argv) {
     if (compare == "oiio" && !lean && !ibl) {
         const std::vector<size_t> left = undominated_rows(rep.rows, "batchtex", "oiio");
         if (left.empty()) {
-            rep.dominance = "Pareto dominance holds: for every OIIO mode some batchtex row is faster "
-                            "and at most as wrong";
+            rep.dominance =
+                "Pareto dominance holds: for every OIIO mode some batchtex row is faster "
+                "and at most as wrong";
         } else {
-            rep.dominance = "Pareto dominance does NOT hold: no batchtex row is faster and at most as "
-                            "wrong than";
+            rep.dominance =
+                "Pareto dominance does NOT hold: no batchtex row is faster and at most as "
+                "wrong than";
             for (size_t i : left) rep.dominance += " oiio " + rep.rows[i].label;
         }
     }
@@ -171,15 +182,18 @@ int cmd_report(const std::vector<std::string>& argv) {
     write_images(rep);
     write_plot(rep);
     write_csv(rep, dir + "/report.csv");
-    rep.record.add("output", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+    rep.record.add("output",
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                    "images, heatmaps, plot, csv, markdown, html");
     write_markdown(rep, dir + "/report.md");
     write_html(rep, dir + "/index.html");
     if (!quiet) {
         std::printf("\ncomputed:\n%s", stages_text(rep).c_str());
         if (!rep.plot_written) std::printf("no Pareto plot: %s\n", rep.plot_note.c_str());
-        std::printf("wrote %s/{report.md,report.csv,index.html,pareto.png,truth.png,<row>.png,heat-<row>.png}\n",
-                    dir.c_str());
+        std::printf(
+            "wrote "
+            "%s/{report.md,report.csv,index.html,pareto.png,truth.png,<row>.png,heat-<row>.png}\n",
+            dir.c_str());
     }
     return 0;
 }

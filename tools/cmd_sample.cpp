@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "batchtex/batchtex.h"
+
 #include "cli.h"
 #include "options.h"
 
@@ -41,8 +42,8 @@ int cmd_sample(const std::vector<std::string>& argv) {
 
     const int nc = tex.nchannels();
     std::vector<float> result(size_t(nc) * req.size());
-    const double secs = median_seconds(repeat, [&] { sample(tex, opt, req.view(), nc, result.data(), config);
-    });
+    const double secs =
+        median_seconds(repeat, [&] { sample(tex, opt, req.view(), nc, result.data(), config); });
 
     Image out(req.width, req.height, nc);
     for (size_t i = 0; i < req.size(); ++i)

@@ -1,16 +1,16 @@
 // The ground-plane subcommands: render, truth, requests (report: cmd_report.cpp).
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "batchtex/batchtex.h"
-#include "report/scene.h"
-#include "report/truth.h"
+
 #include "cli.h"
 #include "options.h"
+#include "report/scene.h"
+#include "report/truth.h"
 
 namespace batchtex::cli {
 
@@ -47,8 +47,9 @@ TruthOptions truth_options(const Args& a) {
 std::string stem(const std::string& f) {
     const size_t dot = f.rfind('.');
     const size_t slash = f.rfind('/');
-    return (dot == std::string::npos || (slash != std::string::npos && dot < slash)) ? f
-                                                                                     : f.substr(0, dot);
+    return (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+               ? f
+               : f.substr(0, dot);
 }
 
 // Renders the scene's hit pixels with a filter; returns the image and the sampling time.
@@ -68,9 +69,10 @@ int cmd_render(const std::vector<std::string>& argv) {
     Args args(argv, with_scene_options(with_texture_options({"o", "threads"})),
               with_texture_flags({"help", "h"}));
     if (args.has("help") || args.has("h") || !args.has("o")) {
-        std::printf("usage: batchtex render -o FILE.exr [options]  (also writes FILE.png)\n%s%s"
-                    "  --threads N      0 = all cores (default)\n",
-                    kTextureOptionsHelp, kSceneOptionsHelp);
+        std::printf(
+            "usage: batchtex render -o FILE.exr [options]  (also writes FILE.png)\n%s%s"
+            "  --threads N      0 = all cores (default)\n",
+            kTextureOptionsHelp, kSceneOptionsHelp);
         return args.has("o") ? 0 : 1;
     }
     const GroundPlane scene = scene_from(args);
@@ -89,12 +91,13 @@ int cmd_render(const std::vector<std::string>& argv) {
 int cmd_truth(const std::vector<std::string>& argv) {
     Args args(argv, with_scene_options({"o", "threads", "samples", "seed"}), {"help", "h", "q"});
     if (args.has("help") || args.has("h") || !args.has("o")) {
-        std::printf("usage: batchtex truth -o FILE.exr [options]  (also writes FILE.png)\n%s"
-                    "  --samples N      subsamples per pixel (default 512)\n"
-                    "  --seed S         jitter seed (default 1)\n"
-                    "  --threads N      0 = all cores (default)\n"
-                    "  -q               no progress bar\n",
-                    kSceneOptionsHelp);
+        std::printf(
+            "usage: batchtex truth -o FILE.exr [options]  (also writes FILE.png)\n%s"
+            "  --samples N      subsamples per pixel (default 512)\n"
+            "  --seed S         jitter seed (default 1)\n"
+            "  --threads N      0 = all cores (default)\n"
+            "  -q               no progress bar\n",
+            kSceneOptionsHelp);
         return args.has("o") ? 0 : 1;
     }
     const GroundPlane scene = scene_from(args);
@@ -109,10 +112,11 @@ int cmd_truth(const std::vector<std::string>& argv) {
 int cmd_requests(const std::vector<std::string>& argv) {
     Args args(argv, with_scene_options({"o"}), {"help", "h"});
     if (args.has("help") || args.has("h") || !args.has("o")) {
-        std::printf("usage: batchtex requests -o REQUESTS.exr [options]\n"
-                    "  writes the ground plane's per-pixel requests (s, t, dsdx, dtdx, dsdy,\n"
-                    "  dtdy; pixels above the horizon get s = t = NaN)\n%s",
-                    kSceneOptionsHelp);
+        std::printf(
+            "usage: batchtex requests -o REQUESTS.exr [options]\n"
+            "  writes the ground plane's per-pixel requests (s, t, dsdx, dtdx, dsdy,\n"
+            "  dtdy; pixels above the horizon get s = t = NaN)\n%s",
+            kSceneOptionsHelp);
         return args.has("o") ? 0 : 1;
     }
     write_request_file(args.get("o", ""), scene_from(args).requests());

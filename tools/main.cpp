@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "batchtex/version.h"
+
 #include "cli.h"
 
 namespace {

@@ -6,6 +6,7 @@
 
 #include "batchtex/sampler.h"
 #include "batchtex/types.h"
+
 #include "cli.h"
 
 namespace batchtex::cli {
@@ -27,7 +28,8 @@ inline const char* kTextureOptionsHelp =
     "                   where it pays)\n";
 
 inline std::vector<std::string> with_texture_options(std::vector<std::string> v) {
-    for (const char* o : {"filter", "wrap", "swrap", "twrap", "norm", "lodbias", "anisotropic", "isa", "plan"})
+    for (const char* o :
+         {"filter", "wrap", "swrap", "twrap", "norm", "lodbias", "anisotropic", "isa", "plan"})
         v.push_back(o);
     return v;
 }
@@ -63,9 +65,12 @@ inline SampleConfig sample_config(const Args& a, int default_threads) {
     c.isa = parse_isa(a.get("isa", "auto"));
     c.hw_gather = a.has("gather");
     const std::string plan = a.get("plan", "auto");
-    if (plan == "on") c.plan = SampleConfig::Plan::On;
-    else if (plan == "off") c.plan = SampleConfig::Plan::Off;
-    else if (plan != "auto") throw Error("--plan: '" + plan + "' is not auto, on or off");
+    if (plan == "on")
+        c.plan = SampleConfig::Plan::On;
+    else if (plan == "off")
+        c.plan = SampleConfig::Plan::Off;
+    else if (plan != "auto")
+        throw Error("--plan: '" + plan + "' is not auto, on or off");
     return c;
 }
 

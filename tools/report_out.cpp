@@ -1,22 +1,22 @@
 // The files of `batchtex report`.
 #include "report_out.h"
-#include "report/metrics.h"
-#include "report/scene_file.h"
-#include "report/scene_run.h"
 
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
 #include <unistd.h>
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 
-#include <algorithm>
-#include <atomic>
-#include <mutex>
-#include <thread>
-#include <cmath>
-#include <cstdio>
-#include <fstream>
-#include <sstream>
+#include "report/metrics.h"
+#include "report/scene_file.h"
+#include "report/scene_run.h"
 
 namespace batchtex::cli {
 
@@ -29,16 +29,23 @@ std::string fmt(const char* f, double v) {
 }
 
 // RMSE of a split, "-" where the split is empty.
-std::string split(const ErrorStats& e) { return e.pixels ? fmt("%.5f", e.rmse) : "-"; }
+std::string split(const ErrorStats& e) {
+    return e.pixels ? fmt("%.5f", e.rmse) : "-";
+}
 
 std::string html_escape(const std::string& s) {
     std::string o;
     for (char c : s) {
-        if (c == '<') o += "&lt;";
-        else if (c == '>') o += "&gt;";
-        else if (c == '&') o += "&amp;";
-        else if (c == '"') o += "&quot;";
-        else o += c;
+        if (c == '<')
+            o += "&lt;";
+        else if (c == '>')
+            o += "&gt;";
+        else if (c == '&')
+            o += "&amp;";
+        else if (c == '"')
+            o += "&quot;";
+        else
+            o += c;
     }
     return o;
 }
@@ -75,7 +82,8 @@ std::vector<float> error_map(const Image& img, const Image& truth, int nc) {
     for (size_t p = 0; p < e.size(); ++p) {
         double s = 0;
         for (int c = 0; c < nc; ++c) {
-            const double d = double(img.texels[p * img.nchannels + c]) - truth.texels[p * truth.nchannels + c];
+            const double d =
+                double(img.texels[p * img.nchannels + c]) - truth.texels[p * truth.nchannels + c];
             s += d * d;
         }
         e[p] = float(std::sqrt(s / nc));
@@ -104,9 +112,12 @@ std::string machine_description() {
 std::string row_slug(const RowResult& r) {
     std::string s = r.engine + "-";
     for (char c : r.label) {
-        if (c == ' ') s += '_';
-        else if (c == ':') s += '-';
-        else if (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.') s += c;
+        if (c == ' ')
+            s += '_';
+        else if (c == ':')
+            s += '-';
+        else if (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')
+            s += c;
     }
     return s;
 }
@@ -114,13 +125,14 @@ std::string row_slug(const RowResult& r) {
 std::string rows_table_text(const Report& rep) {
     std::ostringstream o;
     char b[512];
-    std::snprintf(b, sizeof b, "%-8s %-22s %10s %9s %7s %8s | %9s %9s %9s | %9s %9s %9s\n", "engine",
-                  "row", "ns/sample", "RMSE", "PSNR", "max err", kClassNames[0], kClassNames[1],
-                  "aniso", kBandNames[0], kBandNames[1], kBandNames[2]);
+    std::snprintf(b, sizeof b, "%-8s %-22s %10s %9s %7s %8s | %9s %9s %9s | %9s %9s %9s\n",
+                  "engine", "row", "ns/sample", "RMSE", "PSNR", "max err", kClassNames[0],
+                  kClassNames[1], "aniso", kBandNames[0], kBandNames[1], kBandNames[2]);
     o << b;
     for (const RowResult& r : rep.rows) {
         const ErrorBreakdown& e = r.error;
-        std::snprintf(b, sizeof b, "%-8s %-22s %10.1f %9.5f %7.2f %8.4f | %9s %9s %9s | %9s %9s %9s\n",
+        std::snprintf(b, sizeof b,
+                      "%-8s %-22s %10.1f %9.5f %7.2f %8.4f | %9s %9s %9s | %9s %9s %9s\n",
                       r.engine.c_str(), r.label.c_str(), r.ns_per_sample, e.all.rmse, e.all.psnr,
                       e.all.max_abs, split(e.by_class[0]).c_str(), split(e.by_class[1]).c_str(),
                       split(e.by_class[2]).c_str(), split(e.by_band[0]).c_str(),
@@ -150,17 +162,19 @@ std::string rows_table_markdown(const Report& rep) {
 std::string stages_text(const Report& rep) {
     std::ostringstream o;
     // The pipeline's order, whatever order the stages ran in.
-    const char* order[] = {"load",     "pyramid",    "normal map", "moment maps", "env load",
-                           "env distribution", "requests", "truth", "oiio setup", "planning",
-                           "lighting", "sampling", "lean scene", "shading", "output"};
+    const char* order[] = {"load",       "pyramid",          "normal map", "moment maps",
+                           "env load",   "env distribution", "requests",   "truth",
+                           "oiio setup", "planning",         "lighting",   "sampling",
+                           "lean scene", "shading",          "output"};
     std::vector<StageTime> st = rep.record.stages;
     auto rank = [&](const std::string& n) {
         for (size_t i = 0; i < std::size(order); ++i)
             if (n == order[i]) return i;
         return std::size(order);
     };
-    std::stable_sort(st.begin(), st.end(),
-                     [&](const StageTime& a, const StageTime& b) { return rank(a.name) < rank(b.name); });
+    std::stable_sort(st.begin(), st.end(), [&](const StageTime& a, const StageTime& b) {
+        return rank(a.name) < rank(b.name);
+    });
     for (const StageTime& s : st)
         o << "  " << s.name << std::string(s.name.size() < 17 ? 17 - s.name.size() : 1, ' ')
           << fmt("%8.3f s", s.seconds) << (s.detail.empty() ? "" : "  " + s.detail) << "\n";
@@ -197,33 +211,41 @@ void write_markdown(const Report& rep, const std::string& file) {
     const SceneDesc& d = rep.scene->desc();
     std::ofstream out = open_out(file);
     out << "# batchtex report: " << d.name << "\n\n"
-        << "- scene: " << (d.file.empty() ? "built-in ground plane" : d.file) << ", " << d.width << "x"
-        << d.height << ", " << geometry_name(d.geometry.type) << ", texture "
+        << "- scene: " << (d.file.empty() ? "built-in ground plane" : d.file) << ", " << d.width
+        << "x" << d.height << ", " << geometry_name(d.geometry.type) << ", texture "
         << texture_type_name(d.texture.type) << " " << rep.scene->texture().width() << "x"
         << rep.scene->texture().height() << " (" << rep.scene->texture().nchannels() << " ch, "
         << rep.scene->texture().nlevels() << " levels), wrap " << wrap_name(d.swrap) << "/"
         << wrap_name(d.twrap) << "\n"
         << "- textured pixels: " << rep.scene->hits().size() << "\n"
-        << "- truth: " << d.truth_samples << " jittered subsamples per pixel, Gaussian sigma 0.5 px, radius 1.5 px"
-        << (d.normal_map    ? " (the LEAN scene's shading truth: base-level normals shaded per subsample)"
-            : d.environment ? " (albedo and env-background truths; the albedo lit by a reference irradiance of "
-                              "32x the samples at each pixel centre)"
-                            : "")
+        << "- truth: " << d.truth_samples
+        << " jittered subsamples per pixel, Gaussian sigma 0.5 px, radius 1.5 px"
+        << (d.normal_map
+                ? " (the LEAN scene's shading truth: base-level normals shaded per subsample)"
+            : d.environment
+                ? " (albedo and env-background truths; the albedo lit by a reference irradiance of "
+                  "32x the samples at each pixel centre)"
+                : "")
         << "\n"
-        << "- timing: median of " << d.repeat << " runs after one warm-up, in process; one-thread rows "
+        << "- timing: median of " << d.repeat
+        << " runs after one warm-up, in process; one-thread rows "
            "by the thread's CPU time (robust to other load on a shared machine), rows on more "
            "threads (t=N) by wall time\n"
         << "- machine: " << rep.machine << "\n"
-        << "- footprint classes: magnified = major semi-axis <= 1 texel, anisotropic = major > 4 minor, "
+        << "- footprint classes: magnified = major semi-axis <= 1 texel, anisotropic = major > 4 "
+           "minor, "
            "isotropic = the rest; "
            "distance bands: thirds of the textured pixels by distance (near <= "
-        << fmt("%.3g", rep.scene->band_limit(0)) << ", mid <= " << fmt("%.3g", rep.scene->band_limit(1))
+        << fmt("%.3g", rep.scene->band_limit(0))
+        << ", mid <= " << fmt("%.3g", rep.scene->band_limit(1))
         << ", far <= " << fmt("%.3g", rep.scene->band_limit(2)) << " world units)\n\n"
         << rows_table_markdown(rep) << "\n";
     if (!rep.dominance.empty()) out << "**" << rep.dominance << "**\n\n";
     out << "## What was computed\n\n```\n" << stages_text(rep) << "```\n\n";
-    if (rep.plot_written) out << "![Pareto plot](pareto.png)\n";
-    else out << "No Pareto plot: " << rep.plot_note << "\n";
+    if (rep.plot_written)
+        out << "![Pareto plot](pareto.png)\n";
+    else
+        out << "No Pareto plot: " << rep.plot_note << "\n";
     out << "\nImages: truth.png, <row>.png, heat-<row>.png; all on one page in index.html.\n";
 }
 
@@ -300,8 +322,8 @@ void write_plot(Report& rep) {
             int n = 0;
             for (const RowResult& r : rep.rows)
                 if (r.engine == engine) {
-                    out << fmt("%.4f", r.ns_per_sample) << " " << fmt("%.6g", r.error.all.rmse) << " \""
-                        << r.label << "\"\n";
+                    out << fmt("%.4f", r.ns_per_sample) << " " << fmt("%.6g", r.error.all.rmse)
+                        << " \"" << r.label << "\"\n";
                     ++n;
                 }
             if (!n) out << "nan nan \"\"\n";
@@ -318,8 +340,10 @@ void write_plot(Report& rep) {
     }
     double tmin = 1e300, tmax = 0, emin = 1e300, emax = 0;
     for (const RowResult& r : rep.rows) {
-        if (r.ns_per_sample > 0) tmin = std::min(tmin, r.ns_per_sample), tmax = std::max(tmax, r.ns_per_sample);
-        if (r.error.all.rmse > 0) emin = std::min(emin, r.error.all.rmse), emax = std::max(emax, r.error.all.rmse);
+        if (r.ns_per_sample > 0)
+            tmin = std::min(tmin, r.ns_per_sample), tmax = std::max(tmax, r.ns_per_sample);
+        if (r.error.all.rmse > 0)
+            emin = std::min(emin, r.error.all.rmse), emax = std::max(emax, r.error.all.rmse);
     }
     if (!(tmax > 0)) tmin = 1, tmax = 10;
     if (!(emax > 0)) emin = 1e-3, emax = 1;
@@ -328,28 +352,41 @@ void write_plot(Report& rep) {
         out << "# gnuplot script of batchtex report: gnuplot pareto.gp (in this folder)\n"
                "set terminal pngcairo size 1100,760 font ',10'\n"
                "set output 'pareto.png'\n"
-               "set title \"" << rep.scene->desc().name << ": error against time (lower left is better)\"\n"
+               "set title \""
+            << rep.scene->desc().name
+            << ": error against time (lower left is better)\"\n"
                "set logscale xy\n"
                "set xlabel 'ns/sample (median, one thread unless the row says t=N)'\n"
                "set ylabel 'RMSE against the supersampled truth'\n"
                "set grid xtics ytics mxtics mytics lc rgb '#dddddd'\n"
                "set key top right\n"
                "set termoption noenhanced\n"
-               "set xrange [" << fmt("%g", tmin / 1.5) << ":" << fmt("%g", tmax * 4) << "]\n"
-               "set yrange [" << fmt("%g", emin / 1.5) << ":" << fmt("%g", emax * 2) << "]\n"
-               "plot 'pareto.dat' index 1 using 1:2 with steps lw 2 lc rgb '#1f77b4' title 'batchtex Pareto front', \\\n"
-               "     'pareto.dat' index 0 using 1:2 with points pt 7 ps 1.3 lc rgb '#1f77b4' title 'batchtex', \\\n"
-               "     'pareto.dat' index 0 using 1:2:3 with labels offset char 0.7,0.6 left font ',8' tc rgb '#1f4f8f' notitle";
+               "set xrange ["
+            << fmt("%g", tmin / 1.5) << ":" << fmt("%g", tmax * 4)
+            << "]\n"
+               "set yrange ["
+            << fmt("%g", emin / 1.5) << ":" << fmt("%g", emax * 2)
+            << "]\n"
+               "plot 'pareto.dat' index 1 using 1:2 with steps lw 2 lc rgb '#1f77b4' title "
+               "'batchtex Pareto front', \\\n"
+               "     'pareto.dat' index 0 using 1:2 with points pt 7 ps 1.3 lc rgb '#1f77b4' title "
+               "'batchtex', \\\n"
+               "     'pareto.dat' index 0 using 1:2:3 with labels offset char 0.7,0.6 left font "
+               "',8' tc rgb '#1f4f8f' notitle";
         if (has_oiio)
             out << ", \\\n"
-                   "     'pareto.dat' index 3 using 1:2 with steps lw 2 dt 2 lc rgb '#d62728' title 'OIIO Pareto front', \\\n"
-                   "     'pareto.dat' index 2 using 1:2 with points pt 5 ps 1.3 lc rgb '#d62728' title 'OIIO TextureSystem', \\\n"
-                   "     'pareto.dat' index 2 using 1:2:3 with labels offset char 0.7,-0.7 left font ',8' tc rgb '#a01010' notitle";
+                   "     'pareto.dat' index 3 using 1:2 with steps lw 2 dt 2 lc rgb '#d62728' "
+                   "title 'OIIO Pareto front', \\\n"
+                   "     'pareto.dat' index 2 using 1:2 with points pt 5 ps 1.3 lc rgb '#d62728' "
+                   "title 'OIIO TextureSystem', \\\n"
+                   "     'pareto.dat' index 2 using 1:2:3 with labels offset char 0.7,-0.7 left "
+                   "font ',8' tc rgb '#a01010' notitle";
         out << "\n";
     }
     if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
-        rep.plot_note = "gnuplot is not installed (apt-get install gnuplot-nox); pareto.dat and "
-                        "pareto.gp are written";
+        rep.plot_note =
+            "gnuplot is not installed (apt-get install gnuplot-nox); pareto.dat and "
+            "pareto.gp are written";
         return;
     }
     const std::string cmd = "cd '" + rep.dir + "' && gnuplot pareto.gp 2> pareto.log";
@@ -366,17 +403,20 @@ void write_html(const Report& rep, const std::string& file) {
     out << "<!doctype html>\n<html><head><meta charset='utf-8'><title>batchtex report: "
         << html_escape(d.name)
         << "</title>\n<style>body{font-family:sans-serif;margin:1.5em}"
-           "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #ccc;padding:2px 6px;"
+           "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #ccc;padding:2px "
+           "6px;"
            "text-align:right}td:nth-child(-n+2){text-align:left}"
            ".grid{display:flex;flex-wrap:wrap;gap:12px}figure{margin:0}figcaption{font-size:85%}"
            "img.r{max-width:420px;image-rendering:pixelated}pre{background:#f6f6f6;padding:6px}"
            "</style></head><body>\n<h1>batchtex report: "
-        << html_escape(d.name) << "</h1>\n<p>" << html_escape(d.file.empty() ? "built-in ground plane" : d.file)
-        << ", " << d.width << "x" << d.height << ", " << rep.scene->hits().size()
-        << " textured pixels; truth " << d.truth_samples << " subsamples/pixel; median of " << d.repeat
+        << html_escape(d.name) << "</h1>\n<p>"
+        << html_escape(d.file.empty() ? "built-in ground plane" : d.file) << ", " << d.width << "x"
+        << d.height << ", " << rep.scene->hits().size() << " textured pixels; truth "
+        << d.truth_samples << " subsamples/pixel; median of " << d.repeat
         << " timed runs.<br>Machine: " << html_escape(rep.machine) << "</p>\n";
     if (!rep.dominance.empty()) out << "<p><b>" << html_escape(rep.dominance) << "</b></p>\n";
-    out << "<table><tr><th>engine</th><th>row</th><th>ns/sample</th><th>RMSE</th><th>PSNR</th><th>max "
+    out << "<table><tr><th>engine</th><th>row</th><th>ns/sample</th><th>RMSE</th><th>PSNR</"
+           "th><th>max "
            "err</th>";
     for (const char* c : kClassNames) out << "<th>RMSE " << c << "</th>";
     for (const char* b : kBandNames) out << "<th>RMSE " << b << "</th>";
@@ -391,17 +431,22 @@ void write_html(const Report& rep, const std::string& file) {
         out << "</tr>\n";
     }
     out << "</table>\n<h2>Error against time</h2>\n";
-    if (rep.plot_written) out << "<img src='pareto.png' alt='Pareto plot'>\n";
-    else out << "<p>No plot: " << html_escape(rep.plot_note) << "</p>\n";
+    if (rep.plot_written)
+        out << "<img src='pareto.png' alt='Pareto plot'>\n";
+    else
+        out << "<p>No plot: " << html_escape(rep.plot_note) << "</p>\n";
     out << "<h2>What was computed</h2>\n<pre>" << html_escape(stages_text(rep)) << "</pre>\n"
         << "<h2>Images</h2>\n<p>Heatmaps: per-pixel RMS error over RGB, inferno, one scale for all "
            "rows (black 0, yellow "
-        << html_escape(read_first(rep.dir + "/heat-scale.txt", "")) << "and above; see heat-scale.txt).</p>\n"
-        << "<div class='grid'><figure><img class='r' src='truth.png'><figcaption>truth</figcaption></figure></div>\n";
+        << html_escape(read_first(rep.dir + "/heat-scale.txt", ""))
+        << "and above; see heat-scale.txt).</p>\n"
+        << "<div class='grid'><figure><img class='r' "
+           "src='truth.png'><figcaption>truth</figcaption></figure></div>\n";
     for (const RowResult& r : rep.rows) {
         const std::string s = row_slug(r);
         out << "<h3>" << r.engine << " " << html_escape(r.label) << "</h3><div class='grid'>"
-            << "<figure><img class='r' src='" << s << ".png'><figcaption>rendered</figcaption></figure>"
+            << "<figure><img class='r' src='" << s
+            << ".png'><figcaption>rendered</figcaption></figure>"
             << "<figure><img class='r' src='heat-" << s << ".png'><figcaption>error, RMSE "
             << fmt("%.5f", r.error.all.rmse) << "</figcaption></figure></div>\n";
     }

@@ -16,10 +16,10 @@ struct Report {
     std::vector<RowResult> rows;
     SceneRecord record;
     std::string dir;
-    std::string machine;      ///< CPU, cores, OS
-    std::string dominance;    ///< the Pareto-dominance line ("" without OIIO rows)
+    std::string machine;    ///< CPU, cores, OS
+    std::string dominance;  ///< the Pareto-dominance line ("" without OIIO rows)
     bool plot_written = false;
-    std::string plot_note;    ///< why there is no plot, if there is none
+    std::string plot_note;  ///< why there is no plot, if there is none
 };
 
 /// "AMD EPYC ... , 2 cores, Debian GNU/Linux 12 (bookworm)".

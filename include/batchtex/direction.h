@@ -35,8 +35,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 template <class T>
 inline bool valid_direction(T x, T y, T z) noexcept {
-    return std::isfinite(x) && std::isfinite(y) && std::isfinite(z) &&
-           (x != 0 || y != 0 || z != 0);
+    return std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && (x != 0 || y != 0 || z != 0);
 }
 
 /// Lat-long (s, t) to the unit direction d.
@@ -74,12 +73,36 @@ inline int direction_to_cube(T x, T y, T z, T& s, T& t) noexcept {
     const int face = cube_face(x, y, z);
     T sc, tc, ma;
     switch (face) {
-        case 0: sc = -z; tc = -y; ma = x; break;
-        case 1: sc = z; tc = -y; ma = -x; break;
-        case 2: sc = x; tc = z; ma = y; break;
-        case 3: sc = x; tc = -z; ma = -y; break;
-        case 4: sc = x; tc = -y; ma = z; break;
-        default: sc = -x; tc = -y; ma = -z; break;
+        case 0:
+            sc = -z;
+            tc = -y;
+            ma = x;
+            break;
+        case 1:
+            sc = z;
+            tc = -y;
+            ma = -x;
+            break;
+        case 2:
+            sc = x;
+            tc = z;
+            ma = y;
+            break;
+        case 3:
+            sc = x;
+            tc = -z;
+            ma = -y;
+            break;
+        case 4:
+            sc = x;
+            tc = -y;
+            ma = z;
+            break;
+        default:
+            sc = -x;
+            tc = -y;
+            ma = -z;
+            break;
     }
     const T inv = T(0.5) / ma;
     s = sc * inv + T(0.5);
@@ -93,12 +116,36 @@ template <class T>
 inline void cube_to_direction(int face, T s, T t, T d[3]) noexcept {
     const T a = 2 * s - 1, b = 2 * t - 1;
     switch (face) {
-        case 0: d[0] = 1; d[1] = -b; d[2] = -a; break;
-        case 1: d[0] = -1; d[1] = -b; d[2] = a; break;
-        case 2: d[0] = a; d[1] = 1; d[2] = b; break;
-        case 3: d[0] = a; d[1] = -1; d[2] = -b; break;
-        case 4: d[0] = a; d[1] = -b; d[2] = 1; break;
-        default: d[0] = -a; d[1] = -b; d[2] = -1; break;
+        case 0:
+            d[0] = 1;
+            d[1] = -b;
+            d[2] = -a;
+            break;
+        case 1:
+            d[0] = -1;
+            d[1] = -b;
+            d[2] = a;
+            break;
+        case 2:
+            d[0] = a;
+            d[1] = 1;
+            d[2] = b;
+            break;
+        case 3:
+            d[0] = a;
+            d[1] = -1;
+            d[2] = -b;
+            break;
+        case 4:
+            d[0] = a;
+            d[1] = -b;
+            d[2] = 1;
+            break;
+        default:
+            d[0] = -a;
+            d[1] = -b;
+            d[2] = -1;
+            break;
     }
 }
 

@@ -125,7 +125,7 @@ struct EnvSampleConfig {
 /// (16: threshold, alias, both pdfs), the pdf (4), the radiance (12), the cdf method's
 /// conditional (8), and each pixel's probability and solid angle in double (16).
 class EnvDistribution {
-public:
+  public:
     /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
     /// pixels.
     explicit EnvDistribution(const EnvMap& map, const EnvDistributionOptions& options = {});
@@ -167,7 +167,7 @@ public:
     /// For the library's own tests and benchmarks.
     const Impl& impl() const noexcept { return *impl_; }
 
-private:
+  private:
     std::unique_ptr<Impl> impl_;
 };
 
@@ -184,7 +184,8 @@ struct ChannelArrays {
     int width = 0, height = 0;
     std::vector<std::vector<float>> channels;  ///< in the order asked for
 };
-ChannelArrays read_named_channels(const std::string& filename, const std::vector<std::string>& names);
+ChannelArrays read_named_channels(const std::string& filename,
+                                  const std::vector<std::string>& names);
 
 /// The alias method's split of two words (the scalar definition the reference uses and
 /// the kernels follow; exposed so tests can check it directly): with X = u0 * 2^32 + u1,

@@ -68,8 +68,8 @@ struct HdrMergeOptions {
     /// tone curve the noise of the lowest codes is many codes wide (the curve is steepest
     /// there), hence a floor at 5% of full scale (code 12.75 of 255) for a recovered
     /// response: with 1% the synthetic bracket's largest response error is 0.19 ln units
-    /// (at the low codes), with 5% 0.0115. Linear data has no tone curve to stretch its noise: 0.5%.
-    /// A negative value means that choice (see dark_level_of).
+    /// (at the low codes), with 5% 0.0115. Linear data has no tone curve to stretch its noise:
+    /// 0.5%. A negative value means that choice (see dark_level_of).
     double dark_level = -1;
     double saturation_level = 0.99;
     /// Pixel locations taken per (exposure, knot) bin for the fit; 0 = default (2).
@@ -95,8 +95,8 @@ struct ResponseCurve {
     int knots = 0;
     int max_code = 255;
     bool linear = false;
-    std::vector<double> g;  ///< [channel * knots + knot]; unused when linear
-    size_t samples = 0;     ///< pixel locations in the fit
+    std::vector<double> g;             ///< [channel * knots + knot]; unused when linear
+    size_t samples = 0;                ///< pixel locations in the fit
     std::vector<double> rms_residual;  ///< per channel, weighted, in ln units
 
     double knot_code(int k) const noexcept { return double(k) * max_code / (knots - 1); }
@@ -157,7 +157,7 @@ struct SyntheticBracketOptions {
     int width = 192;
     int height = 96;
     int bits = 8;
-    int count = 7;             ///< exposures, times 2^(stops*k) x base_time
+    int count = 7;  ///< exposures, times 2^(stops*k) x base_time
     double stops = 2.0;
     double base_time = 1.0 / 512;
     double sun = 1e5;          ///< the sun's radiance over the scene's mean
@@ -193,10 +193,10 @@ SyntheticBracket make_synthetic_bracket(const SyntheticBracketOptions& opt = {})
 
 /// How well a merge recovered a synthetic bracket.
 struct HdrAccuracy {
-    double curve_max_error = 0;   ///< max |g - g_true| (ln units) over the trusted codes
+    double curve_max_error = 0;  ///< max |g - g_true| (ln units) over the trusted codes
     double curve_rms_error = 0;
     double curve_code_lo = 0, curve_code_hi = 0;  ///< the trusted codes compared
-    double radiance_median = 0;   ///< relative error over texels some exposure trusted
+    double radiance_median = 0;  ///< relative error over texels some exposure trusted
     double radiance_p99 = 0;
     double radiance_max = 0;
     size_t texels_compared = 0;

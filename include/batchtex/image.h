@@ -41,7 +41,9 @@ struct ImageView {
 
 inline Image::Image(const ImageView& v)
     : width(v.width), height(v.height), nchannels(v.nchannels), texels(v.data, v.data + v.size()) {}
-inline ImageView Image::view() const { return {width, height, nchannels, texels.data()}; }
+inline ImageView Image::view() const {
+    return {width, height, nchannels, texels.data()};
+}
 
 /// A mip pyramid. Level 0 is the finest. Each level keeps its real size: a level of
 /// w x h is followed by max(1, w/2) x max(1, h/2) (rounding down, as OpenEXR and maketx do),
@@ -52,7 +54,7 @@ inline ImageView Image::view() const { return {width, height, nchannels, texels.
 /// kTailPadding zero floats after the last texel (so a kernel may load 4 floats at any
 /// texel of a 1-, 2- or 3-channel texture).
 class MipPyramid {
-public:
+  public:
     static constexpr int kTailPadding = 3;
 
     MipPyramid() = default;
@@ -78,7 +80,7 @@ public:
     /// Bytes of texel storage over all levels.
     size_t bytes() const noexcept { return data_.size() * sizeof(float); }
 
-private:
+  private:
     struct Level {
         int width, height;
         size_t offset;
@@ -95,7 +97,9 @@ private:
 /// 2-tap box for even n, a 3-tap weighted box for odd n. Every input texel's weights sum to
 /// m/n, so the level's mean equals the input's mean exactly (up to float rounding).
 Image build_next_level(const ImageView& in);
-inline Image build_next_level(const Image& in) { return build_next_level(in.view()); }
+inline Image build_next_level(const Image& in) {
+    return build_next_level(in.view());
+}
 
 /// How texel values are decoded on load.
 struct LoadOptions {

@@ -103,9 +103,9 @@ constexpr float kLeanMaxCorrelation = 0.99f;
 
 /// How a normal map's texels encode the normal.
 enum class NormalEncoding {
-    Auto,      ///< integer files (8-, 16-bit) Unorm, float files Signed
-    Unorm,     ///< n = 2 v - 1 (v in [0, 1] as decoded, never sRGB-linearised)
-    Signed,    ///< n = v
+    Auto,    ///< integer files (8-, 16-bit) Unorm, float files Signed
+    Unorm,   ///< n = 2 v - 1 (v in [0, 1] as decoded, never sRGB-linearised)
+    Signed,  ///< n = v
 };
 
 struct LeanOptions {
@@ -144,7 +144,7 @@ struct DirectionsView {
 };
 
 class LeanMap {
-public:
+  public:
     LeanMap() = default;
     /// From normals: each texel's first 3 channels are the normal (2 channels: z =
     /// sqrt(max(0, 1 - x^2 - y^2))), decoded as opt.encoding says (Auto = Signed for an
@@ -167,7 +167,9 @@ public:
     /// The smallest power of two >= max |Bx|, |By| over the map (at least 1): the sc of
     /// quantised storage.
     float slope_scale() const noexcept { return scale_; }
-    int width() const noexcept { return moments_.nlevels() ? moments_.width() : 0; }  ///< 0 when empty
+    int width() const noexcept {
+        return moments_.nlevels() ? moments_.width() : 0;
+    }  ///< 0 when empty
     int height() const noexcept { return moments_.nlevels() ? moments_.height() : 0; }
 
     /// A copy whose every level's texels are rounded to `bits`-bit storage (8 or 16) as
@@ -180,7 +182,7 @@ public:
     void lookup(const TextureOpt& opt, const SampleRequests& req, LeanLobes& out,
                 const SampleConfig& config = {}) const;
 
-private:
+  private:
     MipPyramid moments_, cross_;
     float alpha_ = 0.1f, s0_ = 0.005f, scale_ = 1.0f;
     size_t invalid_ = 0, clamped_ = 0;
@@ -197,7 +199,8 @@ void lean_lobe_of_normal(float nx, float ny, float nz, float s0, float out[5]) n
 /// Lobes of single normals in batches (what naive normal-map shading uses: each filtered
 /// normal renormalised and shaded as B its slope, Sigma = s0 I). Float arithmetic, so it
 /// agrees with lean_lobe_of_normal (double) to float rounding. out is resized to n.
-void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes& out, Isa isa = Isa::Auto);
+void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes& out,
+                             Isa isa = Isa::Auto);
 
 /// D(h) for each lobe and half vector (the NDF above). d has lobes.n floats; h.n must
 /// equal lobes.n. isa: Auto = active_isa(), Scalar = the reference.
@@ -211,7 +214,7 @@ struct LeanBrdf {
     LeanMasking masking = LeanMasking::Smith;
 };
 
-const char* lean_masking_name(LeanMasking m) noexcept;  ///< "smith", "vcavity"
+const char* lean_masking_name(LeanMasking m) noexcept;    ///< "smith", "vcavity"
 LeanMasking parse_lean_masking(const std::string& name);  ///< throws Error naming it
 
 /// f(l, v) for each lobe and pair of directions (the BRDF above).

@@ -21,9 +21,10 @@ namespace batchtex {
 /// except that the SIMD paths differ from the scalar reference within the tolerances
 /// tests/kernel_test.cpp states).
 struct SampleConfig {
-    int threads = 0;       ///< 0 = all cores
-    Isa isa = Isa::Auto;   ///< Auto = active_isa(); an ISA the CPU lacks is an Error
-    bool hw_gather = false;  ///< fetch texels with hardware gathers (AVX2, AVX-512) instead of loads
+    int threads = 0;      ///< 0 = all cores
+    Isa isa = Isa::Auto;  ///< Auto = active_isa(); an ISA the CPU lacks is an Error
+    bool hw_gather =
+        false;  ///< fetch texels with hardware gathers (AVX2, AVX-512) instead of loads
     /// Sort each chunk of requests by footprint class and cost before the kernels run,
     /// and scatter the results back: Auto does it where it pays (aniso, ewa, and auto
     /// routing), On always, Off never. It never changes a result.
@@ -36,15 +37,15 @@ struct SampleConfig {
     bool locality = false;
 };
 
-void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-            int nchannels, float* result, const SampleConfig& config = {});
+void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
+            float* result, const SampleConfig& config = {});
 
 /// The ISA a call with this config runs (Auto resolved; Scalar when the texture is too
 /// large for the kernels' 32-bit offsets).
 Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config);
 
 /// One request through the scalar reference of opt.filter; out has tex.nchannels() floats.
-void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,
-                      float dsdx, float dtdx, float dsdy, float dtdy, float* out) noexcept;
+void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t, float dsdx,
+                      float dtdx, float dsdy, float dtdy, float* out) noexcept;
 
 }  // namespace batchtex

@@ -11,7 +11,7 @@ namespace batchtex {
 /// Every error the library reports (bad file, bad option, bad request shape).
 /// The message names what is wrong: the file, the key, the value.
 class Error : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
@@ -37,8 +37,8 @@ struct TextureOpt {
     float anisotropic = 16.0f;        ///< max anisotropy (aniso probes, ewa eccentricity)
     Wrap swrap = Wrap::Periodic;
     Wrap twrap = Wrap::Periodic;
-    bool mipmap = true;   ///< false: point, bilinear and bicubic always use level 0
-    float fill = 0.0f;    ///< value of channels past the texture's, and of invalid requests
+    bool mipmap = true;  ///< false: point, bilinear and bicubic always use level 0
+    float fill = 0.0f;   ///< value of channels past the texture's, and of invalid requests
     /// "auto": route each request to the cheapest filter that meets `filter`'s quality.
     /// With lod_bias <= 0, a request whose footprint's major semi-axis (the largest
     /// singular value of its Jacobian in level-0 texels, whatever `norm` is) is at most 1

@@ -40,7 +40,9 @@ struct BitOps<float> {
     }
     static float to_float(Int i) { return float(i); }
 };
-inline float select(bool m, float a, float b) { return m ? a : b; }
+inline float select(bool m, float a, float b) {
+    return m ? a : b;
+}
 using std::abs;
 using std::ceil;
 using std::floor;
@@ -115,7 +117,8 @@ Ellipse<T> ellipse(T ux, T vx, T uy, T vy) {
 template <class T>
 T footprint_size(T ux, T vx, T uy, T vy, LevelNorm norm) {
     switch (norm) {
-        case LevelNorm::MaxAbs: return max(max(abs(ux), abs(vx)), max(abs(uy), abs(vy)));
+        case LevelNorm::MaxAbs:
+            return max(max(abs(ux), abs(vx)), max(abs(uy), abs(vy)));
         case LevelNorm::Rms: {
             // Relative to the largest entry, so the squares cannot overflow; summed in pairs
             // so that swapping x and y gives the same bits.
@@ -129,7 +132,8 @@ T footprint_size(T ux, T vx, T uy, T vy, LevelNorm norm) {
             const T inv = T(1.0f) / scale;
             return scale * sqrt(abs((ux * inv) * (vy * inv) - (uy * inv) * (vx * inv)));
         }
-        case LevelNorm::Svd: return ellipse(ux, vx, uy, vy).major;
+        case LevelNorm::Svd:
+            return ellipse(ux, vx, uy, vy).major;
     }
     return T(0.0f);
 }
@@ -160,7 +164,9 @@ constexpr float kAnisoSpan = 2.0f;
 
 /// Aniso's largest probe count for a max anisotropy: kAnisoSpan probes per unit of it, so
 /// a footprint at the eccentricity cap gets probes one texel apart at lod_bias = 0.
-inline float aniso_max_probes(float max_aniso) { return kAnisoSpan * std::floor(max_aniso); }
+inline float aniso_max_probes(float max_aniso) {
+    return kAnisoSpan * std::floor(max_aniso);
+}
 
 /// The texel size of aniso's probes: the minor axis (after the eccentricity cap) times
 /// 2^bias, raised where the major axis would need more than aniso_max_probes probes one
@@ -219,14 +225,16 @@ T ewa_minor(const Ellipse<T>& e, float max_aniso) {
 template <class T>
 T reduce_coord(T s, Wrap w, float far_coord) {
     switch (w) {
-        case Wrap::Periodic: return s - floor(s);
+        case Wrap::Periodic:
+            return s - floor(s);
         case Wrap::Mirror: {
             const T a = abs(s);
             const T m = a - T(2.0f) * floor(T(0.5f) * a);
             return select(m > T(1.0f), T(2.0f) - m, m);
         }
         case Wrap::Clamp:
-        case Wrap::Black: return min(max(s, T(-far_coord)), T(1.0f + far_coord));
+        case Wrap::Black:
+            return min(max(s, T(-far_coord)), T(1.0f + far_coord));
     }
     return s;
 }

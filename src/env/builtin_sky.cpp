@@ -15,7 +15,8 @@ Image builtin_sky(int width, int height) {
     double sun[3];
     latlong_to_direction(sun_s, sun_t, sun);
     const double cos_radius = std::cos(0.5 * kPi / 180);
-    const int sun_x = std::min(width - 1, int(sun_s * width)), sun_y = std::min(height - 1, int(sun_t * height));
+    const int sun_x = std::min(width - 1, int(sun_s * width)),
+              sun_y = std::min(height - 1, int(sun_t * height));
     std::vector<char> in_sun(size_t(width) * height, 0);
     double sum = 0;
     size_t count = 0;
@@ -26,7 +27,8 @@ Image builtin_sky(int width, int height) {
             float* p = img.texel(x, y);
             if (d[1] >= 0) {  // sky: deeper blue towards the zenith
                 const double h = 1 - d[1];
-                p[0] = float(0.25 + 0.55 * h), p[1] = float(0.45 + 0.4 * h), p[2] = float(0.9 + 0.1 * h);
+                p[0] = float(0.25 + 0.55 * h), p[1] = float(0.45 + 0.4 * h),
+                p[2] = float(0.9 + 0.1 * h);
             } else {  // ground
                 p[0] = 0.16f, p[1] = 0.14f, p[2] = 0.12f;
             }

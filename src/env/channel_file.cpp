@@ -1,13 +1,14 @@
 // read_named_channels: channels found by name in any file OIIO reads.
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
+
+#include <OpenImageIO/imageio.h>
 
 #include "batchtex/env_sampling.h"
 
 namespace batchtex {
 
-ChannelArrays read_named_channels(const std::string& filename, const std::vector<std::string>& names) {
+ChannelArrays read_named_channels(const std::string& filename,
+                                  const std::vector<std::string>& names) {
     auto in = OIIO::ImageInput::open(filename);
     if (!in) throw Error("cannot read '" + filename + "': " + OIIO::geterror());
     const OIIO::ImageSpec spec = in->spec();

@@ -7,10 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "batchtex/env_sampling.h"
+
 #include "base/env_tables.h"
 #include "base/isa_check.h"
 #include "base/parallel.h"
-#include "batchtex/env_sampling.h"
 #include "env/env_impl.h"
 #include "kernels/env_kernels.h"
 #include "reference/env_sample.h"
@@ -30,10 +31,14 @@ EnvSampleMethod parse_env_method(std::string_view name) {
 namespace detail {
 const EnvKernels* env_kernels_for(Isa isa) noexcept {
     switch (isa) {
-        case Isa::SSE4: return &sse4::env_kernels();
-        case Isa::AVX2: return &avx2::env_kernels();
-        case Isa::AVX512: return &avx512::env_kernels();
-        default: return nullptr;
+        case Isa::SSE4:
+            return &sse4::env_kernels();
+        case Isa::AVX2:
+            return &avx2::env_kernels();
+        case Isa::AVX512:
+            return &avx512::env_kernels();
+        default:
+            return nullptr;
     }
 }
 }  // namespace detail
@@ -228,14 +233,18 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
         t.dphi = 2 * kPi / double(w);
         m.rows.assign(4 * size_t(h), 0.0f);
         for (uint32_t row = 0; row < h; ++row) {
-            const double half0 = 0.5 * kPi * row / double(h), half1 = 0.5 * kPi * (row + 1) / double(h);
+            const double half0 = 0.5 * kPi * row / double(h),
+                         half1 = 0.5 * kPi * (row + 1) / double(h);
             double e0, e1;
             if (2 * row + 1 <= h) {
-                e0 = 2 * std::sin(half0) * std::sin(half0), e1 = 2 * std::sin(half1) * std::sin(half1);
+                e0 = 2 * std::sin(half0) * std::sin(half0),
+                e1 = 2 * std::sin(half1) * std::sin(half1);
             } else {
-                e0 = 2 * std::cos(half0) * std::cos(half0), e1 = 2 * std::cos(half1) * std::cos(half1);
+                e0 = 2 * std::cos(half0) * std::cos(half0),
+                e1 = 2 * std::cos(half1) * std::cos(half1);
             }
-            // (ea, eb) >= 0 (env_tables.h): from the top edge in the north, the bottom in the south.
+            // (ea, eb) >= 0 (env_tables.h): from the top edge in the north, the bottom in the
+            // south.
             const bool north = 2 * row + 1 <= h;
             m.rows[4 * row] = float(north ? e0 : e1);
             m.rows[4 * row + 1] = float(north ? e1 - e0 : e0 - e1);
@@ -251,7 +260,8 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
         // four times that; the kernels' quick interior test at least 2^-10 on top.
         // (The reference's point is exact up to its float rounding, so its lookup by the
         // kernels' pdf() errs less than this.)
-        const double mu = std::min(0.25, 2e-6 * double(w)), mv = std::min(0.25, 2 * 4 * 4e-7 * double(h));
+        const double mu = std::min(0.25, 2e-6 * double(w)),
+                     mv = std::min(0.25, 2 * 4 * 4e-7 * double(h));
         t.lo_u = float(mu), t.hi_u = float(1 - mu);
         t.lo_v = float(mv), t.hi_v = float(1 - mv);
         t.edge_u = float(std::max(0x1.0p-10, mu));
@@ -269,11 +279,15 @@ EnvDistribution::~EnvDistribution() = default;
 EnvDistribution::EnvDistribution(EnvDistribution&&) noexcept = default;
 EnvDistribution& EnvDistribution::operator=(EnvDistribution&&) noexcept = default;
 
-const EnvBuildStats& EnvDistribution::stats() const noexcept { return impl_->stats; }
+const EnvBuildStats& EnvDistribution::stats() const noexcept {
+    return impl_->stats;
+}
 EnvLayout EnvDistribution::layout() const noexcept {
     return impl_->t.cube ? EnvLayout::Cube : EnvLayout::LatLong;
 }
-uint32_t EnvDistribution::size() const noexcept { return impl_->t.n; }
+uint32_t EnvDistribution::size() const noexcept {
+    return impl_->t.n;
+}
 
 namespace {
 
@@ -330,14 +344,19 @@ void EnvDistribution::pdf(const float* dx, const float* dy, const float* dz, siz
 uint32_t EnvDistribution::pixel_of(float x, float y, float z) const noexcept {
     return reference::env_pixel_of(impl_->t, x, y, z);
 }
-void EnvDistribution::pixel_direction(uint32_t pixel, double su, double sv, double d[3]) const noexcept {
+void EnvDistribution::pixel_direction(uint32_t pixel, double su, double sv,
+                                      double d[3]) const noexcept {
     reference::env_pixel_direction(impl_->t, pixel, su, sv, d);
 }
-double EnvDistribution::pixel_probability(uint32_t pixel) const noexcept { return impl_->prob[pixel]; }
+double EnvDistribution::pixel_probability(uint32_t pixel) const noexcept {
+    return impl_->prob[pixel];
+}
 double EnvDistribution::pixel_solid_angle(uint32_t pixel) const noexcept {
     return impl_->solid_angle[pixel];
 }
-float EnvDistribution::pixel_pdf(uint32_t pixel) const noexcept { return impl_->pdf[pixel]; }
+float EnvDistribution::pixel_pdf(uint32_t pixel) const noexcept {
+    return impl_->pdf[pixel];
+}
 uint32_t EnvDistribution::alias_threshold(uint32_t i) const noexcept {
     return impl_->alias[size_t(i) * detail::EnvTables::kAliasStride];
 }

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "batchtex/env_sampling.h"
+
 #include "base/env_tables.h"
 
 namespace batchtex {

@@ -4,8 +4,9 @@
 
 #include <cstddef>
 
-#include "base/parallel.h"
 #include "batchtex/sampler.h"
+
+#include "base/parallel.h"
 
 namespace batchtex::env {
 

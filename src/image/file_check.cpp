@@ -20,7 +20,7 @@ namespace {
 }
 
 class File {
-public:
+  public:
     explicit File(const std::string& name) : f_(std::fopen(name.c_str(), "rb"), &std::fclose) {
         if (f_ && std::fseek(f_.get(), 0, SEEK_END) == 0) size_ = std::ftell(f_.get());
     }
@@ -30,7 +30,7 @@ public:
         return std::fseek(f_.get(), at, SEEK_SET) == 0 && std::fread(buf, 1, n, f_.get()) == n;
     }
 
-private:
+  private:
     std::unique_ptr<std::FILE, int (*)(std::FILE*)> f_;
     long size_ = 0;
 };
@@ -40,12 +40,14 @@ void check_png(File& f, const std::string& filename) {
     while (pos + 8 <= f.size()) {
         unsigned char h[8];
         if (!f.read(pos, h, 8)) return;
-        const uint32_t len = uint32_t(h[0]) << 24 | uint32_t(h[1]) << 16 | uint32_t(h[2]) << 8 | h[3];
+        const uint32_t len =
+            uint32_t(h[0]) << 24 | uint32_t(h[1]) << 16 | uint32_t(h[2]) << 8 | h[3];
         const std::string type(reinterpret_cast<const char*>(h + 4), 4);
         if (double(pos) + 12.0 + len > double(f.size()))
-            fail(filename, "corrupt PNG: chunk '" + type + "' at byte " + std::to_string(pos) + " declares " +
-                               std::to_string(len) + " bytes, past the end of the file (" +
-                               std::to_string(f.size()) + " bytes)");
+            fail(filename, "corrupt PNG: chunk '" + type + "' at byte " + std::to_string(pos) +
+                               " declares " + std::to_string(len) +
+                               " bytes, past the end of the file (" + std::to_string(f.size()) +
+                               " bytes)");
         if (type == "IEND") return;
         pos += 12 + long(len);
     }
@@ -79,13 +81,14 @@ void check_exr(File& f, const std::string& filename) {
             if (!read_name(f, pos, type)) return;
             unsigned char b[4];
             if (!f.read(pos, b, 4)) return;
-            const int32_t size = int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 |
-                                         uint32_t(b[3]) << 24);
+            const int32_t size = int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 |
+                                         uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24);
             pos += 4;
             if (size < 0 || double(pos) + size > double(f.size()))
-                fail(filename, "corrupt OpenEXR header: attribute '" + name + "' (" + type + ") declares " +
-                                   std::to_string(size) + " bytes, past the end of the file (" +
-                                   std::to_string(f.size()) + " bytes)");
+                fail(filename, "corrupt OpenEXR header: attribute '" + name + "' (" + type +
+                                   ") declares " + std::to_string(size) +
+                                   " bytes, past the end of the file (" + std::to_string(f.size()) +
+                                   " bytes)");
             pos += size;
         }
         if (!multipart || attributes == 0) return;

@@ -1,15 +1,15 @@
 // Bracketed exposures: loading their integer codes, checking a stack, merging it into a
 // linear radiance image through a recovered (or linear) response.
-#include <OpenImageIO/imageio.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
+#include "batchtex/hdr_merge.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numeric>
 
-#include "batchtex/hdr_merge.h"
+#include <OpenImageIO/imageio.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 namespace batchtex {
 
@@ -46,8 +46,10 @@ Exposure load_exposure(const std::string& filename) {
                    std::to_string(spec.height) + ")");
     const OIIO::TypeDesc fmt = spec.format;
     int bits = 0;
-    if (fmt == OIIO::TypeDesc::UINT8) bits = 8;
-    else if (fmt == OIIO::TypeDesc::UINT16) bits = 16;
+    if (fmt == OIIO::TypeDesc::UINT8)
+        bits = 8;
+    else if (fmt == OIIO::TypeDesc::UINT16)
+        bits = 16;
     else
         throw fail(std::string("it holds ") + fmt.c_str() +
                    " data; merging needs the camera's unsigned 8- or 16-bit integer codes "
@@ -253,8 +255,10 @@ HdrMergeResult merge_impl(const std::vector<Exposure>& stack, const HdrMergeOpti
                 double lower = -HUGE_VAL, upper = HUGE_VAL;
                 for (int j = 0; j < J; ++j) {
                     const int z = sorted[j]->codes[i];
-                    if (z >= hi) lower = std::max(lower, g_hi[c] - lnt[j]);
-                    else upper = std::min(upper, g_lo[c] - lnt[j]);
+                    if (z >= hi)
+                        lower = std::max(lower, g_hi[c] - lnt[j]);
+                    else
+                        upper = std::min(upper, g_lo[c] - lnt[j]);
                 }
                 v = std::exp(0.5 * (lower + upper));
                 flags |= kHdrGap;
@@ -263,10 +267,12 @@ HdrMergeResult merge_impl(const std::vector<Exposure>& stack, const HdrMergeOpti
         }
         r.mask.texels[p] = float(flags);
     };
-    tbb::parallel_for(tbb::blocked_range<int>(0, e0.height), [&](const tbb::blocked_range<int>& rows) {
-        for (int y = rows.begin(); y < rows.end(); ++y)
-            for (int x = 0; x < e0.width; ++x) merge_pixel(size_t(y) * e0.width + x);
-    });
+    tbb::parallel_for(tbb::blocked_range<int>(0, e0.height),
+                      [&](const tbb::blocked_range<int>& rows) {
+                          for (int y = rows.begin(); y < rows.end(); ++y)
+                              for (int x = 0; x < e0.width; ++x)
+                                  merge_pixel(size_t(y) * e0.width + x);
+                      });
     for (float f : r.mask.texels) {
         const int flags = int(f);
         if (flags & kHdrSaturated) ++r.saturated_pixels;

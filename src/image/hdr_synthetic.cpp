@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "batchtex/hdr_merge.h"
+
 #include "base/rng.h"
 
 namespace batchtex {
@@ -50,7 +51,8 @@ ResponseCurve SyntheticBracket::true_curve(int knots) const {
         for (int k = 0; k < c.knots; ++k) {
             // Code 0 is -inf; its value only matters below the noise floor.
             const double z = std::max(c.knot_code(k), 0.25);
-            c.g[size_t(ch) * c.knots + k] = std::log(inverse_response(ch, z / max_code, false)) - g_mid;
+            c.g[size_t(ch) * c.knots + k] =
+                std::log(inverse_response(ch, z / max_code, false)) - g_mid;
         }
     }
     return c;
@@ -98,9 +100,11 @@ SyntheticBracket make_synthetic_bracket(const SyntheticBracketOptions& opt) {
             const double d = std::hypot(x + 0.5 - sun_x, y + 0.5 - sun_y);
             float* t = r.radiance.texel(x, y);
             for (int c = 0; c < 3; ++c) {
-                if (d <= sun_r) t[c] = float(opt.sun * mean * (c == 2 ? 0.9 : 1.0));
-                else if (y < horizon) t[c] += float(mean * (2000.0 * std::exp(-(d - sun_r) / 2.5) +
-                                           30.0 / (1 + (d / 8) * (d / 8))));
+                if (d <= sun_r)
+                    t[c] = float(opt.sun * mean * (c == 2 ? 0.9 : 1.0));
+                else if (y < horizon)
+                    t[c] += float(mean * (2000.0 * std::exp(-(d - sun_r) / 2.5) +
+                                          30.0 / (1 + (d / 8) * (d / 8))));
             }
         }
 
@@ -143,9 +147,11 @@ HdrAccuracy evaluate_synthetic_merge(const SyntheticBracket& truth, const HdrMer
     double se = 0;
     size_t n = 0;
     for (int c = 0; c < nc; ++c) {
-        const double g_mid = std::log(SyntheticBracket::inverse_response(c, mid / max_code, truth.linear));
+        const double g_mid =
+            std::log(SyntheticBracket::inverse_response(c, mid / max_code, truth.linear));
         for (int s = 0; s < 1024; ++s) {
-            const double z = std::round(a.curve_code_lo + (a.curve_code_hi - a.curve_code_lo) * s / 1023);
+            const double z =
+                std::round(a.curve_code_lo + (a.curve_code_hi - a.curve_code_lo) * s / 1023);
             const double gt =
                 std::log(SyntheticBracket::inverse_response(c, z / max_code, truth.linear)) - g_mid;
             const double err = std::abs(m.curve.eval(c, z) - gt);

@@ -1,6 +1,4 @@
 // Image files through OpenImageIO: loading (with the file's own mip levels), writing.
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -8,7 +6,10 @@
 #include <cstring>
 #include <memory>
 
+#include <OpenImageIO/imageio.h>
+
 #include "batchtex/image.h"
+
 #include "image/file_check.h"
 
 namespace batchtex {
@@ -35,8 +36,7 @@ std::string oiio_error(const OIIO::ImageInput* in) {
 }
 
 bool is_srgb(const OIIO::ImageSpec& spec) {
-    if (spec.format != OIIO::TypeDesc::UINT8 && spec.format != OIIO::TypeDesc::UINT16)
-        return false;
+    if (spec.format != OIIO::TypeDesc::UINT8 && spec.format != OIIO::TypeDesc::UINT16) return false;
     const std::string cs = lower(spec.get_string_attribute("oiio:ColorSpace"));
     if (cs.empty()) return spec.format == OIIO::TypeDesc::UINT8;
     return cs == "srgb" || cs == "srgb_texture" || cs.find("srgb") == 0;
@@ -50,11 +50,15 @@ struct OpenedInput {
     bool srgb = false;
 };
 
-std::string size_str(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+std::string size_str(int w, int h) {
+    return std::to_string(w) + "x" + std::to_string(h);
+}
 
 // Float texel bytes of a w x h image and of the whole chain from w x h down to 1x1 (the
 // MipPyramid's storage), in double so that no declared size can overflow.
-double image_bytes(int w, int h, int nc) { return double(w) * h * nc * sizeof(float); }
+double image_bytes(int w, int h, int nc) {
+    return double(w) * h * nc * sizeof(float);
+}
 double chain_bytes(int w, int h, int nc) {
     double b = 0;
     for (;; w = std::max(1, w / 2), h = std::max(1, h / 2)) {
@@ -78,8 +82,8 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
     r.spec = r.in->spec();
     const OIIO::ImageSpec& s = r.spec;
     if (s.width < 1 || s.height < 1 || s.nchannels < 1)
-        fail(filename, "empty image (" + size_str(s.width, s.height) + ", " + std::to_string(s.nchannels) +
-                           " channels)");
+        fail(filename, "empty image (" + size_str(s.width, s.height) + ", " +
+                           std::to_string(s.nchannels) + " channels)");
     if (s.depth > 1) fail(filename, "volume textures are not supported");
     if (s.width > kMaxDimension || s.height > kMaxDimension)
         fail(filename, "size " + size_str(s.width, s.height) + " exceeds the limit of " +
@@ -92,9 +96,9 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
                                " bytes (LoadOptions::max_bytes)");
     };
     // OIIO decodes a scanline or a tile at a time in the file's own format and channels.
-    const double chunk = s.tile_width > 0
-        ? double(s.tile_width) * std::max(1, s.tile_height) * std::max(1, s.tile_depth) * s.pixel_bytes(true)
-        : double(s.width) * s.pixel_bytes(true);
+    const double chunk = s.tile_width > 0 ? double(s.tile_width) * std::max(1, s.tile_height) *
+                                                std::max(1, s.tile_depth) * s.pixel_bytes(true)
+                                          : double(s.width) * s.pixel_bytes(true);
     over_cap(chunk, "a " + std::string(s.tile_width > 0 ? "tile" : "scanline") + " of " +
                         std::to_string(s.nchannels) + " channels");
     double bytes = image_bytes(s.width, s.height, r.nchannels);
@@ -107,11 +111,13 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
                 w = std::max(1, w / 2), h = std::max(1, h / 2);
                 const OIIO::ImageSpec& ls = r.in->spec();
                 if (ls.width != w || ls.height != h)
-                    fail(filename, "mip level " + std::to_string(m) + " is " + size_str(ls.width, ls.height) +
-                                       ", expected " + size_str(w, h) + " (each level halves, rounding down)");
+                    fail(filename, "mip level " + std::to_string(m) + " is " +
+                                       size_str(ls.width, ls.height) + ", expected " +
+                                       size_str(w, h) + " (each level halves, rounding down)");
                 if (ls.nchannels < r.nchannels)
-                    fail(filename, "mip level " + std::to_string(m) + " has " + std::to_string(ls.nchannels) +
-                                       " channels, level 0 has " + std::to_string(s.nchannels));
+                    fail(filename, "mip level " + std::to_string(m) + " has " +
+                                       std::to_string(ls.nchannels) + " channels, level 0 has " +
+                                       std::to_string(s.nchannels));
                 bytes += image_bytes(w, h, r.nchannels);
                 r.nlevels = m + 1;
                 if (w == 1 && h == 1) break;
@@ -131,10 +137,9 @@ Image read_level(OpenedInput& f, const std::string& filename, int miplevel) {
                            oiio_error(f.in.get()));
     const OIIO::ImageSpec& s = f.in->spec();
     Image img(s.width, s.height, f.nchannels);
-    if (!f.in->read_image(0, miplevel, 0, f.nchannels, OIIO::TypeDesc::FLOAT,
-                          img.texels.data()))
-        fail(filename, "reading mip level " + std::to_string(miplevel) + " failed: " +
-                           oiio_error(f.in.get()));
+    if (!f.in->read_image(0, miplevel, 0, f.nchannels, OIIO::TypeDesc::FLOAT, img.texels.data()))
+        fail(filename, "reading mip level " + std::to_string(miplevel) +
+                           " failed: " + oiio_error(f.in.get()));
     if (f.srgb) {
         const int alpha = s.alpha_channel;
         for (size_t i = 0; i < img.texels.size(); ++i)

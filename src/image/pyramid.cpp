@@ -69,7 +69,9 @@ Image reduce_y(const ImageView& in) {
 
 }  // namespace
 
-Image build_next_level(const ImageView& in) { return reduce_y(reduce_x(in).view()); }
+Image build_next_level(const ImageView& in) {
+    return reduce_y(reduce_x(in).view());
+}
 
 namespace {
 void check_base(int w, int h, int nc) {
@@ -110,7 +112,8 @@ MipPyramid MipPyramid::from_levels(const std::vector<Image>& levels) {
         float* dst = p.data_.data() + p.levels_[l].offset;
         if (size_t(l) < levels.size()) {
             const Image& lv = levels[l];
-            if (lv.width != p.width(l) || lv.height != p.height(l) || lv.nchannels != base.nchannels)
+            if (lv.width != p.width(l) || lv.height != p.height(l) ||
+                lv.nchannels != base.nchannels)
                 throw Error("MipPyramid: level " + std::to_string(l) + " is " +
                             std::to_string(lv.width) + "x" + std::to_string(lv.height) + "x" +
                             std::to_string(lv.nchannels) + ", expected " +

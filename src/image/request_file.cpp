@@ -1,9 +1,10 @@
 // Request files: six named float channels, one request per pixel.
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 
+#include <OpenImageIO/imageio.h>
+
 #include "batchtex/requests.h"
+
 #include "image/file_check.h"
 
 namespace batchtex {
@@ -19,17 +20,21 @@ RequestArrays read_request_file(const std::string& filename) {
     const OIIO::ImageSpec spec = in->spec();
     int chan[6];
     for (int k = 0; k < 6; ++k) {
-        auto it = std::find(spec.channelnames.begin(), spec.channelnames.end(), kRequestChannels[k]);
+        auto it =
+            std::find(spec.channelnames.begin(), spec.channelnames.end(), kRequestChannels[k]);
         if (it == spec.channelnames.end())
             throw Error("cannot read requests '" + filename + "': no channel named '" +
-                        kRequestChannels[k] + "' (a request file needs s, t, dsdx, dtdx, dsdy, dtdy)");
+                        kRequestChannels[k] +
+                        "' (a request file needs s, t, dsdx, dtdx, dsdy, dtdy)");
         chan[k] = int(it - spec.channelnames.begin());
-        if (std::find(it + 1, spec.channelnames.end(), kRequestChannels[k]) != spec.channelnames.end())
+        if (std::find(it + 1, spec.channelnames.end(), kRequestChannels[k]) !=
+            spec.channelnames.end())
             throw Error("cannot read requests '" + filename + "': two channels are named '" +
                         kRequestChannels[k] + "'");
         // Coordinates and derivatives quantised to 8 or 16 bits would be silently wrong.
         const OIIO::TypeDesc type = spec.channelformat(chan[k]);
-        if (type != OIIO::TypeDesc::FLOAT && type != OIIO::TypeDesc::HALF && type != OIIO::TypeDesc::DOUBLE)
+        if (type != OIIO::TypeDesc::FLOAT && type != OIIO::TypeDesc::HALF &&
+            type != OIIO::TypeDesc::DOUBLE)
             throw Error("cannot read requests '" + filename + "': channel '" + kRequestChannels[k] +
                         "' holds " + type.c_str() + " values, expected float (or half)");
     }

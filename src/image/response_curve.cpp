@@ -5,9 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 #include <limits>
 #include <memory>
+#include <sstream>
 
 #include "batchtex/hdr_merge.h"
 
@@ -92,7 +92,8 @@ std::vector<size_t> choose_samples(const std::vector<const Exposure*>& stack, in
     const int stride = std::max(1, int(std::ceil(std::sqrt(double(npix) / 65536.0))));
     std::vector<size_t> cand;
     for (int y = stride / 2; y < e0.height; y += stride)
-        for (int x = stride / 2; x < e0.width; x += stride) cand.push_back(size_t(y) * e0.width + x);
+        for (int x = stride / 2; x < e0.width; x += stride)
+            cand.push_back(size_t(y) * e0.width + x);
     std::vector<char> chosen(cand.size(), 0);
     const int max_code = e0.max_code();
     std::vector<int> count(knots), seen(knots), taken(knots);
@@ -132,7 +133,8 @@ ResponseCurve recover_response(const std::vector<const Exposure*>& stack,
     if (stack.size() < 2) throw Error("response recovery needs at least 2 exposures");
     const Exposure& e0 = *stack[0];
     const int K = opt.knots;
-    if (K < 16 || K > 4096) throw Error("response knots " + std::to_string(K) + " not in [16, 4096]");
+    if (K < 16 || K > 4096)
+        throw Error("response knots " + std::to_string(K) + " not in [16, 4096]");
     if (!(opt.smoothness >= 0) || !std::isfinite(opt.smoothness))
         throw Error("smoothness " + std::to_string(opt.smoothness) + " is not a number >= 0");
     const int max_code = e0.max_code();
@@ -202,7 +204,8 @@ ResponseCurve recover_response(const std::vector<const Exposure*>& stack,
             const size_t m = idx.size();
             for (size_t a = 0; a < m; ++a) {
                 rhs[idx[a]] -= coef[a] * rhs_e / hee;
-                for (size_t b = 0; b < m; ++b) S[size_t(idx[a]) * K + idx[b]] -= coef[a] * coef[b] / hee;
+                for (size_t b = 0; b < m; ++b)
+                    S[size_t(idx[a]) * K + idx[b]] -= coef[a] * coef[b] / hee;
             }
         }
         if (used < 2)
@@ -226,7 +229,8 @@ ResponseCurve recover_response(const std::vector<const Exposure*>& stack,
             hat[k] = 2 * std::min(u, 1 - u);
             if (k > 0 && k < K - 1) hat_mass += hat[k] * hat[k];
         }
-        const double lambda = opt.smoothness * data_mass / hat_mass * (per_ref * per_ref) * (per_ref * per_ref);
+        const double lambda =
+            opt.smoothness * data_mass / hat_mass * (per_ref * per_ref) * (per_ref * per_ref);
         for (int k = 1; k < K - 1; ++k) {
             const double s = lambda * hat[k] * hat[k];
             const int kk[3] = {k - 1, k, k + 1};
@@ -253,8 +257,8 @@ ResponseCurve recover_response(const std::vector<const Exposure*>& stack,
             int trusted = 0;
             for (int j = 0; j < J; ++j) {
                 const int z = stack[j]->codes[p * e0.nchannels + c];
-                if (w[z] > 0) ++trusted, num += w[z] * w[z] * (curve.eval(c, z) - lnt[j]),
-                                         den += w[z] * w[z];
+                if (w[z] > 0)
+                    ++trusted, num += w[z] * w[z] * (curve.eval(c, z) - lnt[j]), den += w[z] * w[z];
             }
             if (trusted < 2) continue;
             const double e = num / den;
@@ -273,7 +277,8 @@ ResponseCurve recover_response(const std::vector<const Exposure*>& stack,
 }
 
 void write_response_csv(const std::string& filename, const ResponseCurve& curve) {
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(filename.c_str(), "w"), std::fclose);
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(filename.c_str(), "w"),
+                                                      std::fclose);
     if (!f) throw Error("cannot write response curve '" + filename + "'");
     std::fprintf(f.get(), "code");
     for (int c = 0; c < curve.nchannels; ++c) std::fprintf(f.get(), ",g_%d", c);
@@ -284,8 +289,10 @@ void write_response_csv(const std::string& filename, const ResponseCurve& curve)
         std::fprintf(f.get(), "%.2f", code);
         for (int c = 0; c < curve.nchannels; ++c) {
             const double g = curve.eval(c, code);
-            if (std::isfinite(g)) std::fprintf(f.get(), ",%.6f", g);
-            else std::fprintf(f.get(), ",-inf");
+            if (std::isfinite(g))
+                std::fprintf(f.get(), ",%.6f", g);
+            else
+                std::fprintf(f.get(), ",-inf");
         }
         std::fprintf(f.get(), "\n");
     }
@@ -327,7 +334,8 @@ ResponseCurve read_response_csv(const std::string& filename) {
             v.push_back(x);
         }
         if (int(v.size()) != nc + 1)
-            throw fail(ln, std::to_string(v.size()) + " values, expected " + std::to_string(nc + 1));
+            throw fail(ln,
+                       std::to_string(v.size()) + " values, expected " + std::to_string(nc + 1));
         codes.push_back(v[0]);
         for (int c = 0; c < nc; ++c) g[c].push_back(v[c + 1]);
     }
@@ -335,10 +343,12 @@ ResponseCurve read_response_csv(const std::string& filename) {
     if (K < 16 || K > 4096) throw fail(K + 1, std::to_string(K) + " rows, expected 16 to 4096");
     const double max_code = codes.back();
     if (max_code != 255 && max_code != 65535)
-        throw fail(K + 1, "the last code is " + std::to_string(max_code) + ", expected 255 or 65535");
+        throw fail(K + 1,
+                   "the last code is " + std::to_string(max_code) + ", expected 255 or 65535");
     for (int k = 0; k < K; ++k)
         if (std::abs(codes[k] - double(k) * max_code / (K - 1)) > 0.01)
-            throw fail(k + 2, "codes must be evenly spaced from 0 to " + std::to_string(int(max_code)));
+            throw fail(k + 2,
+                       "codes must be evenly spaced from 0 to " + std::to_string(int(max_code)));
     ResponseCurve curve;
     curve.nchannels = nc;
     curve.knots = K;

@@ -19,7 +19,8 @@ constexpr float kPiF = 3.14159265358979f;
 
 /// base[idx * Scale / 4] as int32 lanes (hardware gather on AVX2 and AVX-512).
 template <int Scale, class A>
-BATCHTEX_HOT xsimd::batch<int32_t, A> gather_i32(const void* base, const xsimd::batch<int32_t, A>& idx) {
+BATCHTEX_HOT xsimd::batch<int32_t, A> gather_i32(const void* base,
+                                                 const xsimd::batch<int32_t, A>& idx) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         return _mm512_i32gather_epi32(idx, base, Scale);
     } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
@@ -39,8 +40,8 @@ BATCHTEX_HOT F gather_f32(const float* base, const I& idx) {
 
 /// The unsigned 64-bit products a * n per lane: high and low 32 bits.
 template <class A>
-BATCHTEX_HOT void mul_u32_wide(const xsimd::batch<int32_t, A>& a, uint32_t n, xsimd::batch<int32_t, A>& hi,
-                               xsimd::batch<int32_t, A>& lo) {
+BATCHTEX_HOT void mul_u32_wide(const xsimd::batch<int32_t, A>& a, uint32_t n,
+                               xsimd::batch<int32_t, A>& hi, xsimd::batch<int32_t, A>& lo) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         const __m512i nv = _mm512_set1_epi32(int(n));
         const __m512i even = _mm512_mul_epu32(a, nv);
@@ -148,7 +149,8 @@ BATCHTEX_HOT F word_to_unit(const I& u) {
 
 /// One block of W samples: inputs u[0..3] and outputs at the same offset (null ones are
 /// not written).
-BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], const EnvSampleOutput& o) {
+BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4],
+                               const EnvSampleOutput& o) {
     const I u0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[0]));
     const I u1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[1]));
     // Pick: index and coin from the 64-bit word u0:u1 (alias_split), then the entry's
@@ -175,10 +177,14 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
     // The point: azimuth offset from the column's start, e linear in v (uniform solid angle).
     // Clamped into the guard band (env_tables.h) exactly as the reference does, so that no
     // point is within the trig's error of its pixel's edge.
-    const F su = xsimd::min(xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2]))),
-                                       F(t.lo_u)), F(t.hi_u));
-    const F sv = xsimd::min(xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3]))),
-                                       F(t.lo_v)), F(t.hi_v));
+    const F su = xsimd::min(
+        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2]))),
+                   F(t.lo_u)),
+        F(t.hi_u));
+    const F sv = xsimd::min(
+        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3]))),
+                   F(t.lo_v)),
+        F(t.hi_v));
     // The azimuth in float, shifted by pi into sincos_fast's range (sin and cos change sign).
     const F colf = xsimd::to_float(col);
     auto direction = [&](const F& pu, const F& pv, F& x, F& y, F& z) {
@@ -225,7 +231,9 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4], c
 }
 
 template <class P>
-P* at(P* p, size_t i) { return p ? p + i : nullptr; }
+P* at(P* p, size_t i) {
+    return p ? p + i : nullptr;
+}
 
 void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                   size_t begin, size_t end) noexcept {
@@ -238,10 +246,12 @@ void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleO
     for (; i + W <= end; i += W) {
         if (prefetch && i + kAhead + W <= end)
             for (size_t j = i + kAhead; j < i + kAhead + W; ++j)
-                __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) * EnvTables::kAliasStride);
+                __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) *
+                                                 EnvTables::kAliasStride);
         const uint32_t* const u[4] = {in.u0 + i, in.u1 + i, in.u2 + i, in.u3 + i};
-        sample_block(t, u, {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i),
-                            at(out.r, i), at(out.g, i), at(out.b, i), at(out.pixel, i)});
+        sample_block(t, u,
+                     {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i), at(out.r, i),
+                      at(out.g, i), at(out.b, i), at(out.pixel, i)});
     }
     if (i == end) return;
     // The tail through the same block on a padded copy.
@@ -249,7 +259,8 @@ void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleO
     uint32_t lu[4][W] = {}, lp[W];
     float lf[7][W];
     for (size_t j = 0; j < m; ++j)
-        lu[0][j] = in.u0[i + j], lu[1][j] = in.u1[i + j], lu[2][j] = in.u2[i + j], lu[3][j] = in.u3[i + j];
+        lu[0][j] = in.u0[i + j], lu[1][j] = in.u1[i + j], lu[2][j] = in.u2[i + j],
+        lu[3][j] = in.u3[i + j];
     const uint32_t* const u[4] = {lu[0], lu[1], lu[2], lu[3]};
     sample_block(t, u, {lf[0], lf[1], lf[2], lf[3], lf[4], lf[5], lf[6], lp});
     float* const dst[7] = {out.dx, out.dy, out.dz, out.pdf, out.r, out.g, out.b};
@@ -258,7 +269,8 @@ void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleO
     if (out.pixel) std::memcpy(out.pixel + i, lp, m * sizeof(uint32_t));
 }
 
-BATCHTEX_HOT void pdf_block(const EnvTables& t, const float* px, const float* py, const float* pz, float* pdf) {
+BATCHTEX_HOT void pdf_block(const EnvTables& t, const float* px, const float* py, const float* pz,
+                            float* pdf) {
     F x = F::load_unaligned(px), y = F::load_unaligned(py), z = F::load_unaligned(pz);
     const F inf(INFINITY);
     const F ax = xsimd::abs(x), ay = xsimd::abs(y), az = xsimd::abs(z);

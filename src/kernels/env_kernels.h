@@ -5,6 +5,7 @@
 #include <cstddef>
 
 #include "batchtex/env_sampling.h"
+
 #include "base/env_tables.h"
 
 namespace batchtex::detail {
@@ -12,17 +13,23 @@ namespace batchtex::detail {
 struct EnvKernels {
     void (*sample)(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                    size_t begin, size_t end) noexcept;
-    void (*pdf)(const EnvTables& t, const float* dx, const float* dy, const float* dz,
-                float* pdf, size_t begin, size_t end) noexcept;
+    void (*pdf)(const EnvTables& t, const float* dx, const float* dy, const float* dz, float* pdf,
+                size_t begin, size_t end) noexcept;
     /// Vector trig for the tests: sin and cos of x in [-pi, pi], atan2(y, x).
     void (*sincos)(const float* x, float* s, float* c, size_t n) noexcept;
     void (*atan2)(const float* y, const float* x, float* r, size_t n) noexcept;
     int width;
 };
 
-namespace sse4 { const EnvKernels& env_kernels() noexcept; }
-namespace avx2 { const EnvKernels& env_kernels() noexcept; }
-namespace avx512 { const EnvKernels& env_kernels() noexcept; }
+namespace sse4 {
+const EnvKernels& env_kernels() noexcept;
+}
+namespace avx2 {
+const EnvKernels& env_kernels() noexcept;
+}
+namespace avx512 {
+const EnvKernels& env_kernels() noexcept;
+}
 
 /// The kernels of a SIMD ISA; null for Scalar and Auto.
 const EnvKernels* env_kernels_for(Isa isa) noexcept;

@@ -16,7 +16,9 @@ struct Rgba {
     F c[4];
 };
 
-BATCHTEX_HOT Rgba zero4() { return {{F(0.0f), F(0.0f), F(0.0f), F(0.0f)}}; }
+BATCHTEX_HOT Rgba zero4() {
+    return {{F(0.0f), F(0.0f), F(0.0f), F(0.0f)}};
+}
 
 inline int max_lane(const F& v) {
     alignas(64) float x[W];
@@ -55,14 +57,17 @@ BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const I& xi,
     return g.base + (yi * g.wi + xi) * I(a.nchannels);
 }
 
-BATCHTEX_HOT M to_fmask(const MI& m) { return xsimd::bool_cast(m); }
+BATCHTEX_HOT M to_fmask(const MI& m) {
+    return xsimd::bool_cast(m);
+}
 
 /// acc += w * texel, where w != 0 (a zero weight adds nothing, even for a NaN texel).
 BATCHTEX_HOT void add_weighted(const KernelArgs& a, const I& off, const F& w, Rgba& acc) {
     F t[4];
     fetch4(a.data, off, a.hw_gather, t[0], t[1], t[2], t[3]);
     const M use = w != F(0.0f);
-    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = xsimd::select(use, fmadd(w, t[c], acc.c[c]), acc.c[c]);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] =
+        xsimd::select(use, fmadd(w, t[c], acc.c[c]), acc.c[c]);
 }
 
 /// Two texel sums of one row's adjacent texels, kept in pair layout (see pair_layout):
@@ -80,7 +85,8 @@ BATCHTEX_HOT PairAcc zero_pairs() {
 
 /// acc += (wa * texel(off), wb * texel(off + 1 texel)), each where its weight != 0. RGBA
 /// only, and texel x + 1 must lie in the same row.
-BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const F& wb, PairAcc& acc) {
+BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const F& wb,
+                           PairAcc& acc) {
     F tc[4], td[4], wc, wd;
     fetch_pair4(a.data, off, tc, td);
     pair_layout(wa, wb, wc, wd);
@@ -139,8 +145,8 @@ struct BilinearTaps {
 
 /// The taps on each lane's level; s, t not yet reduced. With `scale` (trilinear's level
 /// weight) every weight is multiplied by it.
-BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t,
-                                        const F* scale) {
+BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, const F& s,
+                                        const F& t, const F* scale) {
     const F u = fpm::reduce_coord(s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
     const F v = fpm::reduce_coord(t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
     const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
@@ -159,7 +165,9 @@ BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, 
     return k;
 }
 
-BATCHTEX_HOT MI pairs_adjacent(const BilinearTaps& k) { return k.x1 == k.x0 + I(1); }
+BATCHTEX_HOT MI pairs_adjacent(const BilinearTaps& k) {
+    return k.x1 == k.x0 + I(1);
+}
 
 /// Whether a block may take the paired path: RGBA texels, loads (hardware gathers take
 /// the general path, which gives the same bits), and x1 the texel after x0 in every lane.
@@ -167,7 +175,8 @@ BATCHTEX_HOT bool pairs_ok(const KernelArgs& a, const MI& adjacent) {
     return kPairFetch && a.nchannels == 4 && !a.hw_gather && xsimd::all(adjacent);
 }
 
-BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k, PairAcc& p) {
+BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
+                           PairAcc& p) {
     add_pair(a, texel_offset(a, g, k.x0, k.y0), k.w00, k.w10, p);
     add_pair(a, texel_offset(a, g, k.x0, k.y1), k.w01, k.w11, p);
 }
@@ -202,8 +211,8 @@ BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s
 BATCHTEX_HOT Rgba blend(const Rgba& lo, const Rgba& hi, const F& f) {
     Rgba r;
     const M use = f > F(0.0f);
-    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c)
-        r.c[c] = xsimd::select(use, (F(1.0f) - f) * lo.c[c] + f * hi.c[c], lo.c[c]);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] =
+        xsimd::select(use, (F(1.0f) - f) * lo.c[c] + f * hi.c[c], lo.c[c]);
     return r;
 }
 
@@ -249,17 +258,22 @@ inline TriLevels tri_levels_at(const KernelArgs& a, const F& level, const F& f) 
 /// texels. A texture whose levels all have their nominal sizes skips the per-level scaling
 /// (the same bits, see fpm::split_real_level).
 template <class LodAt>
-BATCHTEX_HOT void split_real_level(const KernelArgs& a, const Block& b, LodAt&& lod_at, F& level, F& f) {
+BATCHTEX_HOT void split_real_level(const KernelArgs& a, const Block& b, LodAt&& lod_at, F& level,
+                                   F& f) {
     const F lod0 = lod_at(b.ux, b.vx, b.uy, b.vy);
     if (!a.real_levels) {
         fpm::split_level(lod0, a.nlevels, level, f);
         return;
     }
-    fpm::split_real_level(lod0, a.nlevels, [&](const F& l) {
-        const I li = xsimd::to_int(l);
-        const F ks = bits_to_float(lookup(a.level_scale_s, li)), kt = bits_to_float(lookup(a.level_scale_t, li));
-        return lod_at(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
-    }, level, f);
+    fpm::split_real_level(
+        lod0, a.nlevels,
+        [&](const F& l) {
+            const I li = xsimd::to_int(l);
+            const F ks = bits_to_float(lookup(a.level_scale_s, li)),
+                    kt = bits_to_float(lookup(a.level_scale_t, li));
+            return lod_at(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
+        },
+        level, f);
 }
 
 /// Both levels' taps in one sum, the blend weights folded into the tap weights: where
@@ -298,7 +312,8 @@ inline Rgba point_block(const KernelArgs& a, const Block& b) {
     const I xi = wrap_near(xsimd::to_int(x), g.wi, a.swrap, inside);
     const I yi = wrap_near(xsimd::to_int(y), g.hi, a.twrap, inside);
     Rgba acc = zero4();
-    add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(to_fmask(inside), F(1.0f), F(0.0f)), acc);
+    add_weighted(a, texel_offset(a, g, xi, yi), xsimd::select(to_fmask(inside), F(1.0f), F(0.0f)),
+                 acc);
     return acc;
 }
 
@@ -327,10 +342,9 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
         ys[k] = wrap_near(iv + I(k - 1), hi, a.twrap, iny[k]);
     }
     Rgba acc = zero4();
-    BATCHTEX_UNROLL for (int j = 0; j < 4; ++j)
-        BATCHTEX_UNROLL for (int i = 0; i < 4; ++i)
-            add_weighted(a, texel_offset(a, g, xs[i], ys[j]),
-                         xsimd::select(to_fmask(inx[i] & iny[j]), wu[i] * wv[j], F(0.0f)), acc);
+    BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int i = 0; i < 4; ++i)
+        add_weighted(a, texel_offset(a, g, xs[i], ys[j]),
+                     xsimd::select(to_fmask(inx[i] & iny[j]), wu[i] * wv[j], F(0.0f)), acc);
     return acc;
 }
 
@@ -366,7 +380,8 @@ inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
     fpm::Ellipse<F> el = e;
     if (a.real_levels) {
         const I li = xsimd::to_int(level);
-        const F ks = bits_to_float(lookup(a.level_scale_s, li)), kt = bits_to_float(lookup(a.level_scale_t, li));
+        const F ks = bits_to_float(lookup(a.level_scale_s, li)),
+                kt = bits_to_float(lookup(a.level_scale_t, li));
         el = fpm::ellipse(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
     }
     F lod_unused, n, span;
@@ -386,8 +401,8 @@ inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
         const F wt = xsimd::select(active, exp_fast(F(-8.0f) * x * x), F(0.0f));
         wsum = wsum + wt;
         // Lanes past their probe count add nothing (their probe may hold a NaN texel).
-        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c)
-            acc.c[c] = xsimd::select(active, fmadd(wt, p.c[c], acc.c[c]), acc.c[c]);
+        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] =
+            xsimd::select(active, fmadd(wt, p.c[c], acc.c[c]), acc.c[c]);
     }
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / wsum;
     return acc;
@@ -401,13 +416,17 @@ struct EwaColumns {
     BATCHTEX_HOT EwaColumns(const F& x0, const LevelGeo& g, Wrap wrap) : w(wrap), n(g.wi) {
         M unused(true);
         switch (w) {
-            case Wrap::Periodic: i = xsimd::to_int(wrap_index(x0, g.w, Wrap::Periodic, unused)); break;
+            case Wrap::Periodic:
+                i = xsimd::to_int(wrap_index(x0, g.w, Wrap::Periodic, unused));
+                break;
             case Wrap::Mirror: {
                 const F n2 = g.w + g.w;
                 i = xsimd::to_int(x0 - n2 * xsimd::floor(x0 / n2));
                 break;
             }
-            default: i = xsimd::to_int(x0); break;
+            default:
+                i = xsimd::to_int(x0);
+                break;
         }
     }
     BATCHTEX_HOT void step() {
@@ -417,12 +436,15 @@ struct EwaColumns {
     }
     BATCHTEX_HOT I index(M& inside) const {
         switch (w) {
-            case Wrap::Periodic: return i;
-            case Wrap::Mirror: return xsimd::select(i < n, i, n + n - I(1) - i);
+            case Wrap::Periodic:
+                return i;
+            case Wrap::Mirror:
+                return xsimd::select(i < n, i, n + n - I(1) - i);
             case Wrap::Black:
                 inside = inside & to_fmask((i >= I(0)) & (i < n));
                 [[fallthrough]];
-            case Wrap::Clamp: return xsimd::min(xsimd::max(i, I(0)), n - I(1));
+            case Wrap::Clamp:
+                return xsimd::min(xsimd::max(i, I(0)), n - I(1));
         }
         return i;
     }
@@ -433,8 +455,9 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
                    const F& minor, const F& du, const F& dv) {
     const LevelGeo g = level_geo(a, level);
     const F scale = exp2_neg(g.level);
-    const F cap = xsimd::select(level == F(float(a.nlevels - 1)), F(float(reference::kEwaMaxAxisTop)),
-                                F(float(reference::kEwaMaxAxis)));
+    const F cap =
+        xsimd::select(level == F(float(a.nlevels - 1)), F(float(reference::kEwaMaxAxisTop)),
+                      F(float(reference::kEwaMaxAxis)));
     const F a1 = xsimd::min(major * scale, cap), a2 = xsimd::min(minor * scale, cap);
     const F l1 = F(0.25f) * a1 * a1, l2 = F(0.25f) * a2 * a2;
     const F rx = g.w / F(a.width0) / scale, ry = g.h / F(a.height0) / scale;
@@ -525,13 +548,17 @@ constexpr int kGroup = Fl == Filter::Bilinear || Fl == Filter::Trilinear ? 2 : 1
 /// Trilinear in two steps: the levels (plan), then the lookup.
 inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
     F level, f;
-    split_real_level(a, b, [&](const F& ux, const F& vx, const F& uy, const F& vy) {
-        return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
-    }, level, f);
+    split_real_level(
+        a, b,
+        [&](const F& ux, const F& vx, const F& uy, const F& vy) {
+            return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
+        },
+        level, f);
     return tri_levels_at(a, level, f);
 }
 
-BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r, float* out, size_t stride) {
+BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r, float* out,
+                              size_t stride) {
     const F fill(a.fill);
     for (int c = 0; c < a.nchannels_out; ++c) {
         const F v = c < a.nchannels ? xsimd::select(b.valid, r.c[c], fill) : fill;
@@ -545,7 +572,7 @@ BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r
 // batch goes through memory between helpers. Inlining changes no result bits.
 template <Filter Fl>
 BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
-                                               float* out, size_t stride) {
+                                       float* out, size_t stride) {
     constexpr int G = kGroup<Fl>;
     Block b[G];
     BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
@@ -581,7 +608,8 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     const size_t r = end - i;
     alignas(64) float in[6][L];
     for (int k = 0; k < 6; ++k)
-        for (int j = 0; j < L; ++j) in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
+        for (int j = 0; j < L; ++j)
+            in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
     const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
     // Room for up to 64 output channels of the tail; more are written lane by lane.
     constexpr int kTailChannels = 64;

@@ -43,8 +43,8 @@ using KernelFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noex
 
 /// The roofline probe: fetches the texels at `count` offsets (a multiple of the lane
 /// count) exactly as the filters do, and only sums them (4 floats to out).
-using FetchSumFn = void (*)(const float* data, const int32_t* offsets, size_t count,
-                            bool hw_gather, float* out) noexcept;
+using FetchSumFn = void (*)(const float* data, const int32_t* offsets, size_t count, bool hw_gather,
+                            float* out) noexcept;
 
 /// One ISA's kernels, indexed by Filter.
 struct KernelTable {

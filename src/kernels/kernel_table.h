@@ -2,6 +2,7 @@
 #pragma once
 
 #include "batchtex/isa.h"
+
 #include "kernels/kernel_args.h"
 
 namespace batchtex::detail {

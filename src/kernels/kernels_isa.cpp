@@ -19,10 +19,11 @@ void fetch_sum(const float* data, const int32_t* offsets, size_t count, bool hw_
 }  // namespace
 
 const KernelTable& kernel_table() noexcept {
-    static constexpr KernelTable kTable{{&run<Filter::Point>, &run<Filter::Bilinear>,
-                                         &run<Filter::Bicubic>, &run<Filter::Trilinear>,
-                                         &run<Filter::Aniso>, &run<Filter::EWA>},
-                                        &fetch_sum, W};
+    static constexpr KernelTable kTable{
+        {&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>,
+         &run<Filter::Trilinear>, &run<Filter::Aniso>, &run<Filter::EWA>},
+        &fetch_sum,
+        W};
     return kTable;
 }
 

@@ -21,7 +21,9 @@ struct LobeB {
     F bx, by, sxx, syy, sxy;
 };
 
-BATCHTEX_HOT M finite_mask(const F& x) { return (x - x) == F(0.0f); }  // NaN, +-Inf fail
+BATCHTEX_HOT M finite_mask(const F& x) {
+    return (x - x) == F(0.0f);
+}  // NaN, +-Inf fail
 
 BATCHTEX_HOT LobeB lobe_finish(const F& bx, const F& by, const F& mxx, const F& myy, const F& mxy,
                                const F& s0) {
@@ -61,10 +63,12 @@ BATCHTEX_HOT F lobe_area(const LobeB& b, const F& wx, const F& wy, const F& wz) 
     return mu * cdf + s * pdf;
 }
 
-BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0, bool vcavity) {
+BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0,
+                         bool vcavity) {
     const F zero(0.0f), one(1.0f);
     M valid = (l[2] > zero) & (v[2] > zero);
-    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid = valid & finite_mask(l[k]) & finite_mask(v[k]);
+    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid =
+        valid & finite_mask(l[k]) & finite_mask(v[k]);
     // Invalid lanes compute on a harmless (0, 0, 1) pair and are zeroed at the end.
     F lv[3], vv[3];
     BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) {
@@ -99,8 +103,8 @@ BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const
 /// Runs block(in, out) over n lanes of nin input and nout output streams; the tail goes
 /// through the same block on a padded copy (pad[k] fills input k's unused lanes).
 template <int NIn, int NOut, class Block>
-BATCHTEX_HOT void lean_run(const float* const (&in)[NIn], const float (&pad)[NIn], float* const (&out)[NOut],
-                           size_t n, Block&& block) {
+BATCHTEX_HOT void lean_run(const float* const (&in)[NIn], const float (&pad)[NIn],
+                           float* const (&out)[NOut], size_t n, Block&& block) {
     size_t i = 0;
     for (; i + W <= n; i += W) {
         F x[NIn], y[NOut];
@@ -127,7 +131,7 @@ void lean_finish_kernel(float* lobes, size_t n, float s0) noexcept {
     const float* const in[5] = {p[0], p[1], p[2], p[3], p[4]};
     const float pad[5] = {0, 0, 0, 0, 0};
     const F fs0(s0);
-    lean_run<5, 5>(in, pad, p, n, [&](const F (&x)[5], F (&y)[5]) {
+    lean_run<5, 5>(in, pad, p, n, [&](const F(&x)[5], F(&y)[5]) {
         const LobeB b = lobe_finish(x[0], x[1], x[2], x[3], x[4], fs0);
         y[0] = b.bx, y[1] = b.by, y[2] = b.sxx, y[3] = b.syy, y[4] = b.sxy;
     });
@@ -138,7 +142,7 @@ void lean_from_normals_kernel(const LeanKernelArgs& a) noexcept {
     const float pad[3] = {0, 0, 1};
     float* const out[5] = {a.out, a.out + a.n, a.out + 2 * a.n, a.out + 3 * a.n, a.out + 4 * a.n};
     const F s0(a.f0), min_nz(a.min_nz), sxy(std::sqrt(1.0f - a.min_nz * a.min_nz));
-    lean_run<3, 5>(in, pad, out, a.n, [&](const F (&x)[3], F (&y)[5]) {
+    lean_run<3, 5>(in, pad, out, a.n, [&](const F(&x)[3], F(&y)[5]) {
         const F zero(0.0f), one(1.0f);
         const F len2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
         const M valid = (len2 > zero) & finite_mask(len2);
@@ -166,7 +170,7 @@ void lean_ndf_kernel(const LeanKernelArgs& a) noexcept {
     const float* const in[8] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax, a.ay, a.az};
     const float pad[8] = {0, 0, 1, 1, 0, 0, 0, 1};
     float* const out[1] = {a.out};
-    lean_run<8, 1>(in, pad, out, a.n, [](const F (&x)[8], F (&y)[1]) {
+    lean_run<8, 1>(in, pad, out, a.n, [](const F(&x)[8], F(&y)[1]) {
         y[0] = lobe_ndf({x[0], x[1], x[2], x[3], x[4]}, x[5], x[6], x[7]);
     });
 }
@@ -175,17 +179,18 @@ void lean_area_kernel(const LeanKernelArgs& a) noexcept {
     const float* const in[8] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax, a.ay, a.az};
     const float pad[8] = {0, 0, 1, 1, 0, 0, 0, 1};
     float* const out[1] = {a.out};
-    lean_run<8, 1>(in, pad, out, a.n, [](const F (&x)[8], F (&y)[1]) {
+    lean_run<8, 1>(in, pad, out, a.n, [](const F(&x)[8], F(&y)[1]) {
         y[0] = lobe_area({x[0], x[1], x[2], x[3], x[4]}, x[5], x[6], x[7]);
     });
 }
 
 void lean_brdf_kernel(const LeanKernelArgs& a) noexcept {
-    const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax, a.ay, a.az, a.vx, a.vy, a.vz};
+    const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax,
+                                 a.ay, a.az, a.vx,  a.vy,  a.vz};
     const float pad[11] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1};
     float* const out[1] = {a.out};
     const F f0(a.f0);
-    lean_run<11, 1>(in, pad, out, a.n, [&](const F (&x)[11], F (&y)[1]) {
+    lean_run<11, 1>(in, pad, out, a.n, [&](const F(&x)[11], F(&y)[1]) {
         const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
         y[0] = lobe_brdf({x[0], x[1], x[2], x[3], x[4]}, l, v, f0, a.vcavity);
     });

@@ -5,8 +5,8 @@
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
 const LeanKernelTable& lean_kernel_table() noexcept {
-    static constexpr LeanKernelTable kTable{&lean_finish_kernel, &lean_from_normals_kernel, &lean_ndf_kernel,
-                                            &lean_area_kernel, &lean_brdf_kernel};
+    static constexpr LeanKernelTable kTable{&lean_finish_kernel, &lean_from_normals_kernel,
+                                            &lean_ndf_kernel, &lean_area_kernel, &lean_brdf_kernel};
     return kTable;
 }
 

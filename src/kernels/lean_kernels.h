@@ -13,7 +13,7 @@ struct LeanKernelArgs {
     const float *vx = nullptr, *vy = nullptr, *vz = nullptr;  ///< v (brdf)
     float f0 = 0;
     bool vcavity = false;
-    float min_nz = 0;     ///< from_normals  ///< brdf: Cook-Torrance's G instead of Smith's
+    float min_nz = 0;  ///< from_normals  ///< brdf: Cook-Torrance's G instead of Smith's
     float* out = nullptr;
     size_t n = 0;
 };

@@ -3,12 +3,12 @@
 // the per-ISA TUs, inside their namespace's view of BATCHTEX_ARCH.
 #pragma once
 
-#include <immintrin.h>
-#include <xsimd/xsimd.hpp>
-
 #include <cstddef>
 #include <cstdint>
+#include <immintrin.h>
 #include <type_traits>
+
+#include <xsimd/xsimd.hpp>
 
 #include "base/footprint_math.h"
 
@@ -50,11 +50,14 @@ using I = xsimd::batch<int32_t, Arch>;
 using M = xsimd::batch_bool<float, Arch>;
 constexpr int W = int(F::size);
 
-inline F bits_to_float(const I& i) { return xsimd::bitwise_cast<F>(i); }
+inline F bits_to_float(const I& i) {
+    return xsimd::bitwise_cast<F>(i);
+}
 
 /// x * y + z, fused where the ISA has FMA (xsimd 8.1 computes it unfused on AVX-512).
 template <class A>
-BATCHTEX_HOT xsimd::batch<float, A> fmadd(const xsimd::batch<float, A>& x, const xsimd::batch<float, A>& y,
+BATCHTEX_HOT xsimd::batch<float, A> fmadd(const xsimd::batch<float, A>& x,
+                                          const xsimd::batch<float, A>& y,
                                           const xsimd::batch<float, A>& z) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         return _mm512_fmadd_ps(x, y, z);
@@ -86,7 +89,8 @@ BATCHTEX_HOT void lane_offsets(const xsimd::batch<int32_t, A>& off, size_t (&o)[
         q[0] = off;
     }
     BATCHTEX_UNROLL for (size_t k = 0; k < N / 4; ++k) {
-        const uint64_t lo = uint64_t(_mm_cvtsi128_si64(q[k])), hi = uint64_t(_mm_extract_epi64(q[k], 1));
+        const uint64_t lo = uint64_t(_mm_cvtsi128_si64(q[k])),
+                       hi = uint64_t(_mm_extract_epi64(q[k], 1));
         o[4 * k] = size_t(uint32_t(lo));
         o[4 * k + 1] = size_t(lo >> 32);
         o[4 * k + 2] = size_t(uint32_t(hi));
@@ -99,8 +103,8 @@ BATCHTEX_HOT void lane_offsets(const xsimd::batch<int32_t, A>& off, size_t (&o)[
 // (Templates on the arch so that if constexpr discards the other ISAs' intrinsics.)
 template <class A>
 BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool hw_gather,
-                   xsimd::batch<float, A>& c0, xsimd::batch<float, A>& c1,
-                   xsimd::batch<float, A>& c2, xsimd::batch<float, A>& c3) {
+                         xsimd::batch<float, A>& c0, xsimd::batch<float, A>& c1,
+                         xsimd::batch<float, A>& c2, xsimd::batch<float, A>& c3) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         if (hw_gather) {
             const __m512i o = off;
@@ -139,9 +143,8 @@ BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off,
         size_t o[8];
         lane_offsets(off, o);
         __m256 y[4];
-        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j)
-            y[j] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(data + o[j])),
-                                        _mm_loadu_ps(data + o[j + 4]), 1);
+        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) y[j] = _mm256_insertf128_ps(
+            _mm256_castps128_ps256(_mm_loadu_ps(data + o[j])), _mm_loadu_ps(data + o[j + 4]), 1);
         const __m256 t0 = _mm256_unpacklo_ps(y[0], y[1]), t1 = _mm256_unpacklo_ps(y[2], y[3]);
         const __m256 t2 = _mm256_unpackhi_ps(y[0], y[1]), t3 = _mm256_unpackhi_ps(y[2], y[3]);
         c0 = _mm256_shuffle_ps(t0, t1, 0x44);
@@ -161,8 +164,8 @@ BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off,
 
 /// Whether this ISA has the paired fetch below (two adjacent RGBA texels per lane with one
 /// 256-bit load each).
-constexpr bool kPairFetch = std::is_base_of<xsimd::avx512f, Arch>::value ||
-                            std::is_base_of<xsimd::avx2, Arch>::value;
+constexpr bool kPairFetch =
+    std::is_base_of<xsimd::avx512f, Arch>::value || std::is_base_of<xsimd::avx2, Arch>::value;
 
 /// The "pair layout" of two lane batches a, b (the layout fetch_pair4 produces):
 ///   AVX-512: lc = [a0-3, b0-3, a8-11, b8-11], ld = [a4-7, b4-7, a12-15, b12-15]
@@ -171,10 +174,12 @@ constexpr bool kPairFetch = std::is_base_of<xsimd::avx512f, Arch>::value ||
 /// first texels' part and ld the second texels' part of every lane.
 template <class A>
 BATCHTEX_HOT void pair_layout(const xsimd::batch<float, A>& a, const xsimd::batch<float, A>& b,
-                        xsimd::batch<float, A>& lc, xsimd::batch<float, A>& ld) {
+                              xsimd::batch<float, A>& lc, xsimd::batch<float, A>& ld) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
-        const __m512i ic = _mm512_setr_epi32(0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27);
-        const __m512i id = _mm512_setr_epi32(4, 5, 6, 7, 20, 21, 22, 23, 12, 13, 14, 15, 28, 29, 30, 31);
+        const __m512i ic =
+            _mm512_setr_epi32(0, 1, 2, 3, 16, 17, 18, 19, 8, 9, 10, 11, 24, 25, 26, 27);
+        const __m512i id =
+            _mm512_setr_epi32(4, 5, 6, 7, 20, 21, 22, 23, 12, 13, 14, 15, 28, 29, 30, 31);
         lc = _mm512_permutex2var_ps(a, ic, b);
         ld = _mm512_permutex2var_ps(a, id, b);
     } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
@@ -190,7 +195,7 @@ BATCHTEX_HOT void pair_layout(const xsimd::batch<float, A>& a, const xsimd::batc
 /// pair_layout(first_c, second_c) would place them. One 256-bit load per lane.
 template <class A>
 BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>& off,
-                        xsimd::batch<float, A> c[4], xsimd::batch<float, A> d[4]) {
+                              xsimd::batch<float, A> c[4], xsimd::batch<float, A> d[4]) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         size_t o[16];
         lane_offsets(off, o);
@@ -254,7 +259,8 @@ BATCHTEX_HOT F exp_fast(const F& x0) {
 
 /// table[idx[lane]] for a table of kMaxLevels int32 (idx in range).
 template <class A>
-BATCHTEX_HOT xsimd::batch<int32_t, A> lookup(const int32_t* table, const xsimd::batch<int32_t, A>& idx) {
+BATCHTEX_HOT xsimd::batch<int32_t, A> lookup(const int32_t* table,
+                                             const xsimd::batch<int32_t, A>& idx) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         const __m512i lo = _mm512_loadu_si512(table), hi = _mm512_loadu_si512(table + 16);
         return _mm512_permutex2var_epi32(lo, idx, hi);
@@ -262,9 +268,10 @@ BATCHTEX_HOT xsimd::batch<int32_t, A> lookup(const int32_t* table, const xsimd::
         const __m256i ix = idx;
         __m256i r = _mm256_permutevar8x32_epi32(_mm256_loadu_si256((const __m256i*)table), ix);
         BATCHTEX_UNROLL for (int k = 1; k < 4; ++k) {
-            const __m256i part =
-                _mm256_permutevar8x32_epi32(_mm256_loadu_si256((const __m256i*)(table + 8 * k)), ix);
-            const __m256i in_part = _mm256_cmpeq_epi32(_mm256_srli_epi32(ix, 3), _mm256_set1_epi32(k));
+            const __m256i part = _mm256_permutevar8x32_epi32(
+                _mm256_loadu_si256((const __m256i*)(table + 8 * k)), ix);
+            const __m256i in_part =
+                _mm256_cmpeq_epi32(_mm256_srli_epi32(ix, 3), _mm256_set1_epi32(k));
             r = _mm256_blendv_epi8(r, part, in_part);
         }
         return r;
@@ -277,7 +284,9 @@ BATCHTEX_HOT xsimd::batch<int32_t, A> lookup(const int32_t* table, const xsimd::
 }
 
 /// 2^-level for integer-valued levels 0..126 (exact).
-BATCHTEX_HOT F exp2_neg(const I& level) { return bits_to_float((I(127) - level) << 23); }
+BATCHTEX_HOT F exp2_neg(const I& level) {
+    return bits_to_float((I(127) - level) << 23);
+}
 
 /// A level's real size along one axis: max(1, floor(size0 / 2^level)), exact.
 BATCHTEX_HOT F level_size(float size0, const I& level) {
@@ -302,14 +311,18 @@ BATCHTEX_HOT I wrap_near(const I& i, const I& n, Wrap w, MI& inside) {
         return r;
     };
     switch (w) {
-        case Wrap::Periodic: return periodic(n);
+        case Wrap::Periodic:
+            return periodic(n);
         case Wrap::Mirror: {
             const I n2 = n + n;
             const I m = periodic(n2);
             return xsimd::select(m < n, m, n2 - I(1) - m);
         }
-        case Wrap::Black: inside = inside & (i >= zero) & (i < n); [[fallthrough]];
-        case Wrap::Clamp: return xsimd::min(xsimd::max(i, zero), n - I(1));
+        case Wrap::Black:
+            inside = inside & (i >= zero) & (i < n);
+            [[fallthrough]];
+        case Wrap::Clamp:
+            return xsimd::min(xsimd::max(i, zero), n - I(1));
     }
     return i;
 }
@@ -319,14 +332,18 @@ BATCHTEX_HOT I wrap_near(const I& i, const I& n, Wrap w, MI& inside) {
 /// in bounds). Exact for |i| < 2^22 (reduced coordinates keep them far below).
 BATCHTEX_HOT F wrap_index(const F& i, const F& n, Wrap w, M& inside) {
     switch (w) {
-        case Wrap::Periodic: return i - n * xsimd::floor(i / n);
+        case Wrap::Periodic:
+            return i - n * xsimd::floor(i / n);
         case Wrap::Mirror: {
             const F n2 = n + n;
             const F m = i - n2 * xsimd::floor(i / n2);
             return xsimd::select(m < n, m, n2 - F(1.0f) - m);
         }
-        case Wrap::Black: inside = inside & (i >= F(0.0f)) & (i < n); [[fallthrough]];
-        case Wrap::Clamp: return xsimd::min(xsimd::max(i, F(0.0f)), n - F(1.0f));
+        case Wrap::Black:
+            inside = inside & (i >= F(0.0f)) & (i < n);
+            [[fallthrough]];
+        case Wrap::Clamp:
+            return xsimd::min(xsimd::max(i, F(0.0f)), n - F(1.0f));
     }
     return i;
 }

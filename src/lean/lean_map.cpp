@@ -1,13 +1,14 @@
 // LEAN moment maps: decoding normals, building the two pyramids, quantised copies, lookup,
 // and the dispatch of the lobe/NDF/BRDF kernels (one ISA per call).
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "base/isa_check.h"
+#include <OpenImageIO/imageio.h>
+
 #include "batchtex/lean.h"
+
+#include "base/isa_check.h"
 #include "kernels/lean_kernels.h"
 #include "reference/lean.h"
 
@@ -18,16 +19,21 @@ namespace {
 const detail::LeanKernelTable* lean_table(Isa isa) {
     const Isa r = base::checked_isa(isa);
     switch (r) {
-        case Isa::SSE4: return &detail::sse4::lean_kernel_table();
-        case Isa::AVX2: return &detail::avx2::lean_kernel_table();
-        case Isa::AVX512: return &detail::avx512::lean_kernel_table();
-        default: return nullptr;
+        case Isa::SSE4:
+            return &detail::sse4::lean_kernel_table();
+        case Isa::AVX2:
+            return &detail::avx2::lean_kernel_table();
+        case Isa::AVX512:
+            return &detail::avx512::lean_kernel_table();
+        default:
+            return nullptr;
     }
 }
 
 float checked_alpha(float alpha) {
     if (!(alpha >= 0.0f) || !std::isfinite(alpha))
-        throw Error("LEAN: base_roughness must be a finite alpha >= 0 (got " + std::to_string(alpha) + ")");
+        throw Error("LEAN: base_roughness must be a finite alpha >= 0 (got " +
+                    std::to_string(alpha) + ")");
     return std::max(alpha, kLeanMinRoughness);
 }
 
@@ -45,8 +51,10 @@ bool clean_normal(float x, float y, float z, float n[3], bool& clamped) {
         // Keep the azimuth, put the normal at the grazing limit.
         const double sxy = std::sqrt(1.0 - double(kLeanMinNz) * kLeanMinNz);
         const double r = std::hypot(nx, ny);
-        if (r > 0) nx *= sxy / r, ny *= sxy / r;
-        else nx = sxy, ny = 0;  // (0, 0, -1): no azimuth, tilt along +x
+        if (r > 0)
+            nx *= sxy / r, ny *= sxy / r;
+        else
+            nx = sxy, ny = 0;  // (0, 0, -1): no azimuth, tilt along +x
         nz = kLeanMinNz;
         clamped = true;
     }
@@ -69,7 +77,8 @@ Image decode_normals(const Image& raw, NormalEncoding encoding, bool flip_y) {
     if (encoding == NormalEncoding::Unorm)
         for (float& v : out.texels) v = 2.0f * v - 1.0f;
     if (flip_y && raw.nchannels >= 2)
-        for (size_t i = 1; i < out.texels.size(); i += size_t(raw.nchannels)) out.texels[i] = -out.texels[i];
+        for (size_t i = 1; i < out.texels.size(); i += size_t(raw.nchannels))
+            out.texels[i] = -out.texels[i];
     return out;
 }
 
@@ -80,19 +89,22 @@ void LeanMap::set_base_roughness(float alpha) {
 
 LeanMap LeanMap::from_normals(const Image& normals, const LeanOptions& opt) {
     if (normals.nchannels < 2)
-        throw Error("LEAN: a normal map needs 2 to 4 channels (got " + std::to_string(normals.nchannels) + ")");
+        throw Error("LEAN: a normal map needs 2 to 4 channels (got " +
+                    std::to_string(normals.nchannels) + ")");
     if (normals.width < 1 || normals.height < 1) throw Error("LEAN: empty normal map");
     LeanMap m;
     m.set_base_roughness(opt.base_roughness);
-    const Image dec = opt.encoding == NormalEncoding::Unorm ? decode_normals(normals, opt.encoding, opt.flip_y)
-                                                            : decode_normals(normals, NormalEncoding::Signed, opt.flip_y);
+    const Image dec = opt.encoding == NormalEncoding::Unorm
+                          ? decode_normals(normals, opt.encoding, opt.flip_y)
+                          : decode_normals(normals, NormalEncoding::Signed, opt.flip_y);
     const int w = dec.width, h = dec.height, nc = dec.nchannels;
     Image mom(w, h, 4), cross(w, h, 1);
     float max_b = 0;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const float* t = dec.texel(x, y);
-            const float z = nc >= 3 ? t[2] : std::sqrt(std::max(0.0f, 1.0f - t[0] * t[0] - t[1] * t[1]));
+            const float z =
+                nc >= 3 ? t[2] : std::sqrt(std::max(0.0f, 1.0f - t[0] * t[0] - t[1] * t[1]));
             float n[3];
             bool clamped;
             if (!clean_normal(t[0], t[1], z, n, clamped)) ++m.invalid_;
@@ -115,17 +127,18 @@ Image load_normal_map(const std::string& filename, NormalEncoding encoding, bool
         auto in = OIIO::ImageInput::open(filename);
         if (!in) throw Error("cannot load '" + filename + "': " + OIIO::geterror());
         const OIIO::TypeDesc f = in->spec().format;
-        encoding = (f == OIIO::TypeDesc::FLOAT || f == OIIO::TypeDesc::HALF || f == OIIO::TypeDesc::DOUBLE)
-                       ? NormalEncoding::Signed
-                       : NormalEncoding::Unorm;
+        encoding =
+            (f == OIIO::TypeDesc::FLOAT || f == OIIO::TypeDesc::HALF || f == OIIO::TypeDesc::DOUBLE)
+                ? NormalEncoding::Signed
+                : NormalEncoding::Unorm;
     }
     LoadOptions lo;
     lo.linearize_srgb = false;  // normals are data, never colour
     lo.use_file_mips = false;
     const Image raw = load_image(filename, lo);
     if (raw.nchannels < 2)
-        throw Error("cannot load '" + filename + "' as a normal map: it has " + std::to_string(raw.nchannels) +
-                    " channel (2 to 4 needed)");
+        throw Error("cannot load '" + filename + "' as a normal map: it has " +
+                    std::to_string(raw.nchannels) + " channel (2 to 4 needed)");
     return decode_normals(raw, encoding, flip_y);
 }
 
@@ -142,7 +155,9 @@ LeanMap LeanMap::load(const std::string& filename, const LeanOptions& opt) {
 }
 
 LeanMap LeanMap::quantised_copy(int bits) const {
-    if (bits != 8 && bits != 16) throw Error("LEAN: quantised storage must be 8 or 16 bits (got " + std::to_string(bits) + ")");
+    if (bits != 8 && bits != 16)
+        throw Error("LEAN: quantised storage must be 8 or 16 bits (got " + std::to_string(bits) +
+                    ")");
     auto round_levels = [&](const MipPyramid& p, bool moments) {
         std::vector<Image> levels;
         for (int l = 0; l < p.nlevels(); ++l) {
@@ -151,9 +166,12 @@ LeanMap LeanMap::quantised_copy(int bits) const {
             for (size_t i = 0; i < img.texels.size(); ++i) {
                 const int c = moments ? int(i % size_t(nc)) : 4;
                 float& v = img.texels[i];
-                if (c < 2) v = quantise(v, scale_, bits, true);                       // B
-                else if (c < 4) v = quantise(v, scale_ * scale_, bits, false);        // Mxx, Myy
-                else v = quantise(v, scale_ * scale_, bits, true);                    // Mxy
+                if (c < 2)
+                    v = quantise(v, scale_, bits, true);  // B
+                else if (c < 4)
+                    v = quantise(v, scale_ * scale_, bits, false);  // Mxx, Myy
+                else
+                    v = quantise(v, scale_ * scale_, bits, true);  // Mxy
             }
             levels.push_back(std::move(img));
         }
@@ -178,7 +196,8 @@ void LeanMap::lookup(const TextureOpt& opt, const SampleRequests& req, LeanLobes
 }
 
 void lean_finish_lobes(LeanLobes& lobes, float s0, Isa isa) {
-    if (lobes.data.size() < 5 * lobes.n) throw Error("lean_finish_lobes: lobe buffer smaller than 5 n");
+    if (lobes.data.size() < 5 * lobes.n)
+        throw Error("lean_finish_lobes: lobe buffer smaller than 5 n");
     if (const auto* t = lean_table(isa)) {
         t->finish(lobes.data.data(), lobes.n, s0);
         return;
@@ -186,7 +205,8 @@ void lean_finish_lobes(LeanLobes& lobes, float s0, Isa isa) {
     float* c[5];
     for (int k = 0; k < 5; ++k) c[k] = lobes.channel(k);
     for (size_t i = 0; i < lobes.n; ++i) {
-        const reference::LeanLobe b = reference::lean_finish(c[0][i], c[1][i], c[2][i], c[3][i], c[4][i], s0);
+        const reference::LeanLobe b =
+            reference::lean_finish(c[0][i], c[1][i], c[2][i], c[3][i], c[4][i], s0);
         c[0][i] = b.bx, c[1][i] = b.by, c[2][i] = b.sxx, c[3][i] = b.syy, c[4][i] = b.sxy;
     }
 }
@@ -210,7 +230,8 @@ void check_dirs(const DirectionsView& d, size_t n, const char* what, const char*
     if (d.n != n)
         throw Error(std::string(what) + ": " + name + " has " + std::to_string(d.n) +
                     " directions for " + std::to_string(n) + " lobes");
-    if (n && (!d.x || !d.y || !d.z)) throw Error(std::string(what) + ": " + name + " array is null");
+    if (n && (!d.x || !d.y || !d.z))
+        throw Error(std::string(what) + ": " + name + " array is null");
 }
 
 reference::LeanLobe lobe_at(const LeanLobesView& b, size_t i) {
@@ -242,8 +263,8 @@ void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes&
         return;
     }
     for (size_t i = 0; i < normals.n; ++i) {
-        const reference::LeanLobe b =
-            reference::lean_lobe_from_normal(normals.x[i], normals.y[i], normals.z[i], s0, kLeanMinNz);
+        const reference::LeanLobe b = reference::lean_lobe_from_normal(
+            normals.x[i], normals.y[i], normals.z[i], s0, kLeanMinNz);
         out.channel(0)[i] = b.bx, out.channel(1)[i] = b.by, out.channel(2)[i] = b.sxx;
         out.channel(3)[i] = b.syy, out.channel(4)[i] = b.sxy;
     }
@@ -257,7 +278,8 @@ void lean_ndf(const LeanLobesView& lobes, const DirectionsView& h, float* d, Isa
         t->ndf(kernel_args(lobes, h, d));
         return;
     }
-    for (size_t i = 0; i < lobes.n; ++i) d[i] = reference::lean_ndf(lobe_at(lobes, i), h.x[i], h.y[i], h.z[i]);
+    for (size_t i = 0; i < lobes.n; ++i)
+        d[i] = reference::lean_ndf(lobe_at(lobes, i), h.x[i], h.y[i], h.z[i]);
 }
 
 void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, float* a, Isa isa) {
@@ -272,7 +294,9 @@ void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, fl
         a[i] = reference::lean_projected_area(lobe_at(lobes, i), w.x[i], w.y[i], w.z[i]);
 }
 
-const char* lean_masking_name(LeanMasking m) noexcept { return m == LeanMasking::VCavity ? "vcavity" : "smith"; }
+const char* lean_masking_name(LeanMasking m) noexcept {
+    return m == LeanMasking::VCavity ? "vcavity" : "smith";
+}
 
 LeanMasking parse_lean_masking(const std::string& name) {
     if (name == "smith") return LeanMasking::Smith;
@@ -280,15 +304,16 @@ LeanMasking parse_lean_masking(const std::string& name) {
     throw Error("unknown LEAN masking '" + name + "' (expected smith or vcavity)");
 }
 
-void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v, const LeanBrdf& brdf,
-               float* f, Isa isa) {
+void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
+               const LeanBrdf& brdf, float* f, Isa isa) {
     const float f0 = brdf.f0;
     const bool vcavity = brdf.masking == LeanMasking::VCavity;
     check_lobes(lobes, "lean_brdf");
     check_dirs(l, lobes.n, "lean_brdf", "l");
     check_dirs(v, lobes.n, "lean_brdf", "v");
     if (lobes.n && !f) throw Error("lean_brdf: output is null");
-    if (!(f0 >= 0.0f && f0 <= 1.0f)) throw Error("lean_brdf: f0 must be in [0, 1] (got " + std::to_string(f0) + ")");
+    if (!(f0 >= 0.0f && f0 <= 1.0f))
+        throw Error("lean_brdf: f0 must be in [0, 1] (got " + std::to_string(f0) + ")");
     if (const auto* t = lean_table(isa)) {
         detail::LeanKernelArgs k = kernel_args(lobes, l, f);
         k.vx = v.x, k.vy = v.y, k.vz = v.z;
@@ -312,6 +337,8 @@ double lean_variance_error_bound(int bits, double sc, double max_slope) {
     return std::max(var, cov);
 }
 
-double lean_max_specular_power(int bits, double sc) { return 1.0 / lean_variance_error_bound(bits, sc, sc); }
+double lean_max_specular_power(int bits, double sc) {
+    return 1.0 / lean_variance_error_bound(bits, sc, sc);
+}
 
 }  // namespace batchtex

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "batchtex/footprint.h"
+
 #include "base/footprint_math.h"
 
 namespace batchtex::plan {
@@ -14,9 +15,8 @@ bool plan_pays(const TextureOpt& opt) noexcept {
     return opt.filter == Filter::Aniso || opt.filter == Filter::EWA;
 }
 
-void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
-              const float* dtdx, const float* dsdy, const float* dtdy, size_t n,
-              uint8_t* bucket) noexcept {
+void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx, const float* dtdx,
+              const float* dsdy, const float* dtdy, size_t n, uint8_t* bucket) noexcept {
     const float w = float(width0), h = float(height0);
     const double max_aniso = opt.anisotropic >= 1 ? std::min(opt.anisotropic, 64.0f) : 1.0f;
     // Routing is exact for trilinear and aniso (both reduce to bilinear on level 0 there);
@@ -32,8 +32,10 @@ void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
     const double probe_scale = opt.filter == Filter::Aniso ? std::exp2(-double(opt.lod_bias)) : 1.0;
     const double route_major2 = opt.filter == Filter::EWA ? kEwaRouteMajor * kEwaRouteMajor : 1.0;
     for (size_t i = 0; i < n; ++i) {
-        const double ux = fpm::sanitize_derivative(dsdx[i]) * w, vx = fpm::sanitize_derivative(dtdx[i]) * h;
-        const double uy = fpm::sanitize_derivative(dsdy[i]) * w, vy = fpm::sanitize_derivative(dtdy[i]) * h;
+        const double ux = fpm::sanitize_derivative(dsdx[i]) * w,
+                     vx = fpm::sanitize_derivative(dtdx[i]) * h;
+        const double uy = fpm::sanitize_derivative(dsdy[i]) * w,
+                     vy = fpm::sanitize_derivative(dtdy[i]) * h;
         // |J|^2 = major^2 + minor^2 and |det J| = major minor.
         const double fro = ux * ux + vx * vx + uy * uy + vy * vy;
         const double det = std::abs(ux * vy - uy * vx);
@@ -47,7 +49,8 @@ void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
         // about 2 e, times 2^-bias up to its cap; ewa's ellipse length in texels of its
         // level); |J|^2 / det = e + 1/e is within 2x of it. Bucket 1 + floor(log2), from
         // the exponent bits.
-        const double ecc = det > 0 ? std::clamp(fro / det * probe_scale, 1.0, max_aniso) : max_aniso;
+        const double ecc =
+            det > 0 ? std::clamp(fro / det * probe_scale, 1.0, max_aniso) : max_aniso;
         uint64_t bits;
         std::memcpy(&bits, &ecc, 8);
         const int e = int((bits >> 52) & 0x7ff) - 1023;  // ecc >= 1: e >= 0
@@ -109,7 +112,8 @@ void sort_by_bucket_and_locality(const uint8_t* bucket, const float* s, const fl
     // companion: keys first go to scratch, then an LSD radix sort in two 8-bit passes.
     uint32_t count_lo[256] = {}, count_hi[256] = {}, c[kBuckets] = {};
     for (size_t i = 0; i < n; ++i) {
-        const uint32_t k = uint32_t(bucket[i]) << 12 | spread6(cell(s[i])) | spread6(cell(t[i])) << 1;
+        const uint32_t k =
+            uint32_t(bucket[i]) << 12 | spread6(cell(s[i])) | spread6(cell(t[i])) << 1;
         scratch[i] = k;
         ++count_lo[k & 0xff];
         ++count_hi[k >> 8];

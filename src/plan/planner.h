@@ -11,7 +11,8 @@
 namespace batchtex::plan {
 
 /// Bucket 0: a magnified request under auto, served by bilinear on level 0 (footprint
-/// within one level-0 texel for trilinear and aniso, within kEwaRouteMajor for ewa). Buckets 1..kBuckets-1: the requested filter, by rising cost.
+/// within one level-0 texel for trilinear and aniso, within kEwaRouteMajor for ewa).
+/// Buckets 1..kBuckets-1: the requested filter, by rising cost.
 constexpr int kBuckets = 8;
 
 /// Under auto, ewa's requests with major semi-axis at most this many level-0 texels take
@@ -33,9 +34,8 @@ bool plan_pays(const TextureOpt& opt) noexcept;
 
 /// The bucket of each request in [0, n): from the closed-form singular values of J in
 /// level-0 texels (sigma1^2 + sigma2^2 = |J|^2, sigma1 sigma2 = |det J|).
-void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
-              const float* dtdx, const float* dsdy, const float* dtdy, size_t n,
-              uint8_t* bucket) noexcept;
+void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx, const float* dtdx,
+              const float* dsdy, const float* dtdy, size_t n, uint8_t* bucket) noexcept;
 
 /// Whether sorting this chunk (its buckets in caller order) pays for SIMD blocks of
 /// `lanes` requests: false for the scalar path (lanes = 1).

@@ -24,6 +24,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+
 #include "base/footprint_math.h"
 #include "reference/reference.h"
 
@@ -43,16 +44,21 @@ void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float
     // J itself where levels have their nominal sizes).
     int level;
     float frac;
-    split_real_level(tex, j, [&](const Jacobian& k) {
-        const FootprintEllipse ek = footprint_ellipse(k);
-        return fpm::aniso_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v}, max_aniso,
-                              exp2_bias);
-    }, level, frac);
-    const float ks = fpm::level_scale(w, level, tex.nlevels()), kt = fpm::level_scale(h, level, tex.nlevels());
-    const FootprintEllipse el = footprint_ellipse(Jacobian{j.ux * ks, j.vx * kt, j.uy * ks, j.vy * kt});
+    split_real_level(
+        tex, j,
+        [&](const Jacobian& k) {
+            const FootprintEllipse ek = footprint_ellipse(k);
+            return fpm::aniso_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
+                                  max_aniso, exp2_bias);
+        },
+        level, frac);
+    const float ks = fpm::level_scale(w, level, tex.nlevels()),
+                kt = fpm::level_scale(h, level, tex.nlevels());
+    const FootprintEllipse el =
+        footprint_ellipse(Jacobian{j.ux * ks, j.vx * kt, j.uy * ks, j.vy * kt});
     float lod_unused, nprobes, span;
-    fpm::aniso_plan(fpm::Ellipse<float>{el.major, el.minor, el.dir_u, el.dir_v}, max_aniso, exp2_bias,
-                    tex.nlevels(), lod_unused, nprobes, span);
+    fpm::aniso_plan(fpm::Ellipse<float>{el.major, el.minor, el.dir_u, el.dir_v}, max_aniso,
+                    exp2_bias, tex.nlevels(), lod_unused, nprobes, span);
     const int n = int(nprobes);
 
     // Major axis in s, t units, scaled to the probe span.

@@ -35,7 +35,9 @@ namespace {
 
 // Solid angle of the face rectangle [x0, x] x [y0, y1] at distance 1 (signed areas of
 // the corners under atan2(x y, sqrt(1 + x^2 + y^2))).
-double corner(double x, double y) { return std::atan2(x * y, std::sqrt(1 + x * x + y * y)); }
+double corner(double x, double y) {
+    return std::atan2(x * y, std::sqrt(1 + x * x + y * y));
+}
 
 void cube_texel_direction(const EnvTables& t, uint32_t k, double su, double sv, double d[3]) {
     const uint32_t n = t.width, row = k / n;
@@ -90,9 +92,12 @@ void latlong_pixel_direction(const EnvTables& t, uint32_t k, double su, double s
 
 }  // namespace
 
-void env_pixel_direction(const EnvTables& t, uint32_t k, double su, double sv, double d[3]) noexcept {
-    if (t.cube) cube_texel_direction(t, k, su, sv, d);
-    else latlong_pixel_direction(t, k, su, sv, d);
+void env_pixel_direction(const EnvTables& t, uint32_t k, double su, double sv,
+                         double d[3]) noexcept {
+    if (t.cube)
+        cube_texel_direction(t, k, su, sv, d);
+    else
+        latlong_pixel_direction(t, k, su, sv, d);
 }
 
 uint32_t env_pixel_of(const EnvTables& t, float x, float y, float z) noexcept {

@@ -31,10 +31,12 @@ struct EnvSampleOne {
 /// One whole sample: pick, point in the pixel, and the lookup check: a point whose
 /// float direction rounds into another pixel is replaced by the pixel's centre, so the
 /// returned pixel is always the one picked and pdf(d) == the returned pdf.
-EnvSampleOne env_sample(const detail::EnvTables& t, bool cdf, uint32_t u0, uint32_t u1,
-                        uint32_t u2, uint32_t u3) noexcept;
+EnvSampleOne env_sample(const detail::EnvTables& t, bool cdf, uint32_t u0, uint32_t u1, uint32_t u2,
+                        uint32_t u3) noexcept;
 
 /// A 32-bit word as a uniform float in [0, 1): its top 24 bits (exact).
-inline float word_to_unit(uint32_t u) noexcept { return float(u >> 8) * 0x1.0p-24f; }
+inline float word_to_unit(uint32_t u) noexcept {
+    return float(u >> 8) * 0x1.0p-24f;
+}
 
 }  // namespace batchtex::reference

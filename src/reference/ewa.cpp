@@ -22,6 +22,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+
 #include "base/footprint_math.h"
 #include "reference/reference.h"
 
@@ -109,11 +110,14 @@ void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* 
     const float minor_c = fpm::ewa_minor(fe, max_aniso);
     int l0;
     float f;
-    split_real_level(tex, j, [&](const Jacobian& k) {
-        const FootprintEllipse ek = footprint_ellipse(k);
-        return fpm::minor_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v}, max_aniso,
-                              opt.lod_bias);
-    }, l0, f);
+    split_real_level(
+        tex, j,
+        [&](const Jacobian& k) {
+            const FootprintEllipse ek = footprint_ellipse(k);
+            return fpm::minor_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
+                                  max_aniso, opt.lod_bias);
+        },
+        l0, f);
     const double major = e.major, minor = minor_c;
     ewa_level(tex, l0, s, t, major, minor, e.dir_u, e.dir_v, opt, out);
     if (f > 0.0f && l0 + 1 < tex.nlevels()) {

@@ -77,8 +77,10 @@ float lean_projected_area(const LeanLobe& b, float wx, float wy, float wz) noexc
     return mu * cdf + s * pdf;
 }
 
-float lean_brdf(const LeanLobe& b, const float l[3], const float v[3], float f0, bool vcavity) noexcept {
-    if (!(l[2] > 0.0f) || !(v[2] > 0.0f) || !finite3(l[0], l[1], l[2]) || !finite3(v[0], v[1], v[2]))
+float lean_brdf(const LeanLobe& b, const float l[3], const float v[3], float f0,
+                bool vcavity) noexcept {
+    if (!(l[2] > 0.0f) || !(v[2] > 0.0f) || !finite3(l[0], l[1], l[2]) ||
+        !finite3(v[0], v[1], v[2]))
         return 0.0f;
     const float il = 1.0f / std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
     const float iv = 1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);

@@ -17,7 +17,8 @@ float lean_ndf(const LeanLobe& lobe, float hx, float hy, float hz) noexcept;
 /// A(w) for a unit w with wz > 0.
 float lean_projected_area(const LeanLobe& lobe, float wx, float wy, float wz) noexcept;
 /// f(l, v); 0 unless lz, vz > 0 and both finite. vcavity: Cook-Torrance's G, else Smith.
-float lean_brdf(const LeanLobe& lobe, const float l[3], const float v[3], float f0, bool vcavity) noexcept;
+float lean_brdf(const LeanLobe& lobe, const float l[3], const float v[3], float f0,
+                bool vcavity) noexcept;
 
 /// The lobe of one normal in float (normalised; nz clamped to min_nz keeping the azimuth;
 /// non-finite or zero -> flat): (Bx, By, s0, s0, 0).

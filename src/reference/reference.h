@@ -5,6 +5,7 @@
 #include "batchtex/footprint.h"
 #include "batchtex/image.h"
 #include "batchtex/types.h"
+
 #include "base/footprint_math.h"
 
 namespace batchtex::reference {
@@ -47,7 +48,8 @@ float max_anisotropy(const TextureOpt& opt) noexcept;
 
 /// Accumulates w * texel(x, y) of a level into acc[0..nc) (black wrap outside adds
 /// nothing). A zero weight adds nothing even for a NaN texel.
-void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept;
+void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w,
+               float* acc) noexcept;
 
 /// Bilinear lookup on one level (s, t not yet reduced). out[0..nc).
 void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,
@@ -71,11 +73,14 @@ void split_real_level(const MipPyramid& tex, const Jacobian& j, LodAt&& lod_at, 
                       float& frac) noexcept {
     const int w = tex.width(), h = tex.height();
     float l;
-    fpm::split_real_level(lod_at(j), tex.nlevels(), [&](float L) {
-        const float kx = fpm::level_scale(w, int(L), tex.nlevels()),
-                    ky = fpm::level_scale(h, int(L), tex.nlevels());
-        return lod_at(Jacobian{j.ux * kx, j.vx * ky, j.uy * kx, j.vy * ky});
-    }, l, frac);
+    fpm::split_real_level(
+        lod_at(j), tex.nlevels(),
+        [&](float L) {
+            const float kx = fpm::level_scale(w, int(L), tex.nlevels()),
+                        ky = fpm::level_scale(h, int(L), tex.nlevels());
+            return lod_at(Jacobian{j.ux * kx, j.vx * ky, j.uy * kx, j.vy * ky});
+        },
+        l, frac);
     level = int(l);
 }
 

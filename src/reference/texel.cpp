@@ -3,12 +3,15 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+
 #include "base/footprint_math.h"
 #include "reference/reference.h"
 
 namespace batchtex::reference {
 
-float reduce_coord(float s, Wrap w) noexcept { return fpm::reduce_coord(s, w, kFarCoord); }
+float reduce_coord(float s, Wrap w) noexcept {
+    return fpm::reduce_coord(s, w, kFarCoord);
+}
 
 void reduce_request(float& s, float& t, Jacobian& j, const TextureOpt& opt) noexcept {
     fpm::reduce_request(s, t, j.ux, j.vx, j.uy, j.vy, opt.swrap, opt.twrap, kFarCoord);
@@ -16,9 +19,12 @@ void reduce_request(float& s, float& t, Jacobian& j, const TextureOpt& opt) noex
 
 int wrap_index(int i, int n, Wrap w) noexcept {
     switch (w) {
-        case Wrap::Black: return (i >= 0 && i < n) ? i : -1;
-        case Wrap::Clamp: return std::clamp(i, 0, n - 1);
-        case Wrap::Periodic: return ((i % n) + n) % n;
+        case Wrap::Black:
+            return (i >= 0 && i < n) ? i : -1;
+        case Wrap::Clamp:
+            return std::clamp(i, 0, n - 1);
+        case Wrap::Periodic:
+            return ((i % n) + n) % n;
         case Wrap::Mirror: {
             const int m = ((i % (2 * n)) + 2 * n) % (2 * n);
             return m < n ? m : 2 * n - 1 - m;
@@ -31,7 +37,8 @@ float max_anisotropy(const TextureOpt& opt) noexcept {
     return opt.anisotropic >= 1.0f ? std::min(opt.anisotropic, kMaxAnisotropy) : 1.0f;
 }
 
-void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w, float* acc) noexcept {
+void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w,
+               float* acc) noexcept {
     if (w == 0.0f) return;
     const int xi = wrap_index(x, lv.width, opt.swrap), yi = wrap_index(y, lv.height, opt.twrap);
     if (xi < 0 || yi < 0) return;

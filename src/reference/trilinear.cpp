@@ -3,16 +3,19 @@
 // are chosen with their real sizes (a 255-texel axis has 127, 63, ..., 1: texels up to 2x
 // the nominal 2^l), per axis: split_real_level.
 #include "batchtex/footprint.h"
+
 #include "reference/reference.h"
 
 namespace batchtex::reference {
 
-void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r,
+               float* out) noexcept {
     const Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
     int level;
     float frac;
-    split_real_level(tex, j, [&](const Jacobian& k) { return level_of_detail(k, opt.norm, opt.lod_bias); },
-                     level, frac);
+    split_real_level(
+        tex, j, [&](const Jacobian& k) { return level_of_detail(k, opt.norm, opt.lod_bias); },
+        level, frac);
     trilinear_at(tex, level, frac, r.s, r.t, opt, out);
 }
 

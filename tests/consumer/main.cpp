@@ -1,7 +1,6 @@
 // Samples a constant texture through the installed batchtex; exit status 0 iff every
 // channel of the result is the constant.
 #include <batchtex/batchtex.h>
-
 #include <cstdio>
 #include <vector>
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "batchtex/env_sampling.h"
+
 #include "fuzz_targets.h"
 
 namespace batchtex::fuzz {
@@ -15,10 +16,13 @@ namespace batchtex::fuzz {
 namespace {
 
 class Reader {
-public:
+  public:
     Reader(const uint8_t* d, size_t n) : d_(d), n_(n) {}
     uint8_t byte() { return pos_ < n_ ? d_[pos_++] : 0; }
-    uint32_t word() { return uint32_t(byte()) | uint32_t(byte()) << 8 | uint32_t(byte()) << 16 | uint32_t(byte()) << 24; }
+    uint32_t word() {
+        return uint32_t(byte()) | uint32_t(byte()) << 8 | uint32_t(byte()) << 16 |
+               uint32_t(byte()) << 24;
+    }
     float raw_float() {
         const uint32_t w = word();
         float f;
@@ -27,7 +31,7 @@ public:
     }
     size_t left() const { return n_ - pos_; }
 
-private:
+  private:
     const uint8_t* d_;
     size_t n_, pos_ = 0;
 };
@@ -79,19 +83,26 @@ std::string env_input(const uint8_t* data, size_t size) {
             std::vector<float> dx(n), dy(n), dz(n), pdf(n), r(n), g(n), b(n), back(n);
             std::vector<uint32_t> pixel(n);
             const EnvSampleConfig cfg{method, 1, isa};
-            dist->sample(input, {dx.data(), dy.data(), dz.data(), pdf.data(), r.data(), g.data(), b.data(), pixel.data()},
+            dist->sample(input,
+                         {dx.data(), dy.data(), dz.data(), pdf.data(), r.data(), g.data(), b.data(),
+                          pixel.data()},
                          cfg);
             dist->pdf(dx.data(), dy.data(), dz.data(), n, back.data(), cfg);
             for (size_t i = 0; i < n; ++i) {
-                const std::string where = std::string(isa_name(isa)) + " " + env_method_name(method) + " sample " +
-                                          std::to_string(i) + ": ";
+                const std::string where = std::string(isa_name(isa)) + " " +
+                                          env_method_name(method) + " sample " + std::to_string(i) +
+                                          ": ";
                 if (pixel[i] >= dist->size()) return where + "pixel out of range";
-                const double len = std::sqrt(double(dx[i]) * dx[i] + double(dy[i]) * dy[i] + double(dz[i]) * dz[i]);
+                const double len = std::sqrt(double(dx[i]) * dx[i] + double(dy[i]) * dy[i] +
+                                             double(dz[i]) * dz[i]);
                 if (!(std::abs(len - 1.0) <= 1e-5)) return where + "direction not unit length";
-                if (!(pdf[i] > 0.0f) || !std::isfinite(pdf[i])) return where + "pdf not positive and finite";
+                if (!(pdf[i] > 0.0f) || !std::isfinite(pdf[i]))
+                    return where + "pdf not positive and finite";
                 if (pdf[i] != dist->pixel_pdf(pixel[i])) return where + "pdf is not the pixel's";
-                if (dist->pixel_probability(pixel[i]) <= 0.0) return where + "sampled a pixel of weight 0";
-                if (back[i] != pdf[i]) return where + "pdf() of the sampled direction differs from sample()'s";
+                if (dist->pixel_probability(pixel[i]) <= 0.0)
+                    return where + "sampled a pixel of weight 0";
+                if (back[i] != pdf[i])
+                    return where + "pdf() of the sampled direction differs from sample()'s";
                 if (!ref_pixel.empty() && (pixel[i] != ref_pixel[i] || pdf[i] != ref_pdf[i]))
                     return where + "pixel or pdf differs from the scalar path";
                 // The stated bound (env_sampling.h): the SIMD direction within 2e-6 of the
@@ -101,7 +112,8 @@ std::string env_input(const uint8_t* data, size_t size) {
                                 std::abs(dz[i] - ref_d[2][i])}) <= 2e-6f))
                     return where + "direction more than 2e-6 from the scalar path's";
             }
-            if (isa == Isa::Scalar) ref_pixel = pixel, ref_pdf = pdf, ref_d[0] = dx, ref_d[1] = dy, ref_d[2] = dz;
+            if (isa == Isa::Scalar)
+                ref_pixel = pixel, ref_pdf = pdf, ref_d[0] = dx, ref_d[1] = dy, ref_d[2] = dz;
         }
     }
     return {};

@@ -1,13 +1,13 @@
 // Fuzz target: arbitrary bytes as an image file into load_image and load_texture.
 // Byte 0: extension (low 3 bits), linearize_srgb (bit 3), use_file_mips (bit 4); the rest is
 // the file, written to a scratch file in the temp directory (the loader takes a path).
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <unistd.h>
 
 #include "batchtex/batchtex.h"
+
 #include "fuzz_targets.h"
 
 namespace batchtex::fuzz {
@@ -26,9 +26,10 @@ std::string check_error(const Error& e, const std::string& path) {
 
 std::string check_image(const Image& img, const LoadOptions& opt) {
     if (img.width < 1 || img.height < 1 || img.nchannels < 1 || img.nchannels > 4)
-        return "bad image shape " + std::to_string(img.width) + "x" + std::to_string(img.height) + "x" +
-               std::to_string(img.nchannels);
-    if (img.texels.size() != size_t(img.width) * img.height * img.nchannels) return "texel count mismatch";
+        return "bad image shape " + std::to_string(img.width) + "x" + std::to_string(img.height) +
+               "x" + std::to_string(img.nchannels);
+    if (img.texels.size() != size_t(img.width) * img.height * img.nchannels)
+        return "texel count mismatch";
     if (img.texels.size() * sizeof(float) > opt.max_bytes) return "image over max_bytes";
     return {};
 }
@@ -38,9 +39,10 @@ std::string check_image(const Image& img, const LoadOptions& opt) {
 std::string image_input(const uint8_t* data, size_t size) {
     if (size == 0) return {};
     const uint8_t sel = data[0];
-    const std::string path = (std::filesystem::temp_directory_path() /
-                              ("batchtex_fuzz_" + std::to_string(::getpid()) + kExtensions[sel & 7]))
-                                 .string();
+    const std::string path =
+        (std::filesystem::temp_directory_path() /
+         ("batchtex_fuzz_" + std::to_string(::getpid()) + kExtensions[sel & 7]))
+            .string();
     {
         std::ofstream f(path, std::ios::binary | std::ios::trunc);
         f.write(reinterpret_cast<const char*>(data + 1), std::streamsize(size - 1));
@@ -62,7 +64,8 @@ std::string image_input(const uint8_t* data, size_t size) {
         try {
             const MipPyramid tex = load_texture(path, opt);
             bad = check_image(Image(tex.level(0)), opt);
-            if (bad.empty() && tex.bytes() > opt.max_bytes + MipPyramid::kTailPadding * sizeof(float))
+            if (bad.empty() &&
+                tex.bytes() > opt.max_bytes + MipPyramid::kTailPadding * sizeof(float))
                 bad = "pyramid of " + std::to_string(tex.bytes()) + " bytes over max_bytes";
         } catch (const Error& e) {
             bad = check_error(e, path);

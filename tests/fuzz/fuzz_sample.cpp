@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "batchtex/batchtex.h"
+
 #include "fuzz_targets.h"
 
 namespace batchtex::fuzz {
@@ -19,7 +20,7 @@ namespace batchtex::fuzz {
 namespace {
 
 class Reader {
-public:
+  public:
     Reader(const uint8_t* d, size_t n) : d_(d), n_(n) {}
     uint8_t byte() { return pos_ < n_ ? d_[pos_++] : 0; }
     float raw_float() {
@@ -34,20 +35,25 @@ public:
     }
     size_t left() const { return n_ - pos_; }
 
-private:
+  private:
     const uint8_t* d_;
     size_t n_, pos_ = 0;
 };
 
 float tolerance(Filter f) {
     switch (f) {
-        case Filter::Point: return 0.0f;
-        case Filter::EWA: return 2e-5f;
-        default: return 4e-6f;
+        case Filter::Point:
+            return 0.0f;
+        case Filter::EWA:
+            return 2e-5f;
+        default:
+            return 4e-6f;
     }
 }
 
-bool same_bits(float a, float b) { return std::memcmp(&a, &b, 4) == 0 || (std::isnan(a) && std::isnan(b)); }
+bool same_bits(float a, float b) {
+    return std::memcmp(&a, &b, 4) == 0 || (std::isnan(a) && std::isnan(b));
+}
 
 }  // namespace
 
@@ -57,9 +63,12 @@ std::string sample_input(const uint8_t* data, size_t size) {
     const int texel_mode = in.byte() % 3;
     Image img(w, h, nc);
     for (float& v : img.texels) {
-        if (texel_mode == 0) v = in.byte() / 255.0f;
-        else if (texel_mode == 1) v = float(int8_t(in.byte()));
-        else v = in.raw_float();
+        if (texel_mode == 0)
+            v = in.byte() / 255.0f;
+        else if (texel_mode == 1)
+            v = float(int8_t(in.byte()));
+        else
+            v = in.raw_float();
     }
     TextureOpt opt;
     opt.filter = kAllFilters[in.byte() % 6];
@@ -89,11 +98,17 @@ std::string sample_input(const uint8_t* data, size_t size) {
     for (auto& v : req) v.resize(n);
     for (size_t i = 0; i < n; ++i)
         for (auto& v : req) v[i] = scaled ? in.scaled_float() : in.raw_float();
-    const SampleRequests r{req[0].data(), req[1].data(), req[2].data(), req[3].data(), req[4].data(),
-                           req[5].data(), n};
+    const SampleRequests r{req[0].data(),
+                           req[1].data(),
+                           req[2].data(),
+                           req[3].data(),
+                           req[4].data(),
+                           req[5].data(),
+                           n};
 
     const MipPyramid tex(img);
-    const bool bad_options = !std::isfinite(opt.lod_bias) || !(opt.anisotropic >= 1.0f && opt.anisotropic <= 64.0f);
+    const bool bad_options =
+        !std::isfinite(opt.lod_bias) || !(opt.anisotropic >= 1.0f && opt.anisotropic <= 64.0f);
     float lo = INFINITY, hi = -INFINITY;
     bool finite_texels = true;
     for (float v : img.texels) {
@@ -122,8 +137,8 @@ std::string sample_input(const uint8_t* data, size_t size) {
             for (int ch = 0; ch < nout; ++ch) {
                 const float v = out[size_t(ch) * n + i];
                 why.str("");
-                why << isa_name(isa) << " " << filter_name(opt.filter) << " request " << i << " channel " << ch
-                    << " = " << v << ": ";
+                why << isa_name(isa) << " " << filter_name(opt.filter) << " request " << i
+                    << " channel " << ch << " = " << v << ": ";
                 if (no_position || ch >= nc) {
                     if (!same_bits(v, opt.fill)) return why.str() + "expected fill";
                     continue;
@@ -132,8 +147,10 @@ std::string sample_input(const uint8_t* data, size_t size) {
                     return why.str() + "outside the texels' range or not finite";
                 if (!ref.empty() && texel_mode != 2) {
                     const float b = ref[size_t(ch) * n + i];
-                    const bool ok = std::isnan(b) ? std::isnan(v)
-                                                  : std::abs(double(v) - b) <= tolerance(opt.filter) * scale * (1.0 + 1e-3);
+                    const bool ok = std::isnan(b)
+                                        ? std::isnan(v)
+                                        : std::abs(double(v) - b) <=
+                                              tolerance(opt.filter) * scale * (1.0 + 1e-3);
                     if (!ok) {
                         why << "the scalar reference gives " << b;
                         return why.str();
@@ -145,10 +162,12 @@ std::string sample_input(const uint8_t* data, size_t size) {
         // The planner never changes a result: sorted and unsorted give the same bits.
         if (isa == supported_isas().back() && !opt.auto_filter) {
             std::vector<float> other(out.size());
-            c.plan = cfg.plan == SampleConfig::Plan::Off ? SampleConfig::Plan::On : SampleConfig::Plan::Off;
+            c.plan = cfg.plan == SampleConfig::Plan::Off ? SampleConfig::Plan::On
+                                                         : SampleConfig::Plan::Off;
             sample(tex, opt, r, nout, other.data(), c);
             for (size_t k = 0; k < out.size(); ++k)
-                if (!same_bits(out[k], other[k])) return std::string("the plan changed a result on ") + isa_name(isa);
+                if (!same_bits(out[k], other[k]))
+                    return std::string("the plan changed a result on ") + isa_name(isa);
         }
     }
     return {};

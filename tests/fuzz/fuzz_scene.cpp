@@ -3,8 +3,8 @@
 // is the text.
 #include <cstring>
 
-#include "report/scene_file.h"
 #include "fuzz_targets.h"
+#include "report/scene_file.h"
 
 namespace batchtex::fuzz {
 

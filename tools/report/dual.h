@@ -13,9 +13,15 @@ struct Dual2 {
     Dual2(double value, double ddx, double ddy) : v(value), dx(ddx), dy(ddy) {}
 };
 
-inline Dual2 operator+(Dual2 a, Dual2 b) { return {a.v + b.v, a.dx + b.dx, a.dy + b.dy}; }
-inline Dual2 operator-(Dual2 a, Dual2 b) { return {a.v - b.v, a.dx - b.dx, a.dy - b.dy}; }
-inline Dual2 operator-(Dual2 a) { return {-a.v, -a.dx, -a.dy}; }
+inline Dual2 operator+(Dual2 a, Dual2 b) {
+    return {a.v + b.v, a.dx + b.dx, a.dy + b.dy};
+}
+inline Dual2 operator-(Dual2 a, Dual2 b) {
+    return {a.v - b.v, a.dx - b.dx, a.dy - b.dy};
+}
+inline Dual2 operator-(Dual2 a) {
+    return {-a.v, -a.dx, -a.dy};
+}
 inline Dual2 operator*(Dual2 a, Dual2 b) {
     return {a.v * b.v, a.dx * b.v + a.v * b.dx, a.dy * b.v + a.v * b.dy};
 }
@@ -23,8 +29,12 @@ inline Dual2 operator/(Dual2 a, Dual2 b) {
     const double q = a.v / b.v;
     return {q, (a.dx - q * b.dx) / b.v, (a.dy - q * b.dy) / b.v};
 }
-inline bool operator<(Dual2 a, Dual2 b) { return a.v < b.v; }
-inline bool operator>(Dual2 a, Dual2 b) { return a.v > b.v; }
+inline bool operator<(Dual2 a, Dual2 b) {
+    return a.v < b.v;
+}
+inline bool operator>(Dual2 a, Dual2 b) {
+    return a.v > b.v;
+}
 inline Dual2 sqrt(Dual2 a) {
     const double r = std::sqrt(a.v);
     return {r, a.dx / (2 * r), a.dy / (2 * r)};
@@ -34,8 +44,12 @@ inline Dual2 atan2(Dual2 y, Dual2 x) {
     return {std::atan2(y.v, x.v), (x.v * y.dx - y.v * x.dx) / r2, (x.v * y.dy - y.v * x.dy) / r2};
 }
 
-inline double value(double a) { return a; }
-inline double value(const Dual2& a) { return a.v; }
+inline double value(double a) {
+    return a;
+}
+inline double value(const Dual2& a) {
+    return a.v;
+}
 using std::atan2;
 using std::sqrt;
 

@@ -7,8 +7,9 @@
 #include <memory>
 
 #include "batchtex/direction.h"
-#include "report/scene_file.h"
+
 #include "report/dual.h"
+#include "report/scene_file.h"
 
 namespace batchtex::scene {
 
@@ -35,7 +36,7 @@ struct Camera {
 ///     template <class T> bool eval(const T& x, const T& y, T& s, T& t, T& dist) const.
 template <class G>
 class CameraGeometry : public GeometryMapping {
-public:
+  public:
     using GeometryMapping::GeometryMapping;
     bool map(double x, double y, double& s, double& t) const override {
         double dist;
@@ -56,7 +57,9 @@ public:
         double s, t;
         return self().eval(x, y, s, t, dist);
     }
-    bool normal(double x, double y, double n[3]) const override { return self().normal_at(x, y, n); }
+    bool normal(double x, double y, double n[3]) const override {
+        return self().normal_at(x, y, n);
+    }
     bool ray(double x, double y, double dir[3], double ddx[3], double ddy[3]) const override {
         const Camera* cam = self().camera();
         if (!cam) return false;
@@ -70,7 +73,7 @@ public:
         return true;
     }
 
-private:
+  private:
     const G& self() const { return static_cast<const G&>(*this); }
 };
 
@@ -85,6 +88,8 @@ inline Vec3<double> normalized(Vec3<double> v) {
 inline Vec3<double> cross(const Vec3<double>& a, const Vec3<double>& b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-inline Vec3<double> vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+inline Vec3<double> vec(const std::array<double, 3>& a) {
+    return {a[0], a[1], a[2]};
+}
 
 }  // namespace batchtex::scene

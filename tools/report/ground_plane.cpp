@@ -5,8 +5,9 @@
 #include <limits>
 
 #include "batchtex/footprint.h"
-#include "report/scene.h"
+
 #include "report/pixel_requests.h"
+#include "report/scene.h"
 
 namespace batchtex {
 
@@ -61,8 +62,8 @@ Image checkerboard_texture(int size, int checks, int line_width) {
             const int ex = x - int((int64_t(cx) * size + checks - 1) / checks);
             const int ey = y - int((int64_t(cy) * size + checks - 1) / checks);
             const float* c = (ex < line_width || ey < line_width) ? line
-                             : ((cx + cy) % 2 == 0)             ? light
-                                                                : dark;
+                             : ((cx + cy) % 2 == 0)               ? light
+                                                                  : dark;
             std::copy(c, c + 4, img.texel(x, y));
         }
     return img;
@@ -72,15 +73,17 @@ GroundPlane::GroundPlane(const Params& p) : p_(p) {
     if (p.width < 1 || p.height < 1) throw Error("GroundPlane: image size must be >= 1x1");
     if (!(p.camera_height > 0) || !(p.vfov_deg > 0 && p.vfov_deg < 179) ||
         !(p.pitch_deg > -89 && p.pitch_deg < 89) || !(p.magnification > 0))
-        throw Error("GroundPlane: camera_height and magnification must be > 0, vfov in "
-                    "(0, 179), pitch in (-89, 89) degrees");
+        throw Error(
+            "GroundPlane: camera_height and magnification must be > 0, vfov in "
+            "(0, 179), pitch in (-89, 89) degrees");
     texture_ = checkerboard_texture(p.texture_size, p.checks, p.line_width);
     // Points that miss the plane see the texture's mean: the limit every filter reaches at
     // the horizon, so the horizon has no edge to alias.
     background_.assign(4, 0.0f);
     std::vector<double> sum(4, 0.0);
     for (size_t i = 0; i < texture_.texels.size(); ++i) sum[i % 4] += texture_.texels[i];
-    for (int c = 0; c < 4; ++c) background_[c] = float(sum[c] / (double(p.texture_size) * p.texture_size));
+    for (int c = 0; c < 4; ++c)
+        background_[c] = float(sum[c] / (double(p.texture_size) * p.texture_size));
     // Calibrate the period: one texel spans `magnification` pixels at the bottom centre.
     period_ = 1.0;
     double d[4];

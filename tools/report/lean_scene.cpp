@@ -8,9 +8,9 @@
 
 #include "base/parallel.h"
 #include "base/timer.h"
-#include "report/metrics.h"
 #include "reference/lean.h"
 #include "reference/reference.h"
+#include "report/metrics.h"
 #include "report/pixel_filter.h"
 
 namespace batchtex {
@@ -25,7 +25,8 @@ Image clean_normals(const Image& n) {
     for (int y = 0; y < n.height; ++y)
         for (int x = 0; x < n.width; ++x) {
             const float* t = n.texel(x, y);
-            const float z = n.nchannels >= 3 ? t[2] : std::sqrt(std::max(0.0f, 1 - t[0] * t[0] - t[1] * t[1]));
+            const float z =
+                n.nchannels >= 3 ? t[2] : std::sqrt(std::max(0.0f, 1 - t[0] * t[0] - t[1] * t[1]));
             float lobe[5];
             lean_lobe_of_normal(t[0], t[1], z, 0.0f, lobe);
             const float inv = 1.0f / std::sqrt(lobe[0] * lobe[0] + lobe[1] * lobe[1] + 1.0f);
@@ -59,7 +60,9 @@ Image abs_diff(const Image& a, const Image& b) {
 }  // namespace
 
 Image procedural_bump_normals(int size, uint64_t seed) {
-    if (size < 16) throw Error("procedural_bump_normals: size must be >= 16 (got " + std::to_string(size) + ")");
+    if (size < 16)
+        throw Error("procedural_bump_normals: size must be >= 16 (got " + std::to_string(size) +
+                    ")");
     struct Wave {
         double fx, fy, slope, phase;  // integer cycles per texture; slope amplitude
     };
@@ -72,8 +75,8 @@ Image procedural_bump_normals(int size, uint64_t seed) {
     for (int k = 0; k < 8; ++k) {
         const double wl = 8 * std::pow(4.0, rng.uniform());
         const double a = kPi2 * rng.uniform();
-        waves.push_back({std::round(size / wl * std::cos(a)), std::round(size / wl * std::sin(a)), 0.15,
-                         kPi2 * rng.uniform()});
+        waves.push_back({std::round(size / wl * std::cos(a)), std::round(size / wl * std::sin(a)),
+                         0.15, kPi2 * rng.uniform()});
     }
     Image img(size, size, 3);
     for (int y = 0; y < size; ++y)
@@ -135,11 +138,12 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     LeanLobes lobes;
     auto shade = [&] {
         base::parallel_chunks(n, 4096, threads, [&](size_t b, size_t e) {
-            const LeanLobesView sub{lobes.channel(0) + b, lobes.channel(1) + b, lobes.channel(2) + b,
-                                    lobes.channel(3) + b, lobes.channel(4) + b, e - b};
+            const LeanLobesView sub{lobes.channel(0) + b, lobes.channel(1) + b,
+                                    lobes.channel(2) + b, lobes.channel(3) + b,
+                                    lobes.channel(4) + b, e - b};
             lean_brdf(sub, {lx.data() + b, ly.data() + b, lz.data() + b, e - b},
-                      {vx.data() + b, vy.data() + b, vz.data() + b, e - b}, LeanBrdf{p.f0, p.masking}, f.data() + b,
-                      p.config.isa);
+                      {vx.data() + b, vy.data() + b, vz.data() + b, e - b},
+                      LeanBrdf{p.f0, p.masking}, f.data() + b, p.config.isa);
         });
     };
     auto to_image = [&] {
@@ -149,18 +153,24 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
     };
 
     // (a) naive: filtered normals, renormalised, the base lobe.
-    r.naive_ns = base::median_seconds(p.repeat, threads == 1, [&] {
-        sample(npyr, p.opt, req, 3, nbuf.data(), p.config);
-        lean_lobes_from_normals({nbuf.data(), nbuf.data() + n, nbuf.data() + 2 * n, n}, s0, lobes, p.config.isa);
-        shade();
-    }) * 1e9 / double(std::max<size_t>(n, 1));
+    r.naive_ns = base::median_seconds(p.repeat, threads == 1,
+                                      [&] {
+                                          sample(npyr, p.opt, req, 3, nbuf.data(), p.config);
+                                          lean_lobes_from_normals({nbuf.data(), nbuf.data() + n,
+                                                                   nbuf.data() + 2 * n, n},
+                                                                  s0, lobes, p.config.isa);
+                                          shade();
+                                      }) *
+                 1e9 / double(std::max<size_t>(n, 1));
     r.naive = to_image();
 
     // (b) LEAN.
-    r.lean_ns = base::median_seconds(p.repeat, threads == 1, [&] {
-        map.lookup(p.opt, req, lobes, p.config);
-        shade();
-    }) * 1e9 / double(std::max<size_t>(n, 1));
+    r.lean_ns = base::median_seconds(p.repeat, threads == 1,
+                                     [&] {
+                                         map.lookup(p.opt, req, lobes, p.config);
+                                         shade();
+                                     }) *
+                1e9 / double(std::max<size_t>(n, 1));
     r.lean = to_image();
 
     // (c) truth: each subsample shaded with the base-level normal at the exact mapping.
@@ -182,7 +192,8 @@ LeanSceneResult render_lean_scene(const Image& normals, const LeanSceneParams& p
                         double s, t;
                         if (!scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) return;
                         float nn[3], lobe[5];
-                        reference::bilinear_at(npyr, 0, float(s - std::floor(s)), float(t - std::floor(t)), topt, nn);
+                        reference::bilinear_at(npyr, 0, float(s - std::floor(s)),
+                                               float(t - std::floor(t)), topt, nn);
                         lean_lobe_of_normal(nn[0], nn[1], nn[2], s0, lobe);
                         double v[3];
                         view_dir(scene, s, t, v);

@@ -25,6 +25,7 @@
 #include "batchtex/image.h"
 #include "batchtex/lean.h"
 #include "batchtex/sampler.h"
+
 #include "report/scene.h"
 
 namespace batchtex {
@@ -55,9 +56,9 @@ struct LeanSceneParams {
 };
 
 struct LeanSceneResult {
-    Image naive, lean, truth;          ///< radiance, 3 equal channels
-    Image naive_error, lean_error;     ///< |method - truth|
-    double naive_ns = 0, lean_ns = 0;  ///< per textured pixel
+    Image naive, lean, truth;              ///< radiance, 3 equal channels
+    Image naive_error, lean_error;         ///< |method - truth|
+    double naive_ns = 0, lean_ns = 0;      ///< per textured pixel
     double naive_rmse = 0, lean_rmse = 0;  ///< over the textured pixels
     size_t pixels = 0;
 };

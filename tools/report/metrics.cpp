@@ -20,8 +20,10 @@ ErrorStats compare_images(const Image& img, const Image& ref, int channels,
         if (mask && !mask[i]) continue;
         ++st.pixels;
         for (int c = 0; c < channels; ++c) {
-            const double d = double(img.texels[i * img.nchannels + c]) - ref.texels[i * ref.nchannels + c];
-            const double a = std::isfinite(d) ? std::abs(d) : std::numeric_limits<double>::infinity();
+            const double d =
+                double(img.texels[i * img.nchannels + c]) - ref.texels[i * ref.nchannels + c];
+            const double a =
+                std::isfinite(d) ? std::abs(d) : std::numeric_limits<double>::infinity();
             sum2 += a * a;
             st.max_abs = std::max(st.max_abs, a);
         }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+
 #include "report/geometry.h"
 
 namespace batchtex::scene {
@@ -10,9 +11,10 @@ namespace batchtex::scene {
 namespace {
 
 class Plane : public CameraGeometry<Plane> {
-public:
+  public:
     Plane(const SceneDesc& sc, int tex_w, int tex_h)
-        : CameraGeometry<Plane>(sc.width, sc.height), cam_(Camera::from(sc.camera, sc.width, sc.height)) {
+        : CameraGeometry<Plane>(sc.width, sc.height),
+          cam_(Camera::from(sc.camera, sc.width, sc.height)) {
         const GeometryDesc& g = sc.geometry;
         const bool ground = g.type == GeometryType::InfinitePlane;
         origin_ = ground ? Vec3<double>{0, 0, 0} : vec(g.point);
@@ -34,10 +36,11 @@ public:
             // One texel spans `magnification` pixels at the bottom centre.
             double d[4];
             if (!derivatives(0.5 * width_, height_ - 0.5, d))
-                throw Error("geometry.magnification: the bottom-centre pixel does not see the plane; "
-                            "give geometry.period instead");
-            const Jacobian j = texel_jacobian(float(d[0]), float(d[1]), float(d[2]), float(d[3]),
-                                              tex_w, tex_h);
+                throw Error(
+                    "geometry.magnification: the bottom-centre pixel does not see the plane; "
+                    "give geometry.period instead");
+            const Jacobian j =
+                texel_jacobian(float(d[0]), float(d[1]), float(d[2]), float(d[3]), tex_w, tex_h);
             inv_period_ = 1.0 / (double(footprint_ellipse(j).major) * g.magnification);
         }
     }
@@ -68,7 +71,7 @@ public:
     }
     const Camera* camera() const { return &cam_; }
 
-private:
+  private:
     Camera cam_;
     Vec3<double> origin_, normal_, axis_s_, axis_t_;
     double inv_period_ = 1.0;

@@ -5,8 +5,9 @@
 #include <vector>
 
 #include "batchtex/direction.h"
-#include "report/scene_file.h"
+
 #include "base/rng.h"
+#include "report/scene_file.h"
 
 namespace batchtex {
 

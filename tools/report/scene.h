@@ -21,7 +21,7 @@ Image compose_image(const RequestArrays& hits, const float* result, int nchannel
 
 /// An image-to-texture mapping: what a scene must tell the truth renderer.
 class SceneMapping {
-public:
+  public:
     virtual ~SceneMapping() = default;
     virtual int width() const = 0;
     virtual int height() const = 0;
@@ -38,7 +38,7 @@ public:
 /// isotropic minification and extreme anisotropy (toward the horizon).
 /// The texture runs along world x (s) and z, away from the camera (t).
 class GroundPlane : public SceneMapping {
-public:
+  public:
     struct Params {
         int width = 640, height = 400;
         double camera_height = 1.0;
@@ -71,7 +71,7 @@ public:
     /// A string naming every parameter, for cache keys.
     std::string key() const;
 
-private:
+  private:
     bool ray(double x, double y, double dir[3]) const;
     Params p_;
     double period_ = 1.0;

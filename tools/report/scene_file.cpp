@@ -50,8 +50,6 @@
 // column; semantic errors find their line in an index of every key path in the text.
 #include "report/scene_file.h"
 
-#include <sys/stat.h>
-
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -59,6 +57,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <sys/stat.h>
 
 namespace batchtex {
 
@@ -80,8 +79,10 @@ std::map<std::string, int> index_lines(const std::string& text) {
     auto path = [&] {
         std::string p;
         for (const Frame& f : st) {
-            if (f.obj) p += (p.empty() ? "" : ".") + f.key;
-            else p += "[" + std::to_string(f.idx) + "]";
+            if (f.obj)
+                p += (p.empty() ? "" : ".") + f.key;
+            else
+                p += "[" + std::to_string(f.idx) + "]";
         }
         return p;
     };
@@ -114,8 +115,10 @@ std::map<std::string, int> index_lines(const std::string& text) {
         }
         if (c == ',') {
             if (!st.empty()) {
-                if (st.back().obj) st.back().expect_key = true;
-                else ++st.back().idx;
+                if (st.back().obj)
+                    st.back().expect_key = true;
+                else
+                    ++st.back().idx;
             }
             ++i;
             continue;
@@ -196,11 +199,14 @@ struct Ctx {
 
 // One JSON object being read: every key asked for is known; finish() rejects the rest.
 class Obj {
-public:
-    Obj(const Ctx& ctx, const json& j, std::string path) : ctx_(ctx), j_(j), path_(std::move(path)) {
+  public:
+    Obj(const Ctx& ctx, const json& j, std::string path)
+        : ctx_(ctx), j_(j), path_(std::move(path)) {
         if (!j.is_object()) ctx_.fail(path_, "expected an object, got " + type_of(j));
     }
-    std::string sub(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+    std::string sub(const std::string& key) const {
+        return path_.empty() ? key : path_ + "." + key;
+    }
     bool has(const std::string& key) {
         known_.insert(key);
         return j_.contains(key);
@@ -283,7 +289,7 @@ public:
             }
     }
 
-private:
+  private:
     static std::string fmt(double v) {
         std::ostringstream o;
         o << v;
@@ -355,8 +361,9 @@ void read_geometry(Obj o, GeometryDesc& g) {
         g.quad_center = o.vec<2>("center", g.quad_center);
         g.texture_rotation_deg = o.number("texture_rotation_deg", 0.0, -360, 360);
     } else {
-        o.fail("type", "'" + type +
-                           "' is not a geometry (infinite_plane, tilted_plane, sphere, screen_quad)");
+        o.fail(
+            "type",
+            "'" + type + "' is not a geometry (infinite_plane, tilted_plane, sphere, screen_quad)");
     }
     o.finish("geometry type " + type);
 }
@@ -376,7 +383,8 @@ void read_texture(Obj o, TextureDesc& t, const std::string& file) {
         t.type = TextureType::Noise;
         t.size = o.integer("size", 512, 2, 16384);
         t.band = o.vec<2>("band", t.band);
-        if (!(t.band[0] >= 0 && t.band[1] >= t.band[0] && t.band[1] >= 1 && t.band[1] <= 0.5 * t.size))
+        if (!(t.band[0] >= 0 && t.band[1] >= t.band[0] && t.band[1] >= 1 &&
+              t.band[1] <= 0.5 * t.size))
             o.fail("band", "[" + std::to_string(t.band[0]) + ", " + std::to_string(t.band[1]) +
                                "] must satisfy 0 <= lo <= hi, 1 <= hi <= size / 2 = " +
                                std::to_string(t.size / 2));
@@ -390,10 +398,13 @@ void read_texture(Obj o, TextureDesc& t, const std::string& file) {
         t.type = TextureType::File;
         const std::string p = o.required_string("path");
         t.path = resolve(file, p);
-        if (!exists(t.path)) o.fail("path", "'" + p + "': no such file (looked for " + t.path + ")");
+        if (!exists(t.path))
+            o.fail("path", "'" + p + "': no such file (looked for " + t.path + ")");
         t.linearize_srgb = o.boolean("linearize_srgb", true);
     } else {
-        o.fail("type", "'" + type + "' is not a texture type (checker, zone_plate, noise, white_noise, file)");
+        o.fail(
+            "type",
+            "'" + type + "' is not a texture type (checker, zone_plate, noise, white_noise, file)");
     }
     o.finish("texture type " + type);
 }
@@ -403,7 +414,8 @@ void read_normal_map(Obj o, NormalMapDesc& n, const std::string& file) {
     if (n.type == "file") {
         const std::string p = o.required_string("path");
         n.path = resolve(file, p);
-        if (!exists(n.path)) o.fail("path", "'" + p + "': no such file (looked for " + n.path + ")");
+        if (!exists(n.path))
+            o.fail("path", "'" + p + "': no such file (looked for " + n.path + ")");
         n.flip_y = o.boolean("flip_y", n.flip_y);
     } else if (n.type == "bumps") {
         n.size = o.integer("size", n.size, 8, 16384);
@@ -414,7 +426,8 @@ void read_normal_map(Obj o, NormalMapDesc& n, const std::string& file) {
     n.roughness = o.number("roughness", n.roughness, 0, 10);
     n.f0 = o.number("f0", n.f0, 0, 1);
     n.light_direction = o.vec<3>("light_direction", n.light_direction);
-    if (!(n.light_direction[1] > 0)) o.fail("light_direction", "must point above the plane (y > 0)");
+    if (!(n.light_direction[1] > 0))
+        o.fail("light_direction", "must point above the plane (y > 0)");
     n.irradiance = o.number("irradiance", n.irradiance, 0, 1e9);
     o.finish("normal_map type " + n.type);
 }
@@ -424,7 +437,8 @@ void read_environment(Obj o, EnvironmentDesc& e, const std::string& file) {
     if (e.type == "file") {
         const std::string p = o.required_string("path");
         e.path = resolve(file, p);
-        if (!exists(e.path)) o.fail("path", "'" + p + "': no such file (looked for " + e.path + ")");
+        if (!exists(e.path))
+            o.fail("path", "'" + p + "': no such file (looked for " + e.path + ")");
     } else if (e.type == "sky") {
         e.width = o.integer("width", e.width, 8, 16384);
         e.sun = o.number("sun", e.sun, 0, 1e9);
@@ -468,8 +482,9 @@ RunSpec read_run(const Ctx& ctx, const json& j, const std::string& path) {
     r.isa = o.choice("isa", "auto", "auto, scalar, sse4, avx2, avx512",
                      [](const std::string& v) { return parse_isa(v); });
     if (r.isa != Isa::Auto && int(r.isa) > int(detected_isa()))
-        o.fail("isa", std::string("'") + isa_name(r.isa) + "' is not supported by this CPU (best: " +
-                          isa_name(detected_isa()) + ")");
+        o.fail("isa", std::string("'") + isa_name(r.isa) +
+                          "' is not supported by this CPU (best: " + isa_name(detected_isa()) +
+                          ")");
     r.threads = o.integer("threads", 1, 0, 256);
     o.finish("a run");
     return r;
@@ -484,32 +499,42 @@ std::string stem_of(const std::string& file) {
 std::string line_col(const std::string& text, size_t byte) {
     int line = 1, col = 1;
     for (size_t i = 0; i < byte && i < text.size(); ++i) {
-        if (text[i] == '\n') ++line, col = 1;
-        else ++col;
+        if (text[i] == '\n')
+            ++line, col = 1;
+        else
+            ++col;
     }
     return std::to_string(line) + ":" + std::to_string(col);
 }
 
 }  // namespace
 
-
 const char* geometry_name(GeometryType g) noexcept {
     switch (g) {
-        case GeometryType::InfinitePlane: return "infinite_plane";
-        case GeometryType::TiltedPlane: return "tilted_plane";
-        case GeometryType::Sphere: return "sphere";
-        case GeometryType::ScreenQuad: return "screen_quad";
+        case GeometryType::InfinitePlane:
+            return "infinite_plane";
+        case GeometryType::TiltedPlane:
+            return "tilted_plane";
+        case GeometryType::Sphere:
+            return "sphere";
+        case GeometryType::ScreenQuad:
+            return "screen_quad";
     }
     return "?";
 }
 
 const char* texture_type_name(TextureType t) noexcept {
     switch (t) {
-        case TextureType::Checker: return "checker";
-        case TextureType::ZonePlate: return "zone_plate";
-        case TextureType::Noise: return "noise";
-        case TextureType::WhiteNoise: return "white_noise";
-        case TextureType::File: return "file";
+        case TextureType::Checker:
+            return "checker";
+        case TextureType::ZonePlate:
+            return "zone_plate";
+        case TextureType::Noise:
+            return "noise";
+        case TextureType::WhiteNoise:
+            return "white_noise";
+        case TextureType::File:
+            return "file";
     }
     return "?";
 }
@@ -551,24 +576,42 @@ std::string SceneDesc::key() const {
     json k;
     k["image"] = {width, height};
     const GeometryDesc& g = geometry;
-    k["geometry"] = {geometry_name(g.type), g.point, g.normal, g.texture_rotation_deg, g.period,
-                     g.magnification, g.center, g.radius, g.repeats, g.texels_per_pixel,
+    k["geometry"] = {geometry_name(g.type),
+                     g.point,
+                     g.normal,
+                     g.texture_rotation_deg,
+                     g.period,
+                     g.magnification,
+                     g.center,
+                     g.radius,
+                     g.repeats,
+                     g.texels_per_pixel,
                      g.quad_center};
     if (g.type != GeometryType::ScreenQuad)
         k["camera"] = {camera.position, camera.look_at ? json(*camera.look_at) : json(nullptr),
                        camera.pitch_deg, camera.yaw_deg, camera.vfov_deg};
     const TextureDesc& t = texture;
-    k["texture"] = {texture_type_name(t.type), t.size, t.checks, t.line_width, t.max_frequency,
-                    t.band, t.waves, t.seed, t.path, t.linearize_srgb};
+    k["texture"] = {texture_type_name(t.type),
+                    t.size,
+                    t.checks,
+                    t.line_width,
+                    t.max_frequency,
+                    t.band,
+                    t.waves,
+                    t.seed,
+                    t.path,
+                    t.linearize_srgb};
     k["wrap"] = {wrap_name(swrap), wrap_name(twrap)};
     k["background"] = background;
     if (normal_map)
-        k["normal_map"] = {normal_map->type, normal_map->path, normal_map->flip_y, normal_map->size,
-                           normal_map->seed, normal_map->roughness, normal_map->f0,
-                           normal_map->light_direction, normal_map->irradiance};
+        k["normal_map"] = {normal_map->type,      normal_map->path,
+                           normal_map->flip_y,    normal_map->size,
+                           normal_map->seed,      normal_map->roughness,
+                           normal_map->f0,        normal_map->light_direction,
+                           normal_map->irradiance};
     if (environment)
-        k["environment"] = {environment->type,  environment->path,         environment->width,
-                            environment->sun,   environment->sun_size_deg, environment->samples,
+        k["environment"] = {environment->type,     environment->path,         environment->width,
+                            environment->sun,      environment->sun_size_deg, environment->samples,
                             environment->intensity};
     k["truth"] = {truth_samples, truth_seed};
     return k.dump();
@@ -621,7 +664,8 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
             o.fail("background", "expected [r, g, b] or [r, g, b, a], got " + type_of(b));
         for (size_t i = 0; i < b.size(); ++i) {
             if (!b[i].is_number())
-                ctx.fail("background[" + std::to_string(i) + "]", "expected a number, got " + type_of(b[i]));
+                ctx.fail("background[" + std::to_string(i) + "]",
+                         "expected a number, got " + type_of(b[i]));
             sc.background.push_back(b[i].get<float>());
         }
         if (sc.background.size() == 3) sc.background.push_back(1.0f);
@@ -632,9 +676,10 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
         const CameraDesc& c = sc.camera;
         if (sc.geometry.type != GeometryType::InfinitePlane || c.look_at || c.yaw_deg != 0 ||
             c.position[0] != 0 || c.position[2] != 0 || sc.geometry.period > 0)
-            o.fail("normal_map", "LEAN shading runs on the ground plane: geometry.type "
-                                 "infinite_plane scaled by magnification, camera at [0, h, 0] given by "
-                                 "pitch_deg (no look_at, yaw 0)");
+            o.fail("normal_map",
+                   "LEAN shading runs on the ground plane: geometry.type "
+                   "infinite_plane scaled by magnification, camera at [0, h, 0] given by "
+                   "pitch_deg (no look_at, yaw 0)");
     }
     if (o.has("environment")) {
         sc.environment.emplace();
@@ -654,7 +699,8 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
     if (o.has("runs")) {
         const json& runs = o.at("runs");
         if (!runs.is_array() || runs.empty())
-            o.fail("runs", "expected a non-empty array of filters or run objects, got " + type_of(runs));
+            o.fail("runs",
+                   "expected a non-empty array of filters or run objects, got " + type_of(runs));
         for (size_t i = 0; i < runs.size(); ++i) {
             const std::string p = "runs[" + std::to_string(i) + "]";
             if (!runs[i].is_string() && !runs[i].is_object())

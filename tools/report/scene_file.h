@@ -13,8 +13,9 @@
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 #include "batchtex/requests.h"
-#include "report/scene.h"
 #include "batchtex/types.h"
+
+#include "report/scene.h"
 
 namespace batchtex {
 
@@ -154,7 +155,7 @@ const char* texture_type_name(TextureType t) noexcept;
 /// A geometry seen through a camera: the exact image-to-texture mapping of SceneMapping
 /// plus exact derivatives and the distance from the camera.
 class GeometryMapping : public SceneMapping {
-public:
+  public:
     int width() const override { return width_; }
     int height() const override { return height_; }
     const std::vector<float>& background() const override { return background_; }
@@ -176,7 +177,7 @@ public:
     /// in double, so the float keeps its precision far from the origin.
     RequestArrays requests(Wrap swrap, Wrap twrap) const;
 
-protected:
+  protected:
     GeometryMapping(int w, int h) : width_(w), height_(h) {}
     int width_, height_;
     std::vector<float> background_;

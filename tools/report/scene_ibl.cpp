@@ -8,16 +8,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-
 #include <sys/stat.h>
 
-#include "base/rng.h"
-#include "base/timer.h"
 #include "batchtex/direction.h"
 #include "batchtex/env_sampling.h"
 #include "batchtex/envmap.h"
-#include "report/scene_run.h"
 #include "batchtex/sampler.h"
+
+#include "base/rng.h"
+#include "base/timer.h"
+#include "report/scene_run.h"
 #include "report/truth.h"
 
 namespace batchtex {
@@ -25,12 +25,14 @@ namespace batchtex {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // The background as a mapping for the truth renderer: image point -> lat-long (s, t) of
 // the camera ray, where the ray misses the geometry (a hit is a "miss" here: background 0).
 class EnvBackground : public SceneMapping {
-public:
+  public:
     EnvBackground(const GeometryMapping& geo) : geo_(geo), bg_(4, 0.0f) {}
     int width() const override { return geo_.width(); }
     int height() const override { return geo_.height(); }
@@ -42,7 +44,7 @@ public:
     }
     const std::vector<float>& background() const override { return bg_; }
 
-private:
+  private:
     const GeometryMapping& geo_;
     std::vector<float> bg_;
 };
@@ -94,17 +96,21 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
     const EnvironmentDesc& ed = *d.environment;
     const GeometryMapping& geo = sc.mapping();
     auto t0 = Clock::now();
-    Image img = ed.type == "file" ? load_image(ed.path) : sky_environment(ed.width, ed.sun, ed.sun_size_deg);
+    Image img = ed.type == "file" ? load_image(ed.path)
+                                  : sky_environment(ed.width, ed.sun, ed.sun_size_deg);
     if (ed.type == "file" && img.width != 2 * img.height)
-        throw Error(d.file + ": environment.path: '" + ed.path + "' is " + std::to_string(img.width) + "x" +
-                    std::to_string(img.height) + "; the IBL scene takes a lat-long (2:1) map");
+        throw Error(d.file + ": environment.path: '" + ed.path + "' is " +
+                    std::to_string(img.width) + "x" + std::to_string(img.height) +
+                    "; the IBL scene takes a lat-long (2:1) map");
     const EnvMap env = EnvMap::from_latlong(img);
-    rec.add("env load", since(t0), ed.type == "file" ? "file " + ed.path
-                                                     : "procedural sky " + std::to_string(img.width) + "x" +
-                                                           std::to_string(img.height));
+    rec.add("env load", since(t0),
+            ed.type == "file"
+                ? "file " + ed.path
+                : "procedural sky " + std::to_string(img.width) + "x" + std::to_string(img.height));
     t0 = Clock::now();
     const EnvDistribution dist(env);
-    rec.add("env distribution", since(t0), "alias table over " + std::to_string(dist.size()) + " pixels");
+    rec.add("env distribution", since(t0),
+            "alias table over " + std::to_string(dist.size()) + " pixels");
     rec.env_distribution_built = true;
 
     // Hit pixels: normals and irradiance (importance-sampled, and a reference with 32x the
@@ -114,7 +120,8 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
     const int w = all.width;
     std::vector<std::array<double, 3>> normals(hits.size(), {0.0, 1.0, 0.0});
     for (size_t i = 0; i < hits.size(); ++i) {
-        const double x = double(hits.pixel[i] % size_t(w)) + 0.5, y = double(hits.pixel[i] / size_t(w)) + 0.5;
+        const double x = double(hits.pixel[i] % size_t(w)) + 0.5,
+                     y = double(hits.pixel[i] / size_t(w)) + 0.5;
         geo.normal(x, y, normals[i].data());
     }
     t0 = Clock::now();
@@ -126,13 +133,16 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
     for (size_t p = 0; p < all.size(); ++p) {
         if (all.hit[p]) continue;
         double dir[3], dx[3], dy[3];
-        if (!geo.ray(double(p % size_t(w)) + 0.5, double(p / size_t(w)) + 0.5, dir, dx, dy)) continue;
+        if (!geo.ray(double(p % size_t(w)) + 0.5, double(p / size_t(w)) + 0.5, dir, dx, dy))
+            continue;
         miss.push_back(p);
-        for (int k = 0; k < 3; ++k) rd[k].push_back(float(dir[k])), rdx[k].push_back(float(dx[k])),
-                                    rdy[k].push_back(float(dy[k]));
+        for (int k = 0; k < 3; ++k)
+            rd[k].push_back(float(dir[k])), rdx[k].push_back(float(dx[k])),
+                rdy[k].push_back(float(dy[k]));
     }
     EnvRequests ereq;
-    for (int k = 0; k < 3; ++k) ereq.dir[k] = rd[k].data(), ereq.ddx[k] = rdx[k].data(), ereq.ddy[k] = rdy[k].data();
+    for (int k = 0; k < 3; ++k)
+        ereq.dir[k] = rd[k].data(), ereq.ddx[k] = rdx[k].data(), ereq.ddy[k] = rdy[k].data();
     ereq.n = miss.size();
 
     // The truth: the albedo truth (background 0) lit by the reference irradiance at the
@@ -151,13 +161,15 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
             for (int k = 0; k < 4; ++k) h = (h ^ ((b >> (8 * k)) & 0xff)) * 1099511628211ull;
         }
         char name[48];
-        std::snprintf(name, sizeof name, "/ibl-truth-%016llx.exr", static_cast<unsigned long long>(h));
+        std::snprintf(name, sizeof name, "/ibl-truth-%016llx.exr",
+                      static_cast<unsigned long long>(h));
         cache_file = cache_dir + name;
         struct stat st;
         if (::stat(cache_file.c_str(), &st) == 0) {
             try {
                 Image c = load_image(cache_file, LoadOptions{false, false});
-                if (c.width == all.width && c.height == all.height && c.nchannels == 3) out.truth = std::move(c);
+                if (c.width == all.width && c.height == all.height && c.nchannels == 3)
+                    out.truth = std::move(c);
             } catch (const Error&) {
                 // rendered again below
             }
@@ -183,7 +195,9 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
         const Image bg = render_truth(bgmap, env.face(0), topt);
         out.truth = Image(all.width, all.height, 3);
         for (size_t p = 0; p < all.size(); ++p)
-            for (int c = 0; c < 3; ++c) out.truth.texels[3 * p + c] = bg.texels[p * bg.nchannels + std::min(c, bg.nchannels - 1)];
+            for (int c = 0; c < 3; ++c)
+                out.truth.texels[3 * p + c] =
+                    bg.texels[p * bg.nchannels + std::min(c, bg.nchannels - 1)];
         for (size_t i = 0; i < hits.size(); ++i) {
             const size_t p = hits.pixel[i];
             for (int c = 0; c < 3; ++c)
@@ -193,10 +207,10 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
         }
         if (!cache_file.empty()) write_image(cache_file, out.truth);
         rec.truth_rendered = true;
-        rec.add("truth", since(t0), "albedo and background truths (" + std::to_string(d.truth_samples) +
-                                        " subsamples/pixel), reference irradiance (" +
-                                        std::to_string(32 * ed.samples) + " samples/pixel)" +
-                                        (cache_file.empty() ? "" : ", cached as " + cache_file));
+        rec.add("truth", since(t0),
+                "albedo and background truths (" + std::to_string(d.truth_samples) +
+                    " subsamples/pixel), reference irradiance (" + std::to_string(32 * ed.samples) +
+                    " samples/pixel)" + (cache_file.empty() ? "" : ", cached as " + cache_file));
     }
 
     const int nc = sc.texture().nchannels(), enc = env.nchannels();
@@ -221,8 +235,9 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
             const double c1 = base::thread_cpu_seconds();
             times.push_back(run.threads == 1 ? c1 - c0 : since(t1));
         }
-        rec.add("sampling", since(ts), "per row: texture lookups at the hits and env lookups at the misses, 1 warm-up + " +
-                                           std::to_string(d.repeat) + " timed runs");
+        rec.add("sampling", since(ts),
+                "per row: texture lookups at the hits and env lookups at the misses, 1 warm-up + " +
+                    std::to_string(d.repeat) + " timed runs");
         const double med = base::median(times);
         t0 = Clock::now();
         RowResult row;
@@ -233,12 +248,15 @@ IblRows run_ibl_rows(const PreparedScene& sc, const std::string& cache_dir, bool
         row.image = Image(all.width, all.height, 3);
         for (size_t j = 0; j < miss.size(); ++j)
             for (int c = 0; c < 3; ++c)
-                row.image.texels[3 * miss[j] + c] = bgres[size_t(std::min(c, enc - 1)) * miss.size() + j];
+                row.image.texels[3 * miss[j] + c] =
+                    bgres[size_t(std::min(c, enc - 1)) * miss.size() + j];
         for (size_t i = 0; i < hits.size(); ++i)
             for (int c = 0; c < 3; ++c)
                 row.image.texels[3 * hits.pixel[i] + c] =
-                    albedo[size_t(std::min(c, nc - 1)) * hits.size() + i] * float(e[3 * i + c] / kPi);
-        rec.add("shading", since(t0), "albedo x importance-sampled irradiance / pi, env background");
+                    albedo[size_t(std::min(c, nc - 1)) * hits.size() + i] *
+                    float(e[3 * i + c] / kPi);
+        rec.add("shading", since(t0),
+                "albedo x importance-sampled irradiance / pi, env background");
         // Scored over every pixel (sphere and background).
         row.error.all = compare_images(row.image, out.truth, 3);
         const ErrorBreakdown split = score(sc, row.image, out.truth);

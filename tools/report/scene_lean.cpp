@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "batchtex/lean.h"
+
 #include "report/lean_scene.h"
 #include "report/scene_run.h"
 
@@ -11,7 +12,9 @@ namespace batchtex {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 }  // namespace
 
 LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, SceneRecord& rec) {
@@ -22,8 +25,9 @@ LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, Scene
     const Image normals = nm.type == "file"
                               ? load_normal_map(nm.path, NormalEncoding::Auto, nm.flip_y)
                               : procedural_bump_normals(nm.size, nm.seed);
-    rec.add("normal map", since(t0), nm.type == "file" ? "file " + nm.path
-                                                       : "procedural bumps " + std::to_string(nm.size) + "^2");
+    rec.add("normal map", since(t0),
+            nm.type == "file" ? "file " + nm.path
+                              : "procedural bumps " + std::to_string(nm.size) + "^2");
     t0 = Clock::now();
     LeanOptions lo;
     lo.base_roughness = float(nm.roughness);
@@ -57,7 +61,8 @@ LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, Scene
         LeanSceneResult r = render_lean_scene(normals, p);
         rec.add("lean scene", since(t0),
                 "per run: naive and LEAN shading timed (median of " + std::to_string(repeat) +
-                    "), the shading truth rendered (" + std::to_string(d.truth_samples) + " subsamples/pixel)");
+                    "), the shading truth rendered (" + std::to_string(d.truth_samples) +
+                    " subsamples/pixel)");
         for (int k = 0; k < 2; ++k) {
             RowResult row;
             row.engine = "batchtex";

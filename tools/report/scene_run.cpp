@@ -1,19 +1,19 @@
 // Running a scene: only the stages it calls for, each timed; rows timed and scored.
 #include "report/scene_run.h"
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <sys/stat.h>
+#include <unistd.h>
 
-#include "base/timer.h"
 #include "batchtex/footprint.h"
 #include "batchtex/sampler.h"
-#include "report/truth.h"
+
+#include "base/timer.h"
 #include "plan/planner.h"
+#include "report/truth.h"
 
 namespace batchtex {
 
@@ -79,7 +79,8 @@ struct PreparedScene::Impl {
     uint64_t texel_hash = 0;
 };
 
-PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec) : impl_(std::make_unique<Impl>()) {
+PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec)
+    : impl_(std::make_unique<Impl>()) {
     Impl& m = *impl_;
     m.desc = desc;
     const TextureDesc& td = desc.texture;
@@ -91,8 +92,9 @@ PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec) : impl_(st
         rec.add("load", since(t0), "file " + td.path + " (levels from the file, or built on load)");
     } else {
         const Image base = procedural_texture(td);
-        rec.add("load", since(t0), std::string("procedural ") + texture_type_name(td.type) + " " +
-                                       std::to_string(td.size) + "x" + std::to_string(td.size));
+        rec.add("load", since(t0),
+                std::string("procedural ") + texture_type_name(td.type) + " " +
+                    std::to_string(td.size) + "x" + std::to_string(td.size));
         t0 = Clock::now();
         m.tex = MipPyramid(base);
         rec.add("pyramid", since(t0), std::to_string(m.tex.nlevels()) + " levels");
@@ -124,25 +126,28 @@ PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec) : impl_(st
     m.band.assign(n, 0);
     std::vector<double> dist(n);
     for (size_t i = 0; i < n; ++i) {
-        const FootprintEllipse e = footprint_ellipse(texel_jacobian(
-            m.hits.dsdx[i], m.hits.dtdx[i], m.hits.dsdy[i], m.hits.dtdy[i], m.tex.width(), m.tex.height()));
+        const FootprintEllipse e =
+            footprint_ellipse(texel_jacobian(m.hits.dsdx[i], m.hits.dtdx[i], m.hits.dsdy[i],
+                                             m.hits.dtdy[i], m.tex.width(), m.tex.height()));
         m.cls[i] = e.major <= 1.0f ? 0 : e.major > kAnisotropicRatio * e.minor ? 2 : 1;
         const size_t p = m.hits.pixel[i];
-        const double x = double(p % size_t(m.all.width)) + 0.5, y = double(p / size_t(m.all.width)) + 0.5;
+        const double x = double(p % size_t(m.all.width)) + 0.5,
+                     y = double(p / size_t(m.all.width)) + 0.5;
         if (!m.mapping->distance(x, y, dist[i])) dist[i] = 0;
     }
     if (n) {
         std::vector<double> sorted = dist;
         std::sort(sorted.begin(), sorted.end());
         const double lim[2] = {sorted[(n - 1) / 3], sorted[(2 * (n - 1)) / 3]};
-        for (size_t i = 0; i < n; ++i) m.band[i] = dist[i] <= lim[0] ? 0 : dist[i] <= lim[1] ? 1 : 2;
+        for (size_t i = 0; i < n; ++i)
+            m.band[i] = dist[i] <= lim[0] ? 0 : dist[i] <= lim[1] ? 1 : 2;
         m.band_limit[0] = lim[0];
         m.band_limit[1] = lim[1];
         m.band_limit[2] = sorted.back();
     }
-    rec.add("requests", since(t0), std::string(geometry_name(desc.geometry.type)) + ", " +
-                                       std::to_string(n) + " of " + std::to_string(m.all.size()) +
-                                       " pixels hit");
+    rec.add("requests", since(t0),
+            std::string(geometry_name(desc.geometry.type)) + ", " + std::to_string(n) + " of " +
+                std::to_string(m.all.size()) + " pixels hit");
     // A normal map's moment maps and an environment's distribution would be built here,
     // and only here (rec.moment_maps_built / rec.env_distribution_built).
 }
@@ -150,15 +155,33 @@ PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec) : impl_(st
 PreparedScene::~PreparedScene() = default;
 PreparedScene::PreparedScene(PreparedScene&&) noexcept = default;
 
-const SceneDesc& PreparedScene::desc() const noexcept { return impl_->desc; }
-const MipPyramid& PreparedScene::texture() const noexcept { return impl_->tex; }
-const GeometryMapping& PreparedScene::mapping() const noexcept { return *impl_->mapping; }
-const RequestArrays& PreparedScene::all() const noexcept { return impl_->all; }
-const RequestArrays& PreparedScene::hits() const noexcept { return impl_->hits; }
-const std::vector<uint8_t>& PreparedScene::footprint_class() const noexcept { return impl_->cls; }
-const std::vector<uint8_t>& PreparedScene::band() const noexcept { return impl_->band; }
-double PreparedScene::band_limit(int b) const noexcept { return impl_->band_limit[b]; }
-int PreparedScene::compared_channels() const noexcept { return std::min(3, impl_->tex.nchannels()); }
+const SceneDesc& PreparedScene::desc() const noexcept {
+    return impl_->desc;
+}
+const MipPyramid& PreparedScene::texture() const noexcept {
+    return impl_->tex;
+}
+const GeometryMapping& PreparedScene::mapping() const noexcept {
+    return *impl_->mapping;
+}
+const RequestArrays& PreparedScene::all() const noexcept {
+    return impl_->all;
+}
+const RequestArrays& PreparedScene::hits() const noexcept {
+    return impl_->hits;
+}
+const std::vector<uint8_t>& PreparedScene::footprint_class() const noexcept {
+    return impl_->cls;
+}
+const std::vector<uint8_t>& PreparedScene::band() const noexcept {
+    return impl_->band;
+}
+double PreparedScene::band_limit(int b) const noexcept {
+    return impl_->band_limit[b];
+}
+int PreparedScene::compared_channels() const noexcept {
+    return std::min(3, impl_->tex.nchannels());
+}
 
 std::string PreparedScene::truth_key() const {
     return impl_->desc.key() + " texels:" + hex(impl_->texel_hash);
@@ -205,8 +228,9 @@ Image scene_truth(const PreparedScene& sc, const std::string& cache_dir, bool pr
     Image truth = render_truth(sc.mapping(), sc.texture(), topt);
     if (!file.empty()) write_image(file, truth);
     rec.truth_rendered = true;
-    rec.add("truth", since(t0), "rendered, " + std::to_string(d.truth_samples) +
-                                    " subsamples/pixel" + (file.empty() ? "" : ", cached as " + file));
+    rec.add("truth", since(t0),
+            "rendered, " + std::to_string(d.truth_samples) + " subsamples/pixel" +
+                (file.empty() ? "" : ", cached as " + file));
     return truth;
 }
 
@@ -223,7 +247,8 @@ ErrorBreakdown score(const PreparedScene& sc, const Image& img, const Image& tru
         const int v = k < kNumClasses ? k : k - kNumClasses;
         for (size_t i = 0; i < hits.size(); ++i)
             if (which[i] == v) mask[hits.pixel[i]] = 1;
-        (k < kNumClasses ? e.by_class[k] : e.by_band[v]) = compare_images(img, truth, nc, mask.data());
+        (k < kNumClasses ? e.by_class[k] : e.by_band[v]) =
+            compare_images(img, truth, nc, mask.data());
     }
     return e;
 }
@@ -253,8 +278,9 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
     }
     if (progress) progress_bar("timing", engine + " " + label, repeat, repeat);
     rec.add("sampling", since(t0),
-            std::to_string(rec.rows.size() + 1) + " rows, each 1 warm-up + " + std::to_string(repeat) +
-                " timed runs over " + std::to_string(hits.size()) + " requests");
+            std::to_string(rec.rows.size() + 1) + " rows, each 1 warm-up + " +
+                std::to_string(repeat) + " timed runs over " + std::to_string(hits.size()) +
+                " requests");
     const double median = base::median(times);
 
     t0 = Clock::now();
@@ -285,14 +311,16 @@ RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpe
         const auto t0 = Clock::now();
         plan::classify(opt, tex.width(), tex.height(), hits.dsdx.data(), hits.dtdx.data(),
                        hits.dsdy.data(), hits.dtdy.data(), hits.size(), bucket.data());
-        rec.add("planning", since(t0), "the planner's footprint classification, once per planned row");
+        rec.add("planning", since(t0),
+                "the planner's footprint classification, once per planned row");
     }
     const std::string settings = run.settings() + " isa_run=" + isa_name(resolved_isa(tex, config));
-    return run_row(sc, truth, "batchtex", run.label(), settings,
-                   [&](const SampleRequests& req, float* result) {
-                       sample(tex, opt, req, nc, result, config);
-                   },
-                   repeat, progress, rec, run.threads == 1);
+    return run_row(
+        sc, truth, "batchtex", run.label(), settings,
+        [&](const SampleRequests& req, float* result) {
+            sample(tex, opt, req, nc, result, config);
+        },
+        repeat, progress, rec, run.threads == 1);
 }
 
 std::vector<size_t> pareto_front(const std::vector<RowResult>& rows, const std::string& engine) {

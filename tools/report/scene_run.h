@@ -23,11 +23,12 @@ struct StageTime {
 /// What a scene run computed, in order, and the flags a test checks.
 struct SceneRecord {
     std::vector<StageTime> stages;
-    bool moment_maps_built = false;       ///< LEAN moment maps (only with a normal map)
-    bool env_distribution_built = false;  ///< env importance distribution (only with an environment)
-    bool truth_rendered = false;          ///< the truth was rendered (a cache miss)
-    bool truth_cached = false;            ///< the truth came from the cache
-    std::vector<std::string> rows;        ///< every row sampled, "engine label"
+    bool moment_maps_built = false;  ///< LEAN moment maps (only with a normal map)
+    bool env_distribution_built =
+        false;                      ///< env importance distribution (only with an environment)
+    bool truth_rendered = false;    ///< the truth was rendered (a cache miss)
+    bool truth_cached = false;      ///< the truth came from the cache
+    std::vector<std::string> rows;  ///< every row sampled, "engine label"
 
     /// Adds seconds to the stage (created at the end on first use); detail replaces the old.
     void add(const std::string& stage, double seconds, const std::string& detail = "");
@@ -47,7 +48,7 @@ constexpr int kNumBands = 3;
 constexpr const char* kBandNames[kNumBands] = {"near", "mid", "far"};
 
 class PreparedScene {
-public:
+  public:
     /// Builds the texture (generated or loaded), its pyramid, the geometry, the requests
     /// and their classes; a normal map's moment maps and an environment's distribution
     /// only when the scene has them. Records each stage in rec.
@@ -72,7 +73,7 @@ public:
     /// Channels compared against the truth (RGB, fewer for a 1- or 2-channel texture).
     int compared_channels() const noexcept;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

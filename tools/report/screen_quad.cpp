@@ -9,8 +9,9 @@ namespace batchtex::scene {
 namespace {
 
 class ScreenQuad : public CameraGeometry<ScreenQuad> {
-public:
-    ScreenQuad(const SceneDesc& sc, int tex_w, int tex_h) : CameraGeometry<ScreenQuad>(sc.width, sc.height) {
+  public:
+    ScreenQuad(const SceneDesc& sc, int tex_w, int tex_h)
+        : CameraGeometry<ScreenQuad>(sc.width, sc.height) {
         const GeometryDesc& g = sc.geometry;
         if (!(g.texels_per_pixel > 0)) throw Error("geometry.texels_per_pixel: must be > 0");
         const double r = g.texture_rotation_deg * kPi / 180.0;
@@ -35,7 +36,7 @@ public:
     bool normal_at(double, double, double*) const { return false; }
     const Camera* camera() const { return nullptr; }
 
-private:
+  private:
     double ks_ = 1, kt_ = 1, c_ = 1, sn_ = 0, s0_ = 0.5, t0_ = 0.5;
 };
 

@@ -8,9 +8,10 @@ namespace batchtex::scene {
 namespace {
 
 class Sphere : public CameraGeometry<Sphere> {
-public:
+  public:
     explicit Sphere(const SceneDesc& sc)
-        : CameraGeometry<Sphere>(sc.width, sc.height), cam_(Camera::from(sc.camera, sc.width, sc.height)) {
+        : CameraGeometry<Sphere>(sc.width, sc.height),
+          cam_(Camera::from(sc.camera, sc.width, sc.height)) {
         const GeometryDesc& g = sc.geometry;
         if (!(g.radius > 0)) throw Error("geometry.radius: must be > 0");
         center_ = vec(g.center);
@@ -32,7 +33,7 @@ public:
     }
     const Camera* camera() const { return &cam_; }
 
-private:
+  private:
     template <class T>
     bool hit(const T& x, const T& y, T& s, T& t, T& dist, T n[3]) const {
         const Vec3<T> d = cam_.dir(x, y);

@@ -7,8 +7,8 @@
 #include <cstdio>
 
 #include "base/parallel.h"
-#include "report/pixel_filter.h"
 #include "reference/reference.h"
+#include "report/pixel_filter.h"
 
 namespace batchtex {
 
@@ -37,7 +37,8 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
             for (int x = 0; x < w; ++x) {
                 double acc[4] = {0, 0, 0, 0};
                 const double wsum = reference::for_each_subsample(
-                    strata, opt.seed, x, y, w, opt.sigma, opt.radius, [&](double dx, double dy, double wt) {
+                    strata, opt.seed, x, y, w, opt.sigma, opt.radius,
+                    [&](double dx, double dy, double wt) {
                         double s, t;
                         float v[4];
                         if (scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "batchtex/image.h"
+
 #include "report/scene.h"
 
 namespace batchtex {
