@@ -104,6 +104,14 @@ add_test(NAME batchtex_layering_guard
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(batchtex_layering_guard PROPERTIES LABELS guard)
 
+# Every C++ file as .clang-format has it (cmake/check_format.cmake lists the ones that
+# differ and the command that fixes them).
+find_program(BATCHTEX_CLANG_FORMAT NAMES clang-format-14 clang-format)
+add_test(NAME batchtex_format_guard
+  COMMAND ${CMAKE_COMMAND} "-DCLANG_FORMAT=${BATCHTEX_CLANG_FORMAT}" -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -P ${PROJECT_SOURCE_DIR}/cmake/check_format.cmake)
+set_tests_properties(batchtex_format_guard PROPERTIES LABELS guard)
+
 # Install the build, then build and run a find_package(batchtex) consumer against it.
 add_test(NAME batchtex_install_consumer
   COMMAND ${CMAKE_COMMAND} -DBATCHTEX_BUILD_DIR=${PROJECT_BINARY_DIR}
