@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 # Fails if a weak (inline, template) symbol is defined both in a per-ISA kernel object and in
 # another ISA's object or the baseline objects: the linker keeps one copy for every caller,
 # possibly one built with AVX-512 flags, and baseline code then runs AVX-512 instructions
-# (SIGILL on older CPUs; see style-ecosystem-anchors.md A9 #1, embree's CheckGlobals).
+# (SIGILL on older CPUs; embree checks its objects the same way).
 # Usage: cmake -DNM=nm "-DBASELINE=a.o;b.o" "-DISA_OBJECTS=sse4.o;avx2.o;avx512.o" -P this
 function(weak_symbols out)
   set(all "")

@@ -71,7 +71,7 @@ int cmd_report(const std::vector<std::string>& argv) {
             "class\n"
             "  and distance band). Writes DIR/report.md, report.csv, pareto.png, index.html, each\n"
             "  row's image and error heatmap; the truth is cached in DIR by a hash of the scene.\n"
-            "  Scene files: tools/scenes/*.json, schema in README.md.\n"
+            "  Scene files: tools/scenes/*.json, schema in docs/scene-files.md.\n"
             "  -o DIR            output folder (default batchtex-report)\n"
             "  --compare oiio    add OpenImageIO TextureSystem's modes as rows\n"
             "  --repeat N        timed runs per row (default: the scene's, 5)\n"

@@ -14,7 +14,8 @@
 #include "batchtex/footprint.h"
 
 namespace batchtex::fpm {
-// Internal linkage: per-ISA TUs must not share (merge) instantiations (A9 #1).
+// Internal linkage: per-ISA TUs must not share (merge) instantiations: the linker would keep
+// one copy, compiled with some ISA's flags, for every caller.
 namespace {
 
 /// Jacobian entries are scaled by the largest before squaring; a largest entry below this

@@ -33,11 +33,11 @@
 //   normal_map       { type: "bumps" (size: 512, seed: 1) | "file" (path, flip_y: false),
 //                      roughness: 0.05, f0: 0.9, light_direction: [0, 0.25, 1] (toward
 //                      the light, y > 0), irradiance: 0.25 }
-//                      LEAN shading (issue 5); only on an infinite_plane seen by a pitch
+//                      LEAN shading; only on an infinite_plane seen by a pitch
 //                      camera at [0, h, 0]
 //   environment      { type: "sky" (width: 512, sun: 1000, sun_size_deg: 2) | "file"
 //                      (path: a lat-long or cube map), samples: 16, intensity: 1 }
-//                      image-based lighting (issue 4)
+//                      image-based lighting
 //   truth            { samples: 512, seed: 1 }
 //   timing           { repeat: 5 }   timing runs per row; the median is reported
 //   runs             [ "point", "ewa", "auto:ewa",

@@ -77,7 +77,7 @@ struct TextureDesc {
     bool linearize_srgb = true;
 };
 
-/// LEAN shading (issue 5): the bumps filter into roughness. The LEAN scene is the ground
+/// LEAN shading: the bumps filter into roughness. The LEAN scene is the ground
 /// plane (geometry infinite_plane, camera given by height and pitch) under a directional
 /// light; its rows are each run's filter with naive filtered normals and with LEAN.
 struct NormalMapDesc {
@@ -92,7 +92,7 @@ struct NormalMapDesc {
     double irradiance = 0.25;
 };
 
-/// Image-based lighting (issue 4): the environment is the background (filtered lookups
+/// Image-based lighting: the environment is the background (filtered lookups
 /// by direction) and lights the geometry through importance sampling.
 struct EnvironmentDesc {
     std::string type = "sky";  ///< "sky" (procedural: gradient, ground, sun) or "file"

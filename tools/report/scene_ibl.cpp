@@ -1,4 +1,4 @@
-// The IBL rows of a scene with an environment (issue 4): the environment is the
+// The IBL rows of a scene with an environment: the environment is the
 // background, looked up by direction with each run's filter, and lights the geometry
 // (Lambertian, albedo from the texture with the same filter) through importance-sampled
 // irradiance, through env_sampling.h (EnvDistribution) and EnvMap::lookup.

@@ -1,6 +1,6 @@
 // The LEAN rows of a scene with a normal map: each run's filter on naive filtered normals
 // and through LEAN moment maps, against a supersampled truth of the shading, through
-// lean_scene.h (issue 5).
+// lean_scene.h.
 #include <chrono>
 
 #include "batchtex/lean.h"

@@ -119,7 +119,7 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
 RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpec& run, int repeat,
                        bool progress, SceneRecord& rec);
 
-/// The rows of a scene with a normal map (LEAN, issue 5): for each run, "naive FILTER"
+/// The rows of a scene with a normal map (LEAN): for each run, "naive FILTER"
 /// (filtered normals, renormalised) and "lean FILTER" (LEAN moment maps), scored against a
 /// supersampled truth of the shading, which `truth` holds. Builds the moment maps
 /// (rec.moment_maps_built). Throws Error where the build has no LEAN.
@@ -129,7 +129,7 @@ struct LeanRows {
 };
 LeanRows run_lean_rows(const PreparedScene& sc, int repeat, bool progress, SceneRecord& rec);
 
-/// The rows of a scene with an environment (IBL, issue 4): for each run, "ibl FILTER": the
+/// The rows of a scene with an environment (IBL): for each run, "ibl FILTER": the
 /// background is the environment looked up by camera ray with the run's filter, the
 /// geometry is Lambertian with the texture (same filter) as albedo, lit by irradiance from
 /// `environment.samples` importance samples per pixel. The truth (`truth`): the albedo
