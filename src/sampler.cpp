@@ -122,6 +122,8 @@ class Runner {
             a.result = out;
             a.n = stride;
             table_->run[int(o.filter)](a, begin, end);
+            if (o.filter == Filter::Bicubic || o.filter == Filter::Aniso || o.filter == Filter::EWA)
+                redo_non_finite(o, in, begin, end, out, stride);
             return;
         }
         const FilterFn fn = reference_filter(o.filter);
@@ -132,6 +134,28 @@ class Runner {
                     texel);
             for (int c = 0; c < nchannels_; ++c)
                 out[size_t(c) * stride + i] = c < tex_nc ? texel[c] : o.fill;
+        }
+    }
+
+    /// The kernels sum weighted texels in float, the reference in double: finite texels
+    /// near FLT_MAX can overflow a kernel's sum (up to hundreds of weights for ewa, 32
+    /// probes for aniso, 16 taps with negative lobes for bicubic) where the reference's
+    /// stays in range. A request whose kernel result is not finite is redone by the
+    /// reference, so every path gives the reference's result there (Inf and NaN texels
+    /// included). Bilinear, trilinear and point weights are convex, so they cannot overflow.
+    void redo_non_finite(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end,
+                         float* out, size_t stride) const {
+        const int nc = std::min(nchannels_, tex_.nchannels());
+        const FilterFn fn = reference_filter(o.filter);
+        float texel[4];
+        for (size_t i = begin; i != end; ++i) {
+            bool finite = true;
+            for (int c = 0; c < nc; ++c)
+                finite = finite && std::isfinite(out[size_t(c) * stride + i]);
+            if (finite) continue;
+            run_one(fn, tex_, o, {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]},
+                    texel);
+            for (int c = 0; c < nc; ++c) out[size_t(c) * stride + i] = texel[c];
         }
     }
 

@@ -113,6 +113,32 @@ TEST_CASE("hard inputs: degenerate Jacobians give finite, in-range results" *
             }
 }
 
+TEST_CASE("hard inputs: texels near FLT_MAX give the reference's finite result on every path") {
+    // The kernels sum weighted texels in float, the reference in double: a constant 3e38
+    // under ewa's hundreds of weights, aniso's probes or bicubic's lobes overflowed the
+    // float sum to Inf (a fuzz finding). Every path must give the reference's 3e38.
+    const float big = 3e38f;
+    const MipPyramid tex(test::constant_image(33, 17, 2, std::vector<float>{big, -big}.data()));
+    for (Filter f : {Filter::Bicubic, Filter::Aniso, Filter::EWA}) {
+        TextureOpt o;
+        o.filter = f;
+        o.mipmap = false;
+        o.lod_bias = -3.0f;
+        for (Isa isa : supported_isas()) {
+            const std::string what = std::string(filter_name(f)) + " " + isa_name(isa);
+            CAPTURE(what);
+            float s = 0.41f, t = 0.37f, dsdx = 0.3f, dtdx = 0.1f, dsdy = -0.05f, dtdy = 0.2f;
+            float out[2];
+            sample(tex, o, SampleRequests{&s, &t, &dsdx, &dtdx, &dsdy, &dtdy, 1}, 2, out,
+                   SampleConfig{1, isa});
+            CHECK(std::isfinite(out[0]));
+            CHECK(std::isfinite(out[1]));
+            CHECK(std::abs(out[0] - big) <= 1e-5f * big);
+            CHECK(std::abs(out[1] + big) <= 1e-5f * big);
+        }
+    }
+}
+
 TEST_CASE("hard inputs: bicubic overshoots a step edge by 2/27 and any texels by at most 9/32") {
     // The bounds reference/bicubic.cpp states (and the 0.3 slack above relies on), on every
     // code path: a 0 -> 1 step along s, sampled finely across it, and the 4x4 pattern that

@@ -64,15 +64,17 @@ void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float
     // Major axis in s, t units, scaled to the probe span.
     const float span_s = e.dir_u * e.major * span / float(w);
     const float span_t = e.dir_v * e.major * span / float(h);
-    float acc[4] = {0, 0, 0, 0}, probe[4], wsum = 0;
+    // The sum in double, as ewa's: finite probes near FLT_MAX must not overflow it.
+    double acc[4] = {0, 0, 0, 0}, wsum = 0;
+    float probe[4];
     for (int i = 0; i < n; ++i) {
         const float x = (float(i) + 0.5f) / float(n) - 0.5f;
         trilinear_at(tex, level, frac, s + x * span_s, t + x * span_t, opt, probe);
         const float wt = std::exp(-8.0f * x * x);
-        for (int c = 0; c < nc; ++c) acc[c] += wt * probe[c];
+        for (int c = 0; c < nc; ++c) acc[c] += double(wt) * probe[c];
         wsum += wt;
     }
-    for (int c = 0; c < nc; ++c) out[c] = acc[c] / wsum;
+    for (int c = 0; c < nc; ++c) out[c] = float(acc[c] / wsum);
 }
 
 }  // namespace batchtex::reference
