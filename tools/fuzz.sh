@@ -5,6 +5,10 @@
 # targets at once as there are cores. A crash, a leak, a broken invariant, a unit slower
 # than 10 s or more than 2 GB resident fails the run; the input is saved under
 # build-asan/fuzz/artifacts/.
+# The seed is fixed (BATCHTEX_FUZZ_SEED, default 1), so a run repeats the same inputs in the
+# same order: on a slower machine it runs a prefix of them, and a CI run cannot fail on a
+# finding that an earlier run of the same commit did not see. BATCHTEX_FUZZ_SEED=0 lets
+# libFuzzer pick a seed, for exploring (docs/robustness.md).
 #   tools/fuzz.sh [SECONDS]        BATCHTEX_SKIP_FUZZ=1 skips it.
 # Longer runs: docs/robustness.md.
 set -euo pipefail
@@ -29,12 +33,12 @@ run_target() {
   mkdir -p "$corpus" "$artifacts"
   cp -n "$root/tests/fuzz/corpus/$target/"* "$corpus/" 2>/dev/null || true
   [ -d "$root/tests/fuzz/regressions/$target" ] && cp -n "$root/tests/fuzz/regressions/$target/"* "$corpus/" 2>/dev/null || true
-  (cd "$work" && "$build/tests/fuzz/batchtex_fuzz_$target" -max_total_time="$seconds" -timeout=10 \
+  (cd "$work" && "$build/tests/fuzz/batchtex_fuzz_$target" -max_total_time="$seconds" -seed="${BATCHTEX_FUZZ_SEED:-1}" -timeout=10 \
      -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/" "$corpus") \
     >"$work/fuzz-$target.log" 2>&1
 }
 mkdir -p "$work"
-echo "fuzz: ${targets[*]}, ${seconds} s each, $(nproc) at a time"
+echo "fuzz: ${targets[*]}, ${seconds} s each, $(nproc) at a time, seed ${BATCHTEX_FUZZ_SEED:-1}"
 # Success is judged from each log's final "Done N runs" line below.
 running=0
 for target in "${targets[@]}"; do

@@ -51,6 +51,9 @@ float tolerance(Filter f) {
     }
 }
 
+// ewa's kernel-vs-reference tolerance for footprints wider than the texture (see below).
+constexpr float kEwaWrappedTolerance = 1e-3f;
+
 bool same_bits(float a, float b) {
     return std::memcmp(&a, &b, 4) == 0 || (std::isnan(a) && std::isnan(b));
 }
@@ -115,7 +118,9 @@ std::string sample_input(const uint8_t* data, size_t size) {
         finite_texels = finite_texels && std::isfinite(v);
         lo = std::min(lo, v), hi = std::max(hi, v);
     }
-    if (opt.swrap == Wrap::Black || opt.twrap == Wrap::Black) lo = std::min(lo, 0.0f);
+    // Black wrap blends in zeros: 0 is in range whatever the texels' signs.
+    if (opt.swrap == Wrap::Black || opt.twrap == Wrap::Black)
+        lo = std::min(lo, 0.0f), hi = std::max(hi, 0.0f);
     const float range = hi - lo, scale = 1.0f + std::max(std::abs(lo), std::abs(hi));
     const float slack = (opt.filter == Filter::Bicubic ? 0.5f * range : 0.0f) + 1e-5f * scale;
 
@@ -147,10 +152,17 @@ std::string sample_input(const uint8_t* data, size_t size) {
                     return why.str() + "outside the texels' range or not finite";
                 if (!ref.empty() && texel_mode != 2) {
                     const float b = ref[size_t(ch) * n + i];
+                    // A footprint wider than the whole texture wraps around it: ewa then
+                    // sums up to its axis caps' worth of texels (hundreds of thousands), in
+                    // float in the kernels and in double in the reference.
+                    float widest = 0.0f;
+                    for (int k = 2; k < 6; ++k) widest = std::max(widest, std::abs(req[k][i]));
+                    const bool wraps = !(widest <= 1.0f);
+                    const float tol = opt.filter == Filter::EWA && wraps ? kEwaWrappedTolerance
+                                                                         : tolerance(opt.filter);
                     const bool ok = std::isnan(b)
                                         ? std::isnan(v)
-                                        : std::abs(double(v) - b) <=
-                                              tolerance(opt.filter) * scale * (1.0 + 1e-3);
+                                        : std::abs(double(v) - b) <= tol * scale * (1.0 + 1e-3);
                     if (!ok) {
                         why << "the scalar reference gives " << b;
                         return why.str();
