@@ -16,6 +16,7 @@
 #include "batchtex/batchtex.h"
 
 #include "base/rng.h"
+#include "kernel_tolerance.h"
 
 namespace batchtex::test {
 
@@ -116,18 +117,6 @@ inline int run(const std::string& cmd) {
 /// A path quoted for the shell.
 inline std::string q(const std::string& s) {
     return "'" + s + "'";
-}
-
-/// The kernels' stated tolerance against the scalar reference, relative to 1 + |ref|.
-inline float kernel_tolerance(Filter f) {
-    switch (f) {
-        case Filter::Point:
-            return 0.0f;
-        case Filter::EWA:
-            return 2e-5f;
-        default:
-            return 4e-6f;
-    }
 }
 
 }  // namespace batchtex::test

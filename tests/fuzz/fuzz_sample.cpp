@@ -13,6 +13,7 @@
 
 #include "batchtex/batchtex.h"
 
+#include "../kernel_tolerance.h"
 #include "fuzz_targets.h"
 
 namespace batchtex::fuzz {
@@ -39,17 +40,6 @@ class Reader {
     const uint8_t* d_;
     size_t n_, pos_ = 0;
 };
-
-float tolerance(Filter f) {
-    switch (f) {
-        case Filter::Point:
-            return 0.0f;
-        case Filter::EWA:
-            return 2e-5f;
-        default:
-            return 4e-6f;
-    }
-}
 
 // ewa's kernel-vs-reference tolerance for footprints wider than the texture (see below).
 constexpr float kEwaWrappedTolerance = 1e-3f;
@@ -158,8 +148,9 @@ std::string sample_input(const uint8_t* data, size_t size) {
                     float widest = 0.0f;
                     for (int k = 2; k < 6; ++k) widest = std::max(widest, std::abs(req[k][i]));
                     const bool wraps = !(widest <= 1.0f);
-                    const float tol = opt.filter == Filter::EWA && wraps ? kEwaWrappedTolerance
-                                                                         : tolerance(opt.filter);
+                    const float tol = opt.filter == Filter::EWA && wraps
+                                          ? kEwaWrappedTolerance
+                                          : test::kernel_tolerance(opt.filter);
                     const bool ok = std::isnan(b)
                                         ? std::isnan(v)
                                         : std::abs(double(v) - b) <= tol * scale * (1.0 + 1e-3);
