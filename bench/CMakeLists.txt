@@ -5,7 +5,7 @@ add_executable(batchtex_bench
   bench_env.cpp
   bench_env_lookup.cpp
 )
-target_link_libraries(batchtex_bench PRIVATE batchtex_report batchtex::batchtex batchtex_oiio_texture benchmark::benchmark
+target_link_libraries(batchtex_bench PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture benchmark::benchmark
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
 # The roofline probe calls the kernel tables directly.
 target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -14,5 +14,5 @@ target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 # LEAN: lobe lookups and the NDF/BRDF kernels (a separate executable: no workload files).
 add_executable(batchtex_bench_lean bench_lean.cpp)
-target_link_libraries(batchtex_bench_lean PRIVATE batchtex_report batchtex::batchtex benchmark::benchmark batchtex_warnings)
+target_link_libraries(batchtex_bench_lean PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)
 target_include_directories(batchtex_bench_lean PRIVATE ${PROJECT_SOURCE_DIR}/src)

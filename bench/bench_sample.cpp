@@ -21,8 +21,8 @@
 
 #include "base/rng.h"
 #include "hard_inputs_table.h"
-#include "kernels/kernel_table.h"
-#include "oiio_texture.h"
+#include "kernels/kernels.h"
+#include "report/oiio_texture.h"
 #include "workloads.h"
 
 using namespace batchtex;
@@ -129,7 +129,7 @@ const std::vector<int32_t>& trilinear_offsets(const Workload* w) {
 }
 
 void bm_roofline(benchmark::State& st, const Workload* w, Isa isa, bool gather) {
-    const detail::KernelTable* table = detail::kernel_table_for(isa);
+    const detail::KernelTable* table = detail::kernels_for(isa)->texture;
     const std::vector<int32_t>& off = trilinear_offsets(w);
     float sum[4];
     for (auto _ : st) {

@@ -5,8 +5,8 @@
 #include <sys/stat.h>
 
 #include "base/rng.h"
-#include "oiio_texture.h"
 #include "report/metrics.h"
+#include "report/oiio_texture.h"
 #include "report/truth.h"
 
 namespace batchtex::bench {

@@ -63,9 +63,9 @@ function(layer_of rel out)
 endfunction()
 
 # Where the build finds an include: beside the includer, then the include directories
-# the targets use (src/, include/, tools/ for the report harness, bench/ for the OIIO
-# adapter, tests/ for the benchmarks' hard-input table); "batchtex/..." not in the tree is a
-# generated public header.
+# the targets use (src/, include/, tools/ for the report harness, bench/, tests/ for the
+# benchmarks' hard-input table); "batchtex/..." not in the tree is a generated public
+# header, and a header with a template cmake/NAME.in is generated into the build's src/.
 function(resolve dir inc out)
   foreach(base IN ITEMS "${dir}" src include tools bench tests)
     set(p "${base}/${inc}")
@@ -75,8 +75,11 @@ function(resolve dir inc out)
       return()
     endif()
   endforeach()
+  cmake_path(GET inc FILENAME name)
   if(inc MATCHES "^batchtex/")
     set(${out} "include/${inc}" PARENT_SCOPE)
+  elseif(EXISTS "${SOURCE_DIR}/cmake/${name}.in")
+    set(${out} "src/${inc}" PARENT_SCOPE)  # generated into the build's src/ (cmake/*.h.in)
   else()
     set(${out} "" PARENT_SCOPE)
   endif()

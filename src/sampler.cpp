@@ -11,7 +11,7 @@
 #include "base/footprint_math.h"
 #include "base/isa_check.h"
 #include "base/parallel.h"
-#include "kernels/kernel_table.h"
+#include "kernels/kernels.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
 
@@ -79,12 +79,17 @@ Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
 
 namespace {
 
+const detail::KernelTable* texture_kernels_for(Isa isa) noexcept {
+    const detail::Kernels* k = detail::kernels_for(isa);
+    return k ? k->texture : nullptr;
+}
+
 // Runs requests [begin, end) of `in` through one filter with options `o`, writing
 // out[c * stride + i]: the kernels of one ISA, or the scalar reference.
 class Runner {
   public:
     Runner(const MipPyramid& tex, const SampleConfig& config, Isa isa, int nchannels)
-        : tex_(tex), table_(detail::kernel_table_for(isa)), nchannels_(nchannels) {
+        : tex_(tex), table_(texture_kernels_for(isa)), nchannels_(nchannels) {
         args_.data = tex.data();
         args_.nlevels = tex.nlevels();
         args_.nchannels = tex.nchannels();

@@ -26,7 +26,7 @@ set(BATCHTEX_TEST_SOURCES
 )
 # doctest's main, compiled once for both test binaries.
 add_library(batchtex_test_main OBJECT test_main.cpp)
-target_link_libraries(batchtex_test_main PRIVATE doctest::doctest batchtex::batchtex batchtex_warnings)
+target_link_libraries(batchtex_test_main PRIVATE doctest::doctest batchtex_internal batchtex_warnings)
 
 add_executable(batchtex_tests
   ${BATCHTEX_TEST_SOURCES}
@@ -35,7 +35,7 @@ add_executable(batchtex_tests
   fuzz/fuzz_scene.cpp
   fuzz/fuzz_env.cpp
 )
-target_link_libraries(batchtex_tests PRIVATE batchtex_test_main batchtex_report batchtex::batchtex doctest::doctest
+target_link_libraries(batchtex_tests PRIVATE batchtex_test_main batchtex_report batchtex_internal doctest::doctest
   OpenImageIO::OpenImageIO batchtex_warnings)
 target_include_directories(batchtex_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # The headers every test file parses, parsed once.
@@ -70,7 +70,7 @@ set_tests_properties(batchtex_tests.full PROPERTIES LABELS full TIMEOUT 3600
 # so that the ThreadSanitizer stage of tools/test.sh builds only this. The other stages
 # run it through ctest too.
 add_executable(batchtex_tsan_tests concurrency_test.cpp)
-target_link_libraries(batchtex_tsan_tests PRIVATE batchtex_test_main batchtex::batchtex doctest::doctest
+target_link_libraries(batchtex_tsan_tests PRIVATE batchtex_test_main batchtex_internal doctest::doctest
   batchtex_warnings)
 target_include_directories(batchtex_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(batchtex_tsan_tests PRIVATE BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
@@ -82,7 +82,7 @@ set_tests_properties(batchtex_tsan_tests PROPERTIES LABELS suite)
 # themselves) run again with BATCHTEX_ISA forced to each lower path, simdjson style. A
 # forced ISA at or above the CPU's best repeats the default run, so the binary skips it
 # (exit 77, BATCHTEX_TEST_SKIP_BEST).
-foreach(isa scalar sse4 avx2 avx512)
+foreach(isa scalar ${BATCHTEX_ISAS})
   add_test(NAME batchtex_tests_isa_${isa} COMMAND batchtex_tests -ts=isa ${_skip_full})
   set_tests_properties(batchtex_tests_isa_${isa} PROPERTIES
     ENVIRONMENT "BATCHTEX_ISA=${isa};BATCHTEX_TEST_SKIP_BEST=1" SKIP_RETURN_CODE 77
@@ -119,3 +119,10 @@ add_test(NAME batchtex_install_consumer
           "-DGENERATOR=${CMAKE_GENERATOR}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(batchtex_install_consumer PROPERTIES LABELS install TIMEOUT 600)
+
+# Only the public API is default-visible in the library's objects (what a shared build exports).
+set(_lib_objects $<TARGET_OBJECTS:batchtex_core> $<TARGET_OBJECTS:batchtex_reference> ${_isa_objects})
+add_test(NAME batchtex_export_guard
+  COMMAND ${CMAKE_COMMAND} -DREADELF=${CMAKE_READELF} -DCXXFILT=c++filt "-DOBJECTS=${_lib_objects}"
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_exports.cmake)
+set_tests_properties(batchtex_export_guard PROPERTIES LABELS guard)

@@ -19,7 +19,7 @@
 #include "batchtex/env_sampling.h"
 
 #include "env/env_impl.h"
-#include "kernels/env_kernels.h"
+#include "kernels/kernels.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -1028,8 +1028,8 @@ TEST_CASE("envsample: vector sin, cos and atan2 accuracy on every ISA") {
         for (float u : {0.0f, -0.0f, 1.0f, -1.0f}) ya.push_back(v), xa.push_back(u);
     r.resize(ya.size());
     for (Isa isa : supported_isas()) {
-        const detail::EnvKernels* k = detail::env_kernels_for(isa);
-        if (!k) continue;
+        if (!detail::kernels_for(isa)) continue;  // scalar: no vector trig
+        const detail::EnvKernels* k = detail::kernels_for(isa)->env;
         k->sincos(x.data(), s.data(), c.data(), x.size());
         double es = 0, ec = 0, ea = 0;
         for (size_t i = 0; i < x.size(); ++i) {

@@ -256,11 +256,13 @@ TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc
         };
         const bool avx512 = has("avx512f") && has("avx512bw") && has("avx512dq") &&
                             has("avx512vl") && has("avx512cd");
-        const bool avx2 = has("avx2") && has("fma");
-        const Isa expect = avx512 && avx2  ? Isa::AVX512
-                           : avx2          ? Isa::AVX2
-                           : has("sse4_2") ? Isa::SSE4
-                                           : Isa::Scalar;
+        // cmake/isas.cmake's features, in /proc/cpuinfo's names (bmi is bmi1 there).
+        const bool avx2 = has("avx2") && has("fma") && has("bmi1") && has("bmi2");
+        const bool sse4 = has("sse4_2") && has("popcnt");
+        const Isa expect = avx512 && avx2 ? Isa::AVX512
+                           : avx2         ? Isa::AVX2
+                           : sse4         ? Isa::SSE4
+                                          : Isa::Scalar;
         CHECK(detected_isa() == expect);
     }
 }

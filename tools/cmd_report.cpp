@@ -7,7 +7,7 @@
 #include "batchtex/batchtex.h"
 
 #include "cli.h"
-#include "oiio_texture.h"
+#include "report/oiio_texture.h"
 #include "report/scene_file.h"
 #include "report/scene_run.h"
 #include "report/truth.h"

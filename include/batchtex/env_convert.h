@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "batchtex/envmap.h"
+#include "batchtex/export.h"
 #include "batchtex/image.h"
 
 namespace batchtex {
@@ -36,14 +37,14 @@ enum class EnvFormat {
     Angular
 };
 
-const char* env_format_name(EnvFormat f) noexcept;
+BATCHTEX_API const char* env_format_name(EnvFormat f) noexcept;
 /// Throws Error naming the value and the accepted names.
-EnvFormat parse_env_format(std::string_view name);
-bool is_cube_format(EnvFormat f) noexcept;
-bool is_disc_format(EnvFormat f) noexcept;
+BATCHTEX_API EnvFormat parse_env_format(std::string_view name);
+BATCHTEX_API bool is_cube_format(EnvFormat f) noexcept;
+BATCHTEX_API bool is_disc_format(EnvFormat f) noexcept;
 
 /// An environment in any layout: an EnvMap (lat-long or cube) or a disc image.
-struct EnvImage {
+struct BATCHTEX_API EnvImage {
     EnvFormat format = EnvFormat::LatLong;  ///< LatLong, a cube format, or a disc format
     EnvMap map;                             ///< lat-long and cube formats
     MipPyramid disc;                        ///< disc formats (square)
@@ -64,32 +65,34 @@ struct EnvImage {
 /// The layout an image's size implies: 2:1 and any size not listed -> latlong, 4:3 ->
 /// hcross, 3:4 -> vcross, 6:1 -> hstrip, 1:6 -> vstrip; square is ambiguous (a disc
 /// layout or a square lat-long) and throws Error asking for the layout, naming the file.
-EnvFormat detect_env_format(int width, int height, const std::string& filename);
+BATCHTEX_API EnvFormat detect_env_format(int width, int height, const std::string& filename);
 
 /// Loads an environment in `fmt` (Auto: a filename with '%' is CubeFiles, else from the
 /// aspect ratio). Throws Error naming the file and the problem (unreadable, a size that
 /// does not fit the layout, mismatched cube faces).
-EnvImage load_env(const std::string& filename, EnvFormat fmt = EnvFormat::Auto,
-                  const LoadOptions& opt = {});
+BATCHTEX_API EnvImage load_env(const std::string& filename, EnvFormat fmt = EnvFormat::Auto,
+                               const LoadOptions& opt = {});
 /// As load_env for lat-long and cube layouts. A disc layout is resampled to a lat-long
 /// map of 2N x N (N the disc's size) with ewa.
-EnvMap load_envmap(const std::string& filename, EnvFormat fmt = EnvFormat::Auto,
-                   const LoadOptions& opt = {});
+BATCHTEX_API EnvMap load_envmap(const std::string& filename, EnvFormat fmt = EnvFormat::Auto,
+                                const LoadOptions& opt = {});
 
 /// Writes in `fmt` (Auto: env.format). A cube map can be written in every cube format,
 /// a lat-long map only as latlong, a disc image only in its own format: use convert_env
 /// first to change layout. CubeFiles needs a '%' in the filename.
-void write_env(const std::string& filename, const EnvImage& env, EnvFormat fmt = EnvFormat::Auto);
+BATCHTEX_API void write_env(const std::string& filename, const EnvImage& env,
+                            EnvFormat fmt = EnvFormat::Auto);
 
 /// A cube map packed into one image of a cross or strip layout, and back (Error naming
 /// `filename` when the image's size does not fit).
-Image pack_cube(const EnvMap& cube, EnvFormat fmt);
-std::array<Image, 6> unpack_cube(const Image& img, EnvFormat fmt, const std::string& filename);
+BATCHTEX_API Image pack_cube(const EnvMap& cube, EnvFormat fmt);
+BATCHTEX_API std::array<Image, 6> unpack_cube(const Image& img, EnvFormat fmt,
+                                              const std::string& filename);
 
 /// The default output size of a conversion: cube face n = W / 4 from lat-long W, 2N / 4
 /// from a disc N; lat-long W = 4n from a cube n, 2N from a disc N (height W / 2); disc
 /// N = H from a lat-long H, 2n from a cube n.
-int default_env_size(const EnvImage& in, EnvFormat to);
+BATCHTEX_API int default_env_size(const EnvImage& in, EnvFormat to);
 
 /// Resamples `in` to layout `to` (size: lat-long width; cube face; disc diameter; <= 0:
 /// default_env_size; latlong_height <= 0: width / 2). Every output texel's direction and
@@ -97,11 +100,11 @@ int default_env_size(const EnvImage& in, EnvFormat to);
 /// step) go through in.lookup() with opt. Disc pixels outside the disc are 0, except a
 /// ring of 3 pixels past the rim, which holds the rim's value (so partial rim pixels and
 /// footprints reaching past the rim see the rim's radiance, not black).
-EnvImage convert_env(const EnvImage& in, EnvFormat to, int size, const TextureOpt& opt,
-                     const SampleConfig& config = {}, int latlong_height = 0);
+BATCHTEX_API EnvImage convert_env(const EnvImage& in, EnvFormat to, int size, const TextureOpt& opt,
+                                  const SampleConfig& config = {}, int latlong_height = 0);
 
 /// Differences between two environments of the same layout and size.
-struct EnvDifference {
+struct BATCHTEX_API EnvDifference {
     double rmse = 0;      ///< solid-angle-weighted RMS difference over all channels
     double mean = 0;      ///< solid-angle-weighted mean of `a` over all channels
     double rel_rmse = 0;  ///< rmse / mean
@@ -109,6 +112,7 @@ struct EnvDifference {
 };
 /// Counts only texels whose centre direction is within max_angle (radians) of +z, e.g.
 /// to leave out the blind spot of a mirror ball round trip.
-EnvDifference compare_env(const EnvImage& a, const EnvImage& b, double max_angle = kPi);
+BATCHTEX_API EnvDifference compare_env(const EnvImage& a, const EnvImage& b,
+                                       double max_angle = kPi);
 
 }  // namespace batchtex

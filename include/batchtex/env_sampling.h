@@ -57,18 +57,19 @@
 #include <vector>
 
 #include "batchtex/envmap.h"
+#include "batchtex/export.h"
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 
 namespace batchtex {
 
 enum class EnvSampleMethod { Alias, Cdf };
-const char* env_method_name(EnvSampleMethod m) noexcept;
+BATCHTEX_API const char* env_method_name(EnvSampleMethod m) noexcept;
 /// "alias" or "cdf"; throws Error naming any other.
-EnvSampleMethod parse_env_method(std::string_view name);
+BATCHTEX_API EnvSampleMethod parse_env_method(std::string_view name);
 
 /// What the build found in the map (see the sanitisation rules above).
-struct EnvBuildStats {
+struct BATCHTEX_API EnvBuildStats {
     size_t pixels = 0;
     size_t nan = 0;       ///< pixels with a NaN in channels 0..2 (weight 0)
     size_t inf = 0;       ///< pixels with +Inf in channels 0..2 (clamped to FLT_MAX for the weight)
@@ -88,12 +89,12 @@ struct EnvBuildStats {
 /// combined with a technique that covers those directions (MIS), never on its own. A
 /// map with no pixel above its mean (constant) keeps the plain distribution
 /// (stats().compensated says which).
-struct EnvDistributionOptions {
+struct BATCHTEX_API EnvDistributionOptions {
     bool mis_compensation = false;
 };
 
 /// Inputs of sample(): n samples, four uniform words each (see above). All non-null.
-struct EnvSampleInput {
+struct BATCHTEX_API EnvSampleInput {
     const uint32_t* u0 = nullptr;
     const uint32_t* u1 = nullptr;
     const uint32_t* u2 = nullptr;
@@ -103,7 +104,7 @@ struct EnvSampleInput {
 
 /// Outputs of sample(), SoA, n entries each. dx, dy, dz (a unit direction) and pdf are
 /// required; r, g, b (the pixel's level-0 radiance) and pixel may be null (not written).
-struct EnvSampleOutput {
+struct BATCHTEX_API EnvSampleOutput {
     float* dx = nullptr;
     float* dy = nullptr;
     float* dz = nullptr;
@@ -114,7 +115,7 @@ struct EnvSampleOutput {
     uint32_t* pixel = nullptr;
 };
 
-struct EnvSampleConfig {
+struct BATCHTEX_API EnvSampleConfig {
     EnvSampleMethod method = EnvSampleMethod::Alias;
     int threads = 0;      ///< 0 = all cores
     Isa isa = Isa::Auto;  ///< Auto = active_isa(); an ISA the CPU lacks is an Error
@@ -124,7 +125,7 @@ struct EnvSampleConfig {
 /// (the EnvMap need not outlive it). 56 bytes per pixel for an RGB map: the alias entry
 /// (16: threshold, alias, both pdfs), the pdf (4), the radiance (12), the cdf method's
 /// conditional (8), and each pixel's probability and solid angle in double (16).
-class EnvDistribution {
+class BATCHTEX_API EnvDistribution {
   public:
     /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
     /// pixels.
@@ -175,23 +176,23 @@ class EnvDistribution {
 /// gradient above the horizon, grey ground below, and a sun of angular radius 0.5 degrees
 /// (at least the one pixel holding its centre; elevation 30 degrees, s = 0.3) whose
 /// radiance is 1e5 x the mean of the rest.
-Image builtin_sky(int width, int height);
+BATCHTEX_API Image builtin_sky(int width, int height);
 
 /// Named float channels of an image file, one value per pixel (e.g. dx, dy, dz of a
 /// direction file); any other channels are ignored. Throws Error naming the file and the
 /// missing channel.
-struct ChannelArrays {
+struct BATCHTEX_API ChannelArrays {
     int width = 0, height = 0;
     std::vector<std::vector<float>> channels;  ///< in the order asked for
 };
-ChannelArrays read_named_channels(const std::string& filename,
-                                  const std::vector<std::string>& names);
+BATCHTEX_API ChannelArrays read_named_channels(const std::string& filename,
+                                               const std::vector<std::string>& names);
 
 /// The alias method's split of two words (the scalar definition the reference uses and
 /// the kernels follow; exposed so tests can check it directly): with X = u0 * 2^32 + u1,
 /// index = X n >> 64 (in [0, n)) and coin = bits 32..63 of X n; the entry is kept when
 /// coin < threshold. X n >> 32 = u0 n + (u1 n >> 32) < 2^64 for n < 2^32.
-struct AliasSplit {
+struct BATCHTEX_API AliasSplit {
     uint32_t index;
     uint32_t coin;
 };

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "batchtex/direction.h"
+#include "batchtex/export.h"
 #include "batchtex/image.h"
 #include "batchtex/sampler.h"
 #include "batchtex/types.h"
@@ -19,7 +20,7 @@ enum class EnvLayout { LatLong, Cube };
 /// dRdx, dRdy)). Directions need not be unit length; the differentials are those of the
 /// same (unnormalised) vectors per pixel step in x and in y. Null differential arrays
 /// count as zero (a magnified lookup: bilinear on level 0).
-struct EnvRequests {
+struct BATCHTEX_API EnvRequests {
     const float* dir[3] = {};  ///< x, y, z of each direction
     const float* ddx[3] = {};  ///< dD/dx
     const float* ddy[3] = {};  ///< dD/dy
@@ -28,7 +29,7 @@ struct EnvRequests {
 
 /// Direction requests that own their arrays (as RequestArrays does for textures): dir,
 /// ddx, ddy in planes 0..2, 3..5, 6..8.
-struct EnvRequestArrays {
+struct BATCHTEX_API EnvRequestArrays {
     std::vector<float> v[9];
     EnvRequestArrays() = default;
     explicit EnvRequestArrays(size_t n) {
@@ -64,7 +65,7 @@ struct EnvRequestArrays {
 /// An environment map: one pyramid (lat-long, any width x height) or six (cube faces
 /// +x, -x, +y, -y, +z, -z, square and all the same size), each with the map's channels
 /// (1 to 4; radiance is channels 0..2, a 1- or 2-channel map is grey).
-class EnvMap {
+class BATCHTEX_API EnvMap {
   public:
     EnvMap() = default;
     /// Throws Error for an empty image.
@@ -132,6 +133,6 @@ class EnvMap {
     std::shared_ptr<Padded> padded_;
 };
 
-const char* env_layout_name(EnvLayout l) noexcept;
+BATCHTEX_API const char* env_layout_name(EnvLayout l) noexcept;
 
 }  // namespace batchtex

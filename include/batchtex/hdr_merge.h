@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "batchtex/export.h"
 #include "batchtex/image.h"
 #include "batchtex/types.h"
 
@@ -18,7 +19,7 @@ namespace batchtex {
 
 /// One exposure of a bracket: the integer codes exactly as stored (no sRGB decode, no
 /// rescaling), colour channels only (an alpha channel is dropped).
-struct Exposure {
+struct BATCHTEX_API Exposure {
     int width = 0;
     int height = 0;
     int nchannels = 0;            ///< colour channels, 1..4
@@ -38,16 +39,16 @@ struct Exposure {
 /// Loads one exposure with its codes as stored: the file must hold unsigned 8- or 16-bit
 /// integers (float, half or 32-bit data is an Error). time is EXIF ExposureTime (OIIO's
 /// "ExposureTime" attribute) when the file has one, else 0. Throws Error naming the file.
-Exposure load_exposure(const std::string& filename);
+BATCHTEX_API Exposure load_exposure(const std::string& filename);
 
 /// Writes an exposure's codes as they are (8- or 16-bit; PNG, TIFF, ...), with its time as
 /// the "ExposureTime" attribute when time > 0 (formats that carry EXIF keep it).
-void write_exposure(const std::string& filename, const Exposure& e);
+BATCHTEX_API void write_exposure(const std::string& filename, const Exposure& e);
 
 /// Parses one exposure time: "0.004", "1/250" or "4" (seconds). Throws Error naming it.
-double parse_exposure_time(const std::string& text);
+BATCHTEX_API double parse_exposure_time(const std::string& text);
 
-struct HdrMergeOptions {
+struct BATCHTEX_API HdrMergeOptions {
     /// The response is known to be linear (RAW-like data): code z at time t means radiance
     /// z / (mid_code * t), mid_code as in ResponseCurve; no recovery.
     bool linear = false;
@@ -84,13 +85,13 @@ inline double dark_level_of(const HdrMergeOptions& opt) noexcept {
 
 /// The trust weight of a code: a hat rising from 0 at the noise floor to 1 half way to
 /// saturation and back to 0 at saturation (0 outside).
-double exposure_weight(double code, int max_code, const HdrMergeOptions& opt) noexcept;
+BATCHTEX_API double exposure_weight(double code, int max_code, const HdrMergeOptions& opt) noexcept;
 
 /// A camera response: g(z) = ln(relative exposure) per channel, tabulated at knots
 /// spread evenly over [0, max_code], linearly interpolated between them.
 /// Scale: g = 0 at the middle knot (code 128 of 255, 32896 of 65535) in every channel, so
 /// a pixel that shows the middle code in an exposure of t seconds has radiance 1/t.
-struct ResponseCurve {
+struct BATCHTEX_API ResponseCurve {
     int nchannels = 0;
     int knots = 0;
     int max_code = 255;
@@ -111,23 +112,23 @@ struct ResponseCurve {
 /// (up to samples_per_bin per exposure and knot, spread over the image), solved in double
 /// (the ln E unknowns eliminated exactly, Cholesky on the knots). Throws Error if the stack
 /// cannot determine a curve.
-ResponseCurve recover_response(const std::vector<const Exposure*>& sorted,
-                               const HdrMergeOptions& opt);
+BATCHTEX_API ResponseCurve recover_response(const std::vector<const Exposure*>& sorted,
+                                            const HdrMergeOptions& opt);
 
 /// Writes a curve as CSV: "code,g_0,g_1,..." one row per knot (g in ln units; a linear
 /// curve as 256 rows, -inf at code 0).
-void write_response_csv(const std::string& filename, const ResponseCurve& curve);
+BATCHTEX_API void write_response_csv(const std::string& filename, const ResponseCurve& curve);
 
 /// Reads a curve written by write_response_csv: knots = rows (evenly spaced codes from 0),
 /// max_code = the last row's code (255 or 65535). Throws Error naming the file and line.
-ResponseCurve read_response_csv(const std::string& filename);
+BATCHTEX_API ResponseCurve read_response_csv(const std::string& filename);
 
 /// Mask bits (OR-ed over a pixel's channels).
 constexpr int kHdrSaturated = 1;  ///< saturated in every exposure (the sun)
 constexpr int kHdrDark = 2;       ///< under the noise floor in every exposure
 constexpr int kHdrGap = 4;        ///< no trusted exposure between a dark and a saturated one
 
-struct HdrMergeResult {
+struct BATCHTEX_API HdrMergeResult {
     Image radiance;  ///< linear, the stack's colour channels
     Image mask;      ///< one channel: the kHdr* bits of each pixel (0 = measured)
     ResponseCurve curve;
@@ -143,17 +144,19 @@ struct HdrMergeResult {
 ///   saturated: exp(g(saturation code)) / t_shortest, a lower bound;
 ///   dark: (z / dark code) x exp(g(dark code)) / t_longest, z the longest exposure's code;
 ///   gap: the geometric mean of the two bounds its exposures give.
-HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const HdrMergeOptions& opt = {});
+BATCHTEX_API HdrMergeResult merge_exposures(const std::vector<Exposure>& stack,
+                                            const HdrMergeOptions& opt = {});
 
 /// The same with a known response (recovered once from another bracket of the camera, or
 /// read with read_response_csv) instead of recovering one; it must have the stack's
 /// channel count and code range. opt.linear only selects the default dark level.
-HdrMergeResult merge_exposures(const std::vector<Exposure>& stack, const ResponseCurve& curve,
-                               const HdrMergeOptions& opt = {});
+BATCHTEX_API HdrMergeResult merge_exposures(const std::vector<Exposure>& stack,
+                                            const ResponseCurve& curve,
+                                            const HdrMergeOptions& opt = {});
 
 // A synthetic bracket with a known answer, for the tests and `batchtex hdrmerge --demo`.
 
-struct SyntheticBracketOptions {
+struct BATCHTEX_API SyntheticBracketOptions {
     int width = 192;
     int height = 96;
     int bits = 8;
@@ -171,7 +174,7 @@ struct SyntheticBracketOptions {
     uint64_t seed = 1;
 };
 
-struct SyntheticBracket {
+struct BATCHTEX_API SyntheticBracket {
     Image radiance;  ///< the true scene, 3 channels
     std::vector<Exposure> exposures;
     bool linear = false;
@@ -189,10 +192,10 @@ struct SyntheticBracket {
 /// A sky (gradient, clouds, a dark ground, optionally a near-black slot) with a sun disc sun x the
 /// mean and its glow, photographed through a per-channel filmic-like response with sensor
 /// noise and quantisation (fixed seed).
-SyntheticBracket make_synthetic_bracket(const SyntheticBracketOptions& opt = {});
+BATCHTEX_API SyntheticBracket make_synthetic_bracket(const SyntheticBracketOptions& opt = {});
 
 /// How well a merge recovered a synthetic bracket.
-struct HdrAccuracy {
+struct BATCHTEX_API HdrAccuracy {
     double curve_max_error = 0;  ///< max |g - g_true| (ln units) over the trusted codes
     double curve_rms_error = 0;
     double curve_code_lo = 0, curve_code_hi = 0;  ///< the trusted codes compared
@@ -206,7 +209,8 @@ struct HdrAccuracy {
 /// Compares a merge with the truth. g_true(z) = ln x(z) - ln x(mid code), and radiance is
 /// compared after the same scale (true radiance / x(mid code)). The curve is compared over
 /// codes whose weight is at least 0.1.
-HdrAccuracy evaluate_synthetic_merge(const SyntheticBracket& truth, const HdrMergeResult& merged,
-                                     const HdrMergeOptions& opt = {});
+BATCHTEX_API HdrAccuracy evaluate_synthetic_merge(const SyntheticBracket& truth,
+                                                  const HdrMergeResult& merged,
+                                                  const HdrMergeOptions& opt = {});
 
 }  // namespace batchtex

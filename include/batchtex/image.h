@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "batchtex/export.h"
 #include "batchtex/types.h"
 
 namespace batchtex {
@@ -13,7 +14,7 @@ namespace batchtex {
 struct ImageView;
 
 /// A float image, texels interleaved (row-major, channel fastest), row 0 at the top.
-struct Image {
+struct BATCHTEX_API Image {
     int width = 0;
     int height = 0;
     int nchannels = 0;
@@ -30,7 +31,7 @@ struct Image {
 };
 
 /// A read-only view of float texels laid out as in Image.
-struct ImageView {
+struct BATCHTEX_API ImageView {
     int width = 0;
     int height = 0;
     int nchannels = 0;
@@ -53,7 +54,7 @@ inline ImageView Image::view() const {
 /// All levels live in one buffer, back to back, with the texture's own channel count and
 /// kTailPadding zero floats after the last texel (so a kernel may load 4 floats at any
 /// texel of a 1-, 2- or 3-channel texture).
-class MipPyramid {
+class BATCHTEX_API MipPyramid {
   public:
     static constexpr int kTailPadding = 3;
 
@@ -96,13 +97,13 @@ class MipPyramid {
 /// output texel i is the exact area average of the input over [i*n/m, (i+1)*n/m): a
 /// 2-tap box for even n, a 3-tap weighted box for odd n. Every input texel's weights sum to
 /// m/n, so the level's mean equals the input's mean exactly (up to float rounding).
-Image build_next_level(const ImageView& in);
+BATCHTEX_API Image build_next_level(const ImageView& in);
 inline Image build_next_level(const Image& in) {
     return build_next_level(in.view());
 }
 
 /// How texel values are decoded on load.
-struct LoadOptions {
+struct BATCHTEX_API LoadOptions {
     /// 8- and 16-bit integer data tagged sRGB (or untagged 8-bit, as PNG and JPEG usually
     /// are) is decoded to linear light; the alpha channel never is. false keeps raw values.
     /// Colour is read as stored (straight alpha, not premultiplied).
@@ -119,19 +120,19 @@ struct LoadOptions {
 
 /// Loads a texture from any file OIIO reads (PNG, JPEG, EXR, HDR, TIFF, .tx), 1 to 4
 /// channels (channels past 4 are dropped). Throws Error naming the file and the reason.
-MipPyramid load_texture(const std::string& filename, const LoadOptions& opt = {});
+BATCHTEX_API MipPyramid load_texture(const std::string& filename, const LoadOptions& opt = {});
 
 /// Loads only the top-level image (no pyramid), with the same rules.
-Image load_image(const std::string& filename, const LoadOptions& opt = {});
+BATCHTEX_API Image load_image(const std::string& filename, const LoadOptions& opt = {});
 
 /// Writes an image; the format follows the extension. Float formats (.exr, .hdr) get the
 /// values as they are; 8-bit formats (.png, .jpg) get them sRGB-encoded and clamped.
 /// channel_names, if given, names the channels (EXR). Throws Error on failure.
-void write_image(const std::string& filename, const Image& img,
-                 const std::vector<std::string>& channel_names = {});
+BATCHTEX_API void write_image(const std::string& filename, const Image& img,
+                              const std::vector<std::string>& channel_names = {});
 
 /// sRGB transfer functions (IEC 61966-2-1).
-float srgb_to_linear(float v) noexcept;
-float linear_to_srgb(float v) noexcept;
+BATCHTEX_API float srgb_to_linear(float v) noexcept;
+BATCHTEX_API float linear_to_srgb(float v) noexcept;
 
 }  // namespace batchtex

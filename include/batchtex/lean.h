@@ -87,6 +87,7 @@
 #include <string>
 #include <vector>
 
+#include "batchtex/export.h"
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 #include "batchtex/sampler.h"
@@ -108,7 +109,7 @@ enum class NormalEncoding {
     Signed,  ///< n = v
 };
 
-struct LeanOptions {
+struct BATCHTEX_API LeanOptions {
     float base_roughness = 0.1f;  ///< Beckmann alpha of the base surface
     NormalEncoding encoding = NormalEncoding::Auto;
     /// Negate the y component (OpenGL-style maps whose green points up, i.e. along -t).
@@ -116,14 +117,14 @@ struct LeanOptions {
 };
 
 /// Read-only lobe arrays (float[n] each).
-struct LeanLobesView {
+struct BATCHTEX_API LeanLobesView {
     const float *bx = nullptr, *by = nullptr, *sxx = nullptr, *syy = nullptr, *sxy = nullptr;
     size_t n = 0;
 };
 
 /// A batch of lobes: mean slope (bx, by) and covariance (sxx, syy, sxy), as float[5][n]
 /// in one buffer (channel c of lobe i at data[c * n + i]).
-struct LeanLobes {
+struct BATCHTEX_API LeanLobes {
     size_t n = 0;
     std::vector<float> data;
     void resize(size_t count) {
@@ -138,12 +139,12 @@ struct LeanLobes {
 };
 
 /// Directions as SoA spans (need not be unit length).
-struct DirectionsView {
+struct BATCHTEX_API DirectionsView {
     const float *x = nullptr, *y = nullptr, *z = nullptr;
     size_t n = 0;
 };
 
-class LeanMap {
+class BATCHTEX_API LeanMap {
   public:
     LeanMap() = default;
     /// From normals: each texel's first 3 channels are the normal (2 channels: z =
@@ -190,53 +191,57 @@ class LeanMap {
 
 /// Forms the lobes in place from filtered moments: channels (Bx, By, Mxx, Myy, Mxy) of
 /// `lobes` become (Bx, By, vxx, vyy, cxy) with base variance s0 (the clamps above).
-void lean_finish_lobes(LeanLobes& lobes, float s0, Isa isa = Isa::Auto);
+BATCHTEX_API void lean_finish_lobes(LeanLobes& lobes, float s0, Isa isa = Isa::Auto);
 
 /// The lobe of a single normal (unit or not; clamped as the build clamps) with base
 /// variance s0: B its slope, Sigma = s0 I. What LEAN gives at level 0.
-void lean_lobe_of_normal(float nx, float ny, float nz, float s0, float out[5]) noexcept;
+BATCHTEX_API void lean_lobe_of_normal(float nx, float ny, float nz, float s0,
+                                      float out[5]) noexcept;
 
 /// Lobes of single normals in batches (what naive normal-map shading uses: each filtered
 /// normal renormalised and shaded as B its slope, Sigma = s0 I). Float arithmetic, so it
 /// agrees with lean_lobe_of_normal (double) to float rounding. out is resized to n.
-void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes& out,
-                             Isa isa = Isa::Auto);
+BATCHTEX_API void lean_lobes_from_normals(const DirectionsView& normals, float s0, LeanLobes& out,
+                                          Isa isa = Isa::Auto);
 
 /// D(h) for each lobe and half vector (the NDF above). d has lobes.n floats; h.n must
 /// equal lobes.n. isa: Auto = active_isa(), Scalar = the reference.
-void lean_ndf(const LeanLobesView& lobes, const DirectionsView& h, float* d, Isa isa = Isa::Auto);
+BATCHTEX_API void lean_ndf(const LeanLobesView& lobes, const DirectionsView& h, float* d,
+                           Isa isa = Isa::Auto);
 
 /// The BRDF's masking-shadowing term (see above).
 enum class LeanMasking { Smith, VCavity };
 
-struct LeanBrdf {
+struct BATCHTEX_API LeanBrdf {
     float f0 = 0.04f;  ///< Schlick reflectance at normal incidence, in [0, 1]
     LeanMasking masking = LeanMasking::Smith;
 };
 
-const char* lean_masking_name(LeanMasking m) noexcept;    ///< "smith", "vcavity"
-LeanMasking parse_lean_masking(const std::string& name);  ///< throws Error naming it
+BATCHTEX_API const char* lean_masking_name(LeanMasking m) noexcept;    ///< "smith", "vcavity"
+BATCHTEX_API LeanMasking parse_lean_masking(const std::string& name);  ///< throws Error naming it
 
 /// f(l, v) for each lobe and pair of directions (the BRDF above).
-void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
-               const LeanBrdf& brdf, float* f, Isa isa = Isa::Auto);
+BATCHTEX_API void lean_brdf(const LeanLobesView& lobes, const DirectionsView& l,
+                            const DirectionsView& v, const LeanBrdf& brdf, float* f,
+                            Isa isa = Isa::Auto);
 
 /// A(w) of each lobe for direction w: the projected area of its microfacets (see above).
-void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, float* a,
-                         Isa isa = Isa::Auto);
+BATCHTEX_API void lean_projected_area(const LeanLobesView& lobes, const DirectionsView& w, float* a,
+                                      Isa isa = Isa::Auto);
 
 /// The covariance error bound of `bits`-bit storage for slopes |B| <= max_slope with
 /// scale sc (see the header comment), and the largest specular power it supports.
-double lean_variance_error_bound(int bits, double sc, double max_slope);
-double lean_max_specular_power(int bits, double sc = 1.0);
+BATCHTEX_API double lean_variance_error_bound(int bits, double sc, double max_slope);
+BATCHTEX_API double lean_max_specular_power(int bits, double sc = 1.0);
 
 /// Loads a normal-map file (level 0, never sRGB-linearised) and decodes it: Auto takes
 /// Unorm for integer files and Signed for float ones. Throws Error naming the file.
-Image load_normal_map(const std::string& filename, NormalEncoding encoding = NormalEncoding::Auto,
-                      bool flip_y = false);
+BATCHTEX_API Image load_normal_map(const std::string& filename,
+                                   NormalEncoding encoding = NormalEncoding::Auto,
+                                   bool flip_y = false);
 
 /// Decodes a loaded normal-map image by encoding: Unorm maps 2v - 1; Signed keeps v.
 /// (Exposed so callers can build naive filtered-normal textures from the same decode.)
-Image decode_normals(const Image& raw, NormalEncoding encoding, bool flip_y);
+BATCHTEX_API Image decode_normals(const Image& raw, NormalEncoding encoding, bool flip_y);
 
 }  // namespace batchtex

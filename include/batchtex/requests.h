@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "batchtex/export.h"
 #include "batchtex/types.h"
 
 namespace batchtex {
@@ -11,7 +12,7 @@ namespace batchtex {
 /// Requests as owned SoA arrays laid out on a width x height grid (one per pixel,
 /// row-major), or a compacted subset of one (then `pixel` holds each request's pixel).
 /// hit[i] = 0 marks a pixel with no request (s = t = NaN there).
-struct RequestArrays {
+struct BATCHTEX_API RequestArrays {
     int width = 0, height = 0;
     std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
     std::vector<unsigned char> hit;
@@ -30,9 +31,9 @@ constexpr const char* kRequestChannels[6] = {"s", "t", "dsdx", "dtdx", "dsdy", "
 /// Reads a request file: any image OIIO reads with float channels named s, t, dsdx, dtdx,
 /// dsdy, dtdy in any order (other channels are ignored). Throws Error naming the file and
 /// the missing channel. Every pixel is a request (hit = 1).
-RequestArrays read_request_file(const std::string& filename);
+BATCHTEX_API RequestArrays read_request_file(const std::string& filename);
 
 /// Writes requests (a full grid) as a float EXR with the six channels.
-void write_request_file(const std::string& filename, const RequestArrays& req);
+BATCHTEX_API void write_request_file(const std::string& filename, const RequestArrays& req);
 
 }  // namespace batchtex

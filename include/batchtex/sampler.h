@@ -1,6 +1,7 @@
 // batchtex: batched texture lookups.
 #pragma once
 
+#include "batchtex/export.h"
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 #include "batchtex/types.h"
@@ -20,7 +21,7 @@ namespace batchtex {
 /// How a batch runs (never what it computes: results do not depend on any of these,
 /// except that the SIMD paths differ from the scalar reference within the tolerances
 /// tests/kernel_test.cpp states).
-struct SampleConfig {
+struct BATCHTEX_API SampleConfig {
     int threads = 0;      ///< 0 = all cores
     Isa isa = Isa::Auto;  ///< Auto = active_isa(); an ISA the CPU lacks is an Error
     bool hw_gather =
@@ -37,15 +38,16 @@ struct SampleConfig {
     bool locality = false;
 };
 
-void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
-            float* result, const SampleConfig& config = {});
+BATCHTEX_API void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                         int nchannels, float* result, const SampleConfig& config = {});
 
 /// The ISA a call with this config runs (Auto resolved; Scalar when the texture is too
 /// large for the kernels' 32-bit offsets).
-Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config);
+BATCHTEX_API Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config);
 
 /// One request through the scalar reference of opt.filter; out has tex.nchannels() floats.
-void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t, float dsdx,
-                      float dtdx, float dsdy, float dtdy, float* out) noexcept;
+BATCHTEX_API void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,
+                                   float dsdx, float dtdx, float dsdy, float dtdy,
+                                   float* out) noexcept;
 
 }  // namespace batchtex

@@ -6,11 +6,13 @@
 #include <string>
 #include <string_view>
 
+#include "batchtex/export.h"
+
 namespace batchtex {
 
 /// Every error the library reports (bad file, bad option, bad request shape).
 /// The message names what is wrong: the file, the key, the value.
-class Error : public std::runtime_error {
+class BATCHTEX_API Error : public std::runtime_error {
   public:
     using std::runtime_error::runtime_error;
 };
@@ -30,7 +32,7 @@ enum class Filter { Point, Bilinear, Bicubic, Trilinear, Aniso, EWA };
 enum class LevelNorm { MaxAbs, Rms, Det, Svd };
 
 /// Options of a lookup (OIIO's TextureOpt, trimmed to what batchtex filters use).
-struct TextureOpt {
+struct BATCHTEX_API TextureOpt {
     Filter filter = Filter::Trilinear;
     LevelNorm norm = LevelNorm::Rms;  ///< for point, bilinear, bicubic, trilinear
     float lod_bias = 0.0f;            ///< added to log2(footprint size)
@@ -52,7 +54,7 @@ struct TextureOpt {
 
 /// A batch of requests as structure-of-arrays spans (OIIO/OSL names). s, t are in
 /// [0,1] per texture repeat, t = 0 at the top scanline; derivatives are per pixel step.
-struct SampleRequests {
+struct BATCHTEX_API SampleRequests {
     const float* s = nullptr;
     const float* t = nullptr;
     const float* dsdx = nullptr;
@@ -63,12 +65,12 @@ struct SampleRequests {
 };
 
 // Names, as used on the command line and in files. parse_* throw Error naming the value.
-const char* wrap_name(Wrap w) noexcept;
-const char* filter_name(Filter f) noexcept;
-const char* norm_name(LevelNorm n) noexcept;
-Wrap parse_wrap(std::string_view name);  ///< also accepts pbrt's "repeat"
-Filter parse_filter(std::string_view name);
-LevelNorm parse_norm(std::string_view name);
+BATCHTEX_API const char* wrap_name(Wrap w) noexcept;
+BATCHTEX_API const char* filter_name(Filter f) noexcept;
+BATCHTEX_API const char* norm_name(LevelNorm n) noexcept;
+BATCHTEX_API Wrap parse_wrap(std::string_view name);  ///< also accepts pbrt's "repeat"
+BATCHTEX_API Filter parse_filter(std::string_view name);
+BATCHTEX_API LevelNorm parse_norm(std::string_view name);
 
 constexpr Filter kAllFilters[] = {Filter::Point,     Filter::Bilinear, Filter::Bicubic,
                                   Filter::Trilinear, Filter::Aniso,    Filter::EWA};

@@ -13,7 +13,7 @@
 #include "base/isa_check.h"
 #include "base/parallel.h"
 #include "env/env_impl.h"
-#include "kernels/env_kernels.h"
+#include "kernels/kernels.h"
 #include "reference/env_sample.h"
 
 namespace batchtex {
@@ -28,22 +28,12 @@ EnvSampleMethod parse_env_method(std::string_view name) {
     throw Error("unknown sampling method '" + std::string(name) + "' (expected alias or cdf)");
 }
 
-namespace detail {
-const EnvKernels* env_kernels_for(Isa isa) noexcept {
-    switch (isa) {
-        case Isa::SSE4:
-            return &sse4::env_kernels();
-        case Isa::AVX2:
-            return &avx2::env_kernels();
-        case Isa::AVX512:
-            return &avx512::env_kernels();
-        default:
-            return nullptr;
-    }
-}
-}  // namespace detail
-
 namespace {
+
+const detail::EnvKernels* env_kernels_for(Isa isa) noexcept {
+    const detail::Kernels* k = detail::kernels_for(isa);
+    return k ? k->env : nullptr;
+}
 
 constexpr size_t kChunk = 4096;  // a multiple of every SIMD width
 
@@ -312,7 +302,7 @@ void EnvDistribution::sample(const EnvSampleInput& in, const EnvSampleOutput& ou
         throw Error("envsample: a uniform array (u0..u3) is null");
     if (!out.dx || !out.dy || !out.dz || !out.pdf)
         throw Error("envsample: an output array (dx, dy, dz, pdf) is null");
-    const detail::EnvKernels* kern = detail::env_kernels_for(isa);
+    const detail::EnvKernels* kern = env_kernels_for(isa);
     const bool cdf = config.method == EnvSampleMethod::Cdf;
     base::parallel_chunks(in.n, kChunk, config.threads, [&](size_t b, size_t e) {
         if (kern) return kern->sample(t, in, out, b, e);
@@ -334,7 +324,7 @@ void EnvDistribution::pdf(const float* dx, const float* dy, const float* dz, siz
     const Isa isa = resolve(t, config, false);
     if (n == 0) return;
     if (!dx || !dy || !dz || !pdf) throw Error("envpdf: a direction or pdf array is null");
-    const detail::EnvKernels* kern = detail::env_kernels_for(isa);
+    const detail::EnvKernels* kern = env_kernels_for(isa);
     base::parallel_chunks(n, kChunk, config.threads, [&](size_t b, size_t e) {
         if (kern) return kern->pdf(t, dx, dy, dz, pdf, b, e);
         for (size_t i = b; i < e; ++i) pdf[i] = reference::env_pdf(t, dx[i], dy[i], dz[i]);

@@ -3,12 +3,10 @@
 #include <cstring>
 
 #include "kernels/env-inl.h"
+#include "kernels/kernels.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
-const EnvKernels& env_kernels() noexcept {
-    static constexpr EnvKernels kTable{&sample_range, &pdf_range, &sincos_range, &atan2_range, W};
-    return kTable;
-}
+constexpr EnvKernels env_kernels{&sample_range, &pdf_range, &sincos_range, &atan2_range, W};
 
 }  // namespace batchtex::detail::BATCHTEX_ISA_NS

@@ -21,17 +21,4 @@ struct EnvKernels {
     int width;
 };
 
-namespace sse4 {
-const EnvKernels& env_kernels() noexcept;
-}
-namespace avx2 {
-const EnvKernels& env_kernels() noexcept;
-}
-namespace avx512 {
-const EnvKernels& env_kernels() noexcept;
-}
-
-/// The kernels of a SIMD ISA; null for Scalar and Auto.
-const EnvKernels* env_kernels_for(Isa isa) noexcept;
-
 }  // namespace batchtex::detail

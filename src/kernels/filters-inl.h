@@ -5,9 +5,9 @@
 // (within the tolerances tests/kernel_test.cpp states).
 #pragma once
 
+#include "base/filter_limits.h"
 #include "kernels/kernel_args.h"
 #include "kernels/simd-inl.h"
-#include "reference/reference.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 namespace {
@@ -147,8 +147,8 @@ struct BilinearTaps {
 /// weight) every weight is multiplied by it.
 BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, const F& s,
                                         const F& t, const F* scale) {
-    const F u = fpm::reduce_coord(s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
-    const F v = fpm::reduce_coord(t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
+    const F u = fpm::reduce_coord(s, a.swrap, base::kFarCoord) * g.w - F(0.5f);
+    const F v = fpm::reduce_coord(t, a.twrap, base::kFarCoord) * g.h - F(0.5f);
     const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
     const F fu = u - u0, fv = v - v0;
     BilinearTaps k;
@@ -306,8 +306,8 @@ inline F nearest_level(const KernelArgs& a, const Block& b) {
 
 inline Rgba point_block(const KernelArgs& a, const Block& b) {
     const LevelGeo g = level_geo(a, nearest_level(a, b));
-    const F x = xsimd::floor(fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord) * g.w);
-    const F y = xsimd::floor(fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord) * g.h);
+    const F x = xsimd::floor(fpm::reduce_coord(b.s, a.swrap, base::kFarCoord) * g.w);
+    const F y = xsimd::floor(fpm::reduce_coord(b.t, a.twrap, base::kFarCoord) * g.h);
     MI inside(true);
     const I xi = wrap_near(xsimd::to_int(x), g.wi, a.swrap, inside);
     const I yi = wrap_near(xsimd::to_int(y), g.hi, a.twrap, inside);
@@ -327,8 +327,8 @@ inline void catmull_rom_weights(const F& f, F w[4]) {
 
 inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
     const LevelGeo g = level_geo(a, nearest_level(a, b));
-    const F u = fpm::reduce_coord(b.s, a.swrap, reference::kFarCoord) * g.w - F(0.5f);
-    const F v = fpm::reduce_coord(b.t, a.twrap, reference::kFarCoord) * g.h - F(0.5f);
+    const F u = fpm::reduce_coord(b.s, a.swrap, base::kFarCoord) * g.w - F(0.5f);
+    const F v = fpm::reduce_coord(b.t, a.twrap, base::kFarCoord) * g.h - F(0.5f);
     const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
     F wu[4], wv[4];
     I xs[4], ys[4];
@@ -351,7 +351,7 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
 /// The block reduced for the wrap modes, its footprints reflected with their centres
 /// (fpm::reduce_request), for the filters whose footprint has a direction.
 BATCHTEX_HOT Block reduce_block(const KernelArgs& a, Block b) {
-    fpm::reduce_request(b.s, b.t, b.ux, b.vx, b.uy, b.vy, a.swrap, a.twrap, reference::kFarCoord);
+    fpm::reduce_request(b.s, b.t, b.ux, b.vx, b.uy, b.vy, a.swrap, a.twrap, base::kFarCoord);
     return b;
 }
 
@@ -455,9 +455,8 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
                    const F& minor, const F& du, const F& dv) {
     const LevelGeo g = level_geo(a, level);
     const F scale = exp2_neg(g.level);
-    const F cap =
-        xsimd::select(level == F(float(a.nlevels - 1)), F(float(reference::kEwaMaxAxisTop)),
-                      F(float(reference::kEwaMaxAxis)));
+    const F cap = xsimd::select(level == F(float(a.nlevels - 1)), F(float(base::kEwaMaxAxisTop)),
+                                F(float(base::kEwaMaxAxis)));
     const F a1 = xsimd::min(major * scale, cap), a2 = xsimd::min(minor * scale, cap);
     const F l1 = F(0.25f) * a1 * a1, l2 = F(0.25f) * a2 * a2;
     const F rx = g.w / F(a.width0) / scale, ry = g.h / F(a.height0) / scale;
@@ -466,7 +465,7 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
     F suv = rx * ry * (l1 - l2) * du * dv;
     // An axis already 1 texel across (rx or ry > 1): its extent capped as on the 1x1 level,
     // as the reference does.
-    const F vmax(float(0.25 * reference::kEwaMaxAxisTop * reference::kEwaMaxAxisTop + 0.25));
+    const F vmax(float(0.25 * base::kEwaMaxAxisTop * base::kEwaMaxAxisTop + 0.25));
     const auto cu = (rx > F(1.0f)) & (suu > vmax), cv = (ry > F(1.0f)) & (svv > vmax);
     suv = xsimd::select(cu, suv * xsimd::sqrt(vmax / suu), suv);
     suu = xsimd::select(cu, vmax, suu);
@@ -474,8 +473,8 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
     svv = xsimd::select(cv, vmax, svv);
     const F det = suu * svv - suv * suv;
     const F ia = svv / det, ib = -suv / det, ic = suu / det;
-    const F qmax(float(2.0 * reference::kEwaCutoff));
-    const F edge(float(std::exp(-reference::kEwaCutoff)));
+    const F qmax(float(2.0 * base::kEwaCutoff));
+    const F edge(float(std::exp(-base::kEwaCutoff)));
 
     const F uc = s * g.w - F(0.5f), vc = t * g.h - F(0.5f);
     const F ext_v = xsimd::sqrt(qmax * svv);

@@ -53,15 +53,4 @@ struct KernelTable {
     int lanes;
 };
 
-// The per-ISA tables (src/kernels/kernels_isa.cpp, built once per ISA).
-namespace sse4 {
-const KernelTable& kernel_table() noexcept;
-}
-namespace avx2 {
-const KernelTable& kernel_table() noexcept;
-}
-namespace avx512 {
-const KernelTable& kernel_table() noexcept;
-}
-
 }  // namespace batchtex::detail

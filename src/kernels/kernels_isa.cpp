@@ -1,7 +1,9 @@
-// The only TU built once per ISA: CMake compiles it with that ISA's flags and defines
-// BATCHTEX_ISA_NS (sse4, avx2, avx512) and BATCHTEX_ARCH (the xsimd arch). Nothing here
-// runs at load time: the table is constant-initialised.
+// The texture filters of one ISA, and that ISA's table of every kernel. Built once per ISA
+// like env_isa.cpp and lean_isa.cpp: CMake compiles it with that ISA's flags and defines
+// BATCHTEX_ISA_NS (the kernel namespace) and BATCHTEX_ARCH (the xsimd arch). Nothing here
+// runs at load time: the tables are constant-initialised.
 #include "kernels/filters-inl.h"
+#include "kernels/kernels.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
@@ -18,13 +20,12 @@ void fetch_sum(const float* data, const int32_t* offsets, size_t count, bool hw_
 }
 }  // namespace
 
-const KernelTable& kernel_table() noexcept {
-    static constexpr KernelTable kTable{
-        {&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>,
-         &run<Filter::Trilinear>, &run<Filter::Aniso>, &run<Filter::EWA>},
-        &fetch_sum,
-        W};
-    return kTable;
-}
+constexpr KernelTable texture_kernels{
+    {&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>, &run<Filter::Trilinear>,
+     &run<Filter::Aniso>, &run<Filter::EWA>},
+    &fetch_sum,
+    W};
+
+constexpr Kernels kernels{&texture_kernels, &env_kernels, &lean_kernels};
 
 }  // namespace batchtex::detail::BATCHTEX_ISA_NS

@@ -6,9 +6,9 @@
 
 #include <cmath>
 
+#include "base/filter_limits.h"
 #include "kernels/lean_kernels.h"
 #include "kernels/simd-inl.h"
-#include "reference/lean.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 namespace {
@@ -45,7 +45,7 @@ BATCHTEX_HOT F lobe_ndf(const LobeB& b, const F& hx, const F& hy, const F& hz) {
     const F det = xsimd::max(b.sxx * b.syy - b.sxy * b.sxy, F(1e-20f));
     const F q = ((dx * dx) * b.syy - ((F(2.0f) * dx) * dy) * b.sxy + (dy * dy) * b.sxx) / det;
     const F e = F(-0.5f) * q;
-    const M keep = valid & (e >= F(reference::kLeanMinExponent));
+    const M keep = valid & (e >= F(base::kLeanMinExponent));
     const F p22 = exp_fast(e) * (F(kLeanInv2Pi) / xsimd::sqrt(det));
     const F len2 = hx * hx + hy * hy + hz * hz;
     const F c2 = (hz * hz) / len2;
@@ -58,8 +58,8 @@ BATCHTEX_HOT F lobe_area(const LobeB& b, const F& wx, const F& wy, const F& wz) 
     const F s = xsimd::sqrt(xsimd::max(s2, F(1e-30f)));
     const F r = mu / s;
     const F cdf = F(0.5f) * xsimd::erfc(-r * F(kLeanInvSqrt2));
-    const F pdf = exp_fast(xsimd::max(F(-0.5f) * (r * r), F(reference::kLeanMinExponent))) *
-                  F(kLeanInvSqrt2Pi);
+    const F pdf =
+        exp_fast(xsimd::max(F(-0.5f) * (r * r), F(base::kLeanMinExponent))) * F(kLeanInvSqrt2Pi);
     return mu * cdf + s * pdf;
 }
 

@@ -28,14 +28,4 @@ struct LeanKernelTable {
     void (*brdf)(const LeanKernelArgs& a) noexcept;
 };
 
-namespace sse4 {
-const LeanKernelTable& lean_kernel_table() noexcept;
-}
-namespace avx2 {
-const LeanKernelTable& lean_kernel_table() noexcept;
-}
-namespace avx512 {
-const LeanKernelTable& lean_kernel_table() noexcept;
-}
-
 }  // namespace batchtex::detail

@@ -9,7 +9,7 @@
 #include "batchtex/lean.h"
 
 #include "base/isa_check.h"
-#include "kernels/lean_kernels.h"
+#include "kernels/kernels.h"
 #include "reference/lean.h"
 
 namespace batchtex {
@@ -17,17 +17,8 @@ namespace batchtex {
 namespace {
 
 const detail::LeanKernelTable* lean_table(Isa isa) {
-    const Isa r = base::checked_isa(isa);
-    switch (r) {
-        case Isa::SSE4:
-            return &detail::sse4::lean_kernel_table();
-        case Isa::AVX2:
-            return &detail::avx2::lean_kernel_table();
-        case Isa::AVX512:
-            return &detail::avx512::lean_kernel_table();
-        default:
-            return nullptr;
-    }
+    const detail::Kernels* k = detail::kernels_for(base::checked_isa(isa));
+    return k ? k->lean : nullptr;
 }
 
 float checked_alpha(float alpha) {

@@ -4,6 +4,8 @@
 // differ between them.
 #pragma once
 
+#include "base/filter_limits.h"
+
 namespace batchtex::reference {
 
 struct LeanLobe {
@@ -24,7 +26,6 @@ float lean_brdf(const LeanLobe& lobe, const float l[3], const float v[3], float 
 /// non-finite or zero -> flat): (Bx, By, s0, s0, 0).
 LeanLobe lean_lobe_from_normal(float x, float y, float z, float s0, float min_nz) noexcept;
 
-/// The exponent floor of the NDF's Gaussian: exp(-q/2) >= e^kLeanMinExponent.
-constexpr float kLeanMinExponent = -87.0f;
+using base::kLeanMinExponent;  // the NDF's exponent floor (base/filter_limits.h)
 
 }  // namespace batchtex::reference

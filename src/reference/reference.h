@@ -6,23 +6,17 @@
 #include "batchtex/image.h"
 #include "batchtex/types.h"
 
+#include "base/filter_limits.h"
 #include "base/footprint_math.h"
 
 namespace batchtex::reference {
 
-/// Coordinates of clamp and black axes are clamped to [-kFarCoord, 1 + kFarCoord]: past
-/// it every small footprint sees the edge (clamp) or nothing (black) anyway.
-constexpr float kFarCoord = 2.0f;
-
-/// EWA's Gaussian is cut where its exponent reaches kEwaCutoff (e^-4: 1.8% of the mass).
-constexpr double kEwaCutoff = 4.0;
-
-/// Caps on EWA's semi-axes in texels of the level (bounds the texel loop for any input
-/// and option): at any level, and at the coarsest (1x1) level.
-constexpr double kEwaMaxAxis = 128.0;
-constexpr double kEwaMaxAxisTop = 4.0;
-/// Largest max anisotropy an option may ask for.
-constexpr float kMaxAnisotropy = 64.0f;
+// The limits the kernels share (base/filter_limits.h).
+using base::kEwaCutoff;
+using base::kEwaMaxAxis;
+using base::kEwaMaxAxisTop;
+using base::kFarCoord;
+using base::kMaxAnisotropy;
 
 struct Request {
     float s, t, dsdx, dtdx, dsdy, dtdy;

@@ -1,5 +1,6 @@
-// batchtex bench: batchtex-style SoA requests through OpenImageIO 2.4's TextureSystem, the
-// baseline the benchmark compares against in the same binary. No OIIO type leaks out.
+// batchtex report: batchtex-style SoA requests through OpenImageIO 2.4's TextureSystem, the
+// baseline the benchmark and `batchtex report --compare oiio` measure against in the same
+// binary. No OIIO type leaks out.
 //
 // Conventions are already OIIO's: t = 0 is the top scanline, texel centres sit at
 // (i + 0.5) / res, derivatives are full pixel-to-pixel differentials. So s, t and the four

@@ -1,5 +1,5 @@
-// batchtex bench: the OpenImageIO 2.4 TextureSystem adapter (see oiio_texture.h).
-#include "oiio_texture.h"
+// batchtex report: the OpenImageIO 2.4 TextureSystem adapter (see oiio_texture.h).
+#include "report/oiio_texture.h"
 
 #include <algorithm>
 #include <mutex>

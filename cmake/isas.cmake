@@ -1,0 +1,44 @@
+# The SIMD instruction sets the kernels are built for, worst to best: the one place that
+# lists them. Each has its kernels' namespace and name (BATCHTEX_ISAS), its Isa enumerator,
+# the compiler flags of its kernel objects, its xsimd arch, and the CPU features
+# (__builtin_cpu_supports names, those GCC 12 and clang 14 both know: no f16c or lzcnt,
+# which every CPU with AVX2 and BMI2 has) that must all be present to run it. C++ gets the list
+# from the generated headers batchtex/isa_list.h (public) and base/isa_cpu.h.
+set(BATCHTEX_ISAS sse4 avx2 avx512)
+
+set(BATCHTEX_ISA_ENUM_sse4 SSE4)
+set(BATCHTEX_ISA_FLAGS_sse4 -msse4.2 -mpopcnt)
+set(BATCHTEX_ISA_ARCH_sse4 xsimd::sse4_2)
+set(BATCHTEX_ISA_CPU_sse4 sse4.2 popcnt)
+
+set(BATCHTEX_ISA_ENUM_avx2 AVX2)
+set(BATCHTEX_ISA_FLAGS_avx2 -mavx2 -mfma -mf16c -mbmi -mbmi2 -mlzcnt)
+set(BATCHTEX_ISA_ARCH_avx2 "xsimd::fma3<xsimd::avx2>")
+set(BATCHTEX_ISA_CPU_avx2 avx2 fma bmi bmi2)
+
+set(BATCHTEX_ISA_ENUM_avx512 AVX512)
+set(BATCHTEX_ISA_FLAGS_avx512 -mavx512f -mavx512bw -mavx512dq -mavx512vl -mavx512cd -mavx2 -mfma
+    -mf16c -mbmi -mbmi2 -mlzcnt)
+set(BATCHTEX_ISA_ARCH_avx512 xsimd::avx512bw)
+set(BATCHTEX_ISA_CPU_avx512 avx512f avx512bw avx512dq avx512vl avx512cd avx2 fma bmi bmi2)
+# GCC 12's own AVX-512 headers trip -Wuninitialized on _mm512_undefined_ps (GCC PR 105593).
+set(BATCHTEX_ISA_WARN_avx512 "$<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized;-Wno-maybe-uninitialized>")
+
+# The generated headers.
+set(_isa_x "")
+set(_isa_cpu "")
+foreach(isa IN LISTS BATCHTEX_ISAS)
+  string(APPEND _isa_x " X(${BATCHTEX_ISA_ENUM_${isa}}, ${isa})")
+  set(_checks "")
+  foreach(f IN LISTS BATCHTEX_ISA_CPU_${isa})
+    if(_checks)
+      string(APPEND _checks " && ")
+    endif()
+    string(APPEND _checks "__builtin_cpu_supports(\"${f}\")")
+  endforeach()
+  string(APPEND _isa_cpu "#define BATCHTEX_CPU_SUPPORTS_${isa} (${_checks})\n")
+endforeach()
+set(BATCHTEX_ISA_X_LIST "${_isa_x}")
+set(BATCHTEX_ISA_CPU_CHECKS "${_isa_cpu}")
+configure_file(${CMAKE_CURRENT_LIST_DIR}/isa_list.h.in ${PROJECT_BINARY_DIR}/include/batchtex/isa_list.h @ONLY)
+configure_file(${CMAKE_CURRENT_LIST_DIR}/isa_cpu.h.in ${PROJECT_BINARY_DIR}/src/base/isa_cpu.h @ONLY)

@@ -1,0 +1,1 @@
+target_sources(batchtex_core PRIVATE isa.cpp)

@@ -1,0 +1,10 @@
+target_sources(batchtex_core PRIVATE
+  color.cpp
+  io.cpp
+  file_check.cpp
+  request_file.cpp
+  hdr_merge.cpp
+  response_curve.cpp
+  hdr_synthetic.cpp
+  pyramid.cpp
+)
