@@ -16,3 +16,8 @@ target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_executable(batchtex_bench_lean bench_lean.cpp)
 target_link_libraries(batchtex_bench_lean PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)
 target_include_directories(batchtex_bench_lean PRIVATE ${PROJECT_SOURCE_DIR}/src)
+
+# Texture sets: what mixing textures in one batch costs.
+add_executable(batchtex_bench_sets bench_texture_set.cpp)
+target_link_libraries(batchtex_bench_sets PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)
+target_include_directories(batchtex_bench_sets PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -14,6 +14,7 @@
 #include "kernels/kernels.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
+#include "sample_range.h"
 
 namespace batchtex {
 
@@ -185,8 +186,8 @@ struct PlanScratch {
 // Plans one chunk: classify, sort by bucket, run each bucket (bucket 0 = magnified under
 // auto: bilinear on level 0), scatter back to the caller's order.
 void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& opt,
-                 const SampleRequests& req, size_t begin, size_t end, float* result, int nchannels,
-                 bool force, bool locality) {
+                 const SampleRequests& req, size_t begin, size_t end, float* result, size_t stride,
+                 int nchannels, bool force, bool locality) {
     thread_local PlanScratch sc;
     const size_t m = end - begin;
     sc.bucket.resize(m);
@@ -204,7 +205,7 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
         const size_t probe = std::min(m, plan::kProbeBlocks * size_t(runner.lanes()));
         classify(probe);
         if (!plan::sort_pays(sc.bucket.data(), probe, runner.lanes())) {
-            runner.run(opt, req, begin, end, result, req.n);
+            runner.run(opt, req, begin, end, result, stride);
             return;
         }
     }
@@ -241,7 +242,7 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
         if (start[b] < start[b + 1])
             runner.run(b == 0 ? magnified : opt, sorted, start[b], start[b + 1], sc.out.data(), m);
     for (int c = 0; c < nchannels; ++c) {
-        float* dst = result + size_t(c) * req.n + begin;
+        float* dst = result + size_t(c) * stride + begin;
         const float* from = sc.out.data() + size_t(c) * m;
         for (size_t j = 0; j < m; ++j) dst[sc.order[j]] = from[j];
     }
@@ -251,11 +252,17 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
 
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
             float* result, const SampleConfig& config) {
+    detail::sample_range(tex, opt, req, 0, req.n, nchannels, result, req.n, config);
+}
+
+void detail::sample_range(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                          size_t begin, size_t end, int nchannels, float* result, size_t stride,
+                          const SampleConfig& config) {
     check_options(opt);
     if (tex.nlevels() == 0) throw Error("sample: empty texture");
     if (nchannels < 1) throw Error("sample: nchannels must be at least 1");
     const Isa isa = resolved_isa(tex, config);
-    if (req.n == 0) return;
+    if (begin >= end) return;
     if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
         throw Error("sample: a request or result array is null");
 
@@ -269,14 +276,14 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
         config.locality || (config.plan == SampleConfig::Plan::Auto && opt.filter == Filter::EWA);
     auto run_range = [&](size_t b, size_t e) {
         if (planned)
-            run_planned(runner, tex, opt, req, b, e, result, nchannels,
+            run_planned(runner, tex, opt, req, begin + b, begin + e, result, stride, nchannels,
                         config.plan == SampleConfig::Plan::On, locality);
         else
-            runner.run(opt, req, b, e, result, req.n);
+            runner.run(opt, req, begin + b, begin + e, result, stride);
     };
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.
-    base::parallel_chunks(req.n, kChunk, config.threads, run_range);
+    base::parallel_chunks(end - begin, kChunk, config.threads, run_range);
 }
 
 }  // namespace batchtex

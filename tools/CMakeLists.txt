@@ -2,6 +2,7 @@ add_executable(batchtex_cli
   main.cpp
   cli.cpp
   cmd_sample.cpp
+  cmd_info.cpp
   cmd_scene.cpp
   cmd_report.cpp
   report_out.cpp

@@ -41,6 +41,7 @@ double median_seconds(int repeat, Fn&& fn) {
 std::string code_path(const MipPyramid& tex, const SampleConfig& config);
 
 int cmd_sample(const std::vector<std::string>& argv);
+int cmd_info(const std::vector<std::string>& argv);
 int cmd_render(const std::vector<std::string>& argv);
 int cmd_truth(const std::vector<std::string>& argv);
 int cmd_report(const std::vector<std::string>& argv);

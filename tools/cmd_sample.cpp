@@ -1,4 +1,6 @@
-// batchtex sample TEXTURE REQUESTS.exr -o RESULT.exr
+// batchtex sample TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "batchtex/batchtex.h"
@@ -11,47 +13,88 @@ namespace batchtex::cli {
 int cmd_sample(const std::vector<std::string>& argv) {
     Args args(argv, with_texture_options({"o", "threads", "repeat"}),
               with_texture_flags({"help", "h", "v", "raw"}));
-    if (args.has("help") || args.has("h") || args.positional().size() != 2 || !args.has("o")) {
+    if (args.has("help") || args.has("h") || args.positional().size() < 2 || !args.has("o")) {
         std::printf(
-            "usage: batchtex sample TEXTURE REQUESTS.exr -o RESULT.exr [options]\n"
-            "  TEXTURE          any image OIIO reads (a .tx or mipmapped EXR keeps its levels)\n"
-            "  REQUESTS.exr     float channels s, t, dsdx, dtdx, dsdy, dtdy (any order)\n"
+            "usage: batchtex sample TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr [options]\n"
+            "  TEXTURE          any image OIIO reads (a .tx or mipmapped EXR keeps its levels);\n"
+            "                   a name with <UDIM> (wood.<UDIM>.tx) is a UDIM asset, its tiles\n"
+            "                   read when a request needs them\n"
+            "  REQUESTS.exr     float channels s, t, dsdx, dtdx, dsdy, dtdy (any order), and\n"
+            "                   optionally texture: each request's index into the TEXTURE list\n"
+            "                   (without it every request takes the first)\n"
             "  -o RESULT.exr    the texture's channels at each request, same size\n"
             "%s"
+            "                   (UDIM assets: clamp unless a wrap is given)\n"
             "  --threads N      0 = all cores (default)\n"
             "  --repeat N       time N runs, report the median (default 1)\n"
             "  --raw            keep 8-bit sRGB texels as they are (no linearisation)\n"
-            "  -v               verbose\n",
+            "  -v               verbose\n"
+            "Requests with a texture index out of range or not an integer, on a UDIM tile with\n"
+            "no file, or on a tile that fails to read get the fill value and are counted.\n",
             kTextureOptionsHelp);
         return args.has("help") || args.has("h") ? 0 : 1;
     }
     const bool verbose = args.has("v");
-    const std::string& tex_file = args.positional()[0];
-    const std::string& req_file = args.positional()[1];
+    const std::vector<std::string> tex_files(args.positional().begin(),
+                                             args.positional().end() - 1);
+    const std::string& req_file = args.positional().back();
     const TextureOpt opt = texture_options(args);
     const SampleConfig config = sample_config(args, 0);
     const int repeat = args.get_int("repeat", 1);
     if (repeat < 1) throw Error("--repeat must be >= 1");
+    const bool wrap_given = args.has("wrap") || args.has("swrap") || args.has("twrap");
 
     LoadOptions lo;
     lo.linearize_srgb = !args.has("raw");
-    if (verbose) std::printf("Reading %s\n", tex_file.c_str());
-    const MipPyramid tex = load_texture(tex_file, lo);
+    TextureSet set;
+    for (const std::string& f : tex_files) {
+        if (verbose) std::printf("Reading %s\n", f.c_str());
+        TextureParams p{opt.swrap, opt.twrap, opt.fill};
+        if (is_udim_pattern(f) && !wrap_given) p = TextureParams::udim_default();
+        set.add_file(f, p, lo);
+    }
     if (verbose) std::printf("Reading %s\n", req_file.c_str());
     const RequestArrays req = read_request_file(req_file);
 
-    const int nc = tex.nchannels();
-    std::vector<float> result(size_t(nc) * req.size());
-    const double secs =
-        median_seconds(repeat, [&] { sample(tex, opt, req.view(), nc, result.data(), config); });
+    // Texture indices: integers in [0, number of textures); anything else is a bad handle.
+    std::vector<TextureHandle> handles;
+    if (!req.texture.empty()) {
+        handles.resize(req.size());
+        for (size_t i = 0; i < req.size(); ++i) {
+            const float v = req.texture[i];
+            handles[i] = v >= 0.0f && v < float(set.size()) && v == std::floor(v) ? TextureHandle(v)
+                                                                                  : kNoTexture;
+        }
+    }
+    // A UDIM tile's channels are known once it is read: sample 4, keep what the set has.
+    bool any_udim = false;
+    for (TextureHandle h = 0; h < set.size(); ++h) any_udim |= set.is_udim(h);
+    const int nc_call = any_udim ? 4 : set.nchannels();
+    std::vector<float> result(size_t(nc_call) * req.size());
+    SetSampleReport report;
+    const double secs = median_seconds(repeat, [&] {
+        report = sample(set, opt, req.view(), handles.empty() ? nullptr : handles.data(), 0,
+                        nc_call, result.data(), config);
+    });
+    const int nc = std::max(1, set.nchannels());
 
     Image out(req.width, req.height, nc);
     for (size_t i = 0; i < req.size(); ++i)
         for (int c = 0; c < nc; ++c) out.texels[i * nc + c] = result[c * req.size() + i];
     if (verbose) std::printf("Writing %s\n", args.get("o", "").c_str());
     write_image(args.get("o", ""), out);
-    std::printf("requests: %zu  filter: %s  threads: %d  path: %s\n", req.size(),
-                filter_name(opt.filter), config.threads, code_path(tex, config).c_str());
+    for (const std::string& e : report.errors) std::fprintf(stderr, "batchtex: %s\n", e.c_str());
+    const std::string path =
+        set.size() == 1 && !set.is_udim(0)
+            ? code_path(set.texture(0), config)
+            : std::string(isa_name(config.isa == Isa::Auto ? active_isa() : config.isa));
+    std::printf("requests: %zu  textures: %zu  filter: %s  threads: %d  path: %s\n", req.size(),
+                set.size(), filter_name(opt.filter), config.threads, path.c_str());
+    if (report.filled())
+        std::printf(
+            "filled: %zu (texture index out of range: %zu, no tile: %zu, tile unreadable: "
+            "%zu)\n",
+            report.filled(), report.bad_handle, report.missing_tile, report.failed_tile);
     std::printf("ns/sample: %.2f\n", secs * 1e9 / double(std::max<size_t>(1, req.size())));
     return 0;
 }

@@ -21,7 +21,9 @@ commands:
              index.html to -o DIR (--compare oiio adds OIIO TextureSystem's modes)
   render     render the ground plane with one filter: -o FILE.exr (and FILE.png)
   truth      render the supersampled Gaussian truth of the ground plane: -o FILE.exr
-  sample     TEXTURE REQUESTS.exr -o RESULT.exr: run a request file through a filter
+  sample     TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr: run a request file through
+             a filter (several textures or a <UDIM> asset: a texture channel picks each)
+  info       TEXTURE: levels, texel format, channels and bytes in memory
   requests   write the ground plane's requests as a request file: -o REQUESTS.exr
   hdrmerge   IMG1 IMG2 ... -o OUT.exr: merge a bracket of exposures into a linear HDR
              image (Debevec & Malik response recovery); --demo -o DIR for a built-in one
@@ -55,6 +57,7 @@ int main(int argc, char** argv) {
     const std::vector<std::string> rest(argv + 2, argv + argc);
     try {
         if (cmd == "sample") return cmd_sample(rest);
+        if (cmd == "info") return cmd_info(rest);
         if (cmd == "render") return cmd_render(rest);
         if (cmd == "truth") return cmd_truth(rest);
         if (cmd == "report") return cmd_report(rest);

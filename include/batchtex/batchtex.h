@@ -12,5 +12,6 @@
 #include "batchtex/lean.h"
 #include "batchtex/requests.h"
 #include "batchtex/sampler.h"
+#include "batchtex/texture_set.h"
 #include "batchtex/types.h"
 #include "batchtex/version.h"

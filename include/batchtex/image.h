@@ -122,6 +122,22 @@ struct BATCHTEX_API LoadOptions {
 /// channels (channels past 4 are dropped). Throws Error naming the file and the reason.
 BATCHTEX_API MipPyramid load_texture(const std::string& filename, const LoadOptions& opt = {});
 
+/// What a texture file holds, read from its headers (no texel is decoded).
+struct BATCHTEX_API TextureFileInfo {
+    struct Level {
+        int width, height;
+    };
+    std::vector<Level> levels;  ///< the file's own mip levels (one for a plain image)
+    int nchannels = 0;
+    std::string format;  ///< texel format in the file: uint8, uint16, half, float, ...
+    bool tiled = false;
+    int tile_width = 0, tile_height = 0;
+    std::string color_space;  ///< the file's oiio:ColorSpace, if any
+    std::string format_name;  ///< OIIO's name of the file format ("openexr", "tiff", ...)
+};
+/// Throws Error naming the file if it cannot be opened.
+BATCHTEX_API TextureFileInfo read_texture_info(const std::string& filename);
+
 /// Loads only the top-level image (no pyramid), with the same rules.
 BATCHTEX_API Image load_image(const std::string& filename, const LoadOptions& opt = {});
 

@@ -15,6 +15,9 @@ namespace batchtex {
 struct BATCHTEX_API RequestArrays {
     int width = 0, height = 0;
     std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
+    /// Each request's texture index (channel "texture" of a request file, as float);
+    /// empty when the file has no such channel.
+    std::vector<float> texture;
     std::vector<unsigned char> hit;
     std::vector<size_t> pixel;
 
@@ -29,11 +32,12 @@ struct BATCHTEX_API RequestArrays {
 constexpr const char* kRequestChannels[6] = {"s", "t", "dsdx", "dtdx", "dsdy", "dtdy"};
 
 /// Reads a request file: any image OIIO reads with float channels named s, t, dsdx, dtdx,
-/// dsdy, dtdy in any order (other channels are ignored). Throws Error naming the file and
-/// the missing channel. Every pixel is a request (hit = 1).
+/// dsdy, dtdy in any order, and optionally "texture" (other channels are ignored). Throws
+/// Error naming the file and the missing channel. Every pixel is a request (hit = 1).
 BATCHTEX_API RequestArrays read_request_file(const std::string& filename);
 
-/// Writes requests (a full grid) as a float EXR with the six channels.
+/// Writes requests (a full grid) as a float EXR with the six channels (and "texture" when
+/// req.texture is not empty).
 BATCHTEX_API void write_request_file(const std::string& filename, const RequestArrays& req);
 
 }  // namespace batchtex

@@ -7,4 +7,6 @@ target_sources(batchtex_core PRIVATE
   response_curve.cpp
   hdr_synthetic.cpp
   pyramid.cpp
+  texture_set.cpp
+  file_info.cpp
 )

@@ -38,6 +38,15 @@ RequestArrays read_request_file(const std::string& filename) {
             throw Error("cannot read requests '" + filename + "': channel '" + kRequestChannels[k] +
                         "' holds " + type.c_str() + " values, expected float (or half)");
     }
+    // The optional texture index: float or half holds integers exactly up to 2048.
+    int tex_chan = -1;
+    for (int c = 0; c < spec.nchannels; ++c)
+        if (spec.channelnames[c] == "texture") {
+            if (tex_chan >= 0)
+                throw Error("cannot read requests '" + filename +
+                            "': two channels are named 'texture'");
+            tex_chan = c;
+        }
     const double bytes = double(spec.width) * spec.height * spec.nchannels * sizeof(float);
     if (spec.width < 1 || spec.height < 1 || bytes > double(size_t(8) << 30))
         throw Error("cannot read requests '" + filename + "': bad size " +
@@ -54,6 +63,10 @@ RequestArrays read_request_file(const std::string& filename) {
         dst[k]->resize(n);
         for (size_t i = 0; i < n; ++i) (*dst[k])[i] = all[i * spec.nchannels + chan[k]];
     }
+    if (tex_chan >= 0) {
+        r.texture.resize(n);
+        for (size_t i = 0; i < n; ++i) r.texture[i] = all[i * spec.nchannels + tex_chan];
+    }
     r.hit.assign(n, 1);
     return r;
 }
@@ -63,12 +76,20 @@ void write_request_file(const std::string& filename, const RequestArrays& req) {
     if (req.size() != n) throw Error("write_request_file: requests are not a full grid");
     auto out = OIIO::ImageOutput::create(filename);
     if (!out) throw Error("cannot write '" + filename + "': " + OIIO::geterror());
-    OIIO::ImageSpec spec(req.width, req.height, 6, OIIO::TypeDesc::FLOAT);
+    const bool with_texture = !req.texture.empty();
+    if (with_texture && req.texture.size() != n)
+        throw Error("write_request_file: the texture channel has " +
+                    std::to_string(req.texture.size()) + " values for " + std::to_string(n) +
+                    " requests");
+    const int nc = with_texture ? 7 : 6;
+    OIIO::ImageSpec spec(req.width, req.height, nc, OIIO::TypeDesc::FLOAT);
     spec.channelnames.assign(std::begin(kRequestChannels), std::end(kRequestChannels));
-    std::vector<float> all(n * 6);
-    const std::vector<float>* src[6] = {&req.s, &req.t, &req.dsdx, &req.dtdx, &req.dsdy, &req.dtdy};
+    if (with_texture) spec.channelnames.push_back("texture");
+    std::vector<float> all(n * nc);
+    const std::vector<float>* src[7] = {&req.s,    &req.t,    &req.dsdx,   &req.dtdx,
+                                        &req.dsdy, &req.dtdy, &req.texture};
     for (size_t i = 0; i < n; ++i)
-        for (int k = 0; k < 6; ++k) all[i * 6 + k] = (*src[k])[i];
+        for (int k = 0; k < nc; ++k) all[i * nc + k] = (*src[k])[i];
     if (!out->open(filename, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, all.data()) ||
         !out->close())
         throw Error("cannot write '" + filename + "': " + out->geterror());

@@ -1,0 +1,146 @@
+// What mixing textures in one batch costs: the ground plane's requests (640 x 400) with one
+// texture, with a different texture in each of 8 x 8 screen blocks (64 textures), and with a
+// random texture per request; the random case also as the caller would do it by hand
+// (sort by texture, one sample() call per texture, scatter back), sorting included.
+// Items are requests: ns/sample = 1e9 / items_per_second.
+#include <algorithm>
+#include <numeric>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "batchtex/batchtex.h"
+
+#include "base/rng.h"
+#include "report/scene.h"
+
+namespace {
+
+using namespace batchtex;
+
+constexpr int kTextures = 64;
+
+struct SetWorkload {
+    TextureSet set;
+    RequestArrays req;  // compact: hits only
+    std::vector<TextureHandle> one, blocks, random;
+};
+
+const SetWorkload& workload() {
+    static const SetWorkload w = [] {
+        SetWorkload s;
+        GroundPlane::Params p;
+        p.texture_size = 512;
+        p.checks = 16;
+        p.line_width = 1;
+        const GroundPlane scene(p);
+        const RequestArrays grid = scene.requests();
+        s.req = compact_hits(grid);
+        // 64 textures: the checker, each scaled a little (the same cost per lookup).
+        const Image base = scene.texture();
+        for (int k = 0; k < kTextures; ++k) {
+            Image img = base;
+            for (float& v : img.texels) v *= 0.5f + 0.5f * float(k) / kTextures;
+            s.set.add("tex" + std::to_string(k), MipPyramid(img));
+        }
+        const size_t n = s.req.size();
+        s.one.assign(n, 0);
+        SplitMix64 rng{99};
+        for (size_t i = 0; i < n; ++i) {
+            const size_t px = s.req.pixel[i];
+            const int x = int(px % size_t(grid.width)), y = int(px / size_t(grid.width));
+            s.blocks.push_back(TextureHandle((y * 8 / grid.height) * 8 + x * 8 / grid.width));
+            s.random.push_back(TextureHandle(rng.uniform() * kTextures));
+        }
+        return s;
+    }();
+    return w;
+}
+
+void bm_set(benchmark::State& st, Filter f, int which) {
+    const SetWorkload& w = workload();
+    const std::vector<TextureHandle>* h[] = {&w.one, &w.blocks, &w.random};
+    TextureOpt opt;
+    opt.filter = f;
+    std::vector<float> out(4 * w.req.size());
+    for (auto _ : st) {
+        sample(w.set, opt, w.req.view(), h[which]->data(), 0, 4, out.data(), SampleConfig{1});
+        benchmark::DoNotOptimize(out.data());
+    }
+    st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(w.req.size()));
+}
+
+// One texture, no set: the baseline.
+void bm_single(benchmark::State& st, Filter f) {
+    const SetWorkload& w = workload();
+    TextureOpt opt;
+    opt.filter = f;
+    std::vector<float> out(4 * w.req.size());
+    for (auto _ : st) {
+        sample(w.set.texture(0), opt, w.req.view(), 4, out.data(), SampleConfig{1});
+        benchmark::DoNotOptimize(out.data());
+    }
+    st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(w.req.size()));
+}
+
+// Random textures, the caller sorting by hand: stable sort of indices by texture, gather,
+// one call per texture, scatter.
+void bm_by_hand(benchmark::State& st, Filter f) {
+    const SetWorkload& w = workload();
+    TextureOpt opt;
+    opt.filter = f;
+    const size_t n = w.req.size();
+    std::vector<float> out(4 * n), sub_out;
+    std::vector<uint32_t> order(n);
+    std::vector<float> in[6];
+    const std::vector<float>* src[6] = {&w.req.s,    &w.req.t,    &w.req.dsdx,
+                                        &w.req.dtdx, &w.req.dsdy, &w.req.dtdy};
+    for (auto _ : st) {
+        std::iota(order.begin(), order.end(), 0u);
+        std::stable_sort(order.begin(), order.end(),
+                         [&](uint32_t a, uint32_t b) { return w.random[a] < w.random[b]; });
+        size_t at = 0;
+        while (at < n) {
+            const TextureHandle h = w.random[order[at]];
+            size_t end = at;
+            while (end < n && w.random[order[end]] == h) ++end;
+            const size_t m = end - at;
+            for (int k = 0; k < 6; ++k) {
+                in[k].resize(m);
+                for (size_t j = 0; j < m; ++j) in[k][j] = (*src[k])[order[at + j]];
+            }
+            sub_out.resize(4 * m);
+            sample(w.set.texture(h), opt,
+                   {in[0].data(), in[1].data(), in[2].data(), in[3].data(), in[4].data(),
+                    in[5].data(), m},
+                   4, sub_out.data(), SampleConfig{1});
+            for (int c = 0; c < 4; ++c)
+                for (size_t j = 0; j < m; ++j) out[c * n + order[at + j]] = sub_out[c * m + j];
+            at = end;
+        }
+        benchmark::DoNotOptimize(out.data());
+    }
+    st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    benchmark::Initialize(&argc, argv);
+    for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
+        const std::string base = std::string("set/") + filter_name(f) + "/";
+        benchmark::RegisterBenchmark((base + "single").c_str(), bm_single, f)
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((base + "set_one").c_str(), bm_set, f, 0)
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((base + "blocks64").c_str(), bm_set, f, 1)
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((base + "random64").c_str(), bm_set, f, 2)
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((base + "random64_by_hand").c_str(), bm_by_hand, f)
+            ->Unit(benchmark::kMillisecond);
+    }
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}

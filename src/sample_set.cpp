@@ -1,0 +1,188 @@
+// Sampling a batch over a TextureSet: group the requests by texture (and UDIM tile) with a
+// counting sort, gather each group's requests, run it as sample() runs one texture,
+// scatter the results back to the caller's order.
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "batchtex/texture_set.h"
+
+#include "sample_range.h"
+
+namespace batchtex {
+
+namespace {
+
+// UDIM tiles per texture: 1001 + u + 10 v with u in [0, 10), v in [0, 100).
+constexpr int kTilesPerUdim = 1000;
+
+// A group: one texture or one tile of a UDIM texture, or requests that get fill.
+struct Group {
+    enum Kind { Sample, BadHandle, MissingTile, FailedTile } kind;
+    const MipPyramid* tex;  // Sample only
+    TextureOpt opt;         // with the texture's wrap modes and fill
+    bool udim;              // s, t are taken within the tile
+    size_t count = 0, start = 0;
+};
+
+// Buffers kept per thread between calls: allocating (and the kernel zeroing) fresh pages
+// for every batch cost more than the grouping itself.
+struct SetScratch {
+    std::vector<uint32_t> gid, order;
+    std::vector<size_t> next;
+    std::vector<float> in[6], out;
+};
+
+}  // namespace
+
+SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const SampleRequests& req,
+                       const TextureHandle* handles, TextureHandle handle, int nchannels,
+                       float* result, const SampleConfig& config) {
+    SetSampleReport report;
+    if (nchannels < 1) throw Error("sample: nchannels must be at least 1");
+    if (req.n == 0) return report;
+    if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
+        throw Error("sample: a request or result array is null");
+    const size_t ntex = set.size();
+    auto texture_opt = [&](TextureHandle h) {
+        TextureOpt o = opt;
+        const TextureParams& p = set.params(h);
+        o.swrap = p.swrap, o.twrap = p.twrap, o.fill = p.fill;
+        return o;
+    };
+
+    // One plain texture for the whole batch: no grouping at all.
+    if (!handles && handle < ntex && !set.is_udim(handle)) {
+        sample(set.texture(handle), texture_opt(handle), req, nchannels, result, config);
+        report.groups = 1;
+        return report;
+    }
+
+    // Group 0 holds bad handles (the call's fill); the others are made as they are met.
+    std::vector<Group> groups{{Group::BadHandle, nullptr, opt, false}};
+    std::vector<uint32_t> plain(ntex, 0), missing(ntex, 0);  // texture -> group (0: none yet)
+    std::vector<std::vector<uint32_t>> tiles(ntex);
+    auto add_group = [&](Group::Kind kind, const MipPyramid* tex, TextureHandle h, bool udim) {
+        groups.push_back({kind, tex, texture_opt(h), udim});
+        return uint32_t(groups.size() - 1);
+    };
+    auto missing_group = [&](TextureHandle h) {
+        if (!missing[h]) missing[h] = add_group(Group::MissingTile, nullptr, h, true);
+        return missing[h];
+    };
+    thread_local SetScratch sc;
+    std::vector<uint32_t>& gid = sc.gid;
+    gid.resize(req.n);
+    size_t runs = 0;  // maximal runs of consecutive requests in one group
+    for (size_t i = 0; i < req.n; ++i) {
+        const TextureHandle h = handles ? handles[i] : handle;
+        uint32_t g = 0;
+        if (h < ntex) {
+            if (!set.is_udim(h)) {
+                if (!plain[h]) plain[h] = add_group(Group::Sample, &set.texture(h), h, false);
+                g = plain[h];
+            } else {
+                const int tile = udim_tile(req.s[i], req.t[i]);
+                if (!tile) {
+                    g = missing_group(h);  // outside the tiles (or not finite)
+                } else {
+                    std::vector<uint32_t>& m = tiles[h];
+                    if (m.empty()) m.assign(kTilesPerUdim, 0);
+                    uint32_t& slot = m[size_t(tile - 1001)];
+                    if (!slot) {
+                        std::string error;
+                        const MipPyramid* t = set.tile(h, tile, &error);
+                        if (t) {
+                            slot = add_group(Group::Sample, t, h, true);
+                        } else if (error.empty()) {
+                            slot = missing_group(h);  // no file for this tile
+                        } else {
+                            // The tile's file is gone or broken.
+                            slot = add_group(Group::FailedTile, nullptr, h, true);
+                            report.errors.push_back(error);
+                        }
+                    }
+                    g = slot;
+                }
+            }
+        }
+        gid[i] = g;
+        ++groups[g].count;
+        runs += i == 0 || g != gid[i - 1];
+    }
+
+    auto fill = [&](const Group& g, const uint32_t* idx, size_t first, size_t count) {
+        // Fill on every channel: the call's fill for a bad handle, the texture's otherwise.
+        (g.kind == Group::BadHandle     ? report.bad_handle
+         : g.kind == Group::MissingTile ? report.missing_tile
+                                        : report.failed_tile) += count;
+        for (int c = 0; c < nchannels; ++c)
+            for (size_t k = 0; k < count; ++k)
+                result[size_t(c) * req.n + (idx ? idx[k] : first + k)] = g.opt.fill;
+    };
+    // Coherent batches (screen regions per texture): long runs of one plain texture run in
+    // place, with no copy. Gathering and scattering cost about a bilinear lookup per
+    // request; a call per run costs about that per kMinRun requests.
+    constexpr size_t kMinRun = 64;
+    bool in_place = runs * kMinRun <= req.n;
+    for (const Group& g : groups) in_place &= !g.udim || !g.count;
+    if (in_place) {
+        for (const Group& g : groups) report.groups += g.kind == Group::Sample && g.count;
+        for (size_t b = 0; b < req.n;) {
+            size_t e = b + 1;
+            while (e < req.n && gid[e] == gid[b]) ++e;
+            const Group& g = groups[gid[b]];
+            if (g.kind == Group::Sample)
+                detail::sample_range(*g.tex, g.opt, req, b, e, nchannels, result, req.n, config);
+            else
+                fill(g, nullptr, b, e - b);
+            b = e;
+        }
+        return report;
+    }
+
+    // Counting sort by group: order[k] is the caller's index of the k-th sorted request.
+    size_t at = 0;
+    for (Group& g : groups) g.start = at, at += g.count;
+    std::vector<size_t>& next = sc.next;
+    next.resize(groups.size());
+    for (size_t g = 0; g < groups.size(); ++g) next[g] = groups[g].start;
+    std::vector<uint32_t>& order = sc.order;
+    order.resize(req.n);
+    for (size_t i = 0; i < req.n; ++i) order[next[gid[i]]++] = uint32_t(i);
+
+    std::vector<float>(&in)[6] = sc.in;
+    std::vector<float>& out = sc.out;
+    const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
+    for (const Group& g : groups) {
+        if (!g.count) continue;
+        const uint32_t* idx = order.data() + g.start;
+        if (g.kind != Group::Sample) {
+            fill(g, idx, 0, g.count);
+            continue;
+        }
+        ++report.groups;
+        for (int k = 0; k < 6; ++k) {
+            in[k].resize(g.count);
+            for (size_t j = 0; j < g.count; ++j) in[k][j] = src[k][idx[j]];
+        }
+        if (g.udim)  // the tile's own coordinates (exact: s - floor(s) loses no bits)
+            for (size_t j = 0; j < g.count; ++j) {
+                in[0][j] -= std::floor(in[0][j]);
+                in[1][j] -= std::floor(in[1][j]);
+            }
+        out.resize(size_t(nchannels) * g.count);
+        const SampleRequests sub{in[0].data(), in[1].data(), in[2].data(), in[3].data(),
+                                 in[4].data(), in[5].data(), g.count};
+        sample(*g.tex, g.opt, sub, nchannels, out.data(), config);
+        for (int c = 0; c < nchannels; ++c) {
+            float* dst = result + size_t(c) * req.n;
+            const float* from = out.data() + size_t(c) * g.count;
+            for (size_t j = 0; j < g.count; ++j) dst[idx[j]] = from[j];
+        }
+    }
+    return report;
+}
+
+}  // namespace batchtex
