@@ -1,17 +1,29 @@
-// sample() on a range of a batch, with the results' channel stride given: what the
-// texture-set call runs on each run of requests that share a texture, in place.
+// sample() split in two: what is decided once per texture and options (checks, the ISA's
+// kernel table, planning), and running ranges of a batch with a given result stride. The
+// texture-set call uses it to run each run of requests that share a texture in place.
 #pragma once
 
 #include <cstddef>
+#include <memory>
 
 #include "batchtex/sampler.h"
 
 namespace batchtex::detail {
 
-/// Requests [begin, end) of req; channel c of request i goes to result[c * stride + i].
-/// The same results as sample() on the whole batch.
-void sample_range(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-                  size_t begin, size_t end, int nchannels, float* result, size_t stride,
-                  const SampleConfig& config);
+class RangeSampler {
+  public:
+    /// Throws Error for bad options, an empty texture or nchannels < 1, as sample() does.
+    RangeSampler(const MipPyramid& tex, const TextureOpt& opt, int nchannels,
+                 const SampleConfig& config);
+    ~RangeSampler();
+    /// Requests [begin, end) of req; channel c of request i goes to result[c * stride + i].
+    /// Each result is what sample() gives that request in any batch.
+    void run(const SampleRequests& req, size_t begin, size_t end, float* result,
+             size_t stride) const;
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace batchtex::detail

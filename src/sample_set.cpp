@@ -3,6 +3,7 @@
 // scatter the results back to the caller's order.
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -61,7 +62,12 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
 
     // Group 0 holds bad handles (the call's fill); the others are made as they are met.
     std::vector<Group> groups{{Group::BadHandle, nullptr, opt, false}};
-    std::vector<uint32_t> plain(ntex, 0), missing(ntex, 0);  // texture -> group (0: none yet)
+    // texture -> group: a plain texture's own (made when first met), kUdim for a UDIM
+    // texture (its group depends on the tile), 0 = none yet.
+    constexpr uint32_t kUdim = ~uint32_t(0);
+    std::vector<uint32_t> plain(ntex, 0), missing(ntex, 0);
+    for (TextureHandle h = 0; h < ntex; ++h)
+        if (set.is_udim(h)) plain[h] = kUdim;
     std::vector<std::vector<uint32_t>> tiles(ntex);
     auto add_group = [&](Group::Kind kind, const MipPyramid* tex, TextureHandle h, bool udim) {
         groups.push_back({kind, tex, texture_opt(h), udim});
@@ -79,7 +85,7 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
         const TextureHandle h = handles ? handles[i] : handle;
         uint32_t g = 0;
         if (h < ntex) {
-            if (!set.is_udim(h)) {
+            if (plain[h] != kUdim) {
                 if (!plain[h]) plain[h] = add_group(Group::Sample, &set.texture(h), h, false);
                 g = plain[h];
             } else {
@@ -128,15 +134,21 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
     bool in_place = runs * kMinRun <= req.n;
     for (const Group& g : groups) in_place &= !g.udim || !g.count;
     if (in_place) {
-        for (const Group& g : groups) report.groups += g.kind == Group::Sample && g.count;
+        // One sampler per texture, made once: its checks and tables are not per run.
+        std::vector<std::unique_ptr<detail::RangeSampler>> samplers(groups.size());
+        for (size_t k = 0; k < groups.size(); ++k)
+            if (groups[k].kind == Group::Sample && groups[k].count) {
+                samplers[k] = std::make_unique<detail::RangeSampler>(*groups[k].tex, groups[k].opt,
+                                                                     nchannels, config);
+                ++report.groups;
+            }
         for (size_t b = 0; b < req.n;) {
             size_t e = b + 1;
             while (e < req.n && gid[e] == gid[b]) ++e;
-            const Group& g = groups[gid[b]];
-            if (g.kind == Group::Sample)
-                detail::sample_range(*g.tex, g.opt, req, b, e, nchannels, result, req.n, config);
+            if (samplers[gid[b]])
+                samplers[gid[b]]->run(req, b, e, result, req.n);
             else
-                fill(g, nullptr, b, e - b);
+                fill(groups[gid[b]], nullptr, b, e - b);
             b = e;
         }
         return report;

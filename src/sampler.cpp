@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -250,40 +251,54 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
 
 }  // namespace
 
-void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
-            float* result, const SampleConfig& config) {
-    detail::sample_range(tex, opt, req, 0, req.n, nchannels, result, req.n, config);
-}
-
-void detail::sample_range(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-                          size_t begin, size_t end, int nchannels, float* result, size_t stride,
-                          const SampleConfig& config) {
-    check_options(opt);
-    if (tex.nlevels() == 0) throw Error("sample: empty texture");
-    if (nchannels < 1) throw Error("sample: nchannels must be at least 1");
-    const Isa isa = resolved_isa(tex, config);
-    if (begin >= end) return;
-    if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
-        throw Error("sample: a request or result array is null");
-
+struct detail::RangeSampler::Impl {
+    Impl(const MipPyramid& t, const TextureOpt& o, int nc, const SampleConfig& c)
+        : tex(t), opt(o), config(c), nchannels(nc), runner(t, c, resolved_isa(t, c), nc) {}
+    const MipPyramid& tex;
+    const TextureOpt opt;
+    const SampleConfig config;
+    const int nchannels;
     // One dispatch per call: the runner holds the ISA's table.
-    const Runner runner(tex, config, isa, nchannels);
+    const Runner runner;
     // auto routes per request, so it always plans.
     const bool planned = opt.auto_filter || config.plan == SampleConfig::Plan::On ||
                          (config.plan == SampleConfig::Plan::Auto && plan::plan_pays(opt));
     // Position order within a cost bucket paid only for ewa (bench "+locality").
     const bool locality =
         config.locality || (config.plan == SampleConfig::Plan::Auto && opt.filter == Filter::EWA);
+};
+
+detail::RangeSampler::RangeSampler(const MipPyramid& tex, const TextureOpt& opt, int nchannels,
+                                   const SampleConfig& config) {
+    check_options(opt);
+    if (tex.nlevels() == 0) throw Error("sample: empty texture");
+    if (nchannels < 1) throw Error("sample: nchannels must be at least 1");
+    impl_ = std::make_unique<Impl>(tex, opt, nchannels, config);
+}
+
+detail::RangeSampler::~RangeSampler() = default;
+
+void detail::RangeSampler::run(const SampleRequests& req, size_t begin, size_t end, float* result,
+                               size_t stride) const {
+    if (begin >= end) return;
+    if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
+        throw Error("sample: a request or result array is null");
+    const Impl& m = *impl_;
     auto run_range = [&](size_t b, size_t e) {
-        if (planned)
-            run_planned(runner, tex, opt, req, begin + b, begin + e, result, stride, nchannels,
-                        config.plan == SampleConfig::Plan::On, locality);
+        if (m.planned)
+            run_planned(m.runner, m.tex, m.opt, req, begin + b, begin + e, result, stride,
+                        m.nchannels, m.config.plan == SampleConfig::Plan::On, m.locality);
         else
-            runner.run(opt, req, begin + b, begin + e, result, stride);
+            m.runner.run(m.opt, req, begin + b, begin + e, result, stride);
     };
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.
-    base::parallel_chunks(end - begin, kChunk, config.threads, run_range);
+    base::parallel_chunks(end - begin, kChunk, m.config.threads, run_range);
+}
+
+void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
+            float* result, const SampleConfig& config) {
+    detail::RangeSampler(tex, opt, nchannels, config).run(req, 0, req.n, result, req.n);
 }
 
 }  // namespace batchtex
