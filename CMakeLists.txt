@@ -61,6 +61,7 @@ add_library(batchtex_core OBJECT
   src/image/pyramid.cpp
   src/env/envmap.cpp
   src/lean/lean_map.cpp
+  src/lean/leadr_map.cpp
   src/env/env_io.cpp
   src/env/env_convert.cpp
   src/env/env_distribution.cpp
@@ -87,6 +88,7 @@ set(BATCHTEX_REFERENCE_SOURCES
   src/reference/aniso.cpp
   src/reference/ewa.cpp
   src/reference/lean.cpp
+  src/reference/leadr.cpp
   src/reference/env_sample.cpp
   src/plan/footprint.cpp
   src/plan/planner.cpp
@@ -187,6 +189,7 @@ if(BATCHTEX_BUILD_TOOLS OR BATCHTEX_BUILD_BENCH OR BATCHTEX_BUILD_TESTS)
     tools/report/scene_lean.cpp
     tools/report/scene_ibl.cpp
     tools/report/lean_scene.cpp
+    tools/report/leadr_scene.cpp
     tools/report/metrics.cpp
     tools/report/truth.cpp
     tools/report/pixel_filter.cpp

@@ -7,6 +7,7 @@ add_executable(batchtex_cli
   report_out.cpp
   cmd_hdrmerge.cpp
   cmd_lean.cpp
+  cmd_leadr.cpp
   cmd_envconvert.cpp
   cmd_envsky.cpp
   cmd_envview.cpp

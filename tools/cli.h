@@ -47,6 +47,7 @@ int cmd_report(const std::vector<std::string>& argv);
 int cmd_requests(const std::vector<std::string>& argv);
 int cmd_hdrmerge(const std::vector<std::string>& argv);
 int cmd_lean(const std::vector<std::string>& argv);
+int cmd_leadr(const std::vector<std::string>& argv);
 int cmd_envconvert(const std::vector<std::string>& argv);
 int cmd_envsky(const std::vector<std::string>& argv);
 int cmd_envview(const std::vector<std::string>& argv);

@@ -27,6 +27,8 @@ commands:
              image (Debevec & Malik response recovery); --demo -o DIR for a built-in one
   lean       [NORMALMAP] -o DIR: naive filtered normals vs LEAN vs truth on a shiny
              bumpy ground plane; images and DIR/lean.csv
+  leadr      [HEIGHTMAP] -o DIR: naive vs LEAN vs LEADR vs a ray-traced truth on a shiny
+             displaced ground plane; images, DIR/leadr.csv and DIR/leadr_bands.csv
   envconvert IN -o OUT --to LAYOUT: environment maps between lat-long, cube (six
              files, crosses, strips), mirror ball, sphere map and angular map
   envsky     -o SKY.exr: a synthetic HDR lat-long sky with a sun
@@ -61,6 +63,7 @@ int main(int argc, char** argv) {
         if (cmd == "requests") return cmd_requests(rest);
         if (cmd == "hdrmerge") return cmd_hdrmerge(rest);
         if (cmd == "lean") return cmd_lean(rest);
+        if (cmd == "leadr") return cmd_leadr(rest);
         if (cmd == "envconvert") return cmd_envconvert(rest);
         if (cmd == "envsky") return cmd_envsky(rest);
         if (cmd == "envview") return cmd_envview(rest);

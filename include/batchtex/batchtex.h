@@ -9,6 +9,7 @@
 #include "batchtex/footprint.h"
 #include "batchtex/hdr_merge.h"
 #include "batchtex/image.h"
+#include "batchtex/leadr.h"
 #include "batchtex/lean.h"
 #include "batchtex/requests.h"
 #include "batchtex/sampler.h"

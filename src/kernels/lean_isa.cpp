@@ -1,12 +1,14 @@
-// LEAN's SIMD kernels, built once per ISA like kernels_isa.cpp (CMake defines
+// LEAN's and LEADR's SIMD kernels, built once per ISA like kernels_isa.cpp (CMake defines
 // BATCHTEX_ISA_NS and BATCHTEX_ARCH). The table is constant-initialised.
+#include "kernels/leadr-inl.h"
 #include "kernels/lean-inl.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
 const LeanKernelTable& lean_kernel_table() noexcept {
-    static constexpr LeanKernelTable kTable{&lean_finish_kernel, &lean_from_normals_kernel,
-                                            &lean_ndf_kernel, &lean_area_kernel, &lean_brdf_kernel};
+    static constexpr LeanKernelTable kTable{
+        &lean_finish_kernel, &lean_from_normals_kernel, &lean_ndf_kernel,  &lean_area_kernel,
+        &lean_brdf_kernel,   &leadr_masking_kernel,     &leadr_brdf_kernel};
     return kTable;
 }
 

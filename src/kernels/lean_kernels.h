@@ -13,6 +13,8 @@ struct LeanKernelArgs {
     const float *vx = nullptr, *vy = nullptr, *vz = nullptr;  ///< v (brdf)
     float f0 = 0;
     bool vcavity = false;
+    bool height_correlated = false;  ///< leadr_*: G2 = 1 / (1 + Lambda(l) + Lambda(v))
+    bool radiance = false;           ///< leadr_brdf: f (l . n_p) instead of f
     float min_nz = 0;  ///< from_normals  ///< brdf: Cook-Torrance's G instead of Smith's
     float* out = nullptr;
     size_t n = 0;
@@ -26,6 +28,9 @@ struct LeanKernelTable {
     void (*ndf)(const LeanKernelArgs& a) noexcept;
     void (*area)(const LeanKernelArgs& a) noexcept;
     void (*brdf)(const LeanKernelArgs& a) noexcept;
+    /// LEADR (leadr-inl.h): G2 of the lobes for l = a and v, and the BRDF or radiance.
+    void (*leadr_masking)(const LeanKernelArgs& a) noexcept;
+    void (*leadr_brdf)(const LeanKernelArgs& a) noexcept;
 };
 
 namespace sse4 {

@@ -1,0 +1,93 @@
+// LEADR's masking-shadowing and BRDF on SIMD batches, beside LEAN's lobe evaluators
+// (lean-inl.h), compiled once per ISA by lean_isa.cpp. Every function mirrors
+// src/reference/leadr.cpp operation for operation (no FMA, -ffp-contract=off), except exp
+// and erfc, as LEAN's do.
+#pragma once
+
+#include "kernels/lean-inl.h"
+
+namespace batchtex::detail::BATCHTEX_ISA_NS {
+namespace {
+
+struct LeadrPair {
+    F lx, ly, lz, vx, vy, vz, mul, muv, g;
+    M valid;
+};
+
+BATCHTEX_HOT LeadrPair leadr_pair(const LobeB& b, const F (&l)[3], const F (&v)[3],
+                                  bool height_correlated) {
+    const F zero(0.0f), one(1.0f);
+    M valid = (l[2] > zero) & (v[2] > zero);
+    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid =
+        valid & finite_mask(l[k]) & finite_mask(v[k]);
+    // Invalid lanes compute on a harmless (0, 0, 1) pair and are zeroed by the caller.
+    F lv[3], vv[3];
+    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) {
+        lv[k] = xsimd::select(valid, l[k], k == 2 ? one : zero);
+        vv[k] = xsimd::select(valid, v[k], k == 2 ? one : zero);
+    }
+    const F il = one / xsimd::sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]);
+    const F iv = one / xsimd::sqrt(vv[0] * vv[0] + vv[1] * vv[1] + vv[2] * vv[2]);
+    LeadrPair p;
+    p.lx = lv[0] * il, p.ly = lv[1] * il, p.lz = lv[2] * il;
+    p.vx = vv[0] * iv, p.vy = vv[1] * iv, p.vz = vv[2] * iv;
+    p.mul = (p.lz + p.lx * b.bx) + p.ly * b.by;
+    p.muv = (p.vz + p.vx * b.bx) + p.vy * b.by;
+    valid = valid & (p.mul > zero) & (p.muv > zero);
+    const F mul = xsimd::select(valid, p.mul, one), muv = xsimd::select(valid, p.muv, one);
+    p.mul = mul, p.muv = muv;
+    const F al = lobe_area(b, p.lx, p.ly, p.lz);
+    const F av = lobe_area(b, p.vx, p.vy, p.vz);
+    const F rl = xsimd::max(al / mul, one), rv = xsimd::max(av / muv, one);
+    p.g = height_correlated ? one / ((rl + rv) - one) : (one / rl) * (one / rv);
+    p.valid = valid;
+    return p;
+}
+
+BATCHTEX_HOT F leadr_brdf_block(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0,
+                                bool height_correlated, bool radiance) {
+    const F zero(0.0f), one(1.0f);
+    const LeadrPair p = leadr_pair(b, l, v, height_correlated);
+    F hx = p.lx + p.vx, hy = p.ly + p.vy, hz = p.lz + p.vz;
+    const F ih = one / xsimd::sqrt(hx * hx + hy * hy + hz * hz);
+    hx = hx * ih, hy = hy * ih, hz = hz * ih;
+    const F vh = (p.vx * hx + p.vy * hy) + p.vz * hz;
+    const F d = lobe_ndf(b, hx, hy, hz);
+    const F c = xsimd::max(one - vh, zero);
+    const F c2 = c * c;
+    const F fr = f0 + (one - f0) * (c2 * c2 * c);
+    F r = ((fr * d) * p.g) / (F(4.0f) * p.muv);
+    if (!radiance) {
+        const F np = xsimd::sqrt((one + b.bx * b.bx) + b.by * b.by);
+        r = r * np / p.mul;
+    }
+    return xsimd::select(p.valid, r, zero);
+}
+
+void leadr_masking_kernel(const LeanKernelArgs& a) noexcept {
+    const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax,
+                                 a.ay, a.az, a.vx,  a.vy,  a.vz};
+    const float pad[11] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1};
+    float* const out[1] = {a.out};
+    lean_run<11, 1>(in, pad, out, a.n, [&](const F(&x)[11], F(&y)[1]) {
+        const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
+        const LeadrPair p = leadr_pair({x[0], x[1], x[2], x[3], x[4]}, l, v, a.height_correlated);
+        y[0] = xsimd::select(p.valid, p.g, F(0.0f));
+    });
+}
+
+void leadr_brdf_kernel(const LeanKernelArgs& a) noexcept {
+    const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax,
+                                 a.ay, a.az, a.vx,  a.vy,  a.vz};
+    const float pad[11] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1};
+    float* const out[1] = {a.out};
+    const F f0(a.f0);
+    lean_run<11, 1>(in, pad, out, a.n, [&](const F(&x)[11], F(&y)[1]) {
+        const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
+        y[0] = leadr_brdf_block({x[0], x[1], x[2], x[3], x[4]}, l, v, f0, a.height_correlated,
+                                a.radiance);
+    });
+}
+
+}  // namespace
+}  // namespace batchtex::detail::BATCHTEX_ISA_NS
