@@ -38,6 +38,8 @@ const char* kLeadrHelp =
     "  --truth-threads N   threads of the truth (default 0 = all cores)\n"
     "  --samples N         truth subsamples per pixel (default 256)\n"
     "  --seed S            truth jitter seed (default 1)\n"
+    "  --truth-noise       render the truth again (seed + 1) and add its own noise as\n"
+    "                      method truth_noise to both csv files (doubles the truth's time)\n"
     "  --repeat N          timing runs, median reported (default 3)\n"
     "  --roughness A       base Beckmann alpha (default 0.05)\n"
     "  --f0 F              Schlick reflectance at normal incidence (default 0.9)\n"
@@ -58,7 +60,7 @@ int cmd_leadr(const std::vector<std::string>& argv) {
               {"o", "height-scale", "filter", "masking", "isa", "threads", "truth-threads",
                "samples", "seed", "repeat", "roughness", "f0", "irradiance", "size", "width",
                "height", "magnification"},
-              {"help", "h", "q", "clamp"});
+              {"help", "h", "q", "clamp", "truth-noise"});
     if (args.has("help") || args.has("h") || !args.has("o") || args.positional().size() > 1) {
         std::printf("%s", kLeadrHelp);
         return args.has("help") || args.has("h") ? 0 : 1;
@@ -86,6 +88,7 @@ int cmd_leadr(const std::vector<std::string>& argv) {
     p.plane.width = args.get_int("width", p.plane.width);
     p.plane.height = args.get_int("height", p.plane.height);
     p.plane.magnification = args.get_double("magnification", p.plane.magnification);
+    p.truth_noise = args.has("truth-noise");
     p.progress = !quiet && ::isatty(2);
 
     std::string source;
@@ -115,15 +118,24 @@ int cmd_leadr(const std::vector<std::string>& argv) {
     std::fprintf(csv, "method,ns_per_sample,rmse\n");
     for (size_t m = 0; m < r.methods.size(); ++m)
         std::fprintf(csv, "%s,%.3f,%.6g\n", r.methods[m].c_str(), r.ns[m], r.rmse[m]);
+    if (r.truth_noise >= 0) std::fprintf(csv, "truth_noise,0,%.6g\n", r.truth_noise);
     std::fclose(csv);
     std::FILE* bands = std::fopen(bands_name.c_str(), "w");
     if (!bands) throw Error("cannot write '" + bands_name + "'");
-    std::fprintf(bands, "split,lo,hi,pixels,method,rmse\n");
-    for (const LeadrBand& b : r.bands)
+    std::fprintf(bands, "split,lo,hi,pixels,method,rmse,mean\n");
+    for (const LeadrBand& b : r.bands) {
+        const double hi = b.hi > 90 && b.split == "view_angle" ? 90.0 : b.hi;
         for (size_t m = 0; m < r.methods.size(); ++m)
-            std::fprintf(bands, "%s,%g,%g,%zu,%s,%.6g\n", b.split.c_str(), b.lo,
-                         b.hi > 90 && b.split == "view_angle" ? 90.0 : b.hi, b.pixels,
-                         r.methods[m].c_str(), b.rmse[m]);
+            std::fprintf(bands, "%s,%g,%g,%zu,%s,%.6g,%.6g\n", b.split.c_str(), b.lo, hi, b.pixels,
+                         r.methods[m].c_str(), b.rmse[m], b.mean[m]);
+        // The truth's row: rmse is its own noise (empty unless measured).
+        if (b.truth_noise >= 0)
+            std::fprintf(bands, "%s,%g,%g,%zu,truth,%.6g,%.6g\n", b.split.c_str(), b.lo, hi,
+                         b.pixels, b.truth_noise, b.truth_mean);
+        else
+            std::fprintf(bands, "%s,%g,%g,%zu,truth,,%.6g\n", b.split.c_str(), b.lo, hi, b.pixels,
+                         b.truth_mean);
+    }
     std::fclose(bands);
     if (!quiet) {
         std::printf(
@@ -138,8 +150,11 @@ int cmd_leadr(const std::vector<std::string>& argv) {
         std::printf("%-11s %12s %10s\n", "method", "ns/sample", "rmse");
         for (size_t m = 0; m < r.methods.size(); ++m)
             std::printf("%-11s %12.2f %10.5f\n", r.methods[m].c_str(), r.ns[m], r.rmse[m]);
+        if (r.truth_noise >= 0)
+            std::printf("%-11s %12s %10.5f\n", "truth_noise", "", r.truth_noise);
         std::printf("\n%-10s %9s %8s", "split", "band", "pixels");
         for (const std::string& m : r.methods) std::printf(" %10s", m.c_str());
+        if (r.truth_noise >= 0) std::printf(" %11s", "truth_noise");
         std::printf("\n");
         for (const LeadrBand& b : r.bands) {
             char band[32];
@@ -147,7 +162,10 @@ int cmd_leadr(const std::vector<std::string>& argv) {
                           b.hi > 90 && b.split == "view_angle" ? 90.0 : b.hi);
             std::printf("%-10s %9s %8zu", b.split.c_str(), band, b.pixels);
             for (double e : b.rmse) std::printf(" %10.5f", e);
-            std::printf("\n");
+            if (b.truth_noise >= 0) std::printf(" %11.5f", b.truth_noise);
+            std::printf("\n%-10s %9s %8s", "", "mean", "");
+            for (double e : b.mean) std::printf(" %10.5f", e);
+            std::printf(" %11.5f (truth)\n", b.truth_mean);
         }
         std::printf("wrote %s, %s and images in %s\n", csv_name.c_str(), bands_name.c_str(),
                     dir.c_str());

@@ -189,13 +189,15 @@ Image procedural_height_map(int size, uint64_t seed) {
     };
     std::vector<Wave> waves;
     SplitMix64 rng{seed};
-    waves.push_back({double(size / 12), double(size / 128), 0.35, 0.3});  // ridges along s
-    waves.push_back({double(size / 20), -double(size / 256), 0.2, 1.7});
-    for (int k = 0; k < 8; ++k) {  // random waves, wavelengths 8 to 32 texels
+    waves.push_back({double(size / 12), double(size / 128), 0.3, 0.3});  // ridges along s
+    waves.push_back({double(size / 20), -double(size / 256), 0.15, 1.7});
+    // Many random waves, wavelengths 8 to 32 texels: their slopes sum to a nearly Gaussian
+    // distribution, the family LEAN's and LEADR's lobe describes.
+    for (int k = 0; k < 48; ++k) {
         const double wl = 8 * std::pow(4.0, rng.uniform());
         const double a = 2 * kPi * rng.uniform();
         waves.push_back({std::round(size / wl * std::cos(a)), std::round(size / wl * std::sin(a)),
-                         0.15, 2 * kPi * rng.uniform()});
+                         0.07, 2 * kPi * rng.uniform()});
     }
     Image img(size, size, 1);
     for (int y = 0; y < size; ++y)
@@ -327,55 +329,70 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
 
     // The truth: every subsample traced, shaded at its hit, shadow-tested.
     const int w = gp.width, h = gp.height;
-    std::vector<float> truth(size_t(w) * h, 0.0f);
     const reference::Strata strata(p.samples);
     constexpr double kSigma = 0.5, kRadius = 1.5;
     const LeadrBrdf tb{p.f0, p.masking};
-    std::atomic<int> rows_done{0};
-    auto rows = [&](size_t y0, size_t y1) {
-        const size_t ns = size_t(strata.nx) * strata.ny;
-        LeanLobes sl;
-        sl.resize(ns);
-        std::vector<float> dir(3 * ns), wt(ns), out(ns);
-        const std::vector<float> L0(ns, float(l[0])), L1(ns, float(l[1])), L2(ns, float(l[2]));
-        for (int y = int(y0); y != int(y1); ++y) {
-            for (int x = 0; x < w; ++x) {
-                size_t k = 0;
-                const double wsum = reference::for_each_subsample(
-                    strata, p.seed, x, y, w, kSigma, kRadius, [&](double dx, double dy, double ww) {
-                        double s, t, hp[3], v[3];
-                        if (!scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) return;
-                        if (!tracer.primary(s, t, hp) || !tracer.lit(hp)) return;
-                        float b[2];
-                        slope_at(slopes, hp[0], hp[1], b);
-                        tracer.view(hp, v);
-                        sl.channel(0)[k] = b[0], sl.channel(1)[k] = b[1];
-                        sl.channel(2)[k] = s0, sl.channel(3)[k] = s0, sl.channel(4)[k] = 0;
-                        for (int c = 0; c < 3; ++c) dir[c * ns + k] = float(v[c]);
-                        wt[k] = float(ww);
-                        ++k;
-                    });
-                double acc = 0;
-                if (k) {
-                    const LeanLobesView view{sl.channel(0), sl.channel(1), sl.channel(2),
-                                             sl.channel(3), sl.channel(4), k};
-                    leadr_radiance(view, {L0.data(), L1.data(), L2.data(), k},
-                                   {dir.data(), dir.data() + ns, dir.data() + 2 * ns, k}, tb,
-                                   out.data(), Isa::Scalar);
-                    for (size_t i = 0; i < k; ++i) acc += double(wt[i]) * out[i];
+    auto render_truth = [&](uint64_t seed) {
+        std::vector<float> truth(size_t(w) * h, 0.0f);
+        std::atomic<int> rows_done{0};
+        auto rows = [&](size_t y0, size_t y1) {
+            const size_t ns = size_t(strata.nx) * strata.ny;
+            LeanLobes sl;
+            sl.resize(ns);
+            std::vector<float> dir(3 * ns), wt(ns), out(ns);
+            const std::vector<float> L0(ns, float(l[0])), L1(ns, float(l[1])), L2(ns, float(l[2]));
+            for (int y = int(y0); y != int(y1); ++y) {
+                for (int x = 0; x < w; ++x) {
+                    size_t k = 0;
+                    const double wsum = reference::for_each_subsample(
+                        strata, seed, x, y, w, kSigma, kRadius,
+                        [&](double dx, double dy, double ww) {
+                            double s, t, hp[3], v[3];
+                            if (!scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) return;
+                            if (!tracer.primary(s, t, hp) || !tracer.lit(hp)) return;
+                            float b[2];
+                            slope_at(slopes, hp[0], hp[1], b);
+                            tracer.view(hp, v);
+                            sl.channel(0)[k] = b[0], sl.channel(1)[k] = b[1];
+                            sl.channel(2)[k] = s0, sl.channel(3)[k] = s0, sl.channel(4)[k] = 0;
+                            for (int c = 0; c < 3; ++c) dir[c * ns + k] = float(v[c]);
+                            wt[k] = float(ww);
+                            ++k;
+                        });
+                    double acc = 0;
+                    if (k) {
+                        const LeanLobesView view{sl.channel(0), sl.channel(1), sl.channel(2),
+                                                 sl.channel(3), sl.channel(4), k};
+                        leadr_radiance(view, {L0.data(), L1.data(), L2.data(), k},
+                                       {dir.data(), dir.data() + ns, dir.data() + 2 * ns, k}, tb,
+                                       out.data(), Isa::Scalar);
+                        for (size_t i = 0; i < k; ++i) acc += double(wt[i]) * out[i];
+                    }
+                    truth[size_t(y) * w + x] = float(acc / wsum * E);
                 }
-                truth[size_t(y) * w + x] = float(acc / wsum * E);
+                const int done = ++rows_done;
+                if (p.progress) reference::print_row_progress("leadr truth", done, h);
             }
-            const int done = ++rows_done;
-            if (p.progress) reference::print_row_progress("leadr truth", done, h);
-        }
+        };
+        base::parallel_chunks(size_t(h), 1, p.truth_threads, rows);  // one row per chunk
+        return truth;
     };
-    base::parallel_chunks(size_t(h), 1, p.truth_threads, rows);  // one row per chunk
+    const std::vector<float> truth = render_truth(p.seed);
+    // A second truth with the next seed: the RMSE between the two, over sqrt 2, is the
+    // noise each carries (it adds in quadrature to every method's RMSE).
+    std::vector<float> truth2;
+    if (p.truth_noise) truth2 = render_truth(p.seed + 1);
     r.truth = grey(truth, w, h);
 
     double tsum = 0;
     for (size_t i = 0; i < n; ++i) tsum += truth[hits.pixel[i]];
     r.mean_truth = n ? tsum / double(n) : 0;
+    if (!truth2.empty()) {
+        double sn = 0;
+        for (size_t i = 0; i < n; ++i)
+            sn += 0.5 * std::pow(double(truth[hits.pixel[i]]) - truth2[hits.pixel[i]], 2);
+        r.truth_noise = n ? std::sqrt(sn / double(n)) : 0.0;
+    }
     for (size_t m = 0; m < r.methods.size(); ++m) {
         std::vector<float> img(size_t(w) * h, 0.0f), err(size_t(w) * h, 0.0f);
         double se = 0;
@@ -398,18 +415,28 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
         for (size_t b = 0; b + 1 < edges.size(); ++b) {
             LeadrBand band;
             band.split = split, band.lo = edges[b], band.hi = edges[b + 1];
-            std::vector<double> se(r.methods.size(), 0.0);
+            std::vector<double> se(r.methods.size(), 0.0), sum(r.methods.size(), 0.0);
+            double sn = 0, st = 0;
             for (size_t i = 0; i < n; ++i) {
                 if (!(key[i] >= band.lo && key[i] < band.hi)) continue;
                 ++band.pixels;
                 const float tv = truth[hits.pixel[i]];
+                if (!truth2.empty()) sn += 0.5 * std::pow(double(tv) - truth2[hits.pixel[i]], 2);
+                st += tv;
                 for (size_t m = 0; m < se.size(); ++m) {
                     const double d = double(rad[m][i]) - tv;
                     se[m] += d * d;
+                    sum[m] += rad[m][i];
                 }
             }
-            for (double s : se)
-                band.rmse.push_back(band.pixels ? std::sqrt(s / double(band.pixels)) : 0.0);
+            const double np = double(std::max<size_t>(band.pixels, 1));
+            for (size_t m = 0; m < se.size(); ++m) {
+                band.rmse.push_back(std::sqrt(se[m] / np));
+                band.mean.push_back(sum[m] / np);
+            }
+            band.truth_mean = st / np;
+            band.truth_noise =
+                truth2.empty() || !band.pixels ? -1.0 : std::sqrt(sn / double(band.pixels));
             r.bands.push_back(band);
         }
     };

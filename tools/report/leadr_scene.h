@@ -63,6 +63,8 @@ struct LeadrSceneParams {
     int samples = 256;  ///< truth subsamples per pixel
     uint64_t seed = 1;
     int truth_threads = 0;  ///< 0 = all cores
+    /// Render the truth again with seed + 1 to measure its own noise (twice the cost).
+    bool truth_noise = false;
     bool progress = false;
 };
 
@@ -73,6 +75,9 @@ struct LeadrBand {
     double lo = 0, hi = 0;
     size_t pixels = 0;
     std::vector<double> rmse;  ///< per method, in LeadrSceneResult::methods order
+    std::vector<double> mean;  ///< per method: mean radiance over the band (bias check)
+    double truth_mean = 0;
+    double truth_noise = -1;  ///< the truth's own RMSE noise (-1 unless measured)
 };
 
 struct LeadrSceneResult {
@@ -82,15 +87,16 @@ struct LeadrSceneResult {
     Image truth;
     std::vector<LeadrBand> bands;
     size_t pixels = 0;
-    double mean_truth = 0;  ///< mean radiance of the truth over the shaded pixels
+    double mean_truth = 0;    ///< mean radiance of the truth over the shaded pixels
+    double truth_noise = -1;  ///< the truth's own RMSE noise (-1 unless measured)
 };
 
 /// Renders the scene for a height map (channel 0; square).
 LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams& p);
 
-/// The built-in height map, in texel widths (height scale 1): the heights whose slopes are
-/// procedural_bump_normals' (ridges along s plus random waves, wavelengths 8 to 32 texels,
-/// rms slope about 0.4), 1 channel, size x size, periodic.
+/// The built-in height map, in texel widths (height scale 1): sums of sines (ridges along s
+/// plus 48 random waves of wavelengths 8 to 32 texels, so the slopes are nearly Gaussian, rms
+/// slope 0.42, larger along s), 1 channel, size x size, periodic.
 Image procedural_height_map(int size, uint64_t seed = 1);
 
 }  // namespace batchtex
