@@ -16,6 +16,7 @@ set(BATCHTEX_TEST_SOURCES
   direction_test.cpp
   hdr_merge_test.cpp
   lean_test.cpp
+  leadr_test.cpp
   env_map_test.cpp
   env_convert_test.cpp
   env_sample_test.cpp

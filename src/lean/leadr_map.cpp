@@ -119,7 +119,7 @@ LeadrMap LeadrMap::load(const std::string& filename, const LeadrOptions& opt) {
 
 Image LeadrMap::slope_normals() const {
     if (moments_.nlevels() == 0) return Image();
-    const Image& m = moments_.level(0);
+    const ImageView m = moments_.level(0);
     Image out(m.width, m.height, 3);
     for (int y = 0; y < m.height; ++y)
         for (int x = 0; x < m.width; ++x) {

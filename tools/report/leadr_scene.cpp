@@ -157,7 +157,7 @@ struct Tracer {
 
 // Level-0 slopes (channels 0, 1 of the moment map), bilinear between texel centres,
 // periodic: the shading normal of the truth.
-void slope_at(const Image& m, double x, double y, float b[2]) {
+void slope_at(const ImageView& m, double x, double y, float b[2]) {
     const double u = x - 0.5, v = y - 0.5;
     const double fu = std::floor(u), fv = std::floor(v);
     const double a = u - fu, c = v - fv;
@@ -239,7 +239,7 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
     const LeanMap lean = LeanMap::from_normals(normals, lno);
     const MipPyramid npyr(normals);
     const float s0 = leadr.base_variance();
-    const Image& slopes = leadr.moments().level(0);
+    const ImageView slopes = leadr.moments().level(0);
 
     double l[3] = {p.light_dir[0], p.light_dir[2], p.light_dir[1]};  // world -> tangent
     const double ll = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
