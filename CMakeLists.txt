@@ -62,6 +62,7 @@ add_library(batchtex_core OBJECT
   src/env/envmap.cpp
   src/lean/lean_map.cpp
   src/lean/leadr_map.cpp
+  src/lean/leadr_env.cpp
   src/env/env_io.cpp
   src/env/env_convert.cpp
   src/env/env_distribution.cpp

@@ -615,3 +615,75 @@ TEST_CASE("leadr CLI writes leadr.csv and leadr_bands.csv") {
         CHECK(fs::exists(dir + "/" + f));
     fs::remove_all(dir);
 }
+
+TEST_CASE("leadr environment shading converges to the lobe's integral against the map" *
+          doctest::test_suite("isa")) {
+    // A smooth lat-long map Lenv(d) = 1 + 0.8 d.y + 0.3 d.x (linear in the direction, so
+    // the lookup's blur leaves it nearly unchanged): the estimate with many samples equals
+    // the hemisphere quadrature of Lenv(l) leadr_radiance(l, v), and a constant map gives
+    // the albedo. The ISAs agree to the kernels' tolerance (the same random numbers).
+    const int W = 256, H = 128;
+    Image img(W, H, 3);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            double d[3];
+            latlong_to_direction((x + 0.5) / W, (y + 0.5) / H, d);
+            float* t = img.texel(x, y);
+            t[0] = float(1 + 0.8 * d[1] + 0.3 * d[0]);
+            t[1] = 1.0f;  // the constant map's channel
+            t[2] = float(1 + 0.8 * d[1] + 0.3 * d[0]);
+        }
+    const EnvMap env = EnvMap::from_latlong(img);
+    const float lobes_in[][5] = {{0, 0, 0.02f, 0.02f, 0},
+                                 {0.3f, -0.2f, 0.05f, 0.12f, 0.03f},
+                                 {-0.2f, 0.1f, 0.3f, 0.2f, -0.05f}};
+    const float views[][3] = {{0, 0, 1}, {0.3f, -0.8f, 0.52f}};
+    const size_t reps = 8;  // independent estimates (request i's random numbers depend on i)
+    const HemiGrid grid(256, 384);
+    std::vector<float> f(grid.size());
+    LeadrEnvOptions o;
+    o.brdf.f0 = 0.5f;
+    o.samples = 128;
+    for (const auto& li : lobes_in)
+        for (const auto& vv : views) {
+            CAPTURE(li[0]);
+            CAPTURE(li[2]);
+            CAPTURE(vv[1]);
+            const LeanLobes lb = repeated_lobe(li, grid.size());
+            std::vector<float> vx(grid.size(), vv[0]), vy(grid.size(), vv[1]),
+                vz(grid.size(), vv[2]);
+            leadr_radiance(lb.view(), grid.view(), {vx.data(), vy.data(), vz.data(), vx.size()},
+                           o.brdf, f.data());
+            // Tangent (x, y, z) -> world (x, z, y): the default frame.
+            const double want =
+                grid.integrate(f, [&](size_t k) { return 1 + 0.8 * grid.z[k] + 0.3 * grid.x[k]; });
+            const double albedo = grid.integrate(f, [](size_t) { return 1.0; });
+            const LeanLobes lr = repeated_lobe(li, reps);
+            std::vector<float> rx(reps, vv[0]), ry(reps, vv[1]), rz(reps, vv[2]);
+            std::vector<float> ref(3 * reps);
+            leadr_env_radiance(lr.view(), {rx.data(), ry.data(), rz.data(), reps}, env, o,
+                               ref.data(), config_for(Isa::Scalar));
+            double mean = 0, mean_c = 0;
+            for (size_t i = 0; i < reps; ++i) mean += ref[i] / double(reps);
+            for (size_t i = 0; i < reps; ++i) mean_c += ref[reps + i] / double(reps);
+            CHECK(mean == doctest::Approx(want).epsilon(0.02));
+            CHECK(mean_c == doctest::Approx(albedo).epsilon(0.02));
+            for (Isa isa : supported_isas()) {
+                std::vector<float> got(3 * reps);
+                leadr_env_radiance(lr.view(), {rx.data(), ry.data(), rz.data(), reps}, env, o,
+                                   got.data(), config_for(isa));
+                for (size_t i = 0; i < got.size(); ++i)
+                    CHECK(got[i] == doctest::Approx(ref[i]).epsilon(1e-4));
+            }
+        }
+    LeadrEnvOptions bad;
+    bad.samples = 0;
+    const LeanLobes one = repeated_lobe(lobes_in[0], 1);
+    const float z[1] = {0}, u[1] = {1};
+    float out[3];
+    CHECK_THROWS_WITH_AS(leadr_env_radiance(one.view(), {z, z, u, 1}, env, bad, out),
+                         doctest::Contains("samples"), Error);
+    CHECK_THROWS_WITH_AS(
+        leadr_env_radiance(one.view(), {z, z, u, 1}, EnvMap(), LeadrEnvOptions{}, out),
+        doctest::Contains("empty"), Error);
+}

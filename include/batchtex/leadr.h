@@ -58,8 +58,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
+#include "batchtex/envmap.h"
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 #include "batchtex/lean.h"
@@ -151,6 +153,40 @@ void leadr_brdf(const LeanLobesView& lobes, const DirectionsView& l, const Direc
 /// L / E = f(l, v) (l . n_p): the radiance toward v per unit irradiance of a light from l.
 void leadr_radiance(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
                     const LeadrBrdf& brdf, float* r, Isa isa = Isa::Auto);
+
+/// Shading under an environment map (leadr_env_radiance): filtered importance sampling of
+/// the lobe (Krivanek and Colbert 2008). Per request, `samples` slopes are drawn from the
+/// lobe's Gaussian N(B, Sigma) (so microfacet normals m with pdf D(m) mz), each reflects v
+/// into l = 2 (v.m) m - v (pdf p(l) = D(m) mz / (4 |v.m|)), and
+///     L(v) = 1/N sum Lenv(l) r(l, v) / p(l),   r = leadr_radiance,
+/// with Lenv looked up by EnvMap::lookup (env_opt's filter) over a footprint of solid angle
+/// 1 / (N p(l)) around l: the differentials are two vectors perpendicular to l of length
+/// sqrt(1 / (N p(l))), so a few samples of a wide lobe read a blurred environment instead
+/// of noise, and a narrow lobe reads it sharp. Samples with lz <= 0 or below the mean plane
+/// give 0 (the surface hides the lower hemisphere; no interreflection). The random numbers
+/// of request i depend only on seed and i, so results do not depend on batching, threads
+/// or ISA beyond the kernels' own tolerances.
+struct LeadrEnvOptions {
+    LeadrBrdf brdf;
+    int samples = 16;  ///< lobe samples per request (>= 1)
+    uint64_t seed = 1;
+    TextureOpt env_opt = [] {
+        TextureOpt o;
+        o.filter = Filter::EWA;
+        return o;
+    }();
+    /// World directions (the environment's frame) of the tangent frame's x, y and z axes;
+    /// the default is the ground plane's: x -> +X, y -> +Z, z (the normal) -> +Y.
+    float frame[3][3] = {{1, 0, 0}, {0, 0, 1}, {0, 1, 0}};
+};
+
+/// L(v) under env for each lobe and view v (tangent frame; need not be unit length):
+/// rgb is float[3][n] (a 1- or 2-channel map gives grey). config: threads over chunks of
+/// requests, and the ISA of the BRDF kernels and env lookups. Throws Error for samples < 1,
+/// an empty map, or mismatched arrays.
+void leadr_env_radiance(const LeanLobesView& lobes, const DirectionsView& v, const EnvMap& env,
+                        const LeadrEnvOptions& options, float* rgb,
+                        const SampleConfig& config = {});
 
 /// Loads a height-map file's channel 0 (level 0, never sRGB-linearised) as a 1-channel
 /// image. Throws Error naming the file.

@@ -18,8 +18,6 @@ namespace batchtex {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 // The displaced surface z = k H(x, y) in texel units, H bilinear between texel centres
 // (i + 0.5), periodic; with the maximum of each 8x8-texel block's bilinear patch, so a ray
 // above a block's maximum crosses it in one step.
