@@ -1,15 +1,18 @@
-// LEAN benchmarks: the lobe lookup (two pyramids through sample() plus the lobe) against
-// the naive normal-map lookup on the LEAN scene's requests, and the NDF and BRDF kernels
-// per ISA against the scalar reference. Items are requests (one lobe or one BRDF value).
+// LEAN and LEADR benchmarks: the lobe lookup (two pyramids through sample() plus the lobe)
+// against the naive normal-map lookup on the LEAN scene's requests, LEADR's and LEAN's
+// lookup + shade on the same requests, and the NDF, BRDF and masking kernels per ISA
+// against the scalar reference. Items are requests (one lobe or one BRDF value).
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "batchtex/leadr.h"
 #include "batchtex/lean.h"
 
 #include "base/rng.h"
+#include "report/leadr_scene.h"
 #include "report/lean_scene.h"
 
 using namespace batchtex;
@@ -17,7 +20,8 @@ using namespace batchtex;
 namespace {
 
 struct LeanBenchData {
-    LeanMap map;
+    LeanMap map, lean_of_heights;
+    LeadrMap leadr;
     MipPyramid normals;
     RequestArrays req;
     LeanLobes lobes;
@@ -30,6 +34,10 @@ const LeanBenchData& data() {
         const Image n = procedural_bump_normals(512);
         b.map = LeanMap::from_normals(n, {0.05f});
         b.normals = MipPyramid(n);
+        LeadrOptions lo;
+        lo.base_roughness = 0.05f;
+        b.leadr = LeadrMap::from_heights(procedural_height_map(512), lo);
+        b.lean_of_heights = LeanMap::from_normals(b.leadr.slope_normals(), {0.05f});
         GroundPlane::Params p;
         p.texture_size = 512;
         b.req = compact_hits(GroundPlane(p).requests());
@@ -81,6 +89,49 @@ void bm_lookup(benchmark::State& st, Filter f, Isa isa, bool lean) {
     set_rate(st, b.req.size());
 }
 
+// A pixel's whole shading under a point light: lookup, lobe, BRDF (view and light fixed).
+void bm_lookup_shade(benchmark::State& st, Filter f, Isa isa, bool leadr) {
+    const LeanBenchData& b = data();
+    TextureOpt opt;
+    opt.filter = f;
+    SampleConfig c;
+    c.threads = 1;
+    c.isa = isa;
+    const size_t n = b.req.size();
+    LeanLobes lobes;
+    std::vector<float> out(n), lx(n, 0.0f), ly(n, 0.2425f), lz(n, 0.9701f), vx(n, 0.0f),
+        vy(n, -0.94f), vz(n, 0.342f);
+    const DirectionsView l{lx.data(), ly.data(), lz.data(), n};
+    const DirectionsView v{vx.data(), vy.data(), vz.data(), n};
+    for (auto _ : st) {
+        if (leadr) {
+            b.leadr.lookup(opt, b.req.view(), lobes, c);
+            leadr_radiance(lobes.view(), l, v, LeadrBrdf{0.9f}, out.data(), isa);
+        } else {
+            b.lean_of_heights.lookup(opt, b.req.view(), lobes, c);
+            lean_brdf(lobes.view(), l, v, LeanBrdf{0.9f, LeanMasking::VCavity}, out.data(), isa);
+        }
+        benchmark::ClobberMemory();
+    }
+    set_rate(st, n);
+}
+
+void bm_leadr(benchmark::State& st, Isa isa, LeadrMasking m, bool masking_only) {
+    const LeanBenchData& b = data();
+    const size_t n = b.lobes.n;
+    std::vector<float> f(n);
+    const DirectionsView l{b.d[0].data(), b.d[1].data(), b.d[2].data(), n};
+    const DirectionsView v{b.d[3].data(), b.d[4].data(), b.d[5].data(), n};
+    for (auto _ : st) {
+        if (masking_only)
+            leadr_masking(b.lobes.view(), l, v, m, f.data(), isa);
+        else
+            leadr_radiance(b.lobes.view(), l, v, LeadrBrdf{0.9f, m}, f.data(), isa);
+        benchmark::ClobberMemory();
+    }
+    set_rate(st, n);
+}
+
 void bm_brdf(benchmark::State& st, Isa isa, LeanMasking m) {
     const LeanBenchData& b = data();
     const size_t n = b.lobes.n;
@@ -119,6 +170,21 @@ const int kRegistered = [] {
                 f, isa, false)
                 ->Unit(benchmark::kMillisecond);
         }
+        for (Filter f : {Filter::Trilinear, Filter::EWA})
+            for (bool leadr : {true, false})
+                benchmark::RegisterBenchmark((std::string(leadr ? "leadr" : "lean") +
+                                              "/lookup_shade/" + filter_name(f) + "/" + in)
+                                                 .c_str(),
+                                             bm_lookup_shade, f, isa, leadr)
+                    ->Unit(benchmark::kMillisecond);
+        for (LeadrMasking m : {LeadrMasking::HeightCorrelated, LeadrMasking::Separable})
+            benchmark::RegisterBenchmark(
+                ("leadr/radiance_" + std::string(leadr_masking_name(m)) + "/" + in).c_str(),
+                bm_leadr, isa, m, false)
+                ->Unit(benchmark::kMicrosecond);
+        benchmark::RegisterBenchmark(("leadr/masking/" + in).c_str(), bm_leadr, isa,
+                                     LeadrMasking::HeightCorrelated, true)
+            ->Unit(benchmark::kMicrosecond);
         benchmark::RegisterBenchmark(("lean/ndf/" + in).c_str(), bm_ndf, isa)
             ->Unit(benchmark::kMicrosecond);
         for (LeanMasking m : {LeanMasking::Smith, LeanMasking::VCavity})
