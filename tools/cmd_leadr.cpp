@@ -32,6 +32,7 @@ const char* kLeadrHelp =
     "  --height-scale K    height in texel widths per unit of the map (default 1)\n"
     "  --clamp             one-sided slopes at the map's border (default: periodic)\n"
     "  --filter NAME       trilinear|aniso|ewa|bilinear|point (default ewa), for every method\n"
+    "  --auto-filter       route magnified requests to bilinear (TextureOpt::auto_filter)\n"
     "  --masking M         correlated|separable: LEADR's Smith G2 (default correlated)\n"
     "  --isa NAME          auto|scalar|sse4|avx2|avx512 (default auto)\n"
     "  --threads N         threads of the timed lookups and shading (default 1)\n"
@@ -60,7 +61,7 @@ int cmd_leadr(const std::vector<std::string>& argv) {
               {"o", "height-scale", "filter", "masking", "isa", "threads", "truth-threads",
                "samples", "seed", "repeat", "roughness", "f0", "irradiance", "size", "width",
                "height", "magnification"},
-              {"help", "h", "q", "clamp", "truth-noise"});
+              {"help", "h", "q", "clamp", "truth-noise", "auto-filter"});
     if (args.has("help") || args.has("h") || !args.has("o") || args.positional().size() > 1) {
         std::printf("%s", kLeadrHelp);
         return args.has("help") || args.has("h") ? 0 : 1;
@@ -74,6 +75,7 @@ int cmd_leadr(const std::vector<std::string>& argv) {
     p.height_scale = float(args.get_double("height-scale", 1.0));
     p.wrap = args.has("clamp") ? HeightWrap::Clamp : HeightWrap::Periodic;
     p.opt.filter = parse_filter(args.get("filter", "ewa"));
+    p.opt.auto_filter = args.has("auto-filter");
     p.masking = parse_leadr_masking(args.get("masking", "correlated"));
     p.config.isa = parse_isa(args.get("isa", "auto"));
     p.config.threads = args.get_int("threads", 1);
