@@ -84,7 +84,8 @@ void leadr_env_radiance(const LeanLobesView& b, const DirectionsView& v, const E
                 const bool ok = valid && vm > 0 && std::isfinite(pl) && pl > 0;
                 dirs[0][j] = float(lx), dirs[1][j] = float(ly), dirs[2][j] = ok ? float(lz) : 0.0f;
                 dirs[3][j] = float(vx), dirs[4][j] = float(vy), dirs[5][j] = float(vz);
-                pdf[j] = ok ? float(pl) : 0.0f;
+                // (Clamped before the float conversion: an extreme lobe's pdf can pass FLT_MAX.)
+                pdf[j] = ok ? float(std::min(pl, 1e38)) : 0.0f;
                 // World direction and a footprint of solid angle 1 / (N p) around it.
                 double w[3], t1[3], t2[3];
                 for (int c = 0; c < 3; ++c)
@@ -96,7 +97,7 @@ void leadr_env_radiance(const LeanLobesView& b, const DirectionsView& v, const E
                 t1[2] = w[0] * a[1] - w[1] * a[0];
                 t2[0] = w[1] * t1[2] - w[2] * t1[1], t2[1] = w[2] * t1[0] - w[0] * t1[2];
                 t2[2] = w[0] * t1[1] - w[1] * t1[0];
-                const double len = ok ? std::sqrt(1 / (double(ns) * pl)) : 0.0;
+                const double len = ok ? std::min(std::sqrt(1 / (double(ns) * pl)), 1e30) : 0.0;
                 const double n1 = std::sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
                 const double n2 = std::sqrt(t2[0] * t2[0] + t2[1] * t2[1] + t2[2] * t2[2]);
                 for (int c = 0; c < 3; ++c) {
