@@ -15,6 +15,7 @@
 
 #include <doctest/doctest.h>
 
+#include "kernel_tolerance.h"
 #include "report/leadr_scene.h"
 #include "test_util.h"
 
@@ -221,12 +222,17 @@ TEST_CASE("leadr lookups on every ISA match the scalar lookup" * doctest::test_s
                 CAPTURE(std::string(isa_name(isa)));
                 CAPTURE(std::string(filter_name(f)));
                 m.lookup(opt, r.view(), got, config_for(isa));
+                double worst = 0;
                 for (size_t i = 0; i < ref.data.size(); ++i) {
-                    // Sigma = M - B^2 + s0: the moments' tolerance, scaled by the sizes of
-                    // M and B^2 that cancel (|M| <= 16 here).
-                    REQUIRE(std::abs(got.data[i] - ref.data[i]) <= 40 * 2e-5f * (1 + 16));
+                    // Slopes here are within [-2, 2], M within [0, 4]: each filtered channel
+                    // is within the filter's tolerance t (1 + 4), and Sigma = M - B^2 adds
+                    // 2 |B| t (1 + 2) from B^2: 17 t in all.
+                    const float tol = 17 * test::kernel_tolerance(f);
+                    REQUIRE(std::abs(got.data[i] - ref.data[i]) <= tol);
                     CHECK(std::isfinite(got.data[i]));
+                    worst = std::max(worst, double(std::abs(got.data[i] - ref.data[i])));
                 }
+                if (wr == Wrap::Periodic) MESSAGE("worst absolute difference " << worst);
             }
         }
     }

@@ -28,7 +28,8 @@ class HeightField {
         z_.resize(size_t(w_) * h_);
         for (size_t i = 0; i < z_.size(); ++i) {
             const double v = double(scale) * heights.texels[i * size_t(heights.nchannels)];
-            z_[i] = std::isfinite(v) ? v : 0.0;  // as the build: no NaN in the geometry
+            z_[i] =
+                std::isfinite(v) ? v : 0.0;  // no NaN in the geometry (the build zeroes its slopes)
         }
         zmin_ = *std::min_element(z_.begin(), z_.end());
         zmax_ = *std::max_element(z_.begin(), z_.end());
