@@ -31,5 +31,17 @@ BATCHTEX_FOR_EACH_SIMD_ISA(BATCHTEX_DECLARE_ISA_KERNELS)
 /// The kernels of a SIMD ISA; null for Scalar and Auto (the reference runs). The caller
 /// checks the CPU first (base::checked_isa).
 const Kernels* kernels_for(Isa isa) noexcept;
+inline const KernelTable* texture_kernels_for(Isa isa) noexcept {
+    const Kernels* k = kernels_for(isa);
+    return k ? k->texture : nullptr;
+}
+inline const EnvKernels* env_kernels_for(Isa isa) noexcept {
+    const Kernels* k = kernels_for(isa);
+    return k ? k->env : nullptr;
+}
+inline const LeanKernelTable* lean_kernels_for(Isa isa) noexcept {
+    const Kernels* k = kernels_for(isa);
+    return k ? k->lean : nullptr;
+}
 
 }  // namespace batchtex::detail

@@ -17,8 +17,7 @@ namespace batchtex {
 namespace {
 
 const detail::LeanKernelTable* lean_table(Isa isa) {
-    const detail::Kernels* k = detail::kernels_for(base::checked_isa(isa));
-    return k ? k->lean : nullptr;
+    return detail::lean_kernels_for(base::checked_isa(isa));
 }
 
 float checked_alpha(float alpha) {

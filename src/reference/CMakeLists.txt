@@ -7,5 +7,6 @@ target_sources(batchtex_reference PRIVATE
   aniso.cpp
   ewa.cpp
   lean.cpp
+  leadr.cpp
   env_sample.cpp
 )

@@ -12,6 +12,7 @@ add_library(batchtex_report STATIC
   scene_lean.cpp
   scene_ibl.cpp
   lean_scene.cpp
+  leadr_scene.cpp
   metrics.cpp
   truth.cpp
   pixel_filter.cpp
