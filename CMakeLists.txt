@@ -88,6 +88,7 @@ set(BATCHTEX_REFERENCE_SOURCES
   src/reference/ewa.cpp
   src/reference/lean.cpp
   src/reference/env_sample.cpp
+  src/reference/stochastic.cpp
   src/plan/footprint.cpp
   src/plan/planner.cpp
 )

@@ -11,9 +11,11 @@
 #include "base/footprint_math.h"
 #include "base/isa_check.h"
 #include "base/parallel.h"
+#include "base/stochastic_math.h"
 #include "kernels/kernel_table.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
+#include "reference/stochastic.h"
 
 namespace batchtex {
 
@@ -107,20 +109,7 @@ class Runner {
     void run(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end, float* out,
              size_t stride) const {
         if (table_) {
-            detail::KernelArgs a = args_;
-            a.filter = o.filter;
-            a.norm = o.norm;
-            a.swrap = o.swrap;
-            a.twrap = o.twrap;
-            a.mipmap = o.mipmap;
-            a.lod_bias = o.lod_bias;
-            a.exp2_bias = std::exp2(o.lod_bias);
-            a.max_aniso = reference::max_anisotropy(o);
-            a.fill = o.fill;
-            a.s = in.s, a.t = in.t, a.dsdx = in.dsdx, a.dtdx = in.dtdx, a.dsdy = in.dsdy,
-            a.dtdy = in.dtdy;
-            a.result = out;
-            a.n = stride;
+            const detail::KernelArgs a = kernel_args(o, in, out, stride);
             table_->run[int(o.filter)](a, begin, end);
             if (o.filter == Filter::Bicubic || o.filter == Filter::Aniso || o.filter == Filter::EWA)
                 redo_non_finite(o, in, begin, end, out, stride);
@@ -159,10 +148,67 @@ class Runner {
         }
     }
 
+    /// Stochastic filtering of requests [begin, end) (in the caller's order: a request's
+    /// draws depend on its index i); out[c * stride + i], stride = in.n.
+    void run_stochastic(const TextureOpt& o, const SampleRequests& in, const StochasticOpt& st,
+                        size_t begin, size_t end, float* out, size_t stride) const {
+        if (table_) {
+            detail::KernelArgs a = kernel_args(o, in, out, stride);
+            a.draws = st.draws;
+            a.seed = st.seed;
+            a.uniforms = st.u;
+            a.probe_cdf = reference::aniso_probe_cdf();
+            table_->stochastic[int(o.filter)](a, begin, end);
+            return;
+        }
+        const int tex_nc = tex_.nchannels();
+        float texel[4], acc[4];
+        for (size_t i = begin; i != end; ++i) {
+            const reference::Request r{in.s[i],    in.t[i],    in.dsdx[i],
+                                       in.dtdx[i], in.dsdy[i], in.dtdy[i]};
+            if (!std::isfinite(r.s) || !std::isfinite(r.t)) {
+                for (int c = 0; c < tex_nc; ++c) acc[c] = o.fill;
+            } else if (o.filter == Filter::Point) {
+                reference::point(tex_, o, r, acc);
+            } else {
+                for (int c = 0; c < tex_nc; ++c) acc[c] = 0.0f;
+                for (int k = 0; k < st.draws; ++k) {
+                    const float u = st.u ? stf::sanitize_uniform(st.u[size_t(k) * stride + i])
+                                         : reference::hashed_uniform(st.seed, i, uint32_t(k));
+                    reference::stochastic_draw(tex_, o, r, u, texel);
+                    for (int c = 0; c < tex_nc; ++c) acc[c] = acc[c] + texel[c];
+                }
+                if (st.draws > 1)
+                    for (int c = 0; c < tex_nc; ++c) acc[c] = acc[c] / float(st.draws);
+            }
+            for (int c = 0; c < nchannels_; ++c)
+                out[size_t(c) * stride + i] = c < tex_nc ? acc[c] : o.fill;
+        }
+    }
+
     /// SIMD width of the kernels (1 for the reference).
     int lanes() const { return table_ ? table_->lanes : 1; }
 
   private:
+    detail::KernelArgs kernel_args(const TextureOpt& o, const SampleRequests& in, float* out,
+                                   size_t stride) const {
+        detail::KernelArgs a = args_;
+        a.filter = o.filter;
+        a.norm = o.norm;
+        a.swrap = o.swrap;
+        a.twrap = o.twrap;
+        a.mipmap = o.mipmap;
+        a.lod_bias = o.lod_bias;
+        a.exp2_bias = std::exp2(o.lod_bias);
+        a.max_aniso = reference::max_anisotropy(o);
+        a.fill = o.fill;
+        a.s = in.s, a.t = in.t, a.dsdx = in.dsdx, a.dtdx = in.dtdx, a.dsdy = in.dsdy,
+        a.dtdy = in.dtdy;
+        a.result = out;
+        a.n = stride;
+        return a;
+    }
+
     const MipPyramid& tex_;
     const detail::KernelTable* table_;
     detail::KernelArgs args_;
@@ -272,6 +318,48 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.
     base::parallel_chunks(req.n, kChunk, config.threads, run_range);
+}
+
+float stochastic_uniform(uint64_t seed, uint64_t index, uint32_t draw) noexcept {
+    return reference::hashed_uniform(seed, index, draw);
+}
+
+void sample_stochastic_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,
+                                 float dsdx, float dtdx, float dsdy, float dtdy, float u,
+                                 float* out) noexcept {
+    TextureOpt o = opt;
+    if (!std::isfinite(o.lod_bias)) o.lod_bias = 0.0f;
+    if (!std::isfinite(s) || !std::isfinite(t) || o.filter == Filter::Bicubic) {
+        for (int c = 0; c < tex.nchannels(); ++c) out[c] = o.fill;
+        return;
+    }
+    reference::stochastic_draw(tex, o, {s, t, dsdx, dtdx, dsdy, dtdy}, stf::sanitize_uniform(u),
+                               out);
+}
+
+void sample_stochastic(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                       int nchannels, float* result, const StochasticOpt& st,
+                       const SampleConfig& config) {
+    check_options(opt);
+    if (opt.filter == Filter::Bicubic)
+        throw Error("sample_stochastic: filter bicubic has negative weights, no distribution to "
+                    "draw texels from (use point, bilinear, trilinear, aniso or ewa)");
+    if (opt.auto_filter)
+        throw Error("sample_stochastic: auto filter routing is not supported (set auto_filter "
+                    "false)");
+    if (st.draws < 1)
+        throw Error("sample_stochastic: draws must be at least 1 (got " +
+                    std::to_string(st.draws) + ")");
+    if (tex.nlevels() == 0) throw Error("sample_stochastic: empty texture");
+    if (nchannels < 1) throw Error("sample_stochastic: nchannels must be at least 1");
+    const Isa isa = resolved_isa(tex, config);
+    if (req.n == 0) return;
+    if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
+        throw Error("sample_stochastic: a request or result array is null");
+    const Runner runner(tex, config, isa, nchannels);
+    base::parallel_chunks(req.n, kChunk, config.threads, [&](size_t b, size_t e) {
+        runner.run_stochastic(opt, req, st, b, e, result, req.n);
+    });
 }
 
 }  // namespace batchtex

@@ -1,6 +1,8 @@
 // batchtex: batched texture lookups.
 #pragma once
 
+#include <cstdint>
+
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 #include "batchtex/types.h"
@@ -43,6 +45,50 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
 /// The ISA a call with this config runs (Auto resolved; Scalar when the texture is too
 /// large for the kernels' 32-bit offsets).
 Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config);
+
+/// Stochastic texture filtering: each draw of a request reads one texel, chosen with
+/// probability equal to its weight in opt.filter's exact filter, so the mean of the draws
+/// is the filter (within float rounding of the weights) and a nonlinear function of the
+/// texture applied to each draw, then averaged, converges to the filtered function (which
+/// applying it to the filtered texture does not). One uniform in [0, 1) decides a draw:
+/// - point: the point lookup itself (one texel already; no draw).
+/// - bilinear: a coin of the fractional texel coordinate along s picks the column, then
+///   one along t the row (stf::coin remaps the uniform after each decision).
+/// - trilinear: a coin of the level blend picks the level, then bilinear.
+/// - aniso: a probe drawn from the probe weights' CDF, then trilinear at the probe.
+/// - ewa: a coin of the level blend, then a texel of the cut Gaussian ellipse drawn through
+///   its normalised weights (truncation and edge offset included) by running sums.
+/// Bicubic (negative weights) and opt.auto_filter are an Error. A drawn texel outside a
+/// black edge gives 0; a request with a non-finite s or t gives opt.fill; derivatives as
+/// sample() treats them.
+struct StochasticOpt {
+    int draws = 1;  ///< K >= 1: the result is the mean of K draws per request
+    /// The uniforms: draw k of request i uses u[k * n + i] (float[draws][n]) when u is
+    /// given, reduced to [0, 1) by its fractional part (u - floor(u); a result that rounds
+    /// to 1 is the largest float below 1; NaN and +-Inf count as 0). Without u it uses
+    /// stochastic_uniform(seed, i, k): reproducible at any thread count, batch split and ISA.
+    uint64_t seed = 0;
+    const float* u = nullptr;
+};
+
+/// sample() with stochastic filtering (a sibling entry point, not a SampleConfig field:
+/// SampleConfig says how a batch runs, never what it computes, and the draws change the
+/// result). result is float[nchannels][req.n]. Every ISA gives the scalar reference's bits.
+/// The planner does not run (config.plan and config.locality are ignored): the draws depend
+/// on the request's index, not on its place in a sorted chunk.
+void sample_stochastic(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                       int nchannels, float* result, const StochasticOpt& st,
+                       const SampleConfig& config = {});
+
+/// The uniform in [0, 1) (a multiple of 2^-24) of draw k of request `index` under a seed: a
+/// counter-based hash, the same on every path.
+float stochastic_uniform(uint64_t seed, uint64_t index, uint32_t draw) noexcept;
+
+/// One draw of one request through the scalar reference, from uniform u (sanitised as
+/// StochasticOpt::u is); out has tex.nchannels() floats. opt.filter must not be bicubic.
+void sample_stochastic_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,
+                                 float dsdx, float dtdx, float dsdy, float dtdy, float u,
+                                 float* out) noexcept;
 
 /// One request through the scalar reference of opt.filter; out has tex.nchannels() floats.
 void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t, float dsdx,

@@ -36,6 +36,13 @@ struct KernelArgs {
     float* result = nullptr;
     size_t n = 0;
     int nchannels_out = 0;
+    // Stochastic filtering (the `stochastic` entries): the draws averaged per request, the
+    // caller's uniforms (float[draws][n]) or null for the hash of (seed, request index,
+    // draw), and aniso's probe CDF table (reference::aniso_probe_cdf).
+    int draws = 1;
+    uint64_t seed = 0;
+    const float* uniforms = nullptr;
+    const float* probe_cdf = nullptr;
 };
 
 /// Runs requests [begin, end) of args through one filter.
@@ -46,9 +53,11 @@ using KernelFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noex
 using FetchSumFn = void (*)(const float* data, const int32_t* offsets, size_t count, bool hw_gather,
                             float* out) noexcept;
 
-/// One ISA's kernels, indexed by Filter.
+/// One ISA's kernels, indexed by Filter: the exact filters, and the stochastic ones
+/// (null for bicubic, whose negative weights are no distribution).
 struct KernelTable {
     KernelFn run[6];
+    KernelFn stochastic[6];
     FetchSumFn fetch_sum;
     int lanes;
 };

@@ -2,6 +2,7 @@
 // BATCHTEX_ISA_NS (sse4, avx2, avx512) and BATCHTEX_ARCH (the xsimd arch). Nothing here
 // runs at load time: the table is constant-initialised.
 #include "kernels/filters-inl.h"
+#include "kernels/stochastic-inl.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
@@ -22,6 +23,9 @@ const KernelTable& kernel_table() noexcept {
     static constexpr KernelTable kTable{
         {&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>,
          &run<Filter::Trilinear>, &run<Filter::Aniso>, &run<Filter::EWA>},
+        {&run_stochastic<Filter::Point>, &run_stochastic<Filter::Bilinear>, nullptr,
+         &run_stochastic<Filter::Trilinear>, &run_stochastic<Filter::Aniso>,
+         &run_stochastic<Filter::EWA>},
         &fetch_sum,
         W};
     return kTable;
