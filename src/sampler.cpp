@@ -342,14 +342,16 @@ void sample_stochastic(const MipPyramid& tex, const TextureOpt& opt, const Sampl
                        const SampleConfig& config) {
     check_options(opt);
     if (opt.filter == Filter::Bicubic)
-        throw Error("sample_stochastic: filter bicubic has negative weights, no distribution to "
-                    "draw texels from (use point, bilinear, trilinear, aniso or ewa)");
+        throw Error(
+            "sample_stochastic: filter bicubic has negative weights, no distribution to "
+            "draw texels from (use point, bilinear, trilinear, aniso or ewa)");
     if (opt.auto_filter)
-        throw Error("sample_stochastic: auto filter routing is not supported (set auto_filter "
-                    "false)");
+        throw Error(
+            "sample_stochastic: auto filter routing is not supported (set auto_filter "
+            "false)");
     if (st.draws < 1)
-        throw Error("sample_stochastic: draws must be at least 1 (got " +
-                    std::to_string(st.draws) + ")");
+        throw Error("sample_stochastic: draws must be at least 1 (got " + std::to_string(st.draws) +
+                    ")");
     if (tex.nlevels() == 0) throw Error("sample_stochastic: empty texture");
     if (nchannels < 1) throw Error("sample_stochastic: nchannels must be at least 1");
     const Isa isa = resolved_isa(tex, config);

@@ -97,8 +97,8 @@ TEST_CASE("stochastic: every ISA gives the scalar reference's bits, every filter
         for (float& v : u) v = float(rng.uniform(-2.0, 3.0));
         u[0] = NAN, u[1] = INFINITY, u[2] = 1.0f, u[3] = -1e-30f;
         const int nc = tex->nchannels() + 1;  // one fill channel
-        for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso,
-                         Filter::EWA})
+        for (Filter f :
+             {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
             for (Wrap w : kAllWraps)
                 for (int draws : {1, 3})
                     for (bool given : {false, true}) {
@@ -129,9 +129,10 @@ TEST_CASE("stochastic: every ISA gives the scalar reference's bits, every filter
     }
 }
 
-TEST_CASE("stochastic: hashed draws are stochastic_uniform's, whatever the threads; the "
-          "one-request reference agrees" *
-          doctest::test_suite("isa")) {
+TEST_CASE(
+    "stochastic: hashed draws are stochastic_uniform's, whatever the threads; the "
+    "one-request reference agrees" *
+    doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(64, 48, 4, 9));
     const Requests r = random_requests(10007, 64, 4);  // three chunks and a tail
     const int nc = 4, draws = 2;
@@ -202,10 +203,10 @@ TEST_CASE("stochastic: uniforms are reduced to [0, 1) as documented" * doctest::
         CAPTURE(std::string(filter_name(f)));
         size_t first = 0;
         const auto base = with_u(f, [](size_t i) { return float(i % 8) / 8.0f; });
-        CHECK(same_bits(with_u(f, [](size_t i) { return float(i % 8) / 8.0f + 3.0f; }), base,
-                        first));
-        CHECK(same_bits(with_u(f, [](size_t i) { return float(i % 8) / 8.0f - 1.0f; }), base,
-                        first));
+        CHECK(
+            same_bits(with_u(f, [](size_t i) { return float(i % 8) / 8.0f + 3.0f; }), base, first));
+        CHECK(
+            same_bits(with_u(f, [](size_t i) { return float(i % 8) / 8.0f - 1.0f; }), base, first));
         const auto zero = with_u(f, [](size_t) { return 0.0f; });
         CHECK(same_bits(with_u(f, [](size_t) { return NAN; }), zero, first));
         CHECK(same_bits(with_u(f, [](size_t) { return -INFINITY; }), zero, first));
@@ -228,16 +229,19 @@ TEST_CASE("stochastic: bad options are an Error naming what is wrong") {
     CHECK(test::contains(test::error_of([&] { sample_stochastic(tex, opt, r, 4, out, {}); }),
                          "auto"));
     opt.auto_filter = false;
-    CHECK(test::contains(
-        test::error_of([&] { sample_stochastic(tex, opt, r, 4, out, StochasticOpt{0, 0, nullptr}); }),
-        "draws must be at least 1 (got 0)"));
+    CHECK(test::contains(test::error_of([&] {
+                             sample_stochastic(tex, opt, r, 4, out, StochasticOpt{0, 0, nullptr});
+                         }),
+                         "draws must be at least 1 (got 0)"));
 }
 
 // The mean of N draws of each request against the exact filter: a z-score per request and
 // channel (standard error from the draws' own variance), and the sum of squares of the
-// requests' channel-0 scores against chi-square. The draws are the same bits on every ISA, so this runs once.
-TEST_CASE("stochastic: the mean of the draws is the exact filter (white noise, alternating "
-          "columns, every wrap, npot)") {
+// requests' channel-0 scores against chi-square. The draws are the same bits on every ISA, so this
+// runs once.
+TEST_CASE(
+    "stochastic: the mean of the draws is the exact filter (white noise, alternating "
+    "columns, every wrap, npot)") {
     const MipPyramid noise(test::random_image(37, 29, 3, 17));
     const MipPyramid columns(alternating_columns(23, 13, 1));
     const int kDraws = test::full_size() ? 16384 : 2048;
@@ -248,8 +252,7 @@ TEST_CASE("stochastic: the mean of the draws is the exact filter (white noise, a
         Requests r;
         for (int j = 0; j < kDraws; ++j)
             for (size_t i = 0; i < base.size(); ++i)
-                r.add(base.s[i], base.t[i], base.dsdx[i], base.dtdx[i], base.dsdy[i],
-                      base.dtdy[i]);
+                r.add(base.s[i], base.t[i], base.dsdx[i], base.dtdx[i], base.dsdy[i], base.dtdy[i]);
         const size_t m = base.size();
         uint64_t seed = 99;
         for (Filter f : kDrawnFilters)
@@ -261,8 +264,8 @@ TEST_CASE("stochastic: the mean of the draws is the exact filter (white noise, a
                 opt.filter = f;
                 opt.swrap = opt.twrap = w;
                 opt.anisotropic = 8.0f;
-                const std::vector<float> d = run(*tex, opt, r, nc,
-                                                 StochasticOpt{1, ++seed, nullptr}, Isa::Auto, 0);
+                const std::vector<float> d =
+                    run(*tex, opt, r, nc, StochasticOpt{1, ++seed, nullptr}, Isa::Auto, 0);
                 double chi2 = 0;
                 int dof = 0;
                 for (size_t i = 0; i < m; ++i) {
@@ -317,7 +320,7 @@ TEST_CASE("stochastic: drawn texels follow the exact filter's weights (chi-squar
     const MipPyramid id_tex = MipPyramid::from_levels(levels);
     REQUIRE(id_tex.nlevels() == int(levels.size()));
     Requests base;
-    base.add(0.43f, 0.61f, 0, 0, 0, 0);                        // magnified
+    base.add(0.43f, 0.61f, 0, 0, 0, 0);                          // magnified
     base.add(0.02f, 0.97f, 0.9f / w0, 0.1f / w0, 0, 1.1f / h0);  // at the corner, level blend
     base.add(0.5f, 0.5f, 2.6f / w0, 1.3f / h0, -0.9f / w0, 1.9f / h0);
     base.add(0.3f, 0.05f, 6.0f / w0, 3.0f / h0, -0.3f / w0, 0.6f / h0);  // 8:1, rotated
@@ -354,8 +357,8 @@ TEST_CASE("stochastic: drawn texels follow the exact filter's weights (chi-squar
                 for (size_t k = 1; k <= ids.size(); ++k) inside += weight[i][k];
                 weight[i][0] = std::max(0.0, 1.0 - inside);  // outside a black edge
             }
-            const std::vector<float> d = run(id_tex, opt, r, 1, StochasticOpt{1, 5, nullptr},
-                                             Isa::Auto, 0);
+            const std::vector<float> d =
+                run(id_tex, opt, r, 1, StochasticOpt{1, 5, nullptr}, Isa::Auto, 0);
             for (size_t i = 0; i < m; ++i) {
                 CAPTURE(i);
                 std::vector<double> count(ids.size() + 1, 0.0);
@@ -378,10 +381,55 @@ TEST_CASE("stochastic: drawn texels follow the exact filter's weights (chi-squar
                         pooled_e += e, pooled_o += count[k];
                     }
                 }
-                if (pooled_e >= 1) chi2 += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e, ++bins;
+                if (pooled_e >= 1)
+                    chi2 += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e, ++bins;
                 const int dof = std::max(1, bins - 1);
                 CAPTURE(bins);
                 CHECK(chi2 < dof + 5 * std::sqrt(2.0 * dof) + 10);
             }
         }
+}
+
+TEST_CASE("stochastic: CLI sample --stochastic K --seed S is sample_stochastic's mean of K draws") {
+    namespace fs = std::filesystem;
+    const std::string tex_path = test::tmp_path("stoch_cli_tex.exr");
+    const std::string req_path = test::tmp_path("stoch_cli_req.exr");
+    const std::string out_path = test::tmp_path("stoch_cli_out.exr");
+    const std::string log_path = test::tmp_path("stoch_cli_log.txt");
+    write_image(tex_path, test::random_image(40, 24, 4, 12));
+    const Requests r = random_requests(29 * 17, 40, 13);
+    RequestArrays req;
+    req.width = 29, req.height = 17;
+    req.s = r.s, req.t = r.t, req.dsdx = r.dsdx, req.dtdx = r.dtdx, req.dsdy = r.dsdy,
+    req.dtdy = r.dtdy;
+    req.hit.assign(r.size(), 1);
+    write_request_file(req_path, req);
+    fs::remove(out_path);
+    const std::string cmd = test::q(BATCHTEX_CLI) + " sample " + test::q(tex_path) + " " +
+                            test::q(req_path) + " -o " + test::q(out_path) +
+                            " --filter aniso --wrap mirror --stochastic 4 --seed 77 >" +
+                            test::q(log_path) + " 2>&1";
+    REQUIRE_MESSAGE(test::run(cmd) == 0, cmd << "\n" << test::read_text(log_path));
+    CHECK(test::contains(test::read_text(log_path), "stochastic: 4 draws per request, seed 77"));
+
+    const MipPyramid tex = load_texture(tex_path);
+    TextureOpt opt;
+    opt.filter = Filter::Aniso;
+    opt.swrap = opt.twrap = Wrap::Mirror;
+    const std::vector<float> want = run(tex, opt, r, 4, StochasticOpt{4, 77, nullptr}, Isa::Auto);
+    const Image out = load_image(out_path);
+    REQUIRE(out.width == 29);
+    REQUIRE(out.height == 17);
+    REQUIRE(out.nchannels == 4);
+    size_t bad = 0;
+    for (size_t i = 0; i < r.size(); ++i)
+        for (int c = 0; c < 4; ++c) bad += out.texels[i * 4 + c] != want[c * r.size() + i];
+    CHECK(bad == 0);
+
+    // Bad values name the option.
+    const std::string bad_cmd = test::q(BATCHTEX_CLI) + " sample " + test::q(tex_path) + " " +
+                                test::q(req_path) + " -o " + test::q(out_path) +
+                                " --stochastic 0 >" + test::q(log_path) + " 2>&1";
+    CHECK(test::run(bad_cmd) != 0);
+    CHECK(test::contains(test::read_text(log_path), "--stochastic"));
 }

@@ -1,5 +1,6 @@
-// batchtex sample TEXTURE REQUESTS.exr -o RESULT.exr
+// batchtex sample TEXTURE REQUESTS.exr -o RESULT.exr [--stochastic K --seed S]
 #include <cstdio>
+#include <string>
 
 #include "batchtex/batchtex.h"
 
@@ -9,7 +10,7 @@
 namespace batchtex::cli {
 
 int cmd_sample(const std::vector<std::string>& argv) {
-    Args args(argv, with_texture_options({"o", "threads", "repeat"}),
+    Args args(argv, with_texture_options({"o", "threads", "repeat", "stochastic", "seed"}),
               with_texture_flags({"help", "h", "v", "raw"}));
     if (args.has("help") || args.has("h") || args.positional().size() != 2 || !args.has("o")) {
         std::printf(
@@ -20,6 +21,10 @@ int cmd_sample(const std::vector<std::string>& argv) {
             "%s"
             "  --threads N      0 = all cores (default)\n"
             "  --repeat N       time N runs, report the median (default 1)\n"
+            "  --stochastic K   stochastic filtering: each result is the mean of K draws, each\n"
+            "                   one texel drawn with its weight in the filter (bilinear,\n"
+            "                   trilinear, aniso, ewa; K = 1 gives single draws)\n"
+            "  --seed S         the draws' seed (default 0): the same S, the same draws\n"
             "  --raw            keep 8-bit sRGB texels as they are (no linearisation)\n"
             "  -v               verbose\n",
             kTextureOptionsHelp);
@@ -32,6 +37,24 @@ int cmd_sample(const std::vector<std::string>& argv) {
     const SampleConfig config = sample_config(args, 0);
     const int repeat = args.get_int("repeat", 1);
     if (repeat < 1) throw Error("--repeat must be >= 1");
+    const bool stochastic = args.has("stochastic");
+    StochasticOpt st;
+    if (stochastic) {
+        st.draws = args.get_int("stochastic", 1);
+        if (st.draws < 1) throw Error("--stochastic: K must be >= 1");
+    }
+    if (args.has("seed")) {
+        if (!stochastic) throw Error("--seed: only with --stochastic K");
+        const std::string v = args.get("seed", "");
+        size_t pos = 0;
+        try {
+            if (!v.empty() && v[0] != '-') st.seed = std::stoull(v, &pos);
+        } catch (...) {
+            pos = 0;
+        }
+        if (pos != v.size() || v.empty())
+            throw Error("--seed: '" + v + "' is not a non-negative integer");
+    }
 
     LoadOptions lo;
     lo.linearize_srgb = !args.has("raw");
@@ -42,8 +65,12 @@ int cmd_sample(const std::vector<std::string>& argv) {
 
     const int nc = tex.nchannels();
     std::vector<float> result(size_t(nc) * req.size());
-    const double secs =
-        median_seconds(repeat, [&] { sample(tex, opt, req.view(), nc, result.data(), config); });
+    const double secs = median_seconds(repeat, [&] {
+        if (stochastic)
+            sample_stochastic(tex, opt, req.view(), nc, result.data(), st, config);
+        else
+            sample(tex, opt, req.view(), nc, result.data(), config);
+    });
 
     Image out(req.width, req.height, nc);
     for (size_t i = 0; i < req.size(); ++i)
@@ -52,6 +79,9 @@ int cmd_sample(const std::vector<std::string>& argv) {
     write_image(args.get("o", ""), out);
     std::printf("requests: %zu  filter: %s  threads: %d  path: %s\n", req.size(),
                 filter_name(opt.filter), config.threads, code_path(tex, config).c_str());
+    if (stochastic)
+        std::printf("stochastic: %d draws per request, seed %llu\n", st.draws,
+                    static_cast<unsigned long long>(st.seed));
     std::printf("ns/sample: %.2f\n", secs * 1e9 / double(std::max<size_t>(1, req.size())));
     return 0;
 }

@@ -323,7 +323,8 @@ void run_stochastic(const KernelArgs& a, size_t begin, size_t end) noexcept {
     const size_t r = end - i;
     alignas(64) float in[6][W];
     for (int k = 0; k < 6; ++k)
-        for (int j = 0; j < W; ++j) in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
+        for (int j = 0; j < W; ++j)
+            in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
     const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
     constexpr int kTailChannels = 64;
     alignas(64) float tail[kTailChannels * W];

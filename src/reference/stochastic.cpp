@@ -142,8 +142,7 @@ void ewa_level_draw(const MipPyramid& tex, int level, float s, float t, float ma
     const float w = float(lv.width), h = float(lv.height);
     const float rx = w / float(tex.width()) / scale, ry = h / float(tex.height()) / scale;
     const float vmax = float(0.25 * kEwaMaxAxisTop * kEwaMaxAxisTop + 0.25);
-    const stf::EwaConic<float> c =
-        stf::ewa_conic(scale, cap, rx, ry, major, minor, du, dv, vmax);
+    const stf::EwaConic<float> c = stf::ewa_conic(scale, cap, rx, ry, major, minor, du, dv, vmax);
     const float qmax = float(2.0 * kEwaCutoff), edge = float(std::exp(-kEwaCutoff));
     const float uc = s * w - 0.5f, vc = t * h - 0.5f;
     const float ext_v = std::sqrt(qmax * c.svv);
