@@ -2,7 +2,10 @@
 // documented handling, the mean of the draws is the exact filter, and the drawn texels
 // follow the exact filter's weights.
 #include <cstring>
+#include <sys/stat.h>
 
+#include "report/scene_file.h"
+#include "report/scene_run.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -432,4 +435,100 @@ TEST_CASE("stochastic: CLI sample --stochastic K --seed S is sample_stochastic's
                                 " --stochastic 0 >" + test::q(log_path) + " 2>&1";
     CHECK(test::run(bad_cmd) != 0);
     CHECK(test::contains(test::read_text(log_path), "--stochastic"));
+}
+
+TEST_CASE("stochastic: scene files take runs' stochastic K and a shading, and refuse bad ones") {
+    const SceneDesc sc = parse_scene(R"({
+      "geometry": {"type": "infinite_plane"}, "texture": {"type": "checker", "size": 64},
+      "shading": {"type": "power", "exponent": 8},
+      "runs": ["ewa", {"filter": "trilinear", "stochastic": 4}]})",
+                                     "s.json");
+    REQUIRE(sc.runs.size() == 2);
+    CHECK(sc.runs[0].stochastic == 0);
+    CHECK(sc.runs[1].stochastic == 4);
+    CHECK(sc.runs[1].label() == "stochastic trilinear, 4 spp");
+    CHECK(test::contains(sc.runs[1].settings(), "stochastic=4"));
+    REQUIRE(sc.shading);
+    CHECK((*sc.shading)(0.5f) == doctest::Approx(std::pow(0.5, 8)));
+    CHECK(sc.key() != parse_scene(R"({"geometry": {"type": "infinite_plane"},
+      "texture": {"type": "checker", "size": 64}})",
+                                  "s.json")
+                          .key());  // the truth of a shaded scene is another truth
+    ShadingDesc threshold;
+    CHECK(threshold(0.51f) == 1.0f);
+    CHECK(threshold(0.5f) == 0.0f);
+    auto error = [](const char* text) {
+        return test::error_of([&] { parse_scene(text, "bad.json"); });
+    };
+    const std::string e1 = error(R"({"geometry": {"type": "infinite_plane"},
+      "texture": {"type": "checker"}, "runs": [{"filter": "bicubic", "stochastic": 2}]})");
+    CHECK_MESSAGE(test::contains(e1, "runs[0].stochastic"), e1);
+    CHECK_MESSAGE(test::contains(e1, "bicubic"), e1);
+    const std::string e2 = error(R"({"geometry": {"type": "infinite_plane"},
+      "texture": {"type": "checker"}, "runs": [{"filter": "ewa", "stochastic": 0}]})");
+    CHECK_MESSAGE(test::contains(e2, "out of range"), e2);
+    const std::string e3 = error(R"({"geometry": {"type": "infinite_plane"},
+      "texture": {"type": "checker"}, "shading": {"type": "gamma"}})");
+    CHECK_MESSAGE(test::contains(e3, "'gamma' is not a shading type"), e3);
+}
+
+// The claim of the shaded scene, on a small one: shading the exactly filtered texture keeps
+// its error as time goes on, stochastic filtering then shading each draw converges below it;
+// the variance falls as 1 / K.
+TEST_CASE("stochastic: filtering after shading beats shading the filtered texture") {
+    SceneDesc d = parse_scene(R"({
+      "image": {"width": 96, "height": 60},
+      "geometry": {"type": "infinite_plane", "magnification": 0.5},
+      "texture": {"type": "noise", "size": 128, "band": [2, 16], "waves": 24, "seed": 4},
+      "shading": {"type": "threshold", "level": 0.5},
+      "truth": {"samples": 64}, "timing": {"repeat": 1},
+      "runs": ["aniso", {"filter": "aniso", "stochastic": 4},
+               {"filter": "aniso", "stochastic": 16}, {"filter": "aniso", "stochastic": 64}]})",
+                              "shaded.json");
+    SceneRecord rec;
+    const PreparedScene sc(d, rec);
+    const Image truth = scene_truth(sc, "", false, rec);
+    std::vector<RowResult> rows;
+    for (const RunSpec& run : d.runs) rows.push_back(run_batchtex(sc, truth, run, 1, false, rec));
+    CHECK(rows[0].variance < 0);  // deterministic
+    CHECK(rows[0].stochastic == 0);
+    CHECK(rows[3].stochastic == 64);
+    for (size_t i = 1; i < rows.size(); ++i) CHECK(rows[i].variance > 0);
+    const double ratio = rows[1].variance / rows[2].variance;  // K 4 -> 16: 4x
+    CHECK(ratio > 2.5);
+    CHECK(ratio < 6.0);
+    MESSAGE("exact " << rows[0].error.all.rmse << ", stochastic 4/16/64 spp "
+                     << rows[1].error.all.rmse << " " << rows[2].error.all.rmse << " "
+                     << rows[3].error.all.rmse);
+    CHECK(rows[2].error.all.rmse < rows[1].error.all.rmse);
+    CHECK(rows[3].error.all.rmse < rows[2].error.all.rmse);
+    CHECK(rows[3].error.all.rmse < 0.7 * rows[0].error.all.rmse);
+}
+
+TEST_CASE("stochastic: batchtex report writes the variance column and the convergence plot data") {
+    const std::string dir = std::string(BATCHTEX_TEST_TMP) + "/stochastic_report";
+    ::mkdir(dir.c_str(), 0755);
+    const std::string scene = dir + "/tiny.json";
+    {
+        std::ofstream f(scene);
+        f << R"({"image": {"width": 48, "height": 32},
+          "geometry": {"type": "infinite_plane", "magnification": 2},
+          "texture": {"type": "checker", "size": 64, "checks": 8},
+          "truth": {"samples": 8}, "timing": {"repeat": 1},
+          "runs": ["bilinear", {"filter": "bilinear", "stochastic": 1},
+                   {"filter": "bilinear", "stochastic": 4}]})";
+    }
+    const std::string out = dir + "/out";
+    const std::string cmd = test::q(BATCHTEX_CLI) + " report " + test::q(scene) + " -o " +
+                            test::q(out) + " -q > " + test::q(dir + "/stdout.txt") + " 2>&1";
+    REQUIRE_MESSAGE(test::run(cmd) == 0, test::read_text(dir + "/stdout.txt"));
+    const std::string csv = test::read_text(out + "/report.csv");
+    const std::string header = csv.substr(0, csv.find('\n'));
+    CHECK(test::contains(header, ",variance"));
+    CHECK(test::contains(csv, "stochastic bilinear, 4 spp"));
+    const std::string dat = test::read_text(out + "/convergence.dat");
+    CHECK(test::contains(dat, "# stochastic bilinear"));
+    CHECK(test::contains(dat, "\"4 spp\""));
+    CHECK(test::contains(dat, "# exact bilinear"));
+    CHECK(test::contains(test::read_text(out + "/convergence.gp"), "convergence.png"));
 }

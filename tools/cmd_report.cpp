@@ -181,6 +181,7 @@ int cmd_report(const std::vector<std::string>& argv) {
     const auto t0 = std::chrono::steady_clock::now();
     write_images(rep);
     write_plot(rep);
+    write_convergence_plot(rep);
     write_csv(rep, dir + "/report.csv");
     rep.record.add("output",
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),

@@ -28,6 +28,11 @@ std::string fmt(const char* f, double v) {
     return b;
 }
 
+// A stochastic row's variance, "-" for deterministic rows.
+std::string variance(const RowResult& r) {
+    return r.variance >= 0 ? fmt("%.3g", r.variance) : "-";
+}
+
 // RMSE of a split, "-" where the split is empty.
 std::string split(const ErrorStats& e) {
     return e.pixels ? fmt("%.5f", e.rmse) : "-";
@@ -125,18 +130,18 @@ std::string row_slug(const RowResult& r) {
 std::string rows_table_text(const Report& rep) {
     std::ostringstream o;
     char b[512];
-    std::snprintf(b, sizeof b, "%-8s %-22s %10s %9s %7s %8s | %9s %9s %9s | %9s %9s %9s\n",
+    std::snprintf(b, sizeof b, "%-8s %-30s %10s %9s %7s %8s | %9s %9s %9s | %9s %9s %9s | %9s\n",
                   "engine", "row", "ns/sample", "RMSE", "PSNR", "max err", kClassNames[0],
-                  kClassNames[1], "aniso", kBandNames[0], kBandNames[1], kBandNames[2]);
+                  kClassNames[1], "aniso", kBandNames[0], kBandNames[1], kBandNames[2], "variance");
     o << b;
     for (const RowResult& r : rep.rows) {
         const ErrorBreakdown& e = r.error;
-        std::snprintf(b, sizeof b,
-                      "%-8s %-22s %10.1f %9.5f %7.2f %8.4f | %9s %9s %9s | %9s %9s %9s\n",
-                      r.engine.c_str(), r.label.c_str(), r.ns_per_sample, e.all.rmse, e.all.psnr,
-                      e.all.max_abs, split(e.by_class[0]).c_str(), split(e.by_class[1]).c_str(),
-                      split(e.by_class[2]).c_str(), split(e.by_band[0]).c_str(),
-                      split(e.by_band[1]).c_str(), split(e.by_band[2]).c_str());
+        std::snprintf(
+            b, sizeof b, "%-8s %-30s %10.1f %9.5f %7.2f %8.4f | %9s %9s %9s | %9s %9s %9s | %9s\n",
+            r.engine.c_str(), r.label.c_str(), r.ns_per_sample, e.all.rmse, e.all.psnr,
+            e.all.max_abs, split(e.by_class[0]).c_str(), split(e.by_class[1]).c_str(),
+            split(e.by_class[2]).c_str(), split(e.by_band[0]).c_str(), split(e.by_band[1]).c_str(),
+            split(e.by_band[2]).c_str(), variance(r).c_str());
         o << b;
     }
     return o.str();
@@ -145,8 +150,8 @@ std::string rows_table_text(const Report& rep) {
 std::string rows_table_markdown(const Report& rep) {
     std::ostringstream o;
     o << "| engine | row | ns/sample | RMSE | PSNR | max err | RMSE magnified | RMSE isotropic | "
-         "RMSE anisotropic | RMSE near | RMSE mid | RMSE far |\n"
-         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+         "RMSE anisotropic | RMSE near | RMSE mid | RMSE far | variance |\n"
+         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const RowResult& r : rep.rows) {
         const ErrorBreakdown& e = r.error;
         o << "| " << r.engine << " | " << r.label << " | " << fmt("%.1f", r.ns_per_sample) << " | "
@@ -154,7 +159,7 @@ std::string rows_table_markdown(const Report& rep) {
           << fmt("%.4f", e.all.max_abs);
         for (const ErrorStats& s : e.by_class) o << " | " << split(s);
         for (const ErrorStats& s : e.by_band) o << " | " << split(s);
-        o << " |\n";
+        o << " | " << variance(r) << " |\n";
     }
     return o.str();
 }
@@ -165,7 +170,7 @@ std::string stages_text(const Report& rep) {
     const char* order[] = {"load",       "pyramid",          "normal map", "moment maps",
                            "env load",   "env distribution", "requests",   "truth",
                            "oiio setup", "planning",         "lighting",   "sampling",
-                           "lean scene", "shading",          "output"};
+                           "variance",   "lean scene",       "shading",    "output"};
     std::vector<StageTime> st = rep.record.stages;
     auto rank = [&](const std::string& n) {
         for (size_t i = 0; i < std::size(order); ++i)
@@ -193,7 +198,7 @@ void write_csv(const Report& rep, const std::string& file) {
     out << "scene,filter,settings,ns_per_sample,rmse,psnr,max_abs,engine";
     for (const char* c : kClassNames) out << ",rmse_" << c;
     for (const char* b : kBandNames) out << ",rmse_" << b;
-    out << "\n";
+    out << ",variance\n";
     auto num = [](const ErrorStats& e) { return e.pixels ? fmt("%.6f", e.rmse) : std::string(); };
     for (const RowResult& r : rep.rows) {
         out << csv_field(rep.scene->desc().name) << "," << csv_field(r.label) << ","
@@ -202,7 +207,7 @@ void write_csv(const Report& rep, const std::string& file) {
             << fmt("%.6f", r.error.all.max_abs) << "," << r.engine;
         for (const ErrorStats& s : r.error.by_class) out << "," << num(s);
         for (const ErrorStats& s : r.error.by_band) out << "," << num(s);
-        out << "\n";
+        out << "," << (r.variance >= 0 ? fmt("%.6g", r.variance) : std::string()) << "\n";
     }
     if (!out) throw Error("cannot write '" + file + "'");
 }
@@ -225,7 +230,12 @@ void write_markdown(const Report& rep, const std::string& file) {
             : d.environment
                 ? " (albedo and env-background truths; the albedo lit by a reference irradiance of "
                   "32x the samples at each pixel centre)"
-                : "")
+            : d.shading
+                ? " of the shaded texture (every subsample's bilinear texel value shaded, " +
+                      d.shading->type +
+                      "; rows shade their texture values, stochastic "
+                      "rows each draw before averaging)"
+                : std::string())
         << "\n"
         << "- timing: median of " << d.repeat
         << " runs after one warm-up, in process; one-thread rows "
@@ -246,6 +256,8 @@ void write_markdown(const Report& rep, const std::string& file) {
         out << "![Pareto plot](pareto.png)\n";
     else
         out << "No Pareto plot: " << rep.plot_note << "\n";
+    if (rep.convergence_written)
+        out << "\n![Stochastic filtering: RMSE against time](convergence.png)\n";
     out << "\nImages: truth.png, <row>.png, heat-<row>.png; all on one page in index.html.\n";
 }
 
@@ -397,6 +409,114 @@ void write_plot(Report& rep) {
     rep.plot_written = true;
 }
 
+namespace {
+
+// The filter a row belongs to: "trilinear" for "trilinear" and "stochastic trilinear, 4 spp".
+std::string row_group(const RowResult& r) {
+    if (r.stochastic == 0) return r.label;
+    const std::string l = r.label.substr(std::string("stochastic ").size());
+    return l.substr(0, l.find(','));
+}
+
+// gnuplot on a script in the report folder; "" or why no picture was made.
+std::string run_gnuplot(const std::string& dir, const std::string& script) {
+    if (std::system("command -v gnuplot > /dev/null 2>&1") != 0)
+        return "gnuplot is not installed (apt-get install gnuplot-nox); the .dat and .gp files "
+               "are written";
+    const std::string log = script.substr(0, script.rfind('.')) + ".log";
+    const std::string cmd = "cd '" + dir + "' && gnuplot " + script + " 2> " + log;
+    if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see " + dir + "/" + log + ")";
+    return "";
+}
+
+}  // namespace
+
+void write_convergence_plot(Report& rep) {
+    std::vector<std::string> groups;
+    for (const RowResult& r : rep.rows)
+        if (r.stochastic > 0 &&
+            std::find(groups.begin(), groups.end(), row_group(r)) == groups.end())
+            groups.push_back(row_group(r));
+    if (groups.empty()) {
+        rep.convergence_note = "no stochastic rows";
+        return;
+    }
+    double tmin = 1e300, tmax = 0, emin = 1e300, emax = 0;
+    for (const RowResult& r : rep.rows) {
+        if (r.engine != "batchtex") continue;
+        if (r.ns_per_sample > 0)
+            tmin = std::min(tmin, r.ns_per_sample), tmax = std::max(tmax, r.ns_per_sample);
+        if (r.error.all.rmse > 0)
+            emin = std::min(emin, r.error.all.rmse), emax = std::max(emax, r.error.all.rmse);
+    }
+    if (!(tmax > 0)) tmin = 1, tmax = 10;
+    if (!(emax > 0)) emin = 1e-3, emax = 1;
+    const double x0 = tmin / 1.5, x1 = tmax * 3;
+    // Per group: index 2g the stochastic rows by K, index 2g + 1 the exact row as a level.
+    {
+        std::ofstream out = open_out(rep.dir + "/convergence.dat");
+        for (const std::string& g : groups) {
+            std::vector<const RowResult*> st;
+            for (const RowResult& r : rep.rows)
+                if (r.stochastic > 0 && row_group(r) == g) st.push_back(&r);
+            std::sort(st.begin(), st.end(), [](const RowResult* a, const RowResult* b) {
+                return a->stochastic < b->stochastic;
+            });
+            out << "# stochastic " << g << ": ns_per_pixel rmse \"K spp\"\n";
+            for (const RowResult* r : st)
+                out << fmt("%.4f", r->ns_per_sample) << " " << fmt("%.6g", r->error.all.rmse)
+                    << " \"" << r->stochastic << " spp\"\n";
+            out << "\n\n# exact " << g << " (its RMSE across the time axis)\n";
+            bool any = false;
+            for (const RowResult& r : rep.rows)
+                if (r.stochastic == 0 && r.engine == "batchtex" && r.label == g) {
+                    out << fmt("%.4f", r.ns_per_sample) << " " << fmt("%.6g", r.error.all.rmse)
+                        << " " << fmt("%g", x0) << " " << fmt("%g", x1) << "\n";
+                    any = true;
+                    break;
+                }
+            if (!any) out << "nan nan nan nan\n";
+            out << "\n\n";
+        }
+    }
+    {
+        static const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c",
+                                               "#9467bd", "#ff7f0e", "#8c564b"};
+        std::ofstream out = open_out(rep.dir + "/convergence.gp");
+        out << "# gnuplot script of batchtex report: gnuplot convergence.gp (in this folder)\n"
+               "set terminal pngcairo size 1100,760 font ',10'\n"
+               "set output 'convergence.png'\n"
+               "set title \""
+            << rep.scene->desc().name
+            << (rep.scene->desc().shading ? ", shaded (" + rep.scene->desc().shading->type + ")"
+                                          : std::string())
+            << ": error against time, stochastic filtering (K spp) and exact filtering\"\n"
+               "set logscale xy\n"
+               "set xlabel 'ns per pixel (median, one thread unless the row says t=N)'\n"
+               "set ylabel 'RMSE against the supersampled truth'\n"
+               "set grid xtics ytics mxtics mytics lc rgb '#dddddd'\n"
+               "set key top right\n"
+               "set termoption noenhanced\n"
+               "set xrange ["
+            << fmt("%g", x0) << ":" << fmt("%g", x1) << "]\nset yrange [" << fmt("%g", emin / 1.5)
+            << ":" << fmt("%g", emax * 2) << "]\nplot ";
+        for (size_t g = 0; g < groups.size(); ++g) {
+            const char* c = kColours[g % std::size(kColours)];
+            out << (g ? ", \\\n     " : "") << "'convergence.dat' index " << 2 * g
+                << " using 1:2 with linespoints pt 7 ps 1.2 lw 2 lc rgb '" << c
+                << "' title 'stochastic " << groups[g] << "', \\\n     'convergence.dat' index "
+                << 2 * g << " using 1:2:3 with labels offset char 0.6,0.6 left font ',8' tc rgb '"
+                << c << "' notitle, \\\n     'convergence.dat' index " << 2 * g + 1
+                << " using 3:2:($4-$3):(0) with vectors nohead dt 2 lw 1.5 lc rgb '" << c
+                << "' title 'exact " << groups[g] << "', \\\n     'convergence.dat' index "
+                << 2 * g + 1 << " using 1:2 with points pt 5 ps 1.3 lc rgb '" << c << "' notitle";
+        }
+        out << "\n";
+    }
+    rep.convergence_note = run_gnuplot(rep.dir, "convergence.gp");
+    rep.convergence_written = rep.convergence_note.empty();
+}
+
 void write_html(const Report& rep, const std::string& file) {
     const SceneDesc& d = rep.scene->desc();
     std::ofstream out = open_out(file);
@@ -420,7 +540,7 @@ void write_html(const Report& rep, const std::string& file) {
            "err</th>";
     for (const char* c : kClassNames) out << "<th>RMSE " << c << "</th>";
     for (const char* b : kBandNames) out << "<th>RMSE " << b << "</th>";
-    out << "</tr>\n";
+    out << "<th>variance</th></tr>\n";
     for (const RowResult& r : rep.rows) {
         out << "<tr><td>" << r.engine << "</td><td title='" << html_escape(r.settings) << "'>"
             << html_escape(r.label) << "</td><td>" << fmt("%.1f", r.ns_per_sample) << "</td><td>"
@@ -428,13 +548,16 @@ void write_html(const Report& rep, const std::string& file) {
             << "</td><td>" << fmt("%.4f", r.error.all.max_abs) << "</td>";
         for (const ErrorStats& s : r.error.by_class) out << "<td>" << split(s) << "</td>";
         for (const ErrorStats& s : r.error.by_band) out << "<td>" << split(s) << "</td>";
-        out << "</tr>\n";
+        out << "<td>" << variance(r) << "</td></tr>\n";
     }
     out << "</table>\n<h2>Error against time</h2>\n";
     if (rep.plot_written)
         out << "<img src='pareto.png' alt='Pareto plot'>\n";
     else
         out << "<p>No plot: " << html_escape(rep.plot_note) << "</p>\n";
+    if (rep.convergence_written)
+        out << "<h2>Stochastic filtering: convergence</h2>\n<img src='convergence.png' "
+               "alt='convergence plot'>\n";
     out << "<h2>What was computed</h2>\n<pre>" << html_escape(stages_text(rep)) << "</pre>\n"
         << "<h2>Images</h2>\n<p>Heatmaps: per-pixel RMS error over RGB, inferno, one scale for all "
            "rows (black 0, yellow "

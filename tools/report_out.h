@@ -19,7 +19,9 @@ struct Report {
     std::string machine;    ///< CPU, cores, OS
     std::string dominance;  ///< the Pareto-dominance line ("" without OIIO rows)
     bool plot_written = false;
-    std::string plot_note;  ///< why there is no plot, if there is none
+    std::string plot_note;             ///< why there is no plot, if there is none
+    bool convergence_written = false;  ///< convergence.png (scenes with stochastic rows)
+    std::string convergence_note;
 };
 
 /// "AMD EPYC ... , 2 cores, Debian GNU/Linux 12 (bookworm)".
@@ -40,6 +42,11 @@ void write_markdown(const Report& rep, const std::string& file);
 void write_images(const Report& rep);
 /// pareto.dat, pareto.gp and, when gnuplot runs, pareto.png. Sets plot_written / plot_note.
 void write_plot(Report& rep);
+/// With stochastic rows: convergence.dat, convergence.gp and, when gnuplot runs,
+/// convergence.png: RMSE against ns per pixel of each stochastic filter as K grows, beside
+/// the exact rows of the same filters (a dashed level: more time does not lower them).
+/// Sets convergence_written / convergence_note.
+void write_convergence_plot(Report& rep);
 void write_html(const Report& rep, const std::string& file);
 
 }  // namespace batchtex::cli

@@ -287,14 +287,21 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
         const F minor = fpm::ewa_minor(e, a.max_aniso);
         F level, f;
         split_real_level(a, r, MinorLod{a.max_aniso, a.lod_bias}, level, f);
+        const F next = xsimd::min(level + F(1.0f), F(float(a.nlevels - 1)));
+        EwaLevel lo, hi;
+        if (a.draws == 1) {
+            // One draw: pass 1 on each lane's drawn level only.
+            F u = draw_uniform(a, src, 0);
+            const M up = stf::coin(u, f);
+            ewa_level(a, xsimd::select(up, next, level), r.s, r.t, e.major, minor, e.du, e.dv, lo);
+            store_block(a, b, ewa_draw(a, lo, lo, M(false), u), out, stride);
+            return;
+        }
         // Pass 1 once per level for every draw; the upper level only where some lane
         // can take it.
-        EwaLevel lo, hi;
         ewa_level(a, level, r.s, r.t, e.major, minor, e.du, e.dv, lo);
         const bool blend = xsimd::any(f > F(0.0f));
-        if (blend)
-            ewa_level(a, xsimd::min(level + F(1.0f), F(float(a.nlevels - 1))), r.s, r.t, e.major,
-                      minor, e.du, e.dv, hi);
+        if (blend) ewa_level(a, next, r.s, r.t, e.major, minor, e.du, e.dv, hi);
         for (int k = 0; k < a.draws; ++k) {
             F u = draw_uniform(a, src, k);
             const M up = stf::coin(u, f);

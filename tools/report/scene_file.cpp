@@ -38,11 +38,16 @@
 //   environment      { type: "sky" (width: 512, sun: 1000, sun_size_deg: 2) | "file"
 //                      (path: a lat-long or cube map), samples: 16, intensity: 1 }
 //                      image-based lighting
+//   shading          { type: "threshold" (level: 0.5) | "power" (exponent: 32) }
+//                      a nonlinear function of every texture channel: rows shade the
+//                      filtered texture (stochastic rows: each draw), the truth shades
+//                      every subsample
 //   truth            { samples: 512, seed: 1 }
 //   timing           { repeat: 5 }   timing runs per row; the median is reported
 //   runs             [ "point", "ewa", "auto:ewa",
 //                      { filter: REQUIRED, norm: "rms", anisotropic: 16, lod_bias: 0,
-//                        mipmap: true, isa: "auto", threads: 1 }, ... ]
+//                        mipmap: true, isa: "auto", threads: 1,
+//                        stochastic: K (stochastic filtering, K draws per pixel) }, ... ]
 //                      (default: every filter, then auto:ewa)
 //
 // Errors read "FILE:LINE: KEY: what is wrong" with KEY a path such as runs[2].filter.
@@ -486,6 +491,11 @@ RunSpec read_run(const Ctx& ctx, const json& j, const std::string& path) {
                           "' is not supported by this CPU (best: " + isa_name(detected_isa()) +
                           ")");
     r.threads = o.integer("threads", 1, 0, 256);
+    r.stochastic = o.integer("stochastic", 0, 1, 4096);
+    if (r.stochastic > 0 && (r.opt.filter == Filter::Bicubic || r.opt.auto_filter))
+        o.fail("stochastic", std::string("no stochastic variant of ") +
+                                 (r.opt.auto_filter ? "auto routing" : "bicubic") +
+                                 " (point, bilinear, trilinear, aniso, ewa)");
     o.finish("a run");
     return r;
 }
@@ -539,8 +549,14 @@ const char* texture_type_name(TextureType t) noexcept {
     return "?";
 }
 
+float ShadingDesc::operator()(float v) const {
+    if (type == "power") return float(std::pow(std::max(double(v), 0.0), exponent));
+    return v > float(level) ? 1.0f : 0.0f;
+}
+
 std::string RunSpec::label() const {
     std::string l = std::string(opt.auto_filter ? "auto:" : "") + filter_name(opt.filter);
+    if (stochastic > 0) l = "stochastic " + l;
     std::ostringstream o;
     if (opt.norm != LevelNorm::Rms) o << " norm=" << norm_name(opt.norm);
     if (opt.anisotropic != 16.0f) o << " a=" << opt.anisotropic;
@@ -548,6 +564,7 @@ std::string RunSpec::label() const {
     if (!opt.mipmap) o << " nomip";
     if (isa != Isa::Auto) o << " isa=" << isa_name(isa);
     if (threads != 1) o << " t=" << threads;
+    if (stochastic > 0) o << ", " << stochastic << " spp";
     return l + o.str();
 }
 
@@ -555,6 +572,7 @@ std::string RunSpec::settings() const {
     std::ostringstream o;
     o << "norm=" << norm_name(opt.norm) << " aniso=" << opt.anisotropic << " bias=" << opt.lod_bias
       << " mipmap=" << (opt.mipmap ? 1 : 0) << " isa=" << isa_name(isa) << " threads=" << threads;
+    if (stochastic > 0) o << " stochastic=" << stochastic;
     return o.str();
 }
 
@@ -613,6 +631,7 @@ std::string SceneDesc::key() const {
         k["environment"] = {environment->type,     environment->path,         environment->width,
                             environment->sun,      environment->sun_size_deg, environment->samples,
                             environment->intensity};
+    if (shading) k["shading"] = {shading->type, shading->level, shading->exponent};
     k["truth"] = {truth_samples, truth_seed};
     return k.dump();
 }
@@ -684,6 +703,21 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
     if (o.has("environment")) {
         sc.environment.emplace();
         read_environment(Obj(ctx, o.at("environment"), "environment"), *sc.environment, file);
+    }
+    if (o.has("shading")) {
+        sc.shading.emplace();
+        Obj sh(ctx, o.at("shading"), "shading");
+        ShadingDesc& d = *sc.shading;
+        d.type = sh.string("type", d.type);
+        if (d.type == "threshold")
+            d.level = sh.number("level", d.level, -1e9, 1e9);
+        else if (d.type == "power")
+            d.exponent = sh.number("exponent", d.exponent, 1e-3, 1e4);
+        else
+            sh.fail("type", "'" + d.type + "' is not a shading type (threshold, power)");
+        sh.finish("shading type " + d.type);
+        if (sc.normal_map || sc.environment)
+            o.fail("shading", "a shaded scene has no normal_map or environment (yet)");
     }
     if (o.has("truth")) {
         Obj tr(ctx, o.at("truth"), "truth");

@@ -104,11 +104,23 @@ struct EnvironmentDesc {
     double intensity = 1.0;
 };
 
+/// A nonlinear shading function of the texture, applied to every channel: the shaded scene
+/// compares shading the filtered texture with stochastic filtering, shading each draw,
+/// against the supersampled truth of the shaded texture.
+struct ShadingDesc {
+    std::string type = "threshold";  ///< "threshold": v > level; "power": max(v, 0)^exponent
+    double level = 0.5;
+    double exponent = 32.0;
+    float operator()(float v) const;
+};
+
 /// One row of the report: a filter and its settings.
 struct RunSpec {
     TextureOpt opt;  ///< filter, auto routing, norm, lod bias, anisotropic (wrap from the scene)
     Isa isa = Isa::Auto;
     int threads = 1;
+    /// Stochastic filtering with this many draws per pixel (K spp); 0 = the exact filter.
+    int stochastic = 0;
     /// "ewa", "auto:ewa", ..., with the settings that differ from the defaults, e.g.
     /// "aniso a=4" or "trilinear norm=svd t=2".
     std::string label() const;
@@ -128,6 +140,7 @@ struct SceneDesc {
     std::vector<float> background;
     std::optional<NormalMapDesc> normal_map;
     std::optional<EnvironmentDesc> environment;
+    std::optional<ShadingDesc> shading;
     int truth_samples = 512;
     uint64_t truth_seed = 1;
     int repeat = 5;  ///< timing runs per row (median)

@@ -225,11 +225,14 @@ Image scene_truth(const PreparedScene& sc, const std::string& cache_dir, bool pr
     topt.twrap = d.twrap;
     topt.threads = 0;
     topt.progress = progress;
-    Image truth = render_truth(sc.mapping(), sc.texture(), topt);
+    std::function<float(float)> shade;
+    if (d.shading) shade = *d.shading;
+    Image truth = render_truth(sc.mapping(), sc.texture(), topt, shade);
     if (!file.empty()) write_image(file, truth);
     rec.truth_rendered = true;
     rec.add("truth", since(t0),
             "rendered, " + std::to_string(d.truth_samples) + " subsamples/pixel" +
+                (d.shading ? ", each shaded (" + d.shading->type + ")" : "") +
                 (file.empty() ? "" : ", cached as " + file));
     return truth;
 }
@@ -315,12 +318,57 @@ RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpe
                 "the planner's footprint classification, once per planned row");
     }
     const std::string settings = run.settings() + " isa_run=" + isa_name(resolved_isa(tex, config));
-    return run_row(
-        sc, truth, "batchtex", run.label(), settings,
-        [&](const SampleRequests& req, float* result) {
+    const ShadingDesc* shade = sc.desc().shading ? &*sc.desc().shading : nullptr;
+    std::vector<float> pass;
+    // The row's texture values (shaded where the scene shades) under a draw seed.
+    auto lookup = [&](uint64_t seed, const SampleRequests& req, float* result) {
+        const size_t m = size_t(nc) * req.n;
+        if (run.stochastic == 0) {
             sample(tex, opt, req, nc, result, config);
-        },
-        repeat, progress, rec, run.threads == 1);
+            if (shade)
+                for (size_t i = 0; i < m; ++i) result[i] = (*shade)(result[i]);
+            return;
+        }
+        if (!shade) {
+            sample_stochastic(tex, opt, req, nc, result,
+                              StochasticOpt{run.stochastic, seed, nullptr}, config);
+            return;
+        }
+        // Filtering after shading: every draw shaded, then the K of a pixel averaged.
+        pass.resize(m);
+        std::fill(result, result + m, 0.0f);
+        for (int k = 0; k < run.stochastic; ++k) {
+            sample_stochastic(tex, opt, req, nc, pass.data(),
+                              StochasticOpt{1, (seed << 16) + uint64_t(k), nullptr}, config);
+            for (size_t i = 0; i < m; ++i) result[i] += (*shade)(pass[i]);
+        }
+        const float inv = 1.0f / float(run.stochastic);
+        for (size_t i = 0; i < m; ++i) result[i] *= inv;
+    };
+    RowResult row = run_row(
+        sc, truth, "batchtex", run.label(), settings,
+        [&](const SampleRequests& req, float* result) { lookup(1, req, result); }, repeat, progress,
+        rec, run.threads == 1);
+    row.stochastic = run.stochastic;
+    if (run.stochastic > 0) {
+        // The variance of the estimate: a second run with another seed.
+        const auto t0 = Clock::now();
+        std::vector<float> other(size_t(nc) * hits.size());
+        lookup(2, hits.view(), other.data());
+        const Image img = compose_image(hits, other.data(), nc, sc.mapping().background());
+        const int cc = sc.compared_channels();
+        double sum = 0;
+        for (size_t i = 0; i < hits.size(); ++i) {
+            const size_t p = hits.pixel[i];
+            for (int c = 0; c < cc; ++c) {
+                const double d = double(img.texels[p * nc + c]) - row.image.texels[p * nc + c];
+                sum += d * d;
+            }
+        }
+        row.variance = hits.size() ? sum / (2.0 * double(hits.size()) * cc) : 0.0;
+        rec.add("variance", since(t0), "stochastic rows: each run again with a second seed");
+    }
+    return row;
 }
 
 std::vector<size_t> pareto_front(const std::vector<RowResult>& rows, const std::string& engine) {

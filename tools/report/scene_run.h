@@ -101,6 +101,11 @@ struct RowResult {
     double ns_per_sample = 0;
     ErrorBreakdown error;
     Image image;
+    /// Stochastic rows: the variance of a pixel's estimate (mean over the textured pixels
+    /// and compared channels of (a - b)^2 / 2 for two runs with different seeds); -1 for
+    /// deterministic rows.
+    double variance = -1;
+    int stochastic = 0;  ///< K draws per pixel of a stochastic row, 0 for the others
 };
 
 /// Writes float[nchannels][req.n] results of the texture for req.
@@ -115,7 +120,9 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
                   int repeat, bool progress, SceneRecord& rec, bool one_thread);
 
 /// A batchtex row for a run; also records the planner's classification time (planning),
-/// for runs the planner plans.
+/// for runs the planner plans. A stochastic run (run.stochastic = K) averages K draws per
+/// pixel and measures its variance; in a scene with shading every row's texture values are
+/// shaded, a stochastic row's draw by draw before averaging (filtering after shading).
 RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpec& run, int repeat,
                        bool progress, SceneRecord& rec);
 

@@ -21,6 +21,11 @@ std::string truth_key(const std::string& scene_key, const TruthOptions& opt) {
 }
 
 Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const TruthOptions& opt) {
+    return render_truth(scene, tex, opt, {});
+}
+
+Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const TruthOptions& opt,
+                   const std::function<float(float)>& shade) {
     if (opt.samples < 1) throw Error("truth: samples must be >= 1");
     if (!(opt.sigma > 0) || !(opt.radius > 0)) throw Error("truth: sigma and radius must be > 0");
     const int w = scene.width(), h = scene.height(), nc = tex.nchannels();
@@ -46,6 +51,8 @@ Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const Truth
                             if (opt.swrap == Wrap::Periodic) s -= std::floor(s);
                             if (opt.twrap == Wrap::Periodic) t -= std::floor(t);
                             reference::bilinear_at(tex, 0, float(s), float(t), topt, v);
+                            if (shade)
+                                for (int c = 0; c < nc; ++c) v[c] = shade(v[c]);
                         } else {
                             for (int c = 0; c < nc; ++c) v[c] = c < int(bg.size()) ? bg[c] : 0.0f;
                         }

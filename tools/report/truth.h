@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "batchtex/image.h"
@@ -26,6 +27,10 @@ struct TruthOptions {
 };
 
 Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const TruthOptions& opt);
+/// The truth of a shaded texture: `shade` applied to each channel of every subsample's
+/// texel value before the pixel filter (points that miss keep the background unshaded).
+Image render_truth(const SceneMapping& scene, const MipPyramid& tex, const TruthOptions& opt,
+                   const std::function<float(float)>& shade);
 
 /// A cache key for a truth (scene key plus options).
 std::string truth_key(const std::string& scene_key, const TruthOptions& opt);
