@@ -16,3 +16,7 @@ target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_executable(batchtex_bench_lean bench_lean.cpp)
 target_link_libraries(batchtex_bench_lean PRIVATE batchtex_report batchtex::batchtex benchmark::benchmark batchtex_warnings)
 target_include_directories(batchtex_bench_lean PRIVATE ${PROJECT_SOURCE_DIR}/src)
+
+# Stochastic filtering: exact against K = 1, 4, 16 draws per request, per ISA.
+add_executable(batchtex_bench_stochastic bench_stochastic.cpp)
+target_link_libraries(batchtex_bench_stochastic PRIVATE batchtex_report batchtex::batchtex benchmark::benchmark batchtex_warnings)

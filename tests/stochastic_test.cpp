@@ -503,6 +503,17 @@ TEST_CASE("stochastic: filtering after shading beats shading the filtered textur
     CHECK(rows[2].error.all.rmse < rows[1].error.all.rmse);
     CHECK(rows[3].error.all.rmse < rows[2].error.all.rmse);
     CHECK(rows[3].error.all.rmse < 0.7 * rows[0].error.all.rmse);
+    // They converge to the exact filter of the shaded pyramid: RMSE^2 = limit^2 + variance
+    // (the draws' error is independent of the limit's).
+    const RowResult limit = run_shaded_limit(sc, truth, d.runs[1], 1, false, rec);
+    CHECK(limit.limit);
+    CHECK(limit.label == "limit aniso");
+    for (size_t i = 1; i < rows.size(); ++i) {
+        const double want = limit.error.all.rmse * limit.error.all.rmse + rows[i].variance;
+        const double got = rows[i].error.all.rmse * rows[i].error.all.rmse;
+        CAPTURE(i);
+        CHECK(got == doctest::Approx(want).epsilon(0.1));
+    }
 }
 
 TEST_CASE("stochastic: batchtex report writes the variance column and the convergence plot data") {

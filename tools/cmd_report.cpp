@@ -1,5 +1,6 @@
 // batchtex report [SCENE.json] [-o DIR] [--compare oiio] [-q]: every filter and setting a
 // scene asks for, timed and scored against the supersampled truth.
+#include <algorithm>
 #include <cstdio>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -158,6 +159,18 @@ int cmd_report(const std::vector<std::string>& argv) {
     } else {
         for (const RunSpec& run : desc.runs)
             rep.rows.push_back(run_batchtex(sc, truth, run, desc.repeat, progress, rep.record));
+        // A shaded scene: where its stochastic rows tend as K grows, once per filter.
+        if (desc.shading) {
+            std::vector<std::string> done;
+            for (RunSpec run : desc.runs) {
+                if (run.stochastic == 0) continue;
+                run.stochastic = 0;
+                if (std::find(done.begin(), done.end(), run.label()) != done.end()) continue;
+                done.push_back(run.label());
+                rep.rows.push_back(
+                    run_shaded_limit(sc, truth, run, desc.repeat, progress, rep.record));
+            }
+        }
         if (compare == "oiio") add_oiio_rows(sc, truth, dir, progress, rep);
     }
     rep.truth = &truth;

@@ -167,10 +167,10 @@ std::string rows_table_markdown(const Report& rep) {
 std::string stages_text(const Report& rep) {
     std::ostringstream o;
     // The pipeline's order, whatever order the stages ran in.
-    const char* order[] = {"load",       "pyramid",          "normal map", "moment maps",
-                           "env load",   "env distribution", "requests",   "truth",
-                           "oiio setup", "planning",         "lighting",   "sampling",
-                           "variance",   "lean scene",       "shading",    "output"};
+    const char* order[] = {
+        "load",     "pyramid",       "normal map", "moment maps", "env load", "env distribution",
+        "requests", "truth",         "oiio setup", "planning",    "lighting", "sampling",
+        "variance", "shaded levels", "lean scene", "shading",     "output"};
     std::vector<StageTime> st = rep.record.stages;
     auto rank = [&](const std::string& n) {
         for (size_t i = 0; i < std::size(order); ++i)
@@ -231,8 +231,9 @@ void write_markdown(const Report& rep, const std::string& file) {
                 ? " (albedo and env-background truths; the albedo lit by a reference irradiance of "
                   "32x the samples at each pixel centre)"
             : d.shading
-                ? " of the shaded texture (every subsample's bilinear texel value shaded, " +
-                      d.shading->type +
+                ? std::string(" of the shaded texture (every subsample's bilinear texel value "
+                              "shaded, ") +
+                      d.shading->name() +
                       "; rows shade their texture values, stochastic "
                       "rows each draw before averaging)"
                 : std::string())
@@ -413,6 +414,7 @@ namespace {
 
 // The filter a row belongs to: "trilinear" for "trilinear" and "stochastic trilinear, 4 spp".
 std::string row_group(const RowResult& r) {
+    if (r.limit) return r.label.substr(std::string("limit ").size());
     if (r.stochastic == 0) return r.label;
     const std::string l = r.label.substr(std::string("stochastic ").size());
     return l.substr(0, l.find(','));
@@ -452,7 +454,8 @@ void write_convergence_plot(Report& rep) {
     if (!(tmax > 0)) tmin = 1, tmax = 10;
     if (!(emax > 0)) emin = 1e-3, emax = 1;
     const double x0 = tmin / 1.5, x1 = tmax * 3;
-    // Per group: index 2g the stochastic rows by K, index 2g + 1 the exact row as a level.
+    // Per group: index 3g the stochastic rows by K, 3g + 1 the exact row and 3g + 2 the
+    // limit row (shaded scenes) as levels across the time axis.
     {
         std::ofstream out = open_out(rep.dir + "/convergence.dat");
         for (const std::string& g : groups) {
@@ -466,16 +469,20 @@ void write_convergence_plot(Report& rep) {
             for (const RowResult* r : st)
                 out << fmt("%.4f", r->ns_per_sample) << " " << fmt("%.6g", r->error.all.rmse)
                     << " \"" << r->stochastic << " spp\"\n";
-            out << "\n\n# exact " << g << " (its RMSE across the time axis)\n";
-            bool any = false;
-            for (const RowResult& r : rep.rows)
-                if (r.stochastic == 0 && r.engine == "batchtex" && r.label == g) {
-                    out << fmt("%.4f", r.ns_per_sample) << " " << fmt("%.6g", r.error.all.rmse)
-                        << " " << fmt("%g", x0) << " " << fmt("%g", x1) << "\n";
-                    any = true;
-                    break;
-                }
-            if (!any) out << "nan nan nan nan\n";
+            for (bool limit : {false, true}) {
+                out << "\n\n# " << (limit ? "limit " : "exact ") << g
+                    << ": ns_per_pixel rmse, and the time axis' ends\n";
+                bool any = false;
+                for (const RowResult& r : rep.rows)
+                    if (r.engine == "batchtex" && r.stochastic == 0 && r.limit == limit &&
+                        row_group(r) == g) {
+                        out << fmt("%.4f", r.ns_per_sample) << " " << fmt("%.6g", r.error.all.rmse)
+                            << " " << fmt("%g", x0) << " " << fmt("%g", x1) << "\n";
+                        any = true;
+                        break;
+                    }
+                if (!any) out << "nan nan nan nan\n";
+            }
             out << "\n\n";
         }
     }
@@ -488,8 +495,9 @@ void write_convergence_plot(Report& rep) {
                "set output 'convergence.png'\n"
                "set title \""
             << rep.scene->desc().name
-            << (rep.scene->desc().shading ? ", shaded (" + rep.scene->desc().shading->type + ")"
-                                          : std::string())
+            << (rep.scene->desc().shading
+                    ? std::string(", shaded (") + rep.scene->desc().shading->name() + ")"
+                    : std::string())
             << ": error against time, stochastic filtering (K spp) and exact filtering\"\n"
                "set logscale xy\n"
                "set xlabel 'ns per pixel (median, one thread unless the row says t=N)'\n"
@@ -502,14 +510,19 @@ void write_convergence_plot(Report& rep) {
             << ":" << fmt("%g", emax * 2) << "]\nplot ";
         for (size_t g = 0; g < groups.size(); ++g) {
             const char* c = kColours[g % std::size(kColours)];
-            out << (g ? ", \\\n     " : "") << "'convergence.dat' index " << 2 * g
+            const size_t i = 3 * g;
+            out << (g ? ", \\\n     " : "") << "'convergence.dat' index " << i
                 << " using 1:2 with linespoints pt 7 ps 1.2 lw 2 lc rgb '" << c
                 << "' title 'stochastic " << groups[g] << "', \\\n     'convergence.dat' index "
-                << 2 * g << " using 1:2:3 with labels offset char 0.6,0.6 left font ',8' tc rgb '"
-                << c << "' notitle, \\\n     'convergence.dat' index " << 2 * g + 1
+                << i << " using 1:2:3 with labels offset char 0.6,0.6 left font ',8' tc rgb '" << c
+                << "' notitle, \\\n     'convergence.dat' index " << i + 1
                 << " using 3:2:($4-$3):(0) with vectors nohead dt 2 lw 1.5 lc rgb '" << c
-                << "' title 'exact " << groups[g] << "', \\\n     'convergence.dat' index "
-                << 2 * g + 1 << " using 1:2 with points pt 5 ps 1.3 lc rgb '" << c << "' notitle";
+                << "' title 'exact " << groups[g] << "', \\\n     'convergence.dat' index " << i + 1
+                << " using 1:2 with points pt 5 ps 1.3 lc rgb '" << c << "' notitle";
+            if (rep.scene->desc().shading)
+                out << ", \\\n     'convergence.dat' index " << i + 2
+                    << " using 3:2:($4-$3):(0) with vectors nohead dt 3 lw 1 lc rgb '" << c
+                    << "' title 'limit of stochastic " << groups[g] << " (K -> infinity)'";
         }
         out << "\n";
     }

@@ -550,8 +550,12 @@ const char* texture_type_name(TextureType t) noexcept {
 }
 
 float ShadingDesc::operator()(float v) const {
-    if (type == "power") return float(std::pow(std::max(double(v), 0.0), exponent));
+    if (type == Type::Power) return float(std::pow(std::max(double(v), 0.0), exponent));
     return v > float(level) ? 1.0f : 0.0f;
+}
+
+const char* ShadingDesc::name() const noexcept {
+    return type == Type::Power ? "power" : "threshold";
 }
 
 std::string RunSpec::label() const {
@@ -631,7 +635,7 @@ std::string SceneDesc::key() const {
         k["environment"] = {environment->type,     environment->path,         environment->width,
                             environment->sun,      environment->sun_size_deg, environment->samples,
                             environment->intensity};
-    if (shading) k["shading"] = {shading->type, shading->level, shading->exponent};
+    if (shading) k["shading"] = {shading->name(), shading->level, shading->exponent};
     k["truth"] = {truth_samples, truth_seed};
     return k.dump();
 }
@@ -708,14 +712,16 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
         sc.shading.emplace();
         Obj sh(ctx, o.at("shading"), "shading");
         ShadingDesc& d = *sc.shading;
-        d.type = sh.string("type", d.type);
-        if (d.type == "threshold")
+        const std::string type = sh.string("type", d.name());
+        if (type == "threshold") {
             d.level = sh.number("level", d.level, -1e9, 1e9);
-        else if (d.type == "power")
+        } else if (type == "power") {
+            d.type = ShadingDesc::Type::Power;
             d.exponent = sh.number("exponent", d.exponent, 1e-3, 1e4);
-        else
-            sh.fail("type", "'" + d.type + "' is not a shading type (threshold, power)");
-        sh.finish("shading type " + d.type);
+        } else {
+            sh.fail("type", "'" + type + "' is not a shading type (threshold, power)");
+        }
+        sh.finish("shading type " + type);
         if (sc.normal_map || sc.environment)
             o.fail("shading", "a shaded scene has no normal_map or environment (yet)");
     }

@@ -108,10 +108,11 @@ struct EnvironmentDesc {
 /// compares shading the filtered texture with stochastic filtering, shading each draw,
 /// against the supersampled truth of the shaded texture.
 struct ShadingDesc {
-    std::string type = "threshold";  ///< "threshold": v > level; "power": max(v, 0)^exponent
-    double level = 0.5;
-    double exponent = 32.0;
+    enum class Type { Threshold, Power } type = Type::Threshold;
+    double level = 0.5;      ///< threshold: v > level gives 1, else 0
+    double exponent = 32.0;  ///< power: max(v, 0)^exponent
     float operator()(float v) const;
+    const char* name() const noexcept;  ///< "threshold" or "power"
 };
 
 /// One row of the report: a filter and its settings.

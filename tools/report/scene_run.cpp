@@ -230,10 +230,11 @@ Image scene_truth(const PreparedScene& sc, const std::string& cache_dir, bool pr
     Image truth = render_truth(sc.mapping(), sc.texture(), topt, shade);
     if (!file.empty()) write_image(file, truth);
     rec.truth_rendered = true;
-    rec.add("truth", since(t0),
-            "rendered, " + std::to_string(d.truth_samples) + " subsamples/pixel" +
-                (d.shading ? ", each shaded (" + d.shading->type + ")" : "") +
-                (file.empty() ? "" : ", cached as " + file));
+    rec.add(
+        "truth", since(t0),
+        "rendered, " + std::to_string(d.truth_samples) + " subsamples/pixel" +
+            (d.shading ? std::string(", each shaded (") + d.shading->name() + ")" : std::string()) +
+            (file.empty() ? "" : ", cached as " + file));
     return truth;
 }
 
@@ -368,6 +369,37 @@ RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpe
         row.variance = hits.size() ? sum / (2.0 * double(hits.size()) * cc) : 0.0;
         rec.add("variance", since(t0), "stochastic rows: each run again with a second seed");
     }
+    return row;
+}
+
+RowResult run_shaded_limit(const PreparedScene& sc, const Image& truth, const RunSpec& run,
+                           int repeat, bool progress, SceneRecord& rec) {
+    if (!sc.desc().shading) throw Error("run_shaded_limit: the scene has no shading");
+    const auto t0 = Clock::now();
+    const ShadingDesc& shade = *sc.desc().shading;
+    const MipPyramid& tex = sc.texture();
+    std::vector<Image> levels;
+    for (int l = 0; l < tex.nlevels(); ++l) {
+        levels.emplace_back(tex.level(l));
+        for (float& v : levels.back().texels) v = shade(v);
+    }
+    const MipPyramid shaded = MipPyramid::from_levels(levels);
+    rec.add("shaded levels", since(t0), "every level's texels shaded, for the limit rows");
+    RunSpec exact = run;
+    exact.stochastic = 0;
+    const TextureOpt opt = sc.texture_opt(exact);
+    SampleConfig config;
+    config.threads = exact.threads;
+    config.isa = exact.isa;
+    const int nc = tex.nchannels();
+    RowResult row = run_row(
+        sc, truth, "batchtex", "limit " + exact.label(),
+        exact.settings() + " on the shaded levels (the stochastic rows' limit)",
+        [&](const SampleRequests& req, float* result) {
+            sample(shaded, opt, req, nc, result, config);
+        },
+        repeat, progress, rec, exact.threads == 1);
+    row.limit = true;
     return row;
 }
 

@@ -106,6 +106,7 @@ struct RowResult {
     /// deterministic rows.
     double variance = -1;
     int stochastic = 0;  ///< K draws per pixel of a stochastic row, 0 for the others
+    bool limit = false;  ///< a shaded scene's K -> infinity row (run_shaded_limit)
 };
 
 /// Writes float[nchannels][req.n] results of the texture for req.
@@ -125,6 +126,13 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
 /// shaded, a stochastic row's draw by draw before averaging (filtering after shading).
 RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpec& run, int repeat,
                        bool progress, SceneRecord& rec);
+
+/// The limit of a stochastic run as K grows, in a scene with shading: the exact filter of
+/// the run on the pyramid whose every level is the scene pyramid's texels shaded (a draw
+/// returns a texel of the pyramid with its weight, so the mean of its shaded values tends
+/// to this), shaded nothing more. Label "limit F" (F the run's filter and settings).
+RowResult run_shaded_limit(const PreparedScene& sc, const Image& truth, const RunSpec& run,
+                           int repeat, bool progress, SceneRecord& rec);
 
 /// The rows of a scene with a normal map (LEAN): for each run, "naive FILTER"
 /// (filtered normals, renormalised) and "lean FILTER" (LEAN moment maps), scored against a
