@@ -171,15 +171,15 @@ class Runner {
             } else if (o.filter == Filter::Point) {
                 reference::point(tex_, o, r, acc);
             } else {
+                // The mean as the sum of each draw times 1/K: no overflow for finite texels.
+                const float inv = 1.0f / float(st.draws);
                 for (int c = 0; c < tex_nc; ++c) acc[c] = 0.0f;
                 for (int k = 0; k < st.draws; ++k) {
                     const float u = st.u ? stf::sanitize_uniform(st.u[size_t(k) * stride + i])
                                          : reference::hashed_uniform(st.seed, i, uint32_t(k));
                     reference::stochastic_draw(tex_, o, r, u, texel);
-                    for (int c = 0; c < tex_nc; ++c) acc[c] = acc[c] + texel[c];
+                    for (int c = 0; c < tex_nc; ++c) acc[c] = acc[c] + texel[c] * inv;
                 }
-                if (st.draws > 1)
-                    for (int c = 0; c < tex_nc; ++c) acc[c] = acc[c] / float(st.draws);
             }
             for (int c = 0; c < nchannels_; ++c)
                 out[size_t(c) * stride + i] = c < tex_nc ? acc[c] : o.fill;

@@ -91,7 +91,11 @@ std::vector<float> run(const MipPyramid& tex, const TextureOpt& opt, const Reque
 TEST_CASE("stochastic: every ISA gives the scalar reference's bits, every filter and wrap") {
     const MipPyramid noise(test::random_image(37, 23, 4, 5));
     const MipPyramid columns(alternating_columns(19, 31, 1));
-    const MipPyramid rgb(test::random_image(30, 9, 3, 6));
+    Image rgb_img = test::random_image(30, 9, 3, 6);
+    // Signed zeros and texels near FLT_MAX (a sum of draws would overflow: the mean is not).
+    for (size_t i = 0; i < rgb_img.texels.size(); i += 7) rgb_img.texels[i] = -0.0f;
+    for (size_t i = 3; i < rgb_img.texels.size(); i += 11) rgb_img.texels[i] = 3.0e38f;
+    const MipPyramid rgb(rgb_img);
     for (const MipPyramid* tex : {&noise, &columns, &rgb}) {
         Requests r = random_requests(1037, tex->width(), 11);  // a tail on every ISA
         add_hard_inputs(r);

@@ -242,8 +242,10 @@ inline Rgba ewa_draw(const KernelArgs& a, const EwaLevel& lo, const EwaLevel& hi
     return texel_or_zero(a, g, xsimd::to_int(xi), xsimd::to_int(yi), inside);
 }
 
-BATCHTEX_HOT void add_into(Rgba& acc, const Rgba& v) {
-    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] + v.c[c];
+/// acc += v * w, unfused: the mean of K draws is the sum of each draw times 1/K, which
+/// cannot overflow for finite texels (a sum of the draws could, near FLT_MAX).
+BATCHTEX_HOT void add_into(Rgba& acc, const Rgba& v, const F& w) {
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] + v.c[c] * w;
 }
 
 /// A block's mean of a.draws draws of filter Fl (point: the point lookup itself).
@@ -253,6 +255,7 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
                                               size_t stride) {
     const Block b = load_block(a, in[0] + i, in[1] + i, in[2] + i, in[3] + i, in[4] + i, in[5] + i);
     Rgba sum = zero4();
+    const F inv(1.0f / float(a.draws));
     if constexpr (Fl == Filter::Point) {
         store_block(a, b, point_block(a, b), out, stride);
         return;
@@ -260,7 +263,7 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
         const LevelGeo g = level_geo(a, nearest_level(a, b));
         for (int k = 0; k < a.draws; ++k) {
             F u = draw_uniform(a, src, k);
-            add_into(sum, bilinear_draw(a, g, b.s, b.t, u));
+            add_into(sum, bilinear_draw(a, g, b.s, b.t, u), inv);
         }
     } else if constexpr (Fl == Filter::Trilinear) {
         F level, f;
@@ -273,13 +276,13 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
             level, f);
         for (int k = 0; k < a.draws; ++k) {
             F u = draw_uniform(a, src, k);
-            add_into(sum, trilinear_draw(a, level, f, b.s, b.t, u));
+            add_into(sum, trilinear_draw(a, level, f, b.s, b.t, u), inv);
         }
     } else if constexpr (Fl == Filter::Aniso) {
         const AnisoDraws d = aniso_draws(a, b);
         for (int k = 0; k < a.draws; ++k) {
             F u = draw_uniform(a, src, k);
-            add_into(sum, aniso_draw(a, d, u));
+            add_into(sum, aniso_draw(a, d, u), inv);
         }
     } else if constexpr (Fl == Filter::EWA) {
         const Block r = reduce_block(a, b);
@@ -294,7 +297,8 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
             F u = draw_uniform(a, src, 0);
             const M up = stf::coin(u, f);
             ewa_level(a, xsimd::select(up, next, level), r.s, r.t, e.major, minor, e.du, e.dv, lo);
-            store_block(a, b, ewa_draw(a, lo, lo, M(false), u), out, stride);
+            add_into(sum, ewa_draw(a, lo, lo, M(false), u), inv);
+            store_block(a, b, sum, out, stride);
             return;
         }
         // Pass 1 once per level for every draw; the upper level only where some lane
@@ -305,12 +309,8 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
         for (int k = 0; k < a.draws; ++k) {
             F u = draw_uniform(a, src, k);
             const M up = stf::coin(u, f);
-            add_into(sum, ewa_draw(a, lo, blend ? hi : lo, up, u));
+            add_into(sum, ewa_draw(a, lo, blend ? hi : lo, up, u), inv);
         }
-    }
-    if (a.draws > 1) {
-        const F kf(float(a.draws));
-        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) sum.c[c] = sum.c[c] / kf;
     }
     store_block(a, b, sum, out, stride);
 }

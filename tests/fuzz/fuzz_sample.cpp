@@ -1,4 +1,5 @@
-// Fuzz target: arbitrary textures, options and request arrays into sample() on every path.
+// Fuzz target: arbitrary textures, options and request arrays into sample() and
+// sample_stochastic() on every path.
 //
 // Input layout (every field optional: missing bytes read as 0):
 //   w, h (1..33), nc (1..4), texel mode (0 bytes / 255 in [0, 1]; 1 signed bytes, in
@@ -172,6 +173,39 @@ std::string sample_input(const uint8_t* data, size_t size) {
                 if (!same_bits(out[k], other[k]))
                     return std::string("the plan changed a result on ") + isa_name(isa);
         }
+    }
+    // Stochastic filtering (no input bytes of its own: the draws and seed come from the
+    // sizes): every ISA gives the reference's bits; with finite texels each result, a mean
+    // of drawn texels (0 outside a black edge), lies in their range.
+    if (opt.filter == Filter::Bicubic || opt.auto_filter) return {};
+    StochasticOpt st;
+    st.draws = 1 + int(n % 3);
+    st.seed = uint64_t(w) * 131 + uint64_t(h);
+    std::vector<float> sref;
+    for (Isa isa : supported_isas()) {
+        std::vector<float> out(size_t(nout) * n, 12345.0f);
+        SampleConfig c = cfg;
+        c.isa = isa;
+        sample_stochastic(tex, opt, r, nout, out.data(), st, c);
+        for (size_t i = 0; i < n; ++i) {
+            const bool no_position = !std::isfinite(req[0][i]) || !std::isfinite(req[1][i]);
+            for (int ch = 0; ch < nout; ++ch) {
+                const float v = out[size_t(ch) * n + i];
+                std::ostringstream why;
+                why << "stochastic " << isa_name(isa) << " " << filter_name(opt.filter)
+                    << " request " << i << " channel " << ch << " = " << v << ": ";
+                if (no_position || ch >= nc) {
+                    if (!same_bits(v, opt.fill)) return why.str() + "expected fill";
+                    continue;
+                }
+                if (finite_texels && !(v >= lo - 1e-6f * scale && v <= hi + 1e-6f * scale))
+                    return why.str() + "outside the texels' range or not finite";
+                if (!sref.empty() && !same_bits(v, sref[size_t(ch) * n + i]))
+                    return why.str() + "the scalar reference gives " +
+                           std::to_string(sref[size_t(ch) * n + i]);
+            }
+        }
+        if (isa == Isa::Scalar) sref = out;
     }
     return {};
 }

@@ -15,7 +15,9 @@ namespace batchtex::fuzz {
 /// or t give fill; channels past the texture's give fill; for finite texels every other
 /// result is finite and within the texels' range (bicubic: 0.5 of the range wider); every
 /// ISA matches the scalar reference within the kernels' tolerance; the planner never
-/// changes a bit.
+/// changes a bit. Then sample_stochastic (but for bicubic and auto): every ISA gives the
+/// scalar reference's bits, fill where sample() gives it, and for finite texels each mean
+/// of draws lies within the texels' range.
 std::string sample_input(const uint8_t* data, size_t size);
 
 /// Byte 0 picks an extension and load options, the rest is the file: load_image and
