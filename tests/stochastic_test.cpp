@@ -2,6 +2,8 @@
 // documented handling, the mean of the draws is the exact filter, and the drawn texels
 // follow the exact filter's weights.
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <sys/stat.h>
 
 #include "report/scene_file.h"
