@@ -225,6 +225,43 @@ TEST_CASE("stochastic: uniforms are reduced to [0, 1) as documented" * doctest::
     }
 }
 
+TEST_CASE("stochastic: hard inputs give their documented results" * doctest::test_suite("isa")) {
+    const MipPyramid tex(test::random_image(21, 17, 4, 2));
+    const float k = kMaxDerivative;
+    Requests r;
+    r.add(NAN, 0.5f, 0.01f, 0, 0, 0.01f);           // no position: fill
+    r.add(0.5f, -INFINITY, 0.01f, 0, 0, 0.01f);     // no position: fill
+    r.add(0.3f, 0.6f, INFINITY, 0, 0, -INFINITY);   // = the clamped derivatives below
+    r.add(0.3f, 0.6f, k, 0, 0, -k);                 //
+    r.add(0.3f, 0.6f, NAN, 0.02f, NAN, 0.01f);      // = NaN taken as 0 below
+    r.add(0.3f, 0.6f, 0.0f, 0.02f, 0.0f, 0.01f);    //
+    r.add(1e7f + 0.25f, 0.5f, 0.01f, 0, 0, 0.01f);  // periodic: s = 1e7 reduces exactly
+    r.add(0.0f, 0.5f, 0.01f, 0, 0, 0.01f);          // (1e7 + 0.25 rounds to 1e7)
+    for (Filter f :
+         {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
+        CAPTURE(std::string(filter_name(f)));
+        TextureOpt opt;
+        opt.filter = f;
+        opt.fill = -3.0f;
+        const size_t n = r.size();
+        // The same uniform for every request, so equal requests give equal draws.
+        std::vector<float> u(2 * n, 0.37f);
+        const std::vector<float> out =
+            run(tex, opt, r, 5, StochasticOpt{2, 0, u.data()}, active_isa());
+        for (int c = 0; c < 5; ++c) {
+            CAPTURE(c);
+            CHECK(out[c * n + 0] == -3.0f);
+            CHECK(out[c * n + 1] == -3.0f);
+            if (c == 4) continue;  // past the texture's channels: fill
+            CHECK(out[c * n + 2] == out[c * n + 3]);
+            CHECK(out[c * n + 4] == out[c * n + 5]);
+            CHECK(out[c * n + 6] == out[c * n + 7]);
+            CHECK(std::isfinite(out[c * n + 2]));
+        }
+        for (size_t i = 0; i < n; ++i) CHECK(out[4 * n + i] == -3.0f);
+    }
+}
+
 TEST_CASE("stochastic: bad options are an Error naming what is wrong") {
     const MipPyramid tex(test::random_image(8, 8, 4, 1));
     float s = 0.5f, z = 0.0f, out[4];

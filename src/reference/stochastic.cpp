@@ -13,12 +13,14 @@
 // - ewa: a coin of the level blend, then a texel of that level drawn through its weights
 //   with a running sum: the cut ellipse's row sums (pass 1), the row whose running sum
 //   first exceeds u * total, then the texel in that row whose running sum first exceeds
-//   the rest. The weights are exactly ewa's exp(-q/2) - e^-cutoff over the same cut
-//   ellipse, normalised by their sum (so the truncation and the edge offset are kept), in
-//   float with stf::exp_neg instead of double with std::exp (relative difference < 1e-6).
+//   the rest. The weights are ewa's exp(-q/2) - e^-cutoff over the same cut ellipse,
+//   normalised by their sum (so the truncation and the edge offset are kept), computed in
+//   float with stf::exp_neg where ewa uses double and std::exp (relative difference below
+//   1e-6).
 // Black wrap: a drawn texel outside the texture is 0, as its weight adds 0 in the filter.
-// The footprint decisions (level, blend, probe count and span, ellipse) are those of the
-// exact filters (base/footprint_math.h), line for line.
+// The footprint decisions (level, blend, probe count and span, ellipse) repeat those of
+// reference::aniso and reference::ewa line for line, through base/footprint_math.h: a
+// change there must be made here too (the tests compare the draws with the exact filters).
 #include "reference/stochastic.h"
 
 #include <algorithm>
