@@ -21,3 +21,6 @@ target_include_directories(batchtex_bench_lean PRIVATE ${PROJECT_SOURCE_DIR}/src
 add_executable(batchtex_bench_sets bench_texture_set.cpp)
 target_link_libraries(batchtex_bench_sets PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)
 target_include_directories(batchtex_bench_sets PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# Stochastic filtering: exact against K = 1, 4, 16 draws per request, per ISA.
+add_executable(batchtex_bench_stochastic bench_stochastic.cpp)
+target_link_libraries(batchtex_bench_stochastic PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)

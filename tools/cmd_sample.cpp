@@ -1,7 +1,8 @@
-// batchtex sample TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr
+// batchtex sample TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr [--stochastic K --seed S]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "batchtex/batchtex.h"
 
@@ -11,7 +12,7 @@
 namespace batchtex::cli {
 
 int cmd_sample(const std::vector<std::string>& argv) {
-    Args args(argv, with_texture_options({"o", "threads", "repeat"}),
+    Args args(argv, with_texture_options({"o", "threads", "repeat", "stochastic", "seed"}),
               with_texture_flags({"help", "h", "v", "raw"}));
     if (args.has("help") || args.has("h") || args.positional().size() < 2 || !args.has("o")) {
         std::printf(
@@ -28,6 +29,10 @@ int cmd_sample(const std::vector<std::string>& argv) {
             "  --threads N      0 = all cores (default)\n"
             "  --repeat N       time N runs, report the median (default 1)\n"
             "  --raw            keep 8-bit sRGB texels as they are (no linearisation)\n"
+            "  --stochastic K   stochastic filtering (one texture): each result is the mean of\n"
+            "                   K draws, each one texel drawn with its weight in the filter\n"
+            "                   (bilinear, trilinear, aniso, ewa; K = 1 gives single draws)\n"
+            "  --seed S         the draws' seed (default 0): the same S, the same draws\n"
             "  -v               verbose\n"
             "Requests with a texture index out of range or not an integer, on a UDIM tile with\n"
             "no file, or on a tile that fails to read get the fill value and are counted.\n",
@@ -42,6 +47,26 @@ int cmd_sample(const std::vector<std::string>& argv) {
     const SampleConfig config = sample_config(args, 0);
     const int repeat = args.get_int("repeat", 1);
     if (repeat < 1) throw Error("--repeat must be >= 1");
+    const bool stochastic = args.has("stochastic");
+    StochasticOpt st;
+    if (stochastic) {
+        st.draws = args.get_int("stochastic", 1);
+        if (st.draws < 1) throw Error("--stochastic: K must be >= 1");
+        if (tex_files.size() != 1 || is_udim_pattern(tex_files[0]))
+            throw Error("--stochastic: takes one texture (not several, not a <UDIM> asset)");
+    }
+    if (args.has("seed")) {
+        if (!stochastic) throw Error("--seed: only with --stochastic K");
+        const std::string v = args.get("seed", "");
+        size_t pos = 0;
+        try {
+            if (!v.empty() && v[0] != '-') st.seed = std::stoull(v, &pos);
+        } catch (...) {
+            pos = 0;
+        }
+        if (pos != v.size() || v.empty())
+            throw Error("--seed: '" + v + "' is not a non-negative integer");
+    }
     const bool wrap_given = args.has("wrap") || args.has("swrap") || args.has("twrap");
 
     LoadOptions lo;
@@ -73,8 +98,11 @@ int cmd_sample(const std::vector<std::string>& argv) {
     std::vector<float> result(size_t(nc_call) * req.size());
     SetSampleReport report;
     const double secs = median_seconds(repeat, [&] {
-        report = sample(set, opt, req.view(), handles.empty() ? nullptr : handles.data(), 0,
-                        nc_call, result.data(), config);
+        if (stochastic)
+            sample_stochastic(set.texture(0), opt, req.view(), nc_call, result.data(), st, config);
+        else
+            report = sample(set, opt, req.view(), handles.empty() ? nullptr : handles.data(), 0,
+                            nc_call, result.data(), config);
     });
     const int nc = std::max(1, set.nchannels());
 
@@ -90,6 +118,9 @@ int cmd_sample(const std::vector<std::string>& argv) {
             : std::string(isa_name(config.isa == Isa::Auto ? active_isa() : config.isa));
     std::printf("requests: %zu  textures: %zu  filter: %s  threads: %d  path: %s\n", req.size(),
                 set.size(), filter_name(opt.filter), config.threads, path.c_str());
+    if (stochastic)
+        std::printf("stochastic: %d draws per request, seed %llu\n", st.draws,
+                    static_cast<unsigned long long>(st.seed));
     if (report.filled())
         std::printf(
             "filled: %zu (texture index out of range: %zu, no tile: %zu, tile unreadable: "

@@ -62,6 +62,7 @@
 #include <string>
 
 #include "batchtex/envmap.h"
+#include "batchtex/export.h"
 #include "batchtex/image.h"
 #include "batchtex/isa.h"
 #include "batchtex/lean.h"
@@ -79,13 +80,13 @@ enum class HeightWrap {
     Clamp,     ///< one-sided differences at the border
 };
 
-struct LeadrOptions {
+struct BATCHTEX_API LeadrOptions {
     float height_scale = 1.0f;    ///< k: height in texel widths per unit of the map's value
     float base_roughness = 0.1f;  ///< Beckmann alpha of the base surface
     HeightWrap wrap = HeightWrap::Periodic;
 };
 
-class LeadrMap {
+class BATCHTEX_API LeadrMap {
   public:
     LeadrMap() = default;
     /// From a height map (channel 0 of `heights`). Throws Error for an empty image, a
@@ -127,10 +128,11 @@ class LeadrMap {
 
 /// The masking-shadowing term G2 (see above).
 enum class LeadrMasking { HeightCorrelated, Separable };
-const char* leadr_masking_name(LeadrMasking m) noexcept;    ///< "correlated", "separable"
-LeadrMasking parse_leadr_masking(const std::string& name);  ///< throws Error naming it
+BATCHTEX_API const char* leadr_masking_name(
+    LeadrMasking m) noexcept;  ///< "correlated", "separable"
+BATCHTEX_API LeadrMasking parse_leadr_masking(const std::string& name);  ///< throws Error naming it
 
-struct LeadrBrdf {
+struct BATCHTEX_API LeadrBrdf {
     float f0 = 0.04f;  ///< Schlick reflectance at normal incidence, in [0, 1]
     LeadrMasking masking = LeadrMasking::HeightCorrelated;
 };
@@ -143,16 +145,19 @@ inline void leadr_ndf(const LeanLobesView& lobes, const DirectionsView& h, float
 
 /// G2(l, v) for each lobe and pair of directions (need not be unit length). isa: Auto =
 /// active_isa(), Scalar = the reference.
-void leadr_masking(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
-                   LeadrMasking masking, float* g, Isa isa = Isa::Auto);
+BATCHTEX_API void leadr_masking(const LeanLobesView& lobes, const DirectionsView& l,
+                                const DirectionsView& v, LeadrMasking masking, float* g,
+                                Isa isa = Isa::Auto);
 
 /// f(l, v) with respect to each lobe's mean normal (the BRDF above).
-void leadr_brdf(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
-                const LeadrBrdf& brdf, float* f, Isa isa = Isa::Auto);
+BATCHTEX_API void leadr_brdf(const LeanLobesView& lobes, const DirectionsView& l,
+                             const DirectionsView& v, const LeadrBrdf& brdf, float* f,
+                             Isa isa = Isa::Auto);
 
 /// L / E = f(l, v) (l . n_p): the radiance toward v per unit irradiance of a light from l.
-void leadr_radiance(const LeanLobesView& lobes, const DirectionsView& l, const DirectionsView& v,
-                    const LeadrBrdf& brdf, float* r, Isa isa = Isa::Auto);
+BATCHTEX_API void leadr_radiance(const LeanLobesView& lobes, const DirectionsView& l,
+                                 const DirectionsView& v, const LeadrBrdf& brdf, float* r,
+                                 Isa isa = Isa::Auto);
 
 /// Shading under an environment map (leadr_env_radiance): filtered importance sampling of
 /// the lobe (Krivanek and Colbert 2008). Per request, `samples` slopes are drawn from the
@@ -166,7 +171,7 @@ void leadr_radiance(const LeanLobesView& lobes, const DirectionsView& l, const D
 /// give 0 (the surface hides the lower hemisphere; no interreflection). The random numbers
 /// of request i depend only on seed and i, so results do not depend on batching, threads
 /// or ISA beyond the kernels' own tolerances.
-struct LeadrEnvOptions {
+struct BATCHTEX_API LeadrEnvOptions {
     LeadrBrdf brdf;
     int samples = 16;  ///< lobe samples per request (>= 1)
     uint64_t seed = 1;
@@ -184,12 +189,12 @@ struct LeadrEnvOptions {
 /// rgb is float[3][n] (a 1- or 2-channel map gives grey). config: threads over chunks of
 /// requests, and the ISA of the BRDF kernels and env lookups. Throws Error for samples < 1,
 /// an empty map, or mismatched arrays.
-void leadr_env_radiance(const LeanLobesView& lobes, const DirectionsView& v, const EnvMap& env,
-                        const LeadrEnvOptions& options, float* rgb,
-                        const SampleConfig& config = {});
+BATCHTEX_API void leadr_env_radiance(const LeanLobesView& lobes, const DirectionsView& v,
+                                     const EnvMap& env, const LeadrEnvOptions& options, float* rgb,
+                                     const SampleConfig& config = {});
 
 /// Loads a height-map file's channel 0 (level 0, never sRGB-linearised) as a 1-channel
 /// image. Throws Error naming the file.
-Image load_height_map(const std::string& filename);
+BATCHTEX_API Image load_height_map(const std::string& filename);
 
 }  // namespace batchtex

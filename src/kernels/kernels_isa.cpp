@@ -4,6 +4,7 @@
 // runs at load time: the tables are constant-initialised.
 #include "kernels/filters-inl.h"
 #include "kernels/kernels.h"
+#include "kernels/stochastic-inl.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
@@ -23,6 +24,9 @@ void fetch_sum(const float* data, const int32_t* offsets, size_t count, bool hw_
 constexpr KernelTable texture_kernels{
     {&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>, &run<Filter::Trilinear>,
      &run<Filter::Aniso>, &run<Filter::EWA>},
+    {&run_stochastic<Filter::Point>, &run_stochastic<Filter::Bilinear>, nullptr,
+     &run_stochastic<Filter::Trilinear>, &run_stochastic<Filter::Aniso>,
+     &run_stochastic<Filter::EWA>},
     &fetch_sum,
     W};
 

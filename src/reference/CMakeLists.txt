@@ -8,5 +8,6 @@ target_sources(batchtex_reference PRIVATE
   ewa.cpp
   lean.cpp
   leadr.cpp
+  stochastic.cpp
   env_sample.cpp
 )

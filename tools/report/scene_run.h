@@ -101,6 +101,12 @@ struct RowResult {
     double ns_per_sample = 0;
     ErrorBreakdown error;
     Image image;
+    /// Stochastic rows: the variance of a pixel's estimate (mean over the textured pixels
+    /// and compared channels of (a - b)^2 / 2 for two runs with different seeds); -1 for
+    /// deterministic rows.
+    double variance = -1;
+    int stochastic = 0;  ///< K draws per pixel of a stochastic row, 0 for the others
+    bool limit = false;  ///< a shaded scene's K -> infinity row (run_shaded_limit)
 };
 
 /// Writes float[nchannels][req.n] results of the texture for req.
@@ -115,9 +121,18 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
                   int repeat, bool progress, SceneRecord& rec, bool one_thread);
 
 /// A batchtex row for a run; also records the planner's classification time (planning),
-/// for runs the planner plans.
+/// for runs the planner plans. A stochastic run (run.stochastic = K) averages K draws per
+/// pixel and measures its variance; in a scene with shading every row's texture values are
+/// shaded, a stochastic row's draw by draw before averaging (filtering after shading).
 RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpec& run, int repeat,
                        bool progress, SceneRecord& rec);
+
+/// The limit of a stochastic run as K grows, in a scene with shading: the exact filter of
+/// the run on the pyramid whose every level is the scene pyramid's texels shaded (a draw
+/// returns a texel of the pyramid with its weight, so the mean of its shaded values tends
+/// to this), shaded nothing more. Label "limit F" (F the run's filter and settings).
+RowResult run_shaded_limit(const PreparedScene& sc, const Image& truth, const RunSpec& run,
+                           int repeat, bool progress, SceneRecord& rec);
 
 /// The rows of a scene with a normal map (LEAN): for each run, "naive FILTER"
 /// (filtered normals, renormalised) and "lean FILTER" (LEAN moment maps), scored against a
