@@ -6,6 +6,7 @@
 #include "reference/env_sample.h"
 
 #include <algorithm>
+#include <array>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
@@ -903,6 +904,107 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
             }
             CHECK(differ <= x.size() / 10000);  // directions within rounding of a pixel edge
         }
+    }
+}
+
+TEST_CASE("envsample: cube and cdf kernels match the scalar reference on every ISA") {
+    // Both layouts and both methods through the kernels: the pixel, pdf and radiance
+    // identical, the direction within the stated 2e-6 (the cube's float Newton warp and the
+    // lat-long trig), on cube faces of 1 to 300 texels (npot, odd: a texel straddling the
+    // face's centre line), a black cube, a map lit in one texel and an npot lat-long map.
+    std::array<Image, 6> lit;
+    for (Image& f : lit) f = Image(5, 5, 3);
+    lit[3].texel(4, 0)[1] = 7;  // -y, at an edge and a corner
+    const EnvMap maps[] = {cube_map(1, 31),
+                           cube_map(2, 32),
+                           cube_map(3, 33),
+                           cube_map(7, 34),
+                           cube_map(64, 35),
+                           cube_map(300, 36),
+                           EnvMap::from_cube(lit),
+                           EnvMap::from_cube({Image(4, 4, 1), Image(4, 4, 1), Image(4, 4, 1),
+                                              Image(4, 4, 1), Image(4, 4, 1), Image(4, 4, 1)}),
+                           EnvMap::from_latlong(test::random_image(333, 170, 3, 37)),
+                           EnvMap::from_latlong(Image(16, 8, 3))};
+    for (const EnvMap& map : maps) {
+        const EnvDistribution dist(map);
+        Words w(map.width() >= 300 ? 60001 : 20001, 23);  // odd: a tail
+        for (uint32_t a : {0u, 1u, 0x80000000u, UINT32_MAX})
+            for (uint32_t b : {0u, UINT32_MAX}) w.push(a, b, a, b), w.push(b, a, ~a, ~b);
+        for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+            const Samples ref = draw(dist, w, m, Isa::Scalar, 1);
+            for (Isa isa : supported_isas()) {
+                if (isa == Isa::Scalar) continue;
+                const Samples s = draw(dist, w, m, isa, 2);
+                std::vector<float> back(w.size());
+                dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), back.data(),
+                         EnvSampleConfig{m, 1, isa});
+                size_t differ = 0, far = 0, pdf_back = 0;
+                double worst = 0;
+                for (size_t i = 0; i < w.size(); ++i) {
+                    differ +=
+                        s.pixel[i] != ref.pixel[i] || s.pdf[i] != ref.pdf[i] || s.g[i] != ref.g[i];
+                    pdf_back += back[i] != s.pdf[i];
+                    const double e =
+                        std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
+                                  std::fabs(s.dz[i] - ref.dz[i])});
+                    far += !(e <= 2e-6);
+                    worst = std::max(worst, e);
+                }
+                if (std::getenv("BATCHTEX_TEST_VERBOSE"))
+                    std::printf("%s %s %s %dx%d: worst direction error %.3g\n", nm(isa).c_str(),
+                                nm(m).c_str(), nm(map.layout()).c_str(), map.width(), map.height(),
+                                worst);
+                INFO(nm(isa) << " " << nm(m) << " on " << nm(map.layout()) << " " << map.width()
+                             << ": worst direction error " << worst);
+                CHECK(differ == 0);
+                CHECK(pdf_back == 0);
+                CHECK(far == 0);
+            }
+        }
+    }
+}
+
+TEST_CASE("envsample: cube pdf() equals the reference's on hard directions on every ISA") {
+    // The kernels' cube lookup runs the reference's double arithmetic, so pdf() is the same
+    // for any direction: face edges and corners (both signs, +-0), the axes, tiny, huge,
+    // denormal and invalid (zero, NaN, Inf) directions, and directions one float step either
+    // side of every texel edge of a 5x5 face.
+    const EnvMap map = cube_map(5, 41);
+    const EnvDistribution dist(map);
+    std::vector<float> x, y, z;
+    auto add = [&](float a, float b, float c) { x.push_back(a), y.push_back(b), z.push_back(c); };
+    const float vals[] = {0.0f,  -0.0f,  1.0f,    -1.0f, 0.5f,     -0.5f,     1e-30f,   -1e-30f,
+                          1e30f, 1e-45f, FLT_MAX, NAN,   INFINITY, -INFINITY, 0.999999f};
+    for (float a : vals)
+        for (float b : vals)
+            for (float c : vals) add(a, b, c);
+    for (int f = 0; f < 6; ++f)
+        for (int e = 0; e <= 5; ++e)
+            for (int q = 0; q <= 10; ++q) {
+                double d[3];
+                cube_to_direction(f, e / 5.0, q / 10.0, d);
+                for (int k = 0; k < 3; ++k) {
+                    add(float(d[0]), float(d[1]), float(d[2]));
+                    for (float dir : {-1.0f, 1.0f}) {
+                        float v[3] = {float(d[0]), float(d[1]), float(d[2])};
+                        v[k] = std::nextafter(v[k], dir * INFINITY);
+                        add(v[0], v[1], v[2]);
+                    }
+                }
+            }
+    std::vector<float> ref(x.size()), p(x.size());
+    dist.pdf(x.data(), y.data(), z.data(), x.size(), ref.data(),
+             EnvSampleConfig{EnvSampleMethod::Alias, 1, Isa::Scalar});
+    for (size_t i = 0; i < x.size(); ++i)
+        if (!valid_direction(x[i], y[i], z[i])) REQUIRE(ref[i] == 0.0f);
+    for (Isa isa : supported_isas()) {
+        dist.pdf(x.data(), y.data(), z.data(), x.size(), p.data(),
+                 EnvSampleConfig{EnvSampleMethod::Alias, 1, isa});
+        size_t differ = 0;
+        for (size_t i = 0; i < x.size(); ++i) differ += p[i] != ref[i];
+        INFO(nm(isa) << ": " << differ << " of " << x.size() << " differ");
+        CHECK(differ == 0);
     }
 }
 

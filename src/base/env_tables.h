@@ -36,7 +36,7 @@ struct EnvTables {
     /// (bound in env_distribution.cpp). A point is then never within rounding of its
     /// pixel's edge, so every lookup (double reference, each ISA's vector trig) finds the
     /// pixel, and the reference and the kernels never disagree about moving a point. Cube
-    /// maps: [0, 1] (no clamp; they run the reference only, sample and pdf alike).
+    /// maps have one too, for the face axes (a texel's own su, sv in its solid-angle warp).
     float lo_u = 0.0f, hi_u = 1.0f, lo_v = 0.0f, hi_v = 1.0f;
     /// Kernels: points with su in [edge_u, 1 - edge_u] and sv in [edge_v, 1 - edge_v]
     /// (edge >= the guard margin, at least 2^-10) skip the lookup check; the others still
@@ -47,6 +47,18 @@ struct EnvTables {
     /// weight is never chosen).
     const double* row_cdf = nullptr;
     const double* col_cdf = nullptr;
+    /// The same cdfs for the kernels' integer search: with C_j = ceil(cdf[j] 2^32) (exact),
+    /// the reference's bin for the word u is #{j in 1..bins-1 : C_j <= u}. Each cdf is
+    /// stored as P = the power of two >= bins words, word j - 1 = min(C_j, 2^32 - 1) for
+    /// j < bins and 2^32 - 1 from bins on (word P - 1 unused), so a branchless search of
+    /// log2 P steps counts the same bins for every u below 2^32 - 1. For u = 2^32 - 1 the
+    /// saturated words count too: the bin is then cdf_last, the last bin whose C_j < 2^32
+    /// (the reference's first bin with cdf[j + 1] > 1 - 2^-32). Marginal: row_thr (row_p
+    /// words), row_last; conditional of row r: col_thr + r col_p (col_p words), col_last[r].
+    const uint32_t* row_thr = nullptr;
+    const uint32_t* col_thr = nullptr;
+    const uint32_t* col_last = nullptr;
+    uint32_t row_p = 1, col_p = 1, row_last = 0;
     /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map;
     /// 3 floats of padding after the last, so 4 floats can be loaded at any pixel.
     const float* radiance = nullptr;

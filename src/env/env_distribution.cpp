@@ -117,6 +117,25 @@ void build_cdf(const double* w, size_t bins, double* cdf) {
     cdf[bins] = 1;
 }
 
+// A cdf of `bins` bins as the kernels' integer thresholds (env_tables.h): p words (p the
+// power of two >= bins) from thr, and the bin that u = 2^32 - 1 takes.
+uint32_t build_thresholds(const double* cdf, uint32_t bins, uint32_t p, uint32_t* thr) {
+    uint32_t last = bins - 1;
+    for (uint32_t j = 1; j < p; ++j) {
+        const double c = j < bins ? std::ceil(std::ldexp(cdf[j], 32)) : 4294967296.0;
+        if (c >= 4294967296.0 && last == bins - 1 && j < bins) last = j - 1;
+        thr[j - 1] = c >= 4294967295.0 ? UINT32_MAX : uint32_t(c);
+    }
+    thr[p - 1] = UINT32_MAX;
+    return last;
+}
+
+uint32_t pow2_at_least(uint32_t n) {
+    uint32_t p = 1;
+    while (p < n) p *= 2;
+    return p;
+}
+
 }  // namespace
 
 EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions& options)
@@ -227,6 +246,15 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
     }
     m.row_cdf.resize(t.height + 1);
     build_cdf(row_w.data(), t.height, m.row_cdf.data());
+    t.row_p = pow2_at_least(t.height);
+    t.col_p = pow2_at_least(t.width);
+    m.row_thr.resize(t.row_p);
+    t.row_last = build_thresholds(m.row_cdf.data(), t.height, t.row_p, m.row_thr.data());
+    m.col_thr.resize(size_t(t.height) * t.col_p);
+    m.col_last.resize(t.height);
+    for (uint32_t row = 0; row < t.height; ++row)
+        m.col_last[row] = build_thresholds(m.col_cdf.data() + size_t(row) * (t.width + 1), t.width,
+                                           t.col_p, m.col_thr.data() + size_t(row) * t.col_p);
 
     // Lat-long warp tables (floats from double).
     if (!t.cube) {
@@ -267,12 +295,28 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
         t.edge_u = float(std::max(0x1.0p-10, mu));
         t.edge_v = float(std::max(0x1.0p-10, mv));
     }
+    if (t.cube) {
+        // The cube warp's guard band (see the lat-long one above): the kernels' float warp
+        // (Newton on the marginal in float, env-inl.h) places a point within 1e-6 of the
+        // reference's in face-plane units (measured: tests/env_sample_test.cpp), the float
+        // direction and the double lookup add 2e-7, so 1.2e-6 in all, against texels 2 / n
+        // wide whose warp compresses a margin by at most 0.35 (the density ratio across a
+        // texel, n = 1): a margin dm in su or sv is >= 0.7 dm / n in the plane. The band is
+        // about five times the need.
+        const double mc = std::min(0.25, 8e-6 * double(w));
+        t.lo_u = t.lo_v = float(mc);
+        t.hi_u = t.hi_v = float(1 - mc);
+        t.edge_u = t.edge_v = float(std::max(0x1.0p-10, mc));
+    }
     t.radiance = m.radiance.data();
     t.alias = m.alias.data();
     t.pdf = m.pdf.data();
     t.rows = m.rows.data();
     t.row_cdf = m.row_cdf.data();
     t.col_cdf = m.col_cdf.data();
+    t.row_thr = m.row_thr.data();
+    t.col_thr = m.col_thr.data();
+    t.col_last = m.col_last.data();
 }
 
 EnvDistribution::~EnvDistribution() = default;
@@ -291,13 +335,15 @@ uint32_t EnvDistribution::size() const noexcept {
 
 namespace {
 
-// The ISA a call runs: the kernels cover lat-long maps with the alias method; cube maps
-// and the cdf method run the scalar reference.
+// The ISA a call runs: the kernels cover both layouts and both methods, within their
+// 32-bit gather offsets (radiance 3 k and alias entries 4 k in floats, the cdf method's
+// conditional thresholds row * col_p + col); larger maps run the scalar reference.
 Isa resolve(const detail::EnvTables& t, const EnvSampleConfig& c, bool sampling) {
     const Isa isa = base::checked_isa(c.isa, "environment sampling: ");
-    if (t.cube || (sampling && c.method == EnvSampleMethod::Cdf)) return Isa::Scalar;
-    // 32-bit gather offsets: radiance offsets 3 k and alias entries 4 k (in floats).
     if (uint64_t(t.n) * 4 >= (uint64_t(1) << 31)) return Isa::Scalar;
+    if (sampling && c.method == EnvSampleMethod::Cdf &&
+        uint64_t(t.height) * t.col_p >= (uint64_t(1) << 31))
+        return Isa::Scalar;
     return isa;
 }
 
@@ -315,7 +361,7 @@ void EnvDistribution::sample(const EnvSampleInput& in, const EnvSampleOutput& ou
     const detail::EnvKernels* kern = detail::env_kernels_for(isa);
     const bool cdf = config.method == EnvSampleMethod::Cdf;
     base::parallel_chunks(in.n, kChunk, config.threads, [&](size_t b, size_t e) {
-        if (kern) return kern->sample(t, in, out, b, e);
+        if (kern) return (cdf ? kern->sample_cdf : kern->sample)(t, in, out, b, e);
         for (size_t i = b; i < e; ++i) {
             const reference::EnvSampleOne s =
                 reference::env_sample(t, cdf, in.u0[i], in.u1[i], in.u2[i], in.u3[i]);

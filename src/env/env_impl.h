@@ -17,7 +17,8 @@ struct EnvDistribution::Impl {
     std::vector<double> prob, solid_angle;
     std::vector<float> rows, radiance;
     std::vector<double> row_cdf, col_cdf;
-    detail::EnvTables t;  // views of the above
+    std::vector<uint32_t> row_thr, col_thr, col_last;  // the cdfs for the kernels (env_tables.h)
+    detail::EnvTables t;                               // views of the above
 };
 
 }  // namespace batchtex

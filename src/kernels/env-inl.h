@@ -1,8 +1,8 @@
-// Environment-map sampling kernels (lat-long, alias method): one template source,
-// compiled once per ISA (env_isa.cpp). They follow reference/env_sample.cpp step for step;
-// the integer part (pixel pick, coin, row and column) is exact, so the pixel, pdf and
-// radiance equal the reference's, and only the vector trigonometry below (stated errors)
-// makes the direction differ.
+// Environment-map sampling kernels (lat-long and cube, alias and cdf method): one template
+// source, compiled once per ISA (env_isa.cpp). They follow reference/env_sample.cpp step for
+// step; the integer part (pixel pick, coin, cdf search, row and column) is exact, so the
+// pixel, pdf and radiance equal the reference's, and only the float warp (vector trig,
+// the cube's Newton in float; stated errors) makes the direction differ.
 #pragma once
 
 #include <cmath>
@@ -147,47 +147,103 @@ BATCHTEX_HOT F word_to_unit(const I& u) {
     return xsimd::to_float((u >> 8) & I(0xFFFFFF)) * F(0x1.0p-24f);
 }
 
-/// One block of W samples: inputs u[0..3] and outputs at the same offset (null ones are
-/// not written).
-BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4],
-                               const EnvSampleOutput& o) {
-    const I u0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[0]));
-    const I u1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[1]));
-    // Pick: index and coin from the 64-bit word u0:u1 (alias_split), then the entry's
-    // threshold and alias. One 16-byte entry: threshold, alias, and both pdfs
-    // (kAliasStride = 4 words), with one 128-bit load per lane and a transpose (faster
-    // than four gathers here).
+using D = xsimd::batch<double, Arch>;
+
+/// The float lanes as two double batches (lanes 0 .. W/2 - 1, then the rest), exactly.
+template <class A>
+BATCHTEX_HOT void to_double_halves(const xsimd::batch<float, A>& v, xsimd::batch<double, A>& lo,
+                                   xsimd::batch<double, A>& hi) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
+        lo = _mm512_cvtps_pd(_mm512_castps512_ps256(v));
+        hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1)));
+    } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+        lo = _mm256_cvtps_pd(_mm256_castps256_ps128(v));
+        hi = _mm256_cvtps_pd(_mm256_extractf128_ps(v, 1));
+    } else {
+        lo = _mm_cvtps_pd(v);
+        hi = _mm_cvtps_pd(_mm_movehl_ps(v, v));
+    }
+}
+
+/// int(x) (truncation, as C++ converts) of two double halves, back in lane order; the
+/// values must fit in int32.
+template <class A>
+BATCHTEX_HOT xsimd::batch<int32_t, A> trunc_halves(const xsimd::batch<double, A>& lo,
+                                                   const xsimd::batch<double, A>& hi) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
+        return _mm512_inserti64x4(_mm512_castsi256_si512(_mm512_cvttpd_epi32(lo)),
+                                  _mm512_cvttpd_epi32(hi), 1);
+    } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+        return _mm256_set_m128i(_mm256_cvttpd_epi32(hi), _mm256_cvttpd_epi32(lo));
+    } else {
+        return _mm_unpacklo_epi64(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi));
+    }
+}
+
+/// q = k / w and r = k % w for non-negative k: a float quotient (off by at most one while
+/// k / w < 2^22), fixed up.
+BATCHTEX_HOT void div_mod(const I& k, uint32_t w, I& q, I& r) {
+    const I wi = I(int32_t(w));
+    q = xsimd::to_int(xsimd::to_float(k) * F(1.0f / float(w)));
+    r = k - q * wi;
+    const MI under = r < I(0), over = r >= wi;
+    q = xsimd::select(under, q - I(1), xsimd::select(over, q + I(1), q));
+    r = xsimd::select(under, r + wi, xsimd::select(over, r - wi, r));
+}
+
+// ---- the pick: pixel k and its pdf from u0, u1 --------------------------------------------
+
+/// Alias method: index and coin from the 64-bit word u0:u1 (alias_split), then the entry's
+/// threshold and alias. One 16-byte entry: threshold, alias, and both pdfs
+/// (kAliasStride = 4 words), with one 128-bit load per lane and a transpose (faster than
+/// four gathers here).
+BATCHTEX_HOT void pick_alias(const EnvTables& t, const I& u0, const I& u1, I& k, F& pdf) {
     I idx, coin;
     alias_split_lanes(u0, u1, t.n, idx, coin);
     F e_thr, e_ali, e_pi, e_pa;
     fetch4(reinterpret_cast<const float*>(t.alias), idx << 2, false, e_thr, e_ali, e_pi, e_pa);
     const MI keep = less_u32(coin, xsimd::bitwise_cast<I>(e_thr));
-    const I k = xsimd::select(keep, idx, xsimd::bitwise_cast<I>(e_ali));
-    const F pdf = xsimd::select(xsimd::bool_cast(keep), e_pi, e_pa);
-    // Row and column of k: a float quotient (off by at most one for height < 2^20), fixed up.
-    const I wi(int32_t(t.width));
-    I row = xsimd::to_int(xsimd::to_float(k) * F(1.0f / float(t.width)));
-    I col = k - row * wi;
-    const MI under = col < I(0), over = col >= wi;
-    row = xsimd::select(under, row - I(1), xsimd::select(over, row + I(1), row));
-    col = xsimd::select(under, col + wi, xsimd::select(over, col - wi, col));
+    k = xsimd::select(keep, idx, xsimd::bitwise_cast<I>(e_ali));
+    pdf = xsimd::select(xsimd::bool_cast(keep), e_pi, e_pa);
+}
+
+/// The bin of word u in one cdf's thresholds (env_tables.h) at thr + base: the count of
+/// thresholds <= u, by a branchless binary search of log2 p gathers.
+BATCHTEX_HOT I cdf_search(const uint32_t* thr, const I& base, uint32_t p, const I& u) {
+    I pos(0);
+    for (uint32_t step = p / 2; step >= 1; step /= 2) {
+        const I v = gather_i32<4>(thr, base + pos + I(int32_t(step - 1)));
+        pos = xsimd::select(less_u32(u, v), pos, pos + I(int32_t(step)));
+    }
+    return pos;
+}
+
+/// CDF method: the row from u0 on the marginal, the column from u1 on the row's
+/// conditional; the word 2^32 - 1 takes the cdf's last bin (env_tables.h).
+BATCHTEX_HOT void pick_cdf(const EnvTables& t, const I& u0, const I& u1, I& k, F& pdf) {
+    const I ones(-1);
+    I row = cdf_search(t.row_thr, I(0), t.row_p, u0);
+    row = xsimd::select(u0 == ones, I(int32_t(t.row_last)), row);
+    I col = cdf_search(t.col_thr, row * I(int32_t(t.col_p)), t.col_p, u1);
+    col = xsimd::select(u1 == ones, gather_i32<4>(t.col_last, row), col);
+    k = row * I(int32_t(t.width)) + col;
+    pdf = gather_f32<4>(t.pdf, k);
+}
+
+// ---- the point in the pixel: lat-long ------------------------------------------------------
+
+/// Lat-long: the direction of the point (su, sv) of pixel k (azimuth offset from the
+/// column's start, e linear in v: uniform solid angle), as the reference does it.
+BATCHTEX_HOT void latlong_point(const EnvTables& t, const I& k, const F& su, const F& sv, F& x,
+                                F& y, F& z) {
+    I row, col;
+    div_mod(k, t.width, row, col);
     F ea, eb, unused;
     fetch4(t.rows, row << 2, false, ea, eb, unused, unused);
     const M north = xsimd::bool_cast(row + row + I(1) <= I(int32_t(t.height)));
-    // The point: azimuth offset from the column's start, e linear in v (uniform solid angle).
-    // Clamped into the guard band (env_tables.h) exactly as the reference does, so that no
-    // point is within the trig's error of its pixel's edge.
-    const F su = xsimd::min(
-        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2]))),
-                   F(t.lo_u)),
-        F(t.hi_u));
-    const F sv = xsimd::min(
-        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3]))),
-                   F(t.lo_v)),
-        F(t.hi_v));
     // The azimuth in float, shifted by pi into sincos_fast's range (sin and cos change sign).
     const F colf = xsimd::to_float(col);
-    auto direction = [&](const F& pu, const F& pv, F& x, F& y, F& z) {
+    auto direction = [&](const F& pu, const F& pv, F& dx, F& dy, F& dz) {
         F sin_p, cos_p;
         sincos_fast(fmadd(colf + pu, F(float(t.dphi)), F(-kPiF)), sin_p, cos_p);
         // e from the row's pole-side edge (env_tables.h): a sum of non-negative terms, so
@@ -195,11 +251,10 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4],
         // there: pv >= 1/2).
         const F e = fmadd(eb, xsimd::select(north, pv, F(1.0f) - pv), ea);
         const F sin_t = xsimd::sqrt(xsimd::max(e * (F(2.0f) - e), F(0.0f)));
-        y = xsimd::select(north, F(1.0f) - e, e - F(1.0f));
-        x = -(sin_t * sin_p);
-        z = sin_t * cos_p;
+        dy = xsimd::select(north, F(1.0f) - e, e - F(1.0f));
+        dx = -(sin_t * sin_p);
+        dz = sin_t * cos_p;
     };
-    F x, y, z;
     direction(su, sv, x, y, z);
     // A point rounded into the neighbour pixel goes to the centre (as the reference does):
     // a safety net the guard band keeps from firing. Blocks whose points are all farther
@@ -214,6 +269,158 @@ BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4],
         const M m = xsimd::bool_cast(moved);
         x = xsimd::select(m, cx, x), y = xsimd::select(m, cy, y), z = xsimd::select(m, cz, z);
     }
+}
+
+// ---- cube maps -------------------------------------------------------------------------
+
+/// The pixel of valid directions on a cube map, bit for bit as reference::env_pixel_of
+/// (direction_to_cube in double): the face and its (sc, tc, ma) are exact in float, the
+/// division and the scaling run in double lanes.
+BATCHTEX_HOT I cube_pixel_of(const EnvTables& t, const F& x, const F& y, const F& z) {
+    const F ax = xsimd::abs(x), ay = xsimd::abs(y), az = xsimd::abs(z);
+    const M on_z = (az >= ax) & (az >= ay), on_y = (!on_z) & (ay >= ax), on_x = (!on_z) & (!on_y);
+    const M pos_x = x >= F(0.0f), pos_y = y >= F(0.0f), pos_z = z >= F(0.0f);
+    // Face table (direction.h): +x (-z, -y, x), -x (z, -y, -x), +y (x, z, y), -y (x, -z, -y),
+    // +z (x, -y, z), -z (-x, -y, -z).
+    const I face = xsimd::select(
+        xsimd::bool_cast(on_z), xsimd::select(xsimd::bool_cast(pos_z), I(4), I(5)),
+        xsimd::select(xsimd::bool_cast(on_y), xsimd::select(xsimd::bool_cast(pos_y), I(2), I(3)),
+                      xsimd::select(xsimd::bool_cast(pos_x), I(0), I(1))));
+    const F sc =
+        xsimd::select(on_x, xsimd::select(pos_x, -z, z), xsimd::select(on_y | pos_z, x, -x));
+    const F tc = xsimd::select(on_y, xsimd::select(pos_y, z, -z), -y);
+    const F ma = xsimd::select(on_x, ax, xsimd::select(on_y, ay, az));
+    D sc0, sc1, tc0, tc1, ma0, ma1;
+    to_double_halves(sc, sc0, sc1);
+    to_double_halves(tc, tc0, tc1);
+    to_double_halves(ma, ma0, ma1);
+    const D half(0.5), nd(double(t.width));
+    const D inv0 = half / ma0, inv1 = half / ma1;
+    const I col = trunc_halves((sc0 * inv0 + half) * nd, (sc1 * inv1 + half) * nd);
+    const I row = trunc_halves((tc0 * inv0 + half) * nd, (tc1 * inv1 + half) * nd);
+    const I top(int32_t(t.width) - 1), zero(0);
+    const I ci = xsimd::min(xsimd::max(col, zero), top),
+            ri = xsimd::min(xsimd::max(row, zero), top);
+    return (face * I(int32_t(t.width)) + ri) * I(int32_t(t.width)) + ci;
+}
+
+/// Cube: the direction of the point (su, sv) of texel k, uniform in solid angle over the
+/// texel as reference::env_pixel_direction places it, in float. In face-plane coordinates
+/// a in [a0, a1] (across) and b in [b0, b1] (down), the texel's solid angle over
+/// [a0, a] x [b0, b1] is g(a) - g(a0) with g(a) = atan(a h(b1)) - atan(a h(b0)),
+/// h(b) = b / sqrt(1 + a^2 + b^2), so a solves g(a) = g(a0) + su (g(a1) - g(a0)) (Newton,
+/// g' = (h(b1) - h(b0)) / (1 + a^2)); the conditional is linear in h(b) (closed form).
+/// g is one atan2 that keeps its relative precision for small texels:
+/// g(a) = atan2(a N, r0 r1 + a^2 b0 b1) with r = sqrt(1 + a^2 + b^2) and
+/// N = b1 r0 - b0 r1 = (1 + a^2)(b1 - b0)(b1 + b0) / (b1 r0 + b0 r1) (the quotient where
+/// b0, b1 have one sign, so neither form cancels), and h(b1) - h(b0) = N / (r0 r1).
+BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const F& sv, F& x, F& y,
+                             F& z) {
+    const uint32_t n = t.width;
+    I row, i, face, j;
+    div_mod(k, n, row, i);
+    div_mod(row, n, face, j);
+    const F nf = F(float(n)), da = F(2.0f / float(n));
+    const I ni = I(int32_t(n));
+    const F a0 = xsimd::to_float(i + i - ni) / nf, a1 = xsimd::to_float(i + i + I(2) - ni) / nf;
+    const F b0 = xsimd::to_float(j + j - ni) / nf, b1 = xsimd::to_float(j + j + I(2) - ni) / nf;
+    const F b0b1 = b0 * b1, bsum = b0 + b1;
+    const M straddle = (b0 < F(0.0f)) & (b1 > F(0.0f));
+    const F b00 = b0 * b0, b11 = b1 * b1;
+    struct At {
+        F c, r0, r1, n;
+    };
+    auto at = [&](const F& a) {
+        At v;
+        v.c = fmadd(a, a, F(1.0f));
+        v.r0 = xsimd::sqrt(v.c + b00);
+        v.r1 = xsimd::sqrt(v.c + b11);
+        const F same = v.c * da * bsum / fmadd(b1, v.r0, b0 * v.r1);
+        v.n = xsimd::select(straddle, fmadd(b1, v.r0, -(b0 * v.r1)), same);
+        return v;
+    };
+    auto g_of = [&](const F& a, const At& v) {
+        return atan2_fast(a * v.n, fmadd(a * a, b0b1, v.r0 * v.r1));
+    };
+    auto point = [&](const F& pu, const F& pv, F& dx, F& dy, F& dz) {
+        const F g0 = g_of(a0, at(a0)), g1 = g_of(a1, at(a1));
+        const F target = fmadd(pu, g1 - g0, g0);
+        F a = fmadd(pu, a1 - a0, a0);
+        const F tol = da * F(0x1.0p-13f);
+        for (int it = 0; it < 8; ++it) {
+            const At v = at(a);
+            // a - (g(a) - target) / g'(a), g' = N / (r0 r1 c); kept in the texel.
+            const F step = (g_of(a, v) - target) * (v.r0 * v.r1 * v.c) / v.n;
+            a = xsimd::min(xsimd::max(a - step, a0), a1);
+            if (xsimd::all(xsimd::abs(step) <= tol)) break;
+        }
+        const At v = at(a);
+        const F h0 = b0 / v.r0, dh = v.n / (v.r0 * v.r1);
+        const F h = fmadd(pv, dh, h0);
+        const F b = xsimd::min(xsimd::max(h * xsimd::sqrt(v.c / (F(1.0f) - h * h)), b0), b1);
+        // cube_to_direction (direction.h), normalised.
+        const F inv = F(1.0f) / xsimd::sqrt(fmadd(b, b, v.c));
+        const F one(1.0f);
+        const I f = face;
+        auto pick6 = [&](const F& v0, const F& v1, const F& v2, const F& v3, const F& v4,
+                         const F& v5) {
+            const M f0 = xsimd::bool_cast(f == I(0)), f1 = xsimd::bool_cast(f == I(1)),
+                    f2 = xsimd::bool_cast(f == I(2)), f3 = xsimd::bool_cast(f == I(3)),
+                    f4 = xsimd::bool_cast(f == I(4));
+            return xsimd::select(
+                f0, v0,
+                xsimd::select(
+                    f1, v1,
+                    xsimd::select(f2, v2, xsimd::select(f3, v3, xsimd::select(f4, v4, v5)))));
+        };
+        dx = pick6(one, -one, a, a, a, -a) * inv;
+        dy = pick6(-b, -b, one, -one, -b, -b) * inv;
+        dz = pick6(-a, a, b, -b, one, -one) * inv;
+    };
+    point(su, sv, x, y, z);
+    // The safety net of lat-long (the guard band keeps it from firing), with the exact
+    // lookup of the reference.
+    const F lo_u(t.edge_u), hi_u(1.0f - t.edge_u), lo_v(t.edge_v), hi_v(1.0f - t.edge_v);
+    const M interior = (su >= lo_u) & (su <= hi_u) & (sv >= lo_v) & (sv <= hi_v);
+    if (xsimd::all(interior)) {
+        // (nothing to check)
+    } else if (const MI moved = cube_pixel_of(t, x, y, z) != k; xsimd::any(moved)) {
+        F cx, cy, cz;
+        point(F(0.5f), F(0.5f), cx, cy, cz);
+        const M m = xsimd::bool_cast(moved);
+        x = xsimd::select(m, cx, x), y = xsimd::select(m, cy, y), z = xsimd::select(m, cz, z);
+    }
+}
+
+/// One block of W samples: inputs u[0..3] and outputs at the same offset (null ones are
+/// not written). The integer part (pick, row and column) is exact, so the pixel, pdf and
+/// radiance equal the reference's.
+template <bool kCdf, bool kCube>
+BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4],
+                               const EnvSampleOutput& o) {
+    const I u0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[0]));
+    const I u1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[1]));
+    I k;
+    F pdf;
+    if constexpr (kCdf)
+        pick_cdf(t, u0, u1, k, pdf);
+    else
+        pick_alias(t, u0, u1, k, pdf);
+    // The point, clamped into the guard band (env_tables.h) exactly as the reference does,
+    // so that no point is within the float warp's error of its pixel's edge.
+    const F su = xsimd::min(
+        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2]))),
+                   F(t.lo_u)),
+        F(t.hi_u));
+    const F sv = xsimd::min(
+        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3]))),
+                   F(t.lo_v)),
+        F(t.hi_v));
+    F x, y, z;
+    if constexpr (kCube)
+        cube_point(t, k, su, sv, x, y, z);
+    else
+        latlong_point(t, k, su, sv, x, y, z);
     x.store_unaligned(o.dx);
     y.store_unaligned(o.dy);
     z.store_unaligned(o.dz);
@@ -235,23 +442,24 @@ P* at(P* p, size_t i) {
     return p ? p + i : nullptr;
 }
 
-void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
-                  size_t begin, size_t end) noexcept {
+template <bool kCdf, bool kCube>
+void sample_range_of(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
+                     size_t begin, size_t end) noexcept {
     size_t i = begin;
-    // Large maps are bound by the random table reads: prefetch the entries kAhead samples
-    // ahead, from u0 alone: (u0 n) >> 32 is the index or the one before it (the carry of
-    // u1 n), an entry 16 bytes earlier, most often in the same cache line.
+    // Large maps are bound by the random table reads: prefetch the alias entries kAhead
+    // samples ahead, from u0 alone: (u0 n) >> 32 is the index or the one before it (the
+    // carry of u1 n), an entry 16 bytes earlier, most often in the same cache line.
     constexpr size_t kAhead = 8 * W;
-    const bool prefetch = size_t(t.n) * 16 > (size_t(1) << 20);
+    const bool prefetch = !kCdf && size_t(t.n) * 16 > (size_t(1) << 20);
     for (; i + W <= end; i += W) {
         if (prefetch && i + kAhead + W <= end)
             for (size_t j = i + kAhead; j < i + kAhead + W; ++j)
                 __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) *
                                                  EnvTables::kAliasStride);
         const uint32_t* const u[4] = {in.u0 + i, in.u1 + i, in.u2 + i, in.u3 + i};
-        sample_block(t, u,
-                     {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i), at(out.r, i),
-                      at(out.g, i), at(out.b, i), at(out.pixel, i)});
+        sample_block<kCdf, kCube>(t, u,
+                                  {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i),
+                                   at(out.r, i), at(out.g, i), at(out.b, i), at(out.pixel, i)});
     }
     if (i == end) return;
     // The tail through the same block on a padded copy.
@@ -262,13 +470,32 @@ void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleO
         lu[0][j] = in.u0[i + j], lu[1][j] = in.u1[i + j], lu[2][j] = in.u2[i + j],
         lu[3][j] = in.u3[i + j];
     const uint32_t* const u[4] = {lu[0], lu[1], lu[2], lu[3]};
-    sample_block(t, u, {lf[0], lf[1], lf[2], lf[3], lf[4], lf[5], lf[6], lp});
+    sample_block<kCdf, kCube>(t, u, {lf[0], lf[1], lf[2], lf[3], lf[4], lf[5], lf[6], lp});
     float* const dst[7] = {out.dx, out.dy, out.dz, out.pdf, out.r, out.g, out.b};
     for (int c = 0; c < 7; ++c)
         if (dst[c]) std::memcpy(dst[c] + i, lf[c], m * sizeof(float));
     if (out.pixel) std::memcpy(out.pixel + i, lp, m * sizeof(uint32_t));
 }
 
+/// Alias method, either layout (one branch per call).
+void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
+                  size_t begin, size_t end) noexcept {
+    if (t.cube)
+        sample_range_of<false, true>(t, in, out, begin, end);
+    else
+        sample_range_of<false, false>(t, in, out, begin, end);
+}
+
+/// CDF method, either layout.
+void sample_cdf_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
+                      size_t begin, size_t end) noexcept {
+    if (t.cube)
+        sample_range_of<true, true>(t, in, out, begin, end);
+    else
+        sample_range_of<true, false>(t, in, out, begin, end);
+}
+
+template <bool kCube>
 BATCHTEX_HOT void pdf_block(const EnvTables& t, const float* px, const float* py, const float* pz,
                             float* pdf) {
     F x = F::load_unaligned(px), y = F::load_unaligned(py), z = F::load_unaligned(pz);
@@ -276,30 +503,47 @@ BATCHTEX_HOT void pdf_block(const EnvTables& t, const float* px, const float* py
     const F ax = xsimd::abs(x), ay = xsimd::abs(y), az = xsimd::abs(z);
     const F mx = xsimd::max(ax, xsimd::max(ay, az));
     const M valid = (ax < inf) & (ay < inf) & (az < inf) & (mx > F(0.0f));
-    // Huge or tiny directions scaled to a largest component of 1 (so the squares stay
-    // finite and normal); others as they are, so that a direction from sample() takes
-    // exactly the lookup sample() checked it with. Invalid ones go to +y.
-    const M rescale = (mx > F(0x1.0p60f)) | (mx < F(0x1.0p-60f));
-    const F inv = xsimd::select(valid & rescale, F(1.0f) / mx, F(1.0f));
-    x = xsimd::select(valid, x * inv, F(0.0f));
-    y = xsimd::select(valid, y * inv, F(1.0f));
-    z = xsimd::select(valid, z * inv, F(0.0f));
-    const F p = gather_f32<4>(t.pdf, pixel_of(t, x, y, z));
+    I k;
+    if constexpr (kCube) {
+        // The double lookup takes any finite float direction as it is (as the reference).
+        k = cube_pixel_of(t, xsimd::select(valid, x, F(0.0f)), xsimd::select(valid, y, F(1.0f)),
+                          xsimd::select(valid, z, F(0.0f)));
+    } else {
+        // Huge or tiny directions scaled to a largest component of 1 (so the squares stay
+        // finite and normal); others as they are, so that a direction from sample() takes
+        // exactly the lookup sample() checked it with. Invalid ones go to +y.
+        const M rescale = (mx > F(0x1.0p60f)) | (mx < F(0x1.0p-60f));
+        const F inv = xsimd::select(valid & rescale, F(1.0f) / mx, F(1.0f));
+        x = xsimd::select(valid, x * inv, F(0.0f));
+        y = xsimd::select(valid, y * inv, F(1.0f));
+        z = xsimd::select(valid, z * inv, F(0.0f));
+        k = pixel_of(t, x, y, z);
+    }
+    const F p = gather_f32<4>(t.pdf, k);
     xsimd::select(valid, p, F(0.0f)).store_unaligned(pdf);
 }
 
-void pdf_range(const EnvTables& t, const float* dx, const float* dy, const float* dz, float* pdf,
-               size_t begin, size_t end) noexcept {
+template <bool kCube>
+void pdf_range_of(const EnvTables& t, const float* dx, const float* dy, const float* dz, float* pdf,
+                  size_t begin, size_t end) noexcept {
     size_t i = begin;
-    for (; i + W <= end; i += W) pdf_block(t, dx + i, dy + i, dz + i, pdf + i);
+    for (; i + W <= end; i += W) pdf_block<kCube>(t, dx + i, dy + i, dz + i, pdf + i);
     if (i == end) return;
     const size_t m = end - i;
     float lx[W] = {}, ly[W] = {}, lz[W] = {}, lp[W];
     std::memcpy(lx, dx + i, m * sizeof(float));
     std::memcpy(ly, dy + i, m * sizeof(float));
     std::memcpy(lz, dz + i, m * sizeof(float));
-    pdf_block(t, lx, ly, lz, lp);
+    pdf_block<kCube>(t, lx, ly, lz, lp);
     std::memcpy(pdf + i, lp, m * sizeof(float));
+}
+
+void pdf_range(const EnvTables& t, const float* dx, const float* dy, const float* dz, float* pdf,
+               size_t begin, size_t end) noexcept {
+    if (t.cube)
+        pdf_range_of<true>(t, dx, dy, dz, pdf, begin, end);
+    else
+        pdf_range_of<false>(t, dx, dy, dz, pdf, begin, end);
 }
 
 // The trig on its own, for the accuracy tests (tails padded likewise).

@@ -7,7 +7,8 @@
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
 const EnvKernels& env_kernels() noexcept {
-    static constexpr EnvKernels kTable{&sample_range, &pdf_range, &sincos_range, &atan2_range, W};
+    static constexpr EnvKernels kTable{&sample_range, &pdf_range, &sincos_range,
+                                       &atan2_range,  W,          &sample_cdf_range};
     return kTable;
 }
 

@@ -1,5 +1,5 @@
 // The environment-sampling kernels of each SIMD ISA (src/kernels/env_isa.cpp): lat-long
-// maps, alias method. Each runs the samples [begin, end) of a call.
+// and cube maps, alias and cdf method. Each runs the samples [begin, end) of a call.
 #pragma once
 
 #include <cstddef>
@@ -19,6 +19,9 @@ struct EnvKernels {
     void (*sincos)(const float* x, float* s, float* c, size_t n) noexcept;
     void (*atan2)(const float* y, const float* x, float* r, size_t n) noexcept;
     int width;
+    /// The cdf method (sample: the alias method); both take either layout.
+    void (*sample_cdf)(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
+                       size_t begin, size_t end) noexcept;
 };
 
 namespace sse4 {
