@@ -1,9 +1,9 @@
 // Environment-map sampling benchmarks (registered with the rest of batchtex_bench):
 // samples/s of EnvDistribution::sample (direction + pdf; "+rgb" adds the radiance and the
-// pixel index) for the alias method on every code path and the cdf method (scalar), on
-// the built-in sky at 1024x512 and 4096x2048, 1 and 2 threads, and pdf() on the samples'
-// directions. Uniforms are independent random words (incoherent: every sample a random
-// pixel), 2^20 samples per iteration.
+// pixel index) for the alias and the cdf method on every code path, on the built-in sky at
+// 1024x512 and 4096x2048 and resampled to cubes of 296 and 1024 texels a face, 1 and 2
+// threads, and pdf() on the samples' directions. Uniforms are independent random words (incoherent:
+// every sample a random pixel), 2^20 samples per iteration.
 //
 //   batchtex_bench --benchmark_filter='^env/' --benchmark_min_time=0.2
 #include <algorithm>
@@ -34,6 +34,15 @@ struct EnvBench {
     std::vector<uint32_t> pixel;
 };
 
+// A map by size: width > 0 the built-in sky at width x width / 2; width < 0 that sky at
+// 4 |width| x 2 |width| resampled to a cube of |width| texels a face (bilinear).
+EnvMap bench_map(int width) {
+    if (width > 0) return EnvMap::from_latlong(builtin_sky(width, width / 2));
+    TextureOpt o;
+    o.filter = Filter::Bilinear;
+    return EnvMap::from_latlong(builtin_sky(-4 * width, -2 * width)).to_cube(-width, o);
+}
+
 // Built on first use, so that only the benchmarks that run pay for their map.
 EnvBench& env_bench(int width) {
     static std::map<int, std::unique_ptr<EnvBench>> cache;
@@ -41,9 +50,9 @@ EnvBench& env_bench(int width) {
     if (!slot) {
         slot = std::make_unique<EnvBench>();
         EnvBench& e = *slot;
-        e.map = EnvMap::from_latlong(builtin_sky(width, width / 2));
+        e.map = bench_map(width);
         e.dist = std::make_unique<EnvDistribution>(e.map);
-        SplitMix64 rng{uint64_t(width)};
+        SplitMix64 rng{uint64_t(width < 0 ? 7 * -width : width)};
         for (auto& v : e.u) {
             v.resize(kN);
             for (uint32_t& w : v) w = uint32_t(rng.next() >> 32);
@@ -116,31 +125,33 @@ double min_of(const std::vector<double>& v) {
 }
 
 const bool kRegistered = [] {
-    for (int width : {1024, 4096}) {
-        const std::string size = std::to_string(width) + "x" + std::to_string(width / 2);
+    // Lat-long 1024x512 and 4096x2048, cube 296 and 1024 texels a face (296: about the
+    // pixels of 1024x512).
+    for (int width : {1024, 4096, -296, -1024}) {
+        const std::string size = width > 0 ? std::to_string(width) + "x" + std::to_string(width / 2)
+                                           : "cube" + std::to_string(-width);
         for (int threads : {1, 2}) {
             const std::string tail = "/threads:" + std::to_string(threads);
             for (Isa isa : supported_isas()) {
-                const std::string base = "env/sample/" + size + "/alias/" + isa_name(isa);
-                benchmark::RegisterBenchmark((base + tail).c_str(), bm_env_sample, width,
-                                             EnvSampleMethod::Alias, isa, threads, false)
-                    ->UseRealTime()
-                    ->ComputeStatistics("min", min_of);
-                benchmark::RegisterBenchmark((base + "+rgb" + tail).c_str(), bm_env_sample, width,
-                                             EnvSampleMethod::Alias, isa, threads, true)
-                    ->UseRealTime()
-                    ->ComputeStatistics("min", min_of);
+                for (EnvSampleMethod m : {EnvSampleMethod::Alias, EnvSampleMethod::Cdf}) {
+                    const std::string base =
+                        "env/sample/" + size + "/" + env_method_name(m) + "/" + isa_name(isa);
+                    benchmark::RegisterBenchmark((base + tail).c_str(), bm_env_sample, width, m,
+                                                 isa, threads, false)
+                        ->UseRealTime()
+                        ->ComputeStatistics("min", min_of);
+                    if (m == EnvSampleMethod::Alias)
+                        benchmark::RegisterBenchmark((base + "+rgb" + tail).c_str(), bm_env_sample,
+                                                     width, m, isa, threads, true)
+                            ->UseRealTime()
+                            ->ComputeStatistics("min", min_of);
+                }
                 benchmark::RegisterBenchmark(
                     ("env/pdf/" + size + "/" + isa_name(isa) + tail).c_str(), bm_env_pdf, width,
                     isa, threads)
                     ->UseRealTime()
                     ->ComputeStatistics("min", min_of);
             }
-            benchmark::RegisterBenchmark(("env/sample/" + size + "/cdf/scalar" + tail).c_str(),
-                                         bm_env_sample, width, EnvSampleMethod::Cdf, Isa::Scalar,
-                                         threads, false)
-                ->UseRealTime()
-                ->ComputeStatistics("min", min_of);
         }
         for (bool cdf : {false, true})
             benchmark::RegisterBenchmark(
@@ -148,8 +159,9 @@ const bool kRegistered = [] {
                 bm_env_pick, width, cdf)
                 ->UseRealTime()
                 ->ComputeStatistics("min", min_of);
-        benchmark::RegisterBenchmark(("env/build/" + size).c_str(), bm_env_build, width)
-            ->Unit(benchmark::kMillisecond);
+        if (width > 0)
+            benchmark::RegisterBenchmark(("env/build/" + size).c_str(), bm_env_build, width)
+                ->Unit(benchmark::kMillisecond);
     }
     return true;
 }();

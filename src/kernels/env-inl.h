@@ -304,6 +304,20 @@ BATCHTEX_HOT I cube_pixel_of(const EnvTables& t, const F& x, const F& y, const F
     return (face * I(int32_t(t.width)) + ri) * I(int32_t(t.width)) + ci;
 }
 
+/// 1 / sqrt(y) for y >= 1e-30: the ISA's estimate (12 bits; 14 on AVX-512, where
+/// xsimd 8.1's rsqrt does not compile) and one Newton step (about 23 bits).
+template <class A>
+BATCHTEX_HOT xsimd::batch<float, A> rsqrt_refined(const xsimd::batch<float, A>& y) {
+    xsimd::batch<float, A> r;
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value)
+        r = _mm512_rsqrt14_ps(y);
+    else if constexpr (std::is_base_of<xsimd::avx2, A>::value)
+        r = _mm256_rsqrt_ps(y);
+    else
+        r = _mm_rsqrt_ps(y);
+    return r * fmadd(xsimd::batch<float, A>(-0.5f) * y, r * r, xsimd::batch<float, A>(1.5f));
+}
+
 /// Cube: the direction of the point (su, sv) of texel k, uniform in solid angle over the
 /// texel as reference::env_pixel_direction places it, in float. In face-plane coordinates
 /// a in [a0, a1] (across) and b in [b0, b1] (down), the texel's solid angle over
@@ -320,10 +334,10 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     I row, i, face, j;
     div_mod(k, n, row, i);
     div_mod(row, n, face, j);
-    const F nf = F(float(n)), da = F(2.0f / float(n));
+    const F inv_n = F(1.0f / float(n)), da = F(2.0f / float(n));
     const I ni = I(int32_t(n));
-    const F a0 = xsimd::to_float(i + i - ni) / nf, a1 = xsimd::to_float(i + i + I(2) - ni) / nf;
-    const F b0 = xsimd::to_float(j + j - ni) / nf, b1 = xsimd::to_float(j + j + I(2) - ni) / nf;
+    const F a0 = xsimd::to_float(i + i - ni) * inv_n, a1 = a0 + da;
+    const F b0 = xsimd::to_float(j + j - ni) * inv_n, b1 = b0 + da;
     const F b0b1 = b0 * b1, bsum = b0 + b1;
     const M straddle = (b0 < F(0.0f)) & (b1 > F(0.0f));
     const F b00 = b0 * b0, b11 = b1 * b1;
@@ -333,8 +347,9 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     auto at = [&](const F& a) {
         At v;
         v.c = fmadd(a, a, F(1.0f));
-        v.r0 = xsimd::sqrt(v.c + b00);
-        v.r1 = xsimd::sqrt(v.c + b11);
+        const F y0 = v.c + b00, y1 = v.c + b11;
+        v.r0 = y0 * rsqrt_refined(y0);
+        v.r1 = y1 * rsqrt_refined(y1);
         const F same = v.c * da * bsum / fmadd(b1, v.r0, b0 * v.r1);
         v.n = xsimd::select(straddle, fmadd(b1, v.r0, -(b0 * v.r1)), same);
         return v;
@@ -342,7 +357,15 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     auto g_of = [&](const F& a, const At& v) {
         return atan2_fast(a * v.n, fmadd(a * a, b0b1, v.r0 * v.r1));
     };
-    auto point = [&](const F& pu, const F& pv, F& dx, F& dy, F& dz) {
+    // Faces of kCubeWarpTableMin texels or more: the marginal from the texel's cubic
+    // (env_tables.h), one 16-byte load per lane.
+    F w0, w1, w2, w3;
+    if (t.cube_warp) fetch4(t.cube_warp, (j * ni + i) << 2, false, w0, w1, w2, w3);
+    auto marginal = [&](const F& pu) {
+        if (t.cube_warp) {
+            const F frac = fmadd(fmadd(fmadd(w3, pu, w2), pu, w1), pu, w0);
+            return xsimd::min(xsimd::max(fmadd(frac, da, a0), a0), a1);
+        }
         const F g0 = g_of(a0, at(a0)), g1 = g_of(a1, at(a1));
         const F target = fmadd(pu, g1 - g0, g0);
         F a = fmadd(pu, a1 - a0, a0);
@@ -354,12 +377,18 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
             a = xsimd::min(xsimd::max(a - step, a0), a1);
             if (xsimd::all(xsimd::abs(step) <= tol)) break;
         }
+        return a;
+    };
+    auto point = [&](const F& pu, const F& pv, F& dx, F& dy, F& dz) {
+        const F a = marginal(pu);
+        // h = h(b0) + pv (h(b1) - h(b0)) = p / q with p = b0 r1 + pv N, q = r0 r1, and
+        // b = h sqrt(c / (1 - h^2)) = p sqrt(c / ((q - p)(q + p))) (p < q: no cancellation).
         const At v = at(a);
-        const F h0 = b0 / v.r0, dh = v.n / (v.r0 * v.r1);
-        const F h = fmadd(pv, dh, h0);
-        const F b = xsimd::min(xsimd::max(h * xsimd::sqrt(v.c / (F(1.0f) - h * h)), b0), b1);
+        const F p = fmadd(pv, v.n, b0 * v.r1), q = v.r0 * v.r1;
+        const F b =
+            xsimd::min(xsimd::max(p * v.c * rsqrt_refined(v.c * ((q - p) * (q + p))), b0), b1);
         // cube_to_direction (direction.h), normalised.
-        const F inv = F(1.0f) / xsimd::sqrt(fmadd(b, b, v.c));
+        const F inv = rsqrt_refined(fmadd(b, b, v.c));
         const F one(1.0f);
         const I f = face;
         auto pick6 = [&](const F& v0, const F& v1, const F& v2, const F& v3, const F& v4,
@@ -392,30 +421,34 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     }
 }
 
-/// One block of W samples: inputs u[0..3] and outputs at the same offset (null ones are
-/// not written). The integer part (pick, row and column) is exact, so the pixel, pdf and
-/// radiance equal the reference's.
-template <bool kCdf, bool kCube>
-BATCHTEX_HOT void sample_block(const EnvTables& t, const uint32_t* const u[4],
-                               const EnvSampleOutput& o) {
-    const I u0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[0]));
-    const I u1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u[1]));
-    I k;
-    F pdf;
+/// The pick of one block of W samples from the words at u0, u1.
+template <bool kCdf>
+BATCHTEX_HOT void pick_block(const EnvTables& t, const uint32_t* u0, const uint32_t* u1, I& k,
+                             F& pdf) {
+    const I w0 = I::load_unaligned(reinterpret_cast<const int32_t*>(u0));
+    const I w1 = I::load_unaligned(reinterpret_cast<const int32_t*>(u1));
     if constexpr (kCdf)
-        pick_cdf(t, u0, u1, k, pdf);
+        pick_cdf(t, w0, w1, k, pdf);
     else
-        pick_alias(t, u0, u1, k, pdf);
+        pick_alias(t, w0, w1, k, pdf);
+}
+
+/// The rest of one block of W samples, the pixels k picked: the point from the words at u2,
+/// u3 and the outputs at the same offset (null ones are not written). The integer part
+/// (pick, row and column) is exact, so the pixel, pdf and radiance equal the reference's.
+template <bool kCube>
+BATCHTEX_HOT void finish_block(const EnvTables& t, const I& k, const F& pdf, const uint32_t* u2,
+                               const uint32_t* u3, const EnvSampleOutput& o) {
     // The point, clamped into the guard band (env_tables.h) exactly as the reference does,
     // so that no point is within the float warp's error of its pixel's edge.
-    const F su = xsimd::min(
-        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[2]))),
-                   F(t.lo_u)),
-        F(t.hi_u));
-    const F sv = xsimd::min(
-        xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u[3]))),
-                   F(t.lo_v)),
-        F(t.hi_v));
+    const F su =
+        xsimd::min(xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u2))),
+                              F(t.lo_u)),
+                   F(t.hi_u));
+    const F sv =
+        xsimd::min(xsimd::max(word_to_unit(I::load_unaligned(reinterpret_cast<const int32_t*>(u3))),
+                              F(t.lo_v)),
+                   F(t.hi_v));
     F x, y, z;
     if constexpr (kCube)
         cube_point(t, k, su, sv, x, y, z);
@@ -443,34 +476,83 @@ P* at(P* p, size_t i) {
 }
 
 template <bool kCdf, bool kCube>
-void sample_range_of(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
-                     size_t begin, size_t end) noexcept {
+BATCHTEX_FLATTEN void sample_range_of(const EnvTables& t, const EnvSampleInput& in,
+                                      const EnvSampleOutput& out, size_t begin,
+                                      size_t end) noexcept {
     size_t i = begin;
     // Large maps are bound by the random table reads: prefetch the alias entries kAhead
     // samples ahead, from u0 alone: (u0 n) >> 32 is the index or the one before it (the
     // carry of u1 n), an entry 16 bytes earlier, most often in the same cache line.
     constexpr size_t kAhead = 8 * W;
     const bool prefetch = !kCdf && size_t(t.n) * 16 > (size_t(1) << 20);
-    for (; i + W <= end; i += W) {
-        if (prefetch && i + kAhead + W <= end)
-            for (size_t j = i + kAhead; j < i + kAhead + W; ++j)
+    auto prefetch_alias = [&](size_t b) {
+        if (prefetch && b + kAhead + W <= end)
+            for (size_t j = b + kAhead; j < b + kAhead + W; ++j)
                 __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) *
                                                  EnvTables::kAliasStride);
-        const uint32_t* const u[4] = {in.u0 + i, in.u1 + i, in.u2 + i, in.u3 + i};
-        sample_block<kCdf, kCube>(t, u,
-                                  {at(out.dx, i), at(out.dy, i), at(out.dz, i), at(out.pdf, i),
-                                   at(out.r, i), at(out.g, i), at(out.b, i), at(out.pixel, i)});
+    };
+    auto outputs = [&](size_t b) {
+        return EnvSampleOutput{at(out.dx, b), at(out.dy, b), at(out.dz, b), at(out.pdf, b),
+                               at(out.r, b),  at(out.g, b),  at(out.b, b),  at(out.pixel, b)};
+    };
+    // What the rest of a sample reads at its pixel (a cube face's warp cubic, the radiance)
+    // is a second random read after the pick's: a group of blocks is picked first, with
+    // those reads prefetched, then finished.
+    constexpr int kGroup = 8;
+    const bool rad = out.r || out.g || out.b;
+    if ((kCube && t.cube_warp) || rad) {
+        for (; i + kGroup * W <= end; i += kGroup * W) {
+            alignas(64) int32_t ks[kGroup][W];
+            alignas(64) float ps[kGroup][W];
+            for (int g = 0; g < kGroup; ++g) {
+                const size_t b = i + size_t(g) * W;
+                prefetch_alias(b);
+                I k;
+                F pdf;
+                pick_block<kCdf>(t, in.u0 + b, in.u1 + b, k, pdf);
+                k.store_aligned(ks[g]);
+                pdf.store_aligned(ps[g]);
+                if constexpr (kCube) {
+                    if (t.cube_warp) {
+                        I row, col, face, j;
+                        div_mod(k, t.width, row, col);
+                        div_mod(row, t.width, face, j);
+                        alignas(64) int32_t off[W];
+                        ((j * I(int32_t(t.width)) + col) << 2).store_aligned(off);
+                        for (int l = 0; l < W; ++l) __builtin_prefetch(t.cube_warp + off[l]);
+                    }
+                }
+                if (rad)
+                    for (int l = 0; l < W; ++l)
+                        __builtin_prefetch(t.radiance + size_t(ks[g][l]) * t.rad_channels);
+            }
+            for (int g = 0; g < kGroup; ++g) {
+                const size_t b = i + size_t(g) * W;
+                finish_block<kCube>(t, I::load_aligned(ks[g]), F::load_aligned(ps[g]), in.u2 + b,
+                                    in.u3 + b, outputs(b));
+            }
+        }
+    }
+    for (; i + W <= end; i += W) {
+        prefetch_alias(i);
+        I k;
+        F pdf;
+        pick_block<kCdf>(t, in.u0 + i, in.u1 + i, k, pdf);
+        finish_block<kCube>(t, k, pdf, in.u2 + i, in.u3 + i, outputs(i));
     }
     if (i == end) return;
-    // The tail through the same block on a padded copy.
+    // The tail through the same blocks on a padded copy.
     const size_t m = end - i;
     uint32_t lu[4][W] = {}, lp[W];
     float lf[7][W];
     for (size_t j = 0; j < m; ++j)
         lu[0][j] = in.u0[i + j], lu[1][j] = in.u1[i + j], lu[2][j] = in.u2[i + j],
         lu[3][j] = in.u3[i + j];
-    const uint32_t* const u[4] = {lu[0], lu[1], lu[2], lu[3]};
-    sample_block<kCdf, kCube>(t, u, {lf[0], lf[1], lf[2], lf[3], lf[4], lf[5], lf[6], lp});
+    I k;
+    F pdf;
+    pick_block<kCdf>(t, lu[0], lu[1], k, pdf);
+    finish_block<kCube>(t, k, pdf, lu[2], lu[3],
+                        {lf[0], lf[1], lf[2], lf[3], lf[4], lf[5], lf[6], lp});
     float* const dst[7] = {out.dx, out.dy, out.dz, out.pdf, out.r, out.g, out.b};
     for (int c = 0; c < 7; ++c)
         if (dst[c]) std::memcpy(dst[c] + i, lf[c], m * sizeof(float));

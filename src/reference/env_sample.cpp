@@ -39,9 +39,9 @@ double corner(double x, double y) {
     return std::atan2(x * y, std::sqrt(1 + x * x + y * y));
 }
 
-void cube_texel_direction(const EnvTables& t, uint32_t k, double su, double sv, double d[3]) {
-    const uint32_t n = t.width, row = k / n;
-    const int face = int(row / n), j = int(row % n), i = int(k % n);
+}  // namespace
+
+double cube_marginal_inverse(uint32_t n, int i, int j, double su) noexcept {
     const double a0 = 2.0 * i / n - 1, a1 = 2.0 * (i + 1) / n - 1;
     const double b0 = 2.0 * j / n - 1, b1 = 2.0 * (j + 1) / n - 1;
     // a from the marginal cdf F(a) = solid angle of [a0, a] x [b0, b1], by Newton from
@@ -58,6 +58,16 @@ void cube_texel_direction(const EnvTables& t, uint32_t k, double su, double sv, 
         if (next == a) break;
         a = next;
     }
+    return a;
+}
+
+namespace {
+
+void cube_texel_direction(const EnvTables& t, uint32_t k, double su, double sv, double d[3]) {
+    const uint32_t n = t.width, row = k / n;
+    const int face = int(row / n), j = int(row % n), i = int(k % n);
+    const double b0 = 2.0 * j / n - 1, b1 = 2.0 * (j + 1) / n - 1;
+    const double a = cube_marginal_inverse(n, i, j, su);
     // b from the conditional: its cdf is linear in h(b), which inverts in closed form.
     const double c = 1 + a * a;
     const double h0 = b0 / std::sqrt(c + b0 * b0), h1 = b1 / std::sqrt(c + b1 * b1);
