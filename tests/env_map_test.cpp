@@ -1,5 +1,6 @@
 // Environment maps: filtered lookup by direction (footprints, constant and smooth maps,
 // seams and poles, lat-long against cube), and the cube layouts on disk.
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +12,7 @@
 
 #include "env/env_footprint.h"
 #include "env_test_util.h"
+#include "kernels/env_kernels.h"
 
 using namespace batchtex;
 using namespace batchtex::test;
@@ -577,4 +579,216 @@ TEST_CASE("env map: cube lookups from several threads at once build the padding 
     CHECK(env_lookup(copy, opt_of(Filter::EWA), b) == out[0]);
     CHECK_THROWS_AS(EnvMap().padded_face(0), Error);
     CHECK_THROWS_AS(cube.padded_face(6), Error);
+}
+
+namespace {
+
+// Hard direction requests for the mapping kernels: random directions at scales from 1e-30
+// to 1e30 with footprints from 1e-8 to 1 radian, the poles and next to them, cube edges and
+// corners (both signs, +-0), denormal, huge, zero, NaN and Inf directions, and zero, NaN,
+// Inf and 1e30 differentials.
+DirBatch hard_direction_requests() {
+    DirBatch b;
+    Rng rng(71);
+    for (int i = 0; i < 3000; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        const double scale = i % 3 == 0 ? rng.log_uniform(1e-30, 1e30) : 1.0;
+        b.add_random(rng, d, rng.log_uniform(1e-8, 1.0), 8);
+        for (int k = 0; k < 9; ++k) b.v[k].back() *= float(scale);
+    }
+    const float edge[] = {0.0f,   -0.0f,  1.0f,  -1.0f,   0.5f, 1e-7f,    -1e-7f,
+                          1e-30f, 1e-45f, 1e30f, FLT_MAX, NAN,  INFINITY, 0.99999994f};
+    const double bad[] = {0, 1e-3, -2e-2, NAN, INFINITY, -INFINITY, 1e30};
+    size_t q = 0;
+    for (float x : edge)
+        for (float y : edge)
+            for (float z : edge) {
+                const double d[3] = {x, y, z};
+                double dx[3], dy[3];
+                for (int k = 0; k < 3; ++k)
+                    dx[k] = bad[(q + k) % 7], dy[k] = bad[(q * 3 + 2 * k + 1) % 7] * 0.5;
+                ++q;
+                b.add(d, dx, dy);
+            }
+    return b;
+}
+
+// |a - b| <= tol, or both NaN, or both beyond 1e15 with one sign (a footprint of 1e15 map
+// widths: the kernels clamp finite differentials at 2^60 |d|, the double reference does not);
+// exactly equal where the differential is not finite.
+bool close(double a, double b, double tol) {
+    if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
+    if (!std::isfinite(tol)) tol = 0;  // a NaN or Inf differential: the same value
+    if (std::fabs(a) >= 1e15 || std::fabs(b) >= 1e15)
+        return std::fabs(a) >= 1e15 && std::fabs(b) >= 1e15 && (a > 0) == (b > 0);
+    return std::fabs(a - b) <= tol;
+}
+
+// |v| over the finite components (a derivative that is finite did not take the others).
+double norm3(const double* v) {
+    double s = 0;
+    for (int k = 0; k < 3; ++k)
+        if (std::isfinite(v[k])) s += v[k] * v[k];
+    return std::sqrt(s);
+}
+
+// Request i as doubles, with the kernels' one documented simplification: the direction
+// is scaled to a largest component in [1, 2) in float, where a component 2^126 or more
+// below the largest rounds as a denormal (and one that would flush to 0 keeps the smallest
+// denormal of its sign).
+void fetch_flushed(const DirBatch& b, size_t i, double d[3], double dx[3], double dy[3]) {
+    double mx = 0;
+    for (int q = 0; q < 3; ++q) {
+        d[q] = b.v[q][i], dx[q] = b.v[3 + q][i], dy[q] = b.v[6 + q][i];
+        if (std::isfinite(d[q])) mx = std::max(mx, std::fabs(d[q]));
+    }
+    if (!(mx > 0) || !valid_direction(d[0], d[1], d[2])) return;
+    const int ed = -std::ilogb(mx);
+    for (int q = 0; q < 3; ++q) {
+        double v = double(float(std::ldexp(d[q], ed)));
+        if (v == 0 && d[q] != 0) v = std::copysign(0x1.0p-149, d[q]);
+        d[q] = std::ldexp(v, -ed);
+    }
+}
+
+}  // namespace
+
+TEST_CASE("env map: the mapping kernels match the scalar mapping on hard directions") {
+    // Stated tolerances (float against the double reference): s and t within 4e-7 (s modulo
+    // 1 across the seam); a derivative within 4e-6 of its scale, |differential| / (2 pi rho)
+    // (times sin theta for the isotropic filters) for ds and 2 |differential| / (pi |d|) for
+    // dt and the cube's; cube weights within 2e-6 (a face whose weight is below that may be
+    // in one and not the other: u ~ 0 at the blend margin's end), the cube's face coordinates
+    // within 4e-7 and its faces identical. Ties: directions within a factor 2 of the pole
+    // axis test (rho = 1e-9 |d|) are skipped.
+    const DirBatch b = hard_direction_requests();
+    const EnvRequests req = b.requests();
+    const size_t n = req.n;
+    const float scale = 0.8f, off = 0.1f;
+    size_t checked = 0;
+    for (Isa isa : supported_isas()) {
+        const detail::EnvKernels* k = detail::env_kernels_for(isa);
+        if (!k) continue;
+        for (bool iso : {false, true}) {
+            std::vector<float> c(6 * n);
+            float* const out[6] = {&c[0], &c[n], &c[2 * n], &c[3 * n], &c[4 * n], &c[5 * n]};
+            k->latlong_coords(req, iso, out, 0, n);
+            size_t bad_st = 0, bad_d = 0;
+            for (size_t i = 0; i < n; ++i) {
+                double d[3], dx[3], dy[3];
+                fetch_flushed(b, i, d, dx, dy);
+                if (!valid_direction(d[0], d[1], d[2])) {
+                    bad_st += !(std::isnan(out[0][i]) && std::isnan(out[1][i]));
+                    continue;
+                }
+                const double len = norm3(d), rho = std::hypot(d[0], d[2]);
+                if (rho > 0.5e-9 * len && rho < 2e-9 * len) continue;
+                const env::MapCoord r = env::latlong_footprint(d, dx, dy, iso);
+                // The kernels' s takes the direction as given (atan2 needs no scaling).
+                const double given[3] = {b.v[0][i], b.v[1][i], b.v[2][i]};
+                const env::MapCoord rs = env::latlong_footprint(given, dx, dy, iso);
+                const double ds_s = std::fabs(double(out[0][i]) - rs.s);
+                bad_st += !(std::min(ds_s, 1 - ds_s) <= 4e-7 && close(out[1][i], r.t, 4e-7));
+                const double metric = iso ? rho / len : 1.0;
+                const double js = rho > 2e-9 * len ? metric / (2 * kPi * rho) : 0.0,
+                             jt = 2 / (kPi * len);
+                const double want[4] = {r.dsdx, r.dtdx, r.dsdy, r.dtdy};
+                for (int q = 0; q < 4; ++q) {
+                    const double* v = q < 2 ? dx : dy;
+                    const double tol = 4e-6 * norm3(v) * (q % 2 ? jt : js) + 1e-30;
+                    bad_d += !close(out[2 + q][i], want[q], tol);
+                }
+                ++checked;
+            }
+            INFO(isa_name(isa) << (iso ? " isotropic" : "") << ": " << bad_st << " s/t and "
+                               << bad_d << " derivatives off");
+            CHECK(bad_st == 0);
+            CHECK(bad_d == 0);
+        }
+        std::vector<int32_t> face(3 * n);
+        std::vector<float> w(3 * n), c(18 * n);
+        detail::CubeSlots slots{face.data(), w.data(), {}, n};
+        for (int q = 0; q < 6; ++q) slots.c[q] = &c[q * 3 * n];
+        k->cube_slots(req, scale, off, slots, 0, n);
+        size_t bad_face = 0, bad_w = 0, bad_c = 0;
+        for (size_t i = 0; i < n; ++i) {
+            double d[3], dx[3], dy[3];
+            fetch_flushed(b, i, d, dx, dy);
+            if (!valid_direction(d[0], d[1], d[2])) {
+                bad_face += face[i] != detail::EnvKernels::kNoFace;
+                continue;
+            }
+            int rf[3];
+            double rw[3];
+            const int count = env::cube_blend_faces(d, dx, dy, rf, rw);
+            const double sum = rw[0] + (count > 1 ? rw[1] : 0) + (count > 2 ? rw[2] : 0);
+            bad_face += face[i] != rf[0];
+            double ref_w[6] = {0, 0, 0, 0, 0, 0}, got_w[6] = {0, 0, 0, 0, 0, 0};
+            for (int s = 0; s < count; ++s) ref_w[rf[s]] = count == 1 ? 1.0 : rw[s] / sum;
+            for (int s = 0; s < 3; ++s) {
+                const size_t slot = size_t(s) * n + i;
+                if (face[slot] == detail::EnvKernels::kNoFace) continue;
+                got_w[face[slot]] = w[slot];
+                // The slot's footprint against the reference's on the same face.
+                env::MapCoord r;
+                env::cube_footprint_on(face[slot], d, dx, dy, r);
+                const double want[6] = {r.s * scale + off, r.t * scale + off, r.dsdx * scale,
+                                        r.dtdx * scale,    r.dsdy * scale,    r.dtdy * scale};
+                const double jd = 2 / norm3(d) * scale * 4e-6;
+                for (int q = 0; q < 6; ++q) {
+                    const double tol = q < 2 ? 4e-7 : jd * norm3(q < 4 ? dx : dy) + 1e-30;
+                    bad_c += !close(c[q * 3 * n + slot], want[q], tol);
+                }
+            }
+            for (int f = 0; f < 6; ++f) bad_w += !(std::fabs(got_w[f] - ref_w[f]) <= 2e-6);
+            ++checked;
+        }
+        INFO(isa_name(isa) << " cube: " << bad_face << " faces, " << bad_w << " weights, " << bad_c
+                           << " footprints off");
+        CHECK(bad_face == 0);
+        CHECK(bad_w == 0);
+        CHECK(bad_c == 0);
+    }
+    if (supported_isas().size() > 1) CHECK(checked > 3000);
+}
+
+TEST_CASE("env map: lookups on every ISA match the scalar path on hard directions") {
+    // The whole lookup (mapping, then the texture kernels) against the scalar reference of
+    // both, on smooth maps: the mapping's float rounding moves a lookup by under 1e-6 texel
+    // and its level of detail by under 1e-5, which on these maps changes no result by more
+    // than 2e-4; invalid directions give the fill on every path, and NaN where the scalar
+    // path gives NaN.
+    const DirBatch b = hard_direction_requests();
+    DirBatch no_diff;  // null differential arrays: bilinear on level 0
+    for (int k = 0; k < 3; ++k) no_diff.v[k] = b.v[k];
+    EnvRequests plain = no_diff.view();
+    for (int k = 0; k < 3; ++k) plain.ddx[k] = plain.ddy[k] = nullptr;
+    const EnvMap maps[] = {latlong_of(64, 32, smooth_env), cube_of(16, smooth_env)};
+    for (const EnvMap& m : maps)
+        for (Filter f : kEnvFilters)
+            for (const EnvRequests& r : {b.requests(), plain}) {
+                TextureOpt o = opt_of(f);
+                o.fill = 0.25f;
+                std::vector<float> ref(3 * r.n), out(3 * r.n);
+                m.lookup(o, r, 3, ref.data(), SampleConfig{1, Isa::Scalar});
+                for (Isa isa : supported_isas()) {
+                    if (isa == Isa::Scalar) continue;
+                    m.lookup(o, r, 3, out.data(), SampleConfig{1, isa});
+                    size_t off = 0;
+                    double worst = 0;
+                    for (size_t i = 0; i < out.size(); ++i) {
+                        const double e = std::fabs(double(out[i]) - ref[i]);
+                        if (std::isnan(ref[i]) || std::isnan(out[i]))
+                            off += !(std::isnan(ref[i]) && std::isnan(out[i]));
+                        else
+                            off += !(e <= 2e-4), worst = std::max(worst, e);
+                    }
+                    INFO(env_layout_name(m.layout())
+                         << " " << filter_name(f) << " " << isa_name(isa)
+                         << (r.ddx[0] ? "" : " (no differentials)") << ": worst " << worst << ", "
+                         << off << " off");
+                    CHECK(off == 0);
+                }
+            }
 }

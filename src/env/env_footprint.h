@@ -1,5 +1,6 @@
 // Footprints of direction lookups: a direction and its two differentials to map
 // coordinates and their derivatives, through the exact Jacobian of each mapping (double).
+// The scalar reference of the kernels' mapping (env-inl.h) and the Scalar code path.
 #pragma once
 
 #include <algorithm>
@@ -7,15 +8,14 @@
 
 #include "batchtex/direction.h"
 
+#include "base/env_lookup_limits.h"
+
 namespace batchtex::env {
 
 /// Map coordinates and the four derivatives of one lookup.
 struct MapCoord {
     double s, t, dsdx, dtdx, dsdy, dtdy;
 };
-
-/// |ds| beyond half the lat-long map covers every azimuth: clamp there (see EnvMap::lookup).
-constexpr double kMaxLatlongDs = 0.5;
 
 /// Lat-long: s = atan2(x, -z) / 2pi, t = atan2(rho, y) / pi with rho = hypot(x, z):
 ///   ds = (x dz - z dx) / (2 pi rho^2),
@@ -28,14 +28,14 @@ inline MapCoord latlong_footprint(const double d[3], const double ddx[3], const 
     MapCoord c;
     const double rho2 = d[0] * d[0] + d[2] * d[2], rho = std::sqrt(rho2);
     const double len2 = rho2 + d[1] * d[1];
-    // direction_to_latlong in float: s and t go to the kernels as float anyway, and float
-    // atan2 is about 3x cheaper than double (within 2 ulp of the double result).
-    float s, t;
-    direction_to_latlong(float(d[0]), float(d[1]), float(d[2]), s, t);
+    // direction_to_latlong in double (float's hypot rounds at the ends of the range: a
+    // direction of three equal denormal or three FLT_MAX components lost 4 degrees).
+    double s, t;
+    direction_to_latlong(d[0], d[1], d[2], s, t);
     c.s = s;
     c.t = t;
     auto clamp_ds = [](double v) { return std::clamp(v, -kMaxLatlongDs, kMaxLatlongDs); };
-    if (rho <= 1e-9 * std::sqrt(len2)) {
+    if (rho <= kPoleAxis * std::sqrt(len2)) {
         // On the pole axis: azimuth is undefined; the footprint covers every azimuth near
         // the pole, and its polar extent is the differential's length off the axis.
         auto polar = [&](const double* v) {
@@ -95,12 +95,6 @@ inline int cube_footprint(const double d[3], const double ddx[3], const double d
     cube_footprint_on(face, d, ddx, ddy, c);
     return face;
 }
-
-/// Largest blend margin of cube lookups (in |d_axis| / |d| units): with it every blended
-/// face keeps m >= 1/sqrt(3) - 0.25 > 0.3, so its plane coordinates stay in [-1.2, 2.2].
-constexpr double kMaxCubeBlend = 0.25;
-/// Blend margin per unit footprint radius (radians per pixel step).
-constexpr double kCubeBlendReach = 2.0;
 
 /// The faces a cube lookup blends and their weights (not normalised), primary first:
 /// the faces of the direction's (up to) three half spaces whose axis component

@@ -6,8 +6,10 @@
 #include <mutex>
 #include <string>
 
+#include "base/isa_check.h"
 #include "env/env_footprint.h"
 #include "env/env_parallel.h"
+#include "kernels/env_kernels.h"
 
 namespace batchtex {
 
@@ -114,6 +116,10 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         throw Error("EnvMap::lookup: direction arrays missing");
     const size_t n = req.n;
     TextureOpt opt = opt_in;
+    // The mapping runs on the ISA sample() then filters with (one dispatch per call): the
+    // kernels' float mapping, or the scalar reference (env_footprint.h) on Scalar.
+    const detail::EnvKernels* kern =
+        detail::env_kernels_for(base::checked_isa(config.isa, "EnvMap::lookup: "));
     auto fetch = [&](size_t i, double d[3], double dx[3], double dy[3]) {
         for (int k = 0; k < 3; ++k) {
             d[k] = req.dir[k][i];
@@ -142,7 +148,9 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         opt.swrap = Wrap::Periodic;
         opt.twrap = Wrap::Clamp;
         const bool iso = opt.filter != Filter::Aniso && opt.filter != Filter::EWA;
+        float* const coords[6] = {s, t, dsdx, dtdx, dsdy, dtdy};
         env::parallel_chunks(n, config, [&](size_t b, size_t e) {
+            if (kern) return kern->latlong_coords(req, iso, coords, b, e);
             for (size_t i = b; i < e; ++i) {
                 double d[3], dx[3], dy[3];
                 if (!fetch(i, d, dx, dy)) {  // NaN s: sample() gives the fill
@@ -162,11 +170,16 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     opt.swrap = opt.twrap = Wrap::Clamp;
     const int fn = width(), b = cube_border();
     const double scale = double(fn) / (fn + 2 * b), off = double(b) / (fn + 2 * b);
-    constexpr int kNone = 6;
-    // Pass 1: each request's faces and normalised weights (3 slots per request).
-    std::vector<signed char> slot_face(3 * n, kNone);
+    constexpr int kNone = detail::EnvKernels::kNoFace;
+    // Pass 1: each request's faces, normalised weights and footprints on the padded faces
+    // (3 slots per request, slot k of request i at k n + i).
+    std::vector<int32_t> slot_face(3 * n, kNone);
     std::vector<float> slot_w(3 * n, 0);
+    std::unique_ptr<float[]> sq(new float[6 * 3 * n]);
+    detail::CubeSlots slots{slot_face.data(), slot_w.data(), {}, n};
+    for (int c = 0; c < 6; ++c) slots.c[c] = sq.get() + c * 3 * n;
     env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
+        if (kern) return kern->cube_slots(req, float(scale), float(off), slots, b0, e);
         for (size_t i = b0; i < e; ++i) {
             double d[3], dx[3], dy[3];
             if (!fetch(i, d, dx, dy)) continue;
@@ -175,8 +188,14 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
             const int count = env::cube_blend_faces(d, dx, dy, faces, w);
             const double sum = w[0] + (count > 1 ? w[1] : 0) + (count > 2 ? w[2] : 0);
             for (int k = 0; k < count; ++k) {
-                slot_face[3 * i + k] = static_cast<signed char>(faces[k]);
-                slot_w[3 * i + k] = count == 1 ? 1.0f : float(w[k] / sum);
+                const size_t slot = size_t(k) * n + i;
+                slot_face[slot] = faces[k];
+                slot_w[slot] = count == 1 ? 1.0f : float(w[k] / sum);
+                env::MapCoord c;
+                env::cube_footprint_on(faces[k], d, dx, dy, c);
+                const double v[6] = {c.s * scale + off, c.t * scale + off, c.dsdx * scale,
+                                     c.dtdx * scale,    c.dsdy * scale,    c.dtdy * scale};
+                for (int c2 = 0; c2 < 6; ++c2) slots.c[c2][slot] = float(v[c2]);
             }
         }
     });
@@ -193,7 +212,7 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     std::array<size_t, 7> pos = start;
     for (size_t k = 0; k < 3 * n; ++k)
         if (slot_face[k] != kNone) order[pos[slot_face[k]]++] = k;
-    // Pass 2: each slot's footprint on its face, written in face order.
+    // Pass 2: the footprints in face order.
     std::unique_ptr<float[]> cq(new float[6 * std::max<size_t>(nslots, 1)]);
     float* cs = cq.get();
     float* ct = cs + nslots;
@@ -202,23 +221,15 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     float* cdsdy = cdtdx + nslots;
     float* cdtdy = cdsdy + nslots;
     env::parallel_chunks(nslots, config, [&](size_t b0, size_t e) {
-        for (size_t k = b0; k < e; ++k) {
-            const size_t slot = order[k];
-            double d[3], dx[3], dy[3];
-            fetch(slot / 3, d, dx, dy);
-            env::MapCoord c;
-            env::cube_footprint_on(slot_face[slot], d, dx, dy, c);
-            cs[k] = float(c.s * scale + off);
-            ct[k] = float(c.t * scale + off);
-            cdsdx[k] = float(c.dsdx * scale);
-            cdtdx[k] = float(c.dtdx * scale);
-            cdsdy[k] = float(c.dsdy * scale);
-            cdtdy[k] = float(c.dtdy * scale);
+        for (int c = 0; c < 6; ++c) {
+            const float* src = slots.c[c];
+            float* dst = cs + c * nslots;
+            for (size_t k = b0; k < e; ++k) dst[k] = src[order[k]];
         }
     });
     for (size_t i = 0; i < n; ++i)
         for (int ch = 0; ch < nchannels; ++ch)
-            result[ch * n + i] = slot_face[3 * i] != kNone ? 0.0f : opt.fill;
+            result[ch * n + i] = slot_face[i] != kNone ? 0.0f : opt.fill;
     std::vector<float> tmp;
     for (int f = 0; f < 6; ++f) {
         const size_t b0 = start[f], m = start[f + 1] - b0;
@@ -227,7 +238,7 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         SampleRequests r{cs + b0, ct + b0, cdsdx + b0, cdtdx + b0, cdsdy + b0, cdtdy + b0, m};
         sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
         for (size_t k = 0; k < m; ++k) {
-            const size_t slot = order[b0 + k], i = slot / 3;
+            const size_t slot = order[b0 + k], i = slot % n;
             const float w = slot_w[slot];
             for (int ch = 0; ch < nchannels; ++ch) {
                 result[ch * n + i] += w * tmp[ch * m + k];  // w = 1 exactly when alone

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "base/env_lookup_limits.h"
 #include "base/env_tables.h"
 #include "kernels/env_kernels.h"
 #include "kernels/simd-inl.h"
@@ -626,6 +627,288 @@ void pdf_range(const EnvTables& t, const float* dx, const float* dy, const float
         pdf_range_of<true>(t, dx, dy, dz, pdf, begin, end);
     else
         pdf_range_of<false>(t, dx, dy, dz, pdf, begin, end);
+}
+
+// ---- direction lookups: directions and differentials to map coordinates -----------------
+
+/// The directions and differentials of requests [i, i + W) (null differentials count as 0).
+struct DirBlock {
+    F d[3], dx[3], dy[3];
+};
+
+BATCHTEX_HOT DirBlock load_dirs(const EnvRequests& r, size_t i) {
+    DirBlock b;
+    for (int k = 0; k < 3; ++k) {
+        b.d[k] = F::load_unaligned(r.dir[k] + i);
+        b.dx[k] = r.ddx[k] ? F::load_unaligned(r.ddx[k] + i) : F(0.0f);
+        b.dy[k] = r.ddy[k] ? F::load_unaligned(r.ddy[k] + i) : F(0.0f);
+    }
+    return b;
+}
+
+/// floor(log2 m) for finite m > 0 (denormals included).
+BATCHTEX_HOT I exponent_of(const F& m) {
+    const M small = m < F(0x1.0p-100f);
+    const F mm = xsimd::select(small, m * F(0x1.0p100f), m);
+    const I e = ((xsimd::bitwise_cast<I>(mm) >> 23) & I(0xFF)) - I(127);
+    return xsimd::select(xsimd::bool_cast(small), e - I(100), e);
+}
+
+/// v 2^k for |k| <= 300, in steps of at most 2^100 that move one way (no step underflows
+/// unless the result does).
+BATCHTEX_HOT F mul_pow2(F v, const I& k) {
+    I r = k;
+    for (int step = 0; step < 3; ++step) {
+        const I j = xsimd::min(xsimd::max(r, I(-100)), I(100));
+        v = v * bits_to_float((j + I(127)) << 23);
+        r = r - j;
+    }
+    return v;
+}
+
+/// The power-of-two scales of a block: the direction times 2^ed (largest component in
+/// [1, 2)), each differential times its own 2^ex, 2^ey (by its largest finite component;
+/// 1 when none is above 0), all exact. The coordinates are of degree 0 in the direction, their
+/// derivatives of degree -1 in it and 1 in the differential: a derivative of the scaled vectors
+/// times 2^(ed - ex) is the derivative of the given ones, and no square overflows or underflows on
+/// the way. (The scaled direction's components round as floats do, denormals included: a component
+/// about 2^149 below the largest becomes the smallest denormal of its sign.) Invalid directions
+/// become +y. Returns the valid lanes.
+BATCHTEX_HOT M normalise_dirs(DirBlock& b, I& ed, I& ex, I& ey) {
+    const F inf(INFINITY);
+    const F ax = xsimd::abs(b.d[0]), ay = xsimd::abs(b.d[1]), az = xsimd::abs(b.d[2]);
+    const F mx = xsimd::max(ax, xsimd::max(ay, az));
+    const M valid = (ax < inf) & (ay < inf) & (az < inf) & (mx > F(0.0f));
+    ed = xsimd::select(xsimd::bool_cast(valid),
+                       I(0) - exponent_of(xsimd::select(valid, mx, F(1.0f))), I(0));
+    // A component that the scaling flushes to 0 keeps the smallest denormal of its sign: it
+    // is negligible, but times an infinite differential it still gives Inf, not NaN, as in
+    // the double reference.
+    const F tiny = bits_to_float(I(1));
+    for (int k = 0; k < 3; ++k) {
+        F v = mul_pow2(b.d[k], ed);
+        v = xsimd::select((v == F(0.0f)) & (b.d[k] != F(0.0f)), copy_sign(tiny, b.d[k]), v);
+        b.d[k] = xsimd::select(valid, v, F(k == 1 ? 1.0f : 0.0f));
+    }
+    auto scale_diff = [&](F* v, I& ev) {
+        // By the largest finite component (Inf and NaN stay as they are).
+        F m(0.0f);
+        for (int k = 0; k < 3; ++k) {
+            const F a = xsimd::abs(v[k]);
+            m = xsimd::max(m, xsimd::select(a < inf, a, F(0.0f)));
+        }
+        const M fin = m > F(0.0f);
+        ev = xsimd::select(xsimd::bool_cast(fin),
+                           I(0) - exponent_of(xsimd::select(fin, m, F(1.0f))), I(0));
+        for (int k = 0; k < 3; ++k) v[k] = mul_pow2(v[k], ev);
+    };
+    scale_diff(b.dx, ex);
+    scale_diff(b.dy, ey);
+    return valid;
+}
+
+/// |v| of a 2- or 3-vector of scaled components; like_hypot: Inf wherever a component is
+/// Inf, NaN or not (std::hypot's rule; otherwise NaN propagates as in sqrt of the sum).
+template <int N>
+BATCHTEX_HOT F norm_of(const F* v, bool like_hypot) {
+    F sum(0.0f);
+    M any_inf(false);
+    for (int k = 0; k < N; ++k) {
+        sum = fmadd(v[k], v[k], sum);
+        any_inf = any_inf | (xsimd::abs(v[k]) == F(INFINITY));
+    }
+    const F r = xsimd::sqrt(sum);
+    return like_hypot ? xsimd::select(any_inf, F(INFINITY), r) : r;
+}
+
+/// Lat-long: env::latlong_footprint in float (s, t, dsdx, dtdx, dsdy, dtdy); invalid
+/// directions get s = t = NaN (sample() gives the fill) and zero derivatives.
+BATCHTEX_HOT void latlong_coords_block(DirBlock b, bool iso, F c[6]) {
+    // The azimuth from the direction as given (atan2 takes any scale, and the scaling could
+    // flush a component 2^-149 below the largest).
+    F s = atan2_fast(b.d[0], -b.d[2]) * F(float(0.5 / kPi));
+    I ed, ex, ey;
+    const M valid = normalise_dirs(b, ed, ex, ey);
+    const I kx = ed - ex, ky = ed - ey;
+    const F x = b.d[0], y = b.d[1], z = b.d[2];
+    const F rho2 = fmadd(x, x, z * z), rho = xsimd::sqrt(rho2);
+    const F len2 = fmadd(y, y, rho2), len = xsimd::sqrt(len2);
+    const F t = atan2_fast(rho, y) * F(float(1 / kPi));
+    s = xsimd::select(s < F(0.0f), s + F(1.0f), s);
+    s = xsimd::select(s >= F(1.0f), F(0.0f), s);
+    const M pole = rho <= F(float(env::kPoleAxis)) * len;
+    const F lim(float(env::kMaxLatlongDs));
+    auto clamp_ds = [&](const F& v) {
+        return xsimd::select(v < -lim, -lim, xsimd::select(v > lim, lim, v));
+    };
+    // Off the axis: ds = metric (x dz - z dx) / (2 pi rho^2), metric = sin(theta) for the
+    // isotropic filters; dt = (y (x dx + z dz) / rho - rho dy) / (pi |d|^2).
+    const F ks = (iso ? rho / len : F(1.0f)) / (F(float(2 * kPi)) * rho2);
+    const F inv_rho = F(1.0f) / rho, kt = F(1.0f) / (F(float(kPi)) * len2);
+    auto ds = [&](const F* v, const I& kv) {
+        return clamp_ds(mul_pow2(fmadd(x, v[2], -(z * v[0])) * ks, kv));
+    };
+    auto dt = [&](const F* v, const I& kv) {
+        return mul_pow2(fmadd(y * fmadd(x, v[0], z * v[2]), inv_rho, -(rho * v[1])) * kt, kv);
+    };
+    // On the axis: every azimuth; the polar extent is the differential's length off it.
+    const F kp = F(1.0f) / (F(float(kPi)) * len);
+    auto polar = [&](const F* v, const I& kv) {
+        const F xz[2] = {v[0], v[2]};
+        return mul_pow2(norm_of<2>(xz, true) * kp, kv);
+    };
+    const F px = polar(b.dx, kx), py = polar(b.dy, ky);
+    const F pole_dsdx = iso ? F(0.0f) : xsimd::select(px > F(0.0f), lim, F(0.0f));
+    const F zero(0.0f), nan(NAN);
+    c[0] = xsimd::select(valid, s, nan);
+    c[1] = xsimd::select(valid, t, nan);
+    c[2] = xsimd::select(valid, xsimd::select(pole, pole_dsdx, ds(b.dx, kx)), zero);
+    c[3] = xsimd::select(valid, xsimd::select(pole, px, dt(b.dx, kx)), zero);
+    c[4] = xsimd::select(valid, xsimd::select(pole, zero, ds(b.dy, ky)), zero);
+    c[5] = xsimd::select(valid, xsimd::select(pole, py, dt(b.dy, ky)), zero);
+}
+
+/// Face coordinates (sc, tc, ma) of a vector on per-lane faces (direction.h's table; linear,
+/// so the same for the differentials).
+BATCHTEX_HOT void cube_axes(const I& face, const F* v, F& sc, F& tc, F& ma) {
+    const M f0 = xsimd::bool_cast(face == I(0)), f1 = xsimd::bool_cast(face == I(1)),
+            f2 = xsimd::bool_cast(face == I(2)), f3 = xsimd::bool_cast(face == I(3)),
+            f4 = xsimd::bool_cast(face == I(4)), f5 = xsimd::bool_cast(face == I(5));
+    // +x (-z, -y, x), -x (z, -y, -x), +y (x, z, y), -y (x, -z, -y), +z (x, -y, z),
+    // -z (-x, -y, -z).
+    sc = xsimd::select(f0, -v[2], xsimd::select(f1, v[2], xsimd::select(f5, -v[0], v[0])));
+    tc = xsimd::select(f2, v[2], xsimd::select(f3, -v[2], -v[1]));
+    ma = xsimd::select(
+        f0, v[0],
+        xsimd::select(
+            f1, -v[0],
+            xsimd::select(f2, v[1], xsimd::select(f3, -v[1], xsimd::select(f4, v[2], -v[2])))));
+}
+
+/// Cube: env::cube_blend_faces and env::cube_footprint_on in float: three slots per
+/// request (the primary face, then the faces of the other two axes in increasing order),
+/// each with its face (kNoFace where not blended), normalised weight and footprint on the
+/// padded face (s, t times scale plus off, derivatives times scale).
+BATCHTEX_HOT void cube_slots_block(DirBlock b, float scale, float off, I face[3], F w[3],
+                                   F c[3][6]) {
+    I ed, ex, ey;
+    const M valid = normalise_dirs(b, ed, ex, ey);
+    const F* d = b.d;
+    const F ax = xsimd::abs(d[0]), ay = xsimd::abs(d[1]), az = xsimd::abs(d[2]);
+    const M on_z = (az >= ax) & (az >= ay), on_y = (!on_z) & (ay >= ax);
+    const M pos_x = d[0] >= F(0.0f), pos_y = d[1] >= F(0.0f), pos_z = d[2] >= F(0.0f);
+    const I axis = xsimd::select(xsimd::bool_cast(on_z), I(2),
+                                 xsimd::select(xsimd::bool_cast(on_y), I(1), I(0)));
+    const M pos = (on_z & pos_z) | (on_y & pos_y) | ((!on_z) & (!on_y) & pos_x);
+    const I none(EnvKernels::kNoFace);
+    face[0] = xsimd::select(xsimd::bool_cast(valid),
+                            axis + axis + xsimd::select(xsimd::bool_cast(pos), I(0), I(1)), none);
+    const F len = norm_of<3>(d, false);
+    const F rx = mul_pow2(norm_of<3>(b.dx, false), ed - ex),
+            ry = mul_pow2(norm_of<3>(b.dy, false), ed - ey);
+    // std::max(rx, ry) and std::min(kMaxCubeBlend, kCubeBlendReach radius), NaN and all.
+    const F radius = xsimd::select(rx < ry, ry, rx) / len;
+    const M blend = valid & (radius > F(0.0f));
+    const F reach = F(float(env::kCubeBlendReach)) * radius, cap(float(env::kMaxCubeBlend));
+    const F delta = xsimd::select(reach < cap, reach, cap);
+    // m_max - m_a = (|d_p| - |d_a|) / |d|: the difference is exact where it matters (within a
+    // factor 2, Sterbenz), so u keeps its precision for footprints of any size.
+    const F amax = xsimd::max(ax, xsimd::max(ay, az));
+    F sum(1.0f);
+    w[0] = F(1.0f);
+    for (int k = 1; k < 3; ++k) {
+        // Slot 1: the lowest axis that is not the primary's; slot 2: the highest.
+        const I a = k == 1 ? xsimd::select(axis == I(0), I(1), I(0))
+                           : xsimd::select(axis == I(2), I(1), I(2));
+        const F da = xsimd::select(xsimd::bool_cast(a == I(0)), d[0],
+                                   xsimd::select(xsimd::bool_cast(a == I(1)), d[1], d[2]));
+        const F u = F(1.0f) - (amax - xsimd::abs(da)) / (len * delta);
+        const M in = blend & (u > F(0.0f)) & (da != F(0.0f));
+        const F tt = xsimd::min(F(1.0f), u);
+        w[k] = xsimd::select(in, tt * tt * (F(3.0f) - F(2.0f) * tt), F(0.0f));
+        sum += w[k];
+        face[k] =
+            xsimd::select(xsimd::bool_cast(in),
+                          a + a + xsimd::select(xsimd::bool_cast(da < F(0.0f)), I(1), I(0)), none);
+    }
+    const F inv_sum = F(1.0f) / sum;
+    const F fs(scale), fo(off);
+    for (int k = 0; k < 3; ++k) {
+        w[k] = w[k] * inv_sum;
+        // (s, t) = (sc, tc) / (2 m) + 1/2, ds = (dsc m - sc dm) / (2 m^2) (cube_footprint_on);
+        // an excluded slot's face is any face (its values are not used).
+        const I f = xsimd::min(face[k], I(5));
+        F sc, tc, m, dsc, dtc, dm;
+        cube_axes(f, d, sc, tc, m);
+        const F inv = F(0.5f) / m, inv2 = inv / m;
+        c[k][0] = fmadd(fmadd(sc, inv, F(0.5f)), fs, fo);
+        c[k][1] = fmadd(fmadd(tc, inv, F(0.5f)), fs, fo);
+        const F* v[2] = {b.dx, b.dy};
+        const I kv[2] = {ed - ex, ed - ey};
+        for (int q = 0; q < 2; ++q) {
+            cube_axes(f, v[q], dsc, dtc, dm);
+            c[k][2 + 2 * q] = mul_pow2(fmadd(dsc, m, -(sc * dm)) * inv2 * fs, kv[q]);
+            c[k][3 + 2 * q] = mul_pow2(fmadd(dtc, m, -(tc * dm)) * inv2 * fs, kv[q]);
+        }
+    }
+}
+
+/// Runs block(requests, i) over [begin, end), the tail on a padded copy (zero directions:
+/// invalid) through the same block; store(i, m) writes the first m lanes of a block.
+template <class Block>
+BATCHTEX_HOT void dir_blocks(const EnvRequests& req, size_t begin, size_t end, Block&& block) {
+    size_t i = begin;
+    for (; i + W <= end; i += W) block(req, i, size_t(W));
+    if (i == end) return;
+    const size_t m = end - i;
+    float pad[9][W] = {};
+    EnvRequests r;
+    for (int k = 0; k < 3; ++k) {
+        std::memcpy(pad[k], req.dir[k] + i, m * sizeof(float));
+        if (req.ddx[k]) std::memcpy(pad[3 + k], req.ddx[k] + i, m * sizeof(float));
+        if (req.ddy[k]) std::memcpy(pad[6 + k], req.ddy[k] + i, m * sizeof(float));
+        r.dir[k] = pad[k], r.ddx[k] = pad[3 + k], r.ddy[k] = pad[6 + k];
+    }
+    // The padded block reads lanes [0, W) of the copy; the caller's offset i still places
+    // the output.
+    block(r, i, m);
+}
+
+void latlong_coords_range(const EnvRequests& req, bool isotropic, float* const out[6], size_t begin,
+                          size_t end) noexcept {
+    dir_blocks(req, begin, end, [&](const EnvRequests& r, size_t i, size_t m) {
+        F c[6];
+        latlong_coords_block(load_dirs(r, m == size_t(W) ? i : 0), isotropic, c);
+        for (int q = 0; q < 6; ++q) {
+            if (m == size_t(W)) {
+                c[q].store_unaligned(out[q] + i);
+            } else {
+                float l[W];
+                c[q].store_unaligned(l);
+                std::memcpy(out[q] + i, l, m * sizeof(float));
+            }
+        }
+    });
+}
+
+void cube_slots_range(const EnvRequests& req, float scale, float off, const CubeSlots& out,
+                      size_t begin, size_t end) noexcept {
+    dir_blocks(req, begin, end, [&](const EnvRequests& r, size_t i, size_t m) {
+        I face[3];
+        F w[3], c[3][6];
+        cube_slots_block(load_dirs(r, m == size_t(W) ? i : 0), scale, off, face, w, c);
+        for (int k = 0; k < 3; ++k) {
+            const size_t o = size_t(k) * out.stride + i;
+            alignas(64) int32_t lf[W];
+            alignas(64) float lw[W], lc[6][W];
+            face[k].store_aligned(lf);
+            w[k].store_aligned(lw);
+            for (int q = 0; q < 6; ++q) c[k][q].store_aligned(lc[q]);
+            std::memcpy(out.face + o, lf, m * sizeof(int32_t));
+            std::memcpy(out.w + o, lw, m * sizeof(float));
+            for (int q = 0; q < 6; ++q) std::memcpy(out.c[q] + o, lc[q], m * sizeof(float));
+        }
+    });
 }
 
 // The trig on its own, for the accuracy tests (tails padded likewise).

@@ -7,8 +7,9 @@
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
 const EnvKernels& env_kernels() noexcept {
-    static constexpr EnvKernels kTable{&sample_range, &pdf_range, &sincos_range,
-                                       &atan2_range,  W,          &sample_cdf_range};
+    static constexpr EnvKernels kTable{
+        &sample_range,         &pdf_range,       &sincos_range, &atan2_range, W, &sample_cdf_range,
+        &latlong_coords_range, &cube_slots_range};
     return kTable;
 }
 

@@ -10,6 +10,16 @@
 
 namespace batchtex::detail {
 
+/// Cube lookups' slots (EnvKernels::cube_slots): three per request, slot k of request i at
+/// k stride + i: its face (kNoFace where not blended), weight, and coordinates s, t, dsdx,
+/// dtdx, dsdy, dtdy on the padded face.
+struct CubeSlots {
+    int32_t* face = nullptr;
+    float* w = nullptr;
+    float* c[6] = {};
+    size_t stride = 0;
+};
+
 struct EnvKernels {
     void (*sample)(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                    size_t begin, size_t end) noexcept;
@@ -22,6 +32,15 @@ struct EnvKernels {
     /// The cdf method (sample: the alias method); both take either layout.
     void (*sample_cdf)(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                        size_t begin, size_t end) noexcept;
+    /// Direction lookups, requests [begin, end): the lat-long coordinates
+    /// (env::latlong_footprint: s, t, dsdx, dtdx, dsdy, dtdy into out[0..5] at the request's
+    /// index), and the cube slots (env::cube_blend_faces and cube_footprint_on; s and t times
+    /// scale plus off, the derivatives times scale, for the padded faces).
+    void (*latlong_coords)(const EnvRequests& req, bool isotropic, float* const out[6],
+                           size_t begin, size_t end) noexcept;
+    void (*cube_slots)(const EnvRequests& req, float scale, float off, const CubeSlots& out,
+                       size_t begin, size_t end) noexcept;
+    static constexpr int kNoFace = 6;
 };
 
 namespace sse4 {
