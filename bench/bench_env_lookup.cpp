@@ -1,8 +1,11 @@
-// Environment lookups by direction: ns/lookup of EnvMap::lookup (mapping + filtering) on a
-// lat-long and a cube map, against sample() alone on the lat-long map's own (s, t) and
-// derivatives (the filtering without the mapping). One thread, the best ISA.
+// Environment lookups by direction: lookups/s of EnvMap::lookup (mapping + filtering) on a
+// lat-long and a cube map, against sample() alone on the lat-long map with the very (s, t)
+// and derivatives the lookup makes (the same filter without the mapping). One thread, the
+// best ISA.
 //   batchtex_bench --benchmark_filter=env_lookup
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -20,9 +23,29 @@ constexpr size_t kN = 1 << 16;
 struct EnvWorkload {
     EnvMap ll, cube;
     EnvRequestArrays dirs{kN};  // directions and differentials
-    std::vector<float> st[6];   // the same lookups as lat-long requests
+    // The same lookups as lat-long texture requests: the footprints EnvMap::lookup makes
+    // (env_footprint.h, exact in double), for the isotropic filters (s-derivatives times
+    // sin theta) and for aniso and ewa.
+    std::vector<float> st[6], st_iso[6];
     EnvRequests req() const { return dirs.view(); }
 };
+
+// EnvMap::lookup's lat-long footprint of d with differentials a, b (off the pole axis).
+void latlong_request(const double d[3], const double a[3], const double b[3], bool iso,
+                     float out[6]) {
+    double s, t;
+    direction_to_latlong(d[0], d[1], d[2], s, t);
+    const double rho2 = d[0] * d[0] + d[2] * d[2], rho = std::sqrt(rho2);
+    const double len2 = rho2 + d[1] * d[1], metric = iso ? rho / std::sqrt(len2) : 1.0;
+    auto ds = [&](const double* v) {
+        return std::clamp(metric * (d[0] * v[2] - d[2] * v[0]) / (2 * kPi * rho2), -0.5, 0.5);
+    };
+    auto dt = [&](const double* v) {
+        return (d[1] * (d[0] * v[0] + d[2] * v[2]) / rho - rho * v[1]) / (kPi * len2);
+    };
+    const double v[6] = {s, t, ds(a), dt(a), ds(b), dt(b)};
+    for (int k = 0; k < 6; ++k) out[k] = float(v[k]);
+}
 
 const EnvWorkload& workload() {
     static const EnvWorkload w = [] {
@@ -36,6 +59,7 @@ const EnvWorkload& workload() {
         e.cube = e.ll.to_cube(256, o);
         (void)e.cube.padded_face(0);  // build the padding outside the timing
         for (auto& a : e.st) a.resize(kN);
+        for (auto& a : e.st_iso) a.resize(kN);
         // Random directions, each with a footprint of about one lat-long texel (random
         // orientation, anisotropy up to 4).
         for (size_t i = 0; i < kN; ++i) {
@@ -54,14 +78,13 @@ const EnvWorkload& workload() {
                 e.dirs.v[3 + k][i] = float(size * a[k]);
                 e.dirs.v[6 + k][i] = float(minor * b[k]);
             }
-            double s, t;
-            direction_to_latlong(d[0], d[1], d[2], s, t);
-            e.st[0][i] = float(s);
-            e.st[1][i] = float(t);
-            e.st[2][i] = float(size / (2 * kPi));
-            e.st[3][i] = 0;
-            e.st[4][i] = 0;
-            e.st[5][i] = float(minor / kPi);
+            double dx[3], dy[3];
+            for (int k = 0; k < 3; ++k) dx[k] = e.dirs.v[3 + k][i], dy[k] = e.dirs.v[6 + k][i];
+            const double df[3] = {e.dirs.v[0][i], e.dirs.v[1][i], e.dirs.v[2][i]};
+            float c[6], ci[6];
+            latlong_request(df, dx, dy, false, c);
+            latlong_request(df, dx, dy, true, ci);
+            for (int k = 0; k < 6; ++k) e.st[k][i] = c[k], e.st_iso[k][i] = ci[k];
         }
         return e;
     }();
@@ -86,16 +109,14 @@ void bm_env_sample_only(benchmark::State& state, Filter f) {
     const EnvWorkload& w = workload();
     TextureOpt opt;
     opt.filter = f;
+    opt.swrap = Wrap::Periodic;  // as EnvMap::lookup sets them for a lat-long map
     opt.twrap = Wrap::Clamp;
     std::vector<float> out(3 * kN);
     const SampleConfig config{1, active_isa()};
-    const SampleRequests r{w.st[0].data(),
-                           w.st[1].data(),
-                           w.st[2].data(),
-                           w.st[3].data(),
-                           w.st[4].data(),
-                           w.st[5].data(),
-                           kN};
+    const bool iso = f != Filter::Aniso && f != Filter::EWA;
+    const std::vector<float>* c = iso ? w.st_iso : w.st;
+    const SampleRequests r{c[0].data(), c[1].data(), c[2].data(), c[3].data(),
+                           c[4].data(), c[5].data(), kN};
     for (auto _ : state) {
         sample(w.ll.face(0), opt, r, 3, out.data(), config);
         benchmark::DoNotOptimize(out.data());
@@ -103,14 +124,25 @@ void bm_env_sample_only(benchmark::State& state, Filter f) {
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kN));
 }
 
-BENCHMARK_CAPTURE(bm_env_sample_only, env_lookup / sample_only / bilinear, Filter::Bilinear);
-BENCHMARK_CAPTURE(bm_env_lookup, env_lookup / latlong / bilinear, false, Filter::Bilinear);
-BENCHMARK_CAPTURE(bm_env_lookup, env_lookup / cube / bilinear, true, Filter::Bilinear);
-BENCHMARK_CAPTURE(bm_env_sample_only, env_lookup / sample_only / trilinear, Filter::Trilinear);
-BENCHMARK_CAPTURE(bm_env_lookup, env_lookup / latlong / trilinear, false, Filter::Trilinear);
-BENCHMARK_CAPTURE(bm_env_lookup, env_lookup / cube / trilinear, true, Filter::Trilinear);
-BENCHMARK_CAPTURE(bm_env_sample_only, env_lookup / sample_only / ewa, Filter::EWA);
-BENCHMARK_CAPTURE(bm_env_lookup, env_lookup / latlong / ewa, false, Filter::EWA);
-BENCHMARK_CAPTURE(bm_env_lookup, env_lookup / cube / ewa, true, Filter::EWA);
+// The fastest of the repetitions as well: the machine is shared, and contention only
+// ever adds time.
+double min_of(const std::vector<double>& v) {
+    return *std::min_element(v.begin(), v.end());
+}
+
+const bool kRegistered = [] {
+    for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
+        const std::string name = filter_name(f);
+        benchmark::RegisterBenchmark(("env_lookup/sample_only/" + name).c_str(), bm_env_sample_only,
+                                     f)
+            ->ComputeStatistics("min", min_of);
+        for (bool cube : {false, true})
+            benchmark::RegisterBenchmark(
+                ("env_lookup/" + std::string(cube ? "cube/" : "latlong/") + name).c_str(),
+                bm_env_lookup, cube, f)
+                ->ComputeStatistics("min", min_of);
+    }
+    return true;
+}();
 
 }  // namespace

@@ -173,10 +173,12 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     constexpr int kNone = detail::EnvKernels::kNoFace;
     // Pass 1: each request's faces, normalised weights and footprints on the padded faces
     // (3 slots per request, slot k of request i at k n + i).
-    std::vector<int32_t> slot_face(3 * n, kNone);
-    std::vector<float> slot_w(3 * n, 0);
-    std::unique_ptr<float[]> sq(new float[6 * 3 * n]);
-    detail::CubeSlots slots{slot_face.data(), slot_w.data(), {}, n};
+    // (Uninitialised: the kernels write every face and the used slots' values; the scalar
+    // path marks every slot first.)
+    std::unique_ptr<int32_t[]> slot_face(new int32_t[3 * n]);
+    if (!kern) std::fill_n(slot_face.get(), 3 * n, kNone);
+    std::unique_ptr<float[]> slot_w(new float[3 * n]), sq(new float[6 * 3 * n]);
+    detail::CubeSlots slots{slot_face.get(), slot_w.get(), {}, n};
     for (int c = 0; c < 6; ++c) slots.c[c] = sq.get() + c * 3 * n;
     env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
         if (kern) return kern->cube_slots(req, float(scale), float(off), slots, b0, e);
@@ -199,8 +201,12 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
             }
         }
     });
+    // Face counts in four interleaved histograms (one counter's chain of increments was
+    // the loop's bound).
+    size_t hist[4][7] = {};
+    for (size_t k = 0; k < 3 * n; ++k) ++hist[k & 3][slot_face[k]];
     std::array<size_t, 7> start{};
-    for (size_t k = 0; k < 3 * n; ++k) ++start[slot_face[k]];
+    for (int f = 0; f < 7; ++f) start[f] = hist[0][f] + hist[1][f] + hist[2][f] + hist[3][f];
     const size_t nslots = 3 * n - start[kNone];
     size_t acc = 0;
     for (int f = 0; f < 7; ++f) {
@@ -221,10 +227,9 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     float* cdsdy = cdtdx + nslots;
     float* cdtdy = cdsdy + nslots;
     env::parallel_chunks(nslots, config, [&](size_t b0, size_t e) {
-        for (int c = 0; c < 6; ++c) {
-            const float* src = slots.c[c];
-            float* dst = cs + c * nslots;
-            for (size_t k = b0; k < e; ++k) dst[k] = src[order[k]];
+        for (size_t k = b0; k < e; ++k) {
+            const size_t o = order[k];
+            for (int c = 0; c < 6; ++c) cs[c * nslots + k] = slots.c[c][o];
         }
     });
     for (size_t i = 0; i < n; ++i)
@@ -238,7 +243,9 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         SampleRequests r{cs + b0, ct + b0, cdsdx + b0, cdtdx + b0, cdsdy + b0, cdtdy + b0, m};
         sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
         for (size_t k = 0; k < m; ++k) {
-            const size_t slot = order[b0 + k], i = slot % n;
+            const size_t slot = order[b0 + k], i = slot < n       ? slot
+                                                   : slot < 2 * n ? slot - n
+                                                                  : slot - 2 * n;
             const float w = slot_w[slot];
             for (int ch = 0; ch < nchannels; ++ch) {
                 result[ch * n + i] += w * tmp[ch * m + k];  // w = 1 exactly when alone

@@ -636,14 +636,12 @@ struct DirBlock {
     F d[3], dx[3], dy[3];
 };
 
-BATCHTEX_HOT DirBlock load_dirs(const EnvRequests& r, size_t i) {
-    DirBlock b;
+BATCHTEX_HOT void load_dirs(const EnvRequests& r, size_t i, DirBlock& b) {
     for (int k = 0; k < 3; ++k) {
         b.d[k] = F::load_unaligned(r.dir[k] + i);
         b.dx[k] = r.ddx[k] ? F::load_unaligned(r.ddx[k] + i) : F(0.0f);
         b.dy[k] = r.ddy[k] ? F::load_unaligned(r.ddy[k] + i) : F(0.0f);
     }
-    return b;
 }
 
 /// floor(log2 m) for finite m > 0 (denormals included).
@@ -654,16 +652,26 @@ BATCHTEX_HOT I exponent_of(const F& m) {
     return xsimd::select(xsimd::bool_cast(small), e - I(100), e);
 }
 
-/// v 2^k for |k| <= 300, in steps of at most 2^100 that move one way (no step underflows
-/// unless the result does).
-BATCHTEX_HOT F mul_pow2(F v, const I& k) {
+/// 2^k for |k| <= 300 as three factors of at most 2^100 that move one way (applied in
+/// turn, no step underflows unless the result does).
+struct Pow2 {
+    F f[3];
+};
+BATCHTEX_HOT Pow2 pow2_of(const I& k) {
+    Pow2 p;
     I r = k;
-    for (int step = 0; step < 3; ++step) {
+    BATCHTEX_UNROLL for (int step = 0; step < 3; ++step) {
         const I j = xsimd::min(xsimd::max(r, I(-100)), I(100));
-        v = v * bits_to_float((j + I(127)) << 23);
+        p.f[step] = bits_to_float((j + I(127)) << 23);
         r = r - j;
     }
-    return v;
+    return p;
+}
+BATCHTEX_HOT F mul_pow2(const F& v, const Pow2& p) {
+    return v * p.f[0] * p.f[1] * p.f[2];
+}
+BATCHTEX_HOT F mul_pow2(const F& v, const I& k) {
+    return mul_pow2(v, pow2_of(k));
 }
 
 /// The power-of-two scales of a block: the direction times 2^ed (largest component in
@@ -723,13 +731,13 @@ BATCHTEX_HOT F norm_of(const F* v, bool like_hypot) {
 
 /// Lat-long: env::latlong_footprint in float (s, t, dsdx, dtdx, dsdy, dtdy); invalid
 /// directions get s = t = NaN (sample() gives the fill) and zero derivatives.
-BATCHTEX_HOT void latlong_coords_block(DirBlock b, bool iso, F c[6]) {
+BATCHTEX_HOT void latlong_coords_block(DirBlock& b, bool iso, F c[6]) {
     // The azimuth from the direction as given (atan2 takes any scale, and the scaling could
     // flush a component 2^-149 below the largest).
     F s = atan2_fast(b.d[0], -b.d[2]) * F(float(0.5 / kPi));
     I ed, ex, ey;
     const M valid = normalise_dirs(b, ed, ex, ey);
-    const I kx = ed - ex, ky = ed - ey;
+    const Pow2 kx = pow2_of(ed - ex), ky = pow2_of(ed - ey);
     const F x = b.d[0], y = b.d[1], z = b.d[2];
     const F rho2 = fmadd(x, x, z * z), rho = xsimd::sqrt(rho2);
     const F len2 = fmadd(y, y, rho2), len = xsimd::sqrt(len2);
@@ -743,17 +751,18 @@ BATCHTEX_HOT void latlong_coords_block(DirBlock b, bool iso, F c[6]) {
     };
     // Off the axis: ds = metric (x dz - z dx) / (2 pi rho^2), metric = sin(theta) for the
     // isotropic filters; dt = (y (x dx + z dz) / rho - rho dy) / (pi |d|^2).
-    const F ks = (iso ? rho / len : F(1.0f)) / (F(float(2 * kPi)) * rho2);
-    const F inv_rho = F(1.0f) / rho, kt = F(1.0f) / (F(float(kPi)) * len2);
-    auto ds = [&](const F* v, const I& kv) {
+    const F inv_rho = F(1.0f) / rho, inv_len = F(1.0f) / len;
+    const F ks = (iso ? rho * inv_len : F(1.0f)) * (inv_rho * inv_rho) * F(float(0.5 / kPi));
+    const F kt = inv_len * inv_len * F(float(1 / kPi));
+    auto ds = [&](const F* v, const Pow2& kv) {
         return clamp_ds(mul_pow2(fmadd(x, v[2], -(z * v[0])) * ks, kv));
     };
-    auto dt = [&](const F* v, const I& kv) {
+    auto dt = [&](const F* v, const Pow2& kv) {
         return mul_pow2(fmadd(y * fmadd(x, v[0], z * v[2]), inv_rho, -(rho * v[1])) * kt, kv);
     };
     // On the axis: every azimuth; the polar extent is the differential's length off it.
-    const F kp = F(1.0f) / (F(float(kPi)) * len);
-    auto polar = [&](const F* v, const I& kv) {
+    const F kp = inv_len * F(float(1 / kPi));
+    auto polar = [&](const F* v, const Pow2& kv) {
         const F xz[2] = {v[0], v[2]};
         return mul_pow2(norm_of<2>(xz, true) * kp, kv);
     };
@@ -789,8 +798,8 @@ BATCHTEX_HOT void cube_axes(const I& face, const F* v, F& sc, F& tc, F& ma) {
 /// request (the primary face, then the faces of the other two axes in increasing order),
 /// each with its face (kNoFace where not blended), normalised weight and footprint on the
 /// padded face (s, t times scale plus off, derivatives times scale).
-BATCHTEX_HOT void cube_slots_block(DirBlock b, float scale, float off, I face[3], F w[3],
-                                   F c[3][6]) {
+BATCHTEX_HOT int cube_slots_block(DirBlock& b, float scale, float off, I face[3], F w[3],
+                                  F c[3][6]) {
     I ed, ex, ey;
     const M valid = normalise_dirs(b, ed, ex, ey);
     const F* d = b.d;
@@ -831,9 +840,11 @@ BATCHTEX_HOT void cube_slots_block(DirBlock b, float scale, float off, I face[3]
             xsimd::select(xsimd::bool_cast(in),
                           a + a + xsimd::select(xsimd::bool_cast(da < F(0.0f)), I(1), I(0)), none);
     }
+    // Most blocks blend no face: the secondary slots' footprints only where one does.
+    const int slots = xsimd::any(w[1] > F(0.0f)) || xsimd::any(w[2] > F(0.0f)) ? 3 : 1;
     const F inv_sum = F(1.0f) / sum;
     const F fs(scale), fo(off);
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < slots; ++k) {
         w[k] = w[k] * inv_sum;
         // (s, t) = (sc, tc) / (2 m) + 1/2, ds = (dsc m - sc dm) / (2 m^2) (cube_footprint_on);
         // an excluded slot's face is any face (its values are not used).
@@ -844,13 +855,14 @@ BATCHTEX_HOT void cube_slots_block(DirBlock b, float scale, float off, I face[3]
         c[k][0] = fmadd(fmadd(sc, inv, F(0.5f)), fs, fo);
         c[k][1] = fmadd(fmadd(tc, inv, F(0.5f)), fs, fo);
         const F* v[2] = {b.dx, b.dy};
-        const I kv[2] = {ed - ex, ed - ey};
+        const Pow2 kv[2] = {pow2_of(ed - ex), pow2_of(ed - ey)};
         for (int q = 0; q < 2; ++q) {
             cube_axes(f, v[q], dsc, dtc, dm);
             c[k][2 + 2 * q] = mul_pow2(fmadd(dsc, m, -(sc * dm)) * inv2 * fs, kv[q]);
             c[k][3 + 2 * q] = mul_pow2(fmadd(dtc, m, -(tc * dm)) * inv2 * fs, kv[q]);
         }
     }
+    return slots;
 }
 
 /// Runs block(requests, i) over [begin, end), the tail on a padded copy (zero directions:
@@ -874,11 +886,13 @@ BATCHTEX_HOT void dir_blocks(const EnvRequests& req, size_t begin, size_t end, B
     block(r, i, m);
 }
 
-void latlong_coords_range(const EnvRequests& req, bool isotropic, float* const out[6], size_t begin,
-                          size_t end) noexcept {
+BATCHTEX_FLATTEN void latlong_coords_range(const EnvRequests& req, bool isotropic,
+                                           float* const out[6], size_t begin, size_t end) noexcept {
     dir_blocks(req, begin, end, [&](const EnvRequests& r, size_t i, size_t m) {
         F c[6];
-        latlong_coords_block(load_dirs(r, m == size_t(W) ? i : 0), isotropic, c);
+        DirBlock b;
+        load_dirs(r, m == size_t(W) ? i : 0, b);
+        latlong_coords_block(b, isotropic, c);
         for (int q = 0; q < 6; ++q) {
             if (m == size_t(W)) {
                 c[q].store_unaligned(out[q] + i);
@@ -891,20 +905,31 @@ void latlong_coords_range(const EnvRequests& req, bool isotropic, float* const o
     });
 }
 
-void cube_slots_range(const EnvRequests& req, float scale, float off, const CubeSlots& out,
-                      size_t begin, size_t end) noexcept {
+BATCHTEX_FLATTEN void cube_slots_range(const EnvRequests& req, float scale, float off,
+                                       const CubeSlots& out, size_t begin, size_t end) noexcept {
     dir_blocks(req, begin, end, [&](const EnvRequests& r, size_t i, size_t m) {
         I face[3];
         F w[3], c[3][6];
-        cube_slots_block(load_dirs(r, m == size_t(W) ? i : 0), scale, off, face, w, c);
+        DirBlock b;
+        load_dirs(r, m == size_t(W) ? i : 0, b);
+        const int slots = cube_slots_block(b, scale, off, face, w, c);
+        // An unused slot's face is kNoFace and nothing else of it is written.
         for (int k = 0; k < 3; ++k) {
             const size_t o = size_t(k) * out.stride + i;
+            if (m == size_t(W)) {
+                face[k].store_unaligned(out.face + o);
+                if (k >= slots) continue;
+                w[k].store_unaligned(out.w + o);
+                for (int q = 0; q < 6; ++q) c[k][q].store_unaligned(out.c[q] + o);
+                continue;
+            }
             alignas(64) int32_t lf[W];
             alignas(64) float lw[W], lc[6][W];
             face[k].store_aligned(lf);
+            std::memcpy(out.face + o, lf, m * sizeof(int32_t));
+            if (k >= slots) continue;
             w[k].store_aligned(lw);
             for (int q = 0; q < 6; ++q) c[k][q].store_aligned(lc[q]);
-            std::memcpy(out.face + o, lf, m * sizeof(int32_t));
             std::memcpy(out.w + o, lw, m * sizeof(float));
             for (int q = 0; q < 6; ++q) std::memcpy(out.c[q] + o, lc[q], m * sizeof(float));
         }
