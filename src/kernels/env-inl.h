@@ -231,6 +231,41 @@ BATCHTEX_HOT void pick_cdf(const EnvTables& t, const I& u0, const I& u1, I& k, F
     pdf = gather_f32<4>(t.pdf, k);
 }
 
+/// The cdf pick of G blocks at once (u0, u1 at block offsets g W), their searches level by
+/// level so that G chains of dependent gathers are in flight (one block's chain of log2 of
+/// the map's size gathers is latency-bound).
+template <int G>
+BATCHTEX_HOT void pick_cdf_group(const EnvTables& t, const uint32_t* u0, const uint32_t* u1, I k[G],
+                                 F pdf[G]) {
+    const I ones(-1);
+    I w0[G], w1[G], row[G], col[G], base[G];
+    BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+        w0[g] = I::load_unaligned(reinterpret_cast<const int32_t*>(u0 + g * W));
+        w1[g] = I::load_unaligned(reinterpret_cast<const int32_t*>(u1 + g * W));
+        row[g] = I(0);
+        col[g] = I(0);
+    }
+    for (uint32_t step = t.row_p / 2; step >= 1; step /= 2)
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+            const I v = gather_i32<4>(t.row_thr, row[g] + I(int32_t(step - 1)));
+            row[g] = xsimd::select(less_u32(w0[g], v), row[g], row[g] + I(int32_t(step)));
+        }
+    BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+        row[g] = xsimd::select(w0[g] == ones, I(int32_t(t.row_last)), row[g]);
+        base[g] = row[g] * I(int32_t(t.col_p));
+    }
+    for (uint32_t step = t.col_p / 2; step >= 1; step /= 2)
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+            const I v = gather_i32<4>(t.col_thr, base[g] + col[g] + I(int32_t(step - 1)));
+            col[g] = xsimd::select(less_u32(w1[g], v), col[g], col[g] + I(int32_t(step)));
+        }
+    BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+        col[g] = xsimd::select(w1[g] == ones, gather_i32<4>(t.col_last, row[g]), col[g]);
+        k[g] = row[g] * I(int32_t(t.width)) + col[g];
+        pdf[g] = gather_f32<4>(t.pdf, k[g]);
+    }
+}
+
 // ---- the point in the pixel: lat-long ------------------------------------------------------
 
 /// Lat-long: the direction of the point (su, sv) of pixel k (azimuth offset from the
@@ -499,20 +534,33 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& t, const EnvSampleInput& 
     // What the rest of a sample reads at its pixel (a cube face's warp cubic, the radiance)
     // is a second random read after the pick's: a group of blocks is picked first, with
     // those reads prefetched, then finished.
+    // The cdf method's searches run kGroup blocks at a time as well.
     constexpr int kGroup = 8;
     const bool rad = out.r || out.g || out.b;
-    if ((kCube && t.cube_warp) || rad) {
+    if ((kCube && t.cube_warp) || rad || kCdf) {
         for (; i + kGroup * W <= end; i += kGroup * W) {
             alignas(64) int32_t ks[kGroup][W];
             alignas(64) float ps[kGroup][W];
+            if constexpr (kCdf) {
+                I kk[kGroup];
+                F pp[kGroup];
+                pick_cdf_group<kGroup>(t, in.u0 + i, in.u1 + i, kk, pp);
+                for (int g = 0; g < kGroup; ++g) {
+                    kk[g].store_aligned(ks[g]);
+                    pp[g].store_aligned(ps[g]);
+                }
+            }
             for (int g = 0; g < kGroup; ++g) {
                 const size_t b = i + size_t(g) * W;
-                prefetch_alias(b);
-                I k;
-                F pdf;
-                pick_block<kCdf>(t, in.u0 + b, in.u1 + b, k, pdf);
-                k.store_aligned(ks[g]);
-                pdf.store_aligned(ps[g]);
+                if constexpr (!kCdf) {
+                    prefetch_alias(b);
+                    I k;
+                    F pdf;
+                    pick_block<kCdf>(t, in.u0 + b, in.u1 + b, k, pdf);
+                    k.store_aligned(ks[g]);
+                    pdf.store_aligned(ps[g]);
+                }
+                const I k = I::load_aligned(ks[g]);
                 if constexpr (kCube) {
                     if (t.cube_warp) {
                         I row, col, face, j;
@@ -794,14 +842,15 @@ BATCHTEX_HOT void cube_axes(const I& face, const F* v, F& sc, F& tc, F& ma) {
             xsimd::select(f2, v[1], xsimd::select(f3, -v[1], xsimd::select(f4, v[2], -v[2])))));
 }
 
-/// Cube: env::cube_blend_faces and env::cube_footprint_on in float: three slots per
-/// request (the primary face, then the faces of the other two axes in increasing order),
-/// each with its face (kNoFace where not blended), normalised weight and footprint on the
-/// padded face (s, t times scale plus off, derivatives times scale).
-BATCHTEX_HOT int cube_slots_block(DirBlock& b, float scale, float off, I face[3], F w[3],
-                                  F c[3][6]) {
+/// Cube: env::cube_blend_faces in float: three slots per request (the primary face, then
+/// the faces of the other two axes in increasing order), each with its face (kNoFace where
+/// not blended) and normalised weight; returns 1 when no lane blends (slots 1 and 2 unused),
+/// else 3. kv: the differentials' derivative scales (normalise_dirs).
+BATCHTEX_HOT int cube_slots_block(DirBlock& b, I face[3], F w[3], Pow2 kv[2]) {
     I ed, ex, ey;
     const M valid = normalise_dirs(b, ed, ex, ey);
+    kv[0] = pow2_of(ed - ex);
+    kv[1] = pow2_of(ed - ey);
     const F* d = b.d;
     const F ax = xsimd::abs(d[0]), ay = xsimd::abs(d[1]), az = xsimd::abs(d[2]);
     const M on_z = (az >= ax) & (az >= ay), on_y = (!on_z) & (ay >= ax);
@@ -815,23 +864,30 @@ BATCHTEX_HOT int cube_slots_block(DirBlock& b, float scale, float off, I face[3]
     const F len = norm_of<3>(d, false);
     const F rx = mul_pow2(norm_of<3>(b.dx, false), ed - ex),
             ry = mul_pow2(norm_of<3>(b.dy, false), ed - ey);
-    // std::max(rx, ry) and std::min(kMaxCubeBlend, kCubeBlendReach radius), NaN and all.
-    const F radius = xsimd::select(rx < ry, ry, rx) / len;
-    const M blend = valid & (radius > F(0.0f));
-    const F reach = F(float(env::kCubeBlendReach)) * radius, cap(float(env::kMaxCubeBlend));
-    const F delta = xsimd::select(reach < cap, reach, cap);
+    // std::max(rx, ry) and |d| std::min(kMaxCubeBlend, kCubeBlendReach radius) with
+    // radius = max(rx, ry) / |d|, NaN and all (no division: the margin compares as
+    // |d| delta).
+    const F rmax = xsimd::select(rx < ry, ry, rx);
+    const M blend = valid & (rmax > F(0.0f));
     // m_max - m_a = (|d_p| - |d_a|) / |d|: the difference is exact where it matters (within a
     // factor 2, Sterbenz), so u keeps its precision for footprints of any size.
     const F amax = xsimd::max(ax, xsimd::max(ay, az));
-    F sum(1.0f);
     w[0] = F(1.0f);
+    w[1] = w[2] = F(0.0f);
+    face[1] = face[2] = none;
+    // Candidates: lanes whose second or third largest |d_a| is within the widest margin.
+    const F amid = xsimd::max(xsimd::min(ax, ay), xsimd::min(xsimd::max(ax, ay), az));
+    if (!xsimd::any(blend & (amax - amid < F(float(env::kMaxCubeBlend)) * len))) return 1;
+    const F reach = F(float(env::kCubeBlendReach)) * rmax, cap = F(float(env::kMaxCubeBlend)) * len;
+    const F margin = xsimd::select(reach < cap, reach, cap);  // (denormal for tiny footprints)
+    F sum(1.0f);
     for (int k = 1; k < 3; ++k) {
         // Slot 1: the lowest axis that is not the primary's; slot 2: the highest.
         const I a = k == 1 ? xsimd::select(axis == I(0), I(1), I(0))
                            : xsimd::select(axis == I(2), I(1), I(2));
         const F da = xsimd::select(xsimd::bool_cast(a == I(0)), d[0],
                                    xsimd::select(xsimd::bool_cast(a == I(1)), d[1], d[2]));
-        const F u = F(1.0f) - (amax - xsimd::abs(da)) / (len * delta);
+        const F u = F(1.0f) - (amax - xsimd::abs(da)) / margin;
         const M in = blend & (u > F(0.0f)) & (da != F(0.0f));
         const F tt = xsimd::min(F(1.0f), u);
         w[k] = xsimd::select(in, tt * tt * (F(3.0f) - F(2.0f) * tt), F(0.0f));
@@ -843,26 +899,27 @@ BATCHTEX_HOT int cube_slots_block(DirBlock& b, float scale, float off, I face[3]
     // Most blocks blend no face: the secondary slots' footprints only where one does.
     const int slots = xsimd::any(w[1] > F(0.0f)) || xsimd::any(w[2] > F(0.0f)) ? 3 : 1;
     const F inv_sum = F(1.0f) / sum;
-    const F fs(scale), fo(off);
-    for (int k = 0; k < slots; ++k) {
-        w[k] = w[k] * inv_sum;
-        // (s, t) = (sc, tc) / (2 m) + 1/2, ds = (dsc m - sc dm) / (2 m^2) (cube_footprint_on);
-        // an excluded slot's face is any face (its values are not used).
-        const I f = xsimd::min(face[k], I(5));
-        F sc, tc, m, dsc, dtc, dm;
-        cube_axes(f, d, sc, tc, m);
-        const F inv = F(0.5f) / m, inv2 = inv / m;
-        c[k][0] = fmadd(fmadd(sc, inv, F(0.5f)), fs, fo);
-        c[k][1] = fmadd(fmadd(tc, inv, F(0.5f)), fs, fo);
-        const F* v[2] = {b.dx, b.dy};
-        const Pow2 kv[2] = {pow2_of(ed - ex), pow2_of(ed - ey)};
-        for (int q = 0; q < 2; ++q) {
-            cube_axes(f, v[q], dsc, dtc, dm);
-            c[k][2 + 2 * q] = mul_pow2(fmadd(dsc, m, -(sc * dm)) * inv2 * fs, kv[q]);
-            c[k][3 + 2 * q] = mul_pow2(fmadd(dtc, m, -(tc * dm)) * inv2 * fs, kv[q]);
-        }
-    }
+    for (int k = 0; k < 3; ++k) w[k] = w[k] * inv_sum;
     return slots;
+}
+
+/// The footprint of the cube slot on per-lane faces f (cube_footprint_on): s, t times scale
+/// plus off, the derivatives times scale.
+BATCHTEX_HOT void cube_slot_footprint(const DirBlock& b, const Pow2 kv[2], const I& f, float scale,
+                                      float off, F c[6]) {
+    const F fs(scale), fo(off);
+    // (s, t) = (sc, tc) / (2 m) + 1/2, ds = (dsc m - sc dm) / (2 m^2).
+    F sc, tc, m, dsc, dtc, dm;
+    cube_axes(f, b.d, sc, tc, m);
+    const F inv = F(0.5f) / m, inv2 = inv / m;
+    c[0] = fmadd(fmadd(sc, inv, F(0.5f)), fs, fo);
+    c[1] = fmadd(fmadd(tc, inv, F(0.5f)), fs, fo);
+    const F* v[2] = {b.dx, b.dy};
+    for (int q = 0; q < 2; ++q) {
+        cube_axes(f, v[q], dsc, dtc, dm);
+        c[2 + 2 * q] = mul_pow2(fmadd(dsc, m, -(sc * dm)) * inv2 * fs, kv[q]);
+        c[3 + 2 * q] = mul_pow2(fmadd(dtc, m, -(tc * dm)) * inv2 * fs, kv[q]);
+    }
 }
 
 /// Runs block(requests, i) over [begin, end), the tail on a padded copy (zero directions:
@@ -912,7 +969,10 @@ BATCHTEX_FLATTEN void cube_slots_range(const EnvRequests& req, float scale, floa
         F w[3], c[3][6];
         DirBlock b;
         load_dirs(r, m == size_t(W) ? i : 0, b);
-        const int slots = cube_slots_block(b, scale, off, face, w, c);
+        Pow2 kv[2];
+        const int slots = cube_slots_block(b, face, w, kv);
+        for (int k = 0; k < slots; ++k)
+            cube_slot_footprint(b, kv, xsimd::min(face[k], I(5)), scale, off, c[k]);
         // An unused slot's face is kNoFace and nothing else of it is written.
         for (int k = 0; k < 3; ++k) {
             const size_t o = size_t(k) * out.stride + i;
