@@ -43,6 +43,8 @@
 //          point, so no point lies within rounding of its pixel's edge, where the scalar
 //          and the vector lookups could disagree. (Points in the band move by at most m
 //          of a pixel, inside it; the pixel, its probability and the pdf are unchanged.)
+//          A cube map clamps both to [m, 1 - m] with m = 8e-6 x the face size (at most
+//          0.25), for the same reason (its float warp's bound: env_distribution.cpp).
 // The coin has 32 bits of its own whatever n, so a table of 2^24 or more entries is not
 // biased (one float for both would leave it 24 - log2 n bits).
 //
@@ -121,9 +123,12 @@ struct EnvSampleConfig {
 };
 
 /// The sampling tables of one environment map, with its own copy of the level-0 radiance
-/// (the EnvMap need not outlive it). 56 bytes per pixel for an RGB map: the alias entry
+/// (the EnvMap need not outlive it). 60 bytes per pixel for an RGB map: the alias entry
 /// (16: threshold, alias, both pdfs), the pdf (4), the radiance (12), the cdf method's
-/// conditional (8), and each pixel's probability and solid angle in double (16).
+/// conditional (8, and 4 more as the kernels' 32-bit thresholds, up to twice that for a
+/// width that is not a power of two), and each pixel's probability and solid angle in
+/// double (16). A cube map of 32 texels a face or more adds the kernels' warp cubics, 16
+/// bytes per face texel (2.7 per pixel).
 class EnvDistribution {
   public:
     /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
@@ -139,8 +144,9 @@ class EnvDistribution {
     uint32_t size() const noexcept;
 
     /// Draws in.n samples. Results do not depend on threads, batch size or method of
-    /// dispatch, except that each ISA's vector trigonometry rounds differently from the
-    /// scalar reference (direction within 2e-6, the pixel and pdf the same).
+    /// dispatch, except that each ISA's float warp (vector trigonometry; the cube's
+    /// Newton or cubic in float) rounds differently from the scalar reference (direction
+    /// within 2e-6, the pixel and pdf the same).
     void sample(const EnvSampleInput& in, const EnvSampleOutput& out,
                 const EnvSampleConfig& config = {}) const;
     /// The solid-angle pdf at each direction (need not be normalised); 0 for an invalid
