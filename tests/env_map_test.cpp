@@ -583,13 +583,19 @@ TEST_CASE("env map: cube lookups from several threads at once build the padding 
 
 namespace {
 
-// Hard direction requests for the mapping kernels: random directions at scales from 1e-30
-// to 1e30 with footprints from 1e-8 to 1 radian, the poles and next to them, cube edges and
-// corners (both signs, +-0), denormal, huge, zero, NaN and Inf directions, and zero, NaN,
-// Inf and 1e30 differentials.
+// Hard direction requests for the mapping kernels: random unit directions, and random
+// directions at scales from 1e-30 to 1e30, with footprints from 1e-8 to 1 radian, the poles and
+// next to them, cube edges and corners (both signs, +-0), denormal, huge, zero, NaN and Inf
+// directions, and zero, NaN, Inf and 1e30 differentials.
 DirBatch hard_direction_requests() {
     DirBatch b;
     Rng rng(71);
+    // 2048 of unit length first (whole blocks that need no scaling), then 3000 of any scale.
+    for (int i = 0; i < 2048; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        b.add_random(rng, d, rng.log_uniform(1e-8, 1.0), 8);
+    }
     for (int i = 0; i < 3000; ++i) {
         double d[3];
         random_direction(rng, d);
@@ -750,7 +756,7 @@ TEST_CASE("env map: the mapping kernels match the scalar mapping on hard directi
         CHECK(bad_w == 0);
         CHECK(bad_c == 0);
     }
-    if (supported_isas().size() > 1) CHECK(checked > 3000);
+    if (supported_isas().size() > 1) CHECK(checked > 5000);
 }
 
 TEST_CASE("env map: lookups on every ISA match the scalar path on hard directions") {

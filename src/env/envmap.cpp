@@ -128,127 +128,148 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         }
         return valid_direction(d[0], d[1], d[2]);
     };
-    // Uninitialised: every entry is written before sample() reads it.
-    std::unique_ptr<float[]> q(new float[layout_ == EnvLayout::LatLong ? 6 * n : 1]);
-    float* s = q.get();
-    float* t = s + n;
-    float* dsdx = t + n;
-    float* dtdx = dsdx + n;
-    float* dsdy = dtdx + n;
-    float* dtdy = dsdy + n;
-    auto store = [&](size_t k, const env::MapCoord& c) {
-        s[k] = float(c.s);
-        t[k] = float(c.t);
-        dsdx[k] = float(c.dsdx);
-        dtdx[k] = float(c.dtdx);
-        dsdy[k] = float(c.dsdy);
-        dtdy[k] = float(c.dtdy);
+    // Both layouts run in chunks of kLookupChunk requests, so that the coordinates the
+    // mapping writes are still in cache when sample() reads them (a lookup is otherwise
+    // bound by memory traffic; requests are independent: chunking changes no result).
+    constexpr size_t kLookupChunk = 8192;
+    const size_t cn = std::min(n, kLookupChunk);
+    auto chunk_requests = [&](size_t c0, size_t m) {
+        EnvRequests rq;
+        for (int k = 0; k < 3; ++k) {
+            rq.dir[k] = req.dir[k] + c0;
+            rq.ddx[k] = req.ddx[k] ? req.ddx[k] + c0 : nullptr;
+            rq.ddy[k] = req.ddy[k] ? req.ddy[k] + c0 : nullptr;
+        }
+        rq.n = m;
+        return rq;
     };
     if (layout_ == EnvLayout::LatLong) {
         opt.swrap = Wrap::Periodic;
         opt.twrap = Wrap::Clamp;
         const bool iso = opt.filter != Filter::Aniso && opt.filter != Filter::EWA;
-        float* const coords[6] = {s, t, dsdx, dtdx, dsdy, dtdy};
-        env::parallel_chunks(n, config, [&](size_t b, size_t e) {
-            if (kern) return kern->latlong_coords(req, iso, coords, b, e);
-            for (size_t i = b; i < e; ++i) {
-                double d[3], dx[3], dy[3];
-                if (!fetch(i, d, dx, dy)) {  // NaN s: sample() gives the fill
-                    store(i, {NAN, NAN, 0, 0, 0, 0});
-                    continue;
+        // Uninitialised: every entry is written before sample() reads it.
+        std::unique_ptr<float[]> q(new float[6 * cn]);
+        std::unique_ptr<float[]> part(new float[n > cn ? size_t(nchannels) * cn : 1]);
+        for (size_t c0 = 0; c0 < n; c0 += cn) {
+            const size_t m = std::min(cn, n - c0);
+            const EnvRequests rq = chunk_requests(c0, m);
+            float* const coords[6] = {q.get(),         q.get() + m,     q.get() + 2 * m,
+                                      q.get() + 3 * m, q.get() + 4 * m, q.get() + 5 * m};
+            env::parallel_chunks(m, config, [&](size_t b, size_t e) {
+                if (kern) return kern->latlong_coords(rq, iso, coords, b, e);
+                for (size_t i = b; i < e; ++i) {
+                    double d[3], dx[3], dy[3];
+                    // NaN s: sample() gives the fill.
+                    const env::MapCoord c = fetch(c0 + i, d, dx, dy)
+                                                ? env::latlong_footprint(d, dx, dy, iso)
+                                                : env::MapCoord{NAN, NAN, 0, 0, 0, 0};
+                    const double v[6] = {c.s, c.t, c.dsdx, c.dtdx, c.dsdy, c.dtdy};
+                    for (int k = 0; k < 6; ++k) coords[k][i] = float(v[k]);
                 }
-                store(i, env::latlong_footprint(d, dx, dy, iso));
-            }
-        });
-        SampleRequests r{s, t, dsdx, dtdx, dsdy, dtdy, n};
-        sample(faces_[0], opt, r, nchannels, result, config);
+            });
+            const SampleRequests r{coords[0], coords[1], coords[2], coords[3],
+                                   coords[4], coords[5], m};
+            sample(faces_[0], opt, r, nchannels, n > cn ? part.get() : result, config);
+            if (n > cn)
+                for (int ch = 0; ch < nchannels; ++ch)
+                    std::copy_n(part.get() + ch * m, m, result + ch * n + c0);
+        }
         return;
     }
     // Cube: each request becomes up to three weighted face lookups (cube_blend_faces:
-    // one away from edges), grouped by face (stable), each group through its padded face,
-    // and the weighted results summed in face order (deterministic).
+    // one away from edges), grouped by face, each group through its padded face, and the
+    // weighted results summed in face order (deterministic), chunk by chunk.
     opt.swrap = opt.twrap = Wrap::Clamp;
     const int fn = width(), b = cube_border();
     const double scale = double(fn) / (fn + 2 * b), off = double(b) / (fn + 2 * b);
     constexpr int kNone = detail::EnvKernels::kNoFace;
-    // Pass 1: each request's faces, normalised weights and footprints on the padded faces
-    // (3 slots per request, slot k of request i at k n + i).
     // (Uninitialised: the kernels write every face and the used slots' values; the scalar
     // path marks every slot first.)
-    std::unique_ptr<int32_t[]> slot_face(new int32_t[3 * n]);
-    if (!kern) std::fill_n(slot_face.get(), 3 * n, kNone);
-    std::unique_ptr<float[]> slot_w(new float[3 * n]), sq(new float[6 * 3 * n]);
-    detail::CubeSlots slots{slot_face.get(), slot_w.get(), {}, n};
-    for (int c = 0; c < 6; ++c) slots.c[c] = sq.get() + c * 3 * n;
-    env::parallel_chunks(n, config, [&](size_t b0, size_t e) {
-        if (kern) return kern->cube_slots(req, float(scale), float(off), slots, b0, e);
-        for (size_t i = b0; i < e; ++i) {
-            double d[3], dx[3], dy[3];
-            if (!fetch(i, d, dx, dy)) continue;
-            int faces[3];
-            double w[3];
-            const int count = env::cube_blend_faces(d, dx, dy, faces, w);
-            const double sum = w[0] + (count > 1 ? w[1] : 0) + (count > 2 ? w[2] : 0);
-            for (int k = 0; k < count; ++k) {
-                const size_t slot = size_t(k) * n + i;
-                slot_face[slot] = faces[k];
-                slot_w[slot] = count == 1 ? 1.0f : float(w[k] / sum);
-                env::MapCoord c;
-                env::cube_footprint_on(faces[k], d, dx, dy, c);
-                const double v[6] = {c.s * scale + off, c.t * scale + off, c.dsdx * scale,
-                                     c.dtdx * scale,    c.dsdy * scale,    c.dtdy * scale};
-                for (int c2 = 0; c2 < 6; ++c2) slots.c[c2][slot] = float(v[c2]);
+    std::unique_ptr<int32_t[]> slot_face(new int32_t[3 * cn]);
+    std::unique_ptr<float[]> slot_w(new float[3 * cn]), sq(new float[6 * 3 * cn]),
+        cq(new float[6 * 3 * cn]);
+    std::vector<size_t> order(3 * cn);
+    std::vector<float> tmp;
+    for (size_t c0 = 0; c0 < n; c0 += cn) {
+        const size_t m = std::min(cn, n - c0);
+        const EnvRequests rq = chunk_requests(c0, m);
+        // Pass 1: each request's faces, normalised weights and footprints on the padded
+        // faces (3 slots per request, slot k of request i at k m + i).
+        if (!kern) std::fill_n(slot_face.get(), 3 * m, kNone);
+        detail::CubeSlots slots{slot_face.get(), slot_w.get(), {}, m};
+        for (int c = 0; c < 6; ++c) slots.c[c] = sq.get() + c * 3 * m;
+        env::parallel_chunks(m, config, [&](size_t b0, size_t e) {
+            if (kern) return kern->cube_slots(rq, float(scale), float(off), slots, b0, e);
+            for (size_t i = b0; i < e; ++i) {
+                double d[3], dx[3], dy[3];
+                if (!fetch(c0 + i, d, dx, dy)) continue;
+                int faces[3];
+                double w[3];
+                const int count = env::cube_blend_faces(d, dx, dy, faces, w);
+                const double sum = w[0] + (count > 1 ? w[1] : 0) + (count > 2 ? w[2] : 0);
+                for (int k = 0; k < count; ++k) {
+                    const size_t slot = size_t(k) * m + i;
+                    slot_face[slot] = faces[k];
+                    slot_w[slot] = count == 1 ? 1.0f : float(w[k] / sum);
+                    env::MapCoord c;
+                    env::cube_footprint_on(faces[k], d, dx, dy, c);
+                    const double v[6] = {c.s * scale + off, c.t * scale + off, c.dsdx * scale,
+                                         c.dtdx * scale,    c.dsdy * scale,    c.dtdy * scale};
+                    for (int c2 = 0; c2 < 6; ++c2) slots.c[c2][slot] = float(v[c2]);
+                }
             }
+        });
+        // Face counts in four interleaved histograms (one counter's chain of increments was
+        // the loop's bound).
+        size_t hist[4][7] = {};
+        for (size_t k = 0; k < 3 * m; ++k) ++hist[k & 3][slot_face[k]];
+        std::array<size_t, 7> start{};
+        for (int f = 0; f < 7; ++f) start[f] = hist[0][f] + hist[1][f] + hist[2][f] + hist[3][f];
+        const size_t nslots = 3 * m - start[kNone];
+        size_t acc = 0;
+        for (int f = 0; f < 7; ++f) {
+            const size_t c = start[f];
+            start[f] = acc;
+            acc += c;
         }
-    });
-    // Face counts in four interleaved histograms (one counter's chain of increments was
-    // the loop's bound).
-    size_t hist[4][7] = {};
-    for (size_t k = 0; k < 3 * n; ++k) ++hist[k & 3][slot_face[k]];
-    std::array<size_t, 7> start{};
-    for (int f = 0; f < 7; ++f) start[f] = hist[0][f] + hist[1][f] + hist[2][f] + hist[3][f];
-    const size_t nslots = 3 * n - start[kNone];
-    size_t acc = 0;
-    for (int f = 0; f < 7; ++f) {
-        const size_t c = start[f];
-        start[f] = acc;
-        acc += c;
-    }
-    std::vector<size_t> order(nslots);
-    std::array<size_t, 7> pos = start;
-    for (size_t k = 0; k < 3 * n; ++k)
-        if (slot_face[k] != kNone) order[pos[slot_face[k]]++] = k;
-    // Pass 2: the footprints in face order.
-    std::unique_ptr<float[]> cq(new float[6 * std::max<size_t>(nslots, 1)]);
-    float* cs = cq.get();
-    float* ct = cs + nslots;
-    float* cdsdx = ct + nslots;
-    float* cdtdx = cdsdx + nslots;
-    float* cdsdy = cdtdx + nslots;
-    float* cdtdy = cdsdy + nslots;
-    env::parallel_chunks(nslots, config, [&](size_t b0, size_t e) {
-        for (size_t k = b0; k < e; ++k) {
+        // Within a face, the slots of the four histograms' streams (k mod 4) one after the
+        // other: four independent chains of positions (any fixed order will do).
+        size_t pos[4][7];
+        for (int f = 0; f < 7; ++f) {
+            size_t p = start[f];
+            for (int h = 0; h < 4; ++h) pos[h][f] = p, p += hist[h][f];
+        }
+        for (size_t k = 0; k < 3 * m; ++k)
+            if (slot_face[k] != kNone) order[pos[k & 3][slot_face[k]]++] = k;
+        // Pass 2: the footprints in face order.
+        float* cs = cq.get();
+        for (size_t k = 0; k < nslots; ++k) {
             const size_t o = order[k];
             for (int c = 0; c < 6; ++c) cs[c * nslots + k] = slots.c[c][o];
         }
-    });
-    for (size_t i = 0; i < n; ++i)
-        for (int ch = 0; ch < nchannels; ++ch)
-            result[ch * n + i] = slot_face[i] != kNone ? 0.0f : opt.fill;
-    std::vector<float> tmp;
-    for (int f = 0; f < 6; ++f) {
-        const size_t b0 = start[f], m = start[f + 1] - b0;
-        if (m == 0) continue;
-        tmp.resize(size_t(nchannels) * m);
-        SampleRequests r{cs + b0, ct + b0, cdsdx + b0, cdtdx + b0, cdsdy + b0, cdtdy + b0, m};
-        sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
-        for (size_t k = 0; k < m; ++k) {
-            const size_t slot = order[b0 + k], i = slot < n       ? slot
-                                                   : slot < 2 * n ? slot - n
-                                                                  : slot - 2 * n;
-            const float w = slot_w[slot];
-            for (int ch = 0; ch < nchannels; ++ch) {
-                result[ch * n + i] += w * tmp[ch * m + k];  // w = 1 exactly when alone
+        for (int ch = 0; ch < nchannels; ++ch) {
+            float* res = result + ch * n + c0;
+            for (size_t i = 0; i < m; ++i) res[i] = slot_face[i] != kNone ? 0.0f : opt.fill;
+        }
+        for (int f = 0; f < 6; ++f) {
+            const size_t b0 = start[f], fm = start[f + 1] - b0;
+            if (fm == 0) continue;
+            tmp.resize(size_t(nchannels) * fm);
+            const SampleRequests r{cs + b0,
+                                   cs + nslots + b0,
+                                   cs + 2 * nslots + b0,
+                                   cs + 3 * nslots + b0,
+                                   cs + 4 * nslots + b0,
+                                   cs + 5 * nslots + b0,
+                                   fm};
+            sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
+            for (size_t k = 0; k < fm; ++k) {
+                const size_t slot = order[b0 + k], i = slot < m       ? slot
+                                                       : slot < 2 * m ? slot - m
+                                                                      : slot - 2 * m;
+                const float w = slot_w[slot];
+                for (int ch = 0; ch < nchannels; ++ch)
+                    result[ch * n + c0 + i] += w * tmp[ch * fm + k];  // w = 1 exactly alone
             }
         }
     }

@@ -730,11 +730,34 @@ BATCHTEX_HOT F mul_pow2(const F& v, const I& k) {
 /// the way. (The scaled direction's components round as floats do, denormals included: a component
 /// about 2^149 below the largest becomes the smallest denormal of its sign.) Invalid directions
 /// become +y. Returns the valid lanes.
-BATCHTEX_HOT M normalise_dirs(DirBlock& b, I& ed, I& ex, I& ey) {
+/// plain: every lane's direction is within 2^+-20 and its differentials within 2^+-40 (or
+/// 0, Inf or NaN): no scaling is needed, and none is done (the scales are then 0; the
+/// caller may skip them).
+BATCHTEX_HOT M normalise_dirs(DirBlock& b, I& ed, I& ex, I& ey, bool& plain) {
     const F inf(INFINITY);
     const F ax = xsimd::abs(b.d[0]), ay = xsimd::abs(b.d[1]), az = xsimd::abs(b.d[2]);
     const F mx = xsimd::max(ax, xsimd::max(ay, az));
     const M valid = (ax < inf) & (ay < inf) & (az < inf) & (mx > F(0.0f));
+    auto finite_max = [&](const F* v) {
+        F m(0.0f);
+        for (int k = 0; k < 3; ++k) {
+            const F a = xsimd::abs(v[k]);
+            m = xsimd::max(m, xsimd::select(a < inf, a, F(0.0f)));
+        }
+        return m;
+    };
+    const F mdx = finite_max(b.dx), mdy = finite_max(b.dy);
+    // (Directions within 2^+-20: the lat-long rho^2 >= 1e-18 |d|^2 off the pole axis stays
+    // normal; differentials within 2^+-40: their squares do.)
+    auto in_range = [&](const F& m, float e) { return (m >= F(1.0f / e)) & (m <= F(e)); };
+    const float rd = 0x1.0p20f, rv = 0x1.0p40f;
+    plain = xsimd::all((!valid) | (in_range(mx, rd) & (in_range(mdx, rv) | (mdx == F(0.0f))) &
+                                   (in_range(mdy, rv) | (mdy == F(0.0f)))));
+    if (plain) {
+        ed = ex = ey = I(0);
+        for (int k = 0; k < 3; ++k) b.d[k] = xsimd::select(valid, b.d[k], F(k == 1 ? 1.0f : 0.0f));
+        return valid;
+    }
     ed = xsimd::select(xsimd::bool_cast(valid),
                        I(0) - exponent_of(xsimd::select(valid, mx, F(1.0f))), I(0));
     // A component that the scaling flushes to 0 keeps the smallest denormal of its sign: it
@@ -746,20 +769,15 @@ BATCHTEX_HOT M normalise_dirs(DirBlock& b, I& ed, I& ex, I& ey) {
         v = xsimd::select((v == F(0.0f)) & (b.d[k] != F(0.0f)), copy_sign(tiny, b.d[k]), v);
         b.d[k] = xsimd::select(valid, v, F(k == 1 ? 1.0f : 0.0f));
     }
-    auto scale_diff = [&](F* v, I& ev) {
+    auto scale_diff = [&](F* v, const F& m, I& ev) {
         // By the largest finite component (Inf and NaN stay as they are).
-        F m(0.0f);
-        for (int k = 0; k < 3; ++k) {
-            const F a = xsimd::abs(v[k]);
-            m = xsimd::max(m, xsimd::select(a < inf, a, F(0.0f)));
-        }
         const M fin = m > F(0.0f);
         ev = xsimd::select(xsimd::bool_cast(fin),
                            I(0) - exponent_of(xsimd::select(fin, m, F(1.0f))), I(0));
         for (int k = 0; k < 3; ++k) v[k] = mul_pow2(v[k], ev);
     };
-    scale_diff(b.dx, ex);
-    scale_diff(b.dy, ey);
+    scale_diff(b.dx, mdx, ex);
+    scale_diff(b.dy, mdy, ey);
     return valid;
 }
 
@@ -784,8 +802,10 @@ BATCHTEX_HOT void latlong_coords_block(DirBlock& b, bool iso, F c[6]) {
     // flush a component 2^-149 below the largest).
     F s = atan2_fast(b.d[0], -b.d[2]) * F(float(0.5 / kPi));
     I ed, ex, ey;
-    const M valid = normalise_dirs(b, ed, ex, ey);
-    const Pow2 kx = pow2_of(ed - ex), ky = pow2_of(ed - ey);
+    bool plain;
+    const M valid = normalise_dirs(b, ed, ex, ey, plain);
+    const Pow2 one{{F(1.0f), F(1.0f), F(1.0f)}};
+    const Pow2 kx = plain ? one : pow2_of(ed - ex), ky = plain ? one : pow2_of(ed - ey);
     const F x = b.d[0], y = b.d[1], z = b.d[2];
     const F rho2 = fmadd(x, x, z * z), rho = xsimd::sqrt(rho2);
     const F len2 = fmadd(y, y, rho2), len = xsimd::sqrt(len2);
@@ -848,9 +868,11 @@ BATCHTEX_HOT void cube_axes(const I& face, const F* v, F& sc, F& tc, F& ma) {
 /// else 3. kv: the differentials' derivative scales (normalise_dirs).
 BATCHTEX_HOT int cube_slots_block(DirBlock& b, I face[3], F w[3], Pow2 kv[2]) {
     I ed, ex, ey;
-    const M valid = normalise_dirs(b, ed, ex, ey);
-    kv[0] = pow2_of(ed - ex);
-    kv[1] = pow2_of(ed - ey);
+    bool plain;
+    const M valid = normalise_dirs(b, ed, ex, ey, plain);
+    const Pow2 one{{F(1.0f), F(1.0f), F(1.0f)}};
+    kv[0] = plain ? one : pow2_of(ed - ex);
+    kv[1] = plain ? one : pow2_of(ed - ey);
     const F* d = b.d;
     const F ax = xsimd::abs(d[0]), ay = xsimd::abs(d[1]), az = xsimd::abs(d[2]);
     const M on_z = (az >= ax) & (az >= ay), on_y = (!on_z) & (ay >= ax);
@@ -862,8 +884,8 @@ BATCHTEX_HOT int cube_slots_block(DirBlock& b, I face[3], F w[3], Pow2 kv[2]) {
     face[0] = xsimd::select(xsimd::bool_cast(valid),
                             axis + axis + xsimd::select(xsimd::bool_cast(pos), I(0), I(1)), none);
     const F len = norm_of<3>(d, false);
-    const F rx = mul_pow2(norm_of<3>(b.dx, false), ed - ex),
-            ry = mul_pow2(norm_of<3>(b.dy, false), ed - ey);
+    const F rx = mul_pow2(norm_of<3>(b.dx, false), kv[0]),
+            ry = mul_pow2(norm_of<3>(b.dy, false), kv[1]);
     // std::max(rx, ry) and |d| std::min(kMaxCubeBlend, kCubeBlendReach radius) with
     // radius = max(rx, ry) / |d|, NaN and all (no division: the margin compares as
     // |d| delta).
@@ -875,11 +897,11 @@ BATCHTEX_HOT int cube_slots_block(DirBlock& b, I face[3], F w[3], Pow2 kv[2]) {
     w[0] = F(1.0f);
     w[1] = w[2] = F(0.0f);
     face[1] = face[2] = none;
-    // Candidates: lanes whose second or third largest |d_a| is within the widest margin.
-    const F amid = xsimd::max(xsimd::min(ax, ay), xsimd::min(xsimd::max(ax, ay), az));
-    if (!xsimd::any(blend & (amax - amid < F(float(env::kMaxCubeBlend)) * len))) return 1;
     const F reach = F(float(env::kCubeBlendReach)) * rmax, cap = F(float(env::kMaxCubeBlend)) * len;
     const F margin = xsimd::select(reach < cap, reach, cap);  // (denormal for tiny footprints)
+    // Candidates: lanes whose second largest |d_a| is within the margin (u > 0 below).
+    const F amid = xsimd::max(xsimd::min(ax, ay), xsimd::min(xsimd::max(ax, ay), az));
+    if (!xsimd::any(blend & (amax - amid < margin))) return 1;
     F sum(1.0f);
     for (int k = 1; k < 3; ++k) {
         // Slot 1: the lowest axis that is not the primary's; slot 2: the highest.
