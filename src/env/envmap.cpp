@@ -188,7 +188,7 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     std::unique_ptr<int32_t[]> slot_face(new int32_t[3 * cn]);
     std::unique_ptr<float[]> slot_w(new float[3 * cn]), sq(new float[6 * 3 * cn]),
         cq(new float[6 * 3 * cn]);
-    std::vector<size_t> order(3 * cn);
+    std::vector<size_t> order(3 * cn), secondary;
     std::vector<float> tmp;
     for (size_t c0 = 0; c0 < n; c0 += cn) {
         const size_t m = std::min(cn, n - c0);
@@ -219,28 +219,43 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
                 }
             }
         });
+        // The slots in use: every valid request's primary (slot 0), and the few blended
+        // ones of slots 1 and 2 (found eight at a time: most groups hold none).
+        std::vector<size_t>& sec = secondary;
+        sec.clear();
+        for (size_t k = m; k < 3 * m; k += 8) {
+            const size_t e = std::min(k + 8, 3 * m);
+            bool any = false;
+            for (size_t j = k; j < e; ++j) any |= slot_face[j] != kNone;
+            if (any)
+                for (size_t j = k; j < e; ++j)
+                    if (slot_face[j] != kNone) sec.push_back(j);
+        }
         // Face counts in four interleaved histograms (one counter's chain of increments was
         // the loop's bound).
         size_t hist[4][7] = {};
-        for (size_t k = 0; k < 3 * m; ++k) ++hist[k & 3][slot_face[k]];
+        for (size_t k = 0; k < m; ++k) ++hist[k & 3][slot_face[k]];
+        for (size_t k : sec) ++hist[0][slot_face[k]];
         std::array<size_t, 7> start{};
         for (int f = 0; f < 7; ++f) start[f] = hist[0][f] + hist[1][f] + hist[2][f] + hist[3][f];
-        const size_t nslots = 3 * m - start[kNone];
+        const size_t nslots = m + sec.size() - start[kNone];
         size_t acc = 0;
         for (int f = 0; f < 7; ++f) {
             const size_t c = start[f];
             start[f] = acc;
             acc += c;
         }
-        // Within a face, the slots of the four histograms' streams (k mod 4) one after the
-        // other: four independent chains of positions (any fixed order will do).
+        // Within a face, the primaries of the four histograms' streams (k mod 4) one after
+        // the other, then the blended slots: four independent chains of positions (any
+        // fixed order will do).
         size_t pos[4][7];
         for (int f = 0; f < 7; ++f) {
             size_t p = start[f];
             for (int h = 0; h < 4; ++h) pos[h][f] = p, p += hist[h][f];
         }
-        for (size_t k = 0; k < 3 * m; ++k)
+        for (size_t k = 0; k < m; ++k)
             if (slot_face[k] != kNone) order[pos[k & 3][slot_face[k]]++] = k;
+        for (size_t k : sec) order[pos[0][slot_face[k]]++] = k;
         // Pass 2: the footprints in face order.
         float* cs = cq.get();
         for (size_t k = 0; k < nslots; ++k) {
