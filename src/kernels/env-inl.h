@@ -822,27 +822,36 @@ BATCHTEX_HOT void latlong_coords_block(DirBlock& b, bool iso, F c[6]) {
     const F inv_rho = F(1.0f) / rho, inv_len = F(1.0f) / len;
     const F ks = (iso ? rho * inv_len : F(1.0f)) * (inv_rho * inv_rho) * F(float(0.5 / kPi));
     const F kt = inv_len * inv_len * F(float(1 / kPi));
+    // (A plain block has nothing to rescale.)
+    auto rescale = [&](const F& v, const Pow2& kv) { return plain ? v : mul_pow2(v, kv); };
     auto ds = [&](const F* v, const Pow2& kv) {
-        return clamp_ds(mul_pow2(fmadd(x, v[2], -(z * v[0])) * ks, kv));
+        return clamp_ds(rescale(fmadd(x, v[2], -(z * v[0])) * ks, kv));
     };
     auto dt = [&](const F* v, const Pow2& kv) {
-        return mul_pow2(fmadd(y * fmadd(x, v[0], z * v[2]), inv_rho, -(rho * v[1])) * kt, kv);
+        return rescale(fmadd(y * fmadd(x, v[0], z * v[2]), inv_rho, -(rho * v[1])) * kt, kv);
     };
-    // On the axis: every azimuth; the polar extent is the differential's length off it.
-    const F kp = inv_len * F(float(1 / kPi));
-    auto polar = [&](const F* v, const Pow2& kv) {
-        const F xz[2] = {v[0], v[2]};
-        return mul_pow2(norm_of<2>(xz, true) * kp, kv);
-    };
-    const F px = polar(b.dx, kx), py = polar(b.dy, ky);
-    const F pole_dsdx = iso ? F(0.0f) : xsimd::select(px > F(0.0f), lim, F(0.0f));
     const F zero(0.0f), nan(NAN);
     c[0] = xsimd::select(valid, s, nan);
     c[1] = xsimd::select(valid, t, nan);
-    c[2] = xsimd::select(valid, xsimd::select(pole, pole_dsdx, ds(b.dx, kx)), zero);
-    c[3] = xsimd::select(valid, xsimd::select(pole, px, dt(b.dx, kx)), zero);
-    c[4] = xsimd::select(valid, xsimd::select(pole, zero, ds(b.dy, ky)), zero);
-    c[5] = xsimd::select(valid, xsimd::select(pole, py, dt(b.dy, ky)), zero);
+    c[2] = xsimd::select(valid, ds(b.dx, kx), zero);
+    c[3] = xsimd::select(valid, dt(b.dx, kx), zero);
+    c[4] = xsimd::select(valid, ds(b.dy, ky), zero);
+    c[5] = xsimd::select(valid, dt(b.dy, ky), zero);
+    // On the axis (rare: only blocks with such a lane): every azimuth; the polar extent is
+    // the differential's length off it.
+    const M on_axis = pole & valid;
+    if (!xsimd::any(on_axis)) return;
+    const F kp = inv_len * F(float(1 / kPi));
+    auto polar = [&](const F* v, const Pow2& kv) {
+        const F xz[2] = {v[0], v[2]};
+        return rescale(norm_of<2>(xz, true) * kp, kv);
+    };
+    const F px = polar(b.dx, kx), py = polar(b.dy, ky);
+    const F pole_dsdx = iso ? F(0.0f) : xsimd::select(px > F(0.0f), lim, F(0.0f));
+    c[2] = xsimd::select(on_axis, pole_dsdx, c[2]);
+    c[3] = xsimd::select(on_axis, px, c[3]);
+    c[4] = xsimd::select(on_axis, zero, c[4]);
+    c[5] = xsimd::select(on_axis, py, c[5]);
 }
 
 /// Face coordinates (sc, tc, ma) of a vector on per-lane faces (direction.h's table; linear,
