@@ -7,6 +7,8 @@
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
-constexpr EnvKernels env_kernels{&sample_range, &pdf_range, &sincos_range, &atan2_range, W};
+constexpr EnvKernels env_kernels{
+    &sample_range,         &pdf_range,       &sincos_range, &atan2_range, W, &sample_cdf_range,
+    &latlong_coords_range, &cube_slots_range};
 
 }  // namespace batchtex::detail::BATCHTEX_ISA_NS
