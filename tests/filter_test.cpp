@@ -121,7 +121,8 @@ TEST_CASE("filters: magnified requests reduce to bilinear on level 0" *
         TextureOpt bil = opt_for(Filter::Bilinear, Wrap::Mirror);
         bil.mipmap = false;
         const auto expect = test::sample1(tex, bil, s, t, 0, 0, 0, 0);
-        for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::Bilinear}) {
+        // (Not aniso: it blurs a magnified footprint as the truth does, see below.)
+        for (Filter f : {Filter::Trilinear, Filter::Bilinear}) {
             const std::string fname = filter_name(f);
             INFO(fname);
             const auto r = test::sample1(tex, opt_for(f, Wrap::Mirror), s, t, fp.dsdx, fp.dtdx,
@@ -131,9 +132,13 @@ TEST_CASE("filters: magnified requests reduce to bilinear on level 0" *
     }
 }
 
-TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe" *
+TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe, widened by a texel" *
           doctest::test_suite("isa")) {
-    const MipPyramid tex(test::random_image(64, 64, 3, 21));
+    // An isotropic footprint of k texels has no line: one trilinear probe whose texel size
+    // is sqrt(k^2 + 1) level-0 texels (its blur, 4^lod / 4 - 1/12 texel^2, is then the
+    // truth's k^2 / 4 + 1/6), magnified footprints included.
+    const int n = 64;
+    const MipPyramid tex(test::random_image(n, n, 3, 21));
     test::Rng rng(2);
     for (int it = 0; it < 200; ++it) {
         const float s = float(rng.uniform()), t = float(rng.uniform());
@@ -141,8 +146,9 @@ TEST_CASE("filters: aniso of an isotropic footprint is one trilinear probe" *
         const auto a = test::sample1(tex, opt_for(Filter::Aniso, Wrap::Periodic), s, t, k, 0, 0, k);
         TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
         tri.norm = LevelNorm::Svd;
-        const auto b = test::sample1(tex, tri, s, t, k, 0, 0, k);
-        for (int c = 0; c < 3; ++c) REQUIRE(a[c] == doctest::Approx(b[c]).epsilon(1e-6));
+        const float kw = float(std::sqrt(double(k) * n * k * n + 1) / n);
+        const auto b = test::sample1(tex, tri, s, t, kw, 0, 0, kw);
+        for (int c = 0; c < 3; ++c) REQUIRE(a[c] == doctest::Approx(b[c]).epsilon(1e-5));
     }
 }
 
@@ -425,10 +431,14 @@ TEST_CASE("filters: a footprint of one real texel of level l takes level l alone
                         CHECK(run_batch(tex, tri, b, isa)[0] ==
                               doctest::Approx(expect[0]).epsilon(1e-5));
                     }
-                    // aniso of an isotropic footprint is one probe at the centre.
+                    // aniso of an isotropic footprint is one probe at the centre, its size
+                    // the footprint widened by a level-0 texel: sqrt(T^2 - 1) texels give
+                    // one real texel T.
                     if (square) {
+                        const double tw = texel_size(w);
+                        const float d = float(std::sqrt(tw * tw - 1) / w);
                         Batch b;
-                        b.add(s, t, dsdx, 0, 0, dtdy);
+                        b.add(s, t, d, 0, 0, d);
                         CHECK(run_batch(tex, opt_for(Filter::Aniso, Wrap::Periodic), b, isa)[0] ==
                               doctest::Approx(expect[0]).epsilon(1e-5));
                     }
@@ -467,16 +477,18 @@ TEST_CASE("filters: the blend toward a level follows the real texel sizes (255^2
     const MipPyramid tex = indicator_pyramid(n, n, 7);
     REQUIRE(tex.nlevels() == 8);
     const double t6 = double(n) / tex.width(6), t7 = double(n) / tex.width(7);
-    const double expect = std::log(100.0 / t6) / std::log(t7 / t6);
+    // (Aniso's probe is the footprint widened by a level-0 texel: sqrt(100^2 + 1).)
+    auto weight = [&](double size) { return std::log(size / t6) / std::log(t7 / t6); };
     const float d = 100.0f / n;
     for (Isa isa : supported_isas())
         for (Filter f : {Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
             const std::string iname = isa_name(isa), fname = filter_name(f);
             INFO(iname << " " << fname);
+            const double expect = weight(f == Filter::Aniso ? std::sqrt(100.0 * 100.0 + 1) : 100.0);
             Batch b;
             b.add(0.3f, 0.6f, d, 0, 0, d);
             CHECK(run_batch(tex, opt_for(f, Wrap::Periodic), b, isa)[0] ==
-                  doctest::Approx(expect).epsilon(1e-4));
+                  doctest::Approx(expect).epsilon(1e-5));
         }
 }
 
@@ -564,7 +576,8 @@ TEST_CASE("filters: on white noise aniso is close to the Gaussian truth at every
     // by a Gaussian of covariance 0.25 J J^T (sigma 0.5 px) plus the bilinear tent's 1/6
     // texel^2. Footprints 16 x 2 texels at random angles. White noise has as much power at
     // the probe level's Nyquist limit as anywhere: probes two texels apart let it through
-    // (aniso's RMSE was 0.99x trilinear's); one texel apart they remove it (0.57x).
+    // (aniso's RMSE was 0.99x trilinear's); one texel apart they remove it (0.57x); with
+    // the probes widened by a level-0 texel and the line's spread the truth's, 0.45x.
     const int n = 128;
     const MipPyramid tex(test::random_image(n, n, 1, 91));
     const ImageView l0 = tex.level(0);
@@ -609,6 +622,60 @@ TEST_CASE("filters: on white noise aniso is close to the Gaussian truth at every
         const double rmse = std::sqrt(err_aniso[k] / count);
         CAPTURE(rmse);
         CAPTURE(rmse_tri);
-        CHECK(rmse < 0.7 * rmse_tri);
+        CHECK(rmse < 0.52 * rmse_tri);
+    }
+}
+
+TEST_CASE("filters: aniso blurs magnified and nearly isotropic footprints as the truth does") {
+    // The truth of a request: level 0's bilinear reconstruction under the Gaussian pixel
+    // filter (sigma 0.5 px), integrated on a grid of pixel offsets. Footprints of 0.3 to 3
+    // texels, eccentricity up to 4, at random angles, on white noise. One trilinear probe
+    // (aniso's isotropic case before its probes were widened by a level-0 texel) or one
+    // bilinear one (its magnified case) keeps what the truth blurs away. Here aniso's RMSE
+    // is 0.37x trilinear's.
+    const int n = 64;
+    const MipPyramid tex(test::random_image(n, n, 1, 93));
+    test::Rng rng(29);
+    const TextureOpt tri = opt_for(Filter::Trilinear, Wrap::Periodic);
+    const TextureOpt an = opt_for(Filter::Aniso, Wrap::Periodic);
+    const TextureOpt bil = opt_for(Filter::Bilinear, Wrap::Periodic);
+    std::vector<Isa> isas = supported_isas();
+    std::vector<double> err_aniso(isas.size(), 0.0);
+    double err_tri = 0;
+    const int count = 100, grid = 13;  // grid x grid offsets over +-3 sigma
+    for (int it = 0; it < count; ++it) {
+        const double major = rng.log_uniform(0.3, 3.0), minor = major / rng.uniform(1.0, 4.0);
+        const double a = rng.uniform(0, 6.283185307), c = std::cos(a), sn = std::sin(a);
+        const double ux = major * c, vx = major * sn, uy = -minor * sn, vy = minor * c;
+        const float s = float(rng.uniform()), t = float(rng.uniform());
+        double acc = 0, wsum = 0;
+        for (int i = 0; i < grid; ++i)
+            for (int j = 0; j < grid; ++j) {
+                const double px = 1.5 * (2.0 * i / (grid - 1) - 1),
+                             py = 1.5 * (2.0 * j / (grid - 1) - 1);
+                const double w = std::exp(-2.0 * (px * px + py * py));
+                float v[1];
+                reference::bilinear_at(tex, 0, float(s + (ux * px + uy * py) / n),
+                                       float(t + (vx * px + vy * py) / n), bil, v);
+                acc += w * v[0];
+                wsum += w;
+            }
+        const double truth = acc / wsum;
+        const float d[4] = {float(ux / n), float(vx / n), float(uy / n), float(vy / n)};
+        const double e = sample_on(Isa::Scalar, tex, tri, s, t, d[0], d[1], d[2], d[3]) - truth;
+        err_tri += e * e;
+        for (size_t k = 0; k < isas.size(); ++k) {
+            const double ea = sample_on(isas[k], tex, an, s, t, d[0], d[1], d[2], d[3]) - truth;
+            err_aniso[k] += ea * ea;
+        }
+    }
+    const double rmse_tri = std::sqrt(err_tri / count);
+    for (size_t k = 0; k < isas.size(); ++k) {
+        const std::string iname = isa_name(isas[k]);
+        INFO(iname);
+        const double rmse = std::sqrt(err_aniso[k] / count);
+        CAPTURE(rmse);
+        CAPTURE(rmse_tri);
+        CHECK(rmse < 0.6 * rmse_tri);
     }
 }

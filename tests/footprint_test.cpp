@@ -2,6 +2,7 @@
 
 #include <doctest/doctest.h>
 
+#include "base/footprint_math.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -94,4 +95,26 @@ TEST_CASE("footprint: degenerate Jacobians give finite ellipses") {
     CHECK(std::isfinite(e.minor));
     CHECK(std::isfinite(level_of_detail(huge, LevelNorm::Rms, 0)));
     CHECK(std::isfinite(level_of_detail(Jacobian{}, LevelNorm::Det, 0)));
+}
+
+TEST_CASE("footprint: aniso's probe walk gives exp(-8 x^2) and a line no longer than counted") {
+    // Weights by their ratios stay within 2.1e-4 of the Gaussian for every count, and the
+    // table's 1 / std_n never exceeds its limit 1 / kAnisoLineStd: a line sd * table[n]
+    // long keeps the probes at most as far apart as aniso_plan counted them.
+    const fpm::AnisoLineTable& t = fpm::aniso_line_table();
+    CHECK(t.inv_std[0] == 0.0f);
+    CHECK(t.inv_std[1] == 0.0f);
+    CHECK(t.inv_std[2] == doctest::Approx(4.0).epsilon(1e-4));
+    for (int n = 1; n <= fpm::kAnisoProbeLimit; ++n) {
+        CAPTURE(n);
+        fpm::AnisoWalk<float> w = fpm::aniso_walk(float(n), t.w0[n], t.r0[n], t.q[n]);
+        for (int i = 0; i < n; ++i, w.step()) {
+            const double x = (i + 0.5) / n - 0.5;
+            REQUIRE(w.x == doctest::Approx(x).epsilon(1e-5));
+            REQUIRE(std::abs(w.w / std::exp(-8.0 * double(w.x) * w.x) - 1) < 2.1e-4);
+        }
+        if (n >= 2) {
+            REQUIRE(t.inv_std[n] <= 1.0f / fpm::kAnisoLineStd);
+        }
+    }
 }

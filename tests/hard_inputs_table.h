@@ -185,8 +185,13 @@ constexpr Req kNormal{0.3f, 0.6f, 0.03f, 0.01f, -0.01f, 0.04f};  // ~2 texels, 1
 inline Outcome mean_or_black(Wrap w) {
     return {w == Wrap::Black ? Expect::InRange0 : Expect::Mean};
 }
-inline Outcome texel_or_ewa(Filter f, int level) {
-    return f == Filter::EWA ? Outcome{Expect::InRange} : Outcome{Expect::Texel, {}, level};
+/// The texel under a texel-centre request with a one-texel footprint, except for the
+/// filters that blur it as the truth does: ewa (in range) and aniso (in range; with black
+/// wrap, in [0, max]: its blend toward the next level sees past the edge).
+inline Outcome texel_or_blur(Filter f, Wrap w, int level) {
+    if (f == Filter::EWA) return {Expect::InRange};
+    if (f == Filter::Aniso) return {w == Wrap::Black ? Expect::InRange0 : Expect::InRange};
+    return {Expect::Texel, {}, level};
 }
 /// A coordinate far outside [0, 1]: periodic and mirror reduce it exactly (to `reduced`),
 /// clamp clamps it to [-2, 3] (`clamped`), black sees nothing.
@@ -307,10 +312,10 @@ inline const std::vector<Row>& rows() {
      "periodic, mirror: as s, t = 0; clamp: as (-2, 3); black: 0", 2.0f},
     // Texel centres, level boundaries, odd-sized levels
     {"texel_centre", "texel (13, 29)'s centre on level 0, footprint exactly 1 texel", Tex::Random, {13, 29, X, 0, 0, 0},
-     BATCHTEX_EXPECT(return texel_or_ewa(f, 0)), "that texel (ewa: finite, in range)", 2.0f},
+     BATCHTEX_EXPECT(return texel_or_blur(f, w, 0)), "that texel (ewa, aniso: finite, in range; aniso with black: in [0, max])", 2.0f},
     {"texel_centre_level2", "texel (5, 7)'s centre on level 2, footprint exactly 4 texels (lod 2: a level boundary)",
      Tex::Random, {5, 7, X, 2, 0, 0},
-     BATCHTEX_EXPECT(return texel_or_ewa(f, 2)), "that texel of level 2 (ewa: finite, in range)", 2.0f},
+     BATCHTEX_EXPECT(return texel_or_blur(f, w, 2)), "that texel of level 2 (ewa, aniso: finite, in range; aniso with black: in [0, max])", 2.0f},
     {"lod_rounding_boundary", "footprint 2^1.5 texels (point, bilinear, bicubic round lod here)", Tex::Random,
      {0.3f, 0.6f, 0.04419417f, 0, 0, 0.05892557f},
      BATCHTEX_EXPECT(return {Expect::InRange}), "finite, in range, the same level on every path", 2.0f},
@@ -320,11 +325,11 @@ inline const std::vector<Row>& rows() {
     {"lod_past_top", "footprint 4x the texture: lod past the last level", Tex::Random, {0.3f, 0.6f, 4.0f, 0, 0, 4.0f},
      BATCHTEX_EXPECT(return mean_or_black(w)), "the texture's mean (black: finite, in [0, max])", 3.0f},
     {"odd_last_texel_l0", "the last texel (74, 36) of the odd 75x37 level 0", Tex::Odd, {-1, -1, X, 0, 0, 0},
-     BATCHTEX_EXPECT(return texel_or_ewa(f, 0)), "that texel (ewa: finite, in range)", 2.0f},
+     BATCHTEX_EXPECT(return texel_or_blur(f, w, 0)), "that texel (ewa, aniso: finite, in range; aniso with black: in [0, max])", 2.0f},
     {"odd_last_texel_l1", "the last texel (36, 17) of level 1 (37x18)", Tex::Odd, {-1, -1, X, 1, 0, 0},
-     BATCHTEX_EXPECT(return texel_or_ewa(f, 1)), "that texel of level 1 (ewa: finite, in range)", 2.0f},
+     BATCHTEX_EXPECT(return texel_or_blur(f, w, 1)), "that texel of level 1 (ewa, aniso: finite, in range; aniso with black: in [0, max])", 2.0f},
     {"odd_last_texel_l3", "the last texel (8, 3) of level 3 (9x4)", Tex::Odd, {-1, -1, X, 3, 0, 0},
-     BATCHTEX_EXPECT(return texel_or_ewa(f, 3)), "that texel of level 3 (ewa: finite, in range)", 2.0f},
+     BATCHTEX_EXPECT(return texel_or_blur(f, w, 3)), "that texel of level 3 (ewa, aniso: finite, in range; aniso with black: in [0, max])", 2.0f},
     {"odd_edge_s1", "s = 1, t = 1 exactly on the odd texture", Tex::Odd, {1.0f, 1.0f, 0.01f, 0, 0, 0.02f},
      BATCHTEX_EXPECT(return {w == Wrap::Black ? Expect::InRange0 : Expect::InRange}), "finite, in range (black: in [0, max])", 2.0f},
     // Degenerate textures
@@ -344,9 +349,9 @@ inline const std::vector<Row>& rows() {
     {"column_huge", "footprint 1e30", Tex::Column, {0.3f, 0.6f, 1e30f, 0, 0, 1e30f},
      BATCHTEX_EXPECT(return mean_or_black(w)), "the texture's mean (black: in [0, max])", 5.5f},
     {"column_last_texel", "the last texel (0, 22)", Tex::Column, {-1, -1, X, 0, 0, 0},
-     BATCHTEX_EXPECT(return f != Filter::EWA ? Outcome{Expect::Texel}
+     BATCHTEX_EXPECT(return f != Filter::EWA && f != Filter::Aniso ? Outcome{Expect::Texel}
                            : w == Wrap::Black ? Outcome{Expect::InRange0} : Outcome{Expect::InRange}),
-     "that texel (ewa: in range; with black, in [0, max])", 2.0f},
+     "that texel (ewa, aniso: in range; with black, in [0, max])", 2.0f},
     {"row_normal", "a normal request", Tex::Row, kNormal,
      BATCHTEX_EXPECT(return {w == Wrap::Black ? Expect::InRange0 : Expect::InRange}), "finite, in range (black: in [0, max])", 2.0f},
     {"row_t_shift", "t moved by 0.37 (across the axis of size 1)", Tex::Row, {0.3f, 0.97f, 0.03f, 0.01f, -0.01f, 0.04f},
@@ -367,8 +372,8 @@ inline const std::vector<Row>& rows() {
      BATCHTEX_EXPECT(return {Expect::NaN}), "NaN (it has weight)", 2.0f},
     {"nan_texel_next", "the centre of the NaN texel's neighbour (41, 30), footprint 1 texel", Tex::NaNTexel,
      {kBadX + 1, kBadY, X, 0, 0, 0},
-     BATCHTEX_EXPECT(return f == Filter::EWA ? Outcome{Expect::NaN} : Outcome{Expect::SameClean}),
-     "the same as without it: its weight is 0 (ewa: NaN, its 0.5-texel Gaussian reaches it)", 2.0f},
+     BATCHTEX_EXPECT(return f == Filter::EWA || f == Filter::Aniso ? Outcome{Expect::NaN} : Outcome{Expect::SameClean}),
+     "the same as without it: its weight is 0 (ewa: NaN, its 0.5-texel Gaussian reaches it; aniso: NaN, the level-1 texel it blends in holds it)", 2.0f},
     {"nan_texel_huge", "footprint 1e30 on it", Tex::NaNTexel, {0.3f, 0.6f, 1e30f, 0, 0, 1e30f},
      BATCHTEX_EXPECT(return f == Filter::Aniso && w == Wrap::Black ? Outcome{Expect::Zero} : Outcome{Expect::NaN}),
      "NaN, the mean is NaN (aniso with black: 0, its probes all land outside the texture)", 6.5f},
@@ -381,8 +386,8 @@ inline const std::vector<Row>& rows() {
      BATCHTEX_EXPECT(return {Expect::Inf}), "+Inf", 2.0f},
     {"inf_texel_next", "the centre of the +Inf texel's neighbour (41, 30), footprint 1 texel", Tex::InfTexel,
      {kBadX + 1, kBadY, X, 0, 0, 0},
-     BATCHTEX_EXPECT(return f == Filter::EWA ? Outcome{Expect::Inf} : Outcome{Expect::SameClean}),
-     "the same as without it: its weight is 0, never 0 x Inf (ewa: +Inf)", 2.0f},
+     BATCHTEX_EXPECT(return f == Filter::EWA || f == Filter::Aniso ? Outcome{Expect::Inf} : Outcome{Expect::SameClean}),
+     "the same as without it: its weight is 0, never 0 x Inf (ewa, aniso: +Inf, as for NaN)", 2.0f},
     };
     return table;
 }

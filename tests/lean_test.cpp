@@ -160,7 +160,15 @@ TEST_CASE("lean level 0 reproduces the unfiltered normal") {
                 float ref[5];
                 const float* t = n.texel(tx[i], ty[i]);
                 lean_lobe_of_normal(t[0], t[1], t[2], s0, ref);
-                for (int c = 0; c < 5; ++c) CHECK(lobes.channel(c)[i] == ref[c]);
+                // Aniso blurs even a 0.003-texel footprint as the truth does, by blending
+                // level 1 in with weight log2(sqrt(1 + minor^2)), about 7e-6 here: the
+                // second moments grow by about 3e-4 of the base variance.
+                for (int c = 0; c < 5; ++c) {
+                    if (f == Filter::Aniso)
+                        CHECK(lobes.channel(c)[i] == doctest::Approx(ref[c]).epsilon(1e-3));
+                    else
+                        CHECK(lobes.channel(c)[i] == ref[c]);
+                }
             }
             // The lobe's NDF peaks at the normal's own half vector.
             for (size_t i = 0; i < r.s.size(); ++i) {
@@ -175,7 +183,8 @@ TEST_CASE("lean level 0 reproduces the unfiltered normal") {
                 lean_ndf(one.view(), {hx + 1, hy + 1, hz + 1, 1}, &d_off, isa);
                 // Peak value: 1 / (2 pi s0) / cos^4 of the normal.
                 const double cos4 = std::pow(double(t[2]), 4);
-                CHECK(d_peak == doctest::Approx(1 / (2 * kPiD * s0) / cos4).epsilon(1e-5));
+                CHECK(d_peak == doctest::Approx(1 / (2 * kPiD * s0) / cos4)
+                                    .epsilon(f == Filter::Aniso ? 1e-3 : 1e-5));
                 // P22 = D cos^4 peaks at the normal's slope (D itself leans outward by 1/cos^4).
                 auto c4 = [](float x, float y, float z) {
                     return std::pow(z * z / (x * x + y * y + z * z), 2.0f);

@@ -42,11 +42,11 @@ struct TextureOpt {
     /// "auto": route each request to the cheapest filter that meets `filter`'s quality.
     /// With lod_bias <= 0, a request whose footprint's major semi-axis (the largest
     /// singular value of its Jacobian in level-0 texels, whatever `norm` is) is at most 1
-    /// texel under trilinear or aniso, or at most 0.5 texel (magnified 2x or more) under
-    /// ewa, takes bilinear on level 0: the same result for trilinear and aniso, and for
-    /// ewa bilinear instead of EWA's 0.5-texel reconstruction Gaussian. Requests with a
-    /// larger footprint, any request of point, bilinear or bicubic, and every request when
-    /// lod_bias > 0 run `filter` unchanged.
+    /// texel under trilinear, or at most 0.5 texel (magnified 2x or more) under ewa, takes
+    /// bilinear on level 0: the same result for trilinear, and for ewa bilinear instead of
+    /// EWA's 0.5-texel reconstruction Gaussian. Requests with a larger footprint, every
+    /// request of point, bilinear, bicubic and aniso (which blurs magnified footprints as
+    /// the truth does), and every request when lod_bias > 0 run `filter` unchanged.
     bool auto_filter = false;
 };
 

@@ -159,52 +159,138 @@ void split_level(T lod, int nlevels, T& level, T& frac) {
     frac = c - level;
 }
 
-/// Aniso's probe span along the major axis, in pixel steps, for a footprint much longer
-/// than a probe texel: +-2 sigma of the sigma = 0.5 px Gaussian pixel filter.
-constexpr float kAnisoSpan = 2.0f;
+/// Aniso's probes weigh exp(-kAnisoWeightExp x^2) at x in (-1/2, 1/2) along their line: a
+/// Gaussian of sigma 1/4 of the line, cut at +-2 sigma.
+constexpr float kAnisoWeightExp = 8.0f;
 
-/// Aniso's largest probe count for a max anisotropy: kAnisoSpan probes per unit of it, so
-/// a footprint at the eccentricity cap gets probes one texel apart at lod_bias = 0.
+/// The standard deviation of x under that weight over the whole interval (the limit of
+/// many probes), as a fraction of the line's length.
+constexpr float kAnisoLineStd = 0.21990642f;
+
+/// Aniso's largest probe count for a max anisotropy: two per unit of it.
 inline float aniso_max_probes(float max_aniso) {
-    return kAnisoSpan * std::floor(max_aniso);
+    return 2.0f * std::floor(max_aniso);
 }
 
-/// The texel size of aniso's probes: the minor axis (after the eccentricity cap) times
-/// 2^bias, raised where the major axis would need more than aniso_max_probes probes one
-/// such texel apart.
+/// The most probes any option allows (max anisotropy kMaxAnisotropy = 64).
+constexpr int kAnisoProbeLimit = 128;
+
+/// Aniso's probe walk along its line, the same float operations on every path: positions
+/// x_0 = dx / 2 - 1/2, x_{i+1} = x_i + dx (dx = 1 / n) and weights exp(-8 x_i^2) by their
+/// exact ratios, w_{i+1} = w_i r_i, r_{i+1} = r_i q (r_i = exp(-8 dx (2 x_i + dx)),
+/// q = exp(-16 dx^2)): two multiplies a probe instead of an exp. The seeds w_0, r_0, q come
+/// from a table (exp in double, rounded); float rounding keeps every weight within 2.1e-4
+/// relative of exp(-8 x^2) for n <= kAnisoProbeLimit.
 template <class T>
-T aniso_probe_size(const Ellipse<T>& e, float max_aniso, float exp2_bias) {
+struct AnisoWalk {
+    T x, dx, w, r, q;
+    void step() {
+        x = x + dx;
+        w = w * r;
+        r = r * q;
+    }
+};
+
+/// Per probe count n = 0 .. kAnisoProbeLimit: the walk's seeds, and 1 / the standard
+/// deviation of the walk's n positions under its weights (0 for n < 2: a single probe has
+/// no line). That rises toward 1 / kAnisoLineStd = 4.547 (n = 2: 4, n = 3: 4.466), so a
+/// line of sd times it is never longer than the one aniso_plan counted its probes for.
+struct AnisoLineTable {
+    float inv_std[kAnisoProbeLimit + 1], w0[kAnisoProbeLimit + 1], r0[kAnisoProbeLimit + 1],
+        q[kAnisoProbeLimit + 1];
+};
+
+/// The walk's start for n probes (n >= 1), seeds looked up by the caller.
+template <class T>
+AnisoWalk<T> aniso_walk(T n, T w0, T r0, T q) {
+    const T dx = T(1.0f) / n;
+    return {T(0.5f) * dx - T(0.5f), dx, w0, r0, q};
+}
+
+inline const AnisoLineTable& aniso_line_table() {
+    struct Builder {
+        AnisoLineTable t;
+        Builder() {
+            const double k = kAnisoWeightExp;
+            for (int n = 0; n <= kAnisoProbeLimit; ++n) {
+                const float fn = float(std::max(n, 1));
+                const float dx = 1.0f / fn, x0 = 0.5f * dx - 0.5f;
+                t.w0[n] = float(std::exp(-k * double(x0) * x0));
+                t.r0[n] = float(std::exp(-k * double(dx) * (2.0 * x0 + dx)));
+                t.q[n] = float(std::exp(-2.0 * k * double(dx) * dx));
+                // The spread of the positions and weights the walk itself gives.
+                AnisoWalk<float> wk = aniso_walk(fn, t.w0[n], t.r0[n], t.q[n]);
+                double sw = 0, sxx = 0;
+                for (int i = 0; i < n; ++i, wk.step())
+                    sw += wk.w, sxx += double(wk.w) * wk.x * wk.x;
+                t.inv_std[n] = n < 2 ? 0.0f : float(1.0 / std::sqrt(sxx / sw));
+            }
+        }
+    };
+    static const Builder b;
+    return b.t;
+}
+
+/// The minor semi-axis after the eccentricity cap (major / max_aniso).
+template <class T>
+T aniso_minor(const Ellipse<T>& e, float max_aniso) {
+    return max(max(e.minor, e.major / T(max_aniso)), T(kMinFootprint));
+}
+
+/// The standard deviation, in the ellipse's texels, that aniso's probe line adds along the
+/// major axis: 0.5 sqrt(major^2 - minor^2) (after the cap). Each probe blurs like the
+/// minor axis in every direction, so the line adds what the major axis has beyond it, and
+/// probes and line together have the truth's covariance 0.25 J J^T.
+template <class T>
+T aniso_line_sd(const Ellipse<T>& e, float max_aniso) {
+    const T minor = min(aniso_minor(e, max_aniso), e.major);
+    return T(0.5f) * sqrt((e.major - minor) * (e.major + minor));
+}
+
+/// The texel size of aniso's probes, in the ellipse's texels: the minor axis widened by
+/// one level-0 texel in quadrature, times 2^bias, raised where the line would need more
+/// than aniso_max_probes probes one such texel apart. tent2 is one level-0 texel squared
+/// along the minor axis in the ellipse's texels (1 for level-0 texels).
+// Why the extra texel: a trilinear probe on level l (box prefilter of 2^l texels, then a
+// tent) blurs by a variance of 4^l / 4 - 1/12 texel^2 per axis, the truth (the footprint's
+// 0.25 minor^2 on top of level 0's bilinear tent, 1/6) by 0.25 minor^2 + 1/6: equal for
+// 4^l = minor^2 + 1.
+template <class T>
+T aniso_probe_size(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2) {
     const float nmax = aniso_max_probes(max_aniso);
-    const T minor = max(max(e.minor, e.major / T(max_aniso)), T(kMinFootprint));
-    return max(minor * T(exp2_bias), e.major * T(kAnisoSpan / nmax));
+    const T minor = aniso_minor(e, max_aniso);
+    const T widened = sqrt(minor * minor + tent2);
+    return max(widened * T(exp2_bias),
+               aniso_line_sd(e, max_aniso) * T(1.0f / (kAnisoLineStd * nmax)));
+}
+
+/// tent2 of aniso_probe_size for an ellipse of a Jacobian whose s and t axes were scaled
+/// by ks and kt: the variance along the minor axis (-dv, du) of the scaled unit tent.
+template <class T>
+T aniso_tent2(const Ellipse<T>& e, T ks, T kt) {
+    return (ks * ks) * (e.dv * e.dv) + (kt * kt) * (e.du * e.du);
 }
 
 /// Aniso's level of detail before clamping to the pyramid (aniso_plan's lod, bit for bit).
 template <class T>
-T aniso_lod(const Ellipse<T>& e, float max_aniso, float exp2_bias) {
-    return log2_pos(aniso_probe_size(e, max_aniso, exp2_bias));
+T aniso_lod(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2) {
+    return log2_pos(aniso_probe_size(e, max_aniso, exp2_bias, tent2));
 }
 
-/// Aniso decisions (see src/reference/aniso.cpp): the probes' level of detail, their count
-/// and their span along the major axis in pixel steps. exp2_bias = 2^bias, computed once per
-/// batch.
-// The probes' texel size is the minor axis under the bias, raised where even the largest
-// count could not keep the probes one texel apart (a negative bias sharpens only that far).
-// The span: a trilinear probe blurs by 0.5 of its texel (box prefilter and tent), which along
-// the major axis is 0.5 / cover px; the probes add the rest of the 0.5 px Gaussian,
-// sigma = 0.5 sqrt(1 - 1 / cover^2) px, over +-2 sigma. So an isotropic footprint is one
-// probe (trilinear), and n = ceil(span * cover) keeps neighbours at most one texel apart.
+/// Aniso's probe counts (see src/reference/aniso.cpp) for the ellipse in the chosen level's
+/// texels, 1 .. aniso_max_probes each: on that level (lower) at most one probe texel
+/// apart along the line of aniso_line_sd (whose length is its sd over kAnisoLineStd),
+/// and on the next level (upper) at most one of its texels apart, next_texel (2^(level + 1)
+/// in those units), never more than on the lower level.
 template <class T>
-void aniso_plan(const Ellipse<T>& e, float max_aniso, float exp2_bias, int nlevels, T& lod,
-                T& nprobes, T& span) {
+void aniso_plan(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2, int nlevels,
+                T next_texel, T& lower, T& upper) {
     const float nmax = aniso_max_probes(max_aniso);
-    const T size = aniso_probe_size(e, max_aniso, exp2_bias);
-    lod = min(max(log2_pos(size), T(0.0f)), T(float(nlevels - 1)));
+    const T size = aniso_probe_size(e, max_aniso, exp2_bias, tent2);
     const T texel = min(max(size, T(1.0f)), T(std::ldexp(1.0f, nlevels - 1)));
-    const T cover = e.major / texel;
-    // 1 / cover^2 is +Inf for cover = 0 (a zero footprint): span 0, one probe.
-    span = T(kAnisoSpan) * sqrt(max(T(1.0f) - T(1.0f) / (cover * cover), T(0.0f)));
-    nprobes = min(max(ceil(span * cover * T(1.0f - 1e-5f)), T(1.0f)), T(nmax));
+    const T length = aniso_line_sd(e, max_aniso) * T(1.0f / kAnisoLineStd);
+    lower = min(max(ceil(length / texel * T(1.0f - 1e-5f)), T(1.0f)), T(nmax));
+    upper = min(max(ceil(length / max(texel, next_texel) * T(1.0f - 1e-5f)), T(1.0f)), lower);
 }
 
 /// ewa's level of detail: that of the minor semi-axis after the eccentricity cap (as

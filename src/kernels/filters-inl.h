@@ -83,6 +83,23 @@ BATCHTEX_HOT PairAcc zero_pairs() {
     return p;
 }
 
+/// acc += (wc * tc, wd * td), texels and weights in pair layout, each where its weight != 0.
+BATCHTEX_HOT void add_pair_layout(const F tc[4], const F td[4], const F& wc, const F& wd,
+                                  PairAcc& acc) {
+    const M uc = wc != F(0.0f), ud = wd != F(0.0f);
+    if (xsimd::all(uc & ud)) {  // the same bits without the selects
+        BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
+            acc.c[k] = fmadd(wc, tc[k], acc.c[k]);
+            acc.d[k] = fmadd(wd, td[k], acc.d[k]);
+        }
+        return;
+    }
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
+        acc.c[k] = xsimd::select(uc, fmadd(wc, tc[k], acc.c[k]), acc.c[k]);
+        acc.d[k] = xsimd::select(ud, fmadd(wd, td[k], acc.d[k]), acc.d[k]);
+    }
+}
+
 /// acc += (wa * texel(off), wb * texel(off + 1 texel)), each where its weight != 0. RGBA
 /// only, and texel x + 1 must lie in the same row.
 BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const F& wb,
@@ -90,11 +107,20 @@ BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const
     F tc[4], td[4], wc, wd;
     fetch_pair4(a.data, off, tc, td);
     pair_layout(wa, wb, wc, wd);
-    const M uc = wc != F(0.0f), ud = wd != F(0.0f);
-    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
-        acc.c[k] = xsimd::select(uc, fmadd(wc, tc[k], acc.c[k]), acc.c[k]);
-        acc.d[k] = xsimd::select(ud, fmadd(wd, td[k], acc.d[k]), acc.d[k]);
-    }
+    add_pair_layout(tc, td, wc, wd, acc);
+}
+
+/// The same for texels at any two offsets, on the general path (any channel count,
+/// hardware gathers): fetch_pair4 gives what pair_layout makes of the two texels' channels,
+/// so the sums are add_pair's bits.
+BATCHTEX_HOT void add_pair_at(const KernelArgs& a, const I& off0, const I& off1, const F& wa,
+                              const F& wb, PairAcc& acc) {
+    F t0[4], t1[4], tc[4], td[4], wc, wd;
+    fetch4(a.data, off0, a.hw_gather, t0[0], t0[1], t0[2], t0[3]);
+    fetch4(a.data, off1, a.hw_gather, t1[0], t1[1], t1[2], t1[3]);
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) pair_layout(t0[k], t1[k], tc[k], td[k]);
+    pair_layout(wa, wb, wc, wd);
+    add_pair_layout(tc, td, wc, wd, acc);
 }
 
 /// first + second per lane, in lane order.
@@ -190,6 +216,13 @@ BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const Bilinea
     add_weighted(a, texel_offset(a, g, k.x1, k.y1), k.w11, c1);
 }
 
+/// The taps as add_taps' paired sums, on the general path (see add_pair_at).
+BATCHTEX_HOT void add_taps_general(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
+                                   PairAcc& p) {
+    add_pair_at(a, texel_offset(a, g, k.x0, k.y0), texel_offset(a, g, k.x1, k.y0), k.w00, k.w10, p);
+    add_pair_at(a, texel_offset(a, g, k.x0, k.y1), texel_offset(a, g, k.x1, k.y1), k.w01, k.w11, p);
+}
+
 /// Bilinear lookup on each lane's level; s, t not yet reduced.
 // Summed as (column x0 taps) + (column x1 taps) on both paths, so the paired and the
 // general path give the same bits for a lane whatever the rest of the block does.
@@ -254,13 +287,14 @@ inline TriLevels tri_levels_at(const KernelArgs& a, const F& level, const F& f) 
 }
 
 /// A lane's level and blend from the real level sizes (reference::split_real_level):
-/// lod_at(ux, vx, uy, vy) is the footprint's level of detail for a Jacobian in nominal
-/// texels. A texture whose levels all have their nominal sizes skips the per-level scaling
-/// (the same bits, see fpm::split_real_level).
+/// lod_at(ux, vx, uy, vy, ks, kt) is the footprint's level of detail for a Jacobian in
+/// nominal texels, its axes scaled by ks and kt (1 for J itself). A texture whose levels
+/// all have their nominal sizes skips the per-level scaling (the same bits, see
+/// fpm::split_real_level).
 template <class LodAt>
 BATCHTEX_HOT void split_real_level(const KernelArgs& a, const Block& b, LodAt&& lod_at, F& level,
                                    F& f) {
-    const F lod0 = lod_at(b.ux, b.vx, b.uy, b.vy);
+    const F lod0 = lod_at(b.ux, b.vx, b.uy, b.vy, F(1.0f), F(1.0f));
     if (!a.real_levels) {
         fpm::split_level(lod0, a.nlevels, level, f);
         return;
@@ -271,7 +305,7 @@ BATCHTEX_HOT void split_real_level(const KernelArgs& a, const Block& b, LodAt&& 
             const I li = xsimd::to_int(l);
             const F ks = bits_to_float(lookup(a.level_scale_s, li)),
                     kt = bits_to_float(lookup(a.level_scale_t, li));
-            return lod_at(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
+            return lod_at(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt, ks, kt);
         },
         level, f);
 }
@@ -358,7 +392,8 @@ BATCHTEX_HOT Block reduce_block(const KernelArgs& a, Block b) {
 /// ewa's level of detail for a Jacobian (fpm::minor_lod).
 struct MinorLod {
     float max_aniso, bias;
-    BATCHTEX_HOT F operator()(const F& ux, const F& vx, const F& uy, const F& vy) const {
+    BATCHTEX_HOT F operator()(const F& ux, const F& vx, const F& uy, const F& vy, const F&,
+                              const F&) const {
         return fpm::minor_lod(fpm::ellipse(ux, vx, uy, vy), max_aniso, bias);
     }
 };
@@ -366,46 +401,74 @@ struct MinorLod {
 /// aniso's level of detail for a Jacobian (fpm::aniso_lod).
 struct AnisoLod {
     float max_aniso, exp2_bias;
-    BATCHTEX_HOT F operator()(const F& ux, const F& vx, const F& uy, const F& vy) const {
-        return fpm::aniso_lod(fpm::ellipse(ux, vx, uy, vy), max_aniso, exp2_bias);
+    BATCHTEX_HOT F operator()(const F& ux, const F& vx, const F& uy, const F& vy, const F& ks,
+                              const F& kt) const {
+        const fpm::Ellipse<F> e = fpm::ellipse(ux, vx, uy, vy);
+        return fpm::aniso_lod(e, max_aniso, exp2_bias, fpm::aniso_tent2(e, ks, kt));
     }
 };
+
+/// table[n[lane]] for integer-valued n in [0, fpm::kAnisoProbeLimit].
+BATCHTEX_HOT F table_at(const float* table, const F& n) {
+    alignas(64) int32_t idx[W];
+    alignas(64) float v[W];
+    xsimd::to_int(n).store_aligned(idx);
+    BATCHTEX_UNROLL for (int k = 0; k < W; ++k) v[k] = table[idx[k]];
+    return F::load_aligned(v);
+}
+
+/// n bilinear probes on each lane's level g along the major axis, spread by sd level-0
+/// texels (reference probe_line): the weighted mean. Each probe's weight is folded into its
+/// taps' weights, and the taps are summed over the whole line before one fold.
+BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n, const F& sd,
+                             const fpm::Ellipse<F>& e, const F& s, const F& t) {
+    const fpm::AnisoLineTable& table = fpm::aniso_line_table();
+    const F length = sd * table_at(table.inv_std, n);
+    const F line_s = e.du * length / F(a.width0), line_t = e.dv * length / F(a.height0);
+    fpm::AnisoWalk<F> walk =
+        fpm::aniso_walk(n, table_at(table.w0, n), table_at(table.r0, n), table_at(table.q, n));
+    PairAcc pairs = zero_pairs();
+    F wsum(0.0f);
+    const int count = max_lane(n);
+    for (int i = 0; i < count; ++i, walk.step()) {
+        // Lanes past their probe count weigh 0, and zero-weight taps add nothing (their
+        // probe may hold a NaN texel).
+        const F wt = xsimd::select(F(float(i)) < n, walk.w, F(0.0f));
+        wsum = wsum + wt;
+        const BilinearTaps k = bilinear_taps(a, g, s + walk.x * line_s, t + walk.x * line_t, &wt);
+        if (pairs_ok(a, pairs_adjacent(k)))
+            add_taps(a, g, k, pairs);
+        else
+            add_taps_general(a, g, k, pairs);
+    }
+    Rgba r = fold(pairs);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = r.c[c] / wsum;
+    return r;
+}
 
 inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
     const Block b = reduce_block(a, in);
     const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
     F level, f;
     split_real_level(a, b, AnisoLod{a.max_aniso, a.exp2_bias}, level, f);
-    // The count and span from J in the chosen level's texels (reference::aniso).
+    // The counts from J in the chosen level's texels (reference::aniso).
     fpm::Ellipse<F> el = e;
+    F ks(1.0f), kt(1.0f);
+    const I li = xsimd::to_int(level);
     if (a.real_levels) {
-        const I li = xsimd::to_int(level);
-        const F ks = bits_to_float(lookup(a.level_scale_s, li)),
-                kt = bits_to_float(lookup(a.level_scale_t, li));
+        ks = bits_to_float(lookup(a.level_scale_s, li));
+        kt = bits_to_float(lookup(a.level_scale_t, li));
         el = fpm::ellipse(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
     }
-    F lod_unused, n, span;
-    fpm::aniso_plan(el, a.max_aniso, a.exp2_bias, a.nlevels, lod_unused, n, span);
-    const F span_s = e.du * e.major * span / F(a.width0);
-    const F span_t = e.dv * e.major * span / F(a.height0);
-    const F s = b.s, t = b.t;
+    F lower, upper;
+    const F next_texel = bits_to_float((li + I(128)) << 23);  // 2^(level + 1)
+    fpm::aniso_plan(el, a.max_aniso, a.exp2_bias, fpm::aniso_tent2(el, ks, kt), a.nlevels,
+                    next_texel, lower, upper);
+    const F sd = fpm::aniso_line_sd(e, a.max_aniso);
     const TriLevels levels = tri_levels_at(a, level, f);
-    Rgba acc = zero4();
-    F wsum(0.0f);
-    const int nmax = max_lane(n);
-    for (int i = 0; i < nmax; ++i) {
-        const F fi = F(float(i));
-        const M active = fi < n;
-        const F x = (fi + F(0.5f)) / n - F(0.5f);
-        const Rgba p = trilinear_at(a, levels, s + x * span_s, t + x * span_t);
-        const F wt = xsimd::select(active, exp_fast(F(-8.0f) * x * x), F(0.0f));
-        wsum = wsum + wt;
-        // Lanes past their probe count add nothing (their probe may hold a NaN texel).
-        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] =
-            xsimd::select(active, fmadd(wt, p.c[c], acc.c[c]), acc.c[c]);
-    }
-    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / wsum;
-    return acc;
+    const Rgba lo = probe_line(a, levels.lo, lower, sd, e, b.s, b.t);
+    if (!levels.blend) return lo;
+    return blend(lo, probe_line(a, levels.hi, upper, sd, e, b.s, b.t), f);
 }
 
 /// EWA's texel columns x0, x0 + 1, ... of a row, wrapped: the first with wrap_index, the
@@ -550,7 +613,7 @@ inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
     F level, f;
     split_real_level(
         a, b,
-        [&](const F& ux, const F& vx, const F& uy, const F& vy) {
+        [&](const F& ux, const F& vx, const F& uy, const F& vy, const F&, const F&) {
             return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
         },
         level, f);

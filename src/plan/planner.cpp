@@ -19,14 +19,15 @@ void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx,
               const float* dsdy, const float* dtdy, size_t n, uint8_t* bucket) noexcept {
     const float w = float(width0), h = float(height0);
     const double max_aniso = opt.anisotropic >= 1 ? std::min(opt.anisotropic, 64.0f) : 1.0f;
-    // Routing is exact for trilinear and aniso (both reduce to bilinear on level 0 there);
-    // for ewa it is the better filter where texels are magnified 2x or more (measured on
-    // the ground plane: RMSE 0.00653 routed vs 0.00690 all-ewa; routing everything under
-    // one texel gave 0.00765). Not with a positive bias, which can move trilinear and aniso
-    // to level 1.
+    // Routing is exact for trilinear (it reduces to bilinear on level 0 there); for ewa it
+    // is the better filter where texels are magnified 2x or more (measured on the ground
+    // plane: RMSE 0.00653 routed vs 0.00690 all-ewa; routing everything under one texel
+    // gave 0.00765). Not with a positive bias, which can move trilinear to level 1. Aniso
+    // is not routed: it blurs magnified footprints as the truth does, and bilinear there
+    // measured worse at every threshold that routed anything (white-noise plane: 0.01518
+    // all-aniso, 0.01616 routing major <= 0.5, 0.02626 major <= 1).
     const bool route = opt.auto_filter && opt.lod_bias <= 0.0f &&
-                       (opt.filter == Filter::Trilinear || opt.filter == Filter::Aniso ||
-                        opt.filter == Filter::EWA);
+                       (opt.filter == Filter::Trilinear || opt.filter == Filter::EWA);
     // aniso's probes are one texel of the level apart: a bias of -1 doubles their count
     // (until fpm::aniso_max_probes raises the level).
     const double probe_scale = opt.filter == Filter::Aniso ? std::exp2(-double(opt.lod_bias)) : 1.0;

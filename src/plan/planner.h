@@ -11,7 +11,8 @@
 namespace batchtex::plan {
 
 /// Bucket 0: a magnified request under auto, served by bilinear on level 0 (footprint
-/// within one level-0 texel for trilinear and aniso, within kEwaRouteMajor for ewa).
+/// within one level-0 texel for trilinear, within kEwaRouteMajor for ewa; aniso is never
+/// routed).
 /// Buckets 1..kBuckets-1: the requested filter, by rising cost.
 constexpr int kBuckets = 8;
 

@@ -1,25 +1,29 @@
-// Aniso: probes along the ellipse's major axis, each a trilinear lookup.
+// Aniso: probes along the ellipse's major axis whose weighted sum has the covariance of the
+// truth's Gaussian pixel filter, 0.25 J J^T (on top of level 0's bilinear tent).
 // - Ellipse from the singular values of J in level-0 texels; minor axis raised to
 //   major / max_anisotropy (the eccentricity cap).
-// - The probes' texel size is the minor axis times 2^bias (lod = its log2), raised where
-//   needed so that at most fpm::aniso_max_probes (2 max_anisotropy) probes lie at most
-//   one texel of it apart; cover = major / that size. With the real level sizes: the level
-//   is chosen from that lod of J in each level's texels (split_real_level), and the count
-//   and span from J in the chosen level's texels.
+// - Each probe blurs like the minor axis in every direction: its texel size is
+//   sqrt(minor^2 + 1) level-0 texels times 2^bias (a level-l trilinear probe blurs by
+//   4^l / 4 - 1/12 texel^2 per axis, the truth by minor^2 / 4 + 1/6), raised where the
+//   line would need more than fpm::aniso_max_probes (2 max_anisotropy) probes one such
+//   texel apart. The level and the blend toward the next come from that size in each
+//   level's real texels (split_real_level), the counts from the footprint in the chosen
+//   level's texels.
+// - The line adds the rest along the major axis: a standard deviation of
+//   sd = 0.5 sqrt(major^2 - minor^2) texels. On each of the two levels, n bilinear probes
+//   at x_i = (i + 0.5) / n - 0.5 of a line sd / std_n long, weighted exp(-8 x^2) (a
+//   Gaussian of a quarter of the line, cut at +-2 sigma), std_n being the standard
+//   deviation of those n weighted positions (fpm::aniso_line_table): the probes spread
+//   by sd exactly, whatever n. n is the least count that keeps neighbours at most one
+//   probe texel apart on the lower level and one texel of the upper level apart on the
+//   upper (about half as many), so content at a level's Nyquist limit averages out
+//   instead of aliasing. The two levels' means are blended by the lod's fraction.
+// - So a magnified footprint is blurred as the truth blurs it too (a few probes on
+//   level 0, blended a little toward level 1), and an isotropic one is one trilinear
+//   probe.
 // - Under mirror wrap the footprint is reflected with the centre (reduce_request), so a
 //   request in an odd tile probes along the mirrored line.
-// - n = ceil(span * cover) probes at d = ((i + 0.5) / n - 0.5) * span pixel steps along the
-//   major axis, span = kAnisoSpan sqrt(1 - 1 / cover^2) (+-1 px for long footprints), so
-//   neighbours are at most one probe texel apart and content at the probe level's Nyquist
-//   limit averages out instead of aliasing (probes two texels apart passed it at full
-//   amplitude). An isotropic footprint is one probe: trilinear.
-// - Weights exp(-8 x^2), x = d / span in (-1/2, 1/2): a Gaussian of sigma = span / 4 =
-//   0.5 sqrt(1 - 1 / cover^2) px truncated at +-2 sigma, normalised. With the probe's own
-//   blur (0.5 texel: 0.5 / cover px along the major axis) the variances add up to the
-//   0.5 px Gaussian pixel filter of the truth (less the truncation: the cut Gaussian's
-//   standard deviation is 0.88 sigma). OIIO weighs its 2 aspect - 1 probes exp(-2 x^2)
-//   over a wider line (sigma about 0.8-1 px).
-// (fpm::aniso_plan holds these decisions, shared with the kernels.)
+// (fpm::aniso_plan and fpm::AnisoWalk hold these decisions, shared with the kernels.)
 #include <algorithm>
 #include <cmath>
 
@@ -30,6 +34,34 @@
 
 namespace batchtex::reference {
 
+namespace {
+fpm::Ellipse<float> fpm_ellipse(const Jacobian& j) {
+    const FootprintEllipse e = footprint_ellipse(j);
+    return {e.major, e.minor, e.dir_u, e.dir_v};
+}
+
+// n bilinear probes on one level along the major axis (du, dv), spread by sd level-0
+// texels: a line of sd / std_n texels, positions x_i = (i + 0.5) / n - 0.5 of it, weights
+// exp(-8 x_i^2) (both by fpm::AnisoWalk), normalised.
+void probe_line(const MipPyramid& tex, int level, int n, float sd, const fpm::Ellipse<float>& e,
+                float s, float t, const TextureOpt& opt, float* out) {
+    const fpm::AnisoLineTable& table = fpm::aniso_line_table();
+    const float length = sd * table.inv_std[n];
+    const float line_s = e.du * length / float(tex.width()),
+                line_t = e.dv * length / float(tex.height());
+    // The sum in double, as ewa's: finite probes near FLT_MAX must not overflow it.
+    double acc[4] = {0, 0, 0, 0}, wsum = 0;
+    float probe[4];
+    fpm::AnisoWalk<float> walk = fpm::aniso_walk(float(n), table.w0[n], table.r0[n], table.q[n]);
+    for (int i = 0; i < n; ++i, walk.step()) {
+        bilinear_at(tex, level, s + walk.x * line_s, t + walk.x * line_t, opt, probe);
+        for (int c = 0; c < tex.nchannels(); ++c) acc[c] += double(walk.w) * probe[c];
+        wsum += walk.w;
+    }
+    for (int c = 0; c < tex.nchannels(); ++c) out[c] = float(acc[c] / wsum);
+}
+}  // namespace
+
 void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
     const int w = tex.width(), h = tex.height(), nc = tex.nchannels();
     // Reduce first so that offsets are added at full precision (s = 1e7 is s = 0), and
@@ -37,44 +69,34 @@ void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float
     float s = r.s, t = r.t;
     Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, w, h);
     reduce_request(s, t, j, opt);
-    const FootprintEllipse e = footprint_ellipse(j);
+    const fpm::Ellipse<float> e = fpm_ellipse(j);
     const float max_aniso = max_anisotropy(opt), exp2_bias = std::exp2(opt.lod_bias);
-    // The probes' level from the real level sizes, and their count and span from the
-    // footprint in that level's texels (J with its axes scaled by the level's level_scale:
-    // J itself where levels have their nominal sizes).
+    // The probes' level from the real level sizes, and their count from the footprint in
+    // that level's texels (J with its axes scaled by the level's level_scale: J itself
+    // where levels have their nominal sizes).
     int level;
     float frac;
     split_real_level(
         tex, j,
-        [&](const Jacobian& k) {
-            const FootprintEllipse ek = footprint_ellipse(k);
-            return fpm::aniso_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
-                                  max_aniso, exp2_bias);
+        [&](const Jacobian& k, float ks, float kt) {
+            const fpm::Ellipse<float> ek = fpm_ellipse(k);
+            return fpm::aniso_lod(ek, max_aniso, exp2_bias, fpm::aniso_tent2(ek, ks, kt));
         },
         level, frac);
     const float ks = fpm::level_scale(w, level, tex.nlevels()),
                 kt = fpm::level_scale(h, level, tex.nlevels());
-    const FootprintEllipse el =
-        footprint_ellipse(Jacobian{j.ux * ks, j.vx * kt, j.uy * ks, j.vy * kt});
-    float lod_unused, nprobes, span;
-    fpm::aniso_plan(fpm::Ellipse<float>{el.major, el.minor, el.dir_u, el.dir_v}, max_aniso,
-                    exp2_bias, tex.nlevels(), lod_unused, nprobes, span);
-    const int n = int(nprobes);
-
-    // Major axis in s, t units, scaled to the probe span.
-    const float span_s = e.dir_u * e.major * span / float(w);
-    const float span_t = e.dir_v * e.major * span / float(h);
-    // The sum in double, as ewa's: finite probes near FLT_MAX must not overflow it.
-    double acc[4] = {0, 0, 0, 0}, wsum = 0;
-    float probe[4];
-    for (int i = 0; i < n; ++i) {
-        const float x = (float(i) + 0.5f) / float(n) - 0.5f;
-        trilinear_at(tex, level, frac, s + x * span_s, t + x * span_t, opt, probe);
-        const float wt = std::exp(-8.0f * x * x);
-        for (int c = 0; c < nc; ++c) acc[c] += double(wt) * probe[c];
-        wsum += wt;
+    const fpm::Ellipse<float> el =
+        fpm_ellipse(Jacobian{j.ux * ks, j.vx * kt, j.uy * ks, j.vy * kt});
+    float lower, upper;
+    fpm::aniso_plan(el, max_aniso, exp2_bias, fpm::aniso_tent2(el, ks, kt), tex.nlevels(),
+                    std::ldexp(1.0f, level + 1), lower, upper);
+    const float sd = fpm::aniso_line_sd(e, max_aniso);
+    probe_line(tex, level, int(lower), sd, e, s, t, opt, out);
+    if (frac > 0.0f && level + 1 < tex.nlevels()) {
+        float hi[4];
+        probe_line(tex, level + 1, int(upper), sd, e, s, t, opt, hi);
+        for (int c = 0; c < nc; ++c) out[c] = (1 - frac) * out[c] + frac * hi[c];
     }
-    for (int c = 0; c < nc; ++c) out[c] = float(acc[c] / wsum);
 }
 
 }  // namespace batchtex::reference

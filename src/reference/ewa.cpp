@@ -112,7 +112,7 @@ void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* 
     float f;
     split_real_level(
         tex, j,
-        [&](const Jacobian& k) {
+        [&](const Jacobian& k, float, float) {
             const FootprintEllipse ek = footprint_ellipse(k);
             return fpm::minor_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
                                   max_aniso, opt.lod_bias);

@@ -36,8 +36,9 @@ float reduce_coord(float s, Wrap w) noexcept;
 /// what aniso and ewa, whose footprints have a direction, start from.
 void reduce_request(float& s, float& t, Jacobian& j, const TextureOpt& opt) noexcept;
 /// The lower level and the blend toward the next for a footprint, from the pyramid's
-/// real level sizes (fpm::split_real_level); lod_at(j) is the footprint's level of detail
-/// for a Jacobian j in nominal texels.
+/// real level sizes (fpm::split_real_level); lod_at(j, ks, kt) is the footprint's level of
+/// detail for a Jacobian j in nominal texels, its s and t axes scaled by ks and kt from
+/// level-0 texels (1, 1 for j itself).
 template <class LodAt>
 void split_real_level(const MipPyramid& tex, const Jacobian& j, LodAt&& lod_at, int& level,
                       float& frac) noexcept;
@@ -74,11 +75,11 @@ void split_real_level(const MipPyramid& tex, const Jacobian& j, LodAt&& lod_at, 
     const int w = tex.width(), h = tex.height();
     float l;
     fpm::split_real_level(
-        lod_at(j), tex.nlevels(),
+        lod_at(j, 1.0f, 1.0f), tex.nlevels(),
         [&](float L) {
             const float kx = fpm::level_scale(w, int(L), tex.nlevels()),
                         ky = fpm::level_scale(h, int(L), tex.nlevels());
-            return lod_at(Jacobian{j.ux * kx, j.vx * ky, j.uy * kx, j.vy * ky});
+            return lod_at(Jacobian{j.ux * kx, j.vx * ky, j.uy * kx, j.vy * ky}, kx, ky);
         },
         l, frac);
     level = int(l);

@@ -14,7 +14,8 @@ void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r,
     int level;
     float frac;
     split_real_level(
-        tex, j, [&](const Jacobian& k) { return level_of_detail(k, opt.norm, opt.lod_bias); },
+        tex, j,
+        [&](const Jacobian& k, float, float) { return level_of_detail(k, opt.norm, opt.lod_bias); },
         level, frac);
     trilinear_at(tex, level, frac, r.s, r.t, opt, out);
 }
