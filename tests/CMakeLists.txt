@@ -23,6 +23,7 @@ set(BATCHTEX_TEST_SOURCES
   report_test.cpp
   fuzz_replay_test.cpp
   bad_file_test.cpp
+  npot_truth_test.cpp
 )
 # doctest's main, compiled once for both test binaries.
 add_library(batchtex_test_main OBJECT test_main.cpp)
