@@ -109,7 +109,7 @@ class Runner {
         if (table_) {
             detail::KernelArgs a = args_;
             a.filter = o.filter;
-            a.norm = o.norm;
+            a.norm = resolved_norm(o.filter, o.norm);
             a.swrap = o.swrap;
             a.twrap = o.twrap;
             a.mipmap = o.mipmap;

@@ -44,8 +44,15 @@ const char* norm_name(LevelNorm n) noexcept {
             return "det";
         case LevelNorm::Svd:
             return "svd";
+        case LevelNorm::Auto:
+            return "auto";
     }
     return "?";
+}
+
+LevelNorm resolved_norm(Filter f, LevelNorm norm) noexcept {
+    if (norm != LevelNorm::Auto) return norm;
+    return f == Filter::Point || f == Filter::Bicubic ? LevelNorm::Svd : LevelNorm::Rms;
 }
 
 Wrap parse_wrap(std::string_view name) {
@@ -66,8 +73,9 @@ Filter parse_filter(std::string_view name) {
 LevelNorm parse_norm(std::string_view name) {
     for (LevelNorm n : kAllNorms)
         if (name == norm_name(n)) return n;
+    if (name == "auto") return LevelNorm::Auto;
     throw Error("unknown level norm '" + std::string(name) +
-                "' (expected max_abs, rms, det or svd)");
+                "' (expected auto, max_abs, rms, det or svd)");
 }
 
 }  // namespace batchtex

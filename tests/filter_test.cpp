@@ -679,3 +679,36 @@ TEST_CASE("filters: aniso blurs magnified and nearly isotropic footprints as the
         CHECK(rmse < 0.6 * rmse_tri);
     }
 }
+
+TEST_CASE("filters: the default norm resolves per filter (svd for point and bicubic, rms else)" *
+          doctest::test_suite("isa")) {
+    CHECK(TextureOpt{}.norm == LevelNorm::Auto);
+    CHECK(parse_norm("auto") == LevelNorm::Auto);
+    CHECK(std::string(norm_name(LevelNorm::Auto)) == "auto");
+    for (Filter f : kAllFilters) {
+        const LevelNorm want =
+            f == Filter::Point || f == Filter::Bicubic ? LevelNorm::Svd : LevelNorm::Rms;
+        CHECK(resolved_norm(f, LevelNorm::Auto) == want);
+        for (LevelNorm n : kAllNorms) CHECK(resolved_norm(f, n) == n);
+    }
+    // The default gives the resolved norm's bits on every path, where the norms' levels
+    // differ (anisotropic footprints).
+    const MipPyramid tex(test::random_image(64, 48, 4, 31));
+    test::Rng rng(37);
+    Batch b;
+    for (int i = 0; i < 300; ++i) {
+        const test::Footprint4 fp = test::random_footprint(rng, 1e-3, 0.5, 16);
+        b.add(float(rng.uniform()), float(rng.uniform()), fp.dsdx, fp.dtdx, fp.dsdy, fp.dtdy);
+    }
+    for (Isa isa : supported_isas())
+        for (Filter f : {Filter::Point, Filter::Bilinear, Filter::Bicubic, Filter::Trilinear}) {
+            const std::string iname = isa_name(isa), fname = filter_name(f);
+            INFO(iname << " " << fname);
+            TextureOpt def = opt_for(f, Wrap::Periodic), exp = def, other = def;
+            exp.norm = resolved_norm(f, LevelNorm::Auto);
+            other.norm = exp.norm == LevelNorm::Svd ? LevelNorm::Rms : LevelNorm::Svd;
+            const auto r = run_batch(tex, def, b, isa);
+            CHECK(r == run_batch(tex, exp, b, isa));
+            CHECK(r != run_batch(tex, other, b, isa));
+        }
+}

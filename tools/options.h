@@ -17,7 +17,8 @@ inline const char* kTextureOptionsHelp =
     "                   that meets NAME's quality (magnified requests: bilinear)\n"
     "  --wrap MODE      black|clamp|periodic|mirror for both axes (default periodic),\n"
     "                   or --swrap / --twrap per axis\n"
-    "  --norm NAME      level-of-detail norm max_abs|rms|det|svd (default rms)\n"
+    "  --norm NAME      level-of-detail norm auto|max_abs|rms|det|svd (default auto: svd\n"
+    "                   for point and bicubic, rms for bilinear and trilinear)\n"
     "  --lodbias B      added to the level of detail (default 0)\n"
     "  --anisotropic A  max anisotropy, 1..64 (default 16)\n"
     "  --nomip          point, bilinear, bicubic use level 0 only\n"
@@ -46,7 +47,7 @@ inline TextureOpt texture_options(const Args& a) {
     o.swrap = o.twrap = parse_wrap(a.get("wrap", "periodic"));
     if (a.has("swrap")) o.swrap = parse_wrap(a.get("swrap", ""));
     if (a.has("twrap")) o.twrap = parse_wrap(a.get("twrap", ""));
-    o.norm = parse_norm(a.get("norm", "rms"));
+    o.norm = parse_norm(a.get("norm", "auto"));
     o.lod_bias = float(a.get_double("lodbias", 0.0));
     o.anisotropic = float(a.get_double("anisotropic", 16.0));
     o.mipmap = !a.has("nomip");

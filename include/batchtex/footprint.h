@@ -23,7 +23,8 @@ struct Jacobian {
 Jacobian texel_jacobian(float dsdx, float dtdx, float dsdy, float dtdy, int width,
                         int height) noexcept;
 
-/// Footprint size under a norm (see LevelNorm), in texels.
+/// Footprint size under a norm (see LevelNorm), in texels. Auto, with no filter to resolve
+/// it for, is rms.
 float footprint_size(const Jacobian& j, LevelNorm norm) noexcept;
 
 /// Smallest footprint size the level of detail distinguishes; below it (a zero Jacobian)

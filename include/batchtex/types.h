@@ -27,14 +27,16 @@ enum class Filter { Point, Bilinear, Bicubic, Trilinear, Aniso, EWA };
 /// All are scaled so that a Jacobian k*I gives size k:
 ///   max_abs: max |entry|;  rms: sqrt((|Jx|^2 + |Jy|^2) / 2);
 ///   det: sqrt(|det J|);    svd: the largest singular value.
-enum class LevelNorm { MaxAbs, Rms, Det, Svd };
+/// Auto (the default) is each filter's own: svd for point and bicubic, rms for bilinear
+/// and trilinear (resolved_norm; measured across scenes in docs/filters.md).
+enum class LevelNorm { MaxAbs, Rms, Det, Svd, Auto };
 
 /// Options of a lookup (OIIO's TextureOpt, trimmed to what batchtex filters use).
 struct TextureOpt {
     Filter filter = Filter::Trilinear;
-    LevelNorm norm = LevelNorm::Rms;  ///< for point, bilinear, bicubic, trilinear
-    float lod_bias = 0.0f;            ///< added to log2(footprint size)
-    float anisotropic = 16.0f;        ///< max anisotropy (aniso probes, ewa eccentricity)
+    LevelNorm norm = LevelNorm::Auto;  ///< for point, bilinear, bicubic, trilinear
+    float lod_bias = 0.0f;             ///< added to log2(footprint size)
+    float anisotropic = 16.0f;         ///< max anisotropy (aniso probes, ewa eccentricity)
     Wrap swrap = Wrap::Periodic;
     Wrap twrap = Wrap::Periodic;
     bool mipmap = true;  ///< false: point, bilinear and bicubic always use level 0
@@ -68,7 +70,11 @@ const char* filter_name(Filter f) noexcept;
 const char* norm_name(LevelNorm n) noexcept;
 Wrap parse_wrap(std::string_view name);  ///< also accepts pbrt's "repeat"
 Filter parse_filter(std::string_view name);
-LevelNorm parse_norm(std::string_view name);
+LevelNorm parse_norm(std::string_view name);  ///< also "auto"
+
+/// The norm a filter uses for `norm`: `norm` itself, or for Auto the filter's default
+/// (svd for point and bicubic, rms for every other filter).
+LevelNorm resolved_norm(Filter f, LevelNorm norm) noexcept;
 
 constexpr Filter kAllFilters[] = {Filter::Point,     Filter::Bilinear, Filter::Bicubic,
                                   Filter::Trilinear, Filter::Aniso,    Filter::EWA};

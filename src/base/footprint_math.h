@@ -120,6 +120,7 @@ T footprint_size(T ux, T vx, T uy, T vy, LevelNorm norm) {
     switch (norm) {
         case LevelNorm::MaxAbs:
             return max(max(abs(ux), abs(vx)), max(abs(uy), abs(vy)));
+        case LevelNorm::Auto:  // callers resolve it per filter (resolved_norm); else rms
         case LevelNorm::Rms: {
             // Relative to the largest entry, so the squares cannot overflow; summed in pairs
             // so that swapping x and y gives the same bits.

@@ -74,7 +74,8 @@ void trilinear_at(const MipPyramid& tex, int level, float frac, float s, float t
 int nearest_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept {
     if (!opt.mipmap) return 0;
     const Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
-    return int(fpm::nearest_level(level_of_detail(j, opt.norm, opt.lod_bias), tex.nlevels()));
+    return int(fpm::nearest_level(
+        level_of_detail(j, resolved_norm(opt.filter, opt.norm), opt.lod_bias), tex.nlevels()));
 }
 
 }  // namespace batchtex::reference

@@ -15,7 +15,9 @@ void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r,
     float frac;
     split_real_level(
         tex, j,
-        [&](const Jacobian& k, float, float) { return level_of_detail(k, opt.norm, opt.lod_bias); },
+        [&](const Jacobian& k, float, float) {
+            return level_of_detail(k, resolved_norm(opt.filter, opt.norm), opt.lod_bias);
+        },
         level, frac);
     trilinear_at(tex, level, frac, r.s, r.t, opt, out);
 }

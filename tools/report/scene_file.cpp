@@ -41,7 +41,7 @@
 //   truth            { samples: 512, seed: 1 }
 //   timing           { repeat: 5 }   timing runs per row; the median is reported
 //   runs             [ "point", "ewa", "auto:ewa",
-//                      { filter: REQUIRED, norm: "rms", anisotropic: 16, lod_bias: 0,
+//                      { filter: REQUIRED, norm: "auto", anisotropic: 16, lod_bias: 0,
 //                        mipmap: true, isa: "auto", threads: 1 }, ... ]
 //                      (default: every filter, then auto:ewa)
 //
@@ -474,7 +474,7 @@ RunSpec read_run(const Ctx& ctx, const json& j, const std::string& path) {
     Obj o(ctx, j, path);
     if (!o.has("filter")) o.fail("", "missing required key 'filter'");
     set_filter(o.string("filter", ""), o.sub("filter"));
-    r.opt.norm = o.choice("norm", "rms", "max_abs, rms, det, svd",
+    r.opt.norm = o.choice("norm", "auto", "auto, max_abs, rms, det, svd",
                           [](const std::string& v) { return parse_norm(v); });
     r.opt.anisotropic = float(o.number("anisotropic", 16, 1, 64));
     r.opt.lod_bias = float(o.number("lod_bias", 0, -16, 16));
@@ -542,7 +542,7 @@ const char* texture_type_name(TextureType t) noexcept {
 std::string RunSpec::label() const {
     std::string l = std::string(opt.auto_filter ? "auto:" : "") + filter_name(opt.filter);
     std::ostringstream o;
-    if (opt.norm != LevelNorm::Rms) o << " norm=" << norm_name(opt.norm);
+    if (opt.norm != LevelNorm::Auto) o << " norm=" << norm_name(opt.norm);
     if (opt.anisotropic != 16.0f) o << " a=" << opt.anisotropic;
     if (opt.lod_bias != 0.0f) o << " bias=" << opt.lod_bias;
     if (!opt.mipmap) o << " nomip";
