@@ -196,7 +196,7 @@ class Runner {
                                    size_t stride) const {
         detail::KernelArgs a = args_;
         a.filter = o.filter;
-        a.norm = o.norm;
+        a.norm = resolved_norm(o.filter, o.norm);
         a.swrap = o.swrap;
         a.twrap = o.twrap;
         a.mipmap = o.mipmap;

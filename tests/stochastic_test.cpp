@@ -332,7 +332,11 @@ TEST_CASE(
                         CAPTURE(mean);
                         CAPTURE(exact[c]);
                         if (se < 1e-7) {
-                            CHECK(std::abs(mean - exact[c]) < 2e-5);  // one texel: no variance
+                            // Every draw gave one value: texels of total weight q never came
+                            // up, which K draws allow with chance (1 - q)^K, so q < 10 / K
+                            // (e^-10) and the mean is off by at most q times the texels'
+                            // range (2: alternating columns are +-1).
+                            CHECK(std::abs(mean - exact[c]) < 2e-5 + 2.0 * 10.0 / kDraws);
                             continue;
                         }
                         const double z = (mean - exact[c]) / se;

@@ -56,7 +56,8 @@ BATCHTEX_API Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config)
 /// - bilinear: a coin of the fractional texel coordinate along s picks the column, then
 ///   one along t the row (stf::coin remaps the uniform after each decision).
 /// - trilinear: a coin of the level blend picks the level, then bilinear.
-/// - aniso: a probe drawn from the probe weights' CDF, then trilinear at the probe.
+/// - aniso: a coin of the level blend picks the lower or the upper level's probe line, a
+///   probe of that line is drawn from its weights' CDF, then bilinear at the probe.
 /// - ewa: a coin of the level blend, then a texel of the cut Gaussian ellipse drawn through
 ///   its normalised weights (truncation and edge offset included) by running sums.
 /// Bicubic (negative weights) and opt.auto_filter are an Error. A drawn texel outside a

@@ -29,14 +29,16 @@ enum class Filter { Point, Bilinear, Bicubic, Trilinear, Aniso, EWA };
 /// All are scaled so that a Jacobian k*I gives size k:
 ///   max_abs: max |entry|;  rms: sqrt((|Jx|^2 + |Jy|^2) / 2);
 ///   det: sqrt(|det J|);    svd: the largest singular value.
-enum class LevelNorm { MaxAbs, Rms, Det, Svd };
+/// Auto (the default) is each filter's own: svd for point and bicubic, rms for bilinear
+/// and trilinear (resolved_norm; measured across scenes in docs/filters.md).
+enum class LevelNorm { MaxAbs, Rms, Det, Svd, Auto };
 
 /// Options of a lookup (OIIO's TextureOpt, trimmed to what batchtex filters use).
 struct BATCHTEX_API TextureOpt {
     Filter filter = Filter::Trilinear;
-    LevelNorm norm = LevelNorm::Rms;  ///< for point, bilinear, bicubic, trilinear
-    float lod_bias = 0.0f;            ///< added to log2(footprint size)
-    float anisotropic = 16.0f;        ///< max anisotropy (aniso probes, ewa eccentricity)
+    LevelNorm norm = LevelNorm::Auto;  ///< for point, bilinear, bicubic, trilinear
+    float lod_bias = 0.0f;             ///< added to log2(footprint size)
+    float anisotropic = 16.0f;         ///< max anisotropy (aniso probes, ewa eccentricity)
     Wrap swrap = Wrap::Periodic;
     Wrap twrap = Wrap::Periodic;
     bool mipmap = true;  ///< false: point, bilinear and bicubic always use level 0
@@ -44,11 +46,11 @@ struct BATCHTEX_API TextureOpt {
     /// "auto": route each request to the cheapest filter that meets `filter`'s quality.
     /// With lod_bias <= 0, a request whose footprint's major semi-axis (the largest
     /// singular value of its Jacobian in level-0 texels, whatever `norm` is) is at most 1
-    /// texel under trilinear or aniso, or at most 0.5 texel (magnified 2x or more) under
-    /// ewa, takes bilinear on level 0: the same result for trilinear and aniso, and for
-    /// ewa bilinear instead of EWA's 0.5-texel reconstruction Gaussian. Requests with a
-    /// larger footprint, any request of point, bilinear or bicubic, and every request when
-    /// lod_bias > 0 run `filter` unchanged.
+    /// texel under trilinear, or at most 0.5 texel (magnified 2x or more) under ewa, takes
+    /// bilinear on level 0: the same result for trilinear, and for ewa bilinear instead of
+    /// EWA's 0.5-texel reconstruction Gaussian. Requests with a larger footprint, every
+    /// request of point, bilinear, bicubic and aniso (which blurs magnified footprints as
+    /// the truth does), and every request when lod_bias > 0 run `filter` unchanged.
     bool auto_filter = false;
 };
 
@@ -70,7 +72,11 @@ BATCHTEX_API const char* filter_name(Filter f) noexcept;
 BATCHTEX_API const char* norm_name(LevelNorm n) noexcept;
 BATCHTEX_API Wrap parse_wrap(std::string_view name);  ///< also accepts pbrt's "repeat"
 BATCHTEX_API Filter parse_filter(std::string_view name);
-BATCHTEX_API LevelNorm parse_norm(std::string_view name);
+BATCHTEX_API LevelNorm parse_norm(std::string_view name);  ///< also "auto"
+
+/// The norm a filter uses for `norm`: `norm` itself, or for Auto the filter's default
+/// (svd for point and bicubic, rms for every other filter).
+BATCHTEX_API LevelNorm resolved_norm(Filter f, LevelNorm norm) noexcept;
 
 constexpr Filter kAllFilters[] = {Filter::Point,     Filter::Bilinear, Filter::Bicubic,
                                   Filter::Trilinear, Filter::Aniso,    Filter::EWA};

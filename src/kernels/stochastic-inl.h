@@ -78,10 +78,10 @@ BATCHTEX_HOT Rgba trilinear_draw(const KernelArgs& a, const F& level, const F& f
     return bilinear_draw(a, level_geo(a, l), s, t, u);
 }
 
-/// Aniso's footprint decisions (aniso_block's, line for line) and its probes' CDF.
+/// Aniso's footprint decisions (aniso_block's, line for line): the level and blend, the
+/// two lines' probe counts and the line's spread.
 struct AnisoDraws {
-    F level, f, n, span_s, span_t, s, t;
-    I cdf_offset;
+    F level, f, lower, upper, sd, du, dv, s, t;
 };
 
 BATCHTEX_HOT AnisoDraws aniso_draws(const KernelArgs& a, const Block& in) {
@@ -90,43 +90,52 @@ BATCHTEX_HOT AnisoDraws aniso_draws(const KernelArgs& a, const Block& in) {
     AnisoDraws d;
     split_real_level(a, b, AnisoLod{a.max_aniso, a.exp2_bias}, d.level, d.f);
     fpm::Ellipse<F> el = e;
+    F ks(1.0f), kt(1.0f);
+    const I li = xsimd::to_int(d.level);
     if (a.real_levels) {
-        const I li = xsimd::to_int(d.level);
-        const F ks = bits_to_float(lookup(a.level_scale_s, li)),
-                kt = bits_to_float(lookup(a.level_scale_t, li));
+        ks = bits_to_float(lookup(a.level_scale_s, li));
+        kt = bits_to_float(lookup(a.level_scale_t, li));
         el = fpm::ellipse(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
     }
-    F lod_unused, span;
-    fpm::aniso_plan(el, a.max_aniso, a.exp2_bias, a.nlevels, lod_unused, d.n, span);
-    d.span_s = e.du * e.major * span / F(a.width0);
-    d.span_t = e.dv * e.major * span / F(a.height0);
+    const F next_texel = bits_to_float((li + I(128)) << 23);  // 2^(level + 1)
+    fpm::aniso_plan(el, a.max_aniso, a.exp2_bias, fpm::aniso_tent2(el, ks, kt), a.nlevels,
+                    next_texel, d.lower, d.upper);
+    d.sd = fpm::aniso_line_sd(e, a.max_aniso);
+    d.du = e.du, d.dv = e.dv;
     d.s = b.s, d.t = b.t;
-    const I n = xsimd::to_int(d.n);
-    d.cdf_offset = (n * (n - I(1))) >> 1;
     return d;
 }
 
-/// Aniso's draw: the probe whose CDF interval holds u (the first i with cdf[i] > u, by a
-/// binary search: 7 halvings cover 128 probes), then trilinear at the probe.
+/// Aniso's draw (reference stochastic aniso): a coin of the blend picks the upper line
+/// (below the top level only), then the probe whose CDF interval holds u (the first i with
+/// cdf[i] > u, by a binary search: 7 halvings cover 128 probes), then bilinear there.
 BATCHTEX_HOT Rgba aniso_draw(const KernelArgs& a, const AnisoDraws& d, F& u) {
     static_assert(stf::kMaxProbes <= 128, "7 halvings");
-    I base(0), len = xsimd::to_int(d.n);
+    const F below_top = xsimd::select(d.level + F(1.0f) < F(float(a.nlevels)), d.f, F(0.0f));
+    const M up = stf::coin(u, below_top);
+    const F n = xsimd::select(up, d.upper, d.lower);
+    const F level = xsimd::select(up, d.level + F(1.0f), d.level);
+    const I ni = xsimd::to_int(n);
+    const I cdf_offset = (ni * (ni - I(1))) >> 1;
+    I base(0), len = ni;
     BATCHTEX_UNROLL for (int step = 0; step < 7; ++step) {
         const I half = len >> 1;
         const MI go = half > I(0);
         const I at = xsimd::max(base + half - I(1), I(0));
-        const F c = F::gather(a.probe_cdf, d.cdf_offset + at);
+        const F c = F::gather(a.probe_cdf, cdf_offset + at);
         const MI below = go & xsimd::bool_cast(c <= u);
         base = xsimd::select(below, base + half, base);
         len = xsimd::select(go, len - half, len);
     }
-    const F hi = F::gather(a.probe_cdf, d.cdf_offset + base);
-    const F lo = xsimd::select(to_fmask(base > I(0)),
-                               F::gather(a.probe_cdf, d.cdf_offset + xsimd::max(base - I(1), I(0))),
-                               F(0.0f));
+    const F hi = F::gather(a.probe_cdf, cdf_offset + base);
+    const F lo =
+        xsimd::select(to_fmask(base > I(0)),
+                      F::gather(a.probe_cdf, cdf_offset + xsimd::max(base - I(1), I(0))), F(0.0f));
     u = stf::remap_interval(u, lo, hi);
-    const F x = (xsimd::to_float(base) + F(0.5f)) / d.n - F(0.5f);
-    return trilinear_draw(a, d.level, d.f, d.s + x * d.span_s, d.t + x * d.span_t, u);
+    const F x = (xsimd::to_float(base) + F(0.5f)) / n - F(0.5f);
+    const F length = d.sd * table_at(fpm::aniso_line_table().inv_std, n);
+    const F line_s = d.du * length / F(a.width0), line_t = d.dv * length / F(a.height0);
+    return bilinear_draw(a, level_geo(a, level), d.s + x * line_s, d.t + x * line_t, u);
 }
 
 /// EWA on one level of each lane: the conic, the rows and pass 1's row sums and total
@@ -268,7 +277,7 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
         F level, f;
         split_real_level(
             a, b,
-            [&](const F& ux, const F& vx, const F& uy, const F& vy) {
+            [&](const F& ux, const F& vx, const F& uy, const F& vy, const F&, const F&) {
                 return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm),
                                             a.lod_bias);
             },

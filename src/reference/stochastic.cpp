@@ -8,8 +8,9 @@
 // - bilinear: a coin of probability fu (the fractional texel coordinate along s) picks
 //   column x0 + 1 over x0, then a coin of fv the row; the texel's weight is the product.
 // - trilinear: a coin of the level blend f picks the upper level, then bilinear there.
-// - aniso: a probe drawn from the CDF of the probe weights (aniso_probe_cdf, a binary
-//   search in the kernels), then trilinear at the probe.
+// - aniso: a coin of the level blend picks the lower or the upper level's probe line, a
+//   probe of it is drawn from the CDF of its weights (aniso_probe_cdf, a binary search in
+//   the kernels), then bilinear at the probe on that level.
 // - ewa: a coin of the level blend, then a texel of that level drawn through its weights
 //   with a running sum: the cut ellipse's row sums (pass 1), the row whose running sum
 //   first exceeds u * total, then the texel in that row whose running sum first exceeds
@@ -45,7 +46,7 @@ const float* aniso_probe_cdf() noexcept {
             double sum = 0;
             for (int i = 0; i < n; ++i) {
                 const float x = (float(i) + 0.5f) / float(n) - 0.5f;
-                sum += std::exp(-8.0f * x * x);
+                sum += std::exp(-fpm::kAnisoWeightExp * x * x);
                 cdf[i] = float(sum);
             }
             for (int i = 0; i < n; ++i) cdf[i] = float(double(cdf[i]) / sum);
@@ -93,46 +94,56 @@ void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, f
     int level;
     float frac;
     split_real_level(
-        tex, j, [&](const Jacobian& k) { return level_of_detail(k, opt.norm, opt.lod_bias); },
+        tex, j,
+        [&](const Jacobian& k, float, float) {
+            return level_of_detail(k, resolved_norm(opt.filter, opt.norm), opt.lod_bias);
+        },
         level, frac);
     trilinear_draw(tex, level, frac, r.s, r.t, opt, u, out);
 }
 
-// The footprint decisions are reference::aniso's.
+// The footprint decisions are reference::aniso's: a coin of its level blend picks the
+// lower level's line or the upper one's, a probe of that line is drawn by its weight, then
+// a bilinear texel of that probe.
 void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float u, float* out) {
     const int w = tex.width(), h = tex.height();
     float s = r.s, t = r.t;
     Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, w, h);
     reduce_request(s, t, j, opt);
-    const FootprintEllipse e = footprint_ellipse(j);
+    const FootprintEllipse fe = footprint_ellipse(j);
+    const fpm::Ellipse<float> e{fe.major, fe.minor, fe.dir_u, fe.dir_v};
     const float max_aniso = max_anisotropy(opt), exp2_bias = std::exp2(opt.lod_bias);
     int level;
     float frac;
     split_real_level(
         tex, j,
-        [&](const Jacobian& k) {
+        [&](const Jacobian& k, float ks, float kt) {
             const FootprintEllipse ek = footprint_ellipse(k);
-            return fpm::aniso_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
-                                  max_aniso, exp2_bias);
+            const fpm::Ellipse<float> el{ek.major, ek.minor, ek.dir_u, ek.dir_v};
+            return fpm::aniso_lod(el, max_aniso, exp2_bias, fpm::aniso_tent2(el, ks, kt));
         },
         level, frac);
     const float ks = fpm::level_scale(w, level, tex.nlevels()),
                 kt = fpm::level_scale(h, level, tex.nlevels());
-    const FootprintEllipse el =
+    const FootprintEllipse fl =
         footprint_ellipse(Jacobian{j.ux * ks, j.vx * kt, j.uy * ks, j.vy * kt});
-    float lod_unused, nprobes, span;
-    fpm::aniso_plan(fpm::Ellipse<float>{el.major, el.minor, el.dir_u, el.dir_v}, max_aniso,
-                    exp2_bias, tex.nlevels(), lod_unused, nprobes, span);
-    const int n = int(nprobes);
-    const float span_s = e.dir_u * e.major * span / float(w);
-    const float span_t = e.dir_v * e.major * span / float(h);
+    const fpm::Ellipse<float> el{fl.major, fl.minor, fl.dir_u, fl.dir_v};
+    float lower, upper;
+    fpm::aniso_plan(el, max_aniso, exp2_bias, fpm::aniso_tent2(el, ks, kt), tex.nlevels(),
+                    std::ldexp(1.0f, level + 1), lower, upper);
+    const float sd = fpm::aniso_line_sd(e, max_aniso);
+    // The exact filter blends the two lines only below the top level.
+    const bool up = stf::coin(u, level + 1 < tex.nlevels() ? frac : 0.0f);
+    const int n = int(up ? upper : lower);
     // The probe whose CDF interval holds u (cdf[n - 1] = 1 > u).
     const float* cdf = aniso_probe_cdf() + stf::probe_cdf_offset(n);
     int i = 0;
     while (u >= cdf[i]) ++i;
     u = stf::remap_interval(u, i > 0 ? cdf[i - 1] : 0.0f, cdf[i]);
     const float x = (float(i) + 0.5f) / float(n) - 0.5f;
-    trilinear_draw(tex, level, frac, s + x * span_s, t + x * span_t, opt, u, out);
+    const float length = sd * fpm::aniso_line_table().inv_std[n];
+    const float line_s = e.du * length / float(w), line_t = e.dv * length / float(h);
+    bilinear_draw(tex, up ? level + 1 : level, s + x * line_s, t + x * line_t, opt, u, out);
 }
 
 // One texel of EWA's cut ellipse on a level, drawn through its weights (see the top).
@@ -209,7 +220,7 @@ void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float u
     float f;
     split_real_level(
         tex, j,
-        [&](const Jacobian& k) {
+        [&](const Jacobian& k, float, float) {
             const FootprintEllipse ek = footprint_ellipse(k);
             return fpm::minor_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
                                   max_aniso, opt.lod_bias);
