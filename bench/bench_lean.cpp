@@ -8,6 +8,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "batchtex/env_sampling.h"
 #include "batchtex/leadr.h"
 #include "batchtex/lean.h"
 
@@ -132,6 +133,25 @@ void bm_leadr(benchmark::State& st, Isa isa, LeadrMasking m, bool masking_only) 
     set_rate(st, n);
 }
 
+// Environment shading: 16 lobe samples per request, each an ewa lookup of a 512x256 sky.
+void bm_leadr_env(benchmark::State& st, Isa isa) {
+    const LeanBenchData& b = data();
+    static const EnvMap env = EnvMap::from_latlong(builtin_sky(512, 256));
+    const size_t n = 4096;
+    const LeanLobesView lobes{b.lobes.channel(0), b.lobes.channel(1), b.lobes.channel(2),
+                              b.lobes.channel(3), b.lobes.channel(4), n};
+    const DirectionsView v{b.d[3].data(), b.d[4].data(), b.d[5].data(), n};
+    std::vector<float> rgb(3 * n);
+    SampleConfig c;
+    c.threads = 1;
+    c.isa = isa;
+    for (auto _ : st) {
+        leadr_env_radiance(lobes, v, env, LeadrEnvOptions{}, rgb.data(), c);
+        benchmark::ClobberMemory();
+    }
+    set_rate(st, n);
+}
+
 void bm_brdf(benchmark::State& st, Isa isa, LeanMasking m) {
     const LeanBenchData& b = data();
     const size_t n = b.lobes.n;
@@ -182,6 +202,8 @@ const int kRegistered = [] {
                 ("leadr/radiance_" + std::string(leadr_masking_name(m)) + "/" + in).c_str(),
                 bm_leadr, isa, m, false)
                 ->Unit(benchmark::kMicrosecond);
+        benchmark::RegisterBenchmark(("leadr/env_radiance_16/" + in).c_str(), bm_leadr_env, isa)
+            ->Unit(benchmark::kMillisecond);
         benchmark::RegisterBenchmark(("leadr/masking/" + in).c_str(), bm_leadr, isa,
                                      LeadrMasking::HeightCorrelated, true)
             ->Unit(benchmark::kMicrosecond);
