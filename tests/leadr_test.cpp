@@ -590,6 +590,15 @@ TEST_CASE("leadr scene: LEADR is closer to the ray-traced truth than LEAN, deter
     }
     CHECK(worst <= 1e-4 * peak);
     CHECK_THROWS_WITH_AS(render_leadr_scene(Image(8, 4, 1), p), doctest::Contains("square"), Error);
+    // Heights displace about their mean (an offset map renders), but not past the camera.
+    Image offset = hm;
+    for (float& h : offset.texels) h += 100.0f;
+    LeadrSceneParams q = small_scene();
+    q.samples = 1;
+    CHECK(render_leadr_scene(offset, q).mean_truth > 0);
+    q.height_scale = 100;
+    CHECK_THROWS_WITH_AS(render_leadr_scene(hm, q), doctest::Contains("inside the height field"),
+                         Error);
 }
 
 TEST_CASE("leadr CLI writes leadr.csv and leadr_bands.csv") {

@@ -31,6 +31,12 @@ class HeightField {
             z_[i] =
                 std::isfinite(v) ? v : 0.0;  // no NaN in the geometry (the build zeroes its slopes)
         }
+        // Displace about the mean height, so the flat plane z = 0 the camera is placed
+        // against is the surface's mean plane whatever the map's offset.
+        double mean = 0;
+        for (double z : z_) mean += z;
+        mean /= double(z_.size());
+        for (double& z : z_) z -= mean;
         zmin_ = *std::min_element(z_.begin(), z_.end());
         zmax_ = *std::max_element(z_.begin(), z_.end());
         bw_ = (w_ + kBlock - 1) / kBlock, bh_ = (h_ + kBlock - 1) / kBlock;
@@ -247,6 +253,10 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
     const HeightField field(heights, p.height_scale);
     const Tracer tracer{
         field, double(size), gp.camera_height * size / scene.period(), {l[0], l[1], l[2]}};
+    if (!(tracer.cam_z > field.zmax()))
+        throw Error("leadr scene: the camera (" + std::to_string(tracer.cam_z) +
+                    " texels above the mean plane) is inside the height field (up to " +
+                    std::to_string(field.zmax()) + " texels): lower the height scale");
 
     // Pixel centres: the displaced hit (s, t reduced in double), the flat derivatives.
     const RequestArrays flat = compact_hits(scene.requests());

@@ -3,9 +3,9 @@
 // LEAN with Smith masking, LEADR) and as a supersampled, ray-traced truth, with the error
 // and time of each, overall and split by distance and by view angle (batchtex leadr).
 //
-// Geometry (every method and the truth alike). The surface is z = k H over the plane
-// (leadr.h's units: texel widths), H bilinear between texel centres, periodic; the map
-// must be square. Each pixel's ray, and each truth subsample's, is traced against that
+// Geometry (every method and the truth alike). The surface is z = k (H - mean H) over the
+// plane (leadr.h's units: texel widths), H bilinear between texel centres, periodic; the
+// map must be square. Each pixel's ray, and each truth subsample's, is traced against that
 // height field (hierarchical march over 8x8-texel blocks, then bisection): the hit point
 // (with parallax) is where the methods look the maps up, with the flat plane's
 // derivatives, and where the view vector v starts.
