@@ -702,3 +702,43 @@ TEST_CASE("leadr environment shading converges to the lobe's integral against th
         leadr_env_radiance(one.view(), {z, z, u, 1}, EnvMap(), LeadrEnvOptions{}, out),
         doctest::Contains("empty"), Error);
 }
+
+TEST_CASE("leadr scene under an environment: LEADR keeps the grazing sky reflection" *
+          doctest::test_suite("isa")) {
+    // A sky brighter overhead than at the horizon: at grazing view naive shading's mirror
+    // lobe reflects the dim horizon, while the masked, wider LEADR lobe (and the truth's
+    // bumps) reflect more of the sky above it.
+    const int W = 128, H = 64;
+    Image sky(W, H, 3);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const float g = 1.0f - float(y) / H;  // 1 at the top, 0 at the bottom
+            float* t = sky.texel(x, y);
+            t[0] = 0.15f + 0.35f * g, t[1] = 0.12f + 0.48f * g, t[2] = 0.1f + 0.9f * g;
+        }
+    const EnvMap env = EnvMap::from_latlong(sky);
+    const Image hm = procedural_height_map(128);
+    LeadrSceneParams p = small_scene();
+    p.env = &env;
+    p.env_samples = 8;
+    p.truth_threads = 1;
+    const LeadrSceneResult a = render_leadr_scene(hm, p);
+    p.truth_threads = 2;
+    const LeadrSceneResult b = render_leadr_scene(hm, p);
+    REQUIRE(a.methods.size() == 2);
+    CHECK(a.methods[1] == "leadr");
+    CHECK(a.truth.texels == b.truth.texels);
+    CHECK(a.images[1].texels == b.images[1].texels);  // whatever the thread count
+    MESSAGE("env rmse naive " << a.rmse[0] << ", leadr " << a.rmse[1]);
+    CHECK(a.mean_truth > 0.2);
+    bool graze = false;
+    for (const LeadrBand& band : a.bands)
+        if (band.split == "view_angle" && band.lo == 85 && band.pixels > 100) {
+            graze = true;
+            MESSAGE("85-90: naive " << band.mean[0] << ", leadr " << band.mean[1] << ", truth "
+                                    << band.truth_mean);
+            CHECK(std::abs(band.mean[1] - band.truth_mean) <
+                  0.6 * std::abs(band.mean[0] - band.truth_mean));
+        }
+    CHECK(graze);
+}

@@ -31,6 +31,11 @@ const char* kLeadrHelp =
     "  -o DIR              output directory (required)\n"
     "  --height-scale K    height in texel widths per unit of the map (default 1)\n"
     "  --clamp             one-sided slopes at the map's border (default: periodic)\n"
+    "  --env FILE          light by an environment map (any layout envconvert reads)\n"
+    "                      instead of the light: methods naive and leadr only (filtered\n"
+    "                      importance sampling of the lobe); the truth samples one facet\n"
+    "                      per subsample with a shadow ray; radiance is the mean of R, G, B\n"
+    "  --env-samples N     lobe samples per pixel under --env (default 16)\n"
     "  --filter NAME       trilinear|aniso|ewa|bilinear|point (default ewa), for every method\n"
     "  --auto-filter       route magnified requests to bilinear (TextureOpt::auto_filter)\n"
     "  --masking M         correlated|separable: LEADR's Smith G2 (default correlated)\n"
@@ -58,9 +63,9 @@ bool exists(const std::string& f) {
 
 int cmd_leadr(const std::vector<std::string>& argv) {
     Args args(argv,
-              {"o", "height-scale", "filter", "masking", "isa", "threads", "truth-threads",
-               "samples", "seed", "repeat", "roughness", "f0", "irradiance", "size", "width",
-               "height", "magnification"},
+              {"o", "height-scale", "env", "env-samples", "filter", "masking", "isa", "threads",
+               "truth-threads", "samples", "seed", "repeat", "roughness", "f0", "irradiance",
+               "size", "width", "height", "magnification"},
               {"help", "h", "q", "clamp", "truth-noise", "auto-filter"});
     if (args.has("help") || args.has("h") || !args.has("o") || args.positional().size() > 1) {
         std::printf("%s", kLeadrHelp);
@@ -102,6 +107,12 @@ int cmd_leadr(const std::vector<std::string>& argv) {
     } else {
         source = args.positional()[0];
         heights = load_height_map(source);
+    }
+    EnvMap env;
+    if (args.has("env")) {
+        env = load_envmap(args.get("env", ""));
+        p.env = &env;
+        p.env_samples = args.get_int("env-samples", 16);
     }
     const LeadrSceneResult r = render_leadr_scene(heights, p);
 

@@ -156,7 +156,8 @@ void leadr_radiance(const LeanLobesView& lobes, const DirectionsView& l, const D
 
 /// Shading under an environment map (leadr_env_radiance): filtered importance sampling of
 /// the lobe (Krivanek and Colbert 2008). Per request, `samples` slopes are drawn from the
-/// lobe's Gaussian N(B, Sigma) (so microfacet normals m with pdf D(m) mz), each reflects v
+/// lobe's Gaussian N(B, Sigma) (Box-Muller on jittered strata of the unit square, so radius
+/// and angle are stratified; microfacet normals m with pdf D(m) mz), each reflects v
 /// into l = 2 (v.m) m - v (pdf p(l) = D(m) mz / (4 |v.m|)), and
 ///     L(v) = 1/N sum Lenv(l) r(l, v) / p(l),   r = leadr_radiance,
 /// with Lenv looked up by EnvMap::lookup (env_opt's filter) over a footprint of solid angle

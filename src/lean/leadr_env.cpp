@@ -38,6 +38,11 @@ void leadr_env_radiance(const LeanLobesView& b, const DirectionsView& v, const E
                     ")");
     if (n == 0) return;
     const size_t ns = size_t(o.samples);
+    // Jittered strata nx x ny = ns over the Box-Muller square (nx the largest divisor of ns
+    // at most sqrt(ns)): radius and angle of the Gaussian draws are stratified.
+    size_t nx = size_t(std::sqrt(double(ns)));
+    while (nx > 1 && ns % nx != 0) --nx;
+    const size_t ny = ns / nx;
     const int nc = std::min(env.nchannels(), 3);
     SampleConfig inner = config;
     inner.threads = 1;  // the chunks below are the parallel work
@@ -64,8 +69,9 @@ void leadr_env_radiance(const LeanLobesView& b, const DirectionsView& v, const E
             if (valid) vx /= vl, vy /= vl, vz /= vl;
             for (size_t k = 0; k < ns; ++k) {
                 const size_t j = (i - i0) * ns + k;
-                // Box-Muller: two standard normals.
-                const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
+                // Box-Muller on a jittered stratum: two standard normals.
+                const double u1 = 1.0 - (double(k % nx) + rng.uniform()) / double(nx);
+                const double u2 = (double(k / nx) + rng.uniform()) / double(ny);
                 const double rad = std::sqrt(-2.0 * std::log(u1));
                 const double z1 = rad * std::cos(kTwoPi * u2), z2 = rad * std::sin(kTwoPi * u2);
                 const double ex = l11 * z1, ey = l21 * z1 + l22 * z2;

@@ -144,13 +144,14 @@ struct Tracer {
         for (int k = 0; k < 3; ++k) p[k] = o[k] + lam * d[k];
         return true;
     }
-    // Whether the light reaches the surface point p.
-    bool lit(const double p[3]) const {
-        if (!(light[2] > 0)) return false;
+    // Whether the light (or unit direction dir) reaches the surface point p.
+    bool lit(const double p[3]) const { return lit(p, light); }
+    bool lit(const double p[3], const double dir[3]) const {
+        if (!(dir[2] > 0)) return false;
         const double start = 0.05;  // texels along l, off the surface
-        const double lam1 = std::max(start, (field.zmax() - p[2]) / light[2]) + 1e-9;
+        const double lam1 = std::max(start, (field.zmax() - p[2]) / dir[2]) + 1e-9;
         double lam;
-        return !field.trace(p, light, start, lam1, lam);
+        return !field.trace(p, dir, start, lam1, lam);
     }
     // Unit vector from p toward the camera.
     void view(const double p[3], double v[3]) const {
@@ -290,7 +291,11 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
 
     LeadrSceneResult r;
     r.pixels = n;
-    r.methods = {"naive", "lean", "lean_smith", "leadr"};
+    const bool env_lit = p.env != nullptr;
+    if (env_lit && (p.env->nfaces() == 0 || p.env_samples < 1))
+        throw Error("leadr scene: the environment is empty or env_samples < 1");
+    r.methods = env_lit ? std::vector<std::string>{"naive", "leadr"}
+                        : std::vector<std::string>{"naive", "lean", "lean_smith", "leadr"};
     std::vector<std::vector<float>> rad(r.methods.size(), std::vector<float>(n));
     std::vector<float> nbuf(3 * n);
     LeanLobes lobes;
@@ -303,7 +308,18 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
             const DirectionsView L{lx.data() + b, ly.data() + b, lz.data() + b, e - b};
             const DirectionsView V{vx.data() + b, vy.data() + b, vz.data() + b, e - b};
             float* o = out.data() + b;
-            if (method == 1 || method == 2) {
+            if (env_lit) {  // the environment through filtered importance sampling, grey
+                LeadrEnvOptions eo;
+                eo.brdf = LeadrBrdf{p.f0, p.masking};
+                eo.samples = p.env_samples;
+                eo.seed = p.seed + b;
+                std::vector<float> rgb(3 * (e - b));
+                SampleConfig c1 = p.config;
+                c1.threads = 1;
+                leadr_env_radiance(sub, V, *p.env, eo, rgb.data(), c1);
+                for (size_t i = 0; i < e - b; ++i)
+                    o[i] = (rgb[i] + rgb[(e - b) + i] + rgb[2 * (e - b) + i]) / 3.0f;
+            } else if (method == 1 || method == 2) {
                 const LeanBrdf lb{p.f0, method == 1 ? LeanMasking::VCavity : LeanMasking::Smith};
                 lean_brdf(sub, L, V, lb, o, p.config.isa);
                 for (size_t i = 0; i < e - b; ++i) o[i] *= E * lz[b + i];
@@ -323,17 +339,19 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
                                 p.config.isa);
         shade(0, rad[0]);
     }));
-    r.ns.push_back(timed([&] {
-        lean.lookup(p.opt, req, lobes, p.config);
-        shade(1, rad[1]);
-    }));
-    r.ns.push_back(timed([&] {
-        lean.lookup(p.opt, req, lobes, p.config);
-        shade(2, rad[2]);
-    }));
+    if (!env_lit) {
+        r.ns.push_back(timed([&] {
+            lean.lookup(p.opt, req, lobes, p.config);
+            shade(1, rad[1]);
+        }));
+        r.ns.push_back(timed([&] {
+            lean.lookup(p.opt, req, lobes, p.config);
+            shade(2, rad[2]);
+        }));
+    }
     r.ns.push_back(timed([&] {
         leadr.lookup(p.opt, req, lobes, p.config);
-        shade(3, rad[3]);
+        shade(3, rad.back());
     }));
 
     // The truth: every subsample traced, shaded at its hit, shadow-tested.
@@ -349,19 +367,54 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
             LeanLobes sl;
             sl.resize(ns);
             std::vector<float> dir(3 * ns), wt(ns), out(ns);
-            const std::vector<float> L0(ns, float(l[0])), L1(ns, float(l[1])), L2(ns, float(l[2]));
+            std::vector<float> L0(ns, float(l[0])), L1(ns, float(l[1])), L2(ns, float(l[2]));
+            std::vector<float> pdf(ns), wd(3 * ns),
+                env_rgb(size_t(env_lit ? p.env->nchannels() : 1) * ns);
+            TextureOpt env_opt;
+            env_opt.filter = Filter::Bilinear;  // the environment itself, unfiltered
+            SampleConfig scalar1;
+            scalar1.threads = 1;
+            scalar1.isa = Isa::Scalar;
             for (int y = int(y0); y != int(y1); ++y) {
                 for (int x = 0; x < w; ++x) {
                     size_t k = 0;
+                    SplitMix64 lobe_rng{seed * 0x2545f4914f6cdd1dull + uint64_t(y) * w + x};
                     const double wsum = reference::for_each_subsample(
                         strata, seed, x, y, w, kSigma, kRadius,
                         [&](double dx, double dy, double ww) {
                             double s, t, hp[3], v[3];
                             if (!scene.map(x + 0.5 + dx, y + 0.5 + dy, s, t)) return;
-                            if (!tracer.primary(s, t, hp) || !tracer.lit(hp)) return;
+                            // (Two uniforms per subsample whether it hits or not, so the
+                            // stream does not depend on which subsamples hit.)
+                            const double u1 = 1.0 - lobe_rng.uniform(), u2 = lobe_rng.uniform();
+                            if (!tracer.primary(s, t, hp)) return;
+                            if (!env_lit && !tracer.lit(hp)) return;
                             float b[2];
                             slope_at(slopes, hp[0], hp[1], b);
                             tracer.view(hp, v);
+                            if (env_lit) {
+                                // One facet of the base lobe N(B, s0 I) reflects v into
+                                // l, pdf p(l) = D(m) mz / (4 v.m); shadowed by the field.
+                                const double gr = std::sqrt(-2.0 * std::log(u1));
+                                const double sd = std::sqrt(double(s0));
+                                const double ex = sd * gr * std::cos(2 * kPi * u2);
+                                const double ey = sd * gr * std::sin(2 * kPi * u2);
+                                const double mx0 = b[0] + ex, my0 = b[1] + ey;
+                                const double mz = 1 / std::sqrt(1 + mx0 * mx0 + my0 * my0);
+                                const double m[3] = {mx0 * mz, my0 * mz, mz};
+                                const double vm = v[0] * m[0] + v[1] * m[1] + v[2] * m[2];
+                                double ld[3];
+                                for (int c = 0; c < 3; ++c) ld[c] = 2 * vm * m[c] - v[c];
+                                if (!(vm > 0) || !tracer.lit(hp, ld)) return;
+                                const double p22 =
+                                    std::exp(-0.5 * (ex * ex + ey * ey) / double(s0)) /
+                                    (2 * kPi * double(s0));
+                                pdf[k] = float(p22 / (mz * mz * mz) / (4 * vm));
+                                L0[k] = float(ld[0]), L1[k] = float(ld[1]), L2[k] = float(ld[2]);
+                                // Tangent (x, y, z) -> world (X, Z, Y), as LeadrEnvOptions.
+                                wd[k] = float(ld[0]), wd[ns + k] = float(ld[2]);
+                                wd[2 * ns + k] = float(ld[1]);
+                            }
                             sl.channel(0)[k] = b[0], sl.channel(1)[k] = b[1];
                             sl.channel(2)[k] = s0, sl.channel(3)[k] = s0, sl.channel(4)[k] = 0;
                             for (int c = 0; c < 3; ++c) dir[c * ns + k] = float(v[c]);
@@ -375,9 +428,23 @@ LeadrSceneResult render_leadr_scene(const Image& heights, const LeadrSceneParams
                         leadr_radiance(view, {L0.data(), L1.data(), L2.data(), k},
                                        {dir.data(), dir.data() + ns, dir.data() + 2 * ns, k}, tb,
                                        out.data(), Isa::Scalar);
-                        for (size_t i = 0; i < k; ++i) acc += double(wt[i]) * out[i];
+                        if (env_lit) {
+                            EnvRequests er;
+                            for (int c = 0; c < 3; ++c) er.dir[c] = wd.data() + c * ns;
+                            er.n = k;
+                            const int nc = p.env->nchannels();
+                            p.env->lookup(env_opt, er, nc, env_rgb.data(), scalar1);
+                            for (size_t i = 0; i < k; ++i) {
+                                double g = 0;
+                                for (int c = 0; c < 3; ++c)
+                                    g += env_rgb[size_t(std::min(c, nc - 1)) * k + i];
+                                acc += double(wt[i]) * out[i] / pdf[i] * (g / 3);
+                            }
+                        } else {
+                            for (size_t i = 0; i < k; ++i) acc += double(wt[i]) * out[i];
+                        }
                     }
-                    truth[size_t(y) * w + x] = float(acc / wsum * E);
+                    truth[size_t(y) * w + x] = float(acc / wsum * (env_lit ? 1.0f : E));
                 }
                 const int done = ++rows_done;
                 if (p.progress) reference::print_row_progress("leadr truth", done, h);

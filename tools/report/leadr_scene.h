@@ -63,6 +63,12 @@ struct LeadrSceneParams {
     int samples = 256;  ///< truth subsamples per pixel
     uint64_t seed = 1;
     int truth_threads = 0;  ///< 0 = all cores
+    /// Light by this environment instead of the directional light (not owned; null: the
+    /// light). Methods naive and leadr only, through leadr_env_radiance with env_samples
+    /// lobe samples per pixel; the truth samples one facet of the base lobe per subsample
+    /// and traces a shadow ray along its reflection. Radiance is the mean of R, G, B.
+    const EnvMap* env = nullptr;
+    int env_samples = 16;
     /// Render the truth again with seed + 1 to measure its own noise (twice the cost).
     bool truth_noise = false;
     bool progress = false;
