@@ -3,9 +3,9 @@
 // LEAN with Smith masking, LEADR) and as a supersampled, ray-traced truth, with the error
 // and time of each, overall and split by distance and by view angle (batchtex leadr).
 //
-// Geometry (every method and the truth alike). The surface is z = k H over the plane
-// (leadr.h's units: texel widths), H bilinear between texel centres, periodic; the map
-// must be square. Each pixel's ray, and each truth subsample's, is traced against that
+// Geometry (every method and the truth alike). The surface is z = k (H - mean H) over the
+// plane (leadr.h's units: texel widths), H bilinear between texel centres, periodic; the
+// map must be square. Each pixel's ray, and each truth subsample's, is traced against that
 // height field (hierarchical march over 8x8-texel blocks, then bisection): the hit point
 // (with parallax) is where the methods look the maps up, with the flat plane's
 // derivatives, and where the view vector v starts.
@@ -63,6 +63,12 @@ struct LeadrSceneParams {
     int samples = 256;  ///< truth subsamples per pixel
     uint64_t seed = 1;
     int truth_threads = 0;  ///< 0 = all cores
+    /// Light by this environment instead of the directional light (not owned; null: the
+    /// light). Methods naive and leadr only, through leadr_env_radiance with env_samples
+    /// lobe samples per pixel; the truth samples one facet of the base lobe per subsample
+    /// and traces a shadow ray along its reflection. Radiance is the mean of R, G, B.
+    const EnvMap* env = nullptr;
+    int env_samples = 16;
     /// Render the truth again with seed + 1 to measure its own noise (twice the cost).
     bool truth_noise = false;
     bool progress = false;
