@@ -813,7 +813,7 @@ BATCHTEX_HOT void latlong_coords_block(DirBlock& b, bool iso, F c[6]) {
     s = xsimd::select(s < F(0.0f), s + F(1.0f), s);
     s = xsimd::select(s >= F(1.0f), F(0.0f), s);
     const M pole = rho <= F(float(env::kPoleAxis)) * len;
-    const F lim(float(env::kMaxLatlongDs));
+    const F lim = F(float(env::kMaxLatlongDs));
     auto clamp_ds = [&](const F& v) {
         return xsimd::select(v < -lim, -lim, xsimd::select(v > lim, lim, v));
     };
