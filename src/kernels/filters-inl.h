@@ -446,29 +446,43 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
     return r;
 }
 
-inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
-    const Block b = reduce_block(a, in);
-    const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
-    F level, f;
-    split_real_level(a, b, AnisoLod{a.max_aniso, a.exp2_bias}, level, f);
+/// Aniso's footprint decisions for a block (reference::aniso_setup; shared with its
+/// stochastic draw): the reduced block, the level-0 ellipse, the lower level and the blend,
+/// the two levels' probe counts and the line's spread.
+struct AnisoSetup {
+    Block b;
+    fpm::Ellipse<F> e;
+    F level, f, lower, upper, sd;
+};
+
+BATCHTEX_HOT AnisoSetup aniso_setup(const KernelArgs& a, const Block& in) {
+    AnisoSetup d;
+    d.b = reduce_block(a, in);
+    const Block& b = d.b;
+    d.e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
+    split_real_level(a, b, AnisoLod{a.max_aniso, a.exp2_bias}, d.level, d.f);
     // The counts from J in the chosen level's texels (reference::aniso).
-    fpm::Ellipse<F> el = e;
+    fpm::Ellipse<F> el = d.e;
     F ks(1.0f), kt(1.0f);
-    const I li = xsimd::to_int(level);
+    const I li = xsimd::to_int(d.level);
     if (a.real_levels) {
         ks = bits_to_float(lookup(a.level_scale_s, li));
         kt = bits_to_float(lookup(a.level_scale_t, li));
         el = fpm::ellipse(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
     }
-    F lower, upper;
     const F next_texel = bits_to_float((li + I(128)) << 23);  // 2^(level + 1)
     fpm::aniso_plan(el, a.max_aniso, a.exp2_bias, fpm::aniso_tent2(el, ks, kt), a.nlevels,
-                    next_texel, lower, upper);
-    const F sd = fpm::aniso_line_sd(e, a.max_aniso);
-    const TriLevels levels = tri_levels_at(a, level, f);
-    const Rgba lo = probe_line(a, levels.lo, lower, sd, e, b.s, b.t);
+                    next_texel, d.lower, d.upper);
+    d.sd = fpm::aniso_line_sd(d.e, a.max_aniso);
+    return d;
+}
+
+inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
+    const AnisoSetup d = aniso_setup(a, in);
+    const TriLevels levels = tri_levels_at(a, d.level, d.f);
+    const Rgba lo = probe_line(a, levels.lo, d.lower, d.sd, d.e, d.b.s, d.b.t);
     if (!levels.blend) return lo;
-    return blend(lo, probe_line(a, levels.hi, upper, sd, e, b.s, b.t), f);
+    return blend(lo, probe_line(a, levels.hi, d.upper, d.sd, d.e, d.b.s, d.b.t), d.f);
 }
 
 /// EWA's texel columns x0, x0 + 1, ... of a row, wrapped: the first with wrap_index, the

@@ -78,38 +78,10 @@ BATCHTEX_HOT Rgba trilinear_draw(const KernelArgs& a, const F& level, const F& f
     return bilinear_draw(a, level_geo(a, l), s, t, u);
 }
 
-/// Aniso's footprint decisions (aniso_block's, line for line): the level and blend, the
-/// two lines' probe counts and the line's spread.
-struct AnisoDraws {
-    F level, f, lower, upper, sd, du, dv, s, t;
-};
-
-BATCHTEX_HOT AnisoDraws aniso_draws(const KernelArgs& a, const Block& in) {
-    const Block b = reduce_block(a, in);
-    const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
-    AnisoDraws d;
-    split_real_level(a, b, AnisoLod{a.max_aniso, a.exp2_bias}, d.level, d.f);
-    fpm::Ellipse<F> el = e;
-    F ks(1.0f), kt(1.0f);
-    const I li = xsimd::to_int(d.level);
-    if (a.real_levels) {
-        ks = bits_to_float(lookup(a.level_scale_s, li));
-        kt = bits_to_float(lookup(a.level_scale_t, li));
-        el = fpm::ellipse(b.ux * ks, b.vx * kt, b.uy * ks, b.vy * kt);
-    }
-    const F next_texel = bits_to_float((li + I(128)) << 23);  // 2^(level + 1)
-    fpm::aniso_plan(el, a.max_aniso, a.exp2_bias, fpm::aniso_tent2(el, ks, kt), a.nlevels,
-                    next_texel, d.lower, d.upper);
-    d.sd = fpm::aniso_line_sd(e, a.max_aniso);
-    d.du = e.du, d.dv = e.dv;
-    d.s = b.s, d.t = b.t;
-    return d;
-}
-
 /// Aniso's draw (reference stochastic aniso): a coin of the blend picks the upper line
 /// (below the top level only), then the probe whose CDF interval holds u (the first i with
 /// cdf[i] > u, by a binary search: 7 halvings cover 128 probes), then bilinear there.
-BATCHTEX_HOT Rgba aniso_draw(const KernelArgs& a, const AnisoDraws& d, F& u) {
+BATCHTEX_HOT Rgba aniso_draw(const KernelArgs& a, const AnisoSetup& d, F& u) {
     static_assert(stf::kMaxProbes <= 128, "7 halvings");
     const F below_top = xsimd::select(d.level + F(1.0f) < F(float(a.nlevels)), d.f, F(0.0f));
     const M up = stf::coin(u, below_top);
@@ -134,8 +106,8 @@ BATCHTEX_HOT Rgba aniso_draw(const KernelArgs& a, const AnisoDraws& d, F& u) {
     u = stf::remap_interval(u, lo, hi);
     const F x = (xsimd::to_float(base) + F(0.5f)) / n - F(0.5f);
     const F length = d.sd * table_at(fpm::aniso_line_table().inv_std, n);
-    const F line_s = d.du * length / F(a.width0), line_t = d.dv * length / F(a.height0);
-    return bilinear_draw(a, level_geo(a, level), d.s + x * line_s, d.t + x * line_t, u);
+    const F line_s = d.e.du * length / F(a.width0), line_t = d.e.dv * length / F(a.height0);
+    return bilinear_draw(a, level_geo(a, level), d.b.s + x * line_s, d.b.t + x * line_t, u);
 }
 
 /// EWA on one level of each lane: the conic, the rows and pass 1's row sums and total
@@ -287,7 +259,7 @@ BATCHTEX_FLATTEN inline void stochastic_block(const KernelArgs& a, const float* 
             add_into(sum, trilinear_draw(a, level, f, b.s, b.t, u), inv);
         }
     } else if constexpr (Fl == Filter::Aniso) {
-        const AnisoDraws d = aniso_draws(a, b);
+        const AnisoSetup d = aniso_setup(a, b);
         for (int k = 0; k < a.draws; ++k) {
             F u = draw_uniform(a, src, k);
             add_into(sum, aniso_draw(a, d, u), inv);

@@ -62,40 +62,45 @@ void probe_line(const MipPyramid& tex, int level, int n, float sd, const fpm::El
 }
 }  // namespace
 
-void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
-    const int w = tex.width(), h = tex.height(), nc = tex.nchannels();
+AnisoSetup aniso_setup(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept {
+    const int w = tex.width(), h = tex.height();
+    AnisoSetup a;
     // Reduce first so that offsets are added at full precision (s = 1e7 is s = 0), and
     // reflect the footprint with the centre: in a mirrored tile the probe line is mirrored.
-    float s = r.s, t = r.t;
+    a.s = r.s, a.t = r.t;
     Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, w, h);
-    reduce_request(s, t, j, opt);
+    reduce_request(a.s, a.t, j, opt);
     const fpm::Ellipse<float> e = fpm_ellipse(j);
+    a.major = e.major, a.minor = e.minor, a.du = e.du, a.dv = e.dv;
     const float max_aniso = max_anisotropy(opt), exp2_bias = std::exp2(opt.lod_bias);
     // The probes' level from the real level sizes, and their count from the footprint in
     // that level's texels (J with its axes scaled by the level's level_scale: J itself
     // where levels have their nominal sizes).
-    int level;
-    float frac;
     split_real_level(
         tex, j,
         [&](const Jacobian& k, float ks, float kt) {
             const fpm::Ellipse<float> ek = fpm_ellipse(k);
             return fpm::aniso_lod(ek, max_aniso, exp2_bias, fpm::aniso_tent2(ek, ks, kt));
         },
-        level, frac);
-    const float ks = fpm::level_scale(w, level, tex.nlevels()),
-                kt = fpm::level_scale(h, level, tex.nlevels());
+        a.level, a.frac);
+    const float ks = fpm::level_scale(w, a.level, tex.nlevels()),
+                kt = fpm::level_scale(h, a.level, tex.nlevels());
     const fpm::Ellipse<float> el =
         fpm_ellipse(Jacobian{j.ux * ks, j.vx * kt, j.uy * ks, j.vy * kt});
-    float lower, upper;
     fpm::aniso_plan(el, max_aniso, exp2_bias, fpm::aniso_tent2(el, ks, kt), tex.nlevels(),
-                    std::ldexp(1.0f, level + 1), lower, upper);
-    const float sd = fpm::aniso_line_sd(e, max_aniso);
-    probe_line(tex, level, int(lower), sd, e, s, t, opt, out);
-    if (frac > 0.0f && level + 1 < tex.nlevels()) {
+                    std::ldexp(1.0f, a.level + 1), a.lower, a.upper);
+    a.sd = fpm::aniso_line_sd(e, max_aniso);
+    return a;
+}
+
+void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+    const AnisoSetup a = aniso_setup(tex, opt, r);
+    const fpm::Ellipse<float> e{a.major, a.minor, a.du, a.dv};
+    probe_line(tex, a.level, int(a.lower), a.sd, e, a.s, a.t, opt, out);
+    if (a.frac > 0.0f && a.level + 1 < tex.nlevels()) {
         float hi[4];
-        probe_line(tex, level + 1, int(upper), sd, e, s, t, opt, hi);
-        for (int c = 0; c < nc; ++c) out[c] = (1 - frac) * out[c] + frac * hi[c];
+        probe_line(tex, a.level + 1, int(a.upper), a.sd, e, a.s, a.t, opt, hi);
+        for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - a.frac) * out[c] + a.frac * hi[c];
     }
 }
 

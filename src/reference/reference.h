@@ -55,6 +55,17 @@ void trilinear_at(const MipPyramid& tex, int level, float frac, float s, float t
 /// The level point, bilinear and bicubic use: the nearest to the level of detail.
 int nearest_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
 
+/// Aniso's footprint decisions for a request (shared with its stochastic draw): the
+/// reduced centre, the level-0 ellipse, the lower level and the blend toward the next, the
+/// two levels' probe counts and the line's spread sd in level-0 texels.
+struct AnisoSetup {
+    float s, t;
+    float major, minor, du, dv;  ///< the ellipse (fpm::Ellipse's fields)
+    int level;
+    float frac, lower, upper, sd;
+};
+AnisoSetup aniso_setup(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
+
 // The filters. out has tex.nchannels() floats; the request's s, t are finite.
 void point(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
 void bilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;

@@ -106,44 +106,20 @@ void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, f
 // lower level's line or the upper one's, a probe of that line is drawn by its weight, then
 // a bilinear texel of that probe.
 void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float u, float* out) {
-    const int w = tex.width(), h = tex.height();
-    float s = r.s, t = r.t;
-    Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, w, h);
-    reduce_request(s, t, j, opt);
-    const FootprintEllipse fe = footprint_ellipse(j);
-    const fpm::Ellipse<float> e{fe.major, fe.minor, fe.dir_u, fe.dir_v};
-    const float max_aniso = max_anisotropy(opt), exp2_bias = std::exp2(opt.lod_bias);
-    int level;
-    float frac;
-    split_real_level(
-        tex, j,
-        [&](const Jacobian& k, float ks, float kt) {
-            const FootprintEllipse ek = footprint_ellipse(k);
-            const fpm::Ellipse<float> el{ek.major, ek.minor, ek.dir_u, ek.dir_v};
-            return fpm::aniso_lod(el, max_aniso, exp2_bias, fpm::aniso_tent2(el, ks, kt));
-        },
-        level, frac);
-    const float ks = fpm::level_scale(w, level, tex.nlevels()),
-                kt = fpm::level_scale(h, level, tex.nlevels());
-    const FootprintEllipse fl =
-        footprint_ellipse(Jacobian{j.ux * ks, j.vx * kt, j.uy * ks, j.vy * kt});
-    const fpm::Ellipse<float> el{fl.major, fl.minor, fl.dir_u, fl.dir_v};
-    float lower, upper;
-    fpm::aniso_plan(el, max_aniso, exp2_bias, fpm::aniso_tent2(el, ks, kt), tex.nlevels(),
-                    std::ldexp(1.0f, level + 1), lower, upper);
-    const float sd = fpm::aniso_line_sd(e, max_aniso);
+    const AnisoSetup a = aniso_setup(tex, opt, r);
     // The exact filter blends the two lines only below the top level.
-    const bool up = stf::coin(u, level + 1 < tex.nlevels() ? frac : 0.0f);
-    const int n = int(up ? upper : lower);
+    const bool up = stf::coin(u, a.level + 1 < tex.nlevels() ? a.frac : 0.0f);
+    const int n = int(up ? a.upper : a.lower);
     // The probe whose CDF interval holds u (cdf[n - 1] = 1 > u).
     const float* cdf = aniso_probe_cdf() + stf::probe_cdf_offset(n);
     int i = 0;
     while (u >= cdf[i]) ++i;
     u = stf::remap_interval(u, i > 0 ? cdf[i - 1] : 0.0f, cdf[i]);
     const float x = (float(i) + 0.5f) / float(n) - 0.5f;
-    const float length = sd * fpm::aniso_line_table().inv_std[n];
-    const float line_s = e.du * length / float(w), line_t = e.dv * length / float(h);
-    bilinear_draw(tex, up ? level + 1 : level, s + x * line_s, t + x * line_t, opt, u, out);
+    const float length = a.sd * fpm::aniso_line_table().inv_std[n];
+    const float line_s = a.du * length / float(tex.width()),
+                line_t = a.dv * length / float(tex.height());
+    bilinear_draw(tex, up ? a.level + 1 : a.level, a.s + x * line_s, a.t + x * line_t, opt, u, out);
 }
 
 // One texel of EWA's cut ellipse on a level, drawn through its weights (see the top).
