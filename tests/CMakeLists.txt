@@ -125,8 +125,11 @@ add_test(NAME batchtex_install_consumer
 set_tests_properties(batchtex_install_consumer PROPERTIES LABELS install TIMEOUT 600)
 
 # Only the public API is default-visible in the library's objects (what a shared build exports).
-set(_lib_objects $<TARGET_OBJECTS:batchtex_core> $<TARGET_OBJECTS:batchtex_reference> ${_isa_objects})
-add_test(NAME batchtex_export_guard
-  COMMAND ${CMAKE_COMMAND} -DREADELF=${CMAKE_READELF} -DCXXFILT=c++filt "-DOBJECTS=${_lib_objects}"
-          -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_exports.cmake)
-set_tests_properties(batchtex_export_guard PROPERTIES LABELS guard)
+# Not in sanitizer builds: their instrumentation adds default-visible type descriptors.
+if(NOT BATCHTEX_SANITIZE)
+  set(_lib_objects $<TARGET_OBJECTS:batchtex_core> $<TARGET_OBJECTS:batchtex_reference> ${_isa_objects})
+  add_test(NAME batchtex_export_guard
+    COMMAND ${CMAKE_COMMAND} -DREADELF=${CMAKE_READELF} -DCXXFILT=c++filt "-DOBJECTS=${_lib_objects}"
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_exports.cmake)
+  set_tests_properties(batchtex_export_guard PROPERTIES LABELS guard)
+endif()
