@@ -17,20 +17,11 @@ struct LeadrPair {
 BATCHTEX_HOT LeadrPair leadr_pair(const LobeB& b, const F (&l)[3], const F (&v)[3],
                                   bool height_correlated) {
     const F zero(0.0f), one(1.0f);
-    M valid = (l[2] > zero) & (v[2] > zero);
-    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid =
-        valid & finite_mask(l[k]) & finite_mask(v[k]);
-    // Invalid lanes compute on a harmless (0, 0, 1) pair and are zeroed by the caller.
-    F lv[3], vv[3];
-    BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) {
-        lv[k] = xsimd::select(valid, l[k], k == 2 ? one : zero);
-        vv[k] = xsimd::select(valid, v[k], k == 2 ? one : zero);
-    }
-    const F il = one / xsimd::sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]);
-    const F iv = one / xsimd::sqrt(vv[0] * vv[0] + vv[1] * vv[1] + vv[2] * vv[2]);
+    const UnitPair u = unit_pair(l, v);  // invalid lanes are zeroed by the caller
+    M valid = u.valid;
     LeadrPair p;
-    p.lx = lv[0] * il, p.ly = lv[1] * il, p.lz = lv[2] * il;
-    p.vx = vv[0] * iv, p.vy = vv[1] * iv, p.vz = vv[2] * iv;
+    p.lx = u.lx, p.ly = u.ly, p.lz = u.lz;
+    p.vx = u.vx, p.vy = u.vy, p.vz = u.vz;
     p.mul = (p.lz + p.lx * b.bx) + p.ly * b.by;
     p.muv = (p.vz + p.vx * b.bx) + p.vy * b.by;
     valid = valid & (p.mul > zero) & (p.muv > zero);

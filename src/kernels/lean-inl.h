@@ -63,13 +63,19 @@ BATCHTEX_HOT F lobe_area(const LobeB& b, const F& wx, const F& wy, const F& wz) 
     return mu * cdf + s * pdf;
 }
 
-BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0,
-                         bool vcavity) {
+/// Light and view directions normalised, for the BRDFs: valid where both lie above the
+/// surface and are finite. Invalid lanes compute on a harmless (0, 0, 1) pair and are
+/// zeroed by the caller.
+struct UnitPair {
+    F lx, ly, lz, vx, vy, vz;
+    M valid;
+};
+
+BATCHTEX_HOT UnitPair unit_pair(const F (&l)[3], const F (&v)[3]) {
     const F zero(0.0f), one(1.0f);
     M valid = (l[2] > zero) & (v[2] > zero);
     BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) valid =
         valid & finite_mask(l[k]) & finite_mask(v[k]);
-    // Invalid lanes compute on a harmless (0, 0, 1) pair and are zeroed at the end.
     F lv[3], vv[3];
     BATCHTEX_UNROLL for (int k = 0; k < 3; ++k) {
         lv[k] = xsimd::select(valid, l[k], k == 2 ? one : zero);
@@ -77,8 +83,15 @@ BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const
     }
     const F il = one / xsimd::sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]);
     const F iv = one / xsimd::sqrt(vv[0] * vv[0] + vv[1] * vv[1] + vv[2] * vv[2]);
-    const F lx = lv[0] * il, ly = lv[1] * il, lz = lv[2] * il;
-    const F vx = vv[0] * iv, vy = vv[1] * iv, vz = vv[2] * iv;
+    return {lv[0] * il, lv[1] * il, lv[2] * il, vv[0] * iv, vv[1] * iv, vv[2] * iv, valid};
+}
+
+BATCHTEX_HOT F lobe_brdf(const LobeB& b, const F (&l)[3], const F (&v)[3], const F& f0,
+                         bool vcavity) {
+    const F zero(0.0f), one(1.0f);
+    const UnitPair u = unit_pair(l, v);
+    M valid = u.valid;
+    const F lx = u.lx, ly = u.ly, lz = u.lz, vx = u.vx, vy = u.vy, vz = u.vz;
     F hx = lx + vx, hy = ly + vy, hz = lz + vz;
     const F ih = one / xsimd::sqrt(hx * hx + hy * hy + hz * hz);
     hx = hx * ih, hy = hy * ih, hz = hz * ih;

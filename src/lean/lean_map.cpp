@@ -10,6 +10,7 @@
 
 #include "base/isa_check.h"
 #include "kernels/kernels.h"
+#include "lean/moment_lookup.h"
 #include "reference/lean.h"
 
 namespace batchtex {
@@ -175,14 +176,7 @@ LeanMap LeanMap::quantised_copy(int bits) const {
 
 void LeanMap::lookup(const TextureOpt& opt, const SampleRequests& req, LeanLobes& out,
                      const SampleConfig& config) const {
-    if (moments_.nlevels() == 0) throw Error("LEAN: lookup on an empty map");
-    out.resize(req.n);
-    if (req.n == 0) return;
-    TextureOpt o = opt;
-    o.fill = 0.0f;  // invalid requests: B = 0, M = 0, the flat base lobe
-    sample(moments_, o, req, 4, out.channel(0), config);
-    sample(cross_, o, req, 1, out.channel(4), config);
-    lean_finish_lobes(out, s0_, config.isa);
+    detail::lookup_moment_lobes(moments_, cross_, s0_, "LEAN", opt, req, out, config);
 }
 
 void lean_finish_lobes(LeanLobes& lobes, float s0, Isa isa) {
