@@ -98,18 +98,16 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
 
 }  // namespace
 
-void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
-    const int nc = tex.nchannels();
+EwaSetup ewa_setup(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept {
+    EwaSetup a;
     // The footprint reflected with its centre under mirror wrap (see aniso).
-    float s = r.s, t = r.t;
+    a.s = r.s, a.t = r.t;
     Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
-    reduce_request(s, t, j, opt);
+    reduce_request(a.s, a.t, j, opt);
     const FootprintEllipse e = footprint_ellipse(j);
     const fpm::Ellipse<float> fe{e.major, e.minor, e.dir_u, e.dir_v};
     const float max_aniso = max_anisotropy(opt);
-    const float minor_c = fpm::ewa_minor(fe, max_aniso);
-    int l0;
-    float f;
+    a.major = e.major, a.minor = fpm::ewa_minor(fe, max_aniso), a.du = e.dir_u, a.dv = e.dir_v;
     split_real_level(
         tex, j,
         [&](const Jacobian& k, float, float) {
@@ -117,13 +115,19 @@ void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* 
             return fpm::minor_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
                                   max_aniso, opt.lod_bias);
         },
-        l0, f);
-    const double major = e.major, minor = minor_c;
-    ewa_level(tex, l0, s, t, major, minor, e.dir_u, e.dir_v, opt, out);
-    if (f > 0.0f && l0 + 1 < tex.nlevels()) {
+        a.level, a.frac);
+    return a;
+}
+
+void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+    const EwaSetup a = ewa_setup(tex, opt, r);
+    const double major = a.major, minor = a.minor;
+    ewa_level(tex, a.level, a.s, a.t, major, minor, a.du, a.dv, opt, out);
+    if (a.frac > 0.0f && a.level + 1 < tex.nlevels()) {
         float hi[4];
-        ewa_level(tex, l0 + 1, s, t, major, minor, e.dir_u, e.dir_v, opt, hi);
-        for (int c = 0; c < nc; ++c) out[c] = (1 - f) * out[c] + f * hi[c];
+        ewa_level(tex, a.level + 1, a.s, a.t, major, minor, a.du, a.dv, opt, hi);
+        const float f = a.frac;
+        for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - f) * out[c] + f * hi[c];
     }
 }
 

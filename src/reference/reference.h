@@ -66,6 +66,19 @@ struct AnisoSetup {
 };
 AnisoSetup aniso_setup(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
 
+/// Trilinear's level and blend for a request (shared with its stochastic draw).
+void trilinear_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r, int& level,
+                     float& frac) noexcept;
+
+/// EWA's footprint decisions (shared with its stochastic draw): the reduced centre, the
+/// ellipse with its minor axis capped by the anisotropy limit, the lower level and blend.
+struct EwaSetup {
+    float s, t, major, minor, du, dv;
+    int level;
+    float frac;
+};
+EwaSetup ewa_setup(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
+
 // The filters. out has tex.nchannels() floats; the request's s, t are finite.
 void point(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
 void bilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;

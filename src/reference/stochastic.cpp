@@ -90,15 +90,9 @@ void trilinear_draw(const MipPyramid& tex, int level, float frac, float s, float
 
 void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float u,
                float* out) {
-    const Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
     int level;
     float frac;
-    split_real_level(
-        tex, j,
-        [&](const Jacobian& k, float, float) {
-            return level_of_detail(k, resolved_norm(opt.filter, opt.norm), opt.lod_bias);
-        },
-        level, frac);
+    trilinear_level(tex, opt, r, level, frac);
     trilinear_draw(tex, level, frac, r.s, r.t, opt, u, out);
 }
 
@@ -185,26 +179,10 @@ void ewa_level_draw(const MipPyramid& tex, int level, float s, float t, float ma
 
 // The footprint decisions are reference::ewa's.
 void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float u, float* out) {
-    float s = r.s, t = r.t;
-    Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
-    reduce_request(s, t, j, opt);
-    const FootprintEllipse e = footprint_ellipse(j);
-    const fpm::Ellipse<float> fe{e.major, e.minor, e.dir_u, e.dir_v};
-    const float max_aniso = max_anisotropy(opt);
-    const float minor = fpm::ewa_minor(fe, max_aniso);
-    int l0;
-    float f;
-    split_real_level(
-        tex, j,
-        [&](const Jacobian& k, float, float) {
-            const FootprintEllipse ek = footprint_ellipse(k);
-            return fpm::minor_lod(fpm::Ellipse<float>{ek.major, ek.minor, ek.dir_u, ek.dir_v},
-                                  max_aniso, opt.lod_bias);
-        },
-        l0, f);
-    const bool up = stf::coin(u, f);
-    const int level = up ? std::min(l0 + 1, tex.nlevels() - 1) : l0;
-    ewa_level_draw(tex, level, s, t, e.major, minor, e.dir_u, e.dir_v, opt, u, out);
+    const EwaSetup e = ewa_setup(tex, opt, r);
+    const bool up = stf::coin(u, e.frac);
+    const int level = up ? std::min(e.level + 1, tex.nlevels() - 1) : e.level;
+    ewa_level_draw(tex, level, e.s, e.t, e.major, e.minor, e.du, e.dv, opt, u, out);
 }
 
 }  // namespace

@@ -8,17 +8,22 @@
 
 namespace batchtex::reference {
 
-void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r,
-               float* out) noexcept {
+void trilinear_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r, int& level,
+                     float& frac) noexcept {
     const Jacobian j = texel_jacobian(r.dsdx, r.dtdx, r.dsdy, r.dtdy, tex.width(), tex.height());
-    int level;
-    float frac;
     split_real_level(
         tex, j,
         [&](const Jacobian& k, float, float) {
             return level_of_detail(k, resolved_norm(opt.filter, opt.norm), opt.lod_bias);
         },
         level, frac);
+}
+
+void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r,
+               float* out) noexcept {
+    int level;
+    float frac;
+    trilinear_level(tex, opt, r, level, frac);
     trilinear_at(tex, level, frac, r.s, r.t, opt, out);
 }
 
