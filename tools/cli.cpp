@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include <algorithm>
+#include <sys/stat.h>
 
 namespace batchtex::cli {
 
@@ -72,6 +73,16 @@ std::string code_path(const MipPyramid& tex, const SampleConfig& config) {
     if (isa == Isa::Scalar) return "scalar reference";
     return std::string(isa_name(isa)) + " kernels (" +
            (config.hw_gather && isa != Isa::SSE4 ? "gathers" : "loads") + ")";
+}
+
+bool file_exists(const std::string& path) {
+    struct stat st;
+    return ::stat(path.c_str(), &st) == 0;
+}
+
+void make_dir(const std::string& dir) {
+    if (::mkdir(dir.c_str(), 0755) != 0 && !file_exists(dir))
+        throw Error("cannot create directory '" + dir + "'");
 }
 
 }  // namespace batchtex::cli

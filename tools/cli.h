@@ -40,6 +40,10 @@ double median_seconds(int repeat, Fn&& fn) {
 /// every timing).
 std::string code_path(const MipPyramid& tex, const SampleConfig& config);
 
+/// Whether a path exists; make_dir creates a directory unless it exists (Error naming it).
+bool file_exists(const std::string& path);
+void make_dir(const std::string& dir);
+
 int cmd_sample(const std::vector<std::string>& argv);
 int cmd_info(const std::vector<std::string>& argv);
 int cmd_render(const std::vector<std::string>& argv);

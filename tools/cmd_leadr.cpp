@@ -3,7 +3,6 @@
 // each, and leadr_bands.csv with the error by distance and by view angle.
 #include <cstdio>
 #include <string>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "batchtex/batchtex.h"
@@ -54,11 +53,6 @@ const char* kLeadrHelp =
     "  --width W --height H --magnification M   the ground plane (default 640 x 400, 4)\n"
     "  -q                  no progress bar, no table\n";
 
-bool exists(const std::string& f) {
-    struct stat st;
-    return ::stat(f.c_str(), &st) == 0;
-}
-
 }  // namespace
 
 int cmd_leadr(const std::vector<std::string>& argv) {
@@ -73,8 +67,7 @@ int cmd_leadr(const std::vector<std::string>& argv) {
     }
     const bool quiet = args.has("q");
     const std::string dir = args.get("o", "");
-    if (::mkdir(dir.c_str(), 0755) != 0 && !exists(dir))
-        throw Error("cannot create directory '" + dir + "'");
+    make_dir(dir);
 
     LeadrSceneParams p;
     p.height_scale = float(args.get_double("height-scale", 1.0));

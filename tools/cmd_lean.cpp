@@ -2,7 +2,6 @@
 // bumpy ground plane; images, and lean.csv with the error and time of each.
 #include <cstdio>
 #include <string>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "batchtex/batchtex.h"
@@ -44,11 +43,6 @@ const char* kLeanHelp =
     "  --width W --height H --magnification M   the ground plane (default 640 x 400, 4)\n"
     "  -q                  no progress bar\n";
 
-bool exists(const std::string& f) {
-    struct stat st;
-    return ::stat(f.c_str(), &st) == 0;
-}
-
 NormalEncoding parse_encoding(const std::string& e) {
     if (e == "auto") return NormalEncoding::Auto;
     if (e == "unorm") return NormalEncoding::Unorm;
@@ -70,8 +64,7 @@ int cmd_lean(const std::vector<std::string>& argv) {
     }
     const bool quiet = args.has("q");
     const std::string dir = args.get("o", "");
-    if (::mkdir(dir.c_str(), 0755) != 0 && !exists(dir))
-        throw Error("cannot create directory '" + dir + "'");
+    make_dir(dir);
 
     LeanSceneParams p;
     p.opt.filter = parse_filter(args.get("filter", "ewa"));

@@ -2,7 +2,6 @@
 // scene asks for, timed and scored against the supersampled truth.
 #include <algorithm>
 #include <cstdio>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "batchtex/batchtex.h"
@@ -17,16 +16,6 @@
 namespace batchtex::cli {
 
 namespace {
-
-bool file_exists(const std::string& f) {
-    struct stat st;
-    return ::stat(f.c_str(), &st) == 0;
-}
-
-void make_dir(const std::string& d) {
-    if (::mkdir(d.c_str(), 0755) != 0 && !file_exists(d))
-        throw Error("cannot create directory '" + d + "'");
-}
 
 // The OIIO TextureSystem modes as rows: the same requests, one thread, the same texels
 // written as a maketx-style .tx (cached in the output folder under the texel hash).

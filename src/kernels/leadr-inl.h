@@ -56,27 +56,16 @@ BATCHTEX_HOT F leadr_brdf_block(const LobeB& b, const F (&l)[3], const F (&v)[3]
 }
 
 void leadr_masking_kernel(const LeanKernelArgs& a) noexcept {
-    const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax,
-                                 a.ay, a.az, a.vx,  a.vy,  a.vz};
-    const float pad[11] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1};
-    float* const out[1] = {a.out};
-    lean_run<11, 1>(in, pad, out, a.n, [&](const F(&x)[11], F(&y)[1]) {
-        const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
-        const LeadrPair p = leadr_pair({x[0], x[1], x[2], x[3], x[4]}, l, v, a.height_correlated);
-        y[0] = xsimd::select(p.valid, p.g, F(0.0f));
+    run_lobe_pair(a, [&](const LobeB& b, const F(&l)[3], const F(&v)[3]) {
+        const LeadrPair p = leadr_pair(b, l, v, a.height_correlated);
+        return xsimd::select(p.valid, p.g, F(0.0f));
     });
 }
 
 void leadr_brdf_kernel(const LeanKernelArgs& a) noexcept {
-    const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax,
-                                 a.ay, a.az, a.vx,  a.vy,  a.vz};
-    const float pad[11] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1};
-    float* const out[1] = {a.out};
     const F f0(a.f0);
-    lean_run<11, 1>(in, pad, out, a.n, [&](const F(&x)[11], F(&y)[1]) {
-        const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
-        y[0] = leadr_brdf_block({x[0], x[1], x[2], x[3], x[4]}, l, v, f0, a.height_correlated,
-                                a.radiance);
+    run_lobe_pair(a, [&](const LobeB& b, const F(&l)[3], const F(&v)[3]) {
+        return leadr_brdf_block(b, l, v, f0, a.height_correlated, a.radiance);
     });
 }
 

@@ -197,15 +197,24 @@ void lean_area_kernel(const LeanKernelArgs& a) noexcept {
     });
 }
 
-void lean_brdf_kernel(const LeanKernelArgs& a) noexcept {
+/// a.out[i] = fn(lobe, l, v) over the lobe channels and the two directions a holds (l in
+/// ax, ay, az; v in vx, vy, vz): the layout of every BRDF-like kernel.
+template <class Fn>
+void run_lobe_pair(const LeanKernelArgs& a, Fn&& fn) {
     const float* const in[11] = {a.bx, a.by, a.sxx, a.syy, a.sxy, a.ax,
                                  a.ay, a.az, a.vx,  a.vy,  a.vz};
     const float pad[11] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1};
     float* const out[1] = {a.out};
-    const F f0(a.f0);
     lean_run<11, 1>(in, pad, out, a.n, [&](const F(&x)[11], F(&y)[1]) {
         const F l[3] = {x[5], x[6], x[7]}, v[3] = {x[8], x[9], x[10]};
-        y[0] = lobe_brdf({x[0], x[1], x[2], x[3], x[4]}, l, v, f0, a.vcavity);
+        y[0] = fn(LobeB{x[0], x[1], x[2], x[3], x[4]}, l, v);
+    });
+}
+
+void lean_brdf_kernel(const LeanKernelArgs& a) noexcept {
+    const F f0(a.f0);
+    run_lobe_pair(a, [&](const LobeB& b, const F(&l)[3], const F(&v)[3]) {
+        return lobe_brdf(b, l, v, f0, a.vcavity);
     });
 }
 
