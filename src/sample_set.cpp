@@ -29,8 +29,15 @@ struct Group {
 
 // Buffers kept per thread between calls: allocating (and the kernel zeroing) fresh pages
 // for every batch cost more than the grouping itself.
+// A maximal run of consecutive requests in one group: it ends before request `end`.
+struct Run {
+    size_t end;
+    uint32_t group;
+};
+
 struct SetScratch {
-    std::vector<uint32_t> gid, order;
+    std::vector<Run> runs;
+    std::vector<uint32_t> order;
     std::vector<size_t> next;
     std::vector<float> in[6], out;
 };
@@ -77,45 +84,63 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
         if (!missing[h]) missing[h] = add_group(Group::MissingTile, nullptr, h, true);
         return missing[h];
     };
-    thread_local SetScratch sc;
-    std::vector<uint32_t>& gid = sc.gid;
-    gid.resize(req.n);
-    size_t runs = 0;  // maximal runs of consecutive requests in one group
-    for (size_t i = 0; i < req.n; ++i) {
-        const TextureHandle h = handles ? handles[i] : handle;
-        uint32_t g = 0;
-        if (h < ntex) {
-            if (plain[h] != kUdim) {
-                if (!plain[h]) plain[h] = add_group(Group::Sample, &set.texture(h), h, false);
-                g = plain[h];
+    // The group of one request on a UDIM texture (its tile decides).
+    auto udim_group = [&](TextureHandle h, size_t i) {
+        const int tile = udim_tile(req.s[i], req.t[i]);
+        if (!tile) return missing_group(h);  // outside the tiles (or not finite)
+        std::vector<uint32_t>& m = tiles[h];
+        if (m.empty()) m.assign(kTilesPerUdim, 0);
+        uint32_t& slot = m[size_t(tile - 1001)];
+        if (!slot) {
+            std::string error;
+            const MipPyramid* t = set.tile(h, tile, &error);
+            if (t) {
+                slot = add_group(Group::Sample, t, h, true);
+            } else if (error.empty()) {
+                slot = missing_group(h);  // no file for this tile
             } else {
-                const int tile = udim_tile(req.s[i], req.t[i]);
-                if (!tile) {
-                    g = missing_group(h);  // outside the tiles (or not finite)
-                } else {
-                    std::vector<uint32_t>& m = tiles[h];
-                    if (m.empty()) m.assign(kTilesPerUdim, 0);
-                    uint32_t& slot = m[size_t(tile - 1001)];
-                    if (!slot) {
-                        std::string error;
-                        const MipPyramid* t = set.tile(h, tile, &error);
-                        if (t) {
-                            slot = add_group(Group::Sample, t, h, true);
-                        } else if (error.empty()) {
-                            slot = missing_group(h);  // no file for this tile
-                        } else {
-                            // The tile's file is gone or broken.
-                            slot = add_group(Group::FailedTile, nullptr, h, true);
-                            report.errors.push_back(error);
-                        }
-                    }
-                    g = slot;
-                }
+                // The tile's file is gone or broken.
+                slot = add_group(Group::FailedTile, nullptr, h, true);
+                report.errors.push_back(error);
             }
         }
-        gid[i] = g;
-        ++groups[g].count;
-        runs += i == 0 || g != gid[i - 1];
+        return slot;
+    };
+    // One pass over the handles, a run of equal handles at a time: a plain texture's run is
+    // one group without looking at its requests (the scan is a compare per request), a
+    // UDIM texture's requests are grouped one by one. `runs` are the maximal runs of one
+    // group, as (end, group), in order.
+    thread_local SetScratch sc;
+    std::vector<Run>& runs = sc.runs;
+    runs.clear();
+    bool any_udim = false;
+    auto add_run = [&](size_t end, uint32_t g) {
+        if (!runs.empty() && runs.back().group == g)
+            runs.back().end = end;
+        else
+            runs.push_back({end, g});
+    };
+    for (size_t b = 0; b < req.n;) {
+        const TextureHandle h = handles ? handles[b] : handle;
+        size_t e = b + 1;
+        if (handles)
+            while (e < req.n && handles[e] == h) ++e;
+        else
+            e = req.n;
+        if (h >= ntex) {
+            add_run(e, 0);
+        } else if (plain[h] != kUdim) {
+            if (!plain[h]) plain[h] = add_group(Group::Sample, &set.texture(h), h, false);
+            add_run(e, plain[h]);
+        } else {
+            any_udim = true;
+            for (size_t i = b; i < e; ++i) add_run(i + 1, udim_group(h, i));
+        }
+        b = e;
+    }
+    {
+        size_t b = 0;
+        for (const Run& r : runs) groups[r.group].count += r.end - b, b = r.end;
     }
 
     auto fill = [&](const Group& g, const uint32_t* idx, size_t first, size_t count) {
@@ -131,8 +156,7 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
     // place, with no copy. Gathering and scattering cost about a bilinear lookup per
     // request; a call per run costs about that per kMinRun requests.
     constexpr size_t kMinRun = 64;
-    bool in_place = runs * kMinRun <= req.n;
-    for (const Group& g : groups) in_place &= !g.udim || !g.count;
+    const bool in_place = !any_udim && runs.size() * kMinRun <= req.n;
     if (in_place) {
         // One sampler per texture, made once: its checks and tables are not per run.
         std::vector<std::unique_ptr<detail::RangeSampler>> samplers(groups.size());
@@ -142,14 +166,13 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
                                                                      nchannels, config);
                 ++report.groups;
             }
-        for (size_t b = 0; b < req.n;) {
-            size_t e = b + 1;
-            while (e < req.n && gid[e] == gid[b]) ++e;
-            if (samplers[gid[b]])
-                samplers[gid[b]]->run(req, b, e, result, req.n);
+        size_t b = 0;
+        for (const Run& r : runs) {
+            if (samplers[r.group])
+                samplers[r.group]->run(req, b, r.end, result, req.n);
             else
-                fill(groups[gid[b]], nullptr, b, e - b);
-            b = e;
+                fill(groups[r.group], nullptr, b, r.end - b);
+            b = r.end;
         }
         return report;
     }
@@ -162,7 +185,11 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
     for (size_t g = 0; g < groups.size(); ++g) next[g] = groups[g].start;
     std::vector<uint32_t>& order = sc.order;
     order.resize(req.n);
-    for (size_t i = 0; i < req.n; ++i) order[next[gid[i]]++] = uint32_t(i);
+    {
+        size_t b = 0;
+        for (const Run& r : runs)
+            for (size_t& slot = next[r.group]; b < r.end; ++b) order[slot++] = uint32_t(b);
+    }
 
     std::vector<float>(&in)[6] = sc.in;
     std::vector<float>& out = sc.out;

@@ -92,41 +92,48 @@ TEST_CASE("texture set: a mixed batch equals per-texture calls bit for bit" *
     const size_t n = 5000;
     const Batch b = random_batch(n, 7, -1.5f, 2.5f, -1.0f, 2.0f);
     test::Rng rng(8);
-    std::vector<TextureHandle> h(n);
-    for (auto& x : h) {
+    auto pick = [&] {
         const double u = rng.uniform();
-        x = u < 0.05 ? 3 : u < 0.08 ? kNoTexture : TextureHandle(rng.uniform() * 3);
-    }
-    for (Filter f : kAllFilters) {
-        INFO(filter_name(f));
-        TextureOpt opt;
-        opt.filter = f;
-        opt.fill = 0.5f;
-        std::vector<float> out(4 * n);
-        const SetSampleReport r = sample(set, opt, b.view(), h.data(), 0, 4, out.data());
-        CHECK(r.groups == 3);
-        CHECK(r.missing_tile == 0);
-        CHECK(r.failed_tile == 0);
-        size_t bad = 0;
-        std::vector<std::vector<float>> alone;
-        for (TextureHandle k = 0; k < 3; ++k) {
-            TextureOpt o = opt;
-            o.swrap = set.params(k).swrap, o.twrap = set.params(k).twrap;
-            o.fill = set.params(k).fill;
-            alone.push_back(sample_all(set.texture(k), o, b, 4));
-        }
-        size_t differ = 0;
-        for (size_t i = 0; i < n; ++i)
-            for (int c = 0; c < 4; ++c) {
-                const float got = out[c * n + i];
-                const float want = h[i] < 3 ? alone[h[i]][c * n + i] : opt.fill;
-                differ += !same_bits(got, want);
+        return u < 0.05 ? 3 : u < 0.08 ? kNoTexture : TextureHandle(rng.uniform() * 3);
+    };
+    // Random handles take the sorting path; runs of 64-400 equal handles (bad ones too) the
+    // in-place path.
+    std::vector<TextureHandle> random_h(n), runs_h;
+    for (auto& x : random_h) x = pick();
+    while (runs_h.size() < n)
+        runs_h.resize(std::min(n, runs_h.size() + 64 + size_t(rng.uniform() * 336)), pick());
+    for (int layout = 0; layout < 2; ++layout)
+        for (Filter f : kAllFilters) {
+            const std::vector<TextureHandle>& h = layout ? runs_h : random_h;
+            INFO(filter_name(f) << (layout ? " runs" : " random"));
+            TextureOpt opt;
+            opt.filter = f;
+            opt.fill = 0.5f;
+            std::vector<float> out(4 * n);
+            const SetSampleReport r = sample(set, opt, b.view(), h.data(), 0, 4, out.data());
+            CHECK(r.groups == 3);
+            CHECK(r.missing_tile == 0);
+            CHECK(r.failed_tile == 0);
+            size_t bad = 0;
+            std::vector<std::vector<float>> alone;
+            for (TextureHandle k = 0; k < 3; ++k) {
+                TextureOpt o = opt;
+                o.swrap = set.params(k).swrap, o.twrap = set.params(k).twrap;
+                o.fill = set.params(k).fill;
+                alone.push_back(sample_all(set.texture(k), o, b, 4));
             }
-        for (auto x : h) bad += x >= 3;
-        CHECK(differ == 0);
-        CHECK(r.bad_handle == bad);
-        CHECK(r.filled() == bad);
-    }
+            size_t differ = 0;
+            for (size_t i = 0; i < n; ++i)
+                for (int c = 0; c < 4; ++c) {
+                    const float got = out[c * n + i];
+                    const float want = h[i] < 3 ? alone[h[i]][c * n + i] : opt.fill;
+                    differ += !same_bits(got, want);
+                }
+            for (auto x : h) bad += x >= 3;
+            CHECK(differ == 0);
+            CHECK(r.bad_handle == bad);
+            CHECK(r.filled() == bad);
+        }
 }
 
 TEST_CASE("texture set: one handle for the whole batch is the single-texture call") {
