@@ -16,65 +16,14 @@
 #include <doctest/doctest.h>
 
 #include "kernel_tolerance.h"
+#include "lobe_test_util.h"
 #include "report/leadr_scene.h"
 #include "test_util.h"
 
 using namespace batchtex;
-using test::Rng;
+using namespace batchtex::test;
 
 namespace {
-
-constexpr double kPiD = 3.14159265358979323846;
-
-SampleConfig config_for(Isa isa) {
-    SampleConfig c;
-    c.threads = 1;
-    c.isa = isa;
-    return c;
-}
-
-// A midpoint grid over the hemisphere in (theta, phi) with solid-angle weights.
-struct HemiGrid {
-    std::vector<float> x, y, z;
-    std::vector<double> w;
-    HemiGrid(int nt, int np) {
-        for (int i = 0; i < nt; ++i)
-            for (int j = 0; j < np; ++j) {
-                const double th = (i + 0.5) * (kPiD / 2) / nt, ph = (j + 0.5) * 2 * kPiD / np;
-                x.push_back(float(std::sin(th) * std::cos(ph)));
-                y.push_back(float(std::sin(th) * std::sin(ph)));
-                z.push_back(float(std::cos(th)));
-                w.push_back(std::sin(th) * (kPiD / 2 / nt) * (2 * kPiD / np));
-            }
-    }
-    size_t size() const { return x.size(); }
-    DirectionsView view() const { return {x.data(), y.data(), z.data(), x.size()}; }
-    template <class G>
-    double integrate(const std::vector<float>& f, G&& g) const {
-        double sum = 0;
-        for (size_t k = 0; k < f.size(); ++k) sum += w[k] * f[k] * g(k);
-        return sum;
-    }
-};
-
-LeanLobes repeated_lobe(const float (&li)[5], size_t n) {
-    LeanLobes lobes;
-    lobes.resize(n);
-    for (int c = 0; c < 5; ++c) std::fill(lobes.channel(c), lobes.channel(c) + n, li[c]);
-    return lobes;
-}
-
-// One request at texel (x, y) of a w x h map, with footprint derivatives d (texels).
-struct Req {
-    std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
-    void add(float s_, float t_, float d) {
-        s.push_back(s_), t.push_back(t_), dsdx.push_back(d), dtdx.push_back(0);
-        dsdy.push_back(0), dtdy.push_back(d);
-    }
-    SampleRequests view() const {
-        return {s.data(), t.data(), dsdx.data(), dtdx.data(), dsdy.data(), dtdy.data(), s.size()};
-    }
-};
 
 // Random lobes (means up to 1.5, variances 1e-4..0.5, correlations up to the clamp).
 LeanLobes random_lobes(size_t n, Rng& rng) {
@@ -187,7 +136,7 @@ TEST_CASE("leadr the coarsest level holds the moments of a sinusoid's slope dist
     CHECK(top.texel(0, 0)[2] == doctest::Approx(vx).epsilon(1e-5));
     CHECK(top.texel(0, 0)[3] == doctest::Approx(vy).epsilon(1e-5));
     CHECK(std::abs(m.cross().level(m.cross().nlevels() - 1).texel(0, 0)[0]) < 1e-7);
-    Req r;
+    test::Requests r;
     r.add(0.3f, 0.6f, 2.0f);  // a footprint of two map widths: the last level
     TextureOpt opt;
     opt.filter = Filter::Trilinear;
@@ -207,7 +156,7 @@ TEST_CASE("leadr lookups on every ISA match the scalar lookup" * doctest::test_s
     Image hm(37, 29, 1);  // npot
     for (float& v : hm.texels) v = float(rng.uniform(-2, 2));
     const LeadrMap m = LeadrMap::from_heights(hm);
-    Req r;
+    test::Requests r;
     for (int i = 0; i < 203; ++i)
         r.add(float(rng.uniform(-1, 2)), float(rng.uniform(-1, 2)),
               float(rng.log_uniform(1e-3, 0.5)));
@@ -249,7 +198,7 @@ TEST_CASE("leadr NDF integrates to one over the projected area and its mean is t
     LeadrOptions o;
     o.base_roughness = 0.15f;
     const LeadrMap m = LeadrMap::from_heights(hm, o);
-    Req r;
+    test::Requests r;
     r.add(0.4f, 0.7f, 1.0f / 8);  // a few texels: a wide, correlated lobe
     r.add(0.45f, 0.5f, 1.0f / 64);
     TextureOpt opt;
@@ -480,7 +429,7 @@ TEST_CASE("leadr hard inputs have their documented results" * doctest::test_suit
         for (int x = 0; x < 8; ++x) ramp.texel(x, y)[0] = float(3 * x - y);
     const LeadrMap m1 = LeadrMap::from_heights(one), mc = LeadrMap::from_heights(col),
                    mz = LeadrMap::from_heights(ramp, zero);
-    Req r;
+    test::Requests r;
     r.add(0.5f, 0.5f, 0.01f);
     r.add(0.2f, 0.9f, 0.3f);
     r.add(nan, 0.5f, 0.01f);  // a non-finite request: the flat base lobe

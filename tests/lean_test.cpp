@@ -15,16 +15,15 @@
 #include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>
 
+#include "lobe_test_util.h"
 #include "reference/lean.h"
 #include "report/lean_scene.h"
 #include "test_util.h"
 
 using namespace batchtex;
-using test::Rng;
+using namespace batchtex::test;
 
 namespace {
-
-constexpr double kPiD = 3.14159265358979323846;
 
 // Normals with slopes (bx, by) uniform in [-a, a]^2, as a 3-channel Signed image.
 Image random_normals(int w, int h, double a, uint64_t seed) {
@@ -46,24 +45,6 @@ void slope_of(const Image& n, int x, int y, double& bx, double& by) {
     const float* t = n.texel(x, y);
     lean_lobe_of_normal(t[0], t[1], t[2], 0.0f, lobe);
     bx = lobe[0], by = lobe[1];
-}
-
-struct Req {
-    std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
-    void add(float s_, float t_, float a, float b, float c, float d) {
-        s.push_back(s_), t.push_back(t_), dsdx.push_back(a), dtdx.push_back(b), dsdy.push_back(c),
-            dtdy.push_back(d);
-    }
-    SampleRequests view() const {
-        return {s.data(), t.data(), dsdx.data(), dtdx.data(), dsdy.data(), dtdy.data(), s.size()};
-    }
-};
-
-SampleConfig config_for(Isa isa) {
-    SampleConfig c;
-    c.threads = 1;
-    c.isa = isa;
-    return c;
 }
 
 // Weighted mean and covariance of the base slopes of `n` with weights w (one per texel).
@@ -100,39 +81,6 @@ LeanLobes one_lobe(float bx, float by, float sxx, float syy, float sxy) {
     return l;
 }
 
-// A midpoint grid over the hemisphere in (theta, phi): directions and their solid-angle
-// weights sin(theta) dtheta dphi.
-struct HemiGrid {
-    std::vector<float> x, y, z;
-    std::vector<double> w;
-    HemiGrid(int nt, int np) {
-        for (int i = 0; i < nt; ++i)
-            for (int j = 0; j < np; ++j) {
-                const double th = (i + 0.5) * (kPiD / 2) / nt, ph = (j + 0.5) * 2 * kPiD / np;
-                x.push_back(float(std::sin(th) * std::cos(ph)));
-                y.push_back(float(std::sin(th) * std::sin(ph)));
-                z.push_back(float(std::cos(th)));
-                w.push_back(std::sin(th) * (kPiD / 2 / nt) * (2 * kPiD / np));
-            }
-    }
-    size_t size() const { return x.size(); }
-    DirectionsView view() const { return {x.data(), y.data(), z.data(), x.size()}; }
-    /// Sum of w * f * g(direction k).
-    template <class G>
-    double integrate(const std::vector<float>& f, G&& g) const {
-        double sum = 0;
-        for (size_t k = 0; k < f.size(); ++k) sum += w[k] * f[k] * g(k);
-        return sum;
-    }
-};
-
-LeanLobes repeated_lobe(const float (&li)[5], size_t n) {
-    LeanLobes lobes;
-    lobes.resize(n);
-    for (int c = 0; c < 5; ++c) std::fill(lobes.channel(c), lobes.channel(c) + n, li[c]);
-    return lobes;
-}
-
 }  // namespace
 
 TEST_CASE("lean level 0 reproduces the unfiltered normal") {
@@ -140,7 +88,7 @@ TEST_CASE("lean level 0 reproduces the unfiltered normal") {
     const LeanMap map = LeanMap::from_normals(n, {0.2f});
     const float s0 = map.base_variance();
     CHECK(s0 == doctest::Approx(0.02).epsilon(1e-6));
-    Req r;
+    test::Requests r;
     std::vector<int> tx, ty;
     Rng rng(3);
     for (int k = 0; k < 40; ++k) {
@@ -211,7 +159,7 @@ TEST_CASE("lean box levels are the mean and covariance of the base slopes") {
             CAPTURE(level);
             const int m = size >> level, blk = 1 << level;
             const float d = float(blk) / size;  // footprint of exactly 2^level texels
-            Req r;
+            test::Requests r;
             for (int y = 0; y < m; ++y)
                 for (int x = 0; x < m; ++x) r.add((x + 0.5f) / m, (y + 0.5f) / m, d, 0, 0, d);
             TextureOpt opt;
@@ -257,7 +205,7 @@ TEST_CASE("lean filtered lobes are the filter-weighted moments of the base slope
     const LeanMap map = LeanMap::from_normals(n, {0.05f});
     const float s0 = map.base_variance();
     Rng rng(5);
-    Req r;
+    test::Requests r;
     for (int k = 0; k < 12; ++k) {
         const test::Footprint4 f = test::random_footprint(rng, 0.5 / size, 6.0 / size, 8);
         r.add(float(rng.uniform()), float(rng.uniform()), f.dsdx, f.dtdx, f.dsdy, f.dtdy);
@@ -310,7 +258,7 @@ double normal_cdf(double x) {
 // the lobe (whitened by its Cholesky factor, then each axis through the normal cdf).
 double slope_chi2(const Image& n, const LeanMap& map, uint64_t seed) {
     LeanLobes lobes;
-    Req r;
+    test::Requests r;
     r.add(0.5f, 0.5f, 1, 0, 0, 1);  // the whole map: the 1x1 level
     TextureOpt opt;
     opt.filter = Filter::Point;
@@ -465,7 +413,7 @@ TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates t
     // Point lookups at every level's texel centres, and ewa at rotated requests: a point
     // (s, t) of N is (1 - t, s) of R, its Jacobian turned with it.
     Rng rng(9);
-    Req ra, rb;
+    test::Requests ra, rb;
     for (int level = 0; level <= 5; ++level) {
         const int m = size >> level;
         const float d = float(1 << level) / size;
@@ -491,7 +439,7 @@ TEST_CASE("lean rotating the map by 90 degrees swaps the variances and negates t
     }
     // EWA: rotation-covariant up to float rounding of its weights (texel centres map to
     // texel centres).
-    Req ea, eb;
+    test::Requests ea, eb;
     for (int k = 0; k < 64; ++k) {
         const test::Footprint4 f = test::random_footprint(rng, 1.0 / size, 6.0 / size, 6);
         const float s = float(rng.uniform(0.1, 0.9)), t = float(rng.uniform(0.1, 0.9));
@@ -648,7 +596,7 @@ TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite
         const float up[3] = {0, 0, 1};
         const LeanMap map = LeanMap::from_normals(test::constant_image(16, 16, 3, up), {0.05f});
         Rng rng(1);
-        Req r;
+        test::Requests r;
         for (int k = 0; k < 50; ++k) {
             const test::Footprint4 f = test::random_footprint(rng, 1e-4, 4.0, 16);
             r.add(float(rng.uniform()), float(rng.uniform()), f.dsdx, f.dtdx, f.dsdy, f.dtdy);
@@ -701,7 +649,7 @@ TEST_CASE("lean hard inputs have their documented results" * doctest::test_suite
     SUBCASE("invalid requests get the flat base lobe") {
         const LeanMap map = LeanMap::from_normals(random_normals(8, 8, 1, 3), {0.1f});
         const float nan = std::numeric_limits<float>::quiet_NaN();
-        Req r;
+        test::Requests r;
         r.add(nan, 0.5f, 0.1f, 0, 0, 0.1f);
         r.add(0.5f, std::numeric_limits<float>::infinity(), 0.1f, 0, 0, 0.1f);
         LeanLobes lobes;
@@ -747,7 +695,7 @@ TEST_CASE("lean quantised storage keeps the covariance error within its bound" *
     const Image n = random_normals(64, 64, 1.0, 61);
     const LeanMap map = LeanMap::from_normals(n, {0.1f});
     REQUIRE(map.slope_scale() == 1.0f);
-    Req r;
+    test::Requests r;
     for (int level = 0; level <= 6; ++level) {
         const int m = 64 >> level;
         const float d = float(1 << level) / 64;

@@ -26,17 +26,7 @@ Image alternating_columns(int w, int h, int nc) {
     return img;
 }
 
-struct Requests {
-    std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
-    void add(float s_, float t_, float a, float b, float c, float d) {
-        s.push_back(s_), t.push_back(t_), dsdx.push_back(a), dtdx.push_back(b), dsdy.push_back(c),
-            dtdy.push_back(d);
-    }
-    size_t size() const { return s.size(); }
-    SampleRequests view() const {
-        return {s.data(), t.data(), dsdx.data(), dtdx.data(), dsdy.data(), dtdy.data(), s.size()};
-    }
-};
+using test::Requests;
 
 /// n requests over and around the texture: footprints from zero (magnified) to 40 texels,
 /// anisotropy up to 12, every orientation.

@@ -27,6 +27,29 @@ inline bool full_size() {
     return v && std::string(v) == "1";
 }
 
+/// Requests as owned SoA arrays, built one at a time.
+struct Requests {
+    std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
+    void add(float s_, float t_, float a, float b, float c, float d) {
+        s.push_back(s_), t.push_back(t_), dsdx.push_back(a), dtdx.push_back(b), dsdy.push_back(c),
+            dtdy.push_back(d);
+    }
+    /// An isotropic footprint of d along both axes.
+    void add(float s_, float t_, float d) { add(s_, t_, d, 0, 0, d); }
+    size_t size() const { return s.size(); }
+    SampleRequests view() const {
+        return {s.data(), t.data(), dsdx.data(), dtdx.data(), dsdy.data(), dtdy.data(), s.size()};
+    }
+};
+
+/// One thread on one ISA: what the ISA-comparing tests run.
+inline SampleConfig config_for(Isa isa) {
+    SampleConfig c;
+    c.threads = 1;
+    c.isa = isa;
+    return c;
+}
+
 /// Deterministic generator for fixed-seed test inputs.
 struct Rng : SplitMix64 {
     explicit Rng(uint64_t seed) : SplitMix64{seed} {}

@@ -12,12 +12,7 @@ using namespace batchtex;
 
 namespace {
 
-struct Batch {
-    std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
-    SampleRequests view() const {
-        return {s.data(), t.data(), dsdx.data(), dtdx.data(), dsdy.data(), dtdy.data(), s.size()};
-    }
-};
+using Batch = test::Requests;
 
 // Requests over [s0, s1) x [t0, t1) with rotated footprints from magnified to 40 texels.
 Batch random_batch(size_t n, uint64_t seed, float s0 = 0, float s1 = 1, float t0 = 0,
