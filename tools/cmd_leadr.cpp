@@ -9,6 +9,7 @@
 #include "batchtex/leadr.h"
 
 #include "cli.h"
+#include "lobe_options.h"
 #include "report/leadr_scene.h"
 
 namespace batchtex::cli {
@@ -56,10 +57,7 @@ const char* kLeadrHelp =
 }  // namespace
 
 int cmd_leadr(const std::vector<std::string>& argv) {
-    Args args(argv,
-              {"o", "height-scale", "env", "env-samples", "filter", "masking", "isa", "threads",
-               "truth-threads", "samples", "seed", "repeat", "roughness", "f0", "irradiance",
-               "size", "width", "height", "magnification"},
+    Args args(argv, with_lobe_scene_options({"height-scale", "env", "env-samples"}),
               {"help", "h", "q", "clamp", "truth-noise", "auto-filter"});
     if (args.has("help") || args.has("h") || !args.has("o") || args.positional().size() > 1) {
         std::printf("%s", kLeadrHelp);
@@ -70,26 +68,12 @@ int cmd_leadr(const std::vector<std::string>& argv) {
     make_dir(dir);
 
     LeadrSceneParams p;
+    lobe_scene_options(args, p);
     p.height_scale = float(args.get_double("height-scale", 1.0));
     p.wrap = args.has("clamp") ? HeightWrap::Clamp : HeightWrap::Periodic;
-    p.opt.filter = parse_filter(args.get("filter", "ewa"));
     p.opt.auto_filter = args.has("auto-filter");
     p.masking = parse_leadr_masking(args.get("masking", "correlated"));
-    p.config.isa = parse_isa(args.get("isa", "auto"));
-    p.config.threads = args.get_int("threads", 1);
-    p.truth_threads = args.get_int("truth-threads", 0);
-    p.samples = args.get_int("samples", 256);
-    p.seed = uint64_t(args.get_int("seed", 1));
-    p.repeat = args.get_int("repeat", 3);
-    p.base_roughness = float(args.get_double("roughness", 0.05));
-    p.f0 = float(args.get_double("f0", 0.9));
-    if (!(p.f0 >= 0 && p.f0 <= 1)) throw Error("--f0 must be in [0, 1]");
-    p.irradiance = float(args.get_double("irradiance", 0.25));
-    p.plane.width = args.get_int("width", p.plane.width);
-    p.plane.height = args.get_int("height", p.plane.height);
-    p.plane.magnification = args.get_double("magnification", p.plane.magnification);
     p.truth_noise = args.has("truth-noise");
-    p.progress = !quiet && ::isatty(2);
 
     std::string source;
     Image heights;

@@ -8,6 +8,7 @@
 #include "batchtex/lean.h"
 
 #include "cli.h"
+#include "lobe_options.h"
 #include "report/lean_scene.h"
 
 namespace batchtex::cli {
@@ -53,11 +54,7 @@ NormalEncoding parse_encoding(const std::string& e) {
 }  // namespace
 
 int cmd_lean(const std::vector<std::string>& argv) {
-    Args args(
-        argv,
-        {"o", "filter", "isa", "threads", "truth-threads", "samples", "seed", "repeat", "roughness",
-         "f0", "irradiance", "masking", "size", "encoding", "width", "height", "magnification"},
-        {"help", "h", "q", "flip-y"});
+    Args args(argv, with_lobe_scene_options({"encoding"}), {"help", "h", "q", "flip-y"});
     if (args.has("help") || args.has("h") || !args.has("o") || args.positional().size() > 1) {
         std::printf("%s", kLeanHelp);
         return args.has("help") || args.has("h") ? 0 : 1;
@@ -67,22 +64,8 @@ int cmd_lean(const std::vector<std::string>& argv) {
     make_dir(dir);
 
     LeanSceneParams p;
-    p.opt.filter = parse_filter(args.get("filter", "ewa"));
-    p.config.isa = parse_isa(args.get("isa", "auto"));
-    p.config.threads = args.get_int("threads", 1);
-    p.truth_threads = args.get_int("truth-threads", 0);
-    p.samples = args.get_int("samples", 256);
-    p.seed = uint64_t(args.get_int("seed", 1));
-    p.repeat = args.get_int("repeat", 3);
-    p.base_roughness = float(args.get_double("roughness", 0.05));
-    p.f0 = float(args.get_double("f0", 0.9));
-    if (!(p.f0 >= 0 && p.f0 <= 1)) throw Error("--f0 must be in [0, 1]");
-    p.irradiance = float(args.get_double("irradiance", 0.25));
+    lobe_scene_options(args, p);
     p.masking = parse_lean_masking(args.get("masking", "vcavity"));
-    p.plane.width = args.get_int("width", p.plane.width);
-    p.plane.height = args.get_int("height", p.plane.height);
-    p.plane.magnification = args.get_double("magnification", p.plane.magnification);
-    p.progress = !quiet && ::isatty(2);
 
     std::string source;
     Image normals;

@@ -36,33 +36,15 @@
 #include "batchtex/leadr.h"
 #include "batchtex/sampler.h"
 
+#include "report/lobe_scene.h"
 #include "report/scene.h"
 
 namespace batchtex {
 
-struct LeadrSceneParams {
-    GroundPlane::Params plane;  ///< texture_size is set to the height map's width
+struct LeadrSceneParams : LobeSceneParams {
     float height_scale = 1.0f;  ///< k (the built-in map is already in texel widths)
     HeightWrap wrap = HeightWrap::Periodic;
-    float base_roughness = 0.05f;
-    float f0 = 0.9f;
     LeadrMasking masking = LeadrMasking::HeightCorrelated;
-    double light_dir[3] = {0.0, 0.25, 1.0};  ///< world, toward the light (normalised)
-    float irradiance = 0.25f;
-    TextureOpt opt = [] {
-        TextureOpt o;
-        o.filter = Filter::EWA;
-        return o;
-    }();
-    SampleConfig config = [] {
-        SampleConfig c;
-        c.threads = 1;
-        return c;
-    }();
-    int repeat = 3;
-    int samples = 256;  ///< truth subsamples per pixel
-    uint64_t seed = 1;
-    int truth_threads = 0;  ///< 0 = all cores
     /// Light by this environment instead of the directional light (not owned; null: the
     /// light). Methods naive and leadr only, through leadr_env_radiance with env_samples
     /// lobe samples per pixel; the truth samples one facet of the base lobe per subsample
@@ -71,7 +53,6 @@ struct LeadrSceneParams {
     int env_samples = 16;
     /// Render the truth again with seed + 1 to measure its own noise (twice the cost).
     bool truth_noise = false;
-    bool progress = false;
 };
 
 /// One band of the error split: pixels whose key (footprint major axis in texels, or view

@@ -26,33 +26,14 @@
 #include "batchtex/lean.h"
 #include "batchtex/sampler.h"
 
+#include "report/lobe_scene.h"
 #include "report/scene.h"
 
 namespace batchtex {
 
-struct LeanSceneParams {
-    GroundPlane::Params plane;  ///< texture_size is set to the normal map's width
-    float base_roughness = 0.05f;
-    float f0 = 0.9f;  ///< a shiny metal
+struct LeanSceneParams : LobeSceneParams {
     /// VCavity: f linear in D, so the truth's per-normal shadings mix as LEAN's NDF does.
     LeanMasking masking = LeanMasking::VCavity;
-    double light_dir[3] = {0.0, 0.25, 1.0};  ///< world, toward the light (normalised)
-    float irradiance = 0.25f;
-    TextureOpt opt = [] {
-        TextureOpt o;
-        o.filter = Filter::EWA;
-        return o;
-    }();
-    SampleConfig config = [] {
-        SampleConfig c;
-        c.threads = 1;
-        return c;
-    }();
-    int repeat = 3;
-    int samples = 256;  ///< truth subsamples per pixel
-    uint64_t seed = 1;
-    int truth_threads = 0;  ///< 0 = all cores
-    bool progress = false;
 };
 
 struct LeanSceneResult {
