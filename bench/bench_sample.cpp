@@ -58,11 +58,12 @@ void set_rate(benchmark::State& st, size_t n) {
 }
 
 void bm_batchtex(benchmark::State& st, const Workload* w, Filter f, Isa isa, bool gather,
-                 int threads, SampleConfig::Plan plan, bool auto_filter, bool locality) {
+                 int threads, SampleConfig::Plan plan, bool auto_filter, bool locality,
+                 SampleConfig::Plan batch_sort) {
     TextureOpt opt;
     opt.filter = f;
     opt.auto_filter = auto_filter;
-    const SampleConfig cfg{threads, isa, gather, plan, locality};
+    const SampleConfig cfg{threads, isa, gather, plan, locality, batch_sort};
     const size_t n = w->req.size();
     std::vector<float> out(4 * n);
     sample(*w->tex, opt, w->req.view(), 4, out.data(), cfg);  // warm caches, fault pages
@@ -363,37 +364,50 @@ int main(int argc, char** argv) {
             using Plan = SampleConfig::Plan;
             const Plan off = Plan::Auto;  // the default: plans only where it pays
             benchmark::RegisterBenchmark((base + "scalar/threads:1").c_str(), bm_batchtex, &w, f,
-                                         Isa::Scalar, false, 1, off, false, false)
+                                         Isa::Scalar, false, 1, off, false, false, off)
                 ->Unit(benchmark::kMillisecond);
             for (Isa i : isas) {
                 benchmark::RegisterBenchmark((base + isa_name(i) + "/threads:1").c_str(),
-                                             bm_batchtex, &w, f, i, false, 1, off, false, false)
+                                             bm_batchtex, &w, f, i, false, 1, off, false, false,
+                                             off)
                     ->Unit(benchmark::kMillisecond);
                 if (i != Isa::SSE4)
                     benchmark::RegisterBenchmark((base + isa_name(i) + "+gather/threads:1").c_str(),
-                                                 bm_batchtex, &w, f, i, true, 1, off, false, false)
+                                                 bm_batchtex, &w, f, i, true, 1, off, false, false,
+                                                 off)
                         ->Unit(benchmark::kMillisecond);
             }
             const Isa best = isas.back();
             benchmark::RegisterBenchmark((base + isa_name(best) + "/threads:2").c_str(),
-                                         bm_batchtex, &w, f, best, false, 2, off, false, false)
+                                         bm_batchtex, &w, f, best, false, 2, off, false, false, off)
                 ->UseRealTime()
                 ->Unit(benchmark::kMillisecond);
             // What sorting by footprint cost buys and costs, and what auto routing saves.
             benchmark::RegisterBenchmark((base + isa_name(best) + "+plan/threads:1").c_str(),
-                                         bm_batchtex, &w, f, best, false, 1, Plan::On, false, false)
+                                         bm_batchtex, &w, f, best, false, 1, Plan::On, false, false,
+                                         Plan::Off)
                 ->Unit(benchmark::kMillisecond);
             benchmark::RegisterBenchmark((base + isa_name(best) + "+noplan/threads:1").c_str(),
                                          bm_batchtex, &w, f, best, false, 1, Plan::Off, false,
-                                         false)
+                                         false, Plan::Off)
                 ->Unit(benchmark::kMillisecond);
             benchmark::RegisterBenchmark((base + isa_name(best) + "+locality/threads:1").c_str(),
-                                         bm_batchtex, &w, f, best, false, 1, Plan::On, false, true)
+                                         bm_batchtex, &w, f, best, false, 1, Plan::On, false, true,
+                                         Plan::Off)
+                ->Unit(benchmark::kMillisecond);
+            // What sorting the whole batch by texture position buys and costs.
+            benchmark::RegisterBenchmark((base + isa_name(best) + "+batchsort/threads:1").c_str(),
+                                         bm_batchtex, &w, f, best, false, 1, off, false, false,
+                                         Plan::On)
+                ->Unit(benchmark::kMillisecond);
+            benchmark::RegisterBenchmark((base + isa_name(best) + "+nobatchsort/threads:1").c_str(),
+                                         bm_batchtex, &w, f, best, false, 1, off, false, false,
+                                         Plan::Off)
                 ->Unit(benchmark::kMillisecond);
             if (f == Filter::EWA || f == Filter::Aniso)
                 benchmark::RegisterBenchmark((base + isa_name(best) + "+auto/threads:1").c_str(),
                                              bm_batchtex, &w, f, best, false, 1, Plan::Auto, true,
-                                             false)
+                                             false, off)
                     ->Unit(benchmark::kMillisecond);
         }
         for (OiioMode m : kAllOiioModes)

@@ -110,7 +110,10 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
     // one group without looking at its requests (the scan is a compare per request), a
     // UDIM texture's requests are grouped one by one. `runs` are the maximal runs of one
     // group, as (end, group), in order.
-    thread_local SetScratch sc;
+    // Taken out of the thread's cache for the call, so that a nested call on this thread
+    // (a TBB worker stealing a caller's task while it waits inside sample()) gets its own.
+    thread_local SetScratch cache;
+    SetScratch sc = std::move(cache);
     std::vector<Run>& runs = sc.runs;
     runs.clear();
     bool any_udim = false;
@@ -174,6 +177,7 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
                 fill(groups[r.group], nullptr, b, r.end - b);
             b = r.end;
         }
+        cache = std::move(sc);
         return report;
     }
 
@@ -221,6 +225,7 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
             for (size_t j = 0; j < g.count; ++j) dst[idx[j]] = from[j];
         }
     }
+    cache = std::move(sc);
     return report;
 }
 

@@ -14,6 +14,7 @@
 #include "base/parallel.h"
 #include "base/stochastic_math.h"
 #include "kernels/kernels.h"
+#include "plan/batch_order.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
 #include "reference/stochastic.h"
@@ -337,9 +338,44 @@ void detail::RangeSampler::run(const SampleRequests& req, size_t begin, size_t e
     base::parallel_chunks(end - begin, kChunk, m.config.threads, run_range);
 }
 
+namespace {
+struct BatchScratch {
+    plan::SortedBatch sorted;
+    std::vector<float> out;
+};
+}  // namespace
+
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
             float* result, const SampleConfig& config) {
-    detail::RangeSampler(tex, opt, nchannels, config).run(req, 0, req.n, result, req.n);
+    const detail::RangeSampler sampler(tex, opt, nchannels, config);
+    using Plan = SampleConfig::Plan;
+    const bool sorted = req.n > 1 && req.s && req.t && req.dsdx && req.dtdx && req.dsdy &&
+                        req.dtdy && result &&
+                        (config.batch_sort == Plan::On ||
+                         (config.batch_sort == Plan::Auto && plan::batch_sort_pays(tex, opt, req)));
+    if (!sorted) {
+        sampler.run(req, 0, req.n, result, req.n);
+        return;
+    }
+    // The whole batch in (level, position) order: sort (carrying the requests), run,
+    // scatter the results back.
+    const size_t n = req.n;
+    // Taken out of the thread's cache for the call, so that a nested call on this thread
+    // (a TBB worker stealing a caller's task while it waits in the chunks below) gets its own.
+    thread_local BatchScratch cache;
+    BatchScratch sc = std::move(cache);
+    plan::batch_order(tex, opt, req, sc.sorted);
+    const std::vector<uint32_t>& order = sc.sorted.order;
+    sc.out.resize(size_t(nchannels) * n);
+    sampler.run(sc.sorted.view(), 0, n, sc.out.data(), n);
+    base::parallel_chunks(n, kChunk, config.threads, [&](size_t b, size_t e) {
+        for (size_t j = b; j < e; ++j) {
+            const size_t i = order[j];
+            for (int c = 0; c < nchannels; ++c)
+                result[size_t(c) * n + i] = sc.out[size_t(c) * n + j];
+        }
+    });
+    cache = std::move(sc);
 }
 
 float stochastic_uniform(uint64_t seed, uint64_t index, uint32_t draw) noexcept {

@@ -71,6 +71,7 @@ TEST_CASE(
             j.cfg.isa = isas[size_t(k) % isas.size()];
             j.cfg.plan = SampleConfig::Plan(k % 3);
             j.cfg.locality = k % 5 == 0;
+            j.cfg.batch_sort = SampleConfig::Plan((k + 1) % 3);
             j.cfg.threads = 1;
             j.expect.resize(4 * n);
             sample(tex, j.opt, req, 4, j.expect.data(), j.cfg);

@@ -10,10 +10,12 @@
 // for texels in [0, 1].
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 
 #include <doctest/doctest.h>
 
+#include "plan/batch_order.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -291,6 +293,66 @@ TEST_CASE("planner: sorting never changes a result, on every path") {
             sample(tex, opt, req.view(), 4, on.data(), c);
             CHECK(on == off);
         }
+}
+
+TEST_CASE("batch sort: sorting the whole batch never changes a result, on every path") {
+    // Npot noise, every wrap pair, non-finite and far centres among the requests, one and
+    // two threads: the sorted path's results equal the caller-order ones bit for bit.
+    const MipPyramid tex(test::random_image(75, 41, 4, 21));
+    Requests req = random_requests(6000, 22);
+    const float inf = std::numeric_limits<float>::infinity();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (size_t i = 0; i < 6000; i += 97) req.s[i] = i % 2 ? nan : inf;
+    for (size_t i = 5; i < 6000; i += 89) req.t[i] = i % 2 ? 1e9f : -3e7f;
+    const size_t n = req.s.size();
+    for (Isa isa : supported_isas())
+        for (Filter f : kAllFilters) {
+            INFO(isa_name(isa) << " " << filter_name(f));
+            TextureOpt opt;
+            opt.filter = f;
+            opt.swrap = kAllWraps[size_t(f) % 4];
+            opt.twrap = kAllWraps[(size_t(f) + 1) % 4];
+            opt.fill = -7.0f;
+            SampleConfig c;
+            c.isa = isa;
+            c.batch_sort = SampleConfig::Plan::Off;
+            std::vector<float> off(4 * n), on(4 * n);
+            sample(tex, opt, req.view(), 4, off.data(), c);
+            for (int threads : {1, 2}) {
+                c.threads = threads;
+                c.batch_sort = SampleConfig::Plan::On;
+                std::fill(on.begin(), on.end(), 0.0f);
+                sample(tex, opt, req.view(), 4, on.data(), c);
+                CHECK(std::memcmp(on.data(), off.data(), on.size() * sizeof(float)) == 0);
+            }
+        }
+}
+
+TEST_CASE("batch sort: auto sorts large incoherent aniso and ewa batches on large textures only") {
+    const MipPyramid big(test::random_image(1536, 1024, 4, 23));  // 24 MiB level 0
+    const MipPyramid small(test::random_image(256, 256, 4, 24));
+    REQUIRE(big.bytes() >= plan::kBatchSortMinBytes);
+    REQUIRE(small.bytes() < plan::kBatchSortMinBytes);
+    const size_t n = plan::kBatchSortMin;
+    test::Rng rng(25);
+    test::Requests random, coherent;
+    for (size_t i = 0; i < n; ++i) {
+        random.add(float(rng.uniform()), float(rng.uniform()), 1e-3f);
+        // Screen order: a row of 256 pixels a texel or so apart.
+        coherent.add(float(i % 256) / 1536.0f, float(i / 256) / 1024.0f, 1e-3f);
+    }
+    TextureOpt aniso, ewa, tri;
+    aniso.filter = Filter::Aniso;
+    ewa.filter = Filter::EWA;
+    tri.filter = Filter::Trilinear;
+    CHECK(plan::batch_sort_pays(big, aniso, random.view()));
+    CHECK(plan::batch_sort_pays(big, ewa, random.view()));
+    CHECK_FALSE(plan::batch_sort_pays(big, tri, random.view()));
+    CHECK_FALSE(plan::batch_sort_pays(big, aniso, coherent.view()));
+    CHECK_FALSE(plan::batch_sort_pays(small, aniso, random.view()));
+    SampleRequests fewer = random.view();
+    fewer.n = n - 1;
+    CHECK_FALSE(plan::batch_sort_pays(big, ewa, fewer));
 }
 
 TEST_CASE(

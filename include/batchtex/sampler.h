@@ -38,6 +38,12 @@ struct BATCHTEX_API SampleConfig {
     /// 0.75x on random 2048^2); for the other filters it cost more than it saved.
     /// true: for every sorted chunk.
     bool locality = false;
+    /// Sort the whole batch by texture position (level, then Morton order of the centre)
+    /// before it runs, and scatter the results back, so that requests reading the same
+    /// texels run together: Auto does it for aniso and ewa on large incoherent batches over
+    /// a texture larger than the caches (plan::batch_sort_pays), On for every batch, Off
+    /// never. It never changes a result.
+    Plan batch_sort = Plan::Auto;
 };
 
 BATCHTEX_API void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,

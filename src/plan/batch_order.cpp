@@ -1,0 +1,109 @@
+#include "plan/batch_order.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "base/footprint_math.h"
+
+namespace batchtex::plan {
+
+namespace {
+
+// Spreads the low 6 bits of x to the even bits (Morton order of a 64 x 64 grid).
+uint32_t spread6(uint32_t x) {
+    x &= 0x3f;
+    x = (x | (x << 4)) & 0x30f;
+    x = (x | (x << 2)) & 0x1333;
+    return (x | (x << 1)) & 0x1555;
+}
+
+uint32_t cell6(float v) {
+    const float f = v - std::floor(v);  // within one repeat; NaN and +-Inf give cell 0
+    return f >= 0.0f && f < 1.0f ? uint32_t(f * 64.0f) : 0u;
+}
+
+// The footprint's level estimate, 0..15: floor(log2) of max(minor, major / max_aniso) in
+// level-0 texels, from |J|^2 = major^2 + minor^2 and |det J| = major minor (levels past
+// 15 are at most 1/32768 of the texture across: one bucket).
+uint32_t level_of(float ux, float vx, float uy, float vy, float max_aniso) {
+    const float fro = ux * ux + vx * vx + uy * uy + vy * vy;
+    const float det = std::abs(ux * vy - uy * vx);
+    const float major2 = 0.5f * (fro + std::sqrt(std::max(0.0f, fro * fro - 4.0f * det * det)));
+    const float minor2 = major2 > 0 ? det * det / major2 : 0.0f;
+    const float size2 = std::max(minor2, major2 / (max_aniso * max_aniso));
+    if (!(size2 > 1.0f)) return 0;  // NaN too
+    uint32_t bits;
+    std::memcpy(&bits, &size2, 4);
+    const uint32_t e = ((bits >> 23) & 0xff) - 127;  // floor(log2(size^2)) >= 0
+    return std::min(e / 2, 15u);
+}
+
+}  // namespace
+
+bool batch_sort_pays(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req) {
+    if (req.n < kBatchSortMin || tex.bytes() < kBatchSortMinBytes) return false;
+    if (opt.filter != Filter::Aniso && opt.filter != Filter::EWA) return false;
+    // Coherent batches (screen order) step a texel or so between requests; random ones
+    // jump across the texture. Median step over the first kProbe requests, in texels.
+    constexpr size_t kProbe = 257;
+    double steps[kProbe - 1];
+    const double w = tex.width(), h = tex.height();
+    for (size_t i = 1; i < kProbe; ++i) {
+        const double ds = std::abs(double(req.s[i]) - double(req.s[i - 1])) * w;
+        const double dt = std::abs(double(req.t[i]) - double(req.t[i - 1])) * h;
+        const double d = ds + dt;
+        steps[i - 1] = std::isfinite(d) ? d : 0.0;
+    }
+    std::nth_element(steps, steps + kProbe / 2, steps + kProbe - 1);
+    return steps[kProbe / 2] > 64.0;
+}
+
+void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                 SortedBatch& out) {
+    const size_t n = req.n;
+    const float w = float(tex.width()), h = float(tex.height());
+    const float max_aniso = std::clamp(opt.anisotropic, 1.0f, 64.0f);
+    // Key: level (4 bits) above the Morton cell (12 bits). An LSD radix sort in two 8-bit
+    // passes (stable) that carries each request with it, so that no pass reads at random:
+    // the first scatters whole requests by the low byte into out.records, the second
+    // scatters them by the high byte into the SoA arrays and the order.
+    out.keys.resize(n);
+    uint32_t count[2][256] = {};
+    for (size_t i = 0; i < n; ++i) {
+        const float ux = fpm::sanitize_derivative(req.dsdx[i]) * w,
+                    vx = fpm::sanitize_derivative(req.dtdx[i]) * h;
+        const float uy = fpm::sanitize_derivative(req.dsdy[i]) * w,
+                    vy = fpm::sanitize_derivative(req.dtdy[i]) * h;
+        const uint16_t key = uint16_t(level_of(ux, vx, uy, vy, max_aniso) << 12 |
+                                      spread6(cell6(req.s[i])) | spread6(cell6(req.t[i])) << 1);
+        out.keys[i] = key;
+        ++count[0][key & 0xff];
+        ++count[1][key >> 8];
+    }
+    for (auto& c : count) {
+        uint32_t sum = 0;
+        for (uint32_t& x : c) {
+            const uint32_t k = x;
+            x = sum;
+            sum += k;
+        }
+    }
+    out.records.resize(n);
+    const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
+    for (size_t i = 0; i < n; ++i) {
+        SortedBatch::Record& r = out.records[count[0][out.keys[i] & 0xff]++];
+        r.index = uint32_t(i);
+        r.key = out.keys[i];
+        for (int k = 0; k < 6; ++k) r.v[k] = src[k][i];
+    }
+    out.in.resize(6 * n);
+    out.order.resize(n);
+    for (const SortedBatch::Record& r : out.records) {
+        const size_t p = count[1][r.key >> 8]++;
+        out.order[p] = r.index;
+        for (int k = 0; k < 6; ++k) out.in[size_t(k) * n + p] = r.v[k];
+    }
+}
+
+}  // namespace batchtex::plan

@@ -1,0 +1,57 @@
+// Whole-batch order by texture position: for incoherent batches (random requests over a
+// texture larger than the caches), run the requests in order of (level, position) so that
+// requests that read the same texels run one after another, then scatter the results back.
+// Only the order changes: every request's result is the same in any batch and order.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "batchtex/image.h"
+#include "batchtex/types.h"
+
+namespace batchtex::plan {
+
+/// Batches smaller than this run in the caller's order (sorting needs many requests per
+/// texel neighbourhood to pay).
+constexpr size_t kBatchSortMin = 1 << 15;
+
+/// Textures whose texels fit this many bytes stay in the caches whatever the order.
+constexpr size_t kBatchSortMinBytes = size_t(8) << 20;
+
+/// Whether sorting the batch pays: a large batch, a texture larger than the caches, a filter
+/// that reads many texels a request (aniso, ewa: measured in bench/bench_sample.cpp
+/// "+batchsort"), and consecutive requests far apart (a probe of the first requests).
+bool batch_sort_pays(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req);
+
+/// A batch in (level, position) order, and the buffers sorting it took (kept between calls:
+/// fresh pages for every batch cost as much as the sort).
+struct SortedBatch {
+    struct Record {
+        uint32_t index;
+        uint16_t key;
+        float v[6];
+    };
+    std::vector<uint16_t> keys;
+    std::vector<Record> records;
+    /// The sorted requests, SoA (s, t, dsdx, dtdx, dsdy, dtdy: n floats each), and the
+    /// caller's index of each.
+    std::vector<float> in;
+    std::vector<uint32_t> order;
+    SampleRequests view() const {
+        const size_t n = order.size();
+        const float* p = in.data();
+        return {p, p + n, p + 2 * n, p + 3 * n, p + 4 * n, p + 5 * n, n};
+    }
+};
+
+/// The requests sorted by (level, Morton position): the level from the footprint's minor
+/// axis (max(minor, major / anisotropic), as aniso and ewa choose theirs), the position the
+/// centre's cell on a 64 x 64 grid of one repeat of the texture (a cell of a 2048^2
+/// texture's level 0 is 32 x 32 texels, 16 KB of RGBA float). Stable; non-finite centres
+/// sort to cell 0.
+void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                 SortedBatch& out);
+
+}  // namespace batchtex::plan
