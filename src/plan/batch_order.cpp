@@ -18,21 +18,25 @@ uint32_t spread6(uint32_t x) {
     return (x | (x << 1)) & 0x1555;
 }
 
+// Branch-free: random batches (the ones sorted) make every branch here a coin flip.
 uint32_t cell6(float v) {
-    const float f = v - std::floor(v);  // within one repeat; NaN and +-Inf give cell 0
-    return f >= 0.0f && f < 1.0f ? uint32_t(f * 64.0f) : 0u;
+    const float x = (v - std::floor(v)) * 64.0f;  // within one repeat
+    // NaN and +-Inf (x is NaN then) and rounding up to 64 give cell 0.
+    return x >= 0.0f && x < 64.0f ? uint32_t(int32_t(x)) : 0u;
 }
 
 // The footprint's level estimate, 0..15: floor(log2) of max(minor, major / max_aniso) in
 // level-0 texels, from |J|^2 = major^2 + minor^2 and |det J| = major minor (levels past
-// 15 are at most 1/32768 of the texture across: one bucket).
-uint32_t level_of(float ux, float vx, float uy, float vy, float max_aniso) {
+// 15 are at most 1/32768 of the texture across: one bucket). Branch-free, as cell6.
+uint32_t level_of(float ux, float vx, float uy, float vy, float inv_aniso2) {
     const float fro = ux * ux + vx * vx + uy * uy + vy * vy;
     const float det = std::abs(ux * vy - uy * vx);
-    const float major2 = 0.5f * (fro + std::sqrt(std::max(0.0f, fro * fro - 4.0f * det * det)));
-    const float minor2 = major2 > 0 ? det * det / major2 : 0.0f;
-    const float size2 = std::max(minor2, major2 / (max_aniso * max_aniso));
-    if (!(size2 > 1.0f)) return 0;  // NaN too
+    const float disc = fro * fro - 4.0f * det * det;
+    const float major2 = 0.5f * (fro + std::sqrt(disc > 0.0f ? disc : 0.0f));
+    const float minor2 = det * det / (major2 > 0.0f ? major2 : 1.0f);
+    const float a = major2 * inv_aniso2;
+    float size2 = minor2 > a ? minor2 : a;
+    size2 = size2 > 1.0f ? size2 : 1.0f;  // NaN too
     uint32_t bits;
     std::memcpy(&bits, &size2, 4);
     const uint32_t e = ((bits >> 23) & 0xff) - 127;  // floor(log2(size^2)) >= 0
@@ -64,6 +68,7 @@ void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleReque
     const size_t n = req.n;
     const float w = float(tex.width()), h = float(tex.height());
     const float max_aniso = std::clamp(opt.anisotropic, 1.0f, 64.0f);
+    const float inv_aniso2 = 1.0f / (max_aniso * max_aniso);
     // Key: level (4 bits) above the Morton cell (12 bits). An LSD radix sort in two 8-bit
     // passes (stable) that carries each request with it, so that no pass reads at random:
     // the first scatters whole requests by the low byte into out.records, the second
@@ -75,7 +80,7 @@ void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleReque
                     vx = fpm::sanitize_derivative(req.dtdx[i]) * h;
         const float uy = fpm::sanitize_derivative(req.dsdy[i]) * w,
                     vy = fpm::sanitize_derivative(req.dtdy[i]) * h;
-        const uint16_t key = uint16_t(level_of(ux, vx, uy, vy, max_aniso) << 12 |
+        const uint16_t key = uint16_t(level_of(ux, vx, uy, vy, inv_aniso2) << 12 |
                                       spread6(cell6(req.s[i])) | spread6(cell6(req.t[i])) << 1);
         out.keys[i] = key;
         ++count[0][key & 0xff];
