@@ -17,9 +17,10 @@ class RangeSampler {
                  const SampleConfig& config);
     ~RangeSampler();
     /// Requests [begin, end) of req; channel c of request i goes to result[c * stride + i].
-    /// Each result is what sample() gives that request in any batch.
-    void run(const SampleRequests& req, size_t begin, size_t end, float* result,
-             size_t stride) const;
+    /// Each result is what sample() gives that request in any batch. ds, dt (both or
+    /// neither, else an Error): the result's derivatives in s and t, in result's layout.
+    void run(const SampleRequests& req, size_t begin, size_t end, float* result, size_t stride,
+             float* ds = nullptr, float* dt = nullptr) const;
 
   private:
     struct Impl;

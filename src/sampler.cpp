@@ -34,8 +34,8 @@ void check_options(const TextureOpt& opt) {
                     std::to_string(opt.anisotropic) + ")");
 }
 
-using FilterFn = void (*)(const MipPyramid&, const TextureOpt&, const reference::Request&,
-                          float*) noexcept;
+using FilterFn = void (*)(const MipPyramid&, const TextureOpt&, const reference::Request&, float*,
+                          float*, float*) noexcept;
 
 FilterFn reference_filter(Filter f) {
     switch (f) {
@@ -55,13 +55,16 @@ FilterFn reference_filter(Filter f) {
     return &reference::bilinear;
 }
 
+// ds, dt: the derivatives too (both or neither); 0 for a request without a position.
 void run_one(FilterFn fn, const MipPyramid& tex, const TextureOpt& opt, const reference::Request& r,
-             float* out) noexcept {
+             float* out, float* ds = nullptr, float* dt = nullptr) noexcept {
     if (!std::isfinite(r.s) || !std::isfinite(r.t)) {
         for (int c = 0; c < tex.nchannels(); ++c) out[c] = opt.fill;
+        if (ds)
+            for (int c = 0; c < tex.nchannels(); ++c) ds[c] = dt[c] = 0.0f;
         return;
     }
-    fn(tex, opt, r, out);
+    fn(tex, opt, r, out, ds, dt);
 }
 
 }  // namespace
@@ -71,6 +74,19 @@ void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, flo
     TextureOpt o = opt;
     if (!std::isfinite(o.lod_bias)) o.lod_bias = 0.0f;
     run_one(reference_filter(o.filter), tex, o, {s, t, dsdx, dtdx, dsdy, dtdy}, out);
+}
+
+void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t, float dsdx,
+                      float dtdx, float dsdy, float dtdy, float* out, float* dout_ds,
+                      float* dout_dt) noexcept {
+    TextureOpt o = opt;
+    if (!std::isfinite(o.lod_bias)) o.lod_bias = 0.0f;
+    float ds[4], dt[4];
+    run_one(reference_filter(o.filter), tex, o, {s, t, dsdx, dtdx, dsdy, dtdy}, out, ds, dt);
+    for (int c = 0; c < tex.nchannels(); ++c) {
+        if (dout_ds) dout_ds[c] = ds[c];
+        if (dout_dt) dout_dt[c] = dt[c];
+    }
 }
 
 Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
@@ -84,7 +100,8 @@ Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
 namespace {
 
 // Runs requests [begin, end) of `in` through one filter with options `o`, writing
-// out[c * stride + i]: the kernels of one ISA, or the scalar reference.
+// out[c * stride + i] (and the derivatives to ds, dt likewise where they are not null):
+// the kernels of one ISA, or the scalar reference.
 class Runner {
   public:
     Runner(const MipPyramid& tex, const SampleConfig& config, Isa isa, int nchannels)
@@ -109,22 +126,32 @@ class Runner {
     }
 
     void run(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end, float* out,
-             size_t stride) const {
+             size_t stride, float* ds = nullptr, float* dt = nullptr) const {
         if (table_) {
-            const detail::KernelArgs a = kernel_args(o, in, out, stride);
-            table_->run[int(o.filter)](a, begin, end);
+            detail::KernelArgs a = kernel_args(o, in, out, stride);
+            if (ds) {
+                a.dresultds = ds, a.dresultdt = dt;
+                table_->run_derivs[int(o.filter)](a, begin, end);
+            } else {
+                table_->run[int(o.filter)](a, begin, end);
+            }
             if (o.filter == Filter::Bicubic || o.filter == Filter::Aniso || o.filter == Filter::EWA)
-                redo_non_finite(o, in, begin, end, out, stride);
+                redo_non_finite(o, in, begin, end, out, stride, ds, dt);
             return;
         }
         const FilterFn fn = reference_filter(o.filter);
         const int tex_nc = tex_.nchannels();
-        float texel[4];
+        float texel[4], texel_ds[4], texel_dt[4];
         for (size_t i = begin; i != end; ++i) {
             run_one(fn, tex_, o, {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]},
-                    texel);
+                    texel, ds ? texel_ds : nullptr, ds ? texel_dt : nullptr);
             for (int c = 0; c < nchannels_; ++c)
                 out[size_t(c) * stride + i] = c < tex_nc ? texel[c] : o.fill;
+            if (ds)
+                for (int c = 0; c < nchannels_; ++c) {
+                    ds[size_t(c) * stride + i] = c < tex_nc ? texel_ds[c] : 0.0f;
+                    dt[size_t(c) * stride + i] = c < tex_nc ? texel_dt[c] : 0.0f;
+                }
         }
     }
 
@@ -134,19 +161,27 @@ class Runner {
     /// stays in range. A request whose kernel result is not finite is redone by the
     /// reference, so every path gives the reference's result there (Inf and NaN texels
     /// included). Bilinear, trilinear and point weights are convex, so they cannot overflow.
+    /// With derivatives, a request where any of result, ds and dt is not finite is redone.
     void redo_non_finite(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end,
-                         float* out, size_t stride) const {
+                         float* out, size_t stride, float* ds, float* dt) const {
         const int nc = std::min(nchannels_, tex_.nchannels());
         const FilterFn fn = reference_filter(o.filter);
-        float texel[4];
+        float texel[4], texel_ds[4], texel_dt[4];
         for (size_t i = begin; i != end; ++i) {
             bool finite = true;
-            for (int c = 0; c < nc; ++c)
-                finite = finite && std::isfinite(out[size_t(c) * stride + i]);
+            for (int c = 0; c < nc; ++c) {
+                const size_t k = size_t(c) * stride + i;
+                finite = finite && std::isfinite(out[k]);
+                if (ds) finite = finite && std::isfinite(ds[k]) && std::isfinite(dt[k]);
+            }
             if (finite) continue;
             run_one(fn, tex_, o, {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]},
-                    texel);
-            for (int c = 0; c < nc; ++c) out[size_t(c) * stride + i] = texel[c];
+                    texel, ds ? texel_ds : nullptr, ds ? texel_dt : nullptr);
+            for (int c = 0; c < nc; ++c) {
+                const size_t k = size_t(c) * stride + i;
+                out[k] = texel[c];
+                if (ds) ds[k] = texel_ds[c], dt[k] = texel_dt[c];
+            }
         }
     }
 
@@ -222,20 +257,21 @@ struct PlanScratch {
     std::vector<uint8_t> bucket;
     std::vector<uint32_t> order, scratch;
     std::vector<float> in[6];
-    std::vector<float> out;
+    std::vector<float> out, out_ds, out_dt;
 };
 
 // Plans one chunk: classify, sort by bucket, run each bucket (bucket 0 = magnified under
 // auto: bilinear on level 0), scatter back to the caller's order.
 void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& opt,
                  const SampleRequests& req, size_t begin, size_t end, float* result, size_t stride,
-                 int nchannels, bool force, bool locality) {
+                 int nchannels, bool force, bool locality, float* ds, float* dt) {
     thread_local PlanScratch sc;
     const size_t m = end - begin;
     sc.bucket.resize(m);
     sc.order.resize(m);
     for (auto& v : sc.in) v.resize(m);
     sc.out.resize(size_t(nchannels) * m);
+    if (ds) sc.out_ds.resize(size_t(nchannels) * m), sc.out_dt.resize(size_t(nchannels) * m);
     auto classify = [&](size_t count) {
         plan::classify(opt, tex.width(), tex.height(), req.dsdx + begin, req.dtdx + begin,
                        req.dsdy + begin, req.dtdy + begin, count, sc.bucket.data());
@@ -247,7 +283,7 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
         const size_t probe = std::min(m, plan::kProbeBlocks * size_t(runner.lanes()));
         classify(probe);
         if (!plan::sort_pays(sc.bucket.data(), probe, runner.lanes())) {
-            runner.run(opt, req, begin, end, result, stride);
+            runner.run(opt, req, begin, end, result, stride, ds, dt);
             return;
         }
     }
@@ -256,7 +292,7 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     const bool routed =
         std::find(sc.bucket.begin(), sc.bucket.end(), uint8_t(0)) != sc.bucket.end();
     if (!routed && !force && !plan::sort_pays(sc.bucket.data(), m, runner.lanes())) {
-        runner.run(opt, req, begin, end, result, req.n);
+        runner.run(opt, req, begin, end, result, req.n, ds, dt);
         return;
     }
     uint32_t start[plan::kBuckets + 1];
@@ -282,12 +318,17 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     magnified.mipmap = false;
     for (int b = 0; b < plan::kBuckets; ++b)
         if (start[b] < start[b + 1])
-            runner.run(b == 0 ? magnified : opt, sorted, start[b], start[b + 1], sc.out.data(), m);
-    for (int c = 0; c < nchannels; ++c) {
-        float* dst = result + size_t(c) * stride + begin;
-        const float* from = sc.out.data() + size_t(c) * m;
-        for (size_t j = 0; j < m; ++j) dst[sc.order[j]] = from[j];
-    }
+            runner.run(b == 0 ? magnified : opt, sorted, start[b], start[b + 1], sc.out.data(), m,
+                       ds ? sc.out_ds.data() : nullptr, ds ? sc.out_dt.data() : nullptr);
+    auto scatter = [&](float* to, const std::vector<float>& from_all) {
+        for (int c = 0; c < nchannels; ++c) {
+            float* dst = to + size_t(c) * stride + begin;
+            const float* from = from_all.data() + size_t(c) * m;
+            for (size_t j = 0; j < m; ++j) dst[sc.order[j]] = from[j];
+        }
+    };
+    scatter(result, sc.out);
+    if (ds) scatter(ds, sc.out_ds), scatter(dt, sc.out_dt);
 }
 
 }  // namespace
@@ -320,7 +361,9 @@ detail::RangeSampler::RangeSampler(const MipPyramid& tex, const TextureOpt& opt,
 detail::RangeSampler::~RangeSampler() = default;
 
 void detail::RangeSampler::run(const SampleRequests& req, size_t begin, size_t end, float* result,
-                               size_t stride) const {
+                               size_t stride, float* ds, float* dt) const {
+    if ((ds == nullptr) != (dt == nullptr))
+        throw Error("sample: dresultds and dresultdt must both be given or both be null");
     if (begin >= end) return;
     if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
         throw Error("sample: a request or result array is null");
@@ -328,9 +371,9 @@ void detail::RangeSampler::run(const SampleRequests& req, size_t begin, size_t e
     auto run_range = [&](size_t b, size_t e) {
         if (m.planned)
             run_planned(m.runner, m.tex, m.opt, req, begin + b, begin + e, result, stride,
-                        m.nchannels, m.config.plan == SampleConfig::Plan::On, m.locality);
+                        m.nchannels, m.config.plan == SampleConfig::Plan::On, m.locality, ds, dt);
         else
-            m.runner.run(m.opt, req, begin + b, begin + e, result, stride);
+            m.runner.run(m.opt, req, begin + b, begin + e, result, stride, ds, dt);
     };
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.
@@ -340,6 +383,12 @@ void detail::RangeSampler::run(const SampleRequests& req, size_t begin, size_t e
 void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
             float* result, const SampleConfig& config) {
     detail::RangeSampler(tex, opt, nchannels, config).run(req, 0, req.n, result, req.n);
+}
+
+void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nchannels,
+            float* result, float* dresultds, float* dresultdt, const SampleConfig& config) {
+    detail::RangeSampler(tex, opt, nchannels, config)
+        .run(req, 0, req.n, result, req.n, dresultds, dresultdt);
 }
 
 float stochastic_uniform(uint64_t seed, uint64_t index, uint32_t draw) noexcept {

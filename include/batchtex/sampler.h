@@ -43,6 +43,22 @@ struct BATCHTEX_API SampleConfig {
 BATCHTEX_API void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
                          int nchannels, float* result, const SampleConfig& config = {});
 
+/// sample() with the result's derivatives in s and t, as OIIO's texture() gives them
+/// (dresultds, dresultdt: per unit s and t, both or neither, else an Error), each
+/// float[nchannels][req.n] in result's layout. They are the derivatives of the same filter
+/// with its footprint decisions held (level, blend, probe count, ellipse: these depend on
+/// the Jacobian, not on s, t), through the level's size and the wrap (mirror wrap reflects
+/// s in odd tiles, so there the derivative in s changes sign; clamp and black are constant
+/// past kFarCoord). Point gives 0; bilinear, bicubic and trilinear are exact per texel cell
+/// (one-sided at cell edges, where bilinear is not differentiable); aniso is the weighted
+/// mean of its probes' bilinear derivatives (the probes move with the centre); ewa
+/// differentiates its normalised Gaussian sum, the normaliser included. Channels past the
+/// texture's and requests with a non-finite s or t get 0. result is bit for bit what
+/// sample() without derivatives gives.
+BATCHTEX_API void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                         int nchannels, float* result, float* dresultds, float* dresultdt,
+                         const SampleConfig& config = {});
+
 /// The ISA a call with this config runs (Auto resolved; Scalar when the texture is too
 /// large for the kernels' 32-bit offsets).
 BATCHTEX_API Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config);
@@ -96,5 +112,10 @@ BATCHTEX_API void sample_stochastic_reference(const MipPyramid& tex, const Textu
 BATCHTEX_API void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,
                                    float dsdx, float dtdx, float dsdy, float dtdy,
                                    float* out) noexcept;
+/// The same with the result's derivatives in s and t (see sample() with dresultds): out,
+/// dout_ds and dout_dt have tex.nchannels() floats each.
+BATCHTEX_API void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, float t,
+                                   float dsdx, float dtdx, float dsdy, float dtdy, float* out,
+                                   float* dout_ds, float* dout_dt) noexcept;
 
 }  // namespace batchtex

@@ -338,6 +338,23 @@ T reduce_slope(T s, Wrap w) {
     return select(m > T(1.0f), -sign, sign);
 }
 
+/// The slope of reduce_coord at s: reduce_slope for mirror, 1 for periodic, and for clamp
+/// and black 1 inside [-far_coord, 1 + far_coord] and 0 past it (where s is clamped). The
+/// derivatives of a filtered result in s and t are its derivatives in the reduced
+/// coordinates times these.
+template <class T>
+T coord_slope(T s, Wrap w, float far_coord) {
+    switch (w) {
+        case Wrap::Mirror:
+            return reduce_slope(s, w);
+        case Wrap::Clamp:
+        case Wrap::Black:
+            return select((s >= T(-far_coord)) & (s <= T(1.0f + far_coord)), T(1.0f), T(0.0f));
+        default:
+            return T(1.0f);
+    }
+}
+
 /// A request reduced for its wrap modes, its footprint with it: where mirror wrap reflects
 /// s (t), the u (v) row of J changes sign, so that a footprint that is oriented (aniso's
 /// probe line, ewa's ellipse) is reflected together with its centre. Multiplying by +-1 is

@@ -70,6 +70,26 @@ BATCHTEX_HOT void add_weighted(const KernelArgs& a, const I& off, const F& w, Rg
         xsimd::select(use, fmadd(w, t[c], acc.c[c]), acc.c[c]);
 }
 
+/// The derivative sums: ds += ws * texel and dt += wt * texel, each where its weight != 0.
+BATCHTEX_HOT void add_slopes(const F t[4], const F& ws, const F& wt, Rgba& ds, Rgba& dt) {
+    const M us = ws != F(0.0f), ut = wt != F(0.0f);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) {
+        ds.c[c] = xsimd::select(us, fmadd(ws, t[c], ds.c[c]), ds.c[c]);
+        dt.c[c] = xsimd::select(ut, fmadd(wt, t[c], dt.c[c]), dt.c[c]);
+    }
+}
+
+/// add_weighted (the same bits in acc) and add_slopes of the same texels, fetched once.
+BATCHTEX_HOT void add_weighted_slopes(const KernelArgs& a, const I& off, const F& w, const F& ws,
+                                      const F& wt, Rgba& acc, Rgba& ds, Rgba& dt) {
+    F t[4];
+    fetch4(a.data, off, a.hw_gather, t[0], t[1], t[2], t[3]);
+    const M use = w != F(0.0f);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] =
+        xsimd::select(use, fmadd(w, t[c], acc.c[c]), acc.c[c]);
+    add_slopes(t, ws, wt, ds, dt);
+}
+
 /// Two texel sums of one row's adjacent texels, kept in pair layout (see pair_layout):
 /// the first texels' sum and the second texels' sum of every lane, as add_weighted would
 /// give them in two accumulators. fold() adds the two.
@@ -238,6 +258,36 @@ BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s
     return add4(c0, c1);
 }
 
+/// The derivatives in s and t of a bilinear lookup on each lane's level (s, t not yet
+/// reduced), times `scale`, added to ds and dt: the tap weights' derivatives in the cell
+/// (du/ds = width times the reduction's slope, fpm::coord_slope), zero outside a black
+/// edge. The texels are fetched again (the lookup's own sums stay as they are).
+BATCHTEX_HOT void add_bilinear_slopes(const KernelArgs& a, const LevelGeo& g, const F& s,
+                                      const F& t, const F& scale, Rgba& ds, Rgba& dt) {
+    const F u = fpm::reduce_coord(s, a.swrap, base::kFarCoord) * g.w - F(0.5f);
+    const F v = fpm::reduce_coord(t, a.twrap, base::kFarCoord) * g.h - F(0.5f);
+    const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
+    const F fu = u - u0, fv = v - v0;
+    I x0, x1, y0, y1;
+    MI in_x0(true), in_x1(true), in_y0(true), in_y1(true);
+    wrap_pair(xsimd::to_int(u0), g.wi, a.swrap, x0, x1, in_x0, in_x1);
+    wrap_pair(xsimd::to_int(v0), g.hi, a.twrap, y0, y1, in_y0, in_y1);
+    const F ks = g.w * fpm::coord_slope(s, a.swrap, base::kFarCoord) * scale;
+    const F kt = g.h * fpm::coord_slope(t, a.twrap, base::kFarCoord) * scale;
+    const F one(1.0f), zero(0.0f);
+    const I xs[2] = {x0, x1}, ys[2] = {y0, y1};
+    const MI inx[2] = {in_x0, in_x1}, iny[2] = {in_y0, in_y1};
+    // d/du of (1 - fu, fu) is (-1, 1); d/dv likewise.
+    const F wu[2] = {one - fu, fu}, wv[2] = {one - fv, fv}, sign[2] = {F(-1.0f), one};
+    BATCHTEX_UNROLL for (int j = 0; j < 2; ++j) BATCHTEX_UNROLL for (int i = 0; i < 2; ++i) {
+        const M in = to_fmask(inx[i] & iny[j]);
+        F tx[4];
+        fetch4(a.data, texel_offset(a, g, xs[i], ys[j]), a.hw_gather, tx[0], tx[1], tx[2], tx[3]);
+        add_slopes(tx, xsimd::select(in, sign[i] * wv[j] * ks, zero),
+                   xsimd::select(in, sign[j] * wu[i] * kt, zero), ds, dt);
+    }
+}
+
 /// (1 - f) lo + f hi, as the reference blends levels; lo itself where f = 0 (the reference
 /// skips the next level there, and 0 * hi would turn an Inf or NaN texel of the next level,
 /// or of a lane the block computed it for, into NaN).
@@ -330,6 +380,14 @@ BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F&
     return add4(c0, c1);
 }
 
+/// Trilinear's derivatives: both levels' bilinear derivatives, blended.
+BATCHTEX_HOT void add_trilinear_slopes(const KernelArgs& a, const TriLevels& l, const F& s,
+                                       const F& t, Rgba& ds, Rgba& dt) {
+    if (!l.blend) return add_bilinear_slopes(a, l.lo, s, t, F(1.0f), ds, dt);
+    add_bilinear_slopes(a, l.lo, s, t, F(1.0f) - l.f, ds, dt);
+    add_bilinear_slopes(a, l.hi, s, t, l.f, ds, dt);
+}
+
 inline F nearest_level(const KernelArgs& a, const Block& b) {
     if (!a.mipmap) return F(0.0f);
     const F size = fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm);
@@ -359,7 +417,18 @@ inline void catmull_rom_weights(const F& f, F w[4]) {
     w[3] = h * (f3 - f2);
 }
 
-inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
+/// The weights' derivatives in f.
+inline void catmull_rom_slopes(const F& f, F w[4]) {
+    const F f2 = f * f, h(0.5f);
+    w[0] = h * (F(-3.0f) * f2 + F(4.0f) * f - F(1.0f));
+    w[1] = h * (F(9.0f) * f2 - F(10.0f) * f);
+    w[2] = h * (F(-9.0f) * f2 + F(8.0f) * f + F(1.0f));
+    w[3] = h * (F(3.0f) * f2 - F(2.0f) * f);
+}
+
+/// With D, also the derivatives in s and t to ds, dt (each texel fetched once).
+template <bool D>
+inline Rgba bicubic_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* dt) {
     const LevelGeo g = level_geo(a, nearest_level(a, b));
     const F u = fpm::reduce_coord(b.s, a.swrap, base::kFarCoord) * g.w - F(0.5f);
     const F v = fpm::reduce_coord(b.t, a.twrap, base::kFarCoord) * g.h - F(0.5f);
@@ -376,6 +445,21 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b) {
         ys[k] = wrap_near(iv + I(k - 1), hi, a.twrap, iny[k]);
     }
     Rgba acc = zero4();
+    if constexpr (D) {
+        F su[4], sv[4];
+        catmull_rom_slopes(u - u0, su);
+        catmull_rom_slopes(v - v0, sv);
+        const F ks = g.w * fpm::coord_slope(b.s, a.swrap, base::kFarCoord);
+        const F kt = g.h * fpm::coord_slope(b.t, a.twrap, base::kFarCoord);
+        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int i = 0; i < 4; ++i) {
+            const M in = to_fmask(inx[i] & iny[j]);
+            add_weighted_slopes(a, texel_offset(a, g, xs[i], ys[j]),
+                                xsimd::select(in, wu[i] * wv[j], F(0.0f)),
+                                xsimd::select(in, su[i] * ks * wv[j], F(0.0f)),
+                                xsimd::select(in, wu[i] * (sv[j] * kt), F(0.0f)), acc, *ds, *dt);
+        }
+        return acc;
+    }
     BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int i = 0; i < 4; ++i)
         add_weighted(a, texel_offset(a, g, xs[i], ys[j]),
                      xsimd::select(to_fmask(inx[i] & iny[j]), wu[i] * wv[j], F(0.0f)), acc);
@@ -419,9 +503,11 @@ BATCHTEX_HOT F table_at(const float* table, const F& n) {
 
 /// n bilinear probes on each lane's level g along the major axis, spread by sd level-0
 /// texels (reference probe_line): the weighted mean. Each probe's weight is folded into its
-/// taps' weights, and the taps are summed over the whole line before one fold.
+/// taps' weights, and the taps are summed over the whole line before one fold. With D, also
+/// the derivatives in the centre (the probes' bilinear derivatives' weighted mean) to ds, dt.
+template <bool D>
 BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n, const F& sd,
-                             const fpm::Ellipse<F>& e, const F& s, const F& t) {
+                             const fpm::Ellipse<F>& e, const F& s, const F& t, Rgba* ds, Rgba* dt) {
     const fpm::AnisoLineTable& table = fpm::aniso_line_table();
     const F length = sd * table_at(table.inv_std, n);
     const F line_s = e.du * length / F(a.width0), line_t = e.dv * length / F(a.height0);
@@ -435,14 +521,22 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
         // probe may hold a NaN texel).
         const F wt = xsimd::select(F(float(i)) < n, walk.w, F(0.0f));
         wsum = wsum + wt;
-        const BilinearTaps k = bilinear_taps(a, g, s + walk.x * line_s, t + walk.x * line_t, &wt);
+        const F ps = s + walk.x * line_s, pt = t + walk.x * line_t;
+        const BilinearTaps k = bilinear_taps(a, g, ps, pt, &wt);
         if (pairs_ok(a, pairs_adjacent(k)))
             add_taps(a, g, k, pairs);
         else
             add_taps_general(a, g, k, pairs);
+        if constexpr (D) add_bilinear_slopes(a, g, ps, pt, wt, *ds, *dt);
     }
     Rgba r = fold(pairs);
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = r.c[c] / wsum;
+    if constexpr (D) {
+        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) {
+            ds->c[c] = ds->c[c] / wsum;
+            dt->c[c] = dt->c[c] / wsum;
+        }
+    }
     return r;
 }
 
@@ -477,12 +571,33 @@ BATCHTEX_HOT AnisoSetup aniso_setup(const KernelArgs& a, const Block& in) {
     return d;
 }
 
-inline Rgba aniso_block(const KernelArgs& a, const Block& in) {
+/// ds, dt in the reduced coordinates times the reductions' slopes at the request's s, t.
+BATCHTEX_HOT void apply_coord_slopes(const KernelArgs& a, const Block& in, Rgba& ds, Rgba& dt) {
+    const F ks = fpm::coord_slope(in.s, a.swrap, base::kFarCoord);
+    const F kt = fpm::coord_slope(in.t, a.twrap, base::kFarCoord);
+    BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) ds.c[c] = ds.c[c] * ks, dt.c[c] = dt.c[c] * kt;
+}
+
+template <bool D>
+inline Rgba aniso_block(const KernelArgs& a, const Block& in, Rgba* ds, Rgba* dt) {
     const AnisoSetup d = aniso_setup(a, in);
     const TriLevels levels = tri_levels_at(a, d.level, d.f);
-    const Rgba lo = probe_line(a, levels.lo, d.lower, d.sd, d.e, d.b.s, d.b.t);
+    const Rgba lo = probe_line<D>(a, levels.lo, d.lower, d.sd, d.e, d.b.s, d.b.t, ds, dt);
+    if constexpr (D) {
+        Rgba r = lo;
+        if (levels.blend) {
+            Rgba hi_ds = zero4(), hi_dt = zero4();
+            const Rgba hi =
+                probe_line<D>(a, levels.hi, d.upper, d.sd, d.e, d.b.s, d.b.t, &hi_ds, &hi_dt);
+            r = blend(lo, hi, d.f);
+            *ds = blend(*ds, hi_ds, d.f);
+            *dt = blend(*dt, hi_dt, d.f);
+        }
+        apply_coord_slopes(a, in, *ds, *dt);
+        return r;
+    }
     if (!levels.blend) return lo;
-    return blend(lo, probe_line(a, levels.hi, d.upper, d.sd, d.e, d.b.s, d.b.t), d.f);
+    return blend(lo, probe_line<D>(a, levels.hi, d.upper, d.sd, d.e, d.b.s, d.b.t, ds, dt), d.f);
 }
 
 /// EWA's texel columns x0, x0 + 1, ... of a row, wrapped: the first with wrap_index, the
@@ -527,9 +642,11 @@ struct EwaColumns {
     }
 };
 
-/// One EWA pass on each lane's level (see reference::ewa_level).
+/// One EWA pass on each lane's level (see reference::ewa_level). With D, also the
+/// derivatives in the (reduced) centre s, t to ds, dt, the normaliser's included.
+template <bool D>
 inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, const F& major,
-                   const F& minor, const F& du, const F& dv) {
+                   const F& minor, const F& du, const F& dv, Rgba* ds, Rgba* dt) {
     const LevelGeo g = level_geo(a, level);
     const F scale = exp2_neg(g.level);
     const F cap = xsimd::select(level == F(float(a.nlevels - 1)), F(float(base::kEwaMaxAxisTop)),
@@ -558,6 +675,9 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
     const F y0 = xsimd::ceil(vc - ext_v), y1 = xsimd::floor(vc + ext_v);
     Rgba acc = zero4();
     F wsum(0.0f);
+    // With D: the weighted sums' and the weight sum's derivatives in uc and vc.
+    Rgba acc_u = zero4(), acc_v = zero4();
+    F wsum_u(0.0f), wsum_v(0.0f);
     const int rows = max_lane(y1 - y0 + F(1.0f));
     for (int r = 0; r < rows; ++r) {
         const F y = y0 + F(float(r));
@@ -580,38 +700,74 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
             const F x = x0 + F(float(k));
             const F dx = x - uc;
             const F q = ia * dx * dx + b2 * dx * dy + cyy;
-            const F w = xsimd::select(row_active & (x <= x1),
-                                      xsimd::max(exp_fast(F(-0.5f) * q) - edge, F(0.0f)), F(0.0f));
+            const F gauss = exp_fast(F(-0.5f) * q);
+            const F w =
+                xsimd::select(row_active & (x <= x1), xsimd::max(gauss - edge, F(0.0f)), F(0.0f));
             if (!xsimd::any(w != F(0.0f))) continue;  // adds nothing anywhere
             wsum = wsum + w;
             M inside = in_y;
             const I xi = col.index(inside);
-            add_weighted(a, row + xi * I(a.nchannels), xsimd::select(inside, w, F(0.0f)), acc);
+            if constexpr (D) {
+                // dw/duc = gauss (a dx + b dy), dw/dvc = gauss (b dx + c dy) where w > 0.
+                const M pos = w > F(0.0f);
+                const F wu = xsimd::select(pos, gauss * (ia * dx + ib * dy), F(0.0f));
+                const F wv = xsimd::select(pos, gauss * (ib * dx + ic * dy), F(0.0f));
+                wsum_u = wsum_u + wu, wsum_v = wsum_v + wv;
+                add_weighted_slopes(a, row + xi * I(a.nchannels), xsimd::select(inside, w, F(0.0f)),
+                                    xsimd::select(inside, wu, F(0.0f)),
+                                    xsimd::select(inside, wv, F(0.0f)), acc, acc_u, acc_v);
+            } else {
+                add_weighted(a, row + xi * I(a.nchannels), xsimd::select(inside, w, F(0.0f)), acc);
+            }
+        }
+    }
+    if constexpr (D) {
+        // d(A / S) = (dA - (A / S) dS) / S; duc/ds = width, dvc/dt = height.
+        BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) {
+            const F mean = acc.c[c] / wsum;
+            ds->c[c] = (acc_u.c[c] - mean * wsum_u) / wsum * g.w;
+            dt->c[c] = (acc_v.c[c] - mean * wsum_v) / wsum * g.h;
         }
     }
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] = acc.c[c] / wsum;
     return acc;
 }
 
-inline Rgba ewa_block(const KernelArgs& a, const Block& in) {
+template <bool D>
+inline Rgba ewa_block(const KernelArgs& a, const Block& in, Rgba* ds, Rgba* dt) {
     const Block b = reduce_block(a, in);
     const fpm::Ellipse<F> e = fpm::ellipse(b.ux, b.vx, b.uy, b.vy);
     const F minor = fpm::ewa_minor(e, a.max_aniso);
     F level, f;
     split_real_level(a, b, MinorLod{a.max_aniso, a.lod_bias}, level, f);
     const F s = b.s, t = b.t;
-    const Rgba lo = ewa_at(a, level, s, t, e.major, minor, e.du, e.dv);
+    const Rgba lo = ewa_at<D>(a, level, s, t, e.major, minor, e.du, e.dv, ds, dt);
+    if constexpr (D) {
+        Rgba r = lo;
+        if (xsimd::any(f > F(0.0f))) {
+            const F next = xsimd::min(level + F(1.0f), F(float(a.nlevels - 1)));
+            Rgba hi_ds, hi_dt;
+            const Rgba hi = ewa_at<D>(a, next, s, t, e.major, minor, e.du, e.dv, &hi_ds, &hi_dt);
+            r = blend(lo, hi, f);
+            *ds = blend(*ds, hi_ds, f);
+            *dt = blend(*dt, hi_dt, f);
+        }
+        apply_coord_slopes(a, in, *ds, *dt);
+        return r;
+    }
     if (!xsimd::any(f > F(0.0f))) return lo;
     const F next = xsimd::min(level + F(1.0f), F(float(a.nlevels - 1)));
-    return blend(lo, ewa_at(a, next, s, t, e.major, minor, e.du, e.dv), f);
+    return blend(lo, ewa_at<D>(a, next, s, t, e.major, minor, e.du, e.dv, ds, dt), f);
 }
 
-template <Filter Fl>
-inline Rgba filter_block(const KernelArgs& a, const Block& b) {
+/// The filter's result; with D, its derivatives in s and t to ds, dt (zeroed here).
+template <Filter Fl, bool D>
+inline Rgba filter_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* dt) {
+    if constexpr (D) *ds = zero4(), *dt = zero4();  // point: piecewise constant, 0
     if constexpr (Fl == Filter::Point) return point_block(a, b);
-    if constexpr (Fl == Filter::Bicubic) return bicubic_block(a, b);
-    if constexpr (Fl == Filter::Aniso) return aniso_block(a, b);
-    if constexpr (Fl == Filter::EWA) return ewa_block(a, b);
+    if constexpr (Fl == Filter::Bicubic) return bicubic_block<D>(a, b, ds, dt);
+    if constexpr (Fl == Filter::Aniso) return aniso_block<D>(a, b, ds, dt);
+    if constexpr (Fl == Filter::EWA) return ewa_block<D>(a, b, ds, dt);
 }
 
 /// How many blocks run_block interleaves: the filters with a long footprint chain (size,
@@ -634,21 +790,42 @@ inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
 }
 
 BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r, float* out,
-                              size_t stride) {
-    const F fill(a.fill);
+                              size_t stride, const F& fill) {
     for (int c = 0; c < a.nchannels_out; ++c) {
         const F v = c < a.nchannels ? xsimd::select(b.valid, r.c[c], fill) : fill;
         v.store_unaligned(out + c * stride);
     }
 }
+BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r, float* out,
+                              size_t stride) {
+    store_block(a, b, r, out, stride, F(a.fill));
+}
+
+/// Where a block's results go: result, and with derivatives ds and dt, each at
+/// [c * stride + lane].
+struct BlockOut {
+    float *out, *ds, *dt;
+    size_t stride;
+    BlockOut at(size_t k) const {
+        return {out + k, ds ? ds + k : nullptr, dt ? dt + k : nullptr, stride};
+    }
+};
+
+/// The result and its derivatives (0 without a position and past the texture's channels).
+BATCHTEX_HOT void store_block_derivs(const KernelArgs& a, const Block& b, const Rgba& r,
+                                     const Rgba& ds, const Rgba& dt, const BlockOut& o) {
+    store_block(a, b, r, o.out, o.stride);
+    store_block(a, b, ds, o.ds, o.stride, F(0.0f));
+    store_block(a, b, dt, o.dt, o.stride, F(0.0f));
+}
 
 /// Requests [i, i + kGroup * W) through the filter (in[k] + i for the six inputs), results
-/// to out + c * stride + 0 .. kGroup * W.
+/// to o.out + c * o.stride + 0 .. kGroup * W (with D, the derivatives to o.ds, o.dt too).
 // flatten: everything it calls (the footprint math too) is inlined into it, so that no
 // batch goes through memory between helpers. Inlining changes no result bits.
-template <Filter Fl>
+template <Filter Fl, bool D>
 BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
-                                       float* out, size_t stride) {
+                                       const BlockOut& o) {
     constexpr int G = kGroup<Fl>;
     Block b[G];
     BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
@@ -658,28 +835,53 @@ BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const i
     if constexpr (Fl == Filter::Bilinear) {
         LevelGeo l[G];
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = level_geo(a, nearest_level(a, b[g]));
-        BATCHTEX_UNROLL for (int g = 0; g < G; ++g)
-            store_block(a, b[g], bilinear_at(a, l[g], b[g].s, b[g].t), out + g * W, stride);
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+            const Rgba r = bilinear_at(a, l[g], b[g].s, b[g].t);
+            if constexpr (D) {
+                Rgba ds = zero4(), dt = zero4();
+                add_bilinear_slopes(a, l[g], b[g].s, b[g].t, F(1.0f), ds, dt);
+                store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
+            } else {
+                store_block(a, b[g], r, o.out + g * W, o.stride);
+            }
+        }
     } else if constexpr (Fl == Filter::Trilinear) {
         TriLevels l[G];
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = trilinear_plan(a, b[g]);
-        BATCHTEX_UNROLL for (int g = 0; g < G; ++g)
-            store_block(a, b[g], trilinear_at(a, l[g], b[g].s, b[g].t), out + g * W, stride);
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+            const Rgba r = trilinear_at(a, l[g], b[g].s, b[g].t);
+            if constexpr (D) {
+                Rgba ds = zero4(), dt = zero4();
+                add_trilinear_slopes(a, l[g], b[g].s, b[g].t, ds, dt);
+                store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
+            } else {
+                store_block(a, b[g], r, o.out + g * W, o.stride);
+            }
+        }
     } else {
-        BATCHTEX_UNROLL for (int g = 0; g < G; ++g)
-            store_block(a, b[g], filter_block<Fl>(a, b[g]), out + g * W, stride);
+        BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+            if constexpr (D) {
+                Rgba ds, dt;
+                const Rgba r = filter_block<Fl, D>(a, b[g], &ds, &dt);
+                store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
+            } else {
+                store_block(a, b[g], filter_block<Fl, D>(a, b[g], nullptr, nullptr), o.out + g * W,
+                            o.stride);
+            }
+        }
     }
 }
 
 /// The table entry: full groups of blocks in place; the tail through the same block
 /// function on a padded copy (s = t = 0.5, zero derivatives), its first r results copied
-/// back.
-template <Filter Fl>
+/// back. D: the run_derivs entry, writing a.dresultds and a.dresultdt too.
+template <Filter Fl, bool D>
 void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     constexpr int L = kGroup<Fl> * W;  // lanes per run_block
     const float* const src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
+    const BlockOut whole{a.result, D ? a.dresultds : nullptr, D ? a.dresultdt : nullptr, a.n};
     size_t i = begin;
-    for (; i + L <= end; i += L) run_block<Fl>(a, src, i, a.result + i, a.n);
+    for (; i + L <= end; i += L) run_block<Fl, D>(a, src, i, whole.at(i));
     if (i == end) return;
     const size_t r = end - i;
     alignas(64) float in[6][L];
@@ -689,15 +891,22 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
     // Room for up to 64 output channels of the tail; more are written lane by lane.
     constexpr int kTailChannels = 64;
-    alignas(64) float tail[kTailChannels * L];
+    constexpr int kOutputs = D ? 3 : 1;  // result, and with D ds and dt
+    alignas(64) float tail[kOutputs][kTailChannels * L];
     const int nc = a.nchannels_out < kTailChannels ? a.nchannels_out : kTailChannels;
     KernelArgs ta = a;
     ta.nchannels_out = nc;
-    run_block<Fl>(ta, tin, 0, tail, L);
-    for (int c = 0; c < nc; ++c)
-        for (size_t j = 0; j < r; ++j) a.result[c * a.n + i + j] = tail[c * L + j];
-    for (int c = nc; c < a.nchannels_out; ++c)
-        for (size_t j = 0; j < r; ++j) a.result[c * a.n + i + j] = a.fill;
+    run_block<Fl, D>(
+        ta, tin, 0,
+        {tail[0], D ? tail[kOutputs > 1 ? 1 : 0] : nullptr, D ? tail[kOutputs - 1] : nullptr, L});
+    float* const dst[3] = {a.result, a.dresultds, a.dresultdt};
+    const float pad[3] = {a.fill, 0.0f, 0.0f};
+    for (int k = 0; k < kOutputs; ++k) {
+        for (int c = 0; c < nc; ++c)
+            for (size_t j = 0; j < r; ++j) dst[k][c * a.n + i + j] = tail[k][c * L + j];
+        for (int c = nc; c < a.nchannels_out; ++c)
+            for (size_t j = 0; j < r; ++j) dst[k][c * a.n + i + j] = pad[k];
+    }
 }
 
 }  // namespace

@@ -34,6 +34,8 @@ struct KernelArgs {
     const float *s = nullptr, *t = nullptr, *dsdx = nullptr, *dtdx = nullptr, *dsdy = nullptr,
                 *dtdy = nullptr;
     float* result = nullptr;
+    // The result's derivatives in s and t, in result's layout (the run_derivs entries).
+    float *dresultds = nullptr, *dresultdt = nullptr;
     size_t n = 0;
     int nchannels_out = 0;
     // Stochastic filtering (the `stochastic` entries): the draws averaged per request, the
@@ -53,10 +55,12 @@ using KernelFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noex
 using FetchSumFn = void (*)(const float* data, const int32_t* offsets, size_t count, bool hw_gather,
                             float* out) noexcept;
 
-/// One ISA's kernels, indexed by Filter: the exact filters, and the stochastic ones
-/// (null for bicubic, whose negative weights are no distribution).
+/// One ISA's kernels, indexed by Filter: the exact filters, the same writing the result's
+/// derivatives too (dresultds, dresultdt), and the stochastic ones (null for bicubic, whose
+/// negative weights are no distribution).
 struct KernelTable {
     KernelFn run[6];
+    KernelFn run_derivs[6];
     KernelFn stochastic[6];
     FetchSumFn fetch_sum;
     int lanes;

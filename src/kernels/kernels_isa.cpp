@@ -22,8 +22,10 @@ void fetch_sum(const float* data, const int32_t* offsets, size_t count, bool hw_
 }  // namespace
 
 constexpr KernelTable texture_kernels{
-    {&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>, &run<Filter::Trilinear>,
-     &run<Filter::Aniso>, &run<Filter::EWA>},
+    {&run<Filter::Point, false>, &run<Filter::Bilinear, false>, &run<Filter::Bicubic, false>,
+     &run<Filter::Trilinear, false>, &run<Filter::Aniso, false>, &run<Filter::EWA, false>},
+    {&run<Filter::Point, true>, &run<Filter::Bilinear, true>, &run<Filter::Bicubic, true>,
+     &run<Filter::Trilinear, true>, &run<Filter::Aniso, true>, &run<Filter::EWA, true>},
     {&run_stochastic<Filter::Point>, &run_stochastic<Filter::Bilinear>, nullptr,
      &run_stochastic<Filter::Trilinear>, &run_stochastic<Filter::Aniso>,
      &run_stochastic<Filter::EWA>},

@@ -42,23 +42,36 @@ fpm::Ellipse<float> fpm_ellipse(const Jacobian& j) {
 
 // n bilinear probes on one level along the major axis (du, dv), spread by sd level-0
 // texels: a line of sd / std_n texels, positions x_i = (i + 0.5) / n - 0.5 of it, weights
-// exp(-8 x_i^2) (both by fpm::AnisoWalk), normalised.
+// exp(-8 x_i^2) (both by fpm::AnisoWalk), normalised. With ds, dt: the derivatives in the
+// centre (s, t), the probes moving with it: the weighted mean of the probes' bilinear
+// derivatives.
 void probe_line(const MipPyramid& tex, int level, int n, float sd, const fpm::Ellipse<float>& e,
-                float s, float t, const TextureOpt& opt, float* out) {
+                float s, float t, const TextureOpt& opt, float* out, float* ds, float* dt) {
     const fpm::AnisoLineTable& table = fpm::aniso_line_table();
     const float length = sd * table.inv_std[n];
     const float line_s = e.du * length / float(tex.width()),
                 line_t = e.dv * length / float(tex.height());
     // The sum in double, as ewa's: finite probes near FLT_MAX must not overflow it.
-    double acc[4] = {0, 0, 0, 0}, wsum = 0;
-    float probe[4];
+    double acc[4] = {0, 0, 0, 0}, acc_s[4] = {0, 0, 0, 0}, acc_t[4] = {0, 0, 0, 0}, wsum = 0;
+    float probe[4], probe_s[4], probe_t[4];
     fpm::AnisoWalk<float> walk = fpm::aniso_walk(float(n), table.w0[n], table.r0[n], table.q[n]);
     for (int i = 0; i < n; ++i, walk.step()) {
-        bilinear_at(tex, level, s + walk.x * line_s, t + walk.x * line_t, opt, probe);
+        bilinear_at(tex, level, s + walk.x * line_s, t + walk.x * line_t, opt, probe,
+                    ds ? probe_s : nullptr, ds ? probe_t : nullptr);
         for (int c = 0; c < tex.nchannels(); ++c) acc[c] += double(walk.w) * probe[c];
+        if (ds)
+            for (int c = 0; c < tex.nchannels(); ++c) {
+                acc_s[c] += double(walk.w) * probe_s[c];
+                acc_t[c] += double(walk.w) * probe_t[c];
+            }
         wsum += walk.w;
     }
     for (int c = 0; c < tex.nchannels(); ++c) out[c] = float(acc[c] / wsum);
+    if (ds)
+        for (int c = 0; c < tex.nchannels(); ++c) {
+            ds[c] = float(acc_s[c] / wsum);
+            dt[c] = float(acc_t[c] / wsum);
+        }
 }
 }  // namespace
 
@@ -93,15 +106,26 @@ AnisoSetup aniso_setup(const MipPyramid& tex, const TextureOpt& opt, const Reque
     return a;
 }
 
-void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out, float* ds,
+           float* dt) noexcept {
     const AnisoSetup a = aniso_setup(tex, opt, r);
     const fpm::Ellipse<float> e{a.major, a.minor, a.du, a.dv};
-    probe_line(tex, a.level, int(a.lower), a.sd, e, a.s, a.t, opt, out);
+    probe_line(tex, a.level, int(a.lower), a.sd, e, a.s, a.t, opt, out, ds, dt);
     if (a.frac > 0.0f && a.level + 1 < tex.nlevels()) {
-        float hi[4];
-        probe_line(tex, a.level + 1, int(a.upper), a.sd, e, a.s, a.t, opt, hi);
+        float hi[4], hi_s[4], hi_t[4];
+        probe_line(tex, a.level + 1, int(a.upper), a.sd, e, a.s, a.t, opt, hi, ds ? hi_s : nullptr,
+                   ds ? hi_t : nullptr);
         for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - a.frac) * out[c] + a.frac * hi[c];
+        if (ds)
+            for (int c = 0; c < tex.nchannels(); ++c) {
+                ds[c] = (1 - a.frac) * ds[c] + a.frac * hi_s[c];
+                dt[c] = (1 - a.frac) * dt[c] + a.frac * hi_t[c];
+            }
     }
+    if (!ds) return;
+    // The probes are placed around the reduced centre: its slope in s and t.
+    const float ks = coord_slope(r.s, opt.swrap), kt = coord_slope(r.t, opt.twrap);
+    for (int c = 0; c < tex.nchannels(); ++c) ds[c] = ds[c] * ks, dt[c] = dt[c] * kt;
 }
 
 }  // namespace batchtex::reference

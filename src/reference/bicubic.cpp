@@ -17,9 +17,18 @@ void catmull_rom_weights(float f, float w[4]) {
     w[2] = 0.5f * (-3 * f3 + 4 * f2 + f);
     w[3] = 0.5f * (f3 - f2);
 }
+// The weights' derivatives in f.
+void catmull_rom_slopes(float f, float w[4]) {
+    const float f2 = f * f;
+    w[0] = 0.5f * (-3 * f2 + 4 * f - 1);
+    w[1] = 0.5f * (9 * f2 - 10 * f);
+    w[2] = 0.5f * (-9 * f2 + 8 * f + 1);
+    w[3] = 0.5f * (3 * f2 - 2 * f);
+}
 }  // namespace
 
-void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out, float* ds,
+             float* dt) noexcept {
     const ImageView lv = tex.level(nearest_level(tex, opt, r));
     const float u = reduce_coord(r.s, opt.swrap) * lv.width - 0.5f;
     const float v = reduce_coord(r.t, opt.twrap) * lv.height - 0.5f;
@@ -31,6 +40,19 @@ void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, flo
     for (int j = 0; j < 4; ++j)
         for (int i = 0; i < 4; ++i)
             add_texel(lv, int(u0) - 1 + i, int(v0) - 1 + j, opt, wu[i] * wv[j], out);
+    if (!ds) return;
+    float du[4], dv[4];
+    catmull_rom_slopes(u - u0, du);
+    catmull_rom_slopes(v - v0, dv);
+    const float ks = float(lv.width) * coord_slope(r.s, opt.swrap),
+                kt = float(lv.height) * coord_slope(r.t, opt.twrap);
+    for (int c = 0; c < lv.nchannels; ++c) ds[c] = dt[c] = 0.0f;
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) {
+            const int x = int(u0) - 1 + i, y = int(v0) - 1 + j;
+            add_texel(lv, x, y, opt, du[i] * ks * wv[j], ds);
+            add_texel(lv, x, y, opt, wu[i] * dv[j] * kt, dt);
+        }
 }
 
 }  // namespace batchtex::reference

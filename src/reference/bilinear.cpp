@@ -3,8 +3,9 @@
 
 namespace batchtex::reference {
 
-void bilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
-    bilinear_at(tex, nearest_level(tex, opt, r), r.s, r.t, opt, out);
+void bilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out, float* ds,
+              float* dt) noexcept {
+    bilinear_at(tex, nearest_level(tex, opt, r), r.s, r.t, opt, out, ds, dt);
 }
 
 }  // namespace batchtex::reference

@@ -32,8 +32,10 @@ namespace {
 
 // One EWA pass on a level; s, t already reduced. major/minor are semi-axes in level-0
 // texels along (du, dv) and its perpendicular.
+// With ds, dt: the result's derivatives in the (reduced) centre s, t, from the weights'
+// derivatives, the normaliser's included.
 void ewa_level(const MipPyramid& tex, int level, float s, float t, double major, double minor,
-               double du, double dv, const TextureOpt& opt, float* out) {
+               double du, double dv, const TextureOpt& opt, float* out, float* ds, float* dt) {
     const ImageView lv = tex.level(level);
     const int nc = lv.nchannels;
     const double scale = std::ldexp(1.0, -level);
@@ -71,6 +73,8 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
     const double ext_v = std::sqrt(qmax * svv);
     const int y0 = int(std::ceil(vc - ext_v)), y1 = int(std::floor(vc + ext_v));
     double acc[4] = {0, 0, 0, 0}, wsum = 0;
+    // d/duc and d/dvc of the weighted sums and of the weight sum.
+    double acc_u[4] = {0, 0, 0, 0}, acc_v[4] = {0, 0, 0, 0}, wsum_u = 0, wsum_v = 0;
     for (int y = y0; y <= y1; ++y) {
         // Span of the row: a x^2 + 2 b y x + c y^2 < qmax.
         const double dy = y - vc;
@@ -83,17 +87,32 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
         for (int x = x0; x <= x1; ++x) {
             const double dx = x - uc;
             const double q = ia * dx * dx + 2 * ib * dx * dy + ic * dy * dy;
-            const double w = std::max(0.0, std::exp(-0.5 * q) - kEdgeWeight);
+            const double g = std::exp(-0.5 * q);
+            const double w = std::max(0.0, g - kEdgeWeight);
             wsum += w;
+            // Where w > 0, dw/duc = -g dq/duc / 2 = g (a dx + b dy) (dx = x - uc), and
+            // likewise in vc; 0 where the cut holds w at 0.
+            const double wu = w > 0 ? g * (ia * dx + ib * dy) : 0.0,
+                         wv = w > 0 ? g * (ib * dx + ic * dy) : 0.0;
+            wsum_u += wu, wsum_v += wv;
             const int xi = wrap_index(x, lv.width, opt.swrap);
             if (xi < 0 || yi < 0) continue;
             const float* texel = lv.texel(xi, yi);
             for (int c = 0; c < nc; ++c) acc[c] += w * texel[c];
+            if (ds)
+                for (int c = 0; c < nc; ++c) acc_u[c] += wu * texel[c], acc_v[c] += wv * texel[c];
         }
     }
     // Sigma >= 0.25 I, so the texel nearest the centre has q <= 2 < 2 kEwaCutoff: it is
     // always visited and wsum >= e^-1 - e^-4.
     for (int c = 0; c < nc; ++c) out[c] = float(acc[c] / wsum);
+    if (!ds) return;
+    // d(A / S) = (dA - (A / S) dS) / S, and duc/ds = width, dvc/dt = height.
+    for (int c = 0; c < nc; ++c) {
+        const double mean = acc[c] / wsum;
+        ds[c] = float((acc_u[c] - mean * wsum_u) / wsum * lv.width);
+        dt[c] = float((acc_v[c] - mean * wsum_v) / wsum * lv.height);
+    }
 }
 
 }  // namespace
@@ -119,16 +138,27 @@ EwaSetup ewa_setup(const MipPyramid& tex, const TextureOpt& opt, const Request& 
     return a;
 }
 
-void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept {
+void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out, float* ds,
+         float* dt) noexcept {
     const EwaSetup a = ewa_setup(tex, opt, r);
     const double major = a.major, minor = a.minor;
-    ewa_level(tex, a.level, a.s, a.t, major, minor, a.du, a.dv, opt, out);
+    ewa_level(tex, a.level, a.s, a.t, major, minor, a.du, a.dv, opt, out, ds, dt);
     if (a.frac > 0.0f && a.level + 1 < tex.nlevels()) {
-        float hi[4];
-        ewa_level(tex, a.level + 1, a.s, a.t, major, minor, a.du, a.dv, opt, hi);
+        float hi[4], hi_s[4], hi_t[4];
+        ewa_level(tex, a.level + 1, a.s, a.t, major, minor, a.du, a.dv, opt, hi,
+                  ds ? hi_s : nullptr, ds ? hi_t : nullptr);
         const float f = a.frac;
         for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - f) * out[c] + f * hi[c];
+        if (ds)
+            for (int c = 0; c < tex.nchannels(); ++c) {
+                ds[c] = (1 - f) * ds[c] + f * hi_s[c];
+                dt[c] = (1 - f) * dt[c] + f * hi_t[c];
+            }
     }
+    if (!ds) return;
+    // The ellipse is centred on the reduced s, t: their slopes.
+    const float ks = coord_slope(r.s, opt.swrap), kt = coord_slope(r.t, opt.twrap);
+    for (int c = 0; c < tex.nchannels(); ++c) ds[c] = ds[c] * ks, dt[c] = dt[c] * kt;
 }
 
 }  // namespace batchtex::reference

@@ -41,17 +41,25 @@ int wrap_index(int i, int n, Wrap w) noexcept;
 /// max anisotropy from the option, in [1, kMaxAnisotropy] (NaN gives 1).
 float max_anisotropy(const TextureOpt& opt) noexcept;
 
+/// The slope of reduce_coord at s: +-1 (mirror's reflection), 0 where clamp and black
+/// clamp s at +-kFarCoord (fpm::coord_slope). A result's derivative in the reduced
+/// coordinate times this is its derivative in s.
+float coord_slope(float s, Wrap w) noexcept;
+
 /// Accumulates w * texel(x, y) of a level into acc[0..nc) (black wrap outside adds
 /// nothing). A zero weight adds nothing even for a NaN texel.
 void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w,
                float* acc) noexcept;
 
-/// Bilinear lookup on one level (s, t not yet reduced). out[0..nc).
+/// Bilinear lookup on one level (s, t not yet reduced). out[0..nc). With ds and dt (both
+/// or neither), also the result's derivatives in s and t (per unit s, t) to ds[0..nc),
+/// dt[0..nc).
 void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,
-                 float* out) noexcept;
+                 float* out, float* ds = nullptr, float* dt = nullptr) noexcept;
 /// Trilinear lookup: bilinear on `level`, blended by frac toward the next level.
 void trilinear_at(const MipPyramid& tex, int level, float frac, float s, float t,
-                  const TextureOpt& opt, float* out) noexcept;
+                  const TextureOpt& opt, float* out, float* ds = nullptr,
+                  float* dt = nullptr) noexcept;
 /// The level point, bilinear and bicubic use: the nearest to the level of detail.
 int nearest_level(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
 
@@ -79,13 +87,22 @@ struct EwaSetup {
 };
 EwaSetup ewa_setup(const MipPyramid& tex, const TextureOpt& opt, const Request& r) noexcept;
 
-// The filters. out has tex.nchannels() floats; the request's s, t are finite.
-void point(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
-void bilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
-void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
-void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
-void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
-void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out) noexcept;
+// The filters. out has tex.nchannels() floats; the request's s, t are finite. With ds and
+// dt (both or neither), also the result's derivatives in s and t, tex.nchannels() floats
+// each: of the filter with its footprint decisions (level, blend, probe counts, ellipse)
+// held, as they depend on the Jacobian only.
+void point(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out,
+           float* ds = nullptr, float* dt = nullptr) noexcept;
+void bilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out,
+              float* ds = nullptr, float* dt = nullptr) noexcept;
+void bicubic(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out,
+             float* ds = nullptr, float* dt = nullptr) noexcept;
+void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out,
+               float* ds = nullptr, float* dt = nullptr) noexcept;
+void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out,
+           float* ds = nullptr, float* dt = nullptr) noexcept;
+void ewa(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out,
+         float* ds = nullptr, float* dt = nullptr) noexcept;
 
 template <class LodAt>
 void split_real_level(const MipPyramid& tex, const Jacobian& j, LodAt&& lod_at, int& level,

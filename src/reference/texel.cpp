@@ -46,8 +46,12 @@ void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w
     for (int c = 0; c < lv.nchannels; ++c) acc[c] += w * texel[c];
 }
 
+float coord_slope(float s, Wrap w) noexcept {
+    return fpm::coord_slope(s, w, kFarCoord);
+}
+
 void bilinear_at(const MipPyramid& tex, int level, float s, float t, const TextureOpt& opt,
-                 float* out) noexcept {
+                 float* out, float* ds, float* dt) noexcept {
     const ImageView lv = tex.level(level);
     const float u = reduce_coord(s, opt.swrap) * lv.width - 0.5f;
     const float v = reduce_coord(t, opt.twrap) * lv.height - 0.5f;
@@ -59,15 +63,33 @@ void bilinear_at(const MipPyramid& tex, int level, float s, float t, const Textu
     add_texel(lv, x + 1, y, opt, fu * (1 - fv), out);
     add_texel(lv, x, y + 1, opt, (1 - fu) * fv, out);
     add_texel(lv, x + 1, y + 1, opt, fu * fv, out);
+    if (!ds) return;
+    // The weights' derivatives in s and t: du/ds = width times the reduction's slope.
+    const float ks = float(lv.width) * coord_slope(s, opt.swrap),
+                kt = float(lv.height) * coord_slope(t, opt.twrap);
+    for (int c = 0; c < lv.nchannels; ++c) ds[c] = dt[c] = 0.0f;
+    add_texel(lv, x, y, opt, -(1 - fv) * ks, ds);
+    add_texel(lv, x + 1, y, opt, (1 - fv) * ks, ds);
+    add_texel(lv, x, y + 1, opt, -fv * ks, ds);
+    add_texel(lv, x + 1, y + 1, opt, fv * ks, ds);
+    add_texel(lv, x, y, opt, -(1 - fu) * kt, dt);
+    add_texel(lv, x + 1, y, opt, -fu * kt, dt);
+    add_texel(lv, x, y + 1, opt, (1 - fu) * kt, dt);
+    add_texel(lv, x + 1, y + 1, opt, fu * kt, dt);
 }
 
 void trilinear_at(const MipPyramid& tex, int level, float frac, float s, float t,
-                  const TextureOpt& opt, float* out) noexcept {
-    bilinear_at(tex, level, s, t, opt, out);
+                  const TextureOpt& opt, float* out, float* ds, float* dt) noexcept {
+    bilinear_at(tex, level, s, t, opt, out, ds, dt);
     if (frac > 0.0f && level + 1 < tex.nlevels()) {
-        float hi[4];
-        bilinear_at(tex, level + 1, s, t, opt, hi);
+        float hi[4], hi_ds[4], hi_dt[4];
+        bilinear_at(tex, level + 1, s, t, opt, hi, ds ? hi_ds : nullptr, ds ? hi_dt : nullptr);
         for (int c = 0; c < tex.nchannels(); ++c) out[c] = (1 - frac) * out[c] + frac * hi[c];
+        if (ds)
+            for (int c = 0; c < tex.nchannels(); ++c) {
+                ds[c] = (1 - frac) * ds[c] + frac * hi_ds[c];
+                dt[c] = (1 - frac) * dt[c] + frac * hi_dt[c];
+            }
     }
 }
 

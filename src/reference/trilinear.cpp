@@ -19,12 +19,14 @@ void trilinear_level(const MipPyramid& tex, const TextureOpt& opt, const Request
         level, frac);
 }
 
-void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r,
-               float* out) noexcept {
+void trilinear(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float* out,
+               float* ds, float* dt) noexcept {
     int level;
     float frac;
     trilinear_level(tex, opt, r, level, frac);
-    trilinear_at(tex, level, frac, r.s, r.t, opt, out);
+    // The level and blend depend on the Jacobian only: the derivative blends the two
+    // levels' bilinear derivatives.
+    trilinear_at(tex, level, frac, r.s, r.t, opt, out, ds, dt);
 }
 
 }  // namespace batchtex::reference
