@@ -32,16 +32,17 @@ struct Group {
 struct SetScratch {
     std::vector<uint32_t> gid, order;
     std::vector<size_t> next;
-    std::vector<float> in[6], out;
+    std::vector<float> in[6], out, out_ds, out_dt;
 };
 
-}  // namespace
-
-SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const SampleRequests& req,
-                       const TextureHandle* handles, TextureHandle handle, int nchannels,
-                       float* result, const SampleConfig& config) {
+// Both entry points: ds, dt are the derivatives' outputs or null (both or neither).
+SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const SampleRequests& req,
+                           const TextureHandle* handles, TextureHandle handle, int nchannels,
+                           float* result, float* ds, float* dt, const SampleConfig& config) {
     SetSampleReport report;
     if (nchannels < 1) throw Error("sample: nchannels must be at least 1");
+    if ((ds == nullptr) != (dt == nullptr))
+        throw Error("sample: dresultds and dresultdt must both be given or both be null");
     if (req.n == 0) return report;
     if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
         throw Error("sample: a request or result array is null");
@@ -55,7 +56,7 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
 
     // One plain texture for the whole batch: no grouping at all.
     if (!handles && handle < ntex && !set.is_udim(handle)) {
-        sample(set.texture(handle), texture_opt(handle), req, nchannels, result, config);
+        sample(set.texture(handle), texture_opt(handle), req, nchannels, result, ds, dt, config);
         report.groups = 1;
         return report;
     }
@@ -124,8 +125,11 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
          : g.kind == Group::MissingTile ? report.missing_tile
                                         : report.failed_tile) += count;
         for (int c = 0; c < nchannels; ++c)
-            for (size_t k = 0; k < count; ++k)
-                result[size_t(c) * req.n + (idx ? idx[k] : first + k)] = g.opt.fill;
+            for (size_t k = 0; k < count; ++k) {
+                const size_t at = size_t(c) * req.n + (idx ? idx[k] : first + k);
+                result[at] = g.opt.fill;
+                if (ds) ds[at] = dt[at] = 0.0f;
+            }
     };
     // Coherent batches (screen regions per texture): long runs of one plain texture run in
     // place, with no copy. Gathering and scattering cost about a bilinear lookup per
@@ -146,7 +150,7 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
             size_t e = b + 1;
             while (e < req.n && gid[e] == gid[b]) ++e;
             if (samplers[gid[b]])
-                samplers[gid[b]]->run(req, b, e, result, req.n);
+                samplers[gid[b]]->run(req, b, e, result, req.n, ds, dt);
             else
                 fill(groups[gid[b]], nullptr, b, e - b);
             b = e;
@@ -185,16 +189,39 @@ SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const Sampl
                 in[1][j] -= std::floor(in[1][j]);
             }
         out.resize(size_t(nchannels) * g.count);
+        if (ds) sc.out_ds.resize(out.size()), sc.out_dt.resize(out.size());
         const SampleRequests sub{in[0].data(), in[1].data(), in[2].data(), in[3].data(),
                                  in[4].data(), in[5].data(), g.count};
-        sample(*g.tex, g.opt, sub, nchannels, out.data(), config);
-        for (int c = 0; c < nchannels; ++c) {
-            float* dst = result + size_t(c) * req.n;
-            const float* from = out.data() + size_t(c) * g.count;
-            for (size_t j = 0; j < g.count; ++j) dst[idx[j]] = from[j];
-        }
+        sample(*g.tex, g.opt, sub, nchannels, out.data(), ds ? sc.out_ds.data() : nullptr,
+               ds ? sc.out_dt.data() : nullptr, config);
+        auto scatter = [&](float* to, const std::vector<float>& from_all) {
+            for (int c = 0; c < nchannels; ++c) {
+                float* dst = to + size_t(c) * req.n;
+                const float* from = from_all.data() + size_t(c) * g.count;
+                for (size_t j = 0; j < g.count; ++j) dst[idx[j]] = from[j];
+            }
+        };
+        scatter(result, out);
+        // UDIM's tile coordinates are s - floor(s): slope 1, the derivatives as they are.
+        if (ds) scatter(ds, sc.out_ds), scatter(dt, sc.out_dt);
     }
     return report;
+}
+
+}  // namespace
+
+SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const SampleRequests& req,
+                       const TextureHandle* handles, TextureHandle handle, int nchannels,
+                       float* result, const SampleConfig& config) {
+    return sample_set(set, opt, req, handles, handle, nchannels, result, nullptr, nullptr, config);
+}
+
+SetSampleReport sample(const TextureSet& set, const TextureOpt& opt, const SampleRequests& req,
+                       const TextureHandle* handles, TextureHandle handle, int nchannels,
+                       float* result, float* dresultds, float* dresultdt,
+                       const SampleConfig& config) {
+    return sample_set(set, opt, req, handles, handle, nchannels, result, dresultds, dresultdt,
+                      config);
 }
 
 }  // namespace batchtex

@@ -413,3 +413,52 @@ TEST_CASE("derivs: no position gives fill and 0; one derivative pointer alone is
         test::error_of([&] { sample(tex, TextureOpt{}, req, 2, r.data(), ds.data(), nullptr); }),
         "dresultds and dresultdt"));
 }
+
+TEST_CASE("derivs: a texture set gives each texture's derivatives, filled requests 0" *
+          doctest::test_suite("isa")) {
+    TextureSet set;
+    const MipPyramid a(test::random_image(64, 64, 3, 81)), b(test::random_image(40, 24, 2, 82));
+    TextureParams pa, pb;
+    pb.swrap = pb.twrap = Wrap::Mirror;
+    const TextureHandle ha = set.add("a", a, pa), hb = set.add("b", b, pb);
+    test::Rng rng(83);
+    Requests req;
+    std::vector<TextureHandle> handles;
+    for (int i = 0; i < 3000; ++i) {
+        req.add(float(rng.uniform(-1, 2)), float(rng.uniform(-1, 2)),
+                test::random_footprint(rng, 1e-4, 0.1, 8));
+        // Mixed per request (gathered), then in long runs (in place); a few bad handles.
+        const TextureHandle h = i < 1500 ? (rng.uniform() < 0.5 ? ha : hb) : (i < 2300 ? ha : hb);
+        handles.push_back(i % 500 == 7 ? TextureHandle(99) : h);
+    }
+    const size_t n = req.size();
+    for (Isa isa : isas())
+        for (Filter f : {Filter::Bilinear, Filter::EWA}) {
+            INFO(isa_name(isa) << " " << filter_name(f));
+            TextureOpt opt;
+            opt.filter = f;
+            SampleConfig cfg;
+            cfg.isa = isa;
+            std::vector<float> r(3 * n), ds(3 * n), dt(3 * n);
+            sample(set, opt, req.view(), handles.data(), kNoTexture, 3, r.data(), ds.data(),
+                   dt.data(), cfg);
+            for (const TextureHandle h : {ha, hb}) {
+                TextureOpt o = opt;
+                o.swrap = o.twrap = set.params(h).swrap;
+                o.fill = set.params(h).fill;
+                const Out alone = run(set.texture(h), o, req.view(), 3, isa);
+                bool same = true;
+                for (size_t i = 0; i < n; ++i)
+                    if (handles[i] == h)
+                        for (int c = 0; c < 3; ++c)
+                            same = same && ds[c * n + i] == alone.ds[c * n + i] &&
+                                   dt[c * n + i] == alone.dt[c * n + i] &&
+                                   r[c * n + i] == alone.r[c * n + i];
+                CHECK(same);
+            }
+            bool zero = true;
+            for (size_t i = 7; i < n; i += 500)
+                for (int c = 0; c < 3; ++c) zero = zero && ds[c * n + i] == 0 && dt[c * n + i] == 0;
+            CHECK(zero);
+        }
+}

@@ -104,5 +104,14 @@ BATCHTEX_API SetSampleReport sample(const TextureSet& set, const TextureOpt& opt
                                     const SampleRequests& req, const TextureHandle* handles,
                                     TextureHandle handle, int nchannels, float* result,
                                     const SampleConfig& config = {});
+/// The same with the result's derivatives in s and t (both or neither, each
+/// float[nchannels][req.n]; see sample() with dresultds in sampler.h; a UDIM tile's s, t
+/// are the request's minus the tile corner, so the derivatives are the same). Filled
+/// requests get derivative 0.
+BATCHTEX_API SetSampleReport sample(const TextureSet& set, const TextureOpt& opt,
+                                    const SampleRequests& req, const TextureHandle* handles,
+                                    TextureHandle handle, int nchannels, float* result,
+                                    float* dresultds, float* dresultdt,
+                                    const SampleConfig& config = {});
 
 }  // namespace batchtex
