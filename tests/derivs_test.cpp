@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>
 
 #include "test_util.h"
@@ -461,4 +462,67 @@ TEST_CASE("derivs: a texture set gives each texture's derivatives, filled reques
                 for (int c = 0; c < 3; ++c) zero = zero && ds[c * n + i] == 0 && dt[c * n + i] == 0;
             CHECK(zero);
         }
+}
+
+TEST_CASE("derivs: CLI sample --derivs writes R.ds, R.dt, ... as sample() gives them") {
+    const std::string tex_path = test::tmp_path("derivs_cli_tex.exr");
+    const std::string req_path = test::tmp_path("derivs_cli_req.exr");
+    const std::string out_path = test::tmp_path("derivs_cli_out.exr");
+    const std::string log_path = test::tmp_path("derivs_cli_log.txt");
+    write_image(tex_path, smooth_image(48, 40, 3));
+    RequestArrays req;
+    req.width = 13, req.height = 7;
+    test::Rng rng(91);
+    for (int i = 0; i < req.width * req.height; ++i) {
+        req.s.push_back(float(rng.uniform(-1, 2))), req.t.push_back(float(rng.uniform(-1, 2)));
+        const test::Footprint4 f = test::random_footprint(rng, 1e-3, 0.05, 4);
+        req.dsdx.push_back(f.dsdx), req.dtdx.push_back(f.dtdx), req.dsdy.push_back(f.dsdy),
+            req.dtdy.push_back(f.dtdy);
+    }
+    req.hit.assign(req.s.size(), 1);
+    write_request_file(req_path, req);
+    const std::string cmd = test::q(BATCHTEX_CLI) + " sample " + test::q(tex_path) + " " +
+                            test::q(req_path) + " -o " + test::q(out_path) +
+                            " --filter bicubic --wrap mirror --derivs >" + test::q(log_path) +
+                            " 2>&1";
+    REQUIRE_MESSAGE(test::run(cmd) == 0, cmd << "\n" << test::read_text(log_path));
+
+    const MipPyramid tex = load_texture(tex_path);
+    TextureOpt opt;
+    opt.filter = Filter::Bicubic;
+    opt.swrap = opt.twrap = Wrap::Mirror;
+    const size_t n = req.size();
+    std::vector<float> r(3 * n), ds(3 * n), dt(3 * n);
+    sample(tex, opt, req.view(), 3, r.data(), ds.data(), dt.data());
+
+    auto in = OIIO::ImageInput::open(out_path);
+    REQUIRE(in);
+    const OIIO::ImageSpec spec = in->spec();
+    REQUIRE(spec.nchannels == 9);
+    std::vector<float> px(size_t(spec.width) * spec.height * 9);
+    REQUIRE(in->read_image(0, 0, 0, 9, OIIO::TypeDesc::FLOAT, px.data()));
+    auto channel = [&](const std::string& name) {
+        for (int c = 0; c < spec.nchannels; ++c)
+            if (spec.channelnames[size_t(c)] == name) return c;
+        FAIL("no channel " << name);
+        return -1;
+    };
+    const char* names[3] = {"R", "G", "B"};
+    size_t bad = 0;
+    for (int c = 0; c < 3; ++c) {
+        const int kr = channel(names[c]), ks = channel(std::string(names[c]) + ".ds"),
+                  kt = channel(std::string(names[c]) + ".dt");
+        for (size_t i = 0; i < n; ++i) {
+            bad += px[i * 9 + size_t(kr)] != r[c * n + i];
+            bad += px[i * 9 + size_t(ks)] != ds[c * n + i];
+            bad += px[i * 9 + size_t(kt)] != dt[c * n + i];
+        }
+    }
+    CHECK(bad == 0);
+    // Not with stochastic filtering.
+    const std::string bad_cmd = test::q(BATCHTEX_CLI) + " sample " + test::q(tex_path) + " " +
+                                test::q(req_path) + " -o " + test::q(out_path) +
+                                " --stochastic 2 --derivs >" + test::q(log_path) + " 2>&1";
+    CHECK(test::run(bad_cmd) != 0);
+    CHECK(test::contains(test::read_text(log_path), "--derivs"));
 }

@@ -1,4 +1,5 @@
 // batchtex sample TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr [--stochastic K --seed S]
+//   [--derivs]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +14,7 @@ namespace batchtex::cli {
 
 int cmd_sample(const std::vector<std::string>& argv) {
     Args args(argv, with_texture_options({"o", "threads", "repeat", "stochastic", "seed"}),
-              with_texture_flags({"help", "h", "v", "raw"}));
+              with_texture_flags({"help", "h", "v", "raw", "derivs"}));
     if (args.has("help") || args.has("h") || args.positional().size() < 2 || !args.has("o")) {
         std::printf(
             "usage: batchtex sample TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr [options]\n"
@@ -33,6 +34,9 @@ int cmd_sample(const std::vector<std::string>& argv) {
             "                   K draws, each one texel drawn with its weight in the filter\n"
             "                   (bilinear, trilinear, aniso, ewa; K = 1 gives single draws)\n"
             "  --seed S         the draws' seed (default 0): the same S, the same draws\n"
+            "  --derivs         also the result's derivatives in s and t: channels R.ds, R.dt,\n"
+            "                   G.ds, ... (each texture channel's name with .ds and .dt) after\n"
+            "                   the result's (not with --stochastic)\n"
             "  -v               verbose\n"
             "Requests with a texture index out of range or not an integer, on a UDIM tile with\n"
             "no file, or on a tile that fails to read get the fill value and are counted.\n",
@@ -67,6 +71,9 @@ int cmd_sample(const std::vector<std::string>& argv) {
         if (pos != v.size() || v.empty())
             throw Error("--seed: '" + v + "' is not a non-negative integer");
     }
+    const bool derivs = args.has("derivs");
+    if (derivs && stochastic)
+        throw Error("--derivs: not with --stochastic (stochastic filtering gives no derivatives)");
     const bool wrap_given = args.has("wrap") || args.has("swrap") || args.has("twrap");
 
     LoadOptions lo;
@@ -96,21 +103,44 @@ int cmd_sample(const std::vector<std::string>& argv) {
     for (TextureHandle h = 0; h < set.size(); ++h) any_udim |= set.is_udim(h);
     const int nc_call = any_udim ? 4 : set.nchannels();
     std::vector<float> result(size_t(nc_call) * req.size());
+    std::vector<float> dresultds(derivs ? result.size() : 0), dresultdt(dresultds.size());
     SetSampleReport report;
     const double secs = median_seconds(repeat, [&] {
         if (stochastic)
             sample_stochastic(set.texture(0), opt, req.view(), nc_call, result.data(), st, config);
         else
             report = sample(set, opt, req.view(), handles.empty() ? nullptr : handles.data(), 0,
-                            nc_call, result.data(), config);
+                            nc_call, result.data(), derivs ? dresultds.data() : nullptr,
+                            derivs ? dresultdt.data() : nullptr, config);
     });
     const int nc = std::max(1, set.nchannels());
 
-    Image out(req.width, req.height, nc);
+    // With --derivs: the result's channels, then each one's .ds and .dt.
+    const int nc_out = derivs ? 3 * nc : nc;
+    Image out(req.width, req.height, nc_out);
     for (size_t i = 0; i < req.size(); ++i)
-        for (int c = 0; c < nc; ++c) out.texels[i * nc + c] = result[c * req.size() + i];
+        for (int c = 0; c < nc; ++c) {
+            const size_t k = c * req.size() + i;
+            out.texels[i * nc_out + c] = result[k];
+            if (derivs) {
+                out.texels[i * nc_out + nc + 2 * c] = dresultds[k];
+                out.texels[i * nc_out + nc + 2 * c + 1] = dresultdt[k];
+            }
+        }
+    std::vector<std::string> names;
+    if (derivs) {
+        // The names a plain result gets (OIIO's defaults), then the derivatives'.
+        for (int c = 0; c < nc; ++c)
+            names.push_back(nc == 1 ? std::string("Y")
+                            : c < 4 ? std::string(1, "RGBA"[c])
+                                    : "channel" + std::to_string(c));
+        for (int c = 0; c < nc; ++c) {
+            names.push_back(names[size_t(c)] + ".ds");
+            names.push_back(names[size_t(c)] + ".dt");
+        }
+    }
     if (verbose) std::printf("Writing %s\n", args.get("o", "").c_str());
-    write_image(args.get("o", ""), out);
+    write_image(args.get("o", ""), out, names);
     for (const std::string& e : report.errors) std::fprintf(stderr, "batchtex: %s\n", e.c_str());
     const std::string path =
         set.size() == 1 && !set.is_udim(0)
