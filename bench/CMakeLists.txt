@@ -24,3 +24,7 @@ target_include_directories(batchtex_bench_sets PRIVATE ${PROJECT_SOURCE_DIR}/src
 # Stochastic filtering: exact against K = 1, 4, 16 draws per request, per ISA.
 add_executable(batchtex_bench_stochastic bench_stochastic.cpp)
 target_link_libraries(batchtex_bench_stochastic PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)
+# Derivatives of the result (dresultds, dresultdt): each filter with and without, beside OIIO.
+add_executable(batchtex_bench_derivs bench_derivs.cpp)
+target_link_libraries(batchtex_bench_derivs PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture benchmark::benchmark
+  OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)

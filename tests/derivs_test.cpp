@@ -43,7 +43,7 @@ struct Out {
 };
 
 Out run(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req, int nc, Isa isa,
-        SampleConfig::Plan plan = SampleConfig::Plan::Auto) {
+        SampleConfig::Plan plan = SampleConfig::Plan::Auto, bool gather = false) {
     Out o;
     o.r.resize(size_t(nc) * req.n);
     o.ds.resize(o.r.size());
@@ -52,6 +52,7 @@ Out run(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
     cfg.threads = 1;
     cfg.isa = isa;
     cfg.plan = plan;
+    cfg.hw_gather = gather;
     sample(tex, opt, req, nc, o.r.data(), o.ds.data(), o.dt.data(), cfg);
     return o;
 }
@@ -182,7 +183,7 @@ TEST_CASE("derivs: every ISA matches the reference on white noise, the result un
                 }
 }
 
-TEST_CASE("derivs: sorting by the planner and the tail change nothing" *
+TEST_CASE("derivs: sorting by the planner, gathers and the tail change nothing" *
           doctest::test_suite("isa")) {
     const MipPyramid tex(test::random_image(128, 96, 4, 41));
     test::Rng rng(42);
@@ -202,6 +203,11 @@ TEST_CASE("derivs: sorting by the planner and the tail change nothing" *
             CHECK(on.ds == off.ds);
             CHECK(on.dt == off.dt);
             CHECK(on.r == run_plain(tex, opt, req.view(), 4, isa, SampleConfig::Plan::On));
+            // Hardware gathers (AVX2, AVX-512; ignored before) give the loads' bits.
+            const Out g = run(tex, opt, req.view(), 4, isa, SampleConfig::Plan::Off, true);
+            CHECK(g.r == off.r);
+            CHECK(g.ds == off.ds);
+            CHECK(g.dt == off.dt);
             // Auto routing (magnified requests go to bilinear on level 0) too.
             opt.auto_filter = true;
             const Out a = run(tex, opt, req.view(), 4, isa);

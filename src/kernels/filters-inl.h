@@ -258,12 +258,12 @@ BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s
     return add4(c0, c1);
 }
 
-/// The derivatives in s and t of a bilinear lookup on each lane's level (s, t not yet
-/// reduced), times `scale`, added to ds and dt: the tap weights' derivatives in the cell
-/// (du/ds = width times the reduction's slope, fpm::coord_slope), zero outside a black
-/// edge. The texels are fetched again (the lookup's own sums stay as they are).
-BATCHTEX_HOT void add_bilinear_slopes(const KernelArgs& a, const LevelGeo& g, const F& s,
-                                      const F& t, const F& scale, Rgba& ds, Rgba& dt) {
+/// The derivatives' weights of a bilinear lookup's taps on each lane's level (s, t not yet
+/// reduced), times `scale`, in add_taps' order (x0 y0, x0 y1, x1 y0, x1 y1): the tap
+/// weights' derivatives in the cell (du/ds = width times the reduction's slope,
+/// fpm::coord_slope), zero outside a black edge.
+BATCHTEX_HOT void bilinear_slope_weights(const KernelArgs& a, const LevelGeo& g, const F& s,
+                                         const F& t, const F& scale, I off[4], F ws[4], F wt[4]) {
     const F u = fpm::reduce_coord(s, a.swrap, base::kFarCoord) * g.w - F(0.5f);
     const F v = fpm::reduce_coord(t, a.twrap, base::kFarCoord) * g.h - F(0.5f);
     const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
@@ -279,13 +279,48 @@ BATCHTEX_HOT void add_bilinear_slopes(const KernelArgs& a, const LevelGeo& g, co
     const MI inx[2] = {in_x0, in_x1}, iny[2] = {in_y0, in_y1};
     // d/du of (1 - fu, fu) is (-1, 1); d/dv likewise.
     const F wu[2] = {one - fu, fu}, wv[2] = {one - fv, fv}, sign[2] = {F(-1.0f), one};
-    BATCHTEX_UNROLL for (int j = 0; j < 2; ++j) BATCHTEX_UNROLL for (int i = 0; i < 2; ++i) {
+    BATCHTEX_UNROLL for (int i = 0; i < 2; ++i) BATCHTEX_UNROLL for (int j = 0; j < 2; ++j) {
         const M in = to_fmask(inx[i] & iny[j]);
-        F tx[4];
-        fetch4(a.data, texel_offset(a, g, xs[i], ys[j]), a.hw_gather, tx[0], tx[1], tx[2], tx[3]);
-        add_slopes(tx, xsimd::select(in, sign[i] * wv[j] * ks, zero),
-                   xsimd::select(in, sign[j] * wu[i] * kt, zero), ds, dt);
+        off[2 * i + j] = texel_offset(a, g, xs[i], ys[j]);
+        ws[2 * i + j] = xsimd::select(in, sign[i] * wv[j] * ks, zero);
+        wt[2 * i + j] = xsimd::select(in, sign[j] * wu[i] * kt, zero);
     }
+}
+
+/// The derivatives of a bilinear lookup times `scale`, added to ds and dt (the texels
+/// fetched again: the lookup's own sums stay as they are).
+BATCHTEX_HOT void add_bilinear_slopes(const KernelArgs& a, const LevelGeo& g, const F& s,
+                                      const F& t, const F& scale, Rgba& ds, Rgba& dt) {
+    I off[4];
+    F ws[4], wt[4];
+    bilinear_slope_weights(a, g, s, t, scale, off, ws, wt);
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
+        F tx[4];
+        fetch4(a.data, off[k], a.hw_gather, tx[0], tx[1], tx[2], tx[3]);
+        add_slopes(tx, ws[k], wt[k], ds, dt);
+    }
+}
+
+/// add_taps(a, g, k, c0, c1) (the same bits) and the lookup's derivatives times `scale`
+/// into ds, dt, each texel fetched once.
+BATCHTEX_HOT void add_taps_slopes(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
+                                  const F& s, const F& t, const F& scale, Rgba& c0, Rgba& c1,
+                                  Rgba& ds, Rgba& dt) {
+    I off[4];
+    F ws[4], wt[4];
+    bilinear_slope_weights(a, g, s, t, scale, off, ws, wt);
+    const F w[4] = {k.w00, k.w01, k.w10, k.w11};
+    BATCHTEX_UNROLL for (int q = 0; q < 4; ++q)
+        add_weighted_slopes(a, off[q], w[q], ws[q], wt[q], q < 2 ? c0 : c1, ds, dt);
+}
+
+/// bilinear_at (the same bits: its general path's sums) and its derivatives to ds, dt.
+BATCHTEX_HOT Rgba bilinear_slopes_at(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t,
+                                     Rgba& ds, Rgba& dt) {
+    const BilinearTaps k = bilinear_taps(a, g, s, t, nullptr);
+    Rgba c0 = zero4(), c1 = zero4();
+    add_taps_slopes(a, g, k, s, t, F(1.0f), c0, c1, ds, dt);
+    return add4(c0, c1);
 }
 
 /// (1 - f) lo + f hi, as the reference blends levels; lo itself where f = 0 (the reference
@@ -380,12 +415,18 @@ BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F&
     return add4(c0, c1);
 }
 
-/// Trilinear's derivatives: both levels' bilinear derivatives, blended.
-BATCHTEX_HOT void add_trilinear_slopes(const KernelArgs& a, const TriLevels& l, const F& s,
-                                       const F& t, Rgba& ds, Rgba& dt) {
-    if (!l.blend) return add_bilinear_slopes(a, l.lo, s, t, F(1.0f), ds, dt);
-    add_bilinear_slopes(a, l.lo, s, t, F(1.0f) - l.f, ds, dt);
-    add_bilinear_slopes(a, l.hi, s, t, l.f, ds, dt);
+/// trilinear_at (the same bits: its general path's sums) and its derivatives, both levels'
+/// bilinear derivatives blended, to ds, dt.
+BATCHTEX_HOT Rgba trilinear_slopes_at(const KernelArgs& a, const TriLevels& l, const F& s,
+                                      const F& t, Rgba& ds, Rgba& dt) {
+    if (!l.blend) return bilinear_slopes_at(a, l.lo, s, t, ds, dt);
+    const F f0 = F(1.0f) - l.f;
+    const BilinearTaps lo = bilinear_taps(a, l.lo, s, t, &f0);
+    const BilinearTaps hi = bilinear_taps(a, l.hi, s, t, &l.f);
+    Rgba c0 = zero4(), c1 = zero4();
+    add_taps_slopes(a, l.lo, lo, s, t, f0, c0, c1, ds, dt);
+    add_taps_slopes(a, l.hi, hi, s, t, l.f, c0, c1, ds, dt);
+    return add4(c0, c1);
 }
 
 inline F nearest_level(const KernelArgs& a, const Block& b) {
@@ -836,26 +877,25 @@ BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const i
         LevelGeo l[G];
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = level_geo(a, nearest_level(a, b[g]));
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
-            const Rgba r = bilinear_at(a, l[g], b[g].s, b[g].t);
             if constexpr (D) {
                 Rgba ds = zero4(), dt = zero4();
-                add_bilinear_slopes(a, l[g], b[g].s, b[g].t, F(1.0f), ds, dt);
+                const Rgba r = bilinear_slopes_at(a, l[g], b[g].s, b[g].t, ds, dt);
                 store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
             } else {
-                store_block(a, b[g], r, o.out + g * W, o.stride);
+                store_block(a, b[g], bilinear_at(a, l[g], b[g].s, b[g].t), o.out + g * W, o.stride);
             }
         }
     } else if constexpr (Fl == Filter::Trilinear) {
         TriLevels l[G];
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = trilinear_plan(a, b[g]);
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
-            const Rgba r = trilinear_at(a, l[g], b[g].s, b[g].t);
             if constexpr (D) {
                 Rgba ds = zero4(), dt = zero4();
-                add_trilinear_slopes(a, l[g], b[g].s, b[g].t, ds, dt);
+                const Rgba r = trilinear_slopes_at(a, l[g], b[g].s, b[g].t, ds, dt);
                 store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
             } else {
-                store_block(a, b[g], r, o.out + g * W, o.stride);
+                store_block(a, b[g], trilinear_at(a, l[g], b[g].s, b[g].t), o.out + g * W,
+                            o.stride);
             }
         }
     } else {

@@ -181,9 +181,11 @@ std::string OiioTexture::stats(int level) const {
     return impl_->ts->getstats(level);
 }
 
-void OiioTexture::sample(OiioMode mode, const SampleRequests& req, int nchannels,
-                         float* result) const {
+void OiioTexture::sample(OiioMode mode, const SampleRequests& req, int nchannels, float* result,
+                         float* dresultds, float* dresultdt) const {
     check_request(req, nchannels, result);
+    if ((dresultds == nullptr) != (dresultdt == nullptr))
+        throw Error("dresultds and dresultdt must both be given or both be null");
     const Impl& m = *impl_;
     const ModeOptions mo = mode_options(mode);
     OIIO::TextureOpt opt;
@@ -195,15 +197,23 @@ void OiioTexture::sample(OiioMode mode, const SampleRequests& req, int nchannels
     opt.conservative_filter = true;  // OIIO's default, stated
 
     // OIIO skips its own copy when the result is 4 aligned floats.
-    alignas(16) float small[4];
-    std::vector<float> big(nchannels > 4 ? size_t(nchannels) : 0);
-    float* r = nchannels > 4 ? big.data() : small;
+    alignas(16) float small[3][4];
+    std::vector<float> big(nchannels > 4 ? 3 * size_t(nchannels) : 0);
+    float* r = nchannels > 4 ? big.data() : small[0];
+    float* rs = nchannels > 4 ? r + nchannels : small[1];
+    float* rt = nchannels > 4 ? r + 2 * nchannels : small[2];
     const size_t n = req.n;
     bool ok = true;
     for (size_t i = 0; i < n; ++i) {
         ok &= m.ts->texture(m.handle, m.perthread, opt, req.s[i], req.t[i], req.dsdx[i],
-                            req.dtdx[i], req.dsdy[i], req.dtdy[i], nchannels, r);
+                            req.dtdx[i], req.dsdy[i], req.dtdy[i], nchannels, r,
+                            dresultds ? rs : nullptr, dresultds ? rt : nullptr);
         for (int c = 0; c < nchannels; ++c) result[size_t(c) * n + i] = r[c];
+        if (dresultds)
+            for (int c = 0; c < nchannels; ++c) {
+                dresultds[size_t(c) * n + i] = rs[c];
+                dresultdt[size_t(c) * n + i] = rt[c];
+            }
     }
     if (!ok) m.fail("texture() failed");
 }

@@ -72,8 +72,10 @@ class OiioTexture {
     /// Samples req: result is float[nchannels][req.n] as batchtex::sample writes it, channels
     /// past the file's get 0. A single-threaded loop of the per-point
     /// texture(handle, perthread, opt, s, t, dsdx, dtdx, dsdy, dtdy, nchannels, result).
-    /// Throws Error if nchannels < 1 or OIIO reports a failure.
-    void sample(OiioMode mode, const SampleRequests& req, int nchannels, float* result) const;
+    /// Throws Error if nchannels < 1 or OIIO reports a failure. dresultds, dresultdt (both or
+    /// neither, float[nchannels][req.n] each): texture()'s derivative outputs.
+    void sample(OiioMode mode, const SampleRequests& req, int nchannels, float* result,
+                float* dresultds = nullptr, float* dresultdt = nullptr) const;
 
     /// The same through OIIO's batched texture(handle, perthread, TextureOptBatch&, RunMask,
     /// ...) in chunks of Tex::BatchWidth (16) lanes, the tail masked. In 2.4 that call loops
