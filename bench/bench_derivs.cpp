@@ -5,6 +5,7 @@
 //
 //   batchtex_bench_derivs [--dir DIR] [google benchmark flags]
 // DIR caches the .tx file OIIO reads (default /tmp/batchtex-bench).
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -22,6 +23,14 @@ using namespace batchtex;
 using namespace batchtex::bench;
 
 namespace {
+
+// The mean |d result / ds| over the requests' first channel: a check that both libraries
+// return derivatives of one scale (a counter, not a timing).
+double mean_abs(const std::vector<float>& ds, size_t n) {
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) sum += std::abs(double(ds[i]));
+    return n ? sum / double(n) : 0.0;
+}
 
 struct DerivsBenchData {
     MipPyramid tex;
@@ -68,6 +77,7 @@ void bm_batchtex(benchmark::State& st, Filter f, Isa isa, bool derivs) {
         benchmark::ClobberMemory();
     }
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n));
+    if (derivs) st.counters["mean_abs_ds"] = mean_abs(ds, n);
 }
 
 void bm_oiio(benchmark::State& st, OiioMode mode, bool derivs) {
@@ -86,6 +96,7 @@ void bm_oiio(benchmark::State& st, OiioMode mode, bool derivs) {
         benchmark::ClobberMemory();
     }
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n));
+    if (derivs) st.counters["mean_abs_ds"] = mean_abs(ds, n);
 }
 
 }  // namespace
