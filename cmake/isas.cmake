@@ -1,8 +1,9 @@
 # The SIMD instruction sets the kernels are built for, worst to best: the one place that
 # lists them. Each has its kernels' namespace and name (BATCHTEX_ISAS), its Isa enumerator,
 # the compiler flags of its kernel objects, its xsimd arch, and the CPU features
-# (__builtin_cpu_supports names, those GCC 12 and clang 14 both know: no f16c or lzcnt,
-# which every CPU with AVX2 and BMI2 has) that must all be present to run it. C++ gets the list
+# (__builtin_cpu_supports names, those GCC 12 and clang 14 both know: no lzcnt, which every
+# CPU with AVX2 and BMI2 has; f16c, which neither knows, is read from CPUID by the generated
+# header, since the half-texel kernels convert with it) that must all be present to run it. C++ gets the list
 # from the generated headers batchtex/isa_list.h (public) and base/isa_cpu.h.
 set(BATCHTEX_ISAS sse4 avx2 avx512)
 
@@ -14,13 +15,13 @@ set(BATCHTEX_ISA_CPU_sse4 sse4.2 popcnt)
 set(BATCHTEX_ISA_ENUM_avx2 AVX2)
 set(BATCHTEX_ISA_FLAGS_avx2 -mavx2 -mfma -mf16c -mbmi -mbmi2 -mlzcnt)
 set(BATCHTEX_ISA_ARCH_avx2 "xsimd::fma3<xsimd::avx2>")
-set(BATCHTEX_ISA_CPU_avx2 avx2 fma bmi bmi2)
+set(BATCHTEX_ISA_CPU_avx2 avx2 fma bmi bmi2 f16c)
 
 set(BATCHTEX_ISA_ENUM_avx512 AVX512)
 set(BATCHTEX_ISA_FLAGS_avx512 -mavx512f -mavx512bw -mavx512dq -mavx512vl -mavx512cd -mavx2 -mfma
     -mf16c -mbmi -mbmi2 -mlzcnt)
 set(BATCHTEX_ISA_ARCH_avx512 xsimd::avx512bw)
-set(BATCHTEX_ISA_CPU_avx512 avx512f avx512bw avx512dq avx512vl avx512cd avx2 fma bmi bmi2)
+set(BATCHTEX_ISA_CPU_avx512 avx512f avx512bw avx512dq avx512vl avx512cd avx2 fma bmi bmi2 f16c)
 # GCC 12's own AVX-512 headers trip -Wuninitialized on _mm512_undefined_ps (GCC PR 105593).
 set(BATCHTEX_ISA_WARN_avx512 "$<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized;-Wno-maybe-uninitialized>")
 
@@ -34,7 +35,11 @@ foreach(isa IN LISTS BATCHTEX_ISAS)
     if(_checks)
       string(APPEND _checks " && ")
     endif()
-    string(APPEND _checks "__builtin_cpu_supports(\"${f}\")")
+    if(f STREQUAL "f16c")
+      string(APPEND _checks "batchtex_cpuid_f16c()")
+    else()
+      string(APPEND _checks "__builtin_cpu_supports(\"${f}\")")
+    endif()
   endforeach()
   string(APPEND _isa_cpu "#define BATCHTEX_CPU_SUPPORTS_${isa} (${_checks})\n")
 endforeach()

@@ -75,8 +75,8 @@ void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, flo
 
 Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
     const Isa isa = base::checked_isa(config.isa);
-    // Kernels address texels with 32-bit float offsets.
-    if (tex.bytes() / sizeof(float) >= (size_t(1) << 31) || tex.nlevels() > detail::kMaxLevels)
+    // Kernels address texels with 32-bit value offsets.
+    if (tex.values() >= (size_t(1) << 31) || tex.nlevels() > detail::kMaxLevels)
         return Isa::Scalar;
     return isa;
 }
@@ -88,8 +88,11 @@ namespace {
 class Runner {
   public:
     Runner(const MipPyramid& tex, const SampleConfig& config, Isa isa, int nchannels)
-        : tex_(tex), table_(detail::texture_kernels_for(isa)), nchannels_(nchannels) {
-        args_.data = tex.data();
+        : tex_(tex), table_(detail::texture_kernels_for(isa, tex.format())), nchannels_(nchannels) {
+        args_.data = tex.raw();
+        args_.format = tex.format();
+        args_.srgb_channels = tex.srgb_channels();
+        args_.srgb_table = srgb8_to_linear_table();
         args_.nlevels = tex.nlevels();
         args_.nchannels = tex.nchannels();
         args_.width0 = float(tex.width());

@@ -1,4 +1,5 @@
-// batchtex: float images, mip pyramids and loading them from files.
+// batchtex: float images, mip pyramids (in float, half, uint16 or uint8 texels) and loading
+// them from files.
 #pragma once
 
 #include <cstddef>
@@ -12,6 +13,34 @@
 namespace batchtex {
 
 struct ImageView;
+
+/// How a mip pyramid stores its texels. Every format decodes to linear float on every read
+/// (the kernels convert in registers): Half is IEEE binary16; UInt16 is v / 65535 and UInt8
+/// v / 255 (as v * float(1/N): within an ulp of the quotient, identical in the kernels and
+/// the reference); a UInt8 channel marked sRGB-encoded (MipPyramid::srgb_channels) decodes
+/// through the sRGB curve (srgb8_to_linear_table).
+enum class TexelFormat : uint8_t { Float, Half, UInt16, UInt8 };
+constexpr int kTexelFormats = 4;
+constexpr TexelFormat kAllTexelFormats[] = {TexelFormat::Float, TexelFormat::Half,
+                                            TexelFormat::UInt16, TexelFormat::UInt8};
+/// "float", "half", "uint16", "uint8".
+BATCHTEX_API const char* texel_format_name(TexelFormat f) noexcept;
+/// Bytes of one channel value.
+constexpr size_t texel_format_size(TexelFormat f) noexcept {
+    return f == TexelFormat::Float ? 4 : f == TexelFormat::UInt8 ? 1 : 2;
+}
+/// binary16 to float (exact), and float to binary16 rounded to nearest even (overflow to
+/// infinity, NaN kept a NaN).
+BATCHTEX_API float half_to_float(uint16_t h) noexcept;
+BATCHTEX_API uint16_t float_to_half(float f) noexcept;
+/// The 256 linear values of the sRGB-encoded 8-bit codes: srgb_to_linear(v / 255).
+BATCHTEX_API const float* srgb8_to_linear_table() noexcept;
+/// A value in [0, 1] (clamped; NaN gives 0) to the nearest code: round(v * N).
+BATCHTEX_API uint8_t float_to_unorm8(float v) noexcept;
+BATCHTEX_API uint16_t float_to_unorm16(float v) noexcept;
+/// The nearest sRGB-encoded 8-bit code of a linear value (nearest in the encoded domain:
+/// round(linear_to_srgb(v) * 255)).
+BATCHTEX_API uint8_t linear_to_srgb8(float v) noexcept;
 
 /// A float image, texels interleaved (row-major, channel fastest), row 0 at the top.
 struct BATCHTEX_API Image {
@@ -30,18 +59,54 @@ struct BATCHTEX_API Image {
     ImageView view() const;
 };
 
-/// A read-only view of float texels laid out as in Image.
+/// A read-only view of texels laid out as in Image (row-major, channel fastest). A float
+/// view has `data`; a view of a half, uint16 or uint8 pyramid level has data = null and its
+/// values at `raw` in `format` (load() and value() decode any view).
 struct BATCHTEX_API ImageView {
     int width = 0;
     int height = 0;
     int nchannels = 0;
     const float* data = nullptr;
+    TexelFormat format = TexelFormat::Float;
+    const void* raw = nullptr;    ///< the values in `format` (unused for a float view)
+    unsigned srgb_channels = 0;   ///< bit c: channel c is sRGB-encoded (UInt8 only)
     const float* texel(int x, int y) const { return data + (size_t(y) * width + x) * nchannels; }
     size_t size() const { return size_t(width) * height * nchannels; }
+    /// Value i (texel i / nchannels, channel i % nchannels) as linear float.
+    float value(size_t i) const noexcept;
+    /// The channels of texel (x, y) as linear float, to out[0 .. nchannels).
+    void load(int x, int y, float* out) const noexcept {
+        const size_t i = (size_t(y) * width + x) * nchannels;
+        for (int c = 0; c < nchannels; ++c) out[c] = value(i + c);
+    }
 };
 
-inline Image::Image(const ImageView& v)
-    : width(v.width), height(v.height), nchannels(v.nchannels), texels(v.data, v.data + v.size()) {}
+inline float ImageView::value(size_t i) const noexcept {
+    switch (format) {
+        case TexelFormat::Float:
+            return data[i];
+        case TexelFormat::Half:
+            return half_to_float(static_cast<const uint16_t*>(raw)[i]);
+        case TexelFormat::UInt16:
+            return float(static_cast<const uint16_t*>(raw)[i]) * (1.0f / 65535.0f);
+        case TexelFormat::UInt8: {
+            const uint8_t v = static_cast<const uint8_t*>(raw)[i];
+            if (srgb_channels >> (i % unsigned(nchannels)) & 1u) return srgb8_to_linear_table()[v];
+            return float(v) * (1.0f / 255.0f);
+        }
+    }
+    return 0.0f;
+}
+
+/// A copy, decoded to linear float.
+inline Image::Image(const ImageView& v) : width(v.width), height(v.height), nchannels(v.nchannels) {
+    if (v.format == TexelFormat::Float) {
+        texels.assign(v.data, v.data + v.size());
+        return;
+    }
+    texels.resize(v.size());
+    for (size_t i = 0; i < texels.size(); ++i) texels[i] = v.value(i);
+}
 inline ImageView Image::view() const {
     return {width, height, nchannels, texels.data()};
 }
@@ -51,34 +116,71 @@ inline ImageView Image::view() const {
 /// down to 1x1. Trilinear, aniso and ewa choose levels by these real sizes, per axis (a
 /// 255-texel axis has 127, 63, ..., 1: texels up to 2x the nominal 2^l); point, bilinear
 /// and bicubic take the nominal nearest level. Texel coordinates use the real size.
-/// All levels live in one buffer, back to back, with the texture's own channel count and
-/// kTailPadding zero floats after the last texel (so a kernel may load 4 floats at any
-/// texel of a 1-, 2- or 3-channel texture).
+/// All levels share one texel format (format()) and live in one buffer, back to back, with
+/// the texture's own channel count and kTailPadding zero values after the last texel (so a
+/// kernel may load a whole 4-channel texel at any texel of a 1-, 2- or 3-channel texture).
+/// The kernels address a texel as level_offset(l) + (y * width(l) + x) * nchannels values
+/// from raw(): a tile cache would keep this addressing per tile (each resident tile a block
+/// of the same format with its own offset and row stride, looked up by level and tile index
+/// instead of level_offset), so nothing in the format handling assumes whole levels.
 class BATCHTEX_API MipPyramid {
   public:
     static constexpr int kTailPadding = 3;
 
     MipPyramid() = default;
-    /// Builds the levels from a base image (see build_next_level).
+    /// Builds the levels from a base image (see build_next_level), as float.
     explicit MipPyramid(const Image& base);
+    /// Builds the levels from a base image in linear float and stores them in `format`
+    /// (upper levels built in float from the float base, each level rounded to nearest on
+    /// store). srgb_channels (UInt8 only): the channels stored sRGB-encoded.
+    MipPyramid(const Image& base, TexelFormat format, unsigned srgb_channels = 0);
     /// Takes ready-made levels (from a .tx or mipmapped EXR); completes the chain to 1x1
     /// if it stops early. Throws Error if the sizes are not a valid chain.
     static MipPyramid from_levels(const std::vector<Image>& levels);
+    /// The same, each level stored in `format` (rounded to nearest; missing upper levels
+    /// built in float from the last float level given).
+    static MipPyramid from_levels(const std::vector<Image>& levels, TexelFormat format,
+                                  unsigned srgb_channels = 0);
+    /// The same for levels already in `format` (each level's values, row-major, channel
+    /// fastest: width * height * nchannels values of texel_format_size(format) bytes), kept
+    /// bit for bit; missing upper levels are built in linear float from the last one given
+    /// and rounded to nearest on store. Throws Error on a bad chain or a short level.
+    struct RawLevel {
+        int width = 0, height = 0, nchannels = 0;
+        std::vector<uint8_t> bytes;
+    };
+    static MipPyramid from_raw_levels(const std::vector<RawLevel>& levels, TexelFormat format,
+                                      unsigned srgb_channels = 0);
 
     int nlevels() const noexcept { return int(levels_.size()); }
     int nchannels() const noexcept { return nchannels_; }
     int width(int l = 0) const noexcept { return levels_[l].width; }
     int height(int l = 0) const noexcept { return levels_[l].height; }
+    TexelFormat format() const noexcept { return format_; }
+    /// Bit c: channel c is stored sRGB-encoded (UInt8 pyramids only; decoded on read).
+    unsigned srgb_channels() const noexcept { return srgb_channels_; }
     ImageView level(int l) const noexcept {
-        return {levels_[l].width, levels_[l].height, nchannels_, data_.data() + levels_[l].offset};
+        ImageView v{levels_[l].width, levels_[l].height, nchannels_, nullptr};
+        v.format = format_;
+        v.srgb_channels = srgb_channels_;
+        v.raw = raw() + levels_[l].offset * texel_format_size(format_);
+        if (format_ == TexelFormat::Float) v.data = data_.data() + levels_[l].offset;
+        return v;
     }
-    /// Offset of level l's first texel in data(), in floats.
+    /// Offset of level l's first texel from raw(), in values (not bytes).
     size_t level_offset(int l) const noexcept { return levels_[l].offset; }
-    /// Every level's texels, back to back, then kTailPadding zeros.
-    const float* data() const noexcept { return data_.data(); }
+    /// Every level's values, back to back, then kTailPadding zeros: float pyramids only
+    /// (null for any other format: use raw()).
+    const float* data() const noexcept {
+        return format_ == TexelFormat::Float ? data_.data() : nullptr;
+    }
+    /// The same storage as bytes, in format().
+    const uint8_t* raw() const noexcept { return reinterpret_cast<const uint8_t*>(data_.data()); }
+    /// Values over all levels, with the padding.
+    size_t values() const noexcept { return values_; }
     /// Mean of every channel of level 0 (double-accumulated).
     std::vector<double> mean() const;
-    /// Bytes of texel storage over all levels.
+    /// Bytes of texel storage over all levels, as held (in format()).
     size_t bytes() const noexcept { return data_.size() * sizeof(float); }
 
   private:
@@ -86,11 +188,17 @@ class BATCHTEX_API MipPyramid {
         int width, height;
         size_t offset;
     };
-    // Lays out levels of these sizes (the first is the base) and returns their storage.
-    void allocate(int width, int height, int nchannels);
+    // Lays out levels of these sizes (the first is the base) and their storage.
+    void allocate(int width, int height, int nchannels, TexelFormat format);
+    uint8_t* raw_mut() noexcept { return reinterpret_cast<uint8_t*>(data_.data()); }
+    // Level l's values from linear float, rounded to nearest in format_.
+    void store_level(int l, const Image& img);
     std::vector<Level> levels_;
-    std::vector<float> data_;
+    std::vector<float> data_;  // float-aligned storage of every format
+    size_t values_ = 0;
     int nchannels_ = 0;
+    TexelFormat format_ = TexelFormat::Float;
+    unsigned srgb_channels_ = 0;
 };
 
 /// The next (coarser) level: each axis of size n > 1 becomes m = n/2 (rounded down), and
@@ -104,16 +212,28 @@ inline Image build_next_level(const Image& in) {
 
 /// How texel values are decoded on load.
 struct BATCHTEX_API LoadOptions {
+    /// Keep the file's texel format in memory (8-bit as UInt8, 16-bit as UInt16, half as
+    /// Half; float and every other type as Float), decoded to linear float in the kernels.
+    /// false: every texture as Float (the decoded values, as before).
+    bool keep_format = true;
+    /// With keep_format: how 8-bit sRGB data (see linearize_srgb) is held. UInt8 (the
+    /// default) keeps the sRGB codes and decodes them in the kernels (a 256-entry table);
+    /// Half or UInt16 store the decoded linear values in that wider format instead (Float:
+    /// as float). docs/texture-sets.md ("Texel formats") measures the choices. 16-bit sRGB
+    /// data is always decoded, to Float.
+    TexelFormat srgb8_format = TexelFormat::UInt8;
     /// 8- and 16-bit integer data tagged sRGB (or untagged 8-bit, as PNG and JPEG usually
     /// are) is decoded to linear light; the alpha channel never is. false keeps raw values.
     /// Colour is read as stored (straight alpha, not premultiplied).
     bool linearize_srgb = true;
     /// Use the file's own mip levels when it has them (.tx, mipmapped EXR).
     bool use_file_mips = true;
-    /// Cap on the float texel bytes the loader holds at once, checked from the file's
-    /// headers before any texel is read; past it, an Error naming the file and the bytes.
+    /// Cap on the texel bytes the loader holds at once, checked from the file's headers
+    /// before any texel is read; past it, an Error naming the file and the bytes.
     /// load_image: the image (w * h * channels * 4). load_texture: the levels it reads
-    /// (level 0, and the file's own mip levels) plus the whole pyramid built from them.
+    /// (level 0, and the file's own mip levels, as float or in the kept format) plus the
+    /// whole pyramid built from them (in its format), and for a format other than float
+    /// twice level 0 as float (the levels are built in float).
     /// OIIO's own buffer of one scanline or tile, in the file's format, must fit it too.
     size_t max_bytes = size_t(8) << 30;
 };

@@ -48,23 +48,65 @@ struct OpenedInput {
     int nchannels = 0;
     int nlevels = 1;  ///< file mip levels that will be read
     bool srgb = false;
+    /// load_texture: the pyramid's format, and whether the levels are read in it (the
+    /// file's own values, kept bit for bit) rather than as decoded float.
+    TexelFormat format = TexelFormat::Float;
+    bool read_raw = false;
+    unsigned srgb_channels = 0;  ///< with read_raw: the channels kept sRGB-encoded
 };
+
+// The in-memory format of a texture: the file's own (8-bit, 16-bit, half) when kept, with
+// 8-bit sRGB as opt.srgb8_format; float for every other type.
+void choose_format(OpenedInput& r, const LoadOptions& opt) {
+    const OIIO::TypeDesc t = r.spec.format;
+    if (!opt.keep_format) return;
+    if (t == OIIO::TypeDesc::UINT8) {
+        if (!r.srgb) {
+            r.format = TexelFormat::UInt8, r.read_raw = true;
+        } else if (opt.srgb8_format == TexelFormat::UInt8) {
+            r.format = TexelFormat::UInt8, r.read_raw = true;
+            for (int c = 0; c < r.nchannels; ++c)
+                if (c != r.spec.alpha_channel) r.srgb_channels |= 1u << c;
+        } else {
+            r.format = opt.srgb8_format;  // decoded to float on read, stored in this format
+        }
+    } else if (t == OIIO::TypeDesc::UINT16) {
+        if (!r.srgb) r.format = TexelFormat::UInt16, r.read_raw = true;
+    } else if (t == OIIO::TypeDesc::HALF) {
+        r.format = TexelFormat::Half, r.read_raw = true;
+    }
+}
+
+OIIO::TypeDesc oiio_type(TexelFormat f) {
+    switch (f) {
+        case TexelFormat::Half:
+            return OIIO::TypeDesc::HALF;
+        case TexelFormat::UInt16:
+            return OIIO::TypeDesc::UINT16;
+        case TexelFormat::UInt8:
+            return OIIO::TypeDesc::UINT8;
+        default:
+            return OIIO::TypeDesc::FLOAT;
+    }
+}
 
 std::string size_str(int w, int h) {
     return std::to_string(w) + "x" + std::to_string(h);
 }
 
-// Float texel bytes of a w x h image and of the whole chain from w x h down to 1x1 (the
-// MipPyramid's storage), in double so that no declared size can overflow.
-double image_bytes(int w, int h, int nc) {
-    return double(w) * h * nc * sizeof(float);
+// Texel bytes (es bytes a value) of a w x h image and of the whole chain from w x h down
+// to 1x1 (the MipPyramid's storage, padded and rounded up to whole floats), in double so
+// that no declared size can overflow.
+double image_bytes(int w, int h, int nc, size_t es = sizeof(float)) {
+    return double(w) * h * nc * double(es);
 }
-double chain_bytes(int w, int h, int nc) {
+double chain_bytes(int w, int h, int nc, size_t es) {
     double b = 0;
     for (;; w = std::max(1, w / 2), h = std::max(1, h / 2)) {
-        b += image_bytes(w, h, nc);
-        if (w == 1 && h == 1) return b + MipPyramid::kTailPadding * sizeof(float);
+        b += double(w) * h * nc;
+        if (w == 1 && h == 1) break;
     }
+    return std::ceil((b + MipPyramid::kTailPadding) * double(es) / 4) * 4;
 }
 
 // Everything the loader will allocate is known from the headers: check it all against
@@ -101,7 +143,10 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
                                           : double(s.width) * s.pixel_bytes(true);
     over_cap(chunk, "a " + std::string(s.tile_width > 0 ? "tile" : "scanline") + " of " +
                         std::to_string(s.nchannels) + " channels");
-    double bytes = image_bytes(s.width, s.height, r.nchannels);
+    r.srgb = opt.linearize_srgb && is_srgb(s);
+    if (pyramid) choose_format(r, opt);
+    const size_t read_es = r.read_raw ? texel_format_size(r.format) : sizeof(float);
+    double bytes = image_bytes(s.width, s.height, r.nchannels, read_es);
     if (pyramid) {
         // The file's own mip levels must be the chain's sizes (checked here, before any is
         // allocated); they are read, then copied into the pyramid.
@@ -118,16 +163,18 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
                     fail(filename, "mip level " + std::to_string(m) + " has " +
                                        std::to_string(ls.nchannels) + " channels, level 0 has " +
                                        std::to_string(s.nchannels));
-                bytes += image_bytes(w, h, r.nchannels);
+                bytes += image_bytes(w, h, r.nchannels, read_es);
                 r.nlevels = m + 1;
                 if (w == 1 && h == 1) break;
             }
         }
-        bytes += chain_bytes(s.width, s.height, r.nchannels);
+        bytes += chain_bytes(s.width, s.height, r.nchannels, texel_format_size(r.format));
+        // Levels past the file's are built in float (a level and the next at once).
+        if (r.format != TexelFormat::Float) bytes += 2 * image_bytes(s.width, s.height, r.nchannels);
     }
-    over_cap(bytes, pyramid ? "the texture (levels as read, plus the pyramid, as float)"
-                            : "the image (as float texels)");
-    r.srgb = opt.linearize_srgb && is_srgb(s);
+    over_cap(bytes, pyramid ? std::string("the texture (levels as read, plus the pyramid, as ") +
+                                  texel_format_name(r.format) + ")"
+                            : std::string("the image (as float texels)"));
     return r;
 }
 
@@ -148,6 +195,21 @@ Image read_level(OpenedInput& f, const std::string& filename, int miplevel) {
     return img;
 }
 
+// A level in the file's own format, kept bit for bit.
+MipPyramid::RawLevel read_raw_level(OpenedInput& f, const std::string& filename, int miplevel) {
+    if (!f.in->seek_subimage(0, miplevel))
+        fail(filename, "cannot seek to mip level " + std::to_string(miplevel) + ": " +
+                           oiio_error(f.in.get()));
+    const OIIO::ImageSpec& s = f.in->spec();
+    MipPyramid::RawLevel lv;
+    lv.width = s.width, lv.height = s.height, lv.nchannels = f.nchannels;
+    lv.bytes.resize(size_t(s.width) * s.height * f.nchannels * texel_format_size(f.format));
+    if (!f.in->read_image(0, miplevel, 0, f.nchannels, oiio_type(f.format), lv.bytes.data()))
+        fail(filename, "reading mip level " + std::to_string(miplevel) +
+                           " failed: " + oiio_error(f.in.get()));
+    return lv;
+}
+
 }  // namespace
 
 Image load_image(const std::string& filename, const LoadOptions& opt) {
@@ -157,11 +219,22 @@ Image load_image(const std::string& filename, const LoadOptions& opt) {
 
 MipPyramid load_texture(const std::string& filename, const LoadOptions& opt) {
     OpenedInput f = open_input(filename, opt, true);
+    if (f.read_raw) {
+        std::vector<MipPyramid::RawLevel> levels;
+        for (int m = 0; m < f.nlevels; ++m) levels.push_back(read_raw_level(f, filename, m));
+        try {
+            return MipPyramid::from_raw_levels(levels, f.format, f.srgb_channels);
+        } catch (const Error& e) {
+            fail(filename, e.what());
+        } catch (const std::bad_alloc&) {
+            fail(filename, "out of memory building the pyramid");
+        }
+    }
     std::vector<Image> levels;
     levels.push_back(read_level(f, filename, 0));
     for (int m = 1; m < f.nlevels; ++m) levels.push_back(read_level(f, filename, m));
     try {
-        return MipPyramid::from_levels(levels);
+        return MipPyramid::from_levels(levels, f.format);
     } catch (const Error& e) {
         fail(filename, e.what());
     } catch (const std::bad_alloc&) {

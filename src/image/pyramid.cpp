@@ -1,6 +1,7 @@
 // Mip pyramid building: exact area-average reduction, any size.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "batchtex/image.h"
@@ -79,26 +80,83 @@ void check_base(int w, int h, int nc) {
         throw Error("MipPyramid: base image must be at least 1x1 with 1 to 4 channels (got " +
                     std::to_string(w) + "x" + std::to_string(h) + "x" + std::to_string(nc) + ")");
 }
+// Level l of a chain given as w x h x nc where ew x eh x enc belongs.
+void check_level(int l, int w, int h, int nc, int ew, int eh, int enc) {
+    if (w != ew || h != eh || nc != enc)
+        throw Error("MipPyramid: level " + std::to_string(l) + " is " + std::to_string(w) + "x" +
+                    std::to_string(h) + "x" + std::to_string(nc) + ", expected " +
+                    std::to_string(ew) + "x" + std::to_string(eh) + "x" + std::to_string(enc) +
+                    " (each level halves, rounding down)");
+}
 }  // namespace
 
-void MipPyramid::allocate(int width, int height, int nchannels) {
+void MipPyramid::allocate(int width, int height, int nchannels, TexelFormat format) {
     nchannels_ = nchannels;
+    format_ = format;
     size_t offset = 0;
     for (int w = width, h = height;; w = std::max(1, w / 2), h = std::max(1, h / 2)) {
         levels_.push_back({w, h, offset});
         offset += size_t(w) * h * nchannels;
         if (w == 1 && h == 1) break;
     }
-    data_.assign(offset + kTailPadding, 0.0f);
+    values_ = offset + kTailPadding;
+    // Float-aligned storage of any format, rounded up to whole floats (zeros).
+    const size_t bytes = values_ * texel_format_size(format);
+    data_.assign((bytes + sizeof(float) - 1) / sizeof(float), 0.0f);
 }
 
-MipPyramid::MipPyramid(const Image& base) {
+void MipPyramid::store_level(int l, const Image& img) {
+    const size_t n = img.texels.size();
+    const size_t off = levels_[l].offset;
+    const float* v = img.texels.data();
+    switch (format_) {
+        case TexelFormat::Float:
+            std::copy(v, v + n, data_.begin() + off);
+            return;
+        case TexelFormat::Half: {
+            uint8_t* dst = raw_mut() + off * 2;
+            for (size_t i = 0; i < n; ++i) {
+                const uint16_t h = float_to_half(v[i]);
+                std::memcpy(dst + 2 * i, &h, 2);
+            }
+            return;
+        }
+        case TexelFormat::UInt16: {
+            uint8_t* dst = raw_mut() + off * 2;
+            for (size_t i = 0; i < n; ++i) {
+                const uint16_t q = float_to_unorm16(v[i]);
+                std::memcpy(dst + 2 * i, &q, 2);
+            }
+            return;
+        }
+        case TexelFormat::UInt8: {
+            uint8_t* dst = raw_mut() + off;
+            const unsigned nc = unsigned(nchannels_);
+            for (size_t i = 0; i < n; ++i)
+                dst[i] = (srgb_channels_ >> (i % nc) & 1u) ? linear_to_srgb8(v[i])
+                                                            : float_to_unorm8(v[i]);
+            return;
+        }
+    }
+}
+
+MipPyramid::MipPyramid(const Image& base) : MipPyramid(base, TexelFormat::Float) {}
+
+MipPyramid::MipPyramid(const Image& base, TexelFormat format, unsigned srgb_channels) {
     check_base(base.width, base.height, base.nchannels);
-    allocate(base.width, base.height, base.nchannels);
-    std::copy(base.texels.begin(), base.texels.end(), data_.begin());
+    allocate(base.width, base.height, base.nchannels, format);
+    srgb_channels_ = format == TexelFormat::UInt8 ? srgb_channels & 0xFu : 0u;
+    store_level(0, base);
+    if (format == TexelFormat::Float) {
+        for (int l = 1; l < nlevels(); ++l) store_level(l, build_next_level(level(l - 1)));
+        return;
+    }
+    // Every upper level from the float level below it, not from its rounded copy.
+    Image below = base;
     for (int l = 1; l < nlevels(); ++l) {
-        const Image next = build_next_level(level(l - 1));
-        std::copy(next.texels.begin(), next.texels.end(), data_.begin() + levels_[l].offset);
+        Image next = build_next_level(below.view());
+        store_level(l, next);
+        below = std::move(next);
     }
 }
 
@@ -107,18 +165,13 @@ MipPyramid MipPyramid::from_levels(const std::vector<Image>& levels) {
     const Image& base = levels[0];
     check_base(base.width, base.height, base.nchannels);
     MipPyramid p;
-    p.allocate(base.width, base.height, base.nchannels);
+    p.allocate(base.width, base.height, base.nchannels, TexelFormat::Float);
     for (int l = 0; l < p.nlevels(); ++l) {
         float* dst = p.data_.data() + p.levels_[l].offset;
         if (size_t(l) < levels.size()) {
             const Image& lv = levels[l];
-            if (lv.width != p.width(l) || lv.height != p.height(l) ||
-                lv.nchannels != base.nchannels)
-                throw Error("MipPyramid: level " + std::to_string(l) + " is " +
-                            std::to_string(lv.width) + "x" + std::to_string(lv.height) + "x" +
-                            std::to_string(lv.nchannels) + ", expected " +
-                            std::to_string(p.width(l)) + "x" + std::to_string(p.height(l)) + "x" +
-                            std::to_string(base.nchannels) + " (each level halves, rounding down)");
+            check_level(l, lv.width, lv.height, lv.nchannels, p.width(l), p.height(l),
+                        base.nchannels);
             std::copy(lv.texels.begin(), lv.texels.end(), dst);
         } else {
             // Complete a chain that stops before 1x1.
@@ -130,11 +183,68 @@ MipPyramid MipPyramid::from_levels(const std::vector<Image>& levels) {
     return p;
 }
 
+MipPyramid MipPyramid::from_levels(const std::vector<Image>& levels, TexelFormat format,
+                                   unsigned srgb_channels) {
+    if (format == TexelFormat::Float) return from_levels(levels);
+    if (levels.empty()) throw Error("MipPyramid: no levels");
+    const Image& base = levels[0];
+    check_base(base.width, base.height, base.nchannels);
+    MipPyramid p;
+    p.allocate(base.width, base.height, base.nchannels, format);
+    p.srgb_channels_ = format == TexelFormat::UInt8 ? srgb_channels & 0xFu : 0u;
+    Image below;
+    for (int l = 0; l < p.nlevels(); ++l) {
+        if (size_t(l) < levels.size()) {
+            const Image& lv = levels[l];
+            check_level(l, lv.width, lv.height, lv.nchannels, p.width(l), p.height(l),
+                        base.nchannels);
+            p.store_level(l, lv);
+            if (size_t(l) + 1 == levels.size()) below = lv;
+        } else {
+            Image next = build_next_level(below.view());
+            p.store_level(l, next);
+            below = std::move(next);
+        }
+    }
+    return p;
+}
+
+MipPyramid MipPyramid::from_raw_levels(const std::vector<RawLevel>& levels, TexelFormat format,
+                                       unsigned srgb_channels) {
+    if (levels.empty()) throw Error("MipPyramid: no levels");
+    const RawLevel& base = levels[0];
+    check_base(base.width, base.height, base.nchannels);
+    MipPyramid p;
+    p.allocate(base.width, base.height, base.nchannels, format);
+    p.srgb_channels_ = format == TexelFormat::UInt8 ? srgb_channels & 0xFu : 0u;
+    const size_t es = texel_format_size(format);
+    Image below;  // the float level below the next built one
+    for (int l = 0; l < p.nlevels(); ++l) {
+        if (size_t(l) < levels.size()) {
+            const RawLevel& lv = levels[l];
+            check_level(l, lv.width, lv.height, lv.nchannels, p.width(l), p.height(l),
+                        base.nchannels);
+            const size_t n = size_t(lv.width) * lv.height * lv.nchannels * es;
+            if (lv.bytes.size() != n)
+                throw Error("MipPyramid: level " + std::to_string(l) + " has " +
+                            std::to_string(lv.bytes.size()) + " bytes, expected " +
+                            std::to_string(n));
+            std::memcpy(p.raw_mut() + p.levels_[l].offset * es, lv.bytes.data(), n);
+            if (size_t(l) + 1 == levels.size() && l + 1 < p.nlevels()) below = Image(p.level(l));
+        } else {
+            Image next = build_next_level(below.view());
+            p.store_level(l, next);
+            below = std::move(next);
+        }
+    }
+    return p;
+}
+
 std::vector<double> MipPyramid::mean() const {
     std::vector<double> m(nchannels(), 0.0);
     if (levels_.empty()) return m;
     const ImageView b = level(0);
-    for (size_t i = 0; i < b.size(); ++i) m[i % b.nchannels] += b.data[i];
+    for (size_t i = 0; i < b.size(); ++i) m[i % b.nchannels] += b.value(i);
     for (double& v : m) v /= double(b.width) * b.height;
     return m;
 }

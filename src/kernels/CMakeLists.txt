@@ -2,5 +2,6 @@
 # includes its *-inl.h templates).
 target_sources(batchtex_core PRIVATE kernels.cpp)
 foreach(isa IN LISTS BATCHTEX_ISAS)
-  target_sources(batchtex_kernels_${isa} PRIVATE kernels_isa.cpp lean_isa.cpp env_isa.cpp)
+  target_sources(batchtex_kernels_${isa} PRIVATE kernels_isa.cpp kernels_half_isa.cpp
+                 kernels_uint16_isa.cpp kernels_uint8_isa.cpp lean_isa.cpp env_isa.cpp)
 endforeach()

@@ -8,6 +8,7 @@
 #include "base/filter_limits.h"
 #include "kernels/kernel_args.h"
 #include "kernels/simd-inl.h"
+#include "kernels/texel-inl.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 namespace {
@@ -64,7 +65,7 @@ BATCHTEX_HOT M to_fmask(const MI& m) {
 /// acc += w * texel, where w != 0 (a zero weight adds nothing, even for a NaN texel).
 BATCHTEX_HOT void add_weighted(const KernelArgs& a, const I& off, const F& w, Rgba& acc) {
     F t[4];
-    fetch4(a.data, off, a.hw_gather, t[0], t[1], t[2], t[3]);
+    fetch_texel4(a, off, t);
     const M use = w != F(0.0f);
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) acc.c[c] =
         xsimd::select(use, fmadd(w, t[c], acc.c[c]), acc.c[c]);
@@ -105,7 +106,7 @@ BATCHTEX_HOT void add_pair_layout(const F tc[4], const F td[4], const F& wc, con
 BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const F& wb,
                            PairAcc& acc) {
     F tc[4], td[4], wc, wd;
-    fetch_pair4(a.data, off, tc, td);
+    fetch_texel_pair4(a, off, tc, td);
     pair_layout(wa, wb, wc, wd);
     add_pair_layout(tc, td, wc, wd, acc);
 }
@@ -116,8 +117,8 @@ BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const
 BATCHTEX_HOT void add_pair_at(const KernelArgs& a, const I& off0, const I& off1, const F& wa,
                               const F& wb, PairAcc& acc) {
     F t0[4], t1[4], tc[4], td[4], wc, wd;
-    fetch4(a.data, off0, a.hw_gather, t0[0], t0[1], t0[2], t0[3]);
-    fetch4(a.data, off1, a.hw_gather, t1[0], t1[1], t1[2], t1[3]);
+    fetch_texel4(a, off0, t0);
+    fetch_texel4(a, off1, t1);
     BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) pair_layout(t0[k], t1[k], tc[k], td[k]);
     pair_layout(wa, wb, wc, wd);
     add_pair_layout(tc, td, wc, wd, acc);

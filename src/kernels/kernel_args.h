@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "batchtex/image.h"
 #include "batchtex/types.h"
 
 namespace batchtex::detail {
@@ -13,12 +14,16 @@ namespace batchtex::detail {
 constexpr int kMaxLevels = 32;
 
 struct KernelArgs {
-    // Texture: every level back to back in one buffer (MipPyramid::data()).
-    const float* data = nullptr;
+    // Texture: every level back to back in one buffer (MipPyramid::raw()), in `format`
+    // (the table's: kernels_for(isa)->texture_format[format]).
+    const void* data = nullptr;
+    TexelFormat format = TexelFormat::Float;
+    unsigned srgb_channels = 0;        ///< UInt8: bit c set, channel c is sRGB-encoded
+    const float* srgb_table = nullptr;  ///< UInt8: srgb8_to_linear_table()
     int nlevels = 0;
-    int nchannels = 0;  ///< texel stride in floats (1..4)
+    int nchannels = 0;  ///< texel stride in values (1..4)
     float width0 = 0, height0 = 0;
-    int32_t level_offset[kMaxLevels] = {};  ///< in floats; the kernel path needs < 2^31
+    int32_t level_offset[kMaxLevels] = {};  ///< in values; the kernel path needs < 2^31
     /// fpm::level_scale of each level along s and t, as float bits (a table lookup), and
     /// whether any differs from 1 (else the nominal level choice gives the same bits).
     int32_t level_scale_s[kMaxLevels] = {}, level_scale_t[kMaxLevels] = {};

@@ -15,12 +15,17 @@ struct Kernels {
     const KernelTable* texture;
     const EnvKernels* env;
     const LeanKernelTable* lean;
+    /// The texture filters by storage format (index: TexelFormat; [Float] is `texture`).
+    const KernelTable* texture_format[kTexelFormats];
 };
 
 // The per-ISA tables, constant-initialised: nothing runs at load time.
 #define BATCHTEX_DECLARE_ISA_KERNELS(E, ns)    \
     namespace ns {                             \
     extern const KernelTable texture_kernels;  \
+    extern const KernelTable texture_kernels_half;   \
+    extern const KernelTable texture_kernels_uint16; \
+    extern const KernelTable texture_kernels_uint8;  \
     extern const EnvKernels env_kernels;       \
     extern const LeanKernelTable lean_kernels; \
     extern const Kernels kernels;              \
@@ -34,6 +39,11 @@ const Kernels* kernels_for(Isa isa) noexcept;
 inline const KernelTable* texture_kernels_for(Isa isa) noexcept {
     const Kernels* k = kernels_for(isa);
     return k ? k->texture : nullptr;
+}
+/// The texture filters of a SIMD ISA for textures stored in `format`.
+inline const KernelTable* texture_kernels_for(Isa isa, TexelFormat format) noexcept {
+    const Kernels* k = kernels_for(isa);
+    return k ? k->texture_format[int(format)] : nullptr;
 }
 inline const EnvKernels* env_kernels_for(Isa isa) noexcept {
     const Kernels* k = kernels_for(isa);

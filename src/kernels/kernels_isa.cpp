@@ -1,10 +1,12 @@
-// The texture filters of one ISA, and that ISA's table of every kernel. Built once per ISA
+// The texture filters of one ISA for float texels, and that ISA's table of every kernel
+// (the other formats' filters: kernels_<format>_isa.cpp). Built once per ISA
 // like env_isa.cpp and lean_isa.cpp: CMake compiles it with that ISA's flags and defines
 // BATCHTEX_ISA_NS (the kernel namespace) and BATCHTEX_ARCH (the xsimd arch). Nothing here
 // runs at load time: the tables are constant-initialised.
 #include "kernels/filters-inl.h"
 #include "kernels/kernels.h"
 #include "kernels/stochastic-inl.h"
+#include "kernels/texture_table-inl.h"
 
 namespace batchtex::detail::BATCHTEX_ISA_NS {
 
@@ -21,15 +23,12 @@ void fetch_sum(const float* data, const int32_t* offsets, size_t count, bool hw_
 }
 }  // namespace
 
-constexpr KernelTable texture_kernels{
-    {&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>, &run<Filter::Trilinear>,
-     &run<Filter::Aniso>, &run<Filter::EWA>},
-    {&run_stochastic<Filter::Point>, &run_stochastic<Filter::Bilinear>, nullptr,
-     &run_stochastic<Filter::Trilinear>, &run_stochastic<Filter::Aniso>,
-     &run_stochastic<Filter::EWA>},
-    &fetch_sum,
-    W};
+constexpr KernelTable texture_kernels = texture_table(&fetch_sum);
 
-constexpr Kernels kernels{&texture_kernels, &env_kernels, &lean_kernels};
+constexpr Kernels kernels{&texture_kernels,
+                          &env_kernels,
+                          &lean_kernels,
+                          {&texture_kernels, &texture_kernels_half, &texture_kernels_uint16,
+                           &texture_kernels_uint8}};
 
 }  // namespace batchtex::detail::BATCHTEX_ISA_NS

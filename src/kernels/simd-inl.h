@@ -98,68 +98,106 @@ BATCHTEX_HOT void lane_offsets(const xsimd::batch<int32_t, A>& off, size_t (&o)[
     }
 }
 
-/// Texels of 4 floats at data + off[lane] for every lane, transposed to channel batches
-/// (c0 .. c3). Loads + transpose, or 4 hardware gathers (AVX2, AVX-512) when asked.
+/// Where fetch4 and fetch_pair4 read a lane's texel: the 4 values at value offset o as
+/// floats (load4), the 8 values of two adjacent RGBA texels (load8: AVX2 and AVX-512), two
+/// texels at once (load4x2: lo in the low half); and what is still to be done per channel
+/// once the values are transposed (finish). Float texels are read as they are;
+/// kernels/texel-inl.h has the other formats' sources.
+struct FloatTexels {
+    const float* data;
+    BATCHTEX_HOT __m128 load4(size_t o) const { return _mm_loadu_ps(data + o); }
+    template <class V = __m256>
+    BATCHTEX_HOT V load8(size_t o) const {
+        return _mm256_loadu_ps(data + o);
+    }
+    template <class V = __m256>
+    BATCHTEX_HOT V load4x2(size_t lo, size_t hi) const {
+        return _mm256_insertf128_ps(_mm256_castps128_ps256(load4(lo)), load4(hi), 1);
+    }
+    template <class B>
+    BATCHTEX_HOT void finish(B (&)[4]) const {}
+    static constexpr bool kHwGather = true;  ///< fetch4 may use hardware gathers
+};
+
+/// Texels of 4 values at src + off[lane] for every lane, transposed to channel batches
+/// (c0 .. c3). Loads + transpose, or 4 hardware gathers (AVX2, AVX-512, float texels) when
+/// asked.
 // (Templates on the arch so that if constexpr discards the other ISAs' intrinsics.)
-template <class A>
-BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool hw_gather,
+template <class A, class Src = FloatTexels>
+BATCHTEX_HOT void fetch4(const Src& src, const xsimd::batch<int32_t, A>& off, bool hw_gather,
                          xsimd::batch<float, A>& c0, xsimd::batch<float, A>& c1,
                          xsimd::batch<float, A>& c2, xsimd::batch<float, A>& c3) {
+    xsimd::batch<float, A> c[4];
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
-        if (hw_gather) {
-            const __m512i o = off;
-            c0 = _mm512_i32gather_ps(o, data, 4);
-            c1 = _mm512_i32gather_ps(_mm512_add_epi32(o, _mm512_set1_epi32(1)), data, 4);
-            c2 = _mm512_i32gather_ps(_mm512_add_epi32(o, _mm512_set1_epi32(2)), data, 4);
-            c3 = _mm512_i32gather_ps(_mm512_add_epi32(o, _mm512_set1_epi32(3)), data, 4);
-            return;
+        if constexpr (Src::kHwGather) {
+            if (hw_gather) {
+                const float* data = src.data;
+                const __m512i o = off;
+                c0 = _mm512_i32gather_ps(o, data, 4);
+                c1 = _mm512_i32gather_ps(_mm512_add_epi32(o, _mm512_set1_epi32(1)), data, 4);
+                c2 = _mm512_i32gather_ps(_mm512_add_epi32(o, _mm512_set1_epi32(2)), data, 4);
+                c3 = _mm512_i32gather_ps(_mm512_add_epi32(o, _mm512_set1_epi32(3)), data, 4);
+                return;
+            }
         }
         size_t o[16];
         lane_offsets(off, o);
         // z_j holds the texels of lanes j, j+4, j+8, j+12 in its four 128-bit blocks.
         __m512 z[4];
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) {
-            __m512 v = _mm512_castps128_ps512(_mm_loadu_ps(data + o[j]));
-            v = _mm512_insertf32x4(v, _mm_loadu_ps(data + o[j + 4]), 1);
-            v = _mm512_insertf32x4(v, _mm_loadu_ps(data + o[j + 8]), 2);
-            z[j] = _mm512_insertf32x4(v, _mm_loadu_ps(data + o[j + 12]), 3);
+            __m512 v = _mm512_castps128_ps512(src.load4(o[j]));
+            v = _mm512_insertf32x4(v, src.load4(o[j + 4]), 1);
+            v = _mm512_insertf32x4(v, src.load4(o[j + 8]), 2);
+            z[j] = _mm512_insertf32x4(v, src.load4(o[j + 12]), 3);
         }
         // 4x4 transpose inside each block gives channels in lane order.
         const __m512 t0 = _mm512_unpacklo_ps(z[0], z[1]), t1 = _mm512_unpacklo_ps(z[2], z[3]);
         const __m512 t2 = _mm512_unpackhi_ps(z[0], z[1]), t3 = _mm512_unpackhi_ps(z[2], z[3]);
-        c0 = _mm512_shuffle_ps(t0, t1, 0x44);
-        c1 = _mm512_shuffle_ps(t0, t1, 0xEE);
-        c2 = _mm512_shuffle_ps(t2, t3, 0x44);
-        c3 = _mm512_shuffle_ps(t2, t3, 0xEE);
+        c[0] = _mm512_shuffle_ps(t0, t1, 0x44);
+        c[1] = _mm512_shuffle_ps(t0, t1, 0xEE);
+        c[2] = _mm512_shuffle_ps(t2, t3, 0x44);
+        c[3] = _mm512_shuffle_ps(t2, t3, 0xEE);
     } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
-        if (hw_gather) {
-            const __m256i o = off;
-            c0 = _mm256_i32gather_ps(data, o, 4);
-            c1 = _mm256_i32gather_ps(data, _mm256_add_epi32(o, _mm256_set1_epi32(1)), 4);
-            c2 = _mm256_i32gather_ps(data, _mm256_add_epi32(o, _mm256_set1_epi32(2)), 4);
-            c3 = _mm256_i32gather_ps(data, _mm256_add_epi32(o, _mm256_set1_epi32(3)), 4);
-            return;
+        if constexpr (Src::kHwGather) {
+            if (hw_gather) {
+                const float* data = src.data;
+                const __m256i o = off;
+                c0 = _mm256_i32gather_ps(data, o, 4);
+                c1 = _mm256_i32gather_ps(data, _mm256_add_epi32(o, _mm256_set1_epi32(1)), 4);
+                c2 = _mm256_i32gather_ps(data, _mm256_add_epi32(o, _mm256_set1_epi32(2)), 4);
+                c3 = _mm256_i32gather_ps(data, _mm256_add_epi32(o, _mm256_set1_epi32(3)), 4);
+                return;
+            }
         }
         size_t o[8];
         lane_offsets(off, o);
         __m256 y[4];
-        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) y[j] = _mm256_insertf128_ps(
-            _mm256_castps128_ps256(_mm_loadu_ps(data + o[j])), _mm_loadu_ps(data + o[j + 4]), 1);
+        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) y[j] = src.load4x2(o[j], o[j + 4]);
         const __m256 t0 = _mm256_unpacklo_ps(y[0], y[1]), t1 = _mm256_unpacklo_ps(y[2], y[3]);
         const __m256 t2 = _mm256_unpackhi_ps(y[0], y[1]), t3 = _mm256_unpackhi_ps(y[2], y[3]);
-        c0 = _mm256_shuffle_ps(t0, t1, 0x44);
-        c1 = _mm256_shuffle_ps(t0, t1, 0xEE);
-        c2 = _mm256_shuffle_ps(t2, t3, 0x44);
-        c3 = _mm256_shuffle_ps(t2, t3, 0xEE);
+        c[0] = _mm256_shuffle_ps(t0, t1, 0x44);
+        c[1] = _mm256_shuffle_ps(t0, t1, 0xEE);
+        c[2] = _mm256_shuffle_ps(t2, t3, 0x44);
+        c[3] = _mm256_shuffle_ps(t2, t3, 0xEE);
     } else {
         (void)hw_gather;  // no hardware gather before AVX2
         alignas(16) int32_t o[4];
         off.store_aligned(o);
-        __m128 r0 = _mm_loadu_ps(data + o[0]), r1 = _mm_loadu_ps(data + o[1]);
-        __m128 r2 = _mm_loadu_ps(data + o[2]), r3 = _mm_loadu_ps(data + o[3]);
+        __m128 r0 = src.load4(size_t(o[0])), r1 = src.load4(size_t(o[1]));
+        __m128 r2 = src.load4(size_t(o[2])), r3 = src.load4(size_t(o[3]));
         _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-        c0 = r0, c1 = r1, c2 = r2, c3 = r3;
+        c[0] = r0, c[1] = r1, c[2] = r2, c[3] = r3;
     }
+    src.finish(c);
+    c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
+}
+
+/// fetch4 of float texels at data + off[lane].
+template <class A>
+BATCHTEX_HOT void fetch4(const float* data, const xsimd::batch<int32_t, A>& off, bool hw_gather,
+                         xsimd::batch<float, A>& c0, xsimd::batch<float, A>& c1,
+                         xsimd::batch<float, A>& c2, xsimd::batch<float, A>& c3) {
+    fetch4(FloatTexels{data}, off, hw_gather, c0, c1, c2, c3);
 }
 
 /// Whether this ISA has the paired fetch below (two adjacent RGBA texels per lane with one
@@ -190,11 +228,12 @@ BATCHTEX_HOT void pair_layout(const xsimd::batch<float, A>& a, const xsimd::batc
     }
 }
 
-/// The texel pairs at data + off[lane] (texel x and x + 1 of one row: 8 floats), in pair
+/// The texel pairs at src + off[lane] (texel x and x + 1 of one row: 8 values), in pair
 /// layout: channel c of the first texels with the second texels' in c[] and d[] as
-/// pair_layout(first_c, second_c) would place them. One 256-bit load per lane.
-template <class A>
-BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>& off,
+/// pair_layout(first_c, second_c) would place them. One 256-bit load per lane (of float
+/// texels; one load of the 8 values, converted, of the other formats).
+template <class A, class Src = FloatTexels>
+BATCHTEX_HOT void fetch_pair4(const Src& src, const xsimd::batch<int32_t, A>& off,
                               xsimd::batch<float, A> c[4], xsimd::batch<float, A> d[4]) {
     if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
         size_t o[16];
@@ -202,10 +241,10 @@ BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>&
         // z[j] = [pair of lane j | pair of lane j + 8], z[j + 4] likewise for lanes j + 4, j + 12.
         __m512 z[8];
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) {
-            z[j] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(data + o[j])),
-                                      _mm256_loadu_ps(data + o[j + 8]), 1);
-            z[j + 4] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(data + o[j + 4])),
-                                          _mm256_loadu_ps(data + o[j + 12]), 1);
+            z[j] = _mm512_insertf32x8(_mm512_castps256_ps512(src.load8(o[j])), src.load8(o[j + 8]),
+                                      1);
+            z[j + 4] = _mm512_insertf32x8(_mm512_castps256_ps512(src.load8(o[j + 4])),
+                                          src.load8(o[j + 12]), 1);
         }
         BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
             const __m512* y = z + 4 * h;
@@ -221,7 +260,7 @@ BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>&
         size_t o[8];
         lane_offsets(off, o);
         __m256 y[8];
-        BATCHTEX_UNROLL for (int j = 0; j < 8; ++j) y[j] = _mm256_loadu_ps(data + o[j]);
+        BATCHTEX_UNROLL for (int j = 0; j < 8; ++j) y[j] = src.load8(o[j]);
         BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
             const __m256* q = y + 4 * h;
             const __m256 t0 = _mm256_unpacklo_ps(q[0], q[1]), t1 = _mm256_unpacklo_ps(q[2], q[3]);
@@ -233,9 +272,21 @@ BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>&
             r[3] = _mm256_shuffle_ps(t2, t3, 0xEE);
         }
     } else {
-        fetch4(data, off, false, c[0], c[1], c[2], c[3]);
-        fetch4(data, off + 4, false, d[0], d[1], d[2], d[3]);
+        fetch4(src, off, false, c[0], c[1], c[2], c[3]);
+        fetch4(src, off + 4, false, d[0], d[1], d[2], d[3]);
+        return;
     }
+    xsimd::batch<float, A> cc[4] = {c[0], c[1], c[2], c[3]}, dd[4] = {d[0], d[1], d[2], d[3]};
+    src.finish(cc);
+    src.finish(dd);
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) c[k] = cc[k], d[k] = dd[k];
+}
+
+/// fetch_pair4 of float texels at data + off[lane].
+template <class A>
+BATCHTEX_HOT void fetch_pair4(const float* data, const xsimd::batch<int32_t, A>& off,
+                              xsimd::batch<float, A> c[4], xsimd::batch<float, A> d[4]) {
+    fetch_pair4(FloatTexels{data}, off, c, d);
 }
 
 /// e^x for x <= ~1 (EWA's weights): Cody-Waite reduction by ln 2 and a degree-6 Taylor

@@ -87,7 +87,8 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
             wsum += w;
             const int xi = wrap_index(x, lv.width, opt.swrap);
             if (xi < 0 || yi < 0) continue;
-            const float* texel = lv.texel(xi, yi);
+            float texel[4];
+            lv.load(xi, yi, texel);
             for (int c = 0; c < nc; ++c) acc[c] += w * texel[c];
         }
     }

@@ -42,7 +42,8 @@ void add_texel(const ImageView& lv, int x, int y, const TextureOpt& opt, float w
     if (w == 0.0f) return;
     const int xi = wrap_index(x, lv.width, opt.swrap), yi = wrap_index(y, lv.height, opt.twrap);
     if (xi < 0 || yi < 0) return;
-    const float* texel = lv.texel(xi, yi);
+    float texel[4];  // decoded to linear float, whatever the level's format
+    lv.load(xi, yi, texel);
     for (int c = 0; c < lv.nchannels; ++c) acc[c] += w * texel[c];
 }
 

@@ -1,0 +1,25 @@
+// One ISA's texture filter table for the format the TU compiles (kernels/texel-inl.h):
+// included last by kernels_isa.cpp and kernels_<format>_isa.cpp.
+#pragma once
+
+#include "kernels/filters-inl.h"
+#include "kernels/kernel_args.h"
+#include "kernels/stochastic-inl.h"
+
+namespace batchtex::detail::BATCHTEX_ISA_NS {
+namespace {
+
+/// The exact filters and the stochastic ones of this TU's format (fetch_sum: the float
+/// roofline probe, null in the other formats' tables).
+constexpr KernelTable texture_table(FetchSumFn fetch_sum) {
+    return {{&run<Filter::Point>, &run<Filter::Bilinear>, &run<Filter::Bicubic>,
+             &run<Filter::Trilinear>, &run<Filter::Aniso>, &run<Filter::EWA>},
+            {&run_stochastic<Filter::Point>, &run_stochastic<Filter::Bilinear>, nullptr,
+             &run_stochastic<Filter::Trilinear>, &run_stochastic<Filter::Aniso>,
+             &run_stochastic<Filter::EWA>},
+            fetch_sum,
+            W};
+}
+
+}  // namespace
+}  // namespace batchtex::detail::BATCHTEX_ISA_NS
