@@ -76,8 +76,7 @@ void sample_reference(const MipPyramid& tex, const TextureOpt& opt, float s, flo
 Isa resolved_isa(const MipPyramid& tex, const SampleConfig& config) {
     const Isa isa = base::checked_isa(config.isa);
     // Kernels address texels with 32-bit value offsets.
-    if (tex.values() >= (size_t(1) << 31) || tex.nlevels() > detail::kMaxLevels)
-        return Isa::Scalar;
+    if (tex.values() >= (size_t(1) << 31) || tex.nlevels() > detail::kMaxLevels) return Isa::Scalar;
     return isa;
 }
 

@@ -27,6 +27,7 @@ set(BATCHTEX_TEST_SOURCES
   texture_set_test.cpp
   stochastic_test.cpp
   npot_truth_test.cpp
+  texel_format_test.cpp
 )
 # doctest's main, compiled once for both test binaries.
 add_library(batchtex_test_main OBJECT test_main.cpp)

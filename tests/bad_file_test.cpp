@@ -68,11 +68,12 @@ std::string check_refused(const std::string& path, const LoadOptions& opt = {}) 
     return e2;
 }
 
-std::string make_tx(const std::string& name, int w, int h) {
+// A .tx made by maketx from random texels (float, or 8-bit with "-d uint8" in `args`).
+std::string make_tx(const std::string& name, int w, int h, const std::string& args = "") {
     const std::string src = test::tmp_path(name + ".src.exr"), tx = test::tmp_path(name);
     write_image(src, test::random_image(w, h, 3, 77));
-    const std::string cmd =
-        std::string("'") + BATCHTEX_MAKETX + "' '" + src + "' -o '" + tx + "' >/dev/null 2>&1";
+    const std::string cmd = std::string("'") + BATCHTEX_MAKETX + "' '" + src + "' " + args +
+                            " -o '" + tx + "' >/dev/null 2>&1";
     REQUIRE_MESSAGE(run(cmd) == 0, cmd);
     return tx;
 }
@@ -292,6 +293,27 @@ TEST_CASE("bad files: the memory cap is exact and checked before anything is rea
     CHECK(load_texture(tx, txopt).width() == 64);
     txopt.max_bytes -= 64;
     CHECK(contains(error_of([&] { load_texture(tx, txopt); }), "max_bytes"));
+}
+
+TEST_CASE("bad files: an 8-bit .tx with a corrupt mip level is an Error naming the file") {
+    const std::string tx = make_tx("bad_tx8.tx", 32, 32, "-d uint8");
+    const MipPyramid good = load_texture(tx);
+    CHECK(good.format() == TexelFormat::UInt8);
+    CHECK(good.nlevels() == 6);
+    // Level 1 declared larger than level 0: refused before any level is read.
+    std::string bytes = read_bytes(tx);
+    patch_tiff_size(bytes, 1, 64, 64);
+    const std::string path = test::tmp_path("bad_tx8_chain.tx");
+    write_bytes(path, bytes);
+    const std::string e = error_of([&] { load_texture(path); });
+    CHECK_MESSAGE(contains(e, path), e);
+    CHECK_MESSAGE(contains(e, "mip level 1 is 64x64, expected 16x16"), e);
+    // Truncated: refused, naming the file.
+    const std::string cut = test::tmp_path("bad_tx8_cut.tx");
+    const std::string all = read_bytes(tx);
+    write_bytes(cut, all.substr(0, all.size() * 7 / 10));
+    const std::string e2 = error_of([&] { load_texture(cut); });
+    CHECK_MESSAGE(contains(e2, cut), e2);
 }
 
 TEST_CASE("bad files: a request channel of the wrong type names the channel and the type") {

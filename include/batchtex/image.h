@@ -68,8 +68,8 @@ struct BATCHTEX_API ImageView {
     int nchannels = 0;
     const float* data = nullptr;
     TexelFormat format = TexelFormat::Float;
-    const void* raw = nullptr;    ///< the values in `format` (unused for a float view)
-    unsigned srgb_channels = 0;   ///< bit c: channel c is sRGB-encoded (UInt8 only)
+    const void* raw = nullptr;   ///< the values in `format` (unused for a float view)
+    unsigned srgb_channels = 0;  ///< bit c: channel c is sRGB-encoded (UInt8 only)
     const float* texel(int x, int y) const { return data + (size_t(y) * width + x) * nchannels; }
     size_t size() const { return size_t(width) * height * nchannels; }
     /// Value i (texel i / nchannels, channel i % nchannels) as linear float.
@@ -212,16 +212,6 @@ inline Image build_next_level(const Image& in) {
 
 /// How texel values are decoded on load.
 struct BATCHTEX_API LoadOptions {
-    /// Keep the file's texel format in memory (8-bit as UInt8, 16-bit as UInt16, half as
-    /// Half; float and every other type as Float), decoded to linear float in the kernels.
-    /// false: every texture as Float (the decoded values, as before).
-    bool keep_format = true;
-    /// With keep_format: how 8-bit sRGB data (see linearize_srgb) is held. UInt8 (the
-    /// default) keeps the sRGB codes and decodes them in the kernels (a 256-entry table);
-    /// Half or UInt16 store the decoded linear values in that wider format instead (Float:
-    /// as float). docs/texture-sets.md ("Texel formats") measures the choices. 16-bit sRGB
-    /// data is always decoded, to Float.
-    TexelFormat srgb8_format = TexelFormat::UInt8;
     /// 8- and 16-bit integer data tagged sRGB (or untagged 8-bit, as PNG and JPEG usually
     /// are) is decoded to linear light; the alpha channel never is. false keeps raw values.
     /// Colour is read as stored (straight alpha, not premultiplied).
@@ -236,6 +226,16 @@ struct BATCHTEX_API LoadOptions {
     /// twice level 0 as float (the levels are built in float).
     /// OIIO's own buffer of one scanline or tile, in the file's format, must fit it too.
     size_t max_bytes = size_t(8) << 30;
+    /// Keep the file's texel format in memory (8-bit as UInt8, 16-bit as UInt16, half as
+    /// Half; float and every other type as Float), decoded to linear float in the kernels.
+    /// false: every texture as Float (the decoded values, as before).
+    bool keep_format = true;
+    /// With keep_format: how 8-bit sRGB data (see linearize_srgb) is held. UInt8 (the
+    /// default) keeps the sRGB codes and decodes them in the kernels (a 256-entry table);
+    /// Half or UInt16 store the decoded linear values in that wider format instead (Float:
+    /// as float). docs/texture-sets.md ("Texel formats") measures the choices. 16-bit sRGB
+    /// data is always decoded, to Float.
+    TexelFormat srgb8_format = TexelFormat::UInt8;
 };
 
 /// Loads a texture from any file OIIO reads (PNG, JPEG, EXR, HDR, TIFF, .tx), 1 to 4

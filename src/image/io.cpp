@@ -170,7 +170,8 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
         }
         bytes += chain_bytes(s.width, s.height, r.nchannels, texel_format_size(r.format));
         // Levels past the file's are built in float (a level and the next at once).
-        if (r.format != TexelFormat::Float) bytes += 2 * image_bytes(s.width, s.height, r.nchannels);
+        if (r.format != TexelFormat::Float)
+            bytes += 2 * image_bytes(s.width, s.height, r.nchannels);
     }
     over_cap(bytes, pyramid ? std::string("the texture (levels as read, plus the pyramid, as ") +
                                   texel_format_name(r.format) + ")"

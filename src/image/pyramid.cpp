@@ -134,7 +134,7 @@ void MipPyramid::store_level(int l, const Image& img) {
             const unsigned nc = unsigned(nchannels_);
             for (size_t i = 0; i < n; ++i)
                 dst[i] = (srgb_channels_ >> (i % nc) & 1u) ? linear_to_srgb8(v[i])
-                                                            : float_to_unorm8(v[i]);
+                                                           : float_to_unorm8(v[i]);
             return;
         }
     }

@@ -18,7 +18,7 @@ struct KernelArgs {
     // (the table's: kernels_for(isa)->texture_format[format]).
     const void* data = nullptr;
     TexelFormat format = TexelFormat::Float;
-    unsigned srgb_channels = 0;        ///< UInt8: bit c set, channel c is sRGB-encoded
+    unsigned srgb_channels = 0;         ///< UInt8: bit c set, channel c is sRGB-encoded
     const float* srgb_table = nullptr;  ///< UInt8: srgb8_to_linear_table()
     int nlevels = 0;
     int nchannels = 0;  ///< texel stride in values (1..4)

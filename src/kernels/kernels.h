@@ -20,15 +20,15 @@ struct Kernels {
 };
 
 // The per-ISA tables, constant-initialised: nothing runs at load time.
-#define BATCHTEX_DECLARE_ISA_KERNELS(E, ns)    \
-    namespace ns {                             \
-    extern const KernelTable texture_kernels;  \
+#define BATCHTEX_DECLARE_ISA_KERNELS(E, ns)          \
+    namespace ns {                                   \
+    extern const KernelTable texture_kernels;        \
     extern const KernelTable texture_kernels_half;   \
     extern const KernelTable texture_kernels_uint16; \
     extern const KernelTable texture_kernels_uint8;  \
-    extern const EnvKernels env_kernels;       \
-    extern const LeanKernelTable lean_kernels; \
-    extern const Kernels kernels;              \
+    extern const EnvKernels env_kernels;             \
+    extern const LeanKernelTable lean_kernels;       \
+    extern const Kernels kernels;                    \
     }
 BATCHTEX_FOR_EACH_SIMD_ISA(BATCHTEX_DECLARE_ISA_KERNELS)
 #undef BATCHTEX_DECLARE_ISA_KERNELS

@@ -25,10 +25,10 @@ void fetch_sum(const float* data, const int32_t* offsets, size_t count, bool hw_
 
 constexpr KernelTable texture_kernels = texture_table(&fetch_sum);
 
-constexpr Kernels kernels{&texture_kernels,
-                          &env_kernels,
-                          &lean_kernels,
-                          {&texture_kernels, &texture_kernels_half, &texture_kernels_uint16,
-                           &texture_kernels_uint8}};
+constexpr Kernels kernels{
+    &texture_kernels,
+    &env_kernels,
+    &lean_kernels,
+    {&texture_kernels, &texture_kernels_half, &texture_kernels_uint16, &texture_kernels_uint8}};
 
 }  // namespace batchtex::detail::BATCHTEX_ISA_NS

@@ -241,8 +241,8 @@ BATCHTEX_HOT void fetch_pair4(const Src& src, const xsimd::batch<int32_t, A>& of
         // z[j] = [pair of lane j | pair of lane j + 8], z[j + 4] likewise for lanes j + 4, j + 12.
         __m512 z[8];
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) {
-            z[j] = _mm512_insertf32x8(_mm512_castps256_ps512(src.load8(o[j])), src.load8(o[j + 8]),
-                                      1);
+            z[j] =
+                _mm512_insertf32x8(_mm512_castps256_ps512(src.load8(o[j])), src.load8(o[j + 8]), 1);
             z[j + 4] = _mm512_insertf32x8(_mm512_castps256_ps512(src.load8(o[j + 4])),
                                           src.load8(o[j + 12]), 1);
         }

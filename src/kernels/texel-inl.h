@@ -41,7 +41,8 @@ BATCHTEX_HOT __m128 half_bits_to_float(__m128i h) {
     const __m128i em = _mm_and_si128(h, _mm_set1_epi32(0x7FFF));
     const __m128i sign = _mm_slli_epi32(_mm_and_si128(h, _mm_set1_epi32(0x8000)), 16);
     const __m128i shifted = _mm_slli_epi32(em, 13);
-    __m128 mag = _mm_mul_ps(_mm_castsi128_ps(shifted), _mm_castsi128_ps(_mm_set1_epi32(0x77800000)));
+    __m128 mag =
+        _mm_mul_ps(_mm_castsi128_ps(shifted), _mm_castsi128_ps(_mm_set1_epi32(0x77800000)));
     const __m128i special = _mm_cmpgt_epi32(em, _mm_set1_epi32(0x7BFF));
     const __m128 inf_nan = _mm_castsi128_ps(_mm_or_si128(shifted, _mm_set1_epi32(0x7F800000)));
     mag = _mm_blendv_ps(mag, inf_nan, _mm_castsi128_ps(special));
@@ -85,8 +86,8 @@ struct UInt16Texels {
     }
     template <class V = __m256>
     BATCHTEX_HOT V load4x2(size_t lo, size_t hi) const {
-        return _mm256_cvtepi32_ps(
-            _mm256_cvtepu16_epi32(_mm_unpacklo_epi64(load64(data + 2 * lo), load64(data + 2 * hi))));
+        return _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(
+            _mm_unpacklo_epi64(load64(data + 2 * lo), load64(data + 2 * hi))));
     }
     template <class B>
     BATCHTEX_HOT void finish(B (&c)[4]) const {
