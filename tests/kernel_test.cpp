@@ -316,14 +316,21 @@ TEST_CASE("batch sort: sorting the whole batch never changes a result, on every 
             SampleConfig c;
             c.isa = isa;
             c.batch_sort = SampleConfig::Plan::Off;
-            std::vector<float> off(4 * n), on(4 * n);
-            sample(tex, opt, req.view(), 4, off.data(), c);
+            // Results and their derivatives (12 channels: result, d/ds, d/dt).
+            std::vector<float> off(12 * n), on(12 * n);
+            auto run = [&](std::vector<float>& out) {
+                sample(tex, opt, req.view(), 4, out.data(), out.data() + 4 * n, out.data() + 8 * n,
+                       c);
+            };
+            run(off);
             for (int threads : {1, 2}) {
                 c.threads = threads;
                 c.batch_sort = SampleConfig::Plan::On;
                 std::fill(on.begin(), on.end(), 0.0f);
-                sample(tex, opt, req.view(), 4, on.data(), c);
+                run(on);
                 CHECK(std::memcmp(on.data(), off.data(), on.size() * sizeof(float)) == 0);
+                sample(tex, opt, req.view(), 4, on.data(), c);  // without derivatives
+                CHECK(std::memcmp(on.data(), off.data(), 4 * n * sizeof(float)) == 0);
             }
         }
 }

@@ -97,7 +97,8 @@ void ewa_level(const MipPyramid& tex, int level, float s, float t, double major,
             wsum_u += wu, wsum_v += wv;
             const int xi = wrap_index(x, lv.width, opt.swrap);
             if (xi < 0 || yi < 0) continue;
-            const float* texel = lv.texel(xi, yi);
+            float texel[4];
+            lv.load(xi, yi, texel);
             for (int c = 0; c < nc; ++c) acc[c] += w * texel[c];
             if (ds)
                 for (int c = 0; c < nc; ++c) acc_u[c] += wu * texel[c], acc_v[c] += wv * texel[c];
