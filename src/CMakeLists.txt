@@ -18,7 +18,7 @@ target_compile_options(batchtex_reference PRIVATE -ffp-contract=off)
 # namespace (embree style; xsimd 8.1 needs the flags for the whole TU). The ISA list and
 # flags are cmake/isas.cmake's.
 set(_batchtex_objects batchtex_core batchtex_reference)
-foreach(isa IN LISTS BATCHTEX_ISAS)
+foreach(isa IN LISTS BATCHTEX_BUILT_ISAS)
   add_library(batchtex_kernels_${isa} OBJECT)
   target_link_libraries(batchtex_kernels_${isa} PRIVATE xsimd)
   target_compile_definitions(batchtex_kernels_${isa} PRIVATE BATCHTEX_ISA_NS=${isa}

@@ -88,7 +88,7 @@ set_tests_properties(batchtex_tsan_tests PROPERTIES LABELS suite)
 # themselves) run again with BATCHTEX_ISA forced to each lower path, simdjson style. A
 # forced ISA at or above the CPU's best repeats the default run, so the binary skips it
 # (exit 77, BATCHTEX_TEST_SKIP_BEST).
-foreach(isa scalar ${BATCHTEX_ISAS})
+foreach(isa scalar ${BATCHTEX_BUILT_ISAS})
   add_test(NAME batchtex_tests_isa_${isa} COMMAND batchtex_tests -ts=isa ${_skip_full})
   set_tests_properties(batchtex_tests_isa_${isa} PROPERTIES
     ENVIRONMENT "BATCHTEX_ISA=${isa};BATCHTEX_TEST_SKIP_BEST=1" SKIP_RETURN_CODE 77
@@ -97,7 +97,7 @@ endforeach()
 
 # No inline or template code compiled with ISA flags may be shared with other code.
 set(_isa_objects "")
-foreach(isa IN LISTS BATCHTEX_ISAS)
+foreach(isa IN LISTS BATCHTEX_BUILT_ISAS)
   list(APPEND _isa_objects $<TARGET_OBJECTS:batchtex_kernels_${isa}>)
 endforeach()
 add_test(NAME batchtex_isa_symbol_guard

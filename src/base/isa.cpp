@@ -20,6 +20,22 @@ constexpr Isa kAllIsas[] = {Isa::Auto, Isa::Scalar,
 #undef BATCHTEX_ISA_ITEM
 };
 
+// Whether this CPU runs isa and this build has its kernels.
+bool cpu_runs(Isa isa) noexcept {
+    __builtin_cpu_init();
+    switch (isa) {
+        case Isa::Scalar:
+            return true;
+#define BATCHTEX_ISA_RUNS(E, ns) \
+    case Isa::E:                 \
+        return BATCHTEX_CPU_SUPPORTS_##ns;
+            BATCHTEX_FOR_EACH_SIMD_ISA(BATCHTEX_ISA_RUNS)
+#undef BATCHTEX_ISA_RUNS
+        default:
+            return false;
+    }
+}
+
 std::string isa_names() {
     std::string names;
     for (Isa i : kAllIsas) names += std::string(names.empty() ? "" : ", ") + isa_name(i);
@@ -67,7 +83,8 @@ Isa active_isa() noexcept {
         if (!env) return best;
         try {
             const Isa forced = parse_isa(env);
-            return forced != Isa::Auto && int(forced) < int(best) ? forced : best;
+            return forced != Isa::Auto && int(forced) < int(best) && cpu_runs(forced) ? forced
+                                                                                      : best;
         } catch (const Error&) {
             return best;
         }
@@ -78,7 +95,7 @@ Isa active_isa() noexcept {
 std::vector<Isa> supported_isas() {
     std::vector<Isa> v;
     for (Isa i : kAllIsas)
-        if (i != Isa::Auto && int(i) <= int(detected_isa())) v.push_back(i);
+        if (i != Isa::Auto && cpu_runs(i)) v.push_back(i);
     return v;
 }
 
@@ -86,7 +103,7 @@ namespace base {
 
 Isa checked_isa(Isa requested, const char* what) {
     const Isa isa = requested == Isa::Auto ? active_isa() : requested;
-    if (int(isa) > int(detected_isa()))
+    if (!cpu_runs(isa))
         throw Error(std::string(what) + "ISA " + isa_name(isa) +
                     " is not supported by this CPU (best: " + isa_name(detected_isa()) + ")");
     return isa;

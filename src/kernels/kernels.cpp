@@ -1,5 +1,8 @@
-// The choice of kernel table, at the x86-64 baseline (no ISA flags).
+// The choice of kernel table, at the x86-64 baseline (no ISA flags): among the ISAs this
+// build has kernels for (BATCHTEX_KERNEL_ISAS).
 #include "kernels/kernels.h"
+
+#include "base/isa_cpu.h"
 
 namespace batchtex::detail {
 
@@ -8,7 +11,7 @@ const Kernels* kernels_for(Isa isa) noexcept {
 #define BATCHTEX_ISA_KERNELS(E, ns) \
     case Isa::E:                    \
         return &ns::kernels;
-        BATCHTEX_FOR_EACH_SIMD_ISA(BATCHTEX_ISA_KERNELS)
+        BATCHTEX_FOR_EACH_BUILT_ISA(BATCHTEX_ISA_KERNELS)
 #undef BATCHTEX_ISA_KERNELS
         default:
             return nullptr;
