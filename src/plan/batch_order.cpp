@@ -5,29 +5,15 @@
 #include <cstring>
 
 #include "base/footprint_math.h"
+#include "plan/morton.h"
 
 namespace batchtex::plan {
 
 namespace {
 
-// Spreads the low 6 bits of x to the even bits (Morton order of a 64 x 64 grid).
-uint32_t spread6(uint32_t x) {
-    x &= 0x3f;
-    x = (x | (x << 4)) & 0x30f;
-    x = (x | (x << 2)) & 0x1333;
-    return (x | (x << 1)) & 0x1555;
-}
-
-// Branch-free: random batches (the ones sorted) make every branch here a coin flip.
-uint32_t cell6(float v) {
-    const float x = (v - std::floor(v)) * 64.0f;  // within one repeat
-    // NaN and +-Inf (x is NaN then) and rounding up to 64 give cell 0.
-    return x >= 0.0f && x < 64.0f ? uint32_t(int32_t(x)) : 0u;
-}
-
 // The footprint's level estimate, 0..15: floor(log2) of max(minor, major / max_aniso) in
 // level-0 texels, from |J|^2 = major^2 + minor^2 and |det J| = major minor (levels past
-// 15 are at most 1/32768 of the texture across: one bucket). Branch-free, as cell6.
+// 15 are at most 1/32768 of the texture across: one bucket). Branch-free, as cell64.
 uint32_t level_of(float ux, float vx, float uy, float vy, float inv_aniso2) {
     const float fro = ux * ux + vx * vx + uy * uy + vy * vy;
     const float det = std::abs(ux * vy - uy * vx);
@@ -80,8 +66,8 @@ void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleReque
                     vx = fpm::sanitize_derivative(req.dtdx[i]) * h;
         const float uy = fpm::sanitize_derivative(req.dsdy[i]) * w,
                     vy = fpm::sanitize_derivative(req.dtdy[i]) * h;
-        const uint16_t key = uint16_t(level_of(ux, vx, uy, vy, inv_aniso2) << 12 |
-                                      spread6(cell6(req.s[i])) | spread6(cell6(req.t[i])) << 1);
+        const uint16_t key =
+            uint16_t(level_of(ux, vx, uy, vy, inv_aniso2) << 12 | morton_cell(req.s[i], req.t[i]));
         out.keys[i] = key;
         ++count[0][key & 0xff];
         ++count[1][key >> 8];

@@ -8,6 +8,7 @@
 #include "batchtex/footprint.h"
 
 #include "base/footprint_math.h"
+#include "plan/morton.h"
 
 namespace batchtex::plan {
 
@@ -92,20 +93,6 @@ void sort_by_bucket(const uint8_t* bucket, size_t n, uint32_t* order,
 
 namespace batchtex::plan {
 
-namespace {
-// Spreads the low 6 bits of x to the even bits (Morton order of a 64 x 64 grid).
-uint32_t spread6(uint32_t x) {
-    x &= 0x3f;
-    x = (x | (x << 4)) & 0x30f;
-    x = (x | (x << 2)) & 0x1333;
-    return (x | (x << 1)) & 0x1555;
-}
-uint32_t cell(float v) {
-    const float f = v - std::floor(v);  // the position within a repeat; NaN lands in cell 0
-    return f >= 0.0f && f < 1.0f ? uint32_t(f * 64.0f) : 0u;
-}
-}  // namespace
-
 void sort_by_bucket_and_locality(const uint8_t* bucket, const float* s, const float* t, size_t n,
                                  uint32_t* order, uint32_t* scratch,
                                  uint32_t start[kBuckets + 1]) noexcept {
@@ -113,8 +100,7 @@ void sort_by_bucket_and_locality(const uint8_t* bucket, const float* s, const fl
     // companion: keys first go to scratch, then an LSD radix sort in two 8-bit passes.
     uint32_t count_lo[256] = {}, count_hi[256] = {}, c[kBuckets] = {};
     for (size_t i = 0; i < n; ++i) {
-        const uint32_t k =
-            uint32_t(bucket[i]) << 12 | spread6(cell(s[i])) | spread6(cell(t[i])) << 1;
+        const uint32_t k = uint32_t(bucket[i]) << 12 | morton_cell(s[i], t[i]);
         scratch[i] = k;
         ++count_lo[k & 0xff];
         ++count_hi[k >> 8];
