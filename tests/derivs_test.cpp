@@ -8,6 +8,7 @@
 //   scales with the size), tol = kernel_tolerance(filter) (point: both exactly 0).
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@
 #include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>
 
+#include "hard_inputs_table.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -120,6 +122,11 @@ bool inside_cells(double s, Wrap w, int n0, int lo, int hi, double margin, doubl
         if (f < margin * n / n0 || f > 1 - margin * n / n0) return false;
     }
     return true;
+}
+
+// Bit for bit (NaN results compare equal to NaNs of the same bits).
+bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
 }
 
 std::vector<Isa> isas() {
@@ -531,4 +538,61 @@ TEST_CASE("derivs: CLI sample --derivs writes R.ds, R.dt, ... as sample() gives 
                                 " --stochastic 2 --derivs >" + test::q(log_path) + " 2>&1";
     CHECK(test::run(bad_cmd) != 0);
     CHECK(test::contains(test::read_text(log_path), "--derivs"));
+}
+
+TEST_CASE("derivs: every hard input keeps its result and gets the reference's derivatives" *
+          doctest::test_suite("isa")) {
+    // Each row of the hard-input table, in a batch of 19 copies (a full block and a tail).
+    constexpr size_t kCopies = 19;
+    for (const hard::Row& row : hard::rows()) {
+        const MipPyramid tex = hard::make_texture(row.tex);
+        const hard::Req q = hard::resolve(row.r, tex);
+        Requests req;
+        for (size_t k = 0; k < kCopies; ++k) req.add(q.s, q.t, {q.dsdx, q.dtdx, q.dsdy, q.dtdy});
+        float scale = 0;  // the largest finite |texel|: derivatives scale with it
+        for (size_t k = 0; k < tex.bytes() / sizeof(float); ++k)
+            if (std::isfinite(tex.data()[k])) scale = std::max(scale, std::abs(tex.data()[k]));
+        const int nc = tex.nchannels();
+        for (Isa isa : isas())
+            for (Filter f : kFilters)
+                for (Wrap w : kWraps) {
+                    const std::string where = std::string(row.name) + " " + isa_name(isa) + " " +
+                                              filter_name(f) + " " + wrap_name(w);
+                    INFO(where);
+                    TextureOpt opt;
+                    opt.filter = f;
+                    opt.swrap = opt.twrap = w;
+                    opt.fill = hard::kFill;
+                    const Out o = run(tex, opt, req.view(), nc, isa);
+                    CHECK(same_bits(o.r, run_plain(tex, opt, req.view(), nc, isa)));
+                    float r[4], ds[4], dt[4];
+                    sample_reference(tex, opt, q.s, q.t, q.dsdx, q.dtdx, q.dsdy, q.dtdy, r, ds, dt);
+                    // ewa: rows at texel centres and exact power-of-two footprints put
+                    // texels exactly on the cut, a kink of the weights, where the kernels
+                    // (float) and the reference (double) may take its two sides: their
+                    // derivatives differ there by one texel's cut slope (e^-4 |dq/du| / 2 of
+                    // a normalised sum), within 2e-2 of the scale.
+                    const double tol = f == Filter::EWA ? 2e-2 : test::kernel_tolerance(f);
+                    bool ok = true;
+                    std::string first;
+                    for (int c = 0; c < nc; ++c)
+                        for (size_t k = 0; k < kCopies; ++k)
+                            for (int d = 0; d < 2; ++d) {
+                                const float got = (d ? o.dt : o.ds)[c * kCopies + k];
+                                const float ref = (d ? dt : ds)[c];
+                                const double size = d ? tex.height() : tex.width();
+                                const bool good =
+                                    !std::isfinite(ref) || !std::isfinite(got)
+                                        ? !std::isfinite(ref) && !std::isfinite(got)
+                                        : std::abs(double(got) - ref) <=
+                                              tol * (1 + std::abs(ref) + size * scale);
+                                if (!good && ok)
+                                    first = "channel " + std::to_string(c) + " d/d" +
+                                            (d ? "t" : "s") + ": " + std::to_string(got) +
+                                            " against " + std::to_string(ref);
+                                ok = ok && good;
+                            }
+                    CHECK_MESSAGE(ok, first);
+                }
+    }
 }
