@@ -133,14 +133,19 @@ BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const
 /// The same for texels at any two offsets, on the general path (any channel count,
 /// hardware gathers): fetch_pair4 gives what pair_layout makes of the two texels' channels,
 /// so the sums are add_pair's bits.
-BATCHTEX_HOT void add_pair_at(const KernelArgs& a, const I& off0, const I& off1, const F& wa,
-                              const F& wb, PairAcc& acc) {
-    F t0[4], t1[4], tc[4], td[4], wc, wd;
-    fetch4(a.data, off0, a.hw_gather, t0[0], t0[1], t0[2], t0[3]);
-    fetch4(a.data, off1, a.hw_gather, t1[0], t1[1], t1[2], t1[3]);
+BATCHTEX_HOT void add_pair_fetched(const F t0[4], const F t1[4], const F& wa, const F& wb,
+                                   PairAcc& acc) {
+    F tc[4], td[4], wc, wd;
     BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) pair_layout(t0[k], t1[k], tc[k], td[k]);
     pair_layout(wa, wb, wc, wd);
     add_pair_layout(tc, td, wc, wd, acc);
+}
+BATCHTEX_HOT void add_pair_at(const KernelArgs& a, const I& off0, const I& off1, const F& wa,
+                              const F& wb, PairAcc& acc) {
+    F t0[4], t1[4];
+    fetch4(a.data, off0, a.hw_gather, t0[0], t0[1], t0[2], t0[3]);
+    fetch4(a.data, off1, a.hw_gather, t1[0], t1[1], t1[2], t1[3]);
+    add_pair_fetched(t0, t1, wa, wb, acc);
 }
 
 /// first + second per lane, in lane order.
@@ -287,20 +292,6 @@ BATCHTEX_HOT void bilinear_slope_weights(const KernelArgs& a, const LevelGeo& g,
     }
 }
 
-/// The derivatives of a bilinear lookup times `scale`, added to ds and dt (the texels
-/// fetched again: the lookup's own sums stay as they are).
-BATCHTEX_HOT void add_bilinear_slopes(const KernelArgs& a, const LevelGeo& g, const F& s,
-                                      const F& t, const F& scale, Rgba& ds, Rgba& dt) {
-    I off[4];
-    F ws[4], wt[4];
-    bilinear_slope_weights(a, g, s, t, scale, off, ws, wt);
-    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
-        F tx[4];
-        fetch4(a.data, off[k], a.hw_gather, tx[0], tx[1], tx[2], tx[3]);
-        add_slopes(tx, ws[k], wt[k], ds, dt);
-    }
-}
-
 /// add_taps(a, g, k, c0, c1) (the same bits) and the lookup's derivatives times `scale`
 /// into ds, dt, each texel fetched once.
 BATCHTEX_HOT void add_taps_slopes(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
@@ -312,6 +303,22 @@ BATCHTEX_HOT void add_taps_slopes(const KernelArgs& a, const LevelGeo& g, const 
     const F w[4] = {k.w00, k.w01, k.w10, k.w11};
     BATCHTEX_UNROLL for (int q = 0; q < 4; ++q)
         add_weighted_slopes(a, off[q], w[q], ws[q], wt[q], q < 2 ? c0 : c1, ds, dt);
+}
+
+/// add_taps_general(a, g, k, p) (the same bits, so add_taps' too) and the lookup's
+/// derivatives times `scale` into ds, dt, each texel fetched once.
+BATCHTEX_HOT void add_taps_general_slopes(const KernelArgs& a, const LevelGeo& g,
+                                          const BilinearTaps& k, const F& s, const F& t,
+                                          const F& scale, PairAcc& p, Rgba& ds, Rgba& dt) {
+    I off[4];
+    F ws[4], wt[4], tx[4][4];  // x0 y0, x0 y1, x1 y0, x1 y1
+    bilinear_slope_weights(a, g, s, t, scale, off, ws, wt);
+    BATCHTEX_UNROLL for (int q = 0; q < 4; ++q) {
+        fetch4(a.data, off[q], a.hw_gather, tx[q][0], tx[q][1], tx[q][2], tx[q][3]);
+        add_slopes(tx[q], ws[q], wt[q], ds, dt);
+    }
+    add_pair_fetched(tx[0], tx[2], k.w00, k.w10, p);
+    add_pair_fetched(tx[1], tx[3], k.w01, k.w11, p);
 }
 
 /// bilinear_at (the same bits: its general path's sums) and its derivatives to ds, dt.
@@ -564,11 +571,12 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
         wsum = wsum + wt;
         const F ps = s + walk.x * line_s, pt = t + walk.x * line_t;
         const BilinearTaps k = bilinear_taps(a, g, ps, pt, &wt);
-        if (pairs_ok(a, pairs_adjacent(k)))
+        if constexpr (D)
+            add_taps_general_slopes(a, g, k, ps, pt, wt, pairs, *ds, *dt);
+        else if (pairs_ok(a, pairs_adjacent(k)))
             add_taps(a, g, k, pairs);
         else
             add_taps_general(a, g, k, pairs);
-        if constexpr (D) add_bilinear_slopes(a, g, ps, pt, wt, *ds, *dt);
     }
     Rgba r = fold(pairs);
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = r.c[c] / wsum;
