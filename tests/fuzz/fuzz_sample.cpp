@@ -1,5 +1,5 @@
-// Fuzz target: arbitrary textures, options and request arrays into sample() and
-// sample_stochastic() on every path.
+// Fuzz target: arbitrary textures, options and request arrays into sample() (with and
+// without the result's derivatives) and sample_stochastic() on every path.
 //
 // Input layout (every field optional: missing bytes read as 0):
 //   w, h (1..33), nc (1..4), texel mode (0 bytes / 255 in [0, 1]; 1 signed bytes, in
@@ -163,6 +163,25 @@ std::string sample_input(const uint8_t* data, size_t size) {
             }
         }
         if (isa == Isa::Scalar) ref = out;
+        // With the derivatives: the same result bits, and derivative 0 without a position
+        // and past the texture's channels.
+        {
+            std::vector<float> with(out.size()), ds(out.size(), 12345.0f), dt(ds);
+            sample(tex, opt, r, nout, with.data(), ds.data(), dt.data(), c);
+            for (size_t k = 0; k < out.size(); ++k)
+                if (!same_bits(out[k], with[k]))
+                    return std::string("the derivatives changed a result on ") + isa_name(isa);
+            for (size_t i = 0; i < n; ++i) {
+                const bool no_position = !std::isfinite(req[0][i]) || !std::isfinite(req[1][i]);
+                for (int ch = 0; ch < nout; ++ch)
+                    if ((no_position || ch >= nc) &&
+                        (ds[size_t(ch) * n + i] != 0.0f || dt[size_t(ch) * n + i] != 0.0f))
+                        return std::string(
+                                   "a derivative is not 0 without a position or past "
+                                   "the texture's channels on ") +
+                               isa_name(isa);
+            }
+        }
         // The planner never changes a result: sorted and unsorted give the same bits.
         if (isa == supported_isas().back() && !opt.auto_filter) {
             std::vector<float> other(out.size());
