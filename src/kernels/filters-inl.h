@@ -133,19 +133,14 @@ BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const
 /// The same for texels at any two offsets, on the general path (any channel count,
 /// hardware gathers): fetch_pair4 gives what pair_layout makes of the two texels' channels,
 /// so the sums are add_pair's bits.
-BATCHTEX_HOT void add_pair_fetched(const F t0[4], const F t1[4], const F& wa, const F& wb,
-                                   PairAcc& acc) {
-    F tc[4], td[4], wc, wd;
+BATCHTEX_HOT void add_pair_at(const KernelArgs& a, const I& off0, const I& off1, const F& wa,
+                              const F& wb, PairAcc& acc) {
+    F t0[4], t1[4], tc[4], td[4], wc, wd;
+    fetch4(a.data, off0, a.hw_gather, t0[0], t0[1], t0[2], t0[3]);
+    fetch4(a.data, off1, a.hw_gather, t1[0], t1[1], t1[2], t1[3]);
     BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) pair_layout(t0[k], t1[k], tc[k], td[k]);
     pair_layout(wa, wb, wc, wd);
     add_pair_layout(tc, td, wc, wd, acc);
-}
-BATCHTEX_HOT void add_pair_at(const KernelArgs& a, const I& off0, const I& off1, const F& wa,
-                              const F& wb, PairAcc& acc) {
-    F t0[4], t1[4];
-    fetch4(a.data, off0, a.hw_gather, t0[0], t0[1], t0[2], t0[3]);
-    fetch4(a.data, off1, a.hw_gather, t1[0], t1[1], t1[2], t1[3]);
-    add_pair_fetched(t0, t1, wa, wb, acc);
 }
 
 /// first + second per lane, in lane order.
@@ -292,42 +287,55 @@ BATCHTEX_HOT void bilinear_slope_weights(const KernelArgs& a, const LevelGeo& g,
     }
 }
 
-/// add_taps(a, g, k, c0, c1) (the same bits) and the lookup's derivatives times `scale`
-/// into ds, dt, each texel fetched once.
+/// acc += (wa, wb) x (tc, td) in pair layout for the value, (sa, sb) for d/ds and (ta, tb)
+/// for d/dt, each where its weight != 0.
+BATCHTEX_HOT void add_pair_layout_slopes(const F tc[4], const F td[4], const F& wa, const F& wb,
+                                         const F& sa, const F& sb, const F& ta, const F& tb,
+                                         PairAcc& v, PairAcc& ps, PairAcc& pt) {
+    F c, d;
+    pair_layout(wa, wb, c, d);
+    add_pair_layout(tc, td, c, d, v);
+    pair_layout(sa, sb, c, d);
+    add_pair_layout(tc, td, c, d, ps);
+    pair_layout(ta, tb, c, d);
+    add_pair_layout(tc, td, c, d, pt);
+}
+
+/// A bilinear lookup's taps into the paired sums v (add_taps' bits) and its derivatives
+/// times `scale` into ps, pt, each texel fetched once: with fetch_pair4 where `paired`
+/// (pairs_ok), else texel by texel (any channel count, hardware gathers), the two giving
+/// the same bits as for the value (see add_pair_at).
 BATCHTEX_HOT void add_taps_slopes(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
-                                  const F& s, const F& t, const F& scale, Rgba& c0, Rgba& c1,
-                                  Rgba& ds, Rgba& dt) {
+                                  const F& s, const F& t, const F& scale, bool paired, PairAcc& v,
+                                  PairAcc& ps, PairAcc& pt) {
     I off[4];
-    F ws[4], wt[4];
+    F ws[4], wt[4];  // x0 y0, x0 y1, x1 y0, x1 y1
     bilinear_slope_weights(a, g, s, t, scale, off, ws, wt);
     const F w[4] = {k.w00, k.w01, k.w10, k.w11};
-    BATCHTEX_UNROLL for (int q = 0; q < 4; ++q)
-        add_weighted_slopes(a, off[q], w[q], ws[q], wt[q], q < 2 ? c0 : c1, ds, dt);
-}
-
-/// add_taps_general(a, g, k, p) (the same bits, so add_taps' too) and the lookup's
-/// derivatives times `scale` into ds, dt, each texel fetched once.
-BATCHTEX_HOT void add_taps_general_slopes(const KernelArgs& a, const LevelGeo& g,
-                                          const BilinearTaps& k, const F& s, const F& t,
-                                          const F& scale, PairAcc& p, Rgba& ds, Rgba& dt) {
-    I off[4];
-    F ws[4], wt[4], tx[4][4];  // x0 y0, x0 y1, x1 y0, x1 y1
-    bilinear_slope_weights(a, g, s, t, scale, off, ws, wt);
-    BATCHTEX_UNROLL for (int q = 0; q < 4; ++q) {
-        fetch4(a.data, off[q], a.hw_gather, tx[q][0], tx[q][1], tx[q][2], tx[q][3]);
-        add_slopes(tx[q], ws[q], wt[q], ds, dt);
+    BATCHTEX_UNROLL for (int j = 0; j < 2; ++j) {
+        F tc[4], td[4];
+        if (paired) {
+            fetch_pair4(a.data, off[j], tc, td);
+        } else {
+            F t0[4], t1[4];
+            fetch4(a.data, off[j], a.hw_gather, t0[0], t0[1], t0[2], t0[3]);
+            fetch4(a.data, off[2 + j], a.hw_gather, t1[0], t1[1], t1[2], t1[3]);
+            BATCHTEX_UNROLL for (int q = 0; q < 4; ++q) pair_layout(t0[q], t1[q], tc[q], td[q]);
+        }
+        add_pair_layout_slopes(tc, td, w[j], w[2 + j], ws[j], ws[2 + j], wt[j], wt[2 + j], v, ps,
+                               pt);
     }
-    add_pair_fetched(tx[0], tx[2], k.w00, k.w10, p);
-    add_pair_fetched(tx[1], tx[3], k.w01, k.w11, p);
 }
 
-/// bilinear_at (the same bits: its general path's sums) and its derivatives to ds, dt.
+/// bilinear_at (the same bits) and its derivatives to ds, dt.
 BATCHTEX_HOT Rgba bilinear_slopes_at(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t,
                                      Rgba& ds, Rgba& dt) {
     const BilinearTaps k = bilinear_taps(a, g, s, t, nullptr);
-    Rgba c0 = zero4(), c1 = zero4();
-    add_taps_slopes(a, g, k, s, t, F(1.0f), c0, c1, ds, dt);
-    return add4(c0, c1);
+    PairAcc v = zero_pairs(), ps = zero_pairs(), pt = zero_pairs();
+    add_taps_slopes(a, g, k, s, t, F(1.0f), pairs_ok(a, pairs_adjacent(k)), v, ps, pt);
+    ds = fold(ps);
+    dt = fold(pt);
+    return fold(v);
 }
 
 /// (1 - f) lo + f hi, as the reference blends levels; lo itself where f = 0 (the reference
@@ -422,18 +430,21 @@ BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F&
     return add4(c0, c1);
 }
 
-/// trilinear_at (the same bits: its general path's sums) and its derivatives, both levels'
-/// bilinear derivatives blended, to ds, dt.
+/// trilinear_at (the same bits) and its derivatives, both levels' bilinear derivatives
+/// blended, to ds, dt.
 BATCHTEX_HOT Rgba trilinear_slopes_at(const KernelArgs& a, const TriLevels& l, const F& s,
                                       const F& t, Rgba& ds, Rgba& dt) {
     if (!l.blend) return bilinear_slopes_at(a, l.lo, s, t, ds, dt);
     const F f0 = F(1.0f) - l.f;
     const BilinearTaps lo = bilinear_taps(a, l.lo, s, t, &f0);
     const BilinearTaps hi = bilinear_taps(a, l.hi, s, t, &l.f);
-    Rgba c0 = zero4(), c1 = zero4();
-    add_taps_slopes(a, l.lo, lo, s, t, f0, c0, c1, ds, dt);
-    add_taps_slopes(a, l.hi, hi, s, t, l.f, c0, c1, ds, dt);
-    return add4(c0, c1);
+    const bool paired = pairs_ok(a, pairs_adjacent(lo) & pairs_adjacent(hi));
+    PairAcc v = zero_pairs(), ps = zero_pairs(), pt = zero_pairs();
+    add_taps_slopes(a, l.lo, lo, s, t, f0, paired, v, ps, pt);
+    add_taps_slopes(a, l.hi, hi, s, t, l.f, paired, v, ps, pt);
+    ds = fold(ps);
+    dt = fold(pt);
+    return fold(v);
 }
 
 inline F nearest_level(const KernelArgs& a, const Block& b) {
@@ -562,6 +573,7 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
     fpm::AnisoWalk<F> walk =
         fpm::aniso_walk(n, table_at(table.w0, n), table_at(table.r0, n), table_at(table.q, n));
     PairAcc pairs = zero_pairs();
+    PairAcc slope_s = zero_pairs(), slope_t = zero_pairs();  // with D
     F wsum(0.0f);
     const int count = max_lane(n);
     for (int i = 0; i < count; ++i, walk.step()) {
@@ -572,7 +584,8 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
         const F ps = s + walk.x * line_s, pt = t + walk.x * line_t;
         const BilinearTaps k = bilinear_taps(a, g, ps, pt, &wt);
         if constexpr (D)
-            add_taps_general_slopes(a, g, k, ps, pt, wt, pairs, *ds, *dt);
+            add_taps_slopes(a, g, k, ps, pt, wt, pairs_ok(a, pairs_adjacent(k)), pairs, slope_s,
+                            slope_t);
         else if (pairs_ok(a, pairs_adjacent(k)))
             add_taps(a, g, k, pairs);
         else
@@ -581,9 +594,10 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
     Rgba r = fold(pairs);
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = r.c[c] / wsum;
     if constexpr (D) {
+        const Rgba gs = fold(slope_s), gt = fold(slope_t);
         BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) {
-            ds->c[c] = ds->c[c] / wsum;
-            dt->c[c] = dt->c[c] / wsum;
+            ds->c[c] = gs.c[c] / wsum;
+            dt->c[c] = gt.c[c] / wsum;
         }
     }
     return r;
