@@ -48,13 +48,13 @@ BATCHTEX_API void sample(const MipPyramid& tex, const TextureOpt& opt, const Sam
 /// float[nchannels][req.n] in result's layout. They are the derivatives of the same filter
 /// with its footprint decisions held (level, blend, probe count, ellipse: these depend on
 /// the Jacobian, not on s, t), through the level's size and the wrap (mirror wrap reflects
-/// s in odd tiles, so there the derivative in s changes sign; clamp and black are constant
-/// past kFarCoord). Point gives 0; bilinear, bicubic and trilinear are exact per texel cell
-/// (one-sided at cell edges, where bilinear is not differentiable); aniso is the weighted
-/// mean of its probes' bilinear derivatives (the probes move with the centre); ewa
-/// differentiates its normalised Gaussian sum, the normaliser included. Channels past the
-/// texture's and requests with a non-finite s or t get 0. result is bit for bit what
-/// sample() without derivatives gives.
+/// s in odd tiles, so there the derivative in s changes sign; clamp and black give 0 past
+/// [-2, 3], where they clamp the coordinate). Point gives 0; bilinear, bicubic and
+/// trilinear are exact per texel cell (one-sided at cell edges, where bilinear is not
+/// differentiable); aniso is the weighted mean of its probes' bilinear derivatives (the
+/// probes move with the centre); ewa differentiates its normalised Gaussian sum, the
+/// normaliser included. Channels past the texture's and requests with a non-finite s or t
+/// get 0. result is bit for bit what sample() without derivatives gives.
 BATCHTEX_API void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
                          int nchannels, float* result, float* dresultds, float* dresultdt,
                          const SampleConfig& config = {});
