@@ -1,6 +1,7 @@
 find_package(benchmark CONFIG REQUIRED)
 add_executable(batchtex_bench
   bench_sample.cpp
+  bench_formats.cpp
   workloads.cpp
   bench_env.cpp
   bench_env_lookup.cpp

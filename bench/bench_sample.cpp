@@ -20,6 +20,7 @@
 #include "batchtex/batchtex.h"
 
 #include "base/rng.h"
+#include "formats.h"
 #include "hard_inputs_table.h"
 #include "kernels/kernels.h"
 #include "report/oiio_texture.h"
@@ -411,6 +412,14 @@ int main(int argc, char** argv) {
                     ->Unit(benchmark::kMillisecond);
             }
     }
+    if (!workloads.empty()) {
+        try {
+            register_format_benchmarks(workloads, dir, isas.back());
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "batchtex_bench: %s\n", e.what());
+            return 1;
+        }
+    }
     // Hard inputs: every row of the table, every filter, scalar and the best ISA.
     static const std::vector<HardCase> hard = hard_cases();
     for (const HardCase& c : hard)
@@ -421,6 +430,12 @@ int main(int argc, char** argv) {
     CollectingReporter reporter;
     benchmark::RunSpecifiedBenchmarks(&reporter);
     print_summary(workloads, isas);
+    print_format_summary(
+        [](const std::string& name) {
+            const auto it = g_results.find(name);
+            return it == g_results.end() ? 0.0 : it->second.ns;
+        },
+        isas.back());
     print_hard_summary(isas.back());
     benchmark::Shutdown();
     return 0;

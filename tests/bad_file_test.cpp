@@ -297,7 +297,9 @@ TEST_CASE("bad files: the memory cap is exact and checked before anything is rea
 
 TEST_CASE("bad files: an 8-bit .tx with a corrupt mip level is an Error naming the file") {
     const std::string tx = make_tx("bad_tx8.tx", 32, 32, "-d uint8");
-    const MipPyramid good = load_texture(tx);
+    LoadOptions as_codes;
+    as_codes.srgb8_format = TexelFormat::UInt8;
+    const MipPyramid good = load_texture(tx, as_codes);
     CHECK(good.format() == TexelFormat::UInt8);
     CHECK(good.nlevels() == 6);
     // Level 1 declared larger than level 0: refused before any level is read.
@@ -305,14 +307,16 @@ TEST_CASE("bad files: an 8-bit .tx with a corrupt mip level is an Error naming t
     patch_tiff_size(bytes, 1, 64, 64);
     const std::string path = test::tmp_path("bad_tx8_chain.tx");
     write_bytes(path, bytes);
-    const std::string e = error_of([&] { load_texture(path); });
-    CHECK_MESSAGE(contains(e, path), e);
-    CHECK_MESSAGE(contains(e, "mip level 1 is 64x64, expected 16x16"), e);
+    for (const LoadOptions& opt : {as_codes, LoadOptions{}}) {
+        const std::string e = error_of([&] { load_texture(path, opt); });
+        CHECK_MESSAGE(contains(e, path), e);
+        CHECK_MESSAGE(contains(e, "mip level 1 is 64x64, expected 16x16"), e);
+    }
     // Truncated: refused, naming the file.
     const std::string cut = test::tmp_path("bad_tx8_cut.tx");
     const std::string all = read_bytes(tx);
     write_bytes(cut, all.substr(0, all.size() * 7 / 10));
-    const std::string e2 = error_of([&] { load_texture(cut); });
+    const std::string e2 = error_of([&] { load_texture(cut, as_codes); });
     CHECK_MESSAGE(contains(e2, cut), e2);
 }
 

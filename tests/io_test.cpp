@@ -164,9 +164,15 @@ TEST_CASE("io: 8-bit sRGB PNG loads as linear light") {
     CHECK(img.texels[0] == 0.0f);
     CHECK(img.texels[1] == doctest::Approx(1.0).epsilon(1e-6));
 
-    // load_texture gives the same level 0 and a full chain down to 1x1.
-    const MipPyramid tex = load_texture(path);
+    // load_texture as float gives the same level 0 and a full chain down to 1x1; by default
+    // it holds the decoded values as half (rounded to nearest: within 2^-11 relative).
+    LoadOptions as_float;
+    as_float.keep_format = false;
+    const MipPyramid tex = load_texture(path, as_float);
     check_same_texels(tex.level(0), img);
+    const Image held(load_texture(path).level(0));
+    for (size_t i = 0; i < px.size(); ++i)
+        CHECK(std::fabs(held.texels[i] - img.texels[i]) <= img.texels[i] * 0x1p-11f);
     CHECK(tex.nlevels() == 5);
     CHECK(tex.width(tex.nlevels() - 1) == 1);
 }
@@ -485,7 +491,9 @@ TEST_CASE("io: a PNG named .exr loads correctly or gives an Error naming it") {
             CAPTURE(i);
             CHECK(std::fabs(img.texels[i] - srgb_to_linear(px[i] / 255.0f)) <= 1e-6f);
         }
-        check_same_texels(load_texture(path).level(0), img);
+        LoadOptions as_float;
+        as_float.keep_format = false;
+        check_same_texels(load_texture(path, as_float).level(0), img);
     } catch (const Error& e) {
         CHECK_MESSAGE(contains(e.what(), path), e.what());
     }

@@ -249,7 +249,9 @@ TEST_CASE("texel formats: loading keeps the file's format, or float when asked")
     const std::string png = test::tmp_path("fmt_rgba8.png");
     Image img = test::random_image(33, 17, 4, 4);
     write_image(png, img);
-    const MipPyramid kept = load_texture(png);
+    LoadOptions as_codes;
+    as_codes.srgb8_format = TexelFormat::UInt8;
+    const MipPyramid kept = load_texture(png, as_codes);
     CHECK(kept.format() == TexelFormat::UInt8);
     CHECK(kept.srgb_channels() == 0x7u);
     LoadOptions as_float;
@@ -260,10 +262,8 @@ TEST_CASE("texel formats: loading keeps the file's format, or float when asked")
     // Level 0: the same decoded values (the sRGB table is the float decode of each code).
     const ImageView a = kept.level(0), b = flt.level(0);
     for (size_t i = 0; i < a.size(); ++i) REQUIRE(std::abs(a.value(i) - b.data[i]) <= 1e-6f);
-    // sRGB 8-bit stored as linear half instead.
-    LoadOptions as_half;
-    as_half.srgb8_format = TexelFormat::Half;
-    const MipPyramid h = load_texture(png, as_half);
+    // sRGB 8-bit stored as linear half (the default).
+    const MipPyramid h = load_texture(png);
     CHECK(h.format() == TexelFormat::Half);
     for (size_t i = 0; i < a.size(); ++i)
         REQUIRE(std::abs(h.level(0).value(i) - b.data[i]) <= b.data[i] * 0x1p-11f + 1e-7f);
@@ -286,4 +286,34 @@ TEST_CASE("texel formats: loading keeps the file's format, or float when asked")
         for (size_t i = 0; i < pf.level(0).size(); ++i)
             REQUIRE(p.level(0).value(i) == pf.level(0).data[i]);
     }
+}
+
+TEST_CASE("texel formats: batchtex info prints the format held, each level's bytes and the total") {
+    const std::string png = test::tmp_path("fmt_info.png"), log = test::tmp_path("fmt_info.txt");
+    write_image(png, test::random_image(20, 12, 4, 3));
+    LoadOptions as_codes;
+    as_codes.srgb8_format = TexelFormat::UInt8;
+    const MipPyramid tex = load_texture(png, as_codes);
+    REQUIRE(test::run(test::q(BATCHTEX_CLI) + " info --srgb8 uint8 " + test::q(png) + " >" +
+                      test::q(log) + " 2>&1") == 0);
+    std::string text = test::read_text(log);
+    CHECK_MESSAGE(contains(text,
+                           "texel format in memory: uint8, 4 channels (channels 0 1 2 "
+                           "sRGB-encoded"),
+                  text);
+    CHECK_MESSAGE(contains(text, "level 0: 20 x 12, 960 bytes  (from the file)"), text);
+    CHECK_MESSAGE(contains(text, "level 1: 10 x 6, 240 bytes\n"), text);
+    CHECK_MESSAGE(contains(text, "bytes: " + std::to_string(tex.bytes())), text);
+    // The default holds 8-bit sRGB as linear half.
+    REQUIRE(test::run(test::q(BATCHTEX_CLI) + " info " + test::q(png) + " >" + test::q(log) +
+                      " 2>&1") == 0);
+    text = test::read_text(log);
+    CHECK_MESSAGE(contains(text, "texel format in memory: half, 4 channels (8/16-bit sRGB"), text);
+    CHECK_MESSAGE(contains(text, "level 0: 20 x 12, 1920 bytes"), text);
+    CHECK_MESSAGE(contains(text, "bytes: " + std::to_string(load_texture(png).bytes())), text);
+    REQUIRE(test::run(test::q(BATCHTEX_CLI) + " info --float " + test::q(png) + " >" +
+                      test::q(log) + " 2>&1") == 0);
+    text = test::read_text(log);
+    CHECK_MESSAGE(contains(text, "texel format in memory: float, 4 channels (8/16-bit sRGB"), text);
+    CHECK_MESSAGE(contains(text, "level 0: 20 x 12, 3840 bytes"), text);
 }

@@ -304,7 +304,8 @@ TEST_CASE("texture set: CLI sample with several textures and a texture channel, 
     REQUIRE(test::run(info) == 0);
     const std::string itext = test::read_text(log);
     CHECK_MESSAGE(test::contains(itext, "3 channels of float"), itext);
-    CHECK_MESSAGE(test::contains(itext, "level 0: 17 x 64  (from the file)"), itext);
+    CHECK_MESSAGE(test::contains(itext, "texel format in memory: float, 3 channels"), itext);
+    CHECK_MESSAGE(test::contains(itext, "level 0: 17 x 64, 13056 bytes  (from the file)"), itext);
     CHECK_MESSAGE(test::contains(itext, "level 6: 1 x 1"), itext);
     CHECK_MESSAGE(test::contains(itext, "bytes: " + std::to_string(tb.bytes())), itext);
     const std::string bad = test::q(BATCHTEX_CLI) + " info " + test::q(test::tmp_path("nope.exr")) +

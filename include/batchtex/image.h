@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "batchtex/export.h"
@@ -23,8 +24,9 @@ enum class TexelFormat : uint8_t { Float, Half, UInt16, UInt8 };
 constexpr int kTexelFormats = 4;
 constexpr TexelFormat kAllTexelFormats[] = {TexelFormat::Float, TexelFormat::Half,
                                             TexelFormat::UInt16, TexelFormat::UInt8};
-/// "float", "half", "uint16", "uint8".
+/// "float", "half", "uint16", "uint8"; parse_texel_format throws Error naming the value.
 BATCHTEX_API const char* texel_format_name(TexelFormat f) noexcept;
+BATCHTEX_API TexelFormat parse_texel_format(std::string_view name);
 /// Bytes of one channel value.
 constexpr size_t texel_format_size(TexelFormat f) noexcept {
     return f == TexelFormat::Float ? 4 : f == TexelFormat::UInt8 ? 1 : 2;
@@ -230,12 +232,14 @@ struct BATCHTEX_API LoadOptions {
     /// Half; float and every other type as Float), decoded to linear float in the kernels.
     /// false: every texture as Float (the decoded values, as before).
     bool keep_format = true;
-    /// With keep_format: how 8-bit sRGB data (see linearize_srgb) is held. UInt8 (the
-    /// default) keeps the sRGB codes and decodes them in the kernels (a 256-entry table);
-    /// Half or UInt16 store the decoded linear values in that wider format instead (Float:
-    /// as float). docs/texture-sets.md ("Texel formats") measures the choices. 16-bit sRGB
-    /// data is always decoded, to Float.
-    TexelFormat srgb8_format = TexelFormat::UInt8;
+    /// With keep_format: how 8-bit sRGB data (see linearize_srgb) is held. Half (the
+    /// default) stores the decoded linear values as half (half of float's bytes, about
+    /// float's speed, within 2^-11 relative of the float decode); UInt16 likewise as linear
+    /// 16-bit; UInt8 keeps the sRGB codes (a quarter of float's bytes) and decodes them in
+    /// the kernels through a 256-entry table, one gather per channel, which costs 1.3x to
+    /// 2.3x float's time; Float as float. docs/texture-sets.md ("Texel formats") measures
+    /// the choices. 16-bit sRGB data is always decoded, to Float.
+    TexelFormat srgb8_format = TexelFormat::Half;
 };
 
 /// Loads a texture from any file OIIO reads (PNG, JPEG, EXR, HDR, TIFF, .tx), 1 to 4

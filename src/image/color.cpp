@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <string>
 
 #include "batchtex/image.h"
 
@@ -28,6 +29,13 @@ const char* texel_format_name(TexelFormat f) noexcept {
             return "uint8";
     }
     return "?";
+}
+
+TexelFormat parse_texel_format(std::string_view name) {
+    for (TexelFormat f : kAllTexelFormats)
+        if (name == texel_format_name(f)) return f;
+    throw Error("unknown texel format '" + std::string(name) +
+                "' (expected float, half, uint16 or uint8)");
 }
 
 float half_to_float(uint16_t h) noexcept {

@@ -256,7 +256,7 @@ void OiioTexture::sample_batched(OiioMode mode, const SampleRequests& req, int n
     if (!ok) m.fail("batched texture() failed");
 }
 
-void write_tx(const Image& img, const std::string& path, Wrap swrap, Wrap twrap) {
+void write_tx(const Image& img, const std::string& path, Wrap swrap, Wrap twrap, bool eight_bit) {
     const auto fail = [&](const std::string& why) {
         throw Error("cannot write texture '" + path + "': " + why);
     };
@@ -267,13 +267,14 @@ void write_tx(const Image& img, const std::string& path, Wrap swrap, Wrap twrap)
         fail("texel array size does not match the image size");
 
     OIIO::ImageSpec spec(img.width, img.height, img.nchannels, OIIO::TypeDesc::FLOAT);
+    if (eight_bit) spec.attribute("oiio:ColorSpace", "sRGB");
     OIIO::ImageBuf buf(spec, OIIO::InitializePixels::No);
     if (!buf.set_pixels(buf.roi(), OIIO::TypeDesc::FLOAT, img.texels.data()))
         fail(trimmed(buf.geterror()));
 
     // maketx's defaults, stated so a change of OIIO's defaults cannot skew the comparison.
     OIIO::ImageSpec config;
-    config.format = OIIO::TypeDesc::FLOAT;
+    config.format = eight_bit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
     config.tile_width = 64;
     config.tile_height = 64;
     config.tile_depth = 1;
@@ -282,7 +283,7 @@ void write_tx(const Image& img, const std::string& path, Wrap swrap, Wrap twrap)
     config.attribute("maketx:filtername", "box");
     config.attribute("maketx:resize", 0);
     config.attribute("maketx:nomipmap", 0);
-    config.attribute("maketx:forcefloat", 1);
+    config.attribute("maketx:forcefloat", eight_bit ? 0 : 1);
     config.attribute("maketx:allow_pixel_shift", 0);
     std::ostringstream log;
     if (!OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxTexture, buf, path, config,

@@ -102,8 +102,10 @@ class OiioTexture {
 /// twrap. The extension picks the format (.tx is TIFF, .exr a mipmapped OpenEXR).
 /// Like maketx, a constant image gets "oiio:ConstantColor" metadata, and OIIO then answers
 /// every lookup with a non-black wrap with that colour without filtering.
+/// eight_bit: uint8 texels instead (each value v in [0, 1] becomes round(v * 255), no
+/// colour conversion: give sRGB-encoded values for an sRGB file), as maketx -d uint8.
 /// Throws Error on failure.
 void write_tx(const Image& img, const std::string& path, Wrap swrap = Wrap::Black,
-              Wrap twrap = Wrap::Black);
+              Wrap twrap = Wrap::Black, bool eight_bit = false);
 
 }  // namespace batchtex::bench

@@ -100,7 +100,8 @@ PreparedScene::PreparedScene(const SceneDesc& desc, SceneRecord& rec)
         rec.add("pyramid", since(t0), std::to_string(m.tex.nlevels()) + " levels");
     }
     const ImageView l0 = m.tex.level(0);
-    m.texel_hash = fnv1a(l0.data, l0.size() * sizeof(float));
+    // The texels as held (float bytes for a float texture; the file's format when kept).
+    m.texel_hash = fnv1a(l0.raw, l0.size() * texel_format_size(l0.format));
 
     t0 = Clock::now();
     const std::string where = desc.file.empty() ? std::string("scene ") + desc.name : desc.file;
