@@ -55,7 +55,10 @@ TEST_CASE("scene_file: a minimal scene gets the documented defaults") {
     CHECK(!sc.normal_map);
     CHECK(!sc.environment);
     REQUIRE(sc.runs.size() == default_runs().size());
-    CHECK(sc.runs.back().label() == "auto:ewa");
+    REQUIRE(sc.runs.size() == 9);
+    CHECK(sc.runs[6].label() == "auto:ewa");
+    CHECK(sc.runs[7].label() == "trilinear storage=half");
+    CHECK(sc.runs[8].label() == "trilinear storage=uint8srgb");
 }
 
 TEST_CASE("scene_file: every key is read, comments are allowed, runs keep their settings") {
@@ -320,4 +323,20 @@ TEST_CASE("scene_file: the procedural textures are what they say") {
     CHECK(wn.texel(3, 7)[3] == 1.0f);
     CHECK(white_noise_texture(128, 5).texels == wn.texels);
     CHECK(white_noise_texture(128, 6).texels != wn.texels);
+}
+
+TEST_CASE("scene_file: a run's storage format is read, and a bad one is named") {
+    const SceneDesc sc = parse_scene(
+        R"({"geometry": {"type": "infinite_plane"}, "texture": {"type": "checker"},
+            "runs": [{"filter": "trilinear", "storage": "half"},
+                     {"filter": "ewa", "storage": "uint8srgb"}, "aniso"]})",
+        "s.json");
+    REQUIRE(sc.runs.size() == 3);
+    CHECK(sc.runs[0].storage == "half");
+    CHECK(sc.runs[1].label() == "ewa storage=uint8srgb");
+    CHECK(sc.runs[2].storage.empty());
+    const std::string e = error_of(
+        R"({"geometry": {"type": "infinite_plane"}, "texture": {"type": "checker"},
+            "runs": [{"filter": "bilinear", "storage": "int8"}]})");
+    CHECK_MESSAGE(e.find("runs[0].storage: 'int8' is not one of") != std::string::npos, e);
 }

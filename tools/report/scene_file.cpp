@@ -492,6 +492,12 @@ RunSpec read_run(const Ctx& ctx, const json& j, const std::string& path) {
                           ")");
     r.threads = o.integer("threads", 1, 0, 256);
     r.stochastic = o.integer("stochastic", 0, 1, 4096);
+    r.storage =
+        o.choice("storage", "", "float, half, uint16, uint8, uint8srgb", [](const std::string& v) {
+            // The texel formats' names (parse_texel_format throws for others).
+            if (!v.empty() && v != "uint8srgb") parse_texel_format(v);
+            return v;
+        });
     if (r.stochastic > 0 && (r.opt.filter == Filter::Bicubic || r.opt.auto_filter))
         o.fail("stochastic", std::string("no stochastic variant of ") +
                                  (r.opt.auto_filter ? "auto routing" : "bicubic") +
@@ -568,6 +574,7 @@ std::string RunSpec::label() const {
     if (!opt.mipmap) o << " nomip";
     if (isa != Isa::Auto) o << " isa=" << isa_name(isa);
     if (threads != 1) o << " t=" << threads;
+    if (!storage.empty()) o << " storage=" << storage;
     if (stochastic > 0) o << ", " << stochastic << " spp";
     return l + o.str();
 }
@@ -577,6 +584,7 @@ std::string RunSpec::settings() const {
     o << "norm=" << norm_name(opt.norm) << " aniso=" << opt.anisotropic << " bias=" << opt.lod_bias
       << " mipmap=" << (opt.mipmap ? 1 : 0) << " isa=" << isa_name(isa) << " threads=" << threads;
     if (stochastic > 0) o << " stochastic=" << stochastic;
+    if (!storage.empty()) o << " storage=" << storage;
     return o.str();
 }
 
@@ -591,6 +599,13 @@ std::vector<RunSpec> default_runs() {
     a.opt.filter = Filter::EWA;
     a.opt.auto_filter = true;
     runs.push_back(a);
+    // Trilinear on the texture held as half and as 8-bit sRGB codes.
+    for (const char* storage : {"half", "uint8srgb"}) {
+        RunSpec s;
+        s.opt.filter = Filter::Trilinear;
+        s.storage = storage;
+        runs.push_back(s);
+    }
     return runs;
 }
 

@@ -122,6 +122,10 @@ struct RunSpec {
     int threads = 1;
     /// Stochastic filtering with this many draws per pixel (K spp); 0 = the exact filter.
     int stochastic = 0;
+    /// The texture held in another texel format for this row, its levels rounded from the
+    /// scene's: "half", "uint16", "uint8" (linear), "uint8srgb" (sRGB codes, decoded in the
+    /// kernels) or "float"; empty: the texture as loaded.
+    std::string storage;
     /// "ewa", "auto:ewa", ..., with the settings that differ from the defaults, e.g.
     /// "aniso a=4" or "trilinear norm=svd t=2".
     std::string label() const;
@@ -160,7 +164,8 @@ SceneDesc load_scene(const std::string& path);
 /// The built-in ground plane of the lecture notes (tools/scenes/ground_plane.json is the
 /// same scene).
 SceneDesc builtin_scene();
-/// The default rows: every filter with default settings, then auto:ewa.
+/// The default rows: every filter with default settings, then auto:ewa, then trilinear on
+/// the texture held as half and as 8-bit sRGB codes.
 std::vector<RunSpec> default_runs();
 
 const char* geometry_name(GeometryType g) noexcept;

@@ -301,10 +301,30 @@ RowResult run_row(const PreparedScene& sc, const Image& truth, const std::string
     return row;
 }
 
+// The scene's texture held in a row's storage format, every level rounded from it.
+MipPyramid stored_texture(const MipPyramid& tex, const std::string& storage) {
+    std::vector<Image> levels;
+    for (int l = 0; l < tex.nlevels(); ++l) levels.emplace_back(tex.level(l));
+    if (storage == "uint8srgb") {
+        unsigned srgb = 0;  // colour channels; alpha (2 or 4 channels: the last) stays linear
+        const int colour =
+            tex.nchannels() == 2 || tex.nchannels() == 4 ? tex.nchannels() - 1 : tex.nchannels();
+        for (int c = 0; c < colour; ++c) srgb |= 1u << c;
+        return MipPyramid::from_levels(levels, TexelFormat::UInt8, srgb);
+    }
+    return MipPyramid::from_levels(levels, parse_texel_format(storage));
+}
+
 RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpec& run, int repeat,
                        bool progress, SceneRecord& rec) {
     const TextureOpt opt = sc.texture_opt(run);
-    const MipPyramid& tex = sc.texture();
+    MipPyramid stored;
+    if (!run.storage.empty()) {
+        const auto t0 = Clock::now();
+        stored = stored_texture(sc.texture(), run.storage);
+        rec.add("storage", since(t0), "the texture held as " + run.storage + " for its row");
+    }
+    const MipPyramid& tex = run.storage.empty() ? sc.texture() : stored;
     SampleConfig config;
     config.threads = run.threads;
     config.isa = run.isa;
