@@ -47,11 +47,12 @@ Requests random_requests(size_t n, uint64_t seed) {
 }
 
 std::vector<float> run(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-                       Isa isa) {
+                       Isa isa, bool hw_gather = false) {
     std::vector<float> out(size_t(tex.nchannels()) * req.n);
     SampleConfig cfg;
     cfg.threads = 1;
     cfg.isa = isa;
+    cfg.hw_gather = hw_gather;
     sample(tex, opt, req, tex.nchannels(), out.data(), cfg);
     return out;
 }
@@ -165,7 +166,10 @@ TEST_CASE(
                     opt.filter = f;
                     opt.swrap = Wrap::Periodic;
                     opt.twrap = Wrap::Mirror;
-                    CHECK(run(tex, opt, req.view(), isa) == run(flt, opt, req.view(), isa));
+                    const std::vector<float> expect = run(flt, opt, req.view(), isa);
+                    CHECK(run(tex, opt, req.view(), isa) == expect);
+                    // Hardware gathers (float texels only) leave the other formats on loads.
+                    CHECK(run(tex, opt, req.view(), isa, true) == expect);
                     if (f != Filter::Bicubic)
                         CHECK(run_stochastic(tex, opt, req.view(), isa) ==
                               run_stochastic(flt, opt, req.view(), isa));
