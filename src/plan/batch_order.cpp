@@ -36,8 +36,8 @@ bool batch_sort_pays(const MipPyramid& tex, const TextureOpt& opt, const SampleR
     if (opt.filter != Filter::Aniso && opt.filter != Filter::EWA) return false;
     // Coherent batches (screen order) step a texel or so between requests; random ones
     // jump across the texture. Median step over the first kProbe requests, in texels.
-    constexpr size_t kProbe = 257;
-    double steps[kProbe - 1];
+    constexpr size_t kProbe = 257, kSteps = kProbe - 1;
+    double steps[kSteps];
     const double w = tex.width(), h = tex.height();
     for (size_t i = 1; i < kProbe; ++i) {
         const double ds = std::abs(double(req.s[i]) - double(req.s[i - 1])) * w;
@@ -45,8 +45,8 @@ bool batch_sort_pays(const MipPyramid& tex, const TextureOpt& opt, const SampleR
         const double d = ds + dt;
         steps[i - 1] = std::isfinite(d) ? d : 0.0;
     }
-    std::nth_element(steps, steps + kProbe / 2, steps + kProbe - 1);
-    return steps[kProbe / 2] > 64.0;
+    std::nth_element(steps, steps + kSteps / 2, steps + kSteps);
+    return steps[kSteps / 2] > 64.0;
 }
 
 void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
