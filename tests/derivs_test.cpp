@@ -27,18 +27,7 @@ constexpr Filter kFilters[] = {Filter::Point,     Filter::Bilinear, Filter::Bicu
                                Filter::Trilinear, Filter::Aniso,    Filter::EWA};
 constexpr Wrap kWraps[] = {Wrap::Black, Wrap::Clamp, Wrap::Periodic, Wrap::Mirror};
 
-struct Requests {
-    std::vector<float> s, t, d[4];
-    void add(float si, float ti, const test::Footprint4& f) {
-        s.push_back(si), t.push_back(ti);
-        d[0].push_back(f.dsdx), d[1].push_back(f.dtdx), d[2].push_back(f.dsdy),
-            d[3].push_back(f.dtdy);
-    }
-    size_t size() const { return s.size(); }
-    SampleRequests view() const {
-        return {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
-    }
-};
+using test::Requests;
 
 struct Out {
     std::vector<float> r, ds, dt;
@@ -170,8 +159,8 @@ TEST_CASE("derivs: every ISA matches the reference on white noise, the result un
                     const size_t n = req.size();
                     for (size_t i = 0; i < n; ++i) {
                         float r[4], ds[4], dt[4];
-                        sample_reference(*t, opt, req.s[i], req.t[i], req.d[0][i], req.d[1][i],
-                                         req.d[2][i], req.d[3][i], r, ds, dt);
+                        sample_reference(*t, opt, req.s[i], req.t[i], req.d(0)[i], req.d(1)[i],
+                                         req.d(2)[i], req.d(3)[i], r, ds, dt);
                         for (int c = 0; c < t->nchannels(); ++c) {
                             const double es = std::abs(double(o.ds[c * n + i]) - ds[c]) /
                                               (1 + std::abs(ds[c]) + t->width());
@@ -222,8 +211,8 @@ TEST_CASE("derivs: sorting by the planner, gathers and the tail change nothing" 
             // Each request alone gives what it gets in the batch.
             for (size_t i = 0; i < req.size(); i += 397) {
                 SampleRequests one{
-                    &req.s[i],    &req.t[i], &req.d[0][i], &req.d[1][i], &req.d[2][i],
-                    &req.d[3][i], 1};
+                    &req.s[i],    &req.t[i], &req.d(0)[i], &req.d(1)[i], &req.d(2)[i],
+                    &req.d(3)[i], 1};
                 const Out o1 = run(tex, opt, one, 4, isa);
                 for (int c = 0; c < 4; ++c) {
                     CHECK(o1.ds[c] == a.ds[c * req.size() + i]);

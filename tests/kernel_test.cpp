@@ -22,28 +22,21 @@ using namespace batchtex;
 
 namespace {
 
-struct Requests {
-    std::vector<float> s, t, d[4];
-    SampleRequests view() const {
-        return {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
-    }
-};
+using test::Requests;
 
 // Every footprint class: magnified, isotropic, anisotropic up to 1e3:1, at any angle; a few
 // exact zeros; coordinates inside and well outside [0, 1].
 Requests random_requests(size_t n, uint64_t seed) {
     test::Rng rng(seed);
     Requests r;
-    r.s.resize(n);
-    r.t.resize(n);
-    for (auto& v : r.d) v.resize(n);
+    r.resize(n);
     for (size_t i = 0; i < n; ++i) {
         r.s[i] = float(rng.uniform(-2, 3));
         r.t[i] = float(rng.uniform(-2, 3));
         const test::Footprint4 f = test::random_footprint(rng, 1e-5, 3.0, 1e3);
         float d[4] = {f.dsdx, f.dtdx, f.dsdy, f.dtdy};
         if (rng.uniform() < 0.02) d[0] = d[1] = d[2] = d[3] = 0;
-        for (int k = 0; k < 4; ++k) r.d[k][i] = d[k];
+        for (int k = 0; k < 4; ++k) r.d(k)[i] = d[k];
     }
     return r;
 }
@@ -106,8 +99,8 @@ TEST_CASE("kernels: every ISA matches the scalar reference, every filter and wra
                                            run(*t, opt, req.view(), Isa::Scalar, nc));
                     const size_t i = d.at % req.s.size();
                     INFO("request " << i << ": s " << req.s[i] << " t " << req.t[i] << " d "
-                                    << req.d[0][i] << " " << req.d[1][i] << " " << req.d[2][i]
-                                    << " " << req.d[3][i]);
+                                    << req.d(0)[i] << " " << req.d(1)[i] << " " << req.d(2)[i]
+                                    << " " << req.d(3)[i]);
                     CHECK(d.worst <= test::kernel_tolerance(f));
                 }
             }
@@ -148,8 +141,7 @@ TEST_CASE("kernels: hard inputs give the reference's documented result on every 
     const MipPyramid row(test::random_image(17, 1, 3, 8));
     Requests r;
     auto add = [&](float s, float t, float a, float b, float c, float d) {
-        r.s.push_back(s), r.t.push_back(t);
-        r.d[0].push_back(a), r.d[1].push_back(b), r.d[2].push_back(c), r.d[3].push_back(d);
+        r.add(s, t, a, b, c, d);
     };
     for (float bad : {kNaN, kInf, -kInf}) {
         add(bad, 0.5f, 0.01f, 0, 0, 0.01f);
@@ -395,7 +387,7 @@ TEST_CASE(
         size_t magnified = 0;
         for (size_t i = 0; i < n; ++i) {
             const FootprintEllipse fe = footprint_ellipse(
-                texel_jacobian(req.d[0][i], req.d[1][i], req.d[2][i], req.d[3][i], 64, 64));
+                texel_jacobian(req.d(0)[i], req.d(1)[i], req.d(2)[i], req.d(3)[i], 64, 64));
             // Away from the boundary (major = 0.5 texel for ewa), where the planner's closed
             // form and the ellipse could disagree.
             if (std::abs(fe.major - 0.5f) < 1e-3f) continue;

@@ -27,29 +27,6 @@ inline bool full_size() {
     return v && std::string(v) == "1";
 }
 
-/// Requests as owned SoA arrays, built one at a time.
-struct Requests {
-    std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
-    void add(float s_, float t_, float a, float b, float c, float d) {
-        s.push_back(s_), t.push_back(t_), dsdx.push_back(a), dtdx.push_back(b), dsdy.push_back(c),
-            dtdy.push_back(d);
-    }
-    /// An isotropic footprint of d along both axes.
-    void add(float s_, float t_, float d) { add(s_, t_, d, 0, 0, d); }
-    size_t size() const { return s.size(); }
-    SampleRequests view() const {
-        return {s.data(), t.data(), dsdx.data(), dtdx.data(), dsdy.data(), dtdy.data(), s.size()};
-    }
-};
-
-/// One thread on one ISA: what the ISA-comparing tests run.
-inline SampleConfig config_for(Isa isa) {
-    SampleConfig c;
-    c.threads = 1;
-    c.isa = isa;
-    return c;
-}
-
 /// Deterministic generator for fixed-seed test inputs.
 struct Rng : SplitMix64 {
     explicit Rng(uint64_t seed) : SplitMix64{seed} {}
@@ -63,6 +40,41 @@ struct Rng : SplitMix64 {
 struct Footprint4 {
     float dsdx, dtdx, dsdy, dtdy;
 };
+
+/// Requests as owned SoA arrays, built one at a time.
+struct Requests {
+    std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
+    void add(float s_, float t_, float a, float b, float c, float d) {
+        s.push_back(s_), t.push_back(t_), dsdx.push_back(a), dtdx.push_back(b), dsdy.push_back(c),
+            dtdy.push_back(d);
+    }
+    /// An isotropic footprint of d along both axes.
+    void add(float s_, float t_, float d) { add(s_, t_, d, 0, 0, d); }
+    void add(float s_, float t_, const Footprint4& f) {
+        add(s_, t_, f.dsdx, f.dtdx, f.dsdy, f.dtdy);
+    }
+    size_t size() const { return s.size(); }
+    void resize(size_t n) {
+        for (auto* v : {&s, &t, &dsdx, &dtdx, &dsdy, &dtdy}) v->resize(n);
+    }
+    /// Derivative k: dsdx, dtdx, dsdy, dtdy.
+    std::vector<float>& d(int k) {
+        std::vector<float>* v[4] = {&dsdx, &dtdx, &dsdy, &dtdy};
+        return *v[k];
+    }
+    const std::vector<float>& d(int k) const { return const_cast<Requests*>(this)->d(k); }
+    SampleRequests view() const {
+        return {s.data(), t.data(), dsdx.data(), dtdx.data(), dsdy.data(), dtdy.data(), s.size()};
+    }
+};
+
+/// One thread on one ISA: what the ISA-comparing tests run.
+inline SampleConfig config_for(Isa isa) {
+    SampleConfig c;
+    c.threads = 1;
+    c.isa = isa;
+    return c;
+}
 
 /// A random footprint: log-uniform major axis in [smin, smax] (s, t units), anisotropy
 /// log-uniform in [1, max_aniso], random orientation, x and y randomly swapped (so the

@@ -21,27 +21,20 @@ using test::error_of;
 
 namespace {
 
-struct Requests {
-    std::vector<float> s, t, d[4];
-    SampleRequests view() const {
-        return {s.data(), t.data(), d[0].data(), d[1].data(), d[2].data(), d[3].data(), s.size()};
-    }
-};
+using test::Requests;
 
 // Magnified to strongly minified, anisotropic up to 64:1 at any angle (rotated footprints),
 // coordinates inside and outside [0, 1].
 Requests random_requests(size_t n, uint64_t seed) {
     test::Rng rng(seed);
     Requests r;
-    r.s.resize(n);
-    r.t.resize(n);
-    for (auto& v : r.d) v.resize(n);
+    r.resize(n);
     for (size_t i = 0; i < n; ++i) {
         r.s[i] = float(rng.uniform(-1.5, 2.5));
         r.t[i] = float(rng.uniform(-1.5, 2.5));
         const test::Footprint4 f = test::random_footprint(rng, 1e-3, 0.5, 64);
         const float d[4] = {f.dsdx, f.dtdx, f.dsdy, f.dtdy};
-        for (int k = 0; k < 4; ++k) r.d[k][i] = d[k];
+        for (int k = 0; k < 4; ++k) r.d(k)[i] = d[k];
     }
     return r;
 }
