@@ -113,6 +113,8 @@ TEST_CASE("scene_file: errors name the file, the line, the key path and the valu
         // Syntax: nlohmann's byte offset as line:column.
         {"{\n  \"geometry\": {\"type\": \"sphere\",}\n}", {"x.json:2:", "syntax error"}},
         {"", {"x.json:", "syntax error"}},
+        // A number too large for a double: the parser's range error, as an Error.
+        {"{\"image\": {\"width\": 1E400}}", {"x.json:", "JSON error", "number overflow"}},
         // Unknown key (a typo), with the known ones listed.
         {"{\"geometry\": {\"type\": \"infinite_plane\"},\n \"texture\": {\"type\": \"checker\"},\n"
          " \"camera\": {\"fov\": 40}}",

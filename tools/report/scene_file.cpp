@@ -666,6 +666,13 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
         if (colon != std::string::npos) what = what.substr(colon + 2);
         throw Error(file + ":" + line_col(text, e.byte ? e.byte - 1 : 0) +
                     ": JSON syntax error: " + what);
+    } catch (const json::exception& e) {
+        // The parser's other errors, e.g. "[json.exception.out_of_range.406] number overflow
+        // parsing '1E400'": no position, the message names the text.
+        std::string what = e.what();
+        const size_t bracket = what.find("] ");
+        if (bracket != std::string::npos) what = what.substr(bracket + 2);
+        throw Error(file + ": JSON error: " + what);
     }
     Ctx ctx{file, index_lines(text)};
     Obj o(ctx, root, "");
