@@ -16,6 +16,7 @@
 
 #include "batchtex/batchtex.h"
 
+#include "ground_plane_data.h"
 #include "report/oiio_texture.h"
 #include "report/scene.h"
 
@@ -33,9 +34,10 @@ double mean_abs(const std::vector<float>& ds, size_t n) {
 }
 
 struct DerivsBenchData {
-    MipPyramid tex;
-    RequestArrays req;
-    std::string tx_path;
+    const GroundPlaneData& plane = ground_plane_data();
+    const MipPyramid& tex = plane.tex;
+    const RequestArrays& req = plane.req;
+    std::string tx_path;  ///< the same texture as a .tx, for OIIO
 };
 
 std::string g_dir = "/tmp/batchtex-bench";
@@ -43,14 +45,11 @@ std::string g_dir = "/tmp/batchtex-bench";
 const DerivsBenchData& data() {
     static const DerivsBenchData kData = [] {
         DerivsBenchData b;
-        const GroundPlane plane;
-        b.tex = MipPyramid(plane.texture());
-        b.req = compact_hits(plane.requests());
         ::mkdir(g_dir.c_str(), 0755);
         b.tx_path = g_dir + "/derivs-groundplane-checker.tx";
         struct stat sb;
         if (::stat(b.tx_path.c_str(), &sb) != 0)
-            write_tx(plane.texture(), b.tx_path, Wrap::Periodic, Wrap::Periodic);
+            write_tx(GroundPlane().texture(), b.tx_path, Wrap::Periodic, Wrap::Periodic);
         return b;
     }();
     return kData;

@@ -9,31 +9,19 @@
 
 #include "batchtex/batchtex.h"
 
-#include "report/scene.h"
+#include "ground_plane_data.h"
 
 using namespace batchtex;
 
 namespace {
 
-struct StochasticBenchData {
-    MipPyramid tex;
-    RequestArrays req;
-};
-
-const StochasticBenchData& data() {
-    static const StochasticBenchData kData = [] {
-        StochasticBenchData b;
-        const GroundPlane plane;  // 640 x 400, the 1024^2 checkerboard
-        b.tex = MipPyramid(plane.texture());
-        b.req = compact_hits(plane.requests());
-        return b;
-    }();
-    return kData;
+const bench::GroundPlaneData& data() {
+    return bench::ground_plane_data();
 }
 
 // draws 0: the exact filter.
 void bm_filter(benchmark::State& st, Filter f, int draws, Isa isa) {
-    const StochasticBenchData& d = data();
+    const bench::GroundPlaneData& d = data();
     TextureOpt opt;
     opt.filter = f;
     SampleConfig cfg;
