@@ -113,6 +113,32 @@ inline ImageView Image::view() const {
     return {width, height, nchannels, texels.data()};
 }
 
+/// The tiled texel layout (a tiled MipPyramid, the tile cache's storage): each level is cut
+/// into kTileSize x kTileSize tiles, tiles stored row by row, each tile's texels contiguous
+/// (its rows top to bottom, channel fastest) and edge tiles padded to the full size. A tile
+/// of any format and channel count is a multiple of 4 KiB, so tiles of a page-aligned
+/// level lie on whole pages (the cache maps and drops a tile's pages alone).
+constexpr int kTileShift = 6;
+constexpr int kTileSize = 1 << kTileShift;
+/// Tiles across an axis of n texels.
+constexpr int tiles_across(int n) noexcept {
+    return (n + kTileSize - 1) >> kTileShift;
+}
+/// Values in one tile.
+constexpr size_t tile_values(int nchannels) noexcept {
+    return size_t(kTileSize) * kTileSize * size_t(nchannels);
+}
+/// Values in a tiled level of w x h texels.
+constexpr size_t tiled_level_values(int w, int h, int nchannels) noexcept {
+    return size_t(tiles_across(w)) * size_t(tiles_across(h)) * tile_values(nchannels);
+}
+/// Index of texel (x, y)'s first value in a tiled level tiles_x tiles wide.
+constexpr size_t tiled_index(int tiles_x, int x, int y, int nchannels) noexcept {
+    const size_t tile = size_t(y >> kTileShift) * size_t(tiles_x) + size_t(x >> kTileShift);
+    const size_t within = (size_t(y & (kTileSize - 1)) << kTileShift) + size_t(x & (kTileSize - 1));
+    return (tile * size_t(kTileSize) * kTileSize + within) * size_t(nchannels);
+}
+
 /// A mip pyramid. Level 0 is the finest. Each level keeps its real size: a level of
 /// w x h is followed by max(1, w/2) x max(1, h/2) (rounding down, as OpenEXR and maketx do),
 /// down to 1x1. Trilinear, aniso and ewa choose levels by these real sizes, per axis (a
