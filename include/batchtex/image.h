@@ -139,6 +139,58 @@ constexpr size_t tiled_index(int tiles_x, int x, int y, int nchannels) noexcept 
     return (tile * size_t(kTileSize) * kTileSize + within) * size_t(nchannels);
 }
 
+/// The levels of a tiled pyramid of width x height: the sizes by MipPyramid's rule (each
+/// axis halved, rounded down, at least 1, down to 1x1), and where each level starts in the
+/// tiled layout (levels back to back, each a whole number of tiles). Tiles are also named
+/// by one flat index per pyramid: level l's tiles come after every tile of levels < l, row
+/// by row (tile_index).
+class TiledLevels {
+  public:
+    static constexpr int kMaxLevels = 32;
+    TiledLevels() = default;
+    TiledLevels(int width, int height, int nchannels) : nchannels_(nchannels) {
+        int w = width, h = height;
+        size_t offset = 0, tiles = 0;
+        for (;;) {
+            level_[nlevels_] = {w, h, tiles_across(w), tiles_across(h), offset, tiles};
+            offset += tiled_level_values(w, h, nchannels);
+            tiles += size_t(tiles_across(w)) * size_t(tiles_across(h));
+            ++nlevels_;
+            if ((w == 1 && h == 1) || nlevels_ == kMaxLevels) break;
+            w = w > 1 ? w / 2 : 1;
+            h = h > 1 ? h / 2 : 1;
+        }
+        values_ = offset;
+        tiles_ = tiles;
+    }
+    int nlevels() const noexcept { return nlevels_; }
+    int nchannels() const noexcept { return nchannels_; }
+    int width(int l) const noexcept { return level_[l].width; }
+    int height(int l) const noexcept { return level_[l].height; }
+    int tiles_x(int l) const noexcept { return level_[l].tiles_x; }
+    int tiles_y(int l) const noexcept { return level_[l].tiles_y; }
+    /// Level l's first value, in values from the pyramid's first.
+    size_t offset(int l) const noexcept { return level_[l].offset; }
+    /// Values of every level (without any padding after the last).
+    size_t values() const noexcept { return values_; }
+    /// Tiles of every level.
+    size_t tiles() const noexcept { return tiles_; }
+    /// Flat index of tile (tx, ty) of level l, and its first value (tile_offset).
+    size_t tile_index(int l, int tx, int ty) const noexcept {
+        return level_[l].first_tile + size_t(ty) * size_t(level_[l].tiles_x) + size_t(tx);
+    }
+    size_t tile_offset(size_t tile) const noexcept { return tile * tile_values(nchannels_); }
+
+  private:
+    struct Level {
+        int width = 0, height = 0, tiles_x = 0, tiles_y = 0;
+        size_t offset = 0, first_tile = 0;
+    };
+    Level level_[kMaxLevels];
+    int nlevels_ = 0, nchannels_ = 0;
+    size_t values_ = 0, tiles_ = 0;
+};
+
 /// A mip pyramid. Level 0 is the finest. Each level keeps its real size: a level of
 /// w x h is followed by max(1, w/2) x max(1, h/2) (rounding down, as OpenEXR and maketx do),
 /// down to 1x1. Trilinear, aniso and ewa choose levels by these real sizes, per axis (a
