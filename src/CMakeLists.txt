@@ -56,7 +56,8 @@ add_subdirectory(kernels)
 add_subdirectory(image)
 add_subdirectory(env)
 add_subdirectory(lean)
-target_sources(batchtex_core PRIVATE sampler.cpp sample_set.cpp types.cpp)
+target_sources(batchtex_core PRIVATE sampler.cpp sample_set.cpp sample_cached.cpp tile_footprint.cpp
+                                     types.cpp)
 
 # Every .cpp under src/ belongs to one of the lists above: a file left out would be
 # silently missing from the library (or, in src/reference/, lose -ffp-contract=off).

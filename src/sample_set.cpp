@@ -9,6 +9,7 @@
 
 #include "batchtex/texture_set.h"
 
+#include "sample_cached.h"
 #include "sample_range.h"
 
 namespace batchtex {
@@ -21,9 +22,10 @@ constexpr int kTilesPerUdim = 1000;
 // A group: one texture or one tile of a UDIM texture, or requests that get fill.
 struct Group {
     enum Kind { Sample, BadHandle, MissingTile, FailedTile } kind;
-    const MipPyramid* tex;  // Sample only
+    const MipPyramid* tex;  // Sample only: the texture in memory, or
     TextureOpt opt;         // with the texture's wrap modes and fill
     bool udim;              // s, t are taken within the tile
+    detail::CachedTexture* cached = nullptr;  // ... the texture read through the cache
     size_t count = 0, start = 0;
 };
 
@@ -62,9 +64,24 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         return o;
     };
 
+    const size_t cap = set.cache() ? set.cache()->max_bytes() : 0;
+    auto run_cached = [&](detail::CachedTexture& tex, const TextureOpt& o,
+                          const SampleRequests& r, float* out, float* out_ds, float* out_dt) {
+        detail::CachedSampleReport c =
+            detail::sample_cached(tex, o, r, nchannels, out, out_ds, out_dt, config, cap);
+        report.failed_tile += c.failed;
+        for (std::string& e : c.errors)
+            if (std::find(report.errors.begin(), report.errors.end(), e) == report.errors.end())
+                report.errors.push_back(std::move(e));
+    };
+
     // One plain texture for the whole batch: no grouping at all.
     if (!handles && handle < ntex && !set.is_udim(handle)) {
-        sample(set.texture(handle), texture_opt(handle), req, nchannels, result, ds, dt, config);
+        if (detail::CachedTexture* c = set.cached(handle))
+            run_cached(*c, texture_opt(handle), req, result, ds, dt);
+        else
+            sample(set.texture(handle), texture_opt(handle), req, nchannels, result, ds, dt,
+                   config);
         report.groups = 1;
         return report;
     }
@@ -78,8 +95,11 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
     for (TextureHandle h = 0; h < ntex; ++h)
         if (set.is_udim(h)) plain[h] = kUdim;
     std::vector<std::vector<uint32_t>> tiles(ntex);
-    auto add_group = [&](Group::Kind kind, const MipPyramid* tex, TextureHandle h, bool udim) {
-        groups.push_back({kind, tex, texture_opt(h), udim});
+    bool any_cached = false;
+    auto add_group = [&](Group::Kind kind, const MipPyramid* tex, TextureHandle h, bool udim,
+                         detail::CachedTexture* cached = nullptr) {
+        groups.push_back({kind, tex, texture_opt(h), udim, cached});
+        any_cached = any_cached || cached;
         return uint32_t(groups.size() - 1);
     };
     auto missing_group = [&](TextureHandle h) {
@@ -93,6 +113,11 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         std::vector<uint32_t>& m = tiles[h];
         if (m.empty()) m.assign(kTilesPerUdim, 0);
         uint32_t& slot = m[size_t(tile - 1001)];
+        if (!slot && set.cache()) {
+            // Read through the cache: a file that fails is reported when its tiles are.
+            detail::CachedTexture* c = set.cached(h, tile);
+            slot = c ? add_group(Group::Sample, nullptr, h, true, c) : missing_group(h);
+        }
         if (!slot) {
             std::string error;
             const MipPyramid* t = set.tile(h, tile, &error);
@@ -135,7 +160,11 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         if (h >= ntex) {
             add_run(e, 0);
         } else if (plain[h] != kUdim) {
-            if (!plain[h]) plain[h] = add_group(Group::Sample, &set.texture(h), h, false);
+            if (!plain[h]) {
+                detail::CachedTexture* c = set.cached(h);
+                plain[h] = c ? add_group(Group::Sample, nullptr, h, false, c)
+                             : add_group(Group::Sample, &set.texture(h), h, false);
+            }
             add_run(e, plain[h]);
         } else {
             any_udim = true;
@@ -164,7 +193,7 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
     // place, with no copy. Gathering and scattering cost about a bilinear lookup per
     // request; a call per run costs about that per kMinRun requests.
     constexpr size_t kMinRun = 64;
-    const bool in_place = !any_udim && runs.size() * kMinRun <= req.n;
+    const bool in_place = !any_udim && !any_cached && runs.size() * kMinRun <= req.n;
     if (in_place) {
         // One sampler per texture, made once: its checks and tables are not per run.
         std::vector<std::unique_ptr<detail::RangeSampler>> samplers(groups.size());
@@ -224,8 +253,12 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         if (ds) sc.out_ds.resize(out.size()), sc.out_dt.resize(out.size());
         const SampleRequests sub{in[0].data(), in[1].data(), in[2].data(), in[3].data(),
                                  in[4].data(), in[5].data(), g.count};
-        sample(*g.tex, g.opt, sub, nchannels, out.data(), ds ? sc.out_ds.data() : nullptr,
-               ds ? sc.out_dt.data() : nullptr, config);
+        if (g.cached)
+            run_cached(*g.cached, g.opt, sub, out.data(), ds ? sc.out_ds.data() : nullptr,
+                       ds ? sc.out_dt.data() : nullptr);
+        else
+            sample(*g.tex, g.opt, sub, nchannels, out.data(), ds ? sc.out_ds.data() : nullptr,
+                   ds ? sc.out_dt.data() : nullptr, config);
         auto scatter = [&](float* to, const std::vector<float>& from_all) {
             for (int c = 0; c < nchannels; ++c) {
                 float* dst = to + size_t(c) * req.n;

@@ -1,5 +1,5 @@
 // batchtex sample TEXTURE [TEXTURE ...] REQUESTS.exr -o RESULT.exr [--stochastic K --seed S]
-//   [--derivs]
+//   [--derivs] [--cache-mb N]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +13,7 @@
 namespace batchtex::cli {
 
 int cmd_sample(const std::vector<std::string>& argv) {
-    Args args(argv, with_texture_options({"o", "threads", "repeat", "stochastic", "seed"}),
+    Args args(argv, with_texture_options({"o", "threads", "repeat", "stochastic", "seed", "cache-mb"}),
               with_texture_flags({"help", "h", "v", "raw", "derivs"}));
     if (args.has("help") || args.has("h") || args.positional().size() < 2 || !args.has("o")) {
         std::printf(
@@ -37,6 +37,10 @@ int cmd_sample(const std::vector<std::string>& argv) {
             "  --derivs         also the result's derivatives in s and t: channels R.ds, R.dt,\n"
             "                   G.ds, ... (each texture channel's name with .ds and .dt) after\n"
             "                   the result's (not with --stochastic)\n"
+            "  --cache-mb N     read the textures through a tile cache of N MiB: files are\n"
+            "                   opened when first needed and their 64x64 tiles read on demand\n"
+            "                   (.tx and tiled mipmapped EXR; other files are loaded whole);\n"
+            "                   prints the tiles and bytes read and the cache's peak\n"
             "  -v               verbose\n"
             "Requests with a texture index out of range or not an integer, on a UDIM tile with\n"
             "no file, or on a tile that fails to read get the fill value and are counted.\n",
@@ -76,9 +80,17 @@ int cmd_sample(const std::vector<std::string>& argv) {
         throw Error("--derivs: not with --stochastic (stochastic filtering gives no derivatives)");
     const bool wrap_given = args.has("wrap") || args.has("swrap") || args.has("twrap");
 
+    std::shared_ptr<TileCache> cache;
+    if (args.has("cache-mb")) {
+        if (stochastic) throw Error("--cache-mb: not with --stochastic");
+        const int mb = args.get_int("cache-mb", 0);
+        if (mb < 1) throw Error("--cache-mb: N must be at least 1 (MiB)");
+        cache = std::make_shared<TileCache>(size_t(mb) << 20);
+    }
+
     LoadOptions lo;
     lo.linearize_srgb = !args.has("raw");
-    TextureSet set;
+    TextureSet set = cache ? TextureSet(cache) : TextureSet();
     for (const std::string& f : tex_files) {
         if (verbose) std::printf("Reading %s\n", f.c_str());
         TextureParams p{opt.swrap, opt.twrap, opt.fill};
@@ -99,8 +111,13 @@ int cmd_sample(const std::vector<std::string>& argv) {
         }
     }
     // A UDIM tile's channels are known once it is read: sample 4, keep what the set has.
+    // Cached textures: their headers now (a file that cannot be opened is an error here,
+    // as it is when loaded whole).
     bool any_udim = false;
-    for (TextureHandle h = 0; h < set.size(); ++h) any_udim |= set.is_udim(h);
+    for (TextureHandle h = 0; h < set.size(); ++h) {
+        any_udim |= set.is_udim(h);
+        if (cache && !set.is_udim(h)) set.open(h);
+    }
     const int nc_call = any_udim ? 4 : set.nchannels();
     std::vector<float> result(size_t(nc_call) * req.size());
     std::vector<float> dresultds(derivs ? result.size() : 0), dresultdt(dresultds.size());
@@ -143,7 +160,7 @@ int cmd_sample(const std::vector<std::string>& argv) {
     write_image(args.get("o", ""), out, names);
     for (const std::string& e : report.errors) std::fprintf(stderr, "batchtex: %s\n", e.c_str());
     const std::string path =
-        set.size() == 1 && !set.is_udim(0)
+        set.size() == 1 && !set.is_udim(0) && !cache
             ? code_path(set.texture(0), config)
             : std::string(isa_name(config.isa == Isa::Auto ? active_isa() : config.isa));
     std::printf("requests: %zu  textures: %zu  filter: %s  threads: %d  path: %s\n", req.size(),
@@ -157,6 +174,15 @@ int cmd_sample(const std::vector<std::string>& argv) {
             "%zu)\n",
             report.filled(), report.bad_handle, report.missing_tile, report.failed_tile);
     std::printf("ns/sample: %.2f\n", secs * 1e9 / double(std::max<size_t>(1, req.size())));
+    if (cache) {
+        const TileCacheStats cs = cache->stats();
+        std::printf("tiles read: %llu\n", static_cast<unsigned long long>(cs.tiles_read));
+        std::printf("bytes read: %llu\n", static_cast<unsigned long long>(cs.bytes_read));
+        std::printf("peak cache bytes: %zu\n", cs.peak_bytes);
+        if (cs.backing_textures)
+            std::printf("held whole (not tiled in the file): %zu textures, %zu bytes\n",
+                        cs.backing_textures, cs.backing_bytes);
+    }
     return 0;
 }
 

@@ -12,9 +12,14 @@
 #include "batchtex/export.h"
 #include "batchtex/image.h"
 #include "batchtex/sampler.h"
+#include "batchtex/tile_cache.h"
 #include "batchtex/types.h"
 
 namespace batchtex {
+
+namespace detail {
+class CachedTexture;
+}
 
 /// A texture's index in its set (0, 1, ... in the order they were added).
 using TextureHandle = uint32_t;
@@ -42,9 +47,14 @@ struct BATCHTEX_API TextureParams {
 /// loaded when it is added, or a UDIM asset ("wood.<UDIM>.tx") whose tiles load the first
 /// time a request needs them. Thread-safe: several threads may sample one set at once
 /// (tile loading takes a lock; a loaded tile is never moved or freed while the set lives).
+/// A set made with a TileCache reads its files through it instead: a file is opened when a
+/// request first needs it (its header only), and its 64x64 tiles are read when a batch
+/// needs them, under the cache's byte cap (docs/tile-cache.md); results are bit for bit
+/// those of the file loaded whole.
 class BATCHTEX_API TextureSet {
   public:
     TextureSet();
+    explicit TextureSet(std::shared_ptr<TileCache> cache);
     ~TextureSet();
     TextureSet(TextureSet&&) noexcept;
     TextureSet& operator=(TextureSet&&) noexcept;
@@ -54,7 +64,8 @@ class BATCHTEX_API TextureSet {
     /// A pyramid under a name (names are unique: a second add of one name is an Error).
     TextureHandle add(const std::string& name, MipPyramid tex, const TextureParams& params = {});
     /// A file: loaded now (Error naming the file if it fails), or for a name containing
-    /// "<UDIM>", its tiles on demand. params defaults to TextureParams{} for a file and to
+    /// "<UDIM>", its tiles on demand. In a set with a cache, nothing is read now: the file
+    /// (each UDIM tile's) is opened when first needed, and its failures are reported then. params defaults to TextureParams{} for a file and to
     /// TextureParams::udim_default() for UDIM.
     TextureHandle add_file(const std::string& filename, const LoadOptions& load = {});
     TextureHandle add_file(const std::string& filename, const TextureParams& params,
@@ -66,16 +77,29 @@ class BATCHTEX_API TextureSet {
     const std::string& name(TextureHandle h) const;
     const TextureParams& params(TextureHandle h) const;
     bool is_udim(TextureHandle h) const;
-    /// The pyramid of a plain texture (Error for a UDIM asset or a bad handle).
+    /// The pyramid of a plain texture (Error for a UDIM asset, a texture read through the
+    /// cache or a bad handle).
     const MipPyramid& texture(TextureHandle h) const;
-    /// The largest channel count of the textures loaded so far (UDIM tiles included).
+    /// The set's tile cache (null for a set that loads files whole).
+    const std::shared_ptr<TileCache>& cache() const noexcept;
+    /// Whether h's texels are read through the cache (a file added to a set with a cache).
+    bool is_cached(TextureHandle h) const;
+    /// Opens h's file (a cached texture; its header only, once) so that nchannels() counts
+    /// it. Error naming the file if it cannot be read.
+    void open(TextureHandle h) const;
+    /// The largest channel count of the textures loaded or opened so far (UDIM tiles
+    /// included).
     int nchannels() const noexcept;
-    /// Texel bytes held, over every texture and loaded tile.
+    /// Texel bytes held, over every texture and loaded tile (a cached texture's resident
+    /// tiles are the cache's: TileCache::stats()).
     size_t bytes() const noexcept;
 
     /// Internal: the pyramid of UDIM tile `tile` of h, loaded if needed; null if the tile
     /// has no file or failed to load (the first failure's message goes to *error once).
     const MipPyramid* tile(TextureHandle h, int tile, std::string* error) const;
+    /// Internal: the cached texture of h (a plain one, or UDIM tile `tile` of h), or null
+    /// if h is not cached or the tile has no file.
+    detail::CachedTexture* cached(TextureHandle h, int tile = 0) const;
 
   private:
     struct Impl;
@@ -88,7 +112,8 @@ class BATCHTEX_API TextureSet {
 struct BATCHTEX_API SetSampleReport {
     size_t bad_handle = 0;    ///< handle out of range (or kNoTexture)
     size_t missing_tile = 0;  ///< UDIM: s, t outside the tiles, or no file for the tile
-    size_t failed_tile = 0;   ///< UDIM: the tile's file failed to load
+    size_t failed_tile = 0;   ///< UDIM: the tile's file failed to load; cached: a tile the
+                              ///< request reads, or its file, could not be read
     size_t groups = 0;        ///< textures (or UDIM tiles) the batch touched
     std::vector<std::string> errors;
     size_t filled() const noexcept { return bad_handle + missing_tile + failed_tile; }

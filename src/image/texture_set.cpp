@@ -7,6 +7,8 @@
 #include <map>
 #include <mutex>
 
+#include "image/cached_texture.h"
+
 namespace batchtex {
 
 namespace {
@@ -37,6 +39,7 @@ struct TextureSet::Impl {
     struct Tile {
         std::string filename;
         std::unique_ptr<MipPyramid> tex;
+        std::unique_ptr<detail::CachedTexture> cached;  // in a set with a cache
         bool tried = false;
         std::string error;
     };
@@ -45,11 +48,13 @@ struct TextureSet::Impl {
         TextureParams params;
         LoadOptions load;
         bool udim = false;
-        std::unique_ptr<MipPyramid> tex;  // a plain texture
+        std::unique_ptr<MipPyramid> tex;                // a plain texture
+        std::unique_ptr<detail::CachedTexture> cached;  // a plain texture in a cached set
         // UDIM: the tiles found when it was added (the map never changes after; a Tile's
         // state changes under tile_mutex).
         mutable std::map<int, Tile> tiles;
     };
+    std::shared_ptr<TileCache> cache;
     std::vector<std::unique_ptr<Entry>> entries;
     mutable std::mutex tile_mutex;  // guards loading and Tile state
     std::atomic<int> nchannels{0};
@@ -61,10 +66,13 @@ struct TextureSet::Impl {
                         std::to_string(entries.size()) + ")");
         return *entries[h];
     }
-    void count(const MipPyramid& t) {
+    void count_channels(int n) {
         int nc = nchannels.load();
-        while (t.nchannels() > nc && !nchannels.compare_exchange_weak(nc, t.nchannels())) {
+        while (n > nc && !nchannels.compare_exchange_weak(nc, n)) {
         }
+    }
+    void count(const MipPyramid& t) {
+        count_channels(t.nchannels());
         bytes += t.bytes();
     }
     TextureHandle push(std::unique_ptr<Entry> e) {
@@ -77,6 +85,10 @@ struct TextureSet::Impl {
 };
 
 TextureSet::TextureSet() : impl_(std::make_unique<Impl>()) {}
+TextureSet::TextureSet(std::shared_ptr<TileCache> cache) : impl_(std::make_unique<Impl>()) {
+    if (!cache) throw Error("TextureSet: the tile cache is null");
+    impl_->cache = std::move(cache);
+}
 TextureSet::~TextureSet() = default;
 TextureSet::TextureSet(TextureSet&&) noexcept = default;
 TextureSet& TextureSet::operator=(TextureSet&&) noexcept = default;
@@ -104,7 +116,10 @@ TextureHandle TextureSet::add_file(const std::string& filename, const TexturePar
     e->params = params;
     e->load = load;
     if (!is_udim_pattern(filename)) {
-        e->tex = std::make_unique<MipPyramid>(load_texture(filename, load));
+        if (impl_->cache)
+            e->cached = std::make_unique<detail::CachedTexture>(*impl_->cache, filename, load);
+        else
+            e->tex = std::make_unique<MipPyramid>(load_texture(filename, load));
         return impl_->push(std::move(e));
     }
     // The tiles that exist now; one that is gone when it is first needed is an error then.
@@ -112,7 +127,10 @@ TextureHandle TextureSet::add_file(const std::string& filename, const TexturePar
     std::error_code ec;
     for (int tile = kFirstTile; tile <= kLastTile; ++tile) {
         std::string f = udim_name(filename, tile);
-        if (std::filesystem::is_regular_file(f, ec)) e->tiles[tile].filename = std::move(f);
+        if (!std::filesystem::is_regular_file(f, ec)) continue;
+        Impl::Tile& t = e->tiles[tile];
+        if (impl_->cache) t.cached = std::make_unique<detail::CachedTexture>(*impl_->cache, f, load);
+        t.filename = std::move(f);
     }
     if (e->tiles.empty())
         throw Error("UDIM texture '" + filename + "': no tile file (" +
@@ -145,8 +163,36 @@ bool TextureSet::is_udim(TextureHandle h) const {
 
 const MipPyramid& TextureSet::texture(TextureHandle h) const {
     const Impl::Entry& e = impl_->entry(h);
-    if (!e.tex) throw Error("texture '" + e.name + "' is a UDIM asset: sample it per tile");
+    if (e.udim) throw Error("texture '" + e.name + "' is a UDIM asset: sample it per tile");
+    if (!e.tex) throw Error("texture '" + e.name + "' is read through the tile cache");
     return *e.tex;
+}
+
+const std::shared_ptr<TileCache>& TextureSet::cache() const noexcept {
+    return impl_->cache;
+}
+
+bool TextureSet::is_cached(TextureHandle h) const {
+    const Impl::Entry& e = impl_->entry(h);
+    return e.cached != nullptr || (e.udim && impl_->cache);
+}
+
+void TextureSet::open(TextureHandle h) const {
+    const Impl::Entry& e = impl_->entry(h);
+    auto open_one = [&](detail::CachedTexture& t) {
+        t.open();
+        impl_->count_channels(t.nchannels());
+    };
+    if (e.cached) open_one(*e.cached);
+    for (auto& [tile, t] : e.tiles)
+        if (t.cached) open_one(*t.cached);
+}
+
+detail::CachedTexture* TextureSet::cached(TextureHandle h, int tile) const {
+    const Impl::Entry& e = impl_->entry(h);
+    if (!e.udim) return e.cached.get();
+    auto it = e.tiles.find(tile);
+    return it == e.tiles.end() ? nullptr : it->second.cached.get();
 }
 
 int TextureSet::nchannels() const noexcept {

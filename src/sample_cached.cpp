@@ -1,0 +1,185 @@
+// The out-of-core path (sample_cached.h).
+#include "sample_cached.h"
+
+#include <algorithm>
+#include <cstring>
+#include <utility>
+
+#include <tbb/parallel_sort.h>
+
+#include "base/parallel.h"
+#include "image/cached_texture.h"
+#include "sample_range.h"
+#include "tile_footprint.h"
+
+namespace batchtex::detail {
+
+namespace {
+
+// Requests whose tiles one task computes (the footprint decisions cost ~100 ns a request).
+constexpr size_t kTileChunk = 16384;
+
+// Each request's tiles, flat: request i's are tiles[begin[i] .. begin[i + 1]).
+struct RequestTiles {
+    std::vector<uint64_t> key;
+    std::vector<size_t> begin;
+    std::vector<uint32_t> tiles;
+};
+
+void compute_tiles(const MipPyramid& view, const TiledLevels& levels, const TextureOpt& opt,
+                   const SampleRequests& req, int threads, RequestTiles& rt) {
+    const size_t n = req.n;
+    rt.key.resize(n);
+    rt.begin.resize(n + 1);
+    const size_t nchunks = (n + kTileChunk - 1) / kTileChunk;
+    std::vector<std::vector<uint32_t>> chunk_tiles(nchunks);
+    base::parallel_chunks(n, kTileChunk, threads, [&](size_t b, size_t e) {
+        std::vector<uint32_t>& out = chunk_tiles[b / kTileChunk];
+        for (size_t i = b; i < e; ++i) {
+            rt.begin[i] = out.size();  // within the chunk for now
+            rt.key[i] = request_tiles(view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
+                                      req.dtdx[i], req.dsdy[i], req.dtdy[i], out);
+        }
+    });
+    size_t total = 0;
+    for (const auto& c : chunk_tiles) total += c.size();
+    rt.tiles.resize(total);
+    size_t at = 0;
+    for (size_t c = 0; c < nchunks; ++c) {
+        const size_t b = c * kTileChunk, e = std::min(n, b + kTileChunk);
+        for (size_t i = b; i < e; ++i) rt.begin[i] += at;
+        if (!chunk_tiles[c].empty())
+            std::memcpy(rt.tiles.data() + at, chunk_tiles[c].data(),
+                        chunk_tiles[c].size() * sizeof(uint32_t));
+        at += chunk_tiles[c].size();
+    }
+    rt.begin[n] = total;
+}
+
+void fill_request(const TextureOpt& opt, int nchannels, size_t stride, size_t i, float* out,
+                  float* ds, float* dt) {
+    for (int c = 0; c < nchannels; ++c) {
+        out[size_t(c) * stride + i] = opt.fill;
+        if (ds) ds[size_t(c) * stride + i] = dt[size_t(c) * stride + i] = 0.0f;
+    }
+}
+
+void add_errors(std::vector<std::string>& to, const std::vector<std::string>& from) {
+    for (const std::string& e : from)
+        if (std::find(to.begin(), to.end(), e) == to.end()) to.push_back(e);
+}
+
+}  // namespace
+
+CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
+                                 const SampleRequests& req, int nchannels, float* result,
+                                 float* ds, float* dt, const SampleConfig& config,
+                                 size_t cap_bytes) {
+    CachedSampleReport report;
+    const size_t n = req.n;
+    if (n == 0) return report;
+    try {
+        tex.open();
+    } catch (const Error& e) {
+        report.failed = n;
+        report.errors.push_back(e.what());
+        for (size_t i = 0; i < n; ++i) fill_request(opt, nchannels, n, i, result, ds, dt);
+        return report;
+    }
+    const MipPyramid view =
+        MipPyramid::tiled_view(tex.width(), tex.height(), tex.nchannels(), tex.format(),
+                               tex.srgb_channels(), tex.storage(), nullptr);
+    const RangeSampler sampler(view, opt, nchannels, config);
+    // A texture held whole (a scanline file, no mip chain) has every tile resident.
+    if (tex.whole_backing()) {
+        sampler.run(req, 0, n, result, n, ds, dt);
+        return report;
+    }
+    const TiledLevels& levels = tex.levels();
+
+    RequestTiles rt;
+    compute_tiles(view, levels, opt, req, config.threads, rt);
+    // Sorted by tile key (ties by index: the order, and so each pass, is deterministic).
+    std::vector<std::pair<uint64_t, uint32_t>> order(n);
+    for (size_t i = 0; i < n; ++i) order[i] = {rt.key[i], uint32_t(i)};
+    if (config.threads == 1)
+        std::sort(order.begin(), order.end());
+    else
+        tbb::parallel_sort(order.begin(), order.end());
+
+    // The requests and their results in sorted order.
+    std::vector<float> in[6];
+    const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
+    for (int k = 0; k < 6; ++k) {
+        in[k].resize(n);
+        for (size_t j = 0; j < n; ++j) in[k][j] = src[k][order[j].second];
+    }
+    const SampleRequests sorted{in[0].data(), in[1].data(), in[2].data(), in[3].data(),
+                                in[4].data(), in[5].data(), n};
+    std::vector<float> out(size_t(nchannels) * n), out_ds, out_dt;
+    if (ds) out_ds.resize(out.size()), out_dt.resize(out.size());
+    std::vector<uint8_t> failed(n, 0);
+
+    // Passes: consecutive sorted requests whose tiles together fit the cap (a request
+    // larger than the cap is a pass of its own, which the cache serves over its cap).
+    const size_t tile_bytes = tex.tile_bytes();
+    const size_t budget = std::max(cap_bytes, tile_bytes);
+    std::vector<uint32_t> stamp(levels.tiles(), 0), pass_tiles;
+    uint32_t pass = 1;
+    size_t pass_begin = 0;
+    AcquireResult acquired;
+    auto flush = [&](size_t pass_end) {
+        if (pass_end == pass_begin) return;
+        acquired.clear();
+        tex.acquire(pass_tiles.data(), pass_tiles.size(), acquired);
+        if (!acquired.ok()) {
+            add_errors(report.errors, acquired.errors);
+            for (size_t j = pass_begin; j < pass_end; ++j) {
+                const size_t i = order[j].second;
+                for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k)
+                    if (std::binary_search(acquired.failed.begin(), acquired.failed.end(),
+                                           rt.tiles[k])) {
+                        failed[j] = 1;
+                        break;
+                    }
+            }
+        }
+        sampler.run(sorted, pass_begin, pass_end, out.data(), n, ds ? out_ds.data() : nullptr,
+                    ds ? out_dt.data() : nullptr);
+        tex.release(pass_tiles.data(), pass_tiles.size());
+        pass_tiles.clear();
+        pass_begin = pass_end;
+        ++pass;
+    };
+    for (size_t j = 0; j < n; ++j) {
+        const size_t i = order[j].second;
+        size_t fresh = 0;
+        for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k)
+            fresh += stamp[rt.tiles[k]] != pass;
+        if (j > pass_begin && (pass_tiles.size() + fresh) * tile_bytes > budget) flush(j);
+        for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k) {
+            const uint32_t t = rt.tiles[k];
+            if (stamp[t] != pass) stamp[t] = pass, pass_tiles.push_back(t);
+        }
+    }
+    flush(n);
+
+    for (size_t j = 0; j < n; ++j)
+        if (failed[j]) {
+            ++report.failed;
+            fill_request(opt, nchannels, n, j, out.data(), ds ? out_ds.data() : nullptr,
+                         ds ? out_dt.data() : nullptr);
+        }
+    auto scatter = [&](float* to, const std::vector<float>& from) {
+        for (int c = 0; c < nchannels; ++c) {
+            float* dst = to + size_t(c) * n;
+            const float* f = from.data() + size_t(c) * n;
+            for (size_t j = 0; j < n; ++j) dst[order[j].second] = f[j];
+        }
+    };
+    scatter(result, out);
+    if (ds) scatter(ds, out_ds), scatter(dt, out_dt);
+    return report;
+}
+
+}  // namespace batchtex::detail

@@ -1,0 +1,33 @@
+// Which tiles of a tiled pyramid a request reads: what the tile cache must make resident
+// before the kernels run it. Computed from the reference's own footprint decisions (level,
+// blend, probe line, ellipse), so it covers every texel a filter weighs; texels the kernels
+// fetch with weight zero (lanes past their probe count, the next level of a lane that does
+// not blend) may lie outside and are never needed: a zero weight adds nothing whatever the
+// texel holds.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "batchtex/image.h"
+#include "batchtex/types.h"
+
+namespace batchtex::detail {
+
+/// Appends to `tiles` the flat tile indices (TiledLevels::tile_index, each once) that
+/// request (s, t, dsdx ...) may read under `opt` (filter, wrap modes, bias, mipmap; auto
+/// routing included) on a pyramid of `levels`, and returns its sort key: the Morton order
+/// of its (reduced) centre, then its lower level. A request
+/// with a non-finite s or t reads nothing (it gets fill) and appends no tile.
+/// `geometry` is any pyramid of the same shape (the reference decides from its sizes).
+uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels,
+                       const TextureOpt& opt, float s, float t, float dsdx, float dtdx,
+                       float dsdy, float dtdy, std::vector<uint32_t>& tiles);
+
+/// The tiles (appended to `tiles`, sorted, each once) that cover texel columns [x0, x1]
+/// and rows [y0, y1] of level l, the indices wrapped by swrap and twrap (black: only the
+/// part inside the level).
+void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int64_t y0,
+                   int64_t y1, Wrap swrap, Wrap twrap, std::vector<uint32_t>& tiles);
+
+}  // namespace batchtex::detail
