@@ -106,6 +106,25 @@ const char* oiio_mode_name(OiioMode mode) noexcept {
     return "?";
 }
 
+namespace {
+// OIIO 2.4.7's TextureSystem::destroy deletes the implementation through the
+// interface's sized delete (184 bytes allocated, 1 freed), which AddressSanitizer
+// aborts on. Under ASan a system is closed and parked, still reachable, instead.
+void release_texture_system(OIIO::TextureSystem* t) {
+#if BATCHTEX_UNDER_ASAN
+    t->invalidate_all(true);
+    t->imagecache()->close_all();
+    // Never destroyed, so LeakSanitizer's check at exit still finds them reachable.
+    static std::mutex m;
+    static auto* parked = new std::vector<OIIO::TextureSystem*>;
+    std::lock_guard<std::mutex> lock(m);
+    parked->push_back(t);
+#else
+    OIIO::TextureSystem::destroy(t);
+#endif
+}
+}  // namespace
+
 struct OiioTexture::Impl {
     OIIO::TextureSystem* ts = nullptr;
     OIIO::TextureSystem::Perthread* perthread = nullptr;
@@ -115,23 +134,7 @@ struct OiioTexture::Impl {
 
     ~Impl() {
         if (perthread) ts->destroy_thread_info(perthread);
-        if (ts) release(ts);
-    }
-    // OIIO 2.4.7's TextureSystem::destroy deletes the implementation through the
-    // interface's sized delete (184 bytes allocated, 1 freed), which AddressSanitizer
-    // aborts on. Under ASan a system is closed and parked, still reachable, instead.
-    static void release(OIIO::TextureSystem* t) {
-#if BATCHTEX_UNDER_ASAN
-        t->invalidate_all(true);
-        t->imagecache()->close_all();
-        // Never destroyed, so LeakSanitizer's check at exit still finds them reachable.
-        static std::mutex m;
-        static auto* parked = new std::vector<OIIO::TextureSystem*>;
-        std::lock_guard<std::mutex> lock(m);
-        parked->push_back(t);
-#else
-        OIIO::TextureSystem::destroy(t);
-#endif
+        if (ts) release_texture_system(ts);
     }
     [[noreturn]] void fail(const std::string& what) const {
         throw Error("OIIO TextureSystem: " + what + ": " + trimmed(ts ? ts->geterror() : ""));
@@ -264,6 +267,85 @@ void OiioTexture::sample_batched(OiioMode mode, const SampleRequests& req, int n
         }
     }
     if (!ok) m.fail("batched texture() failed");
+}
+
+struct OiioTextureSet::Impl {
+    OIIO::TextureSystem* ts = nullptr;
+    OIIO::TextureSystem::Perthread* perthread = nullptr;
+    std::vector<OIIO::TextureSystem::TextureHandle*> handles;
+    OIIO::TextureOpt::Wrap swrap = OIIO::TextureOpt::WrapDefault;
+    OIIO::TextureOpt::Wrap twrap = OIIO::TextureOpt::WrapDefault;
+    ~Impl() {
+        if (perthread) ts->destroy_thread_info(perthread);
+        if (ts) release_texture_system(ts);
+    }
+    [[noreturn]] void fail(const std::string& what) const {
+        throw Error("OIIO TextureSystem: " + what + ": " + trimmed(ts ? ts->geterror() : ""));
+    }
+};
+
+OiioTextureSet::OiioTextureSet(const std::vector<std::string>& tx_files, double max_memory_MB,
+                               int max_open_files, Wrap swrap, Wrap twrap)
+    : impl_(std::make_unique<Impl>()) {
+    Impl& m = *impl_;
+    m.swrap = oiio_wrap(swrap);
+    m.twrap = oiio_wrap(twrap);
+    m.ts = OIIO::TextureSystem::create(/*shared=*/false);
+    if (!m.ts) throw Error("cannot create an OIIO TextureSystem: " + trimmed(OIIO::geterror()));
+    m.ts->attribute("max_memory_MB", float(max_memory_MB));
+    m.ts->attribute("max_open_files", max_open_files);
+    m.ts->attribute("autotile", 64);
+    m.ts->attribute("automip", 1);
+    m.ts->attribute("flip_t", 0);
+    m.perthread = m.ts->create_thread_info();
+    if (!m.perthread) m.fail("cannot create per-thread info");
+    for (const std::string& f : tx_files) {
+        OIIO::TextureSystem::TextureHandle* h =
+            m.ts->get_texture_handle(OIIO::ustring(f), m.perthread);
+        if (!h) m.fail("cannot open '" + f + "'");
+        m.handles.push_back(h);
+    }
+}
+
+OiioTextureSet::~OiioTextureSet() = default;
+
+void OiioTextureSet::sample(OiioMode mode, const SampleRequests& req, const uint32_t* handles,
+                            int nchannels, float* result) const {
+    check_request(req, nchannels, result);
+    const Impl& m = *impl_;
+    const ModeOptions mo = mode_options(mode);
+    OIIO::TextureOpt opt;
+    opt.swrap = m.swrap;
+    opt.twrap = m.twrap;
+    opt.mipmode = mo.mip;
+    opt.interpmode = mo.interp;
+    opt.anisotropic = mo.anisotropic;
+    opt.conservative_filter = true;
+    alignas(16) float small[4];
+    std::vector<float> big(nchannels > 4 ? size_t(nchannels) : 0);
+    float* r = nchannels > 4 ? big.data() : small;
+    const size_t n = req.n;
+    bool ok = true;
+    for (size_t i = 0; i < n; ++i) {
+        if (handles[i] >= m.handles.size()) throw Error("OiioTextureSet: handle out of range");
+        ok &= m.ts->texture(m.handles[handles[i]], m.perthread, opt, req.s[i], req.t[i],
+                            req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i], nchannels, r);
+        for (int c = 0; c < nchannels; ++c) result[size_t(c) * n + i] = r[c];
+    }
+    if (!ok) m.fail("texture() failed");
+}
+
+OiioTextureSet::Stats OiioTextureSet::stats() const {
+    Stats s;
+    OIIO::ImageCache* ic = impl_->ts->imagecache();
+    ic->getattribute("stat:tiles_created", OIIO::TypeDesc::INT64, &s.tiles_read);
+    ic->getattribute("stat:bytes_read", OIIO::TypeDesc::INT64, &s.bytes_read);
+    ic->getattribute("stat:cache_memory_used", OIIO::TypeDesc::INT64, &s.cache_memory);
+    return s;
+}
+
+std::string OiioTextureSet::stats_report(int level) const {
+    return impl_->ts->getstats(level);
 }
 
 void write_tx(const Image& img, const std::string& path, Wrap swrap, Wrap twrap, bool eight_bit) {

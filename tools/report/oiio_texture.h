@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "batchtex/image.h"
 #include "batchtex/types.h"
@@ -96,6 +97,36 @@ class OiioTexture {
     struct Impl;
     std::unique_ptr<Impl> impl_;
     int nchannels_ = 0, width_ = 0, height_ = 0, nlevels_ = 0;
+};
+
+/// Many texture files in one private OIIO TextureSystem whose tile cache is capped at
+/// max_memory_MB and max_open_files, as a renderer would configure it for scenes larger
+/// than memory: the baseline of the out-of-core benchmark. Files are opened by the cache
+/// when first looked up. Not thread-safe (one Perthread), as OiioTexture.
+class OiioTextureSet {
+  public:
+    /// Throws Error with OIIO's message if a file cannot be opened.
+    OiioTextureSet(const std::vector<std::string>& tx_files, double max_memory_MB,
+                   int max_open_files, Wrap swrap, Wrap twrap);
+    ~OiioTextureSet();
+    OiioTextureSet(const OiioTextureSet&) = delete;
+    OiioTextureSet& operator=(const OiioTextureSet&) = delete;
+
+    /// Request i looks up file handles[i] (an index into tx_files); result as
+    /// OiioTexture::sample. Throws Error if OIIO reports a failure.
+    void sample(OiioMode mode, const SampleRequests& req, const uint32_t* handles, int nchannels,
+                float* result) const;
+    /// The cache's counts: tiles read from files (stat:tiles_created), bytes read
+    /// (stat:bytes_read) and the memory its tiles take now (stat:cache_memory_used).
+    struct Stats {
+        long long tiles_read = 0, bytes_read = 0, cache_memory = 0;
+    };
+    Stats stats() const;
+    std::string stats_report(int level = 1) const;
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
 };
 
 /// Writes img as a texture with maketx's semantics, through ImageBufAlgo::make_texture
