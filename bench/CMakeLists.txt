@@ -29,3 +29,9 @@ target_link_libraries(batchtex_bench_stochastic PRIVATE batchtex_report batchtex
 add_executable(batchtex_bench_derivs bench_derivs.cpp)
 target_link_libraries(batchtex_bench_derivs PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture benchmark::benchmark
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
+# Out of core: the tile cache against OIIO's TextureSystem at the same memory cap.
+add_executable(batchtex_bench_ooc bench_out_of_core.cpp workloads.cpp)
+target_link_libraries(batchtex_bench_ooc PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture benchmark::benchmark
+  OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
+# The distinct-tile count uses the library's tile footprints (src/tile_footprint.h).
+target_include_directories(batchtex_bench_ooc PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -56,18 +56,13 @@ Workload ground_plane_workload(int texture_size, const std::string& dir) {
     return w;
 }
 
-Workload random_workload(int texture_size, size_t n, const std::string& dir) {
-    Workload w;
-    w.name = "random" + std::to_string(texture_size);
-    const Image img = checkerboard_texture(texture_size, 32 * texture_size / 1024 + 1, 2);
-    w.tex = std::make_shared<MipPyramid>(img);
-    w.tx_path = tx_for(img, dir, "random-checker" + std::to_string(texture_size));
-    RequestArrays& r = w.req;
+RequestArrays random_requests(size_t n, uint64_t seed) {
+    RequestArrays r;
     r.width = int(n);
     r.height = 1;
     for (auto* v : {&r.s, &r.t, &r.dsdx, &r.dtdx, &r.dsdy, &r.dtdy}) v->resize(n);
     r.hit.assign(n, 1);
-    SplitMix64 rng{12345};
+    SplitMix64 rng{seed};
     for (size_t i = 0; i < n; ++i) {
         r.s[i] = float(rng.uniform());
         r.t[i] = float(rng.uniform());
@@ -79,6 +74,16 @@ Workload random_workload(int texture_size, size_t n, const std::string& dir) {
         r.dsdy[i] = float(-minor * std::sin(a));
         r.dtdy[i] = float(minor * std::cos(a));
     }
+    return r;
+}
+
+Workload random_workload(int texture_size, size_t n, const std::string& dir) {
+    Workload w;
+    w.name = "random" + std::to_string(texture_size);
+    const Image img = checkerboard_texture(texture_size, 32 * texture_size / 1024 + 1, 2);
+    w.tex = std::make_shared<MipPyramid>(img);
+    w.tx_path = tx_for(img, dir, "random-checker" + std::to_string(texture_size));
+    w.req = random_requests(n, 12345);
     return w;
 }
 

@@ -25,9 +25,11 @@ struct Workload {
 /// truth (512 subsamples, cached in dir).
 Workload ground_plane_workload(int texture_size, const std::string& dir);
 
-/// n random requests on a size^2 RGBA float checkerboard: s, t uniform in [0, 1); the
-/// major axis log-uniform in [1e-4, 1e-1] (s, t units), anisotropy log-uniform in [1, 64],
-/// random orientation.
+/// n random requests: s, t uniform in [0, 1); the major axis log-uniform in [1e-4, 1e-1]
+/// (s, t units), anisotropy log-uniform in [1, 64], random orientation.
+RequestArrays random_requests(size_t n, uint64_t seed);
+
+/// random_requests(n, 12345) on a size^2 RGBA float checkerboard.
 Workload random_workload(int texture_size, size_t n, const std::string& dir);
 
 /// RMSE of results (float[4][n] of a ground-plane workload) against its truth, RGB.
