@@ -114,8 +114,11 @@ class Runner {
         args_.nchannels = tex.nchannels();
         args_.width0 = float(tex.width());
         args_.height0 = float(tex.height());
-        for (int l = 0; l < tex.nlevels(); ++l)
+        args_.tiled = tex.layout() == TexelLayout::Tiled;
+        for (int l = 0; l < tex.nlevels(); ++l) {
             args_.level_offset[l] = int32_t(tex.level_offset(l));
+            args_.level_tiles_x[l] = tex.tiles_x(l);
+        }
         for (int l = 0; l < detail::kMaxLevels; ++l) {
             const float ks = fpm::level_scale(tex.width(), l, tex.nlevels()),
                         kt = fpm::level_scale(tex.height(), l, tex.nlevels());

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -44,75 +45,6 @@ BATCHTEX_API uint16_t float_to_unorm16(float v) noexcept;
 /// round(linear_to_srgb(v) * 255)).
 BATCHTEX_API uint8_t linear_to_srgb8(float v) noexcept;
 
-/// A float image, texels interleaved (row-major, channel fastest), row 0 at the top.
-struct BATCHTEX_API Image {
-    int width = 0;
-    int height = 0;
-    int nchannels = 0;
-    std::vector<float> texels;
-
-    Image() = default;
-    Image(int w, int h, int nc) : width(w), height(h), nchannels(nc), texels(size_t(w) * h * nc) {}
-    Image(const ImageView& v);  ///< a copy
-    float* texel(int x, int y) { return texels.data() + (size_t(y) * width + x) * nchannels; }
-    const float* texel(int x, int y) const {
-        return texels.data() + (size_t(y) * width + x) * nchannels;
-    }
-    ImageView view() const;
-};
-
-/// A read-only view of texels laid out as in Image (row-major, channel fastest). A float
-/// view has `data`; a view of a half, uint16 or uint8 pyramid level has data = null and its
-/// values at `raw` in `format` (load() and value() decode any view).
-struct BATCHTEX_API ImageView {
-    int width = 0;
-    int height = 0;
-    int nchannels = 0;
-    const float* data = nullptr;
-    TexelFormat format = TexelFormat::Float;
-    const void* raw = nullptr;   ///< the values in `format` (unused for a float view)
-    unsigned srgb_channels = 0;  ///< bit c: channel c is sRGB-encoded (UInt8 only)
-    const float* texel(int x, int y) const { return data + (size_t(y) * width + x) * nchannels; }
-    size_t size() const { return size_t(width) * height * nchannels; }
-    /// Value i (texel i / nchannels, channel i % nchannels) as linear float.
-    float value(size_t i) const noexcept;
-    /// The channels of texel (x, y) as linear float, to out[0 .. nchannels).
-    void load(int x, int y, float* out) const noexcept {
-        const size_t i = (size_t(y) * width + x) * nchannels;
-        for (int c = 0; c < nchannels; ++c) out[c] = value(i + c);
-    }
-};
-
-inline float ImageView::value(size_t i) const noexcept {
-    switch (format) {
-        case TexelFormat::Float:
-            return data[i];
-        case TexelFormat::Half:
-            return half_to_float(static_cast<const uint16_t*>(raw)[i]);
-        case TexelFormat::UInt16:
-            return float(static_cast<const uint16_t*>(raw)[i]) * (1.0f / 65535.0f);
-        case TexelFormat::UInt8: {
-            const uint8_t v = static_cast<const uint8_t*>(raw)[i];
-            if (srgb_channels >> (i % unsigned(nchannels)) & 1u) return srgb8_to_linear_table()[v];
-            return float(v) * (1.0f / 255.0f);
-        }
-    }
-    return 0.0f;
-}
-
-/// A copy, decoded to linear float.
-inline Image::Image(const ImageView& v) : width(v.width), height(v.height), nchannels(v.nchannels) {
-    if (v.format == TexelFormat::Float) {
-        texels.assign(v.data, v.data + v.size());
-        return;
-    }
-    texels.resize(v.size());
-    for (size_t i = 0; i < texels.size(); ++i) texels[i] = v.value(i);
-}
-inline ImageView Image::view() const {
-    return {width, height, nchannels, texels.data()};
-}
-
 /// The tiled texel layout (a tiled MipPyramid, the tile cache's storage): each level is cut
 /// into kTileSize x kTileSize tiles, tiles stored row by row, each tile's texels contiguous
 /// (its rows top to bottom, channel fastest) and edge tiles padded to the full size. A tile
@@ -137,6 +69,94 @@ constexpr size_t tiled_index(int tiles_x, int x, int y, int nchannels) noexcept 
     const size_t tile = size_t(y >> kTileShift) * size_t(tiles_x) + size_t(x >> kTileShift);
     const size_t within = (size_t(y & (kTileSize - 1)) << kTileShift) + size_t(x & (kTileSize - 1));
     return (tile * size_t(kTileSize) * kTileSize + within) * size_t(nchannels);
+}
+
+/// A float image, texels interleaved (row-major, channel fastest), row 0 at the top.
+struct BATCHTEX_API Image {
+    int width = 0;
+    int height = 0;
+    int nchannels = 0;
+    std::vector<float> texels;
+
+    Image() = default;
+    Image(int w, int h, int nc) : width(w), height(h), nchannels(nc), texels(size_t(w) * h * nc) {}
+    Image(const ImageView& v);  ///< a copy
+    float* texel(int x, int y) { return texels.data() + (size_t(y) * width + x) * nchannels; }
+    const float* texel(int x, int y) const {
+        return texels.data() + (size_t(y) * width + x) * nchannels;
+    }
+    ImageView view() const;
+};
+
+/// A read-only view of texels, row-major as in Image (tiles_x == 0) or in the tiled layout
+/// (tiles_x > 0 tiles across, see tiled_index): index(x, y) gives texel (x, y)'s first
+/// value for either, and load() goes through it. A float view has `data`; a view of a
+/// half, uint16 or uint8 pyramid level has data = null and its values at `raw` in `format`
+/// (load() and value() decode any view).
+struct BATCHTEX_API ImageView {
+    int width = 0;
+    int height = 0;
+    int nchannels = 0;
+    const float* data = nullptr;
+    TexelFormat format = TexelFormat::Float;
+    const void* raw = nullptr;   ///< the values in `format` (unused for a float view)
+    unsigned srgb_channels = 0;  ///< bit c: channel c is sRGB-encoded (UInt8 only)
+    int tiles_x = 0;             ///< 0: row-major; else tiled, this many tiles across
+    bool tiled() const noexcept { return tiles_x != 0; }
+    /// Row-major float views only (a tiled view: use index() or load()).
+    const float* texel(int x, int y) const { return data + (size_t(y) * width + x) * nchannels; }
+    /// Texels times channels (the values index() reaches; a tiled level holds more).
+    size_t size() const { return size_t(width) * height * nchannels; }
+    /// Index of texel (x, y)'s first value, in either layout.
+    size_t index(int x, int y) const noexcept {
+        return tiles_x ? tiled_index(tiles_x, x, y, nchannels)
+                       : (size_t(y) * width + x) * nchannels;
+    }
+    /// Value i (of texel i / nchannels in a row-major view, channel i % nchannels) as
+    /// linear float.
+    float value(size_t i) const noexcept;
+    /// The channels of texel (x, y) as linear float, to out[0 .. nchannels).
+    void load(int x, int y, float* out) const noexcept {
+        const size_t i = index(x, y);
+        for (int c = 0; c < nchannels; ++c) out[c] = value(i + c);
+    }
+};
+
+inline float ImageView::value(size_t i) const noexcept {
+    switch (format) {
+        case TexelFormat::Float:
+            return data[i];
+        case TexelFormat::Half:
+            return half_to_float(static_cast<const uint16_t*>(raw)[i]);
+        case TexelFormat::UInt16:
+            return float(static_cast<const uint16_t*>(raw)[i]) * (1.0f / 65535.0f);
+        case TexelFormat::UInt8: {
+            const uint8_t v = static_cast<const uint8_t*>(raw)[i];
+            if (srgb_channels >> (i % unsigned(nchannels)) & 1u) return srgb8_to_linear_table()[v];
+            return float(v) * (1.0f / 255.0f);
+        }
+    }
+    return 0.0f;
+}
+
+/// A copy, decoded to linear float, row-major whatever the view's layout.
+inline Image::Image(const ImageView& v) : width(v.width), height(v.height), nchannels(v.nchannels) {
+    if (v.tiled()) {
+        texels.resize(v.size());
+        float* out = texels.data();
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x, out += nchannels) v.load(x, y, out);
+        return;
+    }
+    if (v.format == TexelFormat::Float) {
+        texels.assign(v.data, v.data + v.size());
+        return;
+    }
+    texels.resize(v.size());
+    for (size_t i = 0; i < texels.size(); ++i) texels[i] = v.value(i);
+}
+inline ImageView Image::view() const {
+    return {width, height, nchannels, texels.data()};
 }
 
 /// The levels of a tiled pyramid of width x height: the sizes by MipPyramid's rule (each
@@ -199,10 +219,15 @@ class TiledLevels {
 /// All levels share one texel format (format()) and live in one buffer, back to back, with
 /// the texture's own channel count and kTailPadding zero values after the last texel (so a
 /// kernel may load a whole 4-channel texel at any texel of a 1-, 2- or 3-channel texture).
-/// The kernels address a texel as level_offset(l) + (y * width(l) + x) * nchannels values
-/// from raw(): a tile cache would keep this addressing per tile (each resident tile a block
-/// of the same format with its own offset and row stride, looked up by level and tile index
-/// instead of level_offset), so nothing in the format handling assumes whole levels.
+/// The levels are in one of two layouts (layout()): Linear, each level row-major (texel
+/// (x, y) of level l at level_offset(l) + (y * width(l) + x) * nchannels values from raw()),
+/// or Tiled, each level in the tiled layout of TiledLevels (texel (x, y) at
+/// level_offset(l) + tiled_index(tiles_x(l), x, y, nchannels)). level(l).index() and
+/// load() address either; the sampler, its kernels and the reference read both, bit for bit
+/// alike. A tiled pyramid either owns its storage (tiled()) or views external storage
+/// (tiled_view(), the tile cache's mapping).
+enum class TexelLayout : uint8_t { Linear, Tiled };
+
 class BATCHTEX_API MipPyramid {
   public:
     static constexpr int kTailPadding = 3;
@@ -232,6 +257,20 @@ class BATCHTEX_API MipPyramid {
     static MipPyramid from_raw_levels(const std::vector<RawLevel>& levels, TexelFormat format,
                                       unsigned srgb_channels = 0);
 
+    /// A tiled copy (owning, same format, every texel's bits kept); a tiled pyramid gives
+    /// a copy of itself.
+    MipPyramid tiled() const;
+    /// A tiled pyramid over external storage, not copied: `storage` holds the levels of
+    /// width x height x nchannels laid out exactly as TiledLevels(width, height, nchannels)
+    /// says, in `format`, then kTailPadding values (TiledLevels::values() + kTailPadding
+    /// values of texel_format_size(format) bytes, aligned to that size). `owner` (may be
+    /// null) is kept alive by the view and every copy of it; copies share the storage.
+    /// Throws Error on a bad size, channel count or format, or null or misaligned storage.
+    static MipPyramid tiled_view(int width, int height, int nchannels, TexelFormat format,
+                                 unsigned srgb_channels, const uint8_t* storage,
+                                 std::shared_ptr<const void> owner);
+
+    TexelLayout layout() const noexcept { return layout_; }
     int nlevels() const noexcept { return int(levels_.size()); }
     int nchannels() const noexcept { return nchannels_; }
     int width(int l = 0) const noexcept { return levels_[l].width; }
@@ -239,34 +278,45 @@ class BATCHTEX_API MipPyramid {
     TexelFormat format() const noexcept { return format_; }
     /// Bit c: channel c is stored sRGB-encoded (UInt8 pyramids only; decoded on read).
     unsigned srgb_channels() const noexcept { return srgb_channels_; }
+    /// Level l in the pyramid's layout (tiles_x set for a tiled one).
     ImageView level(int l) const noexcept {
         ImageView v{levels_[l].width, levels_[l].height, nchannels_, nullptr};
         v.format = format_;
         v.srgb_channels = srgb_channels_;
         v.raw = raw() + levels_[l].offset * texel_format_size(format_);
-        if (format_ == TexelFormat::Float) v.data = data_.data() + levels_[l].offset;
+        if (format_ == TexelFormat::Float) v.data = data() + levels_[l].offset;
+        v.tiles_x = levels_[l].tiles_x;
         return v;
     }
-    /// Offset of level l's first texel from raw(), in values (not bytes).
+    /// Offset of level l's first value from raw(), in values (not bytes), in either layout.
     size_t level_offset(int l) const noexcept { return levels_[l].offset; }
-    /// Every level's values, back to back, then kTailPadding zeros: float pyramids only
-    /// (null for any other format: use raw()).
+    /// Tiles across level l of a tiled pyramid; 0 for a linear one.
+    int tiles_x(int l) const noexcept { return levels_[l].tiles_x; }
+    /// Every level's values, back to back in the layout, then kTailPadding zeros: float
+    /// pyramids only (null for any other format: use raw()).
     const float* data() const noexcept {
-        return format_ == TexelFormat::Float ? data_.data() : nullptr;
+        return format_ == TexelFormat::Float ? reinterpret_cast<const float*>(raw()) : nullptr;
     }
     /// The same storage as bytes, in format().
-    const uint8_t* raw() const noexcept { return reinterpret_cast<const uint8_t*>(data_.data()); }
-    /// Values over all levels, with the padding.
+    const uint8_t* raw() const noexcept {
+        return view_ ? view_ : reinterpret_cast<const uint8_t*>(data_.data());
+    }
+    /// Values over all levels (a tiled level: whole tiles), with the padding.
     size_t values() const noexcept { return values_; }
-    /// Mean of every channel of level 0 (double-accumulated).
+    /// Mean of every channel of level 0 (double-accumulated, texels in row-major order in
+    /// either layout).
     std::vector<double> mean() const;
-    /// Bytes of texel storage over all levels, as held (in format()).
-    size_t bytes() const noexcept { return data_.size() * sizeof(float); }
+    /// Bytes of texel storage over all levels, as held (in format(); a view: the bytes it
+    /// spans).
+    size_t bytes() const noexcept {
+        return view_ ? values_ * texel_format_size(format_) : data_.size() * sizeof(float);
+    }
 
   private:
     struct Level {
         int width, height;
         size_t offset;
+        int tiles_x;  // 0 in a linear pyramid
     };
     // Lays out levels of these sizes (the first is the base) and their storage.
     void allocate(int width, int height, int nchannels, TexelFormat format);
@@ -274,8 +324,11 @@ class BATCHTEX_API MipPyramid {
     // Level l's values from linear float, rounded to nearest in format_.
     void store_level(int l, const Image& img);
     std::vector<Level> levels_;
-    std::vector<float> data_;  // float-aligned storage of every format
+    std::vector<float> data_;            // float-aligned storage of every format (empty in a view)
+    const uint8_t* view_ = nullptr;      // a view's external storage
+    std::shared_ptr<const void> owner_;  // keeps a view's storage alive
     size_t values_ = 0;
+    TexelLayout layout_ = TexelLayout::Linear;
     int nchannels_ = 0;
     TexelFormat format_ = TexelFormat::Float;
     unsigned srgb_channels_ = 0;

@@ -1,6 +1,7 @@
 // Mip pyramid building: exact area-average reduction, any size.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <string>
 
@@ -71,6 +72,8 @@ Image reduce_y(const ImageView& in) {
 }  // namespace
 
 Image build_next_level(const ImageView& in) {
+    // The reductions read row-major float texels.
+    if (in.tiled() || in.format != TexelFormat::Float) return build_next_level(Image(in));
     return reduce_y(reduce_x(in).view());
 }
 
@@ -95,7 +98,7 @@ void MipPyramid::allocate(int width, int height, int nchannels, TexelFormat form
     format_ = format;
     size_t offset = 0;
     for (int w = width, h = height;; w = std::max(1, w / 2), h = std::max(1, h / 2)) {
-        levels_.push_back({w, h, offset});
+        levels_.push_back({w, h, offset, 0});
         offset += size_t(w) * h * nchannels;
         if (w == 1 && h == 1) break;
     }
@@ -240,11 +243,70 @@ MipPyramid MipPyramid::from_raw_levels(const std::vector<RawLevel>& levels, Texe
     return p;
 }
 
+MipPyramid MipPyramid::tiled() const {
+    if (layout_ == TexelLayout::Tiled || levels_.empty()) return *this;
+    const TiledLevels t(width(), height(), nchannels_);
+    MipPyramid p;
+    p.nchannels_ = nchannels_;
+    p.format_ = format_;
+    p.srgb_channels_ = srgb_channels_;
+    p.layout_ = TexelLayout::Tiled;
+    for (int l = 0; l < t.nlevels(); ++l)
+        p.levels_.push_back({t.width(l), t.height(l), t.offset(l), t.tiles_x(l)});
+    p.values_ = t.values() + kTailPadding;
+    const size_t es = texel_format_size(format_);
+    p.data_.assign((p.values_ * es + sizeof(float) - 1) / sizeof(float), 0.0f);
+    // Row by row, one tile's span of a row at a time (the edge tiles' padding stays zero).
+    for (int l = 0; l < nlevels(); ++l) {
+        const int w = width(l), h = height(l), tx = t.tiles_x(l);
+        const uint8_t* src = raw() + levels_[l].offset * es;
+        uint8_t* dst = p.raw_mut() + t.offset(l) * es;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; x += kTileSize) {
+                const size_t n = size_t(std::min(kTileSize, w - x)) * size_t(nchannels_) * es;
+                std::memcpy(dst + tiled_index(tx, x, y, nchannels_) * es,
+                            src + (size_t(y) * w + x) * size_t(nchannels_) * es, n);
+            }
+    }
+    return p;
+}
+
+MipPyramid MipPyramid::tiled_view(int width, int height, int nchannels, TexelFormat format,
+                                  unsigned srgb_channels, const uint8_t* storage,
+                                  std::shared_ptr<const void> owner) {
+    check_base(width, height, nchannels);
+    if (unsigned(format) >= unsigned(kTexelFormats))
+        throw Error("MipPyramid::tiled_view: unknown texel format " +
+                    std::to_string(unsigned(format)));
+    const size_t es = texel_format_size(format);
+    if (!storage) throw Error("MipPyramid::tiled_view: null storage");
+    if (reinterpret_cast<uintptr_t>(storage) % es != 0)
+        throw Error("MipPyramid::tiled_view: storage not aligned to its " +
+                    std::string(texel_format_name(format)) + " values (" + std::to_string(es) +
+                    " bytes)");
+    const TiledLevels t(width, height, nchannels);
+    MipPyramid p;
+    p.nchannels_ = nchannels;
+    p.format_ = format;
+    p.srgb_channels_ = format == TexelFormat::UInt8 ? srgb_channels & 0xFu : 0u;
+    p.layout_ = TexelLayout::Tiled;
+    for (int l = 0; l < t.nlevels(); ++l)
+        p.levels_.push_back({t.width(l), t.height(l), t.offset(l), t.tiles_x(l)});
+    p.values_ = t.values() + kTailPadding;
+    p.view_ = storage;
+    p.owner_ = std::move(owner);
+    return p;
+}
+
 std::vector<double> MipPyramid::mean() const {
     std::vector<double> m(nchannels(), 0.0);
     if (levels_.empty()) return m;
     const ImageView b = level(0);
-    for (size_t i = 0; i < b.size(); ++i) m[i % b.nchannels] += b.value(i);
+    for (int y = 0; y < b.height; ++y)
+        for (int x = 0; x < b.width; ++x) {
+            const size_t i = b.index(x, y);
+            for (int c = 0; c < b.nchannels; ++c) m[c] += b.value(i + c);
+        }
     for (double& v : m) v /= double(b.width) * b.height;
     return m;
 }

@@ -29,17 +29,24 @@ inline int max_lane(const F& v) {
     return int(m);
 }
 
-/// A lane's level: its index, real size and first texel in the buffer.
+/// A lane's level: its index, real size, first texel in the buffer and, in a tiled
+/// pyramid, tiles across (0 in a linear one).
 struct LevelGeo {
     I level;
     F w, h;
-    I wi, hi, base;
+    I wi, hi, base, tx;
 };
+
+/// Tiles across a level wi texels wide (a tiled pyramid's level_tiles_x), else 0.
+BATCHTEX_HOT I level_tiles_x(const KernelArgs& a, const I& wi) {
+    return a.tiled ? (wi + I(kTileSize - 1)) >> kTileShift : I(0);
+}
 
 BATCHTEX_HOT LevelGeo level_geo(const KernelArgs& a, const F& level) {
     const I l = xsimd::to_int(level);
     const F w = level_size(a.width0, l), h = level_size(a.height0, l);
-    return {l, w, h, xsimd::to_int(w), xsimd::to_int(h), lookup(a.level_offset, l)};
+    const I wi = xsimd::to_int(w);
+    return {l, w, h, wi, xsimd::to_int(h), lookup(a.level_offset, l), level_tiles_x(a, wi)};
 }
 
 /// The level above g's (clamped to the top): each size halved, at least 1, as the
@@ -47,15 +54,42 @@ BATCHTEX_HOT LevelGeo level_geo(const KernelArgs& a, const F& level) {
 BATCHTEX_HOT LevelGeo next_level_geo(const KernelArgs& a, const LevelGeo& g) {
     const I l = xsimd::min(g.level + I(1), I(a.nlevels - 1));
     const I wi = xsimd::max(g.wi >> 1, I(1)), hi = xsimd::max(g.hi >> 1, I(1));
-    return {l, xsimd::to_float(wi), xsimd::to_float(hi), wi, hi, lookup(a.level_offset, l)};
+    return {l,  xsimd::to_float(wi),       xsimd::to_float(hi), wi,
+            hi, lookup(a.level_offset, l), level_tiles_x(a, wi)};
 }
 
-/// Offset in floats of wrapped texel (xi, yi) of a lane's level.
-BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const F& xi, const F& yi) {
-    return g.base + (xsimd::to_int(yi) * g.wi + xsimd::to_int(xi)) * I(a.nchannels);
+// Every texel offset comes from texel_offset, or from row_offset + column_offset (ewa's
+// rows): row-major, or in a tiled pyramid (a.tiled, one uniform branch per fetch) the
+// tiled layout's tiled_index, split into the row's part and the column's.
+
+/// Offset in values of the start of wrapped row yi of a lane's level, in a tiled pyramid:
+/// the tile row's first tile plus row yi % 64 within a tile.
+BATCHTEX_HOT I tiled_row(const LevelGeo& g, const I& yi) {
+    return (((yi >> kTileShift) * g.tx) << (2 * kTileShift)) +
+           ((yi & I(kTileSize - 1)) << kTileShift);
 }
+/// The column's part: its tile's start plus column xi % 64 within a tile.
+BATCHTEX_HOT I tiled_column(const I& xi) {
+    return ((xi >> kTileShift) << (2 * kTileShift)) + (xi & I(kTileSize - 1));
+}
+
+/// Offset in values of wrapped row yi of a lane's level (add column_offset for a texel).
+BATCHTEX_HOT I row_offset(const KernelArgs& a, const LevelGeo& g, const I& yi) {
+    if (a.tiled) return g.base + tiled_row(g, yi) * I(a.nchannels);
+    return g.base + yi * g.wi * I(a.nchannels);
+}
+BATCHTEX_HOT I column_offset(const KernelArgs& a, const I& xi) {
+    if (a.tiled) return tiled_column(xi) * I(a.nchannels);
+    return xi * I(a.nchannels);
+}
+
+/// Offset in values of wrapped texel (xi, yi) of a lane's level.
 BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const I& xi, const I& yi) {
+    if (a.tiled) return g.base + (tiled_row(g, yi) + tiled_column(xi)) * I(a.nchannels);
     return g.base + (yi * g.wi + xi) * I(a.nchannels);
+}
+BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const F& xi, const F& yi) {
+    return texel_offset(a, g, xsimd::to_int(xi), xsimd::to_int(yi));
 }
 
 BATCHTEX_HOT M to_fmask(const MI& m) {
@@ -122,7 +156,7 @@ BATCHTEX_HOT void add_pair_layout(const F tc[4], const F td[4], const F& wc, con
 }
 
 /// acc += (wa * texel(off), wb * texel(off + 1 texel)), each where its weight != 0. RGBA
-/// only, and texel x + 1 must lie in the same row.
+/// only, and texel x + 1 must lie in the same row (of the same tile, in a tiled pyramid).
 BATCHTEX_HOT void add_pair(const KernelArgs& a, const I& off, const F& wa, const F& wb,
                            PairAcc& acc) {
     F tc[4], td[4], wc, wd;
@@ -212,12 +246,17 @@ BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, 
     return k;
 }
 
-BATCHTEX_HOT MI pairs_adjacent(const BilinearTaps& k) {
-    return k.x1 == k.x0 + I(1);
+/// Whether texel x1 follows x0 in memory: the next column, and in a tiled pyramid in the
+/// same tile (x0 not a tile's last column).
+BATCHTEX_HOT MI pairs_adjacent(const KernelArgs& a, const BilinearTaps& k) {
+    const MI next = k.x1 == k.x0 + I(1);
+    if (a.tiled) return next & ((k.x0 & I(kTileSize - 1)) != I(kTileSize - 1));
+    return next;
 }
 
 /// Whether a block may take the paired path: RGBA texels, loads (hardware gathers take
-/// the general path, which gives the same bits), and x1 the texel after x0 in every lane.
+/// the general path, which gives the same bits), and x1 the texel after x0 in memory in
+/// every lane.
 BATCHTEX_HOT bool pairs_ok(const KernelArgs& a, const MI& adjacent) {
     return kPairFetch && a.nchannels == 4 && !a.hw_gather && xsimd::all(adjacent);
 }
@@ -249,7 +288,7 @@ BATCHTEX_HOT void add_taps_general(const KernelArgs& a, const LevelGeo& g, const
 // general path give the same bits for a lane whatever the rest of the block does.
 BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t) {
     const BilinearTaps k = bilinear_taps(a, g, s, t, nullptr);
-    if (pairs_ok(a, pairs_adjacent(k))) {
+    if (pairs_ok(a, pairs_adjacent(a, k))) {
         PairAcc p = zero_pairs();
         add_taps(a, g, k, p);
         return fold(p);
@@ -333,7 +372,7 @@ BATCHTEX_HOT Rgba bilinear_slopes_at(const KernelArgs& a, const LevelGeo& g, con
                                      Rgba& ds, Rgba& dt) {
     const BilinearTaps k = bilinear_taps(a, g, s, t, nullptr);
     PairAcc v = zero_pairs(), ps = zero_pairs(), pt = zero_pairs();
-    add_taps_slopes(a, g, k, s, t, F(1.0f), pairs_ok(a, pairs_adjacent(k)), v, ps, pt);
+    add_taps_slopes(a, g, k, s, t, F(1.0f), pairs_ok(a, pairs_adjacent(a, k)), v, ps, pt);
     ds = fold(ps);
     dt = fold(pt);
     return fold(v);
@@ -419,7 +458,7 @@ BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F&
     const F f0 = F(1.0f) - l.f;
     const BilinearTaps lo = bilinear_taps(a, l.lo, s, t, &f0);
     const BilinearTaps hi = bilinear_taps(a, l.hi, s, t, &l.f);
-    if (pairs_ok(a, pairs_adjacent(lo) & pairs_adjacent(hi))) {
+    if (pairs_ok(a, pairs_adjacent(a, lo) & pairs_adjacent(a, hi))) {
         PairAcc p = zero_pairs();
         add_taps(a, l.lo, lo, p);
         add_taps(a, l.hi, hi, p);
@@ -439,7 +478,7 @@ BATCHTEX_HOT Rgba trilinear_slopes_at(const KernelArgs& a, const TriLevels& l, c
     const F f0 = F(1.0f) - l.f;
     const BilinearTaps lo = bilinear_taps(a, l.lo, s, t, &f0);
     const BilinearTaps hi = bilinear_taps(a, l.hi, s, t, &l.f);
-    const bool paired = pairs_ok(a, pairs_adjacent(lo) & pairs_adjacent(hi));
+    const bool paired = pairs_ok(a, pairs_adjacent(a, lo) & pairs_adjacent(a, hi));
     PairAcc v = zero_pairs(), ps = zero_pairs(), pt = zero_pairs();
     add_taps_slopes(a, l.lo, lo, s, t, f0, paired, v, ps, pt);
     add_taps_slopes(a, l.hi, hi, s, t, l.f, paired, v, ps, pt);
@@ -585,9 +624,9 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
         const F ps = s + walk.x * line_s, pt = t + walk.x * line_t;
         const BilinearTaps k = bilinear_taps(a, g, ps, pt, &wt);
         if constexpr (D)
-            add_taps_slopes(a, g, k, ps, pt, wt, pairs_ok(a, pairs_adjacent(k)), pairs, slope_s,
+            add_taps_slopes(a, g, k, ps, pt, wt, pairs_ok(a, pairs_adjacent(a, k)), pairs, slope_s,
                             slope_t);
-        else if (pairs_ok(a, pairs_adjacent(k)))
+        else if (pairs_ok(a, pairs_adjacent(a, k)))
             add_taps(a, g, k, pairs);
         else
             add_taps_general(a, g, k, pairs);
@@ -755,7 +794,7 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
         M in_y(true);
         const F yi = wrap_index(y, g.h, a.twrap, in_y);
         if (cols <= 0) continue;
-        const I row = g.base + xsimd::to_int(yi) * g.wi * I(a.nchannels);
+        const I row = row_offset(a, g, xsimd::to_int(yi));
         const F b2 = F(2.0f) * ib, cyy = ic * dy * dy;
         // Column indices step by one from x0: wrapped once with the general wrap, then
         // incrementally (exactly reference::wrap_index for every x).
@@ -777,11 +816,12 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
                 const F wu = xsimd::select(pos, gauss * (ia * dx + ib * dy), F(0.0f));
                 const F wv = xsimd::select(pos, gauss * (ib * dx + ic * dy), F(0.0f));
                 wsum_u = wsum_u + wu, wsum_v = wsum_v + wv;
-                add_weighted_slopes(a, row + xi * I(a.nchannels), xsimd::select(inside, w, F(0.0f)),
+                add_weighted_slopes(a, row + column_offset(a, xi),
+                                    xsimd::select(inside, w, F(0.0f)),
                                     xsimd::select(inside, wu, F(0.0f)),
                                     xsimd::select(inside, wv, F(0.0f)), acc, acc_u, acc_v);
             } else {
-                add_weighted(a, row + xi * I(a.nchannels), xsimd::select(inside, w, F(0.0f)), acc);
+                add_weighted(a, row + column_offset(a, xi), xsimd::select(inside, w, F(0.0f)), acc);
             }
         }
     }

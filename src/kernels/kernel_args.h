@@ -24,6 +24,11 @@ struct KernelArgs {
     int nchannels = 0;  ///< texel stride in values (1..4)
     float width0 = 0, height0 = 0;
     int32_t level_offset[kMaxLevels] = {};  ///< in values; the kernel path needs < 2^31
+    /// A tiled pyramid (MipPyramid::layout()): texel (x, y) of level l at level_offset[l] +
+    /// tiled_index(level_tiles_x[l], x, y, nchannels) (the kernels compute the tiles across
+    /// from the level's width, the same number); else row-major.
+    bool tiled = false;
+    int32_t level_tiles_x[kMaxLevels] = {};
     /// fpm::level_scale of each level along s and t, as float bits (a table lookup), and
     /// whether any differs from 1 (else the nominal level choice gives the same bits).
     int32_t level_scale_s[kMaxLevels] = {}, level_scale_t[kMaxLevels] = {};
