@@ -34,4 +34,27 @@ void parallel_chunks(size_t n, size_t chunk, int threads, Fn&& fn) {
     }
 }
 
+// Runs fn(i) for each i in [0, n), one task each (for a few slow, independent items such as
+// file reads): on the calling thread when threads == 1 or n <= 1, else as parallel_chunks
+// does, isolated, so that a thread waiting here never picks up an unrelated outer task
+// (which might wait on what this call is producing).
+template <class Fn>
+void parallel_tasks(size_t n, int threads, Fn&& fn) {
+    if (threads == 1 || n <= 1) {
+        for (size_t i = 0; i < n; ++i) fn(i);
+        return;
+    }
+    auto body = [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) fn(i);
+    };
+    const tbb::blocked_range<size_t> all(0, n, 1);
+    auto run = [&] { tbb::this_task_arena::isolate([&] { tbb::parallel_for(all, body); }); };
+    if (threads <= 0) {
+        run();
+    } else {
+        tbb::task_arena arena(threads);
+        arena.execute(run);
+    }
+}
+
 }  // namespace batchtex::base

@@ -9,4 +9,5 @@ target_sources(batchtex_core PRIVATE
   pyramid.cpp
   texture_set.cpp
   file_info.cpp
+  tile_cache.cpp
 )

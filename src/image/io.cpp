@@ -11,6 +11,7 @@
 #include "batchtex/image.h"
 
 #include "image/file_check.h"
+#include "image/texture_input.h"
 
 namespace batchtex {
 
@@ -29,12 +30,6 @@ std::string lower(std::string s) {
     throw Error("cannot load '" + filename + "': " + why);
 }
 
-std::string oiio_error(const OIIO::ImageInput* in) {
-    std::string e = in ? in->geterror() : OIIO::geterror();
-    while (!e.empty() && (e.back() == '\n' || e.back() == ' ')) e.pop_back();
-    return e.empty() ? "unknown error" : e;
-}
-
 bool is_srgb(const OIIO::ImageSpec& spec) {
     if (spec.format != OIIO::TypeDesc::UINT8 && spec.format != OIIO::TypeDesc::UINT16) return false;
     const std::string cs = lower(spec.get_string_attribute("oiio:ColorSpace"));
@@ -42,18 +37,8 @@ bool is_srgb(const OIIO::ImageSpec& spec) {
     return cs == "srgb" || cs == "srgb_texture" || cs.find("srgb") == 0;
 }
 
-struct OpenedInput {
-    std::unique_ptr<OIIO::ImageInput> in;
-    OIIO::ImageSpec spec;
-    int nchannels = 0;
-    int nlevels = 1;  ///< file mip levels that will be read
-    bool srgb = false;
-    /// load_texture: the pyramid's format, and whether the levels are read in it (the
-    /// file's own values, kept bit for bit) rather than as decoded float.
-    TexelFormat format = TexelFormat::Float;
-    bool read_raw = false;
-    unsigned srgb_channels = 0;  ///< with read_raw: the channels kept sRGB-encoded
-};
+using OpenedInput = detail::TextureInput;
+using detail::OpenFor;
 
 // The in-memory format of a texture: the file's own (8-bit, 16-bit, half) when kept, with
 // 8-bit sRGB as opt.srgb8_format; float for every other type.
@@ -112,15 +97,12 @@ double chain_bytes(int w, int h, int nc, size_t es) {
 // Everything the loader will allocate is known from the headers: check it all against
 // the cap before any texel is read. pyramid: load_texture, which holds the levels it reads
 // and the pyramid it builds from them at once.
-OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool pyramid) {
+OpenedInput open_input(const std::string& filename, const LoadOptions& opt, OpenFor purpose) {
+    const bool pyramid = purpose != OpenFor::Image;
     OpenedInput r;
-    // Straight (unassociated) alpha as stored: OIIO would premultiply 8-bit PNG colour by
-    // alpha before the sRGB decode, which is wrong in both orders.
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
     detail::check_file_headers(filename);
-    r.in = OIIO::ImageInput::open(filename, &config);
-    if (!r.in) fail(filename, oiio_error(nullptr));
+    r.in = detail::open_image_input(filename);
+    if (!r.in) fail(filename, detail::oiio_error(nullptr));
     r.spec = r.in->spec();
     const OIIO::ImageSpec& s = r.spec;
     if (s.width < 1 || s.height < 1 || s.nchannels < 1)
@@ -173,6 +155,8 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
         if (r.format != TexelFormat::Float)
             bytes += 2 * image_bytes(s.width, s.height, r.nchannels);
     }
+    // The tile cache holds tiles under its own cap, never the whole texture at once.
+    if (purpose == OpenFor::Tiles) return r;
     over_cap(bytes, pyramid ? std::string("the texture (levels as read, plus the pyramid, as ") +
                                   texel_format_name(r.format) + ")"
                             : std::string("the image (as float texels)"));
@@ -182,17 +166,13 @@ OpenedInput open_input(const std::string& filename, const LoadOptions& opt, bool
 Image read_level(OpenedInput& f, const std::string& filename, int miplevel) {
     if (!f.in->seek_subimage(0, miplevel))
         fail(filename, "cannot seek to mip level " + std::to_string(miplevel) + ": " +
-                           oiio_error(f.in.get()));
+                           detail::oiio_error(f.in.get()));
     const OIIO::ImageSpec& s = f.in->spec();
     Image img(s.width, s.height, f.nchannels);
     if (!f.in->read_image(0, miplevel, 0, f.nchannels, OIIO::TypeDesc::FLOAT, img.texels.data()))
         fail(filename, "reading mip level " + std::to_string(miplevel) +
-                           " failed: " + oiio_error(f.in.get()));
-    if (f.srgb) {
-        const int alpha = s.alpha_channel;
-        for (size_t i = 0; i < img.texels.size(); ++i)
-            if (int(i % f.nchannels) != alpha) img.texels[i] = srgb_to_linear(img.texels[i]);
-    }
+                           " failed: " + detail::oiio_error(f.in.get()));
+    detail::decode_read_floats(f, s.alpha_channel, img.texels.data(), img.texels.size());
     return img;
 }
 
@@ -200,26 +180,70 @@ Image read_level(OpenedInput& f, const std::string& filename, int miplevel) {
 MipPyramid::RawLevel read_raw_level(OpenedInput& f, const std::string& filename, int miplevel) {
     if (!f.in->seek_subimage(0, miplevel))
         fail(filename, "cannot seek to mip level " + std::to_string(miplevel) + ": " +
-                           oiio_error(f.in.get()));
+                           detail::oiio_error(f.in.get()));
     const OIIO::ImageSpec& s = f.in->spec();
     MipPyramid::RawLevel lv;
     lv.width = s.width, lv.height = s.height, lv.nchannels = f.nchannels;
     lv.bytes.resize(size_t(s.width) * s.height * f.nchannels * texel_format_size(f.format));
     if (!f.in->read_image(0, miplevel, 0, f.nchannels, oiio_type(f.format), lv.bytes.data()))
         fail(filename, "reading mip level " + std::to_string(miplevel) +
-                           " failed: " + oiio_error(f.in.get()));
+                           " failed: " + detail::oiio_error(f.in.get()));
     return lv;
 }
 
 }  // namespace
 
+namespace detail {
+
+std::unique_ptr<OIIO::ImageInput> open_image_input(const std::string& filename) {
+    // Straight (unassociated) alpha as stored: OIIO would premultiply 8-bit PNG colour by
+    // alpha before the sRGB decode, which is wrong in both orders.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    return OIIO::ImageInput::open(filename, &config);
+}
+
+std::string oiio_error(OIIO::ImageInput* in) {
+    std::string e = in ? in->geterror() : OIIO::geterror();
+    while (!e.empty() && (e.back() == '\n' || e.back() == ' ')) e.pop_back();
+    return e.empty() ? "unknown error" : e;
+}
+
+OIIO::TypeDesc TextureInput::read_type() const {
+    return read_raw ? oiio_type(format) : OIIO::TypeDesc::FLOAT;
+}
+
+TextureInput open_texture_input(const std::string& filename, const LoadOptions& opt, OpenFor what) {
+    return open_input(filename, opt, what);
+}
+
+void decode_read_floats(const TextureInput& f, int alpha, float* v, size_t n) {
+    if (!f.srgb) return;
+    for (size_t i = 0; i < n; ++i)
+        if (int(i % f.nchannels) != alpha) v[i] = srgb_to_linear(v[i]);
+}
+
+void store_read_values(const TextureInput& f, int alpha, const void* read, size_t n, uint8_t* dst,
+                       float* scratch) {
+    if (f.read_raw) {
+        std::memcpy(dst, read, n * texel_format_size(f.format));
+        return;
+    }
+    std::memcpy(scratch, read, n * sizeof(float));
+    decode_read_floats(f, alpha, scratch, n);
+    // load_texture stores decoded levels with no sRGB-encoded channel (from_levels).
+    store_texel_values(f.format, 0, f.nchannels, scratch, n, dst);
+}
+
+}  // namespace detail
+
 Image load_image(const std::string& filename, const LoadOptions& opt) {
-    OpenedInput f = open_input(filename, opt, false);
+    OpenedInput f = open_input(filename, opt, OpenFor::Image);
     return read_level(f, filename, 0);
 }
 
 MipPyramid load_texture(const std::string& filename, const LoadOptions& opt) {
-    OpenedInput f = open_input(filename, opt, true);
+    OpenedInput f = open_input(filename, opt, OpenFor::Texture);
     if (f.read_raw) {
         std::vector<MipPyramid::RawLevel> levels;
         for (int m = 0; m < f.nlevels; ++m) levels.push_back(read_raw_level(f, filename, m));

@@ -6,6 +6,8 @@
 
 #include "batchtex/image.h"
 
+#include "image/texel_store.h"
+
 namespace batchtex {
 
 namespace {
@@ -74,6 +76,38 @@ Image build_next_level(const ImageView& in) {
     return reduce_y(reduce_x(in).view());
 }
 
+namespace detail {
+
+void store_texel_values(TexelFormat format, unsigned srgb_channels, int nchannels, const float* v,
+                        size_t n, uint8_t* dst) {
+    switch (format) {
+        case TexelFormat::Float:
+            std::memcpy(dst, v, n * sizeof(float));
+            return;
+        case TexelFormat::Half:
+            for (size_t i = 0; i < n; ++i) {
+                const uint16_t h = float_to_half(v[i]);
+                std::memcpy(dst + 2 * i, &h, 2);
+            }
+            return;
+        case TexelFormat::UInt16:
+            for (size_t i = 0; i < n; ++i) {
+                const uint16_t q = float_to_unorm16(v[i]);
+                std::memcpy(dst + 2 * i, &q, 2);
+            }
+            return;
+        case TexelFormat::UInt8: {
+            const unsigned nc = unsigned(nchannels);
+            for (size_t i = 0; i < n; ++i)
+                dst[i] = (srgb_channels >> (i % nc) & 1u) ? linear_to_srgb8(v[i])
+                                                          : float_to_unorm8(v[i]);
+            return;
+        }
+    }
+}
+
+}  // namespace detail
+
 namespace {
 void check_base(int w, int h, int nc) {
     if (w < 1 || h < 1 || nc < 1 || nc > 4)
@@ -106,38 +140,9 @@ void MipPyramid::allocate(int width, int height, int nchannels, TexelFormat form
 }
 
 void MipPyramid::store_level(int l, const Image& img) {
-    const size_t n = img.texels.size();
-    const size_t off = levels_[l].offset;
-    const float* v = img.texels.data();
-    switch (format_) {
-        case TexelFormat::Float:
-            std::copy(v, v + n, data_.begin() + off);
-            return;
-        case TexelFormat::Half: {
-            uint8_t* dst = raw_mut() + off * 2;
-            for (size_t i = 0; i < n; ++i) {
-                const uint16_t h = float_to_half(v[i]);
-                std::memcpy(dst + 2 * i, &h, 2);
-            }
-            return;
-        }
-        case TexelFormat::UInt16: {
-            uint8_t* dst = raw_mut() + off * 2;
-            for (size_t i = 0; i < n; ++i) {
-                const uint16_t q = float_to_unorm16(v[i]);
-                std::memcpy(dst + 2 * i, &q, 2);
-            }
-            return;
-        }
-        case TexelFormat::UInt8: {
-            uint8_t* dst = raw_mut() + off;
-            const unsigned nc = unsigned(nchannels_);
-            for (size_t i = 0; i < n; ++i)
-                dst[i] = (srgb_channels_ >> (i % nc) & 1u) ? linear_to_srgb8(v[i])
-                                                           : float_to_unorm8(v[i]);
-            return;
-        }
-    }
+    detail::store_texel_values(format_, srgb_channels_, nchannels_, img.texels.data(),
+                               img.texels.size(),
+                               raw_mut() + levels_[l].offset * texel_format_size(format_));
 }
 
 MipPyramid::MipPyramid(const Image& base) : MipPyramid(base, TexelFormat::Float) {}

@@ -1,0 +1,652 @@
+// The tile cache: textures read on demand, 64x64 tiles at a time, under one byte cap
+// (docs/tile-cache.md). Each texture is one anonymous mapping laid out as a tiled pyramid;
+// a resident tile is written in place and an evicted one's pages are dropped, so the page
+// table is the tile indirection and the kernels address tiles by arithmetic.
+#include "batchtex/tile_cache.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <condition_variable>
+#include <cstring>
+#include <fcntl.h>
+#include <list>
+#include <mutex>
+#include <string>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+#include "base/parallel.h"
+#include "image/cached_texture.h"
+#include "image/texture_input.h"
+
+namespace batchtex {
+
+namespace detail {
+
+namespace {
+
+size_t page_size() {
+    static const size_t p = size_t(sysconf(_SC_PAGESIZE));
+    return p;
+}
+
+// What identifies the file at a path: a replaced or rewritten file differs in one of these.
+struct FileIdentity {
+    dev_t dev = 0;
+    ino_t ino = 0;
+    off_t size = 0;
+    timespec mtime{};
+    bool operator==(const FileIdentity& o) const {
+        return dev == o.dev && ino == o.ino && size == o.size && mtime.tv_sec == o.mtime.tv_sec &&
+               mtime.tv_nsec == o.mtime.tv_nsec;
+    }
+};
+
+// The file's identity, or errno.
+int file_identity(const std::string& path, FileIdentity& id) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) return errno;
+    id.dev = st.st_dev, id.ino = st.st_ino, id.size = st.st_size, id.mtime = st.st_mtim;
+    return 0;
+}
+
+bool out_of_descriptors(int err) {
+    return err == EMFILE || err == ENFILE;
+}
+
+}  // namespace
+
+struct TileKey {
+    CachedTextureImpl* tex;
+    uint32_t tile;
+};
+
+// The state every texture of one TileCache shares, under one mutex: the counters, the LRU
+// list of unpinned resident tiles and the idle file handles.
+class TileCacheState {
+  public:
+    TileCacheState(size_t max_bytes, int max_open_files)
+        : max_bytes_(max_bytes), max_open_files_(size_t(std::max(1, max_open_files))) {}
+
+    const size_t max_bytes_;
+    const size_t max_open_files_;
+    std::atomic<int> read_threads_{0};
+
+    std::mutex mu_;
+    std::condition_variable tile_done_;    // a tile finished reading (or failed)
+    std::condition_variable handle_free_;  // a handle became idle or was closed
+    TileCacheStats stats_;
+    std::list<TileKey> lru_;  // unpinned resident tiles, most recently used first
+    struct IdleHandle {
+        CachedTextureImpl* owner;
+        std::unique_ptr<OIIO::ImageInput> in;
+    };
+    std::list<IdleHandle> idle_;  // most recently used first
+
+    // Under mu_: drops the least recently used unpinned tiles until `more` bytes fit under
+    // the cap (or none is left), then counts them resident.
+    void reserve(size_t more);
+    // Under mu_: evicts until resident bytes are under the cap or nothing is unpinned.
+    void evict_to_cap() { reserve(0); }
+    void evict_one();
+
+    // A handle slot for `owner`: an idle handle of owner's (returned in `reuse`), or room
+    // for one more open file (counted open; the caller opens it or gives the slot back).
+    // Closes idle handles of other files, least recently used first, or waits for one.
+    std::unique_ptr<OIIO::ImageInput> take_handle(std::unique_lock<std::mutex>& lk,
+                                                  CachedTextureImpl* owner) {
+        for (;;) {
+            for (auto it = idle_.begin(); it != idle_.end(); ++it)
+                if (it->owner == owner) {
+                    std::unique_ptr<OIIO::ImageInput> in = std::move(it->in);
+                    idle_.erase(it);
+                    return in;
+                }
+            if (stats_.open_files < max_open_files_) {
+                ++stats_.open_files;
+                return nullptr;
+            }
+            if (!idle_.empty()) {
+                std::unique_ptr<OIIO::ImageInput> victim = std::move(idle_.back().in);
+                idle_.pop_back();
+                --stats_.open_files;
+                lk.unlock();
+                victim.reset();
+                lk.lock();
+                continue;
+            }
+            handle_free_.wait(lk);
+        }
+    }
+    // Under mu_: a handle back to the idle list, or (null) a slot given back.
+    void give_handle(CachedTextureImpl* owner, std::unique_ptr<OIIO::ImageInput> in) {
+        if (in)
+            idle_.push_front({owner, std::move(in)});
+        else
+            --stats_.open_files;
+        handle_free_.notify_all();
+    }
+    // Closes every idle handle (an EMFILE from the OS: free descriptors, then retry).
+    void close_idle(std::unique_lock<std::mutex>& lk) {
+        std::list<IdleHandle> closing;
+        closing.swap(idle_);
+        stats_.open_files -= closing.size();
+        lk.unlock();
+        closing.clear();
+        lk.lock();
+        handle_free_.notify_all();
+    }
+};
+
+enum class TileState : uint8_t { Absent, Loading, Resident };
+
+struct TileSlot {
+    TileState state = TileState::Absent;
+    bool in_lru = false;
+    uint32_t pins = 0;
+    std::list<TileKey>::iterator lru;
+};
+
+// Where a flat tile lies: level, tile column and row.
+struct TilePos {
+    int level, tx, ty;
+};
+
+class CachedTextureImpl {
+  public:
+    CachedTextureImpl(CachedTexture& tex, std::shared_ptr<TileCacheState> cache,
+                      const LoadOptions& opt)
+        : tex_(tex), cache_(std::move(cache)), opt_(opt) {}
+    ~CachedTextureImpl();
+
+    CachedTexture& tex_;
+    std::shared_ptr<TileCacheState> cache_;
+    LoadOptions opt_;
+
+    std::mutex open_mu_;
+    bool open_failed_ = false;
+    std::string open_error_;
+
+    // After open: the file's description (no handle) for the conversion, each level's
+    // file tile size and alpha channel, and the file identity at open.
+    TextureInput input_;
+    struct FileLevel {
+        int tile_w, tile_h, alpha;
+    };
+    std::vector<FileLevel> file_levels_;
+    FileIdentity identity_;
+    size_t backing_bytes_ = 0;
+
+    // Under the cache's mutex.
+    std::vector<TileSlot> slots_;
+    bool changed_ = false;    // the file at the path is no longer the one opened
+    std::string last_error_;  // the last failed read's message
+
+    void open();
+    void map_storage();
+    TilePos position(uint32_t tile) const;
+    uint8_t* tile_ptr(uint32_t tile) const {
+        return tex_.storage_ + tex_.levels_.tile_offset(tile) * texel_format_size(tex_.format_);
+    }
+    // Opens a new ImageInput (the caller holds a slot): identity check, one retry after
+    // closing idle handles on EMFILE. Empty string on success.
+    std::string open_handle(std::unique_ptr<OIIO::ImageInput>& in);
+    // Reads one tile into place (no lock held). Empty string on success; bytes decoded.
+    std::string read_tile(uint32_t tile, size_t& bytes_read);
+    void acquire(const uint32_t* tiles, size_t n, AcquireResult& result);
+    void release(const uint32_t* tiles, size_t n);
+};
+
+void TileCacheState::evict_one() {
+    const TileKey k = lru_.back();
+    lru_.pop_back();
+    TileSlot& s = k.tex->slots_[k.tile];
+    s.in_lru = false;
+    s.state = TileState::Absent;
+    const size_t bytes = k.tex->tex_.tile_bytes();
+    // Tiles are whole pages (4 KiB multiples, page-aligned): their memory goes back to the
+    // system and reads zero until the tile is read again.
+    uint8_t* p = k.tex->tile_ptr(k.tile);
+    if (bytes % page_size() == 0)
+        ::madvise(p, bytes, MADV_DONTNEED);
+    else
+        std::memset(p, 0, bytes);
+    stats_.resident_bytes -= bytes;
+    ++stats_.evictions;
+}
+
+void TileCacheState::reserve(size_t more) {
+    while (stats_.resident_bytes + more > max_bytes_ && !lru_.empty()) evict_one();
+    stats_.resident_bytes += more;
+    stats_.peak_bytes = std::max(stats_.peak_bytes, stats_.resident_bytes);
+}
+
+CachedTextureImpl::~CachedTextureImpl() {
+    std::list<TileCacheState::IdleHandle> closing;
+    {
+        std::lock_guard<std::mutex> lk(cache_->mu_);
+        TileCacheStats& st = cache_->stats_;
+        if (!tex_.whole_backing_) {
+            for (TileSlot& s : slots_) {
+                if (s.in_lru) cache_->lru_.erase(s.lru);
+                if (s.state != TileState::Absent) st.resident_bytes -= tex_.tile_bytes();
+                if (s.pins) --st.pinned_tiles;
+            }
+        } else {
+            st.backing_bytes -= backing_bytes_;
+            --st.backing_textures;
+        }
+        for (auto it = cache_->idle_.begin(); it != cache_->idle_.end();) {
+            if (it->owner == this) {
+                auto next = std::next(it);
+                closing.splice(closing.end(), cache_->idle_, it);
+                --st.open_files;
+                it = next;
+            } else {
+                ++it;
+            }
+        }
+        cache_->handle_free_.notify_all();
+    }
+    closing.clear();
+    if (tex_.storage_) ::munmap(tex_.storage_, tex_.storage_bytes_);
+}
+
+void CachedTextureImpl::map_storage() {
+    const size_t es = texel_format_size(tex_.format_);
+    const size_t bytes = (tex_.levels_.values() + MipPyramid::kTailPadding) * es;
+    const size_t mapped = (bytes + page_size() - 1) / page_size() * page_size();
+    void* p = ::mmap(nullptr, mapped, PROT_READ | PROT_WRITE,
+                     MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (p == MAP_FAILED)
+        throw Error("cannot load '" + tex_.filename_ + "': cannot map " + std::to_string(mapped) +
+                    " bytes of address space for its tiles: " + std::strerror(errno));
+    tex_.storage_ = static_cast<uint8_t*>(p);
+    tex_.storage_bytes_ = mapped;
+}
+
+void CachedTextureImpl::open() {
+    std::lock_guard<std::mutex> open_lk(open_mu_);
+    if (tex_.opened_.load(std::memory_order_relaxed)) return;
+    if (open_failed_) throw Error(open_error_);
+    const std::string& filename = tex_.filename_;
+    try {
+        if (const int err = file_identity(filename, identity_))
+            throw Error("cannot load '" + filename + "': " + std::strerror(err));
+        {
+            // The header read takes a slot of max_open_files (no idle handle of this file
+            // exists before open); its handle then stays for the tiles.
+            std::unique_lock<std::mutex> lk(cache_->mu_);
+            cache_->take_handle(lk, this);
+        }
+        auto give_back = [&](std::unique_ptr<OIIO::ImageInput> in) {
+            std::lock_guard<std::mutex> lk(cache_->mu_);
+            cache_->give_handle(this, std::move(in));
+        };
+        try {
+            input_ = open_texture_input(filename, opt_, OpenFor::Tiles);
+        } catch (...) {
+            give_back(nullptr);
+            throw;
+        }
+        {
+            std::lock_guard<std::mutex> lk(cache_->mu_);
+            ++cache_->stats_.file_opens;
+        }
+        const OIIO::ImageSpec& s0 = input_.spec;
+        const TiledLevels levels(s0.width, s0.height, input_.nchannels);
+        // Tile by tile needs the file's own levels, every one tiled, down to 1x1.
+        bool tileable = opt_.use_file_mips && input_.nlevels == levels.nlevels();
+        for (int m = 0; tileable && m < input_.nlevels; ++m) {
+            if (!input_.in->seek_subimage(0, m)) {
+                tileable = false;
+                break;
+            }
+            const OIIO::ImageSpec& ls = input_.in->spec();
+            if (ls.tile_width < 1 || ls.tile_height < 1 || ls.tile_depth > 1) tileable = false;
+            file_levels_.push_back({ls.tile_width, ls.tile_height, ls.alpha_channel});
+        }
+        if (levels.tiles() > size_t(UINT32_MAX))
+            throw Error("cannot load '" + filename + "': " + std::to_string(levels.tiles()) +
+                        " tiles, more than a 32-bit tile index holds");
+        if (tileable) {
+            tex_.levels_ = levels;
+            tex_.format_ = input_.format;
+            tex_.srgb_channels_ = input_.srgb_channels;
+            map_storage();
+            {
+                std::lock_guard<std::mutex> lk(cache_->mu_);
+                slots_.resize(levels.tiles());
+            }
+            give_back(std::move(input_.in));
+        } else {
+            // Scanline, a partial chain, or built mips: loaded whole, as load_texture
+            // would, and held outside the cap (its own handle, still counted open).
+            input_.in.reset();
+            MipPyramid p;
+            try {
+                p = load_texture(filename, opt_);
+            } catch (...) {
+                give_back(nullptr);
+                throw;
+            }
+            give_back(nullptr);
+            tex_.levels_ = TiledLevels(p.width(), p.height(), p.nchannels());
+            tex_.format_ = p.format();
+            tex_.srgb_channels_ = p.srgb_channels();
+            tex_.whole_backing_ = true;
+            map_storage();
+            const size_t es = texel_format_size(p.format());
+            const int nc = p.nchannels();
+            for (int l = 0; l < p.nlevels(); ++l) {
+                const ImageView v = p.level(l);
+                const uint8_t* src = static_cast<const uint8_t*>(v.raw);
+                const int tx = tex_.levels_.tiles_x(l);
+                for (int y = 0; y < v.height; ++y)
+                    for (int x0 = 0; x0 < v.width; x0 += kTileSize) {
+                        const int run = std::min(kTileSize, v.width - x0);
+                        std::memcpy(tex_.storage_ +
+                                        (tex_.levels_.offset(l) + tiled_index(tx, x0, y, nc)) * es,
+                                    src + (size_t(y) * v.width + x0) * nc * es,
+                                    size_t(run) * nc * es);
+                    }
+            }
+            backing_bytes_ = tex_.levels_.values() * es;
+            std::lock_guard<std::mutex> lk(cache_->mu_);
+            cache_->stats_.backing_bytes += backing_bytes_;
+            ++cache_->stats_.backing_textures;
+            ++cache_->stats_.file_opens;  // load_texture's own
+        }
+    } catch (const Error& e) {
+        open_failed_ = true;
+        open_error_ = e.what();
+        throw;
+    } catch (const std::exception& e) {
+        open_failed_ = true;
+        open_error_ = "cannot load '" + filename + "': " + e.what();
+        throw Error(open_error_);
+    }
+    tex_.opened_.store(true, std::memory_order_release);
+}
+
+TilePos CachedTextureImpl::position(uint32_t tile) const {
+    const TiledLevels& lv = tex_.levels_;
+    int l = 0;
+    while (l + 1 < lv.nlevels() && lv.tile_index(l + 1, 0, 0) <= tile) ++l;
+    const size_t within = tile - lv.tile_index(l, 0, 0);
+    return {l, int(within % size_t(lv.tiles_x(l))), int(within / size_t(lv.tiles_x(l)))};
+}
+
+std::string CachedTextureImpl::open_handle(std::unique_ptr<OIIO::ImageInput>& in) {
+    const std::string& filename = tex_.filename_;
+    for (int attempt = 0;; ++attempt) {
+        // Our own open first: it tells EMFILE apart from OIIO's other failures.
+        const int fd = ::open(filename.c_str(), O_RDONLY | O_CLOEXEC);
+        int err = fd < 0 ? errno : 0;
+        if (fd >= 0) {
+            ::close(fd);
+            in = open_image_input(filename);
+            if (!in) err = errno;
+        }
+        if (in) {
+            std::lock_guard<std::mutex> lk(cache_->mu_);
+            ++cache_->stats_.file_opens;
+            return {};
+        }
+        if (attempt == 0 && out_of_descriptors(err)) {
+            std::unique_lock<std::mutex> lk(cache_->mu_);
+            cache_->close_idle(lk);
+            continue;
+        }
+        if (fd < 0 || out_of_descriptors(err))
+            return "cannot read '" + filename + "': " + std::strerror(err);
+        return "cannot read '" + filename + "': " + oiio_error(nullptr);
+    }
+}
+
+std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
+    const std::string& filename = tex_.filename_;
+    {
+        FileIdentity now;
+        const int err = file_identity(filename, now);
+        std::lock_guard<std::mutex> lk(cache_->mu_);
+        if (err) return "cannot read '" + filename + "': " + std::strerror(err);
+        if (!(now == identity_)) changed_ = true;
+        if (changed_)
+            return "cannot read '" + filename +
+                   "': the file changed since it was opened (size, time or inode differ); its "
+                   "missing tiles are not read";
+    }
+    std::unique_ptr<OIIO::ImageInput> in;
+    {
+        std::unique_lock<std::mutex> lk(cache_->mu_);
+        in = cache_->take_handle(lk, this);
+    }
+    if (!in) {
+        const std::string err = open_handle(in);
+        if (!err.empty()) {
+            std::lock_guard<std::mutex> lk(cache_->mu_);
+            cache_->give_handle(this, nullptr);
+            return err;
+        }
+    }
+    const TilePos p = position(tile);
+    const FileLevel& fl = file_levels_[size_t(p.level)];
+    const int nc = tex_.levels_.nchannels();
+    const int lw = tex_.levels_.width(p.level), lh = tex_.levels_.height(p.level);
+    const int x0 = p.tx * kTileSize, x1 = std::min(x0 + kTileSize, lw);
+    const int y0 = p.ty * kTileSize, y1 = std::min(y0 + kTileSize, lh);
+    // The file's tiles covering ours (OIIO reads whole file tiles): a larger file tile is
+    // read whole and cut, smaller ones are read together.
+    const int fx0 = x0 / fl.tile_w * fl.tile_w, fy0 = y0 / fl.tile_h * fl.tile_h;
+    const int fx1 = std::min(lw, (x1 + fl.tile_w - 1) / fl.tile_w * fl.tile_w);
+    const int fy1 = std::min(lh, (y1 + fl.tile_h - 1) / fl.tile_h * fl.tile_h);
+    const OIIO::TypeDesc type = input_.read_type();
+    const size_t rs = type.size();
+    const size_t region_values = size_t(fx1 - fx0) * size_t(fy1 - fy0) * size_t(nc);
+    thread_local std::vector<uint8_t> buf;
+    thread_local std::vector<float> scratch;
+    buf.resize(region_values * rs);
+    scratch.resize(size_t(kTileSize) * size_t(nc));
+    OIIO::geterror();  // the thread's global error, cleared: only this read's is looked at
+    bool ok = in->read_tiles(0, p.level, fx0, fx1, fy0, fy1, 0, 1, 0, nc, type, buf.data());
+    std::string why;
+    // libtiff reports a corrupt tile through its error handler, which OIIO keeps as the
+    // input's error even when the read itself returns true.
+    if (!ok || in->has_error() || OIIO::has_error()) {
+        why = in->has_error() ? in->geterror() : OIIO::geterror();
+        while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+        if (why.empty()) why = "unknown error";
+        ok = false;
+    }
+    if (!ok) {
+        // The handle's state is unknown after a failed read: closed, not kept.
+        in.reset();
+        std::lock_guard<std::mutex> lk(cache_->mu_);
+        cache_->give_handle(this, nullptr);
+        return "cannot read '" + filename + "': mip level " + std::to_string(p.level) + " tile (" +
+               std::to_string(p.tx) + ", " + std::to_string(p.ty) + "): " + why;
+    }
+    const size_t es = texel_format_size(tex_.format_);
+    uint8_t* dst = tile_ptr(tile);
+    const size_t row_values = size_t(x1 - x0) * size_t(nc);
+    for (int y = y0; y < y1; ++y) {
+        const uint8_t* src =
+            buf.data() + ((size_t(y - fy0) * size_t(fx1 - fx0) + size_t(x0 - fx0)) * nc) * rs;
+        uint8_t* row = dst + size_t(y - y0) * kTileSize * nc * es;
+        store_read_values(input_, fl.alpha, src, row_values, row, scratch.data());
+        // Edge tiles are padded with zeros (the pages may hold an earlier tile's bytes only
+        // if eviction could not drop them).
+        std::memset(row + row_values * es, 0, (size_t(kTileSize) * nc - row_values) * es);
+    }
+    for (int y = y1; y < y0 + kTileSize; ++y)
+        std::memset(dst + size_t(y - y0) * kTileSize * nc * es, 0, size_t(kTileSize) * nc * es);
+    bytes_read = region_values * rs;
+    std::lock_guard<std::mutex> lk(cache_->mu_);
+    cache_->give_handle(this, std::move(in));
+    return {};
+}
+
+void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& result) {
+    result.clear();
+    std::vector<uint32_t> want(tiles, tiles + n);
+    std::sort(want.begin(), want.end());
+    want.erase(std::unique(want.begin(), want.end()), want.end());
+    if (want.empty()) return;
+    try {
+        open();
+    } catch (const Error& e) {
+        result.failed = want;
+        result.errors.push_back(e.what());
+        std::lock_guard<std::mutex> lk(cache_->mu_);
+        cache_->stats_.failed_tiles += want.size();
+        return;
+    }
+    const size_t ntiles = tex_.levels_.tiles();
+    if (want.back() >= ntiles)
+        throw Error("TileCache: tile " + std::to_string(want.back()) + " of '" + tex_.filename_ +
+                    "' is out of range (it has " + std::to_string(ntiles) + " tiles)");
+    TileCacheState& c = *cache_;
+    if (tex_.whole_backing_) {
+        std::lock_guard<std::mutex> lk(c.mu_);
+        c.stats_.hits += want.size();
+        return;
+    }
+    const size_t tb = tex_.tile_bytes();
+    std::vector<uint32_t> to_read, to_wait;
+    {
+        std::lock_guard<std::mutex> lk(c.mu_);
+        for (uint32_t t : want) {
+            TileSlot& s = slots_[t];
+            if (s.pins++ == 0) {
+                ++c.stats_.pinned_tiles;
+                if (s.in_lru) c.lru_.erase(s.lru), s.in_lru = false;
+            }
+            if (s.state == TileState::Absent) {
+                s.state = TileState::Loading;
+                ++c.stats_.misses;
+                to_read.push_back(t);
+            } else {
+                ++c.stats_.hits;
+                if (s.state == TileState::Loading) to_wait.push_back(t);
+            }
+        }
+        c.reserve(to_read.size() * tb);
+    }
+    std::vector<std::string> errors(to_read.size());
+    base::parallel_tasks(to_read.size(), c.read_threads_.load(std::memory_order_relaxed),
+                         [&](size_t i) {
+                             const uint32_t t = to_read[i];
+                             size_t bytes = 0;
+                             std::string err;
+                             try {
+                                 err = read_tile(t, bytes);
+                             } catch (const std::exception& e) {
+                                 err = "cannot read '" + tex_.filename_ + "': " + e.what();
+                             }
+                             std::lock_guard<std::mutex> lk(c.mu_);
+                             TileSlot& s = slots_[t];
+                             if (err.empty()) {
+                                 s.state = TileState::Resident;
+                                 ++c.stats_.tiles_read;
+                                 c.stats_.bytes_read += bytes;
+                             } else {
+                                 s.state = TileState::Absent;
+                                 c.stats_.resident_bytes -= tb;
+                                 last_error_ = err;
+                                 errors[i] = std::move(err);
+                             }
+                             c.tile_done_.notify_all();
+                         });
+    for (size_t i = 0; i < to_read.size(); ++i)
+        if (!errors[i].empty()) {
+            result.failed.push_back(to_read[i]);
+            if (result.errors.empty()) result.errors.push_back(errors[i]);
+        }
+    std::unique_lock<std::mutex> lk(c.mu_);
+    for (uint32_t t : to_wait) {
+        // Pinned, so never evicted: Absent after the wait means its read failed.
+        c.tile_done_.wait(lk, [&] { return slots_[t].state != TileState::Loading; });
+        if (slots_[t].state == TileState::Absent) {
+            result.failed.push_back(t);
+            if (result.errors.empty()) result.errors.push_back(last_error_);
+        }
+    }
+    std::sort(result.failed.begin(), result.failed.end());
+    c.stats_.failed_tiles += result.failed.size();
+}
+
+void CachedTextureImpl::release(const uint32_t* tiles, size_t n) {
+    if (!tex_.is_open() || tex_.whole_backing_) return;
+    std::vector<uint32_t> want(tiles, tiles + n);
+    std::sort(want.begin(), want.end());
+    want.erase(std::unique(want.begin(), want.end()), want.end());
+    TileCacheState& c = *cache_;
+    std::lock_guard<std::mutex> lk(c.mu_);
+    for (uint32_t t : want) {
+        if (t >= slots_.size() || slots_[t].pins == 0)
+            throw Error("TileCache: release of tile " + std::to_string(t) + " of '" +
+                        tex_.filename_ + "', which is not pinned");
+        TileSlot& s = slots_[t];
+        if (--s.pins == 0) {
+            --c.stats_.pinned_tiles;
+            if (s.state == TileState::Resident) {
+                c.lru_.push_front({this, t});
+                s.lru = c.lru_.begin();
+                s.in_lru = true;
+            }
+        }
+    }
+    // Over the cap only while pinned: the slack ends with the release.
+    c.evict_to_cap();
+}
+
+}  // namespace detail
+
+TileCache::TileCache(size_t max_bytes, int max_open_files)
+    : state_(std::make_shared<detail::TileCacheState>(max_bytes, max_open_files)) {}
+TileCache::~TileCache() = default;
+
+size_t TileCache::max_bytes() const noexcept {
+    return state_->max_bytes_;
+}
+int TileCache::max_open_files() const noexcept {
+    return int(state_->max_open_files_);
+}
+void TileCache::set_read_threads(int threads) noexcept {
+    state_->read_threads_.store(threads, std::memory_order_relaxed);
+}
+TileCacheStats TileCache::stats() const {
+    std::lock_guard<std::mutex> lk(state_->mu_);
+    return state_->stats_;
+}
+
+namespace detail {
+
+CachedTexture::CachedTexture(const TileCache& cache, std::string filename, const LoadOptions& opt)
+    : filename_(std::move(filename)),
+      impl_(std::make_unique<CachedTextureImpl>(*this, cache.state(), opt)) {}
+CachedTexture::~CachedTexture() = default;
+
+void CachedTexture::open() {
+    if (is_open()) return;
+    impl_->open();
+}
+void CachedTexture::acquire(const uint32_t* tiles, size_t n, AcquireResult& result) {
+    impl_->acquire(tiles, n, result);
+}
+void CachedTexture::release(const uint32_t* tiles, size_t n) {
+    impl_->release(tiles, n);
+}
+bool CachedTexture::resident(uint32_t tile) const {
+    if (!is_open()) return false;
+    if (whole_backing_) return true;
+    std::lock_guard<std::mutex> lk(impl_->cache_->mu_);
+    return tile < impl_->slots_.size() && impl_->slots_[tile].state == TileState::Resident;
+}
+
+}  // namespace detail
+
+}  // namespace batchtex
