@@ -59,8 +59,7 @@ double rss_mb() {
 Image texture(int k) {
     Image img = checkerboard_texture(kSize, 8 + 3 * k, 2);
     SplitMix64 rng{uint64_t(1000 + k)};
-    for (float& v : img.texels)
-        v = std::clamp(v * 0.8f + 0.2f * float(rng.uniform()), 0.0f, 1.0f);
+    for (float& v : img.texels) v = std::clamp(v * 0.8f + 0.2f * float(rng.uniform()), 0.0f, 1.0f);
     return img;
 }
 
@@ -105,8 +104,8 @@ LoadOptions raw8() {
 size_t distinct_tiles(const OocWorkload& w, const TextureOpt& opt) {
     std::vector<std::vector<uint8_t>> seen(kTextures);
     const TiledLevels levels(kSize, kSize, 4);
-    const MipPyramid geometry = MipPyramid::tiled_view(kSize, kSize, 4, TexelFormat::UInt8, 0,
-                                                       nullptr, nullptr);
+    const MipPyramid geometry =
+        MipPyramid::tiled_view(kSize, kSize, 4, TexelFormat::UInt8, 0, nullptr, nullptr);
     std::vector<uint32_t> tiles;
     size_t count = 0;
     for (size_t i = 0; i < w.req.size(); ++i) {
@@ -120,8 +119,7 @@ size_t distinct_tiles(const OocWorkload& w, const TextureOpt& opt) {
     return count;
 }
 
-void bm_batchtex(benchmark::State& st, const std::string& dir, Filter f, int cap_mb,
-                 int threads) {
+void bm_batchtex(benchmark::State& st, const std::string& dir, Filter f, int cap_mb, int threads) {
     const OocWorkload& w = workload(dir);
     TextureOpt opt;
     opt.filter = f;
@@ -184,7 +182,8 @@ const GroundWorkload& ground(const std::string& dir) {
         p.line_width = 4;
         const GroundPlane scene(p);
         w.file = dir + "/ooc/ground" + std::to_string(kSize) + "-8bit.tx";
-        if (!exists(w.file)) write_tx(scene.texture(), w.file, Wrap::Periodic, Wrap::Periodic, true);
+        if (!exists(w.file))
+            write_tx(scene.texture(), w.file, Wrap::Periodic, Wrap::Periodic, true);
         w.req = compact_hits(scene.requests());
         return w;
     }();
@@ -232,27 +231,27 @@ int main(int argc, char** argv) {
     for (int cap : {64, 256}) {
         for (Filter f : filters)
             for (int threads : {1, 2})
-                benchmark::RegisterBenchmark(("ooc/" + std::string(filter_name(f)) + "/cap" +
-                                              std::to_string(cap) + "/batchtex/threads:" +
-                                              std::to_string(threads))
-                                                 .c_str(),
-                                             bm_batchtex, dir, f, cap, threads)
+                benchmark::RegisterBenchmark(
+                    ("ooc/" + std::string(filter_name(f)) + "/cap" + std::to_string(cap) +
+                     "/batchtex/threads:" + std::to_string(threads))
+                        .c_str(),
+                    bm_batchtex, dir, f, cap, threads)
                     ->Unit(benchmark::kMillisecond)
                     ->UseRealTime();
         for (OiioMode m : {OiioMode::Trilinear, OiioMode::Aniso})
-            benchmark::RegisterBenchmark(("ooc/oiio_" + std::string(oiio_mode_name(m)) + "/cap" +
-                                          std::to_string(cap))
-                                             .c_str(),
-                                         bm_oiio, dir, m, cap)
+            benchmark::RegisterBenchmark(
+                ("ooc/oiio_" + std::string(oiio_mode_name(m)) + "/cap" + std::to_string(cap))
+                    .c_str(),
+                bm_oiio, dir, m, cap)
                 ->Unit(benchmark::kMillisecond)
                 ->UseRealTime();
     }
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
         for (bool cached : {false, true})
-            benchmark::RegisterBenchmark(("ooc/ground/" + std::string(filter_name(f)) +
-                                          (cached ? "/cached" : "/memory"))
-                                             .c_str(),
-                                         bm_ground, dir, f, cached)
+            benchmark::RegisterBenchmark(
+                ("ooc/ground/" + std::string(filter_name(f)) + (cached ? "/cached" : "/memory"))
+                    .c_str(),
+                bm_ground, dir, f, cached)
                 ->Unit(benchmark::kMillisecond);
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();

@@ -72,9 +72,8 @@ void add_errors(std::vector<std::string>& to, const std::vector<std::string>& fr
 }  // namespace
 
 CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
-                                 const SampleRequests& req, int nchannels, float* result,
-                                 float* ds, float* dt, const SampleConfig& config,
-                                 size_t cap_bytes) {
+                                 const SampleRequests& req, int nchannels, float* result, float* ds,
+                                 float* dt, const SampleConfig& config, size_t cap_bytes) {
     CachedSampleReport report;
     const size_t n = req.n;
     if (n == 0) return report;
@@ -114,8 +113,8 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
         in[k].resize(n);
         for (size_t j = 0; j < n; ++j) in[k][j] = src[k][order[j].second];
     }
-    const SampleRequests sorted{in[0].data(), in[1].data(), in[2].data(), in[3].data(),
-                                in[4].data(), in[5].data(), n};
+    const SampleRequests sorted{
+        in[0].data(), in[1].data(), in[2].data(), in[3].data(), in[4].data(), in[5].data(), n};
     std::vector<float> out(size_t(nchannels) * n), out_ds, out_dt;
     if (ds) out_ds.resize(out.size()), out_dt.resize(out.size());
     std::vector<uint8_t> failed(n, 0);
@@ -154,8 +153,7 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
     for (size_t j = 0; j < n; ++j) {
         const size_t i = order[j].second;
         size_t fresh = 0;
-        for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k)
-            fresh += stamp[rt.tiles[k]] != pass;
+        for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k) fresh += stamp[rt.tiles[k]] != pass;
         if (j > pass_begin && (pass_tiles.size() + fresh) * tile_bytes > budget) flush(j);
         for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k) {
             const uint32_t t = rt.tiles[k];

@@ -22,9 +22,9 @@ constexpr int kTilesPerUdim = 1000;
 // A group: one texture or one tile of a UDIM texture, or requests that get fill.
 struct Group {
     enum Kind { Sample, BadHandle, MissingTile, FailedTile } kind;
-    const MipPyramid* tex;  // Sample only: the texture in memory, or
-    TextureOpt opt;         // with the texture's wrap modes and fill
-    bool udim;              // s, t are taken within the tile
+    const MipPyramid* tex;                    // Sample only: the texture in memory, or
+    TextureOpt opt;                           // with the texture's wrap modes and fill
+    bool udim;                                // s, t are taken within the tile
     detail::CachedTexture* cached = nullptr;  // ... the texture read through the cache
     size_t count = 0, start = 0;
 };
@@ -65,8 +65,8 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
     };
 
     const size_t cap = set.cache() ? set.cache()->max_bytes() : 0;
-    auto run_cached = [&](detail::CachedTexture& tex, const TextureOpt& o,
-                          const SampleRequests& r, float* out, float* out_ds, float* out_dt) {
+    auto run_cached = [&](detail::CachedTexture& tex, const TextureOpt& o, const SampleRequests& r,
+                          float* out, float* out_ds, float* out_dt) {
         detail::CachedSampleReport c =
             detail::sample_cached(tex, o, r, nchannels, out, out_ds, out_dt, config, cap);
         report.failed_tile += c.failed;

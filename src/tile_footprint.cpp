@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "batchtex/footprint.h"
+
 #include "base/footprint_math.h"
 #include "reference/reference.h"
 
@@ -91,8 +92,8 @@ struct Collector {
     std::vector<uint32_t>& tiles;
     std::vector<int> cols, rows;
 
-    // Texel range [u - ru, u + ru] x [v - rv, v + rv] of level l (texel centres at
-    // integer + 0.5: u = s * width - 0.5), with `pad` more texels each side.
+    // Texels floor(u - ru) .. ceil(u + ru) by floor(v - rv) .. ceil(v + rv) of level l
+    // (texel centres at integer + 0.5: u = s * width - 0.5), with `pad` more each side.
     void add(int l, double u, double v, double ru, double rv, int pad) {
         if (l < 0 || l >= levels.nlevels()) return;
         const int64_t x0 = int64_t(std::floor(u - ru)) - pad, x1 = int64_t(std::ceil(u + ru)) + pad;
@@ -119,8 +120,8 @@ void blended_levels(int level, float frac, bool may_blend, AddLevel&& add_level)
 
 }  // namespace
 
-void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int64_t y0,
-                   int64_t y1, Wrap swrap, Wrap twrap, std::vector<uint32_t>& tiles) {
+void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int64_t y0, int64_t y1,
+                   Wrap swrap, Wrap twrap, std::vector<uint32_t>& tiles) {
     std::vector<int> cols, rows;
     axis_tiles(x0, x1, levels.width(l), swrap, cols);
     axis_tiles(y0, y1, levels.height(l), twrap, rows);
@@ -128,37 +129,41 @@ void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int
         for (int tx : cols) tiles.push_back(uint32_t(levels.tile_index(l, tx, ty)));
 }
 
-uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels,
-                       const TextureOpt& opt, float s, float t, float dsdx, float dtdx,
-                       float dsdy, float dtdy, std::vector<uint32_t>& tiles) {
+uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels, const TextureOpt& opt,
+                       float s, float t, float dsdx, float dtdx, float dsdy, float dtdy,
+                       std::vector<uint32_t>& tiles) {
     if (!std::isfinite(s) || !std::isfinite(t)) return ~uint64_t(0);
     const size_t first = tiles.size();
     const reference::Request r{s, t, dsdx, dtdx, dsdy, dtdy};
     Collector c{levels, opt, tiles, {}, {}};
     const int nlevels = levels.nlevels();
-    const Jacobian j0 = texel_jacobian(fpm::sanitize_derivative(dsdx), fpm::sanitize_derivative(dtdx),
-                                       fpm::sanitize_derivative(dsdy), fpm::sanitize_derivative(dtdy),
-                                       levels.width(0), levels.height(0));
+    const Jacobian j0 =
+        texel_jacobian(fpm::sanitize_derivative(dsdx), fpm::sanitize_derivative(dtdx),
+                       fpm::sanitize_derivative(dsdy), fpm::sanitize_derivative(dtdy),
+                       levels.width(0), levels.height(0));
     const float major0 = footprint_ellipse(j0).major;
     // A footprint this small is magnified at level 0 for every filter: no next level.
     const bool may_blend = major0 * std::exp2(opt.lod_bias) >= 0.5f;
-    const float rs = reference::reduce_coord(s, opt.swrap), rt = reference::reduce_coord(t, opt.twrap);
+    const float rs = reference::reduce_coord(s, opt.swrap),
+                rt = reference::reduce_coord(t, opt.twrap);
     int key_level = 0;
     float key_s = rs, key_t = rt;
 
     // Auto routing sends magnified requests to bilinear on level 0.
-    if (opt.auto_filter) c.add(0, c.u(0, rs), c.v(0, rt), 0.0, 0.0, 1);
+    if (opt.auto_filter) c.add(0, c.u(0, rs), c.v(0, rt), 0.0, 0.0, 0);
 
     switch (opt.filter) {
         case Filter::Point:
         case Filter::Bilinear:
         case Filter::Bicubic: {
-            const int pad = opt.filter == Filter::Bicubic ? 2 : 1;
+            // Bilinear reads floor(u) and floor(u) + 1 (weight 0 when u is an integer), bicubic
+            // one more each side; point floor(u + 1/2).
+            const int pad = opt.filter == Filter::Bicubic ? 1 : 0;
             int level = 0;
             if (opt.mipmap) {
                 level = reference::nearest_level(geometry, opt, r);
-                const float lod = level_of_detail(j0, resolved_norm(opt.filter, opt.norm),
-                                                  opt.lod_bias);
+                const float lod =
+                    level_of_detail(j0, resolved_norm(opt.filter, opt.norm), opt.lod_bias);
                 const float f = lod - std::floor(lod);
                 if (std::abs(f - 0.5f) < kLevelMargin) {
                     const int other = lod - float(level) > 0.0f ? level + 1 : level - 1;
@@ -176,7 +181,7 @@ uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels,
             if (opt.mipmap) reference::trilinear_level(geometry, opt, r, level, frac);
             key_level = level;
             blended_levels(level, frac, opt.mipmap && may_blend, [&](int l) {
-                if (l >= 0 && l < nlevels) c.add(l, c.u(l, rs), c.v(l, rt), 0.0, 0.0, 1);
+                if (l >= 0 && l < nlevels) c.add(l, c.u(l, rs), c.v(l, rt), 0.0, 0.0, 0);
             });
             break;
         }
@@ -191,7 +196,7 @@ uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels,
                 if (l < 0 || l >= nlevels) return;
                 const double kx = double(levels.width(l)) / levels.width(0),
                              ky = double(levels.height(l)) / levels.height(0);
-                c.add(l, c.u(l, a.s), c.v(l, a.t), hu * kx, hv * ky, 1);
+                c.add(l, c.u(l, a.s), c.v(l, a.t), hu * kx, hv * ky, 0);
             });
             break;
         }
@@ -216,7 +221,7 @@ uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels,
                 if (rx > 1.0) suu = std::min(suu, vmax);
                 if (ry > 1.0) svv = std::min(svv, vmax);
                 const double qmax = 2.0 * base::kEwaCutoff;
-                c.add(l, c.u(l, a.s), c.v(l, a.t), std::sqrt(qmax * suu), std::sqrt(qmax * svv), 1);
+                c.add(l, c.u(l, a.s), c.v(l, a.t), std::sqrt(qmax * suu), std::sqrt(qmax * svv), 0);
             });
             break;
         }

@@ -20,14 +20,14 @@ namespace batchtex::detail {
 /// of its (reduced) centre, then its lower level. A request
 /// with a non-finite s or t reads nothing (it gets fill) and appends no tile.
 /// `geometry` is any pyramid of the same shape (the reference decides from its sizes).
-uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels,
-                       const TextureOpt& opt, float s, float t, float dsdx, float dtdx,
-                       float dsdy, float dtdy, std::vector<uint32_t>& tiles);
+uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels, const TextureOpt& opt,
+                       float s, float t, float dsdx, float dtdx, float dsdy, float dtdy,
+                       std::vector<uint32_t>& tiles);
 
 /// The tiles (appended to `tiles`, sorted, each once) that cover texel columns [x0, x1]
 /// and rows [y0, y1] of level l, the indices wrapped by swrap and twrap (black: only the
 /// part inside the level).
-void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int64_t y0,
-                   int64_t y1, Wrap swrap, Wrap twrap, std::vector<uint32_t>& tiles);
+void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int64_t y0, int64_t y1,
+                   Wrap swrap, Wrap twrap, std::vector<uint32_t>& tiles);
 
 }  // namespace batchtex::detail

@@ -67,6 +67,16 @@ long first_difference(const std::vector<float>& a, const std::vector<float>& b) 
     return -1;
 }
 
+// A tiled pyramid of the shape (the reference decides from sizes; its texels are zero).
+struct Geometry {
+    std::vector<uint8_t> bytes;
+    MipPyramid view;
+    Geometry(int w, int h, int nc) {
+        bytes.resize(TiledLevels(w, h, nc).values() + MipPyramid::kTailPadding);
+        view = MipPyramid::tiled_view(w, h, nc, TexelFormat::UInt8, 0, bytes.data(), nullptr);
+    }
+};
+
 constexpr Wrap kWrapPairs[][2] = {{Wrap::Periodic, Wrap::Mirror},
                                   {Wrap::Mirror, Wrap::Periodic},
                                   {Wrap::Clamp, Wrap::Black},
@@ -74,9 +84,10 @@ constexpr Wrap kWrapPairs[][2] = {{Wrap::Periodic, Wrap::Mirror},
 
 }  // namespace
 
-TEST_CASE("out of core: every filter and wrap, caps from one tile up, 1 and 2 threads, equal the "
-          "file loaded whole bit for bit" *
-          doctest::test_suite("isa")) {
+TEST_CASE(
+    "out of core: every filter and wrap, caps from one tile up, 1 and 2 threads, equal the "
+    "file loaded whole bit for bit" *
+    doctest::test_suite("isa")) {
     const test::Requests req = hard_requests(test::full_size() ? 2000 : 240, 5);
     for (const FileCase& fc : file_cases()) {
         const std::string path = test::tmp_path(fc.name);
@@ -96,9 +107,9 @@ TEST_CASE("out of core: every filter and wrap, caps from one tile up, 1 and 2 th
                     for (int threads : {1, 2}) {
                         if (cap == tile_bytes && threads == 2) continue;  // slow, adds nothing
                         CAPTURE(fc.name);
-                        CAPTURE(filter_name(f));
-                        CAPTURE(wrap_name(wraps[0]));
-                        CAPTURE(wrap_name(wraps[1]));
+                        CAPTURE(std::string(filter_name(f)));
+                        CAPTURE(std::string(wrap_name(wraps[0])));
+                        CAPTURE(std::string(wrap_name(wraps[1])));
                         CAPTURE(cap);
                         CAPTURE(threads);
                         auto cache = std::make_shared<TileCache>(cap);
@@ -130,7 +141,7 @@ TEST_CASE("out of core: derivatives, and a batch mixing cached textures, equal t
     std::vector<TextureHandle> handles;
     for (size_t i = 0; i < req.size(); ++i) handles.push_back(TextureHandle((i * 7 / 3) % 4));
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
-        CAPTURE(filter_name(f));
+        CAPTURE(std::string(filter_name(f)));
         TextureOpt opt;
         opt.filter = f;
         TextureSet whole;
@@ -153,15 +164,16 @@ TEST_CASE("out of core: derivatives, and a batch mixing cached textures, equal t
     }
 }
 
-TEST_CASE("out of core: with a cap that holds them, a call reads each tile it needs once; the "
-          "next call reads none") {
+TEST_CASE(
+    "out of core: with a cap that holds them, a call reads each tile it needs once; the "
+    "next call reads none") {
     const std::string path = test::tmp_path("ooc_counts.tx");
     test::TiledFile tf;
     tf.width = 700, tf.height = 530;
     test::write_tiled_file(path, tf);
     const test::Requests req = hard_requests(3000, 8);
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
-        CAPTURE(filter_name(f));
+        CAPTURE(std::string(filter_name(f)));
         TextureOpt opt;
         opt.filter = f;
         auto cache = std::make_shared<TileCache>(size_t(256) << 20);
@@ -171,11 +183,10 @@ TEST_CASE("out of core: with a cap that holds them, a call reads each tile it ne
         sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{1});
         // The tiles the footprints read, counted independently of the call.
         const TiledLevels levels(tf.width, tf.height, 4);
-        const MipPyramid geometry =
-            MipPyramid::tiled_view(tf.width, tf.height, 4, TexelFormat::UInt8, 0, nullptr, nullptr);
+        const Geometry geometry(tf.width, tf.height, 4);
         std::vector<uint32_t> tiles;
         for (size_t i = 0; i < req.size(); ++i)
-            detail::request_tiles(geometry, levels, opt, req.s[i], req.t[i], req.dsdx[i],
+            detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
                                   req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles);
         const size_t distinct = std::set<uint32_t>(tiles.begin(), tiles.end()).size();
         const TileCacheStats s1 = cache->stats();
@@ -189,8 +200,9 @@ TEST_CASE("out of core: with a cap that holds them, a call reads each tile it ne
     }
 }
 
-TEST_CASE("out of core: under a small cap the cache stays within it (one pass's tiles), and "
-          "results do not depend on the cap") {
+TEST_CASE(
+    "out of core: under a small cap the cache stays within it (one pass's tiles), and "
+    "results do not depend on the cap") {
     const std::string path = test::tmp_path("ooc_cap.tx");
     test::TiledFile tf;
     tf.width = 1000, tf.height = 600;
@@ -216,42 +228,47 @@ TEST_CASE("out of core: under a small cap the cache stays within it (one pass's 
     // A pass takes at most the cap unless one request alone needs more (its tiles are then
     // its own pass): the peak is the cap or one request's footprint.
     const TiledLevels levels(tf.width, tf.height, 4);
-    const MipPyramid geometry =
-        MipPyramid::tiled_view(tf.width, tf.height, 4, TexelFormat::UInt8, 0, nullptr, nullptr);
+    const Geometry geometry(tf.width, tf.height, 4);
     size_t largest = 0;
     std::vector<uint32_t> tiles;
     for (size_t i = 0; i < req.size(); ++i) {
         tiles.clear();
-        detail::request_tiles(geometry, levels, opt, req.s[i], req.t[i], req.dsdx[i], req.dtdx[i],
-                              req.dsdy[i], req.dtdy[i], tiles);
+        detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
+                              req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles);
         largest = std::max(largest, tiles.size());
     }
     CHECK(s.peak_bytes <= std::max(cap, largest * tile_values(4)));
 }
 
-TEST_CASE("out of core: a missing file and a truncated one fill only their requests, counted, "
-          "with an error naming the file") {
+TEST_CASE(
+    "out of core: a missing file and a corrupt one fill only their requests, counted, with "
+    "an error naming the file") {
     const std::string good = test::tmp_path("ooc_good.tx"), gone = test::tmp_path("ooc_gone.tx"),
                       cut = test::tmp_path("ooc_cut.tx");
     test::TiledFile tf;
     tf.width = 520, tf.height = 300;
-    tf.compression = "none";  // the tiles at fixed places: a cut file loses the last ones
     test::write_tiled_file(good, tf);
     test::write_tiled_file(gone, tf);
     std::filesystem::copy_file(good, cut, std::filesystem::copy_options::overwrite_existing);
-    std::filesystem::resize_file(cut, std::filesystem::file_size(cut) / 2);
+    {
+        // 16 KiB of level 0's compressed tiles overwritten: those tiles fail to inflate.
+        std::fstream f(cut, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(std::streamoff(std::filesystem::file_size(cut) / 4));
+        const std::string junk(16384, char(0x5a));
+        f.write(junk.data(), std::streamsize(junk.size()));
+    }
 
     const test::Requests req = hard_requests(900, 10);
     std::vector<TextureHandle> handles;
     for (size_t i = 0; i < req.size(); ++i) handles.push_back(TextureHandle(i % 3));
     TextureOpt opt;
     opt.filter = Filter::Trilinear;
-    opt.fill = 0.5f;
+    const TextureParams params{Wrap::Periodic, Wrap::Periodic, 0.5f};
     auto cache = std::make_shared<TileCache>(size_t(64) << 20);
     TextureSet set(cache);
-    set.add_file(good);
-    set.add_file(gone);  // nothing is read yet: removing it now is found at first use
-    set.add_file(cut);
+    set.add_file(good, params);
+    set.add_file(gone, params);  // nothing is read yet: removing it now is found at first use
+    set.add_file(cut, params);
     std::filesystem::remove(gone);
     std::vector<float> out(4 * req.size());
     const SetSampleReport rep =
@@ -259,7 +276,7 @@ TEST_CASE("out of core: a missing file and a truncated one fill only their reque
 
     // The good texture's requests as the file loaded whole gives them.
     TextureSet whole;
-    whole.add_file(good);
+    whole.add_file(good, params);
     std::vector<float> want(out.size());
     sample(whole, opt, req.view(), nullptr, 0, 4, want.data(), SampleConfig{1});
     size_t good_ok = 0, gone_filled = 0, cut_filled = 0, cut_ok = 0, finite = 0;

@@ -13,7 +13,8 @@
 namespace batchtex::cli {
 
 int cmd_sample(const std::vector<std::string>& argv) {
-    Args args(argv, with_texture_options({"o", "threads", "repeat", "stochastic", "seed", "cache-mb"}),
+    Args args(argv,
+              with_texture_options({"o", "threads", "repeat", "stochastic", "seed", "cache-mb"}),
               with_texture_flags({"help", "h", "v", "raw", "derivs"}));
     if (args.has("help") || args.has("h") || args.positional().size() < 2 || !args.has("o")) {
         std::printf(

@@ -65,8 +65,8 @@ class BATCHTEX_API TextureSet {
     TextureHandle add(const std::string& name, MipPyramid tex, const TextureParams& params = {});
     /// A file: loaded now (Error naming the file if it fails), or for a name containing
     /// "<UDIM>", its tiles on demand. In a set with a cache, nothing is read now: the file
-    /// (each UDIM tile's) is opened when first needed, and its failures are reported then. params defaults to TextureParams{} for a file and to
-    /// TextureParams::udim_default() for UDIM.
+    /// (each UDIM tile's) is opened when first needed, and its failures are reported then. params
+    /// defaults to TextureParams{} for a file and to TextureParams::udim_default() for UDIM.
     TextureHandle add_file(const std::string& filename, const LoadOptions& load = {});
     TextureHandle add_file(const std::string& filename, const TextureParams& params,
                            const LoadOptions& load = {});

@@ -129,7 +129,8 @@ TextureHandle TextureSet::add_file(const std::string& filename, const TexturePar
         std::string f = udim_name(filename, tile);
         if (!std::filesystem::is_regular_file(f, ec)) continue;
         Impl::Tile& t = e->tiles[tile];
-        if (impl_->cache) t.cached = std::make_unique<detail::CachedTexture>(*impl_->cache, f, load);
+        if (impl_->cache)
+            t.cached = std::make_unique<detail::CachedTexture>(*impl_->cache, f, load);
         t.filename = std::move(f);
     }
     if (e->tiles.empty())
