@@ -104,13 +104,12 @@ LoadOptions raw8() {
 size_t distinct_tiles(const OocWorkload& w, const TextureOpt& opt) {
     std::vector<std::vector<uint8_t>> seen(kTextures);
     const TiledLevels levels(kSize, kSize, 4);
-    const MipPyramid geometry =
-        MipPyramid::tiled_view(kSize, kSize, 4, TexelFormat::UInt8, 0, nullptr, nullptr);
+    const detail::TileGeometry geometry(kSize, kSize);
     std::vector<uint32_t> tiles;
     size_t count = 0;
     for (size_t i = 0; i < w.req.size(); ++i) {
         tiles.clear();
-        detail::request_tiles(geometry, levels, opt, w.req.s[i], w.req.t[i], w.req.dsdx[i],
+        detail::request_tiles(geometry.view, levels, opt, w.req.s[i], w.req.t[i], w.req.dsdx[i],
                               w.req.dtdx[i], w.req.dsdy[i], w.req.dtdy[i], tiles);
         std::vector<uint8_t>& s = seen[w.handles[i]];
         if (s.empty()) s.assign(levels.tiles(), 0);

@@ -14,6 +14,17 @@
 
 namespace batchtex::detail {
 
+/// A tiled pyramid of a texture's shape for request_tiles' decisions (which depend only
+/// on the level sizes): one zero uint8 channel, for callers that hold no texture of it.
+struct TileGeometry {
+    std::vector<uint8_t> zeros;
+    MipPyramid view;
+    TileGeometry(int width, int height)
+        : zeros(TiledLevels(width, height, 1).values() + MipPyramid::kTailPadding, 0),
+          view(MipPyramid::tiled_view(width, height, 1, TexelFormat::UInt8, 0, zeros.data(),
+                                      nullptr)) {}
+};
+
 /// Appends to `tiles` the flat tile indices (TiledLevels::tile_index, each once) that
 /// request (s, t, dsdx ...) may read under `opt` (filter, wrap modes, bias, mipmap; auto
 /// routing included) on a pyramid of `levels`, and returns its sort key: the Morton order

@@ -67,16 +67,6 @@ long first_difference(const std::vector<float>& a, const std::vector<float>& b) 
     return -1;
 }
 
-// A tiled pyramid of the shape (the reference decides from sizes; its texels are zero).
-struct Geometry {
-    std::vector<uint8_t> bytes;
-    MipPyramid view;
-    Geometry(int w, int h, int nc) {
-        bytes.resize(TiledLevels(w, h, nc).values() + MipPyramid::kTailPadding);
-        view = MipPyramid::tiled_view(w, h, nc, TexelFormat::UInt8, 0, bytes.data(), nullptr);
-    }
-};
-
 constexpr Wrap kWrapPairs[][2] = {{Wrap::Periodic, Wrap::Mirror},
                                   {Wrap::Mirror, Wrap::Periodic},
                                   {Wrap::Clamp, Wrap::Black},
@@ -183,7 +173,7 @@ TEST_CASE(
         sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{1});
         // The tiles the footprints read, counted independently of the call.
         const TiledLevels levels(tf.width, tf.height, 4);
-        const Geometry geometry(tf.width, tf.height, 4);
+        const detail::TileGeometry geometry(tf.width, tf.height);
         std::vector<uint32_t> tiles;
         for (size_t i = 0; i < req.size(); ++i)
             detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
@@ -228,7 +218,7 @@ TEST_CASE(
     // A pass takes at most the cap unless one request alone needs more (its tiles are then
     // its own pass): the peak is the cap or one request's footprint.
     const TiledLevels levels(tf.width, tf.height, 4);
-    const Geometry geometry(tf.width, tf.height, 4);
+    const detail::TileGeometry geometry(tf.width, tf.height);
     size_t largest = 0;
     std::vector<uint32_t> tiles;
     for (size_t i = 0; i < req.size(); ++i) {

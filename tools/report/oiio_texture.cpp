@@ -338,7 +338,9 @@ void OiioTextureSet::sample(OiioMode mode, const SampleRequests& req, const uint
 OiioTextureSet::Stats OiioTextureSet::stats() const {
     Stats s;
     OIIO::ImageCache* ic = impl_->ts->imagecache();
-    ic->getattribute("stat:tiles_created", OIIO::TypeDesc::INT64, &s.tiles_read);
+    int tiles = 0;  // an int in 2.4
+    ic->getattribute("stat:tiles_created", OIIO::TypeDesc::INT, &tiles);
+    s.tiles_read = tiles;
     ic->getattribute("stat:bytes_read", OIIO::TypeDesc::INT64, &s.bytes_read);
     ic->getattribute("stat:cache_memory_used", OIIO::TypeDesc::INT64, &s.cache_memory);
     return s;
