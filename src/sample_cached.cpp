@@ -88,13 +88,30 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
     const MipPyramid view =
         MipPyramid::tiled_view(tex.width(), tex.height(), tex.nchannels(), tex.format(),
                                tex.srgb_channels(), tex.storage(), nullptr);
-    const RangeSampler sampler(view, opt, nchannels, config);
     // A texture held whole (a scanline file, no mip chain) has every tile resident.
     if (tex.whole_backing()) {
-        sampler.run(req, 0, n, result, n, ds, dt);
+        sample(view, opt, req, nchannels, result, ds, dt, config);
         return report;
     }
     const TiledLevels& levels = tex.levels();
+    const size_t tile_bytes = tex.tile_bytes();
+
+    // A texture of at most a quarter of the cap is made resident whole for the call (its
+    // missing tiles read, in parallel, the first time): the batch then runs as sample()
+    // runs it in memory, in the caller's order, with no per-request tile work, which on
+    // coherent batches costs several times the filters. A tile that fails sends the call
+    // to the per-request path below, which fills exactly the requests that read it.
+    if (levels.tiles() * tile_bytes * 4 <= cap_bytes) {
+        std::vector<uint32_t> all(levels.tiles());
+        for (size_t k = 0; k < all.size(); ++k) all[k] = uint32_t(k);
+        AcquireResult whole;
+        tex.acquire(all.data(), all.size(), whole);
+        const bool ok = whole.ok();
+        if (ok) sample(view, opt, req, nchannels, result, ds, dt, config);
+        tex.release(all.data(), all.size());
+        if (ok) return report;
+    }
+    const RangeSampler sampler(view, opt, nchannels, config);
 
     RequestTiles rt;
     compute_tiles(view, levels, opt, req, config.threads, rt);
@@ -121,7 +138,6 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
 
     // Passes: consecutive sorted requests whose tiles together fit the cap (a request
     // larger than the cap is a pass of its own, which the cache serves over its cap).
-    const size_t tile_bytes = tex.tile_bytes();
     const size_t budget = std::max(cap_bytes, tile_bytes);
     std::vector<uint32_t> stamp(levels.tiles(), 0), pass_tiles;
     uint32_t pass = 1;

@@ -155,39 +155,43 @@ TEST_CASE("out of core: derivatives, and a batch mixing cached textures, equal t
 }
 
 TEST_CASE(
-    "out of core: with a cap that holds them, a call reads each tile it needs once; the "
-    "next call reads none") {
+    "out of core: with a cap that holds them, a call reads each tile it needs once (every "
+    "tile, for a texture made resident whole); the next call reads none") {
     const std::string path = test::tmp_path("ooc_counts.tx");
     test::TiledFile tf;
     tf.width = 700, tf.height = 530;
     test::write_tiled_file(path, tf);
     const test::Requests req = hard_requests(3000, 8);
-    for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
-        CAPTURE(std::string(filter_name(f)));
-        TextureOpt opt;
-        opt.filter = f;
-        auto cache = std::make_shared<TileCache>(size_t(256) << 20);
-        TextureSet set(cache);
-        set.add_file(path);
-        std::vector<float> out(4 * req.size());
-        sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{1});
-        // The tiles the footprints read, counted independently of the call.
-        const TiledLevels levels(tf.width, tf.height, 4);
-        const detail::TileGeometry geometry(tf.width, tf.height);
-        std::vector<uint32_t> tiles;
-        for (size_t i = 0; i < req.size(); ++i)
-            detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
-                                  req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles);
-        const size_t distinct = std::set<uint32_t>(tiles.begin(), tiles.end()).size();
-        const TileCacheStats s1 = cache->stats();
-        CHECK(s1.tiles_read == distinct);
-        CHECK(s1.evictions == 0);
-        CHECK(s1.pinned_tiles == 0);
-        sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{2});
-        const TileCacheStats s2 = cache->stats();
-        CHECK(s2.tiles_read == s1.tiles_read);
-        CHECK(s2.hits >= distinct);
-    }
+    const TiledLevels levels(tf.width, tf.height, 4);
+    const size_t texture_bytes = levels.tiles() * tile_values(4);
+    for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
+        for (bool whole : {false, true}) {
+            CAPTURE(std::string(filter_name(f)));
+            CAPTURE(whole);
+            TextureOpt opt;
+            opt.filter = f;
+            // Over a quarter of the cap: the per-request path; at most: resident whole.
+            auto cache = std::make_shared<TileCache>(whole ? 4 * texture_bytes : 3 * texture_bytes);
+            TextureSet set(cache);
+            set.add_file(path);
+            std::vector<float> out(4 * req.size());
+            sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{1});
+            // The tiles the footprints read, counted independently of the call.
+            const detail::TileGeometry geometry(tf.width, tf.height);
+            std::vector<uint32_t> tiles;
+            for (size_t i = 0; i < req.size(); ++i)
+                detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
+                                      req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles);
+            const size_t distinct = std::set<uint32_t>(tiles.begin(), tiles.end()).size();
+            const TileCacheStats s1 = cache->stats();
+                CHECK(s1.tiles_read == (whole ? levels.tiles() : distinct));
+            CHECK(s1.evictions == 0);
+            CHECK(s1.pinned_tiles == 0);
+            sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{2});
+            const TileCacheStats s2 = cache->stats();
+            CHECK(s2.tiles_read == s1.tiles_read);
+            CHECK(s2.hits >= distinct);
+        }
 }
 
 TEST_CASE(
