@@ -173,7 +173,9 @@ TEST_CASE(
             // Over a quarter of the cap: the per-request path; at most: resident whole.
             auto cache = std::make_shared<TileCache>(whole ? 4 * texture_bytes : 3 * texture_bytes);
             TextureSet set(cache);
-            set.add_file(path);
+            LoadOptions codes;  // the 8-bit sRGB codes kept: one byte a value
+            codes.srgb8_format = TexelFormat::UInt8;
+            set.add_file(path, TextureParams{}, codes);
             std::vector<float> out(4 * req.size());
             sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{1});
             // The tiles the footprints read, counted independently of the call.
