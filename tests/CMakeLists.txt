@@ -29,6 +29,7 @@ set(BATCHTEX_TEST_SOURCES
   npot_truth_test.cpp
   derivs_test.cpp
   texel_format_test.cpp
+  tiled_layout_test.cpp
 )
 # doctest's main, compiled once for both test binaries.
 add_library(batchtex_test_main OBJECT test_main.cpp)
