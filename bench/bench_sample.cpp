@@ -58,22 +58,40 @@ void set_rate(benchmark::State& st, size_t n) {
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n));
 }
 
-void bm_batchtex(benchmark::State& st, const Workload* w, Filter f, Isa isa, bool gather,
-                 int threads, SampleConfig::Plan plan, bool auto_filter, bool locality,
-                 SampleConfig::Plan batch_sort) {
+void run_batchtex(benchmark::State& st, const Workload* w, const MipPyramid& tex, Filter f, Isa isa,
+                  bool gather, int threads, SampleConfig::Plan plan, bool auto_filter,
+                  bool locality, SampleConfig::Plan batch_sort) {
     TextureOpt opt;
     opt.filter = f;
     opt.auto_filter = auto_filter;
     const SampleConfig cfg{threads, isa, gather, plan, locality, batch_sort};
     const size_t n = w->req.size();
     std::vector<float> out(4 * n);
-    sample(*w->tex, opt, w->req.view(), 4, out.data(), cfg);  // warm caches, fault pages
+    sample(tex, opt, w->req.view(), 4, out.data(), cfg);  // warm caches, fault pages
     for (auto _ : st) {
-        sample(*w->tex, opt, w->req.view(), 4, out.data(), cfg);
+        sample(tex, opt, w->req.view(), 4, out.data(), cfg);
         benchmark::ClobberMemory();
     }
     set_rate(st, n);
     if (w->truth) st.counters["rmse"] = ground_plane_rmse(*w, out.data());
+}
+
+void bm_batchtex(benchmark::State& st, const Workload* w, Filter f, Isa isa, bool gather,
+                 int threads, SampleConfig::Plan plan, bool auto_filter, bool locality,
+                 SampleConfig::Plan batch_sort) {
+    run_batchtex(st, w, *w->tex, f, isa, gather, threads, plan, auto_filter, locality, batch_sort);
+}
+
+// Each workload's texture as a tiled pyramid (MipPyramid::tiled(): the tile cache's
+// layout), built once, outside any timing.
+std::map<const Workload*, std::unique_ptr<const MipPyramid>> g_tiled;
+
+// "+tiled": the default configuration on the tiled copy (the same results, bit for bit).
+void bm_batchtex_tiled(benchmark::State& st, const Workload* w, Filter f, Isa isa, bool gather) {
+    auto& tex = g_tiled[w];
+    if (!tex) tex = std::make_unique<const MipPyramid>(w->tex->tiled());
+    const SampleConfig::Plan dflt = SampleConfig::Plan::Auto;
+    run_batchtex(st, w, *tex, f, isa, gather, 1, dflt, false, false, dflt);
 }
 
 // One OIIO TextureSystem per workload (and thread: OIIO runs single-threaded here).
@@ -278,6 +296,19 @@ void print_summary(const std::vector<Workload>& workloads, const std::vector<Isa
                         b1.rmse >= 0 ? fmt(b1.rmse, "%.5f").c_str() : "-",
                         o.rmse >= 0 ? fmt(o.rmse, "%.5f").c_str() : "-");
         }
+        std::printf("tiled pyramid (MipPyramid::tiled()), time relative to the linear one:\n");
+        for (Filter f : kAllFilters) {
+            const std::string base = "sample/" + w.name + "/" + filter_name(f) + "/";
+            std::printf("  %-9s", filter_name(f));
+            std::vector<std::string> impls = {"scalar"};
+            for (Isa i : isas) impls.push_back(isa_name(i));
+            for (const std::string& impl : impls) {
+                const Measured lin = g_results[base + impl + "/threads:1"],
+                               til = g_results[base + impl + "+tiled/threads:1"];
+                std::printf("  %s %s", impl.c_str(), fmt(til.ns / lin.ns, "%.2fx").c_str());
+            }
+            std::printf("\n");
+        }
         std::printf(
             "planner (%s, 1 thread), time relative to never sorting (--plan off): always sorting\n"
             "  (on), also by position (on+locality), the default (auto: sorts a chunk only where "
@@ -367,10 +398,16 @@ int main(int argc, char** argv) {
             benchmark::RegisterBenchmark((base + "scalar/threads:1").c_str(), bm_batchtex, &w, f,
                                          Isa::Scalar, false, 1, off, false, false, off)
                 ->Unit(benchmark::kMillisecond);
+            benchmark::RegisterBenchmark((base + "scalar+tiled/threads:1").c_str(),
+                                         bm_batchtex_tiled, &w, f, Isa::Scalar, false)
+                ->Unit(benchmark::kMillisecond);
             for (Isa i : isas) {
                 benchmark::RegisterBenchmark((base + isa_name(i) + "/threads:1").c_str(),
                                              bm_batchtex, &w, f, i, false, 1, off, false, false,
                                              off)
+                    ->Unit(benchmark::kMillisecond);
+                benchmark::RegisterBenchmark((base + isa_name(i) + "+tiled/threads:1").c_str(),
+                                             bm_batchtex_tiled, &w, f, i, false)
                     ->Unit(benchmark::kMillisecond);
                 if (i != Isa::SSE4)
                     benchmark::RegisterBenchmark((base + isa_name(i) + "+gather/threads:1").c_str(),
