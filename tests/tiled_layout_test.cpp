@@ -163,6 +163,10 @@ int compare_all(const MipPyramid& lin, const MipPyramid& til, const Requests& re
                 opt.swrap = kWraps[wi];
                 opt.twrap = kWraps[(wi + 1) % 4];
                 opt.fill = 0.25f;
+                // The options that change the level choice or route requests, in turn.
+                opt.auto_filter = wi == 1;
+                opt.mipmap = wi != 2;
+                opt.lod_bias = wi == 3 ? 0.7f : 0.0f;
                 const bool gathers = isa >= Isa::AVX2 && wi == 0;
                 for (int derivs = 0; derivs < 2; ++derivs) {
                     const std::vector<float> a = run(lin, opt, req, isa, derivs, gathers);
@@ -177,6 +181,7 @@ int compare_all(const MipPyramid& lin, const MipPyramid& til, const Requests& re
                     }
                 }
                 if (f == Filter::Bicubic) continue;  // no stochastic bicubic
+                opt.auto_filter = false;             // nor auto routing
                 ++calls;
                 if (!same_bits(run_stochastic(lin, opt, req, isa),
                                run_stochastic(til, opt, req, isa)))
@@ -327,12 +332,14 @@ TEST_CASE("tiled pyramid: every filter, format, wrap and ISA gives the linear bi
     for (size_t si = 0; si < std::size(kSizes); ++si) {
         const Size sz = kSizes[si];
         const Requests req = hard_requests(sz.w, sz.h, 17 + si);
-        // RGBA (the paired fetch) at every size, and one other channel count in turn.
-        for (int nc : {4, 1 + int(si % 3)})
+        // RGBA (the paired fetch) at every size, and one other channel count in turn (the
+        // full run: every channel count, and every format at the larger sizes).
+        std::vector<int> channels = {4, 1 + int(si % 3)};
+        if (test::full_size()) channels = {1, 2, 3, 4};
+        for (int nc : channels)
             for (size_t fi = 0; fi < std::size(kFormats); ++fi) {
                 const FormatCase& f = kFormats[fi];
-                if (!test::full_size() && (si + fi + nc) % 2 == 1 && sz.w * sz.h > 4096)
-                    continue;  // the full run takes every pairing of the larger sizes
+                if (!test::full_size() && (si + fi + nc) % 2 == 1 && sz.w * sz.h > 4096) continue;
                 const MipPyramid lin = noise_pyramid(sz.w, sz.h, nc, f, 100 + si);
                 const std::string what = std::to_string(sz.w) + "x" + std::to_string(sz.h) + "x" +
                                          std::to_string(nc) + " " + f.name;
