@@ -29,6 +29,7 @@ set(BATCHTEX_TEST_SOURCES
   npot_truth_test.cpp
   derivs_test.cpp
   texel_format_test.cpp
+  tiled_layout_test.cpp
   tile_cache_test.cpp
   out_of_core_test.cpp
 )
