@@ -303,3 +303,247 @@ TEST_CASE(
     CHECK(cache.stats().failed_tiles == 2);
     CHECK(cache.stats().open_files == 0);
 }
+
+namespace {
+
+// Overwrites `n` bytes at `at` of a file with a fixed pattern.
+void overwrite(const std::string& path, size_t at, size_t n, uint8_t byte) {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    REQUIRE(f);
+    f.seekp(std::streamoff(at));
+    const std::vector<char> junk(n, char(byte));
+    f.write(junk.data(), std::streamsize(n));
+}
+
+void copy_file(const std::string& from, const std::string& to) {
+    std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
+}
+
+// Acquires every tile; returns the tiles that failed, checks the others against `want`.
+std::vector<uint32_t> acquire_all(CachedTexture& tex, const MipPyramid& want, AcquireResult& r) {
+    REQUIRE_NOTHROW(tex.open());
+    const std::vector<uint32_t> tiles = test::all_tiles(tex);
+    tex.acquire(tiles.data(), tiles.size(), r);
+    size_t bad = 0;
+    for (uint32_t t : tiles)
+        if (!std::binary_search(r.failed.begin(), r.failed.end(), t))
+            bad += test::tile_mismatches(tex, want, t);
+    CHECK(bad == 0);
+    tex.release(tiles.data(), tiles.size());
+    return r.failed;
+}
+
+}  // namespace
+
+TEST_CASE("tile_cache: corrupt zlib data in a .tx fails those tiles, naming the file") {
+    const std::string good = test::tmp_path("tc_corrupt_good.tx");
+    const std::string path = test::tmp_path("tc_corrupt.tx");
+    test::write_tiled_file(good, {256, 128, 4, OIIO::TypeDesc::UINT8, 64, 0, ""});
+    const MipPyramid want = load_texture(good, raw8());
+    for (uint8_t byte : {uint8_t(0xff), uint8_t(0x00), uint8_t(0x5a)}) {
+        CAPTURE(int(byte));
+        copy_file(good, path);
+        overwrite(path, 3000, 2000, byte);  // inside level 0's first tiles
+        TileCache cache(size_t(16) << 20);
+        CachedTexture tex(cache, path, raw8());
+        AcquireResult r;
+        const std::vector<uint32_t> failed = acquire_all(tex, want, r);
+        CHECK(!failed.empty());
+        CHECK(failed.size() < 3);
+        REQUIRE(r.errors.size() == 1);
+        CHECK(r.errors[0].find(path) != std::string::npos);
+        const TileCacheStats st = cache.stats();
+        CHECK(st.pinned_tiles == 0);
+        CHECK(st.failed_tiles == failed.size());
+        CHECK(st.resident_bytes == (tex.levels().tiles() - failed.size()) * tex.tile_bytes());
+    }
+}
+
+TEST_CASE("tile_cache: a truncated EXR fails the tiles past the cut, naming the file") {
+    const std::string good = test::tmp_path("tc_trunc_good.exr");
+    const std::string path = test::tmp_path("tc_trunc.exr");
+    test::write_tiled_file(good, {256, 256, 3, OIIO::TypeDesc::HALF, 64, 0, ""});
+    const MipPyramid want = load_texture(good);
+    copy_file(good, path);
+    std::filesystem::resize_file(path, std::filesystem::file_size(good) * 6 / 10);
+    TileCache cache(size_t(16) << 20);
+    CachedTexture tex(cache, path);
+    AcquireResult r;
+    const std::vector<uint32_t> failed = acquire_all(tex, want, r);
+    CHECK(!failed.empty());
+    CHECK(failed.size() < tex.levels().tiles());
+    REQUIRE(r.errors.size() == 1);
+    CHECK(r.errors[0].find(path) != std::string::npos);
+    CHECK(cache.stats().pinned_tiles == 0);
+}
+
+TEST_CASE(
+    "tile_cache: a file deleted or replaced after open: resident tiles stay, missing ones fail") {
+    const std::string path = test::tmp_path("tc_replaced.tx");
+    const std::string other = test::tmp_path("tc_other.tx");
+    const test::TiledFile f{256, 128, 3, OIIO::TypeDesc::UINT8, 64, 0, ""};
+    test::write_tiled_file(other, f);
+    const MipPyramid want_other = load_texture(other);
+    for (const bool replace : {false, true}) {
+        CAPTURE(replace);
+        test::write_tiled_file(path, f);
+        const MipPyramid want = load_texture(path);
+        TileCache cache(size_t(16) << 20);
+        CachedTexture tex(cache, path), unrelated(cache, other);
+        AcquireResult r;
+        const std::vector<uint32_t> first = {0, 1};
+        tex.acquire(first.data(), first.size(), r);
+        REQUIRE(r.ok());
+        tex.release(first.data(), first.size());
+        if (replace) {
+            test::TiledFile g = f;
+            g.seed = 99;  // the same size and layout, other texels
+            const std::string tmp = test::tmp_path("tc_replacement.tx");
+            test::write_tiled_file(tmp, g);
+            std::filesystem::rename(tmp, path);
+        } else {
+            std::filesystem::remove(path);
+        }
+        const std::vector<uint32_t> more = {0, 1, 2, 5};
+        tex.acquire(more.data(), more.size(), r);
+        CHECK(r.failed == std::vector<uint32_t>{2, 5});
+        REQUIRE(r.errors.size() == 1);
+        CHECK(r.errors[0].find(path) != std::string::npos);
+        CHECK(r.errors[0].find(replace ? "changed since it was opened" : "No such file") !=
+              std::string::npos);
+        // The tiles read before stay the original file's.
+        CHECK(test::tile_mismatches(tex, want, 0) == 0);
+        CHECK(test::tile_mismatches(tex, want, 1) == 0);
+        tex.release(more.data(), more.size());
+        CHECK(cache.stats().pinned_tiles == 0);
+        CHECK(cache.stats().resident_bytes == 2 * tex.tile_bytes());
+        // Another texture of the same cache is unaffected.
+        CHECK(acquire_all(unrelated, want_other, r).empty());
+    }
+}
+
+TEST_CASE(
+    "tile_cache: max_open_files = 1 over many textures: one handle at a time, all tiles right") {
+    constexpr int kTextures = 5;
+    std::vector<std::string> paths;
+    std::vector<MipPyramid> want;
+    for (int i = 0; i < kTextures; ++i) {
+        paths.push_back(test::tmp_path("tc_handles_" + std::to_string(i) + ".tx"));
+        test::write_tiled_file(paths.back(), {150 + 10 * i, 70, 1 + i % 4, OIIO::TypeDesc::UINT8,
+                                              64, 0, "", "zip", uint64_t(i + 10)});
+        want.push_back(load_texture(paths.back()));
+    }
+    TileCache cache(size_t(16) << 20, 1);
+    std::vector<std::unique_ptr<CachedTexture>> tex;
+    for (const std::string& p : paths) tex.push_back(std::make_unique<CachedTexture>(cache, p));
+    AcquireResult r;
+    size_t tiles = 0;
+    // Interleaved: texture i's tile k, for every k, then the next round.
+    for (uint32_t k = 0; k < 6; ++k)
+        for (int i = 0; i < kTextures; ++i) {
+            tex[i]->open();
+            CHECK(cache.stats().open_files <= 1);
+            if (k >= tex[i]->levels().tiles()) continue;
+            tex[i]->acquire(&k, 1, r);
+            REQUIRE(r.ok());
+            CHECK(test::tile_mismatches(*tex[i], want[i], k) == 0);
+            CHECK(cache.stats().open_files <= 1);
+            tex[i]->release(&k, 1);
+            ++tiles;
+        }
+    const TileCacheStats st = cache.stats();
+    CHECK(st.tiles_read == tiles);
+    CHECK(st.open_files == 1);
+    CHECK(st.file_opens > uint64_t(kTextures));  // handles were closed and reopened
+}
+
+namespace {
+
+// Lowers the descriptor limit so that only `spare` more descriptors can be opened, for the
+// scope; fills the rest of the table up to the limit with /dev/null.
+class FewDescriptors {
+  public:
+    explicit FewDescriptors(int spare) {
+        REQUIRE(getrlimit(RLIMIT_NOFILE, &saved_) == 0);
+        rlimit low = saved_;
+        low.rlim_cur = 1024 < saved_.rlim_cur ? 1024 : saved_.rlim_cur;
+        REQUIRE(setrlimit(RLIMIT_NOFILE, &low) == 0);
+        for (;;) {
+            const int fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+            if (fd < 0) break;
+            fds_.push_back(fd);
+        }
+        for (int i = 0; i < spare && !fds_.empty(); ++i) {
+            ::close(fds_.back());
+            fds_.pop_back();
+        }
+    }
+    /// Takes every descriptor left.
+    void exhaust() {
+        for (;;) {
+            const int fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+            if (fd < 0) break;
+            fds_.push_back(fd);
+        }
+    }
+    ~FewDescriptors() {
+        for (int fd : fds_) ::close(fd);
+        setrlimit(RLIMIT_NOFILE, &saved_);
+    }
+
+  private:
+    rlimit saved_{};
+    std::vector<int> fds_;
+};
+
+}  // namespace
+
+TEST_CASE(
+    "tile_cache: out of descriptors (EMFILE): idle handles are closed and the open retried once") {
+    std::vector<std::string> paths;
+    std::vector<MipPyramid> want;
+    for (int i = 0; i < 3; ++i) {
+        paths.push_back(test::tmp_path("tc_emfile_" + std::to_string(i) + ".tx"));
+        test::write_tiled_file(
+            paths.back(), {200, 90, 4, OIIO::TypeDesc::UINT8, 64, 0, "", "zip", uint64_t(i + 20)});
+        want.push_back(load_texture(paths.back()));
+    }
+    TileCache cache(size_t(16) << 20);
+    CachedTexture a(cache, paths[0]), b(cache, paths[1]);
+    AcquireResult r;
+    const uint32_t t0 = 0, t1 = 1;
+    a.acquire(&t0, 1, r);  // a's handle stays open, idle
+    REQUIRE(r.ok());
+    a.release(&t0, 1);
+    REQUIRE(cache.stats().open_files == 1);
+    {
+        FewDescriptors few(0);
+        // b's open finds no descriptor: a's idle handle is closed, the retry succeeds.
+        b.acquire(&t0, 1, r);
+        CHECK_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
+        CHECK(test::tile_mismatches(b, want[1], 0) == 0);
+        b.release(&t0, 1);
+        // a's next tile needs a handle again: b's idle one is closed for it.
+        few.exhaust();
+        a.acquire(&t1, 1, r);
+        CHECK_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
+        CHECK(test::tile_mismatches(a, want[0], 1) == 0);
+        a.release(&t1, 1);
+        // A texture of another cache, with no idle handle to close: it fails, naming the
+        // file, and nothing stays pinned.
+        few.exhaust();
+        TileCache other(size_t(16) << 20);
+        CachedTexture c(other, paths[2]);
+        c.acquire(&t0, 1, r);
+        CHECK(r.failed == std::vector<uint32_t>{0});
+        REQUIRE(r.errors.size() == 1);
+        CHECK(r.errors[0].find(paths[2]) != std::string::npos);
+        CHECK(r.errors[0].find("Too many open files") != std::string::npos);
+        CHECK(other.stats().open_files == 0);
+        CHECK(other.stats().pinned_tiles == 0);
+    }
+    // The first cache's tiles are untouched.
+    CHECK(test::tile_mismatches(a, want[0], 0) == 0);
+    CHECK(test::tile_mismatches(b, want[1], 0) == 0);
+    CHECK(cache.stats().pinned_tiles == 0);
+}

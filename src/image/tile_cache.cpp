@@ -286,6 +286,18 @@ void CachedTextureImpl::open() {
             cache_->give_handle(this, std::move(in));
         };
         try {
+            // Out of descriptors (EMFILE): the idle handles are closed and the open retried
+            // once; OIIO's own message would not tell this apart.
+            for (int attempt = 0;; ++attempt) {
+                const int fd = ::open(filename.c_str(), O_RDONLY | O_CLOEXEC);
+                const int err = fd < 0 ? errno : 0;
+                if (fd >= 0) ::close(fd);
+                if (fd >= 0 || !out_of_descriptors(err)) break;
+                if (attempt == 1)
+                    throw Error("cannot load '" + filename + "': " + std::strerror(err));
+                std::unique_lock<std::mutex> lk(cache_->mu_);
+                cache_->close_idle(lk);
+            }
             input_ = open_texture_input(filename, opt_, OpenFor::Tiles);
         } catch (...) {
             give_back(nullptr);
