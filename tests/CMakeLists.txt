@@ -73,12 +73,13 @@ add_test(NAME batchtex_tests.full COMMAND batchtex_tests -sf=*/env_sample_test.c
 set_tests_properties(batchtex_tests.full PROPERTIES LABELS full TIMEOUT 3600
   ENVIRONMENT BATCHTEX_TEST_FULL=1)
 
-# Many threads on one sampler (and environment distribution) at once: its own small binary,
+# Many threads on one sampler (and environment distribution, and tile cache) at once: its own small binary,
 # so that the ThreadSanitizer stage of tools/test.sh builds only this. The other stages
 # run it through ctest too.
-add_executable(batchtex_tsan_tests concurrency_test.cpp)
+# The tile cache's many-threads case (tile_cache_threads_test.cpp) writes its files with OIIO.
+add_executable(batchtex_tsan_tests concurrency_test.cpp tile_cache_threads_test.cpp)
 target_link_libraries(batchtex_tsan_tests PRIVATE batchtex_test_main batchtex_internal doctest::doctest
-  batchtex_warnings)
+  OpenImageIO::OpenImageIO batchtex_warnings)
 target_include_directories(batchtex_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(batchtex_tsan_tests PRIVATE BATCHTEX_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 add_test(NAME batchtex_tsan_tests COMMAND batchtex_tsan_tests)
