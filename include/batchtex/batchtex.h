@@ -14,5 +14,6 @@
 #include "batchtex/requests.h"
 #include "batchtex/sampler.h"
 #include "batchtex/texture_set.h"
+#include "batchtex/tile_cache.h"
 #include "batchtex/types.h"
 #include "batchtex/version.h"

@@ -275,34 +275,37 @@ void CachedTextureImpl::open() {
     try {
         if (const int err = file_identity(filename, identity_))
             throw Error("cannot load '" + filename + "': " + std::strerror(err));
+        // The header read takes a slot of max_open_files (no idle handle of this file
+        // exists before open); its handle then stays for the tiles. The slot goes back on
+        // any exit.
+        struct Slot {
+            CachedTextureImpl* owner;
+            bool held = true;
+            void give(std::unique_ptr<OIIO::ImageInput> in) {
+                if (!held) return;
+                std::lock_guard<std::mutex> lk(owner->cache_->mu_);
+                owner->cache_->give_handle(owner, std::move(in));
+                held = false;
+            }
+            ~Slot() { give(nullptr); }
+        };
         {
-            // The header read takes a slot of max_open_files (no idle handle of this file
-            // exists before open); its handle then stays for the tiles.
             std::unique_lock<std::mutex> lk(cache_->mu_);
             cache_->take_handle(lk, this);
         }
-        auto give_back = [&](std::unique_ptr<OIIO::ImageInput> in) {
-            std::lock_guard<std::mutex> lk(cache_->mu_);
-            cache_->give_handle(this, std::move(in));
-        };
-        try {
-            // Out of descriptors (EMFILE): the idle handles are closed and the open retried
-            // once; OIIO's own message would not tell this apart.
-            for (int attempt = 0;; ++attempt) {
-                const int fd = ::open(filename.c_str(), O_RDONLY | O_CLOEXEC);
-                const int err = fd < 0 ? errno : 0;
-                if (fd >= 0) ::close(fd);
-                if (fd >= 0 || !out_of_descriptors(err)) break;
-                if (attempt == 1)
-                    throw Error("cannot load '" + filename + "': " + std::strerror(err));
-                std::unique_lock<std::mutex> lk(cache_->mu_);
-                cache_->close_idle(lk);
-            }
-            input_ = open_texture_input(filename, opt_, OpenFor::Tiles);
-        } catch (...) {
-            give_back(nullptr);
-            throw;
+        Slot slot{this};
+        // Out of descriptors (EMFILE): the idle handles are closed and the open retried
+        // once; OIIO's own message would not tell this apart.
+        for (int attempt = 0;; ++attempt) {
+            const int fd = ::open(filename.c_str(), O_RDONLY | O_CLOEXEC);
+            const int err = fd < 0 ? errno : 0;
+            if (fd >= 0) ::close(fd);
+            if (fd >= 0 || !out_of_descriptors(err)) break;
+            if (attempt == 1) throw Error("cannot load '" + filename + "': " + std::strerror(err));
+            std::unique_lock<std::mutex> lk(cache_->mu_);
+            cache_->close_idle(lk);
         }
+        input_ = open_texture_input(filename, opt_, OpenFor::Tiles);
         {
             std::lock_guard<std::mutex> lk(cache_->mu_);
             ++cache_->stats_.file_opens;
@@ -332,19 +335,13 @@ void CachedTextureImpl::open() {
                 std::lock_guard<std::mutex> lk(cache_->mu_);
                 slots_.resize(levels.tiles());
             }
-            give_back(std::move(input_.in));
+            slot.give(std::move(input_.in));
         } else {
             // Scanline, a partial chain, or built mips: loaded whole, as load_texture
             // would, and held outside the cap (its own handle, still counted open).
             input_.in.reset();
-            MipPyramid p;
-            try {
-                p = load_texture(filename, opt_);
-            } catch (...) {
-                give_back(nullptr);
-                throw;
-            }
-            give_back(nullptr);
+            const MipPyramid p = load_texture(filename, opt_);
+            slot.give(nullptr);
             tex_.levels_ = TiledLevels(p.width(), p.height(), p.nchannels());
             tex_.format_ = p.format();
             tex_.srgb_channels_ = p.srgb_channels();
