@@ -29,3 +29,8 @@ target_link_libraries(batchtex_bench_stochastic PRIVATE batchtex_report batchtex
 add_executable(batchtex_bench_derivs bench_derivs.cpp)
 target_link_libraries(batchtex_bench_derivs PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture benchmark::benchmark
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
+# The tile cache: tile-by-tile reads against load_texture, warm acquires, a thrashing cap.
+add_executable(batchtex_bench_tile_cache bench_tile_cache.cpp)
+target_link_libraries(batchtex_bench_tile_cache PRIVATE batchtex_internal benchmark::benchmark
+  OpenImageIO::OpenImageIO batchtex_warnings)
+target_include_directories(batchtex_bench_tile_cache PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -31,6 +31,7 @@ struct TiledFile {
 inline void write_tiled_file(const std::string& path, const TiledFile& f) {
     auto out = OIIO::ImageOutput::create(path);
     REQUIRE(out);
+    out->threads(1);  // small files; and OIIO's own pool is invisible to ThreadSanitizer
     SplitMix64 rng{f.seed};
     int w = f.width, h = f.height;
     for (int m = 0;; ++m) {

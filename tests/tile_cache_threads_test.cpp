@@ -17,19 +17,22 @@ using namespace batchtex;
 
 namespace {
 
-// Under ThreadSanitizer a call's reads stay on its thread (Debian's oneTBB is not
-// instrumented: see concurrency_test.cpp); the other stages read in parallel over oneTBB.
+// Under ThreadSanitizer a call's reads stay on its thread, and OIIO uses no thread pool of its
+// own: neither Debian's oneTBB nor OIIO is instrumented, so TSan cannot see their
+// hand-overs (see concurrency_test.cpp; OIIO's pool, writing the test files, was reported
+// so). The other stages read in parallel over oneTBB.
 #if defined(__SANITIZE_THREAD__)
-constexpr int kReadThreads = 1;
+constexpr bool kTsan = true;
 #elif defined(__has_feature)
 #if __has_feature(thread_sanitizer)
-constexpr int kReadThreads = 1;
+constexpr bool kTsan = true;
 #else
-constexpr int kReadThreads = 0;
+constexpr bool kTsan = false;
 #endif
 #else
-constexpr int kReadThreads = 0;
+constexpr bool kTsan = false;
 #endif
+constexpr int kReadThreads = kTsan ? 1 : 0;
 
 }  // namespace
 
@@ -39,6 +42,7 @@ TEST_CASE("tsan: eight threads acquire random tiles of three textures under a ti
         {200, 190, 1, OIIO::TypeDesc::HALF, 32, 0, "", "zip", 42},
         {130, 70, 3, OIIO::TypeDesc::FLOAT, 64, 0, "", "zip", 43},
     };
+    if (kTsan) OIIO::attribute("threads", 1);
     LoadOptions raw;
     raw.linearize_srgb = false;
     std::vector<std::string> paths;

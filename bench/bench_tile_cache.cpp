@@ -1,0 +1,139 @@
+// The tile cache: reading a whole texture tile by tile against load_texture, the cost of
+// an acquire whose tiles are all resident, and a cap far below the working set (every
+// acquire evicts and reads). One 1024x1024 RGBA 8-bit .tx of white noise (64x64 tiles, zip,
+// every MIP level), written at start.
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include <OpenImageIO/imageio.h>
+#include <benchmark/benchmark.h>
+
+#include "batchtex/image.h"
+#include "batchtex/tile_cache.h"
+
+#include "base/rng.h"
+#include "image/cached_texture.h"
+
+using namespace batchtex;
+
+namespace {
+
+LoadOptions raw8() {
+    LoadOptions o;
+    o.linearize_srgb = false;  // the file's codes as they are (uint8 storage)
+    return o;
+}
+
+const std::string& texture_file() {
+    static const std::string path = [] {
+        const std::string p =
+            "/tmp/batchtex_bench_tile_cache_" + std::to_string(::getpid()) + ".tx";
+        auto out = OIIO::ImageOutput::create(p);
+        SplitMix64 rng{7};
+        for (int w = 1024, m = 0;; w = w / 2, ++m) {
+            OIIO::ImageSpec spec(w, w, 4, OIIO::TypeDesc::UINT8);
+            spec.tile_width = spec.tile_height = 64;
+            spec.alpha_channel = 3;
+            spec.attribute("compression", "zip");
+            spec.attribute("textureformat", "Plain Texture");
+            out->open(p, spec,
+                      m == 0 ? OIIO::ImageOutput::Create : OIIO::ImageOutput::AppendSubimage);
+            std::vector<uint8_t> v(size_t(w) * w * 4);
+            for (uint8_t& x : v) x = uint8_t(rng.next() >> 56);
+            out->write_image(OIIO::TypeDesc::UINT8, v.data());
+            if (w == 1) break;
+        }
+        out->close();
+        return p;
+    }();
+    return path;
+}
+
+std::vector<uint32_t> all_tiles(const detail::CachedTexture& tex) {
+    std::vector<uint32_t> t(tex.levels().tiles());
+    for (size_t i = 0; i < t.size(); ++i) t[i] = uint32_t(i);
+    return t;
+}
+
+void BM_load_texture(benchmark::State& state) {
+    const std::string& path = texture_file();
+    for (auto _ : state) {
+        MipPyramid p = load_texture(path, raw8());
+        benchmark::DoNotOptimize(p.raw());
+    }
+}
+BENCHMARK(BM_load_texture)->Unit(benchmark::kMillisecond);
+
+// Every tile of a fresh cache, read with `threads` reading threads (0: oneTBB's default).
+void BM_cold_all_tiles(benchmark::State& state) {
+    const std::string& path = texture_file();
+    size_t tiles = 0;
+    for (auto _ : state) {
+        TileCache cache(size_t(1) << 30);
+        cache.set_read_threads(int(state.range(0)));
+        detail::CachedTexture tex(cache, path, raw8());
+        tex.open();
+        const std::vector<uint32_t> t = all_tiles(tex);
+        detail::AcquireResult r;
+        tex.acquire(t.data(), t.size(), r);
+        if (!r.ok()) state.SkipWithError(r.errors[0].c_str());
+        tex.release(t.data(), t.size());
+        tiles += t.size();
+    }
+    state.SetItemsProcessed(int64_t(tiles));
+}
+BENCHMARK(BM_cold_all_tiles)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// An acquire and release of 64 resident tiles: the bookkeeping alone.
+void BM_warm_acquire(benchmark::State& state) {
+    TileCache cache(size_t(1) << 30);
+    detail::CachedTexture tex(cache, texture_file(), raw8());
+    tex.open();
+    const std::vector<uint32_t> all = all_tiles(tex);
+    detail::AcquireResult r;
+    tex.acquire(all.data(), all.size(), r);
+    tex.release(all.data(), all.size());
+    const std::vector<uint32_t> t(all.begin(), all.begin() + 64);
+    for (auto _ : state) {
+        tex.acquire(t.data(), t.size(), r);
+        tex.release(t.data(), t.size());
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * 64);
+}
+BENCHMARK(BM_warm_acquire);
+
+// Random sets of 16 tiles under a cap of 32 tiles (of 341): nearly every tile a miss and an
+// eviction, on the calling thread.
+void BM_thrash(benchmark::State& state) {
+    TileCache cache(32 * 64 * 64 * 4);
+    cache.set_read_threads(1);
+    detail::CachedTexture tex(cache, texture_file(), raw8());
+    tex.open();
+    const size_t n = tex.levels().tiles();
+    SplitMix64 rng{3};
+    std::vector<uint32_t> t(16);
+    detail::AcquireResult r;
+    for (auto _ : state) {
+        for (uint32_t& x : t) x = uint32_t(rng.next() % n);
+        tex.acquire(t.data(), t.size(), r);
+        tex.release(t.data(), t.size());
+    }
+    const TileCacheStats st = cache.stats();
+    state.counters["miss_rate"] = double(st.misses) / double(st.hits + st.misses);
+    state.SetItemsProcessed(int64_t(state.iterations()) * 16);
+}
+BENCHMARK(BM_thrash)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    texture_file();
+    benchmark::RunSpecifiedBenchmarks();
+    std::remove(texture_file().c_str());
+    return 0;
+}
