@@ -35,3 +35,8 @@ target_link_libraries(batchtex_bench_ooc PRIVATE batchtex_report batchtex_intern
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
 # The distinct-tile count uses the library's tile footprints (src/tile_footprint.h).
 target_include_directories(batchtex_bench_ooc PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# The tile cache: tile-by-tile reads against load_texture, warm acquires, a thrashing cap.
+add_executable(batchtex_bench_tile_cache bench_tile_cache.cpp)
+target_link_libraries(batchtex_bench_tile_cache PRIVATE batchtex_internal benchmark::benchmark
+  OpenImageIO::OpenImageIO batchtex_warnings)
+target_include_directories(batchtex_bench_tile_cache PRIVATE ${PROJECT_SOURCE_DIR}/src)
