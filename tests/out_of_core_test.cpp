@@ -186,7 +186,7 @@ TEST_CASE(
                                       req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles);
             const size_t distinct = std::set<uint32_t>(tiles.begin(), tiles.end()).size();
             const TileCacheStats s1 = cache->stats();
-                CHECK(s1.tiles_read == (whole ? levels.tiles() : distinct));
+            CHECK(s1.tiles_read == (whole ? levels.tiles() : distinct));
             CHECK(s1.evictions == 0);
             CHECK(s1.pinned_tiles == 0);
             sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{2});
