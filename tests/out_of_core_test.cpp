@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <set>
+#include <thread>
 
 #include <doctest/doctest.h>
 
@@ -336,6 +337,53 @@ TEST_CASE("batchtex sample --cache-mb: the same results as loading whole, and th
                                  throw Error(test::read_text(log));
                          }),
                          "--cache-mb"));
+}
+
+TEST_CASE(
+    "out of core: a shuffled batch gets the same results, shuffled, and concurrent calls on "
+    "one set agree") {
+    const std::string path = test::tmp_path("ooc_order.tx");
+    test::TiledFile tf;
+    tf.width = 640, tf.height = 333, tf.nchannels = 3;
+    test::write_tiled_file(path, tf);
+    const test::Requests req = hard_requests(2500, 12);
+    std::vector<size_t> perm(req.size());
+    for (size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+    test::Rng rng(13);
+    for (size_t i = perm.size() - 1; i > 0; --i)
+        std::swap(perm[i], perm[size_t(rng.uniform() * double(i + 1)) % (i + 1)]);
+    test::Requests shuffled;
+    for (size_t i : perm)
+        shuffled.add(req.s[i], req.t[i], req.dsdx[i], req.dtdx[i], req.dsdy[i], req.dtdy[i]);
+    TextureOpt opt;
+    opt.filter = Filter::EWA;
+    auto cache = std::make_shared<TileCache>(24 * tile_values(3) * 2);  // half texels
+    TextureSet set(cache);
+    set.add_file(path);
+    const size_t n = req.size();
+    std::vector<float> a(3 * n), b(3 * n);
+    sample(set, opt, req.view(), nullptr, 0, 3, a.data(), SampleConfig{1});
+    sample(set, opt, shuffled.view(), nullptr, 0, 3, b.data(), SampleConfig{2});
+    size_t same = 0;
+    for (size_t k = 0; k < n; ++k)
+        for (int c = 0; c < 3; ++c)
+            same += std::memcmp(&a[size_t(c) * n + perm[k]], &b[size_t(c) * n + k], 4) == 0;
+    CHECK(same == 3 * n);
+
+    // Four threads, each its own batch (a rotation of the shuffled one) on the shared set.
+    std::vector<std::vector<float>> out(4, std::vector<float>(3 * n));
+    std::vector<std::thread> threads;
+    for (int k = 0; k < 4; ++k)
+        threads.emplace_back([&, k] {
+            sample(set, opt, k % 2 ? shuffled.view() : req.view(), nullptr, 0, 3, out[k].data(),
+                   SampleConfig{1});
+        });
+    for (std::thread& t : threads) t.join();
+    CHECK(same_bits(out[0], a));
+    CHECK(same_bits(out[2], a));
+    CHECK(same_bits(out[1], b));
+    CHECK(same_bits(out[3], b));
+    CHECK(cache->stats().pinned_tiles == 0);
 }
 
 }  // namespace batchtex
