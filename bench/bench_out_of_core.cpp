@@ -4,7 +4,8 @@
 // OIIO's TextureSystem with max_memory_MB at the same cap (64 and 256 MiB). Both hold the
 // 8-bit texels as they are (no sRGB decode: OIIO's lookups return the stored values).
 // Per iteration: the time, the tiles and bytes read, the distinct tiles the batch touches,
-// the peak of the cache and the process's resident memory.
+// the peak of the cache and the process's resident memory (and its growth over the call's
+// start: the cache, the call's scratch).
 //
 // Also the coherent case: the ground plane (640 x 400) on one 2048^2 .tx, through a cache
 // that holds it against the same file loaded whole.
@@ -122,6 +123,7 @@ void bm_batchtex(benchmark::State& st, const std::string& dir, Filter f, int cap
     const OocWorkload& w = workload(dir);
     TextureOpt opt;
     opt.filter = f;
+    const double rss_base = rss_mb();  // the workload's arrays, the libraries
     auto cache = std::make_shared<TileCache>(size_t(cap_mb) << 20);
     cache->set_read_threads(threads);
     TextureSet set(cache);
@@ -141,12 +143,14 @@ void bm_batchtex(benchmark::State& st, const std::string& dir, Filter f, int cap
     st.counters["MB_read"] = double(s.bytes_read) / iters / double(1 << 20);
     st.counters["peak_MB"] = double(s.peak_bytes) / double(1 << 20);
     st.counters["rss_MB"] = rss_mb();
+    st.counters["rss_growth_MB"] = rss_mb() - rss_base;
     st.counters["distinct_tiles"] = double(distinct_tiles(w, opt));
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(w.req.size()));
 }
 
 void bm_oiio(benchmark::State& st, const std::string& dir, OiioMode mode, int cap_mb) {
     const OocWorkload& w = workload(dir);
+    const double rss_base = rss_mb();
     OiioTextureSet oiio(w.files, double(cap_mb), 100, Wrap::Periodic, Wrap::Periodic);
     const size_t n = std::min(g_oiio_requests, w.req.size());
     SampleRequests req = w.req.view();
@@ -163,6 +167,7 @@ void bm_oiio(benchmark::State& st, const std::string& dir, OiioMode mode, int ca
     st.counters["tiles_read_per_1M"] = double(s.tiles_read) / iters * 1e6 / double(n);
     st.counters["MB_read"] = double(s.bytes_read) / iters / double(1 << 20);
     st.counters["rss_MB"] = rss_mb();
+    st.counters["rss_growth_MB"] = rss_mb() - rss_base;
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(n));
 }
 
