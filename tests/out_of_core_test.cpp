@@ -386,4 +386,39 @@ TEST_CASE(
     CHECK(cache->stats().pinned_tiles == 0);
 }
 
+TEST_CASE("out of core: a UDIM asset through the cache equals it loaded whole, holes counted") {
+    const std::string dir = test::tmp_path("ooc_udim");
+    std::filesystem::create_directories(dir);
+    const std::string pattern = dir + "/wood.<UDIM>.tx";
+    for (int tile : {1001, 1002, 1012}) {
+        test::TiledFile tf;
+        tf.width = 96 + tile % 7, tf.height = 70, tf.seed = uint64_t(tile);
+        test::write_tiled_file(udim_name(pattern, tile), tf);
+    }
+    test::Rng rng(14);
+    test::Requests req;
+    for (int i = 0; i < 600; ++i)
+        req.add(float(rng.uniform(0.0, 3.0)), float(rng.uniform(0.0, 2.0)),
+                test::random_footprint(rng, 1e-3, 0.3, 16.0));
+    TextureSet whole;
+    whole.add_file(pattern);
+    auto cache = std::make_shared<TileCache>(6 * tile_values(4) * 2);
+    TextureSet set(cache);
+    set.add_file(pattern);
+    for (Filter f : {Filter::Bicubic, Filter::Aniso}) {
+        CAPTURE(std::string(filter_name(f)));
+        TextureOpt opt;
+        opt.filter = f;
+        std::vector<float> a(4 * req.size()), b(a.size());
+        const SetSampleReport ra =
+            sample(whole, opt, req.view(), nullptr, 0, 4, a.data(), SampleConfig{1});
+        const SetSampleReport rb =
+            sample(set, opt, req.view(), nullptr, 0, 4, b.data(), SampleConfig{2});
+        CHECK(ra.missing_tile > 0);  // 1003, 1011, 1013 have no file
+        CHECK(rb.missing_tile == ra.missing_tile);
+        CHECK(rb.failed_tile == 0);
+        CHECK(same_bits(a, b));
+    }
+}
+
 }  // namespace batchtex
