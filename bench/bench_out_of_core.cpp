@@ -194,12 +194,15 @@ const GroundWorkload& ground(const std::string& dir) {
     return g;
 }
 
-void bm_ground(benchmark::State& st, const std::string& dir, Filter f, bool cached) {
+// cap_mb 0: loaded whole; 256: a cap the texture (22 MB) is resident whole under; 48: the
+// per-request path (over a quarter of the cap), the texture still fitting.
+void bm_ground(benchmark::State& st, const std::string& dir, Filter f, int cap_mb) {
     const GroundWorkload& g = ground(dir);
     TextureOpt opt;
     opt.filter = f;
+    const bool cached = cap_mb > 0;
     std::shared_ptr<TileCache> cache;
-    if (cached) cache = std::make_shared<TileCache>(size_t(256) << 20);
+    if (cached) cache = std::make_shared<TileCache>(size_t(cap_mb) << 20);
     TextureSet set = cached ? TextureSet(cache) : TextureSet();
     set.add_file(g.file, TextureParams{}, raw8());
     std::vector<float> out(4 * g.req.size());
@@ -251,12 +254,12 @@ int main(int argc, char** argv) {
                 ->UseRealTime();
     }
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
-        for (bool cached : {false, true})
+        for (int cap : {0, 256, 48}) {
+            const char* how = cap == 0 ? "/memory" : cap == 256 ? "/cached" : "/cached_per_request";
             benchmark::RegisterBenchmark(
-                ("ooc/ground/" + std::string(filter_name(f)) + (cached ? "/cached" : "/memory"))
-                    .c_str(),
-                bm_ground, dir, f, cached)
+                ("ooc/ground/" + std::string(filter_name(f)) + how).c_str(), bm_ground, dir, f, cap)
                 ->Unit(benchmark::kMillisecond);
+        }
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     return 0;

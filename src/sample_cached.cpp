@@ -9,6 +9,7 @@
 
 #include "base/parallel.h"
 #include "image/cached_texture.h"
+#include "plan/batch_order.h"
 #include "sample_range.h"
 #include "tile_footprint.h"
 
@@ -115,29 +116,42 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
 
     RequestTiles rt;
     compute_tiles(view, levels, opt, req, config.threads, rt);
-    // Sorted by tile key (ties by index: the order, and so each pass, is deterministic).
-    std::vector<std::pair<uint64_t, uint32_t>> order(n);
-    for (size_t i = 0; i < n; ++i) order[i] = {rt.key[i], uint32_t(i)};
-    if (config.threads == 1)
-        std::sort(order.begin(), order.end());
-    else
-        tbb::parallel_sort(order.begin(), order.end());
-
-    // The requests and their results in sorted order.
-    std::vector<float> in[6];
-    const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
-    for (int k = 0; k < 6; ++k) {
-        in[k].resize(n);
-        for (size_t j = 0; j < n; ++j) in[k][j] = src[k][order[j].second];
+    // A coherent batch (screen order) shares tiles between neighbours already: its passes
+    // run in the caller's order, in place. Any other is sorted by tile key (ties by index:
+    // the order, and so each pass, is deterministic) and gathered, and its results
+    // scattered back.
+    const bool in_order = plan::batch_coherent(req, tex.width(), tex.height());
+    std::vector<std::pair<uint64_t, uint32_t>> order;
+    std::vector<float> in[6], out, out_ds, out_dt;
+    SampleRequests run_req = req;
+    float *run_out = result, *run_ds = ds, *run_dt = dt;
+    if (!in_order) {
+        order.resize(n);
+        for (size_t i = 0; i < n; ++i) order[i] = {rt.key[i], uint32_t(i)};
+        if (config.threads == 1)
+            std::sort(order.begin(), order.end());
+        else
+            tbb::parallel_sort(order.begin(), order.end());
+        const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
+        for (int k = 0; k < 6; ++k) {
+            in[k].resize(n);
+            for (size_t j = 0; j < n; ++j) in[k][j] = src[k][order[j].second];
+        }
+        run_req = {
+            in[0].data(), in[1].data(), in[2].data(), in[3].data(), in[4].data(), in[5].data(), n};
+        out.resize(size_t(nchannels) * n);
+        run_out = out.data();
+        if (ds) {
+            out_ds.resize(out.size()), out_dt.resize(out.size());
+            run_ds = out_ds.data(), run_dt = out_dt.data();
+        }
     }
-    const SampleRequests sorted{
-        in[0].data(), in[1].data(), in[2].data(), in[3].data(), in[4].data(), in[5].data(), n};
-    std::vector<float> out(size_t(nchannels) * n), out_ds, out_dt;
-    if (ds) out_ds.resize(out.size()), out_dt.resize(out.size());
+    // The caller's index of the j-th request run.
+    auto index = [&](size_t j) { return in_order ? j : size_t(order[j].second); };
     std::vector<uint8_t> failed(n, 0);
 
-    // Passes: consecutive sorted requests whose tiles together fit the cap (a request
-    // larger than the cap is a pass of its own, which the cache serves over its cap).
+    // Passes: consecutive requests whose tiles together fit the cap (a request larger than
+    // the cap is a pass of its own, which the cache serves over its cap).
     const size_t budget = std::max(cap_bytes, tile_bytes);
     std::vector<uint32_t> stamp(levels.tiles(), 0), pass_tiles;
     uint32_t pass = 1;
@@ -150,7 +164,7 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
         if (!acquired.ok()) {
             add_errors(report.errors, acquired.errors);
             for (size_t j = pass_begin; j < pass_end; ++j) {
-                const size_t i = order[j].second;
+                const size_t i = index(j);
                 for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k)
                     if (std::binary_search(acquired.failed.begin(), acquired.failed.end(),
                                            rt.tiles[k])) {
@@ -159,15 +173,14 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
                     }
             }
         }
-        sampler.run(sorted, pass_begin, pass_end, out.data(), n, ds ? out_ds.data() : nullptr,
-                    ds ? out_dt.data() : nullptr);
+        sampler.run(run_req, pass_begin, pass_end, run_out, n, run_ds, run_dt);
         tex.release(pass_tiles.data(), pass_tiles.size());
         pass_tiles.clear();
         pass_begin = pass_end;
         ++pass;
     };
     for (size_t j = 0; j < n; ++j) {
-        const size_t i = order[j].second;
+        const size_t i = index(j);
         size_t fresh = 0;
         for (size_t k = rt.begin[i]; k < rt.begin[i + 1]; ++k) fresh += stamp[rt.tiles[k]] != pass;
         if (j > pass_begin && (pass_tiles.size() + fresh) * tile_bytes > budget) flush(j);
@@ -181,9 +194,9 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
     for (size_t j = 0; j < n; ++j)
         if (failed[j]) {
             ++report.failed;
-            fill_request(opt, nchannels, n, j, out.data(), ds ? out_ds.data() : nullptr,
-                         ds ? out_dt.data() : nullptr);
+            fill_request(opt, nchannels, n, j, run_out, run_ds, run_dt);
         }
+    if (in_order) return report;
     auto scatter = [&](float* to, const std::vector<float>& from) {
         for (int c = 0; c < nchannels; ++c) {
             float* dst = to + size_t(c) * n;

@@ -70,8 +70,13 @@ void axis_tiles(int64_t x0, int64_t x1, int64_t n, Wrap w, std::vector<int>& out
         for (int64_t k = a >> kTileShift; k <= b >> kTileShift; ++k) out.push_back(int(k));
         return;
     }
-    // Periodic or mirror, shorter than a period: walk it a tile at a time (the wrapped
-    // index runs up, or down in mirror's reflected half, within a tile).
+    // Periodic or mirror, shorter than a period. Inside the level (the common case) the
+    // tiles are the range's own; else walk it a tile at a time (the wrapped index runs up,
+    // or down in mirror's reflected half, within a tile).
+    if (x0 >= 0 && x1 < n) {
+        for (int64_t k = x0 >> kTileShift; k <= x1 >> kTileShift; ++k) out.push_back(int(k));
+        return;
+    }
     for (int64_t x = x0; x <= x1;) {
         const int64_t i = wrap64(x, n, w);
         out.push_back(int(i >> kTileShift));
@@ -90,7 +95,7 @@ struct Collector {
     const TiledLevels& levels;
     const TextureOpt& opt;
     std::vector<uint32_t>& tiles;
-    std::vector<int> cols, rows;
+    std::vector<int>&cols, &rows;  // scratch, kept per thread between requests
 
     // Texels floor(u - ru) .. ceil(u + ru) by floor(v - rv) .. ceil(v + rv) of level l
     // (texel centres at integer + 0.5: u = s * width - 0.5), with `pad` more each side.
@@ -120,30 +125,24 @@ void blended_levels(int level, float frac, bool may_blend, AddLevel&& add_level)
 
 }  // namespace
 
-void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int64_t y0, int64_t y1,
-                   Wrap swrap, Wrap twrap, std::vector<uint32_t>& tiles) {
-    std::vector<int> cols, rows;
-    axis_tiles(x0, x1, levels.width(l), swrap, cols);
-    axis_tiles(y0, y1, levels.height(l), twrap, rows);
-    for (int ty : rows)
-        for (int tx : cols) tiles.push_back(uint32_t(levels.tile_index(l, tx, ty)));
-}
-
 uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels, const TextureOpt& opt,
                        float s, float t, float dsdx, float dtdx, float dsdy, float dtdy,
                        std::vector<uint32_t>& tiles) {
     if (!std::isfinite(s) || !std::isfinite(t)) return ~uint64_t(0);
     const size_t first = tiles.size();
     const reference::Request r{s, t, dsdx, dtdx, dsdy, dtdy};
-    Collector c{levels, opt, tiles, {}, {}};
+    thread_local std::vector<int> cols, rows;
+    Collector c{levels, opt, tiles, cols, rows};
     const int nlevels = levels.nlevels();
     const Jacobian j0 =
         texel_jacobian(fpm::sanitize_derivative(dsdx), fpm::sanitize_derivative(dtdx),
                        fpm::sanitize_derivative(dsdy), fpm::sanitize_derivative(dtdy),
                        levels.width(0), levels.height(0));
-    const float major0 = footprint_ellipse(j0).major;
-    // A footprint this small is magnified at level 0 for every filter: no next level.
-    const bool may_blend = major0 * std::exp2(opt.lod_bias) >= 0.5f;
+    // A footprint whose major axis is this small is magnified at level 0 for every
+    // filter: no next level. The Frobenius norm bounds the major axis from above.
+    const float frobenius =
+        std::sqrt(j0.ux * j0.ux + j0.vx * j0.vx + j0.uy * j0.uy + j0.vy * j0.vy);
+    const bool may_blend = frobenius * std::exp2(opt.lod_bias) >= 0.5f;
     const float rs = reference::reduce_coord(s, opt.swrap),
                 rt = reference::reduce_coord(t, opt.twrap);
     int key_level = 0;

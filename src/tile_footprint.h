@@ -35,10 +35,4 @@ uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels, co
                        float s, float t, float dsdx, float dtdx, float dsdy, float dtdy,
                        std::vector<uint32_t>& tiles);
 
-/// The tiles (appended to `tiles`, sorted, each once) that cover texel columns [x0, x1]
-/// and rows [y0, y1] of level l, the indices wrapped by swrap and twrap (black: only the
-/// part inside the level).
-void wrapped_tiles(const TiledLevels& levels, int l, int64_t x0, int64_t x1, int64_t y0, int64_t y1,
-                   Wrap swrap, Wrap twrap, std::vector<uint32_t>& tiles);
-
 }  // namespace batchtex::detail

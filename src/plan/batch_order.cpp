@@ -34,19 +34,25 @@ uint32_t level_of(float ux, float vx, float uy, float vy, float inv_aniso2) {
 bool batch_sort_pays(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req) {
     if (req.n < kBatchSortMin || tex.bytes() < kBatchSortMinBytes) return false;
     if (opt.filter != Filter::Aniso && opt.filter != Filter::EWA) return false;
-    // Coherent batches (screen order) step a texel or so between requests; random ones
-    // jump across the texture. Median step over the first kProbe requests, in texels.
-    constexpr size_t kProbe = 257, kSteps = kProbe - 1;
+    return !batch_coherent(req, tex.width(), tex.height());
+}
+
+bool batch_coherent(const SampleRequests& req, int width, int height) {
+    constexpr size_t kSteps = 256;
+    if (req.n <= kSteps) return true;
+    // The median step between requests i and i + 1 at kSteps places spread over the batch,
+    // in texels (spread: a ground plane's first rows, at the horizon, jump far).
     double steps[kSteps];
-    const double w = tex.width(), h = tex.height();
-    for (size_t i = 1; i < kProbe; ++i) {
-        const double ds = std::abs(double(req.s[i]) - double(req.s[i - 1])) * w;
-        const double dt = std::abs(double(req.t[i]) - double(req.t[i - 1])) * h;
+    const double w = width, h = height;
+    for (size_t k = 0; k < kSteps; ++k) {
+        const size_t i = k * (req.n - 1) / kSteps;
+        const double ds = std::abs(double(req.s[i + 1]) - double(req.s[i])) * w;
+        const double dt = std::abs(double(req.t[i + 1]) - double(req.t[i])) * h;
         const double d = ds + dt;
-        steps[i - 1] = std::isfinite(d) ? d : 0.0;
+        steps[k] = std::isfinite(d) ? d : 0.0;
     }
     std::nth_element(steps, steps + kSteps / 2, steps + kSteps);
-    return steps[kSteps / 2] > 64.0;
+    return steps[kSteps / 2] <= 64.0;
 }
 
 void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,

@@ -25,6 +25,12 @@ constexpr size_t kBatchSortMinBytes = size_t(8) << 20;
 /// "+batchsort"), and consecutive requests far apart (a probe of the first requests).
 bool batch_sort_pays(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req);
 
+/// Whether a batch runs in screen order: the median step between consecutive requests, at
+/// 256 places spread over the batch, in texels of a width x height texture, is at most 64
+/// (coherent batches step a texel or so, random ones jump across the texture). Batches of
+/// 256 or fewer requests count as coherent.
+bool batch_coherent(const SampleRequests& req, int width, int height);
+
 /// A batch in (level, position) order, and the buffers sorting it took (kept between calls:
 /// fresh pages for every batch cost as much as the sort).
 struct SortedBatch {
