@@ -134,10 +134,7 @@ uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels, co
     thread_local std::vector<int> cols, rows;
     Collector c{levels, opt, tiles, cols, rows};
     const int nlevels = levels.nlevels();
-    const Jacobian j0 =
-        texel_jacobian(fpm::sanitize_derivative(dsdx), fpm::sanitize_derivative(dtdx),
-                       fpm::sanitize_derivative(dsdy), fpm::sanitize_derivative(dtdy),
-                       levels.width(0), levels.height(0));
+    const Jacobian j0 = texel_jacobian(dsdx, dtdx, dsdy, dtdy, levels.width(0), levels.height(0));
     // A footprint whose major axis is this small is magnified at level 0 for every
     // filter: no next level. The Frobenius norm bounds the major axis from above.
     const float frobenius =
@@ -160,9 +157,10 @@ uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels, co
             const int pad = opt.filter == Filter::Bicubic ? 1 : 0;
             int level = 0;
             if (opt.mipmap) {
-                level = reference::nearest_level(geometry, opt, r);
+                // reference::nearest_level's decision, its level of detail kept.
                 const float lod =
                     level_of_detail(j0, resolved_norm(opt.filter, opt.norm), opt.lod_bias);
+                level = int(fpm::nearest_level(lod, nlevels));
                 const float f = lod - std::floor(lod);
                 if (std::abs(f - 0.5f) < kLevelMargin) {
                     const int other = lod - float(level) > 0.0f ? level + 1 : level - 1;
@@ -225,9 +223,12 @@ uint64_t request_tiles(const MipPyramid& geometry, const TiledLevels& levels, co
             break;
         }
     }
-    // Each tile once.
-    std::sort(tiles.begin() + first, tiles.end());
-    tiles.erase(std::unique(tiles.begin() + first, tiles.end()), tiles.end());
+    // Each tile once: the levels added are distinct, and each level's tiles are, except
+    // where auto routing added level 0 as well.
+    if (opt.auto_filter) {
+        std::sort(tiles.begin() + first, tiles.end());
+        tiles.erase(std::unique(tiles.begin() + first, tiles.end()), tiles.end());
+    }
 
     // The key: the centre's Morton order on a 65536^2 grid of the texture, then the level.
     // Sorted by position first, a pass is a region of the texture with every level's tiles
