@@ -218,20 +218,10 @@ void bm_ground(benchmark::State& st, const std::string& dir, Filter f, int cap_m
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::string dir = "/tmp/batchtex-bench";
     std::vector<char*> args;
-    for (int i = 0; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--dir") && i + 1 < argc) {
-            dir = argv[++i];
-            continue;
-        }
-        if (!std::strcmp(argv[i], "--oiio-requests") && i + 1 < argc) {
-            g_oiio_requests = size_t(std::stoull(argv[++i]));
-            continue;
-        }
-        args.push_back(argv[i]);
-    }
-    ::mkdir(dir.c_str(), 0755);
+    std::vector<std::string> values;
+    const std::string dir = take_bench_args(argc, argv, args, {"--oiio-requests"}, &values);
+    if (!values[0].empty()) g_oiio_requests = size_t(std::stoull(values[0]));
     int bargc = int(args.size());
     benchmark::Initialize(&bargc, args.data());
     const Filter filters[] = {Filter::Trilinear, Filter::Aniso, Filter::EWA};

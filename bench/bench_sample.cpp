@@ -353,16 +353,8 @@ void print_summary(const std::vector<Workload>& workloads, const std::vector<Isa
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::string dir = "/tmp/batchtex-bench";
     std::vector<char*> args;
-    for (int i = 0; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--dir") && i + 1 < argc) {
-            dir = argv[++i];
-            continue;
-        }
-        args.push_back(argv[i]);
-    }
-    ::mkdir(dir.c_str(), 0755);
+    const std::string dir = take_bench_args(argc, argv, args);
     int bargc = int(args.size());
     benchmark::Initialize(&bargc, args.data());
 

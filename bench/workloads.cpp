@@ -87,6 +87,30 @@ Workload random_workload(int texture_size, size_t n, const std::string& dir) {
     return w;
 }
 
+std::string take_bench_args(int argc, char** argv, std::vector<char*>& rest,
+                            const std::vector<std::string>& valued,
+                            std::vector<std::string>* values) {
+    std::string dir = "/tmp/batchtex-bench";
+    if (values) values->assign(valued.size(), "");
+    for (int i = 0; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--dir" && i + 1 < argc) {
+            dir = argv[++i];
+            continue;
+        }
+        bool taken = false;
+        for (size_t k = 0; k < valued.size() && !taken; ++k)
+            if (a == valued[k] && i + 1 < argc) {
+                if (values) (*values)[k] = argv[i + 1];
+                ++i;
+                taken = true;
+            }
+        if (!taken) rest.push_back(argv[i]);
+    }
+    ::mkdir(dir.c_str(), 0755);
+    return dir;
+}
+
 double ground_plane_rmse(const Workload& w, const float* result) {
     const Image img = compose_image(w.req, result, 4, w.scene->background());
     return compare_images(img, *w.truth, 3, w.pixels.hit.data()).rmse;

@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "batchtex/batchtex.h"
 
@@ -31,6 +32,14 @@ RequestArrays random_requests(size_t n, uint64_t seed);
 
 /// random_requests(n, 12345) on a size^2 RGBA float checkerboard.
 Workload random_workload(int texture_size, size_t n, const std::string& dir);
+
+/// A benchmark's own options: takes "--dir DIR" (the workload files' folder, made if
+/// missing; default /tmp/batchtex-bench) and each "NAME VALUE" of `valued` out of argv,
+/// and gives the rest (for benchmark::Initialize) in rest; values[k] is valued[k]'s value
+/// or "" when not given.
+std::string take_bench_args(int argc, char** argv, std::vector<char*>& rest,
+                            const std::vector<std::string>& valued = {},
+                            std::vector<std::string>* values = nullptr);
 
 /// RMSE of results (float[4][n] of a ground-plane workload) against its truth, RGB.
 double ground_plane_rmse(const Workload& w, const float* result);

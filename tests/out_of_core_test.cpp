@@ -68,6 +68,25 @@ long first_difference(const std::vector<float>& a, const std::vector<float>& b) 
     return -1;
 }
 
+// Each request's tiles (detail::request_tiles) on a w x h texture: counted apart from any call.
+std::vector<std::vector<uint32_t>> tiles_of(int w, int h, const TextureOpt& opt,
+                                            const test::Requests& req) {
+    const TiledLevels levels(w, h, 4);
+    const detail::TileGeometry geometry(w, h);
+    std::vector<std::vector<uint32_t>> tiles(req.size());
+    for (size_t i = 0; i < req.size(); ++i)
+        detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
+                              req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles[i]);
+    return tiles;
+}
+
+// 8-bit sRGB kept as codes: one byte a value (tile_values(4) bytes an RGBA tile).
+LoadOptions srgb_codes() {
+    LoadOptions lo;
+    lo.srgb8_format = TexelFormat::UInt8;
+    return lo;
+}
+
 constexpr Wrap kWrapPairs[][2] = {{Wrap::Periodic, Wrap::Mirror},
                                   {Wrap::Mirror, Wrap::Periodic},
                                   {Wrap::Clamp, Wrap::Black},
@@ -174,18 +193,13 @@ TEST_CASE(
             // Over a quarter of the cap: the per-request path; at most: resident whole.
             auto cache = std::make_shared<TileCache>(whole ? 4 * texture_bytes : 3 * texture_bytes);
             TextureSet set(cache);
-            LoadOptions codes;  // the 8-bit sRGB codes kept: one byte a value
-            codes.srgb8_format = TexelFormat::UInt8;
-            set.add_file(path, TextureParams{}, codes);
+            set.add_file(path, TextureParams{}, srgb_codes());
             std::vector<float> out(4 * req.size());
             sample(set, opt, req.view(), nullptr, 0, 4, out.data(), SampleConfig{1});
-            // The tiles the footprints read, counted independently of the call.
-            const detail::TileGeometry geometry(tf.width, tf.height);
-            std::vector<uint32_t> tiles;
-            for (size_t i = 0; i < req.size(); ++i)
-                detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
-                                      req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles);
-            const size_t distinct = std::set<uint32_t>(tiles.begin(), tiles.end()).size();
+            std::set<uint32_t> all;
+            for (const auto& t : tiles_of(tf.width, tf.height, opt, req))
+                all.insert(t.begin(), t.end());
+            const size_t distinct = all.size();
             const TileCacheStats s1 = cache->stats();
             CHECK(s1.tiles_read == (whole ? levels.tiles() : distinct));
             CHECK(s1.evictions == 0);
@@ -211,29 +225,22 @@ TEST_CASE(
     {
         auto cache = std::make_shared<TileCache>(size_t(256) << 20);
         TextureSet set(cache);
-        set.add_file(path);
+        set.add_file(path, TextureParams{}, srgb_codes());
         sample(set, opt, req.view(), nullptr, 0, 4, big.data(), SampleConfig{1});
     }
     const size_t cap = 40 * tile_values(4);  // 40 uint8 RGBA tiles, 640 KiB
     auto cache = std::make_shared<TileCache>(cap);
     TextureSet set(cache);
-    set.add_file(path);
+    set.add_file(path, TextureParams{}, srgb_codes());
     sample(set, opt, req.view(), nullptr, 0, 4, small.data(), SampleConfig{2});
     CHECK(same_bits(small, big));
     const TileCacheStats s = cache->stats();
     CHECK(s.evictions > 0);
     // A pass takes at most the cap unless one request alone needs more (its tiles are then
     // its own pass): the peak is the cap or one request's footprint.
-    const TiledLevels levels(tf.width, tf.height, 4);
-    const detail::TileGeometry geometry(tf.width, tf.height);
     size_t largest = 0;
-    std::vector<uint32_t> tiles;
-    for (size_t i = 0; i < req.size(); ++i) {
-        tiles.clear();
-        detail::request_tiles(geometry.view, levels, opt, req.s[i], req.t[i], req.dsdx[i],
-                              req.dtdx[i], req.dsdy[i], req.dtdy[i], tiles);
-        largest = std::max(largest, tiles.size());
-    }
+    for (const auto& t : tiles_of(tf.width, tf.height, opt, req))
+        largest = std::max(largest, t.size());
     CHECK(s.peak_bytes <= std::max(cap, largest * tile_values(4)));
 }
 

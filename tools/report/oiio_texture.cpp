@@ -123,22 +123,41 @@ void release_texture_system(OIIO::TextureSystem* t) {
     OIIO::TextureSystem::destroy(t);
 #endif
 }
-}  // namespace
 
-struct OiioTexture::Impl {
+// A private TextureSystem with one Perthread and the wraps that override the files'.
+struct SystemState {
     OIIO::TextureSystem* ts = nullptr;
     OIIO::TextureSystem::Perthread* perthread = nullptr;
-    OIIO::TextureSystem::TextureHandle* handle = nullptr;
     OIIO::TextureOpt::Wrap swrap = OIIO::TextureOpt::WrapDefault;
     OIIO::TextureOpt::Wrap twrap = OIIO::TextureOpt::WrapDefault;
 
-    ~Impl() {
+    SystemState() = default;
+    SystemState(const SystemState&) = delete;
+    SystemState& operator=(const SystemState&) = delete;
+    ~SystemState() {
         if (perthread) ts->destroy_thread_info(perthread);
         if (ts) release_texture_system(ts);
     }
     [[noreturn]] void fail(const std::string& what) const {
         throw Error("OIIO TextureSystem: " + what + ": " + trimmed(ts ? ts->geterror() : ""));
     }
+    // The per-point options of a mode, with the wraps.
+    OIIO::TextureOpt options(OiioMode mode) const {
+        const ModeOptions mo = mode_options(mode);
+        OIIO::TextureOpt opt;
+        opt.swrap = swrap;
+        opt.twrap = twrap;
+        opt.mipmode = mo.mip;
+        opt.interpmode = mo.interp;
+        opt.anisotropic = mo.anisotropic;
+        opt.conservative_filter = true;  // OIIO's default, stated
+        return opt;
+    }
+};
+}  // namespace
+
+struct OiioTexture::Impl : SystemState {
+    OIIO::TextureSystem::TextureHandle* handle = nullptr;
 };
 
 OiioTexture::OiioTexture(const std::string& tx_file, Wrap swrap, Wrap twrap)
@@ -190,14 +209,7 @@ void OiioTexture::sample(OiioMode mode, const SampleRequests& req, int nchannels
     if ((dresultds == nullptr) != (dresultdt == nullptr))
         throw Error("dresultds and dresultdt must both be given or both be null");
     const Impl& m = *impl_;
-    const ModeOptions mo = mode_options(mode);
-    OIIO::TextureOpt opt;
-    opt.swrap = m.swrap;
-    opt.twrap = m.twrap;
-    opt.mipmode = mo.mip;
-    opt.interpmode = mo.interp;
-    opt.anisotropic = mo.anisotropic;
-    opt.conservative_filter = true;  // OIIO's default, stated
+    const OIIO::TextureOpt opt = m.options(mode);
 
     // OIIO skips its own copy when the result is 4 aligned floats.
     alignas(16) float small[3][4];
@@ -269,19 +281,8 @@ void OiioTexture::sample_batched(OiioMode mode, const SampleRequests& req, int n
     if (!ok) m.fail("batched texture() failed");
 }
 
-struct OiioTextureSet::Impl {
-    OIIO::TextureSystem* ts = nullptr;
-    OIIO::TextureSystem::Perthread* perthread = nullptr;
+struct OiioTextureSet::Impl : SystemState {
     std::vector<OIIO::TextureSystem::TextureHandle*> handles;
-    OIIO::TextureOpt::Wrap swrap = OIIO::TextureOpt::WrapDefault;
-    OIIO::TextureOpt::Wrap twrap = OIIO::TextureOpt::WrapDefault;
-    ~Impl() {
-        if (perthread) ts->destroy_thread_info(perthread);
-        if (ts) release_texture_system(ts);
-    }
-    [[noreturn]] void fail(const std::string& what) const {
-        throw Error("OIIO TextureSystem: " + what + ": " + trimmed(ts ? ts->geterror() : ""));
-    }
 };
 
 OiioTextureSet::OiioTextureSet(const std::vector<std::string>& tx_files, double max_memory_MB,
@@ -313,14 +314,7 @@ void OiioTextureSet::sample(OiioMode mode, const SampleRequests& req, const uint
                             int nchannels, float* result) const {
     check_request(req, nchannels, result);
     const Impl& m = *impl_;
-    const ModeOptions mo = mode_options(mode);
-    OIIO::TextureOpt opt;
-    opt.swrap = m.swrap;
-    opt.twrap = m.twrap;
-    opt.mipmode = mo.mip;
-    opt.interpmode = mo.interp;
-    opt.anisotropic = mo.anisotropic;
-    opt.conservative_filter = true;
+    const OIIO::TextureOpt opt = m.options(mode);
     alignas(16) float small[4];
     std::vector<float> big(nchannels > 4 ? size_t(nchannels) : 0);
     float* r = nchannels > 4 ? big.data() : small;
