@@ -209,7 +209,7 @@ void OiioTexture::sample(OiioMode mode, const SampleRequests& req, int nchannels
     if ((dresultds == nullptr) != (dresultdt == nullptr))
         throw Error("dresultds and dresultdt must both be given or both be null");
     const Impl& m = *impl_;
-    const OIIO::TextureOpt opt = m.options(mode);
+    OIIO::TextureOpt opt = m.options(mode);  // texture() takes it by non-const reference
 
     // OIIO skips its own copy when the result is 4 aligned floats.
     alignas(16) float small[3][4];
@@ -314,7 +314,7 @@ void OiioTextureSet::sample(OiioMode mode, const SampleRequests& req, const uint
                             int nchannels, float* result) const {
     check_request(req, nchannels, result);
     const Impl& m = *impl_;
-    const OIIO::TextureOpt opt = m.options(mode);
+    OIIO::TextureOpt opt = m.options(mode);  // texture() takes it by non-const reference
     alignas(16) float small[4];
     std::vector<float> big(nchannels > 4 ? size_t(nchannels) : 0);
     float* r = nchannels > 4 ? big.data() : small;
