@@ -89,6 +89,12 @@ size_t resident_pages(const uint8_t* p, size_t bytes) {
     return n;
 }
 
+// The first error of an acquire, or "", as a message (a named object: doctest's message
+// keeps a reference to it).
+std::string first_error(const AcquireResult& r) {
+    return r.errors.empty() ? std::string() : r.errors[0];
+}
+
 const uint8_t* tile_ptr(const CachedTexture& tex, uint32_t tile) {
     return tex.storage() + tex.levels().tile_offset(tile) * texel_format_size(tex.format());
 }
@@ -119,7 +125,7 @@ TEST_CASE("tile_cache: every tile holds load_texture's bytes, for every format a
         const std::vector<uint32_t> tiles = test::all_tiles(tex);
         AcquireResult r;
         tex.acquire(tiles.data(), tiles.size(), r);
-        REQUIRE_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
+        REQUIRE_MESSAGE(r.ok(), first_error(r));
         size_t bad = 0;
         for (uint32_t t : tiles) bad += test::tile_mismatches(tex, want, t);
         CHECK(bad == 0);
@@ -510,38 +516,40 @@ TEST_CASE(
     }
     TileCache cache(size_t(16) << 20);
     CachedTexture a(cache, paths[0]), b(cache, paths[1]);
-    AcquireResult r;
+    AcquireResult r, rb, ra, rc;
     const uint32_t t0 = 0, t1 = 1;
     a.acquire(&t0, 1, r);  // a's handle stays open, idle
     REQUIRE(r.ok());
     a.release(&t0, 1);
     REQUIRE(cache.stats().open_files == 1);
+    TileCache other(size_t(16) << 20);
+    CachedTexture c(other, paths[2]);
+    // Only acquires while the descriptors are gone, checked after: the sanitizers' runtime
+    // needs descriptors too (UBSan's vptr check tests memory through a pipe).
     {
         FewDescriptors few(0);
         // b's open finds no descriptor: a's idle handle is closed, the retry succeeds.
-        b.acquire(&t0, 1, r);
-        CHECK_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
-        CHECK(test::tile_mismatches(b, want[1], 0) == 0);
+        b.acquire(&t0, 1, rb);
         b.release(&t0, 1);
         // a's next tile needs a handle again: b's idle one is closed for it.
         few.exhaust();
-        a.acquire(&t1, 1, r);
-        CHECK_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
-        CHECK(test::tile_mismatches(a, want[0], 1) == 0);
+        a.acquire(&t1, 1, ra);
         a.release(&t1, 1);
-        // A texture of another cache, with no idle handle to close: it fails, naming the
-        // file, and nothing stays pinned.
+        // A texture of another cache, with no idle handle to close: it fails.
         few.exhaust();
-        TileCache other(size_t(16) << 20);
-        CachedTexture c(other, paths[2]);
-        c.acquire(&t0, 1, r);
-        CHECK(r.failed == std::vector<uint32_t>{0});
-        REQUIRE(r.errors.size() == 1);
-        CHECK(r.errors[0].find(paths[2]) != std::string::npos);
-        CHECK(r.errors[0].find("Too many open files") != std::string::npos);
-        CHECK(other.stats().open_files == 0);
-        CHECK(other.stats().pinned_tiles == 0);
+        c.acquire(&t0, 1, rc);
     }
+    CHECK_MESSAGE(rb.ok(), first_error(rb));
+    CHECK(test::tile_mismatches(b, want[1], 0) == 0);
+    CHECK_MESSAGE(ra.ok(), first_error(ra));
+    CHECK(test::tile_mismatches(a, want[0], 1) == 0);
+    // The failure names the file, and nothing stays pinned or open.
+    CHECK(rc.failed == std::vector<uint32_t>{0});
+    REQUIRE(rc.errors.size() == 1);
+    CHECK(rc.errors[0].find(paths[2]) != std::string::npos);
+    CHECK(rc.errors[0].find("Too many open files") != std::string::npos);
+    CHECK(other.stats().open_files == 0);
+    CHECK(other.stats().pinned_tiles == 0);
     // The first cache's tiles are untouched.
     CHECK(test::tile_mismatches(a, want[0], 0) == 0);
     CHECK(test::tile_mismatches(b, want[1], 0) == 0);

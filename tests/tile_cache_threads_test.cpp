@@ -102,3 +102,43 @@ TEST_CASE("tsan: eight threads acquire random tiles of three textures under a ti
         CHECK(st.open_files <= size_t(max_open_files));
     }
 }
+
+TEST_CASE("tsan: four threads acquiring the same tiles at once read each tile once") {
+    if (kTsan) OIIO::attribute("threads", 1);
+    const std::string path = test::tmp_path("tc_threads_same.tx");
+    test::write_tiled_file(path, {300, 200, 4, OIIO::TypeDesc::UINT8, 64, 0, "", "zip", 51});
+    LoadOptions raw;
+    raw.linearize_srgb = false;
+    const MipPyramid want = load_texture(path, raw);
+    for (int round = 0; round < 3; ++round) {
+        TileCache cache(size_t(64) << 20);
+        cache.set_read_threads(kReadThreads);
+        detail::CachedTexture tex(cache, path, raw);
+        constexpr int kThreads = 4;
+        std::atomic<int> ready{0};
+        std::atomic<size_t> mismatches{0}, failures{0};
+        size_t ntiles = 0;
+        std::vector<std::thread> threads;
+        for (int k = 0; k < kThreads; ++k)
+            threads.emplace_back([&] {
+                ++ready;
+                while (ready.load() < kThreads) std::this_thread::yield();
+                tex.open();
+                const std::vector<uint32_t> tiles = test::all_tiles(tex);
+                detail::AcquireResult r;
+                tex.acquire(tiles.data(), tiles.size(), r);
+                failures += r.failed.size();
+                for (uint32_t t : tiles) mismatches += test::tile_mismatches(tex, want, t);
+                tex.release(tiles.data(), tiles.size());
+            });
+        for (std::thread& th : threads) th.join();
+        ntiles = tex.levels().tiles();
+        CHECK(mismatches == 0);
+        CHECK(failures == 0);
+        const TileCacheStats st = cache.stats();
+        CHECK(st.tiles_read == ntiles);  // never twice, whoever read it
+        CHECK(st.misses == ntiles);
+        CHECK(st.hits == (kThreads - 1) * ntiles);
+        CHECK(st.file_opens >= 1);
+    }
+}

@@ -462,12 +462,10 @@ std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
     OIIO::geterror();  // the thread's global error, cleared: only this read's is looked at
     bool ok = in->read_tiles(0, p.level, fx0, fx1, fy0, fy1, 0, 1, 0, nc, type, buf.data());
     std::string why;
-    // libtiff reports a corrupt tile through its error handler, which OIIO keeps as the
-    // input's error even when the read itself returns true.
+    // A corrupt tile: libtiff's decode error makes read_tiles return false, the message on
+    // the input. The error flags count too, should a reader report an error and return true.
     if (!ok || in->has_error() || OIIO::has_error()) {
-        why = in->has_error() ? in->geterror() : OIIO::geterror();
-        while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
-        if (why.empty()) why = "unknown error";
+        why = oiio_error(in->has_error() ? in.get() : nullptr);
         ok = false;
     }
     if (!ok) {
