@@ -555,3 +555,28 @@ TEST_CASE(
     CHECK(test::tile_mismatches(b, want[1], 0) == 0);
     CHECK(cache.stats().pinned_tiles == 0);
 }
+
+TEST_CASE("tile_cache: a truncated .tx fails to open, naming the file") {
+    const std::string good = test::tmp_path("tc_trunc_good.tx");
+    const std::string path = test::tmp_path("tc_trunc.tx");
+    test::write_tiled_file(good, {256, 256, 4, OIIO::TypeDesc::UINT8, 64, 0, ""});
+    const MipPyramid want = load_texture(good, raw8());
+    for (const int percent : {95, 60, 10}) {
+        CAPTURE(percent);
+        copy_file(good, path);
+        std::filesystem::resize_file(path, std::filesystem::file_size(good) * percent / 100);
+        TileCache cache(size_t(16) << 20);
+        CachedTexture tex(cache, path, raw8());
+        AcquireResult r;
+        const std::vector<uint32_t> first = {0, 1, 2};
+        tex.acquire(first.data(), first.size(), r);
+        // The directories of the later levels are gone: the file no longer has its full
+        // chain, so the cache loads it whole, as load_texture, which fails.
+        CHECK_FALSE(tex.is_open());
+        CHECK(r.failed == first);
+        REQUIRE(r.errors.size() == 1);
+        CHECK(r.errors[0].find(path) != std::string::npos);
+        tex.release(first.data(), first.size());
+        CHECK(cache.stats().pinned_tiles == 0);
+    }
+}
