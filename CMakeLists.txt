@@ -35,6 +35,7 @@ include(CMakePackageConfigHelpers)
 find_package(OpenImageIO CONFIG REQUIRED)
 include(cmake/batchtexOIIOFix.cmake)
 find_package(TBB CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)  # the tile cache checks TIFF tiles' deflate streams to their end
 if(BATCHTEX_BUILD_TOOLS OR BATCHTEX_BUILD_BENCH OR BATCHTEX_BUILD_TESTS)
   find_package(nlohmann_json 3 CONFIG REQUIRED)  # scene files (the report harness only)
 endif()

@@ -5,7 +5,7 @@ include(GenerateExportHeader)
 # Baseline code (no ISA flags) as an object library, so its objects can be checked
 # against the per-ISA ones (tests/CMakeLists.txt, check_isa_objects).
 add_library(batchtex_core OBJECT)
-target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb)
+target_link_libraries(batchtex_core PRIVATE OpenImageIO::OpenImageIO TBB::tbb ZLIB::ZLIB)
 
 # The scalar reference is the oracle: no FP contraction, so it gives the same bits
 # everywhere; with it the planner and the public footprint functions, whose decisions must
@@ -92,7 +92,7 @@ target_compile_features(batchtex PUBLIC cxx_std_17)
 target_include_directories(batchtex
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(batchtex PRIVATE OpenImageIO::OpenImageIO TBB::tbb)
+target_link_libraries(batchtex PRIVATE OpenImageIO::OpenImageIO TBB::tbb ZLIB::ZLIB)
 set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
@@ -102,7 +102,7 @@ set_target_properties(batchtex PROPERTIES POSITION_INDEPENDENT_CODE ON
 # them a static copy of the same objects.
 if(BUILD_SHARED_LIBS)
   add_library(batchtex_static STATIC ${_objs})
-  target_link_libraries(batchtex_static PUBLIC OpenImageIO::OpenImageIO TBB::tbb)
+  target_link_libraries(batchtex_static PUBLIC OpenImageIO::OpenImageIO TBB::tbb ZLIB::ZLIB)
   target_include_directories(batchtex_static PUBLIC ${PROJECT_SOURCE_DIR}/include
                              ${PROJECT_BINARY_DIR}/include)
   target_compile_features(batchtex_static PUBLIC cxx_std_17)

@@ -14,6 +14,7 @@
 #include <doctest/doctest.h>
 
 #include "image/cached_texture.h"
+#include "image/tiff_tiles.h"
 #include "test_util.h"
 #include "tile_cache_test_util.h"
 
@@ -579,4 +580,76 @@ TEST_CASE("tile_cache: a truncated .tx fails to open, naming the file") {
         tex.release(first.data(), first.size());
         CHECK(cache.stats().pinned_tiles == 0);
     }
+}
+
+TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error still fails") {
+    // Single-bit flips through tile 0's deflate stream. libtiff stops inflating once it has a
+    // tile's bytes, so some flips decode to other texels with no error from OIIO; the cache
+    // inflates each stream again, to its end (zlib's Adler-32 check), and fails them.
+    const std::string good = test::tmp_path("tc_flip_good.tx");
+    const std::string path = test::tmp_path("tc_flip.tx");
+    test::write_tiled_file(good, {96, 64, 3, OIIO::TypeDesc::FLOAT, 64, 0, "", "zip", 77});
+    const MipPyramid want = load_texture(good);
+    std::string bytes;
+    {
+        std::ifstream f(good, std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    detail::TiffTileIndex index;
+    {
+        std::string why;
+        const int fd = ::open(good.c_str(), O_RDONLY | O_CLOEXEC);
+        REQUIRE(fd >= 0);
+        REQUIRE_MESSAGE(detail::read_tiff_tile_index(fd, index, why), why);
+        ::close(fd);
+    }
+    REQUIRE(index.directories.size() == 7);
+    REQUIRE(index.directories[0].deflate());
+    const size_t begin = size_t(index.directories[0].offsets[0]);
+    const size_t end = begin + size_t(index.directories[0].counts[0]);
+    size_t silent_in_oiio = 0, failed = 0, equal = 0, wrong = 0;
+    std::vector<float> ref(64 * 64 * 3), got(64 * 64 * 3);
+    {
+        auto in = OIIO::ImageInput::open(good);
+        REQUIRE(in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, 3, OIIO::TypeDesc::FLOAT, ref.data()));
+    }
+    for (size_t pos = begin; pos < end; pos += 307) {
+        std::string flipped = bytes;
+        flipped[pos] = char(flipped[pos] ^ 0x10);
+        {
+            std::ofstream f(path, std::ios::binary | std::ios::trunc);
+            f.write(flipped.data(), std::streamsize(flipped.size()));
+        }
+        {
+            auto in = OIIO::ImageInput::open(path);
+            REQUIRE(in);
+            const bool ok =
+                in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, 3, OIIO::TypeDesc::FLOAT, got.data());
+            const bool error = !ok || in->has_error() || OIIO::has_error();
+            in->geterror();
+            OIIO::geterror();
+            if (!error && got != ref) ++silent_in_oiio;
+        }
+        TileCache cache(size_t(4) << 20);
+        CachedTexture tex(cache, path);
+        AcquireResult r;
+        const uint32_t t0 = 0;
+        tex.acquire(&t0, 1, r);
+        if (!r.ok()) {
+            ++failed;
+            CHECK(r.errors[0].find(path) != std::string::npos);
+        } else if (test::tile_mismatches(tex, want, 0) == 0) {
+            ++equal;
+        } else {
+            ++wrong;
+        }
+        tex.release(&t0, 1);
+    }
+    CAPTURE(silent_in_oiio);
+    CAPTURE(failed);
+    CAPTURE(equal);
+    CHECK(silent_in_oiio > 0);  // the case exists in these bytes
+    CHECK(wrong == 0);          // and the cache never serves it
+    CHECK(equal == 0);          // Adler-32 catches every single-bit error
+    CHECK(failed > 0);
 }

@@ -10,4 +10,5 @@ target_sources(batchtex_core PRIVATE
   texture_set.cpp
   file_info.cpp
   tile_cache.cpp
+  tiff_tiles.cpp
 )

@@ -20,6 +20,7 @@
 #include "base/parallel.h"
 #include "image/cached_texture.h"
 #include "image/texture_input.h"
+#include "image/tiff_tiles.h"
 
 namespace batchtex {
 
@@ -58,6 +59,32 @@ bool out_of_descriptors(int err) {
 
 }  // namespace
 
+// An owned descriptor.
+class Fd {
+  public:
+    Fd() = default;
+    explicit Fd(int fd) : fd_(fd) {}
+    Fd(Fd&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+    Fd& operator=(Fd&& o) noexcept {
+        std::swap(fd_, o.fd_);
+        return *this;
+    }
+    ~Fd() {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    int get() const noexcept { return fd_; }
+
+  private:
+    int fd_ = -1;
+};
+
+// One open file: OIIO's reader, and for a checked TIFF our own descriptor of the same file
+// (the tiles' deflate streams are read through it).
+struct FileHandle {
+    std::unique_ptr<OIIO::ImageInput> in;
+    Fd fd;
+};
+
 struct TileKey {
     CachedTextureImpl* tex;
     uint32_t tile;
@@ -81,7 +108,7 @@ class TileCacheState {
     std::list<TileKey> lru_;  // unpinned resident tiles, most recently used first
     struct IdleHandle {
         CachedTextureImpl* owner;
-        std::unique_ptr<OIIO::ImageInput> in;
+        FileHandle h;
     };
     std::list<IdleHandle> idle_;  // most recently used first
 
@@ -95,25 +122,24 @@ class TileCacheState {
     // A handle slot for `owner`: an idle handle of owner's (returned in `reuse`), or room
     // for one more open file (counted open; the caller opens it or gives the slot back).
     // Closes idle handles of other files, least recently used first, or waits for one.
-    std::unique_ptr<OIIO::ImageInput> take_handle(std::unique_lock<std::mutex>& lk,
-                                                  CachedTextureImpl* owner) {
+    FileHandle take_handle(std::unique_lock<std::mutex>& lk, CachedTextureImpl* owner) {
         for (;;) {
             for (auto it = idle_.begin(); it != idle_.end(); ++it)
                 if (it->owner == owner) {
-                    std::unique_ptr<OIIO::ImageInput> in = std::move(it->in);
+                    FileHandle h = std::move(it->h);
                     idle_.erase(it);
-                    return in;
+                    return h;
                 }
             if (stats_.open_files < max_open_files_) {
                 ++stats_.open_files;
-                return nullptr;
+                return {};
             }
             if (!idle_.empty()) {
-                std::unique_ptr<OIIO::ImageInput> victim = std::move(idle_.back().in);
+                FileHandle victim = std::move(idle_.back().h);
                 idle_.pop_back();
                 --stats_.open_files;
                 lk.unlock();
-                victim.reset();
+                victim = {};
                 lk.lock();
                 continue;
             }
@@ -121,9 +147,9 @@ class TileCacheState {
         }
     }
     // Under mu_: a handle back to the idle list, or (null) a slot given back.
-    void give_handle(CachedTextureImpl* owner, std::unique_ptr<OIIO::ImageInput> in) {
-        if (in)
-            idle_.push_front({owner, std::move(in)});
+    void give_handle(CachedTextureImpl* owner, FileHandle h) {
+        if (h.in)
+            idle_.push_front({owner, std::move(h)});
         else
             --stats_.open_files;
         handle_free_.notify_all();
@@ -178,6 +204,8 @@ class CachedTextureImpl {
     std::vector<FileLevel> file_levels_;
     FileIdentity identity_;
     size_t backing_bytes_ = 0;
+    bool check_deflate_ = false;  // a deflate TIFF: each tile's stream inflated to its end
+    TiffTileIndex tiff_;
 
     // Under the cache's mutex.
     std::vector<TileSlot> slots_;
@@ -192,7 +220,7 @@ class CachedTextureImpl {
     }
     // Opens a new ImageInput (the caller holds a slot): identity check, one retry after
     // closing idle handles on EMFILE. Empty string on success.
-    std::string open_handle(std::unique_ptr<OIIO::ImageInput>& in);
+    std::string open_handle(FileHandle& h);
     // Reads one tile into place (no lock held). Empty string on success; bytes decoded.
     std::string read_tile(uint32_t tile, size_t& bytes_read);
     void acquire(const uint32_t* tiles, size_t n, AcquireResult& result);
@@ -281,13 +309,13 @@ void CachedTextureImpl::open() {
         struct Slot {
             CachedTextureImpl* owner;
             bool held = true;
-            void give(std::unique_ptr<OIIO::ImageInput> in) {
+            void give(FileHandle h) {
                 if (!held) return;
                 std::lock_guard<std::mutex> lk(owner->cache_->mu_);
-                owner->cache_->give_handle(owner, std::move(in));
+                owner->cache_->give_handle(owner, std::move(h));
                 held = false;
             }
-            ~Slot() { give(nullptr); }
+            ~Slot() { give({}); }
         };
         {
             std::unique_lock<std::mutex> lk(cache_->mu_);
@@ -296,11 +324,11 @@ void CachedTextureImpl::open() {
         Slot slot{this};
         // Out of descriptors (EMFILE): the idle handles are closed and the open retried
         // once; OIIO's own message would not tell this apart.
+        Fd own;
         for (int attempt = 0;; ++attempt) {
-            const int fd = ::open(filename.c_str(), O_RDONLY | O_CLOEXEC);
-            const int err = fd < 0 ? errno : 0;
-            if (fd >= 0) ::close(fd);
-            if (fd >= 0 || !out_of_descriptors(err)) break;
+            own = Fd(::open(filename.c_str(), O_RDONLY | O_CLOEXEC));
+            const int err = own.get() < 0 ? errno : 0;
+            if (own.get() >= 0 || !out_of_descriptors(err)) break;
             if (attempt == 1) throw Error("cannot load '" + filename + "': " + std::strerror(err));
             std::unique_lock<std::mutex> lk(cache_->mu_);
             cache_->close_idle(lk);
@@ -326,6 +354,28 @@ void CachedTextureImpl::open() {
         if (levels.tiles() > size_t(UINT32_MAX))
             throw Error("cannot load '" + filename + "': " + std::to_string(levels.tiles()) +
                         " tiles, more than a 32-bit tile index holds");
+        if (tileable && own.get() >= 0 && std::string(input_.in->format_name()) == "tiff") {
+            // Deflate tiles are checked to the end of their streams, when the directories
+            // are the levels as OIIO reads them (else unchecked: libtiff's own errors only).
+            TiffTileIndex index;
+            std::string why;
+            bool match = read_tiff_tile_index(own.get(), index, why) &&
+                         index.directories.size() >= size_t(input_.nlevels);
+            bool deflate = false;
+            for (int m = 0; match && m < input_.nlevels; ++m) {
+                const TiffTileIndex::Directory& d = index.directories[size_t(m)];
+                match = d.width == levels.width(m) && d.height == levels.height(m) &&
+                        d.tile_width == file_levels_[size_t(m)].tile_w &&
+                        d.tile_height == file_levels_[size_t(m)].tile_h;
+                deflate = deflate || d.deflate();
+            }
+            if (match && deflate) {
+                index.directories.resize(size_t(input_.nlevels));
+                tiff_ = std::move(index);
+                check_deflate_ = true;
+            }
+        }
+        if (!check_deflate_) own = Fd();
         if (tileable) {
             tex_.levels_ = levels;
             tex_.format_ = input_.format;
@@ -335,13 +385,13 @@ void CachedTextureImpl::open() {
                 std::lock_guard<std::mutex> lk(cache_->mu_);
                 slots_.resize(levels.tiles());
             }
-            slot.give(std::move(input_.in));
+            slot.give({std::move(input_.in), std::move(own)});
         } else {
             // Scanline, a partial chain, or built mips: loaded whole, as load_texture
             // would, and held outside the cap (its own handle, still counted open).
             input_.in.reset();
             const MipPyramid p = load_texture(filename, opt_);
-            slot.give(nullptr);
+            slot.give({});
             tex_.levels_ = TiledLevels(p.width(), p.height(), p.nchannels());
             tex_.format_ = p.format();
             tex_.srgb_channels_ = p.srgb_channels();
@@ -388,28 +438,32 @@ TilePos CachedTextureImpl::position(uint32_t tile) const {
     return {l, int(within % size_t(lv.tiles_x(l))), int(within / size_t(lv.tiles_x(l)))};
 }
 
-std::string CachedTextureImpl::open_handle(std::unique_ptr<OIIO::ImageInput>& in) {
+std::string CachedTextureImpl::open_handle(FileHandle& h) {
     const std::string& filename = tex_.filename_;
     for (int attempt = 0;; ++attempt) {
-        // Our own open first: it tells EMFILE apart from OIIO's other failures.
-        const int fd = ::open(filename.c_str(), O_RDONLY | O_CLOEXEC);
-        int err = fd < 0 ? errno : 0;
-        if (fd >= 0) {
-            ::close(fd);
-            in = open_image_input(filename);
-            if (!in) err = errno;
+        // Our own open first: it tells EMFILE apart from OIIO's other failures (and is the
+        // descriptor a checked TIFF's tiles are read through).
+        Fd own(::open(filename.c_str(), O_RDONLY | O_CLOEXEC));
+        int err = own.get() < 0 ? errno : 0;
+        if (own.get() >= 0) {
+            if (!check_deflate_) own = Fd();
+            h.in = open_image_input(filename);
+            if (!h.in) err = errno;
         }
-        if (in) {
+        if (h.in) {
+            h.fd = std::move(own);
             std::lock_guard<std::mutex> lk(cache_->mu_);
             ++cache_->stats_.file_opens;
             return {};
         }
+        const bool opened = err == 0 || !out_of_descriptors(err);
+        own = Fd();
         if (attempt == 0 && out_of_descriptors(err)) {
             std::unique_lock<std::mutex> lk(cache_->mu_);
             cache_->close_idle(lk);
             continue;
         }
-        if (fd < 0 || out_of_descriptors(err))
+        if (!opened || out_of_descriptors(err))
             return "cannot read '" + filename + "': " + std::strerror(err);
         return "cannot read '" + filename + "': " + oiio_error(nullptr);
     }
@@ -428,19 +482,20 @@ std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
                    "': the file changed since it was opened (size, time or inode differ); its "
                    "missing tiles are not read";
     }
-    std::unique_ptr<OIIO::ImageInput> in;
+    FileHandle h;
     {
         std::unique_lock<std::mutex> lk(cache_->mu_);
-        in = cache_->take_handle(lk, this);
+        h = cache_->take_handle(lk, this);
     }
-    if (!in) {
-        const std::string err = open_handle(in);
+    if (!h.in) {
+        const std::string err = open_handle(h);
         if (!err.empty()) {
             std::lock_guard<std::mutex> lk(cache_->mu_);
-            cache_->give_handle(this, nullptr);
+            cache_->give_handle(this, {});
             return err;
         }
     }
+    OIIO::ImageInput* in = h.in.get();
     const TilePos p = position(tile);
     const FileLevel& fl = file_levels_[size_t(p.level)];
     const int nc = tex_.levels_.nchannels();
@@ -465,14 +520,27 @@ std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
     // A corrupt tile: libtiff's decode error makes read_tiles return false, the message on
     // the input. The error flags count too, should a reader report an error and return true.
     if (!ok || in->has_error() || OIIO::has_error()) {
-        why = oiio_error(in->has_error() ? in.get() : nullptr);
+        why = oiio_error(in->has_error() ? in : nullptr);
         ok = false;
+    }
+    // libtiff may decode a damaged deflate stream to other bytes without an error (it stops
+    // before zlib's checksum): each file tile's stream is inflated again, to its end.
+    if (ok && check_deflate_) {
+        const TiffTileIndex::Directory& d = tiff_.directories[size_t(p.level)];
+        const int across = (lw + fl.tile_w - 1) / fl.tile_w;
+        for (int fy = fy0; ok && fy < fy1; fy += fl.tile_h)
+            for (int fx = fx0; ok && fx < fx1; fx += fl.tile_w) {
+                if (!d.deflate()) continue;
+                const size_t k = size_t(fy / fl.tile_h) * size_t(across) + size_t(fx / fl.tile_w);
+                why = check_deflate_tile(h.fd.get(), d, k);
+                ok = why.empty();
+            }
     }
     if (!ok) {
         // The handle's state is unknown after a failed read: closed, not kept.
-        in.reset();
+        h = {};
         std::lock_guard<std::mutex> lk(cache_->mu_);
-        cache_->give_handle(this, nullptr);
+        cache_->give_handle(this, {});
         return "cannot read '" + filename + "': mip level " + std::to_string(p.level) + " tile (" +
                std::to_string(p.tx) + ", " + std::to_string(p.ty) + "): " + why;
     }
@@ -492,7 +560,7 @@ std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
         std::memset(dst + size_t(y - y0) * kTileSize * nc * es, 0, size_t(kTileSize) * nc * es);
     bytes_read = region_values * rs;
     std::lock_guard<std::mutex> lk(cache_->mu_);
-    cache_->give_handle(this, std::move(in));
+    cache_->give_handle(this, std::move(h));
     return {};
 }
 
