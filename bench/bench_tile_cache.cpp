@@ -1,8 +1,12 @@
 // The tile cache: reading a whole texture tile by tile against load_texture, the cost of
 // an acquire whose tiles are all resident, and a cap far below the working set (every
-// acquire evicts and reads). One 1024x1024 RGBA 8-bit .tx of white noise (64x64 tiles, zip,
-// every MIP level), written at start.
+// acquire evicts and reads), and the check of each tile's deflate stream alone. Two
+// 1024x1024 RGBA 8-bit .tx (64x64 tiles, zip, every MIP level), written at start: white
+// noise, and smooth content.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <fcntl.h>
 #include <memory>
 #include <string>
 #include <unistd.h>
@@ -16,6 +20,7 @@
 
 #include "base/rng.h"
 #include "image/cached_texture.h"
+#include "image/tiff_tiles.h"
 
 using namespace batchtex;
 
@@ -27,29 +32,38 @@ LoadOptions raw8() {
     return o;
 }
 
-const std::string& texture_file() {
-    static const std::string path = [] {
-        const std::string p =
-            "/tmp/batchtex_bench_tile_cache_" + std::to_string(::getpid()) + ".tx";
-        auto out = OIIO::ImageOutput::create(p);
-        SplitMix64 rng{7};
-        for (int w = 1024, m = 0;; w = w / 2, ++m) {
-            OIIO::ImageSpec spec(w, w, 4, OIIO::TypeDesc::UINT8);
-            spec.tile_width = spec.tile_height = 64;
-            spec.alpha_channel = 3;
-            spec.attribute("compression", "zip");
-            spec.attribute("textureformat", "Plain Texture");
-            out->open(p, spec,
-                      m == 0 ? OIIO::ImageOutput::Create : OIIO::ImageOutput::AppendSubimage);
-            std::vector<uint8_t> v(size_t(w) * w * 4);
-            for (uint8_t& x : v) x = uint8_t(rng.next() >> 56);
-            out->write_image(OIIO::TypeDesc::UINT8, v.data());
-            if (w == 1) break;
+// Content 0: white noise (zlib stores it nearly as is); 1: smooth waves with a little noise
+// (compresses about 3:1, as photographic textures do).
+std::string write_texture(int content) {
+    const std::string p = "/tmp/batchtex_bench_tile_cache_" + std::to_string(::getpid()) + "_" +
+                          std::to_string(content) + ".tx";
+    auto out = OIIO::ImageOutput::create(p);
+    SplitMix64 rng{7};
+    for (int w = 1024, m = 0;; w = w / 2, ++m) {
+        OIIO::ImageSpec spec(w, w, 4, OIIO::TypeDesc::UINT8);
+        spec.tile_width = spec.tile_height = 64;
+        spec.alpha_channel = 3;
+        spec.attribute("compression", "zip");
+        spec.attribute("textureformat", "Plain Texture");
+        out->open(p, spec, m == 0 ? OIIO::ImageOutput::Create : OIIO::ImageOutput::AppendSubimage);
+        std::vector<uint8_t> v(size_t(w) * w * 4);
+        for (size_t i = 0; i < v.size(); ++i) {
+            const size_t x = (i / 4) % size_t(w), y = (i / 4) / size_t(w), c = i % 4;
+            const double wave = 0.5 + 0.4 * std::sin(0.05 * double(x) * (1.0 + double(c))) *
+                                          std::cos(0.03 * double(y));
+            v[i] = content == 0 ? uint8_t(rng.next() >> 56)
+                                : uint8_t(std::min(255.0, wave * 250.0 + double(rng.next() >> 61)));
         }
-        out->close();
-        return p;
-    }();
-    return path;
+        out->write_image(OIIO::TypeDesc::UINT8, v.data());
+        if (w == 1) break;
+    }
+    out->close();
+    return p;
+}
+
+const std::string& texture_file(int content = 0) {
+    static const std::string paths[2] = {write_texture(0), write_texture(1)};
+    return paths[content];
 }
 
 std::vector<uint32_t> all_tiles(const detail::CachedTexture& tex) {
@@ -59,21 +73,22 @@ std::vector<uint32_t> all_tiles(const detail::CachedTexture& tex) {
 }
 
 void BM_load_texture(benchmark::State& state) {
-    const std::string& path = texture_file();
+    const std::string& path = texture_file(int(state.range(0)));
     for (auto _ : state) {
         MipPyramid p = load_texture(path, raw8());
         benchmark::DoNotOptimize(p.raw());
     }
 }
-BENCHMARK(BM_load_texture)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_load_texture)->ArgName("smooth")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // Every tile of a fresh cache, read with `threads` reading threads (0: oneTBB's default).
 void BM_cold_all_tiles(benchmark::State& state) {
-    const std::string& path = texture_file();
+    const std::string& path = texture_file(int(state.range(1)));
     size_t tiles = 0;
     for (auto _ : state) {
         TileCache cache(size_t(1) << 30);
         cache.set_read_threads(int(state.range(0)));
+        cache.set_check_deflate(state.range(2) != 0);
         detail::CachedTexture tex(cache, path, raw8());
         tex.open();
         const std::vector<uint32_t> t = all_tiles(tex);
@@ -85,7 +100,33 @@ void BM_cold_all_tiles(benchmark::State& state) {
     }
     state.SetItemsProcessed(int64_t(tiles));
 }
-BENCHMARK(BM_cold_all_tiles)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_cold_all_tiles)
+    ->ArgNames({"threads", "smooth", "check"})
+    ->Args({1, 0, 1})
+    ->Args({0, 0, 1})
+    ->Args({1, 0, 0})
+    ->Args({1, 1, 1})
+    ->Args({1, 1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The cache's second inflate of every tile's deflate stream, to its checksum (part of each
+// cold read above), alone.
+void BM_deflate_check(benchmark::State& state) {
+    const std::string& path = texture_file(int(state.range(0)));
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    detail::TiffTileIndex index;
+    std::string why;
+    if (!detail::read_tiff_tile_index(fd, index, why)) state.SkipWithError(why.c_str());
+    size_t tiles = 0;
+    for (auto _ : state)
+        for (const auto& d : index.directories)
+            for (size_t t = 0; t < d.offsets.size(); ++t, ++tiles)
+                if (!detail::check_deflate_tile(fd, d, t).empty()) state.SkipWithError("damaged");
+    ::close(fd);
+    state.SetItemsProcessed(int64_t(tiles));
+}
+BENCHMARK(BM_deflate_check)->ArgName("smooth")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // An acquire and release of 64 resident tiles: the bookkeeping alone.
 void BM_warm_acquire(benchmark::State& state) {
@@ -134,6 +175,7 @@ int main(int argc, char** argv) {
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     texture_file();
     benchmark::RunSpecifiedBenchmarks();
-    std::remove(texture_file().c_str());
+    std::remove(texture_file(0).c_str());
+    std::remove(texture_file(1).c_str());
     return 0;
 }

@@ -607,7 +607,7 @@ TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error
     REQUIRE(index.directories[0].deflate());
     const size_t begin = size_t(index.directories[0].offsets[0]);
     const size_t end = begin + size_t(index.directories[0].counts[0]);
-    size_t silent_in_oiio = 0, failed = 0, equal = 0, wrong = 0;
+    size_t silent_in_oiio = 0, failed = 0, equal = 0, wrong = 0, wrong_unchecked = 0;
     std::vector<float> ref(64 * 64 * 3), got(64 * 64 * 3);
     {
         auto in = OIIO::ImageInput::open(good);
@@ -634,22 +634,31 @@ TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error
         CachedTexture tex(cache, path);
         AcquireResult r;
         const uint32_t t0 = 0;
+        // Unchecked, the cache serves what OIIO decodes.
+        cache.set_check_deflate(false);
         tex.acquire(&t0, 1, r);
+        if (r.ok() && test::tile_mismatches(tex, want, 0) != 0) ++wrong_unchecked;
+        tex.release(&t0, 1);
+        cache.set_check_deflate(true);
+        // Checked: a tile read before stays (resident); a fresh texture reads it again.
+        CachedTexture fresh(cache, path);
+        fresh.acquire(&t0, 1, r);
         if (!r.ok()) {
             ++failed;
             CHECK(r.errors[0].find(path) != std::string::npos);
-        } else if (test::tile_mismatches(tex, want, 0) == 0) {
+        } else if (test::tile_mismatches(fresh, want, 0) == 0) {
             ++equal;
         } else {
             ++wrong;
         }
-        tex.release(&t0, 1);
+        fresh.release(&t0, 1);
     }
     CAPTURE(silent_in_oiio);
     CAPTURE(failed);
     CAPTURE(equal);
-    CHECK(silent_in_oiio > 0);  // the case exists in these bytes
-    CHECK(wrong == 0);          // and the cache never serves it
-    CHECK(equal == 0);          // Adler-32 catches every single-bit error
+    CHECK(silent_in_oiio > 0);                 // the case exists in these bytes
+    CHECK(wrong_unchecked == silent_in_oiio);  // unchecked, the cache serves it
+    CHECK(wrong == 0);                         // checked, never
+    CHECK(equal == 0);                         // Adler-32 catches every single-bit error
     CHECK(failed > 0);
 }

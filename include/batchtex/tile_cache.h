@@ -54,6 +54,12 @@ class BATCHTEX_API TileCache {
     /// Threads that read the missing tiles of one acquire: 0 (the default) oneTBB's default
     /// arena, 1 the calling thread only, N an arena of N threads.
     void set_read_threads(int threads) noexcept;
+    /// Whether each deflate tile of a TIFF (.tx) is inflated a second time, to the end of its
+    /// stream, to check zlib's checksum (default true). libtiff stops inflating a tile once
+    /// it has its bytes, so without it some damaged tiles decode to other texels with no
+    /// error; with it, reading compressible tiles costs about twice the decode time
+    /// (docs/tile-cache.md). Applies to reads from then on.
+    void set_check_deflate(bool check) noexcept;
 
     /// The shared state (for the library's cached textures).
     const std::shared_ptr<detail::TileCacheState>& state() const noexcept { return state_; }

@@ -100,6 +100,7 @@ class TileCacheState {
     const size_t max_bytes_;
     const size_t max_open_files_;
     std::atomic<int> read_threads_{0};
+    std::atomic<bool> check_deflate_{true};
 
     std::mutex mu_;
     std::condition_variable tile_done_;    // a tile finished reading (or failed)
@@ -525,7 +526,7 @@ std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
     }
     // libtiff may decode a damaged deflate stream to other bytes without an error (it stops
     // before zlib's checksum): each file tile's stream is inflated again, to its end.
-    if (ok && check_deflate_) {
+    if (ok && check_deflate_ && cache_->check_deflate_.load(std::memory_order_relaxed)) {
         const TiffTileIndex::Directory& d = tiff_.directories[size_t(p.level)];
         const int across = (lw + fl.tile_w - 1) / fl.tile_w;
         for (int fy = fy0; ok && fy < fy1; fy += fl.tile_h)
@@ -692,6 +693,9 @@ int TileCache::max_open_files() const noexcept {
 }
 void TileCache::set_read_threads(int threads) noexcept {
     state_->read_threads_.store(threads, std::memory_order_relaxed);
+}
+void TileCache::set_check_deflate(bool check) noexcept {
+    state_->check_deflate_.store(check, std::memory_order_relaxed);
 }
 TileCacheStats TileCache::stats() const {
     std::lock_guard<std::mutex> lk(state_->mu_);
