@@ -614,6 +614,7 @@ TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error
         REQUIRE(in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, 3, OIIO::TypeDesc::FLOAT, ref.data()));
     }
     for (size_t pos = begin; pos < end; pos += 307) {
+        bool silent = false;
         std::string flipped = bytes;
         flipped[pos] = char(flipped[pos] ^ 0x10);
         {
@@ -628,7 +629,8 @@ TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error
             const bool error = !ok || in->has_error() || OIIO::has_error();
             in->geterror();
             OIIO::geterror();
-            if (!error && got != ref) ++silent_in_oiio;
+            silent = !error && got != ref;
+            silent_in_oiio += silent;
         }
         TileCache cache(size_t(4) << 20);
         CachedTexture tex(cache, path);
@@ -646,6 +648,8 @@ TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error
         if (!r.ok()) {
             ++failed;
             CHECK(r.errors[0].find(path) != std::string::npos);
+            // What OIIO let through, the second inflate caught.
+            if (silent) CHECK(r.errors[0].find("deflate data is damaged") != std::string::npos);
         } else if (test::tile_mismatches(fresh, want, 0) == 0) {
             ++equal;
         } else {
