@@ -445,8 +445,9 @@ std::string CachedTextureImpl::open_handle(FileHandle& h) {
         // Our own open first: it tells EMFILE apart from OIIO's other failures (and is the
         // descriptor a checked TIFF's tiles are read through).
         Fd own(::open(filename.c_str(), O_RDONLY | O_CLOEXEC));
-        int err = own.get() < 0 ? errno : 0;
-        if (own.get() >= 0) {
+        const bool own_failed = own.get() < 0;
+        int err = own_failed ? errno : 0;
+        if (!own_failed) {
             if (!check_deflate_) own = Fd();
             h.in = open_image_input(filename);
             if (!h.in) err = errno;
@@ -457,14 +458,13 @@ std::string CachedTextureImpl::open_handle(FileHandle& h) {
             ++cache_->stats_.file_opens;
             return {};
         }
-        const bool opened = err == 0 || !out_of_descriptors(err);
         own = Fd();
         if (attempt == 0 && out_of_descriptors(err)) {
             std::unique_lock<std::mutex> lk(cache_->mu_);
             cache_->close_idle(lk);
             continue;
         }
-        if (!opened || out_of_descriptors(err))
+        if (own_failed || out_of_descriptors(err))
             return "cannot read '" + filename + "': " + std::strerror(err);
         return "cannot read '" + filename + "': " + oiio_error(nullptr);
     }
