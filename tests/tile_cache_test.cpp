@@ -65,6 +65,7 @@ std::vector<Case> cases() {
     c.push_back({"uint8 as float (keep_format off)",
                  {100, 70, 4, TypeDesc::UINT8, 64, 0, "sRGB"},
                  as_float()});
+    c.push_back({"6 channels, past 4 dropped", {100, 50, 6, TypeDesc::UINT16, 64, 0, ""}, {}});
     c.push_back({"file tiles of 32", {300, 37, 4, TypeDesc::UINT8, 32, 0, ""}, raw8()});
     c.push_back({"file tiles of 128", {300, 137, 2, TypeDesc::HALF, 128, 0, ""}, {}});
     c.push_back({"mipmapped tiled EXR, half", {300, 37, 4, TypeDesc::HALF, 64, 0, ""}, {}, ".exr"});
