@@ -39,8 +39,8 @@ struct BATCHTEX_API TileCacheStats {
 /// threads. max_bytes caps the resident tiles; tiles pinned by acquires in progress may
 /// take the cache past it by exactly their excess (a request larger than the cap still
 /// succeeds; peak_bytes shows it). max_open_files caps the file handles open at once, over
-/// every texture (idle handles are closed least recently used first). Textures made from a
-/// cache keep it alive.
+/// every texture (idle handles are closed least recently used first; less than 1 counts as
+/// 1). Textures made from a cache keep it alive.
 class BATCHTEX_API TileCache {
   public:
     explicit TileCache(size_t max_bytes, int max_open_files = 100);
