@@ -14,6 +14,7 @@
 #include <doctest/doctest.h>
 
 #include "image/cached_texture.h"
+#include "image/tiff_tiles.h"
 #include "test_util.h"
 #include "tile_cache_test_util.h"
 
@@ -64,6 +65,7 @@ std::vector<Case> cases() {
     c.push_back({"uint8 as float (keep_format off)",
                  {100, 70, 4, TypeDesc::UINT8, 64, 0, "sRGB"},
                  as_float()});
+    c.push_back({"6 channels, past 4 dropped", {100, 50, 6, TypeDesc::UINT16, 64, 0, ""}, {}});
     c.push_back({"file tiles of 32", {300, 37, 4, TypeDesc::UINT8, 32, 0, ""}, raw8()});
     c.push_back({"file tiles of 128", {300, 137, 2, TypeDesc::HALF, 128, 0, ""}, {}});
     c.push_back({"mipmapped tiled EXR, half", {300, 37, 4, TypeDesc::HALF, 64, 0, ""}, {}, ".exr"});
@@ -87,6 +89,12 @@ size_t resident_pages(const uint8_t* p, size_t bytes) {
     size_t n = 0;
     for (unsigned char c : v) n += c & 1;
     return n;
+}
+
+// The first error of an acquire, or "", as a message (a named object: doctest's message
+// keeps a reference to it).
+std::string first_error(const AcquireResult& r) {
+    return r.errors.empty() ? std::string() : r.errors[0];
 }
 
 const uint8_t* tile_ptr(const CachedTexture& tex, uint32_t tile) {
@@ -119,7 +127,7 @@ TEST_CASE("tile_cache: every tile holds load_texture's bytes, for every format a
         const std::vector<uint32_t> tiles = test::all_tiles(tex);
         AcquireResult r;
         tex.acquire(tiles.data(), tiles.size(), r);
-        REQUIRE_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
+        REQUIRE_MESSAGE(r.ok(), first_error(r));
         size_t bad = 0;
         for (uint32_t t : tiles) bad += test::tile_mismatches(tex, want, t);
         CHECK(bad == 0);
@@ -510,40 +518,152 @@ TEST_CASE(
     }
     TileCache cache(size_t(16) << 20);
     CachedTexture a(cache, paths[0]), b(cache, paths[1]);
-    AcquireResult r;
+    AcquireResult r, rb, ra, rc;
     const uint32_t t0 = 0, t1 = 1;
     a.acquire(&t0, 1, r);  // a's handle stays open, idle
     REQUIRE(r.ok());
     a.release(&t0, 1);
     REQUIRE(cache.stats().open_files == 1);
+    TileCache other(size_t(16) << 20);
+    CachedTexture c(other, paths[2]);
+    // Only acquires while the descriptors are gone, checked after: the sanitizers' runtime
+    // needs descriptors too (UBSan's vptr check tests memory through a pipe).
     {
         FewDescriptors few(0);
         // b's open finds no descriptor: a's idle handle is closed, the retry succeeds.
-        b.acquire(&t0, 1, r);
-        CHECK_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
-        CHECK(test::tile_mismatches(b, want[1], 0) == 0);
+        b.acquire(&t0, 1, rb);
         b.release(&t0, 1);
         // a's next tile needs a handle again: b's idle one is closed for it.
         few.exhaust();
-        a.acquire(&t1, 1, r);
-        CHECK_MESSAGE(r.ok(), (r.errors.empty() ? "" : r.errors[0]));
-        CHECK(test::tile_mismatches(a, want[0], 1) == 0);
+        a.acquire(&t1, 1, ra);
         a.release(&t1, 1);
-        // A texture of another cache, with no idle handle to close: it fails, naming the
-        // file, and nothing stays pinned.
+        // A texture of another cache, with no idle handle to close: it fails.
         few.exhaust();
-        TileCache other(size_t(16) << 20);
-        CachedTexture c(other, paths[2]);
-        c.acquire(&t0, 1, r);
-        CHECK(r.failed == std::vector<uint32_t>{0});
-        REQUIRE(r.errors.size() == 1);
-        CHECK(r.errors[0].find(paths[2]) != std::string::npos);
-        CHECK(r.errors[0].find("Too many open files") != std::string::npos);
-        CHECK(other.stats().open_files == 0);
-        CHECK(other.stats().pinned_tiles == 0);
+        c.acquire(&t0, 1, rc);
     }
+    CHECK_MESSAGE(rb.ok(), first_error(rb));
+    CHECK(test::tile_mismatches(b, want[1], 0) == 0);
+    CHECK_MESSAGE(ra.ok(), first_error(ra));
+    CHECK(test::tile_mismatches(a, want[0], 1) == 0);
+    // The failure names the file, and nothing stays pinned or open.
+    CHECK(rc.failed == std::vector<uint32_t>{0});
+    REQUIRE(rc.errors.size() == 1);
+    CHECK(rc.errors[0].find(paths[2]) != std::string::npos);
+    CHECK(rc.errors[0].find("Too many open files") != std::string::npos);
+    CHECK(other.stats().open_files == 0);
+    CHECK(other.stats().pinned_tiles == 0);
     // The first cache's tiles are untouched.
     CHECK(test::tile_mismatches(a, want[0], 0) == 0);
     CHECK(test::tile_mismatches(b, want[1], 0) == 0);
     CHECK(cache.stats().pinned_tiles == 0);
+}
+
+TEST_CASE("tile_cache: a truncated .tx fails to open, naming the file") {
+    const std::string good = test::tmp_path("tc_trunc_good.tx");
+    const std::string path = test::tmp_path("tc_trunc.tx");
+    test::write_tiled_file(good, {256, 256, 4, OIIO::TypeDesc::UINT8, 64, 0, ""});
+    const MipPyramid want = load_texture(good, raw8());
+    for (const int percent : {95, 60, 10}) {
+        CAPTURE(percent);
+        copy_file(good, path);
+        std::filesystem::resize_file(path, std::filesystem::file_size(good) * percent / 100);
+        TileCache cache(size_t(16) << 20);
+        CachedTexture tex(cache, path, raw8());
+        AcquireResult r;
+        const std::vector<uint32_t> first = {0, 1, 2};
+        tex.acquire(first.data(), first.size(), r);
+        // The directories of the later levels are gone: the file no longer has its full
+        // chain, so the cache loads it whole, as load_texture, which fails.
+        CHECK_FALSE(tex.is_open());
+        CHECK(r.failed == first);
+        REQUIRE(r.errors.size() == 1);
+        CHECK(r.errors[0].find(path) != std::string::npos);
+        tex.release(first.data(), first.size());
+        CHECK(cache.stats().pinned_tiles == 0);
+    }
+}
+
+TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error still fails") {
+    // Single-bit flips through tile 0's deflate stream. libtiff stops inflating once it has a
+    // tile's bytes, so some flips decode to other texels with no error from OIIO; the cache
+    // inflates each stream again, to its end (zlib's Adler-32 check), and fails them.
+    const std::string good = test::tmp_path("tc_flip_good.tx");
+    const std::string path = test::tmp_path("tc_flip.tx");
+    test::write_tiled_file(good, {96, 64, 3, OIIO::TypeDesc::FLOAT, 64, 0, "", "zip", 77});
+    const MipPyramid want = load_texture(good);
+    std::string bytes;
+    {
+        std::ifstream f(good, std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    detail::TiffTileIndex index;
+    {
+        std::string why;
+        const int fd = ::open(good.c_str(), O_RDONLY | O_CLOEXEC);
+        REQUIRE(fd >= 0);
+        REQUIRE_MESSAGE(detail::read_tiff_tile_index(fd, index, why), why);
+        ::close(fd);
+    }
+    REQUIRE(index.directories.size() == 7);
+    REQUIRE(index.directories[0].deflate());
+    const size_t begin = size_t(index.directories[0].offsets[0]);
+    const size_t end = begin + size_t(index.directories[0].counts[0]);
+    size_t silent_in_oiio = 0, failed = 0, equal = 0, wrong = 0, wrong_unchecked = 0;
+    std::vector<float> ref(64 * 64 * 3), got(64 * 64 * 3);
+    {
+        auto in = OIIO::ImageInput::open(good);
+        REQUIRE(in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, 3, OIIO::TypeDesc::FLOAT, ref.data()));
+    }
+    for (size_t pos = begin; pos < end; pos += 307) {
+        bool silent = false;
+        std::string flipped = bytes;
+        flipped[pos] = char(flipped[pos] ^ 0x10);
+        {
+            std::ofstream f(path, std::ios::binary | std::ios::trunc);
+            f.write(flipped.data(), std::streamsize(flipped.size()));
+        }
+        {
+            auto in = OIIO::ImageInput::open(path);
+            REQUIRE(in);
+            const bool ok =
+                in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, 3, OIIO::TypeDesc::FLOAT, got.data());
+            const bool error = !ok || in->has_error() || OIIO::has_error();
+            in->geterror();
+            OIIO::geterror();
+            silent = !error && got != ref;
+            silent_in_oiio += silent;
+        }
+        TileCache cache(size_t(4) << 20);
+        CachedTexture tex(cache, path);
+        AcquireResult r;
+        const uint32_t t0 = 0;
+        // Unchecked, the cache serves what OIIO decodes.
+        cache.set_check_deflate(false);
+        tex.acquire(&t0, 1, r);
+        if (r.ok() && test::tile_mismatches(tex, want, 0) != 0) ++wrong_unchecked;
+        tex.release(&t0, 1);
+        cache.set_check_deflate(true);
+        // Checked: a tile read before stays (resident); a fresh texture reads it again.
+        CachedTexture fresh(cache, path);
+        fresh.acquire(&t0, 1, r);
+        if (!r.ok()) {
+            ++failed;
+            CHECK(r.errors[0].find(path) != std::string::npos);
+            // What OIIO let through, the second inflate caught.
+            if (silent) CHECK(r.errors[0].find("deflate data is damaged") != std::string::npos);
+        } else if (test::tile_mismatches(fresh, want, 0) == 0) {
+            ++equal;
+        } else {
+            ++wrong;
+        }
+        fresh.release(&t0, 1);
+    }
+    CAPTURE(silent_in_oiio);
+    CAPTURE(failed);
+    CAPTURE(equal);
+    CHECK(silent_in_oiio > 0);                 // the case exists in these bytes
+    CHECK(wrong_unchecked == silent_in_oiio);  // unchecked, the cache serves it
+    CHECK(wrong == 0);                         // checked, never
+    CHECK(equal == 0);                         // Adler-32 catches every single-bit error
+    CHECK(failed > 0);
 }

@@ -39,8 +39,8 @@ struct BATCHTEX_API TileCacheStats {
 /// threads. max_bytes caps the resident tiles; tiles pinned by acquires in progress may
 /// take the cache past it by exactly their excess (a request larger than the cap still
 /// succeeds; peak_bytes shows it). max_open_files caps the file handles open at once, over
-/// every texture (idle handles are closed least recently used first). Textures made from a
-/// cache keep it alive.
+/// every texture (idle handles are closed least recently used first; less than 1 counts as
+/// 1). Textures made from a cache keep it alive.
 class BATCHTEX_API TileCache {
   public:
     explicit TileCache(size_t max_bytes, int max_open_files = 100);
@@ -54,6 +54,12 @@ class BATCHTEX_API TileCache {
     /// Threads that read the missing tiles of one acquire: 0 (the default) oneTBB's default
     /// arena, 1 the calling thread only, N an arena of N threads.
     void set_read_threads(int threads) noexcept;
+    /// Whether each deflate tile of a TIFF (.tx) is inflated a second time, to the end of its
+    /// stream, to check zlib's checksum (default true). libtiff stops inflating a tile once
+    /// it has its bytes, so without it some damaged tiles decode to other texels with no
+    /// error; with it, reading compressible tiles costs about twice the decode time
+    /// (docs/tile-cache.md). Applies to reads from then on.
+    void set_check_deflate(bool check) noexcept;
 
     /// The shared state (for the library's cached textures).
     const std::shared_ptr<detail::TileCacheState>& state() const noexcept { return state_; }
