@@ -119,13 +119,16 @@ size_t distinct_tiles(const OocWorkload& w, const TextureOpt& opt) {
     return count;
 }
 
-void bm_batchtex(benchmark::State& st, const std::string& dir, Filter f, int cap_mb, int threads) {
+// check: the cache's deflate check (on by default; OIIO has none).
+void bm_batchtex(benchmark::State& st, const std::string& dir, Filter f, int cap_mb, int threads,
+                 bool check) {
     const OocWorkload& w = workload(dir);
     TextureOpt opt;
     opt.filter = f;
     const double rss_base = rss_mb();  // the workload's arrays, the libraries
     auto cache = std::make_shared<TileCache>(size_t(cap_mb) << 20);
     cache->set_read_threads(threads);
+    cache->set_check_deflate(check);
     TextureSet set(cache);
     for (const std::string& file : w.files) set.add_file(file, TextureParams{}, raw8());
     std::vector<float> out(4 * w.req.size());
@@ -228,13 +231,17 @@ int main(int argc, char** argv) {
     for (int cap : {64, 256}) {
         for (Filter f : filters)
             for (int threads : {1, 2})
-                benchmark::RegisterBenchmark(
-                    ("ooc/" + std::string(filter_name(f)) + "/cap" + std::to_string(cap) +
-                     "/batchtex/threads:" + std::to_string(threads))
-                        .c_str(),
-                    bm_batchtex, dir, f, cap, threads)
-                    ->Unit(benchmark::kMillisecond)
-                    ->UseRealTime();
+                for (bool check : {true, false}) {
+                    if (!check && threads == 2) continue;
+                    benchmark::RegisterBenchmark(
+                        ("ooc/" + std::string(filter_name(f)) + "/cap" + std::to_string(cap) +
+                         "/batchtex" + (check ? "" : "+nocheck") +
+                         "/threads:" + std::to_string(threads))
+                            .c_str(),
+                        bm_batchtex, dir, f, cap, threads, check)
+                        ->Unit(benchmark::kMillisecond)
+                        ->UseRealTime();
+                }
         for (OiioMode m : {OiioMode::Trilinear, OiioMode::Aniso})
             benchmark::RegisterBenchmark(
                 ("ooc/oiio_" + std::string(oiio_mode_name(m)) + "/cap" + std::to_string(cap))
