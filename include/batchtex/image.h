@@ -15,6 +15,7 @@
 namespace batchtex {
 
 struct ImageView;
+constexpr size_t tiled_index(int tiles_x, int x, int y, int nchannels) noexcept;  // below
 
 /// How a mip pyramid stores its texels. Every format decodes to linear float on every read
 /// (the kernels convert in registers): Half is IEEE binary16; UInt16 is v / 65535 and UInt8
@@ -44,32 +45,6 @@ BATCHTEX_API uint16_t float_to_unorm16(float v) noexcept;
 /// The nearest sRGB-encoded 8-bit code of a linear value (nearest in the encoded domain:
 /// round(linear_to_srgb(v) * 255)).
 BATCHTEX_API uint8_t linear_to_srgb8(float v) noexcept;
-
-/// The tiled texel layout (a tiled MipPyramid, the tile cache's storage): each level is cut
-/// into kTileSize x kTileSize tiles, tiles stored row by row, each tile's texels contiguous
-/// (its rows top to bottom, channel fastest) and edge tiles padded to the full size. A tile
-/// of any format and channel count is a multiple of 4 KiB, so tiles of a page-aligned
-/// level lie on whole pages (the cache maps and drops a tile's pages alone).
-constexpr int kTileShift = 6;
-constexpr int kTileSize = 1 << kTileShift;
-/// Tiles across an axis of n texels.
-constexpr int tiles_across(int n) noexcept {
-    return (n + kTileSize - 1) >> kTileShift;
-}
-/// Values in one tile.
-constexpr size_t tile_values(int nchannels) noexcept {
-    return size_t(kTileSize) * kTileSize * size_t(nchannels);
-}
-/// Values in a tiled level of w x h texels.
-constexpr size_t tiled_level_values(int w, int h, int nchannels) noexcept {
-    return size_t(tiles_across(w)) * size_t(tiles_across(h)) * tile_values(nchannels);
-}
-/// Index of texel (x, y)'s first value in a tiled level tiles_x tiles wide.
-constexpr size_t tiled_index(int tiles_x, int x, int y, int nchannels) noexcept {
-    const size_t tile = size_t(y >> kTileShift) * size_t(tiles_x) + size_t(x >> kTileShift);
-    const size_t within = (size_t(y & (kTileSize - 1)) << kTileShift) + size_t(x & (kTileSize - 1));
-    return (tile * size_t(kTileSize) * kTileSize + within) * size_t(nchannels);
-}
 
 /// A float image, texels interleaved (row-major, channel fastest), row 0 at the top.
 struct BATCHTEX_API Image {
@@ -157,6 +132,32 @@ inline Image::Image(const ImageView& v) : width(v.width), height(v.height), ncha
 }
 inline ImageView Image::view() const {
     return {width, height, nchannels, texels.data()};
+}
+
+/// The tiled texel layout (a tiled MipPyramid, the tile cache's storage): each level is cut
+/// into kTileSize x kTileSize tiles, tiles stored row by row, each tile's texels contiguous
+/// (its rows top to bottom, channel fastest) and edge tiles padded to the full size. A tile
+/// of any format and channel count is a multiple of 4 KiB, so tiles of a page-aligned
+/// level lie on whole pages (the cache maps and drops a tile's pages alone).
+constexpr int kTileShift = 6;
+constexpr int kTileSize = 1 << kTileShift;
+/// Tiles across an axis of n texels.
+constexpr int tiles_across(int n) noexcept {
+    return (n + kTileSize - 1) >> kTileShift;
+}
+/// Values in one tile.
+constexpr size_t tile_values(int nchannels) noexcept {
+    return size_t(kTileSize) * kTileSize * size_t(nchannels);
+}
+/// Values in a tiled level of w x h texels.
+constexpr size_t tiled_level_values(int w, int h, int nchannels) noexcept {
+    return size_t(tiles_across(w)) * size_t(tiles_across(h)) * tile_values(nchannels);
+}
+/// Index of texel (x, y)'s first value in a tiled level tiles_x tiles wide.
+constexpr size_t tiled_index(int tiles_x, int x, int y, int nchannels) noexcept {
+    const size_t tile = size_t(y >> kTileShift) * size_t(tiles_x) + size_t(x >> kTileShift);
+    const size_t within = (size_t(y & (kTileSize - 1)) << kTileShift) + size_t(x & (kTileSize - 1));
+    return (tile * size_t(kTileSize) * kTileSize + within) * size_t(nchannels);
 }
 
 /// The levels of a tiled pyramid of width x height: the sizes by MipPyramid's rule (each
@@ -257,8 +258,8 @@ class BATCHTEX_API MipPyramid {
     static MipPyramid from_raw_levels(const std::vector<RawLevel>& levels, TexelFormat format,
                                       unsigned srgb_channels = 0);
 
-    /// A tiled copy (owning, same format, every texel's bits kept); a tiled pyramid gives
-    /// a copy of itself.
+    /// A tiled copy (owning, same format, every texel's bits kept). A tiled pyramid gives
+    /// a copy of itself (of a view: a view of the same storage).
     MipPyramid tiled() const;
     /// A tiled pyramid over external storage, not copied: `storage` holds the levels of
     /// width x height x nchannels laid out exactly as TiledLevels(width, height, nchannels)
