@@ -29,24 +29,17 @@ inline int max_lane(const F& v) {
     return int(m);
 }
 
-/// A lane's level: its index, real size, first texel in the buffer and, in a tiled
-/// pyramid, tiles across (0 in a linear one).
+/// A lane's level: its index, real size and first texel in the buffer.
 struct LevelGeo {
     I level;
     F w, h;
-    I wi, hi, base, tx;
+    I wi, hi, base;
 };
-
-/// Tiles across a level wi texels wide (a tiled pyramid's level_tiles_x), else 0.
-BATCHTEX_HOT I level_tiles_x(const KernelArgs& a, const I& wi) {
-    return a.tiled ? (wi + I(kTileSize - 1)) >> kTileShift : I(0);
-}
 
 BATCHTEX_HOT LevelGeo level_geo(const KernelArgs& a, const F& level) {
     const I l = xsimd::to_int(level);
     const F w = level_size(a.width0, l), h = level_size(a.height0, l);
-    const I wi = xsimd::to_int(w);
-    return {l, w, h, wi, xsimd::to_int(h), lookup(a.level_offset, l), level_tiles_x(a, wi)};
+    return {l, w, h, xsimd::to_int(w), xsimd::to_int(h), lookup(a.level_offset, l)};
 }
 
 /// The level above g's (clamped to the top): each size halved, at least 1, as the
@@ -54,18 +47,21 @@ BATCHTEX_HOT LevelGeo level_geo(const KernelArgs& a, const F& level) {
 BATCHTEX_HOT LevelGeo next_level_geo(const KernelArgs& a, const LevelGeo& g) {
     const I l = xsimd::min(g.level + I(1), I(a.nlevels - 1));
     const I wi = xsimd::max(g.wi >> 1, I(1)), hi = xsimd::max(g.hi >> 1, I(1));
-    return {l,  xsimd::to_float(wi),       xsimd::to_float(hi), wi,
-            hi, lookup(a.level_offset, l), level_tiles_x(a, wi)};
+    return {l, xsimd::to_float(wi), xsimd::to_float(hi), wi, hi, lookup(a.level_offset, l)};
 }
 
-// Every texel offset comes from texel_offset, or from row_offset + column_offset (ewa's
-// rows): row-major, or in a tiled pyramid (a.tiled, one uniform branch per fetch) the
-// tiled layout's tiled_index, split into the row's part and the column's.
+// Every texel offset comes from texel_offset, texel_grid (bilinear's and bicubic's taps) or
+// row_offset + column_offset (ewa's rows): row-major, or in a tiled pyramid (a.tiled, one
+// uniform branch per fetch or grid of fetches) the tiled layout's tiled_index, split into
+// the row's part and the column's.
 
 /// Offset in values of the start of wrapped row yi of a lane's level, in a tiled pyramid:
-/// the tile row's first tile plus row yi % 64 within a tile.
+/// the tile row's first tile plus row yi % 64 within a tile. The level's tiles across
+/// (KernelArgs::level_tiles_x) come from its width here, so a linear pyramid's LevelGeo
+/// carries nothing for the tiled layout.
 BATCHTEX_HOT I tiled_row(const LevelGeo& g, const I& yi) {
-    return (((yi >> kTileShift) * g.tx) << (2 * kTileShift)) +
+    const I tiles_x = (g.wi + I(kTileSize - 1)) >> kTileShift;
+    return (((yi >> kTileShift) * tiles_x) << (2 * kTileShift)) +
            ((yi & I(kTileSize - 1)) << kTileShift);
 }
 /// The column's part: its tile's start plus column xi % 64 within a tile.
@@ -90,6 +86,22 @@ BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const I& xi,
 }
 BATCHTEX_HOT I texel_offset(const KernelArgs& a, const LevelGeo& g, const F& xi, const F& yi) {
     return texel_offset(a, g, xsimd::to_int(xi), xsimd::to_int(yi));
+}
+
+/// The offsets of a grid of texels (columns xs, rows ys) in parts, one layout branch for
+/// all: texel (xs[i], ys[j]) is at rows[j] + cols[i], row_offset and column_offset's sum.
+template <int NX, int NY>
+BATCHTEX_HOT void texel_grid(const KernelArgs& a, const LevelGeo& g, const I (&xs)[NX],
+                             const I (&ys)[NY], I (&cols)[NX], I (&rows)[NY]) {
+    const I nc(a.nchannels);
+    if (a.tiled) {
+        BATCHTEX_UNROLL for (int i = 0; i < NX; ++i) cols[i] = tiled_column(xs[i]) * nc;
+        BATCHTEX_UNROLL for (int j = 0; j < NY; ++j) rows[j] = g.base + tiled_row(g, ys[j]) * nc;
+        return;
+    }
+    const I stride = g.wi * nc;
+    BATCHTEX_UNROLL for (int i = 0; i < NX; ++i) cols[i] = xs[i] * nc;
+    BATCHTEX_UNROLL for (int j = 0; j < NY; ++j) rows[j] = g.base + ys[j] * stride;
 }
 
 BATCHTEX_HOT M to_fmask(const MI& m) {
@@ -221,6 +233,7 @@ BATCHTEX_HOT void wrap_pair(const I& i, const I& n, Wrap w, I& i0, I& i1, MI& in
 /// (zero outside a black edge).
 struct BilinearTaps {
     I x0, x1, y0, y1;
+    I col[2], row[2];  // texel (xi, yj) at row[j] + col[i] (texel_grid)
     F w00, w10, w01, w11;
 };
 
@@ -236,6 +249,7 @@ BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, 
     MI in_x0(true), in_x1(true), in_y0(true), in_y1(true);
     wrap_pair(xsimd::to_int(u0), g.wi, a.swrap, k.x0, k.x1, in_x0, in_x1);
     wrap_pair(xsimd::to_int(v0), g.hi, a.twrap, k.y0, k.y1, in_y0, in_y1);
+    texel_grid(a, g, {k.x0, k.x1}, {k.y0, k.y1}, k.col, k.row);
     const F one(1.0f), zero(0.0f);
     F wv0 = one - fv, wv1 = fv;
     if (scale) wv0 = wv0 * *scale, wv1 = wv1 * *scale;
@@ -261,26 +275,23 @@ BATCHTEX_HOT bool pairs_ok(const KernelArgs& a, const MI& adjacent) {
     return kPairFetch && a.nchannels == 4 && !a.hw_gather && xsimd::all(adjacent);
 }
 
-BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
-                           PairAcc& p) {
-    add_pair(a, texel_offset(a, g, k.x0, k.y0), k.w00, k.w10, p);
-    add_pair(a, texel_offset(a, g, k.x0, k.y1), k.w01, k.w11, p);
+BATCHTEX_HOT void add_taps(const KernelArgs& a, const BilinearTaps& k, PairAcc& p) {
+    add_pair(a, k.row[0] + k.col[0], k.w00, k.w10, p);
+    add_pair(a, k.row[1] + k.col[0], k.w01, k.w11, p);
 }
 
 /// Column x0's taps to c0, column x1's to c1.
-BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k, Rgba& c0,
-                           Rgba& c1) {
-    add_weighted(a, texel_offset(a, g, k.x0, k.y0), k.w00, c0);
-    add_weighted(a, texel_offset(a, g, k.x0, k.y1), k.w01, c0);
-    add_weighted(a, texel_offset(a, g, k.x1, k.y0), k.w10, c1);
-    add_weighted(a, texel_offset(a, g, k.x1, k.y1), k.w11, c1);
+BATCHTEX_HOT void add_taps(const KernelArgs& a, const BilinearTaps& k, Rgba& c0, Rgba& c1) {
+    add_weighted(a, k.row[0] + k.col[0], k.w00, c0);
+    add_weighted(a, k.row[1] + k.col[0], k.w01, c0);
+    add_weighted(a, k.row[0] + k.col[1], k.w10, c1);
+    add_weighted(a, k.row[1] + k.col[1], k.w11, c1);
 }
 
 /// The taps as add_taps' paired sums, on the general path (see add_pair_at).
-BATCHTEX_HOT void add_taps_general(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
-                                   PairAcc& p) {
-    add_pair_at(a, texel_offset(a, g, k.x0, k.y0), texel_offset(a, g, k.x1, k.y0), k.w00, k.w10, p);
-    add_pair_at(a, texel_offset(a, g, k.x0, k.y1), texel_offset(a, g, k.x1, k.y1), k.w01, k.w11, p);
+BATCHTEX_HOT void add_taps_general(const KernelArgs& a, const BilinearTaps& k, PairAcc& p) {
+    add_pair_at(a, k.row[0] + k.col[0], k.row[0] + k.col[1], k.w00, k.w10, p);
+    add_pair_at(a, k.row[1] + k.col[0], k.row[1] + k.col[1], k.w01, k.w11, p);
 }
 
 /// Bilinear lookup on each lane's level; s, t not yet reduced.
@@ -290,11 +301,11 @@ BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s
     const BilinearTaps k = bilinear_taps(a, g, s, t, nullptr);
     if (pairs_ok(a, pairs_adjacent(a, k))) {
         PairAcc p = zero_pairs();
-        add_taps(a, g, k, p);
+        add_taps(a, k, p);
         return fold(p);
     }
     Rgba c0 = zero4(), c1 = zero4();
-    add_taps(a, g, k, c0, c1);
+    add_taps(a, k, c0, c1);
     return add4(c0, c1);
 }
 
@@ -317,11 +328,13 @@ BATCHTEX_HOT void bilinear_slope_weights(const KernelArgs& a, const LevelGeo& g,
     const F one(1.0f), zero(0.0f);
     const I xs[2] = {x0, x1}, ys[2] = {y0, y1};
     const MI inx[2] = {in_x0, in_x1}, iny[2] = {in_y0, in_y1};
+    I cols[2], rows[2];
+    texel_grid(a, g, xs, ys, cols, rows);
     // d/du of (1 - fu, fu) is (-1, 1); d/dv likewise.
     const F wu[2] = {one - fu, fu}, wv[2] = {one - fv, fv}, sign[2] = {F(-1.0f), one};
     BATCHTEX_UNROLL for (int i = 0; i < 2; ++i) BATCHTEX_UNROLL for (int j = 0; j < 2; ++j) {
         const M in = to_fmask(inx[i] & iny[j]);
-        off[2 * i + j] = texel_offset(a, g, xs[i], ys[j]);
+        off[2 * i + j] = rows[j] + cols[i];
         ws[2 * i + j] = xsimd::select(in, sign[i] * wv[j] * ks, zero);
         wt[2 * i + j] = xsimd::select(in, sign[j] * wu[i] * kt, zero);
     }
@@ -460,13 +473,13 @@ BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F&
     const BilinearTaps hi = bilinear_taps(a, l.hi, s, t, &l.f);
     if (pairs_ok(a, pairs_adjacent(a, lo) & pairs_adjacent(a, hi))) {
         PairAcc p = zero_pairs();
-        add_taps(a, l.lo, lo, p);
-        add_taps(a, l.hi, hi, p);
+        add_taps(a, lo, p);
+        add_taps(a, hi, p);
         return fold(p);
     }
     Rgba c0 = zero4(), c1 = zero4();
-    add_taps(a, l.lo, lo, c0, c1);
-    add_taps(a, l.hi, hi, c0, c1);
+    add_taps(a, lo, c0, c1);
+    add_taps(a, hi, c0, c1);
     return add4(c0, c1);
 }
 
@@ -543,6 +556,8 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* d
         xs[k] = wrap_near(iu + I(k - 1), g.wi, a.swrap, inx[k]);
         ys[k] = wrap_near(iv + I(k - 1), hi, a.twrap, iny[k]);
     }
+    I cols[4], rows[4];
+    texel_grid(a, g, xs, ys, cols, rows);
     Rgba acc = zero4();
     if constexpr (D) {
         F su[4], sv[4];
@@ -552,15 +567,14 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* d
         const F kt = g.h * fpm::coord_slope(b.t, a.twrap, base::kFarCoord);
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int i = 0; i < 4; ++i) {
             const M in = to_fmask(inx[i] & iny[j]);
-            add_weighted_slopes(a, texel_offset(a, g, xs[i], ys[j]),
-                                xsimd::select(in, wu[i] * wv[j], F(0.0f)),
+            add_weighted_slopes(a, rows[j] + cols[i], xsimd::select(in, wu[i] * wv[j], F(0.0f)),
                                 xsimd::select(in, su[i] * ks * wv[j], F(0.0f)),
                                 xsimd::select(in, wu[i] * (sv[j] * kt), F(0.0f)), acc, *ds, *dt);
         }
         return acc;
     }
     BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int i = 0; i < 4; ++i)
-        add_weighted(a, texel_offset(a, g, xs[i], ys[j]),
+        add_weighted(a, rows[j] + cols[i],
                      xsimd::select(to_fmask(inx[i] & iny[j]), wu[i] * wv[j], F(0.0f)), acc);
     return acc;
 }
@@ -627,9 +641,9 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
             add_taps_slopes(a, g, k, ps, pt, wt, pairs_ok(a, pairs_adjacent(a, k)), pairs, slope_s,
                             slope_t);
         else if (pairs_ok(a, pairs_adjacent(a, k)))
-            add_taps(a, g, k, pairs);
+            add_taps(a, k, pairs);
         else
-            add_taps_general(a, g, k, pairs);
+            add_taps_general(a, k, pairs);
     }
     Rgba r = fold(pairs);
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = r.c[c] / wsum;

@@ -164,8 +164,7 @@ BATCHTEX_HOT LevelGeo select_geo(const M& m, const LevelGeo& x, const LevelGeo& 
     const MI mi = xsimd::bool_cast(m);
     return {xsimd::select(mi, x.level, y.level), xsimd::select(m, x.w, y.w),
             xsimd::select(m, x.h, y.h),          xsimd::select(mi, x.wi, y.wi),
-            xsimd::select(mi, x.hi, y.hi),       xsimd::select(mi, x.base, y.base),
-            xsimd::select(mi, x.tx, y.tx)};
+            xsimd::select(mi, x.hi, y.hi),       xsimd::select(mi, x.base, y.base)};
 }
 
 /// EWA's draw on each lane's level (hi where `up`, else lo): the row whose running sum
