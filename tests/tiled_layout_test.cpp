@@ -349,3 +349,27 @@ TEST_CASE("tiled pyramid: every filter, format, wrap and ISA gives the linear bi
     MESSAGE(calls << " calls compared");
     CHECK(calls > 1000);
 }
+
+TEST_CASE("tiled disc environment: lookups read it, power refuses it") {
+    EnvImage lin;
+    lin.format = EnvFormat::MirrorBall;
+    lin.disc = MipPyramid(test::random_image(65, 65, 3, 21));
+    EnvImage til = lin;
+    til.disc = lin.disc.tiled();
+    // Lookups go through sample(): the same bits.
+    test::Rng rng(8);
+    EnvRequestArrays req;
+    for (int i = 0; i < 64; ++i) {
+        const double d[3] = {rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+        const double dx[3] = {0.01 * rng.uniform(), 0, 0}, dy[3] = {0, 0.02 * rng.uniform(), 0};
+        req.add(d, dx, dy);
+    }
+    TextureOpt opt;
+    opt.filter = Filter::EWA;
+    std::vector<float> a(3 * req.size()), b(3 * req.size());
+    lin.lookup(opt, req.view(), 3, a.data(), test::config_for(Isa::Scalar));
+    til.lookup(opt, req.view(), 3, b.data(), test::config_for(Isa::Scalar));
+    CHECK(same_bits(a, b));
+    CHECK(lin.power(0) > 0);
+    CHECK(contains(error_of([&] { til.power(0); }), "must be a linear float pyramid (got tiled"));
+}

@@ -82,6 +82,12 @@ struct Texel {
 
 void for_each_texel(const EnvImage& env, const std::function<void(const Texel&)>& fn) {
     if (env.is_disc()) {
+        // The texels are read in place, as row-major float (what load_env builds).
+        if (env.disc.layout() != TexelLayout::Linear || env.disc.format() != TexelFormat::Float)
+            throw Error(std::string("EnvImage: the ") + env_format_name(env.format) +
+                        " disc image must be a linear float pyramid (got " +
+                        (env.disc.layout() == TexelLayout::Tiled ? "tiled " : "linear ") +
+                        texel_format_name(env.disc.format()) + ")");
         const ImageView im = env.disc.level(0);
         for (int j = 0; j < im.height; ++j)
             for (int i = 0; i < im.width; ++i) {
