@@ -233,7 +233,6 @@ BATCHTEX_HOT void wrap_pair(const I& i, const I& n, Wrap w, I& i0, I& i1, MI& in
 /// (zero outside a black edge).
 struct BilinearTaps {
     I x0, x1, y0, y1;
-    I col[2], row[2];  // texel (xi, yj) at row[j] + col[i] (texel_grid)
     F w00, w10, w01, w11;
 };
 
@@ -249,7 +248,6 @@ BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, 
     MI in_x0(true), in_x1(true), in_y0(true), in_y1(true);
     wrap_pair(xsimd::to_int(u0), g.wi, a.swrap, k.x0, k.x1, in_x0, in_x1);
     wrap_pair(xsimd::to_int(v0), g.hi, a.twrap, k.y0, k.y1, in_y0, in_y1);
-    texel_grid(a, g, {k.x0, k.x1}, {k.y0, k.y1}, k.col, k.row);
     const F one(1.0f), zero(0.0f);
     F wv0 = one - fv, wv1 = fv;
     if (scale) wv0 = wv0 * *scale, wv1 = wv1 * *scale;
@@ -275,23 +273,32 @@ BATCHTEX_HOT bool pairs_ok(const KernelArgs& a, const MI& adjacent) {
     return kPairFetch && a.nchannels == 4 && !a.hw_gather && xsimd::all(adjacent);
 }
 
-BATCHTEX_HOT void add_taps(const KernelArgs& a, const BilinearTaps& k, PairAcc& p) {
-    add_pair(a, k.row[0] + k.col[0], k.w00, k.w10, p);
-    add_pair(a, k.row[1] + k.col[0], k.w01, k.w11, p);
+BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
+                           PairAcc& p) {
+    I col[1], row[2];
+    texel_grid(a, g, {k.x0}, {k.y0, k.y1}, col, row);
+    add_pair(a, row[0] + col[0], k.w00, k.w10, p);
+    add_pair(a, row[1] + col[0], k.w01, k.w11, p);
 }
 
 /// Column x0's taps to c0, column x1's to c1.
-BATCHTEX_HOT void add_taps(const KernelArgs& a, const BilinearTaps& k, Rgba& c0, Rgba& c1) {
-    add_weighted(a, k.row[0] + k.col[0], k.w00, c0);
-    add_weighted(a, k.row[1] + k.col[0], k.w01, c0);
-    add_weighted(a, k.row[0] + k.col[1], k.w10, c1);
-    add_weighted(a, k.row[1] + k.col[1], k.w11, c1);
+BATCHTEX_HOT void add_taps(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k, Rgba& c0,
+                           Rgba& c1) {
+    I col[2], row[2];
+    texel_grid(a, g, {k.x0, k.x1}, {k.y0, k.y1}, col, row);
+    add_weighted(a, row[0] + col[0], k.w00, c0);
+    add_weighted(a, row[1] + col[0], k.w01, c0);
+    add_weighted(a, row[0] + col[1], k.w10, c1);
+    add_weighted(a, row[1] + col[1], k.w11, c1);
 }
 
 /// The taps as add_taps' paired sums, on the general path (see add_pair_at).
-BATCHTEX_HOT void add_taps_general(const KernelArgs& a, const BilinearTaps& k, PairAcc& p) {
-    add_pair_at(a, k.row[0] + k.col[0], k.row[0] + k.col[1], k.w00, k.w10, p);
-    add_pair_at(a, k.row[1] + k.col[0], k.row[1] + k.col[1], k.w01, k.w11, p);
+BATCHTEX_HOT void add_taps_general(const KernelArgs& a, const LevelGeo& g, const BilinearTaps& k,
+                                   PairAcc& p) {
+    I col[2], row[2];
+    texel_grid(a, g, {k.x0, k.x1}, {k.y0, k.y1}, col, row);
+    add_pair_at(a, row[0] + col[0], row[0] + col[1], k.w00, k.w10, p);
+    add_pair_at(a, row[1] + col[0], row[1] + col[1], k.w01, k.w11, p);
 }
 
 /// Bilinear lookup on each lane's level; s, t not yet reduced.
@@ -301,11 +308,11 @@ BATCHTEX_HOT Rgba bilinear_at(const KernelArgs& a, const LevelGeo& g, const F& s
     const BilinearTaps k = bilinear_taps(a, g, s, t, nullptr);
     if (pairs_ok(a, pairs_adjacent(a, k))) {
         PairAcc p = zero_pairs();
-        add_taps(a, k, p);
+        add_taps(a, g, k, p);
         return fold(p);
     }
     Rgba c0 = zero4(), c1 = zero4();
-    add_taps(a, k, c0, c1);
+    add_taps(a, g, k, c0, c1);
     return add4(c0, c1);
 }
 
@@ -473,13 +480,13 @@ BATCHTEX_HOT Rgba trilinear_at(const KernelArgs& a, const TriLevels& l, const F&
     const BilinearTaps hi = bilinear_taps(a, l.hi, s, t, &l.f);
     if (pairs_ok(a, pairs_adjacent(a, lo) & pairs_adjacent(a, hi))) {
         PairAcc p = zero_pairs();
-        add_taps(a, lo, p);
-        add_taps(a, hi, p);
+        add_taps(a, l.lo, lo, p);
+        add_taps(a, l.hi, hi, p);
         return fold(p);
     }
     Rgba c0 = zero4(), c1 = zero4();
-    add_taps(a, lo, c0, c1);
-    add_taps(a, hi, c0, c1);
+    add_taps(a, l.lo, lo, c0, c1);
+    add_taps(a, l.hi, hi, c0, c1);
     return add4(c0, c1);
 }
 
@@ -641,9 +648,9 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
             add_taps_slopes(a, g, k, ps, pt, wt, pairs_ok(a, pairs_adjacent(a, k)), pairs, slope_s,
                             slope_t);
         else if (pairs_ok(a, pairs_adjacent(a, k)))
-            add_taps(a, k, pairs);
+            add_taps(a, g, k, pairs);
         else
-            add_taps_general(a, k, pairs);
+            add_taps_general(a, g, k, pairs);
     }
     Rgba r = fold(pairs);
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = r.c[c] / wsum;
