@@ -283,10 +283,8 @@ TEST_CASE(
     whole.add_file(good, params);
     std::vector<float> want(out.size());
     sample(whole, opt, req.view(), nullptr, 0, 4, want.data(), SampleConfig{1});
-    size_t good_ok = 0, gone_filled = 0, cut_filled = 0, cut_ok = 0, finite = 0;
+    size_t good_ok = 0, gone_filled = 0, cut_filled = 0, cut_ok = 0;
     for (size_t i = 0; i < req.size(); ++i) {
-        const bool hit = std::isfinite(req.s[i]) && std::isfinite(req.t[i]);
-        finite += hit && handles[i] == 1;
         bool filled = true, same = true;
         for (int c = 0; c < 4; ++c) {
             filled = filled && out[size_t(c) * req.size() + i] == 0.5f;
