@@ -10,10 +10,12 @@
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <doctest/doctest.h>
 
 #include "image/cached_texture.h"
+#include "image/texture_input.h"
 #include "image/tiff_tiles.h"
 #include "test_util.h"
 #include "tile_cache_test_util.h"
@@ -583,38 +585,65 @@ TEST_CASE("tile_cache: a truncated .tx fails to open, naming the file") {
     }
 }
 
-TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error still fails") {
-    // Single-bit flips through tile 0's deflate stream. libtiff stops inflating once it has a
-    // tile's bytes, so some flips decode to other texels with no error from OIIO; the cache
-    // inflates each stream again, to its end (zlib's Adler-32 check), and fails them.
+namespace {
+
+detail::TiffTileIndex tiff_index(const std::string& path) {
+    detail::TiffTileIndex index;
+    std::string why;
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    REQUIRE(fd >= 0);
+    const bool ok = detail::read_tiff_tile_index(fd, index, why);
+    ::close(fd);
+    REQUIRE_MESSAGE(ok, why);
+    return index;
+}
+
+struct FlipCounts {
+    size_t flips = 0, silent_in_oiio = 0, failed = 0, equal = 0, wrong = 0, wrong_unchecked = 0;
+    size_t good_summed = 0;  // tile 0 of the undamaged file checked by its rebuilt sum
+};
+
+// Single-bit flips through tile 0's deflate stream (every 307th byte) of a file written as
+// `file`, each read by OIIO alone, by the cache unchecked and by the cache checked.
+FlipCounts flip_through_tile0(const test::TiledFile& file, const LoadOptions& opt) {
     const std::string good = test::tmp_path("tc_flip_good.tx");
     const std::string path = test::tmp_path("tc_flip.tx");
-    test::write_tiled_file(good, {96, 64, 3, OIIO::TypeDesc::FLOAT, 64, 0, "", "zip", 77});
-    const MipPyramid want = load_texture(good);
+    test::write_tiled_file(good, file);
+    const MipPyramid want = load_texture(good, opt);
     std::string bytes;
     {
         std::ifstream f(good, std::ios::binary);
         bytes.assign(std::istreambuf_iterator<char>(f), {});
     }
-    detail::TiffTileIndex index;
-    {
-        std::string why;
-        const int fd = ::open(good.c_str(), O_RDONLY | O_CLOEXEC);
-        REQUIRE(fd >= 0);
-        REQUIRE_MESSAGE(detail::read_tiff_tile_index(fd, index, why), why);
-        ::close(fd);
-    }
-    REQUIRE(index.directories.size() == 7);
+    const detail::TiffTileIndex index = tiff_index(good);
     REQUIRE(index.directories[0].deflate());
+    REQUIRE(file.width >= 64);
+    REQUIRE(file.height >= 64);
     const size_t begin = size_t(index.directories[0].offsets[0]);
     const size_t end = begin + size_t(index.directories[0].counts[0]);
-    size_t silent_in_oiio = 0, failed = 0, equal = 0, wrong = 0, wrong_unchecked = 0;
-    std::vector<float> ref(64 * 64 * 3), got(64 * 64 * 3);
+    FlipCounts c;
+    const int nc = file.nchannels;
+    std::vector<float> ref(64 * 64 * size_t(nc)), got(64 * 64 * size_t(nc));
     {
         auto in = OIIO::ImageInput::open(good);
-        REQUIRE(in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, 3, OIIO::TypeDesc::FLOAT, ref.data()));
+        REQUIRE(in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, nc, OIIO::TypeDesc::FLOAT, ref.data()));
+    }
+    const uint32_t t0 = 0;
+    {
+        TileCache cache(size_t(4) << 20);
+        CachedTexture tex(cache, good, opt);
+        AcquireResult r;
+        tex.acquire(&t0, 1, r);
+        REQUIRE_MESSAGE(r.ok(), first_error(r));
+        CHECK(test::tile_mismatches(tex, want, 0) == 0);
+        tex.release(&t0, 1);
+        const detail::DeflateCheckCounts k = tex.deflate_check_counts();
+        c.good_summed = k.summed;
+        CHECK(k.summed + k.reinflated == 1);
+        CHECK(k.sum_misses == 0);
     }
     for (size_t pos = begin; pos < end; pos += 307) {
+        ++c.flips;
         bool silent = false;
         std::string flipped = bytes;
         flipped[pos] = char(flipped[pos] ^ 0x10);
@@ -626,44 +655,277 @@ TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error
             auto in = OIIO::ImageInput::open(path);
             REQUIRE(in);
             const bool ok =
-                in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, 3, OIIO::TypeDesc::FLOAT, got.data());
+                in->read_tiles(0, 0, 0, 64, 0, 64, 0, 1, 0, nc, OIIO::TypeDesc::FLOAT, got.data());
             const bool error = !ok || in->has_error() || OIIO::has_error();
             in->geterror();
             OIIO::geterror();
             silent = !error && got != ref;
-            silent_in_oiio += silent;
+            c.silent_in_oiio += silent;
         }
         TileCache cache(size_t(4) << 20);
-        CachedTexture tex(cache, path);
+        CachedTexture tex(cache, path, opt);
         AcquireResult r;
-        const uint32_t t0 = 0;
         // Unchecked, the cache serves what OIIO decodes.
         cache.set_check_deflate(false);
         tex.acquire(&t0, 1, r);
-        if (r.ok() && test::tile_mismatches(tex, want, 0) != 0) ++wrong_unchecked;
+        if (r.ok() && test::tile_mismatches(tex, want, 0) != 0) ++c.wrong_unchecked;
         tex.release(&t0, 1);
         cache.set_check_deflate(true);
         // Checked: a tile read before stays (resident); a fresh texture reads it again.
-        CachedTexture fresh(cache, path);
+        CachedTexture fresh(cache, path, opt);
         fresh.acquire(&t0, 1, r);
         if (!r.ok()) {
-            ++failed;
+            ++c.failed;
             CHECK(r.errors[0].find(path) != std::string::npos);
-            // What OIIO let through, the second inflate caught.
+            // What OIIO let through, the check caught.
             if (silent) CHECK(r.errors[0].find("deflate data is damaged") != std::string::npos);
         } else if (test::tile_mismatches(fresh, want, 0) == 0) {
-            ++equal;
+            ++c.equal;
         } else {
-            ++wrong;
+            ++c.wrong;
         }
         fresh.release(&t0, 1);
+        CHECK(fresh.deflate_check_counts().sum_misses == 0);
     }
-    CAPTURE(silent_in_oiio);
-    CAPTURE(failed);
-    CAPTURE(equal);
-    CHECK(silent_in_oiio > 0);                 // the case exists in these bytes
-    CHECK(wrong_unchecked == silent_in_oiio);  // unchecked, the cache serves it
-    CHECK(wrong == 0);                         // checked, never
-    CHECK(equal == 0);                         // Adler-32 catches every single-bit error
-    CHECK(failed > 0);
+    return c;
+}
+
+void check_every_flip_caught(const FlipCounts& c, bool silent_expected) {
+    CAPTURE(c.flips);
+    CAPTURE(c.silent_in_oiio);
+    CAPTURE(c.failed);
+    CAPTURE(c.equal);
+    if (silent_expected) CHECK(c.silent_in_oiio > 0);  // the case exists in these bytes
+    CHECK(c.wrong_unchecked == c.silent_in_oiio);      // unchecked, the cache serves it
+    CHECK(c.wrong == 0);                               // checked, never
+    CHECK(c.equal == 0);                               // Adler-32 catches every single-bit error
+    CHECK(c.failed == c.flips);
+}
+
+}  // namespace
+
+TEST_CASE("tile_cache: a damaged deflate stream libtiff decodes without an error still fails") {
+    // libtiff stops inflating once it has a tile's bytes, so some flips decode to other
+    // texels with no error from OIIO; the cache checks each tile's Adler-32 and fails them.
+    using OIIO::TypeDesc;
+    struct FlipCase {
+        const char* name;
+        test::TiledFile file;
+        LoadOptions opt;
+        bool summed;  // checked by the sum rebuilt from the texels (else inflated again)
+        // OIIO decodes some flips to other texels with no error. This machine's libtiff
+        // (4.5, with libdeflate) reports every flip of these integer files itself: their
+        // silent case is the direct one of the rebuilt-sum test below.
+        bool silent_expected = false;
+    };
+    const FlipCase flip_cases[] = {
+        {"float RGB, floating-point predictor",
+         {96, 64, 3, TypeDesc::FLOAT, 64, 0, "", "zip", 77},
+         {},
+         true,
+         true},
+        {"uint8 RGBA raw, horizontal predictor",
+         {96, 64, 4, TypeDesc::UINT8, 64, 0, "", "zip", 78, 2},
+         raw8(),
+         true},
+        {"uint8 RGBA raw, no predictor",
+         {96, 64, 4, TypeDesc::UINT8, 64, 0, "", "zip", 79, 1},
+         raw8(),
+         true},
+        {"uint16 RGB, horizontal predictor",
+         {64, 96, 3, TypeDesc::UINT16, 64, 0, "", "zip", 80, 2},
+         {},
+         true},
+        {"uint16 RGB, no predictor",
+         {64, 96, 3, TypeDesc::UINT16, 64, 0, "", "zip", 81, 1},
+         {},
+         true},
+        {"uint8 RGB sRGB decoded to half (a converted read)",
+         {96, 64, 3, TypeDesc::UINT8, 64, 0, "", "zip", 82},
+         {},
+         false},
+    };
+    for (const FlipCase& fc : flip_cases) {
+        const std::string name = fc.name;
+        CAPTURE(name);
+        const FlipCounts c = flip_through_tile0(fc.file, fc.opt);
+        CHECK(c.good_summed == (fc.summed ? 1u : 0u));
+        check_every_flip_caught(c, fc.silent_expected);
+    }
+}
+
+TEST_CASE("tiff_tiles: tile_adler32 sums the bytes with the predictor applied again") {
+    detail::TiffTileIndex::Directory d;
+    d.compression = 8;
+    d.tile_width = 2;
+    d.tile_height = 1;
+    d.samples_per_pixel = 1;
+    auto adler = [](std::vector<uint8_t> b) {
+        return uint32_t(adler32(adler32(0L, Z_NULL, 0), b.data(), uInt(b.size())));
+    };
+    SUBCASE("8-bit, horizontal: 10, 3 are stored 10, 3 - 10 mod 256") {
+        d.bits_per_sample = 8;
+        d.predictor = 2;
+        const uint8_t t[] = {10, 3};
+        CHECK(detail::tile_adler32(d, t, 2) == adler({10, 249}));
+        CHECK(detail::tile_adler32(d, t, 2) == ((271u << 16) | 260u));  // by hand
+        d.predictor = 1;
+        CHECK(detail::tile_adler32(d, t, 2) == adler({10, 3}));
+    }
+    SUBCASE("16-bit, horizontal, two rows and two samples a texel, rows padded apart") {
+        d.bits_per_sample = 16;
+        d.predictor = 2;
+        d.tile_width = 2;
+        d.tile_height = 2;
+        d.samples_per_pixel = 2;
+        // Little-endian samples: row 0 (0x0102, 0x0005), (0x0001, 0x0007); row 1 after 2
+        // bytes of padding (the row stride is 10).
+        const uint8_t t[] = {2, 1, 5, 0, 1, 0, 7, 0, 99, 99, 0, 0, 0, 0, 1, 0, 1, 0, 98, 98};
+        // 0x0001 - 0x0102 = 0xFEFF; 7 - 5 = 2; row 1: 0, 0, 1 - 0 = 1, 1 - 0 = 1.
+        CHECK(detail::tile_adler32(d, t, 10) ==
+              adler({2, 1, 5, 0, 0xFF, 0xFE, 2, 0, 0, 0, 0, 0, 1, 0, 1, 0}));
+    }
+    SUBCASE("32-bit float, floating point: byte planes, most significant first, differenced") {
+        d.bits_per_sample = 32;
+        d.sample_format = 3;
+        d.predictor = 3;
+        const float v[] = {1.0f, 2.0f};  // 00 00 80 3F, 00 00 00 40
+        uint8_t t[8];
+        std::memcpy(t, v, 8);
+        // Planes: 3F 40 | 80 00 | 00 00 | 00 00, then each byte minus the one before it.
+        CHECK(detail::tile_adler32(d, t, 8) == adler({0x3F, 0x01, 0x40, 0x80, 0, 0, 0, 0}));
+    }
+    CHECK(detail::tile_sum_rebuildable(detail::TiffTileIndex{}, d));
+    detail::TiffTileIndex big_endian;
+    big_endian.little_endian = false;
+    CHECK(!detail::tile_sum_rebuildable(big_endian, d));
+    d.predictor = 5;
+    CHECK(!detail::tile_sum_rebuildable(detail::TiffTileIndex{}, d));
+}
+
+TEST_CASE(
+    "tile_cache: deflate tiles are checked by their rebuilt sum where the texels are libtiff's") {
+    // Every whole file tile read in the file's own type is checked by the sum of its texels
+    // (the predictor applied again); a miss would fall back to the full inflate and count.
+    // Edge tiles (their padding is not read) and converted reads are inflated again.
+    using OIIO::TypeDesc;
+    struct SumCase {
+        const char* name;
+        test::TiledFile file;
+        LoadOptions opt;
+        bool summed;
+    };
+    const SumCase sum_cases[] = {
+        {"uint8 RGBA raw, OIIO's default predictor",
+         {200, 130, 4, TypeDesc::UINT8, 64, 0, "", "zip", 9},
+         raw8(),
+         true},
+        {"uint8 RGBA raw, no predictor",
+         {200, 130, 4, TypeDesc::UINT8, 64, 0, "", "zip", 2, 1},
+         raw8(),
+         true},
+        {"uint8 RGBA raw, file tiles of 32",
+         {200, 130, 4, TypeDesc::UINT8, 32, 0, "", "zip", 9},
+         raw8(),
+         true},
+        {"uint8 2 channels raw, file tiles of 128",
+         {300, 260, 2, TypeDesc::UINT8, 128, 0, "", "zip", 9},
+         raw8(),
+         true},
+        {"uint16 1 channel, horizontal",
+         {150, 140, 1, TypeDesc::UINT16, 64, 0, "", "zip", 3, 2},
+         {},
+         true},
+        {"uint16 RGB, no predictor",
+         {150, 140, 3, TypeDesc::UINT16, 64, 0, "", "zip", 4, 1},
+         {},
+         true},
+        {"float RGB, floating point",
+         {130, 200, 3, TypeDesc::FLOAT, 64, 0, "", "zip", 5, 3},
+         {},
+         true},
+        {"float RGB, horizontal", {130, 200, 3, TypeDesc::FLOAT, 64, 0, "", "zip", 6, 2}, {}, true},
+        {"half written as float, read as half",
+         {130, 70, 2, TypeDesc::HALF, 64, 0, "", "zip", 9},
+         {},
+         true},
+        {"uint8 RGB sRGB decoded to half",
+         {200, 130, 3, TypeDesc::UINT8, 64, 0, "", "zip", 9},
+         {},
+         false},
+        {"uint8 as float (keep_format off)",
+         {200, 130, 4, TypeDesc::UINT8, 64, 0, "", "zip", 9},
+         as_float(),
+         false},
+        {"6 channels, past 4 dropped",
+         {150, 70, 6, TypeDesc::UINT16, 64, 0, "", "zip", 9},
+         {},
+         false},
+    };
+    for (const SumCase& sc : sum_cases) {
+        const std::string name = sc.name;
+        CAPTURE(name);
+        const std::string path = test::tmp_path("tc_sum.tx");
+        test::write_tiled_file(path, sc.file);
+        const detail::TiffTileIndex index = tiff_index(path);
+        if (sc.file.predictor != 0) CHECK(index.directories[0].predictor == sc.file.predictor);
+        // The file tiles each cache tile reads (a larger file tile once per cache tile in it),
+        // and those of them wholly inside their level.
+        size_t reads = 0, whole = 0;
+        for (const auto& d : index.directories)
+            for (int y0 = 0; y0 < d.height; y0 += kTileSize)
+                for (int x0 = 0; x0 < d.width; x0 += kTileSize)
+                    for (int fy = y0 / d.tile_height * d.tile_height;
+                         fy < std::min(d.height, y0 + kTileSize); fy += d.tile_height)
+                        for (int fx = x0 / d.tile_width * d.tile_width;
+                             fx < std::min(d.width, x0 + kTileSize); fx += d.tile_width) {
+                            ++reads;
+                            whole += fx + d.tile_width <= d.width && fy + d.tile_height <= d.height;
+                        }
+        const MipPyramid want = load_texture(path, sc.opt);
+        TileCache cache(size_t(64) << 20);
+        CachedTexture tex(cache, path, sc.opt);
+        tex.open();
+        REQUIRE(!tex.whole_backing());
+        std::vector<uint32_t> all(tex.levels().tiles());
+        for (size_t t = 0; t < all.size(); ++t) all[t] = uint32_t(t);
+        AcquireResult r;
+        tex.acquire(all.data(), all.size(), r);
+        REQUIRE_MESSAGE(r.ok(), first_error(r));
+        for (uint32_t t : all) CHECK(test::tile_mismatches(tex, want, t) == 0);
+        tex.release(all.data(), all.size());
+        const detail::DeflateCheckCounts k = tex.deflate_check_counts();
+        CHECK(k.sum_misses == 0);
+        CHECK(k.summed == (sc.summed ? whole : 0));
+        CHECK(k.summed + k.reinflated == reads);
+        if (sc.summed) CHECK(whole > 0);
+        if (!sc.summed) continue;
+        // What the fast check sees when libtiff decodes a damaged stream silently: other
+        // texels than the stream's sum was taken of. Tile 0 of level 0 (whole), read as the
+        // cache reads it, passes; with one bit of one texel flipped, it fails.
+        const detail::TiffTileIndex::Directory& d = index.directories[0];
+        const OIIO::TypeDesc type =
+            detail::open_texture_input(path, sc.opt, detail::OpenFor::Tiles).read_type();
+        const size_t row = size_t(d.tile_width) * size_t(d.samples_per_pixel) * type.size();
+        std::vector<uint8_t> texels(row * size_t(d.tile_height));
+        {
+            auto in = detail::open_image_input(path);
+            REQUIRE(in);
+            REQUIRE(in->read_tiles(0, 0, 0, d.tile_width, 0, d.tile_height, 0, 1, 0,
+                                   d.samples_per_pixel, type, texels.data()));
+        }
+        const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+        REQUIRE(fd >= 0);
+        CHECK(detail::check_tile_adler32(fd, d, 0, detail::tile_adler32(d, texels.data(), row)) ==
+              "");
+        SplitMix64 rng{11};
+        for (int flip = 0; flip < 20; ++flip) {
+            std::vector<uint8_t> bad = texels;
+            const size_t at = size_t(rng.uniform() * double(bad.size()));
+            bad[at] = uint8_t(bad[at] ^ (1u << (flip % 8)));
+            CHECK(detail::check_tile_adler32(fd, d, 0, detail::tile_adler32(d, bad.data(), row))
+                      .find("incorrect data check") != std::string::npos);
+        }
+        ::close(fd);
+    }
 }

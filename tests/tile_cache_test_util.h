@@ -24,6 +24,7 @@ struct TiledFile {
     std::string color_space;  ///< oiio:ColorSpace ("" leaves 8-bit untagged: sRGB)
     std::string compression = "zip";
     uint64_t seed = 1;
+    int predictor = 0;  ///< TIFF's predictor tag (tiff:Predictor; 0: OIIO's default)
 };
 
 /// Writes a file of white noise (every level its own noise) as `f` describes; the format
@@ -39,6 +40,7 @@ inline void write_tiled_file(const std::string& path, const TiledFile& f) {
         if (f.tile > 0) spec.tile_width = spec.tile_height = f.tile;
         if (f.nchannels == 4) spec.alpha_channel = 3;
         spec.attribute("compression", f.compression);
+        if (f.predictor != 0) spec.attribute("tiff:Predictor", f.predictor);
         if (!f.color_space.empty()) spec.attribute("oiio:ColorSpace", f.color_space);
         // A file marked a texture: OpenEXR's MIP levels, and TIFF's subimages (as maketx
         // writes them), which OIIO reads back as MIP levels.

@@ -31,6 +31,13 @@ struct AcquireResult {
 
 class CachedTextureImpl;
 
+/// How a texture's deflate tiles were checked so far (for tests).
+struct DeflateCheckCounts {
+    size_t summed = 0;      ///< by the Adler-32 of the bytes rebuilt from the texels read
+    size_t reinflated = 0;  ///< by inflating the stream again to its end
+    size_t sum_misses = 0;  ///< rebuilt sums that missed on a whole stream (then turned off)
+};
+
 /// One texture file behind a TileCache. Not copyable or movable (the cache refers to it);
 /// it must outlive every acquire on it. The cache lives as long as its textures.
 class CachedTexture {
@@ -76,6 +83,8 @@ class CachedTexture {
     void release(const uint32_t* tiles, size_t n);
     /// True when tile is resident now (for tests; racy by nature).
     bool resident(uint32_t tile) const;
+    /// How the deflate tiles read so far were checked.
+    DeflateCheckCounts deflate_check_counts() const;
 
   private:
     friend class CachedTextureImpl;

@@ -205,8 +205,15 @@ class CachedTextureImpl {
     std::vector<FileLevel> file_levels_;
     FileIdentity identity_;
     size_t backing_bytes_ = 0;
-    bool check_deflate_ = false;  // a deflate TIFF: each tile's stream inflated to its end
+    bool check_deflate_ = false;  // a deflate TIFF: each tile's stream checked
     TiffTileIndex tiff_;
+    // Per level: its deflate tiles are checked by their Adler-32, rebuilt from the texels
+    // read (read in the file's own type, every channel); else inflated again to the end.
+    std::vector<char> sum_levels_;
+    // Off once a rebuilt sum missed on a stream that inflates whole (the texels are not
+    // libtiff's bytes, for a reason not foreseen): the full inflate from then on.
+    std::atomic<bool> sum_check_{true};
+    std::atomic<size_t> tiles_summed_{0}, tiles_reinflated_{0}, sum_rebuild_misses_{0};
 
     // Under the cache's mutex.
     std::vector<TileSlot> slots_;
@@ -224,6 +231,9 @@ class CachedTextureImpl {
     std::string open_handle(FileHandle& h);
     // Reads one tile into place (no lock held). Empty string on success; bytes decoded.
     std::string read_tile(uint32_t tile, size_t& bytes_read);
+    // Whether d's tiles, as this texture reads them, are libtiff's texels unchanged (the
+    // file's own type, every channel, no colour conversion) and their sum rebuildable.
+    bool sums_from_texels(const TiffTileIndex& index, const TiffTileIndex::Directory& d) const;
     void acquire(const uint32_t* tiles, size_t n, AcquireResult& result);
     void release(const uint32_t* tiles, size_t n);
 };
@@ -374,6 +384,9 @@ void CachedTextureImpl::open() {
                 index.directories.resize(size_t(input_.nlevels));
                 tiff_ = std::move(index);
                 check_deflate_ = true;
+                sum_levels_.assign(size_t(input_.nlevels), 0);
+                for (int m = 0; m < input_.nlevels; ++m)
+                    sum_levels_[size_t(m)] = sums_from_texels(tiff_, tiff_.directories[size_t(m)]);
             }
         }
         if (!check_deflate_) own = Fd();
@@ -525,15 +538,36 @@ std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
         ok = false;
     }
     // libtiff may decode a damaged deflate stream to other bytes without an error (it stops
-    // before zlib's checksum): each file tile's stream is inflated again, to its end.
+    // before zlib's checksum): each file tile's Adler-32 is checked, of the bytes rebuilt
+    // from the texels read where they can be (a whole file tile, in the file's own type),
+    // else by inflating its stream again to the end. A rebuilt sum that misses is confirmed
+    // by the full inflate before the tile fails.
     if (ok && check_deflate_ && cache_->check_deflate_.load(std::memory_order_relaxed)) {
         const TiffTileIndex::Directory& d = tiff_.directories[size_t(p.level)];
         const int across = (lw + fl.tile_w - 1) / fl.tile_w;
+        const size_t region_row = size_t(fx1 - fx0) * size_t(nc) * rs;
         for (int fy = fy0; ok && fy < fy1; fy += fl.tile_h)
             for (int fx = fx0; ok && fx < fx1; fx += fl.tile_w) {
                 if (!d.deflate()) continue;
                 const size_t k = size_t(fy / fl.tile_h) * size_t(across) + size_t(fx / fl.tile_w);
+                // An edge tile's padding past the level is not in what OIIO returns.
+                const bool whole = fx + fl.tile_w <= lw && fy + fl.tile_h <= lh;
+                if (whole && sum_levels_[size_t(p.level)] &&
+                    sum_check_.load(std::memory_order_relaxed)) {
+                    const uint8_t* texels =
+                        buf.data() + size_t(fy - fy0) * region_row + size_t(fx - fx0) * nc * rs;
+                    why = check_tile_adler32(h.fd.get(), d, k, tile_adler32(d, texels, region_row));
+                    if (why.empty()) {
+                        tiles_summed_.fetch_add(1, std::memory_order_relaxed);
+                        continue;
+                    }
+                }
                 why = check_deflate_tile(h.fd.get(), d, k);
+                tiles_reinflated_.fetch_add(1, std::memory_order_relaxed);
+                if (whole && why.empty() && sum_levels_[size_t(p.level)] &&
+                    sum_check_.exchange(false)) {
+                    sum_rebuild_misses_.fetch_add(1, std::memory_order_relaxed);
+                }
                 ok = why.empty();
             }
     }
@@ -563,6 +597,30 @@ std::string CachedTextureImpl::read_tile(uint32_t tile, size_t& bytes_read) {
     std::lock_guard<std::mutex> lk(cache_->mu_);
     cache_->give_handle(this, std::move(h));
     return {};
+}
+
+bool CachedTextureImpl::sums_from_texels(const TiffTileIndex& index,
+                                         const TiffTileIndex::Directory& d) const {
+    // The buffer OIIO fills is libtiff's texels when read in the file's own type (read_type:
+    // raw formats' own, else float, which a float file is read in unchanged); any decode
+    // (sRGB) comes after, from that buffer.
+    if (!tile_sum_rebuildable(index, d)) return false;
+    if (d.samples_per_pixel != input_.nchannels || d.samples_per_pixel != input_.spec.nchannels)
+        return false;
+    if (d.photometric != 1 && d.photometric != 2) return false;  // grey or RGB: no conversion
+    OIIO::TypeDesc file_type = OIIO::TypeDesc::UNKNOWN;
+    const int bits = d.bits_per_sample;
+    if (d.sample_format == 3)
+        file_type = bits == 16 ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT;
+    else if (d.sample_format == 1)
+        file_type = bits == 8    ? OIIO::TypeDesc::UINT8
+                    : bits == 16 ? OIIO::TypeDesc::UINT16
+                                 : OIIO::TypeDesc::UINT32;
+    else if (d.sample_format == 2)
+        file_type = bits == 8    ? OIIO::TypeDesc::INT8
+                    : bits == 16 ? OIIO::TypeDesc::INT16
+                                 : OIIO::TypeDesc::INT32;
+    return file_type == input_.read_type();
 }
 
 void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& result) {
@@ -718,6 +776,10 @@ void CachedTexture::acquire(const uint32_t* tiles, size_t n, AcquireResult& resu
 }
 void CachedTexture::release(const uint32_t* tiles, size_t n) {
     impl_->release(tiles, n);
+}
+DeflateCheckCounts CachedTexture::deflate_check_counts() const {
+    return {impl_->tiles_summed_.load(), impl_->tiles_reinflated_.load(),
+            impl_->sum_rebuild_misses_.load()};
 }
 bool CachedTexture::resident(uint32_t tile) const {
     if (!is_open()) return false;
