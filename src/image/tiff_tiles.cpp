@@ -206,17 +206,19 @@ bool tile_sum_rebuildable(const TiffTileIndex& index, const TiffTileIndex::Direc
 namespace {
 
 // Horizontal differencing of one row of n samples of T, sample by sample (stride spp),
-// modulo 2^bits: what libtiff's encoder stores.
+// modulo 2^bits: what libtiff's encoder stores. A forward loop into another buffer, which
+// the compiler vectorizes (the sum costs about as much as this).
 template <class T>
-void difference_row(const uint8_t* row, size_t n, size_t spp, uint8_t* out) {
-    for (size_t i = n; i-- > spp;) {
+void difference_row(const uint8_t* __restrict row, size_t n, size_t spp, uint8_t* __restrict out) {
+    const size_t head = std::min(n, spp);
+    std::memcpy(out, row, head * sizeof(T));
+    for (size_t i = head; i < n; ++i) {
         T a, b;
         std::memcpy(&a, row + i * sizeof(T), sizeof(T));
         std::memcpy(&b, row + (i - spp) * sizeof(T), sizeof(T));
         const T d = T(a - b);
         std::memcpy(out + i * sizeof(T), &d, sizeof(T));
     }
-    std::memcpy(out, row, std::min(n, spp) * sizeof(T));
 }
 
 }  // namespace
