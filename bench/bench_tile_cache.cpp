@@ -128,6 +128,49 @@ void BM_deflate_check(benchmark::State& state) {
 }
 BENCHMARK(BM_deflate_check)->ArgName("smooth")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
+// The rebuilt-sum check alone over every whole tile: the predictor applied again to texels
+// read once beforehand (as the cache reads them, raw uint8), the Adler-32, and the reads of
+// each stream's header and trailer.
+void BM_tile_sum_check(benchmark::State& state) {
+    const std::string& path = texture_file(int(state.range(0)));
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    detail::TiffTileIndex index;
+    std::string why;
+    if (!detail::read_tiff_tile_index(fd, index, why)) state.SkipWithError(why.c_str());
+    struct WholeTile {
+        size_t level, tile;
+        std::vector<uint8_t> texels;
+    };
+    std::vector<WholeTile> tiles;
+    {
+        auto in = OIIO::ImageInput::open(path);
+        for (size_t l = 0; l < index.directories.size(); ++l) {
+            const auto& d = index.directories[l];
+            for (int ty = 0; ty + d.tile_height <= d.height; ty += d.tile_height)
+                for (int tx = 0; tx + d.tile_width <= d.width; tx += d.tile_width) {
+                    WholeTile t{l,
+                                size_t(ty / d.tile_height) * size_t(d.width / d.tile_width) +
+                                    size_t(tx / d.tile_width),
+                                std::vector<uint8_t>(size_t(d.tile_width) * d.tile_height * 4)};
+                    if (!in->read_tiles(0, int(l), tx, tx + d.tile_width, ty, ty + d.tile_height, 0,
+                                        1, 0, 4, OIIO::TypeDesc::UINT8, t.texels.data()))
+                        state.SkipWithError("cannot read a tile");
+                    tiles.push_back(std::move(t));
+                }
+        }
+    }
+    for (auto _ : state)
+        for (const WholeTile& t : tiles) {
+            const auto& d = index.directories[t.level];
+            const uint32_t sum = detail::tile_adler32(d, t.texels.data(), size_t(d.tile_width) * 4);
+            if (!detail::check_tile_adler32(fd, d, t.tile, sum).empty())
+                state.SkipWithError("sum missed");
+        }
+    ::close(fd);
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(tiles.size()));
+}
+BENCHMARK(BM_tile_sum_check)->ArgName("smooth")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 // An acquire and release of 64 resident tiles: the bookkeeping alone.
 void BM_warm_acquire(benchmark::State& state) {
     TileCache cache(size_t(1) << 30);
