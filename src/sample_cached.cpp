@@ -65,6 +65,23 @@ void fill_request(const TextureOpt& opt, int nchannels, size_t stride, size_t i,
     }
 }
 
+// Tiles acquired (pinned) for as long as it lives: released however the scope ends, so
+// that an exception (bad options, out of memory) leaves nothing pinned.
+class PinnedTiles {
+  public:
+    PinnedTiles(CachedTexture& tex, const std::vector<uint32_t>& tiles, AcquireResult& result)
+        : tex_(tex), tiles_(tiles) {
+        tex_.acquire(tiles_.data(), tiles_.size(), result);
+    }
+    ~PinnedTiles() { tex_.release(tiles_.data(), tiles_.size()); }
+    PinnedTiles(const PinnedTiles&) = delete;
+    PinnedTiles& operator=(const PinnedTiles&) = delete;
+
+  private:
+    CachedTexture& tex_;
+    const std::vector<uint32_t>& tiles_;
+};
+
 void add_errors(std::vector<std::string>& to, const std::vector<std::string>& from) {
     for (const std::string& e : from)
         if (std::find(to.begin(), to.end(), e) == to.end()) to.push_back(e);
@@ -106,11 +123,11 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
         std::vector<uint32_t> all(levels.tiles());
         for (size_t k = 0; k < all.size(); ++k) all[k] = uint32_t(k);
         AcquireResult whole;
-        tex.acquire(all.data(), all.size(), whole);
-        const bool ok = whole.ok();
-        if (ok) sample(view, opt, req, nchannels, result, ds, dt, config);
-        tex.release(all.data(), all.size());
-        if (ok) return report;
+        {
+            const PinnedTiles pinned(tex, all, whole);
+            if (whole.ok()) sample(view, opt, req, nchannels, result, ds, dt, config);
+        }
+        if (whole.ok()) return report;
     }
     const RangeSampler sampler(view, opt, nchannels, config);
 
@@ -157,10 +174,10 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
     uint32_t pass = 1;
     size_t pass_begin = 0;
     AcquireResult acquired;
-    auto flush = [&](size_t pass_end) {
-        if (pass_end == pass_begin) return;
+    // One pass: its tiles pinned while the kernels run it.
+    auto run_pass = [&](size_t pass_end) {
         acquired.clear();
-        tex.acquire(pass_tiles.data(), pass_tiles.size(), acquired);
+        const PinnedTiles pinned(tex, pass_tiles, acquired);
         if (!acquired.ok()) {
             add_errors(report.errors, acquired.errors);
             for (size_t j = pass_begin; j < pass_end; ++j) {
@@ -174,7 +191,10 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
             }
         }
         sampler.run(run_req, pass_begin, pass_end, run_out, n, run_ds, run_dt);
-        tex.release(pass_tiles.data(), pass_tiles.size());
+    };
+    auto flush = [&](size_t pass_end) {
+        if (pass_end == pass_begin) return;
+        run_pass(pass_end);
         pass_tiles.clear();
         pass_begin = pass_end;
         ++pass;

@@ -426,4 +426,27 @@ TEST_CASE("out of core: a UDIM asset through the cache equals it loaded whole, h
     }
 }
 
+TEST_CASE("out of core: a call with bad options throws the usual Error and leaves no tile pinned") {
+    const std::string path = test::tmp_path("ooc_badopt.tx");
+    test::TiledFile tf;
+    tf.width = 300, tf.height = 200;
+    test::write_tiled_file(path, tf);
+    const test::Requests req = hard_requests(500, 15);
+    const TiledLevels levels(tf.width, tf.height, 4);
+    const size_t texture_bytes = levels.tiles() * tile_values(4);
+    TextureOpt bad;
+    bad.lod_bias = std::numeric_limits<float>::infinity();
+    for (size_t cap : {4 * texture_bytes, texture_bytes}) {  // resident whole; per request
+        CAPTURE(cap);
+        auto cache = std::make_shared<TileCache>(cap);
+        TextureSet set(cache);
+        set.add_file(path, TextureParams{}, srgb_codes());
+        std::vector<float> out(4 * req.size());
+        CHECK(test::contains(
+            test::error_of([&] { sample(set, bad, req.view(), nullptr, 0, 4, out.data()); }),
+            "lod_bias"));
+        CHECK(cache->stats().pinned_tiles == 0);
+    }
+}
+
 }  // namespace batchtex
