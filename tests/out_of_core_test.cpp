@@ -94,10 +94,13 @@ constexpr Wrap kWrapPairs[][2] = {{Wrap::Periodic, Wrap::Mirror},
 
 }  // namespace
 
+// Not rerun per ISA: cached and whole run the same kernels on the same texels (the tiled
+// layout's bits are checked per ISA in tiled_layout_test.cpp); what is checked here is the
+// cache's part, the tiles each request needs, which the reference's decisions give alike
+// on every ISA.
 TEST_CASE(
     "out of core: every filter and wrap, caps from one tile up, 1 and 2 threads, equal the "
-    "file loaded whole bit for bit" *
-    doctest::test_suite("isa")) {
+    "file loaded whole bit for bit") {
     const test::Requests req = hard_requests(test::full_size() ? 2000 : 240, 5);
     for (const FileCase& fc : file_cases()) {
         const std::string path = test::tmp_path(fc.name);
@@ -140,8 +143,7 @@ TEST_CASE(
     }
 }
 
-TEST_CASE("out of core: derivatives, and a batch mixing cached textures, equal the whole files'" *
-          doctest::test_suite("isa")) {
+TEST_CASE("out of core: derivatives, and a batch mixing cached textures, equal the whole files'") {
     const test::Requests req = hard_requests(300, 6);
     std::vector<std::string> paths;
     for (const FileCase& fc : file_cases()) {
