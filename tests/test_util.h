@@ -42,6 +42,13 @@ struct Footprint4 {
 };
 
 /// Requests as owned SoA arrays, built one at a time.
+/// A texel format to store a test pyramid in, with its sRGB channels (bit c: channel c).
+struct FormatCase {
+    TexelFormat format;
+    unsigned srgb;
+    const char* name;
+};
+
 struct Requests {
     std::vector<float> s, t, dsdx, dtdx, dsdy, dtdy;
     void add(float s_, float t_, float a, float b, float c, float d) {

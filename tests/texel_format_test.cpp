@@ -96,15 +96,10 @@ Image content(int w, int h, int nc, bool columns, uint64_t seed) {
     return img;
 }
 
-struct FormatCase {
-    TexelFormat format;
-    unsigned srgb;
-    const char* name;
-};
-constexpr FormatCase kCases[] = {{TexelFormat::Half, 0, "half"},
-                                 {TexelFormat::UInt16, 0, "uint16"},
-                                 {TexelFormat::UInt8, 0, "uint8"},
-                                 {TexelFormat::UInt8, 0x7, "uint8 srgb"}};
+constexpr test::FormatCase kCases[] = {{TexelFormat::Half, 0, "half"},
+                                       {TexelFormat::UInt16, 0, "uint16"},
+                                       {TexelFormat::UInt8, 0, "uint8"},
+                                       {TexelFormat::UInt8, 0x7, "uint8 srgb"}};
 
 // A float pyramid holding exactly the decoded values of every level of p.
 MipPyramid decoded_float(const MipPyramid& p) {
@@ -118,7 +113,7 @@ MipPyramid decoded_float(const MipPyramid& p) {
 TEST_CASE("texel formats: every format, filter and wrap matches the reference on every ISA" *
           doctest::test_suite("isa")) {
     const Requests req = random_requests(160, 5);
-    for (const FormatCase& fc : kCases)
+    for (const test::FormatCase& fc : kCases)
         for (int nc : {1, 3, 4})
             for (bool columns : {false, true}) {
                 const MipPyramid tex(content(37, 23, nc, columns, 9), fc.format, fc.srgb);
@@ -157,7 +152,7 @@ TEST_CASE(
     "its decoded values, derivatives too" *
     doctest::test_suite("isa")) {
     const Requests req = random_requests(200, 8);
-    for (const FormatCase& fc : kCases)
+    for (const test::FormatCase& fc : kCases)
         for (int nc : {2, 4}) {
             const MipPyramid tex(content(64, 40, nc, false, 3), fc.format, fc.srgb);
             const MipPyramid flt = decoded_float(tex);

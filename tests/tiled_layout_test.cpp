@@ -54,19 +54,14 @@ std::vector<uint8_t> tiled_bytes(const MipPyramid& p) {
     return out;
 }
 
-struct FormatCase {
-    TexelFormat format;
-    unsigned srgb;
-    const char* name;
-};
-constexpr FormatCase kFormats[] = {{TexelFormat::Float, 0, "float"},
-                                   {TexelFormat::Half, 0, "half"},
-                                   {TexelFormat::UInt16, 0, "uint16"},
-                                   {TexelFormat::UInt8, 0, "uint8"},
-                                   {TexelFormat::UInt8, 0x5u, "uint8 srgb"}};
+constexpr test::FormatCase kFormats[] = {{TexelFormat::Float, 0, "float"},
+                                         {TexelFormat::Half, 0, "half"},
+                                         {TexelFormat::UInt16, 0, "uint16"},
+                                         {TexelFormat::UInt8, 0, "uint8"},
+                                         {TexelFormat::UInt8, 0x5u, "uint8 srgb"}};
 
 // White noise with a few NaN and infinite texels (float and half keep them).
-MipPyramid noise_pyramid(int w, int h, int nc, const FormatCase& f, uint64_t seed) {
+MipPyramid noise_pyramid(int w, int h, int nc, const test::FormatCase& f, uint64_t seed) {
     Image img = test::random_image(w, h, nc, seed);
     if (img.texels.size() > 40) {
         img.texels[7] = NAN;
@@ -196,7 +191,7 @@ int compare_all(const MipPyramid& lin, const MipPyramid& til, const Requests& re
 TEST_CASE("tiled pyramid: the layout of TiledLevels, the same texels, mean and copies") {
     for (const Size sz : kSizes)
         for (int nc = 1; nc <= 4; ++nc)
-            for (const FormatCase& f : kFormats) {
+            for (const test::FormatCase& f : kFormats) {
                 CAPTURE(sz.w);
                 CAPTURE(sz.h);
                 CAPTURE(nc);
@@ -254,7 +249,7 @@ TEST_CASE("tiled pyramid: the layout of TiledLevels, the same texels, mean and c
 }
 
 TEST_CASE("tiled_view: over external storage, shared by copies, owner kept, bad input") {
-    const FormatCase& f = kFormats[4];
+    const test::FormatCase& f = kFormats[4];
     const MipPyramid lin = noise_pyramid(65, 300, 3, f, 9);
     const MipPyramid til = lin.tiled();
     auto buffer = std::make_shared<std::vector<uint8_t>>(tiled_bytes(lin));
@@ -338,7 +333,7 @@ TEST_CASE("tiled pyramid: every filter, format, wrap and ISA gives the linear bi
         if (test::full_size()) channels = {1, 2, 3, 4};
         for (int nc : channels)
             for (size_t fi = 0; fi < std::size(kFormats); ++fi) {
-                const FormatCase& f = kFormats[fi];
+                const test::FormatCase& f = kFormats[fi];
                 if (!test::full_size() && (si + fi + nc) % 2 == 1 && sz.w * sz.h > 4096) continue;
                 const MipPyramid lin = noise_pyramid(sz.w, sz.h, nc, f, 100 + si);
                 const std::string what = std::to_string(sz.w) + "x" + std::to_string(sz.h) + "x" +
