@@ -87,6 +87,17 @@ LoadOptions srgb_codes() {
     return lo;
 }
 
+// A white-noise tiled .tx of w x h (8-bit, 64x64 tiles) written to the scratch file `name`;
+// its description, and its path in *path.
+test::TiledFile noise_file(const std::string& name, int w, int h, int nchannels,
+                           std::string* path) {
+    test::TiledFile tf;
+    tf.width = w, tf.height = h, tf.nchannels = nchannels;
+    *path = test::tmp_path(name);
+    test::write_tiled_file(*path, tf);
+    return tf;
+}
+
 constexpr Wrap kWrapPairs[][2] = {{Wrap::Periodic, Wrap::Mirror},
                                   {Wrap::Mirror, Wrap::Periodic},
                                   {Wrap::Clamp, Wrap::Black},
@@ -179,10 +190,8 @@ TEST_CASE("out of core: derivatives, and a batch mixing cached textures, equal t
 TEST_CASE(
     "out of core: with a cap that holds them, a call reads each tile it needs once (every "
     "tile, for a texture made resident whole); the next call reads none") {
-    const std::string path = test::tmp_path("ooc_counts.tx");
-    test::TiledFile tf;
-    tf.width = 700, tf.height = 530;
-    test::write_tiled_file(path, tf);
+    std::string path;
+    const test::TiledFile tf = noise_file("ooc_counts.tx", 700, 530, 4, &path);
     const test::Requests req = hard_requests(3000, 8);
     const TiledLevels levels(tf.width, tf.height, 4);
     const size_t texture_bytes = levels.tiles() * tile_values(4);
@@ -216,10 +225,8 @@ TEST_CASE(
 TEST_CASE(
     "out of core: under a small cap the cache stays within it (one pass's tiles), and "
     "results do not depend on the cap") {
-    const std::string path = test::tmp_path("ooc_cap.tx");
-    test::TiledFile tf;
-    tf.width = 1000, tf.height = 600;
-    test::write_tiled_file(path, tf);
+    std::string path;
+    const test::TiledFile tf = noise_file("ooc_cap.tx", 1000, 600, 4, &path);
     const test::Requests req = hard_requests(4000, 9);
     TextureOpt opt;
     opt.filter = Filter::Aniso;
@@ -349,10 +356,8 @@ TEST_CASE("batchtex sample --cache-mb: the same results as loading whole, and th
 TEST_CASE(
     "out of core: a shuffled batch gets the same results, shuffled, and concurrent calls on "
     "one set agree") {
-    const std::string path = test::tmp_path("ooc_order.tx");
-    test::TiledFile tf;
-    tf.width = 640, tf.height = 333, tf.nchannels = 3;
-    test::write_tiled_file(path, tf);
+    std::string path;
+    const test::TiledFile tf = noise_file("ooc_order.tx", 640, 333, 3, &path);
     const test::Requests req = hard_requests(2500, 12);
     std::vector<size_t> perm(req.size());
     for (size_t i = 0; i < perm.size(); ++i) perm[i] = i;
@@ -429,10 +434,8 @@ TEST_CASE("out of core: a UDIM asset through the cache equals it loaded whole, h
 }
 
 TEST_CASE("out of core: a call with bad options throws the usual Error and leaves no tile pinned") {
-    const std::string path = test::tmp_path("ooc_badopt.tx");
-    test::TiledFile tf;
-    tf.width = 300, tf.height = 200;
-    test::write_tiled_file(path, tf);
+    std::string path;
+    const test::TiledFile tf = noise_file("ooc_badopt.tx", 300, 200, 4, &path);
     const test::Requests req = hard_requests(500, 15);
     const TiledLevels levels(tf.width, tf.height, 4);
     const size_t texture_bytes = levels.tiles() * tile_values(4);
