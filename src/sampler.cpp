@@ -279,8 +279,9 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     sc.out.resize(size_t(nchannels) * m);
     if (ds) sc.out_ds.resize(size_t(nchannels) * m), sc.out_dt.resize(size_t(nchannels) * m);
     auto classify = [&](size_t count) {
-        plan::classify(opt, tex.width(), tex.height(), req.dsdx + begin, req.dtdx + begin,
-                       req.dsdy + begin, req.dtdy + begin, count, sc.bucket.data());
+        plan::classify(opt, tex.width(), tex.height(), tex.nlevels(), req.dsdx + begin,
+                       req.dtdx + begin, req.dsdy + begin, req.dtdy + begin, count,
+                       sc.bucket.data());
     };
     // Without routing, sorting is only for divergent blocks: a probe of the first blocks
     // decides before the whole chunk is classified (classifying costs ~5 ns a request,

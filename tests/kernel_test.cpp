@@ -12,10 +12,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <set>
 
 #include <doctest/doctest.h>
 
 #include "plan/batch_order.h"
+#include "plan/planner.h"
+#include "reference/reference.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -285,6 +288,81 @@ TEST_CASE("planner: sorting never changes a result, on every path") {
             sample(tex, opt, req.view(), 4, on.data(), c);
             CHECK(on == off);
         }
+}
+
+// The largest over the smallest of each bucket's values (buckets with one value: 1).
+double worst_spread(const std::vector<uint8_t>& bucket, const std::vector<double>& value) {
+    std::vector<double> lo(plan::kBuckets, 1e300), hi(plan::kBuckets, 0.0);
+    for (size_t i = 0; i < bucket.size(); ++i) {
+        lo[bucket[i]] = std::min(lo[bucket[i]], value[i]);
+        hi[bucket[i]] = std::max(hi[bucket[i]], value[i]);
+    }
+    double worst = 1.0;
+    for (int b = 0; b < plan::kBuckets; ++b)
+        if (hi[b] > 0) worst = std::max(worst, hi[b] / lo[b]);
+    return worst;
+}
+
+TEST_CASE("planner: a bucket's requests do alike work (aniso probes, ewa rows and row width)") {
+    // Footprints from magnified to a quarter of the texture, up to 100:1, any angle: each
+    // bucket must hold requests whose work differs by at most 2x (classes are half octaves,
+    // the estimate is within a few percent), so that sorted blocks waste little.
+    const MipPyramid tex(test::random_image(512, 512, 1, 3));
+    const Requests req = random_requests(20000, 21);
+    const size_t n = req.s.size();
+    std::vector<uint8_t> bucket(n);
+    TextureOpt opt;
+    opt.filter = Filter::Aniso;
+    plan::classify(opt, tex.width(), tex.height(), tex.nlevels(), req.dsdx.data(), req.dtdx.data(),
+                   req.dsdy.data(), req.dtdy.data(), n, bucket.data());
+    std::vector<double> probes(n);
+    for (size_t i = 0; i < n; ++i) {
+        const reference::AnisoSetup a = reference::aniso_setup(
+            tex, opt, {req.s[i], req.t[i], req.d(0)[i], req.d(1)[i], req.d(2)[i], req.d(3)[i]});
+        probes[i] = a.lower + (a.level + 1 < tex.nlevels() ? a.upper : 0.0f);
+    }
+    CHECK(worst_spread(bucket, probes) <= 2.0);
+    // The probe counts span 2 to 64: many buckets.
+    CHECK(std::set<uint8_t>(bucket.begin(), bucket.end()).size() >= 8);
+
+    opt.filter = Filter::EWA;
+    plan::classify(opt, tex.width(), tex.height(), tex.nlevels(), req.dsdx.data(), req.dtdx.data(),
+                   req.dsdy.data(), req.dtdy.data(), n, bucket.data());
+    std::vector<double> rows(n), width(n);
+    for (size_t i = 0; i < n; ++i) {
+        const reference::EwaSetup e = reference::ewa_setup(
+            tex, opt, {req.s[i], req.t[i], req.d(0)[i], req.d(1)[i], req.d(2)[i], req.d(3)[i]});
+        // ewa_level's covariance on the lower level and its extents (qmax = 8).
+        const double scale = std::ldexp(1.0, -e.level);
+        const double cap = e.level == tex.nlevels() - 1 ? 4.0 : 128.0;
+        const double a1 = std::min(e.major * scale, cap), a2 = std::min(e.minor * scale, cap);
+        const double l1 = 0.25 * a1 * a1, l2 = 0.25 * a2 * a2;
+        const double suu = l1 * e.du * e.du + l2 * e.dv * e.dv + 0.25;
+        const double svv = l1 * e.dv * e.dv + l2 * e.du * e.du + 0.25;
+        const double suv = (l1 - l2) * e.du * e.dv;
+        rows[i] = 2.0 * std::sqrt(8.0 * svv) + 1.0;
+        width[i] = 2.0 * std::sqrt(8.0 * (suu * svv - suv * suv) / svv) + 1.0;
+    }
+    CHECK(worst_spread(bucket, rows) <= 2.0);
+    CHECK(worst_spread(bucket, width) <= 2.0);
+
+    // Sorting pays for blocks that mix tall and wide ellipses of the same area (each block
+    // then costs a square), not for blocks of one shape.
+    const float k = 1.0f / 512;
+    std::vector<float> tall_wide[4], same[4];
+    for (int i = 0; i < 64; ++i) {
+        const bool tall = i % 2 == 0;
+        const float d[4] = {tall ? k : 16 * k, 0, 0, tall ? 16 * k : k};
+        for (int c = 0; c < 4; ++c)
+            tall_wide[c].push_back(d[c]), same[c].push_back(c == 0 ? k : c == 3 ? 16 * k : 0);
+    }
+    std::vector<uint8_t> b(64);
+    plan::classify(opt, 512, 512, tex.nlevels(), tall_wide[0].data(), tall_wide[1].data(),
+                   tall_wide[2].data(), tall_wide[3].data(), 64, b.data());
+    CHECK(plan::sort_pays(b.data(), 64, 8));
+    plan::classify(opt, 512, 512, tex.nlevels(), same[0].data(), same[1].data(), same[2].data(),
+                   same[3].data(), 64, b.data());
+    CHECK_FALSE(plan::sort_pays(b.data(), 64, 8));
 }
 
 TEST_CASE("batch sort: sorting the whole batch never changes a result, on every path") {

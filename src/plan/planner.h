@@ -13,12 +13,22 @@ namespace batchtex::plan {
 /// Bucket 0: a magnified request under auto, served by bilinear on level 0 (footprint
 /// within one level-0 texel for trilinear, within kEwaRouteMajor for ewa; aniso is never
 /// routed).
-/// Buckets 1..kBuckets-1: the requested filter, by rising cost.
-constexpr int kBuckets = 8;
+/// Buckets 1..kBuckets-1: the requested filter, by the shape of its lanes' work, 1 +
+/// kShapeClasses * r + c: for aniso, r is the class of its probe count (both lines) and c
+/// is 0; for ewa, r is the class of its ellipse's row count and c of its widest row's
+/// texels on the lower level (a SIMD block runs its lanes' most rows, each as wide as its
+/// widest lane's row: a tall and a wide ellipse in one block cost a square). A class is
+/// floor(2 log2 x): half octaves, so the lanes of a sorted block differ by at most 1.41x.
+constexpr int kShapeClasses = 15;
+constexpr int kBuckets = 1 + kShapeClasses * kShapeClasses;
 
 /// Under auto, ewa's requests with major semi-axis at most this many level-0 texels take
 /// bilinear on level 0.
 constexpr double kEwaRouteMajor = 0.5;
+
+/// A bucket's work relative to bucket 1's; a block costs what its lanes' largest r and
+/// largest c together cost.
+double bucket_cost(int r, int c) noexcept;
 
 /// Sorting a chunk pays when its blocks' dearest lanes cost this much more than sorted
 /// blocks would (sorting costs about as much as that in gathers and scatters).
@@ -33,10 +43,14 @@ constexpr size_t kProbeBlocks = 8;
 /// bench/bench_sample.cpp (plan vs noplan).
 bool plan_pays(const TextureOpt& opt) noexcept;
 
-/// The bucket of each request in [0, n): from the closed-form singular values of J in
-/// level-0 texels (sigma1^2 + sigma2^2 = |J|^2, sigma1 sigma2 = |det J|).
-void classify(const TextureOpt& opt, int width0, int height0, const float* dsdx, const float* dtdx,
-              const float* dsdy, const float* dtdy, size_t n, uint8_t* bucket) noexcept;
+/// The bucket of each request in [0, n) of a texture of width0 x height0 texels and nlevels
+/// levels: routing from the closed-form singular values of J in level-0 texels
+/// (sigma1^2 + sigma2^2 = |J|^2, sigma1 sigma2 = |det J|), the shape from the filter's own
+/// footprint decisions (fpm::aniso_plan's probe counts; ewa's ellipse on its level), with
+/// the level sizes taken as nominal.
+void classify(const TextureOpt& opt, int width0, int height0, int nlevels, const float* dsdx,
+              const float* dtdx, const float* dsdy, const float* dtdy, size_t n,
+              uint8_t* bucket) noexcept;
 
 /// Whether sorting this chunk (its buckets in caller order) pays for SIMD blocks of
 /// `lanes` requests: false for the scalar path (lanes = 1).

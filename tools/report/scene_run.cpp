@@ -334,8 +334,9 @@ RowResult run_batchtex(const PreparedScene& sc, const Image& truth, const RunSpe
         // The planner's classification on its own (sample() repeats it inside sampling).
         std::vector<uint8_t> bucket(hits.size());
         const auto t0 = Clock::now();
-        plan::classify(opt, tex.width(), tex.height(), hits.dsdx.data(), hits.dtdx.data(),
-                       hits.dsdy.data(), hits.dtdy.data(), hits.size(), bucket.data());
+        plan::classify(opt, tex.width(), tex.height(), tex.nlevels(), hits.dsdx.data(),
+                       hits.dtdx.data(), hits.dsdy.data(), hits.dtdy.data(), hits.size(),
+                       bucket.data());
         rec.add("planning", since(t0),
                 "the planner's footprint classification, once per planned row");
     }
