@@ -766,6 +766,12 @@ struct EwaColumns {
     }
 };
 
+/// EWA's Gaussian along a row: exp at every kEwaWalk-th column, and between them the exact
+/// ratios of neighbours (exp(-q/2) is a Gaussian in the column: each ratio is the last
+/// times exp(-ia)), two multiplies a texel instead of an exp. Float rounding over the
+/// kEwaWalk - 1 steps keeps each weight within 2e-6 relative of exp_fast's.
+constexpr int kEwaWalk = 8;
+
 /// One EWA pass on each lane's level (see reference::ewa_level). With D, also the
 /// derivatives in the (reduced) centre s, t to ds, dt, the normaliser's included.
 template <bool D>
@@ -794,6 +800,10 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
     const F qmax(float(2.0 * base::kEwaCutoff));
     const F edge(float(std::exp(-base::kEwaCutoff)));
 
+    // Along a row q grows by ia (2 dx + 1) + b2 dy a column, and that by 2 ia: the Gaussian's
+    // ratio between neighbours changes by exp(-ia) a column.
+    const F ratio_step = exp_fast(-ia);
+
     const F uc = s * g.w - F(0.5f), vc = t * g.h - F(0.5f);
     const F ext_v = xsimd::sqrt(qmax * svv);
     const F y0 = xsimd::ceil(vc - ext_v), y1 = xsimd::floor(vc + ext_v);
@@ -820,11 +830,18 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
         // Column indices step by one from x0: wrapped once with the general wrap, then
         // incrementally (exactly reference::wrap_index for every x).
         EwaColumns col(x0, g, a.swrap);
+        F gauss, ratio;
         for (int k = 0; k < cols; ++k, col.step()) {
             const F x = x0 + F(float(k));
             const F dx = x - uc;
-            const F q = ia * dx * dx + b2 * dx * dy + cyy;
-            const F gauss = exp_fast(F(-0.5f) * q);
+            if (k % kEwaWalk == 0) {
+                const F q = ia * dx * dx + b2 * dx * dy + cyy;
+                gauss = exp_fast(F(-0.5f) * q);
+                ratio = exp_fast(F(-0.5f) * (ia * (dx + dx + F(1.0f)) + b2 * dy));
+            } else {
+                gauss = gauss * ratio;
+                ratio = ratio * ratio_step;
+            }
             const F w =
                 xsimd::select(row_active & (x <= x1), xsimd::max(gauss - edge, F(0.0f)), F(0.0f));
             if (!xsimd::any(w != F(0.0f))) continue;  // adds nothing anywhere
