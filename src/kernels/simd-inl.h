@@ -117,6 +117,9 @@ struct FloatTexels {
     template <class B>
     BATCHTEX_HOT void finish(B (&)[4]) const {}
     static constexpr bool kHwGather = true;  ///< fetch4 may use hardware gathers
+    /// Whether the source reads a lane's texels itself (words4 / words8 below, AVX2 and
+    /// SSE4): formats whose channels come out of an integer word by shifts.
+    static constexpr bool kWordTexels = false;
 };
 
 /// Texels of 4 values at src + off[lane] for every lane, transposed to channel batches
@@ -171,6 +174,12 @@ BATCHTEX_HOT void fetch4(const Src& src, const xsimd::batch<int32_t, A>& off, bo
         }
         size_t o[8];
         lane_offsets(off, o);
+        if constexpr (Src::kWordTexels) {
+            src.words4(o, c);
+            src.finish(c);
+            c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
+            return;
+        }
         __m256 y[4];
         BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) y[j] = src.load4x2(o[j], o[j + 4]);
         const __m256 t0 = _mm256_unpacklo_ps(y[0], y[1]), t1 = _mm256_unpacklo_ps(y[2], y[3]);
@@ -183,6 +192,13 @@ BATCHTEX_HOT void fetch4(const Src& src, const xsimd::batch<int32_t, A>& off, bo
         (void)hw_gather;  // no hardware gather before AVX2
         alignas(16) int32_t o[4];
         off.store_aligned(o);
+        if constexpr (Src::kWordTexels) {
+            const size_t so[4] = {size_t(o[0]), size_t(o[1]), size_t(o[2]), size_t(o[3])};
+            src.words4(so, c);
+            src.finish(c);
+            c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
+            return;
+        }
         __m128 r0 = src.load4(size_t(o[0])), r1 = src.load4(size_t(o[1]));
         __m128 r2 = src.load4(size_t(o[2])), r3 = src.load4(size_t(o[3]));
         _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
@@ -259,6 +275,14 @@ BATCHTEX_HOT void fetch_pair4(const Src& src, const xsimd::batch<int32_t, A>& of
     } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
         size_t o[8];
         lane_offsets(off, o);
+        if constexpr (Src::kWordTexels) {
+            xsimd::batch<float, A> cc[4], dd[4];
+            src.words8(o, cc, dd);
+            src.finish(cc);
+            src.finish(dd);
+            BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) c[k] = cc[k], d[k] = dd[k];
+            return;
+        }
         __m256 y[8];
         BATCHTEX_UNROLL for (int j = 0; j < 8; ++j) y[j] = src.load8(o[j]);
         BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {

@@ -71,6 +71,7 @@ struct HalfTexels {
     template <class B>
     BATCHTEX_HOT void finish(B (&)[4]) const {}
     static constexpr bool kHwGather = false;
+    static constexpr bool kWordTexels = false;
 };
 
 /// Normalised 16-bit texels: the codes as floats, scaled by 1/65535 once transposed.
@@ -94,6 +95,7 @@ struct UInt16Texels {
         BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) c[k] = c[k] * B(1.0f / 65535.0f);
     }
     static constexpr bool kHwGather = false;
+    static constexpr bool kWordTexels = false;
 };
 
 /// Normalised 8-bit texels: the codes as floats, then per channel either scaled by 1/255 or
@@ -135,6 +137,63 @@ struct UInt8Texels {
             (srgb_channels >> k & 1u) ? srgb_decode(c[k]) : c[k] * B(1.0f / 255.0f);
     }
     static constexpr bool kHwGather = false;
+    // An RGBA texel is one 32-bit word: the lanes' words in one register, each channel its
+    // byte by a shift and a mask, converted once (the generic fetch converts per lane and
+    // then transposes: about a third more vector operations).
+    static constexpr bool kWordTexels = true;
+    BATCHTEX_HOT static __m128i word(const uint8_t* p) { return load32(p); }
+    template <class B>
+    BATCHTEX_HOT static void split_bytes(const xsimd::batch<int32_t, typename B::arch_type>& w,
+                                         B (&c)[4]) {
+        using IB = xsimd::batch<int32_t, typename B::arch_type>;
+        const IB m(0xff);
+        c[0] = xsimd::to_float(w & m);
+        c[1] = xsimd::to_float((w >> 8) & m);
+        c[2] = xsimd::to_float((w >> 16) & m);
+        c[3] = xsimd::to_float((w >> 24) & m);
+    }
+    /// fetch4's texels of lanes at offsets o (AVX2: 8 lanes, SSE4: 4), channel batches.
+    template <class B>
+    BATCHTEX_HOT void words4(const size_t* o, B (&c)[4]) const {
+        if constexpr (B::size == 8) {
+            __m128i lo = load32(data + o[0]), hi = load32(data + o[4]);
+            BATCHTEX_UNROLL for (int j = 1; j < 4; ++j) {
+                lo = _mm_insert_epi32(lo, int32_t(word32(o[j])), j);
+                hi = _mm_insert_epi32(hi, int32_t(word32(o[j + 4])), j);
+            }
+            split_bytes(_mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1), c);
+        } else {
+            __m128i v = load32(data + o[0]);
+            BATCHTEX_UNROLL for (int j = 1; j < 4; ++j) v =
+                _mm_insert_epi32(v, int32_t(word32(o[j])), j);
+            split_bytes(v, c);
+        }
+    }
+    /// fetch_pair4's texel pairs (texels x and x + 1: one 64-bit word) of 8 lanes (AVX2), in
+    /// pair layout: c holds the first and second texels of lanes 0-3, d those of lanes 4-7.
+    template <class B>
+    BATCHTEX_HOT void words8(const size_t* o, B (&c)[4], B (&d)[4]) const {
+        // Each 64-bit lane of q[h] is (first, second) of lane 4h + j; a permute makes it
+        // [first of lanes 4h .. 4h+3 | second of those].
+        const __m256i firsts_seconds = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+        BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
+            const size_t* p = o + 4 * h;
+            const __m128i a = _mm_insert_epi64(load64(data + p[0]), int64_t(word64(p[1])), 1);
+            const __m128i b = _mm_insert_epi64(load64(data + p[2]), int64_t(word64(p[3])), 1);
+            const __m256i q = _mm256_inserti128_si256(_mm256_castsi128_si256(a), b, 1);
+            split_bytes(_mm256_permutevar8x32_epi32(q, firsts_seconds), h == 0 ? c : d);
+        }
+    }
+    BATCHTEX_HOT uint32_t word32(size_t o) const {
+        uint32_t v;
+        __builtin_memcpy(&v, data + o, 4);
+        return v;
+    }
+    BATCHTEX_HOT uint64_t word64(size_t o) const {
+        uint64_t v;
+        __builtin_memcpy(&v, data + o, 8);
+        return v;
+    }
 };
 
 /// The source of this TU's format over a kernel's texture.
