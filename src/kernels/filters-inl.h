@@ -803,6 +803,10 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
     // Along a row q grows by ia (2 dx + 1) + b2 dy a column, and that by 2 ia: the Gaussian's
     // ratio between neighbours changes by exp(-ia) a column.
     const F ratio_step = exp_fast(-ia);
+    // The walk's values are held at e^-34 and up: inside a span every weight is above e^-4
+    // and every ratio above e^-8, so only lanes past their span are held, where their
+    // products would otherwise fall into subnormals (a microcode assist an operation).
+    const F kWalkFloor(-34.0f), kWalkMin(1.7e-15f);
 
     const F uc = s * g.w - F(0.5f), vc = t * g.h - F(0.5f);
     const F ext_v = xsimd::sqrt(qmax * svv);
@@ -836,11 +840,13 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
             const F dx = x - uc;
             if (k % kEwaWalk == 0) {
                 const F q = ia * dx * dx + b2 * dx * dy + cyy;
-                gauss = exp_fast(F(-0.5f) * q);
-                ratio = exp_fast(F(-0.5f) * (ia * (dx + dx + F(1.0f)) + b2 * dy));
+                gauss = exp_fast(xsimd::max(F(-0.5f) * q, kWalkFloor));
+                ratio = exp_fast(xsimd::min(
+                    xsimd::max(F(-0.5f) * (ia * (dx + dx + F(1.0f)) + b2 * dy), kWalkFloor),
+                    F(80.0f)));
             } else {
-                gauss = gauss * ratio;
-                ratio = ratio * ratio_step;
+                gauss = xsimd::max(gauss * ratio, kWalkMin);
+                ratio = xsimd::max(ratio * ratio_step, kWalkMin);
             }
             const F w =
                 xsimd::select(row_active & (x <= x1), xsimd::max(gauss - edge, F(0.0f)), F(0.0f));
