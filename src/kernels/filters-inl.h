@@ -768,8 +768,10 @@ struct EwaColumns {
 
 /// EWA's Gaussian along a row: exp at every kEwaWalk-th column, and between them the exact
 /// ratios of neighbours (exp(-q/2) is a Gaussian in the column: each ratio is the last
-/// times exp(-ia)), two multiplies a texel instead of an exp. Float rounding over the
-/// kEwaWalk - 1 steps keeps each weight within 2e-6 relative of exp_fast's.
+/// times exp(-ia)), two multiplies a texel instead of an exp. The steps' rounding is below
+/// that of q itself in float, whose large terms cancel far from the centre: in a float
+/// simulation of 30000 random rows the walk's worst weight was 8e-5 relative off the exact
+/// Gaussian, an exp of each column's float q 1.6e-4.
 constexpr int kEwaWalk = 8;
 
 /// One EWA pass on each lane's level (see reference::ewa_level). With D, also the
