@@ -32,7 +32,7 @@ double bucket_cost(int r, int c) noexcept;
 
 /// Sorting a chunk pays when its blocks' dearest lanes cost this much more than sorted
 /// blocks would (sorting costs about as much as that in gathers and scatters).
-constexpr double kSortGain = 2.0;
+constexpr double kSortGain = 1.5;
 
 /// SIMD blocks at the start of a chunk that are classified first, to decide whether the
 /// rest needs it.
