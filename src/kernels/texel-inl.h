@@ -155,19 +155,15 @@ struct UInt8Texels {
     /// fetch4's texels of lanes at offsets o (AVX2: 8 lanes, SSE4: 4), channel batches.
     template <class B>
     BATCHTEX_HOT void words4(const size_t* o, B (&c)[4]) const {
-        if constexpr (B::size == 8) {
-            __m128i lo = load32(data + o[0]), hi = load32(data + o[4]);
-            BATCHTEX_UNROLL for (int j = 1; j < 4; ++j) {
-                lo = _mm_insert_epi32(lo, int32_t(word32(o[j])), j);
-                hi = _mm_insert_epi32(hi, int32_t(word32(o[j + 4])), j);
-            }
-            split_bytes(_mm256_inserti128_si256(_mm256_castsi128_si256(lo), hi, 1), c);
-        } else {
-            __m128i v = load32(data + o[0]);
-            BATCHTEX_UNROLL for (int j = 1; j < 4; ++j) v =
-                _mm_insert_epi32(v, int32_t(word32(o[j])), j);
-            split_bytes(v, c);
-        }
+        auto four = [&](const size_t* p) {
+            return _mm_setr_epi32(int32_t(word32(p[0])), int32_t(word32(p[1])),
+                                  int32_t(word32(p[2])), int32_t(word32(p[3])));
+        };
+        if constexpr (B::size == 8)
+            split_bytes(_mm256_inserti128_si256(_mm256_castsi128_si256(four(o)), four(o + 4), 1),
+                        c);
+        else
+            split_bytes(four(o), c);
     }
     /// fetch_pair4's texel pairs (texels x and x + 1: one 64-bit word) of 8 lanes (AVX2), in
     /// pair layout: c holds the first and second texels of lanes 0-3, d those of lanes 4-7.
