@@ -198,8 +198,10 @@ const GroundWorkload& ground(const std::string& dir) {
 }
 
 // cap_mb 0: loaded whole; 256: a cap the texture (22 MB) is resident whole under; 48: the
-// per-request path (over a quarter of the cap), the texture still fitting.
-void bm_ground(benchmark::State& st, const std::string& dir, Filter f, int cap_mb) {
+// per-request path (over a quarter of the cap), the texture still fitting. tiled: loaded
+// whole and copied to the tiled layout the cache holds (cap_mb 0): what the kernels' tiled
+// addressing costs, apart from the cache's own work.
+void bm_ground(benchmark::State& st, const std::string& dir, Filter f, int cap_mb, bool tiled) {
     const GroundWorkload& g = ground(dir);
     TextureOpt opt;
     opt.filter = f;
@@ -207,7 +209,10 @@ void bm_ground(benchmark::State& st, const std::string& dir, Filter f, int cap_m
     std::shared_ptr<TileCache> cache;
     if (cached) cache = std::make_shared<TileCache>(size_t(cap_mb) << 20);
     TextureSet set = cached ? TextureSet(cache) : TextureSet();
-    set.add_file(g.file, TextureParams{}, raw8());
+    if (tiled)
+        set.add(g.file, load_texture(g.file, raw8()).tiled());
+    else
+        set.add_file(g.file, TextureParams{}, raw8());
     std::vector<float> out(4 * g.req.size());
     const SampleConfig config{1};
     sample(set, opt, g.req.view(), nullptr, 0, 4, out.data(), config);  // tiles read once
@@ -251,10 +256,14 @@ int main(int argc, char** argv) {
                 ->UseRealTime();
     }
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
-        for (int cap : {0, 256, 48}) {
-            const char* how = cap == 0 ? "/memory" : cap == 256 ? "/cached" : "/cached_per_request";
+        for (int cap : {0, -1, 256, 48}) {
+            const char* how = cap == 0     ? "/memory"
+                              : cap == -1  ? "/memory_tiled"
+                              : cap == 256 ? "/cached"
+                                           : "/cached_per_request";
             benchmark::RegisterBenchmark(
-                ("ooc/ground/" + std::string(filter_name(f)) + how).c_str(), bm_ground, dir, f, cap)
+                ("ooc/ground/" + std::string(filter_name(f)) + how).c_str(), bm_ground, dir, f,
+                std::max(cap, 0), cap == -1)
                 ->Unit(benchmark::kMillisecond);
         }
     benchmark::RunSpecifiedBenchmarks();

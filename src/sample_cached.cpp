@@ -19,6 +19,8 @@ namespace {
 
 // Requests whose tiles one task computes (the footprint decisions cost ~100 ns a request).
 constexpr size_t kTileChunk = 16384;
+// Requests one task gathers or scatters (a few ns a request).
+constexpr size_t kCopyChunk = 16384;
 
 // Each request's tiles, flat: request i's are tiles[begin[i] .. begin[i + 1]).
 struct RequestTiles {
@@ -150,10 +152,11 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
         else
             tbb::parallel_sort(order.begin(), order.end());
         const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
-        for (int k = 0; k < 6; ++k) {
-            in[k].resize(n);
-            for (size_t j = 0; j < n; ++j) in[k][j] = src[k][order[j].second];
-        }
+        for (int k = 0; k < 6; ++k) in[k].resize(n);
+        base::parallel_chunks(n, kCopyChunk, config.threads, [&](size_t b, size_t e) {
+            for (int k = 0; k < 6; ++k)
+                for (size_t j = b; j < e; ++j) in[k][j] = src[k][order[j].second];
+        });
         run_req = {
             in[0].data(), in[1].data(), in[2].data(), in[3].data(), in[4].data(), in[5].data(), n};
         out.resize(size_t(nchannels) * n);
@@ -217,15 +220,17 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
             fill_request(opt, nchannels, n, j, run_out, run_ds, run_dt);
         }
     if (in_order) return report;
-    auto scatter = [&](float* to, const std::vector<float>& from) {
+    auto scatter = [&](float* to, const std::vector<float>& from, size_t b, size_t e) {
         for (int c = 0; c < nchannels; ++c) {
             float* dst = to + size_t(c) * n;
             const float* f = from.data() + size_t(c) * n;
-            for (size_t j = 0; j < n; ++j) dst[order[j].second] = f[j];
+            for (size_t j = b; j < e; ++j) dst[order[j].second] = f[j];
         }
     };
-    scatter(result, out);
-    if (ds) scatter(ds, out_ds), scatter(dt, out_dt);
+    base::parallel_chunks(n, kCopyChunk, config.threads, [&](size_t b, size_t e) {
+        scatter(result, out, b, e);
+        if (ds) scatter(ds, out_ds, b, e), scatter(dt, out_dt, b, e);
+    });
     return report;
 }
 

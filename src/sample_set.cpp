@@ -9,6 +9,8 @@
 
 #include "batchtex/texture_set.h"
 
+#include "base/parallel.h"
+#include "image/cached_texture.h"
 #include "sample_cached.h"
 #include "sample_range.h"
 
@@ -18,6 +20,9 @@ namespace {
 
 // UDIM tiles per texture: 1001 + u + 10 v with u in [0, 10), v in [0, 100).
 constexpr int kTilesPerUdim = 1000;
+// Requests one task gathers or scatters (random reads or writes over the caller's arrays:
+// a few ns a request, so only large groups are split).
+constexpr size_t kCopyChunk = 16384;
 
 // A group: one texture or one tile of a UDIM texture, or requests that get fill.
 struct Group {
@@ -229,6 +234,21 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
             for (size_t& slot = next[r.group]; b < r.end; ++b) order[slot++] = uint32_t(b);
     }
 
+    // The files of the cached textures not yet open are opened together (each reads its
+    // header and directories); a failure is remembered and reported by its group's call.
+    if (any_cached && config.threads != 1) {
+        std::vector<detail::CachedTexture*> closed;
+        for (const Group& g : groups)
+            if (g.count && g.cached && !g.cached->is_open()) closed.push_back(g.cached);
+        base::parallel_tasks(closed.size(), config.threads, [&](size_t k) {
+            try {
+                closed[k]->open();
+            } catch (const std::exception&) {
+                // sample_cached reports it
+            }
+        });
+    }
+
     std::vector<float>(&in)[6] = sc.in;
     std::vector<float>& out = sc.out;
     const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
@@ -240,15 +260,16 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
             continue;
         }
         ++report.groups;
-        for (int k = 0; k < 6; ++k) {
-            in[k].resize(g.count);
-            for (size_t j = 0; j < g.count; ++j) in[k][j] = src[k][idx[j]];
-        }
-        if (g.udim)  // the tile's own coordinates (exact: s - floor(s) loses no bits)
-            for (size_t j = 0; j < g.count; ++j) {
-                in[0][j] -= std::floor(in[0][j]);
-                in[1][j] -= std::floor(in[1][j]);
-            }
+        for (int k = 0; k < 6; ++k) in[k].resize(g.count);
+        base::parallel_chunks(g.count, kCopyChunk, config.threads, [&](size_t b, size_t e) {
+            for (int k = 0; k < 6; ++k)
+                for (size_t j = b; j < e; ++j) in[k][j] = src[k][idx[j]];
+            if (g.udim)  // the tile's own coordinates (exact: s - floor(s) loses no bits)
+                for (size_t j = b; j < e; ++j) {
+                    in[0][j] -= std::floor(in[0][j]);
+                    in[1][j] -= std::floor(in[1][j]);
+                }
+        });
         out.resize(size_t(nchannels) * g.count);
         if (ds) sc.out_ds.resize(out.size()), sc.out_dt.resize(out.size());
         const SampleRequests sub{in[0].data(), in[1].data(), in[2].data(), in[3].data(),
@@ -259,16 +280,18 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         else
             sample(*g.tex, g.opt, sub, nchannels, out.data(), ds ? sc.out_ds.data() : nullptr,
                    ds ? sc.out_dt.data() : nullptr, config);
-        auto scatter = [&](float* to, const std::vector<float>& from_all) {
+        auto scatter = [&](float* to, const std::vector<float>& from_all, size_t b, size_t e) {
             for (int c = 0; c < nchannels; ++c) {
                 float* dst = to + size_t(c) * req.n;
                 const float* from = from_all.data() + size_t(c) * g.count;
-                for (size_t j = 0; j < g.count; ++j) dst[idx[j]] = from[j];
+                for (size_t j = b; j < e; ++j) dst[idx[j]] = from[j];
             }
         };
-        scatter(result, out);
-        // UDIM's tile coordinates are s - floor(s): slope 1, the derivatives as they are.
-        if (ds) scatter(ds, sc.out_ds), scatter(dt, sc.out_dt);
+        base::parallel_chunks(g.count, kCopyChunk, config.threads, [&](size_t b, size_t e) {
+            scatter(result, out, b, e);
+            // UDIM's tile coordinates are s - floor(s): slope 1, the derivatives as they are.
+            if (ds) scatter(ds, sc.out_ds, b, e), scatter(dt, sc.out_dt, b, e);
+        });
     }
     cache = std::move(sc);
     return report;

@@ -103,8 +103,9 @@ class TileCacheState {
     std::atomic<bool> check_deflate_{true};
 
     std::mutex mu_;
-    std::condition_variable tile_done_;    // a tile finished reading (or failed)
-    std::condition_variable handle_free_;  // a handle became idle or was closed
+    std::condition_variable tile_done_;      // a tile finished reading (or failed)
+    std::condition_variable handle_free_;    // a handle became idle or was closed
+    std::condition_variable tiles_dropped_;  // evicted tiles' pages were dropped
     TileCacheStats stats_;
     std::list<TileKey> lru_;  // unpinned resident tiles, most recently used first
     struct IdleHandle {
@@ -113,12 +114,19 @@ class TileCacheState {
     };
     std::list<IdleHandle> idle_;  // most recently used first
 
-    // Under mu_: drops the least recently used unpinned tiles until `more` bytes fit under
-    // the cap (or none is left), then counts them resident.
-    void reserve(size_t more);
+    // Under mu_: evicts the least recently used unpinned tiles until `more` bytes fit
+    // under the cap (or none is left), then counts them resident. The evicted tiles are
+    // added to `victims`, marked dropping: the caller drops their pages (drop_tiles) once
+    // it has let go of mu_, before anything else.
+    void reserve(size_t more, std::vector<TileKey>& victims);
     // Under mu_: evicts until resident bytes are under the cap or nothing is unpinned.
-    void evict_to_cap() { reserve(0); }
-    void evict_one();
+    void evict_to_cap(std::vector<TileKey>& victims) { reserve(0, victims); }
+    // Not under mu_: gives the victims' pages back to the system, a run of consecutive
+    // tiles of one texture (one range of its mapping) per madvise, then clears their
+    // dropping marks. Runs outside the lock: dropping pages costs microseconds a tile (the
+    // kernel frees them and flushes the other cores' TLBs), which under the lock kept every
+    // other thread of the cache waiting.
+    void drop_tiles(std::vector<TileKey>& victims);
 
     // A handle slot for `owner`: an idle handle of owner's (returned in `reuse`), or room
     // for one more open file (counted open; the caller opens it or gives the slot back).
@@ -172,6 +180,9 @@ enum class TileState : uint8_t { Absent, Loading, Resident };
 struct TileSlot {
     TileState state = TileState::Absent;
     bool in_lru = false;
+    // Evicted, its pages not yet dropped (by the call that evicted it, outside the lock):
+    // a read of the tile must wait for the drop, or the drop would zero the new texels.
+    bool dropping = false;
     uint32_t pins = 0;
     std::list<TileKey>::iterator lru;
 };
@@ -217,6 +228,7 @@ class CachedTextureImpl {
 
     // Under the cache's mutex.
     std::vector<TileSlot> slots_;
+    size_t dropping_ = 0;     // tiles marked dropping
     bool changed_ = false;    // the file at the path is no longer the one opened
     std::string last_error_;  // the last failed read's message
 
@@ -238,34 +250,61 @@ class CachedTextureImpl {
     void release(const uint32_t* tiles, size_t n);
 };
 
-void TileCacheState::evict_one() {
-    const TileKey k = lru_.back();
-    lru_.pop_back();
-    TileSlot& s = k.tex->slots_[k.tile];
-    s.in_lru = false;
-    s.state = TileState::Absent;
-    const size_t bytes = k.tex->tex_.tile_bytes();
-    // Tiles are whole pages (4 KiB multiples, page-aligned): their memory goes back to the
-    // system and reads zero until the tile is read again.
-    uint8_t* p = k.tex->tile_ptr(k.tile);
-    if (bytes % page_size() == 0)
-        ::madvise(p, bytes, MADV_DONTNEED);
-    else
-        std::memset(p, 0, bytes);
-    stats_.resident_bytes -= bytes;
-    ++stats_.evictions;
-}
-
-void TileCacheState::reserve(size_t more) {
-    while (stats_.resident_bytes + more > max_bytes_ && !lru_.empty()) evict_one();
+void TileCacheState::reserve(size_t more, std::vector<TileKey>& victims) {
+    while (stats_.resident_bytes + more > max_bytes_ && !lru_.empty()) {
+        const TileKey k = lru_.back();
+        lru_.pop_back();
+        TileSlot& s = k.tex->slots_[k.tile];
+        s.in_lru = false;
+        s.state = TileState::Absent;
+        s.dropping = true;
+        ++k.tex->dropping_;
+        victims.push_back(k);
+        stats_.resident_bytes -= k.tex->tex_.tile_bytes();
+        ++stats_.evictions;
+    }
     stats_.resident_bytes += more;
     stats_.peak_bytes = std::max(stats_.peak_bytes, stats_.resident_bytes);
+}
+
+void TileCacheState::drop_tiles(std::vector<TileKey>& victims) {
+    if (victims.empty()) return;
+    std::sort(victims.begin(), victims.end(), [](const TileKey& a, const TileKey& b) {
+        return a.tex != b.tex ? std::less<>()(a.tex, b.tex) : a.tile < b.tile;
+    });
+    for (size_t b = 0; b < victims.size();) {
+        CachedTextureImpl* tex = victims[b].tex;
+        size_t e = b + 1;
+        while (e < victims.size() && victims[e].tex == tex &&
+               victims[e].tile == victims[e - 1].tile + 1)
+            ++e;
+        // Tiles are whole pages (4 KiB multiples, page-aligned) and consecutive tiles are
+        // adjacent: the run's memory goes back to the system and reads zero until read again.
+        const size_t bytes = (e - b) * tex->tex_.tile_bytes();
+        uint8_t* p = tex->tile_ptr(victims[b].tile);
+        if (bytes % page_size() == 0 && tex->tex_.tile_bytes() % page_size() == 0)
+            ::madvise(p, bytes, MADV_DONTNEED);
+        else
+            std::memset(p, 0, bytes);
+        b = e;
+    }
+    {
+        std::lock_guard<std::mutex> lk(mu_);
+        for (const TileKey& k : victims) {
+            k.tex->slots_[k.tile].dropping = false;
+            --k.tex->dropping_;
+        }
+        tiles_dropped_.notify_all();
+    }
+    victims.clear();
 }
 
 CachedTextureImpl::~CachedTextureImpl() {
     std::list<TileCacheState::IdleHandle> closing;
     {
-        std::lock_guard<std::mutex> lk(cache_->mu_);
+        std::unique_lock<std::mutex> lk(cache_->mu_);
+        // A call on another texture may be dropping tiles of this one, which it evicted.
+        cache_->tiles_dropped_.wait(lk, [&] { return dropping_ == 0; });
         TileCacheStats& st = cache_->stats_;
         if (!tex_.whole_backing_) {
             for (TileSlot& s : slots_) {
@@ -650,6 +689,8 @@ void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& 
     }
     const size_t tb = tex_.tile_bytes();
     std::vector<uint32_t> to_read, to_wait;
+    std::vector<TileKey> victims;
+    bool wait_drops = false;
     {
         std::lock_guard<std::mutex> lk(c.mu_);
         for (uint32_t t : want) {
@@ -662,12 +703,25 @@ void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& 
                 s.state = TileState::Loading;
                 ++c.stats_.misses;
                 to_read.push_back(t);
+                wait_drops = wait_drops || s.dropping;
             } else {
                 ++c.stats_.hits;
                 if (s.state == TileState::Loading) to_wait.push_back(t);
             }
         }
-        c.reserve(to_read.size() * tb);
+        c.reserve(to_read.size() * tb, victims);
+    }
+    // The pages evicted for these tiles go back before they are read (so the memory in use
+    // stays within the cap as counted); a tile to read whose own drop (by another call) is
+    // still under way is read after it.
+    c.drop_tiles(victims);
+    if (wait_drops) {
+        std::unique_lock<std::mutex> lk(c.mu_);
+        c.tiles_dropped_.wait(lk, [&] {
+            for (uint32_t t : to_read)
+                if (slots_[t].dropping) return false;
+            return true;
+        });
     }
     std::vector<std::string> errors(to_read.size());
     base::parallel_tasks(to_read.size(), c.read_threads_.load(std::memory_order_relaxed),
@@ -718,7 +772,8 @@ void CachedTextureImpl::release(const uint32_t* tiles, size_t n) {
     std::sort(want.begin(), want.end());
     want.erase(std::unique(want.begin(), want.end()), want.end());
     TileCacheState& c = *cache_;
-    std::lock_guard<std::mutex> lk(c.mu_);
+    std::vector<TileKey> victims;
+    std::unique_lock<std::mutex> lk(c.mu_);
     for (uint32_t t : want) {
         if (t >= slots_.size() || slots_[t].pins == 0)
             throw Error("TileCache: release of tile " + std::to_string(t) + " of '" +
@@ -734,7 +789,9 @@ void CachedTextureImpl::release(const uint32_t* tiles, size_t n) {
         }
     }
     // Over the cap only while pinned: the slack ends with the release.
-    c.evict_to_cap();
+    c.evict_to_cap(victims);
+    lk.unlock();
+    c.drop_tiles(victims);
 }
 
 }  // namespace detail
