@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <fcntl.h>
+#include <functional>
 #include <list>
 #include <mutex>
 #include <string>
@@ -57,6 +58,17 @@ bool out_of_descriptors(int err) {
     return err == EMFILE || err == ENFILE;
 }
 
+// The tiles of a list, ascending, each once (a list already so, as the sampler's lists of a
+// whole texture are, is only copied).
+std::vector<uint32_t> distinct_sorted(const uint32_t* tiles, size_t n) {
+    std::vector<uint32_t> v(tiles, tiles + n);
+    if (std::adjacent_find(v.begin(), v.end(), std::greater_equal<>()) != v.end()) {
+        std::sort(v.begin(), v.end());
+        v.erase(std::unique(v.begin(), v.end()), v.end());
+    }
+    return v;
+}
+
 }  // namespace
 
 // An owned descriptor.
@@ -90,6 +102,49 @@ struct TileKey {
     uint32_t tile;
 };
 
+enum class TileState : uint8_t { Absent, Loading, Resident };
+
+struct TileSlot {
+    TileState state = TileState::Absent;
+    bool in_lru = false;
+    // Evicted, its pages not yet dropped (by the call that evicted it, outside the lock):
+    // a read of the tile must wait for the drop, or the drop would zero the new texels.
+    bool dropping = false;
+    uint32_t pins = 0;
+    // Its links in the LRU list while in it, and the texture it is a tile of.
+    TileSlot* lru_prev = nullptr;
+    TileSlot* lru_next = nullptr;
+    CachedTextureImpl* owner = nullptr;
+};
+
+// The unpinned resident tiles of every texture, most recently used first: a list linked
+// through the tiles' own slots, so that pinning and unpinning allocate nothing (under the
+// cache's lock).
+class TileLru {
+  public:
+    TileLru() { head_.lru_prev = head_.lru_next = &head_; }
+    TileLru(const TileLru&) = delete;
+    TileLru& operator=(const TileLru&) = delete;
+    bool empty() const noexcept { return head_.lru_next == &head_; }
+    TileSlot& back() noexcept { return *head_.lru_prev; }
+    void push_front(TileSlot& s) noexcept {
+        s.lru_prev = &head_;
+        s.lru_next = head_.lru_next;
+        head_.lru_next->lru_prev = &s;
+        head_.lru_next = &s;
+        s.in_lru = true;
+    }
+    void erase(TileSlot& s) noexcept {
+        s.lru_prev->lru_next = s.lru_next;
+        s.lru_next->lru_prev = s.lru_prev;
+        s.lru_prev = s.lru_next = nullptr;
+        s.in_lru = false;
+    }
+
+  private:
+    TileSlot head_;
+};
+
 // The state every texture of one TileCache shares, under one mutex: the counters, the LRU
 // list of unpinned resident tiles and the idle file handles.
 class TileCacheState {
@@ -107,7 +162,7 @@ class TileCacheState {
     std::condition_variable handle_free_;    // a handle became idle or was closed
     std::condition_variable tiles_dropped_;  // evicted tiles' pages were dropped
     TileCacheStats stats_;
-    std::list<TileKey> lru_;  // unpinned resident tiles, most recently used first
+    TileLru lru_;
     struct IdleHandle {
         CachedTextureImpl* owner;
         FileHandle h;
@@ -175,18 +230,6 @@ class TileCacheState {
     }
 };
 
-enum class TileState : uint8_t { Absent, Loading, Resident };
-
-struct TileSlot {
-    TileState state = TileState::Absent;
-    bool in_lru = false;
-    // Evicted, its pages not yet dropped (by the call that evicted it, outside the lock):
-    // a read of the tile must wait for the drop, or the drop would zero the new texels.
-    bool dropping = false;
-    uint32_t pins = 0;
-    std::list<TileKey>::iterator lru;
-};
-
 // Where a flat tile lies: level, tile column and row.
 struct TilePos {
     int level, tx, ty;
@@ -252,10 +295,9 @@ class CachedTextureImpl {
 
 void TileCacheState::reserve(size_t more, std::vector<TileKey>& victims) {
     while (stats_.resident_bytes + more > max_bytes_ && !lru_.empty()) {
-        const TileKey k = lru_.back();
-        lru_.pop_back();
-        TileSlot& s = k.tex->slots_[k.tile];
-        s.in_lru = false;
+        TileSlot& s = lru_.back();
+        lru_.erase(s);
+        const TileKey k{s.owner, uint32_t(&s - s.owner->slots_.data())};
         s.state = TileState::Absent;
         s.dropping = true;
         ++k.tex->dropping_;
@@ -308,7 +350,7 @@ CachedTextureImpl::~CachedTextureImpl() {
         TileCacheStats& st = cache_->stats_;
         if (!tex_.whole_backing_) {
             for (TileSlot& s : slots_) {
-                if (s.in_lru) cache_->lru_.erase(s.lru);
+                if (s.in_lru) cache_->lru_.erase(s);
                 if (s.state != TileState::Absent) st.resident_bytes -= tex_.tile_bytes();
                 if (s.pins) --st.pinned_tiles;
             }
@@ -437,6 +479,7 @@ void CachedTextureImpl::open() {
             {
                 std::lock_guard<std::mutex> lk(cache_->mu_);
                 slots_.resize(levels.tiles());
+                for (TileSlot& s : slots_) s.owner = this;
             }
             slot.give({std::move(input_.in), std::move(own)});
         } else {
@@ -664,9 +707,7 @@ bool CachedTextureImpl::sums_from_texels(const TiffTileIndex& index,
 
 void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& result) {
     result.clear();
-    std::vector<uint32_t> want(tiles, tiles + n);
-    std::sort(want.begin(), want.end());
-    want.erase(std::unique(want.begin(), want.end()), want.end());
+    const std::vector<uint32_t> want = distinct_sorted(tiles, n);
     if (want.empty()) return;
     try {
         open();
@@ -697,7 +738,7 @@ void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& 
             TileSlot& s = slots_[t];
             if (s.pins++ == 0) {
                 ++c.stats_.pinned_tiles;
-                if (s.in_lru) c.lru_.erase(s.lru), s.in_lru = false;
+                if (s.in_lru) c.lru_.erase(s);
             }
             if (s.state == TileState::Absent) {
                 s.state = TileState::Loading;
@@ -768,9 +809,7 @@ void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& 
 
 void CachedTextureImpl::release(const uint32_t* tiles, size_t n) {
     if (!tex_.is_open() || tex_.whole_backing_) return;
-    std::vector<uint32_t> want(tiles, tiles + n);
-    std::sort(want.begin(), want.end());
-    want.erase(std::unique(want.begin(), want.end()), want.end());
+    const std::vector<uint32_t> want = distinct_sorted(tiles, n);
     TileCacheState& c = *cache_;
     std::vector<TileKey> victims;
     std::unique_lock<std::mutex> lk(c.mu_);
@@ -782,9 +821,7 @@ void CachedTextureImpl::release(const uint32_t* tiles, size_t n) {
         if (--s.pins == 0) {
             --c.stats_.pinned_tiles;
             if (s.state == TileState::Resident) {
-                c.lru_.push_front({this, t});
-                s.lru = c.lru_.begin();
-                s.in_lru = true;
+                c.lru_.push_front(s);
             }
         }
     }
