@@ -5,8 +5,6 @@
 #include <cstring>
 #include <utility>
 
-#include <tbb/parallel_sort.h>
-
 #include "base/parallel.h"
 #include "image/cached_texture.h"
 #include "plan/batch_order.h"
@@ -57,6 +55,30 @@ void compute_tiles(const MipPyramid& view, const TiledLevels& levels, const Text
         at += chunk_tiles[c].size();
     }
     rt.begin[n] = total;
+}
+
+// Sorts v ascending: chunks sorted in parallel, then merged pairwise, each level's merges in
+// parallel (oneTBB's parallel_sort partitions the whole range on one thread first). The
+// elements are distinct (the index is in each), so the order is the one order there is.
+template <class T>
+void sort_chunked(std::vector<T>& v, int threads) {
+    constexpr size_t kSortChunk = 8192;
+    const size_t n = v.size();
+    if (threads == 1 || n <= kSortChunk) {
+        std::sort(v.begin(), v.end());
+        return;
+    }
+    base::parallel_chunks(n, kSortChunk, threads,
+                          [&](size_t b, size_t e) { std::sort(v.begin() + b, v.begin() + e); });
+    std::vector<T> to(n);
+    for (size_t width = kSortChunk; width < n; width *= 2) {
+        const size_t pairs = (n + 2 * width - 1) / (2 * width);
+        base::parallel_tasks(pairs, threads, [&](size_t k) {
+            const size_t b = k * 2 * width, m = std::min(n, b + width), e = std::min(n, m + width);
+            std::merge(v.begin() + b, v.begin() + m, v.begin() + m, v.begin() + e, to.begin() + b);
+        });
+        v.swap(to);
+    }
 }
 
 void fill_request(const TextureOpt& opt, int nchannels, size_t stride, size_t i, float* out,
@@ -147,10 +169,7 @@ CachedSampleReport sample_cached(CachedTexture& tex, const TextureOpt& opt,
     if (!in_order) {
         order.resize(n);
         for (size_t i = 0; i < n; ++i) order[i] = {rt.key[i], uint32_t(i)};
-        if (config.threads == 1)
-            std::sort(order.begin(), order.end());
-        else
-            tbb::parallel_sort(order.begin(), order.end());
+        sort_chunked(order, config.threads);
         const float* src[6] = {req.s, req.t, req.dsdx, req.dtdx, req.dsdy, req.dtdy};
         for (int k = 0; k < 6; ++k) in[k].resize(n);
         base::parallel_chunks(n, kCopyChunk, config.threads, [&](size_t b, size_t e) {

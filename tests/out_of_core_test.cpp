@@ -398,6 +398,53 @@ TEST_CASE(
     CHECK(cache->stats().pinned_tiles == 0);
 }
 
+// Batches larger than the chunks the set and the cached path split their work into (the
+// gathers and scatters, 16384 requests; the sort by tile key, 8192, and its merges) and a
+// cap that evicts at almost every pass (the evicted tiles' drops run in parallel): 1 and 2
+// threads, and the files loaded whole, agree bit for bit.
+TEST_CASE(
+    "out of core: large incoherent batches over two textures, 1 and 2 threads, equal the "
+    "files loaded whole") {
+    std::string path_a, path_b;
+    noise_file("ooc_large_a.tx", 640, 333, 4, &path_a);
+    noise_file("ooc_large_b.tx", 300, 520, 4, &path_b);
+    const test::Requests req = hard_requests(40000, 21);
+    std::vector<TextureHandle> handles(req.size());
+    test::Rng rng(22);
+    for (TextureHandle& h : handles) h = rng.uniform() < 0.5 ? 0 : 1;
+    TextureOpt opt;
+    opt.filter = Filter::Trilinear;
+    TextureSet whole;
+    whole.add_file(path_a), whole.add_file(path_b);
+    const size_t m = 4 * req.size();
+    std::vector<float> want(m), want_ds(m), want_dt(m);
+    sample(whole, opt, req.view(), handles.data(), 0, 4, want.data(), want_ds.data(),
+           want_dt.data(), SampleConfig{1});
+    const size_t tile_bytes = tile_values(4);
+    for (size_t cap : {size_t(24) * tile_bytes, size_t(64) << 20})
+        for (int threads : {1, 2}) {
+            CAPTURE(cap);
+            CAPTURE(threads);
+            auto cache = std::make_shared<TileCache>(cap);
+            TextureSet set(cache);
+            set.add_file(path_a), set.add_file(path_b);
+            std::vector<float> got(m), got_ds(m), got_dt(m);
+            SampleConfig config;
+            config.threads = threads;
+            const SetSampleReport rep = sample(set, opt, req.view(), handles.data(), 0, 4,
+                                               got.data(), got_ds.data(), got_dt.data(), config);
+            CHECK(rep.filled() == 0);
+            CHECK_MESSAGE(same_bits(got, want),
+                          "first difference at value " << first_difference(got, want));
+            CHECK(same_bits(got_ds, want_ds));
+            CHECK(same_bits(got_dt, want_dt));
+            const TileCacheStats st = cache->stats();
+            CHECK(st.pinned_tiles == 0);
+            CHECK(st.resident_bytes <= cap);
+            if (cap < tile_bytes * 100) CHECK(st.evictions > 0);
+        }
+}
+
 TEST_CASE("out of core: a UDIM asset through the cache equals it loaded whole, holes counted") {
     const std::string dir = test::tmp_path("ooc_udim");
     std::filesystem::create_directories(dir);

@@ -16,6 +16,7 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include "base/parallel.h"
@@ -314,22 +315,31 @@ void TileCacheState::drop_tiles(std::vector<TileKey>& victims) {
     std::sort(victims.begin(), victims.end(), [](const TileKey& a, const TileKey& b) {
         return a.tex != b.tex ? std::less<>()(a.tex, b.tex) : a.tile < b.tile;
     });
+    // Runs of consecutive tiles of one texture, at most kDropRun tiles each: [b, e) of victims.
+    constexpr size_t kDropRun = 64;
+    std::vector<std::pair<size_t, size_t>> runs;
     for (size_t b = 0; b < victims.size();) {
-        CachedTextureImpl* tex = victims[b].tex;
         size_t e = b + 1;
-        while (e < victims.size() && victims[e].tex == tex &&
+        while (e < victims.size() && e - b < kDropRun && victims[e].tex == victims[b].tex &&
                victims[e].tile == victims[e - 1].tile + 1)
             ++e;
-        // Tiles are whole pages (4 KiB multiples, page-aligned) and consecutive tiles are
-        // adjacent: the run's memory goes back to the system and reads zero until read again.
-        const size_t bytes = (e - b) * tex->tex_.tile_bytes();
-        uint8_t* p = tex->tile_ptr(victims[b].tile);
-        if (bytes % page_size() == 0 && tex->tex_.tile_bytes() % page_size() == 0)
+        runs.push_back({b, e});
+        b = e;
+    }
+    // Tiles are whole pages (4 KiB multiples, page-aligned) and consecutive tiles are
+    // adjacent: a run's memory goes back to the system and reads zero until read again.
+    // Many runs are dropped in parallel (a drop never waits on anything).
+    auto drop = [&](size_t r) {
+        CachedTextureImpl* tex = victims[runs[r].first].tex;
+        const size_t tile_bytes = tex->tex_.tile_bytes();
+        const size_t bytes = (runs[r].second - runs[r].first) * tile_bytes;
+        uint8_t* p = tex->tile_ptr(victims[runs[r].first].tile);
+        if (tile_bytes % page_size() == 0)
             ::madvise(p, bytes, MADV_DONTNEED);
         else
             std::memset(p, 0, bytes);
-        b = e;
-    }
+    };
+    base::parallel_tasks(runs.size(), runs.size() < 4 ? 1 : read_threads_.load(), drop);
     {
         std::lock_guard<std::mutex> lk(mu_);
         for (const TileKey& k : victims) {
