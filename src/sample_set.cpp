@@ -23,6 +23,8 @@ constexpr int kTilesPerUdim = 1000;
 // Requests one task gathers or scatters (random reads or writes over the caller's arrays:
 // a few ns a request, so only large groups are split).
 constexpr size_t kCopyChunk = 16384;
+// Requests one task groups by handle (the parallel grouping of large batches).
+constexpr size_t kGroupChunk = 16384;
 
 // A group: one texture or one tile of a UDIM texture, or requests that get fill.
 struct Group {
@@ -155,7 +157,84 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         else
             runs.push_back({end, g});
     };
-    for (size_t b = 0; b < req.n;) {
+    // Coherent batches (screen regions per texture): long runs of one plain texture run in
+    // place, with no copy. Gathering and scattering cost about a bilinear lookup per
+    // request; a call per run costs about that per kMinRun requests.
+    constexpr size_t kMinRun = 64;
+    std::vector<uint32_t>& order = sc.order;
+    bool udim_textures = false;
+    for (uint32_t p : plain) udim_textures = udim_textures || p == kUdim;
+
+    // A large batch of handles on plain textures only, with several threads: grouped in
+    // parallel, a counting sort by handle in chunks (each chunk's counts, then each chunk
+    // writes its requests' places), to the groups and the order the scan below gives: groups
+    // made in the order their first request comes, the requests of a group in the caller's
+    // order. Not when the batch would run in place (the scan's runs are wanted then) or the
+    // set is large against the batch (the counts are per texture and chunk).
+    auto group_by_handle = [&]() {
+        const size_t n = req.n, nchunks = (n + kGroupChunk - 1) / kGroupChunk;
+        const size_t slots = ntex + 1;  // slot ntex: the bad handles
+        if (nchunks < 2 || nchunks * slots > n / 4) return false;
+        auto slot_of = [&](size_t i) { return handles[i] < ntex ? size_t(handles[i]) : ntex; };
+        std::vector<uint32_t> counts(nchunks * slots, 0), first(nchunks * slots, 0);
+        std::vector<size_t> chunk_runs(nchunks, 0);
+        base::parallel_chunks(n, kGroupChunk, config.threads, [&](size_t b, size_t e) {
+            const size_t c = b / kGroupChunk;
+            uint32_t* count = counts.data() + c * slots;
+            uint32_t* at = first.data() + c * slots;
+            size_t nruns = 0;
+            for (size_t i = b; i < e; ++i) {
+                const size_t k = slot_of(i);
+                if (count[k]++ == 0) at[k] = uint32_t(i);
+                nruns += i == 0 || k != slot_of(i - 1);
+            }
+            chunk_runs[c] = nruns;
+        });
+        size_t nruns = 0;
+        for (size_t r : chunk_runs) nruns += r;
+        // The textures met, by their first request.
+        std::vector<std::pair<uint32_t, size_t>> met;
+        std::vector<uint8_t> seen(slots, 0);
+        bool cached = false;
+        for (size_t c = 0; c < nchunks; ++c)
+            for (size_t k = 0; k < ntex; ++k)
+                if (counts[c * slots + k] && !seen[k]) {
+                    seen[k] = 1;
+                    met.push_back({first[c * slots + k], k});
+                    cached = cached || set.cached(TextureHandle(k));
+                }
+        if (!cached && nruns * kMinRun <= n) return false;
+        std::sort(met.begin(), met.end());
+        std::vector<uint32_t> group_of(slots, 0);  // the bad handles' is group 0
+        for (const auto& m : met) {
+            const TextureHandle h = TextureHandle(m.second);
+            detail::CachedTexture* c = set.cached(h);
+            group_of[m.second] = c ? add_group(Group::Sample, nullptr, h, false, c)
+                                   : add_group(Group::Sample, &set.texture(h), h, false);
+        }
+        for (size_t c = 0; c < nchunks; ++c)
+            for (size_t k = 0; k < slots; ++k) groups[group_of[k]].count += counts[c * slots + k];
+        size_t at = 0;
+        for (Group& g : groups) g.start = at, at += g.count;
+        // Where each chunk's first request of each texture goes (counts become places).
+        std::vector<size_t> next(groups.size());
+        for (size_t g = 0; g < groups.size(); ++g) next[g] = groups[g].start;
+        std::vector<size_t> place(nchunks * slots);
+        for (size_t c = 0; c < nchunks; ++c)
+            for (size_t k = 0; k < slots; ++k) {
+                place[c * slots + k] = next[group_of[k]];
+                next[group_of[k]] += counts[c * slots + k];
+            }
+        order.resize(n);
+        base::parallel_chunks(n, kGroupChunk, config.threads, [&](size_t b, size_t e) {
+            size_t* to = place.data() + b / kGroupChunk * slots;
+            for (size_t i = b; i < e; ++i) order[to[slot_of(i)]++] = uint32_t(i);
+        });
+        return true;
+    };
+    const bool grouped = handles && !udim_textures && config.threads != 1 && group_by_handle();
+
+    for (size_t b = 0; !grouped && b < req.n;) {
         const TextureHandle h = handles ? handles[b] : handle;
         size_t e = b + 1;
         if (handles)
@@ -177,7 +256,7 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         }
         b = e;
     }
-    {
+    if (!grouped) {
         size_t b = 0;
         for (const Run& r : runs) groups[r.group].count += r.end - b, b = r.end;
     }
@@ -194,11 +273,7 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
                 if (ds) ds[at] = dt[at] = 0.0f;
             }
     };
-    // Coherent batches (screen regions per texture): long runs of one plain texture run in
-    // place, with no copy. Gathering and scattering cost about a bilinear lookup per
-    // request; a call per run costs about that per kMinRun requests.
-    constexpr size_t kMinRun = 64;
-    const bool in_place = !any_udim && !any_cached && runs.size() * kMinRun <= req.n;
+    const bool in_place = !grouped && !any_udim && !any_cached && runs.size() * kMinRun <= req.n;
     if (in_place) {
         // One sampler per texture, made once: its checks and tables are not per run.
         std::vector<std::unique_ptr<detail::RangeSampler>> samplers(groups.size());
@@ -221,14 +296,13 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
     }
 
     // Counting sort by group: order[k] is the caller's index of the k-th sorted request.
-    size_t at = 0;
-    for (Group& g : groups) g.start = at, at += g.count;
-    std::vector<size_t>& next = sc.next;
-    next.resize(groups.size());
-    for (size_t g = 0; g < groups.size(); ++g) next[g] = groups[g].start;
-    std::vector<uint32_t>& order = sc.order;
-    order.resize(req.n);
-    {
+    if (!grouped) {
+        size_t at = 0;
+        for (Group& g : groups) g.start = at, at += g.count;
+        std::vector<size_t>& next = sc.next;
+        next.resize(groups.size());
+        for (size_t g = 0; g < groups.size(); ++g) next[g] = groups[g].start;
+        order.resize(req.n);
         size_t b = 0;
         for (const Run& r : runs)
             for (size_t& slot = next[r.group]; b < r.end; ++b) order[slot++] = uint32_t(b);

@@ -131,6 +131,61 @@ TEST_CASE("texture set: a mixed batch equals per-texture calls bit for bit" *
         }
 }
 
+// Not rerun per ISA: what is checked is the grouping (both sides run the same kernels).
+TEST_CASE("texture set: a large random batch, grouped in parallel, equals per-texture calls") {
+    TextureSet set;
+    set.add("noise", MipPyramid(test::random_image(67, 45, 4, 1)),
+            TextureParams{Wrap::Periodic, Wrap::Mirror, 0.25f});
+    set.add("rgb", MipPyramid(test::random_image(30, 97, 3, 3)),
+            TextureParams{Wrap::Mirror, Wrap::Periodic, 2.0f});
+    set.add("gray", MipPyramid(test::random_image(128, 1, 1, 2)));
+    // More than two chunks of the parallel grouping (16384 requests); texture 2 first met
+    // late, in the third chunk, so the groups are made out of handle order.
+    const size_t n = 40000;
+    const Batch b = random_batch(n, 9, -1.5f, 2.5f, -1.0f, 2.0f);
+    test::Rng rng(10);
+    std::vector<TextureHandle> h(n);
+    for (size_t i = 0; i < n; ++i) {
+        const double u = rng.uniform();
+        h[i] = u < 0.04   ? 5
+               : u < 0.06 ? kNoTexture
+                          : TextureHandle(rng.uniform() * (i < 35000 ? 2 : 3));
+    }
+    size_t bad = 0;
+    for (auto x : h) bad += x >= 3;
+    for (Filter f : {Filter::Bilinear, Filter::Trilinear}) {
+        INFO(filter_name(f));
+        TextureOpt opt;
+        opt.filter = f;
+        opt.fill = 0.5f;
+        std::vector<std::vector<float>> alone;
+        for (TextureHandle k = 0; k < 3; ++k) {
+            TextureOpt o = opt;
+            o.swrap = set.params(k).swrap, o.twrap = set.params(k).twrap;
+            o.fill = set.params(k).fill;
+            alone.push_back(sample_all(set.texture(k), o, b, 4));
+        }
+        for (int threads : {1, 2}) {
+            CAPTURE(threads);
+            std::vector<float> out(4 * n);
+            SampleConfig config;
+            config.threads = threads;
+            const SetSampleReport r =
+                sample(set, opt, b.view(), h.data(), 0, 4, out.data(), config);
+            CHECK(r.groups == 3);
+            CHECK(r.bad_handle == bad);
+            CHECK(r.filled() == bad);
+            size_t differ = 0;
+            for (size_t i = 0; i < n; ++i)
+                for (int c = 0; c < 4; ++c) {
+                    const float want = h[i] < 3 ? alone[h[i]][c * n + i] : opt.fill;
+                    differ += !same_bits(out[c * n + i], want);
+                }
+            CHECK(differ == 0);
+        }
+    }
+}
+
 TEST_CASE("texture set: one handle for the whole batch is the single-texture call") {
     TextureSet set;
     set.add("a", MipPyramid(test::random_image(50, 40, 2, 4)));
