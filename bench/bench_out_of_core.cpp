@@ -14,6 +14,7 @@
 // random lookups (a tile read and inflated for each), so it runs the first
 // --oiio-requests of the batch (default 65536) and its rate is per request as ours.
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -151,6 +152,40 @@ void bm_batchtex(benchmark::State& st, const std::string& dir, Filter f, int cap
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(w.req.size()));
 }
 
+// One thread against two on the same batch, adjacent in one process: each iteration runs the
+// whole batch on one thread, then on two, each from a fresh cache (the files in the page
+// cache alike), so that a shared machine's drift weighs on both alike. Counters: each
+// call's milliseconds and their ratio.
+void bm_scaling(benchmark::State& st, const std::string& dir, Filter f, int cap_mb) {
+    const OocWorkload& w = workload(dir);
+    TextureOpt opt;
+    opt.filter = f;
+    std::vector<float> out(4 * w.req.size());
+    double ms[2] = {0.0, 0.0};
+    for (auto _ : st) {
+        for (int threads : {1, 2}) {
+            auto cache = std::make_shared<TileCache>(size_t(cap_mb) << 20);
+            cache->set_read_threads(threads);
+            TextureSet set(cache);
+            for (const std::string& file : w.files) set.add_file(file, TextureParams{}, raw8());
+            SampleConfig config;
+            config.threads = threads;
+            const auto t0 = std::chrono::steady_clock::now();
+            const SetSampleReport r =
+                sample(set, opt, w.req.view(), w.handles.data(), 0, 4, out.data(), config);
+            ms[threads - 1] +=
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count();
+            if (r.filled()) st.SkipWithError("requests filled");
+            benchmark::DoNotOptimize(out.data());
+        }
+    }
+    const double iters = double(st.iterations());
+    st.counters["ms_1_thread"] = ms[0] / iters;
+    st.counters["ms_2_threads"] = ms[1] / iters;
+    st.counters["speedup"] = ms[0] / ms[1];
+}
+
 void bm_oiio(benchmark::State& st, const std::string& dir, OiioMode mode, int cap_mb) {
     const OocWorkload& w = workload(dir);
     const double rss_base = rss_mb();
@@ -255,6 +290,14 @@ int main(int argc, char** argv) {
                 ->Unit(benchmark::kMillisecond)
                 ->UseRealTime();
     }
+    for (int cap : {64, 256})
+        for (Filter f : filters)
+            benchmark::RegisterBenchmark(("ooc_scaling/" + std::string(filter_name(f)) + "/cap" +
+                                          std::to_string(cap) + "/batchtex")
+                                             .c_str(),
+                                         bm_scaling, dir, f, cap)
+                ->Unit(benchmark::kMillisecond)
+                ->UseRealTime();
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
         for (int cap : {0, -1, 256, 48}) {
             const char* how = cap == 0     ? "/memory"
