@@ -9,12 +9,14 @@
 #include <condition_variable>
 #include <cstring>
 #include <fcntl.h>
+#include <functional>
 #include <list>
 #include <mutex>
 #include <string>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include "base/parallel.h"
@@ -57,6 +59,17 @@ bool out_of_descriptors(int err) {
     return err == EMFILE || err == ENFILE;
 }
 
+// The tiles of a list, ascending, each once (a list already so, as the sampler's lists of a
+// whole texture are, is only copied).
+std::vector<uint32_t> distinct_sorted(const uint32_t* tiles, size_t n) {
+    std::vector<uint32_t> v(tiles, tiles + n);
+    if (std::adjacent_find(v.begin(), v.end(), std::greater_equal<>()) != v.end()) {
+        std::sort(v.begin(), v.end());
+        v.erase(std::unique(v.begin(), v.end()), v.end());
+    }
+    return v;
+}
+
 }  // namespace
 
 // An owned descriptor.
@@ -90,6 +103,49 @@ struct TileKey {
     uint32_t tile;
 };
 
+enum class TileState : uint8_t { Absent, Loading, Resident };
+
+struct TileSlot {
+    TileState state = TileState::Absent;
+    bool in_lru = false;
+    // Evicted, its pages not yet dropped (by the call that evicted it, outside the lock):
+    // a read of the tile must wait for the drop, or the drop would zero the new texels.
+    bool dropping = false;
+    uint32_t pins = 0;
+    // Its links in the LRU list while in it, and the texture it is a tile of.
+    TileSlot* lru_prev = nullptr;
+    TileSlot* lru_next = nullptr;
+    CachedTextureImpl* owner = nullptr;
+};
+
+// The unpinned resident tiles of every texture, most recently used first: a list linked
+// through the tiles' own slots, so that pinning and unpinning allocate nothing (under the
+// cache's lock).
+class TileLru {
+  public:
+    TileLru() { head_.lru_prev = head_.lru_next = &head_; }
+    TileLru(const TileLru&) = delete;
+    TileLru& operator=(const TileLru&) = delete;
+    bool empty() const noexcept { return head_.lru_next == &head_; }
+    TileSlot& back() noexcept { return *head_.lru_prev; }
+    void push_front(TileSlot& s) noexcept {
+        s.lru_prev = &head_;
+        s.lru_next = head_.lru_next;
+        head_.lru_next->lru_prev = &s;
+        head_.lru_next = &s;
+        s.in_lru = true;
+    }
+    void erase(TileSlot& s) noexcept {
+        s.lru_prev->lru_next = s.lru_next;
+        s.lru_next->lru_prev = s.lru_prev;
+        s.lru_prev = s.lru_next = nullptr;
+        s.in_lru = false;
+    }
+
+  private:
+    TileSlot head_;
+};
+
 // The state every texture of one TileCache shares, under one mutex: the counters, the LRU
 // list of unpinned resident tiles and the idle file handles.
 class TileCacheState {
@@ -103,22 +159,30 @@ class TileCacheState {
     std::atomic<bool> check_deflate_{true};
 
     std::mutex mu_;
-    std::condition_variable tile_done_;    // a tile finished reading (or failed)
-    std::condition_variable handle_free_;  // a handle became idle or was closed
+    std::condition_variable tile_done_;      // a tile finished reading (or failed)
+    std::condition_variable handle_free_;    // a handle became idle or was closed
+    std::condition_variable tiles_dropped_;  // evicted tiles' pages were dropped
     TileCacheStats stats_;
-    std::list<TileKey> lru_;  // unpinned resident tiles, most recently used first
+    TileLru lru_;
     struct IdleHandle {
         CachedTextureImpl* owner;
         FileHandle h;
     };
     std::list<IdleHandle> idle_;  // most recently used first
 
-    // Under mu_: drops the least recently used unpinned tiles until `more` bytes fit under
-    // the cap (or none is left), then counts them resident.
-    void reserve(size_t more);
+    // Under mu_: evicts the least recently used unpinned tiles until `more` bytes fit
+    // under the cap (or none is left), then counts them resident. The evicted tiles are
+    // added to `victims`, marked dropping: the caller drops their pages (drop_tiles) once
+    // it has let go of mu_, before anything else.
+    void reserve(size_t more, std::vector<TileKey>& victims);
     // Under mu_: evicts until resident bytes are under the cap or nothing is unpinned.
-    void evict_to_cap() { reserve(0); }
-    void evict_one();
+    void evict_to_cap(std::vector<TileKey>& victims) { reserve(0, victims); }
+    // Not under mu_: gives the victims' pages back to the system, a run of consecutive
+    // tiles of one texture (one range of its mapping) per madvise, then clears their
+    // dropping marks. Runs outside the lock: dropping pages costs microseconds a tile (the
+    // kernel frees them and flushes the other cores' TLBs), which under the lock kept every
+    // other thread of the cache waiting.
+    void drop_tiles(std::vector<TileKey>& victims);
 
     // A handle slot for `owner`: an idle handle of owner's (returned in `reuse`), or room
     // for one more open file (counted open; the caller opens it or gives the slot back).
@@ -167,15 +231,6 @@ class TileCacheState {
     }
 };
 
-enum class TileState : uint8_t { Absent, Loading, Resident };
-
-struct TileSlot {
-    TileState state = TileState::Absent;
-    bool in_lru = false;
-    uint32_t pins = 0;
-    std::list<TileKey>::iterator lru;
-};
-
 // Where a flat tile lies: level, tile column and row.
 struct TilePos {
     int level, tx, ty;
@@ -217,6 +272,7 @@ class CachedTextureImpl {
 
     // Under the cache's mutex.
     std::vector<TileSlot> slots_;
+    size_t dropping_ = 0;     // tiles marked dropping
     bool changed_ = false;    // the file at the path is no longer the one opened
     std::string last_error_;  // the last failed read's message
 
@@ -238,38 +294,73 @@ class CachedTextureImpl {
     void release(const uint32_t* tiles, size_t n);
 };
 
-void TileCacheState::evict_one() {
-    const TileKey k = lru_.back();
-    lru_.pop_back();
-    TileSlot& s = k.tex->slots_[k.tile];
-    s.in_lru = false;
-    s.state = TileState::Absent;
-    const size_t bytes = k.tex->tex_.tile_bytes();
-    // Tiles are whole pages (4 KiB multiples, page-aligned): their memory goes back to the
-    // system and reads zero until the tile is read again.
-    uint8_t* p = k.tex->tile_ptr(k.tile);
-    if (bytes % page_size() == 0)
-        ::madvise(p, bytes, MADV_DONTNEED);
-    else
-        std::memset(p, 0, bytes);
-    stats_.resident_bytes -= bytes;
-    ++stats_.evictions;
-}
-
-void TileCacheState::reserve(size_t more) {
-    while (stats_.resident_bytes + more > max_bytes_ && !lru_.empty()) evict_one();
+void TileCacheState::reserve(size_t more, std::vector<TileKey>& victims) {
+    while (stats_.resident_bytes + more > max_bytes_ && !lru_.empty()) {
+        TileSlot& s = lru_.back();
+        lru_.erase(s);
+        const TileKey k{s.owner, uint32_t(&s - s.owner->slots_.data())};
+        s.state = TileState::Absent;
+        s.dropping = true;
+        ++k.tex->dropping_;
+        victims.push_back(k);
+        stats_.resident_bytes -= k.tex->tex_.tile_bytes();
+        ++stats_.evictions;
+    }
     stats_.resident_bytes += more;
     stats_.peak_bytes = std::max(stats_.peak_bytes, stats_.resident_bytes);
+}
+
+void TileCacheState::drop_tiles(std::vector<TileKey>& victims) {
+    if (victims.empty()) return;
+    std::sort(victims.begin(), victims.end(), [](const TileKey& a, const TileKey& b) {
+        return a.tex != b.tex ? std::less<>()(a.tex, b.tex) : a.tile < b.tile;
+    });
+    // Runs of consecutive tiles of one texture, at most kDropRun tiles each: [b, e) of victims.
+    constexpr size_t kDropRun = 64;
+    std::vector<std::pair<size_t, size_t>> runs;
+    for (size_t b = 0; b < victims.size();) {
+        size_t e = b + 1;
+        while (e < victims.size() && e - b < kDropRun && victims[e].tex == victims[b].tex &&
+               victims[e].tile == victims[e - 1].tile + 1)
+            ++e;
+        runs.push_back({b, e});
+        b = e;
+    }
+    // Tiles are whole pages (4 KiB multiples, page-aligned) and consecutive tiles are
+    // adjacent: a run's memory goes back to the system and reads zero until read again.
+    // Many runs are dropped in parallel (a drop never waits on anything).
+    auto drop = [&](size_t r) {
+        CachedTextureImpl* tex = victims[runs[r].first].tex;
+        const size_t tile_bytes = tex->tex_.tile_bytes();
+        const size_t bytes = (runs[r].second - runs[r].first) * tile_bytes;
+        uint8_t* p = tex->tile_ptr(victims[runs[r].first].tile);
+        if (tile_bytes % page_size() == 0)
+            ::madvise(p, bytes, MADV_DONTNEED);
+        else
+            std::memset(p, 0, bytes);
+    };
+    base::parallel_tasks(runs.size(), runs.size() < 4 ? 1 : read_threads_.load(), drop);
+    {
+        std::lock_guard<std::mutex> lk(mu_);
+        for (const TileKey& k : victims) {
+            k.tex->slots_[k.tile].dropping = false;
+            --k.tex->dropping_;
+        }
+        tiles_dropped_.notify_all();
+    }
+    victims.clear();
 }
 
 CachedTextureImpl::~CachedTextureImpl() {
     std::list<TileCacheState::IdleHandle> closing;
     {
-        std::lock_guard<std::mutex> lk(cache_->mu_);
+        std::unique_lock<std::mutex> lk(cache_->mu_);
+        // A call on another texture may be dropping tiles of this one, which it evicted.
+        cache_->tiles_dropped_.wait(lk, [&] { return dropping_ == 0; });
         TileCacheStats& st = cache_->stats_;
         if (!tex_.whole_backing_) {
             for (TileSlot& s : slots_) {
-                if (s.in_lru) cache_->lru_.erase(s.lru);
+                if (s.in_lru) cache_->lru_.erase(s);
                 if (s.state != TileState::Absent) st.resident_bytes -= tex_.tile_bytes();
                 if (s.pins) --st.pinned_tiles;
             }
@@ -398,6 +489,7 @@ void CachedTextureImpl::open() {
             {
                 std::lock_guard<std::mutex> lk(cache_->mu_);
                 slots_.resize(levels.tiles());
+                for (TileSlot& s : slots_) s.owner = this;
             }
             slot.give({std::move(input_.in), std::move(own)});
         } else {
@@ -625,9 +717,7 @@ bool CachedTextureImpl::sums_from_texels(const TiffTileIndex& index,
 
 void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& result) {
     result.clear();
-    std::vector<uint32_t> want(tiles, tiles + n);
-    std::sort(want.begin(), want.end());
-    want.erase(std::unique(want.begin(), want.end()), want.end());
+    const std::vector<uint32_t> want = distinct_sorted(tiles, n);
     if (want.empty()) return;
     try {
         open();
@@ -650,24 +740,39 @@ void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& 
     }
     const size_t tb = tex_.tile_bytes();
     std::vector<uint32_t> to_read, to_wait;
+    std::vector<TileKey> victims;
+    bool wait_drops = false;
     {
         std::lock_guard<std::mutex> lk(c.mu_);
         for (uint32_t t : want) {
             TileSlot& s = slots_[t];
             if (s.pins++ == 0) {
                 ++c.stats_.pinned_tiles;
-                if (s.in_lru) c.lru_.erase(s.lru), s.in_lru = false;
+                if (s.in_lru) c.lru_.erase(s);
             }
             if (s.state == TileState::Absent) {
                 s.state = TileState::Loading;
                 ++c.stats_.misses;
                 to_read.push_back(t);
+                wait_drops = wait_drops || s.dropping;
             } else {
                 ++c.stats_.hits;
                 if (s.state == TileState::Loading) to_wait.push_back(t);
             }
         }
-        c.reserve(to_read.size() * tb);
+        c.reserve(to_read.size() * tb, victims);
+    }
+    // The pages evicted for these tiles go back before they are read (so the memory in use
+    // stays within the cap as counted); a tile to read whose own drop (by another call) is
+    // still under way is read after it.
+    c.drop_tiles(victims);
+    if (wait_drops) {
+        std::unique_lock<std::mutex> lk(c.mu_);
+        c.tiles_dropped_.wait(lk, [&] {
+            for (uint32_t t : to_read)
+                if (slots_[t].dropping) return false;
+            return true;
+        });
     }
     std::vector<std::string> errors(to_read.size());
     base::parallel_tasks(to_read.size(), c.read_threads_.load(std::memory_order_relaxed),
@@ -714,11 +819,10 @@ void CachedTextureImpl::acquire(const uint32_t* tiles, size_t n, AcquireResult& 
 
 void CachedTextureImpl::release(const uint32_t* tiles, size_t n) {
     if (!tex_.is_open() || tex_.whole_backing_) return;
-    std::vector<uint32_t> want(tiles, tiles + n);
-    std::sort(want.begin(), want.end());
-    want.erase(std::unique(want.begin(), want.end()), want.end());
+    const std::vector<uint32_t> want = distinct_sorted(tiles, n);
     TileCacheState& c = *cache_;
-    std::lock_guard<std::mutex> lk(c.mu_);
+    std::vector<TileKey> victims;
+    std::unique_lock<std::mutex> lk(c.mu_);
     for (uint32_t t : want) {
         if (t >= slots_.size() || slots_[t].pins == 0)
             throw Error("TileCache: release of tile " + std::to_string(t) + " of '" +
@@ -727,14 +831,14 @@ void CachedTextureImpl::release(const uint32_t* tiles, size_t n) {
         if (--s.pins == 0) {
             --c.stats_.pinned_tiles;
             if (s.state == TileState::Resident) {
-                c.lru_.push_front({this, t});
-                s.lru = c.lru_.begin();
-                s.in_lru = true;
+                c.lru_.push_front(s);
             }
         }
     }
     // Over the cap only while pinned: the slack ends with the release.
-    c.evict_to_cap();
+    c.evict_to_cap(victims);
+    lk.unlock();
+    c.drop_tiles(victims);
 }
 
 }  // namespace detail
