@@ -36,6 +36,19 @@ std::vector<float> sample_all(const MipPyramid& tex, const TextureOpt& opt, cons
     return out;
 }
 
+// Each of the set's first `count` textures sampled alone with its own wrap modes and fill.
+std::vector<std::vector<float>> per_texture(const TextureSet& set, const TextureOpt& opt,
+                                            const Batch& b, TextureHandle count) {
+    std::vector<std::vector<float>> alone;
+    for (TextureHandle k = 0; k < count; ++k) {
+        TextureOpt o = opt;
+        o.swrap = set.params(k).swrap, o.twrap = set.params(k).twrap;
+        o.fill = set.params(k).fill;
+        alone.push_back(sample_all(set.texture(k), o, b, 4));
+    }
+    return alone;
+}
+
 bool same_bits(float a, float b) {
     return std::memcmp(&a, &b, 4) == 0;
 }
@@ -110,13 +123,7 @@ TEST_CASE("texture set: a mixed batch equals per-texture calls bit for bit" *
             CHECK(r.missing_tile == 0);
             CHECK(r.failed_tile == 0);
             size_t bad = 0;
-            std::vector<std::vector<float>> alone;
-            for (TextureHandle k = 0; k < 3; ++k) {
-                TextureOpt o = opt;
-                o.swrap = set.params(k).swrap, o.twrap = set.params(k).twrap;
-                o.fill = set.params(k).fill;
-                alone.push_back(sample_all(set.texture(k), o, b, 4));
-            }
+            const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 3);
             size_t differ = 0;
             for (size_t i = 0; i < n; ++i)
                 for (int c = 0; c < 4; ++c) {
@@ -158,13 +165,7 @@ TEST_CASE("texture set: a large random batch, grouped in parallel, equals per-te
         TextureOpt opt;
         opt.filter = f;
         opt.fill = 0.5f;
-        std::vector<std::vector<float>> alone;
-        for (TextureHandle k = 0; k < 3; ++k) {
-            TextureOpt o = opt;
-            o.swrap = set.params(k).swrap, o.twrap = set.params(k).twrap;
-            o.fill = set.params(k).fill;
-            alone.push_back(sample_all(set.texture(k), o, b, 4));
-        }
+        const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 3);
         for (int threads : {1, 2}) {
             CAPTURE(threads);
             std::vector<float> out(4 * n);
