@@ -48,7 +48,7 @@ Shape shape_of(float ux, float vx, float uy, float vy) {
     return {major2, std::max(0.5f * (A + C - r), 0.0f), 0.5f * (1.0f + cos2), 0.5f * (1.0f - cos2)};
 }
 
-// floor(log2 x) of x >= 1 from its exponent bits.
+// 2^floor(log2 x) of x >= 1, from its exponent bits.
 float pow2_floor(float x) {
     uint32_t bits;
     std::memcpy(&bits, &x, 4);
