@@ -141,7 +141,6 @@ struct UInt8Texels {
     // byte by a shift and a mask, converted once (the generic fetch converts per lane and
     // then transposes: about a third more vector operations).
     static constexpr bool kWordTexels = true;
-    BATCHTEX_HOT static __m128i word(const uint8_t* p) { return load32(p); }
     template <class B>
     BATCHTEX_HOT static void split_bytes(const xsimd::batch<int32_t, typename B::arch_type>& w,
                                          B (&c)[4]) {

@@ -61,11 +61,18 @@ float pow2_floor(float x) {
 // Aniso's probes over both its lines, as fpm::aniso_plan counts them (nominal level sizes,
 // the tent of one level-0 texel): the line of 0.5 sqrt(major^2 - minor^2) / kAnisoLineStd
 // over the probe texel on the lower level and twice its level's texel on the upper.
-int aniso_bucket(const Shape& e, float max_aniso, float exp2_bias, float top_texel) {
-    const float nmax = fpm::aniso_max_probes(max_aniso);
-    const float minor2 = std::min(std::max(e.minor2, e.major2 / (max_aniso * max_aniso)), e.major2);
+// What classify's buckets need of the options and the pyramid, once a call.
+struct ShapeLimits {
+    float inv_aniso2;  ///< 1 / anisotropic^2: the minor axis' cap, squared
+    float nmax;        ///< aniso's most probes a line (fpm::aniso_max_probes)
+    float exp2_bias, top_texel;
+};
+
+int aniso_bucket(const Shape& e, const ShapeLimits& k) {
+    const float nmax = k.nmax, top_texel = k.top_texel;
+    const float minor2 = std::min(std::max(e.minor2, e.major2 * k.inv_aniso2), e.major2);
     const float length = 0.5f * std::sqrt(e.major2 - minor2) * (1.0f / fpm::kAnisoLineStd);
-    const float size = std::max(std::sqrt(minor2 + 1.0f) * exp2_bias, length / nmax);
+    const float size = std::max(std::sqrt(minor2 + 1.0f) * k.exp2_bias, length / nmax);
     const float texel = std::min(std::max(size, 1.0f), top_texel);
     const float lower = std::min(std::max(std::ceil(length / texel), 1.0f), nmax);
     const float upper = texel < top_texel ? std::ceil(length / (2.0f * pow2_floor(texel))) : 0.0f;
@@ -74,9 +81,10 @@ int aniso_bucket(const Shape& e, float max_aniso, float exp2_bias, float top_tex
 
 // EWA's rows and widest row on its lower level, as the kernels' ewa_at lays the ellipse out
 // (nominal level sizes): the covariance 0.25 diag(a1^2, a2^2) rotated, plus the texel's 0.25.
-int ewa_bucket(const Shape& e, float max_aniso, float exp2_bias, float top_texel) {
-    const float minor2 = std::max(e.minor2, e.major2 / (max_aniso * max_aniso));
-    const float size = std::sqrt(minor2) * exp2_bias;
+int ewa_bucket(const Shape& e, const ShapeLimits& k) {
+    const float top_texel = k.top_texel;
+    const float minor2 = std::max(e.minor2, e.major2 * k.inv_aniso2);
+    const float size = std::sqrt(minor2) * k.exp2_bias;
     const float texel = std::min(pow2_floor(std::max(size, 1.0f)), top_texel);
     const float cap = float(texel == top_texel ? base::kEwaMaxAxisTop : base::kEwaMaxAxis);
     const float s2 = 1.0f / (texel * texel), cap2 = cap * cap;
@@ -90,11 +98,13 @@ int ewa_bucket(const Shape& e, float max_aniso, float exp2_bias, float top_texel
     return shape_bucket(shape_class(rows), shape_class(span));
 }
 
-}  // namespace
-
-double bucket_cost(int r, int c) noexcept {
+// A bucket's work relative to bucket 1's; a block costs what its lanes' largest r and
+// largest c together cost.
+double bucket_cost(int r, int c) {
     return std::exp2(0.5 * double(r + c));
 }
+
+}  // namespace
 
 void classify(const TextureOpt& opt, int width0, int height0, int nlevels, const float* dsdx,
               const float* dtdx, const float* dsdy, const float* dtdy, size_t n,
@@ -102,8 +112,8 @@ void classify(const TextureOpt& opt, int width0, int height0, int nlevels, const
     const float w = float(width0), h = float(height0);
     const float max_aniso =
         opt.anisotropic >= 1 ? std::min(opt.anisotropic, base::kMaxAnisotropy) : 1.0f;
-    const float exp2_bias = std::exp2(opt.lod_bias);
-    const float top_texel = std::ldexp(1.0f, std::max(nlevels - 1, 0));
+    const ShapeLimits limits{1.0f / (max_aniso * max_aniso), fpm::aniso_max_probes(max_aniso),
+                             std::exp2(opt.lod_bias), std::ldexp(1.0f, std::max(nlevels - 1, 0))};
     // Routing is exact for trilinear (it reduces to bilinear on level 0 there); for ewa it
     // is the better filter where texels are magnified 2x or more (measured on the ground
     // plane: RMSE 0.00653 routed vs 0.00690 all-ewa; routing everything under one texel
@@ -134,12 +144,10 @@ void classify(const TextureOpt& opt, int width0, int height0, int nlevels, const
         }
         switch (opt.filter) {
             case Filter::Aniso:
-                bucket[i] = uint8_t(
-                    aniso_bucket(shape_of(ux, vx, uy, vy), max_aniso, exp2_bias, top_texel));
+                bucket[i] = uint8_t(aniso_bucket(shape_of(ux, vx, uy, vy), limits));
                 break;
             case Filter::EWA:
-                bucket[i] =
-                    uint8_t(ewa_bucket(shape_of(ux, vx, uy, vy), max_aniso, exp2_bias, top_texel));
+                bucket[i] = uint8_t(ewa_bucket(shape_of(ux, vx, uy, vy), limits));
                 break;
             default:  // the same work in every lane
                 bucket[i] = uint8_t(shape_bucket(0, 0));

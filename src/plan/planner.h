@@ -26,10 +26,6 @@ constexpr int kBuckets = 1 + kShapeClasses * kShapeClasses;
 /// bilinear on level 0.
 constexpr double kEwaRouteMajor = 0.5;
 
-/// A bucket's work relative to bucket 1's; a block costs what its lanes' largest r and
-/// largest c together cost.
-double bucket_cost(int r, int c) noexcept;
-
 /// Sorting a chunk pays when its blocks' dearest lanes cost this much more than sorted
 /// blocks would (sorting costs about as much as that in gathers and scatters).
 constexpr double kSortGain = 1.5;
