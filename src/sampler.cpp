@@ -119,14 +119,16 @@ class Runner {
             args_.level_offset[l] = int32_t(tex.level_offset(l));
             args_.level_tiles_x[l] = tex.tiles_x(l);
         }
+        // The kernels look the scales up at levels below nlevels only; the rest stay 1.
+        args_.real_levels = false;  // some level of either axis not its nominal size
         for (int l = 0; l < detail::kMaxLevels; ++l) {
-            const float ks = fpm::level_scale(tex.width(), l, tex.nlevels()),
-                        kt = fpm::level_scale(tex.height(), l, tex.nlevels());
+            const bool used = l < tex.nlevels();
+            const float ks = used ? fpm::level_scale(tex.width(), l, tex.nlevels()) : 1.0f,
+                        kt = used ? fpm::level_scale(tex.height(), l, tex.nlevels()) : 1.0f;
             std::memcpy(&args_.level_scale_s[l], &ks, 4);
             std::memcpy(&args_.level_scale_t[l], &kt, 4);
+            if (ks != 1.0f || kt != 1.0f) args_.real_levels = true;
         }
-        args_.real_levels = !fpm::nominal_levels(tex.width(), tex.nlevels()) ||
-                            !fpm::nominal_levels(tex.height(), tex.nlevels());
         args_.hw_gather = config.hw_gather;
         args_.nchannels_out = nchannels;
     }

@@ -385,15 +385,8 @@ void reduce_request(T& s, T& t, T& ux, T& vx, T& uy, T& vy, Wrap sw, Wrap tw, fl
 inline float level_scale(int n0, int l, int nlevels) {
     int m = 0, n = n0, prev = n0;
     while (m < l && n > 1) prev = n, n /= 2, ++m;
-    if (n == 1 && m > 0 && m < nlevels - 1) n = prev, --m;  // one texel before the top
-    return float(std::ldexp(double(n), m) / double(n0));
-}
-
-/// Whether every level of an n0-texel axis has its nominal size (level_scale 1 throughout).
-inline bool nominal_levels(int n0, int nlevels) {
-    for (int l = 0; l < nlevels; ++l)
-        if (level_scale(n0, l, nlevels) != 1.0f) return false;
-    return true;
+    if (n == 1 && m > 0 && m < nlevels - 1) n = prev, --m;            // one texel before the top
+    return float(double(n) * double(uint64_t(1) << m) / double(n0));  // n 2^m, exact
 }
 
 /// The lower level and the blend toward the next from the real level sizes. lod0 is the

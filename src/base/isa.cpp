@@ -20,8 +20,10 @@ constexpr Isa kAllIsas[] = {Isa::Auto, Isa::Scalar,
 #undef BATCHTEX_ISA_ITEM
 };
 
-// Whether this CPU runs isa and this build has its kernels.
-bool cpu_runs(Isa isa) noexcept {
+// Whether this CPU runs isa and this build has its kernels, checked once: the check runs
+// cpuid (for F16C), which in a virtual machine traps to the hypervisor and costs
+// microseconds, and every call of the library asks.
+bool cpu_check(Isa isa) noexcept {
     __builtin_cpu_init();
     switch (isa) {
         case Isa::Scalar:
@@ -34,6 +36,16 @@ bool cpu_runs(Isa isa) noexcept {
         default:
             return false;
     }
+}
+
+bool cpu_runs(Isa isa) noexcept {
+    static const unsigned runs = [] {
+        unsigned m = 0;
+        for (Isa i : kAllIsas)
+            if (cpu_check(i)) m |= 1u << unsigned(i);
+        return m;
+    }();
+    return (runs >> unsigned(isa)) & 1u;
 }
 
 std::string isa_names() {
@@ -66,13 +78,10 @@ Isa parse_isa(std::string_view name) {
 }
 
 Isa detected_isa() noexcept {
-    __builtin_cpu_init();
     Isa best = Isa::Scalar;
     // Worst to best; each ISA's check includes everything the lower ones need.
-#define BATCHTEX_ISA_DETECT(E, ns) \
-    if (BATCHTEX_CPU_SUPPORTS_##ns) best = Isa::E;
-    BATCHTEX_FOR_EACH_SIMD_ISA(BATCHTEX_ISA_DETECT)
-#undef BATCHTEX_ISA_DETECT
+    for (Isa i : kAllIsas)
+        if (i != Isa::Auto && cpu_runs(i)) best = i;
     return best;
 }
 
