@@ -5,6 +5,8 @@
 // (within the tolerances tests/kernel_test.cpp states).
 #pragma once
 
+#include <cmath>
+
 #include "base/filter_limits.h"
 #include "kernels/kernel_args.h"
 #include "kernels/simd-inl.h"
@@ -927,6 +929,77 @@ inline Rgba filter_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* dt
 template <Filter Fl>
 constexpr int kGroup = Fl == Filter::Bilinear || Fl == Filter::Trilinear ? 2 : 1;
 
+// ---- prefetch: the rows a block ahead will read ------------------------------------------
+// Incoherent requests on a large texture miss the caches at every texel, and one block's
+// chain (footprint, level, taps) leaves the out-of-order core only a block's misses in
+// flight. Touching the rows of a block kPrefetchAhead blocks ahead puts that many blocks'
+// misses in flight. It recomputes the block's level, which costs up to 1.5x on requests
+// whose texels are in cache, so a range prefetches only where prefetch_pays.
+
+/// Bytes per texel value in this TU's format.
+constexpr size_t kValueBytes = kTexelFormat == TexelFormat::Float   ? 4
+                               : kTexelFormat == TexelFormat::UInt8 ? 1
+                                                                    : 2;
+
+/// Blocks between the one prefetched and the one run (2 to 16 measured on random requests
+/// on a 2048^2 texture: 8 best, 16 within 3%).
+constexpr size_t kPrefetchAhead = 8;
+
+/// Textures smaller than this are taken to be in cache.
+constexpr size_t kPrefetchMinBytes = size_t(4) << 20;
+
+/// Whether requests [begin, end) prefetch: the texture is large and most of the first 64
+/// requests lie farther from their predecessor than 8 footprints (in level-0 texels, a
+/// footprint at least one texel). Neighbouring pixels' requests, a footprint apart, reuse
+/// each other's cache lines; random ones do not.
+inline bool prefetch_pays(const KernelArgs& a, size_t begin, size_t end) {
+    if (a.nlevels < 1 ||
+        size_t(uint32_t(a.level_offset[a.nlevels - 1])) * kValueBytes < kPrefetchMinBytes)
+        return false;
+    const size_t m = end - begin < 64 ? end - begin : 64;
+    size_t far = 0;
+    for (size_t i = begin + 1; i < begin + m; ++i) {
+        const float du = (a.s[i] - a.s[i - 1]) * a.width0, dv = (a.t[i] - a.t[i - 1]) * a.height0;
+        const float fp = std::fabs(a.dsdx[i]) * a.width0 + std::fabs(a.dtdx[i]) * a.height0 +
+                         std::fabs(a.dsdy[i]) * a.width0 + std::fabs(a.dtdy[i]) * a.height0 + 1.0f;
+        if (!(du * du + dv * dv <= 64.0f * fp * fp)) ++far;  // NaN counts as far
+    }
+    return 2 * far > m;
+}
+
+/// Prefetches rows first .. first + NR - 1 around (s, t)'s bilinear cell on each lane's
+/// level g, at the cell's column: the texels the lookup reads (clamped into the level, so a
+/// wrapped edge texel may be missed, which costs only its miss).
+template <int NR>
+BATCHTEX_HOT void prefetch_rows(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t,
+                                int first, float shift = -0.5f) {
+    const F u = fpm::reduce_coord(s, a.swrap, base::kFarCoord) * g.w + F(shift);
+    const F v = fpm::reduce_coord(t, a.twrap, base::kFarCoord) * g.h + F(shift);
+    const I x = xsimd::max(xsimd::min(xsimd::to_int(xsimd::floor(u)), g.wi - I(1)), I(0));
+    const I y = xsimd::to_int(xsimd::floor(v)) + I(first);
+    alignas(64) int32_t off[NR][W];
+    BATCHTEX_UNROLL for (int r = 0; r < NR; ++r) {
+        const I yr = xsimd::max(xsimd::min(y + I(r), g.hi - I(1)), I(0));
+        texel_offset(a, g, x, yr).store_aligned(off[r]);
+    }
+    const char* base = static_cast<const char*>(a.data);
+    BATCHTEX_UNROLL for (int r = 0; r < NR; ++r) BATCHTEX_UNROLL for (int l = 0; l < W; ++l)
+        __builtin_prefetch(base + size_t(uint32_t(off[r][l])) * kValueBytes);
+}
+
+/// Prefetches what block k (in[j] + k) will read, for the filters whose reads are a small
+/// fixed grid and that gain from it (random requests on a 2048^2 texture: point 0.67-0.74x
+/// the time, bicubic 0.87-0.92x; bilinear and trilinear, whose two interleaved blocks keep
+/// misses in flight already, 0.93-1.07x, so they do not prefetch).
+template <Filter Fl>
+BATCHTEX_HOT void prefetch_block(const KernelArgs& a, const float* const in[6], size_t k) {
+    const Block b = load_block(a, in[0] + k, in[1] + k, in[2] + k, in[3] + k, in[4] + k, in[5] + k);
+    if constexpr (Fl == Filter::Point)
+        prefetch_rows<1>(a, level_geo(a, nearest_level(a, b)), b.s, b.t, 0, 0.0f);
+    else if constexpr (Fl == Filter::Bicubic)
+        prefetch_rows<4>(a, level_geo(a, nearest_level(a, b)), b.s, b.t, -1);
+}
+
 /// Trilinear in two steps: the levels (plan), then the lookup.
 inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
     F level, f;
@@ -1030,7 +1103,19 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     const float* const src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
     const BlockOut whole{a.result, D ? a.dresultds : nullptr, D ? a.dresultdt : nullptr, a.n};
     size_t i = begin;
-    for (; i + L <= end; i += L) run_block<Fl, D>(a, src, i, whole.at(i));
+    constexpr bool kPrefetch = Fl == Filter::Point || Fl == Filter::Bicubic;
+    constexpr size_t kAhead = kPrefetchAhead * W;
+    // Blocks before prefetch_end prefetch the block kAhead lanes on.
+    const size_t prefetch_end =
+        kPrefetch && end - begin >= kAhead + L && prefetch_pays(a, begin, end)
+            ? end - kAhead - L + 1
+            : begin;
+    for (; i + L <= end; i += L) {
+        if (i < prefetch_end)
+            BATCHTEX_UNROLL for (int g = 0; g < kGroup<Fl>; ++g)
+                prefetch_block<Fl>(a, src, i + kAhead + size_t(g) * W);
+        run_block<Fl, D>(a, src, i, whole.at(i));
+    }
     if (i == end) return;
     const size_t r = end - i;
     alignas(64) float in[6][L];
