@@ -567,25 +567,50 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* d
     }
     I cols[4], rows[4];
     texel_grid(a, g, xs, ys, cols, rows);
-    Rgba acc = zero4();
+    // Each row's taps as two pairs, columns (0, 1) and (2, 3), in paired sums: with
+    // fetch_pair4 where every lane's pairs are adjacent texels in memory (pairs_ok), else
+    // texel by texel, the same bits either way (see add_pair_at).
+    MI adjacent = (xs[1] == xs[0] + I(1)) & (xs[3] == xs[2] + I(1));
+    if (a.tiled)
+        adjacent = adjacent & ((xs[0] & I(kTileSize - 1)) != I(kTileSize - 1)) &
+                   ((xs[2] & I(kTileSize - 1)) != I(kTileSize - 1));
+    const bool paired = pairs_ok(a, adjacent);
+    F su[4], sv[4], ks, kt;
     if constexpr (D) {
-        F su[4], sv[4];
         catmull_rom_slopes(u - u0, su);
         catmull_rom_slopes(v - v0, sv);
-        const F ks = g.w * fpm::coord_slope(b.s, a.swrap, base::kFarCoord);
-        const F kt = g.h * fpm::coord_slope(b.t, a.twrap, base::kFarCoord);
-        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int i = 0; i < 4; ++i) {
-            const M in = to_fmask(inx[i] & iny[j]);
-            add_weighted_slopes(a, rows[j] + cols[i], xsimd::select(in, wu[i] * wv[j], F(0.0f)),
-                                xsimd::select(in, su[i] * ks * wv[j], F(0.0f)),
-                                xsimd::select(in, wu[i] * (sv[j] * kt), F(0.0f)), acc, *ds, *dt);
-        }
-        return acc;
+        ks = g.w * fpm::coord_slope(b.s, a.swrap, base::kFarCoord);
+        kt = g.h * fpm::coord_slope(b.t, a.twrap, base::kFarCoord);
     }
-    BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int i = 0; i < 4; ++i)
-        add_weighted(a, rows[j] + cols[i],
-                     xsimd::select(to_fmask(inx[i] & iny[j]), wu[i] * wv[j], F(0.0f)), acc);
-    return acc;
+    PairAcc val = zero_pairs(), ps = zero_pairs(), pt = zero_pairs();
+    BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
+        const int i0 = 2 * h, i1 = 2 * h + 1;
+        const M in0 = to_fmask(inx[i0] & iny[j]), in1 = to_fmask(inx[i1] & iny[j]);
+        const F zero(0.0f);
+        const F w0 = xsimd::select(in0, wu[i0] * wv[j], zero),
+                w1 = xsimd::select(in1, wu[i1] * wv[j], zero);
+        F tc[4], td[4];
+        if (paired) {
+            fetch_texel_pair4(a, rows[j] + cols[i0], tc, td);
+        } else {
+            F t0[4], t1[4];
+            fetch_texel4(a, rows[j] + cols[i0], t0);
+            fetch_texel4(a, rows[j] + cols[i1], t1);
+            BATCHTEX_UNROLL for (int q = 0; q < 4; ++q) pair_layout(t0[q], t1[q], tc[q], td[q]);
+        }
+        if constexpr (D) {
+            add_pair_layout_slopes(tc, td, w0, w1, xsimd::select(in0, su[i0] * ks * wv[j], zero),
+                                   xsimd::select(in1, su[i1] * ks * wv[j], zero),
+                                   xsimd::select(in0, wu[i0] * (sv[j] * kt), zero),
+                                   xsimd::select(in1, wu[i1] * (sv[j] * kt), zero), val, ps, pt);
+        } else {
+            F wc, wd;
+            pair_layout(w0, w1, wc, wd);
+            add_pair_layout(tc, td, wc, wd, val);
+        }
+    }
+    if constexpr (D) *ds = fold(ps), *dt = fold(pt);
+    return fold(val);
 }
 
 /// The block reduced for the wrap modes, its footprints reflected with their centres
