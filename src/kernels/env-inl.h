@@ -512,9 +512,12 @@ P* at(P* p, size_t i) {
 }
 
 template <bool kCdf, bool kCube>
-BATCHTEX_FLATTEN void sample_range_of(const EnvTables& t, const EnvSampleInput& in,
+BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleInput& in,
                                       const EnvSampleOutput& out, size_t begin,
                                       size_t end) noexcept {
+    // A local copy: the outputs' stores cannot alias it, so the compiler keeps its fields
+    // (and what the blocks derive from them, such as 1 / width) out of the loop.
+    const EnvTables t = tables;
     size_t i = begin;
     // Large maps are bound by the random table reads: prefetch the alias entries kAhead
     // samples ahead, from u0 alone: (u0 n) >> 32 is the index or the one before it (the
