@@ -5,6 +5,7 @@ add_executable(batchtex_bench
   workloads.cpp
   bench_env.cpp
   bench_env_lookup.cpp
+  bench_calls.cpp
 )
 target_link_libraries(batchtex_bench PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture benchmark::benchmark
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
