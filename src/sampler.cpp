@@ -280,23 +280,26 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     for (auto& v : sc.in) v.resize(m);
     sc.out.resize(size_t(nchannels) * m);
     if (ds) sc.out_ds.resize(size_t(nchannels) * m), sc.out_dt.resize(size_t(nchannels) * m);
-    auto classify = [&](size_t count) {
-        plan::classify(opt, tex.width(), tex.height(), tex.nlevels(), req.dsdx + begin,
-                       req.dtdx + begin, req.dsdy + begin, req.dtdy + begin, count,
-                       sc.bucket.data());
+    // Buckets [from, to) of the chunk.
+    auto classify = [&](size_t from, size_t to) {
+        const size_t i = begin + from;
+        plan::classify(opt, tex.width(), tex.height(), tex.nlevels(), req.dsdx + i, req.dtdx + i,
+                       req.dsdy + i, req.dtdy + i, to - from, sc.bucket.data() + from);
     };
+    size_t classified = 0;
     // Without routing, sorting is only for divergent blocks: a probe of the first blocks
     // decides before the whole chunk is classified (classifying costs ~5 ns a request,
     // a quarter of an aniso lookup on coherent requests that would not be sorted).
     if (!opt.auto_filter && !force) {
         const size_t probe = std::min(m, plan::kProbeBlocks * size_t(runner.lanes()));
-        classify(probe);
+        classify(0, probe);
         if (!plan::sort_pays(sc.bucket.data(), probe, runner.lanes())) {
             runner.run(opt, req, begin, end, result, stride, ds, dt);
             return;
         }
+        classified = probe;
     }
-    classify(m);
+    classify(classified, m);
     // Nothing to route and the blocks already similar: run in place (Plan::On sorts anyway).
     const bool routed =
         std::find(sc.bucket.begin(), sc.bucket.end(), uint8_t(0)) != sc.bucket.end();

@@ -1,6 +1,7 @@
 #include "plan/planner.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -99,9 +100,15 @@ int ewa_bucket(const Shape& e, const ShapeLimits& k) {
 }
 
 // A bucket's work relative to bucket 1's; a block costs what its lanes' largest r and
-// largest c together cost.
+// largest c together cost: 2^((r + c) / 2), from a table (sort_pays runs once a chunk, and
+// a call of a few requests is one chunk).
 double bucket_cost(int r, int c) {
-    return std::exp2(0.5 * double(r + c));
+    static const auto table = [] {
+        std::array<double, 2 * kShapeClasses - 1> t{};
+        for (size_t k = 0; k < t.size(); ++k) t[k] = std::exp2(0.5 * double(k));
+        return t;
+    }();
+    return table[size_t(r + c)];
 }
 
 }  // namespace
@@ -176,6 +183,7 @@ bool sort_pays(const uint8_t* bucket, size_t n, int lanes) noexcept {
         unsorted += bucket_cost(rmax, cmax);
     }
     for (int b = 0; b < kBuckets; ++b) {
+        if (count[b] == 0) continue;
         int r, c;
         shape(b, r, c);
         // In whole blocks of a bucket as a chunk fills them: a probe of a few blocks
