@@ -105,7 +105,10 @@ namespace {
 class Runner {
   public:
     Runner(const MipPyramid& tex, const SampleConfig& config, Isa isa, int nchannels)
-        : tex_(tex), table_(detail::texture_kernels_for(isa, tex.format())), nchannels_(nchannels) {
+        : tex_(tex),
+          table_(detail::texture_kernels_for(isa, tex.format())),
+          classify_(detail::classify_kernel_for(isa)),
+          nchannels_(nchannels) {
         args_.data = tex.raw();
         args_.format = tex.format();
         args_.srgb_channels = tex.srgb_channels();
@@ -234,6 +237,22 @@ class Runner {
     /// SIMD width of the kernels (1 for the reference).
     int lanes() const { return table_ ? table_->lanes : 1; }
 
+    /// The planner's buckets of n requests from dsdx + i ... (plan::classify), in SIMD where
+    /// the buckets are shapes alone (aniso and ewa without routing).
+    void classify(const TextureOpt& o, const SampleRequests& in, size_t i, size_t n,
+                  uint8_t* bucket) const {
+        if (classify_ && !plan::routes(o) &&
+            (o.filter == Filter::Aniso || o.filter == Filter::EWA)) {
+            classify_(
+                detail::classify_args(o, tex_.width(), tex_.height(), tex_.nlevels(), in.dsdx + i,
+                                      in.dtdx + i, in.dsdy + i, in.dtdy + i, bucket),
+                n);
+            return;
+        }
+        plan::classify(o, tex_.width(), tex_.height(), tex_.nlevels(), in.dsdx + i, in.dtdx + i,
+                       in.dsdy + i, in.dtdy + i, n, bucket);
+    }
+
   private:
     detail::KernelArgs kernel_args(const TextureOpt& o, const SampleRequests& in, float* out,
                                    size_t stride) const {
@@ -256,6 +275,7 @@ class Runner {
 
     const MipPyramid& tex_;
     const detail::KernelTable* table_;
+    const detail::ClassifyFn classify_;
     detail::KernelArgs args_;
     int nchannels_;
 };
@@ -270,9 +290,9 @@ struct PlanScratch {
 
 // Plans one chunk: classify, sort by bucket, run each bucket (bucket 0 = magnified under
 // auto: bilinear on level 0), scatter back to the caller's order.
-void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& opt,
-                 const SampleRequests& req, size_t begin, size_t end, float* result, size_t stride,
-                 int nchannels, bool force, bool locality, float* ds, float* dt) {
+void run_planned(const Runner& runner, const TextureOpt& opt, const SampleRequests& req,
+                 size_t begin, size_t end, float* result, size_t stride, int nchannels, bool force,
+                 bool locality, float* ds, float* dt) {
     thread_local PlanScratch sc;
     const size_t m = end - begin;
     sc.bucket.resize(m);
@@ -282,9 +302,7 @@ void run_planned(const Runner& runner, const MipPyramid& tex, const TextureOpt& 
     if (ds) sc.out_ds.resize(size_t(nchannels) * m), sc.out_dt.resize(size_t(nchannels) * m);
     // Buckets [from, to) of the chunk.
     auto classify = [&](size_t from, size_t to) {
-        const size_t i = begin + from;
-        plan::classify(opt, tex.width(), tex.height(), tex.nlevels(), req.dsdx + i, req.dtdx + i,
-                       req.dsdy + i, req.dtdy + i, to - from, sc.bucket.data() + from);
+        runner.classify(opt, req, begin + from, to - from, sc.bucket.data() + from);
     };
     size_t classified = 0;
     // Without routing, sorting is only for divergent blocks: a probe of the first blocks
@@ -382,8 +400,8 @@ void detail::RangeSampler::run(const SampleRequests& req, size_t begin, size_t e
     const Impl& m = *impl_;
     auto run_range = [&](size_t b, size_t e) {
         if (m.planned)
-            run_planned(m.runner, m.tex, m.opt, req, begin + b, begin + e, result, stride,
-                        m.nchannels, m.config.plan == SampleConfig::Plan::On, m.locality, ds, dt);
+            run_planned(m.runner, m.opt, req, begin + b, begin + e, result, stride, m.nchannels,
+                        m.config.plan == SampleConfig::Plan::On, m.locality, ds, dt);
         else
             m.runner.run(m.opt, req, begin + b, begin + e, result, stride, ds, dt);
     };

@@ -16,6 +16,7 @@
 
 #include <doctest/doctest.h>
 
+#include "kernels/kernels.h"
 #include "plan/batch_order.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
@@ -363,6 +364,52 @@ TEST_CASE("planner: a bucket's requests do alike work (aniso probes, ewa rows an
     plan::classify(opt, 512, 512, tex.nlevels(), same[0].data(), same[1].data(), same[2].data(),
                    same[3].data(), 64, b.data());
     CHECK_FALSE(plan::sort_pays(b.data(), 64, 8));
+}
+
+TEST_CASE("planner: every ISA's buckets are classify's, bit for bit" * doctest::test_suite("isa")) {
+    // Random footprints from magnified to 3 texture widths at up to 1000:1, then the hard
+    // ones: zero, denormal, huge, infinite and NaN derivatives, degenerate and 1e6:1
+    // ellipses. 20011 requests: a tail on every width.
+    Requests req = random_requests(20011, 23);
+    const float inf = std::numeric_limits<float>::infinity();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float hard[] = {0.0f, 1e-40f, -1e-30f, 1e-7f, 0.5f, -3.0f, 1e5f, 1e30f, -inf, inf, nan};
+    test::Rng rng(24);
+    for (size_t i = 0; i < req.s.size(); i += 7)
+        for (int k = 0; k < 4; ++k)
+            if (rng.uniform() < 0.5) req.d(k)[i] = hard[size_t(rng.uniform() * 11) % 11];
+    const size_t n = req.s.size();
+    std::vector<uint8_t> want(n), got(n);
+    struct Size {
+        int w, h, levels;
+    };
+    for (Isa isa : supported_isas()) {
+        const detail::ClassifyFn fn = detail::classify_kernel_for(isa);
+        if (!fn) continue;  // the scalar path classifies with plan::classify itself
+        for (Filter f : {Filter::Aniso, Filter::EWA})
+            for (float aniso : {1.0f, 4.0f, 16.0f, 64.0f})
+                for (float bias : {-2.0f, 0.0f, 1.5f})
+                    for (const Size size : {Size{512, 512, 10}, Size{300, 37, 9}, Size{1, 1, 1}}) {
+                        INFO(isa_name(isa) << " " << filter_name(f) << " aniso " << aniso
+                                           << " bias " << bias << " " << size.w << "x" << size.h);
+                        TextureOpt opt;
+                        opt.filter = f;
+                        opt.anisotropic = aniso;
+                        opt.lod_bias = bias;
+                        REQUIRE_FALSE(plan::routes(opt));
+                        plan::classify(opt, size.w, size.h, size.levels, req.dsdx.data(),
+                                       req.dtdx.data(), req.dsdy.data(), req.dtdy.data(), n,
+                                       want.data());
+                        std::fill(got.begin(), got.end(), uint8_t(255));
+                        fn(detail::classify_args(opt, size.w, size.h, size.levels, req.dsdx.data(),
+                                                 req.dtdx.data(), req.dsdy.data(), req.dtdy.data(),
+                                                 got.data()),
+                           n);
+                        size_t differ = 0;
+                        for (size_t i = 0; i < n; ++i) differ += got[i] != want[i];
+                        CHECK(differ == 0);
+                    }
+    }
 }
 
 TEST_CASE("batch sort: sorting the whole batch never changes a result, on every path") {

@@ -8,6 +8,8 @@
 #include "batchtex/image.h"
 #include "batchtex/types.h"
 
+#include "plan/planner.h"
+
 namespace batchtex::detail {
 
 /// A pyramid of up to kMaxLevels levels (a 2^31-texel-wide texture has 32).
@@ -56,6 +58,32 @@ struct KernelArgs {
     const float* uniforms = nullptr;
     const float* probe_cdf = nullptr;
 };
+
+/// The planner's buckets (plan::classify, the reference) of aniso or ewa requests where it
+/// does not route: derivatives in texture units, the level-0 size and plan::ShapeLimits.
+struct ClassifyArgs {
+    Filter filter = Filter::Aniso;  ///< Aniso or EWA
+    float width0 = 0, height0 = 0;
+    float inv_aniso2 = 1, nmax = 2, exp2_bias = 1, top_texel = 1;
+    const float *dsdx = nullptr, *dtdx = nullptr, *dsdy = nullptr, *dtdy = nullptr;
+    uint8_t* bucket = nullptr;  ///< out: n buckets
+};
+using ClassifyFn = void (*)(const ClassifyArgs& args, size_t n) noexcept;
+
+/// The arguments of plan::classify(opt, width0, height0, nlevels, dsdx, ...) for the kernels.
+inline ClassifyArgs classify_args(const TextureOpt& opt, int width0, int height0, int nlevels,
+                                  const float* dsdx, const float* dtdx, const float* dsdy,
+                                  const float* dtdy, uint8_t* bucket) noexcept {
+    const plan::ShapeLimits k = plan::shape_limits(opt, nlevels);
+    ClassifyArgs a;
+    a.filter = opt.filter;
+    a.width0 = float(width0), a.height0 = float(height0);
+    a.inv_aniso2 = k.inv_aniso2, a.nmax = k.nmax, a.exp2_bias = k.exp2_bias;
+    a.top_texel = k.top_texel;
+    a.dsdx = dsdx, a.dtdx = dtdx, a.dsdy = dsdy, a.dtdy = dtdy;
+    a.bucket = bucket;
+    return a;
+}
 
 /// Runs requests [begin, end) of args through one filter.
 using KernelFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noexcept;

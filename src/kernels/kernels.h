@@ -17,6 +17,8 @@ struct Kernels {
     const LeanKernelTable* lean;
     /// The texture filters by storage format (index: TexelFormat; [Float] is `texture`).
     const KernelTable* texture_format[kTexelFormats];
+    /// The planner's buckets (plan-inl.h).
+    ClassifyFn classify;
 };
 
 // The per-ISA tables, constant-initialised: nothing runs at load time.
@@ -48,6 +50,10 @@ inline const KernelTable* texture_kernels_for(Isa isa, TexelFormat format) noexc
 inline const EnvKernels* env_kernels_for(Isa isa) noexcept {
     const Kernels* k = kernels_for(isa);
     return k ? k->env : nullptr;
+}
+inline ClassifyFn classify_kernel_for(Isa isa) noexcept {
+    const Kernels* k = kernels_for(isa);
+    return k ? k->classify : nullptr;
 }
 inline const LeanKernelTable* lean_kernels_for(Isa isa) noexcept {
     const Kernels* k = kernels_for(isa);

@@ -62,13 +62,6 @@ float pow2_floor(float x) {
 // Aniso's probes over both its lines, as fpm::aniso_plan counts them (nominal level sizes,
 // the tent of one level-0 texel): the line of 0.5 sqrt(major^2 - minor^2) / kAnisoLineStd
 // over the probe texel on the lower level and twice its level's texel on the upper.
-// What classify's buckets need of the options and the pyramid, once a call.
-struct ShapeLimits {
-    float inv_aniso2;  ///< 1 / anisotropic^2: the minor axis' cap, squared
-    float nmax;        ///< aniso's most probes a line (fpm::aniso_max_probes)
-    float exp2_bias, top_texel;
-};
-
 int aniso_bucket(const Shape& e, const ShapeLimits& k) {
     const float nmax = k.nmax, top_texel = k.top_texel;
     const float minor2 = std::min(std::max(e.minor2, e.major2 * k.inv_aniso2), e.major2);
@@ -113,14 +106,23 @@ double bucket_cost(int r, int c) {
 
 }  // namespace
 
+ShapeLimits shape_limits(const TextureOpt& opt, int nlevels) noexcept {
+    const float max_aniso =
+        opt.anisotropic >= 1 ? std::min(opt.anisotropic, base::kMaxAnisotropy) : 1.0f;
+    return {1.0f / (max_aniso * max_aniso), fpm::aniso_max_probes(max_aniso),
+            std::exp2(opt.lod_bias), std::ldexp(1.0f, std::max(nlevels - 1, 0))};
+}
+
+bool routes(const TextureOpt& opt) noexcept {
+    return opt.auto_filter && opt.lod_bias <= 0.0f &&
+           (opt.filter == Filter::Trilinear || opt.filter == Filter::EWA);
+}
+
 void classify(const TextureOpt& opt, int width0, int height0, int nlevels, const float* dsdx,
               const float* dtdx, const float* dsdy, const float* dtdy, size_t n,
               uint8_t* bucket) noexcept {
     const float w = float(width0), h = float(height0);
-    const float max_aniso =
-        opt.anisotropic >= 1 ? std::min(opt.anisotropic, base::kMaxAnisotropy) : 1.0f;
-    const ShapeLimits limits{1.0f / (max_aniso * max_aniso), fpm::aniso_max_probes(max_aniso),
-                             std::exp2(opt.lod_bias), std::ldexp(1.0f, std::max(nlevels - 1, 0))};
+    const ShapeLimits limits = shape_limits(opt, nlevels);
     // Routing is exact for trilinear (it reduces to bilinear on level 0 there); for ewa it
     // is the better filter where texels are magnified 2x or more (measured on the ground
     // plane: RMSE 0.00653 routed vs 0.00690 all-ewa; routing everything under one texel
@@ -128,8 +130,7 @@ void classify(const TextureOpt& opt, int width0, int height0, int nlevels, const
     // is not routed: it blurs magnified footprints as the truth does, and bilinear there
     // measured worse at every threshold that routed anything (white-noise plane: 0.01518
     // all-aniso, 0.01616 routing major <= 0.5, 0.02626 major <= 1).
-    const bool route = opt.auto_filter && opt.lod_bias <= 0.0f &&
-                       (opt.filter == Filter::Trilinear || opt.filter == Filter::EWA);
+    const bool route = routes(opt);
     const double route_major2 = opt.filter == Filter::EWA ? kEwaRouteMajor * kEwaRouteMajor : 1.0;
     for (size_t i = 0; i < n; ++i) {
         const float ux = fpm::sanitize_derivative(dsdx[i]) * w,

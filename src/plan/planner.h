@@ -39,6 +39,20 @@ constexpr size_t kProbeBlocks = 8;
 /// bench/bench_sample.cpp (plan vs noplan).
 bool plan_pays(const TextureOpt& opt) noexcept;
 
+/// What the buckets of aniso and ewa need of the options and the pyramid, once a call.
+struct ShapeLimits {
+    float inv_aniso2;  ///< 1 / anisotropic^2: the minor axis' cap, squared
+    float nmax;        ///< aniso's most probes a line (fpm::aniso_max_probes)
+    float exp2_bias;   ///< 2^lod_bias
+    float top_texel;   ///< the top level's texel in level-0 texels, 2^(nlevels - 1)
+};
+ShapeLimits shape_limits(const TextureOpt& opt, int nlevels) noexcept;
+
+/// Whether classify routes magnified requests to bucket 0 (auto, a bias <= 0, trilinear or
+/// ewa); without it aniso's and ewa's buckets depend on the footprint's shape alone, which
+/// the kernels' classify (KernelTable::classify) computes as classify does.
+bool routes(const TextureOpt& opt) noexcept;
+
 /// The bucket of each request in [0, n) of a texture of width0 x height0 texels and nlevels
 /// levels: routing from the closed-form singular values of J in level-0 texels
 /// (sigma1^2 + sigma2^2 = |J|^2, sigma1 sigma2 = |det J|), the shape from the filter's own

@@ -1,0 +1,128 @@
+// The planner's buckets of aniso and ewa requests (plan::classify in src/plan/planner.cpp,
+// the reference) in SIMD blocks: the same float operations in the same order (no
+// contraction; std::min's and std::max's NaN rules as selects), so that every request gets
+// the reference's bucket. Compiled once per ISA by kernels_isa.cpp.
+#pragma once
+
+#include <cstring>
+
+#include "base/filter_limits.h"
+#include "base/footprint_math.h"
+#include "kernels/kernel_args.h"
+#include "kernels/simd-inl.h"
+#include "plan/planner.h"
+
+namespace batchtex::detail::BATCHTEX_ISA_NS {
+namespace {
+
+/// std::min(a, b) and std::max(a, b): b where b < a (a < b), else a, NaNs included.
+BATCHTEX_HOT F std_min(const F& a, const F& b) {
+    return xsimd::select(b < a, b, a);
+}
+BATCHTEX_HOT F std_max(const F& a, const F& b) {
+    return xsimd::select(a < b, b, a);
+}
+
+/// floor(2 log2 x) clamped to [0, kShapeClasses): the exponent of x^2; 0 below 1 and NaN.
+BATCHTEX_HOT I shape_class_of(const F& x) {
+    const F x2 = x * x;
+    const I e = ((xsimd::bitwise_cast<I>(x2) >> 23) & I(0xff)) - I(127);
+    return xsimd::select(xsimd::bool_cast(x2 >= F(1.0f)), xsimd::min(e, I(plan::kShapeClasses - 1)),
+                         I(0));
+}
+
+/// 2^floor(log2 x) of x >= 1, from its exponent bits.
+BATCHTEX_HOT F pow2_floor_of(const F& x) {
+    return xsimd::bitwise_cast<F>(xsimd::bitwise_cast<I>(x) & I(int32_t(0xff800000u)));
+}
+
+/// The footprint's squared semi-axes and the major axis' squared direction components
+/// (planner.cpp's shape_of).
+struct ShapeBlock {
+    F major2, minor2, du2, dv2;
+};
+
+BATCHTEX_HOT ShapeBlock shape_block(const F& ux, const F& vx, const F& uy, const F& vy) {
+    const F A = ux * ux + uy * uy, B = ux * vx + uy * vy, C = vx * vx + vy * vy;
+    const F r = xsimd::sqrt((A - C) * (A - C) + F(4.0f) * B * B);
+    const F cos2 = xsimd::select(r > F(0.0f), (A - C) / r, F(1.0f));
+    return {F(0.5f) * (A + C + r), std_max(F(0.5f) * (A + C - r), F(0.0f)),
+            F(0.5f) * (F(1.0f) + cos2), F(0.5f) * (F(1.0f) - cos2)};
+}
+
+/// Aniso's bucket (planner.cpp's aniso_bucket): its probes over both lines.
+BATCHTEX_HOT I aniso_bucket_block(const ShapeBlock& e, const ClassifyArgs& k) {
+    const F nmax(k.nmax), top_texel(k.top_texel), one(1.0f);
+    const F minor2 = std_min(std_max(e.minor2, e.major2 * F(k.inv_aniso2)), e.major2);
+    const F length = F(0.5f) * xsimd::sqrt(e.major2 - minor2) * F(1.0f / fpm::kAnisoLineStd);
+    const F size = std_max(xsimd::sqrt(minor2 + one) * F(k.exp2_bias), length / nmax);
+    const F texel = std_min(std_max(size, one), top_texel);
+    const F lower = std_min(std_max(xsimd::ceil(length / texel), one), nmax);
+    const F upper = xsimd::select(texel < top_texel,
+                                  xsimd::ceil(length / (F(2.0f) * pow2_floor_of(texel))), F(0.0f));
+    return I(1) +
+           I(plan::kShapeClasses) * shape_class_of(lower + std_min(std_max(upper, one), lower));
+}
+
+/// EWA's bucket (planner.cpp's ewa_bucket): its rows and widest row on its lower level.
+BATCHTEX_HOT I ewa_bucket_block(const ShapeBlock& e, const ClassifyArgs& k) {
+    const F top_texel(k.top_texel);
+    const F minor2 = std_max(e.minor2, e.major2 * F(k.inv_aniso2));
+    const F size = xsimd::sqrt(minor2) * F(k.exp2_bias);
+    const F texel = std_min(pow2_floor_of(std_max(size, F(1.0f))), top_texel);
+    const F cap = xsimd::select(texel == top_texel, F(float(base::kEwaMaxAxisTop)),
+                                F(float(base::kEwaMaxAxis)));
+    const F s2 = F(1.0f) / (texel * texel), cap2 = cap * cap;
+    const F l1 = F(0.25f) * std_min(e.major2 * s2, cap2),
+            l2 = F(0.25f) * std_min(minor2 * s2, cap2);
+    const F suu = l1 * e.du2 + l2 * e.dv2 + F(0.25f), svv = l1 * e.dv2 + l2 * e.du2 + F(0.25f);
+    const F suv2 = (l1 - l2) * (l1 - l2) * e.du2 * e.dv2;
+    const F qmax(float(2.0 * base::kEwaCutoff));
+    const F rows = F(2.0f) * xsimd::sqrt(qmax * svv) + F(1.0f);
+    const F span = F(2.0f) * xsimd::sqrt(qmax * std_max(suu * svv - suv2, F(0.0f)) / svv) + F(1.0f);
+    return I(1) + I(plan::kShapeClasses) * shape_class_of(rows) + shape_class_of(span);
+}
+
+/// The buckets of W requests from their derivatives at d[0..3] (dsdx, dtdx, dsdy, dtdy).
+template <Filter Fl>
+BATCHTEX_HOT void classify_block(const ClassifyArgs& k, const float* const d[4], uint8_t* out) {
+    const F w(k.width0), h(k.height0);
+    const F ux = fpm::sanitize_derivative(F::load_unaligned(d[0])) * w,
+            vx = fpm::sanitize_derivative(F::load_unaligned(d[1])) * h;
+    const F uy = fpm::sanitize_derivative(F::load_unaligned(d[2])) * w,
+            vy = fpm::sanitize_derivative(F::load_unaligned(d[3])) * h;
+    const ShapeBlock e = shape_block(ux, vx, uy, vy);
+    const I b = Fl == Filter::Aniso ? aniso_bucket_block(e, k) : ewa_bucket_block(e, k);
+    alignas(64) int32_t lanes[W];
+    b.store_aligned(lanes);
+    BATCHTEX_UNROLL for (int l = 0; l < W; ++l) out[l] = uint8_t(lanes[l]);
+}
+
+template <Filter Fl>
+void classify_range_of(const ClassifyArgs& k, size_t n) noexcept {
+    size_t i = 0;
+    for (; i + W <= n; i += W) {
+        const float* const d[4] = {k.dsdx + i, k.dtdx + i, k.dsdy + i, k.dtdy + i};
+        classify_block<Fl>(k, d, k.bucket + i);
+    }
+    if (i == n) return;
+    // The tail through the same block on a zero-padded copy.
+    alignas(64) float pad[4][W] = {};
+    const float* const src[4] = {k.dsdx, k.dtdx, k.dsdy, k.dtdy};
+    for (int c = 0; c < 4; ++c) std::memcpy(pad[c], src[c] + i, (n - i) * sizeof(float));
+    const float* const d[4] = {pad[0], pad[1], pad[2], pad[3]};
+    uint8_t out[W];
+    classify_block<Fl>(k, d, out);
+    std::memcpy(k.bucket + i, out, n - i);
+}
+
+/// The table entry: aniso's or ewa's buckets of requests [0, n).
+void classify_range(const ClassifyArgs& k, size_t n) noexcept {
+    if (k.filter == Filter::EWA)
+        classify_range_of<Filter::EWA>(k, n);
+    else
+        classify_range_of<Filter::Aniso>(k, n);
+}
+
+}  // namespace
+}  // namespace batchtex::detail::BATCHTEX_ISA_NS
