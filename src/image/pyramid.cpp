@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <sys/mman.h>
 
 #include "batchtex/image.h"
 
@@ -127,6 +128,26 @@ void check_level(int l, int w, int h, int nc, int ew, int eh, int enc) {
 }
 }  // namespace
 
+namespace {
+
+// v as n zeros. Storage of 4 MiB or more is first advised to be backed by transparent huge
+// pages, before anything touches it: random texel reads over a large pyramid otherwise miss
+// the TLB on most texels (a page walk each, dearer still under a hypervisor). Where THP is
+// off the advice does nothing.
+void assign_zeros(std::vector<float>& v, size_t n) {
+    constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+    std::vector<float>().swap(v);
+    v.reserve(n);
+    if (n * sizeof(float) >= (size_t(4) << 20)) {
+        const uintptr_t b = (uintptr_t(v.data()) + kHuge - 1) & ~(kHuge - 1);
+        const uintptr_t e = uintptr_t(v.data() + n) & ~(kHuge - 1);
+        if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+    }
+    v.resize(n, 0.0f);
+}
+
+}  // namespace
+
 void MipPyramid::allocate(int width, int height, int nchannels, TexelFormat format) {
     nchannels_ = nchannels;
     format_ = format;
@@ -139,7 +160,7 @@ void MipPyramid::allocate(int width, int height, int nchannels, TexelFormat form
     values_ = offset + kTailPadding;
     // Float-aligned storage of any format, rounded up to whole floats (zeros).
     const size_t bytes = values_ * texel_format_size(format);
-    data_.assign((bytes + sizeof(float) - 1) / sizeof(float), 0.0f);
+    assign_zeros(data_, (bytes + sizeof(float) - 1) / sizeof(float));
 }
 
 void MipPyramid::store_level(int l, const Image& img) {
@@ -260,7 +281,7 @@ MipPyramid MipPyramid::tiled() const {
         p.levels_.push_back({t.width(l), t.height(l), t.offset(l), t.tiles_x(l)});
     p.values_ = t.values() + kTailPadding;
     const size_t es = texel_format_size(format_);
-    p.data_.assign((p.values_ * es + sizeof(float) - 1) / sizeof(float), 0.0f);
+    assign_zeros(p.data_, (p.values_ * es + sizeof(float) - 1) / sizeof(float));
     // Row by row, one tile's span of a row at a time (the edge tiles' padding stays zero).
     for (int l = 0; l < nlevels(); ++l) {
         const int w = width(l), h = height(l), tx = t.tiles_x(l);
