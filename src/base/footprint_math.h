@@ -383,6 +383,7 @@ void reduce_request(T& s, T& t, T& ux, T& vx, T& uy, T& vy, Wrap sw, Wrap tw, fl
 /// doubling on, as a power of two's do), and the other axis goes on choosing the levels.
 /// At the top level (1x1) an axis that gets there last has its real size, the whole axis.
 inline float level_scale(int n0, int l, int nlevels) {
+    if ((n0 & (n0 - 1)) == 0) return 1.0f;  // a power of two halves exactly: n 2^m = n0
     int m = 0, n = n0, prev = n0;
     while (m < l && n > 1) prev = n, n /= 2, ++m;
     if (n == 1 && m > 0 && m < nlevels - 1) n = prev, --m;            // one texel before the top
