@@ -470,9 +470,10 @@ BATCHTEX_HOT void pick_block(const EnvTables& t, const uint32_t* u0, const uint3
 }
 
 /// The rest of one block of W samples, the pixels k picked: the point from the words at u2,
-/// u3 and the outputs at the same offset (null ones are not written). The integer part
-/// (pick, row and column) is exact, so the pixel, pdf and radiance equal the reference's.
-template <bool kCube>
+/// u3 and the outputs at the same offset (null ones are not written; without kExtra only
+/// the direction and pdf, which are never null). The integer part (pick, row and column) is
+/// exact, so the pixel, pdf and radiance equal the reference's.
+template <bool kCube, bool kExtra = true>
 BATCHTEX_HOT void finish_block(const EnvTables& t, const I& k, const F& pdf, const uint32_t* u2,
                                const uint32_t* u3, const EnvSampleOutput& o) {
     // The point, clamped into the guard band (env_tables.h) exactly as the reference does,
@@ -494,6 +495,7 @@ BATCHTEX_HOT void finish_block(const EnvTables& t, const I& k, const F& pdf, con
     y.store_unaligned(o.dy);
     z.store_unaligned(o.dz);
     pdf.store_unaligned(o.pdf);
+    if constexpr (!kExtra) return;
     if (o.pixel) k.store_unaligned(reinterpret_cast<int32_t*>(o.pixel));
     if (o.r || o.g || o.b) {
         const bool rgb = t.rad_channels == 3;
@@ -585,6 +587,16 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
             }
         }
     }
+    // Direction and pdf only (the common call): no per-block tests of the optional outputs.
+    if (!rad && !out.pixel)
+        for (; i + W <= end; i += W) {
+            prefetch_alias(i);
+            I k;
+            F pdf;
+            pick_block<kCdf>(t, in.u0 + i, in.u1 + i, k, pdf);
+            finish_block<kCube, false>(t, k, pdf, in.u2 + i, in.u3 + i,
+                                       {out.dx + i, out.dy + i, out.dz + i, out.pdf + i});
+        }
     for (; i + W <= end; i += W) {
         prefetch_alias(i);
         I k;
