@@ -110,6 +110,32 @@ TEST_CASE("kernels: every ISA matches the scalar reference, every filter and wra
             }
 }
 
+TEST_CASE("kernels: point and bicubic prefetching on a large texture match the reference") {
+    // Point and bicubic prefetch the rows of the block eight ahead when the texture has
+    // 4 MiB or more and the requests are incoherent (filters-inl.h, prefetch_pays): a
+    // 1100 x 1000 RGBA texture (17.6 MB as float, 5.9 MB as uint8), linear and tiled, and
+    // random requests far apart, with a tail. Under ASan this also checks that the requests
+    // read ahead stay inside the arrays.
+    const Image img = test::random_image(1100, 1000, 4, 41);
+    const MipPyramid flt(img), u8(img, TexelFormat::UInt8);
+    const MipPyramid tiled = flt.tiled();
+    const Requests req = random_requests(3001, 42);
+    for (Isa isa : simd_isas())
+        for (Filter f : {Filter::Point, Filter::Bicubic})
+            for (const MipPyramid* t : {&flt, &u8, &tiled})
+                for (Wrap w : {Wrap::Periodic, Wrap::Clamp}) {
+                    INFO(isa_name(isa) << " " << filter_name(f) << " " << wrap_name(w) << " "
+                                       << texel_format_name(t->format())
+                                       << (t->layout() == TexelLayout::Tiled ? " tiled" : ""));
+                    TextureOpt opt;
+                    opt.filter = f;
+                    opt.swrap = opt.twrap = w;
+                    const Diff d = compare(run(*t, opt, req.view(), isa, 4),
+                                           run(*t, opt, req.view(), Isa::Scalar, 4));
+                    CHECK(d.worst <= test::kernel_tolerance(f));
+                }
+}
+
 TEST_CASE("kernels: sizes 1, 7, W-1, W+1, 1023, 100000 and channel counts agree") {
     const MipPyramid tex(test::random_image(64, 64, 2, 4));
     const Requests req = random_requests(100000, 5);
