@@ -441,7 +441,19 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     // (a TBB worker stealing a caller's task while it waits in the chunks below) gets its own.
     thread_local BatchScratch cache;
     BatchScratch sc = std::move(cache);
-    plan::batch_order(tex, opt, req, sc.sorted);
+    // The keys in SIMD where the call runs kernels (the same keys as plan::batch_keys).
+    if (const detail::BatchKeyFn keys = detail::batch_keys_kernel_for(resolved_isa(tex, config))) {
+        sc.sorted.keys.resize(n);
+        detail::BatchKeyArgs a;
+        a.width0 = float(tex.width()), a.height0 = float(tex.height());
+        a.inv_aniso2 = plan::batch_key_inv_aniso2(opt);
+        a.s = req.s, a.t = req.t, a.dsdx = req.dsdx, a.dtdx = req.dtdx, a.dsdy = req.dsdy;
+        a.dtdy = req.dtdy, a.keys = sc.sorted.keys.data();
+        keys(a, n);
+        plan::sort_batch(req, sc.sorted);
+    } else {
+        plan::batch_order(tex, opt, req, sc.sorted);
+    }
     const std::vector<uint32_t>& order = sc.sorted.order;
     const int outputs = dresultds ? 3 : 1;
     const size_t nvalues = size_t(nchannels) * n;

@@ -438,6 +438,49 @@ TEST_CASE("planner: every ISA's buckets are classify's, bit for bit" * doctest::
     }
 }
 
+TEST_CASE("batch sort: every ISA's keys are batch_keys', bit for bit" *
+          doctest::test_suite("isa")) {
+    // Random centres in many repeats and footprints up to 1000:1, then hard values in every
+    // input: zero, denormal, huge, infinite, NaN. 20011 requests: a tail on every width.
+    Requests req = random_requests(20011, 25);
+    const float inf = std::numeric_limits<float>::infinity();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float hard[] = {0.0f, 1e-40f, -1e-30f, 1e-7f, 0.5f, -3.0f, 1e5f, 1e30f, -inf, inf, nan};
+    test::Rng rng(26);
+    for (size_t i = 0; i < req.s.size(); i += 5) {
+        for (int k = 0; k < 4; ++k)
+            if (rng.uniform() < 0.5) req.d(k)[i] = hard[size_t(rng.uniform() * 11) % 11];
+        if (rng.uniform() < 0.3) req.s[i] = hard[size_t(rng.uniform() * 11) % 11];
+        if (rng.uniform() < 0.3) req.t[i] = hard[size_t(rng.uniform() * 11) % 11];
+    }
+    const size_t n = req.s.size();
+    std::vector<uint16_t> want(n), got(n);
+    for (Isa isa : supported_isas()) {
+        const detail::BatchKeyFn fn = detail::batch_keys_kernel_for(isa);
+        if (!fn) continue;  // the scalar path takes plan::batch_keys itself
+        for (float aniso : {1.0f, 16.0f, 64.0f})
+            for (const int size : {2048, 300, 1}) {
+                INFO(isa_name(isa) << " aniso " << aniso << " size " << size);
+                TextureOpt opt;
+                opt.anisotropic = aniso;
+                const float k = plan::batch_key_inv_aniso2(opt);
+                plan::batch_keys(size, size / 2 + 1, k, req.view(), want.data());
+                std::fill(got.begin(), got.end(), uint16_t(0xffff));
+                detail::BatchKeyArgs a;
+                a.width0 = float(size), a.height0 = float(size / 2 + 1), a.inv_aniso2 = k;
+                a.s = req.s.data(), a.t = req.t.data(), a.dsdx = req.dsdx.data();
+                a.dtdx = req.dtdx.data(), a.dsdy = req.dsdy.data(), a.dtdy = req.dtdy.data();
+                a.keys = got.data();
+                fn(a, n);
+                size_t differ = 0;
+                for (size_t i = 0; i < n; ++i) differ += got[i] != want[i];
+                CHECK(differ == 0);
+                // Many keys: levels and cells both vary.
+                CHECK(std::set<uint16_t>(want.begin(), want.end()).size() > 200);
+            }
+    }
+}
+
 TEST_CASE("batch sort: sorting the whole batch never changes a result, on every path") {
     // Npot noise, every wrap pair, non-finite and far centres among the requests, one and
     // two threads: the sorted path's results equal the caller-order ones bit for bit.

@@ -85,6 +85,16 @@ inline ClassifyArgs classify_args(const TextureOpt& opt, int width0, int height0
     return a;
 }
 
+/// The whole-batch sort's keys (plan::batch_keys, the reference): level << 12 | Morton cell
+/// of each request, for a width0 x height0 texture and plan::batch_key_inv_aniso2.
+struct BatchKeyArgs {
+    float width0 = 0, height0 = 0, inv_aniso2 = 1;
+    const float *s = nullptr, *t = nullptr, *dsdx = nullptr, *dtdx = nullptr, *dsdy = nullptr,
+                *dtdy = nullptr;
+    uint16_t* keys = nullptr;  ///< out: n keys
+};
+using BatchKeyFn = void (*)(const BatchKeyArgs& args, size_t n) noexcept;
+
 /// Runs requests [begin, end) of args through one filter.
 using KernelFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noexcept;
 

@@ -17,8 +17,9 @@ struct Kernels {
     const LeanKernelTable* lean;
     /// The texture filters by storage format (index: TexelFormat; [Float] is `texture`).
     const KernelTable* texture_format[kTexelFormats];
-    /// The planner's buckets (plan-inl.h).
+    /// The planner's buckets and the whole-batch sort's keys (plan-inl.h).
     ClassifyFn classify;
+    BatchKeyFn batch_keys;
 };
 
 // The per-ISA tables, constant-initialised: nothing runs at load time.
@@ -54,6 +55,10 @@ inline const EnvKernels* env_kernels_for(Isa isa) noexcept {
 inline ClassifyFn classify_kernel_for(Isa isa) noexcept {
     const Kernels* k = kernels_for(isa);
     return k ? k->classify : nullptr;
+}
+inline BatchKeyFn batch_keys_kernel_for(Isa isa) noexcept {
+    const Kernels* k = kernels_for(isa);
+    return k ? k->batch_keys : nullptr;
 }
 inline const LeanKernelTable* lean_kernels_for(Isa isa) noexcept {
     const Kernels* k = kernels_for(isa);

@@ -1,8 +1,8 @@
-// The texture filters of one ISA for float texels, the planner's buckets (plan-inl.h), and
-// that ISA's table of every kernel (the other formats' filters: kernels_<format>_isa.cpp).
-// Built once per ISA like env_isa.cpp and lean_isa.cpp: CMake compiles it with that ISA's flags and
-// defines BATCHTEX_ISA_NS (the kernel namespace) and BATCHTEX_ARCH (the xsimd arch). Nothing here
-// runs at load time: the tables are constant-initialised.
+// The texture filters of one ISA for float texels, the planner's buckets and sort keys
+// (plan-inl.h), and that ISA's table of every kernel (the other formats' filters:
+// kernels_<format>_isa.cpp). Built once per ISA like env_isa.cpp and lean_isa.cpp: CMake compiles
+// it with that ISA's flags and defines BATCHTEX_ISA_NS (the kernel namespace) and BATCHTEX_ARCH
+// (the xsimd arch). Nothing here runs at load time: the tables are constant-initialised.
 #include "kernels/filters-inl.h"
 #include "kernels/kernels.h"
 #include "kernels/plan-inl.h"
@@ -31,6 +31,7 @@ constexpr Kernels kernels{
     &env_kernels,
     &lean_kernels,
     {&texture_kernels, &texture_kernels_half, &texture_kernels_uint16, &texture_kernels_uint8},
-    &classify_range};
+    &classify_range,
+    &batch_keys_range};
 
 }  // namespace batchtex::detail::BATCHTEX_ISA_NS

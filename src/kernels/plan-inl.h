@@ -1,7 +1,8 @@
 // The planner's buckets of aniso and ewa requests (plan::classify in src/plan/planner.cpp,
-// the reference) in SIMD blocks: the same float operations in the same order (no
-// contraction; std::min's and std::max's NaN rules as selects), so that every request gets
-// the reference's bucket. Compiled once per ISA by kernels_isa.cpp.
+// the reference) and the whole-batch sort's keys (plan::batch_keys in
+// src/plan/batch_order.cpp) in SIMD blocks: the same float operations in the same order (no
+// contraction; the scalar code's comparisons and NaN rules as selects), so that every
+// request gets the reference's bucket and key. Compiled once per ISA by kernels_isa.cpp.
 #pragma once
 
 #include <cstring>
@@ -122,6 +123,72 @@ void classify_range(const ClassifyArgs& k, size_t n) noexcept {
         classify_range_of<Filter::EWA>(k, n);
     else
         classify_range_of<Filter::Aniso>(k, n);
+}
+
+// ---- the whole-batch sort's keys -------------------------------------------------------
+
+/// batch_order.cpp's level_of: floor(log2) of max(minor, major / anisotropic) in level-0
+/// texels, 0..15, from |J|^2 and |det J|.
+BATCHTEX_HOT I batch_level_of(const F& ux, const F& vx, const F& uy, const F& vy,
+                              float inv_aniso2) {
+    const F zero(0.0f), one(1.0f);
+    const F fro = ux * ux + vx * vx + uy * uy + vy * vy;
+    const F det = xsimd::abs(ux * vy - uy * vx);
+    const F disc = fro * fro - F(4.0f) * det * det;
+    const F major2 = F(0.5f) * (fro + xsimd::sqrt(xsimd::select(disc > zero, disc, zero)));
+    const F minor2 = det * det / xsimd::select(major2 > zero, major2, one);
+    const F a = major2 * F(inv_aniso2);
+    F size2 = xsimd::select(minor2 > a, minor2, a);
+    size2 = xsimd::select(size2 > one, size2, one);                          // NaN too
+    const I e = ((xsimd::bitwise_cast<I>(size2) >> 23) & I(0xff)) - I(127);  // >= 0
+    return xsimd::min(e >> 1, I(15));
+}
+
+/// morton.h's cell64: the cell 0..63 of v within its repeat, 0 for NaN and +-Inf.
+BATCHTEX_HOT I cell64_of(const F& v) {
+    const F x = (v - xsimd::floor(v)) * F(64.0f);
+    return xsimd::select(xsimd::bool_cast((x >= F(0.0f)) & (x < F(64.0f))), xsimd::to_int(x), I(0));
+}
+
+/// morton.h's spread6: the low 6 bits of x spread to the even bits.
+BATCHTEX_HOT I spread6_of(I x) {
+    x = x & I(0x3f);
+    x = (x | (x << 4)) & I(0x30f);
+    x = (x | (x << 2)) & I(0x1333);
+    return (x | (x << 1)) & I(0x1555);
+}
+
+/// The keys of W requests at offset i of k's arrays (or of the padded copies p).
+BATCHTEX_HOT void batch_key_block(const BatchKeyArgs& k, const float* const p[6], uint16_t* out) {
+    const F w(k.width0), h(k.height0);
+    const F ux = fpm::sanitize_derivative(F::load_unaligned(p[2])) * w,
+            vx = fpm::sanitize_derivative(F::load_unaligned(p[3])) * h;
+    const F uy = fpm::sanitize_derivative(F::load_unaligned(p[4])) * w,
+            vy = fpm::sanitize_derivative(F::load_unaligned(p[5])) * h;
+    const I key = (batch_level_of(ux, vx, uy, vy, k.inv_aniso2) << 12) |
+                  spread6_of(cell64_of(F::load_unaligned(p[0]))) |
+                  (spread6_of(cell64_of(F::load_unaligned(p[1]))) << 1);
+    alignas(64) int32_t lanes[W];
+    key.store_aligned(lanes);
+    BATCHTEX_UNROLL for (int l = 0; l < W; ++l) out[l] = uint16_t(lanes[l]);
+}
+
+/// The table entry: the keys of requests [0, n).
+void batch_keys_range(const BatchKeyArgs& k, size_t n) noexcept {
+    const float* const src[6] = {k.s, k.t, k.dsdx, k.dtdx, k.dsdy, k.dtdy};
+    size_t i = 0;
+    for (; i + W <= n; i += W) {
+        const float* const p[6] = {src[0] + i, src[1] + i, src[2] + i,
+                                   src[3] + i, src[4] + i, src[5] + i};
+        batch_key_block(k, p, k.keys + i);
+    }
+    if (i == n) return;
+    alignas(64) float pad[6][W] = {};
+    for (int c = 0; c < 6; ++c) std::memcpy(pad[c], src[c] + i, (n - i) * sizeof(float));
+    const float* const p[6] = {pad[0], pad[1], pad[2], pad[3], pad[4], pad[5]};
+    uint16_t out[W];
+    batch_key_block(k, p, out);
+    std::memcpy(k.keys + i, out, (n - i) * sizeof(uint16_t));
 }
 
 }  // namespace

@@ -55,26 +55,40 @@ bool batch_coherent(const SampleRequests& req, int width, int height) {
     return steps[kSteps / 2] <= 64.0;
 }
 
-void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
-                 SortedBatch& out) {
-    const size_t n = req.n;
-    const float w = float(tex.width()), h = float(tex.height());
+float batch_key_inv_aniso2(const TextureOpt& opt) noexcept {
     const float max_aniso = std::clamp(opt.anisotropic, 1.0f, 64.0f);
-    const float inv_aniso2 = 1.0f / (max_aniso * max_aniso);
-    // Key: level (4 bits) above the Morton cell (12 bits). An LSD radix sort in two 8-bit
-    // passes (stable) that carries each request with it, so that no pass reads at random:
-    // the first scatters whole requests by the low byte into out.records, the second
-    // scatters them by the high byte into the SoA arrays and the order.
-    out.keys.resize(n);
-    uint32_t count[2][256] = {};
-    for (size_t i = 0; i < n; ++i) {
+    return 1.0f / (max_aniso * max_aniso);
+}
+
+void batch_keys(int width0, int height0, float inv_aniso2, const SampleRequests& req,
+                uint16_t* keys) noexcept {
+    const float w = float(width0), h = float(height0);
+    for (size_t i = 0; i < req.n; ++i) {
         const float ux = fpm::sanitize_derivative(req.dsdx[i]) * w,
                     vx = fpm::sanitize_derivative(req.dtdx[i]) * h;
         const float uy = fpm::sanitize_derivative(req.dsdy[i]) * w,
                     vy = fpm::sanitize_derivative(req.dtdy[i]) * h;
-        const uint16_t key =
+        keys[i] =
             uint16_t(level_of(ux, vx, uy, vy, inv_aniso2) << 12 | morton_cell(req.s[i], req.t[i]));
-        out.keys[i] = key;
+    }
+}
+
+void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
+                 SortedBatch& out) {
+    out.keys.resize(req.n);
+    batch_keys(tex.width(), tex.height(), batch_key_inv_aniso2(opt), req, out.keys.data());
+    sort_batch(req, out);
+}
+
+void sort_batch(const SampleRequests& req, SortedBatch& out) {
+    const size_t n = req.n;
+    // Key: level (4 bits) above the Morton cell (12 bits). An LSD radix sort in two 8-bit
+    // passes (stable) that carries each request with it, so that no pass reads at random:
+    // the first scatters whole requests by the low byte into out.records, the second
+    // scatters them by the high byte into the SoA arrays and the order.
+    uint32_t count[2][256] = {};
+    for (size_t i = 0; i < n; ++i) {
+        const uint16_t key = out.keys[i];
         ++count[0][key & 0xff];
         ++count[1][key >> 8];
     }

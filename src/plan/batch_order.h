@@ -60,4 +60,13 @@ struct SortedBatch {
 void batch_order(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& req,
                  SortedBatch& out);
 
+/// batch_order's two steps. The keys: level << 12 | Morton cell per request (the reference
+/// of the kernels' batch_keys, which give the same keys), with inv_aniso2 =
+/// batch_key_inv_aniso2(opt).
+float batch_key_inv_aniso2(const TextureOpt& opt) noexcept;
+void batch_keys(int width0, int height0, float inv_aniso2, const SampleRequests& req,
+                uint16_t* keys) noexcept;
+/// The sort of req by out.keys (req.n keys, filled by batch_keys or its kernel).
+void sort_batch(const SampleRequests& req, SortedBatch& out);
+
 }  // namespace batchtex::plan
