@@ -84,15 +84,25 @@ BATCHTEX_HOT I ewa_bucket_block(const ShapeBlock& e, const ClassifyArgs& k) {
     return I(1) + I(plan::kShapeClasses) * shape_class_of(rows) + shape_class_of(span);
 }
 
-/// The buckets of W requests from their derivatives at d[0..3] (dsdx, dtdx, dsdy, dtdy).
+/// The Jacobian in level-0 texels of W requests from their derivatives at d[0..3] (dsdx,
+/// dtdx, dsdy, dtdy), sanitised as every filter path does.
+struct JacobianBlock {
+    F ux, vx, uy, vy;
+};
+BATCHTEX_HOT JacobianBlock texel_jacobian_block(float width0, float height0,
+                                                const float* const d[4]) {
+    const F w(width0), h(height0);
+    return {fpm::sanitize_derivative(F::load_unaligned(d[0])) * w,
+            fpm::sanitize_derivative(F::load_unaligned(d[1])) * h,
+            fpm::sanitize_derivative(F::load_unaligned(d[2])) * w,
+            fpm::sanitize_derivative(F::load_unaligned(d[3])) * h};
+}
+
+/// The buckets of W requests from their derivatives at d[0..3].
 template <Filter Fl>
 BATCHTEX_HOT void classify_block(const ClassifyArgs& k, const float* const d[4], uint8_t* out) {
-    const F w(k.width0), h(k.height0);
-    const F ux = fpm::sanitize_derivative(F::load_unaligned(d[0])) * w,
-            vx = fpm::sanitize_derivative(F::load_unaligned(d[1])) * h;
-    const F uy = fpm::sanitize_derivative(F::load_unaligned(d[2])) * w,
-            vy = fpm::sanitize_derivative(F::load_unaligned(d[3])) * h;
-    const ShapeBlock e = shape_block(ux, vx, uy, vy);
+    const JacobianBlock j = texel_jacobian_block(k.width0, k.height0, d);
+    const ShapeBlock e = shape_block(j.ux, j.vx, j.uy, j.vy);
     const I b = Fl == Filter::Aniso ? aniso_bucket_block(e, k) : ewa_bucket_block(e, k);
     alignas(64) int32_t lanes[W];
     b.store_aligned(lanes);
@@ -160,12 +170,8 @@ BATCHTEX_HOT I spread6_of(I x) {
 
 /// The keys of W requests at offset i of k's arrays (or of the padded copies p).
 BATCHTEX_HOT void batch_key_block(const BatchKeyArgs& k, const float* const p[6], uint16_t* out) {
-    const F w(k.width0), h(k.height0);
-    const F ux = fpm::sanitize_derivative(F::load_unaligned(p[2])) * w,
-            vx = fpm::sanitize_derivative(F::load_unaligned(p[3])) * h;
-    const F uy = fpm::sanitize_derivative(F::load_unaligned(p[4])) * w,
-            vy = fpm::sanitize_derivative(F::load_unaligned(p[5])) * h;
-    const I key = (batch_level_of(ux, vx, uy, vy, k.inv_aniso2) << 12) |
+    const JacobianBlock j = texel_jacobian_block(k.width0, k.height0, p + 2);
+    const I key = (batch_level_of(j.ux, j.vx, j.uy, j.vy, k.inv_aniso2) << 12) |
                   spread6_of(cell64_of(F::load_unaligned(p[0]))) |
                   (spread6_of(cell64_of(F::load_unaligned(p[1]))) << 1);
     alignas(64) int32_t lanes[W];
