@@ -1136,7 +1136,7 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
             ? end - kAhead - L + 1
             : begin;
     for (; i + L <= end; i += L) {
-        if (i < prefetch_end)
+        if (kPrefetch && i < prefetch_end)
             BATCHTEX_UNROLL for (int g = 0; g < kGroup<Fl>; ++g)
                 prefetch_block<Fl>(a, src, i + kAhead + size_t(g) * W);
         run_block<Fl, D>(a, src, i, whole.at(i));
