@@ -1,8 +1,10 @@
 // Environment maps: filtered lookup by direction (footprints, constant and smooth maps,
 // seams and poles, lat-long against cube), and the cube layouts on disk.
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <thread>
 
@@ -757,6 +759,46 @@ TEST_CASE("env map: the mapping kernels match the scalar mapping on hard directi
         CHECK(bad_c == 0);
     }
     if (supported_isas().size() > 1) CHECK(checked > 5000);
+}
+
+TEST_CASE("env map: a batch of several chunks equals its requests looked up in small batches") {
+    // A lookup runs in chunks of 8192 requests and writes each chunk's results in place
+    // (channel c of request i at c n + i): a 20,011-request batch (two whole chunks and a
+    // part) gives, on every ISA and with 1 and 2 threads, the bits of the same requests
+    // looked up 1,000 at a time.
+    Rng rng(23);
+    DirBatch b;
+    for (int i = 0; i < 20011; ++i) {
+        double d[3];
+        random_direction(rng, d);
+        b.add_random(rng, d, 0.02, 4.0);
+    }
+    const size_t n = b.size(), part = 1000;
+    const EnvMap maps[] = {latlong_of(64, 32, smooth_env), cube_of(16, smooth_env)};
+    for (const EnvMap& m : maps)
+        for (Filter f : {Filter::Bilinear, Filter::EWA})
+            for (Isa isa : supported_isas())
+                for (int threads : {1, 2}) {
+                    const SampleConfig config{threads, isa};
+                    std::vector<float> whole(3 * n), parts(3 * n), tmp(3 * part);
+                    m.lookup(opt_of(f), b.requests(), 3, whole.data(), config);
+                    for (size_t c0 = 0; c0 < n; c0 += part) {
+                        const size_t k = std::min(part, n - c0);
+                        EnvRequests r = b.requests();
+                        for (int a = 0; a < 3; ++a) r.dir[a] += c0, r.ddx[a] += c0, r.ddy[a] += c0;
+                        r.n = k;
+                        m.lookup(opt_of(f), r, 3, tmp.data(), config);
+                        for (int c = 0; c < 3; ++c)
+                            std::copy_n(tmp.data() + c * k, k, parts.data() + c * n + c0);
+                    }
+                    size_t off = 0;
+                    for (size_t i = 0; i < whole.size(); ++i)
+                        off += std::memcmp(&whole[i], &parts[i], sizeof(float)) != 0;
+                    INFO(env_layout_name(m.layout())
+                         << " " << filter_name(f) << " " << isa_name(isa) << " " << threads
+                         << " threads: " << off << " differ");
+                    CHECK(off == 0);
+                }
 }
 
 TEST_CASE("env map: lookups on every ISA match the scalar path on hard directions") {
