@@ -10,7 +10,6 @@
 #include "env/env_footprint.h"
 #include "env/env_parallel.h"
 #include "kernels/kernels.h"
-#include "sample_range.h"
 
 namespace batchtex {
 
@@ -109,81 +108,79 @@ const MipPyramid& EnvMap::padded_face(int f) const {
     return layout_ == EnvLayout::Cube ? padded_->faces[f] : faces_[f];
 }
 
-namespace {
-
-// Both layouts run in chunks of kLookupChunk requests, so that the coordinates the mapping
-// writes are still in cache when sample() reads them (a lookup is otherwise bound by memory
-// traffic; requests are independent: chunking changes no result).
-constexpr size_t kLookupChunk = 8192;
-
-// Request i's direction and differentials in double (absent differentials are 0), and
-// whether the direction is valid.
-bool fetch_request(const EnvRequests& req, size_t i, double d[3], double dx[3], double dy[3]) {
-    for (int k = 0; k < 3; ++k) {
-        d[k] = req.dir[k][i];
-        dx[k] = req.ddx[k] ? req.ddx[k][i] : 0.0;
-        dy[k] = req.ddy[k] ? req.ddy[k][i] : 0.0;
+void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchannels, float* result,
+                    const SampleConfig& config) const {
+    if (faces_.empty()) throw Error("EnvMap::lookup: empty environment map");
+    if (req.n == 0) return;
+    if (!req.dir[0] || !req.dir[1] || !req.dir[2])
+        throw Error("EnvMap::lookup: direction arrays missing");
+    const size_t n = req.n;
+    TextureOpt opt = opt_in;
+    // The mapping runs on the ISA sample() then filters with (one dispatch per call): the
+    // kernels' float mapping, or the scalar reference (env_footprint.h) on Scalar.
+    const detail::EnvKernels* kern =
+        detail::env_kernels_for(base::checked_isa(config.isa, "EnvMap::lookup: "));
+    auto fetch = [&](size_t i, double d[3], double dx[3], double dy[3]) {
+        for (int k = 0; k < 3; ++k) {
+            d[k] = req.dir[k][i];
+            dx[k] = req.ddx[k] ? req.ddx[k][i] : 0.0;
+            dy[k] = req.ddy[k] ? req.ddy[k][i] : 0.0;
+        }
+        return valid_direction(d[0], d[1], d[2]);
+    };
+    // Both layouts run in chunks of kLookupChunk requests, so that the coordinates the
+    // mapping writes are still in cache when sample() reads them (a lookup is otherwise
+    // bound by memory traffic; requests are independent: chunking changes no result).
+    constexpr size_t kLookupChunk = 8192;
+    const size_t cn = std::min(n, kLookupChunk);
+    auto chunk_requests = [&](size_t c0, size_t m) {
+        EnvRequests rq;
+        for (int k = 0; k < 3; ++k) {
+            rq.dir[k] = req.dir[k] + c0;
+            rq.ddx[k] = req.ddx[k] ? req.ddx[k] + c0 : nullptr;
+            rq.ddy[k] = req.ddy[k] ? req.ddy[k] + c0 : nullptr;
+        }
+        rq.n = m;
+        return rq;
+    };
+    if (layout_ == EnvLayout::LatLong) {
+        opt.swrap = Wrap::Periodic;
+        opt.twrap = Wrap::Clamp;
+        const bool iso = opt.filter != Filter::Aniso && opt.filter != Filter::EWA;
+        // Uninitialised: every entry is written before sample() reads it.
+        std::unique_ptr<float[]> q(new float[6 * cn]);
+        std::unique_ptr<float[]> part(new float[n > cn ? size_t(nchannels) * cn : 1]);
+        for (size_t c0 = 0; c0 < n; c0 += cn) {
+            const size_t m = std::min(cn, n - c0);
+            const EnvRequests rq = chunk_requests(c0, m);
+            float* const coords[6] = {q.get(),         q.get() + m,     q.get() + 2 * m,
+                                      q.get() + 3 * m, q.get() + 4 * m, q.get() + 5 * m};
+            env::parallel_chunks(m, config, [&](size_t b, size_t e) {
+                if (kern) return kern->latlong_coords(rq, iso, coords, b, e);
+                for (size_t i = b; i < e; ++i) {
+                    double d[3], dx[3], dy[3];
+                    // NaN s: sample() gives the fill.
+                    const env::MapCoord c = fetch(c0 + i, d, dx, dy)
+                                                ? env::latlong_footprint(d, dx, dy, iso)
+                                                : env::MapCoord{NAN, NAN, 0, 0, 0, 0};
+                    const double v[6] = {c.s, c.t, c.dsdx, c.dtdx, c.dsdy, c.dtdy};
+                    for (int k = 0; k < 6; ++k) coords[k][i] = float(v[k]);
+                }
+            });
+            const SampleRequests r{coords[0], coords[1], coords[2], coords[3],
+                                   coords[4], coords[5], m};
+            sample(faces_[0], opt, r, nchannels, n > cn ? part.get() : result, config);
+            if (n > cn)
+                for (int ch = 0; ch < nchannels; ++ch)
+                    std::copy_n(part.get() + ch * m, m, result + ch * n + c0);
+        }
+        return;
     }
-    return valid_direction(d[0], d[1], d[2]);
-}
-
-// Requests c0 .. c0 + m - 1 of req.
-EnvRequests chunk_of(const EnvRequests& req, size_t c0, size_t m) {
-    EnvRequests rq;
-    for (int k = 0; k < 3; ++k) {
-        rq.dir[k] = req.dir[k] + c0;
-        rq.ddx[k] = req.ddx[k] ? req.ddx[k] + c0 : nullptr;
-        rq.ddy[k] = req.ddy[k] ? req.ddy[k] + c0 : nullptr;
-    }
-    rq.n = m;
-    return rq;
-}
-
-// The two layouts' lookups: kern is the ISA's mapping kernels, null for the scalar
-// reference. (Separate functions: each its own code, so that neither's loops are compiled
-// around the other's.)
-void lookup_latlong(const EnvMap& env, const detail::EnvKernels* kern, TextureOpt opt,
-                    const EnvRequests& req, int nchannels, float* result,
-                    const SampleConfig& config) {
-    const size_t n = req.n, cn = std::min(n, kLookupChunk);
-    opt.swrap = Wrap::Periodic;
-    opt.twrap = Wrap::Clamp;
-    const bool iso = opt.filter != Filter::Aniso && opt.filter != Filter::EWA;
-    // One sampler for the call: each chunk's results go straight to their place in
-    // result (stride n), with no copy.
-    const detail::RangeSampler sampler(env.face(0), opt, nchannels, config);
-    // Uninitialised: every entry is written before sample() reads it.
-    std::unique_ptr<float[]> q(new float[6 * cn]);
-    for (size_t c0 = 0; c0 < n; c0 += cn) {
-        const size_t m = std::min(cn, n - c0);
-        const EnvRequests rq = chunk_of(req, c0, m);
-        float* const coords[6] = {q.get(),         q.get() + m,     q.get() + 2 * m,
-                                  q.get() + 3 * m, q.get() + 4 * m, q.get() + 5 * m};
-        env::parallel_chunks(m, config, [&](size_t b, size_t e) {
-            if (kern) return kern->latlong_coords(rq, iso, coords, b, e);
-            for (size_t i = b; i < e; ++i) {
-                double d[3], dx[3], dy[3];
-                // NaN s: sample() gives the fill.
-                const env::MapCoord c = fetch_request(req, c0 + i, d, dx, dy)
-                                            ? env::latlong_footprint(d, dx, dy, iso)
-                                            : env::MapCoord{NAN, NAN, 0, 0, 0, 0};
-                const double v[6] = {c.s, c.t, c.dsdx, c.dtdx, c.dsdy, c.dtdy};
-                for (int k = 0; k < 6; ++k) coords[k][i] = float(v[k]);
-            }
-        });
-        const SampleRequests r{coords[0], coords[1], coords[2], coords[3], coords[4], coords[5], m};
-        sampler.run(r, 0, m, result + c0, n);
-    }
-}
-
-void lookup_cube(const EnvMap& env, const detail::EnvKernels* kern, TextureOpt opt,
-                 const EnvRequests& req, int nchannels, float* result, const SampleConfig& config) {
-    const size_t n = req.n, cn = std::min(n, kLookupChunk);
     // Cube: each request becomes up to three weighted face lookups (cube_blend_faces:
     // one away from edges), grouped by face, each group through its padded face, and the
     // weighted results summed in face order (deterministic), chunk by chunk.
     opt.swrap = opt.twrap = Wrap::Clamp;
-    const int fn = env.width(), b = env.cube_border();
+    const int fn = width(), b = cube_border();
     const double scale = double(fn) / (fn + 2 * b), off = double(b) / (fn + 2 * b);
     constexpr int kNone = detail::EnvKernels::kNoFace;
     // (Uninitialised: the kernels write every face and the used slots' values; the scalar
@@ -195,7 +192,7 @@ void lookup_cube(const EnvMap& env, const detail::EnvKernels* kern, TextureOpt o
     std::vector<float> tmp;
     for (size_t c0 = 0; c0 < n; c0 += cn) {
         const size_t m = std::min(cn, n - c0);
-        const EnvRequests rq = chunk_of(req, c0, m);
+        const EnvRequests rq = chunk_requests(c0, m);
         // Pass 1: each request's faces, normalised weights and footprints on the padded
         // faces (3 slots per request, slot k of request i at k m + i).
         if (!kern) std::fill_n(slot_face.get(), 3 * m, kNone);
@@ -205,7 +202,7 @@ void lookup_cube(const EnvMap& env, const detail::EnvKernels* kern, TextureOpt o
             if (kern) return kern->cube_slots(rq, float(scale), float(off), slots, b0, e);
             for (size_t i = b0; i < e; ++i) {
                 double d[3], dx[3], dy[3];
-                if (!fetch_request(req, c0 + i, d, dx, dy)) continue;
+                if (!fetch(c0 + i, d, dx, dy)) continue;
                 int faces[3];
                 double w[3];
                 const int count = env::cube_blend_faces(d, dx, dy, faces, w);
@@ -280,7 +277,7 @@ void lookup_cube(const EnvMap& env, const detail::EnvKernels* kern, TextureOpt o
                                    cs + 4 * nslots + b0,
                                    cs + 5 * nslots + b0,
                                    fm};
-            sample(env.padded_face(f), opt, r, nchannels, tmp.data(), config);
+            sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
             for (size_t k = 0; k < fm; ++k) {
                 const size_t slot = order[b0 + k], i = slot < m       ? slot
                                                        : slot < 2 * m ? slot - m
@@ -291,24 +288,6 @@ void lookup_cube(const EnvMap& env, const detail::EnvKernels* kern, TextureOpt o
             }
         }
     }
-}
-
-}  // namespace
-
-void EnvMap::lookup(const TextureOpt& opt, const EnvRequests& req, int nchannels, float* result,
-                    const SampleConfig& config) const {
-    if (faces_.empty()) throw Error("EnvMap::lookup: empty environment map");
-    if (req.n == 0) return;
-    if (!req.dir[0] || !req.dir[1] || !req.dir[2])
-        throw Error("EnvMap::lookup: direction arrays missing");
-    // The mapping runs on the ISA sample() then filters with (one dispatch per call): the
-    // kernels' float mapping, or the scalar reference (env_footprint.h) on Scalar.
-    const detail::EnvKernels* kern =
-        detail::env_kernels_for(base::checked_isa(config.isa, "EnvMap::lookup: "));
-    if (layout_ == EnvLayout::LatLong)
-        lookup_latlong(*this, kern, opt, req, nchannels, result, config);
-    else
-        lookup_cube(*this, kern, opt, req, nchannels, result, config);
 }
 
 namespace {
