@@ -35,6 +35,18 @@ void check_options(const TextureOpt& opt) {
                     std::to_string(opt.anisotropic) + ")");
 }
 
+// Whether any of p[0 .. n - 1] is Inf or NaN (all exponent bits set); branch-free, so
+// that the compiler vectorises it.
+bool any_non_finite(const float* p, size_t n) {
+    uint32_t hit = 0;
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t bits;
+        std::memcpy(&bits, p + i, sizeof bits);
+        hit |= uint32_t((bits & 0x7f800000u) == 0x7f800000u);
+    }
+    return hit != 0;
+}
+
 using FilterFn = void (*)(const MipPyramid&, const TextureOpt&, const reference::Request&, float*,
                           float*, float*) noexcept;
 
@@ -176,6 +188,15 @@ class Runner {
     void redo_non_finite(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end,
                          float* out, size_t stride, float* ds, float* dt) const {
         const int nc = std::min(nchannels_, tex_.nchannels());
+        // Almost always every result is finite: one vectorised scan per channel finds out
+        // (a check per request and channel cost aniso 9% of its instructions).
+        bool any = false;
+        for (int c = 0; c < nc && !any; ++c) {
+            const size_t k = size_t(c) * stride + begin, m = end - begin;
+            any = any_non_finite(out + k, m) ||
+                  (ds && (any_non_finite(ds + k, m) || any_non_finite(dt + k, m)));
+        }
+        if (!any) return;
         const FilterFn fn = reference_filter(o.filter);
         float texel[4], texel_ds[4], texel_dt[4];
         for (size_t i = begin; i != end; ++i) {

@@ -139,6 +139,77 @@ TEST_CASE("hard inputs: texels near FLT_MAX give the reference's finite result o
     }
 }
 
+TEST_CASE("hard inputs: in a large batch, every result that overflows a kernel is redone") {
+    // The check for non-finite kernel results scans each channel of a chunk at once. Here
+    // one channel holds 3e38 in a 9x7 patch and 0.5 elsewhere, the other a smooth ramp, so
+    // that only requests near the patch overflow, in that channel alone (and, with
+    // derivatives, in the derivatives alone). 6000 random requests (chunks of 4096 and a
+    // part), 1 and 2 threads, with and without derivatives: wherever the scalar reference's
+    // result is finite, every path's is (the redo's promise), and its value is within 1e-3
+    // of the reference's relative to 1 + |ref| (ewa's weights are accurate to about 2e-4
+    // relative at the ellipse's rim, where the patch next to 0.5 texels puts a result's
+    // weight). Where the reference's own double sum overflows (bicubic's overshoot) a
+    // kernel's float sum may still be finite, and is not redone.
+    const float big = 3e38f;
+    Image img(48, 40, 2);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            img.texel(x, y)[0] = float(x + 2 * y) / 128.0f;
+            img.texel(x, y)[1] = x >= 20 && x < 29 && y >= 16 && y < 23 ? big : 0.5f;
+        }
+    const MipPyramid tex(img);
+    test::Rng rng(41);
+    const size_t n = 6000;
+    std::vector<float> v[6];
+    for (auto& a : v) a.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        v[0][i] = float(rng.uniform(0.3, 0.75));
+        v[1][i] = float(rng.uniform(0.3, 0.75));
+        const double major = rng.uniform(0.5, 12.0) / 48, minor = major / rng.uniform(1, 8),
+                     ang = rng.uniform(0, 6.283185307179586);
+        v[2][i] = float(major * std::cos(ang)), v[3][i] = float(major * std::sin(ang));
+        v[4][i] = float(-minor * std::sin(ang)), v[5][i] = float(minor * std::cos(ang));
+    }
+    const SampleRequests req{
+        v[0].data(), v[1].data(), v[2].data(), v[3].data(), v[4].data(), v[5].data(), n};
+    for (Filter f : {Filter::Bicubic, Filter::Aniso, Filter::EWA})
+        for (bool derivs : {false, true}) {
+            TextureOpt o;
+            o.filter = f;
+            o.lod_bias = -1.0f;
+            const size_t values = 2 * n, outputs = derivs ? 3 * values : values;
+            std::vector<float> ref(outputs);
+            float* const rp = ref.data();
+            sample(tex, o, req, 2, rp, derivs ? rp + values : nullptr,
+                   derivs ? rp + 2 * values : nullptr, SampleConfig{1, Isa::Scalar});
+            size_t near_patch = 0;  // the case under test
+            for (size_t i = 0; i < n; ++i) near_patch += std::abs(ref[n + i]) > 1e37f;
+            CHECK(near_patch > 50);
+            CHECK(near_patch < n / 2);
+            for (Isa isa : supported_isas())
+                for (int threads : {1, 2}) {
+                    std::vector<float> out(outputs);
+                    float* const op = out.data();
+                    sample(tex, o, req, 2, op, derivs ? op + values : nullptr,
+                           derivs ? op + 2 * values : nullptr, SampleConfig{threads, isa});
+                    size_t off = 0, first = 0;
+                    for (size_t k = 0; k < outputs; ++k) {
+                        if (!std::isfinite(ref[k])) continue;
+                        const double e = std::abs(double(out[k]) - ref[k]);
+                        const bool bad = !std::isfinite(out[k]) ||
+                                         (k < values && !(e <= 1e-3 * (1 + std::abs(ref[k]))));
+                        if (bad && off++ == 0) first = k;
+                    }
+                    const std::string what = std::string(filter_name(f)) + " " + isa_name(isa) +
+                                             " " + std::to_string(threads) + " threads" +
+                                             (derivs ? ", derivatives" : "");
+                    INFO(what << ": " << off << " off, first " << first << ": " << out[first]
+                              << " against " << ref[first]);
+                    CHECK(off == 0);
+                }
+        }
+}
+
 TEST_CASE("hard inputs: bicubic overshoots a step edge by 2/27 and any texels by at most 9/32") {
     // The bounds reference/bicubic.cpp states (and the 0.3 slack above relies on), on every
     // code path: a 0 -> 1 step along s, sampled finely across it, and the 4x4 pattern that
