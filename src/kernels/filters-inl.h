@@ -23,12 +23,9 @@ BATCHTEX_HOT Rgba zero4() {
     return {{F(0.0f), F(0.0f), F(0.0f), F(0.0f)}};
 }
 
-inline int max_lane(const F& v) {
-    alignas(64) float x[W];
-    v.store_aligned(x);
-    float m = x[0];
-    for (int k = 1; k < W; ++k) m = x[k] > m ? x[k] : m;
-    return int(m);
+/// The largest lane of v, finite lanes holding integers (a loop's bound).
+BATCHTEX_HOT int max_lane(const F& v) {
+    return int(hmax(v));
 }
 
 /// A lane's level: its index, real size and first texel in the buffer.

@@ -68,6 +68,31 @@ BATCHTEX_HOT xsimd::batch<float, A> fmadd(const xsimd::batch<float, A>& x,
     }
 }
 
+/// The largest lane of v (finite lanes: which NaN lane wins is left to the ISA's max), by
+/// halving in registers: a store and a scalar loop cost a kernel's loop bound about 20
+/// instructions.
+template <class A>
+BATCHTEX_HOT float hmax(const xsimd::batch<float, A>& v) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
+        return _mm512_reduce_max_ps(v);
+    } else if constexpr (std::is_base_of<xsimd::avx, A>::value) {
+        const __m256 x = v;
+        __m128 m = _mm_max_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+        m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+        return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+    } else if constexpr (std::is_base_of<xsimd::sse2, A>::value) {
+        __m128 m = v;
+        m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+        return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+    } else {
+        alignas(64) float x[xsimd::batch<float, A>::size];
+        v.store_aligned(x);
+        float m = x[0];
+        for (size_t k = 1; k < xsimd::batch<float, A>::size; ++k) m = x[k] > m ? x[k] : m;
+        return m;
+    }
+}
+
 /// The lanes of off (non-negative) as scalars, two per 64-bit extract: GCC's own lane by
 /// lane extraction takes about twice the vector shuffles, which compete with the
 /// arithmetic for the vector ports (the halves split on the scalar ones).
