@@ -857,11 +857,10 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
         if (cols <= 0) continue;
         const I row = row_offset(a, g, xsimd::to_int(yi));
         const F b2 = F(2.0f) * ib, cyy = ic * dy * dy;
-        // Column indices step by one from x0: wrapped once with the general wrap, then
-        // incrementally (exactly reference::wrap_index for every x).
-        EwaColumns col(x0, g, a.swrap);
-        F gauss, ratio;
-        for (int k = 0; k < cols; ++k, col.step()) {
+        F gauss(0.0f), ratio(0.0f);  // set at k = 0
+        // Column k's weight (the walk) and, where some lane's is non-zero, its texel: index
+        // (inside) gives the column's wrapped index, clearing inside outside a black edge.
+        auto column = [&](int k, auto&& index) {
             const F x = x0 + F(float(k));
             const F dx = x - uc;
             if (k % kEwaWalk == 0) {
@@ -876,10 +875,10 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
             }
             const F w =
                 xsimd::select(row_active & (x <= x1), xsimd::max(gauss - edge, F(0.0f)), F(0.0f));
-            if (!xsimd::any(w != F(0.0f))) continue;  // adds nothing anywhere
+            if (!xsimd::any(w != F(0.0f))) return;  // adds nothing anywhere
             wsum = wsum + w;
             M inside = in_y;
-            const I xi = col.index(inside);
+            const I xi = index(inside);
             if constexpr (D) {
                 // dw/duc = gauss (a dx + b dy), dw/dvc = gauss (b dx + c dy) where w > 0.
                 const M pos = w > F(0.0f);
@@ -893,6 +892,18 @@ inline Rgba ewa_at(const KernelArgs& a, const F& level, const F& s, const F& t, 
             } else {
                 add_weighted(a, row + column_offset(a, xi), xsimd::select(inside, w, F(0.0f)), acc);
             }
+        };
+        if (xsimd::all((x0 >= F(0.0f)) & (x0 + F(float(cols - 1)) < g.w))) {
+            // Every lane's columns inside the level: there every wrap mode is the identity
+            // (EwaColumns' indices exactly), so the columns step with no wrap.
+            const I xi0 = xsimd::to_int(x0);
+            for (int k = 0; k < cols; ++k) column(k, [&](M&) { return xi0 + I(k); });
+        } else {
+            // Column indices step by one from x0: wrapped once with the general wrap, then
+            // incrementally (exactly reference::wrap_index for every x).
+            EwaColumns col(x0, g, a.swrap);
+            for (int k = 0; k < cols; ++k, col.step())
+                column(k, [&](M& inside) { return col.index(inside); });
         }
     }
     if constexpr (D) {
