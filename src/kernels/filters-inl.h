@@ -257,6 +257,24 @@ BATCHTEX_HOT BilinearTaps bilinear_taps(const KernelArgs& a, const LevelGeo& g, 
     return k;
 }
 
+/// bilinear_taps (the same bits) where every lane's cell lies inside the level, s and t in
+/// [0, 1): every wrap mode is the identity there (reduce_coord returns s, wrap_pair i and
+/// i + 1, nothing is outside a black edge), so none is applied.
+BATCHTEX_HOT BilinearTaps bilinear_taps_inside(const LevelGeo& g, const F& s, const F& t,
+                                               const F& scale) {
+    const F u = s * g.w - F(0.5f), v = t * g.h - F(0.5f);
+    const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
+    const F fu = u - u0, fv = v - v0;
+    BilinearTaps k;
+    k.x0 = xsimd::to_int(u0), k.y0 = xsimd::to_int(v0);
+    k.x1 = k.x0 + I(1), k.y1 = k.y0 + I(1);
+    const F one(1.0f);
+    const F wv0 = (one - fv) * scale, wv1 = fv * scale;
+    k.w00 = (one - fu) * wv0, k.w10 = fu * wv0;
+    k.w01 = (one - fu) * wv1, k.w11 = fu * wv1;
+    return k;
+}
+
 /// Whether texel x1 follows x0 in memory: the next column, and in a tiled pyramid in the
 /// same tile (x0 not a tile's last column).
 BATCHTEX_HOT MI pairs_adjacent(const KernelArgs& a, const BilinearTaps& k) {
@@ -661,20 +679,43 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
     PairAcc slope_s = zero_pairs(), slope_t = zero_pairs();  // with D
     F wsum(0.0f);
     const int count = max_lane(n);
-    for (int i = 0; i < count; ++i, walk.step()) {
-        // Lanes past their probe count weigh 0, and zero-weight taps add nothing (their
-        // probe may hold a NaN texel).
-        const F wt = xsimd::select(F(float(i)) < n, walk.w, F(0.0f));
-        wsum = wsum + wt;
-        const F ps = s + walk.x * line_s, pt = t + walk.x * line_t;
-        const BilinearTaps k = bilinear_taps(a, g, ps, pt, &wt);
-        if constexpr (D)
-            add_taps_slopes(a, g, k, ps, pt, wt, pairs_ok(a, pairs_adjacent(a, k)), pairs, slope_s,
-                            slope_t);
-        else if (pairs_ok(a, pairs_adjacent(a, k)))
-            add_taps(a, g, k, pairs);
-        else
-            add_taps_general(a, g, k, pairs);
+    // A line whose probes' cells all lie a texel or more inside the level (a probe lies
+    // within half the line of s, t): no wrap to apply, and in a linear pyramid every pair
+    // of taps adjacent. (Without derivatives; those take the general loop.)
+    const F half_s = F(0.5f) * xsimd::abs(line_s), half_t = F(0.5f) * xsimd::abs(line_t);
+    if (!D && xsimd::all(((s - half_s) * g.w >= F(1.0f)) & ((s + half_s) * g.w <= g.w - F(1.0f)) &
+                         ((t - half_t) * g.h >= F(1.0f)) & ((t + half_t) * g.h <= g.h - F(1.0f)))) {
+        const bool paired = kPairFetch && a.nchannels == 4 && !a.hw_gather && !a.tiled;
+        for (int i = 0; i < count; ++i, walk.step()) {
+            // Lanes past their probe count weigh 0 and fetch at the centre: their walk runs
+            // on past the line's end, out of the level.
+            const M live = F(float(i)) < n;
+            const F wt = xsimd::select(live, walk.w, F(0.0f));
+            wsum = wsum + wt;
+            const F ps = xsimd::select(live, s + walk.x * line_s, s),
+                    pt = xsimd::select(live, t + walk.x * line_t, t);
+            const BilinearTaps k = bilinear_taps_inside(g, ps, pt, wt);
+            if (paired || pairs_ok(a, pairs_adjacent(a, k)))
+                add_taps(a, g, k, pairs);
+            else
+                add_taps_general(a, g, k, pairs);
+        }
+    } else {
+        for (int i = 0; i < count; ++i, walk.step()) {
+            // Lanes past their probe count weigh 0, and zero-weight taps add nothing (their
+            // probe may hold a NaN texel).
+            const F wt = xsimd::select(F(float(i)) < n, walk.w, F(0.0f));
+            wsum = wsum + wt;
+            const F ps = s + walk.x * line_s, pt = t + walk.x * line_t;
+            const BilinearTaps k = bilinear_taps(a, g, ps, pt, &wt);
+            if constexpr (D)
+                add_taps_slopes(a, g, k, ps, pt, wt, pairs_ok(a, pairs_adjacent(a, k)), pairs,
+                                slope_s, slope_t);
+            else if (pairs_ok(a, pairs_adjacent(a, k)))
+                add_taps(a, g, k, pairs);
+            else
+                add_taps_general(a, g, k, pairs);
+        }
     }
     Rgba r = fold(pairs);
     BATCHTEX_UNROLL for (int c = 0; c < 4; ++c) r.c[c] = r.c[c] / wsum;
