@@ -14,6 +14,10 @@ target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # The hard/ cases run the hard-input table the tests check (tests/hard_inputs_table.h).
 target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
+# One ground-plane call for instruction counts under callgrind (see ground_once.cpp).
+add_executable(batchtex_ground_once ground_once.cpp)
+target_link_libraries(batchtex_ground_once PRIVATE batchtex_report batchtex_internal batchtex_warnings)
+
 # LEAN: lobe lookups and the NDF/BRDF kernels (a separate executable: no workload files).
 add_executable(batchtex_bench_lean bench_lean.cpp)
 target_link_libraries(batchtex_bench_lean PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)

@@ -1,0 +1,51 @@
+// One sample() call over the ground plane (640 x 400 on a 2048^2 RGBA float checker, as
+// the benchmark's ground2048), in run_call, for instruction counts: on a shared machine
+// timings move by 1.5x between runs, callgrind's counts not at all.
+//   valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='run_call*'
+//       build/bench/batchtex_ground_once ewa avx2
+// (one command line) prints the request count; instructions per request are callgrind's
+// "Collected" over it.
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "batchtex/batchtex.h"
+
+#include "report/scene.h"
+
+using namespace batchtex;
+
+// Not inlined, so that callgrind can count exactly the call.
+__attribute__((noinline)) void run_call(const MipPyramid& tex, const TextureOpt& opt,
+                                        const SampleRequests& req, float* out, Isa isa) {
+    SampleConfig config;
+    config.threads = 1;
+    config.isa = isa;
+    sample(tex, opt, req, 4, out, config);
+}
+
+int main(int argc, char** argv) {
+    if (argc < 2 || argc > 4) {
+        std::fprintf(stderr, "usage: batchtex_ground_once FILTER [ISA] [TEXTURE_SIZE]\n");
+        return 2;
+    }
+    try {
+        TextureOpt opt;
+        opt.filter = parse_filter(argv[1]);
+        const Isa isa = argc > 2 ? parse_isa(argv[2]) : Isa::Auto;
+        GroundPlane::Params p;
+        p.texture_size = argc > 3 ? std::atoi(argv[3]) : 2048;
+        p.checks = 32 * p.texture_size / 1024;  // as bench/workloads.cpp's ground plane
+        p.line_width = 2 * p.texture_size / 1024;
+        const GroundPlane plane(p);
+        const MipPyramid tex(plane.texture());
+        const RequestArrays r = compact_hits(plane.requests());
+        const SampleRequests req = r.view();
+        std::vector<float> out(4 * req.n);
+        run_call(tex, opt, req, out.data(), isa);
+        std::printf("%zu requests\n", req.n);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "batchtex_ground_once: %s\n", e.what());
+        return 1;
+    }
+}
