@@ -199,6 +199,9 @@ struct AnisoWalk {
 struct AnisoLineTable {
     float inv_std[kAnisoProbeLimit + 1], w0[kAnisoProbeLimit + 1], r0[kAnisoProbeLimit + 1],
         q[kAnisoProbeLimit + 1];
+    /// The same four per n side by side (inv_std, w0, r0, q): one 16-byte load a lane in
+    /// the kernels.
+    alignas(16) float by_n[kAnisoProbeLimit + 1][4];
 };
 
 /// The walk's start for n probes (n >= 1), seeds looked up by the caller.
@@ -225,6 +228,8 @@ inline const AnisoLineTable& aniso_line_table() {
                 for (int i = 0; i < n; ++i, wk.step())
                     sw += wk.w, sxx += double(wk.w) * wk.x * wk.x;
                 t.inv_std[n] = n < 2 ? 0.0f : float(1.0 / std::sqrt(sxx / sw));
+                const float row[4] = {t.inv_std[n], t.w0[n], t.r0[n], t.q[n]};
+                for (int c = 0; c < 4; ++c) t.by_n[n][c] = row[c];
             }
         }
     };

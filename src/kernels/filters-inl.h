@@ -670,11 +670,11 @@ BATCHTEX_HOT F table_at(const float* table, const F& n) {
 template <bool D>
 BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n, const F& sd,
                              const fpm::Ellipse<F>& e, const F& s, const F& t, Rgba* ds, Rgba* dt) {
-    const fpm::AnisoLineTable& table = fpm::aniso_line_table();
-    const F length = sd * table_at(table.inv_std, n);
+    F inv_std, w0, r0, q;  // the table's row n, one load a lane
+    fetch4(&fpm::aniso_line_table().by_n[0][0], xsimd::to_int(n) * I(4), false, inv_std, w0, r0, q);
+    const F length = sd * inv_std;
     const F line_s = e.du * length / F(a.width0), line_t = e.dv * length / F(a.height0);
-    fpm::AnisoWalk<F> walk =
-        fpm::aniso_walk(n, table_at(table.w0, n), table_at(table.r0, n), table_at(table.q, n));
+    fpm::AnisoWalk<F> walk = fpm::aniso_walk(n, w0, r0, q);
     PairAcc pairs = zero_pairs();
     PairAcc slope_s = zero_pairs(), slope_t = zero_pairs();  // with D
     F wsum(0.0f);
