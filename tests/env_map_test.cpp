@@ -564,11 +564,7 @@ TEST_CASE("env map: cube lookups from several threads at once build the padding 
     const EnvMap cube = cube_of(16, smooth_env);
     Rng rng(37);
     DirBatch b;
-    for (int i = 0; i < 500; ++i) {
-        double d[3];
-        random_direction(rng, d);
-        b.add_random(rng, d, 0.05, 4);
-    }
+    b.add_random_directions(rng, 500, 0.05, 4);
     std::vector<float> out[4];
     std::vector<std::thread> threads;
     for (auto& o : out)
@@ -762,17 +758,13 @@ TEST_CASE("env map: the mapping kernels match the scalar mapping on hard directi
 }
 
 TEST_CASE("env map: a batch of several chunks equals its requests looked up in small batches") {
-    // A lookup runs in chunks of 8192 requests and writes each chunk's results in place
-    // (channel c of request i at c n + i): a 20,011-request batch (two whole chunks and a
-    // part) gives, on every ISA and with 1 and 2 threads, the bits of the same requests
-    // looked up 1,000 at a time.
+    // A lookup runs in chunks of 8192 requests and puts each chunk's results at their place
+    // in the batch (channel c of request i at c n + i): a 20,011-request batch (two whole
+    // chunks and a part) gives, on every ISA and with 1 and 2 threads, the bits of the same
+    // requests looked up 1,000 at a time.
     Rng rng(23);
     DirBatch b;
-    for (int i = 0; i < 20011; ++i) {
-        double d[3];
-        random_direction(rng, d);
-        b.add_random(rng, d, 0.02, 4.0);
-    }
+    b.add_random_directions(rng, 20011, 0.02, 4.0);
     const size_t n = b.size(), part = 1000;
     const EnvMap maps[] = {latlong_of(64, 32, smooth_env), cube_of(16, smooth_env)};
     for (const EnvMap& m : maps)

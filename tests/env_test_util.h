@@ -86,6 +86,14 @@ struct DirBatch : EnvRequestArrays {
         }
         add(d, dx, dy);
     }
+    /// n uniformly random directions, each with add_random's differentials.
+    void add_random_directions(Rng& rng, int n, double size, double aniso) {
+        for (int i = 0; i < n; ++i) {
+            double d[3];
+            random_direction(rng, d);
+            add_random(rng, d, size, aniso);
+        }
+    }
     EnvRequests requests() const { return view(); }
 };
 
