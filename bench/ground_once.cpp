@@ -11,7 +11,7 @@
 
 #include "batchtex/batchtex.h"
 
-#include "report/scene.h"
+#include "workloads.h"
 
 using namespace batchtex;
 
@@ -33,11 +33,7 @@ int main(int argc, char** argv) {
         TextureOpt opt;
         opt.filter = parse_filter(argv[1]);
         const Isa isa = argc > 2 ? parse_isa(argv[2]) : Isa::Auto;
-        GroundPlane::Params p;
-        p.texture_size = argc > 3 ? std::atoi(argv[3]) : 2048;
-        p.checks = 32 * p.texture_size / 1024;  // as bench/workloads.cpp's ground plane
-        p.line_width = 2 * p.texture_size / 1024;
-        const GroundPlane plane(p);
+        const GroundPlane plane(bench::ground_plane_params(argc > 3 ? std::atoi(argv[3]) : 2048));
         const MipPyramid tex(plane.texture());
         const RequestArrays r = compact_hits(plane.requests());
         const SampleRequests req = r.view();

@@ -27,12 +27,8 @@ std::string tx_for(const Image& img, const std::string& dir, const std::string& 
 }  // namespace
 
 Workload ground_plane_workload(int texture_size, const std::string& dir) {
-    GroundPlane::Params p;
-    p.texture_size = texture_size;
-    p.checks = 32 * texture_size / 1024;  // same look as the default scene
-    p.line_width = 2 * texture_size / 1024;
     Workload w;
-    auto scene = std::make_shared<GroundPlane>(p);
+    auto scene = std::make_shared<GroundPlane>(ground_plane_params(texture_size));
     w.name = "ground" + std::to_string(texture_size);
     w.tex = std::make_shared<MipPyramid>(scene->texture());
     w.tx_path = tx_for(scene->texture(), dir, "checker" + std::to_string(texture_size));

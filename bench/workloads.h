@@ -22,6 +22,15 @@ struct Workload {
     RequestArrays pixels;  ///< the full grid (for the hit mask)
 };
 
+/// The benchmark's ground plane on a texture_size^2 checker: the default scene's look.
+inline GroundPlane::Params ground_plane_params(int texture_size) {
+    GroundPlane::Params p;
+    p.texture_size = texture_size;
+    p.checks = 32 * texture_size / 1024;
+    p.line_width = 2 * texture_size / 1024;
+    return p;
+}
+
 /// The ground plane (640 x 400) on a texture_size^2 RGBA float checkerboard, with its
 /// truth (512 subsamples, cached in dir).
 Workload ground_plane_workload(int texture_size, const std::string& dir);

@@ -102,19 +102,19 @@ TEST_CASE("footprint: aniso's probe walk gives exp(-8 x^2) and a line no longer 
     // table's 1 / std_n never exceeds its limit 1 / kAnisoLineStd: a line sd * table[n]
     // long keeps the probes at most as far apart as aniso_plan counted them.
     const fpm::AnisoLineTable& t = fpm::aniso_line_table();
-    CHECK(t.inv_std[0] == 0.0f);
-    CHECK(t.inv_std[1] == 0.0f);
-    CHECK(t.inv_std[2] == doctest::Approx(4.0).epsilon(1e-4));
+    CHECK(t.row[0].inv_std == 0.0f);
+    CHECK(t.row[1].inv_std == 0.0f);
+    CHECK(t.row[2].inv_std == doctest::Approx(4.0).epsilon(1e-4));
     for (int n = 1; n <= fpm::kAnisoProbeLimit; ++n) {
         CAPTURE(n);
-        fpm::AnisoWalk<float> w = fpm::aniso_walk(float(n), t.w0[n], t.r0[n], t.q[n]);
+        fpm::AnisoWalk<float> w = fpm::aniso_walk(float(n), t.row[n].w0, t.row[n].r0, t.row[n].q);
         for (int i = 0; i < n; ++i, w.step()) {
             const double x = (i + 0.5) / n - 0.5;
             REQUIRE(w.x == doctest::Approx(x).epsilon(1e-5));
             REQUIRE(std::abs(w.w / std::exp(-8.0 * double(w.x) * w.x) - 1) < 2.1e-4);
         }
         if (n >= 2) {
-            REQUIRE(t.inv_std[n] <= 1.0f / fpm::kAnisoLineStd);
+            REQUIRE(t.row[n].inv_std <= 1.0f / fpm::kAnisoLineStd);
         }
     }
 }

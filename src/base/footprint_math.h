@@ -196,12 +196,12 @@ struct AnisoWalk {
 /// deviation of the walk's n positions under its weights (0 for n < 2: a single probe has
 /// no line). That rises toward 1 / kAnisoLineStd = 4.547 (n = 2: 4, n = 3: 4.466), so a
 /// line of sd times it is never longer than the one aniso_plan counted its probes for.
+/// (A row's four floats side by side: one 16-byte load a lane in the kernels.)
+struct alignas(16) AnisoLineRow {
+    float inv_std, w0, r0, q;
+};
 struct AnisoLineTable {
-    float inv_std[kAnisoProbeLimit + 1], w0[kAnisoProbeLimit + 1], r0[kAnisoProbeLimit + 1],
-        q[kAnisoProbeLimit + 1];
-    /// The same four per n side by side (inv_std, w0, r0, q): one 16-byte load a lane in
-    /// the kernels.
-    alignas(16) float by_n[kAnisoProbeLimit + 1][4];
+    AnisoLineRow row[kAnisoProbeLimit + 1];
 };
 
 /// The walk's start for n probes (n >= 1), seeds looked up by the caller.
@@ -219,17 +219,16 @@ inline const AnisoLineTable& aniso_line_table() {
             for (int n = 0; n <= kAnisoProbeLimit; ++n) {
                 const float fn = float(std::max(n, 1));
                 const float dx = 1.0f / fn, x0 = 0.5f * dx - 0.5f;
-                t.w0[n] = float(std::exp(-k * double(x0) * x0));
-                t.r0[n] = float(std::exp(-k * double(dx) * (2.0 * x0 + dx)));
-                t.q[n] = float(std::exp(-2.0 * k * double(dx) * dx));
+                AnisoLineRow& r = t.row[n];
+                r.w0 = float(std::exp(-k * double(x0) * x0));
+                r.r0 = float(std::exp(-k * double(dx) * (2.0 * x0 + dx)));
+                r.q = float(std::exp(-2.0 * k * double(dx) * dx));
                 // The spread of the positions and weights the walk itself gives.
-                AnisoWalk<float> wk = aniso_walk(fn, t.w0[n], t.r0[n], t.q[n]);
+                AnisoWalk<float> wk = aniso_walk(fn, r.w0, r.r0, r.q);
                 double sw = 0, sxx = 0;
                 for (int i = 0; i < n; ++i, wk.step())
                     sw += wk.w, sxx += double(wk.w) * wk.x * wk.x;
-                t.inv_std[n] = n < 2 ? 0.0f : float(1.0 / std::sqrt(sxx / sw));
-                const float row[4] = {t.inv_std[n], t.w0[n], t.r0[n], t.q[n]};
-                for (int c = 0; c < 4; ++c) t.by_n[n][c] = row[c];
+                r.inv_std = n < 2 ? 0.0f : float(1.0 / std::sqrt(sxx / sw));
             }
         }
     };

@@ -654,13 +654,11 @@ struct AnisoLod {
     }
 };
 
-/// table[n[lane]] for integer-valued n in [0, fpm::kAnisoProbeLimit].
-BATCHTEX_HOT F table_at(const float* table, const F& n) {
-    alignas(64) int32_t idx[W];
-    alignas(64) float v[W];
-    xsimd::to_int(n).store_aligned(idx);
-    BATCHTEX_UNROLL for (int k = 0; k < W; ++k) v[k] = table[idx[k]];
-    return F::load_aligned(v);
+/// Row n (per lane, n a probe count) of aniso's line table: one 16-byte load a lane.
+BATCHTEX_HOT void aniso_line_row(const F& n, F& inv_std, F& w0, F& r0, F& q) {
+    static_assert(sizeof(fpm::AnisoLineRow) == 4 * sizeof(float), "rows of four floats");
+    fetch4(&fpm::aniso_line_table().row[0].inv_std, xsimd::to_int(n) * I(4), false, inv_std, w0, r0,
+           q);
 }
 
 /// n bilinear probes on each lane's level g along the major axis, spread by sd level-0
@@ -670,8 +668,8 @@ BATCHTEX_HOT F table_at(const float* table, const F& n) {
 template <bool D>
 BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n, const F& sd,
                              const fpm::Ellipse<F>& e, const F& s, const F& t, Rgba* ds, Rgba* dt) {
-    F inv_std, w0, r0, q;  // the table's row n, one load a lane
-    fetch4(&fpm::aniso_line_table().by_n[0][0], xsimd::to_int(n) * I(4), false, inv_std, w0, r0, q);
+    F inv_std, w0, r0, q;
+    aniso_line_row(n, inv_std, w0, r0, q);
     const F length = sd * inv_std;
     const F line_s = e.du * length / F(a.width0), line_t = e.dv * length / F(a.height0);
     fpm::AnisoWalk<F> walk = fpm::aniso_walk(n, w0, r0, q);
@@ -681,7 +679,9 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
     const int count = max_lane(n);
     // A line whose probes' cells all lie a texel or more inside the level (a probe lies
     // within half the line of s, t): no wrap to apply, and in a linear pyramid every pair
-    // of taps adjacent. (Without derivatives; those take the general loop.)
+    // of taps adjacent. (Without derivatives; those take the general loop. The two loops
+    // are kept apart: one loop with the choice inside measured 511 instructions a request
+    // on the ground plane against 479.)
     const F half_s = F(0.5f) * xsimd::abs(line_s), half_t = F(0.5f) * xsimd::abs(line_t);
     if (!D && xsimd::all(((s - half_s) * g.w >= F(1.0f)) & ((s + half_s) * g.w <= g.w - F(1.0f)) &
                          ((t - half_t) * g.h >= F(1.0f)) & ((t + half_t) * g.h <= g.h - F(1.0f)))) {

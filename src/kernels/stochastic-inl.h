@@ -105,7 +105,9 @@ BATCHTEX_HOT Rgba aniso_draw(const KernelArgs& a, const AnisoSetup& d, F& u) {
                       F::gather(a.probe_cdf, cdf_offset + xsimd::max(base - I(1), I(0))), F(0.0f));
     u = stf::remap_interval(u, lo, hi);
     const F x = (xsimd::to_float(base) + F(0.5f)) / n - F(0.5f);
-    const F length = d.sd * table_at(fpm::aniso_line_table().inv_std, n);
+    F inv_std, w0, r0, q;  // the walk's seeds unused: the draw takes one probe
+    aniso_line_row(n, inv_std, w0, r0, q);
+    const F length = d.sd * inv_std;
     const F line_s = d.e.du * length / F(a.width0), line_t = d.e.dv * length / F(a.height0);
     return bilinear_draw(a, level_geo(a, level), d.b.s + x * line_s, d.b.t + x * line_t, u);
 }

@@ -47,14 +47,14 @@ fpm::Ellipse<float> fpm_ellipse(const Jacobian& j) {
 // derivatives.
 void probe_line(const MipPyramid& tex, int level, int n, float sd, const fpm::Ellipse<float>& e,
                 float s, float t, const TextureOpt& opt, float* out, float* ds, float* dt) {
-    const fpm::AnisoLineTable& table = fpm::aniso_line_table();
-    const float length = sd * table.inv_std[n];
+    const fpm::AnisoLineRow& line = fpm::aniso_line_table().row[n];
+    const float length = sd * line.inv_std;
     const float line_s = e.du * length / float(tex.width()),
                 line_t = e.dv * length / float(tex.height());
     // The sum in double, as ewa's: finite probes near FLT_MAX must not overflow it.
     double acc[4] = {0, 0, 0, 0}, acc_s[4] = {0, 0, 0, 0}, acc_t[4] = {0, 0, 0, 0}, wsum = 0;
     float probe[4], probe_s[4], probe_t[4];
-    fpm::AnisoWalk<float> walk = fpm::aniso_walk(float(n), table.w0[n], table.r0[n], table.q[n]);
+    fpm::AnisoWalk<float> walk = fpm::aniso_walk(float(n), line.w0, line.r0, line.q);
     for (int i = 0; i < n; ++i, walk.step()) {
         bilinear_at(tex, level, s + walk.x * line_s, t + walk.x * line_t, opt, probe,
                     ds ? probe_s : nullptr, ds ? probe_t : nullptr);

@@ -110,7 +110,7 @@ void aniso(const MipPyramid& tex, const TextureOpt& opt, const Request& r, float
     while (u >= cdf[i]) ++i;
     u = stf::remap_interval(u, i > 0 ? cdf[i - 1] : 0.0f, cdf[i]);
     const float x = (float(i) + 0.5f) / float(n) - 0.5f;
-    const float length = a.sd * fpm::aniso_line_table().inv_std[n];
+    const float length = a.sd * fpm::aniso_line_table().row[n].inv_std;
     const float line_s = a.du * length / float(tex.width()),
                 line_t = a.dv * length / float(tex.height());
     bilinear_draw(tex, up ? a.level + 1 : a.level, a.s + x * line_s, a.t + x * line_t, opt, u, out);
