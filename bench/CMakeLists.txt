@@ -15,8 +15,10 @@ target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(batchtex_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 # One ground-plane call for instruction counts under callgrind (see ground_once.cpp).
-add_executable(batchtex_ground_once ground_once.cpp)
-target_link_libraries(batchtex_ground_once PRIVATE batchtex_report batchtex_internal batchtex_warnings)
+add_executable(batchtex_ground_once ground_once.cpp workloads.cpp)
+target_link_libraries(batchtex_ground_once PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture
+  OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
+target_include_directories(batchtex_ground_once PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # LEAN: lobe lookups and the NDF/BRDF kernels (a separate executable: no workload files).
 add_executable(batchtex_bench_lean bench_lean.cpp)

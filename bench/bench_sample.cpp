@@ -371,8 +371,8 @@ int main(int argc, char** argv) {
     if (!hard_only) {
         try {
             workloads.push_back(ground_plane_workload(2048, dir));
-            workloads.push_back(random_workload(2048, 1000000, dir));
-            workloads.push_back(random_workload(256, 1000000, dir));
+            workloads.push_back(random_workload(2048, kRandomRequests, dir));
+            workloads.push_back(random_workload(256, kRandomRequests, dir));
         } catch (const std::exception& e) {
             std::fprintf(stderr, "batchtex_bench: %s\n", e.what());
             return 1;

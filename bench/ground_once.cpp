@@ -1,5 +1,6 @@
 // One sample() call over the ground plane (640 x 400 on a 2048^2 RGBA float checker, as
-// the benchmark's ground2048), in run_call, for instruction counts: on a shared machine
+// the benchmark's ground2048), or with `random` over the benchmark's 1M random requests on
+// its checker (random2048), in run_call, for instruction counts: on a shared machine
 // timings move by 1.5x between runs, callgrind's counts not at all.
 //   valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='run_call*'
 //       build/bench/batchtex_ground_once ewa avx2
@@ -7,6 +8,7 @@
 // "Collected" over it.
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "batchtex/batchtex.h"
@@ -25,17 +27,20 @@ __attribute__((noinline)) void run_call(const MipPyramid& tex, const TextureOpt&
 }
 
 int main(int argc, char** argv) {
-    if (argc < 2 || argc > 4) {
-        std::fprintf(stderr, "usage: batchtex_ground_once FILTER [ISA] [TEXTURE_SIZE]\n");
+    if (argc < 2 || argc > 5 || (argc == 5 && std::string(argv[4]) != "random")) {
+        std::fprintf(stderr, "usage: batchtex_ground_once FILTER [ISA] [TEXTURE_SIZE] [random]\n");
         return 2;
     }
     try {
         TextureOpt opt;
         opt.filter = parse_filter(argv[1]);
         const Isa isa = argc > 2 ? parse_isa(argv[2]) : Isa::Auto;
-        const GroundPlane plane(bench::ground_plane_params(argc > 3 ? std::atoi(argv[3]) : 2048));
-        const MipPyramid tex(plane.texture());
-        const RequestArrays r = compact_hits(plane.requests());
+        const int size = argc > 3 ? std::atoi(argv[3]) : 2048;
+        const bool random = argc > 4;
+        const GroundPlane plane(bench::ground_plane_params(size));
+        const MipPyramid tex(random ? bench::random_texture(size) : plane.texture());
+        const RequestArrays r = random ? bench::random_requests(bench::kRandomRequests, 12345)
+                                       : compact_hits(plane.requests());
         const SampleRequests req = r.view();
         std::vector<float> out(4 * req.n);
         run_call(tex, opt, req, out.data(), isa);

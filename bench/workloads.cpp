@@ -73,10 +73,12 @@ RequestArrays random_requests(size_t n, uint64_t seed) {
     return r;
 }
 
+Image random_texture(int size) { return checkerboard_texture(size, 32 * size / 1024 + 1, 2); }
+
 Workload random_workload(int texture_size, size_t n, const std::string& dir) {
     Workload w;
     w.name = "random" + std::to_string(texture_size);
-    const Image img = checkerboard_texture(texture_size, 32 * texture_size / 1024 + 1, 2);
+    const Image img = random_texture(texture_size);
     w.tex = std::make_shared<MipPyramid>(img);
     w.tx_path = tx_for(img, dir, "random-checker" + std::to_string(texture_size));
     w.req = random_requests(n, 12345);

@@ -39,7 +39,13 @@ Workload ground_plane_workload(int texture_size, const std::string& dir);
 /// (s, t units), anisotropy log-uniform in [1, 64], random orientation.
 RequestArrays random_requests(size_t n, uint64_t seed);
 
-/// random_requests(n, 12345) on a size^2 RGBA float checkerboard.
+/// The random workloads' request count.
+constexpr size_t kRandomRequests = 1000000;
+
+/// The random workloads' texture: a size^2 RGBA float checkerboard.
+Image random_texture(int size);
+
+/// random_requests(n, 12345) on random_texture(texture_size).
 Workload random_workload(int texture_size, size_t n, const std::string& dir);
 
 /// A benchmark's own options: takes "--dir DIR" (the workload files' folder, made if
