@@ -189,6 +189,8 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     std::unique_ptr<float[]> slot_w(new float[3 * cn]), sq(new float[6 * 3 * cn]),
         cq(new float[6 * 3 * cn]);
     std::vector<size_t> order(3 * cn), secondary;
+    std::unique_ptr<uint32_t[]> dst(new uint32_t[3 * cn]);
+    std::unique_ptr<float[]> dst_w(new float[3 * cn]);
     std::vector<float> tmp;
     for (size_t c0 = 0; c0 < n; c0 += cn) {
         const size_t m = std::min(cn, n - c0);
@@ -225,9 +227,13 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         sec.clear();
         for (size_t k = m; k < 3 * m; k += 8) {
             const size_t e = std::min(k + 8, 3 * m);
-            bool any = false;
-            for (size_t j = k; j < e; ++j) any |= slot_face[j] != kNone;
-            if (any)
+            // (Eight at once in one branch-free test: the loop vectorises.)
+            uint32_t used = 0;
+            if (e == k + 8)
+                for (size_t j = 0; j < 8; ++j) used |= uint32_t(slot_face[k + j] ^ kNone);
+            else
+                for (size_t j = k; j < e; ++j) used |= uint32_t(slot_face[j] ^ kNone);
+            if (used)
                 for (size_t j = k; j < e; ++j)
                     if (slot_face[j] != kNone) sec.push_back(j);
         }
@@ -256,11 +262,14 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         for (size_t k = 0; k < m; ++k)
             if (slot_face[k] != kNone) order[pos[k & 3][slot_face[k]]++] = k;
         for (size_t k : sec) order[pos[0][slot_face[k]]++] = k;
-        // Pass 2: the footprints in face order.
+        // Pass 2: the footprints in face order, and where each slot's result goes (its
+        // request in the chunk) with its weight.
         float* cs = cq.get();
         for (size_t k = 0; k < nslots; ++k) {
             const size_t o = order[k];
             for (int c = 0; c < 6; ++c) cs[c * nslots + k] = slots.c[c][o];
+            dst[k] = uint32_t(o < m ? o : o < 2 * m ? o - m : o - 2 * m);
+            dst_w[k] = slot_w[o];
         }
         for (int ch = 0; ch < nchannels; ++ch) {
             float* res = result + ch * n + c0;
@@ -278,13 +287,12 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
                                    cs + 5 * nslots + b0,
                                    fm};
             sample(padded_face(f), opt, r, nchannels, tmp.data(), config);
-            for (size_t k = 0; k < fm; ++k) {
-                const size_t slot = order[b0 + k], i = slot < m       ? slot
-                                                       : slot < 2 * m ? slot - m
-                                                                      : slot - 2 * m;
-                const float w = slot_w[slot];
-                for (int ch = 0; ch < nchannels; ++ch)
-                    result[ch * n + c0 + i] += w * tmp[ch * fm + k];  // w = 1 exactly alone
+            const uint32_t* to = dst.get() + b0;
+            const float* w = dst_w.get() + b0;
+            for (int ch = 0; ch < nchannels; ++ch) {
+                float* res = result + ch * n + c0;
+                const float* from = tmp.data() + ch * fm;
+                for (size_t k = 0; k < fm; ++k) res[to[k]] += w[k] * from[k];  // w = 1 alone
             }
         }
     }
