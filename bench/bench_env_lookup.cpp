@@ -12,87 +12,17 @@
 
 #include "batchtex/batchtex.h"
 
-#include "base/rng.h"
+#include "env_lookup_workload.h"
 
 namespace {
 
 using namespace batchtex;
 
-constexpr size_t kN = 1 << 16;
-
-struct EnvWorkload {
-    EnvMap ll, cube;
-    EnvRequestArrays dirs{kN};  // directions and differentials
-    // The same lookups as lat-long texture requests: the footprints EnvMap::lookup makes
-    // (env_footprint.h, exact in double), for the isotropic filters (s-derivatives times
-    // sin theta) and for aniso and ewa.
-    std::vector<float> st[6], st_iso[6];
-    EnvRequests req() const { return dirs.view(); }
-};
-
-// EnvMap::lookup's lat-long footprint of d with differentials a, b (off the pole axis).
-void latlong_request(const double d[3], const double a[3], const double b[3], bool iso,
-                     float out[6]) {
-    double s, t;
-    direction_to_latlong(d[0], d[1], d[2], s, t);
-    const double rho2 = d[0] * d[0] + d[2] * d[2], rho = std::sqrt(rho2);
-    const double len2 = rho2 + d[1] * d[1], metric = iso ? rho / std::sqrt(len2) : 1.0;
-    auto ds = [&](const double* v) {
-        return std::clamp(metric * (d[0] * v[2] - d[2] * v[0]) / (2 * kPi * rho2), -0.5, 0.5);
-    };
-    auto dt = [&](const double* v) {
-        return (d[1] * (d[0] * v[0] + d[2] * v[2]) / rho - rho * v[1]) / (kPi * len2);
-    };
-    const double v[6] = {s, t, ds(a), dt(a), ds(b), dt(b)};
-    for (int k = 0; k < 6; ++k) out[k] = float(v[k]);
-}
-
-const EnvWorkload& workload() {
-    static const EnvWorkload w = [] {
-        EnvWorkload e;
-        SplitMix64 rng{99};
-        Image img(1024, 512, 3);
-        for (float& t : img.texels) t = float(rng.uniform());
-        e.ll = EnvMap::from_latlong(img);
-        TextureOpt o;
-        o.filter = Filter::Bilinear;
-        e.cube = e.ll.to_cube(256, o);
-        (void)e.cube.padded_face(0);  // build the padding outside the timing
-        for (auto& a : e.st) a.resize(kN);
-        for (auto& a : e.st_iso) a.resize(kN);
-        // Random directions, each with a footprint of about one lat-long texel (random
-        // orientation, anisotropy up to 4).
-        for (size_t i = 0; i < kN; ++i) {
-            const double z = 2 * rng.uniform() - 1, phi = 2 * kPi * rng.uniform();
-            const double r = std::sqrt(1 - z * z);
-            const double d[3] = {r * std::cos(phi), r * std::sin(phi), z};
-            double a[3] = {-d[1], d[0], 0};
-            if (std::fabs(d[2]) > 0.9) a[0] = 0, a[1] = -d[2], a[2] = d[1];
-            const double al = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-            for (double& c : a) c /= al;
-            const double b[3] = {d[1] * a[2] - d[2] * a[1], d[2] * a[0] - d[0] * a[2],
-                                 d[0] * a[1] - d[1] * a[0]};
-            const double size = 2 * kPi / 1024, minor = size / (1 + 3 * rng.uniform());
-            for (int k = 0; k < 3; ++k) {
-                e.dirs.v[k][i] = float(d[k]);
-                e.dirs.v[3 + k][i] = float(size * a[k]);
-                e.dirs.v[6 + k][i] = float(minor * b[k]);
-            }
-            double dx[3], dy[3];
-            for (int k = 0; k < 3; ++k) dx[k] = e.dirs.v[3 + k][i], dy[k] = e.dirs.v[6 + k][i];
-            const double df[3] = {e.dirs.v[0][i], e.dirs.v[1][i], e.dirs.v[2][i]};
-            float c[6], ci[6];
-            latlong_request(df, dx, dy, false, c);
-            latlong_request(df, dx, dy, true, ci);
-            for (int k = 0; k < 6; ++k) e.st[k][i] = c[k], e.st_iso[k][i] = ci[k];
-        }
-        return e;
-    }();
-    return w;
-}
+constexpr size_t kN = bench::EnvWorkload::kN;
+using bench::EnvWorkload;
 
 void bm_env_lookup(benchmark::State& state, bool cube, Filter f) {
-    const EnvWorkload& w = workload();
+    const EnvWorkload& w = bench::env_lookup_workload();
     TextureOpt opt;
     opt.filter = f;
     std::vector<float> out(3 * kN);
@@ -106,17 +36,11 @@ void bm_env_lookup(benchmark::State& state, bool cube, Filter f) {
 }
 
 void bm_env_sample_only(benchmark::State& state, Filter f) {
-    const EnvWorkload& w = workload();
-    TextureOpt opt;
-    opt.filter = f;
-    opt.swrap = Wrap::Periodic;  // as EnvMap::lookup sets them for a lat-long map
-    opt.twrap = Wrap::Clamp;
+    const EnvWorkload& w = bench::env_lookup_workload();
+    const TextureOpt opt = bench::env_texture_opt(f);
     std::vector<float> out(3 * kN);
     const SampleConfig config{1, active_isa()};
-    const bool iso = f != Filter::Aniso && f != Filter::EWA;
-    const std::vector<float>* c = iso ? w.st_iso : w.st;
-    const SampleRequests r{c[0].data(), c[1].data(), c[2].data(), c[3].data(),
-                           c[4].data(), c[5].data(), kN};
+    const SampleRequests r = w.texture_requests(f);
     for (auto _ : state) {
         sample(w.ll.face(0), opt, r, 3, out.data(), config);
         benchmark::DoNotOptimize(out.data());
