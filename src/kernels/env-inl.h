@@ -526,11 +526,17 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
     // carry of u1 n), an entry 16 bytes earlier, most often in the same cache line.
     constexpr size_t kAhead = 8 * W;
     const bool prefetch = !kCdf && size_t(t.n) * 16 > (size_t(1) << 20);
+    // (The block's indices in SIMD, then one prefetch a lane: computed lane by lane in
+    // scalar, the prefetch was a quarter of a lat-long sample's instructions.)
     auto prefetch_alias = [&](size_t b) {
-        if (prefetch && b + kAhead + W <= end)
-            for (size_t j = b + kAhead; j < b + kAhead + W; ++j)
-                __builtin_prefetch(t.alias + size_t((uint64_t(in.u0[j]) * t.n) >> 32) *
-                                                 EnvTables::kAliasStride);
+        if (!prefetch || b + kAhead + W > end) return;
+        I idx, unused;
+        mul_u32_wide(I::load_unaligned(reinterpret_cast<const int32_t*>(in.u0 + b + kAhead)),
+                     t.n, idx, unused);
+        size_t o[W];
+        lane_offsets(idx, o);
+        BATCHTEX_UNROLL for (int l = 0; l < W; ++l)
+            __builtin_prefetch(t.alias + o[l] * EnvTables::kAliasStride);
     };
     auto outputs = [&](size_t b) {
         return EnvSampleOutput{at(out.dx, b), at(out.dy, b), at(out.dz, b), at(out.pdf, b),
@@ -571,9 +577,10 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
                         I row, col, face, j;
                         div_mod(k, t.width, row, col);
                         div_mod(row, t.width, face, j);
-                        alignas(64) int32_t off[W];
-                        ((j * I(int32_t(t.width)) + col) << 2).store_aligned(off);
-                        for (int l = 0; l < W; ++l) __builtin_prefetch(t.cube_warp + off[l]);
+                        size_t o[W];
+                        lane_offsets(j * I(int32_t(t.width)) + col, o);
+                        BATCHTEX_UNROLL for (int l = 0; l < W; ++l)
+                            __builtin_prefetch(t.cube_warp + 4 * o[l]);
                     }
                 }
                 if (rad)
