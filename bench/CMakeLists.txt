@@ -5,7 +5,7 @@ add_executable(batchtex_bench
   workloads.cpp
   bench_env.cpp
   bench_env_lookup.cpp
-  env_lookup_workload.cpp
+  env_workloads.cpp
   bench_calls.cpp
 )
 target_link_libraries(batchtex_bench PRIVATE batchtex_report batchtex_internal batchtex_oiio_texture benchmark::benchmark
@@ -21,10 +21,10 @@ target_link_libraries(batchtex_ground_once PRIVATE batchtex_report batchtex_inte
   OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util batchtex_warnings)
 target_include_directories(batchtex_ground_once PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
-# One environment lookup call for instruction counts (see env_lookup_once.cpp).
-add_executable(batchtex_env_lookup_once env_lookup_once.cpp env_lookup_workload.cpp)
-target_link_libraries(batchtex_env_lookup_once PRIVATE batchtex_report batchtex_internal batchtex_warnings)
-target_include_directories(batchtex_env_lookup_once PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# One environment lookup or sampling call for instruction counts (see env_once.cpp).
+add_executable(batchtex_env_once env_once.cpp env_workloads.cpp)
+target_link_libraries(batchtex_env_once PRIVATE batchtex_report batchtex_internal batchtex_warnings)
+target_include_directories(batchtex_env_once PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # LEAN: lobe lookups and the NDF/BRDF kernels (a separate executable: no workload files).
 add_executable(batchtex_bench_lean bench_lean.cpp)

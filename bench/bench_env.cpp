@@ -16,8 +16,8 @@
 
 #include "batchtex/batchtex.h"
 
-#include "base/rng.h"
 #include "env/env_impl.h"
+#include "env_workloads.h"
 #include "reference/env_sample.h"
 
 using namespace batchtex;
@@ -34,15 +34,6 @@ struct EnvBench {
     std::vector<uint32_t> pixel;
 };
 
-// A map by size: width > 0 the built-in sky at width x width / 2; width < 0 that sky at
-// 4 |width| x 2 |width| resampled to a cube of |width| texels a face (bilinear).
-EnvMap bench_map(int width) {
-    if (width > 0) return EnvMap::from_latlong(builtin_sky(width, width / 2));
-    TextureOpt o;
-    o.filter = Filter::Bilinear;
-    return EnvMap::from_latlong(builtin_sky(-4 * width, -2 * width)).to_cube(-width, o);
-}
-
 // Built on first use, so that only the benchmarks that run pay for their map.
 EnvBench& env_bench(int width) {
     static std::map<int, std::unique_ptr<EnvBench>> cache;
@@ -50,13 +41,9 @@ EnvBench& env_bench(int width) {
     if (!slot) {
         slot = std::make_unique<EnvBench>();
         EnvBench& e = *slot;
-        e.map = bench_map(width);
+        e.map = bench::env_bench_map(width);
         e.dist = std::make_unique<EnvDistribution>(e.map);
-        SplitMix64 rng{uint64_t(width < 0 ? 7 * -width : width)};
-        for (auto& v : e.u) {
-            v.resize(kN);
-            for (uint32_t& w : v) w = uint32_t(rng.next() >> 32);
-        }
+        bench::env_bench_words(width, kN, e.u);
         for (auto* v : {&e.dx, &e.dy, &e.dz, &e.pdf, &e.r, &e.g, &e.b}) v->resize(kN);
         e.pixel.resize(kN);
         // Directions for the pdf benchmark: the samples themselves.

@@ -12,7 +12,7 @@
 
 #include "batchtex/batchtex.h"
 
-#include "env_lookup_workload.h"
+#include "env_workloads.h"
 
 namespace {
 

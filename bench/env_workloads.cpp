@@ -1,4 +1,4 @@
-#include "env_lookup_workload.h"
+#include "env_workloads.h"
 
 #include <algorithm>
 #include <cmath>
@@ -27,6 +27,21 @@ void latlong_request(const double d[3], const double a[3], const double b[3], bo
 }
 
 }  // namespace
+
+EnvMap env_bench_map(int width) {
+    if (width > 0) return EnvMap::from_latlong(builtin_sky(width, width / 2));
+    TextureOpt o;
+    o.filter = Filter::Bilinear;
+    return EnvMap::from_latlong(builtin_sky(-4 * width, -2 * width)).to_cube(-width, o);
+}
+
+void env_bench_words(int width, size_t n, std::vector<uint32_t> (&u)[4]) {
+    SplitMix64 rng{uint64_t(width < 0 ? 7 * -width : width)};
+    for (auto& v : u) {
+        v.resize(n);
+        for (uint32_t& w : v) w = uint32_t(rng.next() >> 32);
+    }
+}
 
 const EnvWorkload& env_lookup_workload() {
     static const EnvWorkload w = [] {

@@ -1,7 +1,7 @@
-// The environment-lookup workload of the env_lookup benchmarks and of
-// batchtex_env_lookup_once: 65536 random directions with footprints of about one lat-long
-// texel, on a 1024x512 RGB lat-long map of white noise and its 256-texel cube, and the
-// same lookups as lat-long texture requests.
+// The environment workloads of the env and env_lookup benchmarks and of batchtex_env_once:
+// the sampling benchmarks' maps, and the lookup workload (65536 random directions with
+// footprints of about one lat-long texel, on a 1024x512 RGB lat-long map of white noise and
+// its 256-texel cube, and the same lookups as lat-long texture requests).
 #pragma once
 
 #include <vector>
@@ -9,6 +9,15 @@
 #include "batchtex/batchtex.h"
 
 namespace batchtex::bench {
+
+/// The sampling benchmarks' map by size: width > 0 the built-in sky at width x width / 2;
+/// width < 0 that sky at 4 |width| x 2 |width| resampled to a cube of |width| texels a
+/// face (bilinear).
+EnvMap env_bench_map(int width);
+
+/// The sampling benchmarks' uniforms for a map of env_bench_map(width): n independent
+/// random words in each of u[0..3].
+void env_bench_words(int width, size_t n, std::vector<uint32_t> (&u)[4]);
 
 struct EnvWorkload {
     static constexpr size_t kN = 1 << 16;
