@@ -526,8 +526,8 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
     // carry of u1 n), an entry 16 bytes earlier, most often in the same cache line.
     constexpr size_t kAhead = 8 * W;
     const bool prefetch = !kCdf && size_t(t.n) * 16 > (size_t(1) << 20);
-    // (The block's indices in SIMD, then one prefetch a lane: computed lane by lane in
-    // scalar, the prefetch was a quarter of a lat-long sample's instructions.)
+    // (The block's entries in SIMD, then one prefetch a lane: each lane's entry computed in
+    // scalar costs a quarter of a lat-long sample's instructions.)
     auto prefetch_alias = [&](size_t b) {
         if (!prefetch || b + kAhead + W > end) return;
         I idx, unused;
