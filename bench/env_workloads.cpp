@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "base/rng.h"
+#include "base/tangent_frame.h"
 
 namespace batchtex::bench {
 
@@ -63,12 +64,8 @@ const EnvWorkload& env_lookup_workload() {
             const double z = 2 * rng.uniform() - 1, phi = 2 * kPi * rng.uniform();
             const double r = std::sqrt(1 - z * z);
             const double d[3] = {r * std::cos(phi), r * std::sin(phi), z};
-            double a[3] = {-d[1], d[0], 0};
-            if (std::fabs(d[2]) > 0.9) a[0] = 0, a[1] = -d[2], a[2] = d[1];
-            const double al = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-            for (double& c : a) c /= al;
-            const double b[3] = {d[1] * a[2] - d[2] * a[1], d[2] * a[0] - d[0] * a[2],
-                                 d[0] * a[1] - d[1] * a[0]};
+            double a[3], b[3];
+            base::tangent_frame(d, a, b);
             const double size = 2 * kPi / 1024, minor = size / (1 + 3 * rng.uniform());
             for (int k = 0; k < 3; ++k) {
                 e.dirs.v[k][i] = float(d[k]);

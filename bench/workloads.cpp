@@ -73,7 +73,9 @@ RequestArrays random_requests(size_t n, uint64_t seed) {
     return r;
 }
 
-Image random_texture(int size) { return checkerboard_texture(size, 32 * size / 1024 + 1, 2); }
+Image random_texture(int size) {
+    return checkerboard_texture(size, 32 * size / 1024 + 1, 2);
+}
 
 Workload random_workload(int texture_size, size_t n, const std::string& dir) {
     Workload w;

@@ -8,6 +8,7 @@
 
 #include "batchtex/batchtex.h"
 
+#include "base/tangent_frame.h"
 #include "test_util.h"
 
 namespace batchtex::test {
@@ -71,12 +72,8 @@ struct DirBatch : EnvRequestArrays {
     /// d with two random differentials perpendicular to it of length about `size`
     /// (radians), anisotropy up to `aniso`.
     void add_random(Rng& rng, const double d[3], double size, double aniso) {
-        double a[3] = {-d[1], d[0], 0};
-        if (std::fabs(d[2]) > 0.9) a[0] = 0, a[1] = -d[2], a[2] = d[1];
-        const double al = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-        for (double& c : a) c /= al;
-        const double b[3] = {d[1] * a[2] - d[2] * a[1], d[2] * a[0] - d[0] * a[2],
-                             d[0] * a[1] - d[1] * a[0]};
+        double a[3], b[3];
+        base::tangent_frame(d, a, b);
         const double ang = rng.uniform(0, 2 * kPi), major = size,
                      minor = size / rng.uniform(1, aniso);
         double dx[3], dy[3];

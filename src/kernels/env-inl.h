@@ -531,8 +531,8 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
     auto prefetch_alias = [&](size_t b) {
         if (!prefetch || b + kAhead + W > end) return;
         I idx, unused;
-        mul_u32_wide(I::load_unaligned(reinterpret_cast<const int32_t*>(in.u0 + b + kAhead)),
-                     t.n, idx, unused);
+        mul_u32_wide(I::load_unaligned(reinterpret_cast<const int32_t*>(in.u0 + b + kAhead)), t.n,
+                     idx, unused);
         size_t o[W];
         lane_offsets(idx, o);
         BATCHTEX_UNROLL for (int l = 0; l < W; ++l)
