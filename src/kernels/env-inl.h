@@ -587,10 +587,18 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
                     for (int l = 0; l < W; ++l)
                         __builtin_prefetch(t.radiance + size_t(ks[g][l]) * t.rad_channels);
             }
+            // Direction and pdf only (a cube with warp cubics): no tests of the optional
+            // outputs.
+            const bool plain = !rad && !out.pixel;
             for (int g = 0; g < kGroup; ++g) {
                 const size_t b = i + size_t(g) * W;
-                finish_block<kCube>(t, I::load_aligned(ks[g]), F::load_aligned(ps[g]), in.u2 + b,
-                                    in.u3 + b, outputs(b));
+                const I k = I::load_aligned(ks[g]);
+                const F pdf = F::load_aligned(ps[g]);
+                if (plain)
+                    finish_block<kCube, false>(t, k, pdf, in.u2 + b, in.u3 + b,
+                                               {out.dx + b, out.dy + b, out.dz + b, out.pdf + b});
+                else
+                    finish_block<kCube>(t, k, pdf, in.u2 + b, in.u3 + b, outputs(b));
             }
         }
     }
