@@ -936,6 +936,14 @@ TEST_CASE("envsample: cube and cdf kernels match the scalar reference on every I
             for (Isa isa : supported_isas()) {
                 if (isa == Isa::Scalar) continue;
                 const Samples s = draw(dist, w, m, isa, 2);
+                // Direction and pdf alone (the kernels' path without the optional outputs):
+                // the same bits.
+                Samples plain(w.size());
+                dist.sample(w.input(),
+                            {plain.dx.data(), plain.dy.data(), plain.dz.data(), plain.pdf.data()},
+                            EnvSampleConfig{m, 2, isa});
+                CHECK((plain.dx == s.dx && plain.dy == s.dy && plain.dz == s.dz &&
+                       plain.pdf == s.pdf));
                 std::vector<float> back(w.size());
                 dist.pdf(s.dx.data(), s.dy.data(), s.dz.data(), w.size(), back.data(),
                          EnvSampleConfig{m, 1, isa});
