@@ -292,7 +292,9 @@ void aniso_plan(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2, 
                 T next_texel, T& lower, T& upper) {
     const float nmax = aniso_max_probes(max_aniso);
     const T size = aniso_probe_size(e, max_aniso, exp2_bias, tent2);
-    const T texel = min(max(size, T(1.0f)), T(std::ldexp(1.0f, nlevels - 1)));
+    // 2^(nlevels - 1), exactly (a shift, not std::ldexp's library call in every block).
+    const float top = nlevels >= 1 ? float(uint64_t(1) << (nlevels - 1)) : 0.5f;
+    const T texel = min(max(size, T(1.0f)), T(top));
     const T length = aniso_line_sd(e, max_aniso) * T(1.0f / kAnisoLineStd);
     lower = min(max(ceil(length / texel * T(1.0f - 1e-5f)), T(1.0f)), T(nmax));
     upper = min(max(ceil(length / max(texel, next_texel) * T(1.0f - 1e-5f)), T(1.0f)), lower);
