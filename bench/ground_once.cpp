@@ -8,6 +8,7 @@
 // "Collected" over it.
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -37,13 +38,20 @@ int main(int argc, char** argv) {
         const Isa isa = argc > 2 ? parse_isa(argv[2]) : Isa::Auto;
         const int size = argc > 3 ? std::atoi(argv[3]) : 2048;
         const bool random = argc > 4;
-        const GroundPlane plane(bench::ground_plane_params(size));
-        const MipPyramid tex(random ? bench::random_texture(size) : plane.texture());
-        const RequestArrays r = random ? bench::random_requests(bench::kRandomRequests, 12345)
-                                       : compact_hits(plane.requests());
+        // The workload's texture and requests (the ground plane is built only for its own).
+        std::unique_ptr<MipPyramid> tex;
+        RequestArrays r;
+        if (random) {
+            tex = std::make_unique<MipPyramid>(bench::random_texture(size));
+            r = bench::random_requests(bench::kRandomRequests, bench::kRandomSeed);
+        } else {
+            const GroundPlane plane(bench::ground_plane_params(size));
+            tex = std::make_unique<MipPyramid>(plane.texture());
+            r = compact_hits(plane.requests());
+        }
         const SampleRequests req = r.view();
         std::vector<float> out(4 * req.n);
-        run_call(tex, opt, req, out.data(), isa);
+        run_call(*tex, opt, req, out.data(), isa);
         std::printf("%zu requests\n", req.n);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "batchtex_ground_once: %s\n", e.what());

@@ -83,7 +83,7 @@ Workload random_workload(int texture_size, size_t n, const std::string& dir) {
     const Image img = random_texture(texture_size);
     w.tex = std::make_shared<MipPyramid>(img);
     w.tx_path = tx_for(img, dir, "random-checker" + std::to_string(texture_size));
-    w.req = random_requests(n, 12345);
+    w.req = random_requests(n, kRandomSeed);
     return w;
 }
 

@@ -1,6 +1,7 @@
 // Benchmark workloads: a texture, its .tx twin for OIIO, and a request set.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -39,13 +40,14 @@ Workload ground_plane_workload(int texture_size, const std::string& dir);
 /// (s, t units), anisotropy log-uniform in [1, 64], random orientation.
 RequestArrays random_requests(size_t n, uint64_t seed);
 
-/// The random workloads' request count.
+/// The random workloads' request count and seed.
 constexpr size_t kRandomRequests = 1000000;
+constexpr uint64_t kRandomSeed = 12345;
 
 /// The random workloads' texture: a size^2 RGBA float checkerboard.
 Image random_texture(int size);
 
-/// random_requests(n, 12345) on random_texture(texture_size).
+/// random_requests(n, kRandomSeed) on random_texture(texture_size).
 Workload random_workload(int texture_size, size_t n, const std::string& dir);
 
 /// A benchmark's own options: takes "--dir DIR" (the workload files' folder, made if
