@@ -1003,6 +1003,18 @@ inline Rgba filter_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* dt
 template <Filter Fl>
 constexpr int kGroup = Fl == Filter::Bilinear || Fl == Filter::Trilinear ? 2 : 1;
 
+/// Trilinear in two steps: the levels (plan), then the lookup.
+inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
+    F level, f;
+    split_real_level(
+        a, b,
+        [&](const F& ux, const F& vx, const F& uy, const F& vy, const F&, const F&) {
+            return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
+        },
+        level, f);
+    return tri_levels_at(a, level, f);
+}
+
 // ---- prefetch: the rows a block ahead will read ------------------------------------------
 // Incoherent requests on a large texture miss the caches at every texel, and one block's
 // chain (footprint, level, taps) leaves the out-of-order core only a block's misses in
@@ -1042,48 +1054,59 @@ inline bool prefetch_pays(const KernelArgs& a, size_t begin, size_t end) {
 }
 
 /// Prefetches rows first .. first + NR - 1 around (s, t)'s bilinear cell on each lane's
-/// level g, at the cell's column: the texels the lookup reads (clamped into the level, so a
-/// wrapped edge texel may be missed, which costs only its miss).
-template <int NR>
+/// level g, at columns x0 + first and x0 + first + NC - 1 of the cell's column x0: the
+/// texels the lookup reads, whose row may span two cache lines (clamped into the level, so
+/// a wrapped edge texel may be missed, which costs only its miss). NC 1: the column only.
+template <int NR, int NC>
 BATCHTEX_HOT void prefetch_rows(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t,
                                 int first, float shift = -0.5f) {
     const F u = fpm::reduce_coord(s, a.swrap, base::kFarCoord) * g.w + F(shift);
     const F v = fpm::reduce_coord(t, a.twrap, base::kFarCoord) * g.h + F(shift);
-    const I x = xsimd::max(xsimd::min(xsimd::to_int(xsimd::floor(u)), g.wi - I(1)), I(0));
+    const I x = xsimd::to_int(xsimd::floor(u)) + I(NC > 1 ? first : 0);
     const I y = xsimd::to_int(xsimd::floor(v)) + I(first);
-    alignas(64) int32_t off[NR][W];
+    constexpr int kCols = NC > 1 ? 2 : 1;
+    I xc[kCols];
+    xc[0] = xsimd::max(xsimd::min(x, g.wi - I(1)), I(0));
+    if constexpr (NC > 1) xc[kCols - 1] = xsimd::max(xsimd::min(x + I(NC - 1), g.wi - I(1)), I(0));
+    alignas(64) int32_t off[NR][kCols][W];
     BATCHTEX_UNROLL for (int r = 0; r < NR; ++r) {
         const I yr = xsimd::max(xsimd::min(y + I(r), g.hi - I(1)), I(0));
-        texel_offset(a, g, x, yr).store_aligned(off[r]);
+        BATCHTEX_UNROLL for (int c = 0; c < kCols; ++c) texel_offset(a, g, xc[c], yr)
+            .store_aligned(off[r][c]);
     }
     const char* base = static_cast<const char*>(a.data);
-    BATCHTEX_UNROLL for (int r = 0; r < NR; ++r) BATCHTEX_UNROLL for (int l = 0; l < W; ++l)
-        __builtin_prefetch(base + size_t(uint32_t(off[r][l])) * kValueBytes);
+    BATCHTEX_UNROLL for (int r = 0; r < NR; ++r) BATCHTEX_UNROLL for (int c = 0; c < kCols; ++c)
+        BATCHTEX_UNROLL for (int l = 0; l < W; ++l)
+            __builtin_prefetch(base + size_t(uint32_t(off[r][c][l])) * kValueBytes);
 }
 
 /// Prefetches what block k (in[j] + k) will read, for the filters whose reads are a small
-/// fixed grid and that gain from it (random requests on a 2048^2 texture: point 0.67-0.74x
-/// the time, bicubic 0.87-0.92x; bilinear and trilinear, whose two interleaved blocks keep
-/// misses in flight already, 0.93-1.07x, so they do not prefetch).
+/// fixed grid: each row's first and last texel, since a row of two or four texels spans two
+/// cache lines in most cells (random requests on a 2048^2 RGBA float texture, AVX2 on Zen 3,
+/// against no prefetch: point 0.67-0.74x the time; against the first texel's line alone,
+/// bicubic 0.75x; against no prefetch, bilinear 0.82-0.87x and trilinear 0.86-0.90x, 8-bit
+/// tiled 0.57x and 0.61-0.67x).
 template <Filter Fl>
 BATCHTEX_HOT void prefetch_block(const KernelArgs& a, const float* const in[6], size_t k) {
     const Block b = load_block(a, in[0] + k, in[1] + k, in[2] + k, in[3] + k, in[4] + k, in[5] + k);
     if constexpr (Fl == Filter::Point)
-        prefetch_rows<1>(a, level_geo(a, nearest_level(a, b)), b.s, b.t, 0, 0.0f);
+        prefetch_rows<1, 1>(a, level_geo(a, nearest_level(a, b)), b.s, b.t, 0, 0.0f);
     else if constexpr (Fl == Filter::Bicubic)
-        prefetch_rows<4>(a, level_geo(a, nearest_level(a, b)), b.s, b.t, -1);
-}
-
-/// Trilinear in two steps: the levels (plan), then the lookup.
-inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
-    F level, f;
-    split_real_level(
-        a, b,
-        [&](const F& ux, const F& vx, const F& uy, const F& vy, const F&, const F&) {
-            return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
-        },
-        level, f);
-    return tri_levels_at(a, level, f);
+        prefetch_rows<4, 4>(a, level_geo(a, nearest_level(a, b)), b.s, b.t, -1);
+    else if constexpr (Fl == Filter::Bilinear)
+        prefetch_rows<2, 2>(a, level_geo(a, nearest_level(a, b)), b.s, b.t, 0);
+    else if constexpr (Fl == Filter::Trilinear) {
+        // The lower nominal level and the next: trilinear_plan's real level sizes would
+        // double the prefetch's cost, and a level off by one on a non-power-of-two texture
+        // costs only its misses.
+        const F lod =
+            fpm::level_of_detail(fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm), a.lod_bias);
+        F level, f;
+        fpm::split_level(lod, a.nlevels, level, f);
+        const LevelGeo lo = level_geo(a, level);
+        prefetch_rows<2, 2>(a, lo, b.s, b.t, 0);
+        prefetch_rows<2, 2>(a, next_level_geo(a, lo), b.s, b.t, 0);
+    }
 }
 
 BATCHTEX_HOT void store_block(const KernelArgs& a, const Block& b, const Rgba& r, float* out,
@@ -1177,7 +1200,8 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     const float* const src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
     const BlockOut whole{a.result, D ? a.dresultds : nullptr, D ? a.dresultdt : nullptr, a.n};
     size_t i = begin;
-    constexpr bool kPrefetch = Fl == Filter::Point || Fl == Filter::Bicubic;
+    constexpr bool kPrefetch = Fl == Filter::Point || Fl == Filter::Bicubic ||
+                               Fl == Filter::Bilinear || Fl == Filter::Trilinear;
     constexpr size_t kAhead = kPrefetchAhead * W;
     // Blocks before prefetch_end prefetch the block kAhead lanes on.
     const size_t prefetch_end =
