@@ -570,26 +570,9 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* d
     const F v = fpm::reduce_coord(b.t, a.twrap, base::kFarCoord) * g.h - F(0.5f);
     const F u0 = xsimd::floor(u), v0 = xsimd::floor(v);
     F wu[4], wv[4];
-    I xs[4], ys[4];
-    MI inx[4], iny[4];
     catmull_rom_weights(u - u0, wu);
     catmull_rom_weights(v - v0, wv);
     const I iu = xsimd::to_int(u0), iv = xsimd::to_int(v0), hi = g.hi;
-    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
-        inx[k] = iny[k] = MI(true);
-        xs[k] = wrap_near(iu + I(k - 1), g.wi, a.swrap, inx[k]);
-        ys[k] = wrap_near(iv + I(k - 1), hi, a.twrap, iny[k]);
-    }
-    I cols[4], rows[4];
-    texel_grid(a, g, xs, ys, cols, rows);
-    // Each row's taps as two pairs, columns (0, 1) and (2, 3), in paired sums: with
-    // fetch_pair4 where every lane's pairs are adjacent texels in memory (pairs_ok), else
-    // texel by texel, the same bits either way (see add_pair_at).
-    MI adjacent = (xs[1] == xs[0] + I(1)) & (xs[3] == xs[2] + I(1));
-    if (a.tiled)
-        adjacent = adjacent & ((xs[0] & I(kTileSize - 1)) != I(kTileSize - 1)) &
-                   ((xs[2] & I(kTileSize - 1)) != I(kTileSize - 1));
-    const bool paired = pairs_ok(a, adjacent);
     F su[4], sv[4], ks, kt;
     if constexpr (D) {
         catmull_rom_slopes(u - u0, su);
@@ -597,35 +580,68 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* d
         ks = g.w * fpm::coord_slope(b.s, a.swrap, base::kFarCoord);
         kt = g.h * fpm::coord_slope(b.t, a.twrap, base::kFarCoord);
     }
-    PairAcc val = zero_pairs(), ps = zero_pairs(), pt = zero_pairs();
-    BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
-        const int i0 = 2 * h, i1 = 2 * h + 1;
-        const M in0 = to_fmask(inx[i0] & iny[j]), in1 = to_fmask(inx[i1] & iny[j]);
+    // The 16 taps from columns xs and rows ys (wrapped), zero-weighted outside a black edge
+    // (inx, iny). Each row's taps as two pairs, columns (0, 1) and (2, 3), in paired sums:
+    // with fetch_pair4 where every lane's pairs are adjacent texels in memory (pairs_ok),
+    // else texel by texel, the same bits either way (see add_pair_at). kAll: every tap of
+    // every lane inside (no weight to clear).
+    auto sum = [&](const I(&xs)[4], const I(&ys)[4], const MI(&inx)[4], const MI(&iny)[4],
+                   bool paired, auto all_inside) {
+        constexpr bool kAll = decltype(all_inside)::value;
+        I cols[4], rows[4];
+        texel_grid(a, g, xs, ys, cols, rows);
+        PairAcc val = zero_pairs(), ps = zero_pairs(), pt = zero_pairs();
         const F zero(0.0f);
-        const F w0 = xsimd::select(in0, wu[i0] * wv[j], zero),
-                w1 = xsimd::select(in1, wu[i1] * wv[j], zero);
-        F tc[4], td[4];
-        if (paired) {
-            fetch_texel_pair4(a, rows[j] + cols[i0], tc, td);
-        } else {
-            F t0[4], t1[4];
-            fetch_texel4(a, rows[j] + cols[i0], t0);
-            fetch_texel4(a, rows[j] + cols[i1], t1);
-            BATCHTEX_UNROLL for (int q = 0; q < 4; ++q) pair_layout(t0[q], t1[q], tc[q], td[q]);
+        auto in = [&](const M& m, const F& w) { return kAll ? w : xsimd::select(m, w, zero); };
+        BATCHTEX_UNROLL for (int j = 0; j < 4; ++j) BATCHTEX_UNROLL for (int h = 0; h < 2; ++h) {
+            const int i0 = 2 * h, i1 = 2 * h + 1;
+            M in0(true), in1(true);
+            if constexpr (!kAll) in0 = to_fmask(inx[i0] & iny[j]), in1 = to_fmask(inx[i1] & iny[j]);
+            const F w0 = in(in0, wu[i0] * wv[j]), w1 = in(in1, wu[i1] * wv[j]);
+            F tc[4], td[4];
+            if (paired) {
+                fetch_texel_pair4(a, rows[j] + cols[i0], tc, td);
+            } else {
+                F t0[4], t1[4];
+                fetch_texel4(a, rows[j] + cols[i0], t0);
+                fetch_texel4(a, rows[j] + cols[i1], t1);
+                BATCHTEX_UNROLL for (int q = 0; q < 4; ++q) pair_layout(t0[q], t1[q], tc[q], td[q]);
+            }
+            if constexpr (D) {
+                add_pair_layout_slopes(tc, td, w0, w1, in(in0, su[i0] * ks * wv[j]),
+                                       in(in1, su[i1] * ks * wv[j]), in(in0, wu[i0] * (sv[j] * kt)),
+                                       in(in1, wu[i1] * (sv[j] * kt)), val, ps, pt);
+            } else {
+                F wc, wd;
+                pair_layout(w0, w1, wc, wd);
+                add_pair_layout(tc, td, wc, wd, val);
+            }
         }
-        if constexpr (D) {
-            add_pair_layout_slopes(tc, td, w0, w1, xsimd::select(in0, su[i0] * ks * wv[j], zero),
-                                   xsimd::select(in1, su[i1] * ks * wv[j], zero),
-                                   xsimd::select(in0, wu[i0] * (sv[j] * kt), zero),
-                                   xsimd::select(in1, wu[i1] * (sv[j] * kt), zero), val, ps, pt);
-        } else {
-            F wc, wd;
-            pair_layout(w0, w1, wc, wd);
-            add_pair_layout(tc, td, wc, wd, val);
-        }
+        if constexpr (D) *ds = fold(ps), *dt = fold(pt);
+        return fold(val);
+    };
+    I xs[4], ys[4];
+    MI inx[4] = {MI(true), MI(true), MI(true), MI(true)}, iny[4] = {inx[0], inx[0], inx[0], inx[0]};
+    // Every lane's 4 x 4 cell inside the level: every wrap mode is the identity there
+    // (wrap_near's bits), and nothing is outside a black edge.
+    if (xsimd::all((iu >= I(1)) & (iu + I(2) < g.wi) & (iv >= I(1)) & (iv + I(2) < hi))) {
+        BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) xs[k] = iu + I(k - 1), ys[k] = iv + I(k - 1);
+        // Pairs (0, 1) and (2, 3) are adjacent in memory unless a tile ends between them.
+        MI adjacent(true);
+        if (a.tiled)
+            adjacent = ((xs[0] & I(kTileSize - 1)) != I(kTileSize - 1)) &
+                       ((xs[2] & I(kTileSize - 1)) != I(kTileSize - 1));
+        return sum(xs, ys, inx, iny, pairs_ok(a, adjacent), std::true_type{});
     }
-    if constexpr (D) *ds = fold(ps), *dt = fold(pt);
-    return fold(val);
+    BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
+        xs[k] = wrap_near(iu + I(k - 1), g.wi, a.swrap, inx[k]);
+        ys[k] = wrap_near(iv + I(k - 1), hi, a.twrap, iny[k]);
+    }
+    MI adjacent = (xs[1] == xs[0] + I(1)) & (xs[3] == xs[2] + I(1));
+    if (a.tiled)
+        adjacent = adjacent & ((xs[0] & I(kTileSize - 1)) != I(kTileSize - 1)) &
+                   ((xs[2] & I(kTileSize - 1)) != I(kTileSize - 1));
+    return sum(xs, ys, inx, iny, pairs_ok(a, adjacent), std::false_type{});
 }
 
 /// The block reduced for the wrap modes, its footprints reflected with their centres
