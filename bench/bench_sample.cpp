@@ -257,7 +257,7 @@ OiioMode oiio_equivalent(Filter f) {
     }
 }
 
-// "-" for a figure not measured: 0, or a ratio over one (x / 0 is inf).
+// "-" for a figure not measured: 0, or a ratio to one (x / 0 is inf).
 std::string fmt(double v, const char* f = "%.1f") {
     if (!(v > 0) || !std::isfinite(v)) return "-";
     char b[32];

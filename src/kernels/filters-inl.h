@@ -1100,8 +1100,8 @@ BATCHTEX_HOT void prefetch_rows(const KernelArgs& a, const LevelGeo& g, const F&
 /// fixed grid: each row's first and last texel, since a row of two or four texels spans two
 /// cache lines in most cells (random requests on a 2048^2 RGBA float texture, AVX2 on Zen 3,
 /// against no prefetch: point 0.67-0.74x the time; against the first texel's line alone,
-/// bicubic 0.75x; against no prefetch, bilinear 0.82-0.87x and trilinear 0.86-0.90x, 8-bit
-/// tiled 0.57x and 0.61-0.67x).
+/// bicubic 0.75x; against no prefetch, bilinear 0.82-0.87x and trilinear 0.86-0.90x, on
+/// 8-bit sRGB codes 0.57x and 0.61-0.67x).
 template <Filter Fl>
 BATCHTEX_HOT void prefetch_block(const KernelArgs& a, const float* const in[6], size_t k) {
     const Block b = load_block(a, in[0] + k, in[1] + k, in[2] + k, in[3] + k, in[4] + k, in[5] + k);
