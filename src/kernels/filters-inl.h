@@ -623,25 +623,26 @@ inline Rgba bicubic_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* d
     I xs[4], ys[4];
     MI inx[4] = {MI(true), MI(true), MI(true), MI(true)}, iny[4] = {inx[0], inx[0], inx[0], inx[0]};
     // Every lane's 4 x 4 cell inside the level: every wrap mode is the identity there
-    // (wrap_near's bits), and nothing is outside a black edge.
-    if (xsimd::all((iu >= I(1)) & (iu + I(2) < g.wi) & (iv >= I(1)) & (iv + I(2) < hi))) {
+    // (wrap_near's bits), nothing is outside a black edge, and each pair is two adjacent
+    // columns.
+    const bool inside =
+        xsimd::all((iu >= I(1)) & (iu + I(2) < g.wi) & (iv >= I(1)) & (iv + I(2) < hi));
+    // Pairs (0, 1) and (2, 3) not split by a tile's end, where the pyramid is tiled.
+    auto in_one_tile = [&](MI adjacent) {
+        if (!a.tiled) return adjacent;
+        return adjacent & ((xs[0] & I(kTileSize - 1)) != I(kTileSize - 1)) &
+               ((xs[2] & I(kTileSize - 1)) != I(kTileSize - 1));
+    };
+    if (inside) {
         BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) xs[k] = iu + I(k - 1), ys[k] = iv + I(k - 1);
-        // Pairs (0, 1) and (2, 3) are adjacent in memory unless a tile ends between them.
-        MI adjacent(true);
-        if (a.tiled)
-            adjacent = ((xs[0] & I(kTileSize - 1)) != I(kTileSize - 1)) &
-                       ((xs[2] & I(kTileSize - 1)) != I(kTileSize - 1));
-        return sum(xs, ys, inx, iny, pairs_ok(a, adjacent), std::true_type{});
+        return sum(xs, ys, inx, iny, pairs_ok(a, in_one_tile(MI(true))), std::true_type{});
     }
     BATCHTEX_UNROLL for (int k = 0; k < 4; ++k) {
         xs[k] = wrap_near(iu + I(k - 1), g.wi, a.swrap, inx[k]);
         ys[k] = wrap_near(iv + I(k - 1), hi, a.twrap, iny[k]);
     }
-    MI adjacent = (xs[1] == xs[0] + I(1)) & (xs[3] == xs[2] + I(1));
-    if (a.tiled)
-        adjacent = adjacent & ((xs[0] & I(kTileSize - 1)) != I(kTileSize - 1)) &
-                   ((xs[2] & I(kTileSize - 1)) != I(kTileSize - 1));
-    return sum(xs, ys, inx, iny, pairs_ok(a, adjacent), std::false_type{});
+    const MI adjacent = (xs[1] == xs[0] + I(1)) & (xs[3] == xs[2] + I(1));
+    return sum(xs, ys, inx, iny, pairs_ok(a, in_one_tile(adjacent)), std::false_type{});
 }
 
 /// The block reduced for the wrap modes, its footprints reflected with their centres
@@ -1019,13 +1020,19 @@ inline Rgba filter_block(const KernelArgs& a, const Block& b, Rgba* ds, Rgba* dt
 template <Filter Fl>
 constexpr int kGroup = Fl == Filter::Bilinear || Fl == Filter::Trilinear ? 2 : 1;
 
+/// Trilinear's level of detail for a Jacobian in level-0 texels.
+BATCHTEX_HOT F trilinear_lod(const KernelArgs& a, const F& ux, const F& vx, const F& uy,
+                             const F& vy) {
+    return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
+}
+
 /// Trilinear in two steps: the levels (plan), then the lookup.
 inline TriLevels trilinear_plan(const KernelArgs& a, const Block& b) {
     F level, f;
     split_real_level(
         a, b,
         [&](const F& ux, const F& vx, const F& uy, const F& vy, const F&, const F&) {
-            return fpm::level_of_detail(fpm::footprint_size(ux, vx, uy, vy, a.norm), a.lod_bias);
+            return trilinear_lod(a, ux, vx, uy, vy);
         },
         level, f);
     return tri_levels_at(a, level, f);
@@ -1069,16 +1076,16 @@ inline bool prefetch_pays(const KernelArgs& a, size_t begin, size_t end) {
     return 2 * far > m;
 }
 
-/// Prefetches rows first .. first + NR - 1 around (s, t)'s bilinear cell on each lane's
-/// level g, at columns x0 + first and x0 + first + NC - 1 of the cell's column x0: the
-/// texels the lookup reads, whose row may span two cache lines (clamped into the level, so
-/// a wrapped edge texel may be missed, which costs only its miss). NC 1: the column only.
+/// Prefetches rows first .. first + NR - 1 around (s, t)'s bilinear cell (x0, y0) on each
+/// lane's level g, at columns x0 + first and x0 + first + NC - 1: the texels the lookup
+/// reads, whose row may span two cache lines (clamped into the level, so a wrapped edge
+/// texel may be missed, which costs only its miss). NC 1: one column.
 template <int NR, int NC>
 BATCHTEX_HOT void prefetch_rows(const KernelArgs& a, const LevelGeo& g, const F& s, const F& t,
                                 int first, float shift = -0.5f) {
     const F u = fpm::reduce_coord(s, a.swrap, base::kFarCoord) * g.w + F(shift);
     const F v = fpm::reduce_coord(t, a.twrap, base::kFarCoord) * g.h + F(shift);
-    const I x = xsimd::to_int(xsimd::floor(u)) + I(NC > 1 ? first : 0);
+    const I x = xsimd::to_int(xsimd::floor(u)) + I(first);
     const I y = xsimd::to_int(xsimd::floor(v)) + I(first);
     constexpr int kCols = NC > 1 ? 2 : 1;
     I xc[kCols];
@@ -1115,10 +1122,8 @@ BATCHTEX_HOT void prefetch_block(const KernelArgs& a, const float* const in[6], 
         // The lower nominal level and the next: trilinear_plan's real level sizes would
         // double the prefetch's cost, and a level off by one on a non-power-of-two texture
         // costs only its misses.
-        const F lod =
-            fpm::level_of_detail(fpm::footprint_size(b.ux, b.vx, b.uy, b.vy, a.norm), a.lod_bias);
         F level, f;
-        fpm::split_level(lod, a.nlevels, level, f);
+        fpm::split_level(trilinear_lod(a, b.ux, b.vx, b.uy, b.vy), a.nlevels, level, f);
         const LevelGeo lo = level_geo(a, level);
         prefetch_rows<2, 2>(a, lo, b.s, b.t, 0);
         prefetch_rows<2, 2>(a, next_level_geo(a, lo), b.s, b.t, 0);
