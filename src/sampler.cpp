@@ -475,22 +475,18 @@ void sample(const MipPyramid& tex, const TextureOpt& opt, const SampleRequests& 
     } else {
         plan::batch_order(tex, opt, req, sc.sorted);
     }
-    const std::vector<uint32_t>& order = sc.sorted.order;
     const int outputs = dresultds ? 3 : 1;
     const size_t nvalues = size_t(nchannels) * n;
     sc.out.resize(size_t(outputs) * nvalues);
     float* out = sc.out.data();
     sampler.run(sc.sorted.view(), 0, n, out, n, dresultds ? out + nvalues : nullptr,
                 dresultds ? out + 2 * nvalues : nullptr);
-    float* const to[3] = {result, dresultds, dresultdt};
-    base::parallel_chunks(n, kChunk, config.threads, [&](size_t b, size_t e) {
-        for (size_t j = b; j < e; ++j) {
-            const size_t i = order[j];
-            for (int k = 0; k < outputs; ++k)
-                for (int c = 0; c < nchannels; ++c)
-                    to[k][size_t(c) * n + i] = out[size_t(k) * nvalues + size_t(c) * n + j];
-        }
-    });
+    // Plane k * nchannels + c of out is channel c of result, dresultds, dresultdt (k).
+    float* const outputs_of[3] = {result, dresultds, dresultdt};
+    std::vector<float*> to(size_t(outputs) * size_t(nchannels));
+    for (size_t p = 0; p < to.size(); ++p)
+        to[p] = outputs_of[p / size_t(nchannels)] + p % size_t(nchannels) * n;
+    plan::scatter_back(sc.sorted, out, int(to.size()), to.data(), config.threads);
     cache = std::move(sc);
 }
 

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <set>
 
 #include <doctest/doctest.h>
@@ -479,6 +480,35 @@ TEST_CASE("batch sort: every ISA's keys are batch_keys', bit for bit" *
                 CHECK(std::set<uint16_t>(want.begin(), want.end()).size() > 200);
             }
     }
+}
+
+TEST_CASE("batch sort: scatter_back writes every plane's values to their caller's places") {
+    // Batches with a partial bucket and several tasks' parts, 1 to 12 planes (the
+    // specialised counts and the general one), one and two threads: the same as writing
+    // each value straight to its place.
+    test::Rng rng(27);
+    for (const size_t n : {size_t(1), size_t(3 * 2048 + 17), size_t(2 * 65536 + 2048 * 5 + 3)})
+        for (const int nplanes : {1, 2, 3, 4, 5, 12}) {
+            plan::SortedBatch batch;
+            batch.order.resize(n);
+            std::iota(batch.order.begin(), batch.order.end(), 0u);
+            for (size_t j = n; j > 1; --j)
+                std::swap(batch.order[j - 1], batch.order[size_t(rng.uniform() * double(j)) % j]);
+            std::vector<float> from(size_t(nplanes) * n);
+            for (float& v : from) v = float(rng.uniform());
+            std::vector<float> want(from.size());
+            for (int p = 0; p < nplanes; ++p)
+                for (size_t j = 0; j < n; ++j)
+                    want[size_t(p) * n + batch.order[j]] = from[size_t(p) * n + j];
+            for (int threads : {1, 2}) {
+                INFO("n " << n << " planes " << nplanes << " threads " << threads);
+                std::vector<float> got(from.size(), -1.0f);
+                std::vector<float*> to(static_cast<size_t>(nplanes));
+                for (int p = 0; p < nplanes; ++p) to[size_t(p)] = got.data() + size_t(p) * n;
+                plan::scatter_back(batch, from.data(), nplanes, to.data(), threads);
+                CHECK(std::memcmp(got.data(), want.data(), got.size() * sizeof(float)) == 0);
+            }
+        }
 }
 
 TEST_CASE("batch sort: sorting the whole batch never changes a result, on every path") {

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "base/footprint_math.h"
+#include "base/parallel.h"
 #include "plan/morton.h"
 
 namespace batchtex::plan {
@@ -114,6 +115,92 @@ void sort_batch(const SampleRequests& req, SortedBatch& out) {
         const size_t p = count[1][r.key >> 8]++;
         out.order[p] = r.index;
         for (int k = 0; k < 6; ++k) out.in[size_t(k) * n + p] = r.v[k];
+    }
+}
+
+namespace {
+
+// scatter_back's buckets: 2048 caller indices, 8 KB of each plane (16 KB of 2 planes for
+// 1M requests of 4 channels: measured 11-13 ns a request at 1024-4096 indices, 20 at 16384).
+constexpr int kScatterBucketBits = 11;
+// Sorted requests one task appends to the buckets (a table of places per part and bucket).
+constexpr size_t kScatterPart = size_t(1) << 16;
+
+// One part's appends: each request's caller index, then its NP values (NP = 0: nplanes).
+template <int NP>
+void append_part(const uint32_t* order, size_t b, size_t e, const float* from, size_t n,
+                 int nplanes, uint32_t* places, uint32_t* records) {
+    const size_t np = NP ? size_t(NP) : size_t(nplanes), stride = np + 1;
+    for (size_t j = b; j < e; ++j) {
+        const uint32_t i = order[j];
+        uint32_t* r = records + size_t(places[i >> kScatterBucketBits]++) * stride;
+        r[0] = i;
+        for (size_t p = 0; p < np; ++p) std::memcpy(&r[1 + p], &from[p * n + j], 4);
+    }
+}
+
+template <int NP>
+void write_buckets(const uint32_t* records, size_t b, size_t e, int nplanes, float* const* to) {
+    const size_t np = NP ? size_t(NP) : size_t(nplanes), stride = np + 1;
+    for (size_t k = b; k < e; ++k) {
+        const uint32_t* r = records + k * stride;
+        for (size_t p = 0; p < np; ++p) std::memcpy(&to[p][r[0]], &r[1 + p], 4);
+    }
+}
+
+template <int NP>
+void scatter_planes(SortedBatch& batch, const float* from, int nplanes, float* const* to,
+                    int threads) {
+    const std::vector<uint32_t>& order = batch.order;
+    const size_t n = order.size();
+    const size_t bucket = size_t(1) << kScatterBucketBits;
+    const size_t nbuckets = (n + bucket - 1) / bucket,
+                 nparts = (n + kScatterPart - 1) / kScatterPart;
+    // places[part * nbuckets + k]: where the part's first request of bucket k goes. Bucket
+    // k holds exactly the caller indices [k * bucket, (k + 1) * bucket) (order is a
+    // permutation), so it starts at k * bucket.
+    std::vector<uint32_t>& places = batch.scatter_places;
+    places.assign(nparts * nbuckets, 0);
+    base::parallel_chunks(n, kScatterPart, threads, [&](size_t b, size_t e) {
+        uint32_t* count = places.data() + b / kScatterPart * nbuckets;
+        for (size_t j = b; j < e; ++j) ++count[order[j] >> kScatterBucketBits];
+    });
+    for (size_t k = 0; k < nbuckets; ++k) {
+        uint32_t at = uint32_t(k * bucket);
+        for (size_t part = 0; part < nparts; ++part) {
+            uint32_t& c = places[part * nbuckets + k];
+            const uint32_t count = c;
+            c = at;
+            at += count;
+        }
+    }
+    std::vector<uint32_t>& records = batch.scatter_records;
+    records.resize(n * (size_t(nplanes) + 1));
+    base::parallel_chunks(n, kScatterPart, threads, [&](size_t b, size_t e) {
+        append_part<NP>(order.data(), b, e, from, n, nplanes,
+                        places.data() + b / kScatterPart * nbuckets, records.data());
+    });
+    // Buckets are disjoint in the caller's indices: tasks of whole buckets write apart.
+    base::parallel_chunks(n, kScatterPart, threads, [&](size_t b, size_t e) {
+        write_buckets<NP>(records.data(), b, e, nplanes, to);
+    });
+}
+
+}  // namespace
+
+void scatter_back(SortedBatch& batch, const float* from, int nplanes, float* const* to,
+                  int threads) {
+    static_assert(kScatterPart % (size_t(1) << kScatterBucketBits) == 0,
+                  "a task writes whole buckets");
+    switch (nplanes) {
+        case 1:
+            return scatter_planes<1>(batch, from, nplanes, to, threads);
+        case 3:
+            return scatter_planes<3>(batch, from, nplanes, to, threads);
+        case 4:
+            return scatter_planes<4>(batch, from, nplanes, to, threads);
+        default:
+            return scatter_planes<0>(batch, from, nplanes, to, threads);
     }
 }
 

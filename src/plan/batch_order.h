@@ -31,8 +31,8 @@ bool batch_sort_pays(const MipPyramid& tex, const TextureOpt& opt, const SampleR
 /// 256 or fewer requests count as coherent.
 bool batch_coherent(const SampleRequests& req, int width, int height);
 
-/// A batch in (level, position) order, and the buffers sorting it took (kept between calls:
-/// fresh pages for every batch cost as much as the sort).
+/// A batch in (level, position) order, and the buffers sorting it and scattering its results
+/// back took (kept between calls: fresh pages for every batch cost as much as the sort).
 struct SortedBatch {
     struct Record {
         uint32_t index;
@@ -45,6 +45,8 @@ struct SortedBatch {
     /// caller's index of each.
     std::vector<float> in;
     std::vector<uint32_t> order;
+    /// scatter_back's records and per-part bucket places.
+    std::vector<uint32_t> scatter_records, scatter_places;
     SampleRequests view() const {
         const size_t n = order.size();
         const float* p = in.data();
@@ -68,5 +70,16 @@ void batch_keys(int width0, int height0, float inv_aniso2, const SampleRequests&
                 uint16_t* keys) noexcept;
 /// The sort of req by out.keys (req.n keys, filled by batch_keys or its kernel).
 void sort_batch(const SampleRequests& req, SortedBatch& out);
+
+/// Writes the sorted batch's results back to the caller's order: for each of nplanes planes
+/// of n floats (from[p * n + j], the j-th sorted request's), to[p][order[j]]. Through
+/// buckets of consecutive caller indices: each value is first appended to its bucket with
+/// the others of its request, then each bucket is written out while its few lines of every
+/// plane stay in cache. Writing each value straight to its place costs a cache miss per
+/// value on a batch larger than the caches (about 19 ns a request of 4 floats against 11,
+/// measured on 1M random requests). `threads` as SampleConfig's; the result does not
+/// depend on it.
+void scatter_back(SortedBatch& batch, const float* from, int nplanes, float* const* to,
+                  int threads);
 
 }  // namespace batchtex::plan
