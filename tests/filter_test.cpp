@@ -556,9 +556,17 @@ TEST_CASE("filters: aniso's probes are at most one texel apart, so Nyquist colum
     // 2 max_anisotropy probes one texel apart: level 1), not from the bias (level 0, where
     // 16 probes were 4 texels apart and passed these columns at full amplitude).
     const MipPyramid alt4(column_image(n, {1.0f, 1.0f, -1.0f, -1.0f}));
+    // Columns of period 8 are level 2's Nyquist limit. A minor axis of 7.39 texels puts
+    // the probes' size at 2^2.9 level-0 texels (sqrt(minor^2 + 1)): level 2 blended 0.1
+    // toward level 3 (where the columns are 0). Probes one probe size apart were 1.87
+    // texels of level 2 apart and gave up to 1.3e-3 (3e-4 one texel apart); with a
+    // lod_bias of +1, J = diag(16, 1) on the period-4 columns, 1.41 texels of level 1 apart
+    // gave up to 9.3e-3 (1.7e-3 one texel apart).
+    const MipPyramid alt8(column_image(n, {1, 1, 1, 1, -1, -1, -1, -1}));
     TextureOpt opt = opt_for(Filter::Aniso, Wrap::Periodic);
-    TextureOpt biased = opt;
+    TextureOpt biased = opt, raised = opt;
     biased.lod_bias = -2.0f;
+    raised.lod_bias = 1.0f;
     for (Isa isa : supported_isas()) {
         const std::string iname = isa_name(isa);
         INFO(iname);
@@ -567,6 +575,8 @@ TEST_CASE("filters: aniso's probes are at most one texel apart, so Nyquist colum
             const float s = (100.0f + 0.25f * float(q)) / n, t = 0.37f;
             CHECK(std::abs(sample_on(isa, alt, opt, s, t, 8.0f / n, 0, 0, 0.5f / n)) < 0.02f);
             CHECK(std::abs(sample_on(isa, alt4, biased, s, t, 32.0f / n, 0, 0, 4.0f / n)) < 0.02f);
+            CHECK(std::abs(sample_on(isa, alt8, opt, s, t, 64.0f / n, 0, 0, 7.39f / n)) < 6e-4f);
+            CHECK(std::abs(sample_on(isa, alt4, raised, s, t, 16.0f / n, 0, 0, 1.0f / n)) < 4e-3f);
         }
     }
 }

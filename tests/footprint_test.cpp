@@ -1,3 +1,5 @@
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <doctest/doctest.h>
@@ -117,4 +119,46 @@ TEST_CASE("footprint: aniso's probe walk gives exp(-8 x^2) and a line no longer 
             REQUIRE(t.row[n].inv_std <= 1.0f / fpm::kAnisoLineStd);
         }
     }
+}
+
+TEST_CASE("footprint: aniso's lower probes are at most one texel of their level apart") {
+    // For random footprints, anisotropy caps and lod biases (negative and positive) on a
+    // 2048^2 pyramid: the line that aniso_plan counts its probes for, over the count, is at
+    // most one texel of the lower level (2^level level-0 texels) and, on the upper level,
+    // one of its texels, unless the count is at the cap of 2 max_anisotropy probes.
+    test::Rng rng(31);
+    const int nlevels = 12;
+    int capped = 0, checked = 0;
+    for (int it = 0; it < 20000; ++it) {
+        const float major = float(std::exp2(rng.uniform(-2, 11)));
+        const float minor = major / float(std::exp2(rng.uniform(0, 8)));
+        const float a = float(rng.uniform(0, 6.283185307));
+        const float ux = major * std::cos(a), vx = major * std::sin(a);
+        const float uy = -minor * std::sin(a), vy = minor * std::cos(a);
+        const fpm::Ellipse<float> e = fpm::ellipse(ux, vx, uy, vy);
+        const float max_aniso = std::array<float, 3>{1.0f, 4.0f, 16.0f}[it % 3];
+        const float bias = std::array<float, 5>{-2.0f, -0.5f, 0.0f, 0.7f, 2.0f}[it % 5];
+        const float exp2_bias = std::exp2(bias);
+        const float lod = fpm::aniso_lod(e, max_aniso, exp2_bias, 1.0f);
+        const int level = std::min(std::max(int(std::floor(lod)), 0), nlevels - 1);
+        float lower, upper;
+        fpm::aniso_plan(e, max_aniso, exp2_bias, 1.0f, nlevels, std::ldexp(1.0f, level + 1), lower,
+                        upper);
+        CAPTURE(major);
+        CAPTURE(minor);
+        CAPTURE(max_aniso);
+        CAPTURE(bias);
+        const float length = fpm::aniso_line_sd(e, max_aniso) / fpm::kAnisoLineStd;
+        const float nmax = fpm::aniso_max_probes(max_aniso);
+        if (lower >= nmax) {
+            ++capped;
+            continue;
+        }
+        ++checked;
+        REQUIRE(length / lower <= std::ldexp(1.0f, level) * 1.0001f);
+        REQUIRE(length / upper <= std::ldexp(1.0f, level + 1) * 1.0001f);
+    }
+    // Both kinds occur, and most lines are checked.
+    CHECK(capped > 100);
+    CHECK(checked > 10000);
 }

@@ -283,10 +283,10 @@ T aniso_lod(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2) {
 }
 
 /// Aniso's probe counts (see src/reference/aniso.cpp) for the ellipse in the chosen level's
-/// texels, 1 .. aniso_max_probes each: on that level (lower) at most one probe texel
-/// apart along the line of aniso_line_sd (whose length is its sd over kAnisoLineStd),
-/// and on the next level (upper) at most one of its texels apart, next_texel (2^(level + 1)
-/// in those units), never more than on the lower level.
+/// texels, 1 .. aniso_max_probes each: on that level (lower) at most one of its texels
+/// (next_texel / 2) apart along the line of aniso_line_sd (whose length is its sd over
+/// kAnisoLineStd), and on the next level (upper) at most one of its texels apart,
+/// next_texel (2^(level + 1) in those units), never more than on the lower level.
 template <class T>
 void aniso_plan(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2, int nlevels,
                 T next_texel, T& lower, T& upper) {
@@ -296,7 +296,8 @@ void aniso_plan(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2, 
     const float top = nlevels >= 1 ? float(uint64_t(1) << (nlevels - 1)) : 0.5f;
     const T texel = min(max(size, T(1.0f)), T(top));
     const T length = aniso_line_sd(e, max_aniso) * T(1.0f / kAnisoLineStd);
-    lower = min(max(ceil(length / texel * T(1.0f - 1e-5f)), T(1.0f)), T(nmax));
+    lower = min(max(ceil(length / min(texel, T(0.5f) * next_texel) * T(1.0f - 1e-5f)), T(1.0f)),
+                T(nmax));
     upper = min(max(ceil(length / max(texel, next_texel) * T(1.0f - 1e-5f)), T(1.0f)), lower);
 }
 

@@ -58,9 +58,10 @@ BATCHTEX_HOT I aniso_bucket_block(const ShapeBlock& e, const ClassifyArgs& k) {
     const F length = F(0.5f) * xsimd::sqrt(e.major2 - minor2) * F(1.0f / fpm::kAnisoLineStd);
     const F size = std_max(xsimd::sqrt(minor2 + one) * F(k.exp2_bias), length / nmax);
     const F texel = std_min(std_max(size, one), top_texel);
-    const F lower = std_min(std_max(xsimd::ceil(length / texel), one), nmax);
-    const F upper = xsimd::select(texel < top_texel,
-                                  xsimd::ceil(length / (F(2.0f) * pow2_floor_of(texel))), F(0.0f));
+    const F level_texel = pow2_floor_of(texel);
+    const F lower = std_min(std_max(xsimd::ceil(length / level_texel), one), nmax);
+    const F upper =
+        xsimd::select(texel < top_texel, xsimd::ceil(length / (F(2.0f) * level_texel)), F(0.0f));
     return I(1) +
            I(plan::kShapeClasses) * shape_class_of(lower + std_min(std_max(upper, one), lower));
 }

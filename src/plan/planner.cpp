@@ -61,15 +61,16 @@ float pow2_floor(float x) {
 
 // Aniso's probes over both its lines, as fpm::aniso_plan counts them (nominal level sizes,
 // the tent of one level-0 texel): the line of 0.5 sqrt(major^2 - minor^2) / kAnisoLineStd
-// over the probe texel on the lower level and twice its level's texel on the upper.
+// over the lower level's texel and over the upper's.
 int aniso_bucket(const Shape& e, const ShapeLimits& k) {
     const float nmax = k.nmax, top_texel = k.top_texel;
     const float minor2 = std::min(std::max(e.minor2, e.major2 * k.inv_aniso2), e.major2);
     const float length = 0.5f * std::sqrt(e.major2 - minor2) * (1.0f / fpm::kAnisoLineStd);
     const float size = std::max(std::sqrt(minor2 + 1.0f) * k.exp2_bias, length / nmax);
     const float texel = std::min(std::max(size, 1.0f), top_texel);
-    const float lower = std::min(std::max(std::ceil(length / texel), 1.0f), nmax);
-    const float upper = texel < top_texel ? std::ceil(length / (2.0f * pow2_floor(texel))) : 0.0f;
+    const float level_texel = pow2_floor(texel);
+    const float lower = std::min(std::max(std::ceil(length / level_texel), 1.0f), nmax);
+    const float upper = texel < top_texel ? std::ceil(length / (2.0f * level_texel)) : 0.0f;
     return shape_bucket(shape_class(lower + std::min(std::max(upper, 1.0f), lower)), 0);
 }
 

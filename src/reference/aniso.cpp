@@ -15,9 +15,9 @@
 //   Gaussian of a quarter of the line, cut at +-2 sigma), std_n being the standard
 //   deviation of those n weighted positions (fpm::aniso_line_table): the probes spread
 //   by sd exactly, whatever n. n is the least count that keeps neighbours at most one
-//   probe texel apart on the lower level and one texel of the upper level apart on the
-//   upper (about half as many), so content at a level's Nyquist limit averages out
-//   instead of aliasing. The two levels' means are blended by the lod's fraction.
+//   texel of their level apart, on the lower level and on the upper (about half as many
+//   there), so content at a level's Nyquist limit averages out instead of aliasing. The
+//   two levels' means are blended by the lod's fraction.
 // - So a magnified footprint is blurred as the truth blurs it too (a few probes on
 //   level 0, blended a little toward level 1), and an isotropic one is one trilinear
 //   probe.
