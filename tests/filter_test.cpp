@@ -293,9 +293,11 @@ float grid_coord(test::Rng& rng) {
 }  // namespace
 
 TEST_CASE("filters: under mirror wrap a request equals its mirror images in s and t and both") {
-    // White noise on an odd-sized texture; rotated footprints up to 16:1 and up to half the
-    // texture long, so that aniso's probes and ewa's ellipse reach across tile edges.
-    const MipPyramid tex(test::random_image(45, 29, 4, 41));
+    // White noise on an odd-sized texture and on a one-channel 64x37; rotated footprints up
+    // to 16:1 and up to half the texture long, so that aniso's probes and ewa's ellipse
+    // reach across tile edges.
+    const MipPyramid textures[] = {MipPyramid(test::random_image(45, 29, 4, 41)),
+                                   MipPyramid(test::random_image(64, 37, 1, 47))};
     test::Rng rng(43);
     Batch orig, img_s, img_t, img_st;
     for (int i = 0; i < 400; ++i) {
@@ -310,38 +312,40 @@ TEST_CASE("filters: under mirror wrap a request equals its mirror images in s an
     }
     const std::pair<Wrap, Wrap> wraps[] = {
         {Wrap::Mirror, Wrap::Mirror}, {Wrap::Mirror, Wrap::Periodic}, {Wrap::Clamp, Wrap::Mirror}};
-    for (Isa isa : supported_isas())
-        for (Filter f : kAllFilters)
-            for (auto [sw, tw] : wraps) {
-                const std::string iname = isa_name(isa), fname = filter_name(f),
-                                  sname = wrap_name(sw), tname = wrap_name(tw);
-                INFO(iname << " " << fname << " " << sname << "/" << tname);
-                TextureOpt opt = opt_for(f, sw);
-                opt.twrap = tw;
-                const auto a = run_batch(tex, opt, orig, isa);
-                std::vector<const Batch*> images;
-                if (sw == Wrap::Mirror) images.push_back(&img_s);
-                if (tw == Wrap::Mirror) images.push_back(&img_t);
-                if (sw == Wrap::Mirror && tw == Wrap::Mirror) images.push_back(&img_st);
-                for (const Batch* m : images) {
-                    const auto b = run_batch(tex, opt, *m, isa);
-                    double worst = 0;
-                    size_t at = 0;
-                    for (size_t k = 0; k < a.size(); ++k)
-                        if (std::abs(double(a[k]) - b[k]) > worst)
-                            worst = std::abs(double(a[k]) - b[k]), at = k;
-                    const size_t i = at % orig.s.size();
-                    INFO("image " << (m == &img_s   ? "s"
-                                      : m == &img_t ? "t"
-                                                    : "st")
-                                  << ", request " << i << ": s " << orig.s[i] << " t " << orig.t[i]
-                                  << " d " << orig.d[0][i] << " " << orig.d[1][i] << " "
-                                  << orig.d[2][i] << " " << orig.d[3][i]);
-                    // Texels in [0, 1): a few float roundings (the reductions are exact, so
-                    // in practice the bits agree).
-                    CHECK(worst <= 1e-6);
+    for (const MipPyramid& tex : textures)
+        for (Isa isa : supported_isas())
+            for (Filter f : kAllFilters)
+                for (auto [sw, tw] : wraps) {
+                    const std::string iname = isa_name(isa), fname = filter_name(f),
+                                      sname = wrap_name(sw), tname = wrap_name(tw);
+                    INFO(tex.width() << "x" << tex.height() << " " << iname << " " << fname << " "
+                                     << sname << "/" << tname);
+                    TextureOpt opt = opt_for(f, sw);
+                    opt.twrap = tw;
+                    const auto a = run_batch(tex, opt, orig, isa);
+                    std::vector<const Batch*> images;
+                    if (sw == Wrap::Mirror) images.push_back(&img_s);
+                    if (tw == Wrap::Mirror) images.push_back(&img_t);
+                    if (sw == Wrap::Mirror && tw == Wrap::Mirror) images.push_back(&img_st);
+                    for (const Batch* m : images) {
+                        const auto b = run_batch(tex, opt, *m, isa);
+                        double worst = 0;
+                        size_t at = 0;
+                        for (size_t k = 0; k < a.size(); ++k)
+                            if (std::abs(double(a[k]) - b[k]) > worst)
+                                worst = std::abs(double(a[k]) - b[k]), at = k;
+                        const size_t i = at % orig.s.size();
+                        INFO("image " << (m == &img_s   ? "s"
+                                          : m == &img_t ? "t"
+                                                        : "st")
+                                      << ", request " << i << ": s " << orig.s[i] << " t "
+                                      << orig.t[i] << " d " << orig.d[0][i] << " " << orig.d[1][i]
+                                      << " " << orig.d[2][i] << " " << orig.d[3][i]);
+                        // Texels in [0, 1): a few float roundings (the reductions are exact, so
+                        // in practice the bits agree).
+                        CHECK(worst <= 1e-6);
+                    }
                 }
-            }
 }
 
 TEST_CASE("filters: mirror wrap reflects a rotated footprint (stripes along it stay dark)") {

@@ -823,7 +823,8 @@ TEST_CASE("lean CLI writes lean.csv with naive and lean rows") {
 
 TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and ewa, every ISA)") {
     // LEAN's moments go through sample(), so a lookup in an odd mirror tile filters along
-    // the mirrored footprint as the texture filters do. Random unit normals on 45x29.
+    // the mirrored footprint as the texture filters do: its images in s, in t and in both
+    // read the same texels with the same weights. Random unit normals on 45x29.
     Image n(45, 29, 3);
     test::Rng rng(71);
     for (size_t i = 0; i < n.texels.size(); i += 3) {
@@ -833,17 +834,21 @@ TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and e
     }
     const LeanMap map = LeanMap::from_normals(n, {0.1f});
     const int count = 200;
-    std::vector<float> s(2 * count), t(2 * count), d[4];
-    for (auto& v : d) v.resize(2 * count);
+    // Groups of count requests: the originals, then their images about s = 1, t = 1, both
+    // (s' = 2 - s, the s-derivatives negated; likewise t).
+    std::vector<float> s(4 * count), t(4 * count), d[4];
+    for (auto& v : d) v.resize(4 * count);
     for (int i = 0; i < count; ++i) {
         const test::Footprint4 f = test::random_footprint(rng, 1e-3, 0.5, 16);
-        s[i] = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
-        t[i] = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
-        d[0][i] = f.dsdx, d[1][i] = f.dtdx, d[2][i] = f.dsdy, d[3][i] = f.dtdy;
-        // The image about s = 1: s' = 2 - s, s-derivatives negated.
-        s[count + i] = 2 - s[i], t[count + i] = t[i];
-        d[0][count + i] = -f.dsdx, d[1][count + i] = f.dtdx, d[2][count + i] = -f.dsdy,
-                     d[3][count + i] = f.dtdy;
+        const float s0 = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
+        const float t0 = std::ldexp(std::floor(float(rng.uniform()) * 1048576.0f), -20);
+        for (int g = 0; g < 4; ++g) {
+            const bool in_s = g & 1, in_t = g & 2;
+            const size_t k = size_t(g) * count + size_t(i);
+            s[k] = in_s ? 2 - s0 : s0, t[k] = in_t ? 2 - t0 : t0;
+            d[0][k] = in_s ? -f.dsdx : f.dsdx, d[2][k] = in_s ? -f.dsdy : f.dsdy;
+            d[1][k] = in_t ? -f.dtdx : f.dtdx, d[3][k] = in_t ? -f.dtdy : f.dtdy;
+        }
     }
     const SampleRequests req{s.data(),    t.data(),    d[0].data(), d[1].data(),
                              d[2].data(), d[3].data(), s.size()};
@@ -856,11 +861,14 @@ TEST_CASE("lean lookups under mirror wrap equal their mirror images (aniso and e
             opt.swrap = opt.twrap = Wrap::Mirror;
             LeanLobes lobes;
             map.lookup(opt, req, lobes, SampleConfig{1, isa});
-            double worst = 0;
-            for (int c = 0; c < 5; ++c)
-                for (int i = 0; i < count; ++i)
-                    worst = std::max(
-                        worst, double(std::abs(lobes.channel(c)[i] - lobes.channel(c)[count + i])));
-            CHECK(worst <= 1e-6);
+            for (int g = 1; g < 4; ++g) {
+                CAPTURE(g);
+                double worst = 0;
+                for (int c = 0; c < 5; ++c)
+                    for (int i = 0; i < count; ++i)
+                        worst = std::max(worst, double(std::abs(lobes.channel(c)[i] -
+                                                                lobes.channel(c)[g * count + i])));
+                CHECK(worst <= 1e-6);
+            }
         }
 }
