@@ -166,33 +166,36 @@ void classify(const TextureOpt& opt, int width0, int height0, int nlevels, const
 
 bool sort_pays(const uint8_t* bucket, size_t n, int lanes) noexcept {
     if (lanes <= 1) return false;
-    // A SIMD block costs its lanes' largest r with their largest c; sorted, blocks are
-    // (nearly) uniform.
-    auto shape = [](int b, int& r, int& c) {
-        r = b == 0 ? 0 : (b - 1) / kShapeClasses;
-        c = b == 0 ? 0 : (b - 1) % kShapeClasses;
+    // Each bucket's (r, c) and cost, from a table: a set's runs of a few dozen requests each
+    // ask, so this is per call, not per chunk.
+    struct Shape {
+        uint8_t r, c;
+        double cost;
     };
+    static const auto shapes = [] {
+        std::array<Shape, kBuckets> t{};
+        for (int b = 0; b < kBuckets; ++b) {
+            const int r = b == 0 ? 0 : (b - 1) / kShapeClasses;
+            const int c = b == 0 ? 0 : (b - 1) % kShapeClasses;
+            t[size_t(b)] = {uint8_t(r), uint8_t(c), bucket_cost(r, c)};
+        }
+        return t;
+    }();
+    // A SIMD block costs its lanes' largest r with their largest c; sorted, blocks are
+    // (nearly) uniform: each request costs its bucket's share of a block (in whole blocks
+    // of a bucket as a chunk fills them: a probe of a few blocks spreads over more buckets
+    // than it fills).
     double unsorted = 0, sorted = 0;
-    size_t count[kBuckets] = {};
     for (size_t i = 0; i < n; i += size_t(lanes)) {
         int rmax = 0, cmax = 0;
         for (size_t j = i; j < std::min(n, i + lanes); ++j) {
-            int r, c;
-            shape(bucket[j], r, c);
-            rmax = std::max(rmax, r), cmax = std::max(cmax, c);
-            ++count[bucket[j]];
+            const Shape& e = shapes[bucket[j]];
+            rmax = std::max(rmax, int(e.r)), cmax = std::max(cmax, int(e.c));
+            sorted += e.cost;
         }
         unsorted += bucket_cost(rmax, cmax);
     }
-    for (int b = 0; b < kBuckets; ++b) {
-        if (count[b] == 0) continue;
-        int r, c;
-        shape(b, r, c);
-        // In whole blocks of a bucket as a chunk fills them: a probe of a few blocks
-        // spreads over more buckets than it fills.
-        sorted += double(count[b]) / double(lanes) * bucket_cost(r, c);
-    }
-    return unsorted > kSortGain * sorted;
+    return unsorted > kSortGain * sorted / double(lanes);
 }
 
 void sort_by_bucket(const uint8_t* bucket, size_t n, uint32_t* order,
