@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,18 @@ struct Run {
     size_t end;
     uint32_t group;
 };
+
+// The first index in [b, n) whose handle is not h (n if none): eight handles a step while
+// they all match, so the scan of a long run is a few vector compares per eight requests.
+size_t run_end(const TextureHandle* handles, size_t b, size_t n, TextureHandle h) {
+    for (; b + 8 <= n; b += 8) {
+        uint32_t differ = 0;
+        for (int k = 0; k < 8; ++k) differ |= handles[b + size_t(k)] ^ h;
+        if (differ) break;
+    }
+    while (b < n && handles[b] == h) ++b;
+    return b;
+}
 
 // Buffers kept per thread between calls: allocating (and the kernel zeroing) fresh pages
 // for every batch cost more than the grouping itself.
@@ -236,11 +249,8 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
 
     for (size_t b = 0; !grouped && b < req.n;) {
         const TextureHandle h = handles ? handles[b] : handle;
-        size_t e = b + 1;
-        if (handles)
-            while (e < req.n && handles[e] == h) ++e;
-        else
-            e = req.n;
+        size_t e = req.n;
+        if (handles) e = run_end(handles, b + 1, req.n, h);
         if (h >= ntex) {
             add_run(e, 0);
         } else if (plain[h] != kUdim) {
@@ -283,13 +293,31 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
                                                                      nchannels, config);
                 ++report.groups;
             }
-        size_t b = 0;
-        for (const Run& r : runs) {
+        // Aniso and ewa take the runs a texture at a time (each run is a range of the
+        // caller's arrays, so any order gives the same results): a texture's screen region
+        // is then read row after row, as one texture's batch is, not with the other
+        // textures' rows in between. 640x400 ground plane in 8x8 screen blocks of 64 512^2
+        // textures (bench_texture_set, Zen 3): aniso 0.95x the time, ewa 0.97x; bilinear
+        // 1.10x and trilinear 1.07x, whose runs are cheap enough that reading and writing
+        // the caller's arrays in order counts more, keep the caller's order.
+        std::vector<uint32_t>& run_order = sc.order;
+        run_order.resize(runs.size());
+        if (opt.filter == Filter::Aniso || opt.filter == Filter::EWA) {
+            std::vector<size_t>& next = sc.next;
+            next.assign(groups.size() + 1, 0);
+            for (const Run& r : runs) ++next[r.group + 1];
+            for (size_t g = 1; g < next.size(); ++g) next[g] += next[g - 1];
+            for (size_t k = 0; k < runs.size(); ++k) run_order[next[runs[k].group]++] = uint32_t(k);
+        } else {
+            std::iota(run_order.begin(), run_order.end(), 0u);
+        }
+        for (const uint32_t k : run_order) {
+            const Run& r = runs[k];
+            const size_t b = k == 0 ? 0 : runs[k - 1].end;
             if (samplers[r.group])
                 samplers[r.group]->run(req, b, r.end, result, req.n, ds, dt);
             else
                 fill(groups[r.group], nullptr, b, r.end - b);
-            b = r.end;
         }
         cache = std::move(sc);
         return report;
