@@ -3,6 +3,7 @@
 
 #include <doctest/doctest.h>
 
+#include "base/footprint_math.h"
 #include "reference/reference.h"
 #include "test_util.h"
 
@@ -394,6 +395,20 @@ MipPyramid indicator_pyramid(int w, int h, int hi) {
 
 }  // namespace
 
+namespace {
+
+// A level-l texel of an axis n0 texels long, in level-0 texels: n0 / n_l for the floor-halved
+// n_l. An axis one texel across below the top level keeps doubling from its last level with
+// more texels (as fpm::level_scale takes it), as a power of two's does.
+double real_texel_size(int n0, int level) {
+    int n = n0, m = 0, prev = n0;
+    while (m < level && n > 1) prev = n, n /= 2, ++m;
+    if (n > 1) return double(n0) / n;
+    return m == 0 ? std::ldexp(1.0, level) : std::ldexp(double(n0) / prev, level - m + 1);
+}
+
+}  // namespace
+
 TEST_CASE("filters: a footprint of one real texel of level l takes level l alone (npot sizes)") {
     // Levels have their real sizes (255 -> 127 -> 63 ...), so a footprint of exactly one
     // level-l texel along each axis, n0 / n_l level-0 texels, must give level l, not a
@@ -407,16 +422,8 @@ TEST_CASE("filters: a footprint of one real texel of level l takes level l alone
         for (int level = 1; level + 1 < tex.nlevels(); ++level) {
             CAPTURE(level);
             const ImageView lv = tex.level(level);
-            // dsdx = 1 / w_l: one level-l texel. An axis one texel across below the top
-            // level keeps doubling from its last level with more texels (fpm::level_scale),
-            // as a power of two's does.
-            auto texel_size = [&](int n0) {
-                int n = n0, m = 0, prev = n0;
-                while (m < level && n > 1) prev = n, n /= 2, ++m;
-                if (n > 1) return double(n0) / n;
-                return m == 0 ? std::ldexp(1.0, level)
-                              : std::ldexp(double(n0) / prev, level - m + 1);
-            };
+            // dsdx = 1 / w_l: one level-l texel.
+            auto texel_size = [&](int n0) { return real_texel_size(n0, level); };
             const float dsdx = float(texel_size(w) / w), dtdy = float(texel_size(h) / h);
             const bool square = w == h;
             for (Isa isa : supported_isas()) {
@@ -582,6 +589,64 @@ TEST_CASE("filters: aniso's probes are at most one texel apart, so Nyquist colum
             CHECK(std::abs(sample_on(isa, alt8, opt, s, t, 64.0f / n, 0, 0, 7.39f / n)) < 6e-4f);
             CHECK(std::abs(sample_on(isa, alt4, raised, s, t, 16.0f / n, 0, 0, 1.0f / n)) < 4e-3f);
         }
+    }
+}
+
+TEST_CASE("filters: aniso's level follows each axis' real texel size (300x37, 37x300, 1x300)") {
+    // A footprint one real level-l texel across along each axis (after aniso's widening by
+    // a level-0 texel, and 0.2% over, so that rounding cannot drop it to l - 1) takes level
+    // l alone. The real texels differ per axis and from 2^l (300 -> 150 -> 75 -> 37 ...:
+    // 75 level-0 texels at level 6 where 2^l says 64), so a level chosen from the nominal
+    // sizes blends toward l + 1 there (by 0.2 at level 6 of 300x37). On 1x300 the one-texel
+    // axis is the minor one and keeps its nominal 2^l, so both choices agree.
+    struct Case {
+        int w, h, nominal_blends;  // levels where the nominal choice blends (at least)
+    };
+    for (const Case& c : {Case{300, 37, 2}, Case{37, 300, 2}, Case{1, 300, 0}}) {
+        const int w = c.w, h = c.h;
+        CAPTURE(w);
+        CAPTURE(h);
+        const MipPyramid tex(test::random_image(w, h, 1, uint64_t(w) * 5 + h));
+        const TextureOpt opt = opt_for(Filter::Aniso, Wrap::Periodic);
+        const float max_aniso = reference::max_anisotropy(opt);
+        test::Rng rng(uint64_t(w) + 3 * h);
+        int nominal_blends = 0;
+        for (int level = 1; level + 1 < tex.nlevels(); ++level) {
+            CAPTURE(level);
+            // The level's frame: its real texels scaled to 2^l (fpm::level_scale, computed
+            // here from the level sizes).
+            const float ks = float(std::ldexp(1.0, level) / real_texel_size(w, level)),
+                        kt = float(std::ldexp(1.0, level) / real_texel_size(h, level));
+            const float texel = std::ldexp(1.0f, level) * 1.002f;
+            // In the level's frame (axes scaled by ks, kt) the footprint is a circle of
+            // radius m, widened to sqrt(m^2 + tent2): one level texel for m^2 = texel^2 -
+            // tent2.
+            const float tent2 = fpm::aniso_tent2(fpm::ellipse(1.0f, 0.0f, 0.0f, 1.0f), ks, kt);
+            const float m = std::sqrt(texel * texel - tent2);
+            const float dsdx = m / ks / float(w), dtdy = m / kt / float(h);
+            // The nominal choice: the level of detail of the level-0 footprint itself.
+            const fpm::Ellipse<float> e0 = fpm::ellipse(m / ks, 0.0f, 0.0f, m / kt);
+            const float nominal = fpm::aniso_lod(e0, max_aniso, 1.0f, 1.0f);
+            nominal_blends += nominal - float(level) > 0.05f;
+            for (int it = 0; it < 4; ++it) {
+                const float s = float(rng.uniform()), t = float(rng.uniform());
+                const reference::AnisoSetup a =
+                    reference::aniso_setup(tex, opt, {s, t, dsdx, 0.0f, 0.0f, dtdy});
+                CHECK(a.level == level);
+                CHECK(a.frac < 0.01f);
+                float want[1];
+                reference::bilinear_at(tex, level, s, t, opt_for(Filter::Bilinear, Wrap::Periodic),
+                                       want);
+                for (Isa isa : supported_isas()) {
+                    const std::string iname = isa_name(isa);
+                    INFO(iname);
+                    CHECK(std::abs(sample_on(isa, tex, opt, s, t, dsdx, 0, 0, dtdy) - want[0]) <
+                          0.01f);
+                }
+            }
+        }
+        // The sizes where the real and nominal choices part.
+        CHECK(nominal_blends >= c.nominal_blends);
     }
 }
 
