@@ -568,10 +568,10 @@ TEST_CASE("filters: aniso's probes are at most one texel apart, so Nyquist colum
     // 16 probes were 4 texels apart and passed these columns at full amplitude).
     const MipPyramid alt4(column_image(n, {1.0f, 1.0f, -1.0f, -1.0f}));
     // Columns of period 8 are level 2's Nyquist limit. A minor axis of 7.39 texels puts
-    // the probes' size at 2^2.9 level-0 texels (sqrt(minor^2 + 1)): level 2 blended 0.1
-    // toward level 3 (where the columns are 0). Probes one probe size apart were 1.87
-    // texels of level 2 apart and gave up to 1.3e-3 (3e-4 one texel apart); with a
-    // lod_bias of +1, J = diag(16, 1) on the period-4 columns, 1.41 texels of level 1 apart
+    // the probes' size at 2^2.9 level-0 texels (sqrt(minor^2 + 1)): level 2 blended 0.9
+    // toward level 3 (where the columns are 0), so level 2 keeps a weight of 0.1. Probes one probe
+    // size apart were 1.87 texels of level 2 apart and gave up to 1.3e-3 (3e-4 one texel apart);
+    // with a lod_bias of +1, J = diag(16, 1) on the period-4 columns, 1.41 texels of level 1 apart
     // gave up to 9.3e-3 (1.7e-3 one texel apart).
     const MipPyramid alt8(column_image(n, {1, 1, 1, 1, -1, -1, -1, -1}));
     TextureOpt opt = opt_for(Filter::Aniso, Wrap::Periodic);
@@ -645,8 +645,11 @@ TEST_CASE("filters: aniso's level follows each axis' real texel size (300x37, 37
                 }
             }
         }
-        // The sizes where the real and nominal choices part.
-        CHECK(nominal_blends >= c.nominal_blends);
+        // The sizes where the real and nominal choices part (none on 1x300).
+        if (c.nominal_blends == 0)
+            CHECK(nominal_blends == 0);
+        else
+            CHECK(nominal_blends >= c.nominal_blends);
     }
 }
 

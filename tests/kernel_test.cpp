@@ -483,11 +483,13 @@ TEST_CASE("batch sort: every ISA's keys are batch_keys', bit for bit" *
 }
 
 TEST_CASE("batch sort: scatter_back writes every plane's values to their caller's places") {
-    // Batches with a partial bucket and several tasks' parts, 1 to 12 planes (the
-    // specialised counts and the general one), one and two threads: the same as writing
-    // each value straight to its place.
+    // Batches under one bucket, with a partial bucket, of two parts and a partial one (parts
+    // are two buckets at least), and of many parts, 1 to 12 planes (the specialised counts
+    // and the general one), one and two threads: the same as writing each value straight
+    // to its place.
     test::Rng rng(27);
-    for (const size_t n : {size_t(1), size_t(3 * 2048 + 17), size_t(2 * 65536 + 2048 * 5 + 3)})
+    for (const size_t n : {size_t(1), size_t(2047), size_t(3 * 2048 + 17), size_t(5 * 2048),
+                           size_t(64 * 2048 + 2048 * 70 + 3)})
         for (const int nplanes : {1, 2, 3, 4, 5, 12}) {
             plan::SortedBatch batch;
             batch.order.resize(n);

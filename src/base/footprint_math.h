@@ -284,9 +284,12 @@ T aniso_lod(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2) {
 
 /// Aniso's probe counts (see src/reference/aniso.cpp) for the ellipse in the chosen level's
 /// texels, 1 .. aniso_max_probes each: on that level (lower) at most one of its texels
-/// (next_texel / 2) apart along the line of aniso_line_sd (whose length is its sd over
-/// kAnisoLineStd), and on the next level (upper) at most one of its texels apart,
-/// next_texel (2^(level + 1) in those units), never more than on the lower level.
+/// (min(texel, next_texel / 2)) apart along the line of aniso_line_sd (whose length is its
+/// sd over kAnisoLineStd), and on the next level (upper) at most one of its texels apart,
+/// next_texel (2^(level + 1) in those units), never more than on the lower level. At the
+/// cap of aniso_max_probes the lower level's probes are up to one probe texel apart (up to
+/// two of its texels): aniso_probe_size raises the probe texel, not the level, to fit the
+/// line into the cap.
 template <class T>
 void aniso_plan(const Ellipse<T>& e, float max_aniso, float exp2_bias, T tent2, int nlevels,
                 T next_texel, T& lower, T& upper) {

@@ -1054,9 +1054,6 @@ constexpr size_t kValueBytes = kTexelFormat == TexelFormat::Float   ? 4
 /// on a 2048^2 texture: 8 best, 16 within 3%).
 constexpr size_t kPrefetchAhead = 8;
 
-/// Ranges of fewer requests than this do not prefetch (at most a few blocks would).
-constexpr size_t kPrefetchMinRange = 512;
-
 /// Textures smaller than this are taken to be in cache.
 constexpr size_t kPrefetchMinBytes = size_t(4) << 20;
 
@@ -1227,15 +1224,14 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     constexpr bool kPrefetch = Fl == Filter::Point || Fl == Filter::Bicubic ||
                                Fl == Filter::Bilinear || Fl == Filter::Trilinear;
     constexpr size_t kAhead = kPrefetchAhead * W;
-    static_assert(kPrefetchMinRange >= kAhead + L, "a prefetching range reaches a block ahead");
-    // Blocks before prefetch_end prefetch the block kAhead lanes on. A range shorter than
-    // kPrefetchMinRange does not ask prefetch_pays (its probe of 64 requests cost a
-    // texture set's runs of 80 requests 28 instructions a request, for a prefetch of one
-    // block).
+    // Blocks before prefetch_end prefetch the block kAhead lanes on. Only ranges where at
+    // least three quarters of the blocks would prefetch ask prefetch_pays: its probe of 64
+    // requests cost a texture set's runs of 80 requests (a block's row of the screen) 28
+    // instructions a request on AVX2, for a prefetch of one block.
+    constexpr size_t kMinRange = 4 * (kAhead + L);
     const size_t prefetch_end =
-        kPrefetch && end - begin >= kPrefetchMinRange && prefetch_pays(a, begin, end)
-            ? end - kAhead - L + 1
-            : begin;
+        kPrefetch && end - begin >= kMinRange && prefetch_pays(a, begin, end) ? end - kAhead - L + 1
+                                                                              : begin;
     for (; i + L <= end; i += L) {
         if (kPrefetch && i < prefetch_end)
             BATCHTEX_UNROLL for (int g = 0; g < kGroup<Fl>; ++g)

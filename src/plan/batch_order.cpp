@@ -120,11 +120,14 @@ void sort_batch(const SampleRequests& req, SortedBatch& out) {
 
 namespace {
 
-// scatter_back's buckets: 2048 caller indices, 8 KB of each plane (16 KB of 2 planes for
-// 1M requests of 4 channels: measured 11-13 ns a request at 1024-4096 indices, 20 at 16384).
+// scatter_back's buckets: 2048 caller indices, 8 KB of each plane (1M random requests of 4
+// channels, on their own: 11-13 ns a request with buckets of 1024 to 4096 indices, 20 with
+// 16384, 19 writing each value straight to its place).
 constexpr int kScatterBucketBits = 11;
-// Sorted requests one task appends to the buckets (a table of places per part and bucket).
-constexpr size_t kScatterPart = size_t(1) << 16;
+// The sorted requests are appended in at most kScatterParts parts (each part its row of
+// places per bucket), of at least two buckets' worth: enough tasks for the threads, and a
+// table of places that grows as n / 32 words, not as n^2.
+constexpr size_t kScatterParts = 64;
 
 // One part's appends: each request's caller index, then its NP values (NP = 0: nplanes).
 template <int NP>
@@ -154,34 +157,36 @@ void scatter_planes(SortedBatch& batch, const float* from, int nplanes, float* c
     const std::vector<uint32_t>& order = batch.order;
     const size_t n = order.size();
     const size_t bucket = size_t(1) << kScatterBucketBits;
-    const size_t nbuckets = (n + bucket - 1) / bucket,
-                 nparts = (n + kScatterPart - 1) / kScatterPart;
-    // places[part * nbuckets + k]: where the part's first request of bucket k goes. Bucket
-    // k holds exactly the caller indices [k * bucket, (k + 1) * bucket) (order is a
+    const size_t nbuckets = (n + bucket - 1) / bucket;
+    // Parts of whole buckets (so that the last pass's tasks write whole buckets too).
+    const size_t part = std::max(2 * bucket, (n / kScatterParts + bucket - 1) / bucket * bucket);
+    const size_t nparts = (n + part - 1) / part;
+    // places[p * nbuckets + k]: where part p's first request of bucket k goes. Bucket k
+    // holds exactly the caller indices [k * bucket, (k + 1) * bucket) (order is a
     // permutation), so it starts at k * bucket.
     std::vector<uint32_t>& places = batch.scatter_places;
     places.assign(nparts * nbuckets, 0);
-    base::parallel_chunks(n, kScatterPart, threads, [&](size_t b, size_t e) {
-        uint32_t* count = places.data() + b / kScatterPart * nbuckets;
+    base::parallel_chunks(n, part, threads, [&](size_t b, size_t e) {
+        uint32_t* count = places.data() + b / part * nbuckets;
         for (size_t j = b; j < e; ++j) ++count[order[j] >> kScatterBucketBits];
     });
-    for (size_t k = 0; k < nbuckets; ++k) {
-        uint32_t at = uint32_t(k * bucket);
-        for (size_t part = 0; part < nparts; ++part) {
-            uint32_t& c = places[part * nbuckets + k];
+    std::vector<uint32_t> at(nbuckets);
+    for (size_t k = 0; k < nbuckets; ++k) at[k] = uint32_t(k * bucket);
+    for (size_t p = 0; p < nparts; ++p)
+        for (size_t k = 0; k < nbuckets; ++k) {
+            uint32_t& c = places[p * nbuckets + k];
             const uint32_t count = c;
-            c = at;
-            at += count;
+            c = at[k];
+            at[k] += count;
         }
-    }
     std::vector<uint32_t>& records = batch.scatter_records;
     records.resize(n * (size_t(nplanes) + 1));
-    base::parallel_chunks(n, kScatterPart, threads, [&](size_t b, size_t e) {
-        append_part<NP>(order.data(), b, e, from, n, nplanes,
-                        places.data() + b / kScatterPart * nbuckets, records.data());
+    base::parallel_chunks(n, part, threads, [&](size_t b, size_t e) {
+        append_part<NP>(order.data(), b, e, from, n, nplanes, places.data() + b / part * nbuckets,
+                        records.data());
     });
     // Buckets are disjoint in the caller's indices: tasks of whole buckets write apart.
-    base::parallel_chunks(n, kScatterPart, threads, [&](size_t b, size_t e) {
+    base::parallel_chunks(n, part, threads, [&](size_t b, size_t e) {
         write_buckets<NP>(records.data(), b, e, nplanes, to);
     });
 }
@@ -190,8 +195,6 @@ void scatter_planes(SortedBatch& batch, const float* from, int nplanes, float* c
 
 void scatter_back(SortedBatch& batch, const float* from, int nplanes, float* const* to,
                   int threads) {
-    static_assert(kScatterPart % (size_t(1) << kScatterBucketBits) == 0,
-                  "a task writes whole buckets");
     switch (nplanes) {
         case 1:
             return scatter_planes<1>(batch, from, nplanes, to, threads);

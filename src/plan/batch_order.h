@@ -45,7 +45,8 @@ struct SortedBatch {
     /// caller's index of each.
     std::vector<float> in;
     std::vector<uint32_t> order;
-    /// scatter_back's records and per-part bucket places.
+    /// scatter_back's records (a word for the index and one per value: 20 bytes a request
+    /// of 4 channels) and per-part bucket places.
     std::vector<uint32_t> scatter_records, scatter_places;
     SampleRequests view() const {
         const size_t n = order.size();

@@ -168,12 +168,12 @@ bool sort_pays(const uint8_t* bucket, size_t n, int lanes) noexcept {
     if (lanes <= 1) return false;
     // Each bucket's (r, c) and cost, from a table: a set's runs of a few dozen requests each
     // ask, so this is per call, not per chunk.
-    struct Shape {
+    struct BucketShape {
         uint8_t r, c;
         double cost;
     };
     static const auto shapes = [] {
-        std::array<Shape, kBuckets> t{};
+        std::array<BucketShape, kBuckets> t{};
         for (int b = 0; b < kBuckets; ++b) {
             const int r = b == 0 ? 0 : (b - 1) / kShapeClasses;
             const int c = b == 0 ? 0 : (b - 1) % kShapeClasses;
@@ -189,7 +189,7 @@ bool sort_pays(const uint8_t* bucket, size_t n, int lanes) noexcept {
     for (size_t i = 0; i < n; i += size_t(lanes)) {
         int rmax = 0, cmax = 0;
         for (size_t j = i; j < std::min(n, i + lanes); ++j) {
-            const Shape& e = shapes[bucket[j]];
+            const BucketShape& e = shapes[bucket[j]];
             rmax = std::max(rmax, int(e.r)), cmax = std::max(cmax, int(e.c));
             sorted += e.cost;
         }

@@ -16,8 +16,9 @@
 //   deviation of those n weighted positions (fpm::aniso_line_table): the probes spread
 //   by sd exactly, whatever n. n is the least count that keeps neighbours at most one
 //   texel of their level apart, on the lower level and on the upper (about half as many
-//   there), so content at a level's Nyquist limit averages out instead of aliasing. The
-//   two levels' means are blended by the lod's fraction.
+//   there), so content at a level's Nyquist limit averages out instead of aliasing; at
+//   the cap of 2 max_anisotropy probes the lower level's are up to one probe texel apart.
+//   The two levels' means are blended by the lod's fraction.
 // - So a magnified footprint is blurred as the truth blurs it too (a few probes on
 //   level 0, blended a little toward level 1), and an isotropic one is one trilinear
 //   probe.
