@@ -3,6 +3,7 @@
 // scatter the results back to the caller's order.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <numeric>
 #include <string>
@@ -43,13 +44,16 @@ struct Run {
     uint32_t group;
 };
 
-// The first index in [b, n) whose handle is not h (n if none): eight handles a step while
-// they all match, so the scan of a long run is a few vector compares per eight requests.
+// The first index in [b, n) whose handle is not h (n if none): eight handles a step, as
+// four 64-bit words, while they all match (a scan of a long run costs about 1.5
+// instructions a request, not 3.5 as eight 32-bit compares did).
 size_t run_end(const TextureHandle* handles, size_t b, size_t n, TextureHandle h) {
+    static_assert(sizeof(TextureHandle) == 4, "two handles a word");
+    const uint64_t hh = uint64_t(h) << 32 | h;
     for (; b + 8 <= n; b += 8) {
-        uint32_t differ = 0;
-        for (int k = 0; k < 8; ++k) differ |= handles[b + size_t(k)] ^ h;
-        if (differ) break;
+        uint64_t w[4];
+        std::memcpy(w, handles + b, sizeof(w));
+        if (((w[0] ^ hh) | (w[1] ^ hh) | (w[2] ^ hh) | (w[3] ^ hh)) != 0) break;
     }
     while (b < n && handles[b] == h) ++b;
     return b;
