@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
-#include <numeric>
 #include <string>
 #include <vector>
 
@@ -304,24 +303,26 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         // textures (bench_texture_set, Zen 3): aniso 0.95x the time, ewa 0.97x; bilinear
         // 1.10x and trilinear 1.07x, whose runs are cheap enough that reading and writing
         // the caller's arrays in order counts more, keep the caller's order.
-        std::vector<uint32_t>& run_order = sc.order;
-        run_order.resize(runs.size());
-        if (opt.filter == Filter::Aniso || opt.filter == Filter::EWA) {
-            std::vector<size_t>& next = sc.next;
-            next.assign(groups.size() + 1, 0);
-            for (const Run& r : runs) ++next[r.group + 1];
-            for (size_t g = 1; g < next.size(); ++g) next[g] += next[g - 1];
-            for (size_t k = 0; k < runs.size(); ++k) run_order[next[runs[k].group]++] = uint32_t(k);
-        } else {
-            std::iota(run_order.begin(), run_order.end(), 0u);
-        }
-        for (const uint32_t k : run_order) {
+        auto run_at = [&](size_t k) {
             const Run& r = runs[k];
             const size_t b = k == 0 ? 0 : runs[k - 1].end;
             if (samplers[r.group])
                 samplers[r.group]->run(req, b, r.end, result, req.n, ds, dt);
             else
                 fill(groups[r.group], nullptr, b, r.end - b);
+        };
+        if (opt.filter == Filter::Aniso || opt.filter == Filter::EWA) {
+            // A counting sort of the runs by group (stable: a texture's rows stay in order).
+            std::vector<uint32_t>& by_group = sc.order;
+            std::vector<size_t>& next = sc.next;
+            by_group.resize(runs.size());
+            next.assign(groups.size() + 1, 0);
+            for (const Run& r : runs) ++next[r.group + 1];
+            for (size_t g = 1; g < next.size(); ++g) next[g] += next[g - 1];
+            for (size_t k = 0; k < runs.size(); ++k) by_group[next[runs[k].group]++] = uint32_t(k);
+            for (const uint32_t k : by_group) run_at(k);
+        } else {
+            for (size_t k = 0; k < runs.size(); ++k) run_at(k);
         }
         cache = std::move(sc);
         return report;
