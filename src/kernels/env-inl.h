@@ -106,8 +106,8 @@ BATCHTEX_HOT void sincos_fast(const F& x, F& s_out, F& c_out) {
     const M neg_s = xsimd::bool_cast((q == I(2)) | (q == I(3)));
     const M neg_c = xsimd::bool_cast((q == I(1)) | (q == I(2)));
     const F ss = xsimd::select(swap, c, s), cc = xsimd::select(swap, s, c);
-    s_out = xsimd::select(neg_s, -ss, ss);
-    c_out = xsimd::select(neg_c, -cc, cc);
+    s_out = xsimd::select(neg_s, negate(ss), ss);
+    c_out = xsimd::select(neg_c, negate(cc), cc);
 }
 
 /// atan2(y, x) with std's signs and quadrants (zeros included): the ratio of the smaller
@@ -136,7 +136,7 @@ BATCHTEX_HOT F atan2_fast(const F& y, const F& x) {
 BATCHTEX_HOT I pixel_of(const EnvTables& t, const F& x, const F& y, const F& z) {
     const F h = xsimd::sqrt(x * x + z * z);
     const F tt = xsimd::max(atan2_fast(h, y) * F(float(1 / kPi)), F(0.0f));
-    F s = atan2_fast(x, -z) * F(float(0.5 / kPi));
+    F s = atan2_fast(x, negate(z)) * F(float(0.5 / kPi));
     s = xsimd::select(s < F(0.0f), s + F(1.0f), s);
     s = xsimd::select(s >= F(1.0f), F(0.0f), s);
     const I col = xsimd::min(xsimd::to_int(s * F(float(t.width))), I(int32_t(t.width) - 1));
@@ -288,7 +288,7 @@ BATCHTEX_HOT void latlong_point(const EnvTables& t, const I& k, const F& su, con
         const F e = fmadd(eb, xsimd::select(north, pv, F(1.0f) - pv), ea);
         const F sin_t = xsimd::sqrt(xsimd::max(e * (F(2.0f) - e), F(0.0f)));
         dy = xsimd::select(north, F(1.0f) - e, e - F(1.0f));
-        dx = -(sin_t * sin_p);
+        dx = negate(sin_t * sin_p);
         dz = sin_t * cos_p;
     };
     direction(su, sv, x, y, z);
@@ -322,9 +322,9 @@ BATCHTEX_HOT I cube_pixel_of(const EnvTables& t, const F& x, const F& y, const F
         xsimd::bool_cast(on_z), xsimd::select(xsimd::bool_cast(pos_z), I(4), I(5)),
         xsimd::select(xsimd::bool_cast(on_y), xsimd::select(xsimd::bool_cast(pos_y), I(2), I(3)),
                       xsimd::select(xsimd::bool_cast(pos_x), I(0), I(1))));
-    const F sc =
-        xsimd::select(on_x, xsimd::select(pos_x, -z, z), xsimd::select(on_y | pos_z, x, -x));
-    const F tc = xsimd::select(on_y, xsimd::select(pos_y, z, -z), -y);
+    const F sc = xsimd::select(on_x, xsimd::select(pos_x, negate(z), z),
+                               xsimd::select(on_y | pos_z, x, negate(x)));
+    const F tc = xsimd::select(on_y, xsimd::select(pos_y, z, negate(z)), negate(y));
     const F ma = xsimd::select(on_x, ax, xsimd::select(on_y, ay, az));
     D sc0, sc1, tc0, tc1, ma0, ma1;
     to_double_halves(sc, sc0, sc1);
@@ -387,7 +387,7 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
         v.r0 = y0 * rsqrt_refined(y0);
         v.r1 = y1 * rsqrt_refined(y1);
         const F same = v.c * da * bsum / fmadd(b1, v.r0, b0 * v.r1);
-        v.n = xsimd::select(straddle, fmadd(b1, v.r0, -(b0 * v.r1)), same);
+        v.n = xsimd::select(straddle, fmadd(b1, v.r0, negate(b0 * v.r1)), same);
         return v;
     };
     auto g_of = [&](const F& a, const At& v) {
@@ -438,9 +438,9 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
                     f1, v1,
                     xsimd::select(f2, v2, xsimd::select(f3, v3, xsimd::select(f4, v4, v5)))));
         };
-        dx = pick6(one, -one, a, a, a, -a) * inv;
-        dy = pick6(-b, -b, one, -one, -b, -b) * inv;
-        dz = pick6(-a, a, b, -b, one, -one) * inv;
+        dx = pick6(one, negate(one), a, a, a, negate(a)) * inv;
+        dy = pick6(negate(b), negate(b), one, negate(one), negate(b), negate(b)) * inv;
+        dz = pick6(negate(a), a, b, negate(b), one, negate(one)) * inv;
     };
     point(su, sv, x, y, z);
     // The safety net of lat-long (the guard band keeps it from firing), with the exact
@@ -830,7 +830,7 @@ BATCHTEX_HOT F norm_of(const F* v, bool like_hypot) {
 BATCHTEX_HOT void latlong_coords_block(DirBlock& b, bool iso, F c[6]) {
     // The azimuth from the direction as given (atan2 takes any scale, and the scaling could
     // flush a component 2^-149 below the largest).
-    F s = atan2_fast(b.d[0], -b.d[2]) * F(float(0.5 / kPi));
+    F s = atan2_fast(b.d[0], negate(b.d[2])) * F(float(0.5 / kPi));
     I ed, ex, ey;
     bool plain;
     const M valid = normalise_dirs(b, ed, ex, ey, plain);
@@ -855,10 +855,10 @@ BATCHTEX_HOT void latlong_coords_block(DirBlock& b, bool iso, F c[6]) {
     // (A plain block has nothing to rescale.)
     auto rescale = [&](const F& v, const Pow2& kv) { return plain ? v : mul_pow2(v, kv); };
     auto ds = [&](const F* v, const Pow2& kv) {
-        return clamp_ds(rescale(fmadd(x, v[2], -(z * v[0])) * ks, kv));
+        return clamp_ds(rescale(fmadd(x, v[2], negate(z * v[0])) * ks, kv));
     };
     auto dt = [&](const F* v, const Pow2& kv) {
-        return rescale(fmadd(y * fmadd(x, v[0], z * v[2]), inv_rho, -(rho * v[1])) * kt, kv);
+        return rescale(fmadd(y * fmadd(x, v[0], z * v[2]), inv_rho, negate(rho * v[1])) * kt, kv);
     };
     const F zero(0.0f), nan(NAN);
     c[0] = xsimd::select(valid, s, nan);
@@ -892,13 +892,15 @@ BATCHTEX_HOT void cube_axes(const I& face, const F* v, F& sc, F& tc, F& ma) {
             f4 = xsimd::bool_cast(face == I(4)), f5 = xsimd::bool_cast(face == I(5));
     // +x (-z, -y, x), -x (z, -y, -x), +y (x, z, y), -y (x, -z, -y), +z (x, -y, z),
     // -z (-x, -y, -z).
-    sc = xsimd::select(f0, -v[2], xsimd::select(f1, v[2], xsimd::select(f5, -v[0], v[0])));
-    tc = xsimd::select(f2, v[2], xsimd::select(f3, -v[2], -v[1]));
+    sc = xsimd::select(f0, negate(v[2]),
+                       xsimd::select(f1, v[2], xsimd::select(f5, negate(v[0]), v[0])));
+    tc = xsimd::select(f2, v[2], xsimd::select(f3, negate(v[2]), negate(v[1])));
     ma = xsimd::select(
         f0, v[0],
         xsimd::select(
-            f1, -v[0],
-            xsimd::select(f2, v[1], xsimd::select(f3, -v[1], xsimd::select(f4, v[2], -v[2])))));
+            f1, negate(v[0]),
+            xsimd::select(f2, v[1],
+                          xsimd::select(f3, negate(v[1]), xsimd::select(f4, v[2], negate(v[2]))))));
 }
 
 /// Cube: env::cube_blend_faces in float: three slots per request (the primary face, then
@@ -978,8 +980,8 @@ BATCHTEX_HOT void cube_slot_footprint(const DirBlock& b, const Pow2 kv[2], const
     const F* v[2] = {b.dx, b.dy};
     for (int q = 0; q < 2; ++q) {
         cube_axes(f, v[q], dsc, dtc, dm);
-        c[2 + 2 * q] = mul_pow2(fmadd(dsc, m, -(sc * dm)) * inv2 * fs, kv[q]);
-        c[3 + 2 * q] = mul_pow2(fmadd(dtc, m, -(tc * dm)) * inv2 * fs, kv[q]);
+        c[2 + 2 * q] = mul_pow2(fmadd(dsc, m, negate(sc * dm)) * inv2 * fs, kv[q]);
+        c[3 + 2 * q] = mul_pow2(fmadd(dtc, m, negate(tc * dm)) * inv2 * fs, kv[q]);
     }
 }
 

@@ -68,6 +68,16 @@ BATCHTEX_HOT xsimd::batch<float, A> fmadd(const xsimd::batch<float, A>& x,
     }
 }
 
+/// -x by flipping the sign bit, as IEEE negation does: xsimd 8.1 computes unary minus as
+/// 0 - x on AVX-512, which leaves +0 at +0 (atan2's quadrant, copy_sign and 1/x then differ
+/// from the other ISAs and the reference). Use it wherever the sign of a zero is read.
+template <class A>
+BATCHTEX_HOT xsimd::batch<float, A> negate(const xsimd::batch<float, A>& x) {
+    using Int = xsimd::batch<int32_t, A>;
+    return xsimd::bitwise_cast<xsimd::batch<float, A>>(xsimd::bitwise_cast<Int>(x) ^
+                                                       Int(int32_t(0x80000000u)));
+}
+
 /// The largest lane of v (finite lanes: which NaN lane wins is left to the ISA's max), by
 /// halving in registers: a store and a scalar loop cost a kernel's loop bound about 20
 /// instructions.
