@@ -10,6 +10,7 @@
 
 #include <doctest/doctest.h>
 
+#include "doctest_strings.h"
 #include "fuzz/fuzz_targets.h"
 
 namespace fs = std::filesystem;

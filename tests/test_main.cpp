@@ -8,6 +8,8 @@
 #include "batchtex/isa.h"
 #include "batchtex/types.h"
 
+#include "doctest_strings.h"
+
 int main(int argc, char** argv) {
     // A per-ISA run forced to the CPU's best ISA (or above it) would repeat the default
     // run bit for bit: 77 tells ctest it was skipped.

@@ -16,6 +16,7 @@
 #include "batchtex/batchtex.h"
 
 #include "base/rng.h"
+#include "doctest_strings.h"
 #include "kernel_tolerance.h"
 
 namespace batchtex::test {
