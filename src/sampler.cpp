@@ -184,7 +184,10 @@ class Runner {
     /// stays in range. A request whose kernel result is not finite is redone by the
     /// reference, so every path gives the reference's result there (Inf and NaN texels
     /// included). Bilinear, trilinear and point weights are convex, so they cannot overflow.
-    /// With derivatives, a request where any of result, ds and dt is not finite is redone.
+    /// With derivatives, a request where any of result, ds and dt is not finite is redone,
+    /// but its result is replaced only where the result itself was not finite: asking for
+    /// the derivatives never changes a result's bits (ds and dt of texels near FLT_MAX
+    /// overflow where the result does not).
     void redo_non_finite(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end,
                          float* out, size_t stride, float* ds, float* dt) const {
         const int nc = std::min(nchannels_, tex_.nchannels());
@@ -200,18 +203,19 @@ class Runner {
         const FilterFn fn = reference_filter(o.filter);
         float texel[4], texel_ds[4], texel_dt[4];
         for (size_t i = begin; i != end; ++i) {
-            bool finite = true;
+            bool finite = true, derivs_finite = true;
             for (int c = 0; c < nc; ++c) {
                 const size_t k = size_t(c) * stride + i;
                 finite = finite && std::isfinite(out[k]);
-                if (ds) finite = finite && std::isfinite(ds[k]) && std::isfinite(dt[k]);
+                if (ds)
+                    derivs_finite = derivs_finite && std::isfinite(ds[k]) && std::isfinite(dt[k]);
             }
-            if (finite) continue;
+            if (finite && derivs_finite) continue;
             run_one(fn, tex_, o, {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]},
                     texel, ds ? texel_ds : nullptr, ds ? texel_dt : nullptr);
             for (int c = 0; c < nc; ++c) {
                 const size_t k = size_t(c) * stride + i;
-                out[k] = texel[c];
+                if (!finite) out[k] = texel[c];
                 if (ds) ds[k] = texel_ds[c], dt[k] = texel_dt[c];
             }
         }

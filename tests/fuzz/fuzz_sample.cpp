@@ -169,8 +169,13 @@ std::string sample_input(const uint8_t* data, size_t size) {
             std::vector<float> with(out.size()), ds(out.size(), 12345.0f), dt(ds);
             sample(tex, opt, r, nout, with.data(), ds.data(), dt.data(), c);
             for (size_t k = 0; k < out.size(); ++k)
-                if (!same_bits(out[k], with[k]))
-                    return std::string("the derivatives changed a result on ") + isa_name(isa);
+                if (!same_bits(out[k], with[k])) {
+                    std::ostringstream m;
+                    m << "the derivatives changed a result on " << isa_name(isa) << ": "
+                      << filter_name(opt.filter) << " request " << k % n << " channel " << k / n
+                      << " = " << with[k] << " with them, " << out[k] << " without";
+                    return m.str();
+                }
             for (size_t i = 0; i < n; ++i) {
                 const bool no_position = !std::isfinite(req[0][i]) || !std::isfinite(req[1][i]);
                 for (int ch = 0; ch < nout; ++ch)
