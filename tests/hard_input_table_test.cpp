@@ -173,7 +173,7 @@ std::string doc_page() {
       << "<!-- Generated from tests/hard_inputs_table.h by the test \"hard inputs: "
          "tests/hard_inputs.md is\n"
       << "     generated from the table\"; regenerate with BATCHTEX_UPDATE_DOCS=1 batchtex_tests "
-         "-tc='hard inputs: docs*'. -->\n\n"
+         "-tc='hard inputs: tests/hard_inputs.md*'. -->\n\n"
       << "Every row is one request with one documented result. `tests/hard_input_table_test.cpp` "
          "runs each\n"
       << "row on every filter (" << std::size(kAllFilters) << "), wrap mode ("
@@ -302,7 +302,7 @@ TEST_CASE("hard inputs: tests/hard_inputs.md is generated from the table") {
     }
     const bool in_sync = read_file(path) == page;
     CHECK_MESSAGE(in_sync, path << " is out of date: run BATCHTEX_UPDATE_DOCS=1 "
-                                << "batchtex_tests -tc='hard inputs: docs*'");
+                                << "batchtex_tests -tc='hard inputs: tests/hard_inputs.md*'");
 }
 
 TEST_CASE("hard inputs: row names are unique and every row's outcome is defined") {
