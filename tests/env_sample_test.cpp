@@ -27,7 +27,7 @@ using namespace batchtex;
 
 namespace {
 
-// Names as strings (doctest's INFO prints a const char* as a pointer).
+// Names as strings, for messages.
 std::string nm(Isa i) {
     return isa_name(i);
 }
