@@ -6,9 +6,11 @@
 # than 10 s or more than 2 GB resident fails the run; the input is saved under
 # build-asan/fuzz/artifacts/.
 # The seed is fixed (BATCHTEX_FUZZ_SEED, default 1), so a run repeats the same inputs in the
-# same order: on a slower machine it runs a prefix of them, and a CI run cannot fail on a
-# finding that an earlier run of the same commit did not see. BATCHTEX_FUZZ_SEED=0 lets
-# libFuzzer pick a seed, for exploring (docs/robustness.md).
+# same order, and each target stops after a fixed number of executions (about what the Zen 5
+# VM runs in 45 s) or at SECONDS, whichever comes first: a slower machine runs a prefix of
+# the inputs and a faster one no more than they, so a CI run cannot fail on a finding that an
+# earlier run of the same commit did not see. BATCHTEX_FUZZ_RUNS=0 lifts the cap and
+# BATCHTEX_FUZZ_SEED=0 lets libFuzzer pick a seed, for exploring (docs/robustness.md).
 #   tools/fuzz.sh [SECONDS]        BATCHTEX_SKIP_FUZZ=1 skips it.
 # Longer runs: docs/robustness.md.
 set -euo pipefail
@@ -28,17 +30,20 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS="suppressions=$root/tests/lsan.supp"
 work="$build/fuzz"
+declare -A cap=([sample]=1600 [image]=2000 [scene]=55000 [env]=14500)
 run_target() {
   local target=$1 corpus="$work/corpus/$1" artifacts="$work/artifacts/$1"
+  local runs=${BATCHTEX_FUZZ_RUNS:-${cap[$target]}}
+  [ "$runs" = 0 ] && runs=-1  # libFuzzer: no limit
   mkdir -p "$corpus" "$artifacts"
   cp -n "$root/tests/fuzz/corpus/$target/"* "$corpus/" 2>/dev/null || true
   [ -d "$root/tests/fuzz/regressions/$target" ] && cp -n "$root/tests/fuzz/regressions/$target/"* "$corpus/" 2>/dev/null || true
-  (cd "$work" && "$build/tests/fuzz/batchtex_fuzz_$target" -max_total_time="$seconds" -seed="${BATCHTEX_FUZZ_SEED:-1}" -timeout=10 \
+  (cd "$work" && "$build/tests/fuzz/batchtex_fuzz_$target" -max_total_time="$seconds" -runs="$runs" -seed="${BATCHTEX_FUZZ_SEED:-1}" -timeout=10 \
      -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/" "$corpus") \
     >"$work/fuzz-$target.log" 2>&1
 }
 mkdir -p "$work"
-echo "fuzz: ${targets[*]}, ${seconds} s each, $(nproc) at a time, seed ${BATCHTEX_FUZZ_SEED:-1}"
+echo "fuzz: ${targets[*]}, ${seconds} s each at most, $(nproc) at a time, seed ${BATCHTEX_FUZZ_SEED:-1}, runs capped at ${BATCHTEX_FUZZ_RUNS:-sample ${cap[sample]}, image ${cap[image]}, scene ${cap[scene]}, env ${cap[env]}}"
 # Success is judged from each log's final "Done N runs" line below.
 running=0
 for target in "${targets[@]}"; do
