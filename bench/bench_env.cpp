@@ -111,12 +111,29 @@ double min_of(const std::vector<double>& v) {
     return *std::min_element(v.begin(), v.end());
 }
 
+// A map's name in the benchmark names: WxH, or cubeN.
+std::string size_name(int width) {
+    return width > 0 ? std::to_string(width) + "x" + std::to_string(width / 2)
+                     : "cube" + std::to_string(-width);
+}
+
 const bool kRegistered = [] {
+    // Cache-resident tables (the sky at 128x64, a cube of 32 texels a face): the sampling
+    // loop's own cost, against which the larger maps' table reads show.
+    for (int width : {128, -32})
+        for (Isa isa : supported_isas()) {
+            if (isa == Isa::Scalar) continue;
+            benchmark::RegisterBenchmark(
+                ("env/sample/" + size_name(width) + "/alias/" + isa_name(isa) + "/threads:1")
+                    .c_str(),
+                bm_env_sample, width, EnvSampleMethod::Alias, isa, 1, false)
+                ->UseRealTime()
+                ->ComputeStatistics("min", min_of);
+        }
     // Lat-long 1024x512 and 4096x2048, cube 296 and 1024 texels a face (296: about the
     // pixels of 1024x512).
     for (int width : {1024, 4096, -296, -1024}) {
-        const std::string size = width > 0 ? std::to_string(width) + "x" + std::to_string(width / 2)
-                                           : "cube" + std::to_string(-width);
+        const std::string size = size_name(width);
         for (int threads : {1, 2}) {
             const std::string tail = "/threads:" + std::to_string(threads);
             for (Isa isa : supported_isas()) {
