@@ -1,4 +1,6 @@
 find_package(doctest CONFIG REQUIRED)
+# OpenEXR's own environment-map functions, against which env_exr_test.cpp checks batchtex.
+find_package(OpenEXR CONFIG REQUIRED)
 find_program(BATCHTEX_MAKETX maketx REQUIRED)
 
 # Every *_test.cpp of the main suite. Each becomes one ctest shard (a process per file, not
@@ -20,6 +22,7 @@ set(BATCHTEX_TEST_SOURCES
   env_map_test.cpp
   env_convert_test.cpp
   env_sample_test.cpp
+  env_exr_test.cpp
   scene_file_test.cpp
   report_test.cpp
   fuzz_replay_test.cpp
@@ -45,7 +48,7 @@ add_executable(batchtex_tests
   fuzz/fuzz_env.cpp
 )
 target_link_libraries(batchtex_tests PRIVATE batchtex_test_main batchtex_report batchtex_internal doctest::doctest
-  OpenImageIO::OpenImageIO batchtex_warnings)
+  OpenImageIO::OpenImageIO OpenEXR::OpenEXR batchtex_warnings)
 target_include_directories(batchtex_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # The headers every test file parses, parsed once.
 target_precompile_headers(batchtex_tests PRIVATE

@@ -15,8 +15,14 @@ std::string describe(const EnvImage& e) {
     std::string s = env_format_name(e.format);
     if (e.is_disc())
         return s + " " + std::to_string(e.disc.width()) + "x" + std::to_string(e.disc.width());
-    if (e.map.layout() == EnvLayout::Cube)
-        return s + ", faces " + std::to_string(e.map.width()) + "x" + std::to_string(e.map.width());
+    if (e.map.layout() == EnvLayout::Cube) {
+        const int n = e.map.width();
+        s += ", faces " + std::to_string(n) + "x" + std::to_string(n);
+        // (The file samples each face edge to edge: one more pixel across.)
+        if (e.format == EnvFormat::ExrCube)
+            s += " (" + std::to_string(n + 1) + " pixels in the file)";
+        return s;
+    }
     return s + " " + std::to_string(e.map.width()) + "x" + std::to_string(e.map.height());
 }
 
@@ -46,10 +52,13 @@ int cmd_envconvert(const std::vector<std::string>& argv) {
             "    cube        six files: a name with '%%', replaced by px nx py ny pz nz\n"
             "    hcross      4:3 horizontal cross    vcross  3:4 vertical cross (-z turned)\n"
             "    hstrip      6:1 strip +x -x +y -y +z -z    vstrip  1:6 strip\n"
+            "    exrcube     OpenEXR's cube map (its envmap attribute): 1:6, faces seen from\n"
+            "                inside, sampled edge to edge (read as n - 1 texels a face)\n"
             "    mirrorball  chrome ball seen from +z (orthographic), blind spot -z at the rim\n"
             "    spheremap   OpenGL sphere map (the same mapping as mirrorball)\n"
             "    angular     Debevec angular map: radius = angle from +z / pi\n"
-            "  --from LAYOUT    default auto: '%%' in IN -> cube, else from the aspect ratio\n"
+            "  --from LAYOUT    default auto: '%%' in IN -> cube, an OpenEXR cube map ->\n"
+            "                   exrcube, else from the aspect ratio\n"
             "                   (4:3 hcross, 3:4 vcross, 6:1 hstrip, 1:6 vstrip, square: give\n"
             "                   it, anything else latlong)\n"
             "  --size N         lat-long width (height N/2), cube face, or disc diameter\n"

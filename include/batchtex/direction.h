@@ -3,8 +3,9 @@
 //
 // World axes: right-handed, +y up.
 //
-// Lat-long (the convention of OpenEXR's LatLongMap, OIIO's environment() with y up, and
-// Mitsuba): s in [0, 1) across the image, t in [0, 1] down it; the polar angle from +y is
+// Lat-long (the directions of OpenEXR's LatLongMap, OIIO's environment() with y up, and
+// Mitsuba; OpenEXR samples edge to edge, texel centres here are at (i + 0.5) / w): s in
+// [0, 1) across the image, t in [0, 1] down it; the polar angle from +y is
 // theta = pi t and the azimuth phi = 2 pi s, and
 //     d = (sin(theta) sin(phi), cos(theta), -sin(theta) cos(phi)).
 // So the top row looks up (+y), the image centre (s, t) = (0.5, 0.5) looks along +z,

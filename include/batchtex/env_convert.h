@@ -10,6 +10,14 @@
 //               and -z below -y turned 180 degrees (so its edge meets -y's)
 //   hstrip      6:1, faces +x -x +y -y +z -z left to right, upright
 //   vstrip      1:6, the same order top to bottom
+//   exrcube     OpenEXR's cube map (the file's `envmap` attribute, which loading detects):
+//               1:6, faces +x -x +y -y +z -z top to bottom, each as seen from inside the
+//               cube (so mirrored against direction.h's faces: +-x and +-z left-right,
+//               +-y top-bottom), and sampled edge to edge: n pixels a face put their
+//               centres at the face's edges, n - 1 texel steps apart (ImfEnvmap.h). It is
+//               read as a cube of n - 1 texels a face, each the mean of the 2 x 2 file
+//               pixels around its centre, and written with n + 1 samples a face, each a
+//               bilinear lookup at its direction (so a round trip blurs).
 //   mirrorball, spheremap, angular   the disc layouts of env_layouts.h (square images)
 // Cross cells that hold no face are written black and ignored on reading.
 #pragma once
@@ -34,7 +42,8 @@ enum class EnvFormat {
     VStrip,
     MirrorBall,
     SphereMap,
-    Angular
+    Angular,
+    ExrCube
 };
 
 BATCHTEX_API const char* env_format_name(EnvFormat f) noexcept;
@@ -67,9 +76,11 @@ struct BATCHTEX_API EnvImage {
 /// layout or a square lat-long) and throws Error asking for the layout, naming the file.
 BATCHTEX_API EnvFormat detect_env_format(int width, int height, const std::string& filename);
 
-/// Loads an environment in `fmt` (Auto: a filename with '%' is CubeFiles, else from the
-/// aspect ratio). Throws Error naming the file and the problem (unreadable, a size that
-/// does not fit the layout, mismatched cube faces).
+/// Loads an environment in `fmt` (Auto: a filename with '%' is CubeFiles, an OpenEXR file
+/// marked as a cube map ExrCube, else from the aspect ratio; a file of another format
+/// marked as a cube-face environment is an Error, since its face layout is not
+/// OpenEXR's). Throws Error naming the file and the problem (unreadable, a size that does
+/// not fit the layout, mismatched cube faces).
 BATCHTEX_API EnvImage load_env(const std::string& filename, EnvFormat fmt = EnvFormat::Auto,
                                const LoadOptions& opt = {});
 /// As load_env for lat-long and cube layouts. A disc layout is resampled to a lat-long
@@ -84,7 +95,8 @@ BATCHTEX_API void write_env(const std::string& filename, const EnvImage& env,
                             EnvFormat fmt = EnvFormat::Auto);
 
 /// A cube map packed into one image of a cross or strip layout, and back (Error naming
-/// `filename` when the image's size does not fit).
+/// `filename` when the image's size does not fit). ExrCube resamples (see the layouts
+/// above): unpacking needs faces of 2 pixels or more.
 BATCHTEX_API Image pack_cube(const EnvMap& cube, EnvFormat fmt);
 BATCHTEX_API std::array<Image, 6> unpack_cube(const Image& img, EnvFormat fmt,
                                               const std::string& filename);

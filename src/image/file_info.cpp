@@ -20,6 +20,7 @@ TextureFileInfo read_texture_info(const std::string& filename) {
     info.tile_width = spec.tile_width;
     info.tile_height = spec.tile_height;
     info.color_space = spec.get_string_attribute("oiio:ColorSpace");
+    info.texture_format = spec.get_string_attribute("textureformat");
     // Levels past a few dozen would not be a valid chain; stop there rather than loop.
     for (int m = 0; m < 64 && in->seek_subimage(0, m); ++m)
         info.levels.push_back({in->spec().width, in->spec().height});

@@ -11,6 +11,7 @@
 #include "batchtex/image.h"
 
 #include "image/file_check.h"
+#include "image/image_write.h"
 #include "image/texture_input.h"
 
 namespace batchtex {
@@ -269,13 +270,26 @@ MipPyramid load_texture(const std::string& filename, const LoadOptions& opt) {
 
 void write_image(const std::string& filename, const Image& img,
                  const std::vector<std::string>& channel_names) {
+    detail::write_image_as(filename, img, channel_names, nullptr);
+}
+
+namespace detail {
+
+void write_image_as(const std::string& filename, const Image& img,
+                    const std::vector<std::string>& channel_names, const char* exr_texture_format) {
     auto out = OIIO::ImageOutput::create(filename);
     if (!out) throw Error("cannot write '" + filename + "': " + OIIO::geterror());
     const std::string fmt = out->format_name();
+    if (exr_texture_format && fmt != "openexr")
+        throw Error("cannot write '" + filename + "' with OpenEXR's textureformat '" +
+                    exr_texture_format + "': the name gives a " + fmt +
+                    " file, not OpenEXR (.exr)");
     const bool eight_bit = !(fmt == "openexr" || fmt == "hdr" || fmt == "tiff");
     OIIO::ImageSpec spec(img.width, img.height, img.nchannels,
                          eight_bit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
     if (!channel_names.empty()) spec.channelnames = channel_names;
+    // (OIIO writes OpenEXR's `envmap` attribute from it.)
+    if (exr_texture_format) spec.attribute("textureformat", exr_texture_format);
     if (img.nchannels == 4 || img.nchannels == 2) spec.alpha_channel = img.nchannels - 1;
     std::vector<float> buf;
     const float* data = img.texels.data();
@@ -294,5 +308,7 @@ void write_image(const std::string& filename, const Image& img,
         !out->close())
         throw Error("cannot write '" + filename + "': " + out->geterror());
 }
+
+}  // namespace detail
 
 }  // namespace batchtex
