@@ -18,7 +18,7 @@
 
 #include "batchtex/batchtex.h"
 
-#include "test_util.h"
+#include "env_test_util.h"
 
 using namespace batchtex;
 using namespace batchtex::test;
@@ -118,11 +118,9 @@ TEST_CASE("env exr: an OpenEXR cube map reads with OpenEXR's own face mapping") 
 }
 
 TEST_CASE("env exr: exrcube writes a cube map that OpenEXR reads as one") {
-    std::array<Image, 6> faces;
-    for (int f = 0; f < 6; ++f) faces[f] = random_image(8, 8, 4, 200 + f);
     EnvImage env;
     env.format = EnvFormat::HCross;
-    env.map = EnvMap::from_cube(faces);
+    env.map = EnvMap::from_cube(random_faces(8, 4, 200));
     const std::string path = tmp_path("exr_cube_out.exr");
     write_env(path, env, EnvFormat::ExrCube);
     int envmap = -2;
@@ -201,10 +199,8 @@ TEST_CASE("env exr: bad OpenEXR cube maps and cube-face files of other formats g
     CHECK_THROWS_WITH_AS(load_env(tif), doctest::Contains("face layout"), Error);
     CHECK(load_env(tif, EnvFormat::VStrip).map.width() == 8);
     // exrcube is an OpenEXR attribute: another file format is refused, and nothing written.
-    std::array<Image, 6> faces;
-    for (int f = 0; f < 6; ++f) faces[f] = random_image(4, 4, 3, 10 + f);
     EnvImage env;
-    env.map = EnvMap::from_cube(faces);
+    env.map = EnvMap::from_cube(random_faces(4, 3, 10));
     const std::string png = tmp_path("exr_cube_as.png");
     std::remove(png.c_str());
     CHECK_THROWS_WITH_AS(write_env(png, env, EnvFormat::ExrCube), doctest::Contains("OpenEXR"),

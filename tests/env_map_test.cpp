@@ -404,8 +404,7 @@ TEST_CASE("env map: conversions inside the library keep a smooth environment" *
 
 TEST_CASE("env io: every cube layout writes and loads back the same faces") {
     // Distinct random faces (4 channels), so a swapped, flipped or rotated face shows.
-    std::array<Image, 6> faces;
-    for (int f = 0; f < 6; ++f) faces[f] = random_image(8, 8, 4, 100 + f);
+    const std::array<Image, 6> faces = random_faces(8, 4, 100);
     EnvImage env;
     env.format = EnvFormat::HCross;
     env.map = EnvMap::from_cube(faces);
@@ -495,8 +494,7 @@ TEST_CASE("env io: bad files and sizes give errors naming the file and the probl
     CHECK_THROWS_AS(load_env(odd, EnvFormat::Angular), Error);  // not square
     CHECK(load_env(odd).format == EnvFormat::LatLong);          // any other aspect: lat-long
     // Six files: one missing, one of another size.
-    std::array<Image, 6> faces;
-    for (int f = 0; f < 6; ++f) faces[f] = random_image(4, 4, 3, 10 + f);
+    const std::array<Image, 6> faces = random_faces(4, 3, 10);
     EnvImage env;
     env.format = EnvFormat::CubeFiles;
     env.map = EnvMap::from_cube(faces);

@@ -54,6 +54,14 @@ inline std::array<Image, 6> cube_faces_of(int n, const EnvFn& fn, int nc = 3) {
     return faces;
 }
 
+/// Six white-noise faces of n x n texels, face f from seed + f (so a swapped, flipped or
+/// turned face shows).
+inline std::array<Image, 6> random_faces(int n, int nc, uint64_t seed) {
+    std::array<Image, 6> faces;
+    for (int f = 0; f < 6; ++f) faces[f] = random_image(n, n, nc, seed + uint64_t(f));
+    return faces;
+}
+
 inline EnvMap cube_of(int n, const EnvFn& fn) {
     return EnvMap::from_cube(cube_faces_of(n, fn));
 }
