@@ -14,6 +14,7 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>
 
 #include "batchtex/batchtex.h"
@@ -118,9 +119,10 @@ TEST_CASE("env exr: an OpenEXR cube map reads with OpenEXR's own face mapping") 
 }
 
 TEST_CASE("env exr: exrcube writes a cube map that OpenEXR reads as one") {
+    const std::array<Image, 6> faces_of_env = random_faces(8, 4, 200);
     EnvImage env;
     env.format = EnvFormat::HCross;
-    env.map = EnvMap::from_cube(random_faces(8, 4, 200));
+    env.map = EnvMap::from_cube(faces_of_env);
     const std::string path = tmp_path("exr_cube_out.exr");
     write_env(path, env, EnvFormat::ExrCube);
     int envmap = -2;
@@ -155,6 +157,28 @@ TEST_CASE("env exr: exrcube writes a cube map that OpenEXR reads as one") {
         for (int c = 0; c < 4; ++c)
             worst = std::max(worst, double(std::abs(got[c] - want[c * req.n + k])));
     }
+    CHECK(worst < 1e-5);
+    // And without our lookup: a pixel inside a face lies on a corner of our texels, so it
+    // is the mean of the four around it (white noise: a mirrored face cannot match).
+    worst = 0;
+    int inside = 0;
+    for (size_t k = 0; k < req.n; ++k) {
+        const double d[3] = {dir[0][k], dir[1][k], dir[2][k]};
+        double s, t;
+        const int f = direction_to_cube(d[0], d[1], d[2], s, t);
+        const int i = int(std::lround(s * 8)), j = int(std::lround(t * 8));
+        if (i < 1 || i > 7 || j < 1 || j > 7) continue;  // on a face's edge: blended
+        ++inside;
+        const Image& face = faces_of_env[f];
+        const float* got = strip.texel(int(std::lround(pos[k].x)), int(std::lround(pos[k].y)));
+        for (int c = 0; c < 4; ++c) {
+            const double mean =
+                0.25 * (double(face.texel(i - 1, j - 1)[c]) + face.texel(i, j - 1)[c] +
+                        face.texel(i - 1, j)[c] + face.texel(i, j)[c]);
+            worst = std::max(worst, std::abs(got[c] - mean));
+        }
+    }
+    CHECK(inside == 6 * 7 * 7);
     CHECK(worst < 1e-5);
     // It reads back as an OpenEXR cube; a constant map survives the round trip exactly.
     CHECK(load_env(path).format == EnvFormat::ExrCube);

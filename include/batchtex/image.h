@@ -390,8 +390,9 @@ struct BATCHTEX_API TextureFileInfo {
     int tile_width = 0, tile_height = 0;
     std::string color_space;  ///< the file's oiio:ColorSpace, if any
     std::string format_name;  ///< OIIO's name of the file format ("openexr", "tiff", ...)
-    /// OIIO's "textureformat": "CubeFace Environment" for an OpenEXR cube map (its
-    /// `envmap` attribute), "LatLong Environment", "Plain Texture", or empty.
+    /// OIIO's "textureformat", or empty: e.g. "Plain Texture", "LatLong Environment",
+    /// "CubeFace Environment" (an OpenEXR cube map's `envmap` attribute; DDS, KTX and
+    /// tagged TIFF cube maps say it too).
     std::string texture_format;
 };
 /// Throws Error naming the file if it cannot be opened.

@@ -254,15 +254,20 @@ EnvImage load_env(const std::string& filename, EnvFormat fmt, const LoadOptions&
         return env;
     }
     if (fmt == EnvFormat::Auto) {
-        // OpenEXR marks its cube maps; another format's cube-face environment (maketx's
-        // TIFF, say) has its own face layout, which the aspect ratio would misread.
-        const TextureFileInfo info = read_texture_info(filename);
+        // OpenEXR marks its cube maps; another format's cube-face environment (a DDS or KTX
+        // cube, a tagged TIFF) has a face layout of its own, which the aspect ratio would
+        // misread. (A file the header read cannot open is load_image's to report.)
+        TextureFileInfo info;
+        try {
+            info = read_texture_info(filename);
+        } catch (const Error&) {
+        }
         if (info.texture_format == kExrCubeTag) {
             if (info.format_name != "openexr")
                 throw Error("cannot load '" + filename + "': it is a " + info.format_name +
-                            " cube-face environment, whose face layout batchtex does not read "
-                            "(only OpenEXR's cube map); give its layout if it is one of "
-                            "hcross, vcross, hstrip, vstrip");
+                            " cube-face environment, whose face layout batchtex does not know; "
+                            "give its layout: exrcube if it holds OpenEXR's strip (a file "
+                            "converted from one), else hcross, vcross, hstrip or vstrip");
             fmt = EnvFormat::ExrCube;
         }
     }
@@ -305,7 +310,7 @@ void write_env(const std::string& filename, const EnvImage& env, EnvFormat fmt) 
     } else if (cube && fmt == EnvFormat::CubeFiles) {
         for (int f = 0; f < 6; ++f) write_image(face_file(filename, f), env.map.face_image(f));
     } else if (cube && fmt == EnvFormat::ExrCube) {
-        detail::write_image_as(filename, pack_cube(env.map, fmt), {}, kExrCubeTag);
+        detail::write_image_with_texture_format(filename, pack_cube(env.map, fmt), {}, kExrCubeTag);
     } else if (cube && is_cube_format(fmt)) {
         write_image(filename, pack_cube(env.map, fmt));
     } else {

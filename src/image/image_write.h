@@ -12,7 +12,8 @@ namespace batchtex::detail {
 /// write_image, and with exr_texture_format (e.g. "CubeFace Environment", OIIO's name of
 /// OpenEXR's `envmap` cube) that attribute too; then the file must be OpenEXR (Error
 /// naming the file otherwise).
-void write_image_as(const std::string& filename, const Image& img,
-                    const std::vector<std::string>& channel_names, const char* exr_texture_format);
+void write_image_with_texture_format(const std::string& filename, const Image& img,
+                                     const std::vector<std::string>& channel_names,
+                                     const char* exr_texture_format);
 
 }  // namespace batchtex::detail

@@ -270,13 +270,14 @@ MipPyramid load_texture(const std::string& filename, const LoadOptions& opt) {
 
 void write_image(const std::string& filename, const Image& img,
                  const std::vector<std::string>& channel_names) {
-    detail::write_image_as(filename, img, channel_names, nullptr);
+    detail::write_image_with_texture_format(filename, img, channel_names, nullptr);
 }
 
 namespace detail {
 
-void write_image_as(const std::string& filename, const Image& img,
-                    const std::vector<std::string>& channel_names, const char* exr_texture_format) {
+void write_image_with_texture_format(const std::string& filename, const Image& img,
+                                     const std::vector<std::string>& channel_names,
+                                     const char* exr_texture_format) {
     auto out = OIIO::ImageOutput::create(filename);
     if (!out) throw Error("cannot write '" + filename + "': " + OIIO::geterror());
     const std::string fmt = out->format_name();
