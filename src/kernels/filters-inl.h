@@ -1233,6 +1233,7 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
         kPrefetch && end - begin >= kMinRange && prefetch_pays(a, begin, end) ? end - kAhead - L + 1
                                                                               : begin;
     for (; i + L <= end; i += L) {
+        prefetch_inputs(src, 6, i, L, end);
         if (kPrefetch && i < prefetch_end)
             BATCHTEX_UNROLL for (int g = 0; g < kGroup<Fl>; ++g)
                 prefetch_block<Fl>(a, src, i + kAhead + size_t(g) * W);

@@ -78,6 +78,23 @@ BATCHTEX_HOT xsimd::batch<float, A> negate(const xsimd::batch<float, A>& x) {
                                                        Int(int32_t(0x80000000u)));
 }
 
+/// Values ahead of a block that prefetch_inputs touches (16 cache lines of floats).
+constexpr size_t kInputAhead = 16 * 64 / sizeof(float);
+
+/// Prefetches values [i + kInputAhead, + lanes) of each of the n request arrays (null ones
+/// skipped) where they lie before end. The arrays stream in, but one block's chain of
+/// footprint, level and taps fills the core's window, so without it each block began with
+/// a miss on every input (random requests on 2048^2, AVX-512 on Zen 5: bilinear 0.67x,
+/// bicubic 0.76x, trilinear 0.75x the time).
+BATCHTEX_HOT void prefetch_inputs(const float* const* in, int n, size_t i, size_t lanes,
+                                  size_t end) {
+    if (i + kInputAhead + lanes > end) return;
+    for (int k = 0; k < n; ++k)
+        if (in[k])
+            for (size_t j = 0; j < lanes; j += 64 / sizeof(float))
+                __builtin_prefetch(in[k] + i + kInputAhead + j);
+}
+
 /// The largest lane of v (finite lanes: which NaN lane wins is left to the ISA's max), by
 /// halving in registers: a store and a scalar loop cost a kernel's loop bound about 20
 /// instructions.

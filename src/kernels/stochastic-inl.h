@@ -304,10 +304,12 @@ template <Filter Fl>
 void run_stochastic(const KernelArgs& a, size_t begin, size_t end) noexcept {
     const float* const src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
     size_t i = begin;
-    for (; i + W <= end; i += W)
+    for (; i + W <= end; i += W) {
+        prefetch_inputs(src, 6, i, size_t(W), end);
         stochastic_block<Fl>(a, src, i,
                              DrawSource{a.uniforms ? a.uniforms + i : nullptr, a.n, i, size_t(W)},
                              a.result + i, a.n);
+    }
     if (i == end) return;
     const size_t r = end - i;
     alignas(64) float in[6][W];
