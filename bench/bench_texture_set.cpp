@@ -1,9 +1,13 @@
 // What mixing textures in one batch costs: the ground plane's requests (640 x 400) with one
 // texture, with a different texture in each of 8 x 8 screen blocks (64 textures), and with a
 // random texture per request; the random case also as the caller would do it by hand
-// (sort by texture, one sample() call per texture, scatter back), sorting included.
+// (sort by texture, one sample() call per texture, scatter back), sorting included. The
+// blocks also over 64 handles that share one texture's texels (tiled views of one tiled
+// pyramid), beside that tiled texture alone: the grouping's cost without the memory of 64
+// textures.
 // Items are requests: ns/sample = 1e9 / items_per_second.
 #include <algorithm>
+#include <memory>
 #include <numeric>
 #include <vector>
 
@@ -22,6 +26,7 @@ constexpr int kTextures = 64;
 
 struct SetWorkload {
     TextureSet set;
+    TextureSet shared;  // 64 handles, one tiled pyramid's storage
     RequestArrays req;  // compact: hits only
     std::vector<TextureHandle> one, blocks, random;
 };
@@ -43,6 +48,11 @@ const SetWorkload& workload() {
             for (float& v : img.texels) v *= 0.5f + 0.5f * float(k) / kTextures;
             s.set.add("tex" + std::to_string(k), MipPyramid(img));
         }
+        const auto tiled = std::make_shared<const MipPyramid>(MipPyramid(base).tiled());
+        for (int k = 0; k < kTextures; ++k)
+            s.shared.add("tex" + std::to_string(k),
+                         MipPyramid::tiled_view(tiled->width(), tiled->height(), tiled->nchannels(),
+                                                tiled->format(), 0, tiled->raw(), tiled));
         const size_t n = s.req.size();
         s.one.assign(n, 0);
         SplitMix64 rng{99};
@@ -57,27 +67,29 @@ const SetWorkload& workload() {
     return w;
 }
 
-void bm_set(benchmark::State& st, Filter f, int which) {
+void bm_set(benchmark::State& st, Filter f, int which, bool shared, int threads) {
     const SetWorkload& w = workload();
     const std::vector<TextureHandle>* h[] = {&w.one, &w.blocks, &w.random};
     TextureOpt opt;
     opt.filter = f;
     std::vector<float> out(4 * w.req.size());
     for (auto _ : st) {
-        sample(w.set, opt, w.req.view(), h[which]->data(), 0, 4, out.data(), SampleConfig{1});
+        sample(shared ? w.shared : w.set, opt, w.req.view(), h[which]->data(), 0, 4, out.data(),
+               SampleConfig{threads});
         benchmark::DoNotOptimize(out.data());
     }
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(w.req.size()));
 }
 
-// One texture, no set: the baseline.
-void bm_single(benchmark::State& st, Filter f) {
+// One texture, no set: the baseline (shared: the tiled texture the shared handles view).
+void bm_single(benchmark::State& st, Filter f, bool shared, int threads) {
     const SetWorkload& w = workload();
     TextureOpt opt;
     opt.filter = f;
     std::vector<float> out(4 * w.req.size());
     for (auto _ : st) {
-        sample(w.set.texture(0), opt, w.req.view(), 4, out.data(), SampleConfig{1});
+        sample((shared ? w.shared : w.set).texture(0), opt, w.req.view(), 4, out.data(),
+               SampleConfig{threads});
         benchmark::DoNotOptimize(out.data());
     }
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(w.req.size()));
@@ -129,13 +141,24 @@ int main(int argc, char** argv) {
     benchmark::Initialize(&argc, argv);
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
         const std::string base = std::string("set/") + filter_name(f) + "/";
-        benchmark::RegisterBenchmark((base + "single").c_str(), bm_single, f)
+        benchmark::RegisterBenchmark((base + "single").c_str(), bm_single, f, false, 1)
             ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark((base + "set_one").c_str(), bm_set, f, 0)
+        benchmark::RegisterBenchmark((base + "set_one").c_str(), bm_set, f, 0, false, 1)
             ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark((base + "blocks64").c_str(), bm_set, f, 1)
+        benchmark::RegisterBenchmark((base + "blocks64").c_str(), bm_set, f, 1, false, 1)
             ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark((base + "random64").c_str(), bm_set, f, 2)
+        benchmark::RegisterBenchmark((base + "single_tiled").c_str(), bm_single, f, true, 1)
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((base + "blocks64_shared").c_str(), bm_set, f, 1, true, 1)
+            ->Unit(benchmark::kMillisecond);
+        // Two threads, wall time (one thread's CPU time would hide the second's work).
+        benchmark::RegisterBenchmark((base + "single/threads:2").c_str(), bm_single, f, false, 2)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark((base + "blocks64/threads:2").c_str(), bm_set, f, 1, false, 2)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+        benchmark::RegisterBenchmark((base + "random64").c_str(), bm_set, f, 2, false, 1)
             ->Unit(benchmark::kMillisecond);
         benchmark::RegisterBenchmark((base + "random64_by_hand").c_str(), bm_by_hand, f)
             ->Unit(benchmark::kMillisecond);

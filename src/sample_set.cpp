@@ -274,17 +274,23 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         for (const Run& r : runs) groups[r.group].count += r.end - b, b = r.end;
     }
 
-    auto fill = [&](const Group& g, const uint32_t* idx, size_t first, size_t count) {
-        // Fill on every channel: the call's fill for a bad handle, the texture's otherwise.
+    auto count_fill = [&](const Group& g, size_t count) {
         (g.kind == Group::BadHandle     ? report.bad_handle
          : g.kind == Group::MissingTile ? report.missing_tile
                                         : report.failed_tile) += count;
+    };
+    // Fill on every channel: the call's fill for a bad handle, the texture's otherwise.
+    auto write_fill = [&](const Group& g, const uint32_t* idx, size_t first, size_t count) {
         for (int c = 0; c < nchannels; ++c)
             for (size_t k = 0; k < count; ++k) {
                 const size_t at = size_t(c) * req.n + (idx ? idx[k] : first + k);
                 result[at] = g.opt.fill;
                 if (ds) ds[at] = dt[at] = 0.0f;
             }
+    };
+    auto fill = [&](const Group& g, const uint32_t* idx, size_t first, size_t count) {
+        count_fill(g, count);
+        write_fill(g, idx, first, count);
     };
     const bool in_place = !grouped && !any_udim && !any_cached && runs.size() * kMinRun <= req.n;
     if (in_place) {
@@ -309,8 +315,14 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
             if (samplers[r.group])
                 samplers[r.group]->run(req, b, r.end, result, req.n, ds, dt);
             else
-                fill(groups[r.group], nullptr, b, r.end - b);
+                write_fill(groups[r.group], nullptr, b, r.end - b);
         };
+        for (size_t k = 0, b = 0; k < runs.size(); b = runs[k++].end)
+            if (!samplers[runs[k].group]) count_fill(groups[runs[k].group], runs[k].end - b);
+        // The runs in tasks of about kRunTask requests on the call's threads (each run's
+        // sampler then has a single chunk and runs it on the task's thread).
+        constexpr size_t kRunTask = 4096;
+        const size_t per_task = std::max<size_t>(1, kRunTask * runs.size() / req.n);
         if (opt.filter == Filter::Aniso || opt.filter == Filter::EWA) {
             // A counting sort of the runs by group (stable: a texture's rows stay in order).
             std::vector<uint32_t>& by_group = sc.order;
@@ -320,9 +332,13 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
             for (const Run& r : runs) ++next[r.group + 1];
             for (size_t g = 1; g < next.size(); ++g) next[g] += next[g - 1];
             for (size_t k = 0; k < runs.size(); ++k) by_group[next[runs[k].group]++] = uint32_t(k);
-            for (const uint32_t k : by_group) run_at(k);
+            base::parallel_chunks(runs.size(), per_task, config.threads, [&](size_t b, size_t e) {
+                for (size_t k = b; k < e; ++k) run_at(by_group[k]);
+            });
         } else {
-            for (size_t k = 0; k < runs.size(); ++k) run_at(k);
+            base::parallel_chunks(runs.size(), per_task, config.threads, [&](size_t b, size_t e) {
+                for (size_t k = b; k < e; ++k) run_at(k);
+            });
         }
         cache = std::move(sc);
         return report;

@@ -117,24 +117,31 @@ TEST_CASE("texture set: a mixed batch equals per-texture calls bit for bit" *
             TextureOpt opt;
             opt.filter = f;
             opt.fill = 0.5f;
-            std::vector<float> out(4 * n);
-            const SetSampleReport r = sample(set, opt, b.view(), h.data(), 0, 4, out.data());
-            CHECK(r.groups == 3);
-            CHECK(r.missing_tile == 0);
-            CHECK(r.failed_tile == 0);
             size_t bad = 0;
-            const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 3);
-            size_t differ = 0;
-            for (size_t i = 0; i < n; ++i)
-                for (int c = 0; c < 4; ++c) {
-                    const float got = out[c * n + i];
-                    const float want = h[i] < 3 ? alone[h[i]][c * n + i] : opt.fill;
-                    differ += !same_bits(got, want);
-                }
             for (auto x : h) bad += x >= 3;
-            CHECK(differ == 0);
-            CHECK(r.bad_handle == bad);
-            CHECK(r.filled() == bad);
+            const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 3);
+            // One thread, and two (the runs in place split into tasks across threads).
+            for (int threads : {1, 2}) {
+                CAPTURE(threads);
+                SampleConfig config;
+                config.threads = threads;
+                std::vector<float> out(4 * n);
+                const SetSampleReport r =
+                    sample(set, opt, b.view(), h.data(), 0, 4, out.data(), config);
+                CHECK(r.groups == 3);
+                CHECK(r.missing_tile == 0);
+                CHECK(r.failed_tile == 0);
+                size_t differ = 0;
+                for (size_t i = 0; i < n; ++i)
+                    for (int c = 0; c < 4; ++c) {
+                        const float got = out[c * n + i];
+                        const float want = h[i] < 3 ? alone[h[i]][c * n + i] : opt.fill;
+                        differ += !same_bits(got, want);
+                    }
+                CHECK(differ == 0);
+                CHECK(r.bad_handle == bad);
+                CHECK(r.filled() == bad);
+            }
         }
 }
 

@@ -1160,14 +1160,14 @@ BATCHTEX_HOT void store_block_derivs(const KernelArgs& a, const Block& b, const 
     store_block(a, b, dt, o.dt, o.stride, F(0.0f));
 }
 
-/// Requests [i, i + kGroup * W) through the filter (in[k] + i for the six inputs), results
-/// to o.out + c * o.stride + 0 .. kGroup * W (with D, the derivatives to o.ds, o.dt too).
+/// Requests [i, i + G * W) through the filter (in[k] + i for the six inputs), results to
+/// o.out + c * o.stride + 0 .. G * W (with D, the derivatives to o.ds, o.dt too). The G
+/// blocks are independent: a lane's result does not depend on G.
 // flatten: everything it calls (the footprint math too) is inlined into it, so that no
 // batch goes through memory between helpers. Inlining changes no result bits.
-template <Filter Fl, bool D>
+template <Filter Fl, bool D, int G = kGroup<Fl>>
 BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
                                        const BlockOut& o) {
-    constexpr int G = kGroup<Fl>;
     Block b[G];
     BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
         const size_t k = i + size_t(g) * W;
@@ -1212,9 +1212,9 @@ BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const i
     }
 }
 
-/// The table entry: full groups of blocks in place; the tail through the same block
-/// function on a padded copy (s = t = 0.5, zero derivatives), its first r results copied
-/// back. D: the run_derivs entry, writing a.dresultds and a.dresultdt too.
+/// The table entry: full groups of blocks in place, then single blocks in place; the tail
+/// through the single block on a padded copy (s = t = 0.5, zero derivatives), its first r
+/// results copied back. D: the run_derivs entry, writing a.dresultds and a.dresultdt too.
 template <Filter Fl, bool D>
 void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     constexpr int L = kGroup<Fl> * W;  // lanes per run_block
@@ -1239,28 +1239,32 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
                 prefetch_block<Fl>(a, src, i + kAhead + size_t(g) * W);
         run_block<Fl, D>(a, src, i, whole.at(i));
     }
+    // A texture set's runs (a screen block's row: 80 requests) would otherwise end in a
+    // padded group of L lanes, a third of their blocks through the copies.
+    if constexpr (L > W)
+        for (; i + W <= end; i += W) run_block<Fl, D, 1>(a, src, i, whole.at(i));
     if (i == end) return;
     const size_t r = end - i;
-    alignas(64) float in[6][L];
+    alignas(64) float in[6][W];
     for (int k = 0; k < 6; ++k)
-        for (int j = 0; j < L; ++j)
+        for (int j = 0; j < W; ++j)
             in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
     const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
     // Room for up to 64 output channels of the tail; more are written lane by lane.
     constexpr int kTailChannels = 64;
     constexpr int kOutputs = D ? 3 : 1;  // result, and with D ds and dt
-    alignas(64) float tail[kOutputs][kTailChannels * L];
+    alignas(64) float tail[kOutputs][kTailChannels * W];
     const int nc = a.nchannels_out < kTailChannels ? a.nchannels_out : kTailChannels;
     KernelArgs ta = a;
     ta.nchannels_out = nc;
-    run_block<Fl, D>(
+    run_block<Fl, D, 1>(
         ta, tin, 0,
-        {tail[0], D ? tail[kOutputs > 1 ? 1 : 0] : nullptr, D ? tail[kOutputs - 1] : nullptr, L});
+        {tail[0], D ? tail[kOutputs > 1 ? 1 : 0] : nullptr, D ? tail[kOutputs - 1] : nullptr, W});
     float* const dst[3] = {a.result, a.dresultds, a.dresultdt};
     const float pad[3] = {a.fill, 0.0f, 0.0f};
     for (int k = 0; k < kOutputs; ++k) {
         for (int c = 0; c < nc; ++c)
-            for (size_t j = 0; j < r; ++j) dst[k][c * a.n + i + j] = tail[k][c * L + j];
+            for (size_t j = 0; j < r; ++j) dst[k][c * a.n + i + j] = tail[k][c * W + j];
         for (int c = nc; c < a.nchannels_out; ++c)
             for (size_t j = 0; j < r; ++j) dst[k][c * a.n + i + j] = pad[k];
     }
