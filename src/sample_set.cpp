@@ -61,8 +61,15 @@ size_t run_end(const TextureHandle* handles, size_t b, size_t n, TextureHandle h
 // Buffers kept per thread between calls: allocating (and the kernel zeroing) fresh pages
 // for every batch cost more than the grouping itself.
 
+// A piece of a run sampled in place: requests [begin, end) of run `run`.
+struct Piece {
+    uint32_t run;
+    size_t begin, end;
+};
+
 struct SetScratch {
     std::vector<Run> runs;
+    std::vector<Piece> pieces;
     std::vector<uint32_t> order;
     std::vector<size_t> next;
     std::vector<float> in[6], out, out_ds, out_dt;
@@ -294,14 +301,30 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
     };
     const bool in_place = !grouped && !any_udim && !any_cached && runs.size() * kMinRun <= req.n;
     if (in_place) {
-        // One sampler per texture, made once: its checks and tables are not per run.
+        // One sampler per texture, made once: its checks and tables are not per run. They
+        // run single-threaded: the call's threads take pieces of the runs (below).
+        SampleConfig one_thread = config;
+        one_thread.threads = 1;
         std::vector<std::unique_ptr<detail::RangeSampler>> samplers(groups.size());
         for (size_t k = 0; k < groups.size(); ++k)
             if (groups[k].kind == Group::Sample && groups[k].count) {
                 samplers[k] = std::make_unique<detail::RangeSampler>(*groups[k].tex, groups[k].opt,
-                                                                     nchannels, config);
+                                                                     nchannels, one_thread);
                 ++report.groups;
             }
+        for (size_t k = 0, b = 0; k < runs.size(); b = runs[k++].end)
+            if (!samplers[runs[k].group]) count_fill(groups[runs[k].group], runs[k].end - b);
+        // The runs cut into pieces of at most kPiece requests, the pieces in tasks of about
+        // kPiece requests over the call's threads (a piece is a range of the caller's arrays:
+        // any split and order give the same results).
+        constexpr size_t kPiece = 4096;
+        std::vector<Piece>& pieces = sc.pieces;
+        pieces.clear();
+        auto add_pieces = [&](size_t k) {
+            const size_t b = k == 0 ? 0 : runs[k - 1].end, e = runs[k].end;
+            for (size_t p = b; p < e; p += kPiece)
+                pieces.push_back({uint32_t(k), p, std::min(e, p + kPiece)});
+        };
         // Aniso and ewa take the runs a texture at a time (each run is a range of the
         // caller's arrays, so any order gives the same results): a texture's screen region
         // is then read row after row, as one texture's batch is, not with the other
@@ -309,20 +332,6 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
         // textures (bench_texture_set, Zen 3): aniso 0.95x the time, ewa 0.97x; bilinear
         // 1.10x and trilinear 1.07x, whose runs are cheap enough that reading and writing
         // the caller's arrays in order counts more, keep the caller's order.
-        auto run_at = [&](size_t k) {
-            const Run& r = runs[k];
-            const size_t b = k == 0 ? 0 : runs[k - 1].end;
-            if (samplers[r.group])
-                samplers[r.group]->run(req, b, r.end, result, req.n, ds, dt);
-            else
-                write_fill(groups[r.group], nullptr, b, r.end - b);
-        };
-        for (size_t k = 0, b = 0; k < runs.size(); b = runs[k++].end)
-            if (!samplers[runs[k].group]) count_fill(groups[runs[k].group], runs[k].end - b);
-        // The runs in tasks of about kRunTask requests on the call's threads (each run's
-        // sampler then has a single chunk and runs it on the task's thread).
-        constexpr size_t kRunTask = 4096;
-        const size_t per_task = std::max<size_t>(1, kRunTask * runs.size() / req.n);
         if (opt.filter == Filter::Aniso || opt.filter == Filter::EWA) {
             // A counting sort of the runs by group (stable: a texture's rows stay in order).
             std::vector<uint32_t>& by_group = sc.order;
@@ -332,14 +341,21 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
             for (const Run& r : runs) ++next[r.group + 1];
             for (size_t g = 1; g < next.size(); ++g) next[g] += next[g - 1];
             for (size_t k = 0; k < runs.size(); ++k) by_group[next[runs[k].group]++] = uint32_t(k);
-            base::parallel_chunks(runs.size(), per_task, config.threads, [&](size_t b, size_t e) {
-                for (size_t k = b; k < e; ++k) run_at(by_group[k]);
-            });
+            for (const uint32_t k : by_group) add_pieces(k);
         } else {
-            base::parallel_chunks(runs.size(), per_task, config.threads, [&](size_t b, size_t e) {
-                for (size_t k = b; k < e; ++k) run_at(k);
-            });
+            for (size_t k = 0; k < runs.size(); ++k) add_pieces(k);
         }
+        const size_t per_task = std::max<size_t>(1, kPiece * pieces.size() / req.n);
+        base::parallel_chunks(pieces.size(), per_task, config.threads, [&](size_t b, size_t e) {
+            for (size_t q = b; q < e; ++q) {
+                const Piece& p = pieces[q];
+                const uint32_t g = runs[p.run].group;
+                if (samplers[g])
+                    samplers[g]->run(req, p.begin, p.end, result, req.n, ds, dt);
+                else
+                    write_fill(groups[g], nullptr, p.begin, p.end - p.begin);
+            }
+        });
         cache = std::move(sc);
         return report;
     }

@@ -130,7 +130,9 @@ TEST_CASE("derivs: every ISA matches the reference on white noise, the result un
     const MipPyramid tex3(test::random_image(75, 37, 3, 32));  // odd sizes, 3 channels
     test::Rng rng(33);
     Requests req;
-    for (int i = 0; i < 1203; ++i) {  // not a multiple of any block: a tail
+    // 1213: after bilinear's and trilinear's groups of two blocks, a single block and a tail
+    // on every width (W = 4, 8, 16).
+    for (int i = 0; i < 1213; ++i) {
         const double u = rng.uniform();
         // Magnified, minified and very anisotropic footprints, coordinates in many tiles.
         const test::Footprint4 f =

@@ -141,13 +141,13 @@ TEST_CASE("kernels: sizes 1, 7, W-1, W+1, 1023, 100000 and channel counts agree"
     const MipPyramid tex(test::random_image(64, 64, 2, 4));
     const Requests req = random_requests(100000, 5);
     // Bilinear and trilinear run groups of two blocks, then single blocks, then a padded
-    // tail: 31 to 49 take each mix of the three on every width.
+    // tail: 12 to 49 take each mix of the three on every width (W = 4, 8, 16).
     for (Isa isa : simd_isas())
         for (Filter f :
              {Filter::Point, Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA})
             for (size_t n : {size_t(1), size_t(7), size_t(3), size_t(5), size_t(9), size_t(15),
-                             size_t(17), size_t(31), size_t(33), size_t(47), size_t(48), size_t(49),
-                             size_t(1023), size_t(100000)}) {
+                             size_t(17), size_t(12), size_t(24), size_t(40), size_t(31), size_t(33),
+                             size_t(47), size_t(48), size_t(49), size_t(1023), size_t(100000)}) {
                 if (f == Filter::EWA && n == 100000) continue;  // the reference takes a while
                 const std::string iname = isa_name(isa), fname = filter_name(f);
                 INFO(iname);

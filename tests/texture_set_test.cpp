@@ -194,6 +194,52 @@ TEST_CASE("texture set: a large random batch, grouped in parallel, equals per-te
     }
 }
 
+// Not rerun per ISA: what is checked is the split of the runs (both sides run the same
+// kernels).
+TEST_CASE("texture set: runs longer than a task, split over threads, equal per-texture calls") {
+    TextureSet set;
+    set.add("noise", MipPyramid(test::random_image(67, 45, 4, 11)),
+            TextureParams{Wrap::Periodic, Wrap::Mirror, 0.25f});
+    set.add("rgb", MipPyramid(test::random_image(30, 97, 3, 12)),
+            TextureParams{Wrap::Mirror, Wrap::Periodic, 2.0f});
+    // Runs of 3000 to 9000 requests (pieces of 4096 cut from the longer ones), a bad handle's
+    // run among them.
+    const size_t n = 30000;
+    const Batch b = random_batch(n, 13, -1.5f, 2.5f, -1.0f, 2.0f);
+    std::vector<TextureHandle> h;
+    test::Rng rng(14);
+    const TextureHandle pick[] = {0, 1, 0, 7, 1, 0, 1};
+    for (int k = 0; h.size() < n; ++k)
+        h.resize(std::min(n, h.size() + 3000 + size_t(rng.uniform() * 6000)), pick[k % 7]);
+    size_t bad = 0;
+    for (auto x : h) bad += x >= 2;
+    REQUIRE(bad > 0);
+    for (Filter f : {Filter::Bilinear, Filter::Aniso}) {  // caller's order; texture order
+        INFO(filter_name(f));
+        TextureOpt opt;
+        opt.filter = f;
+        opt.fill = 0.5f;
+        const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 2);
+        for (int threads : {0, 1, 2}) {
+            CAPTURE(threads);
+            SampleConfig config;
+            config.threads = threads;
+            std::vector<float> out(4 * n);
+            const SetSampleReport r =
+                sample(set, opt, b.view(), h.data(), 0, 4, out.data(), config);
+            CHECK(r.groups == 2);
+            CHECK(r.bad_handle == bad);
+            size_t differ = 0;
+            for (size_t i = 0; i < n; ++i)
+                for (int c = 0; c < 4; ++c) {
+                    const float want = h[i] < 2 ? alone[h[i]][c * n + i] : opt.fill;
+                    differ += !same_bits(out[c * n + i], want);
+                }
+            CHECK(differ == 0);
+        }
+    }
+}
+
 TEST_CASE("texture set: one handle for the whole batch is the single-texture call") {
     TextureSet set;
     set.add("a", MipPyramid(test::random_image(50, 40, 2, 4)));

@@ -84,8 +84,8 @@ constexpr size_t kInputAhead = 16 * 64 / sizeof(float);
 /// Prefetches values [i + kInputAhead, + lanes) of each of the n request arrays (null ones
 /// skipped) where they lie before end. The arrays stream in, but one block's chain of
 /// footprint, level and taps fills the core's window, so without it each block began with
-/// a miss on every input (random requests on 2048^2, AVX-512 on Zen 5: bilinear 0.67x,
-/// bicubic 0.76x, trilinear 0.75x the time).
+/// a miss on every input (random requests on 2048^2, AVX-512 on Zen 5: bilinear 0.64x,
+/// bicubic 0.74x, trilinear 0.71x the time).
 BATCHTEX_HOT void prefetch_inputs(const float* const* in, int n, size_t i, size_t lanes,
                                   size_t end) {
     if (i + kInputAhead + lanes > end) return;
