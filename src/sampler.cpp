@@ -14,6 +14,7 @@
 #include "base/parallel.h"
 #include "base/stochastic_math.h"
 #include "kernels/kernels.h"
+#include "kernels/texture_args.h"
 #include "plan/batch_order.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
@@ -121,29 +122,7 @@ class Runner {
           table_(detail::texture_kernels_for(isa, tex.format())),
           classify_(detail::classify_kernel_for(isa)),
           nchannels_(nchannels) {
-        args_.data = tex.raw();
-        args_.format = tex.format();
-        args_.srgb_channels = tex.srgb_channels();
-        args_.srgb_table = srgb8_to_linear_table();
-        args_.nlevels = tex.nlevels();
-        args_.nchannels = tex.nchannels();
-        args_.width0 = float(tex.width());
-        args_.height0 = float(tex.height());
-        args_.tiled = tex.layout() == TexelLayout::Tiled;
-        for (int l = 0; l < tex.nlevels(); ++l) {
-            args_.level_offset[l] = int32_t(tex.level_offset(l));
-            args_.level_tiles_x[l] = tex.tiles_x(l);
-        }
-        // The kernels look the scales up at levels below nlevels only; the rest stay 1.
-        args_.real_levels = false;  // some level of either axis not its nominal size
-        for (int l = 0; l < detail::kMaxLevels; ++l) {
-            const bool used = l < tex.nlevels();
-            const float ks = used ? fpm::level_scale(tex.width(), l, tex.nlevels()) : 1.0f,
-                        kt = used ? fpm::level_scale(tex.height(), l, tex.nlevels()) : 1.0f;
-            std::memcpy(&args_.level_scale_s[l], &ks, 4);
-            std::memcpy(&args_.level_scale_t[l], &kt, 4);
-            if (ks != 1.0f || kt != 1.0f) args_.real_levels = true;
-        }
+        detail::set_texture_args(args_, tex);
         args_.hw_gather = config.hw_gather;
         args_.nchannels_out = nchannels;
     }
@@ -282,15 +261,7 @@ class Runner {
     detail::KernelArgs kernel_args(const TextureOpt& o, const SampleRequests& in, float* out,
                                    size_t stride) const {
         detail::KernelArgs a = args_;
-        a.filter = o.filter;
-        a.norm = resolved_norm(o.filter, o.norm);
-        a.swrap = o.swrap;
-        a.twrap = o.twrap;
-        a.mipmap = o.mipmap;
-        a.lod_bias = o.lod_bias;
-        a.exp2_bias = std::exp2(o.lod_bias);
-        a.max_aniso = reference::max_anisotropy(o);
-        a.fill = o.fill;
+        detail::set_option_args(a, o, reference::max_anisotropy(o));
         a.s = in.s, a.t = in.t, a.dsdx = in.dsdx, a.dtdx = in.dtdx, a.dsdy = in.dsdy,
         a.dtdy = in.dtdy;
         a.result = out;

@@ -159,23 +159,32 @@ TEST_CASE("env map: invalid directions give the fill value" * doctest::test_suit
     b.add(nan3, zero, zero);
     b.add(inf3, zero, zero);
     b.add(ok, dnan, zero);  // NaN differential: counts as 0 (sample()'s rule)
-    TextureOpt o = opt_of(Filter::EWA);
-    o.fill = -7;
-    for (const EnvMap& m : maps) {
-        const std::vector<float> out = env_lookup(m, o, b, 4);
-        for (int c = 0; c < 4; ++c)
-            for (int i = 0; i < 3; ++i) CHECK(out[c * 4 + i] == -7.0f);
-        float expect[3];
-        smooth_env(ok, expect);
-        for (int c = 0; c < 3; ++c)
-            CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
-        CHECK(out[3 * 4 + 3] == -7.0f);  // a channel past the map's
-        DirBatch empty;
-        CHECK(env_lookup(m, o, empty).empty());
-    }
+    for (const EnvMap& m : maps)
+        for (Filter f : kEnvFilters) {  // cube bilinear and trilinear: the layered call
+            INFO(env_layout_name(m.layout()) << " " << filter_name(f));
+            TextureOpt o = opt_of(f);
+            o.fill = -7;
+            const std::vector<float> out = env_lookup(m, o, b, 4);
+            for (int c = 0; c < 4; ++c)
+                for (int i = 0; i < 3; ++i) CHECK(out[c * 4 + i] == -7.0f);
+            float expect[3];
+            smooth_env(ok, expect);
+            for (int c = 0; c < 3; ++c)
+                CHECK(out[c * 4 + 3] == doctest::Approx(expect[c]).epsilon(0.02));
+            CHECK(out[3 * 4 + 3] == -7.0f);  // a channel past the map's
+            DirBatch empty;
+            CHECK(env_lookup(m, o, empty).empty());
+            // Bad options are sample()'s errors on every path.
+            TextureOpt bad = o;
+            bad.lod_bias = NAN;
+            std::vector<float> r4(4 * b.size());
+            CHECK_THROWS_WITH_AS(m.lookup(bad, b.requests(), 4, r4.data()),
+                                 doctest::Contains("lod_bias"), Error);
+        }
     EnvRequests missing;
     missing.n = 1;
     float r[3];
+    const TextureOpt o = opt_of(Filter::EWA);
     CHECK_THROWS_AS(maps[0].lookup(o, missing, 3, r), Error);
     CHECK_THROWS_AS(EnvMap().lookup(o, missing, 3, r), Error);
 }
@@ -829,4 +838,75 @@ TEST_CASE("env map: lookups on every ISA match the scalar path on hard direction
                     CHECK(off == 0);
                 }
             }
+}
+
+TEST_CASE("env map: cube lookups are their slots sampled face by face, summed in face order") {
+    // The cube lookup runs bilinear and trilinear as one layered call over the stacked padded
+    // faces (primary slots, then the blended ones) and the other filters grouped by face. Both
+    // must give, on every SIMD ISA, each request's slots sampled on their own padded face and
+    // summed in face order from zero (the same values; a zero's sign may differ: 0 + -0 is
+    // +0), and the fill for invalid directions. White-noise faces of an odd size, random
+    // rotated footprints (many near edges and corners: blended), hard directions, two
+    // chunks of the lookup.
+    const EnvMap m = EnvMap::from_cube(random_faces(37, 3, 51));
+    Rng rng(52);
+    DirBatch b = hard_direction_requests();
+    b.add_random_directions(rng, 12000, 0.03, 6.0);
+    const EnvRequests req = b.requests();
+    const size_t n = req.n;
+    const int fn = m.width(), border = m.cube_border();
+    const double scale = double(fn) / (fn + 2 * border), off = double(border) / (fn + 2 * border);
+    for (Isa isa : supported_isas()) {
+        const detail::EnvKernels* k = detail::env_kernels_for(isa);
+        if (!k) continue;
+        std::vector<int32_t> face(3 * n);
+        std::vector<float> w(3 * n), c(18 * n);
+        detail::CubeSlots slots{face.data(), w.data(), {}, n};
+        for (int q = 0; q < 6; ++q) slots.c[q] = &c[q * 3 * n];
+        k->cube_slots(req, float(scale), float(off), slots, 0, n);
+        size_t blended = 0;
+        for (size_t j = n; j < 3 * n; ++j) blended += face[j] != detail::EnvKernels::kNoFace;
+        CHECK(blended > 100);
+        for (Filter f : kEnvFilters) {
+            const TextureOpt opt = opt_of(f);
+            TextureOpt face_opt = opt;
+            face_opt.swrap = face_opt.twrap = Wrap::Clamp;
+            const SampleConfig config{1, isa};
+            // Every slot of face g sampled alone on that padded face.
+            std::vector<float> slot_r(3 * 3 * n, 0.0f);
+            for (int g = 0; g < 6; ++g) {
+                std::vector<size_t> at;
+                for (size_t j = 0; j < 3 * n; ++j)
+                    if (face[j] == g) at.push_back(j);
+                std::vector<float> in[6], out(3 * at.size());
+                for (int q = 0; q < 6; ++q)
+                    for (size_t j : at) in[q].push_back(slots.c[q][j]);
+                sample(m.padded_face(g), face_opt,
+                       {in[0].data(), in[1].data(), in[2].data(), in[3].data(), in[4].data(),
+                        in[5].data(), at.size()},
+                       3, out.data(), config);
+                for (size_t e = 0; e < at.size(); ++e)
+                    for (int ch = 0; ch < 3; ++ch)
+                        slot_r[ch * 3 * n + at[e]] = out[ch * at.size() + e];
+            }
+            std::vector<float> got(3 * n);
+            m.lookup(opt, req, 3, got.data(), config);
+            size_t differ = 0;
+            for (size_t i = 0; i < n; ++i)
+                for (int ch = 0; ch < 3; ++ch) {
+                    float want = opt.fill;
+                    if (face[i] != detail::EnvKernels::kNoFace) {
+                        want = 0.0f;
+                        for (int g = 0; g < 6; ++g)
+                            for (int s = 0; s < 3; ++s)
+                                if (face[s * n + i] == g)
+                                    want += w[s * n + i] * slot_r[ch * 3 * n + s * n + i];
+                    }
+                    const float v = got[ch * n + i];
+                    differ += !(v == want || (std::isnan(v) && std::isnan(want)));
+                }
+            INFO(isa_name(isa) << " " << filter_name(f) << ": " << differ << " differ");
+            CHECK(differ == 0);
+        }
+    }
 }

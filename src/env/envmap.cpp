@@ -10,13 +10,19 @@
 #include "env/env_footprint.h"
 #include "env/env_parallel.h"
 #include "kernels/kernels.h"
+#include "kernels/texture_args.h"
+#include "reference/reference.h"
 
 namespace batchtex {
 
-// The padded cube faces of lookup(), built once on first use.
+// The padded cube faces of lookup(), built once on first use; and for bilinear and
+// trilinear lookups the six back to back in one buffer (face f's values f * values() on),
+// sampled in one layered call instead of grouped by face, built on first such lookup.
 struct EnvMap::Padded {
     std::once_flag once;
     std::vector<MipPyramid> faces;
+    std::once_flag stack_once;
+    std::vector<float> stack;
 };
 
 EnvMap EnvMap::from_latlong(const Image& img) {
@@ -77,6 +83,120 @@ void face_bilinear(const ImageView& im, double s, double t, float* out) {
     }
 }
 
+// The six padded faces back to back as one texture of the kernels: the first face's levels,
+// face f's values f * layer_values values on.
+struct LayerStack {
+    const MipPyramid* first = nullptr;
+    const void* data = nullptr;
+    size_t layer_values = 0;
+};
+
+// Whether a layered call runs these options: bilinear or trilinear without auto_filter
+// (which routes through the planner), on a SIMD ISA with kernels for the faces' format,
+// the stack's offsets within the kernels' 31 bits.
+bool layered_supported(const LayerStack& st, const TextureOpt& opt, Isa isa) {
+    if (opt.filter != Filter::Bilinear && opt.filter != Filter::Trilinear) return false;
+    if (opt.auto_filter || st.first->nlevels() > detail::kMaxLevels) return false;
+    if (6 * st.layer_values >= (size_t(1) << 31)) return false;
+    return isa != Isa::Scalar && detail::texture_kernels_for(isa, st.first->format()) != nullptr;
+}
+
+// sample() of req with request i on face layer[i] of the stack, in one pass (channel c of
+// request i to result[c * stride + i]): the kernels
+// move every level base of a request by its layer, so each result is the bits sample() on
+// that face gives it.
+void sample_layered(const LayerStack& st, const TextureOpt& opt, const SampleRequests& req,
+                    const int32_t* layer, int nchannels, float* result, size_t stride,
+                    const SampleConfig& config, Isa isa) {
+    detail::KernelArgs a;
+    detail::set_texture_args(a, *st.first);
+    detail::set_option_args(a, opt, reference::max_anisotropy(opt));
+    a.data = st.data;
+    a.layer = layer;
+    a.layer_values = int32_t(st.layer_values);
+    a.hw_gather = config.hw_gather;
+    a.nchannels_out = nchannels;
+    a.s = req.s, a.t = req.t, a.dsdx = req.dsdx, a.dtdx = req.dtdx, a.dsdy = req.dsdy,
+    a.dtdy = req.dtdy;
+    a.result = result;  // channel c of request i at result[c * stride + i]
+    a.n = stride;
+    const detail::KernelTable* table = detail::texture_kernels_for(isa, st.first->format());
+    env::parallel_chunks(req.n, config,
+                         [&](size_t b, size_t e) { table->run[int(opt.filter)](a, b, e); });
+}
+
+// Scratch of lookup_layered_chunk, kept across a lookup's chunks.
+struct LayeredScratch {
+    std::vector<int32_t> layer, sec_layer, sec_at;
+    std::vector<float> sec_c, sec_res;
+};
+
+// One chunk of m requests of a layered cube lookup. Slot 0 of every request (its primary
+// face) through one sample_layered call in request order, then the blended slots `sec`
+// (k m + i, k = 1, 2) through another. A request without slots (an invalid direction) gets
+// the fill; a blended one the sum of its slots' weighted results in face order from 0, and
+// an unblended one its primary's result (weight 1): what the grouped path adds up.
+void lookup_layered_chunk(const LayerStack& stack, const TextureOpt& opt,
+                          const detail::CubeSlots& slots, size_t m, const std::vector<size_t>& sec,
+                          int nchannels, float* result, size_t stride, const SampleConfig& config,
+                          Isa isa, LayeredScratch& sc) {
+    constexpr int kNone = detail::EnvKernels::kNoFace;
+    const int32_t* face = slots.face;
+    sc.layer.resize(m);
+    // Invalid requests' coordinates are not written by the mapping: NaN s, which the kernels
+    // answer with the fill on every channel. (Branch-free: the loop vectorises.)
+    float* const* c = slots.c;
+    for (size_t i = 0; i < m; ++i) {
+        const bool none = face[i] == kNone;
+        sc.layer[i] = none ? 0 : face[i];
+        c[0][i] = none ? NAN : c[0][i];
+        c[1][i] = none ? NAN : c[1][i];
+        for (int q = 2; q < 6; ++q) c[q][i] = none ? 0.0f : c[q][i];
+    }
+    sample_layered(stack, opt, {c[0], c[1], c[2], c[3], c[4], c[5], m}, sc.layer.data(), nchannels,
+                   result, stride, config, isa);
+    const size_t ns = sec.size();
+    if (ns == 0) return;
+    sc.sec_layer.resize(ns);
+    sc.sec_c.resize(6 * ns);
+    sc.sec_res.resize(size_t(nchannels) * ns);
+    sc.sec_at.assign(2 * m, -1);
+    for (size_t e = 0; e < ns; ++e) {
+        const size_t j = sec[e];
+        sc.sec_layer[e] = face[j];
+        for (int q = 0; q < 6; ++q) sc.sec_c[q * ns + e] = c[q][j];
+        sc.sec_at[j - m] = int32_t(e);  // slot 1 of request i at i, slot 2 at m + i
+    }
+    const float* sc6 = sc.sec_c.data();
+    sample_layered(stack, opt,
+                   {sc6, sc6 + ns, sc6 + 2 * ns, sc6 + 3 * ns, sc6 + 4 * ns, sc6 + 5 * ns, ns},
+                   sc.sec_layer.data(), nchannels, sc.sec_res.data(), ns, config, isa);
+    for (size_t e = 0; e < ns; ++e) {
+        const size_t j = sec[e], i = j < 2 * m ? j - m : j - 2 * m;
+        // Each blended request once: at its slot-1 entry, or at its slot 2 without a slot 1.
+        if (j >= 2 * m && sc.sec_at[i] >= 0) continue;
+        struct Term {
+            int face;
+            float w;
+            const float* r;  // channel 0 of its result; channel ch at r[ch * rs]
+            size_t rs;
+        } t[3];
+        int nt = 0;
+        t[nt++] = {face[i], slots.w[i], result + i, stride};  // read before written below
+        for (int k = 0; k < 2; ++k)
+            if (const int32_t at = sc.sec_at[size_t(k) * m + i]; at >= 0)
+                t[nt++] = {face[(k + 1) * m + i], slots.w[(k + 1) * m + i], sc.sec_res.data() + at,
+                           ns};
+        for (int q = 1; q < nt; ++q)  // into face order (at most three)
+            for (int p = q; p > 0 && t[p].face < t[p - 1].face; --p) std::swap(t[p], t[p - 1]);
+        for (int ch = 0; ch < nchannels; ++ch) {
+            float acc = 0.0f;
+            for (int q = 0; q < nt; ++q) acc += t[q].w * t[q].r[size_t(ch) * t[q].rs];
+            result[size_t(ch) * stride + i] = acc;
+        }
+    }
+}
+
 }  // namespace
 
 const MipPyramid& EnvMap::padded_face(int f) const {
@@ -118,8 +238,8 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     TextureOpt opt = opt_in;
     // The mapping runs on the ISA sample() then filters with (one dispatch per call): the
     // kernels' float mapping, or the scalar reference (env_footprint.h) on Scalar.
-    const detail::EnvKernels* kern =
-        detail::env_kernels_for(base::checked_isa(config.isa, "EnvMap::lookup: "));
+    const Isa isa = base::checked_isa(config.isa, "EnvMap::lookup: ");
+    const detail::EnvKernels* kern = detail::env_kernels_for(isa);
     auto fetch = [&](size_t i, double d[3], double dx[3], double dy[3]) {
         for (int k = 0; k < 3; ++k) {
             d[k] = req.dir[k][i];
@@ -192,6 +312,23 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     std::unique_ptr<uint32_t[]> dst(new uint32_t[3 * cn]);
     std::unique_ptr<float[]> dst_w(new float[3 * cn]);
     std::vector<float> tmp;
+    // Bilinear and trilinear on the kernels: the primary slots in one layered call on the
+    // stacked faces, in request order, and the few blended slots in another (no grouping
+    // by face, no scatter of the primaries). The other filters group by face.
+    LayerStack stack{&padded_face(0), nullptr, padded_face(0).values()};
+    const bool layered = kern && layered_supported(stack, opt, isa);
+    if (layered) {
+        // The checks of sample() (on an empty batch it runs nothing else).
+        sample(*stack.first, opt, SampleRequests{}, nchannels, nullptr, config);
+        std::call_once(padded_->stack_once, [&] {
+            const size_t v = stack.layer_values;
+            padded_->stack.resize(6 * v);
+            for (int f = 0; f < 6; ++f)
+                std::copy_n(padded_face(f).data(), v, padded_->stack.data() + f * v);
+        });
+        stack.data = padded_->stack.data();
+    }
+    LayeredScratch layered_scratch;
     for (size_t c0 = 0; c0 < n; c0 += cn) {
         const size_t m = std::min(cn, n - c0);
         const EnvRequests rq = chunk_requests(c0, m);
@@ -236,6 +373,11 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
             if (used)
                 for (size_t j = k; j < e; ++j)
                     if (slot_face[j] != kNone) sec.push_back(j);
+        }
+        if (layered) {
+            lookup_layered_chunk(stack, opt, slots, m, sec, nchannels, result + c0, n, config, isa,
+                                 layered_scratch);
+            continue;
         }
         // Face counts in four interleaved histograms (one counter's chain of increments was
         // the loop's bound).

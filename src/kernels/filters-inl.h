@@ -467,12 +467,14 @@ inline TriLevels tri_levels_at(const KernelArgs& a, const F& level, const F& f) 
 /// lod_at(ux, vx, uy, vy, ks, kt) is the footprint's level of detail for a Jacobian in
 /// nominal texels, its axes scaled by ks and kt (1 for J itself). A texture whose levels
 /// all have their nominal sizes skips the per-level scaling (the same bits, see
-/// fpm::split_real_level).
+/// fpm::split_real_level), and so does a block whose every lane's level and the next are
+/// nominal (lod0 < first_scaled_level - 1: NaN fails): the cube's padded faces of 320, the
+/// 256² faces' size, are nominal down to 5 x 5.
 template <class LodAt>
 BATCHTEX_HOT void split_real_level(const KernelArgs& a, const Block& b, LodAt&& lod_at, F& level,
                                    F& f) {
     const F lod0 = lod_at(b.ux, b.vx, b.uy, b.vy, F(1.0f), F(1.0f));
-    if (!a.real_levels) {
+    if (!a.real_levels || xsimd::all(lod0 < F(float(a.first_scaled_level - 1)))) {
         fpm::split_level(lod0, a.nlevels, level, f);
         return;
     }
@@ -1165,17 +1167,25 @@ BATCHTEX_HOT void store_block_derivs(const KernelArgs& a, const Block& b, const 
 /// blocks are independent: a lane's result does not depend on G.
 // flatten: everything it calls (the footprint math too) is inlined into it, so that no
 // batch goes through memory between helpers. Inlining changes no result bits.
+/// layer (a layered call, bilinear and trilinear): the requests' layers, layer + i on.
 template <Filter Fl, bool D, int G = kGroup<Fl>>
 BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
-                                       const BlockOut& o) {
+                                       const BlockOut& o, const int32_t* layer = nullptr) {
     Block b[G];
     BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
         const size_t k = i + size_t(g) * W;
         b[g] = load_block(a, in[0] + k, in[1] + k, in[2] + k, in[3] + k, in[4] + k, in[5] + k);
     }
+    // A layer's texels lie a whole number of layers after the first's: one offset per lane,
+    // added to every level base of its block.
+    [[maybe_unused]] auto layer_base = [&](int g) {
+        return I::load_unaligned(layer + i + size_t(g) * W) * I(a.layer_values);
+    };
     if constexpr (Fl == Filter::Bilinear) {
         LevelGeo l[G];
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = level_geo(a, nearest_level(a, b[g]));
+        if (layer)
+            BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g].base = l[g].base + layer_base(g);
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
             if constexpr (D) {
                 Rgba ds = zero4(), dt = zero4();
@@ -1188,6 +1198,11 @@ BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const i
     } else if constexpr (Fl == Filter::Trilinear) {
         TriLevels l[G];
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) l[g] = trilinear_plan(a, b[g]);
+        if (layer) BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
+                const I lb = layer_base(g);
+                l[g].lo.base = l[g].lo.base + lb;
+                if (l[g].blend) l[g].hi.base = l[g].hi.base + lb;
+            }
         BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
             if constexpr (D) {
                 Rgba ds = zero4(), dt = zero4();
@@ -1229,20 +1244,23 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     // requests cost a texture set's runs of 80 requests (a block's row of the screen) 28
     // instructions a request on AVX2, for a prefetch of one block.
     constexpr size_t kMinRange = 4 * (kAhead + L);
+    // (A layered call does not prefetch: the prefetch's offsets are the first layer's.)
     const size_t prefetch_end =
-        kPrefetch && end - begin >= kMinRange && prefetch_pays(a, begin, end) ? end - kAhead - L + 1
-                                                                              : begin;
+        kPrefetch && !a.layer && end - begin >= kMinRange && prefetch_pays(a, begin, end)
+            ? end - kAhead - L + 1
+            : begin;
+    const int32_t* const layer = a.layer;
     for (; i + L <= end; i += L) {
         prefetch_inputs(src, 6, i, L, end);
         if (kPrefetch && i < prefetch_end)
             BATCHTEX_UNROLL for (int g = 0; g < kGroup<Fl>; ++g)
                 prefetch_block<Fl>(a, src, i + kAhead + size_t(g) * W);
-        run_block<Fl, D>(a, src, i, whole.at(i));
+        run_block<Fl, D>(a, src, i, whole.at(i), layer);
     }
     // A texture set's runs (a screen block's row: 80 requests) would otherwise end in a
     // padded group of L lanes, a third of their blocks through the copies.
     if constexpr (L > W)
-        for (; i + W <= end; i += W) run_block<Fl, D, 1>(a, src, i, whole.at(i));
+        for (; i + W <= end; i += W) run_block<Fl, D, 1>(a, src, i, whole.at(i), layer);
     if (i == end) return;
     const size_t r = end - i;
     alignas(64) float in[6][W];
@@ -1250,6 +1268,9 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
         for (int j = 0; j < W; ++j)
             in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
     const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
+    alignas(64) int32_t tlayer[W] = {};
+    if (layer)
+        for (size_t j = 0; j < r; ++j) tlayer[j] = layer[i + j];
     // Room for up to 64 output channels of the tail; more are written lane by lane.
     constexpr int kTailChannels = 64;
     constexpr int kOutputs = D ? 3 : 1;  // result, and with D ds and dt
@@ -1259,7 +1280,8 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     ta.nchannels_out = nc;
     run_block<Fl, D, 1>(
         ta, tin, 0,
-        {tail[0], D ? tail[kOutputs > 1 ? 1 : 0] : nullptr, D ? tail[kOutputs - 1] : nullptr, W});
+        {tail[0], D ? tail[kOutputs > 1 ? 1 : 0] : nullptr, D ? tail[kOutputs - 1] : nullptr, W},
+        layer ? tlayer : nullptr);
     float* const dst[3] = {a.result, a.dresultds, a.dresultdt};
     const float pad[3] = {a.fill, 0.0f, 0.0f};
     for (int k = 0; k < kOutputs; ++k) {

@@ -35,6 +35,10 @@ struct KernelArgs {
     /// whether any differs from 1 (else the nominal level choice gives the same bits).
     int32_t level_scale_s[kMaxLevels] = {}, level_scale_t[kMaxLevels] = {};
     bool real_levels = false;
+    /// The lowest level whose scale along s or t differs from 1 (kMaxLevels if none): a
+    /// block whose levels of detail all lie below it minus one takes the nominal choice.
+    /// (0, the default, lets no block skip the real levels.)
+    int first_scaled_level = 0;
     // Options, resolved once per call.
     Filter filter = Filter::Trilinear;
     LevelNorm norm = LevelNorm::Rms;
@@ -50,6 +54,11 @@ struct KernelArgs {
     float *dresultds = nullptr, *dresultdt = nullptr;
     size_t n = 0;
     int nchannels_out = 0;
+    /// A layered call (bilinear and trilinear only): a stack of equal pyramids, the one of
+    /// `data` first, each layer_values values after the one before; request i reads layer
+    /// layer[i] (unchecked: the caller keeps it in the stack and the stack below 2^31 values).
+    const int32_t* layer = nullptr;
+    int32_t layer_values = 0;
     // Stochastic filtering (the `stochastic` entries): the draws averaged per request, the
     // caller's uniforms (float[draws][n]) or null for the hash of (seed, request index,
     // draw), and aniso's probe CDF table (reference::aniso_probe_cdf).
