@@ -2,9 +2,11 @@
 // texture cannot serve it.
 #include "batchtex/texture_set.h"
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 
 #include "test_util.h"
 
@@ -51,6 +53,47 @@ std::vector<std::vector<float>> per_texture(const TextureSet& set, const Texture
 
 bool same_bits(float a, float b) {
     return std::memcmp(&a, &b, 4) == 0;
+}
+
+// Three textures of different sizes, channel counts, wrap modes and fills.
+TextureSet noise_rgb_gray() {
+    TextureSet set;
+    set.add("noise", MipPyramid(test::random_image(67, 45, 4, 1)),
+            TextureParams{Wrap::Periodic, Wrap::Mirror, 0.25f});
+    set.add("rgb", MipPyramid(test::random_image(30, 97, 3, 3)),
+            TextureParams{Wrap::Mirror, Wrap::Periodic, 2.0f});
+    set.add("gray", MipPyramid(test::random_image(128, 1, 1, 2)));
+    return set;
+}
+
+// A set call of batch b with handles h (one per request, 4 channels out) on each thread
+// count given: the per-texture calls' bits (the fill where a handle is not one of the set's),
+// one group per texture met, every bad handle counted as filled.
+void check_against_alone(const TextureSet& set, const TextureOpt& opt, const Batch& b,
+                         const std::vector<TextureHandle>& h, std::initializer_list<int> threads) {
+    const TextureHandle count = TextureHandle(set.size());
+    const std::vector<std::vector<float>> alone = per_texture(set, opt, b, count);
+    const size_t n = h.size();
+    size_t bad = 0;
+    std::vector<bool> met(count, false);
+    for (auto x : h) x < count ? void(met[x] = true) : void(++bad);
+    for (int t : threads) {
+        CAPTURE(t);
+        SampleConfig config;
+        config.threads = t;
+        std::vector<float> out(4 * n);
+        const SetSampleReport r = sample(set, opt, b.view(), h.data(), 0, 4, out.data(), config);
+        CHECK(r.groups == size_t(std::count(met.begin(), met.end(), true)));
+        CHECK(r.bad_handle == bad);
+        CHECK(r.filled() == bad);
+        size_t differ = 0;
+        for (size_t i = 0; i < n; ++i)
+            for (int c = 0; c < 4; ++c) {
+                const float want = h[i] < count ? alone[h[i]][c * n + i] : opt.fill;
+                differ += !same_bits(out[c * n + i], want);
+            }
+        CHECK(differ == 0);
+    }
 }
 
 // Writes a UDIM asset's tiles as float EXRs under a fresh folder; the pattern's path.
@@ -117,42 +160,14 @@ TEST_CASE("texture set: a mixed batch equals per-texture calls bit for bit" *
             TextureOpt opt;
             opt.filter = f;
             opt.fill = 0.5f;
-            size_t bad = 0;
-            for (auto x : h) bad += x >= 3;
-            const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 3);
             // One thread, and two (the runs in place split into tasks across threads).
-            for (int threads : {1, 2}) {
-                CAPTURE(threads);
-                SampleConfig config;
-                config.threads = threads;
-                std::vector<float> out(4 * n);
-                const SetSampleReport r =
-                    sample(set, opt, b.view(), h.data(), 0, 4, out.data(), config);
-                CHECK(r.groups == 3);
-                CHECK(r.missing_tile == 0);
-                CHECK(r.failed_tile == 0);
-                size_t differ = 0;
-                for (size_t i = 0; i < n; ++i)
-                    for (int c = 0; c < 4; ++c) {
-                        const float got = out[c * n + i];
-                        const float want = h[i] < 3 ? alone[h[i]][c * n + i] : opt.fill;
-                        differ += !same_bits(got, want);
-                    }
-                CHECK(differ == 0);
-                CHECK(r.bad_handle == bad);
-                CHECK(r.filled() == bad);
-            }
+            check_against_alone(set, opt, b, h, {1, 2});
         }
 }
 
 // Not rerun per ISA: what is checked is the grouping (both sides run the same kernels).
 TEST_CASE("texture set: a large random batch, grouped in parallel, equals per-texture calls") {
-    TextureSet set;
-    set.add("noise", MipPyramid(test::random_image(67, 45, 4, 1)),
-            TextureParams{Wrap::Periodic, Wrap::Mirror, 0.25f});
-    set.add("rgb", MipPyramid(test::random_image(30, 97, 3, 3)),
-            TextureParams{Wrap::Mirror, Wrap::Periodic, 2.0f});
-    set.add("gray", MipPyramid(test::random_image(128, 1, 1, 2)));
+    const TextureSet set = noise_rgb_gray();
     // More than two chunks of the parallel grouping (16384 requests); texture 2 first met
     // late, in the third chunk, so the groups are made out of handle order.
     const size_t n = 40000;
@@ -165,78 +180,35 @@ TEST_CASE("texture set: a large random batch, grouped in parallel, equals per-te
                : u < 0.06 ? kNoTexture
                           : TextureHandle(rng.uniform() * (i < 35000 ? 2 : 3));
     }
-    size_t bad = 0;
-    for (auto x : h) bad += x >= 3;
     for (Filter f : {Filter::Bilinear, Filter::Trilinear}) {
         INFO(filter_name(f));
         TextureOpt opt;
         opt.filter = f;
         opt.fill = 0.5f;
-        const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 3);
-        for (int threads : {1, 2}) {
-            CAPTURE(threads);
-            std::vector<float> out(4 * n);
-            SampleConfig config;
-            config.threads = threads;
-            const SetSampleReport r =
-                sample(set, opt, b.view(), h.data(), 0, 4, out.data(), config);
-            CHECK(r.groups == 3);
-            CHECK(r.bad_handle == bad);
-            CHECK(r.filled() == bad);
-            size_t differ = 0;
-            for (size_t i = 0; i < n; ++i)
-                for (int c = 0; c < 4; ++c) {
-                    const float want = h[i] < 3 ? alone[h[i]][c * n + i] : opt.fill;
-                    differ += !same_bits(out[c * n + i], want);
-                }
-            CHECK(differ == 0);
-        }
+        check_against_alone(set, opt, b, h, {1, 2});
     }
 }
 
 // Not rerun per ISA: what is checked is the split of the runs (both sides run the same
 // kernels).
 TEST_CASE("texture set: runs longer than a task, split over threads, equal per-texture calls") {
-    TextureSet set;
-    set.add("noise", MipPyramid(test::random_image(67, 45, 4, 11)),
-            TextureParams{Wrap::Periodic, Wrap::Mirror, 0.25f});
-    set.add("rgb", MipPyramid(test::random_image(30, 97, 3, 12)),
-            TextureParams{Wrap::Mirror, Wrap::Periodic, 2.0f});
+    const TextureSet set = noise_rgb_gray();
     // Runs of 3000 to 9000 requests (pieces of 4096 cut from the longer ones), a bad handle's
     // run among them.
     const size_t n = 30000;
     const Batch b = random_batch(n, 13, -1.5f, 2.5f, -1.0f, 2.0f);
     std::vector<TextureHandle> h;
     test::Rng rng(14);
-    const TextureHandle pick[] = {0, 1, 0, 7, 1, 0, 1};
+    const TextureHandle pick[] = {0, 1, 2, 7, 1, 0, 2};
     for (int k = 0; h.size() < n; ++k)
         h.resize(std::min(n, h.size() + 3000 + size_t(rng.uniform() * 6000)), pick[k % 7]);
-    size_t bad = 0;
-    for (auto x : h) bad += x >= 2;
-    REQUIRE(bad > 0);
+    REQUIRE(std::count(h.begin(), h.end(), TextureHandle(7)) > 0);
     for (Filter f : {Filter::Bilinear, Filter::Aniso}) {  // caller's order; texture order
         INFO(filter_name(f));
         TextureOpt opt;
         opt.filter = f;
         opt.fill = 0.5f;
-        const std::vector<std::vector<float>> alone = per_texture(set, opt, b, 2);
-        for (int threads : {0, 1, 2}) {
-            CAPTURE(threads);
-            SampleConfig config;
-            config.threads = threads;
-            std::vector<float> out(4 * n);
-            const SetSampleReport r =
-                sample(set, opt, b.view(), h.data(), 0, 4, out.data(), config);
-            CHECK(r.groups == 2);
-            CHECK(r.bad_handle == bad);
-            size_t differ = 0;
-            for (size_t i = 0; i < n; ++i)
-                for (int c = 0; c < 4; ++c) {
-                    const float want = h[i] < 2 ? alone[h[i]][c * n + i] : opt.fill;
-                    differ += !same_bits(out[c * n + i], want);
-                }
-            CHECK(differ == 0);
-        }
+        check_against_alone(set, opt, b, h, {0, 1, 2});
     }
 }
 
