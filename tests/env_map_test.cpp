@@ -174,11 +174,16 @@ TEST_CASE("env map: invalid directions give the fill value" * doctest::test_suit
             CHECK(out[3 * 4 + 3] == -7.0f);  // a channel past the map's
             DirBatch empty;
             CHECK(env_lookup(m, o, empty).empty());
-            // Bad options are sample()'s errors on every path.
+            // Bad options are sample()'s errors on every path, also in a batch of invalid
+            // directions only.
             TextureOpt bad = o;
             bad.lod_bias = NAN;
+            DirBatch invalid;
+            invalid.add(zero, zero, zero);
             std::vector<float> r4(4 * b.size());
             CHECK_THROWS_WITH_AS(m.lookup(bad, b.requests(), 4, r4.data()),
+                                 doctest::Contains("lod_bias"), Error);
+            CHECK_THROWS_WITH_AS(m.lookup(bad, invalid.requests(), 4, r4.data()),
                                  doctest::Contains("lod_bias"), Error);
         }
     EnvRequests missing;
@@ -572,12 +577,17 @@ TEST_CASE("env map: cube lookups from several threads at once build the padding 
     Rng rng(37);
     DirBatch b;
     b.add_random_directions(rng, 500, 0.05, 4);
+    // Ewa and bilinear at once: the padded faces, and the stacked faces of the layered call.
     std::vector<float> out[4];
     std::vector<std::thread> threads;
-    for (auto& o : out)
-        threads.emplace_back([&cube, &b, &o] { o = env_lookup(cube, opt_of(Filter::EWA), b); });
+    for (int k = 0; k < 4; ++k)
+        threads.emplace_back([&cube, &b, &out, k] {
+            out[k] = env_lookup(cube, opt_of(k % 2 ? Filter::Bilinear : Filter::EWA), b);
+        });
     for (auto& t : threads) t.join();
-    for (auto& o : out) CHECK(o == out[0]);
+    CHECK(out[2] == out[0]);
+    CHECK(out[3] == out[1]);
+    CHECK(out[1] == env_lookup(cube, opt_of(Filter::Bilinear), b));
     // A copy shares the (immutable) padded faces and gives the same results.
     const EnvMap copy = cube;
     CHECK(&copy.padded_face(3) == &cube.padded_face(3));
@@ -844,69 +854,77 @@ TEST_CASE("env map: cube lookups are their slots sampled face by face, summed in
     // The cube lookup runs bilinear and trilinear as one layered call over the stacked padded
     // faces (primary slots, then the blended ones) and the other filters grouped by face. Both
     // must give, on every SIMD ISA, each request's slots sampled on their own padded face and
-    // summed in face order from zero (the same values; a zero's sign may differ: 0 + -0 is
-    // +0), and the fill for invalid directions. White-noise faces of an odd size, random
-    // rotated footprints (many near edges and corners: blended), hard directions, two
-    // chunks of the lookup.
-    const EnvMap m = EnvMap::from_cube(random_faces(37, 3, 51));
+    // summed in face order from zero, bit for bit, and the fill for invalid directions (a fill
+    // of -0 on a channel past the map's: +0, as 0 + -0). White-noise faces of odd sizes, RGB
+    // and RGBA (the paired fetches), fewer and more channels out than the map's, random
+    // rotated footprints (many near edges and corners: blended), hard directions, two chunks
+    // of the lookup, run on two threads (the expected on one).
+    const EnvMap maps[] = {EnvMap::from_cube(random_faces(37, 3, 51)),
+                           EnvMap::from_cube(random_faces(29, 4, 53))};
     Rng rng(52);
     DirBatch b = hard_direction_requests();
     b.add_random_directions(rng, 12000, 0.03, 6.0);
     const EnvRequests req = b.requests();
     const size_t n = req.n;
-    const int fn = m.width(), border = m.cube_border();
-    const double scale = double(fn) / (fn + 2 * border), off = double(border) / (fn + 2 * border);
-    for (Isa isa : supported_isas()) {
-        const detail::EnvKernels* k = detail::env_kernels_for(isa);
-        if (!k) continue;
-        std::vector<int32_t> face(3 * n);
-        std::vector<float> w(3 * n), c(18 * n);
-        detail::CubeSlots slots{face.data(), w.data(), {}, n};
-        for (int q = 0; q < 6; ++q) slots.c[q] = &c[q * 3 * n];
-        k->cube_slots(req, float(scale), float(off), slots, 0, n);
-        size_t blended = 0;
-        for (size_t j = n; j < 3 * n; ++j) blended += face[j] != detail::EnvKernels::kNoFace;
-        CHECK(blended > 100);
-        for (Filter f : kEnvFilters) {
-            const TextureOpt opt = opt_of(f);
-            TextureOpt face_opt = opt;
-            face_opt.swrap = face_opt.twrap = Wrap::Clamp;
-            const SampleConfig config{1, isa};
-            // Every slot of face g sampled alone on that padded face.
-            std::vector<float> slot_r(3 * 3 * n, 0.0f);
-            for (int g = 0; g < 6; ++g) {
-                std::vector<size_t> at;
-                for (size_t j = 0; j < 3 * n; ++j)
-                    if (face[j] == g) at.push_back(j);
-                std::vector<float> in[6], out(3 * at.size());
-                for (int q = 0; q < 6; ++q)
-                    for (size_t j : at) in[q].push_back(slots.c[q][j]);
-                sample(m.padded_face(g), face_opt,
-                       {in[0].data(), in[1].data(), in[2].data(), in[3].data(), in[4].data(),
-                        in[5].data(), at.size()},
-                       3, out.data(), config);
-                for (size_t e = 0; e < at.size(); ++e)
-                    for (int ch = 0; ch < 3; ++ch)
-                        slot_r[ch * 3 * n + at[e]] = out[ch * at.size() + e];
-            }
-            std::vector<float> got(3 * n);
-            m.lookup(opt, req, 3, got.data(), config);
-            size_t differ = 0;
-            for (size_t i = 0; i < n; ++i)
-                for (int ch = 0; ch < 3; ++ch) {
-                    float want = opt.fill;
-                    if (face[i] != detail::EnvKernels::kNoFace) {
-                        want = 0.0f;
-                        for (int g = 0; g < 6; ++g)
-                            for (int s = 0; s < 3; ++s)
-                                if (face[s * n + i] == g)
-                                    want += w[s * n + i] * slot_r[ch * 3 * n + s * n + i];
+    for (const EnvMap& m : maps) {
+        const int fn = m.width(), border = m.cube_border();
+        const double scale = double(fn) / (fn + 2 * border),
+                     off = double(border) / (fn + 2 * border);
+        for (Isa isa : supported_isas()) {
+            const detail::EnvKernels* k = detail::env_kernels_for(isa);
+            if (!k) continue;
+            std::vector<int32_t> face(3 * n);
+            std::vector<float> w(3 * n), c(18 * n);
+            detail::CubeSlots slots{face.data(), w.data(), {}, n};
+            for (int q = 0; q < 6; ++q) slots.c[q] = &c[q * 3 * n];
+            k->cube_slots(req, float(scale), float(off), slots, 0, n);
+            size_t blended = 0;
+            for (size_t j = n; j < 3 * n; ++j) blended += face[j] != detail::EnvKernels::kNoFace;
+            CHECK(blended > 100);
+            for (Filter f : kEnvFilters)
+                for (int nc : {m.nchannels() - 1, m.nchannels() + 1}) {
+                    INFO(isa_name(isa) << " " << filter_name(f) << " " << m.nchannels() << " -> "
+                                       << nc << " channels");
+                    TextureOpt opt = opt_of(f);
+                    opt.fill = -0.0f;
+                    TextureOpt face_opt = opt;
+                    face_opt.swrap = face_opt.twrap = Wrap::Clamp;
+                    const SampleConfig one{1, isa};
+                    // Every slot of face g sampled alone on that padded face.
+                    std::vector<float> slot_r(size_t(nc) * 3 * n, 0.0f);
+                    for (int g = 0; g < 6; ++g) {
+                        std::vector<size_t> at;
+                        for (size_t j = 0; j < 3 * n; ++j)
+                            if (face[j] == g) at.push_back(j);
+                        std::vector<float> in[6], out(size_t(nc) * at.size());
+                        for (int q = 0; q < 6; ++q)
+                            for (size_t j : at) in[q].push_back(slots.c[q][j]);
+                        sample(m.padded_face(g), face_opt,
+                               {in[0].data(), in[1].data(), in[2].data(), in[3].data(),
+                                in[4].data(), in[5].data(), at.size()},
+                               nc, out.data(), one);
+                        for (size_t e = 0; e < at.size(); ++e)
+                            for (int ch = 0; ch < nc; ++ch)
+                                slot_r[ch * 3 * n + at[e]] = out[ch * at.size() + e];
                     }
-                    const float v = got[ch * n + i];
-                    differ += !(v == want || (std::isnan(v) && std::isnan(want)));
+                    std::vector<float> got(size_t(nc) * n);
+                    m.lookup(opt, req, nc, got.data(), SampleConfig{2, isa});
+                    size_t differ = 0;
+                    for (size_t i = 0; i < n; ++i)
+                        for (int ch = 0; ch < nc; ++ch) {
+                            float want = opt.fill;
+                            if (face[i] != detail::EnvKernels::kNoFace) {
+                                want = 0.0f;
+                                for (int g = 0; g < 6; ++g)
+                                    for (int s = 0; s < 3; ++s)
+                                        if (face[s * n + i] == g)
+                                            want += w[s * n + i] * slot_r[ch * 3 * n + s * n + i];
+                            }
+                            differ += std::memcmp(&got[ch * n + i], &want, sizeof(float)) != 0;
+                        }
+                    INFO(differ << " differ");
+                    CHECK(differ == 0);
                 }
-            INFO(isa_name(isa) << " " << filter_name(f) << ": " << differ << " differ");
-            CHECK(differ == 0);
         }
     }
 }

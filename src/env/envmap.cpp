@@ -7,6 +7,7 @@
 #include <string>
 
 #include "base/isa_check.h"
+#include "base/parallel.h"
 #include "env/env_footprint.h"
 #include "env/env_parallel.h"
 #include "kernels/kernels.h"
@@ -121,8 +122,9 @@ void sample_layered(const LayerStack& st, const TextureOpt& opt, const SampleReq
     a.result = result;  // channel c of request i at result[c * stride + i]
     a.n = stride;
     const detail::KernelTable* table = detail::texture_kernels_for(isa, st.first->format());
-    env::parallel_chunks(req.n, config,
-                         [&](size_t b, size_t e) { table->run[int(opt.filter)](a, b, e); });
+    // (Chunks of 4096: a lookup's chunk of 8192 still spreads over two threads.)
+    base::parallel_chunks(req.n, 4096, config.threads,
+                          [&](size_t b, size_t e) { table->run[int(opt.filter)](a, b, e); });
 }
 
 // Scratch of lookup_layered_chunk, kept across a lookup's chunks.
@@ -143,8 +145,8 @@ void lookup_layered_chunk(const LayerStack& stack, const TextureOpt& opt,
     constexpr int kNone = detail::EnvKernels::kNoFace;
     const int32_t* face = slots.face;
     sc.layer.resize(m);
-    // Invalid requests' coordinates are not written by the mapping: NaN s, which the kernels
-    // answer with the fill on every channel. (Branch-free: the loop vectorises.)
+    // Invalid requests' slot 0 holds a stand-in face: NaN s instead, which the kernels answer
+    // with the fill on every channel. (Branch-free: the loop vectorises.)
     float* const* c = slots.c;
     for (size_t i = 0; i < m; ++i) {
         const bool none = face[i] == kNone;
@@ -155,6 +157,11 @@ void lookup_layered_chunk(const LayerStack& stack, const TextureOpt& opt,
     }
     sample_layered(stack, opt, {c[0], c[1], c[2], c[3], c[4], c[5], m}, sc.layer.data(), nchannels,
                    result, stride, config, isa);
+    // A channel past the map's holds the fill; the grouped path adds it to 0 (a fill of -0
+    // becomes +0 there, so here too).
+    for (int ch = stack.first->nchannels(); ch < nchannels; ++ch)
+        for (size_t i = 0; i < m; ++i)
+            if (face[i] != kNone) result[size_t(ch) * stride + i] += 0.0f;
     const size_t ns = sec.size();
     if (ns == 0) return;
     sc.sec_layer.resize(ns);
@@ -317,9 +324,10 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     // by face, no scatter of the primaries). The other filters group by face.
     LayerStack stack{&padded_face(0), nullptr, padded_face(0).values()};
     const bool layered = kern && layered_supported(stack, opt, isa);
+    // The checks of sample() on every path, also for a batch of invalid directions only (on
+    // an empty batch it runs nothing else).
+    sample(*stack.first, opt, SampleRequests{}, nchannels, nullptr, config);
     if (layered) {
-        // The checks of sample() (on an empty batch it runs nothing else).
-        sample(*stack.first, opt, SampleRequests{}, nchannels, nullptr, config);
         std::call_once(padded_->stack_once, [&] {
             const size_t v = stack.layer_values;
             padded_->stack.resize(6 * v);

@@ -37,7 +37,8 @@ struct KernelArgs {
     bool real_levels = false;
     /// The lowest level whose scale along s or t differs from 1 (kMaxLevels if none): a
     /// block whose levels of detail all lie below it minus one takes the nominal choice.
-    /// (0, the default, lets no block skip the real levels.)
+    /// (The default 0 is safe: the blocks it lets skip, every lod0 below -1, take level 0
+    /// with no blend either way.)
     int first_scaled_level = 0;
     // Options, resolved once per call.
     Filter filter = Filter::Trilinear;
