@@ -262,10 +262,7 @@ class Runner {
                                    size_t stride) const {
         detail::KernelArgs a = args_;
         detail::set_option_args(a, o, reference::max_anisotropy(o));
-        a.s = in.s, a.t = in.t, a.dsdx = in.dsdx, a.dtdx = in.dtdx, a.dsdy = in.dsdy,
-        a.dtdy = in.dtdy;
-        a.result = out;
-        a.n = stride;
+        detail::set_request_args(a, in, out, stride);
         return a;
     }
 

@@ -117,10 +117,7 @@ void sample_layered(const LayerStack& st, const TextureOpt& opt, const SampleReq
     a.layer_values = int32_t(st.layer_values);
     a.hw_gather = config.hw_gather;
     a.nchannels_out = nchannels;
-    a.s = req.s, a.t = req.t, a.dsdx = req.dsdx, a.dtdx = req.dtdx, a.dsdy = req.dsdy,
-    a.dtdy = req.dtdy;
-    a.result = result;  // channel c of request i at result[c * stride + i]
-    a.n = stride;
+    detail::set_request_args(a, req, result, stride);
     const detail::KernelTable* table = detail::texture_kernels_for(isa, st.first->format());
     // (Chunks of 4096: a lookup's chunk of 8192 still spreads over two threads.)
     base::parallel_chunks(req.n, 4096, config.threads,
@@ -313,11 +310,8 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
     // (Uninitialised: the kernels write every face and the used slots' values; the scalar
     // path marks every slot first.)
     std::unique_ptr<int32_t[]> slot_face(new int32_t[3 * cn]);
-    std::unique_ptr<float[]> slot_w(new float[3 * cn]), sq(new float[6 * 3 * cn]),
-        cq(new float[6 * 3 * cn]);
-    std::vector<size_t> order(3 * cn), secondary;
-    std::unique_ptr<uint32_t[]> dst(new uint32_t[3 * cn]);
-    std::unique_ptr<float[]> dst_w(new float[3 * cn]);
+    std::unique_ptr<float[]> slot_w(new float[3 * cn]), sq(new float[6 * 3 * cn]);
+    std::vector<size_t> secondary;
     std::vector<float> tmp;
     // Bilinear and trilinear on the kernels: the primary slots in one layered call on the
     // stacked faces, in request order, and the few blended slots in another (no grouping
@@ -336,6 +330,12 @@ void EnvMap::lookup(const TextureOpt& opt_in, const EnvRequests& req, int nchann
         });
         stack.data = padded_->stack.data();
     }
+    // The grouped path's face order, footprints in that order and scatter targets.
+    const size_t gn = layered ? 0 : 3 * cn;
+    std::unique_ptr<float[]> cq(new float[6 * gn]);
+    std::vector<size_t> order(gn);
+    std::unique_ptr<uint32_t[]> dst(new uint32_t[gn]);
+    std::unique_ptr<float[]> dst_w(new float[gn]);
     LayeredScratch layered_scratch;
     for (size_t c0 = 0; c0 < n; c0 += cn) {
         const size_t m = std::min(cn, n - c0);

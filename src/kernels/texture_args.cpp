@@ -51,4 +51,11 @@ void set_option_args(KernelArgs& a, const TextureOpt& o, float max_aniso) {
     a.fill = o.fill;
 }
 
+void set_request_args(KernelArgs& a, const SampleRequests& req, float* result, size_t stride) {
+    a.s = req.s, a.t = req.t, a.dsdx = req.dsdx, a.dtdx = req.dtdx, a.dsdy = req.dsdy,
+    a.dtdy = req.dtdy;
+    a.result = result;
+    a.n = stride;
+}
+
 }  // namespace batchtex::detail
