@@ -910,8 +910,9 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
 TEST_CASE("envsample: cube and cdf kernels match the scalar reference on every ISA") {
     // Both layouts and both methods through the kernels: the pixel, pdf and radiance
     // identical, the direction within the stated 2e-6 (the cube's float Newton warp and the
-    // lat-long trig), on cube faces of 1 to 300 texels (npot, odd: a texel straddling the
-    // face's centre line), a black cube, a map lit in one texel and an npot lat-long map.
+    // lat-long trig; 2.5e-7 for the cube's series warp), on cube faces of 1 to 300 texels (npot,
+    // odd: a texel straddling the face's centre line), a black cube, a map lit in one texel and an
+    // npot lat-long map.
     std::array<Image, 6> lit;
     for (Image& f : lit) f = Image(5, 5, 3);
     lit[3].texel(4, 0)[1] = 7;  // -y, at an edge and a corner
@@ -919,6 +920,9 @@ TEST_CASE("envsample: cube and cdf kernels match the scalar reference on every I
                            cube_map(2, 32),
                            cube_map(3, 33),
                            cube_map(7, 34),
+                           cube_map(31, 38),
+                           cube_map(32, 39),
+                           cube_map(33, 40),
                            cube_map(64, 35),
                            cube_map(300, 36),
                            EnvMap::from_cube(lit),
@@ -928,6 +932,10 @@ TEST_CASE("envsample: cube and cdf kernels match the scalar reference on every I
                            EnvMap::from_latlong(Image(16, 8, 3))};
     for (const EnvMap& map : maps) {
         const EnvDistribution dist(map);
+        // Cube faces of 32 texels or more take the kernels' series warp, within 1e-8 of the
+        // reference in face-plane units: what is left is the float direction's rounding.
+        const bool series = map.layout() == EnvLayout::Cube && map.width() >= 32;
+        const double tolerance = series ? 2.5e-7 : 2e-6;
         Words w(map.width() >= 300 ? 60001 : 20001, 23);  // odd: a tail
         for (uint32_t a : {0u, 1u, 0x80000000u, UINT32_MAX})
             for (uint32_t b : {0u, UINT32_MAX}) w.push(a, b, a, b), w.push(b, a, ~a, ~b);
@@ -956,7 +964,7 @@ TEST_CASE("envsample: cube and cdf kernels match the scalar reference on every I
                     const double e =
                         std::max({std::fabs(s.dx[i] - ref.dx[i]), std::fabs(s.dy[i] - ref.dy[i]),
                                   std::fabs(s.dz[i] - ref.dz[i])});
-                    far += !(e <= 2e-6);
+                    far += !(e <= tolerance);
                     worst = std::max(worst, e);
                 }
                 if (std::getenv("BATCHTEX_TEST_VERBOSE"))

@@ -59,14 +59,11 @@ struct EnvTables {
     const uint32_t* col_thr = nullptr;
     const uint32_t* col_last = nullptr;
     uint32_t row_p = 1, col_p = 1, row_last = 0;
-    /// Cube maps of kCubeWarpTableMin texels a face or more: the kernels' marginal warp of
-    /// face texel (i, j) (the same on every face), 4 floats at 4 (j n + i): the cubic
-    /// x(su) = c0 + su (c1 + su (c2 + su c3)) through the reference's
-    /// (cube_marginal_inverse(su) - a0) / (a1 - a0) at the four Chebyshev nodes of [0, 1].
-    /// Within 1e-7 of the reference in face-plane units from 32 texels on (6e-9 at 64; the
-    /// interpolation error falls as n^-4); smaller faces run the kernels' float Newton.
-    static constexpr uint32_t kCubeWarpTableMin = 32;
-    const float* cube_warp = nullptr;
+    /// Cube faces of kCubeSeriesMin texels or more: the kernels' texel warp is a
+    /// third-order series (env-inl.h, series_warp), within 1e-8 of the reference's in
+    /// face-plane units (5e-9 at 32 texels, the error falling as n^-5; 2e-7 at 16); smaller
+    /// faces run the kernels' float Newton.
+    static constexpr uint32_t kCubeSeriesMin = 32;
     /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map;
     /// 3 floats of padding after the last, so 4 floats can be loaded at any pixel.
     const float* radiance = nullptr;

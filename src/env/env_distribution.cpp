@@ -115,34 +115,6 @@ uint32_t build_thresholds(const double* cdf, uint32_t bins, uint32_t p, uint32_t
     return last;
 }
 
-// The kernels' cubic of the cube texel warp (env_tables.h), row j of the face: through the
-// reference's marginal inverse at the Chebyshev nodes u_k of [0, 1], in monomial form.
-void build_cube_warp_row(uint32_t n, int j, float* out) {
-    double u[4];
-    for (int k = 0; k < 4; ++k) u[k] = 0.5 - 0.5 * std::cos(kPi * (k + 0.5) / 4);
-    for (int i = 0; i < int(n); ++i) {
-        const double a0 = 2.0 * i / n - 1, da = 2.0 / n;
-        double c[4] = {0, 0, 0, 0};
-        for (int k = 0; k < 4; ++k) {
-            const double x = (reference::cube_marginal_inverse(n, i, j, u[k]) - a0) / da;
-            // Lagrange basis polynomial of node k, expanded: prod over m != k of
-            // (su - u_m) / (u_k - u_m).
-            double p[4] = {1, 0, 0, 0};
-            int deg = 0;
-            double denom = 1;
-            for (int m = 0; m < 4; ++m) {
-                if (m == k) continue;
-                for (int q = deg + 1; q > 0; --q) p[q] = p[q - 1] - u[m] * p[q];
-                p[0] *= -u[m];
-                ++deg;
-                denom *= u[k] - u[m];
-            }
-            for (int q = 0; q < 4; ++q) c[q] += x * p[q] / denom;
-        }
-        for (int q = 0; q < 4; ++q) out[4 * size_t(i) + q] = float(c[q]);
-    }
-}
-
 uint32_t pow2_at_least(uint32_t n) {
     uint32_t p = 1;
     while (p < n) p *= 2;
@@ -310,29 +282,16 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
     }
     if (t.cube) {
         // The cube warp's guard band (see the lat-long one above): the kernels' float warp
-        // (Newton on the marginal in float, env-inl.h) places a point within 1e-6 of the
-        // reference's in face-plane units (measured: tests/env_sample_test.cpp), the float
-        // direction and the double lookup add 2e-7, so 1.2e-6 in all, against texels 2 / n
-        // wide whose warp compresses a margin by at most 0.35 (the density ratio across a
-        // texel, n = 1): a margin dm in su or sv is >= 0.7 dm / n in the plane. The band is
-        // about five times the need.
+        // (a series in the texel, or Newton below 32 texels a face, env-inl.h) places a point
+        // within 1e-6 of the reference's in face-plane units (measured: tests/env_sample_test.cpp),
+        // the float direction and the double lookup add 2e-7, so 1.2e-6 in all, against texels 2 /
+        // n wide whose warp compresses a margin by at most 0.35 (the density ratio across a texel,
+        // n = 1): a margin dm in su or sv is >= 0.7 dm / n in the plane. The band is about five
+        // times the need.
         const double mc = std::min(0.25, 8e-6 * double(w));
         t.lo_u = t.lo_v = float(mc);
         t.hi_u = t.hi_v = float(1 - mc);
         t.edge_u = t.edge_v = float(std::max(0x1.0p-10, mc));
-        if (w >= detail::EnvTables::kCubeWarpTableMin) {
-            m.cube_warp.resize(4 * size_t(w) * w);
-            // The marginal across is the same for rows j and n - 1 - j (b -> -b).
-            const uint32_t half = uint32_t(w + 1) / 2;
-            base::parallel_chunks(half, 16, 0, [&](size_t b, size_t e) {
-                for (size_t j = b; j < e; ++j) {
-                    float* row = m.cube_warp.data() + 4 * j * w;
-                    build_cube_warp_row(uint32_t(w), int(j), row);
-                    if (w - 1 - j != j)
-                        std::copy(row, row + 4 * w, m.cube_warp.data() + 4 * (w - 1 - j) * w);
-                }
-            });
-        }
     }
     t.radiance = m.radiance.data();
     t.alias = m.alias.data();
@@ -343,7 +302,6 @@ EnvDistribution::EnvDistribution(const EnvMap& map, const EnvDistributionOptions
     t.row_thr = m.row_thr.data();
     t.col_thr = m.col_thr.data();
     t.col_last = m.col_last.data();
-    t.cube_warp = m.cube_warp.empty() ? nullptr : m.cube_warp.data();
 }
 
 EnvDistribution::~EnvDistribution() = default;

@@ -18,7 +18,6 @@ struct EnvDistribution::Impl {
     std::vector<float> rows, radiance;
     std::vector<double> row_cdf, col_cdf;
     std::vector<uint32_t> row_thr, col_thr, col_last;  // the cdfs for the kernels (env_tables.h)
-    std::vector<float> cube_warp;                      // the kernels' cube warp (env_tables.h)
     detail::EnvTables t;                               // views of the above
 };
 

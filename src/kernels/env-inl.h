@@ -354,16 +354,93 @@ BATCHTEX_HOT xsimd::batch<float, A> rsqrt_refined(const xsimd::batch<float, A>& 
     return r * fmadd(xsimd::batch<float, A>(-0.5f) * y, r * r, xsimd::batch<float, A>(1.5f));
 }
 
+/// The inverse cdf on [0, 1] of the density exp(k1 v + k2 v^2 + k3 v^3), v = x - 1/2, to
+/// third order in the k (k_m of order n^-m for a cell of width 2 / n): the series of the
+/// inverse, x + q (k1 / 2 - (k1^2 - k2) w / 6 + (k1^3 (1 - 6 q) - k1 k2 (2 - 14 q)
+/// + k3 (3 - 6 q)) / 24) with q = x (1 - x), w = 2 x - 1. What it leaves out, of fourth
+/// order, is below 1e-8 in face-plane units from 32 texels a face on
+/// (tools/cube_warp_series.py derives the series and measures it).
+BATCHTEX_HOT F series_warp(const F& x, const F& k1, const F& k2, const F& k3) {
+    const F one(1.0f);
+    const F q = x * (one - x), w = x + x - one;
+    const F k11 = k1 * k1;
+    const F third =
+        fmadd(k11 * k1, (one - F(6.0f) * q),
+              fmadd(negate(k1 * k2), (F(2.0f) - F(14.0f) * q), k3 * (F(3.0f) - F(6.0f) * q)));
+    const F p = fmadd(third, F(1.0f / 24.0f), fmadd((k2 - k11) * w, F(1.0f / 6.0f), k1 * F(0.5f)));
+    return fmadd(q, p, x);
+}
+
+/// The series_warp terms of the solid-angle density of the face plane, (1 + a^2 + b^2)^-3/2,
+/// along one axis: the cell's centre u and width d on it, and rho = 1 / (c + u^2) with
+/// c = 1 + (the other coordinate)^2. With z = u^2 rho, the log-density's derivatives at u are
+/// -3 u rho, -3 rho (1 - 2 z) and 6 u rho^2 (3 - 4 z); k_m = d^m / m! times the m-th.
+/// extra1 is added to the first derivative (the marginal's correction).
+BATCHTEX_HOT void solid_angle_terms(const F& u, const F& d, const F& rho, const F& extra1, F& k1,
+                                    F& k2, F& k3) {
+    const F z = u * u * rho, ud = u * d;
+    k1 = d * fmadd(F(-3.0f) * u, rho, extra1);
+    k2 = (d * d) * (F(-1.5f) * rho) * (F(1.0f) - z - z);
+    k3 = (ud * d * d) * (rho * rho) * (F(3.0f) - F(4.0f) * z);
+}
+
+/// The face-plane point (a, b) of face f as a direction of cube_to_direction (direction.h),
+/// not normalised: +x (1, -b, -a), -x (-1, -b, a), +y (a, 1, b), -y (a, -1, -b),
+/// +z (a, -b, 1), -z (-a, -b, -1). Each component is c1 + ca a + cb b with per-face
+/// coefficients in {-1, 0, 1} (one lane permute each on AVX2 and AVX-512; a chain of
+/// selects on SSE4, which has no float permute by lane).
+template <class A>
+BATCHTEX_HOT void face_direction(const xsimd::batch<int32_t, A>& f, const F& a, const F& b, F& dx,
+                                 F& dy, F& dz) {
+    if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+        auto coeff = [&](float c0, float c1, float c2, float c3, float c4, float c5) {
+            if constexpr (std::is_base_of<xsimd::avx512f, A>::value)
+                return F(_mm512_permutexvar_ps(
+                    f, _mm512_setr_ps(c0, c1, c2, c3, c4, c5, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)));
+            else
+                return F(_mm256_permutevar8x32_ps(_mm256_setr_ps(c0, c1, c2, c3, c4, c5, 0, 0), f));
+        };
+        dx = fmadd(coeff(0, 0, 1, 1, 1, -1), a, coeff(1, -1, 0, 0, 0, 0));
+        dy = fmadd(coeff(-1, -1, 0, 0, -1, -1), b, coeff(0, 0, 1, -1, 0, 0));
+        dz = fmadd(coeff(-1, 1, 0, 0, 0, 0), a,
+                   fmadd(coeff(0, 0, 1, -1, 0, 0), b, coeff(0, 0, 0, 0, 1, -1)));
+    } else {
+        const F one(1.0f);
+        const M f0 = xsimd::bool_cast(f == I(0)), f1 = xsimd::bool_cast(f == I(1)),
+                f2 = xsimd::bool_cast(f == I(2)), f3 = xsimd::bool_cast(f == I(3)),
+                f4 = xsimd::bool_cast(f == I(4));
+        auto pick6 = [&](const F& v0, const F& v1, const F& v2, const F& v3, const F& v4,
+                         const F& v5) {
+            return xsimd::select(
+                f0, v0,
+                xsimd::select(
+                    f1, v1,
+                    xsimd::select(f2, v2, xsimd::select(f3, v3, xsimd::select(f4, v4, v5)))));
+        };
+        dx = pick6(one, negate(one), a, a, a, negate(a));
+        dy = pick6(negate(b), negate(b), one, negate(one), negate(b), negate(b));
+        dz = pick6(negate(a), a, b, negate(b), one, negate(one));
+    }
+}
+
 /// Cube: the direction of the point (su, sv) of texel k, uniform in solid angle over the
 /// texel as reference::env_pixel_direction places it, in float. In face-plane coordinates
-/// a in [a0, a1] (across) and b in [b0, b1] (down), the texel's solid angle over
-/// [a0, a] x [b0, b1] is g(a) - g(a0) with g(a) = atan(a h(b1)) - atan(a h(b0)),
-/// h(b) = b / sqrt(1 + a^2 + b^2), so a solves g(a) = g(a0) + su (g(a1) - g(a0)) (Newton,
-/// g' = (h(b1) - h(b0)) / (1 + a^2)); the conditional is linear in h(b) (closed form).
+/// a in [a0, a1] (across) and b in [b0, b1] (down), a follows the texel's marginal
+/// density m(a) = integral over [b0, b1] of (1 + a^2 + b^2)^-3/2 db, and b given a the
+/// conditional, proportional to (1 + a^2 + b^2)^-3/2.
+/// From kCubeSeriesMin texels a face on, both inverse cdfs are series_warp's third-order
+/// series in the texel (no table, no iteration): the conditional's log-derivatives are
+/// exact at the texel's centre line, the marginal's are the integrand's at the texel's
+/// centre plus the first term of the integral over b (the derivative in a of
+/// db^2 / 24 w_bb / w: db^2 / 4 a rho^2 (1 - 10 b^2 rho)).
+/// Smaller faces, where the series is not accurate enough, run Newton on the marginal cdf
+/// g(a) - g(a0) with g(a) = atan(a h(b1)) - atan(a h(b0)), h(b) = b / sqrt(1 + a^2 + b^2)
+/// (g' = (h(b1) - h(b0)) / (1 + a^2)), and the conditional is linear in h(b) (closed form).
 /// g is one atan2 that keeps its relative precision for small texels:
 /// g(a) = atan2(a N, r0 r1 + a^2 b0 b1) with r = sqrt(1 + a^2 + b^2) and
 /// N = b1 r0 - b0 r1 = (1 + a^2)(b1 - b0)(b1 + b0) / (b1 r0 + b0 r1) (the quotient where
 /// b0, b1 have one sign, so neither form cancels), and h(b1) - h(b0) = N / (r0 r1).
+template <bool kSeries>
 BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const F& sv, F& x, F& y,
                              F& z) {
     const uint32_t n = t.width;
@@ -374,6 +451,16 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     const I ni = I(int32_t(n));
     const F a0 = xsimd::to_float(i + i - ni) * inv_n, a1 = a0 + da;
     const F b0 = xsimd::to_float(j + j - ni) * inv_n, b1 = b0 + da;
+    const F one(1.0f);
+    // The series' marginal terms (independent of the point).
+    F ka1, ka2, ka3;
+    const F bm = b0 + inv_n;
+    if constexpr (kSeries) {
+        const F am = a0 + inv_n, bb = bm * bm;
+        const F rho = one / (fmadd(am, am, one) + bb);
+        const F extra = (da * da * F(0.25f)) * am * (rho * rho) * (one - F(10.0f) * bb * rho);
+        solid_angle_terms(am, da, rho, extra, ka1, ka2, ka3);
+    }
     const F b0b1 = b0 * b1, bsum = b0 + b1;
     const M straddle = (b0 < F(0.0f)) & (b1 > F(0.0f));
     const F b00 = b0 * b0, b11 = b1 * b1;
@@ -382,7 +469,7 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     };
     auto at = [&](const F& a) {
         At v;
-        v.c = fmadd(a, a, F(1.0f));
+        v.c = fmadd(a, a, one);
         const F y0 = v.c + b00, y1 = v.c + b11;
         v.r0 = y0 * rsqrt_refined(y0);
         v.r1 = y1 * rsqrt_refined(y1);
@@ -393,15 +480,7 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     auto g_of = [&](const F& a, const At& v) {
         return atan2_fast(a * v.n, fmadd(a * a, b0b1, v.r0 * v.r1));
     };
-    // Faces of kCubeWarpTableMin texels or more: the marginal from the texel's cubic
-    // (env_tables.h), one 16-byte load per lane.
-    F w0, w1, w2, w3;
-    if (t.cube_warp) fetch4(t.cube_warp, (j * ni + i) << 2, false, w0, w1, w2, w3);
-    auto marginal = [&](const F& pu) {
-        if (t.cube_warp) {
-            const F frac = fmadd(fmadd(fmadd(w3, pu, w2), pu, w1), pu, w0);
-            return xsimd::min(xsimd::max(fmadd(frac, da, a0), a0), a1);
-        }
+    auto newton_marginal = [&](const F& pu) {
         const F g0 = g_of(a0, at(a0)), g1 = g_of(a1, at(a1));
         const F target = fmadd(pu, g1 - g0, g0);
         F a = fmadd(pu, a1 - a0, a0);
@@ -416,31 +495,27 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
         return a;
     };
     auto point = [&](const F& pu, const F& pv, F& dx, F& dy, F& dz) {
-        const F a = marginal(pu);
-        // h = h(b0) + pv (h(b1) - h(b0)) = p / q with p = b0 r1 + pv N, q = r0 r1, and
-        // b = h sqrt(c / (1 - h^2)) = p sqrt(c / ((q - p)(q + p))) (p < q: no cancellation).
-        const At v = at(a);
-        const F p = fmadd(pv, v.n, b0 * v.r1), q = v.r0 * v.r1;
-        const F b =
-            xsimd::min(xsimd::max(p * v.c * rsqrt_refined(v.c * ((q - p) * (q + p))), b0), b1);
+        F a, b, c;
+        if constexpr (kSeries) {
+            a = xsimd::min(xsimd::max(fmadd(series_warp(pu, ka1, ka2, ka3), da, a0), a0), a1);
+            c = fmadd(a, a, one);
+            F kb1, kb2, kb3;
+            solid_angle_terms(bm, da, one / fmadd(bm, bm, c), F(0.0f), kb1, kb2, kb3);
+            b = xsimd::min(xsimd::max(fmadd(series_warp(pv, kb1, kb2, kb3), da, b0), b0), b1);
+        } else {
+            a = newton_marginal(pu);
+            // h = h(b0) + pv (h(b1) - h(b0)) = p / q with p = b0 r1 + pv N, q = r0 r1, and
+            // b = h sqrt(c / (1 - h^2)) = p sqrt(c / ((q - p)(q + p))) (p < q: no
+            // cancellation).
+            const At v = at(a);
+            const F p = fmadd(pv, v.n, b0 * v.r1), q = v.r0 * v.r1;
+            c = v.c;
+            b = xsimd::min(xsimd::max(p * c * rsqrt_refined(c * ((q - p) * (q + p))), b0), b1);
+        }
         // cube_to_direction (direction.h), normalised.
-        const F inv = rsqrt_refined(fmadd(b, b, v.c));
-        const F one(1.0f);
-        const I f = face;
-        auto pick6 = [&](const F& v0, const F& v1, const F& v2, const F& v3, const F& v4,
-                         const F& v5) {
-            const M f0 = xsimd::bool_cast(f == I(0)), f1 = xsimd::bool_cast(f == I(1)),
-                    f2 = xsimd::bool_cast(f == I(2)), f3 = xsimd::bool_cast(f == I(3)),
-                    f4 = xsimd::bool_cast(f == I(4));
-            return xsimd::select(
-                f0, v0,
-                xsimd::select(
-                    f1, v1,
-                    xsimd::select(f2, v2, xsimd::select(f3, v3, xsimd::select(f4, v4, v5)))));
-        };
-        dx = pick6(one, negate(one), a, a, a, negate(a)) * inv;
-        dy = pick6(negate(b), negate(b), one, negate(one), negate(b), negate(b)) * inv;
-        dz = pick6(negate(a), a, b, negate(b), one, negate(one)) * inv;
+        face_direction(face, a, b, dx, dy, dz);
+        const F inv = rsqrt_refined(fmadd(b, b, c));
+        dx *= inv, dy *= inv, dz *= inv;
     };
     point(su, sv, x, y, z);
     // The safety net of lat-long (the guard band keeps it from firing), with the exact
@@ -469,11 +544,14 @@ BATCHTEX_HOT void pick_block(const EnvTables& t, const uint32_t* u0, const uint3
         pick_alias(t, w0, w1, k, pdf);
 }
 
+/// The point-in-pixel warp of a call (one branch per call, so that each loop inlines one).
+enum class Warp { LatLong, CubeNewton, CubeSeries };
+
 /// The rest of one block of W samples, the pixels k picked: the point from the words at u2,
 /// u3 and the outputs at the same offset (null ones are not written; without kExtra only
 /// the direction and pdf, which are never null). The integer part (pick, row and column) is
 /// exact, so the pixel, pdf and radiance equal the reference's.
-template <bool kCube, bool kExtra = true>
+template <Warp kWarp, bool kExtra = true>
 BATCHTEX_HOT void finish_block(const EnvTables& t, const I& k, const F& pdf, const uint32_t* u2,
                                const uint32_t* u3, const EnvSampleOutput& o) {
     // The point, clamped into the guard band (env_tables.h) exactly as the reference does,
@@ -487,8 +565,8 @@ BATCHTEX_HOT void finish_block(const EnvTables& t, const I& k, const F& pdf, con
                               F(t.lo_v)),
                    F(t.hi_v));
     F x, y, z;
-    if constexpr (kCube)
-        cube_point(t, k, su, sv, x, y, z);
+    if constexpr (kWarp != Warp::LatLong)
+        cube_point<kWarp == Warp::CubeSeries>(t, k, su, sv, x, y, z);
     else
         latlong_point(t, k, su, sv, x, y, z);
     x.store_unaligned(o.dx);
@@ -513,7 +591,7 @@ P* at(P* p, size_t i) {
     return p ? p + i : nullptr;
 }
 
-template <bool kCdf, bool kCube>
+template <bool kCdf, Warp kWarp>
 BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleInput& in,
                                       const EnvSampleOutput& out, size_t begin,
                                       size_t end) noexcept {
@@ -542,13 +620,13 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
         return EnvSampleOutput{at(out.dx, b), at(out.dy, b), at(out.dz, b), at(out.pdf, b),
                                at(out.r, b),  at(out.g, b),  at(out.b, b),  at(out.pixel, b)};
     };
-    // What the rest of a sample reads at its pixel (a cube face's warp cubic, the radiance)
-    // is a second random read after the pick's: a group of blocks is picked first, with
-    // those reads prefetched, then finished.
+    // What the rest of a sample reads at its pixel (the radiance) is a second random read
+    // after the pick's: a group of blocks is picked first, with those reads prefetched,
+    // then finished.
     // The cdf method's searches run kGroup blocks at a time as well.
     constexpr int kGroup = 8;
     const bool rad = out.r || out.g || out.b;
-    if ((kCube && t.cube_warp) || rad || kCdf) {
+    if (rad || kCdf) {
         for (; i + kGroup * W <= end; i += kGroup * W) {
             alignas(64) int32_t ks[kGroup][W];
             alignas(64) float ps[kGroup][W];
@@ -571,34 +649,21 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
                     k.store_aligned(ks[g]);
                     pdf.store_aligned(ps[g]);
                 }
-                const I k = I::load_aligned(ks[g]);
-                if constexpr (kCube) {
-                    if (t.cube_warp) {
-                        I row, col, face, j;
-                        div_mod(k, t.width, row, col);
-                        div_mod(row, t.width, face, j);
-                        size_t o[W];
-                        lane_offsets(j * I(int32_t(t.width)) + col, o);
-                        BATCHTEX_UNROLL for (int l = 0; l < W; ++l)
-                            __builtin_prefetch(t.cube_warp + 4 * o[l]);
-                    }
-                }
                 if (rad)
                     for (int l = 0; l < W; ++l)
                         __builtin_prefetch(t.radiance + size_t(ks[g][l]) * t.rad_channels);
             }
-            // Direction and pdf only (a cube with warp cubics): no tests of the optional
-            // outputs.
+            // Direction and pdf only (the cdf method's): no tests of the optional outputs.
             const bool plain = !rad && !out.pixel;
             for (int g = 0; g < kGroup; ++g) {
                 const size_t b = i + size_t(g) * W;
                 const I k = I::load_aligned(ks[g]);
                 const F pdf = F::load_aligned(ps[g]);
                 if (plain)
-                    finish_block<kCube, false>(t, k, pdf, in.u2 + b, in.u3 + b,
+                    finish_block<kWarp, false>(t, k, pdf, in.u2 + b, in.u3 + b,
                                                {out.dx + b, out.dy + b, out.dz + b, out.pdf + b});
                 else
-                    finish_block<kCube>(t, k, pdf, in.u2 + b, in.u3 + b, outputs(b));
+                    finish_block<kWarp>(t, k, pdf, in.u2 + b, in.u3 + b, outputs(b));
             }
         }
     }
@@ -609,7 +674,7 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
             I k;
             F pdf;
             pick_block<kCdf>(t, in.u0 + i, in.u1 + i, k, pdf);
-            finish_block<kCube, false>(t, k, pdf, in.u2 + i, in.u3 + i,
+            finish_block<kWarp, false>(t, k, pdf, in.u2 + i, in.u3 + i,
                                        {out.dx + i, out.dy + i, out.dz + i, out.pdf + i});
         }
     for (; i + W <= end; i += W) {
@@ -617,7 +682,7 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
         I k;
         F pdf;
         pick_block<kCdf>(t, in.u0 + i, in.u1 + i, k, pdf);
-        finish_block<kCube>(t, k, pdf, in.u2 + i, in.u3 + i, outputs(i));
+        finish_block<kWarp>(t, k, pdf, in.u2 + i, in.u3 + i, outputs(i));
     }
     if (i == end) return;
     // The tail through the same blocks on a padded copy.
@@ -630,7 +695,7 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
     I k;
     F pdf;
     pick_block<kCdf>(t, lu[0], lu[1], k, pdf);
-    finish_block<kCube>(t, k, pdf, lu[2], lu[3],
+    finish_block<kWarp>(t, k, pdf, lu[2], lu[3],
                         {lf[0], lf[1], lf[2], lf[3], lf[4], lf[5], lf[6], lp});
     float* const dst[7] = {out.dx, out.dy, out.dz, out.pdf, out.r, out.g, out.b};
     for (int c = 0; c < 7; ++c)
@@ -638,22 +703,27 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
     if (out.pixel) std::memcpy(out.pixel + i, lp, m * sizeof(uint32_t));
 }
 
-/// Alias method, either layout (one branch per call).
+template <bool kCdf>
+void sample_range_by_warp(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
+                          size_t begin, size_t end) noexcept {
+    if (!t.cube)
+        sample_range_of<kCdf, Warp::LatLong>(t, in, out, begin, end);
+    else if (t.width >= EnvTables::kCubeSeriesMin)
+        sample_range_of<kCdf, Warp::CubeSeries>(t, in, out, begin, end);
+    else
+        sample_range_of<kCdf, Warp::CubeNewton>(t, in, out, begin, end);
+}
+
+/// Alias method, either layout.
 void sample_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                   size_t begin, size_t end) noexcept {
-    if (t.cube)
-        sample_range_of<false, true>(t, in, out, begin, end);
-    else
-        sample_range_of<false, false>(t, in, out, begin, end);
+    sample_range_by_warp<false>(t, in, out, begin, end);
 }
 
 /// CDF method, either layout.
 void sample_cdf_range(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                       size_t begin, size_t end) noexcept {
-    if (t.cube)
-        sample_range_of<true, true>(t, in, out, begin, end);
-    else
-        sample_range_of<true, false>(t, in, out, begin, end);
+    sample_range_by_warp<true>(t, in, out, begin, end);
 }
 
 template <bool kCube>
