@@ -392,7 +392,8 @@ BATCHTEX_HOT void solid_angle_terms(const F& u, const F& d, const F& rho, const 
 template <class A>
 BATCHTEX_HOT void face_direction(const xsimd::batch<int32_t, A>& f, const F& a, const F& b, F& dx,
                                  F& dy, F& dz) {
-    if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value ||
+                  std::is_base_of<xsimd::avx2, A>::value) {
         auto coeff = [&](float c0, float c1, float c2, float c3, float c4, float c5) {
             if constexpr (std::is_base_of<xsimd::avx512f, A>::value)
                 return F(_mm512_permutexvar_ps(
@@ -421,6 +422,20 @@ BATCHTEX_HOT void face_direction(const xsimd::batch<int32_t, A>& f, const F& a, 
         dy = pick6(negate(b), negate(b), one, negate(one), negate(b), negate(b));
         dz = pick6(negate(a), a, b, negate(b), one, negate(one));
     }
+}
+
+/// 1 / y for y in [1, 3] (a cube's 1 + a^2 + b^2): the ISA's estimate (12 bits; 14 on
+/// AVX-512) and one Newton step (about 23 bits; the series terms need 17).
+template <class A>
+BATCHTEX_HOT xsimd::batch<float, A> rcp_refined(const xsimd::batch<float, A>& y) {
+    xsimd::batch<float, A> r;
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value)
+        r = _mm512_rcp14_ps(y);
+    else if constexpr (std::is_base_of<xsimd::avx2, A>::value)
+        r = _mm256_rcp_ps(y);
+    else
+        r = _mm_rcp_ps(y);
+    return r * fmadd(negate(y), r, xsimd::batch<float, A>(2.0f));
 }
 
 /// Cube: the direction of the point (su, sv) of texel k, uniform in solid angle over the
@@ -457,7 +472,7 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     const F bm = b0 + inv_n;
     if constexpr (kSeries) {
         const F am = a0 + inv_n, bb = bm * bm;
-        const F rho = one / (fmadd(am, am, one) + bb);
+        const F rho = rcp_refined(fmadd(am, am, one) + bb);
         const F extra = (da * da * F(0.25f)) * am * (rho * rho) * (one - F(10.0f) * bb * rho);
         solid_angle_terms(am, da, rho, extra, ka1, ka2, ka3);
     }
@@ -500,7 +515,7 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
             a = xsimd::min(xsimd::max(fmadd(series_warp(pu, ka1, ka2, ka3), da, a0), a0), a1);
             c = fmadd(a, a, one);
             F kb1, kb2, kb3;
-            solid_angle_terms(bm, da, one / fmadd(bm, bm, c), F(0.0f), kb1, kb2, kb3);
+            solid_angle_terms(bm, da, rcp_refined(fmadd(bm, bm, c)), F(0.0f), kb1, kb2, kb3);
             b = xsimd::min(xsimd::max(fmadd(series_warp(pv, kb1, kb2, kb3), da, b0), b0), b1);
         } else {
             a = newton_marginal(pu);
