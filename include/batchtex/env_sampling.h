@@ -128,8 +128,7 @@ struct BATCHTEX_API EnvSampleConfig {
 /// (16: threshold, alias, both pdfs), the pdf (4), the radiance (12), the cdf method's
 /// conditional (8, and 4 more as the kernels' 32-bit thresholds, up to twice that for a
 /// width that is not a power of two), and each pixel's probability and solid angle in
-/// double (16). A cube map of 32 texels a face or more adds the kernels' warp cubics, 16
-/// bytes per face texel (2.7 per pixel).
+/// double (16).
 class BATCHTEX_API EnvDistribution {
   public:
     /// Builds both methods' tables. Throws Error for an empty map or one of 2^31 or more
