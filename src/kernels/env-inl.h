@@ -181,6 +181,14 @@ BATCHTEX_HOT xsimd::batch<int32_t, A> trunc_halves(const xsimd::batch<double, A>
     }
 }
 
+/// q = k / w and r = k % w for 0 <= k < 2^22: (k + 1/2) / w in float (k + 1/2 and
+/// float(w) exact, two roundings) is within (k + 1/2) 2^-23 / w of its value, less than its
+/// distance 1 / (2 w) to the nearest integer, so it truncates to the quotient.
+BATCHTEX_HOT void div_mod_small(const I& k, uint32_t w, I& q, I& r) {
+    q = xsimd::to_int((xsimd::to_float(k) + F(0.5f)) * F(1.0f / float(w)));
+    r = k - q * I(int32_t(w));
+}
+
 /// q = k / w and r = k % w for non-negative k: a float quotient (off by at most one while
 /// k / w < 2^22), fixed up.
 BATCHTEX_HOT void div_mod(const I& k, uint32_t w, I& q, I& r) {
@@ -190,6 +198,15 @@ BATCHTEX_HOT void div_mod(const I& k, uint32_t w, I& q, I& r) {
     const MI under = r < I(0), over = r >= wi;
     q = xsimd::select(under, q - I(1), xsimd::select(over, q + I(1), q));
     r = xsimd::select(under, r + wi, xsimd::select(over, r - wi, r));
+}
+
+/// The pixel index k < n of a map w wide as row and column (div_mod_small below 2^22
+/// pixels: one branch per call, the tables' n).
+BATCHTEX_HOT void row_col(const I& k, uint32_t n, uint32_t w, I& row, I& col) {
+    if (n <= (1u << 22))
+        div_mod_small(k, w, row, col);
+    else
+        div_mod(k, w, row, col);
 }
 
 // ---- the pick: pixel k and its pdf from u0, u1 --------------------------------------------
@@ -273,7 +290,7 @@ BATCHTEX_HOT void pick_cdf_group(const EnvTables& t, const uint32_t* u0, const u
 BATCHTEX_HOT void latlong_point(const EnvTables& t, const I& k, const F& su, const F& sv, F& x,
                                 F& y, F& z) {
     I row, col;
-    div_mod(k, t.width, row, col);
+    row_col(k, t.n, t.width, row, col);
     F ea, eb, unused;
     fetch4(t.rows, row << 2, false, ea, eb, unused, unused);
     const M north = xsimd::bool_cast(row + row + I(1) <= I(int32_t(t.height)));
@@ -460,8 +477,8 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
                              F& z) {
     const uint32_t n = t.width;
     I row, i, face, j;
-    div_mod(k, n, row, i);
-    div_mod(row, n, face, j);
+    row_col(k, t.n, n, row, i);
+    div_mod_small(row, n, face, j);  // row < 6 n
     const F inv_n = F(1.0f / float(n)), da = F(2.0f / float(n));
     const I ni = I(int32_t(n));
     const F a0 = xsimd::to_float(i + i - ni) * inv_n, a1 = a0 + da;
