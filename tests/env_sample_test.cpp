@@ -19,6 +19,7 @@
 
 #include "batchtex/env_sampling.h"
 
+#include "base/cube_series.h"
 #include "env/env_impl.h"
 #include "kernels/kernels.h"
 #include "test_util.h"
@@ -907,35 +908,84 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
     }
 }
 
+TEST_CASE("envsample: the cube warp's series against the exact inversion, in double") {
+    // base/cube_series.h in double, free of the kernels' float rounding: the marginal
+    // against the reference's Newton (cube_marginal_inverse), the conditional against its
+    // closed form (linear in h(b) = b / sqrt(1 + a^2 + b^2)), within about 1.5x the
+    // series' truncation error (tools/cube_warp_series.py), on texels at the face's centre,
+    // edges and corners and on the centre line of an odd face, in face-plane units.
+    struct Case {
+        uint32_t n;
+        double tol;
+    };
+    for (const Case c :
+         {Case{16, 4e-7}, Case{32, 1.2e-8}, Case{33, 1.2e-8}, Case{64, 4e-10}, Case{300, 1e-12}}) {
+        const int n = int(c.n);
+        const double d = 2.0 / n;
+        double worst_a = 0, worst_b = 0;
+        for (int i : {0, 1, n / 3, n / 2 - 1, n / 2, n - 1})
+            for (int j : {0, n / 5, n / 2, n - 1}) {
+                const double a0 = i * d - 1, b0 = j * d - 1, b1 = b0 + d;
+                const double am = a0 + d / 2, bm = b0 + d / 2;
+                const double rho = 1 / (1 + am * am + bm * bm);
+                double k1, k2, k3;
+                cube_series::terms(am, d, rho, cube_series::marginal_extra(am, bm, d, rho), k1, k2,
+                                   k3);
+                for (int q = 0; q <= 16; ++q) {
+                    const double x = q / 16.0;
+                    const double a = a0 + d * cube_series::warp(x, k1, k2, k3);
+                    worst_a = std::max(
+                        worst_a, std::fabs(a - reference::cube_marginal_inverse(c.n, i, j, x)));
+                    const double cc = 1 + a * a;
+                    double m1, m2, m3;
+                    cube_series::terms(bm, d, 1 / (cc + bm * bm), 0.0, m1, m2, m3);
+                    const double h0 = b0 / std::sqrt(cc + b0 * b0),
+                                 h1 = b1 / std::sqrt(cc + b1 * b1);
+                    for (int p = 0; p <= 16; ++p) {
+                        const double y = p / 16.0;
+                        const double h = h0 + y * (h1 - h0);
+                        const double exact = h * std::sqrt(cc) / std::sqrt(1 - h * h);
+                        const double b = b0 + d * cube_series::warp(y, m1, m2, m3);
+                        worst_b = std::max(worst_b, std::fabs(b - exact));
+                    }
+                }
+            }
+        if (std::getenv("BATCHTEX_TEST_VERBOSE"))
+            std::printf("cube series, %u texels a face: marginal %.3g, conditional %.3g\n", c.n,
+                        worst_a, worst_b);
+        INFO(c.n << " texels a face: marginal " << worst_a << ", conditional " << worst_b);
+        CHECK(worst_a <= c.tol);
+        CHECK(worst_b <= c.tol);
+    }
+}
+
 TEST_CASE("envsample: cube and cdf kernels match the scalar reference on every ISA") {
     // Both layouts and both methods through the kernels: the pixel, pdf and radiance
     // identical, the direction within the stated 2e-6 (the cube's float Newton warp and the
-    // lat-long trig; 2.5e-7 for the cube's series warp), on cube faces of 1 to 300 texels (npot,
-    // odd: a texel straddling the face's centre line), a black cube, a map lit in one texel and an
-    // npot lat-long map.
+    // lat-long trig; 5e-7 for the cube's series warp), on cube faces of 1 to 300 texels (npot,
+    // odd: a texel straddling the face's centre line), a black cube, a map lit in one texel, an
+    // npot lat-long map and a black 2 x (2^21 + 1) one (past 2^22 pixels).
     std::array<Image, 6> lit;
     for (Image& f : lit) f = Image(5, 5, 3);
     lit[3].texel(4, 0)[1] = 7;  // -y, at an edge and a corner
-    const EnvMap maps[] = {cube_map(1, 31),
-                           cube_map(2, 32),
-                           cube_map(3, 33),
-                           cube_map(7, 34),
-                           cube_map(31, 38),
-                           cube_map(32, 39),
-                           cube_map(33, 40),
-                           cube_map(64, 35),
-                           cube_map(300, 36),
-                           EnvMap::from_cube(lit),
+    const EnvMap maps[] = {cube_map(1, 31), cube_map(2, 32), cube_map(3, 33), cube_map(7, 34),
+                           cube_map(31, 38), cube_map(32, 39), cube_map(33, 40), cube_map(64, 35),
+                           cube_map(300, 36), EnvMap::from_cube(lit),
                            EnvMap::from_cube({Image(4, 4, 1), Image(4, 4, 1), Image(4, 4, 1),
                                               Image(4, 4, 1), Image(4, 4, 1), Image(4, 4, 1)}),
                            EnvMap::from_latlong(test::random_image(333, 170, 3, 37)),
-                           EnvMap::from_latlong(Image(16, 8, 3))};
+                           EnvMap::from_latlong(Image(16, 8, 3)),
+                           // Over 2^22 pixels: the kernels' row and column by a double quotient.
+                           EnvMap::from_latlong(Image(2, (1 << 21) + 1, 1))};
     for (const EnvMap& map : maps) {
         const EnvDistribution dist(map);
-        // Cube faces of 32 texels or more take the kernels' series warp, within 1e-8 of the
-        // reference in face-plane units: what is left is the float direction's rounding.
-        const bool series = map.layout() == EnvLayout::Cube && map.width() >= 32;
-        const double tolerance = series ? 2.5e-7 : 2e-6;
+        // Cube faces of kCubeSeriesMin texels or more take the kernels' series warp (its
+        // truncation below 1e-8 in face-plane units; tested alone above): what is left is
+        // float rounding, and the ISAs' rsqrt and rcp estimates after one Newton step (up to
+        // about 2e-7 on a component by their specified bounds; 1.8e-7 measured on Zen 5).
+        const bool series = map.layout() == EnvLayout::Cube &&
+                            uint32_t(map.width()) >= detail::EnvTables::kCubeSeriesMin;
+        const double tolerance = series ? 5e-7 : 2e-6;
         Words w(map.width() >= 300 ? 60001 : 20001, 23);  // odd: a tail
         for (uint32_t a : {0u, 1u, 0x80000000u, UINT32_MAX})
             for (uint32_t b : {0u, UINT32_MAX}) w.push(a, b, a, b), w.push(b, a, ~a, ~b);

@@ -145,7 +145,7 @@ class BATCHTEX_API EnvDistribution {
 
     /// Draws in.n samples. Results do not depend on threads, batch size or method of
     /// dispatch, except that each ISA's float warp (vector trigonometry; the cube's
-    /// Newton or cubic in float) rounds differently from the scalar reference (direction
+    /// Newton or series in float) rounds differently from the scalar reference (direction
     /// within 2e-6, the pixel and pdf the same).
     void sample(const EnvSampleInput& in, const EnvSampleOutput& out,
                 const EnvSampleConfig& config = {}) const;

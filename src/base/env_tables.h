@@ -60,9 +60,9 @@ struct EnvTables {
     const uint32_t* col_last = nullptr;
     uint32_t row_p = 1, col_p = 1, row_last = 0;
     /// Cube faces of kCubeSeriesMin texels or more: the kernels' texel warp is a
-    /// third-order series (env-inl.h, series_warp), within 1e-8 of the reference's in
-    /// face-plane units (5e-9 at 32 texels, the error falling as n^-5; 2e-7 at 16); smaller
-    /// faces run the kernels' float Newton.
+    /// third-order series (base/cube_series.h) whose truncation error is below 1e-8 in
+    /// face-plane units (8e-9 at 32 texels, falling as n^-5; 2.6e-7 at 16), under the float
+    /// rounding; smaller faces run the kernels' float Newton.
     static constexpr uint32_t kCubeSeriesMin = 32;
     /// Level-0 radiance per pixel in index order: 3 floats (r, g, b), or 1 for a grey map;
     /// 3 floats of padding after the last, so 4 floats can be loaded at any pixel.

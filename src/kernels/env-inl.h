@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "base/cube_series.h"
 #include "base/env_lookup_limits.h"
 #include "base/env_tables.h"
 #include "kernels/env_kernels.h"
@@ -189,24 +190,41 @@ BATCHTEX_HOT void div_mod_small(const I& k, uint32_t w, I& q, I& r) {
     r = k - q * I(int32_t(w));
 }
 
-/// q = k / w and r = k % w for non-negative k: a float quotient (off by at most one while
-/// k / w < 2^22), fixed up.
-BATCHTEX_HOT void div_mod(const I& k, uint32_t w, I& q, I& r) {
-    const I wi = I(int32_t(w));
-    q = xsimd::to_int(xsimd::to_float(k) * F(1.0f / float(w)));
-    r = k - q * wi;
-    const MI under = r < I(0), over = r >= wi;
-    q = xsimd::select(under, q - I(1), xsimd::select(over, q + I(1), q));
-    r = xsimd::select(under, r + wi, xsimd::select(over, r - wi, r));
+/// The int32 lanes as two double batches (lanes 0 .. W/2 - 1, then the rest), exactly.
+template <class A>
+BATCHTEX_HOT void int_to_double_halves(const xsimd::batch<int32_t, A>& v,
+                                       xsimd::batch<double, A>& lo, xsimd::batch<double, A>& hi) {
+    if constexpr (std::is_base_of<xsimd::avx512f, A>::value) {
+        lo = _mm512_cvtepi32_pd(_mm512_castsi512_si256(v));
+        hi = _mm512_cvtepi32_pd(_mm512_extracti64x4_epi64(v, 1));
+    } else if constexpr (std::is_base_of<xsimd::avx2, A>::value) {
+        lo = _mm256_cvtepi32_pd(_mm256_castsi256_si128(v));
+        hi = _mm256_cvtepi32_pd(_mm256_extracti128_si256(v, 1));
+    } else {
+        lo = _mm_cvtepi32_pd(v);
+        hi = _mm_cvtepi32_pd(_mm_unpackhi_epi64(v, v));
+    }
 }
 
-/// The pixel index k < n of a map w wide as row and column (div_mod_small below 2^22
-/// pixels: one branch per call, the tables' n).
+/// q = k / w and r = k % w for 0 <= k < 2^31: k / w in double (k and w exact) is within
+/// 2^-53 k / w of its value, less than its distance 1 / w to the next integer, so it
+/// truncates to the quotient. (A float quotient is not exact once k passes 2^24: for a
+/// map a few texels wide it was off by more than one.)
+BATCHTEX_HOT void div_mod_wide(const I& k, uint32_t w, I& q, I& r) {
+    D lo, hi;
+    int_to_double_halves(k, lo, hi);
+    const D wd = D(double(w));
+    q = trunc_halves(lo / wd, hi / wd);
+    r = k - q * I(int32_t(w));
+}
+
+/// The pixel index k < n of a map w wide as row and column: div_mod_small below 2^22
+/// pixels (a branch on the map's size, the same for every block of a call).
 BATCHTEX_HOT void row_col(const I& k, uint32_t n, uint32_t w, I& row, I& col) {
     if (n <= (1u << 22))
         div_mod_small(k, w, row, col);
     else
-        div_mod(k, w, row, col);
+        div_mod_wide(k, w, row, col);
 }
 
 // ---- the pick: pixel k and its pdf from u0, u1 --------------------------------------------
@@ -371,36 +389,6 @@ BATCHTEX_HOT xsimd::batch<float, A> rsqrt_refined(const xsimd::batch<float, A>& 
     return r * fmadd(xsimd::batch<float, A>(-0.5f) * y, r * r, xsimd::batch<float, A>(1.5f));
 }
 
-/// The inverse cdf on [0, 1] of the density exp(k1 v + k2 v^2 + k3 v^3), v = x - 1/2, to
-/// third order in the k (k_m of order n^-m for a cell of width 2 / n): the series of the
-/// inverse, x + q (k1 / 2 - (k1^2 - k2) w / 6 + (k1^3 (1 - 6 q) - k1 k2 (2 - 14 q)
-/// + k3 (3 - 6 q)) / 24) with q = x (1 - x), w = 2 x - 1. What it leaves out, of fourth
-/// order, is below 1e-8 in face-plane units from 32 texels a face on
-/// (tools/cube_warp_series.py derives the series and measures it).
-BATCHTEX_HOT F series_warp(const F& x, const F& k1, const F& k2, const F& k3) {
-    const F one(1.0f);
-    const F q = x * (one - x), w = x + x - one;
-    const F k11 = k1 * k1;
-    const F third =
-        fmadd(k11 * k1, (one - F(6.0f) * q),
-              fmadd(negate(k1 * k2), (F(2.0f) - F(14.0f) * q), k3 * (F(3.0f) - F(6.0f) * q)));
-    const F p = fmadd(third, F(1.0f / 24.0f), fmadd((k2 - k11) * w, F(1.0f / 6.0f), k1 * F(0.5f)));
-    return fmadd(q, p, x);
-}
-
-/// The series_warp terms of the solid-angle density of the face plane, (1 + a^2 + b^2)^-3/2,
-/// along one axis: the cell's centre u and width d on it, and rho = 1 / (c + u^2) with
-/// c = 1 + (the other coordinate)^2. With z = u^2 rho, the log-density's derivatives at u are
-/// -3 u rho, -3 rho (1 - 2 z) and 6 u rho^2 (3 - 4 z); k_m = d^m / m! times the m-th.
-/// extra1 is added to the first derivative (the marginal's correction).
-BATCHTEX_HOT void solid_angle_terms(const F& u, const F& d, const F& rho, const F& extra1, F& k1,
-                                    F& k2, F& k3) {
-    const F z = u * u * rho, ud = u * d;
-    k1 = d * fmadd(F(-3.0f) * u, rho, extra1);
-    k2 = (d * d) * (F(-1.5f) * rho) * (F(1.0f) - z - z);
-    k3 = (ud * d * d) * (rho * rho) * (F(3.0f) - F(4.0f) * z);
-}
-
 /// The face-plane point (a, b) of face f as a direction of cube_to_direction (direction.h),
 /// not normalised: +x (1, -b, -a), -x (-1, -b, a), +y (a, 1, b), -y (a, -1, -b),
 /// +z (a, -b, 1), -z (-a, -b, -1). Each component is c1 + ca a + cb b with per-face
@@ -442,7 +430,7 @@ BATCHTEX_HOT void face_direction(const xsimd::batch<int32_t, A>& f, const F& a, 
 }
 
 /// 1 / y for y in [1, 3] (a cube's 1 + a^2 + b^2): the ISA's estimate (12 bits; 14 on
-/// AVX-512) and one Newton step (about 23 bits; the series terms need 17).
+/// AVX-512) and one Newton step (about 22 bits; the series terms need 17).
 template <class A>
 BATCHTEX_HOT xsimd::batch<float, A> rcp_refined(const xsimd::batch<float, A>& y) {
     xsimd::batch<float, A> r;
@@ -460,11 +448,10 @@ BATCHTEX_HOT xsimd::batch<float, A> rcp_refined(const xsimd::batch<float, A>& y)
 /// a in [a0, a1] (across) and b in [b0, b1] (down), a follows the texel's marginal
 /// density m(a) = integral over [b0, b1] of (1 + a^2 + b^2)^-3/2 db, and b given a the
 /// conditional, proportional to (1 + a^2 + b^2)^-3/2.
-/// From kCubeSeriesMin texels a face on, both inverse cdfs are series_warp's third-order
-/// series in the texel (no table, no iteration): the conditional's log-derivatives are
-/// exact at the texel's centre line, the marginal's are the integrand's at the texel's
-/// centre plus the first term of the integral over b (the derivative in a of
-/// db^2 / 24 w_bb / w: db^2 / 4 a rho^2 (1 - 10 b^2 rho)).
+/// From kCubeSeriesMin texels a face on, both inverse cdfs are cube_series::warp's
+/// third-order series in the texel (base/cube_series.h; no table, no iteration): the
+/// conditional's log-derivatives are exact at the texel's centre line, the marginal's are
+/// the integrand's at the texel's centre plus the first term of the integral over b.
 /// Smaller faces, where the series is not accurate enough, run Newton on the marginal cdf
 /// g(a) - g(a0) with g(a) = atan(a h(b1)) - atan(a h(b0)), h(b) = b / sqrt(1 + a^2 + b^2)
 /// (g' = (h(b1) - h(b0)) / (1 + a^2)), and the conditional is linear in h(b) (closed form).
@@ -488,10 +475,10 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     F ka1, ka2, ka3;
     const F bm = b0 + inv_n;
     if constexpr (kSeries) {
-        const F am = a0 + inv_n, bb = bm * bm;
-        const F rho = rcp_refined(fmadd(am, am, one) + bb);
-        const F extra = (da * da * F(0.25f)) * am * (rho * rho) * (one - F(10.0f) * bb * rho);
-        solid_angle_terms(am, da, rho, extra, ka1, ka2, ka3);
+        const F am = a0 + inv_n;
+        const F rho = rcp_refined(fmadd(am, am, one) + bm * bm);
+        cube_series::terms(am, da, rho, cube_series::marginal_extra(am, bm, da, rho), ka1, ka2,
+                           ka3);
     }
     const F b0b1 = b0 * b1, bsum = b0 + b1;
     const M straddle = (b0 < F(0.0f)) & (b1 > F(0.0f));
@@ -529,11 +516,11 @@ BATCHTEX_HOT void cube_point(const EnvTables& t, const I& k, const F& su, const 
     auto point = [&](const F& pu, const F& pv, F& dx, F& dy, F& dz) {
         F a, b, c;
         if constexpr (kSeries) {
-            a = xsimd::min(xsimd::max(fmadd(series_warp(pu, ka1, ka2, ka3), da, a0), a0), a1);
+            a = xsimd::min(xsimd::max(fmadd(cube_series::warp(pu, ka1, ka2, ka3), da, a0), a0), a1);
             c = fmadd(a, a, one);
             F kb1, kb2, kb3;
-            solid_angle_terms(bm, da, rcp_refined(fmadd(bm, bm, c)), F(0.0f), kb1, kb2, kb3);
-            b = xsimd::min(xsimd::max(fmadd(series_warp(pv, kb1, kb2, kb3), da, b0), b0), b1);
+            cube_series::terms(bm, da, rcp_refined(fmadd(bm, bm, c)), F(0.0f), kb1, kb2, kb3);
+            b = xsimd::min(xsimd::max(fmadd(cube_series::warp(pv, kb1, kb2, kb3), da, b0), b0), b1);
         } else {
             a = newton_marginal(pu);
             // h = h(b0) + pv (h(b1) - h(b0)) = p / q with p = b0 r1 + pv N, q = r0 r1, and

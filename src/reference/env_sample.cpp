@@ -39,9 +39,8 @@ double corner(double x, double y) {
     return std::atan2(x * y, std::sqrt(1 + x * x + y * y));
 }
 
-// Cube texel (i, j) of an n x n face: the face-plane coordinate a in [2i/n - 1,
-// 2(i+1)/n - 1] where the texel's marginal solid-angle cdf across it reaches su (the first
-// half of the texel warp).
+}  // namespace
+
 double cube_marginal_inverse(uint32_t n, int i, int j, double su) noexcept {
     const double a0 = 2.0 * i / n - 1, a1 = 2.0 * (i + 1) / n - 1;
     const double b0 = 2.0 * j / n - 1, b1 = 2.0 * (j + 1) / n - 1;
@@ -61,6 +60,8 @@ double cube_marginal_inverse(uint32_t n, int i, int j, double su) noexcept {
     }
     return a;
 }
+
+namespace {
 
 void cube_texel_direction(const EnvTables& t, uint32_t k, double su, double sv, double d[3]) {
     const uint32_t n = t.width, row = k / n;

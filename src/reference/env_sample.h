@@ -17,6 +17,10 @@ uint32_t env_pick_cdf(const detail::EnvTables& t, uint32_t u0, uint32_t u1) noex
 /// The point (su, sv) in [0, 1]^2 of pixel k, uniform in solid angle over the pixel.
 void env_pixel_direction(const detail::EnvTables& t, uint32_t k, double su, double sv,
                          double d[3]) noexcept;
+/// Cube texel (i, j) of an n x n face: the face-plane coordinate a in [2i/n - 1,
+/// 2(i+1)/n - 1] where the texel's marginal solid-angle cdf across it reaches su (the first
+/// half of the texel warp env_pixel_direction uses; Newton in double).
+double cube_marginal_inverse(uint32_t n, int i, int j, double su) noexcept;
 /// The pixel of a valid direction (direction.h, in double).
 uint32_t env_pixel_of(const detail::EnvTables& t, float x, float y, float z) noexcept;
 /// pdf at a direction: 0 for an invalid one.
