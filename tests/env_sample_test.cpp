@@ -911,7 +911,7 @@ TEST_CASE("envsample: SIMD kernels match the scalar reference on every ISA") {
 TEST_CASE("envsample: the cube warp's series against the exact inversion, in double") {
     // base/cube_series.h in double, free of the kernels' float rounding: the marginal
     // against the reference's Newton (cube_marginal_inverse), the conditional against its
-    // closed form (linear in h(b) = b / sqrt(1 + a^2 + b^2)), within about 1.5x the
+    // closed form (cube_conditional_inverse), within about 1.5x the
     // series' truncation error (tools/cube_warp_series.py), on texels at the face's centre,
     // edges and corners and on the centre line of an odd face, in face-plane units.
     struct Case {
@@ -925,7 +925,7 @@ TEST_CASE("envsample: the cube warp's series against the exact inversion, in dou
         double worst_a = 0, worst_b = 0;
         for (int i : {0, 1, n / 3, n / 2 - 1, n / 2, n - 1})
             for (int j : {0, n / 5, n / 2, n - 1}) {
-                const double a0 = i * d - 1, b0 = j * d - 1, b1 = b0 + d;
+                const double a0 = i * d - 1, b0 = j * d - 1;
                 const double am = a0 + d / 2, bm = b0 + d / 2;
                 const double rho = 1 / (1 + am * am + bm * bm);
                 double k1, k2, k3;
@@ -939,14 +939,12 @@ TEST_CASE("envsample: the cube warp's series against the exact inversion, in dou
                     const double cc = 1 + a * a;
                     double m1, m2, m3;
                     cube_series::terms(bm, d, 1 / (cc + bm * bm), 0.0, m1, m2, m3);
-                    const double h0 = b0 / std::sqrt(cc + b0 * b0),
-                                 h1 = b1 / std::sqrt(cc + b1 * b1);
                     for (int p = 0; p <= 16; ++p) {
                         const double y = p / 16.0;
-                        const double h = h0 + y * (h1 - h0);
-                        const double exact = h * std::sqrt(cc) / std::sqrt(1 - h * h);
                         const double b = b0 + d * cube_series::warp(y, m1, m2, m3);
-                        worst_b = std::max(worst_b, std::fabs(b - exact));
+                        worst_b = std::max(
+                            worst_b,
+                            std::fabs(b - reference::cube_conditional_inverse(c.n, j, a, y)));
                     }
                 }
             }

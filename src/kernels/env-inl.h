@@ -722,6 +722,7 @@ BATCHTEX_FLATTEN void sample_range_of(const EnvTables& tables, const EnvSampleIn
     if (out.pixel) std::memcpy(out.pixel + i, lp, m * sizeof(uint32_t));
 }
 
+/// The method's loop with the call's warp: lat-long, or the cube's series or Newton.
 template <bool kCdf>
 void sample_range_by_warp(const EnvTables& t, const EnvSampleInput& in, const EnvSampleOutput& out,
                           size_t begin, size_t end) noexcept {

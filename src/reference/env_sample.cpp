@@ -61,18 +61,21 @@ double cube_marginal_inverse(uint32_t n, int i, int j, double su) noexcept {
     return a;
 }
 
+double cube_conditional_inverse(uint32_t n, int j, double a, double sv) noexcept {
+    const double b0 = 2.0 * j / n - 1, b1 = 2.0 * (j + 1) / n - 1;
+    const double c = 1 + a * a;
+    const double h0 = b0 / std::sqrt(c + b0 * b0), h1 = b1 / std::sqrt(c + b1 * b1);
+    const double h = h0 + sv * (h1 - h0);
+    return std::clamp(h * std::sqrt(c) / std::sqrt(1 - h * h), b0, b1);
+}
+
 namespace {
 
 void cube_texel_direction(const EnvTables& t, uint32_t k, double su, double sv, double d[3]) {
     const uint32_t n = t.width, row = k / n;
     const int face = int(row / n), j = int(row % n), i = int(k % n);
-    const double b0 = 2.0 * j / n - 1, b1 = 2.0 * (j + 1) / n - 1;
     const double a = cube_marginal_inverse(n, i, j, su);
-    // b from the conditional: its cdf is linear in h(b), which inverts in closed form.
-    const double c = 1 + a * a;
-    const double h0 = b0 / std::sqrt(c + b0 * b0), h1 = b1 / std::sqrt(c + b1 * b1);
-    const double h = h0 + sv * (h1 - h0);
-    const double b = std::clamp(h * std::sqrt(c) / std::sqrt(1 - h * h), b0, b1);
+    const double b = cube_conditional_inverse(n, j, a, sv);
     cube_to_direction(face, 0.5 * (a + 1), 0.5 * (b + 1), d);
     const double inv = 1 / std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     for (int q = 0; q < 3; ++q) d[q] *= inv;

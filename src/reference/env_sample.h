@@ -21,6 +21,10 @@ void env_pixel_direction(const detail::EnvTables& t, uint32_t k, double su, doub
 /// 2(i+1)/n - 1] where the texel's marginal solid-angle cdf across it reaches su (the first
 /// half of the texel warp env_pixel_direction uses; Newton in double).
 double cube_marginal_inverse(uint32_t n, int i, int j, double su) noexcept;
+/// The second half: the coordinate b in row j's [2j/n - 1, 2(j+1)/n - 1] where the
+/// conditional solid-angle cdf down the texel at a reaches sv (closed form: the cdf is
+/// linear in h(b) = b / sqrt(1 + a^2 + b^2)).
+double cube_conditional_inverse(uint32_t n, int j, double a, double sv) noexcept;
 /// The pixel of a valid direction (direction.h, in double).
 uint32_t env_pixel_of(const detail::EnvTables& t, float x, float y, float z) noexcept;
 /// pdf at a direction: 0 for an invalid one.
