@@ -26,13 +26,18 @@ add_executable(batchtex_env_once env_once.cpp env_workloads.cpp)
 target_link_libraries(batchtex_env_once PRIVATE batchtex_report batchtex_internal batchtex_warnings)
 target_include_directories(batchtex_env_once PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
+# One texture-set call for instruction counts (see set_once.cpp).
+add_executable(batchtex_set_once set_once.cpp set_workload.cpp)
+target_link_libraries(batchtex_set_once PRIVATE batchtex_report batchtex_internal batchtex_warnings)
+target_include_directories(batchtex_set_once PRIVATE ${PROJECT_SOURCE_DIR}/src)
+
 # LEAN: lobe lookups and the NDF/BRDF kernels (a separate executable: no workload files).
 add_executable(batchtex_bench_lean bench_lean.cpp)
 target_link_libraries(batchtex_bench_lean PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)
 target_include_directories(batchtex_bench_lean PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # Texture sets: what mixing textures in one batch costs.
-add_executable(batchtex_bench_sets bench_texture_set.cpp)
+add_executable(batchtex_bench_sets bench_texture_set.cpp set_workload.cpp)
 target_link_libraries(batchtex_bench_sets PRIVATE batchtex_report batchtex_internal benchmark::benchmark batchtex_warnings)
 target_include_directories(batchtex_bench_sets PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # Stochastic filtering: exact against K = 1, 4, 16 draws per request, per ISA.

@@ -15,60 +15,16 @@
 
 #include "batchtex/batchtex.h"
 
-#include "base/rng.h"
-#include "report/scene.h"
+#include "set_workload.h"
 
 namespace {
 
 using namespace batchtex;
-
-constexpr int kTextures = 64;
-
-struct SetWorkload {
-    TextureSet set;
-    TextureSet shared;  // 64 handles, one tiled pyramid's storage
-    RequestArrays req;  // compact: hits only
-    std::vector<TextureHandle> one, blocks, random;
-};
-
-const SetWorkload& workload() {
-    static const SetWorkload w = [] {
-        SetWorkload s;
-        GroundPlane::Params p;
-        p.texture_size = 512;
-        p.checks = 16;
-        p.line_width = 1;
-        const GroundPlane scene(p);
-        const RequestArrays grid = scene.requests();
-        s.req = compact_hits(grid);
-        // 64 textures: the checker, each scaled a little (the same cost per lookup).
-        const Image base = scene.texture();
-        for (int k = 0; k < kTextures; ++k) {
-            Image img = base;
-            for (float& v : img.texels) v *= 0.5f + 0.5f * float(k) / kTextures;
-            s.set.add("tex" + std::to_string(k), MipPyramid(img));
-        }
-        const auto tiled = std::make_shared<const MipPyramid>(MipPyramid(base).tiled());
-        for (int k = 0; k < kTextures; ++k)
-            s.shared.add("tex" + std::to_string(k),
-                         MipPyramid::tiled_view(tiled->width(), tiled->height(), tiled->nchannels(),
-                                                tiled->format(), 0, tiled->raw(), tiled));
-        const size_t n = s.req.size();
-        s.one.assign(n, 0);
-        SplitMix64 rng{99};
-        for (size_t i = 0; i < n; ++i) {
-            const size_t px = s.req.pixel[i];
-            const int x = int(px % size_t(grid.width)), y = int(px / size_t(grid.width));
-            s.blocks.push_back(TextureHandle((y * 8 / grid.height) * 8 + x * 8 / grid.width));
-            s.random.push_back(TextureHandle(rng.uniform() * kTextures));
-        }
-        return s;
-    }();
-    return w;
-}
+using bench::set_workload;
+using bench::SetWorkload;
 
 void bm_set(benchmark::State& st, Filter f, int which, bool shared, int threads) {
-    const SetWorkload& w = workload();
+    const SetWorkload& w = set_workload();
     const std::vector<TextureHandle>* h[] = {&w.one, &w.blocks, &w.random};
     TextureOpt opt;
     opt.filter = f;
@@ -83,7 +39,7 @@ void bm_set(benchmark::State& st, Filter f, int which, bool shared, int threads)
 
 // One texture, no set: the baseline (shared: the tiled texture the shared handles view).
 void bm_single(benchmark::State& st, Filter f, bool shared, int threads) {
-    const SetWorkload& w = workload();
+    const SetWorkload& w = set_workload();
     TextureOpt opt;
     opt.filter = f;
     std::vector<float> out(4 * w.req.size());
@@ -98,7 +54,7 @@ void bm_single(benchmark::State& st, Filter f, bool shared, int threads) {
 // Random textures, the caller sorting by hand: stable sort of indices by texture, gather,
 // one call per texture, scatter.
 void bm_by_hand(benchmark::State& st, Filter f) {
-    const SetWorkload& w = workload();
+    const SetWorkload& w = set_workload();
     TextureOpt opt;
     opt.filter = f;
     const size_t n = w.req.size();

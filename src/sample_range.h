@@ -8,6 +8,8 @@
 
 #include "batchtex/sampler.h"
 
+#include "kernels/kernel_args.h"
+
 namespace batchtex::detail {
 
 class RangeSampler {
@@ -21,6 +23,11 @@ class RangeSampler {
     /// neither, else an Error): the result's derivatives in s and t, in result's layout.
     void run(const SampleRequests& req, size_t begin, size_t end, float* result, size_t stride,
              float* ds = nullptr, float* dt = nullptr) const;
+    /// The requests in ranges[0 .. nranges - 1], as run() gives them, on the calling thread:
+    /// without planning, one kernel call for all the ranges (the blocks and requests that
+    /// short ranges leave over run together, not as a padded block each).
+    void run_ranges(const SampleRequests& req, const RequestRange* ranges, size_t nranges,
+                    float* result, size_t stride, float* ds = nullptr, float* dt = nullptr) const;
 
   private:
     struct Impl;

@@ -61,15 +61,11 @@ size_t run_end(const TextureHandle* handles, size_t b, size_t n, TextureHandle h
 // Buffers kept per thread between calls: allocating (and the kernel zeroing) fresh pages
 // for every batch cost more than the grouping itself.
 
-// A piece of a run sampled in place: requests [begin, end) of run `run`.
-struct Piece {
-    uint32_t run;
-    size_t begin, end;
-};
-
 struct SetScratch {
     std::vector<Run> runs;
-    std::vector<Piece> pieces;
+    // Pieces of the runs sampled in place: requests pieces[k] of group piece_group[k].
+    std::vector<detail::RequestRange> pieces;
+    std::vector<uint32_t> piece_group;
     std::vector<uint32_t> order;
     std::vector<size_t> next;
     std::vector<float> in[6], out, out_ds, out_dt;
@@ -314,46 +310,45 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
             }
         for (size_t k = 0, b = 0; k < runs.size(); b = runs[k++].end)
             if (!samplers[runs[k].group]) count_fill(groups[runs[k].group], runs[k].end - b);
-        // The runs cut into pieces of at most kPiece requests, the pieces in tasks of about
-        // kPiece requests over the call's threads (a piece is a range of the caller's arrays:
-        // any split and order give the same results).
+        // The runs a texture at a time (each run is a range of the caller's arrays, so any
+        // order gives the same results), cut into pieces of at most kPiece requests, the
+        // pieces in tasks of about kPiece requests over the call's threads. A task's pieces
+        // of one texture are one kernel call: the blocks and requests a short run leaves
+        // over run with the next run's, and a texture's screen region is read row after
+        // row, as one texture's batch is.
         constexpr size_t kPiece = 4096;
-        std::vector<Piece>& pieces = sc.pieces;
-        pieces.clear();
-        auto add_pieces = [&](size_t k) {
+        // A counting sort of the runs by group (stable: a texture's rows stay in order).
+        std::vector<uint32_t>& by_group = sc.order;
+        std::vector<size_t>& next = sc.next;
+        by_group.resize(runs.size());
+        next.assign(groups.size() + 1, 0);
+        for (const Run& r : runs) ++next[r.group + 1];
+        for (size_t g = 1; g < next.size(); ++g) next[g] += next[g - 1];
+        for (size_t k = 0; k < runs.size(); ++k) by_group[next[runs[k].group]++] = uint32_t(k);
+        std::vector<detail::RequestRange>& pieces = sc.pieces;
+        std::vector<uint32_t>& piece_group = sc.piece_group;
+        pieces.clear(), piece_group.clear();
+        for (const uint32_t k : by_group) {
             const size_t b = k == 0 ? 0 : runs[k - 1].end, e = runs[k].end;
-            for (size_t p = b; p < e; p += kPiece)
-                pieces.push_back({uint32_t(k), p, std::min(e, p + kPiece)});
-        };
-        // Aniso and ewa take the runs a texture at a time (each run is a range of the
-        // caller's arrays, so any order gives the same results): a texture's screen region
-        // is then read row after row, as one texture's batch is, not with the other
-        // textures' rows in between. 640x400 ground plane in 8x8 screen blocks of 64 512^2
-        // textures (bench_texture_set, Zen 3): aniso 0.95x the time, ewa 0.97x; bilinear
-        // 1.10x and trilinear 1.07x, whose runs are cheap enough that reading and writing
-        // the caller's arrays in order counts more, keep the caller's order.
-        if (opt.filter == Filter::Aniso || opt.filter == Filter::EWA) {
-            // A counting sort of the runs by group (stable: a texture's rows stay in order).
-            std::vector<uint32_t>& by_group = sc.order;
-            std::vector<size_t>& next = sc.next;
-            by_group.resize(runs.size());
-            next.assign(groups.size() + 1, 0);
-            for (const Run& r : runs) ++next[r.group + 1];
-            for (size_t g = 1; g < next.size(); ++g) next[g] += next[g - 1];
-            for (size_t k = 0; k < runs.size(); ++k) by_group[next[runs[k].group]++] = uint32_t(k);
-            for (const uint32_t k : by_group) add_pieces(k);
-        } else {
-            for (size_t k = 0; k < runs.size(); ++k) add_pieces(k);
+            for (size_t p = b; p < e; p += kPiece) {
+                pieces.push_back({p, std::min(e, p + kPiece)});
+                piece_group.push_back(runs[k].group);
+            }
         }
         const size_t per_task = std::max<size_t>(1, kPiece * pieces.size() / req.n);
         base::parallel_chunks(pieces.size(), per_task, config.threads, [&](size_t b, size_t e) {
-            for (size_t q = b; q < e; ++q) {
-                const Piece& p = pieces[q];
-                const uint32_t g = runs[p.run].group;
+            for (size_t q = b; q < e;) {
+                const uint32_t g = piece_group[q];
+                size_t q_end = q + 1;
+                while (q_end < e && piece_group[q_end] == g) ++q_end;
                 if (samplers[g])
-                    samplers[g]->run(req, p.begin, p.end, result, req.n, ds, dt);
+                    samplers[g]->run_ranges(req, pieces.data() + q, q_end - q, result, req.n, ds,
+                                            dt);
                 else
-                    write_fill(groups[g], nullptr, p.begin, p.end - p.begin);
+                    for (size_t p = q; p < q_end; ++p)
+                        write_fill(groups[g], nullptr, pieces[p].begin,
+                                   pieces[p].end - pieces[p].begin);
+                q = q_end;
             }
         });
         cache = std::move(sc);

@@ -129,32 +129,43 @@ class Runner {
 
     void run(const TextureOpt& o, const SampleRequests& in, size_t begin, size_t end, float* out,
              size_t stride, float* ds = nullptr, float* dt = nullptr) const {
+        const detail::RequestRange r{begin, end};
+        run_ranges(o, in, &r, 1, out, stride, ds, dt);
+    }
+
+    /// The requests in ranges[0 .. nranges - 1] (in one kernel call).
+    void run_ranges(const TextureOpt& o, const SampleRequests& in,
+                    const detail::RequestRange* ranges, size_t nranges, float* out, size_t stride,
+                    float* ds = nullptr, float* dt = nullptr) const {
         if (table_) {
             detail::KernelArgs a = kernel_args(o, in, out, stride);
             if (ds) {
                 a.dresultds = ds, a.dresultdt = dt;
-                table_->run_derivs[int(o.filter)](a, begin, end);
+                table_->run_derivs[int(o.filter)](a, ranges, nranges);
             } else {
-                table_->run[int(o.filter)](a, begin, end);
+                table_->run[int(o.filter)](a, ranges, nranges);
             }
             if (o.filter == Filter::Bicubic || o.filter == Filter::Aniso || o.filter == Filter::EWA)
-                redo_non_finite(o, in, begin, end, out, stride, ds, dt);
+                for (size_t k = 0; k < nranges; ++k)
+                    redo_non_finite(o, in, ranges[k].begin, ranges[k].end, out, stride, ds, dt);
             return;
         }
         const FilterFn fn = reference_filter(o.filter);
         const int tex_nc = tex_.nchannels();
         float texel[4], texel_ds[4], texel_dt[4];
-        for (size_t i = begin; i != end; ++i) {
-            run_one(fn, tex_, o, {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]},
-                    texel, ds ? texel_ds : nullptr, ds ? texel_dt : nullptr);
-            for (int c = 0; c < nchannels_; ++c)
-                out[size_t(c) * stride + i] = c < tex_nc ? texel[c] : o.fill;
-            if (ds)
-                for (int c = 0; c < nchannels_; ++c) {
-                    ds[size_t(c) * stride + i] = c < tex_nc ? texel_ds[c] : 0.0f;
-                    dt[size_t(c) * stride + i] = c < tex_nc ? texel_dt[c] : 0.0f;
-                }
-        }
+        for (size_t k = 0; k < nranges; ++k)
+            for (size_t i = ranges[k].begin; i != ranges[k].end; ++i) {
+                run_one(fn, tex_, o,
+                        {in.s[i], in.t[i], in.dsdx[i], in.dtdx[i], in.dsdy[i], in.dtdy[i]}, texel,
+                        ds ? texel_ds : nullptr, ds ? texel_dt : nullptr);
+                for (int c = 0; c < nchannels_; ++c)
+                    out[size_t(c) * stride + i] = c < tex_nc ? texel[c] : o.fill;
+                if (ds)
+                    for (int c = 0; c < nchannels_; ++c) {
+                        ds[size_t(c) * stride + i] = c < tex_nc ? texel_ds[c] : 0.0f;
+                        dt[size_t(c) * stride + i] = c < tex_nc ? texel_dt[c] : 0.0f;
+                    }
+            }
     }
 
     /// The kernels sum weighted texels in float, the reference in double: finite texels
@@ -354,6 +365,26 @@ void run_planned(const Runner& runner, const TextureOpt& opt, const SampleReques
     if (ds) scatter(ds, sc.out_ds), scatter(dt, sc.out_dt);
 }
 
+// Whether ranges that would each be planned run in place instead, as one call: the probe
+// run_planned makes of a range's first blocks, made once over the first blocks of all the
+// ranges (a texture set's runs of 80 requests would otherwise each classify most of their
+// requests, about 5 ns a request, a sixth of an aniso lookup).
+bool ranges_run_in_place(const Runner& runner, const TextureOpt& opt, const SampleConfig& config,
+                         const SampleRequests& req, const detail::RequestRange* ranges,
+                         size_t nranges) {
+    if (opt.auto_filter || config.plan == SampleConfig::Plan::On) return false;
+    thread_local std::vector<uint8_t> bucket;
+    const size_t probe = plan::kProbeBlocks * size_t(runner.lanes());
+    bucket.resize(probe);
+    size_t m = 0;
+    for (size_t k = 0; k < nranges && m < probe; ++k) {
+        const size_t n = std::min(probe - m, ranges[k].end - ranges[k].begin);
+        runner.classify(opt, req, ranges[k].begin, n, bucket.data() + m);
+        m += n;
+    }
+    return !plan::sort_pays(bucket.data(), m, runner.lanes());
+}
+
 }  // namespace
 
 struct detail::RangeSampler::Impl {
@@ -401,6 +432,24 @@ void detail::RangeSampler::run(const SampleRequests& req, size_t begin, size_t e
     // Fixed chunks of kChunk requests (a multiple of every SIMD width): only the last one
     // has a tail, whatever the thread count.
     base::parallel_chunks(end - begin, kChunk, m.config.threads, run_range);
+}
+
+void detail::RangeSampler::run_ranges(const SampleRequests& req, const RequestRange* ranges,
+                                      size_t nranges, float* result, size_t stride, float* ds,
+                                      float* dt) const {
+    if ((ds == nullptr) != (dt == nullptr))
+        throw Error("sample: dresultds and dresultdt must both be given or both be null");
+    if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
+        throw Error("sample: a request or result array is null");
+    const Impl& m = *impl_;
+    if (!m.planned || ranges_run_in_place(m.runner, m.opt, m.config, req, ranges, nranges)) {
+        m.runner.run_ranges(m.opt, req, ranges, nranges, result, stride, ds, dt);
+        return;
+    }
+    for (size_t k = 0; k < nranges; ++k)
+        if (ranges[k].begin < ranges[k].end)
+            run_planned(m.runner, m.opt, req, ranges[k].begin, ranges[k].end, result, stride,
+                        m.nchannels, m.config.plan == SampleConfig::Plan::On, m.locality, ds, dt);
 }
 
 namespace {

@@ -8,6 +8,7 @@
 //   bilinear, bicubic, trilinear, aniso : |simd - ref| <= 4e-6 * (1 + |ref|)
 //   ewa                        : |simd - ref| <= 2e-5 * (1 + |ref|)
 // for texels in [0, 1].
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -21,6 +22,7 @@
 #include "plan/batch_order.h"
 #include "plan/planner.h"
 #include "reference/reference.h"
+#include "sample_range.h"
 #include "test_util.h"
 
 using namespace batchtex;
@@ -249,6 +251,66 @@ TEST_CASE("kernels: results do not depend on thread count") {
             CHECK(one == run(tex, opt, req.view(), isa, 4, false, 2));
             CHECK(one == run(tex, opt, req.view(), isa, 4, false, 0));
         }
+}
+
+TEST_CASE("kernels: a list of ranges gives each request the bits one range gives it") {
+    // The kernels run a list of ranges in one call (a texture set's runs): the requests a
+    // range leaves over after its whole blocks join the next ranges'. Ranges of 0 to 200 requests
+    // (every mix of groups, single blocks and left-over lanes on every width), out of order,
+    // some requests in none (their results must stay as they were), against each range run
+    // alone; planned filters (aniso, ewa) with the plan's default and with it forced on.
+    const MipPyramid tex(test::random_image(67, 45, 4, 17));
+    const size_t n = 6000;
+    const Requests req = random_requests(n, 18);
+    test::Rng rng(19);
+    std::vector<detail::RequestRange> ranges;
+    for (size_t b = 0; b < n;) {
+        const size_t len =
+            rng.uniform() < 0.3 ? size_t(rng.uniform() * 20) : size_t(rng.uniform() * 200);
+        const size_t e = std::min(n, b + len);
+        if (rng.uniform() < 0.9) ranges.push_back({b, e});  // else a gap
+        b = e + (rng.uniform() < 0.2 ? 1 : 0);
+    }
+    for (size_t k = ranges.size() - 1; k > 0; --k)
+        std::swap(ranges[k], ranges[size_t(rng.uniform() * double(k + 1))]);
+    constexpr int kChannels = 5;  // one past the texture's: fill
+    const float kUntouched = -7.0f;
+    std::vector<Isa> isas = simd_isas();
+    isas.push_back(Isa::Scalar);
+    for (Isa isa : isas)
+        for (Filter f : kAllFilters)
+            for (SampleConfig::Plan plan : {SampleConfig::Plan::Auto, SampleConfig::Plan::On})
+                for (bool derivs : {false, true}) {
+                    if (plan == SampleConfig::Plan::On && f != Filter::Aniso && f != Filter::EWA)
+                        continue;
+                    INFO(isa_name(isa) << " " << filter_name(f) << (derivs ? " derivs" : "")
+                                       << (plan == SampleConfig::Plan::On ? " plan on" : ""));
+                    TextureOpt opt;
+                    opt.filter = f;
+                    opt.fill = 0.375f;
+                    SampleConfig config = test::config_for(isa);
+                    config.plan = plan;
+                    const detail::RangeSampler sampler(tex, opt, kChannels, config);
+                    const size_t values = kChannels * n;
+                    std::vector<float> list(3 * values, kUntouched), alone(3 * values, kUntouched);
+                    float* ds = derivs ? list.data() + values : nullptr;
+                    float* dt = derivs ? list.data() + 2 * values : nullptr;
+                    sampler.run_ranges(req.view(), ranges.data(), ranges.size(), list.data(), n, ds,
+                                       dt);
+                    for (const detail::RequestRange& r : ranges)
+                        sampler.run(req.view(), r.begin, r.end, alone.data(), n,
+                                    derivs ? alone.data() + values : nullptr,
+                                    derivs ? alone.data() + 2 * values : nullptr);
+                    size_t differ = 0, touched = 0;
+                    for (size_t i = 0; i < list.size(); ++i)
+                        differ += std::memcmp(&list[i], &alone[i], sizeof(float)) != 0;
+                    CHECK(differ == 0);
+                    // Requests in no range: untouched (alone leaves them so, and equals list).
+                    for (size_t i = 0; i < values; ++i) touched += alone[i] != kUntouched;
+                    size_t covered = 0;
+                    for (const detail::RequestRange& r : ranges) covered += r.end - r.begin;
+                    CHECK(touched == kChannels * covered);
+                }
 }
 
 TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc/cpuinfo" *

@@ -120,8 +120,10 @@ void sample_layered(const LayerStack& st, const TextureOpt& opt, const SampleReq
     detail::set_request_args(a, req, result, stride);
     const detail::KernelTable* table = detail::texture_kernels_for(isa, st.first->format());
     // (Chunks of 4096: a lookup's chunk of 8192 still spreads over two threads.)
-    base::parallel_chunks(req.n, 4096, config.threads,
-                          [&](size_t b, size_t e) { table->run[int(opt.filter)](a, b, e); });
+    base::parallel_chunks(req.n, 4096, config.threads, [&](size_t b, size_t e) {
+        const detail::RequestRange r{b, e};
+        table->run[int(opt.filter)](a, &r, 1);
+    });
 }
 
 // Scratch of lookup_layered_chunk, kept across a lookup's chunks.

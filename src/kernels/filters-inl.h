@@ -1162,24 +1162,26 @@ BATCHTEX_HOT void store_block_derivs(const KernelArgs& a, const Block& b, const 
     store_block(a, b, dt, o.dt, o.stride, F(0.0f));
 }
 
-/// Requests [i, i + G * W) through the filter (in[k] + i for the six inputs), results to
-/// o.out + c * o.stride + 0 .. G * W (with D, the derivatives to o.ds, o.dt too). The G
-/// blocks are independent: a lane's result does not depend on G.
+/// G blocks through the filter: block g is requests [at[g], at[g] + W) (in[k] + at[g] for
+/// the six inputs), its results to o.out + c * o.stride + at[g] (with D, the derivatives to
+/// o.ds, o.dt too). The blocks are independent (anywhere in the arrays): a lane's result
+/// does not depend on G or on the other blocks.
 // flatten: everything it calls (the footprint math too) is inlined into it, so that no
 // batch goes through memory between helpers. Inlining changes no result bits.
-/// layer (a layered call, bilinear and trilinear): the requests' layers, layer + i on.
+/// layer (a layered call, bilinear and trilinear): the requests' layers, layer + at[g] on.
 template <Filter Fl, bool D, int G = kGroup<Fl>>
-BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const in[6], size_t i,
-                                       const BlockOut& o, const int32_t* layer = nullptr) {
+BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const in[6],
+                                       const size_t (&at)[G], const BlockOut& whole,
+                                       const int32_t* layer = nullptr) {
     Block b[G];
     BATCHTEX_UNROLL for (int g = 0; g < G; ++g) {
-        const size_t k = i + size_t(g) * W;
+        const size_t k = at[g];
         b[g] = load_block(a, in[0] + k, in[1] + k, in[2] + k, in[3] + k, in[4] + k, in[5] + k);
     }
     // A layer's texels lie a whole number of layers after the first's: one offset per lane,
     // added to every level base of its block.
     [[maybe_unused]] auto layer_base = [&](int g) {
-        return I::load_unaligned(layer + i + size_t(g) * W) * I(a.layer_values);
+        return I::load_unaligned(layer + at[g]) * I(a.layer_values);
     };
     if constexpr (Fl == Filter::Bilinear) {
         LevelGeo l[G];
@@ -1190,9 +1192,10 @@ BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const i
             if constexpr (D) {
                 Rgba ds = zero4(), dt = zero4();
                 const Rgba r = bilinear_slopes_at(a, l[g], b[g].s, b[g].t, ds, dt);
-                store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
+                store_block_derivs(a, b[g], r, ds, dt, whole.at(at[g]));
             } else {
-                store_block(a, b[g], bilinear_at(a, l[g], b[g].s, b[g].t), o.out + g * W, o.stride);
+                store_block(a, b[g], bilinear_at(a, l[g], b[g].s, b[g].t), whole.out + at[g],
+                            whole.stride);
             }
         }
     } else if constexpr (Fl == Filter::Trilinear) {
@@ -1207,10 +1210,10 @@ BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const i
             if constexpr (D) {
                 Rgba ds = zero4(), dt = zero4();
                 const Rgba r = trilinear_slopes_at(a, l[g], b[g].s, b[g].t, ds, dt);
-                store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
+                store_block_derivs(a, b[g], r, ds, dt, whole.at(at[g]));
             } else {
-                store_block(a, b[g], trilinear_at(a, l[g], b[g].s, b[g].t), o.out + g * W,
-                            o.stride);
+                store_block(a, b[g], trilinear_at(a, l[g], b[g].s, b[g].t), whole.out + at[g],
+                            whole.stride);
             }
         }
     } else {
@@ -1218,24 +1221,83 @@ BATCHTEX_FLATTEN inline void run_block(const KernelArgs& a, const float* const i
             if constexpr (D) {
                 Rgba ds, dt;
                 const Rgba r = filter_block<Fl, D>(a, b[g], &ds, &dt);
-                store_block_derivs(a, b[g], r, ds, dt, o.at(size_t(g) * W));
+                store_block_derivs(a, b[g], r, ds, dt, whole.at(at[g]));
             } else {
-                store_block(a, b[g], filter_block<Fl, D>(a, b[g], nullptr, nullptr), o.out + g * W,
-                            o.stride);
+                store_block(a, b[g], filter_block<Fl, D>(a, b[g], nullptr, nullptr),
+                            whole.out + at[g], whole.stride);
             }
         }
     }
 }
 
-/// The table entry: full groups of blocks in place, then single blocks in place; the tail
-/// through the single block on a padded copy (s = t = 0.5, zero derivatives), its first r
-/// results copied back. D: the run_derivs entry, writing a.dresultds and a.dresultdt too.
+/// Up to W requests anywhere in the arrays (a texture set's runs end in a few), run as one
+/// block on copies of their inputs (the lanes past `count` padded with s = t = 0.5 and zero
+/// derivatives) and scattered back.
+struct GatheredLanes {
+    size_t index[W];
+    int count = 0;
+};
+
 template <Filter Fl, bool D>
-void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
-    constexpr int L = kGroup<Fl> * W;  // lanes per run_block
+void run_gathered(const KernelArgs& a, const float* const src[6], const GatheredLanes& lanes) {
+    const int r = lanes.count;
+    alignas(64) float in[6][W];
+    for (int k = 0; k < 6; ++k)
+        for (int j = 0; j < W; ++j)
+            in[k][j] = j < r ? src[k][lanes.index[j]] : (k < 2 ? 0.5f : 0.0f);
+    const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
+    alignas(64) int32_t tlayer[W] = {};
+    if (a.layer)
+        for (int j = 0; j < r; ++j) tlayer[j] = a.layer[lanes.index[j]];
+    // Room for up to 64 output channels; more are written lane by lane.
+    constexpr int kTailChannels = 64;
+    constexpr int kOutputs = D ? 3 : 1;  // result, and with D ds and dt
+    alignas(64) float tail[kOutputs][kTailChannels * W];
+    const int nc = a.nchannels_out < kTailChannels ? a.nchannels_out : kTailChannels;
+    const KernelArgs* ta = &a;
+    KernelArgs narrow;
+    if (nc < a.nchannels_out) narrow = a, narrow.nchannels_out = nc, ta = &narrow;
+    const size_t at[1] = {0};
+    run_block<Fl, D, 1>(
+        *ta, tin, at,
+        {tail[0], D ? tail[kOutputs > 1 ? 1 : 0] : nullptr, D ? tail[kOutputs - 1] : nullptr, W},
+        a.layer ? tlayer : nullptr);
+    float* const dst[3] = {a.result, a.dresultds, a.dresultdt};
+    const float pad[3] = {a.fill, 0.0f, 0.0f};
+    for (int k = 0; k < kOutputs; ++k) {
+        for (int c = 0; c < nc; ++c)
+            for (int j = 0; j < r; ++j) dst[k][c * a.n + lanes.index[j]] = tail[k][c * W + j];
+        for (int c = nc; c < a.nchannels_out; ++c)
+            for (int j = 0; j < r; ++j) dst[k][c * a.n + lanes.index[j]] = pad[k];
+    }
+}
+
+/// Prefetches the inputs and (for writing) the results of requests r.begin on, up to 8
+/// cache lines an array.
+BATCHTEX_HOT void prefetch_range(const float* const src[6], const BlockOut& whole, int nchannels,
+                                 const RequestRange& r) {
+    constexpr size_t kLine = 64 / sizeof(float);
+    const size_t n = r.end - r.begin < 8 * kLine ? r.end - r.begin : 8 * kLine;
+    for (size_t j = 0; j < n; j += kLine) {
+        for (int k = 0; k < 6; ++k) __builtin_prefetch(src[k] + r.begin + j);
+        for (int c = 0; c < nchannels; ++c)
+            __builtin_prefetch(whole.out + size_t(c) * whole.stride + r.begin + j, 1);
+    }
+}
+
+/// The table entry: requests in the ranges, in order. Whole blocks run in place in groups
+/// of kGroup, a range's last blocks in a group with the next range's first; the fewer than W
+/// requests at a range's end join the next ranges' into gathered blocks. So a list of short
+/// ranges (a texture set's runs: a screen block's row of 80 requests) runs as one range
+/// does, in one call, with neither a lone block nor a padded one per range. A lane's result
+/// does not depend on the grouping. D: the run_derivs entry, writing a.dresultds and
+/// a.dresultdt too.
+template <Filter Fl, bool D>
+void run(const KernelArgs& a, const RequestRange* ranges, size_t nranges) noexcept {
+    constexpr int G = kGroup<Fl>;
+    constexpr size_t L = size_t(G) * W;  // lanes per run_block
     const float* const src[6] = {a.s, a.t, a.dsdx, a.dtdx, a.dsdy, a.dtdy};
     const BlockOut whole{a.result, D ? a.dresultds : nullptr, D ? a.dresultdt : nullptr, a.n};
-    size_t i = begin;
     constexpr bool kPrefetch = Fl == Filter::Point || Fl == Filter::Bicubic ||
                                Fl == Filter::Bilinear || Fl == Filter::Trilinear;
     constexpr size_t kAhead = kPrefetchAhead * W;
@@ -1244,52 +1306,45 @@ void run(const KernelArgs& a, size_t begin, size_t end) noexcept {
     // requests cost a texture set's runs of 80 requests (a block's row of the screen) 28
     // instructions a request on AVX2, for a prefetch of one block.
     constexpr size_t kMinRange = 4 * (kAhead + L);
-    // (A layered call does not prefetch: the prefetch's offsets are the first layer's.)
-    const size_t prefetch_end =
-        kPrefetch && !a.layer && end - begin >= kMinRange && prefetch_pays(a, begin, end)
-            ? end - kAhead - L + 1
-            : begin;
     const int32_t* const layer = a.layer;
-    for (; i + L <= end; i += L) {
-        prefetch_inputs(src, 6, i, L, end);
-        if (kPrefetch && i < prefetch_end)
-            BATCHTEX_UNROLL for (int g = 0; g < kGroup<Fl>; ++g)
-                prefetch_block<Fl>(a, src, i + kAhead + size_t(g) * W);
-        run_block<Fl, D>(a, src, i, whole.at(i), layer);
+    size_t pending[G];  // the group's whole blocks so far
+    int npending = 0;
+    GatheredLanes lanes;  // requests left over (fewer than W)
+    for (size_t k = 0; k < nranges; ++k) {
+        const size_t begin = ranges[k].begin, end = ranges[k].end;
+        // (A layered call does not prefetch: the prefetch's offsets are the first layer's.)
+        const size_t prefetch_end =
+            kPrefetch && !layer && end - begin >= kMinRange && prefetch_pays(a, begin, end)
+                ? end - kAhead - L + 1
+                : begin;
+        // The next range's first inputs and results, where it does not follow on (a texture
+        // set's runs of one texture lie a screen row apart).
+        if (k + 1 < nranges && ranges[k + 1].begin != end)
+            prefetch_range(src, whole, a.nchannels_out, ranges[k + 1]);
+        // Whole blocks in groups of G, a group's blocks where they lie: the first blocks of
+        // a range join the last of the ranges before. (One call site of the group, so that
+        // it is inlined: a second one would take it out of line.)
+        size_t i = begin;
+        for (; i + W <= end; i += W) {
+            if (npending == 0) {
+                prefetch_inputs(src, 6, i, L, end);
+                if (kPrefetch && i < prefetch_end)
+                    BATCHTEX_UNROLL for (int g = 0; g < G; ++g)
+                        prefetch_block<Fl>(a, src, i + kAhead + size_t(g) * W);
+            }
+            pending[npending++] = i;
+            if (npending == G) run_block<Fl, D>(a, src, pending, whole, layer), npending = 0;
+        }
+        for (; i < end; ++i) {
+            lanes.index[lanes.count++] = i;
+            if (lanes.count == W) run_gathered<Fl, D>(a, src, lanes), lanes.count = 0;
+        }
     }
-    // A texture set's runs (a screen block's row: 80 requests) would otherwise end in a
-    // padded group of L lanes, a third of their blocks through the copies.
-    if constexpr (L > W)
-        for (; i + W <= end; i += W) run_block<Fl, D, 1>(a, src, i, whole.at(i), layer);
-    if (i == end) return;
-    const size_t r = end - i;
-    alignas(64) float in[6][W];
-    for (int k = 0; k < 6; ++k)
-        for (int j = 0; j < W; ++j)
-            in[k][j] = size_t(j) < r ? src[k][i + j] : (k < 2 ? 0.5f : 0.0f);
-    const float* const tin[6] = {in[0], in[1], in[2], in[3], in[4], in[5]};
-    alignas(64) int32_t tlayer[W] = {};
-    if (layer)
-        for (size_t j = 0; j < r; ++j) tlayer[j] = layer[i + j];
-    // Room for up to 64 output channels of the tail; more are written lane by lane.
-    constexpr int kTailChannels = 64;
-    constexpr int kOutputs = D ? 3 : 1;  // result, and with D ds and dt
-    alignas(64) float tail[kOutputs][kTailChannels * W];
-    const int nc = a.nchannels_out < kTailChannels ? a.nchannels_out : kTailChannels;
-    KernelArgs ta = a;
-    ta.nchannels_out = nc;
-    run_block<Fl, D, 1>(
-        ta, tin, 0,
-        {tail[0], D ? tail[kOutputs > 1 ? 1 : 0] : nullptr, D ? tail[kOutputs - 1] : nullptr, W},
-        layer ? tlayer : nullptr);
-    float* const dst[3] = {a.result, a.dresultds, a.dresultdt};
-    const float pad[3] = {a.fill, 0.0f, 0.0f};
-    for (int k = 0; k < kOutputs; ++k) {
-        for (int c = 0; c < nc; ++c)
-            for (size_t j = 0; j < r; ++j) dst[k][c * a.n + i + j] = tail[k][c * W + j];
-        for (int c = nc; c < a.nchannels_out; ++c)
-            for (size_t j = 0; j < r; ++j) dst[k][c * a.n + i + j] = pad[k];
+    for (int g = 0; g < npending; ++g) {
+        const size_t at[1] = {pending[g]};
+        run_block<Fl, D, 1>(a, src, at, whole, layer);
     }
+    if (lanes.count) run_gathered<Fl, D>(a, src, lanes);
 }
 
 }  // namespace

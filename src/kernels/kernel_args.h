@@ -105,8 +105,19 @@ struct BatchKeyArgs {
 };
 using BatchKeyFn = void (*)(const BatchKeyArgs& args, size_t n) noexcept;
 
-/// Runs requests [begin, end) of args through one filter.
-using KernelFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noexcept;
+/// Requests [begin, end) of a batch.
+struct RequestRange {
+    size_t begin, end;
+};
+
+/// Runs the requests of args in ranges[0 .. nranges - 1] through one filter (any ranges:
+/// each request's result is the same however the requests are split into ranges).
+using KernelFn = void (*)(const KernelArgs& args, const RequestRange* ranges,
+                          size_t nranges) noexcept;
+
+/// Runs requests [begin, end) of args through one stochastic filter (a request's draws
+/// depend on its index).
+using StochasticFn = void (*)(const KernelArgs& args, size_t begin, size_t end) noexcept;
 
 /// The roofline probe: fetches the texels at `count` offsets (a multiple of the lane
 /// count) exactly as the filters do, and only sums them (4 floats to out).
@@ -119,7 +130,7 @@ using FetchSumFn = void (*)(const float* data, const int32_t* offsets, size_t co
 struct KernelTable {
     KernelFn run[6];
     KernelFn run_derivs[6];
-    KernelFn stochastic[6];
+    StochasticFn stochastic[6];
     FetchSumFn fetch_sum;
     int lanes;
 };
