@@ -2,9 +2,9 @@
 //   batchtex_set_once FILTER ISA single|single_tiled|set_one|blocks64|blocks64_shared|random
 // samples the texture-set benchmarks' workload once, as the benchmark of that name does:
 //   valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='run_call*'
-//       build/bench/batchtex_set_once bilinear avx2 blocks64_shared
-// (one command line); instructions per request are callgrind's "Collected" over the
-// printed request count.
+//       build-test/bench/batchtex_set_once bilinear avx2 blocks64_shared
+// (one command line, with tools/hwy_timer_stub.cpp preloaded as its comment says);
+// instructions per request are callgrind's "Collected" over the printed request count.
 #include <cstdio>
 #include <string>
 #include <vector>

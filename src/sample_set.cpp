@@ -178,7 +178,8 @@ SetSampleReport sample_set(const TextureSet& set, const TextureOpt& opt, const S
     };
     // Coherent batches (screen regions per texture): long runs of one plain texture run in
     // place, with no copy. Gathering and scattering cost about a bilinear lookup per
-    // request; a call per run costs about that per kMinRun requests.
+    // request; a run in place costs about that per kMinRun requests (its grouping, and in
+    // the kernels its own prefetch and left-over lanes).
     constexpr size_t kMinRun = 64;
     std::vector<uint32_t>& order = sc.order;
     bool udim_textures = false;

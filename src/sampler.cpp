@@ -3,6 +3,7 @@
 #include "batchtex/sampler.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -292,6 +293,20 @@ struct PlanScratch {
     std::vector<float> out, out_ds, out_dt;
 };
 
+// The planner's probe: the buckets of the first kProbeBlocks blocks' requests of the
+// ranges (across ranges, in order) to bucket; how many requests that is.
+size_t classify_probe(const Runner& runner, const TextureOpt& opt, const SampleRequests& req,
+                      const detail::RequestRange* ranges, size_t nranges, uint8_t* bucket) {
+    const size_t probe = plan::kProbeBlocks * size_t(runner.lanes());
+    size_t m = 0;
+    for (size_t k = 0; k < nranges && m < probe; ++k) {
+        const size_t n = std::min(probe - m, ranges[k].end - ranges[k].begin);
+        runner.classify(opt, req, ranges[k].begin, n, bucket + m);
+        m += n;
+    }
+    return m;
+}
+
 // Plans one chunk: classify, sort by bucket, run each bucket (bucket 0 = magnified under
 // auto: bilinear on level 0), scatter back to the caller's order.
 void run_planned(const Runner& runner, const TextureOpt& opt, const SampleRequests& req,
@@ -313,8 +328,8 @@ void run_planned(const Runner& runner, const TextureOpt& opt, const SampleReques
     // decides before the whole chunk is classified (classifying costs ~5 ns a request,
     // a quarter of an aniso lookup on coherent requests that would not be sorted).
     if (!opt.auto_filter && !force) {
-        const size_t probe = std::min(m, plan::kProbeBlocks * size_t(runner.lanes()));
-        classify(0, probe);
+        const detail::RequestRange whole{begin, end};
+        const size_t probe = classify_probe(runner, opt, req, &whole, 1, sc.bucket.data());
         if (!plan::sort_pays(sc.bucket.data(), probe, runner.lanes())) {
             runner.run(opt, req, begin, end, result, stride, ds, dt);
             return;
@@ -365,24 +380,21 @@ void run_planned(const Runner& runner, const TextureOpt& opt, const SampleReques
     if (ds) scatter(ds, sc.out_ds), scatter(dt, sc.out_dt);
 }
 
-// Whether ranges that would each be planned run in place instead, as one call: the probe
+// Whether ranges that would each be planned run in place instead, in one call: the probe
 // run_planned makes of a range's first blocks, made once over the first blocks of all the
-// ranges (a texture set's runs of 80 requests would otherwise each classify most of their
-// requests, about 5 ns a request, a sixth of an aniso lookup).
+// ranges (a texture set's runs of 80 requests would otherwise each classify 64 of their
+// requests, about 5 ns a request, a sixth of an aniso lookup). So one probe decides for a
+// task's runs of one texture (about 4096 requests, as one chunk of sample()'s); where it
+// says sorting pays, each range is planned on its own (and probed again). Plan::On and
+// auto_filter plan every range.
 bool ranges_run_in_place(const Runner& runner, const TextureOpt& opt, const SampleConfig& config,
                          const SampleRequests& req, const detail::RequestRange* ranges,
                          size_t nranges) {
     if (opt.auto_filter || config.plan == SampleConfig::Plan::On) return false;
-    thread_local std::vector<uint8_t> bucket;
-    const size_t probe = plan::kProbeBlocks * size_t(runner.lanes());
-    bucket.resize(probe);
-    size_t m = 0;
-    for (size_t k = 0; k < nranges && m < probe; ++k) {
-        const size_t n = std::min(probe - m, ranges[k].end - ranges[k].begin);
-        runner.classify(opt, req, ranges[k].begin, n, bucket.data() + m);
-        m += n;
-    }
-    return !plan::sort_pays(bucket.data(), m, runner.lanes());
+    uint8_t bucket[plan::kProbeBlocks * 16];  // 16: the widest ISA's lanes
+    assert(plan::kProbeBlocks * size_t(runner.lanes()) <= sizeof(bucket));
+    const size_t m = classify_probe(runner, opt, req, ranges, nranges, bucket);
+    return !plan::sort_pays(bucket, m, runner.lanes());
 }
 
 }  // namespace
@@ -441,6 +453,11 @@ void detail::RangeSampler::run_ranges(const SampleRequests& req, const RequestRa
         throw Error("sample: dresultds and dresultdt must both be given or both be null");
     if (!req.s || !req.t || !req.dsdx || !req.dtdx || !req.dsdy || !req.dtdy || !result)
         throw Error("sample: a request or result array is null");
+    for (size_t k = 0; k < nranges; ++k)
+        if (ranges[k].begin > ranges[k].end || ranges[k].end > req.n)
+            throw Error("sample: request range " + std::to_string(ranges[k].begin) + ".." +
+                        std::to_string(ranges[k].end) + " is not within the batch of " +
+                        std::to_string(req.n));
     const Impl& m = *impl_;
     if (!m.planned || ranges_run_in_place(m.runner, m.opt, m.config, req, ranges, nranges)) {
         m.runner.run_ranges(m.opt, req, ranges, nranges, result, stride, ds, dt);

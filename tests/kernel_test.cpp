@@ -255,13 +255,20 @@ TEST_CASE("kernels: results do not depend on thread count") {
 
 TEST_CASE("kernels: a list of ranges gives each request the bits one range gives it") {
     // The kernels run a list of ranges in one call (a texture set's runs): the requests a
-    // range leaves over after its whole blocks join the next ranges'. Ranges of 0 to 200 requests
-    // (every mix of groups, single blocks and left-over lanes on every width), out of order,
-    // some requests in none (their results must stay as they were), against each range run
-    // alone; planned filters (aniso, ewa) with the plan's default and with it forced on.
+    // range leaves over after its whole blocks join the next ranges'. Ranges of 0 to 200
+    // requests (every mix of groups, single blocks and left-over lanes on every width), out
+    // of order, some requests in none (their results must stay as they were), against each
+    // range run alone, every filter with the plan off and at its default; aniso and ewa also
+    // with it forced on, and on coherent requests (the default's one probe over the ranges
+    // says run in place, as random footprints do not).
     const MipPyramid tex(test::random_image(67, 45, 4, 17));
     const size_t n = 6000;
-    const Requests req = random_requests(n, 18);
+    const Requests random = random_requests(n, 18);
+    Requests coherent;  // a screen's rows: neighbouring requests alike
+    for (size_t i = 0; i < n; ++i) {
+        const float x = float(i % 100), y = float(i / 100);
+        coherent.add(0.01f * x + 0.003f * y, 0.02f * y, 0.03f, 0.004f, -0.002f, 0.01f);
+    }
     test::Rng rng(19);
     std::vector<detail::RequestRange> ranges;
     for (size_t b = 0; b < n;) {
@@ -273,44 +280,58 @@ TEST_CASE("kernels: a list of ranges gives each request the bits one range gives
     }
     for (size_t k = ranges.size() - 1; k > 0; --k)
         std::swap(ranges[k], ranges[size_t(rng.uniform() * double(k + 1))]);
+    size_t covered = 0;
+    for (const detail::RequestRange& r : ranges) covered += r.end - r.begin;
     constexpr int kChannels = 5;  // one past the texture's: fill
     const float kUntouched = -7.0f;
+    using Plan = SampleConfig::Plan;
+    const Requests* const batches[] = {&random, &coherent};
     std::vector<Isa> isas = simd_isas();
     isas.push_back(Isa::Scalar);
     for (Isa isa : isas)
         for (Filter f : kAllFilters)
-            for (SampleConfig::Plan plan : {SampleConfig::Plan::Auto, SampleConfig::Plan::On})
-                for (bool derivs : {false, true}) {
-                    if (plan == SampleConfig::Plan::On && f != Filter::Aniso && f != Filter::EWA)
-                        continue;
-                    INFO(isa_name(isa) << " " << filter_name(f) << (derivs ? " derivs" : "")
-                                       << (plan == SampleConfig::Plan::On ? " plan on" : ""));
-                    TextureOpt opt;
-                    opt.filter = f;
-                    opt.fill = 0.375f;
-                    SampleConfig config = test::config_for(isa);
-                    config.plan = plan;
-                    const detail::RangeSampler sampler(tex, opt, kChannels, config);
-                    const size_t values = kChannels * n;
-                    std::vector<float> list(3 * values, kUntouched), alone(3 * values, kUntouched);
-                    float* ds = derivs ? list.data() + values : nullptr;
-                    float* dt = derivs ? list.data() + 2 * values : nullptr;
-                    sampler.run_ranges(req.view(), ranges.data(), ranges.size(), list.data(), n, ds,
-                                       dt);
-                    for (const detail::RequestRange& r : ranges)
-                        sampler.run(req.view(), r.begin, r.end, alone.data(), n,
-                                    derivs ? alone.data() + values : nullptr,
-                                    derivs ? alone.data() + 2 * values : nullptr);
-                    size_t differ = 0, touched = 0;
-                    for (size_t i = 0; i < list.size(); ++i)
-                        differ += std::memcmp(&list[i], &alone[i], sizeof(float)) != 0;
-                    CHECK(differ == 0);
-                    // Requests in no range: untouched (alone leaves them so, and equals list).
-                    for (size_t i = 0; i < values; ++i) touched += alone[i] != kUntouched;
-                    size_t covered = 0;
-                    for (const detail::RequestRange& r : ranges) covered += r.end - r.begin;
-                    CHECK(touched == kChannels * covered);
-                }
+            for (Plan plan : {Plan::Off, Plan::Auto, Plan::On})
+                for (const Requests* req : batches)
+                    for (bool derivs : {false, true}) {
+                        const bool planned = f == Filter::Aniso || f == Filter::EWA;
+                        if ((plan == Plan::On || req == &coherent) && !planned) continue;
+                        INFO(isa_name(isa) << " " << filter_name(f) << (derivs ? " derivs" : "")
+                                           << (req == &coherent ? " coherent" : " random")
+                                           << " plan " << int(plan));
+                        TextureOpt opt;
+                        opt.filter = f;
+                        opt.fill = 0.375f;
+                        SampleConfig config = test::config_for(isa);
+                        config.plan = plan;
+                        const detail::RangeSampler sampler(tex, opt, kChannels, config);
+                        const size_t values = kChannels * n;
+                        const int planes = derivs ? 3 : 1;
+                        std::vector<float> list(planes * values, kUntouched), alone = list;
+                        auto plane = [&](std::vector<float>& v, int k) {
+                            return derivs ? v.data() + k * values : nullptr;
+                        };
+                        sampler.run_ranges(req->view(), ranges.data(), ranges.size(), list.data(),
+                                           n, plane(list, 1), plane(list, 2));
+                        for (const detail::RequestRange& r : ranges)
+                            sampler.run(req->view(), r.begin, r.end, alone.data(), n,
+                                        plane(alone, 1), plane(alone, 2));
+                        size_t differ = 0, touched = 0;
+                        for (size_t i = 0; i < list.size(); ++i)
+                            differ += std::memcmp(&list[i], &alone[i], sizeof(float)) != 0;
+                        CHECK(differ == 0);
+                        // Requests in no range: untouched in every plane (results and
+                        // derivatives are never -7 here: texels in [0, 1), derivatives of a
+                        // few texels' differences).
+                        for (size_t i = 0; i < list.size(); ++i) touched += list[i] != kUntouched;
+                        CHECK(touched == size_t(planes) * kChannels * covered);
+                    }
+    // A reversed range, or one past the batch, is an error.
+    const TextureOpt opt;
+    const detail::RangeSampler sampler(tex, opt, 4, test::config_for(Isa::Scalar));
+    std::vector<float> out(4 * n);
+    const detail::RequestRange reversed{10, 5}, past{n - 1, n + 1};
+    CHECK_THROWS_AS(sampler.run_ranges(random.view(), &reversed, 1, out.data(), n), Error);
+    CHECK_THROWS_AS(sampler.run_ranges(random.view(), &past, 1, out.data(), n), Error);
 }
 
 TEST_CASE("isa: the forced ISA is the one that runs, and detection matches /proc/cpuinfo" *

@@ -4,8 +4,10 @@
 //   g++ -shared -fPIC -O1 -o /tmp/libhwy_timer_stub.so tools/hwy_timer_stub.cpp
 //   LD_PRELOAD=/tmp/libhwy_timer_stub.so valgrind --tool=callgrind ...
 // Not part of the build: the counts never read these values.
+#include <cstdint>
+
 namespace hwy::platform {
-double TimerResolution() {
+uint64_t TimerResolution() {
     return 1e-9;
 }
 double InvariantTicksPerSecond() {

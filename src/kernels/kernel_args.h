@@ -110,8 +110,9 @@ struct RequestRange {
     size_t begin, end;
 };
 
-/// Runs the requests of args in ranges[0 .. nranges - 1] through one filter (any ranges:
-/// each request's result is the same however the requests are split into ranges).
+/// Runs the requests of args in ranges[0 .. nranges - 1] through one filter (ranges within
+/// the batch, begin <= end, in any order and with gaps: each request's result is the same
+/// however the requests are split into ranges).
 using KernelFn = void (*)(const KernelArgs& args, const RequestRange* ranges,
                           size_t nranges) noexcept;
 
