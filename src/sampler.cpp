@@ -341,7 +341,7 @@ void run_planned(const Runner& runner, const TextureOpt& opt, const SampleReques
     const bool routed =
         std::find(sc.bucket.begin(), sc.bucket.end(), uint8_t(0)) != sc.bucket.end();
     if (!routed && !force && !plan::sort_pays(sc.bucket.data(), m, runner.lanes())) {
-        runner.run(opt, req, begin, end, result, req.n, ds, dt);
+        runner.run(opt, req, begin, end, result, stride, ds, dt);
         return;
     }
     uint32_t start[plan::kBuckets + 1];

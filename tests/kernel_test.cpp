@@ -304,20 +304,25 @@ TEST_CASE("kernels: a list of ranges gives each request the bits one range gives
                         SampleConfig config = test::config_for(isa);
                         config.plan = plan;
                         const detail::RangeSampler sampler(tex, opt, kChannels, config);
-                        const size_t values = kChannels * n;
+                        // The list's results at a wider stride than the batch's: channel c
+                        // of request i at c * stride + i, in every path.
+                        const size_t values = kChannels * n, stride = n + 37;
                         const int planes = derivs ? 3 : 1;
-                        std::vector<float> list(planes * values, kUntouched), alone = list;
+                        std::vector<float> list(planes * kChannels * stride, kUntouched);
+                        std::vector<float> alone(planes * values, kUntouched);
                         auto plane = [&](std::vector<float>& v, int k) {
-                            return derivs ? v.data() + k * values : nullptr;
+                            return derivs ? v.data() + k * (v.size() / 3) : nullptr;
                         };
                         sampler.run_ranges(req->view(), ranges.data(), ranges.size(), list.data(),
-                                           n, plane(list, 1), plane(list, 2));
+                                           stride, plane(list, 1), plane(list, 2));
                         for (const detail::RequestRange& r : ranges)
                             sampler.run(req->view(), r.begin, r.end, alone.data(), n,
                                         plane(alone, 1), plane(alone, 2));
                         size_t differ = 0, touched = 0;
-                        for (size_t i = 0; i < list.size(); ++i)
-                            differ += std::memcmp(&list[i], &alone[i], sizeof(float)) != 0;
+                        for (size_t p = 0; p < size_t(planes) * kChannels; ++p)
+                            for (size_t i = 0; i < n; ++i)
+                                differ += std::memcmp(&list[p * stride + i], &alone[p * n + i],
+                                                      sizeof(float)) != 0;
                         CHECK(differ == 0);
                         // Requests in no range: untouched in every plane (results and
                         // derivatives are never -7 here: texels in [0, 1), derivatives of a
@@ -325,6 +330,28 @@ TEST_CASE("kernels: a list of ranges gives each request the bits one range gives
                         for (size_t i = 0; i < list.size(); ++i) touched += list[i] != kUntouched;
                         CHECK(touched == size_t(planes) * kChannels * covered);
                     }
+    // A planned chunk whose first blocks are divergent (the probe says sort) but which is
+    // coherent as a whole (then it runs in place), at a wider stride than the batch's:
+    // sample()'s results at their places.
+    Requests mixed = coherent;
+    for (size_t i = 0; i < 200; ++i)
+        for (int k = 0; k < 4; ++k) mixed.d(k)[i] = random.d(k)[i];
+    for (Isa isa : isas)
+        for (Filter f : {Filter::Aniso, Filter::EWA}) {
+            INFO(isa_name(isa) << " " << filter_name(f) << " mixed");
+            TextureOpt opt;
+            opt.filter = f;
+            const SampleConfig config = test::config_for(isa);
+            const size_t stride = n + 37;
+            std::vector<float> wide(4 * stride, kUntouched), want(4 * n);
+            detail::RangeSampler(tex, opt, 4, config).run(mixed.view(), 0, n, wide.data(), stride);
+            sample(tex, opt, mixed.view(), 4, want.data(), config);
+            size_t differ = 0;
+            for (size_t c = 0; c < 4; ++c)
+                for (size_t i = 0; i < n; ++i)
+                    differ += std::memcmp(&wide[c * stride + i], &want[c * n + i], 4) != 0;
+            CHECK(differ == 0);
+        }
     // A reversed range, or one past the batch, is an error.
     const TextureOpt opt;
     const detail::RangeSampler sampler(tex, opt, 4, test::config_for(Isa::Scalar));
