@@ -1163,9 +1163,9 @@ BATCHTEX_HOT void store_block_derivs(const KernelArgs& a, const Block& b, const 
 }
 
 /// G blocks through the filter: block g is requests [at[g], at[g] + W) (in[k] + at[g] for
-/// the six inputs), its results to o.out + c * o.stride + at[g] (with D, the derivatives to
-/// o.ds, o.dt too). The blocks are independent (anywhere in the arrays): a lane's result
-/// does not depend on G or on the other blocks.
+/// the six inputs), its results to whole.out + c * whole.stride + at[g] (with D, the
+/// derivatives to whole.ds, whole.dt too). The blocks are independent (anywhere in the arrays): a
+/// lane's result does not depend on G or on the other blocks.
 // flatten: everything it calls (the footprint math too) is inlined into it, so that no
 // batch goes through memory between helpers. Inlining changes no result bits.
 /// layer (a layered call, bilinear and trilinear): the requests' layers, layer + at[g] on.
@@ -1278,11 +1278,10 @@ BATCHTEX_HOT void prefetch_range(const float* const src[6], const BlockOut& whol
                                  const RequestRange& r) {
     constexpr size_t kLine = 64 / sizeof(float);
     const size_t n = r.end - r.begin < 8 * kLine ? r.end - r.begin : 8 * kLine;
-    for (size_t j = 0; j < n; j += kLine) {
-        for (int k = 0; k < 6; ++k) __builtin_prefetch(src[k] + r.begin + j);
-        for (int c = 0; c < nchannels; ++c)
+    prefetch_lines(src, 6, r.begin, n);
+    for (int c = 0; c < nchannels; ++c)
+        for (size_t j = 0; j < n; j += kLine)
             __builtin_prefetch(whole.out + size_t(c) * whole.stride + r.begin + j, 1);
-    }
 }
 
 /// The table entry: requests in the ranges, in order. Whole blocks run in place in groups

@@ -78,6 +78,15 @@ BATCHTEX_HOT xsimd::batch<float, A> negate(const xsimd::batch<float, A>& x) {
                                                        Int(int32_t(0x80000000u)));
 }
 
+/// Prefetches values [at, at + count) of each of the n arrays (null ones skipped), a cache
+/// line at a time.
+BATCHTEX_HOT void prefetch_lines(const float* const* in, int n, size_t at, size_t count) {
+    for (int k = 0; k < n; ++k)
+        if (in[k])
+            for (size_t j = 0; j < count; j += 64 / sizeof(float))
+                __builtin_prefetch(in[k] + at + j);
+}
+
 /// Values ahead of a block that prefetch_inputs touches (16 cache lines of floats).
 constexpr size_t kInputAhead = 16 * 64 / sizeof(float);
 
@@ -89,10 +98,7 @@ constexpr size_t kInputAhead = 16 * 64 / sizeof(float);
 BATCHTEX_HOT void prefetch_inputs(const float* const* in, int n, size_t i, size_t lanes,
                                   size_t end) {
     if (i + kInputAhead + lanes > end) return;
-    for (int k = 0; k < n; ++k)
-        if (in[k])
-            for (size_t j = 0; j < lanes; j += 64 / sizeof(float))
-                __builtin_prefetch(in[k] + i + kInputAhead + j);
+    prefetch_lines(in, n, i + kInputAhead, lanes);
 }
 
 /// The largest lane of v (finite lanes: which NaN lane wins is left to the ISA's max), by
