@@ -1,7 +1,8 @@
 // One sample() call over the ground plane (640 x 400 on a 2048^2 RGBA float checker, as
 // the benchmark's ground2048), or with `random` over the benchmark's 1M random requests on
 // its checker (random2048), in run_call, for instruction counts: on a shared machine
-// timings move by 1.5x between runs, callgrind's counts not at all.
+// timings move by 1.5x between runs, callgrind's counts not at all. `tiled` (or
+// `random+tiled`) samples the texture's tiled layout (MipPyramid::tiled()) instead.
 //   valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='run_call*'
 //       build/bench/batchtex_ground_once ewa avx2
 // (one command line) prints the request count; instructions per request are callgrind's
@@ -28,8 +29,13 @@ __attribute__((noinline)) void run_call(const MipPyramid& tex, const TextureOpt&
 }
 
 int main(int argc, char** argv) {
-    if (argc < 2 || argc > 5 || (argc == 5 && std::string(argv[4]) != "random")) {
-        std::fprintf(stderr, "usage: batchtex_ground_once FILTER [ISA] [TEXTURE_SIZE] [random]\n");
+    const std::string which = argc > 4 ? argv[4] : "";
+    const bool random = which == "random" || which == "random+tiled";
+    const bool tiled = which == "tiled" || which == "random+tiled";
+    if (argc < 2 || argc > 5 || (argc == 5 && !random && !tiled)) {
+        std::fprintf(stderr,
+                     "usage: batchtex_ground_once FILTER [ISA] [TEXTURE_SIZE] "
+                     "[random|tiled|random+tiled]\n");
         return 2;
     }
     try {
@@ -37,7 +43,6 @@ int main(int argc, char** argv) {
         opt.filter = parse_filter(argv[1]);
         const Isa isa = argc > 2 ? parse_isa(argv[2]) : Isa::Auto;
         const int size = argc > 3 ? std::atoi(argv[3]) : 2048;
-        const bool random = argc > 4;
         // The workload's texture and requests (the ground plane is built only for its own).
         std::unique_ptr<MipPyramid> tex;
         RequestArrays r;
@@ -49,6 +54,7 @@ int main(int argc, char** argv) {
             tex = std::make_unique<MipPyramid>(plane.texture());
             r = compact_hits(plane.requests());
         }
+        if (tiled) tex = std::make_unique<MipPyramid>(tex->tiled());
         const SampleRequests req = r.view();
         std::vector<float> out(4 * req.n);
         run_call(*tex, opt, req, out.data(), isa);

@@ -318,6 +318,34 @@ BATCHTEX_HOT void add_taps_general(const KernelArgs& a, const LevelGeo& g, const
     add_pair_at(a, row[1] + col[0], row[1] + col[1], k.w01, k.w11, p);
 }
 
+/// add_taps' sums (the same bits) of taps inside the level (x1 = x0 + 1, y1 = y0 + 1, as
+/// bilinear_taps_inside gives them) in a tiled RGBA pyramid without hardware gathers: the
+/// second row's offset follows from the first's (the next row of the tile, or the first
+/// row of the tile below), and a block takes the general path (add_taps_general's bits)
+/// only where some lane's x0 is a tile's last column, found by one test instead of
+/// texel_grid's two rows and pairs_adjacent's tests for every probe.
+BATCHTEX_HOT void add_taps_tiled_inside(const KernelArgs& a, const LevelGeo& g,
+                                        const BilinearTaps& k, PairAcc& p) {
+    constexpr int kTileTexels = kTileSize * kTileSize;
+    const I last(kTileSize - 1);
+    const I tiles_x = (g.wi + last) >> kTileShift;
+    const I ylo = k.y0 & last, xlo = k.x0 & last;
+    const I off0 = g.base + ((tiled_row(g, k.y0) + tiled_column(k.x0)) << 2);
+    const I down = xsimd::select(
+        ylo == last, (tiles_x << (2 * kTileShift)) - I(kTileTexels - kTileSize), I(kTileSize));
+    const I off1 = off0 + (down << 2);
+    const MI split = xlo == last;
+    if (!xsimd::any(split)) {
+        add_pair(a, off0, k.w00, k.w10, p);
+        add_pair(a, off1, k.w01, k.w11, p);
+        return;
+    }
+    // x1 is the first column of the next tile: kTileTexels - (kTileSize - 1) texels on.
+    const I right = xsimd::select(split, I((kTileTexels - kTileSize + 1) * 4), I(4));
+    add_pair_at(a, off0, off0 + right, k.w00, k.w10, p);
+    add_pair_at(a, off1, off1 + right, k.w01, k.w11, p);
+}
+
 /// Bilinear lookup on each lane's level; s, t not yet reduced.
 // Summed as (column x0 taps) + (column x1 taps) on both paths, so the paired and the
 // general path give the same bits for a lane whatever the rest of the block does.
@@ -697,14 +725,16 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
     F wsum(0.0f);
     const int count = max_lane(n);
     // A line whose probes' cells all lie a texel or more inside the level (a probe lies
-    // within half the line of s, t): no wrap to apply, and in a linear pyramid every pair
-    // of taps adjacent. (Without derivatives; those take the general loop. The two loops
-    // are kept apart: one loop with the choice inside measured 511 instructions a request
-    // on the ground plane against 479.)
+    // within half the line of s, t): no wrap to apply, in a linear pyramid every pair of
+    // taps adjacent, and in a tiled one each probe's rows and pairs found from its first
+    // texel (add_taps_tiled_inside). (Without derivatives; those take the general loop. The two
+    // loops are kept apart: one loop with the choice inside measured 511 instructions a request on
+    // the ground plane against 479.)
     const F half_s = F(0.5f) * xsimd::abs(line_s), half_t = F(0.5f) * xsimd::abs(line_t);
     if (!D && xsimd::all(((s - half_s) * g.w >= F(1.0f)) & ((s + half_s) * g.w <= g.w - F(1.0f)) &
                          ((t - half_t) * g.h >= F(1.0f)) & ((t + half_t) * g.h <= g.h - F(1.0f)))) {
-        const bool paired = kPairFetch && a.nchannels == 4 && !a.hw_gather && !a.tiled;
+        const bool rgba_loads = kPairFetch && a.nchannels == 4 && !a.hw_gather;
+        const bool paired = rgba_loads && !a.tiled, tiled_pairs = rgba_loads && a.tiled;
         for (int i = 0; i < count; ++i, walk.step()) {
             // Lanes past their probe count weigh 0 and fetch at the centre: their walk runs
             // on past the line's end, out of the level.
@@ -714,7 +744,11 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
             const F ps = xsimd::select(live, s + walk.x * line_s, s),
                     pt = xsimd::select(live, t + walk.x * line_t, t);
             const BilinearTaps k = bilinear_taps_inside(g, ps, pt, wt);
-            if (paired || pairs_ok(a, pairs_adjacent(a, k)))
+            if (paired)
+                add_taps(a, g, k, pairs);
+            else if (tiled_pairs)
+                add_taps_tiled_inside(a, g, k, pairs);
+            else if (pairs_ok(a, pairs_adjacent(a, k)))
                 add_taps(a, g, k, pairs);
             else
                 add_taps_general(a, g, k, pairs);
