@@ -52,7 +52,8 @@ BATCHTEX_HOT LevelGeo next_level_geo(const KernelArgs& a, const LevelGeo& g) {
 // Every texel offset comes from texel_offset, texel_grid (bilinear's and bicubic's taps) or
 // row_offset + column_offset (ewa's rows): row-major, or in a tiled pyramid (a.tiled, one
 // uniform branch per fetch or grid of fetches) the tiled layout's tiled_index, split into
-// the row's part and the column's.
+// the row's part and the column's; add_taps_tiled_inside (aniso's probes inside the level)
+// steps from a probe's first texel to its other taps.
 
 /// Offset in values of the start of wrapped row yi of a lane's level, in a tiled pyramid:
 /// the tile row's first tile plus row yi % 64 within a tile. The level's tiles across
