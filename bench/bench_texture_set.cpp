@@ -4,7 +4,8 @@
 // (sort by texture, one sample() call per texture, scatter back), sorting included. The
 // blocks also over 64 handles that share one texture's texels (tiled views of one tiled
 // pyramid), beside that tiled texture alone: the grouping's cost without the memory of 64
-// textures.
+// textures; and one texture and the blocks on the 8-bit copies of the textures (a quarter
+// of the float ones' bytes: what the memory of 64 textures costs in the usual format).
 // Items are requests: ns/sample = 1e9 / items_per_second.
 #include <algorithm>
 #include <memory>
@@ -23,28 +24,34 @@ using namespace batchtex;
 using bench::set_workload;
 using bench::SetWorkload;
 
-void bm_set(benchmark::State& st, Filter f, int which, bool shared, int threads) {
+// The set a benchmark samples: the float textures, the shared tiled texels, the 8-bit copies.
+enum Texels { kFloat, kShared, kUInt8 };
+const TextureSet& set_of(const SetWorkload& w, Texels texels) {
+    return texels == kShared ? w.shared : texels == kUInt8 ? w.set8 : w.set;
+}
+
+void bm_set(benchmark::State& st, Filter f, int which, Texels texels, int threads) {
     const SetWorkload& w = set_workload();
     const std::vector<TextureHandle>* h[] = {&w.one, &w.blocks, &w.random};
     TextureOpt opt;
     opt.filter = f;
     std::vector<float> out(4 * w.req.size());
     for (auto _ : st) {
-        sample(shared ? w.shared : w.set, opt, w.req.view(), h[which]->data(), 0, 4, out.data(),
+        sample(set_of(w, texels), opt, w.req.view(), h[which]->data(), 0, 4, out.data(),
                SampleConfig{threads});
         benchmark::DoNotOptimize(out.data());
     }
     st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(w.req.size()));
 }
 
-// One texture, no set: the baseline (shared: the tiled texture the shared handles view).
-void bm_single(benchmark::State& st, Filter f, bool shared, int threads) {
+// One texture, no set: the baseline (kShared: the tiled texture the shared handles view).
+void bm_single(benchmark::State& st, Filter f, Texels texels, int threads) {
     const SetWorkload& w = set_workload();
     TextureOpt opt;
     opt.filter = f;
     std::vector<float> out(4 * w.req.size());
     for (auto _ : st) {
-        sample((shared ? w.shared : w.set).texture(0), opt, w.req.view(), 4, out.data(),
+        sample(set_of(w, texels).texture(0), opt, w.req.view(), 4, out.data(),
                SampleConfig{threads});
         benchmark::DoNotOptimize(out.data());
     }
@@ -97,24 +104,28 @@ int main(int argc, char** argv) {
     benchmark::Initialize(&argc, argv);
     for (Filter f : {Filter::Bilinear, Filter::Trilinear, Filter::Aniso, Filter::EWA}) {
         const std::string base = std::string("set/") + filter_name(f) + "/";
-        benchmark::RegisterBenchmark((base + "single").c_str(), bm_single, f, false, 1)
+        benchmark::RegisterBenchmark((base + "single").c_str(), bm_single, f, kFloat, 1)
             ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark((base + "set_one").c_str(), bm_set, f, 0, false, 1)
+        benchmark::RegisterBenchmark((base + "set_one").c_str(), bm_set, f, 0, kFloat, 1)
             ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark((base + "blocks64").c_str(), bm_set, f, 1, false, 1)
+        benchmark::RegisterBenchmark((base + "blocks64").c_str(), bm_set, f, 1, kFloat, 1)
             ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark((base + "single_tiled").c_str(), bm_single, f, true, 1)
+        benchmark::RegisterBenchmark((base + "single_tiled").c_str(), bm_single, f, kShared, 1)
             ->Unit(benchmark::kMillisecond);
-        benchmark::RegisterBenchmark((base + "blocks64_shared").c_str(), bm_set, f, 1, true, 1)
+        benchmark::RegisterBenchmark((base + "blocks64_shared").c_str(), bm_set, f, 1, kShared, 1)
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((base + "single_u8").c_str(), bm_single, f, kUInt8, 1)
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((base + "blocks64_u8").c_str(), bm_set, f, 1, kUInt8, 1)
             ->Unit(benchmark::kMillisecond);
         // Two threads, wall time (one thread's CPU time would hide the second's work).
-        benchmark::RegisterBenchmark((base + "single/threads:2").c_str(), bm_single, f, false, 2)
+        benchmark::RegisterBenchmark((base + "single/threads:2").c_str(), bm_single, f, kFloat, 2)
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
-        benchmark::RegisterBenchmark((base + "blocks64/threads:2").c_str(), bm_set, f, 1, false, 2)
+        benchmark::RegisterBenchmark((base + "blocks64/threads:2").c_str(), bm_set, f, 1, kFloat, 2)
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
-        benchmark::RegisterBenchmark((base + "random64").c_str(), bm_set, f, 2, false, 1)
+        benchmark::RegisterBenchmark((base + "random64").c_str(), bm_set, f, 2, kFloat, 1)
             ->Unit(benchmark::kMillisecond);
         benchmark::RegisterBenchmark((base + "random64_by_hand").c_str(), bm_by_hand, f)
             ->Unit(benchmark::kMillisecond);

@@ -24,6 +24,7 @@ const SetWorkload& set_workload() {
             Image img = base;
             for (float& v : img.texels) v *= 0.5f + 0.5f * float(k) / SetWorkload::kTextures;
             s.set.add("tex" + std::to_string(k), MipPyramid(img));
+            s.set8.add("tex" + std::to_string(k), MipPyramid(img, TexelFormat::UInt8));
         }
         const auto tiled = std::make_shared<const MipPyramid>(MipPyramid(base).tiled());
         for (int k = 0; k < SetWorkload::kTextures; ++k)
