@@ -745,12 +745,11 @@ BATCHTEX_HOT Rgba probe_line(const KernelArgs& a, const LevelGeo& g, const F& n,
             const F ps = xsimd::select(live, s + walk.x * line_s, s),
                     pt = xsimd::select(live, t + walk.x * line_t, t);
             const BilinearTaps k = bilinear_taps_inside(g, ps, pt, wt);
+            // (Without RGBA loads pairs_ok is false: the general path.)
             if (paired)
                 add_taps(a, g, k, pairs);
             else if (tiled_pairs)
                 add_taps_tiled_inside(a, g, k, pairs);
-            else if (pairs_ok(a, pairs_adjacent(a, k)))
-                add_taps(a, g, k, pairs);
             else
                 add_taps_general(a, g, k, pairs);
         }
